@@ -1,0 +1,84 @@
+"""Rotation, angular-velocity maps, legs and Jacobians (MODEL 1, 3, 4)."""
+import sympy as sp
+
+from .symbols import ANGLES, P, X
+
+
+def skew(a):
+    """S(a), the matrix with S(a) b = a x b [14]."""
+    return sp.Matrix([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+
+
+def rotation():
+    """R = Rz(gamma) Ry(beta) Rx(alpha) [3]: platform frame {T} to base frame {B}."""
+    a, b, c = ANGLES
+    rx = sp.Matrix([[1, 0, 0], [0, sp.cos(a), -sp.sin(a)], [0, sp.sin(a), sp.cos(a)]])
+    ry = sp.Matrix([[sp.cos(b), 0, sp.sin(b)], [0, 1, 0], [-sp.sin(b), 0, sp.cos(b)]])
+    rz = sp.Matrix([[sp.cos(c), -sp.sin(c), 0], [sp.sin(c), sp.cos(c), 0], [0, 0, 1]])
+    return rz * ry * rx
+
+
+def angular_velocity_map_exact():
+    """E with w = E Thetadot in {B}, the exact map for R = Rz Ry Rx (MODEL 1)."""
+    _, b, c = ANGLES
+    return sp.Matrix([
+        [sp.cos(b) * sp.cos(c), -sp.sin(c), 0],
+        [sp.cos(b) * sp.sin(c), sp.cos(c), 0],
+        [-sp.sin(b), 0, 1],
+    ])
+
+
+def angular_velocity_map_paper():
+    """E_paper, the paper's [19]/[23] with its signs restored (MODEL 4, Reading)."""
+    a, b, _ = ANGLES
+    return sp.Matrix([
+        [sp.cos(b), 0, 0],
+        [0, 1, -sp.sin(a)],
+        [-sp.sin(b), 0, sp.cos(a)],
+    ])
+
+
+ANGULAR_VELOCITY_MAPS = {
+    "exact": angular_velocity_map_exact,
+    "paper": angular_velocity_map_paper,
+}
+
+
+def top_joint(gt):
+    """T_i = P + R GT_i, the platform joint in {B} [5]."""
+    return P + rotation() * gt
+
+
+def leg_vector(b, gt):
+    """L_i = T_i - B_i [5]."""
+    return top_joint(gt) - b
+
+
+def leg_length(b, gt):
+    """l_i = |L_i| [6]."""
+    L = leg_vector(b, gt)
+    return sp.sqrt(L.dot(L))
+
+
+def leg_unit_vector(b, gt):
+    """u_i = L_i / l_i [12]."""
+    return leg_vector(b, gt) / leg_length(b, gt)
+
+
+def top_joint_velocity_map(jacobian, angular_velocity_map, gt):
+    """D_i (3x6) with V_i = D_i Xd, the velocity of T_i as each Jacobian variant forms it.
+
+    Variant A [9], [13]: D = dT_i/dX = [I3, dR/dalpha GT_i, dR/dbeta GT_i, dR/dgamma GT_i].
+    Variant B [18]: V = Pdot + (E_B Thetadot) x (R GT_i), so D = [I3, -S(R GT_i) E_B].
+    """
+    if jacobian == "A":
+        return top_joint(gt).jacobian(X)
+    if jacobian == "B":
+        arm = rotation() * gt
+        return sp.eye(3).row_join(-skew(arm) * angular_velocity_map)
+    raise ValueError(f"unknown Jacobian variant {jacobian!r}")
+
+
+def leg_jacobian_row(u, velocity_map):
+    """Row i of J: ldot_i = u_i^T V_i = (u_i^T D_i) Xd; J_A [15] or J_B [16], [22], [23]."""
+    return u.T * velocity_map
