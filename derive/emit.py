@@ -59,10 +59,12 @@ def _wrap(line, indent):
 @lru_cache(maxsize=None)
 def render_kernel(kernel):
     """Source of one kernel and its operation count after CSE."""
+    written = {t.split("[")[0] for targets, _, _ in kernel.outputs for t in targets}
+    inputs = [a for a in kernel.args if a not in written]
     sources = {}
-    for arg in kernel.args:
+    for arg in inputs:
         sources.update(ARGUMENT_SOURCES.get(arg, {}))
-    trig = SIN_COS if "q" in kernel.args else {}
+    trig = SIN_COS if "q" in inputs else {}
     exprs = [sp.sympify(e).xreplace(trig) for _, e, _ in kernel.outputs]
     unknown = set().union(*(e.free_symbols for e in exprs)) - set(sources)
     if unknown:

@@ -1,0 +1,173 @@
+"""The mechanical model of the platform and its legs: the public ``Model`` class."""
+import numpy as np
+
+from generated import dispatch, kinematics
+
+from . import mechanics
+from .kernels import ensure_current, form_index
+from .params import LEG_MODELS, Params
+
+_GIMBAL_TOLERANCE = 1e-9
+
+
+def _vector(name, value, n=6):
+    arr = np.ascontiguousarray(value, dtype=float)
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr}")
+    return arr
+
+
+class Model:
+    """Platform and legs: M(X) Xdd + V_m(X, Xd) Xd + G(X) = J^T F (MODEL 6).
+
+    ``jacobian``: "A" (exact derivative of the leg lengths) or "B" (the paper's map [16]-[23]);
+    ``angular_velocity``: "exact" (MODEL 1) or "paper" ([19]); ``legs``: "massless",
+    "lumped" (the paper's [32]-[39]) or "two_mass".  SI units, radians.
+    """
+
+    def __init__(self, jacobian="A", angular_velocity="exact", legs="lumped", params=None):
+        ensure_current()
+        if legs not in LEG_MODELS:
+            raise ValueError(f"unknown legs {legs!r}; allowed: {', '.join(LEG_MODELS)}")
+        if params is None:
+            params = Params.paper()
+        if not isinstance(params, Params):
+            raise ValueError(f"params must be a Params, got {type(params).__name__}")
+        self.form = form_index(jacobian, angular_velocity)
+        self.jacobian_variant = jacobian
+        self.angular_velocity = angular_velocity
+        self.legs = legs
+        self.params = params
+        self._b = np.ascontiguousarray(params.base_joints)
+        self._gt = np.ascontiguousarray(params.platform_joints)
+        self._platform = params.platform_vector()
+        self._leg = params.leg_vector(legs)
+
+    def __repr__(self):
+        return (f"Model(jacobian={self.jacobian_variant!r}, angular_velocity={self.angular_velocity!r}, "
+                f"legs={self.legs!r})")
+
+    @property
+    def kernel_arguments(self):
+        """(form, base joints, platform joints, platform vector, leg vector) for compiled code."""
+        return self.form, self._b, self._gt, self._platform, self._leg
+
+    # -- checks -----------------------------------------------------------------------
+    def _pose(self, x):
+        x = _vector("x", x)
+        cos_alpha, cos_beta = np.cos(x[3]), np.cos(x[4])
+        if abs(cos_beta) < _GIMBAL_TOLERANCE:
+            raise ValueError(f"beta = {x[4]} rad is at the gimbal lock of the Euler angles (cos beta = 0)")
+        if self.angular_velocity == "paper" and abs(cos_alpha) < _GIMBAL_TOLERANCE:
+            raise ValueError(f"alpha = {x[3]} rad is where the paper's angular-velocity map is singular")
+        return x
+
+    def _terms(self, x, xd):
+        x = self._pose(x)
+        xd = _vector("xd", xd)
+        out = dict(q=np.empty(9), l=np.empty(6), J=np.empty((6, 6)), jdot_xd=np.empty(6),
+                   M=np.empty((6, 6)), c=np.empty(6), G=np.empty(6))
+        mechanics.mechanical_terms(self.form, x, xd, self._b, self._gt, self._platform, self._leg,
+                                   *out.values())
+        return out
+
+    # -- kinematics -------------------------------------------------------------------
+    def leg_lengths(self, x):
+        """l_i = |P + R GT_i - B_i| [6], (6,)."""
+        x = self._pose(x)
+        q = np.empty(9)
+        kinematics.pose_coordinates(x, q)
+        l = np.empty(6)
+        for i in range(6):
+            kinematics.leg_length(q, self._b, self._gt, i, l)
+        return l
+
+    def jacobian(self, x):
+        """J (6, 6) with l_dot = J @ xd."""
+        return self._terms(x, np.zeros(6))["J"]
+
+    def jacobian_dot(self, x, xd):
+        """dJ/dt along xd, (6, 6)."""
+        x = self._pose(x)
+        xd = _vector("xd", xd)
+        q = np.empty(9)
+        kinematics.pose_coordinates(x, q)
+        Jd = np.empty((6, 6))
+        for i in range(6):
+            dispatch.leg_jacobian_dot(self.form, q, xd, self._b, self._gt, i, Jd)
+        return Jd
+
+    # -- dynamics ---------------------------------------------------------------------
+    def mass_matrix(self, x):
+        """M (6, 6), symmetric positive definite."""
+        return self._terms(x, np.zeros(6))["M"]
+
+    def coriolis_matrix(self, x, xd):
+        """V_m (6, 6) in Christoffel form: Mdot - 2 V_m is skew-symmetric."""
+        x = self._pose(x)
+        xd = _vector("xd", xd)
+        q = np.empty(9)
+        kinematics.pose_coordinates(x, q)
+        V = np.empty((6, 6))
+        dispatch.platform_coriolis_matrix(self.form, q, xd, self._platform, V)
+        for i in range(6):
+            dispatch.leg_coriolis_matrix(self.form, q, xd, self._b, self._gt, self._leg, i, V)
+        return V
+
+    def coriolis_vector(self, x, xd):
+        """V_m xd (6,), from its own kernel."""
+        return self._terms(x, xd)["c"]
+
+    def gravity(self, x):
+        """G (6,)."""
+        return self._terms(x, np.zeros(6))["G"]
+
+    def forward_dynamics(self, x, xd, forces):
+        """xdd (6,) solving M xdd + V_m xd + G = J^T F (platform and legs, no motors)."""
+        x = self._pose(x)
+        xd = _vector("xd", xd)
+        forces = _vector("forces", forces)
+        ws = [np.empty(9), np.empty(6), np.empty((6, 6)), np.empty(6), np.empty((6, 6)), np.empty(6), np.empty(6)]
+        xdd = np.empty(6)
+        ok = mechanics.forward_dynamics_into(self.form, x, xd, forces, self._b, self._gt, self._platform,
+                                             self._leg, *ws, xdd)
+        if not ok:
+            raise ValueError(f"the mass matrix is not positive definite at x = {x}")
+        return xdd
+
+    def inverse_dynamics(self, x, xd, xdd):
+        """Leg forces F (6,) with J^T F = M xdd + V_m xd + G."""
+        xdd = _vector("xdd", xdd)
+        t = self._terms(x, xd)
+        return np.linalg.solve(t["J"].T, t["M"] @ xdd + t["c"] + t["G"])
+
+    def energy(self, x, xd):
+        """(kinetic, potential) in joules; potential referred to Pz = 0 and the base joints."""
+        t = self._terms(x, xd)
+        xd = np.asarray(xd, dtype=float)
+        P = np.zeros(1)
+        kinematics.platform_potential_energy(t["q"], self._platform, P)
+        for i in range(6):
+            kinematics.leg_potential_energy(t["q"], self._b, self._gt, self._platform, self._leg, i, P)
+        return 0.5 * xd @ t["M"] @ xd, P[0]
+
+    def rk4(self, x0, xd0, forces, dt, n_steps):
+        """Fixed-step RK4 under constant leg forces: (xs, xds), each (n_steps + 1, 6)."""
+        x0 = self._pose(x0)
+        xd0 = _vector("xd0", xd0)
+        forces = _vector("forces", forces)
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a positive number of seconds, got {dt}")
+        n_steps = int(n_steps)
+        if n_steps < 0:
+            raise ValueError(f"n_steps must not be negative, got {n_steps}")
+        out = np.empty((n_steps + 1, 12))
+        failed = mechanics.rk4_mechanical(self.form, x0, xd0, forces, float(dt), n_steps, self._b, self._gt,
+                                          self._platform, self._leg, out)
+        if failed >= 0:
+            raise FloatingPointError(
+                f"RK4 stopped at step {failed} (t = {failed * dt:.6g} s): the state is not finite or "
+                f"M is not positive definite")
+        return out[:, :6].copy(), out[:, 6:].copy()
