@@ -142,12 +142,19 @@ def leg_kernels(jacobian, angular_velocity):
         ("q", "xd", "b", "gt", "leg", "i", "V"))
     coriolis.set_matrix("V", lagrange.coriolis_matrix(leg["M"]), "+=")
 
+    jacobian = Kernel(
+        "leg_jacobian",
+        "Leg i's length and row of J: writes l[i], J[i, :].",
+        ("q", "b", "gt", "i", "l", "J"))
+    jacobian.set("l[i]", leg["l"])
+    jacobian.set_row("J", "i", leg["J"])
+
     jacobian_dot = Kernel(
         "leg_jacobian_dot",
         "Leg i's row of dJ/dt along Xd: writes Jd[i, :].",
         ("q", "xd", "b", "gt", "i", "Jd"))
     jacobian_dot.set_row("Jd", "i", leg["Jdot"])
-    return (terms, coriolis, jacobian_dot)
+    return (terms, coriolis, jacobian, jacobian_dot)
 
 
 def kinematics_kernels():

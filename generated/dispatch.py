@@ -62,6 +62,19 @@ def leg_coriolis_matrix(form, q, xd, b, gt, leg, i, V):
 
 
 @numba.njit(cache=True)
+def leg_jacobian(form, q, b, gt, i, l, J):
+    """Leg i's length and row of J: writes l[i], J[i, :]."""
+    if form == 0:
+        legs_A.leg_jacobian(q, b, gt, i, l, J)
+    elif form == 1:
+        legs_A.leg_jacobian(q, b, gt, i, l, J)
+    elif form == 2:
+        legs_B_exact.leg_jacobian(q, b, gt, i, l, J)
+    elif form == 3:
+        legs_B_paper.leg_jacobian(q, b, gt, i, l, J)
+
+
+@numba.njit(cache=True)
 def leg_jacobian_dot(form, q, xd, b, gt, i, Jd):
     """Leg i's row of dJ/dt along Xd: writes Jd[i, :]."""
     if form == 0:

@@ -86,7 +86,13 @@ class Model:
 
     def jacobian(self, x):
         """J (6, 6) with l_dot = J @ xd."""
-        return self._terms(x, np.zeros(6))["J"]
+        x = self._pose(x)
+        q = np.empty(9)
+        kinematics.pose_coordinates(x, q)
+        l, J = np.empty(6), np.empty((6, 6))
+        for i in range(6):
+            dispatch.leg_jacobian(self.form, q, self._b, self._gt, i, l, J)
+        return J
 
     def jacobian_dot(self, x, xd):
         """dJ/dt along xd, (6, 6)."""

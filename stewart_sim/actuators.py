@@ -1,0 +1,72 @@
+"""DC motor and ball screw of each leg (MODEL 7, [52]-[58])."""
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+RK4_STABILITY_LIMIT = 2.785
+"""|lambda dt| at which RK4's stability region ends on the negative real axis."""
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """The constants of [53]-[58] for one leg, computed from Params (all legs are alike)."""
+    M_a: float   # kg m  : 2 pi/(n p) (J_s + n^2 J_m)   [53]
+    N_a: float   # kg m/s: 2 pi/(n p) (b_s + n^2 b_m)   [54]
+    K_a: float   # m     : p / (2 pi n)                 [55]
+    K_t: float   # N m/A                                [56]
+    R: float     # ohm                                  [57]
+    L: float     # H
+    K_b: float   # V s/rad
+    motor_speed_per_leg_speed: float   # rad/m: w_m = (2 pi n / p) ldot [58]
+
+    @classmethod
+    def from_params(cls, p):
+        n, lead = p.gear_ratio, p.screw_lead
+        return cls(
+            M_a=2 * math.pi / (n * lead) * (p.screw_inertia + n**2 * p.motor_inertia),
+            N_a=2 * math.pi / (n * lead) * (p.screw_damping + n**2 * p.motor_damping),
+            K_a=lead / (2 * math.pi * n),
+            K_t=p.torque_constant, R=p.motor_resistance, L=p.motor_inductance, K_b=p.back_emf_constant,
+            motor_speed_per_leg_speed=2 * math.pi * n / lead,
+        )
+
+    def vector(self):
+        """The constants in the order the compiled machine reads them."""
+        return np.array([self.M_a, self.N_a, self.K_a, self.K_t, self.R, self.L, self.K_b,
+                         self.motor_speed_per_leg_speed])
+
+    @property
+    def reflected_mass(self):
+        """M_a / K_a, kg: motor and screw inertia seen at the leg."""
+        return self.M_a / self.K_a
+
+    @property
+    def reflected_damping(self):
+        """N_a / K_a, N s/m."""
+        return self.N_a / self.K_a
+
+    @property
+    def back_emf_damping(self):
+        """N s/m of the back-emf through the resistance, with the inductance neglected."""
+        return self.K_t * self.K_b * self.motor_speed_per_leg_speed / (self.R * self.K_a)
+
+    @property
+    def force_per_volt(self):
+        """N/V at stall, inductance neglected: K_t / (R K_a)."""
+        return self.K_t / (self.R * self.K_a)
+
+    @property
+    def electrical_pole(self):
+        """-R/L, 1/s."""
+        return -self.R / self.L
+
+    @property
+    def mechanical_pole(self):
+        """1/s of one unloaded leg with the inductance neglected (the fastest mechanical mode)."""
+        return -(self.reflected_damping + self.back_emf_damping) / self.reflected_mass
+
+    def max_step(self, electrical):
+        """Largest RK4 step, s, that is stable for the fastest pole of the electrical option."""
+        pole = self.electrical_pole if electrical == "dynamic" else self.mechanical_pole
+        return RK4_STABILITY_LIMIT / abs(pole)

@@ -1,0 +1,188 @@
+"""The whole machine: platform, legs, ball screws and DC motors driven by voltages (MODEL 7-8)."""
+import sys
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import machine_core as core
+from .actuators import Actuator
+from .model import Model, _vector
+
+ELECTRICAL = ("dynamic", "static")
+CHUNK_STEPS = 20000
+
+
+@dataclass(frozen=True)
+class LegLoop:
+    """Gains of the default per-leg position loop (MODEL 9; our choice, the paper gives none).
+
+    V_i = clip(kp (l_ref_i - l_i) - kd ldot_i, +-voltage_limit).  With the paper's motor a
+    volt drives a free leg at 2.7 mm/s, so kp = 20 V/mm gives a loop crossover near 55 rad/s,
+    well above the experiments' highest frequency (5 pi rad/s), with damping ratio ~0.6
+    against the 12 ms mechanical pole; 24 V is the supply (a common rating for this motor)."""
+    kp: float = 20000.0           # V/m
+    kd: float = 0.0               # V s/m
+    voltage_limit: float = 24.0   # V
+
+    def __post_init__(self):
+        for name in ("kp", "kd", "voltage_limit"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"LegLoop.{name} must be a finite non-negative number, got {value!r}")
+        if self.voltage_limit == 0:
+            raise ValueError("LegLoop.voltage_limit must be positive")
+
+    def vector(self):
+        return np.array([self.kp, self.kd, self.voltage_limit])
+
+
+@dataclass
+class SimulationResult:
+    """One row per record: t (s), x (m, rad), xd, current (A), voltage (V), leg lengths (m)
+    from X by inverse kinematics, and the same integrated from ldd = J Xdd + Jdot Xd."""
+    t: np.ndarray
+    x: np.ndarray
+    xd: np.ndarray
+    current: np.ndarray
+    voltage: np.ndarray
+    leg_lengths: np.ndarray
+    leg_lengths_integrated: np.ndarray
+    reference: np.ndarray = field(default=None)
+
+    def arrays(self):
+        return {k: v for k, v in vars(self).items() if v is not None}
+
+
+class Machine:
+    """Model + six motor/ball-screw actuators; inputs are the six motor voltages.
+
+    ``electrical="dynamic"`` keeps the motor current as a state (needs steps well under the
+    ~104 us stability limit of the 37 us electrical pole); ``"static"`` neglects the
+    inductance, i = (V - K_b w_m)/R, and allows steps of about a millisecond.
+    """
+
+    def __init__(self, model=None, electrical="dynamic", leg_loop=None):
+        if electrical not in ELECTRICAL:
+            raise ValueError(f"unknown electrical {electrical!r}; allowed: {', '.join(ELECTRICAL)}")
+        self.model = Model() if model is None else model
+        if not isinstance(self.model, Model):
+            raise ValueError(f"model must be a Model, got {type(self.model).__name__}")
+        self.electrical = electrical
+        self.leg_loop = LegLoop() if leg_loop is None else leg_loop
+        self.actuator = Actuator.from_params(self.model.params)
+        self._act = self.actuator.vector()
+        self._electrical = core.DYNAMIC if electrical == "dynamic" else core.STATIC
+
+    def __repr__(self):
+        return f"Machine({self.model!r}, electrical={self.electrical!r})"
+
+    @property
+    def max_step(self):
+        """Largest stable RK4 step (s) for the electrical option."""
+        return self.actuator.max_step(self.electrical)
+
+    def initial_state(self, x0=None, xd0=None, current0=None):
+        """The 30-entry state: X, Xd, currents, integrated leg lengths and rates."""
+        model = self.model
+        x0 = model.params.home_pose if x0 is None else model._pose(x0)
+        xd0 = np.zeros(6) if xd0 is None else _vector("xd0", xd0)
+        current0 = np.zeros(6) if current0 is None else _vector("current0", current0)
+        y = np.empty(core.STATE_SIZE)
+        y[core.X], y[core.XD], y[core.CURRENT] = x0, xd0, current0
+        y[core.L_INT] = model.leg_lengths(x0)
+        y[core.LD_INT] = model.jacobian(x0) @ xd0
+        return y
+
+    def derivative(self, y, voltage):
+        """dy/dt of the 30-entry state under the six voltages (for scipy's solve_ivp)."""
+        dy = np.empty(core.STATE_SIZE)
+        ok = core.machine_derivative(self.model.form, self._electrical, np.asarray(y, dtype=float),
+                                     _vector("voltage", voltage), *self._kernel_args(), core.new_workspace(), dy)
+        if not ok:
+            raise FloatingPointError(f"the task-space mass matrix is not positive definite at x = {y[:6]}")
+        return dy
+
+    def _kernel_args(self):
+        _, b, gt, platform, leg = self.model.kernel_arguments
+        return b, gt, platform, leg, self._act
+
+    def _check_step(self, dt):
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
+        if dt > self.max_step:
+            raise ValueError(
+                f"dt = {dt:g} s is above the RK4 stability limit of {self.max_step:.3g} s for "
+                f"electrical={self.electrical!r}"
+                + (" (use a smaller step or electrical='static')" if self.electrical == "dynamic" else ""))
+
+    def _run(self, controller, inputs, dt, y, record_every, gains, progress):
+        self._check_step(dt)
+        record_every = int(record_every)
+        if record_every < 1:
+            raise ValueError(f"record_every must be a positive integer, got {record_every}")
+        n_steps = inputs.shape[0]
+        n_records = n_steps // record_every + 1
+        record = np.empty((n_records, core.RECORD_SIZE))
+        volt_record = np.empty((n_records, 6))
+        bar = _progress_bar(n_steps, progress)
+        runner = core.run if isinstance(controller, int) else core.run_custom
+        for step0 in range(0, n_steps + 1, CHUNK_STEPS):
+            step1 = min(step0 + CHUNK_STEPS, n_steps + 1)
+            failed = runner(self.model.form, self._electrical, controller, y, inputs, gains, float(dt),
+                            step0, step1, record_every, *self._kernel_args(), record, volt_record)
+            if failed >= 0:
+                raise FloatingPointError(
+                    f"the simulation failed at step {failed} (t = {failed * dt:.6g} s): the state is not "
+                    f"finite or the mass matrix is not positive definite")
+            if bar is not None:
+                bar.update(min(step1, n_steps) - step0)
+        if bar is not None:
+            bar.close()
+        return SimulationResult(
+            t=np.arange(n_records) * record_every * dt, x=record[:, core.X].copy(),
+            xd=record[:, core.XD].copy(), current=record[:, core.CURRENT].copy(), voltage=volt_record,
+            leg_lengths=record[:, core.LENGTHS].copy(), leg_lengths_integrated=record[:, core.L_INT].copy())
+
+    def simulate(self, voltages, dt, x0=None, xd0=None, current0=None, record_every=1, progress=None):
+        """Run under voltages (n_steps, 6) V, each row held over one step of dt seconds."""
+        voltages = _rows("voltages", voltages)
+        y = self.initial_state(x0, xd0, current0)
+        return self._run(core.OPEN_LOOP, voltages, dt, y, record_every, np.zeros(3), progress)
+
+    def track(self, reference_lengths, dt, controller=None, record_every=1, x0=None, xd0=None,
+              current0=None, gains=None, progress=None):
+        """Follow reference leg lengths (n_steps, 6) m through a per-leg loop.
+
+        ``controller`` is None for the default LegLoop, or a numba-compiled function
+        ``controller(t, reference, l, ld, y, gains, voltage)`` (see
+        ``machine_core.leg_loop_voltage``) with ``gains`` a float array of its own.
+        """
+        reference = _rows("reference_lengths", reference_lengths)
+        if controller is None:
+            controller, gains = core.LEG_LOOP, self.leg_loop.vector()
+        elif not hasattr(controller, "py_func"):
+            raise ValueError("controller must be a numba.njit function (see machine_core.leg_loop_voltage)")
+        gains = np.zeros(0) if gains is None else np.ascontiguousarray(gains, dtype=float)
+        y = self.initial_state(x0, xd0, current0)
+        result = self._run(controller, reference, dt, y, record_every, gains, progress)
+        result.reference = np.vstack([reference, reference[-1:]])[::int(record_every)]
+        return result
+
+
+def _rows(name, value):
+    arr = np.ascontiguousarray(value, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] != 6 or arr.shape[0] < 1:
+        raise ValueError(f"{name} must have shape (n_steps, 6), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite")
+    return arr
+
+
+def _progress_bar(n_steps, progress):
+    """A tqdm bar for long runs on a terminal (progress=None decides by the terminal)."""
+    if progress is None:
+        progress = sys.stderr.isatty() and n_steps > 5 * CHUNK_STEPS
+    if not progress:
+        return None
+    from tqdm import tqdm
+    return tqdm(total=n_steps, unit="step", unit_scale=True, leave=False)
