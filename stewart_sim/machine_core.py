@@ -10,8 +10,6 @@ import math
 import numba
 import numpy as np
 
-from generated import dispatch, kinematics
-
 from .mechanics import NJIT, cholesky_solve, mechanical_terms
 
 STATE_SIZE = 30
@@ -76,13 +74,13 @@ def machine_derivative(form, electrical, y, voltage, b, gt, platform, leg, act, 
 
 
 @numba.njit(**NJIT)
-def rk4_step(form, electrical, y, voltage, dt, b, gt, platform, leg, act, ws, k1, k2, k3, k4, tmp):
-    """One RK4 step of y in place, the voltage held over the step; False on failure."""
+def rk4_finish(form, electrical, y, voltage, dt, b, gt, platform, leg, act, ws, k1, k2, k3, k4, tmp):
+    """Complete an RK4 step of y in place, given k1 = f(y); the voltage is held over the step.
+    False on failure."""
     n = y.shape[0]
-    ok = machine_derivative(form, electrical, y, voltage, b, gt, platform, leg, act, ws, k1)
     for m in range(n):
         tmp[m] = y[m] + 0.5 * dt * k1[m]
-    ok &= machine_derivative(form, electrical, tmp, voltage, b, gt, platform, leg, act, ws, k2)
+    ok = machine_derivative(form, electrical, tmp, voltage, b, gt, platform, leg, act, ws, k2)
     for m in range(n):
         tmp[m] = y[m] + 0.5 * dt * k2[m]
     ok &= machine_derivative(form, electrical, tmp, voltage, b, gt, platform, leg, act, ws, k3)
@@ -101,25 +99,13 @@ def leg_loop_voltage(t, reference, l, ld, y, gains, voltage):
     """The default per-leg position loop (MODEL 9): V = clip(Kp (l_ref - l) - Kd ldot, +-V_max).
 
     Every controller has this signature: time (s), the input row (here the reference leg
-    lengths, m), leg lengths l and rates ld from X, the state y, the gains array, and the
-    six voltages to write."""
+    lengths, m), the leg lengths l and rates ld that the motor encoders measure (the
+    integral of J Xd from the initial lengths), the state y, the gains array, and the six
+    voltages to write."""
     kp, kd, v_max = gains[0], gains[1], gains[2]
     for i in range(6):
         v = kp * (reference[i] - l[i]) - kd * ld[i]
         voltage[i] = min(max(v, -v_max), v_max)
-
-
-@numba.njit(**NJIT)
-def leg_state(form, y, b, gt, ws):
-    """Leg lengths l (from X) and rates J Xd into ws, for the controller."""
-    q, l, J, ld = ws[0], ws[1], ws[2], ws[7]
-    kinematics.pose_coordinates(y[X], q)
-    for i in range(6):
-        dispatch.leg_jacobian(form, q, b, gt, i, l, J)
-        s = 0.0
-        for k in range(6):
-            s += J[i, k] * y[6 + k]
-        ld[i] = s
 
 
 OPEN_LOOP, LEG_LOOP = 0, 1
@@ -129,22 +115,25 @@ OPEN_LOOP, LEG_LOOP = 0, 1
 @numba.njit(**NJIT)
 def _record_and_step(form, electrical, y, voltage, dt, step, n_steps, record_every,
                      b, gt, platform, leg, act, ws, stages, record, volt_record):
-    """Record step k's state (every record_every steps), then integrate it unless k = n_steps."""
-    k1, k2, k3, k4, tmp, dy = stages
+    """Evaluate f at step k's state, record it (every record_every steps), then finish the
+    RK4 step unless k = n_steps."""
+    k1, k2, k3, k4, tmp = stages
+    ok = machine_derivative(form, electrical, y, voltage, b, gt, platform, leg, act, ws, k1)
     if step % record_every == 0:
-        machine_derivative(form, electrical, y, voltage, b, gt, platform, leg, act, ws, dy)
         r = step // record_every
         record[r, :STATE_SIZE] = y
         record[r, CURRENT] = ws[8]
         record[r, LENGTHS] = ws[1]
         volt_record[r] = voltage
-    return step == n_steps or rk4_step(form, electrical, y, voltage, dt, b, gt, platform, leg,
-                                       act, ws, k1, k2, k3, k4, tmp)
+    if step == n_steps:
+        return ok
+    return ok and rk4_finish(form, electrical, y, voltage, dt, b, gt, platform, leg, act, ws,
+                             k1, k2, k3, k4, tmp)
 
 
 @numba.njit(**NJIT)
 def _stages(n):
-    return np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    return np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
 
 
 @numba.njit(**NJIT)
@@ -167,8 +156,7 @@ def run(form, electrical, controller, y, inputs, gains, dt, step0, step1, record
         if controller == OPEN_LOOP:
             voltage[:] = row
         else:
-            leg_state(form, y, b, gt, ws)
-            leg_loop_voltage(step * dt, row, ws[1], ws[7], y, gains, voltage)
+            leg_loop_voltage(step * dt, row, y[L_INT], y[LD_INT], y, gains, voltage)
         if not _record_and_step(form, electrical, y, voltage, dt, step, n_steps, record_every,
                                 b, gt, platform, leg, act, ws, stages, record, volt_record):
             return step
@@ -186,8 +174,7 @@ def run_custom(form, electrical, controller, y, inputs, gains, dt, step0, step1,
     voltage = np.zeros(6)
     n_steps = inputs.shape[0]
     for step in range(step0, step1):
-        leg_state(form, y, b, gt, ws)
-        controller(step * dt, inputs[min(step, n_steps - 1)], ws[1], ws[7], y, gains, voltage)
+        controller(step * dt, inputs[min(step, n_steps - 1)], y[L_INT], y[LD_INT], y, gains, voltage)
         if not _record_and_step(form, electrical, y, voltage, dt, step, n_steps, record_every,
                                 b, gt, platform, leg, act, ws, stages, record, volt_record):
             return step

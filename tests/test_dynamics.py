@@ -14,8 +14,8 @@ ROUNDING_RTOL = 1e-10
 MDOT_STEP = 1e-6
 SKEW_RTOL = 1e-6
 # The energy-based Coriolis vector uses nested central differences of K (see below):
-# 1e-4 relative to max |c|.
-ENERGY_CORIOLIS_RTOL = 1e-4
+# 1e-5 relative to max |c| (observed ~4e-8).
+ENERGY_CORIOLIS_RTOL = 1e-5
 # Gradient of P (~7 J) with step 1e-6: rounding ~eps P / h ~ 1e-9 N against |G| ~ 20 N;
 # allow 1e-7 relative to max |G|.
 GRADIENT_STEP = 1e-6
