@@ -16,13 +16,17 @@ CHUNK_STEPS = 20000
 class LegLoop:
     """Gains of the default per-leg position loop (MODEL 9; our choice, the paper gives none).
 
-    V_i = clip(kp (l_ref_i - l_i) - kd ldot_i, +-voltage_limit).  With the paper's motor a
-    volt drives a free leg at 2.7 mm/s, so kp = 20 V/mm gives a loop crossover near 55 rad/s,
-    well above the experiments' highest frequency (5 pi rad/s), with damping ratio ~0.6
-    against the 12 ms mechanical pole; 24 V is the supply (a common rating for this motor)."""
-    kp: float = 20000.0           # V/m
+    V_i = clip(kp (l_ref_i - l_i) - kd ldot_i, +-voltage_limit), on the lengths the motor
+    encoders measure.  With the paper's motor a volt drives a free leg at 2.7 mm/s, so
+    kp = 40 V/mm closes the loop near 110 rad/s, seven times the experiments' highest
+    frequency (5 pi rad/s); the 12 ms mechanical pole damps it, so no kd is needed.  The
+    experiments' fastest legs need about 48 V (Exp. 2) and 60 V (Exp. 3): with a 60 V limit the
+    loop saturates only while it catches the jump of the reference at t = 0 (Exp. 2 and 3,
+    about 0.06 s) and for about 1 % of Exp. 3 after that.
+    """
+    kp: float = 40000.0           # V/m
     kd: float = 0.0               # V s/m
-    voltage_limit: float = 24.0   # V
+    voltage_limit: float = 60.0   # V
 
     def __post_init__(self):
         for name in ("kp", "kd", "voltage_limit"):
