@@ -173,6 +173,56 @@ class Machine:
         return result
 
 
+    def solve(self, inputs, dt, tracking=False, method="Radau", rtol=1e-10, atol=1e-12, x0=None, xd0=None,
+              current0=None, record_every=1):
+        """The same run as ``simulate`` (or ``track``, with tracking=True) by scipy's solve_ivp.
+
+        Each step's voltage is held over [k dt, (k + 1) dt] exactly as in the fixed-step loop,
+        so solve_ivp integrates step by step: one call per step.  Meant for checking the
+        fixed-step results and for stiff runs with few steps; ``method`` is any of
+        solve_ivp's (a stiff one: Radau, BDF).
+        """
+        from scipy.integrate import solve_ivp
+
+        inputs = _rows("inputs", inputs)
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
+        y = self.initial_state(x0, xd0, current0)
+        n_steps = inputs.shape[0]
+        records = []
+        voltage = np.empty(6)
+        gains = self.leg_loop.vector()
+        for step in range(n_steps + 1):
+            row = inputs[min(step, n_steps - 1)]
+            if tracking:
+                core.leg_loop_voltage(step * dt, row, y[core.L_INT], y[core.LD_INT], y, gains, voltage)
+            else:
+                voltage[:] = row
+            if self._electrical == core.STATIC:
+                y[core.CURRENT] = self._static_current(y, voltage)
+            if step % record_every == 0:
+                records.append((y.copy(), voltage.copy()))
+            if step == n_steps:
+                break
+            v = voltage.copy()
+            sol = solve_ivp(lambda t, z: self.derivative(z, v), (step * dt, (step + 1) * dt), y,
+                            method=method, rtol=rtol, atol=atol)
+            if not sol.success:
+                raise FloatingPointError(f"solve_ivp failed at step {step}: {sol.message}")
+            y = sol.y[:, -1].copy()
+        state = np.array([r for r, _ in records])
+        return SimulationResult(
+            t=np.arange(len(records)) * record_every * dt, x=state[:, core.X], xd=state[:, core.XD],
+            current=state[:, core.CURRENT], voltage=np.array([v for _, v in records]),
+            leg_lengths=np.array([self.model.leg_lengths(x) for x in state[:, core.X]]),
+            leg_lengths_integrated=state[:, core.L_INT])
+
+    def _static_current(self, y, voltage):
+        a = self.actuator
+        ld = self.model.jacobian(y[core.X]) @ y[core.XD]
+        return (voltage - a.K_b * a.motor_speed_per_leg_speed * ld) / a.R
+
+
 def _rows(name, value):
     arr = np.ascontiguousarray(value, dtype=float)
     if arr.ndim != 2 or arr.shape[1] != 6 or arr.shape[0] < 1:

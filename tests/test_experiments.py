@@ -1,0 +1,94 @@
+"""The paper's experiments (MODEL 9) on the whole machine; static electrical, 0.5 ms steps
+for speed (the dynamic model at 10 us is exercised by the benchmarks and the CLI run)."""
+import numpy as np
+import pytest
+
+from stewart_sim import Params
+from stewart_sim.experiments import EXPERIMENTS, cost, cost_table, run_experiment
+
+DT = 5e-4
+P = Params.paper()
+EXACT = {"A": ("A", "exact"), "B": ("B", "exact")}
+
+
+@pytest.fixture(scope="module")
+def paper_runs():
+    return {n: run_experiment(n, dt=DT, electrical="static") for n in EXPERIMENTS}
+
+
+@pytest.mark.parametrize("number", sorted(EXPERIMENTS))
+def test_exact_map_makes_sim_a_and_sim_b_one_model(number):
+    """With the exact map the two Jacobians give the same run to rounding (1e-12 m, 1e-12 rad)."""
+    run = run_experiment(number, dt=DT, electrical="static", simulations=EXACT)
+    a, b = run.results["A"], run.results["B"]
+    assert np.abs(a.leg_lengths_integrated - b.leg_lengths_integrated).max() < 1e-12
+    assert np.abs(a.x - b.x).max() < 1e-12
+
+
+def test_papers_map_makes_them_differ(paper_runs):
+    """With the paper's map Sim-A and Sim-B differ: the platform poses by more than 1 mm in
+    Exp. 2 (measured 15 mm in leg length from X), though the encoder lengths, which the leg loop
+    holds on the reference, agree within 0.05 mm."""
+    a, b = paper_runs[2].results["Sim-A"], paper_runs[2].results["Sim-B"]
+    assert np.abs(a.leg_lengths - b.leg_lengths).max() > 1e-3
+    assert np.abs(a.leg_lengths_integrated - b.leg_lengths_integrated).max() < 5e-5
+
+
+def test_leg_lengths_both_ways(paper_runs):
+    """Lengths from X and lengths integrated from ldd = J Xdd + Jdot Xd agree for variant A (to
+    1e-8 m, the RK4 truncation at 0.5 ms) and drift apart for variant B with the paper's map
+    (by more than 1 mm in Exp. 2)."""
+    for run in paper_runs.values():
+        a = run.results["Sim-A"]
+        assert np.abs(a.leg_lengths - a.leg_lengths_integrated).max() < 1e-8
+    b = paper_runs[2].results["Sim-B"]
+    assert np.abs(b.leg_lengths - b.leg_lengths_integrated).max() > 1e-3
+
+
+@pytest.mark.parametrize("number", sorted(EXPERIMENTS))
+def test_experiments_end_finite_within_stroke(paper_runs, number):
+    """Every run is finite and every actuator stays within the +-25 mm stroke plus 1 mm of
+    overshoot (encoder lengths; for the consistent models also the lengths from X)."""
+    run = paper_runs[number]
+    home = run.results["Sim-A"].leg_lengths[0]
+    for name, res in run.results.items():
+        for series in res.arrays().values():
+            assert np.all(np.isfinite(series))
+        assert np.abs(res.leg_lengths_integrated - home).max() < P.stroke + 1e-3
+        if name != "Sim-B":
+            assert np.abs(res.leg_lengths - home).max() < P.stroke + 1e-3
+    assert np.all(run.results["Sim-A"].t[[0, -1]] == [0.0, pytest.approx(2.0)])
+
+
+def test_legs_track_their_references(paper_runs):
+    """The default leg loop tracks: E against the reference below 6 mm (measured 1.0, 5.2 and
+    4.6 mm for Exp. 1-3) and the loop saturates under 10 % of the time."""
+    for run in paper_runs.values():
+        res = run.results["Sim-A"]
+        assert cost(res.leg_lengths_integrated, run.reference) < 6.0
+        assert np.mean(np.abs(res.voltage) >= 0.999 * 60.0) < 0.1
+
+
+def test_cost_function():
+    """E [70]: mean over samples of the sum over legs of |difference|, in mm."""
+    a = np.zeros((4, 6))
+    b = a + 1e-3
+    b[0, 0] += 2e-3
+    assert cost(a, a) == 0.0
+    assert cost(a, b) == pytest.approx((4 * 6 * 1.0 + 2.0) / 4)   # 6 legs x 1 mm, plus 2 mm once
+    with pytest.raises(ValueError, match="shape"):
+        cost(a, b[:3])
+
+
+def test_cost_table_rows(paper_runs):
+    rows = cost_table(paper_runs.values())
+    assert [(n, c) for n, c, _ in rows[:3]] == [
+        (1, "Sim-A vs reference"), (1, "Sim-B vs reference"), (1, "Sim-A vs Sim-B")]
+    assert len(rows) == 9 and all(e >= 0 for *_, e in rows)
+
+
+def test_unknown_experiment_and_bad_omega():
+    with pytest.raises(ValueError, match="1, 2, 3"):
+        run_experiment(4)
+    with pytest.raises(ValueError, match="omega"):
+        run_experiment(1, omega=-1.0)

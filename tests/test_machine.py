@@ -1,0 +1,127 @@
+"""The whole machine: actuators (MODEL 7), task-space model (MODEL 8), RK4 and solve_ivp."""
+import dataclasses
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from stewart_sim import Model, Params
+from stewart_sim.experiments import reference_lengths, EXPERIMENTS, DEFAULT_OMEGA
+from stewart_sim.machine import Machine, LegLoop
+from stewart_sim import machine_core as core
+
+P = Params.paper()
+
+
+def free_actuators_params():
+    """A platform of negligible mass, massless legs, no gravity: each actuator runs unloaded (F = 0)."""
+    return dataclasses.replace(P, platform_mass=1e-12, platform_inertia=np.full(3, 1e-15), g=0.0)
+
+
+def test_unloaded_actuator_matches_closed_form():
+    """Under a constant voltage from rest, leg speed and current follow the linear ODE of MODEL 7
+    (matrix exponential) to 1e-6 relative, reach the closed-form steady state, and the two time
+    constants are L/R ~ 37 us and ~12 ms."""
+    mach = Machine(Model(legs="massless", params=free_actuators_params()), electrical="dynamic")
+    a = mach.actuator
+    volts, dt, n = 2.0, 2e-6, 5000
+    res = mach.simulate(np.full((n, 6), volts), dt, record_every=500)
+    w = a.motor_speed_per_leg_speed
+    # d/dt [ldot, i] = A [ldot, i] + b V  from  K_t i = M_a ldd + N_a ld,  L di/dt = V - R i - K_b w ld
+    A = np.array([[-a.N_a / a.M_a, a.K_t / a.M_a], [-a.K_b * w / a.L, -a.R / a.L]])
+    bvec = np.array([0.0, volts / a.L])
+    steady = -np.linalg.solve(A, bvec)
+    ld = np.array([(mach.model.jacobian(x) @ xd)[0] for x, xd in zip(res.x, res.xd)])
+    for t, l_rate, i in zip(res.t, ld, res.current[:, 0]):
+        expected = steady - expm(A * t) @ steady
+        assert l_rate == pytest.approx(expected[0], rel=1e-6, abs=1e-12)
+        assert i == pytest.approx(expected[1], rel=1e-6, abs=1e-12)
+    # closed-form steady state: ld = K_t V / (R N_a + K_t K_b w), i = N_a ld / K_t
+    ld_ss = a.K_t * volts / (a.R * a.N_a + a.K_t * a.K_b * w)
+    assert steady[0] == pytest.approx(ld_ss, rel=1e-12)
+    assert steady[1] == pytest.approx(a.N_a * ld_ss / a.K_t, rel=1e-12)
+    taus = sorted(-1.0 / np.linalg.eigvals(A).real)
+    assert taus[0] == pytest.approx(a.L / a.R, rel=0.02)      # 37 us
+    assert taus[1] == pytest.approx(12.4e-3, rel=0.05)        # MODEL 7: ~12 ms
+    # all six legs alike
+    assert np.allclose(res.current, res.current[:, :1], rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("jacobian", ["A", "B"])
+@pytest.mark.parametrize("angular_velocity", ["exact", "paper"])
+def test_spd_form_equals_papers_task_space_form(jacobian, angular_velocity):
+    """Xdd of the SPD form equals M_c^-1 (tau - N_c Xd - G_c) of [59]-[65], to 1e-9 relative."""
+    model = Model(jacobian, angular_velocity)
+    mach = Machine(model)
+    a = mach.actuator
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        x = P.home_pose + np.r_[rng.uniform(-0.02, 0.02, 3), np.radians(rng.uniform(-10, 10, 3))]
+        xd = np.r_[rng.uniform(-0.05, 0.05, 3), rng.uniform(-0.5, 0.5, 3)]
+        current = rng.uniform(-1, 1, 6)
+        y = mach.initial_state(x, xd, current)
+        xdd = mach.derivative(y, np.zeros(6))[core.XD]
+        J, Jd = model.jacobian(x), model.jacobian_dot(x, xd)
+        JiT = np.linalg.inv(J.T)
+        Mc = a.K_a * JiT @ model.mass_matrix(x) + a.M_a * J
+        Nc = a.K_a * JiT @ model.coriolis_matrix(x, xd) + a.N_a * J + a.M_a * Jd
+        Gc = a.K_a * JiT @ model.gravity(x)
+        tau = a.K_t * current
+        expected = np.linalg.solve(Mc, tau - Nc @ xd - Gc)
+        assert np.allclose(xdd, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
+
+
+def test_step_above_stability_limit_is_refused():
+    mach = Machine(electrical="dynamic")
+    assert mach.max_step == pytest.approx(104e-6, rel=0.01)   # MODEL 7: ~104 us
+    with pytest.raises(ValueError, match="stability limit"):
+        mach.simulate(np.zeros((10, 6)), 2e-4)
+    static = Machine(electrical="static")
+    static.simulate(np.zeros((10, 6)), 2e-4)                    # allowed without the inductance
+    with pytest.raises(ValueError, match="stability limit"):
+        static.simulate(np.zeros((10, 6)), 0.05)
+
+
+def test_bad_inputs():
+    with pytest.raises(ValueError, match="dynamic, static"):
+        Machine(electrical="quasi")
+    mach = Machine(electrical="static")
+    with pytest.raises(ValueError, match="shape"):
+        mach.simulate(np.zeros((10, 5)), 1e-4)
+    with pytest.raises(ValueError, match="finite"):
+        mach.simulate(np.full((10, 6), np.nan), 1e-4)
+    with pytest.raises(ValueError, match="record_every"):
+        mach.simulate(np.zeros((10, 6)), 1e-4, record_every=0)
+    with pytest.raises(ValueError, match="LegLoop.kp"):
+        LegLoop(kp=-1.0)
+
+
+def test_rk4_converges_at_fourth_order():
+    """Constant voltages (a smooth input) on the dynamic model: halving the step divides the
+    error by about 16 (between 14 and 20; at larger steps, nearer the stability limit, more)."""
+    mach = Machine(electrical="dynamic")
+    volts = np.array([3.0, -2.0, 1.0, 2.5, -1.5, 0.5])
+    duration = 4e-3
+
+    def final(dt):
+        n = int(round(duration / dt))
+        res = mach.simulate(np.tile(volts, (n, 1)), dt, record_every=n)
+        return np.r_[res.x[-1], res.xd[-1], res.current[-1]]
+
+    reference = final(6.25e-7)
+    errors = [np.abs(final(dt) - reference).max() for dt in (2e-5, 1e-5, 5e-6)]
+    ratios = [errors[0] / errors[1], errors[1] / errors[2]]
+    assert all(14 < r < 20 for r in ratios), (errors, ratios)   # measured: 18.2, 16.9
+
+
+def test_fixed_step_agrees_with_radau_on_experiment_1():
+    """Experiment 1 through the leg loop: RK4 and solve_ivp (Radau, rtol 1e-10) with the same
+    per-step voltages agree to 1e-7 m in leg length (static electrical, 0.5 ms steps, 2 s)."""
+    mach = Machine(Model("A", "paper"), electrical="static")
+    dt = 5e-4
+    t = np.arange(int(round(2.0 / dt))) * dt
+    ref = reference_lengths(mach.model, EXPERIMENTS[1], t, DEFAULT_OMEGA)
+    rk4 = mach.track(ref, dt, record_every=40)
+    radau = mach.solve(ref, dt, tracking=True, record_every=40)
+    assert np.abs(rk4.leg_lengths_integrated - radau.leg_lengths_integrated).max() < 1e-7
+    assert np.abs(rk4.current - radau.current).max() < 1e-5
