@@ -15,7 +15,7 @@ def _number(unit, check="finite", doc=""):
     return field(metadata={"unit": unit, "check": check, "doc": doc})
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Params:
     """Every number of the model, in SI units (the unit of each field is in its metadata).
 
@@ -78,6 +78,8 @@ class Params:
             value = getattr(self, f.name)
             check = f.metadata["check"]
             shape = (6, 3) if check == "joints" else (3,) if f.name == "platform_inertia" else ()
+            if isinstance(value, (bool, np.bool_, str)):
+                raise ValueError(f"Params.{f.name} must be a number or array of numbers, got {value!r}")
             try:
                 arr = np.array(value, dtype=float)
             except (TypeError, ValueError):
@@ -100,6 +102,15 @@ class Params:
                 object.__setattr__(self, f.name, arr)
             else:
                 object.__setattr__(self, f.name, float(arr))
+
+    def _key(self):
+        return tuple(np.asarray(getattr(self, f.name)).tobytes() for f in dataclasses.fields(self))
+
+    def __eq__(self, other):
+        return isinstance(other, Params) and self._key() == other._key()
+
+    def __hash__(self):
+        return hash(self._key())
 
     @property
     def home_pose(self):

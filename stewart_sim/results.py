@@ -31,18 +31,22 @@ def atomic_open(path, mode="w"):
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)      # mkstemp makes 0600 files; give the usual mode
         with os.fdopen(fd, mode, **({} if "b" in mode else {"newline": "", "encoding": "utf-8"})) as f:
             yield f
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())      # mkstemp makes 0600 files: give the usual mode
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 # -- series -----------------------------------------------------------------------------
@@ -118,8 +122,10 @@ def format_cost_table(rows, names=None, title="Cost E [70] in mm"):
         cells = [values.get((n, c)) for c in columns] + list(table5)
         body.append([(names or {}).get(n, str(n))] + ["-" if v is None else f"{v:.4f}" for v in cells])
     widths = [max(len(h), *(len(r[k]) for r in body)) for k, h in enumerate(headers)]
-    line = lambda cells: "  ".join(c.ljust(w) if k == 0 else c.rjust(w)
-                                   for k, (c, w) in enumerate(zip(cells, widths)))
+
+    def line(cells):
+        return "  ".join(c.ljust(w) if k == 0 else c.rjust(w) for k, (c, w) in enumerate(zip(cells, widths)))
+
     rule = "-" * len(line(headers))
     return "\n".join([title, rule, line(headers), rule, *map(line, body), rule])
 

@@ -236,12 +236,13 @@ def test_generated_code_is_current():
     assert issubclass(StaleGeneratedCode, Exception)
 
 
-@pytest.mark.xfail(strict=True, raises=(ValueError, TypeError),
-                   reason="BUG: the dataclass-generated __eq__/__hash__ compare/hash the numpy array fields: "
-                          "Params.paper() == Params.paper() raises ValueError (ambiguous truth value) and "
-                          "hash(Params.paper()) raises TypeError (unhashable ndarray)")
 def test_params_equality_and_hash():
     p, q = Params.paper(), Params.paper()
     assert p == q
     assert p != dataclasses.replace(q, platform_mass=1.5)
     assert hash(p) == hash(q)
+
+
+def test_boolean_is_not_a_number():
+    with pytest.raises(ValueError, match="platform_mass"):
+        dataclasses.replace(Params.paper(), platform_mass=True)
