@@ -1,0 +1,85 @@
+"""The generated code is what the derivation says: byte for byte, and numerically."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from derive import kernels
+from generated import dispatch, kinematics
+from derive.symbols import B, GT, LEG_PARAMETERS, PLATFORM_PARAMETERS, X, Xd
+from stewart_sim import Model, Params
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_generated_matches_fresh_derivation_under_two_hash_seeds():
+    """`python -m derive --check` passes under two PYTHONHASHSEEDs (run side by side): the
+    checked-in files are what a fresh derivation writes, whatever the hash order."""
+    runs = []
+    for seed in ("0", "4242"):
+        env = dict(os.environ, PYTHONHASHSEED=seed)
+        runs.append(subprocess.Popen([sys.executable, "-m", "derive", "--check"], cwd=ROOT, env=env,
+                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
+    for seed, proc in zip(("0", "4242"), runs):
+        out, _ = proc.communicate(timeout=600)
+        assert proc.returncode == 0, f"PYTHONHASHSEED={seed}: {out}"
+
+
+def _state(rng, params):
+    x = params.home_pose + np.r_[rng.uniform(-0.02, 0.02, 3), np.radians(rng.uniform(-10, 10, 3))]
+    xd = np.r_[rng.uniform(-0.05, 0.05, 3), rng.uniform(-0.5, 0.5, 3)]
+    return x, xd
+
+
+@pytest.mark.parametrize("jacobian,angular_velocity", [("A", "paper"), ("B", "paper"), ("B", "exact")])
+def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
+    """One leg's J, Jdot, M, V_m xd, G and the platform's M and V_m xd, evaluated by sympy
+    (xreplace + evalf, 30 digits) from the unsimplified expressions, equal the generated
+    kernels summed the same way (1e-12 relative), at a random state."""
+    params = Params.paper()
+    model = Model(jacobian, angular_velocity, "two_mass", params)
+    rng = np.random.default_rng(11)
+    x, xd = _state(rng, params)
+    leg = 2
+    values = dict(zip(X, x)) | dict(zip(Xd, xd)) | dict(zip(B, params.base_joints[leg])) \
+        | dict(zip(GT, params.platform_joints[leg])) | dict(zip(PLATFORM_PARAMETERS, params.platform_vector())) \
+        | dict(zip(LEG_PARAMETERS, params.leg_vector("two_mass")))
+    values = {k: sp.Float(float(v), 30) for k, v in values.items()}
+
+    def evaluate(expr):
+        return np.array(sp.Matrix(expr).xreplace(values).evalf(30).tolist(), dtype=float)
+
+    sym_leg = kernels._leg_quantities(jacobian, angular_velocity if jacobian == "B" else None)
+    sym_platform = kernels._platform_quantities(angular_velocity)
+
+    # the generated kernels for that one leg and for the platform, into zeroed arrays
+    q = np.empty(9)
+    kinematics.pose_coordinates(x, q)
+    l, J, jd = np.empty(6), np.zeros((6, 6)), np.empty(6)
+    M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
+    b, gt = np.ascontiguousarray(params.base_joints), np.ascontiguousarray(params.platform_joints)
+    dispatch.leg_terms(model.form, q, xd, b, gt, params.platform_vector(), params.leg_vector("two_mass"),
+                       leg, l, J, jd, M, c, G)
+    Mp, cp, Gp = np.empty((6, 6)), np.empty(6), np.empty(6)
+    dispatch.platform_terms(model.form, q, xd, params.platform_vector(), Mp, cp, Gp)
+    Jdot_row = model.jacobian_dot(x, xd)[leg]
+
+    checks = {
+        "l": (l[leg], float(sp.N(sym_leg["l"].xreplace(values), 30))),
+        "J": (J[leg], evaluate(sym_leg["J"]).ravel()),
+        "Jdot": (Jdot_row, evaluate(sym_leg["Jdot"]).ravel()),
+        "jdot_xd": (jd[leg], evaluate(sym_leg["Jdot"] * Xd).item()),
+        "M_leg": (M, evaluate(sym_leg["M"])),
+        "c_leg": (c, evaluate(sym_leg["c"]).ravel()),
+        "G_leg": (G, evaluate(sym_leg["G"]).ravel()),
+        "M_platform": (Mp, evaluate(sym_platform["M"])),
+        "c_platform": (cp, evaluate(sym_platform["c"]).ravel()),
+        "G_platform": (Gp, evaluate(sym_platform["G"]).ravel()),
+    }
+    for name, (got, expected) in checks.items():
+        scale = max(np.abs(expected).max(), 1e-300)
+        assert np.allclose(got, expected, rtol=1e-12, atol=1e-12 * scale), name
