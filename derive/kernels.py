@@ -127,14 +127,19 @@ def leg_kernels(jacobian, angular_velocity):
     leg = _leg_quantities(jacobian, angular_velocity)
     terms = Kernel(
         "leg_terms",
-        "Leg i: writes l[i], J[i, :], jdot_xd[i] = (Jdot Xd)_i; adds its M, V_m Xd, G to M, c, G.",
+        "Leg i: writes l[i], J[i, :]; adds its M, V_m Xd, G to M, c, G.",
+        ("q", "xd", "b", "gt", "platform", "leg", "i", "l", "J", "M", "c", "G"))
+    machine_terms = Kernel(
+        "leg_machine_terms",
+        "leg_terms and jdot_xd[i] = (Jdot Xd)_i, for the actuators (one CSE pass for all).",
         ("q", "xd", "b", "gt", "platform", "leg", "i", "l", "J", "jdot_xd", "M", "c", "G"))
-    terms.set("l[i]", leg["l"])
-    terms.set_row("J", "i", leg["J"])
-    terms.set("jdot_xd[i]", (leg["Jdot"] * Xd)[0, 0])
-    terms.set_symmetric("M", leg["M"], "+=")
-    terms.set_vector("c", leg["c"], "+=")
-    terms.set_vector("G", leg["G"], "+=")
+    for kernel in (terms, machine_terms):
+        kernel.set("l[i]", leg["l"])
+        kernel.set_row("J", "i", leg["J"])
+        kernel.set_symmetric("M", leg["M"], "+=")
+        kernel.set_vector("c", leg["c"], "+=")
+        kernel.set_vector("G", leg["G"], "+=")
+    machine_terms.set("jdot_xd[i]", (leg["Jdot"] * Xd)[0, 0])
 
     coriolis = Kernel(
         "leg_coriolis_matrix",
@@ -154,7 +159,7 @@ def leg_kernels(jacobian, angular_velocity):
         "Leg i's row of dJ/dt along Xd: writes Jd[i, :].",
         ("q", "xd", "b", "gt", "i", "Jd"))
     jacobian_dot.set_row("Jd", "i", leg["Jdot"])
-    return (terms, coriolis, jacobian, jacobian_dot)
+    return (terms, machine_terms, coriolis, jacobian, jacobian_dot)
 
 
 def kinematics_kernels():

@@ -36,16 +36,29 @@ def platform_coriolis_matrix(form, q, xd, platform, V):
 
 
 @numba.njit(cache=True)
-def leg_terms(form, q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G):
-    """Leg i: writes l[i], J[i, :], jdot_xd[i] = (Jdot Xd)_i; adds its M, V_m Xd, G to M, c, G."""
+def leg_terms(form, q, xd, b, gt, platform, leg, i, l, J, M, c, G):
+    """Leg i: writes l[i], J[i, :]; adds its M, V_m Xd, G to M, c, G."""
     if form == 0:
-        legs_A.leg_terms(q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+        legs_A.leg_terms(q, xd, b, gt, platform, leg, i, l, J, M, c, G)
     elif form == 1:
-        legs_A.leg_terms(q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+        legs_A.leg_terms(q, xd, b, gt, platform, leg, i, l, J, M, c, G)
     elif form == 2:
-        legs_B_exact.leg_terms(q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+        legs_B_exact.leg_terms(q, xd, b, gt, platform, leg, i, l, J, M, c, G)
     elif form == 3:
-        legs_B_paper.leg_terms(q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+        legs_B_paper.leg_terms(q, xd, b, gt, platform, leg, i, l, J, M, c, G)
+
+
+@numba.njit(cache=True)
+def leg_machine_terms(form, q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G):
+    """leg_terms and jdot_xd[i] = (Jdot Xd)_i, for the actuators (one CSE pass for all)."""
+    if form == 0:
+        legs_A.leg_machine_terms(q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+    elif form == 1:
+        legs_A.leg_machine_terms(q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+    elif form == 2:
+        legs_B_exact.leg_machine_terms(q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+    elif form == 3:
+        legs_B_paper.leg_machine_terms(q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
 
 
 @numba.njit(cache=True)

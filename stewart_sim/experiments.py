@@ -64,7 +64,7 @@ def reference_lengths(model, trajectory, t, omega):
     the home lengths (Figure 10)."""
     p = model.params
     home = model.leg_lengths(p.home_pose)
-    lengths = np.array([model.leg_lengths(x) for x in trajectory.poses(t, omega, p.home_pose)])
+    lengths = model.leg_lengths(trajectory.poses(t, omega, p.home_pose))
     return np.clip(lengths, home - p.stroke, home + p.stroke)
 
 

@@ -10,7 +10,7 @@ import math
 import numba
 import numpy as np
 
-from .mechanics import NJIT, cholesky_solve, mechanical_terms
+from .mechanics import NJIT, cholesky_solve, machine_terms
 
 STATE_SIZE = 30
 X, XD, CURRENT, L_INT, LD_INT = slice(0, 6), slice(6, 12), slice(12, 18), slice(18, 24), slice(24, 30)
@@ -35,7 +35,7 @@ def machine_derivative(form, electrical, y, voltage, b, gt, platform, leg, act, 
     (M + J^T (M_a/K_a) J) Xdd = J^T (K_t i/K_a - (M_a/K_a) Jdot Xd - (N_a/K_a) J Xd) - V_m Xd - G.
     Also leaves l (from X), ldot and the current in ws.  False if the matrix is not SPD."""
     q, l, J, jdot_xd, M, c, G, ld, current = ws
-    mechanical_terms(form, y[X], y[XD], b, gt, platform, leg, q, l, J, jdot_xd, M, c, G)
+    machine_terms(form, y[X], y[XD], b, gt, platform, leg, q, l, J, jdot_xd, M, c, G)
     mass = act[M_A] / act[K_A]
     damping = act[N_A] / act[K_A]
     for i in range(6):

@@ -14,12 +14,31 @@ NJIT = dict(cache=True, error_model="numpy")
 
 
 @numba.njit(**NJIT)
-def mechanical_terms(form, x, xd, b, gt, platform, leg, q, l, J, jdot_xd, M, c, G):
-    """M, V_m Xd (c), G, J, Jdot Xd and l at (x, xd): platform plus the six legs."""
+def mechanical_terms(form, x, xd, b, gt, platform, leg, q, l, J, M, c, G):
+    """M, V_m Xd (c), G, J and l at (x, xd): platform plus the six legs."""
     kinematics.pose_coordinates(x, q)
     dispatch.platform_terms(form, q, xd, platform, M, c, G)
     for i in range(6):
-        dispatch.leg_terms(form, q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+        dispatch.leg_terms(form, q, xd, b, gt, platform, leg, i, l, J, M, c, G)
+
+
+@numba.njit(**NJIT)
+def machine_terms(form, x, xd, b, gt, platform, leg, q, l, J, jdot_xd, M, c, G):
+    """mechanical_terms and Jdot Xd, for the actuators."""
+    kinematics.pose_coordinates(x, q)
+    dispatch.platform_terms(form, q, xd, platform, M, c, G)
+    for i in range(6):
+        dispatch.leg_machine_terms(form, q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+
+
+@numba.njit(**NJIT)
+def leg_lengths_along(xs, b, gt, out):
+    """out[k] = the six leg lengths at pose xs[k] [6]."""
+    q = np.empty(9)
+    for k in range(xs.shape[0]):
+        kinematics.pose_coordinates(xs[k], q)
+        for i in range(6):
+            kinematics.leg_length(q, b, gt, i, out[k])
 
 
 @numba.njit(**NJIT)
@@ -54,9 +73,9 @@ def cholesky_solve(A, y):
 
 
 @numba.njit(**NJIT)
-def forward_dynamics_into(form, x, xd, forces, b, gt, platform, leg, q, l, J, jdot_xd, M, c, G, xdd):
+def forward_dynamics_into(form, x, xd, forces, b, gt, platform, leg, q, l, J, M, c, G, xdd):
     """xdd solving M xdd + V_m xd + G = J^T F; False if M is not positive definite."""
-    mechanical_terms(form, x, xd, b, gt, platform, leg, q, l, J, jdot_xd, M, c, G)
+    mechanical_terms(form, x, xd, b, gt, platform, leg, q, l, J, M, c, G)
     for k in range(6):
         s = -c[k] - G[k]
         for i in range(6):
@@ -66,9 +85,8 @@ def forward_dynamics_into(form, x, xd, forces, b, gt, platform, leg, q, l, J, jd
 
 
 @numba.njit(**NJIT)
-def _mechanical_derivative(form, y, forces, b, gt, platform, leg, q, l, J, jdot_xd, M, c, G, dy):
-    ok = forward_dynamics_into(form, y[:6], y[6:], forces, b, gt, platform, leg,
-                               q, l, J, jdot_xd, M, c, G, dy[6:])
+def _mechanical_derivative(form, y, forces, b, gt, platform, leg, q, l, J, M, c, G, dy):
+    ok = forward_dynamics_into(form, y[:6], y[6:], forces, b, gt, platform, leg, q, l, J, M, c, G, dy[6:])
     dy[:6] = y[6:]
     return ok
 
@@ -83,7 +101,6 @@ def rk4_mechanical(form, x0, xd0, forces, dt, n_steps, b, gt, platform, leg, out
     q = np.empty(9)
     l = np.empty(6)
     J = np.empty((6, 6))
-    jdot_xd = np.empty(6)
     M = np.empty((6, 6))
     c = np.empty(6)
     G = np.empty(6)
@@ -97,16 +114,16 @@ def rk4_mechanical(form, x0, xd0, forces, dt, n_steps, b, gt, platform, leg, out
     y[6:] = xd0
     out[0] = y
     for step in range(n_steps):
-        ok = _mechanical_derivative(form, y, forces, b, gt, platform, leg, q, l, J, jdot_xd, M, c, G, k1)
+        ok = _mechanical_derivative(form, y, forces, b, gt, platform, leg, q, l, J, M, c, G, k1)
         for n in range(12):
             tmp[n] = y[n] + 0.5 * dt * k1[n]
-        ok &= _mechanical_derivative(form, tmp, forces, b, gt, platform, leg, q, l, J, jdot_xd, M, c, G, k2)
+        ok &= _mechanical_derivative(form, tmp, forces, b, gt, platform, leg, q, l, J, M, c, G, k2)
         for n in range(12):
             tmp[n] = y[n] + 0.5 * dt * k2[n]
-        ok &= _mechanical_derivative(form, tmp, forces, b, gt, platform, leg, q, l, J, jdot_xd, M, c, G, k3)
+        ok &= _mechanical_derivative(form, tmp, forces, b, gt, platform, leg, q, l, J, M, c, G, k3)
         for n in range(12):
             tmp[n] = y[n] + dt * k3[n]
-        ok &= _mechanical_derivative(form, tmp, forces, b, gt, platform, leg, q, l, J, jdot_xd, M, c, G, k4)
+        ok &= _mechanical_derivative(form, tmp, forces, b, gt, platform, leg, q, l, J, M, c, G, k4)
         finite = True
         for n in range(12):
             y[n] += dt / 6.0 * (k1[n] + 2.0 * k2[n] + 2.0 * k3[n] + k4[n])

@@ -55,34 +55,38 @@ class Model:
         return self.form, self._b, self._gt, self._platform, self._leg
 
     # -- checks -----------------------------------------------------------------------
-    def _pose(self, x):
-        x = _vector("x", x)
-        cos_alpha, cos_beta = np.cos(x[3]), np.cos(x[4])
-        if abs(cos_beta) < _GIMBAL_TOLERANCE:
-            raise ValueError(f"beta = {x[4]} rad is at the gimbal lock of the Euler angles (cos beta = 0)")
-        if self.angular_velocity == "paper" and abs(cos_alpha) < _GIMBAL_TOLERANCE:
-            raise ValueError(f"alpha = {x[3]} rad is where the paper's angular-velocity map is singular")
+    def _pose(self, x, rows=False):
+        """x as a float array of shape (6,) (or (n, 6) with rows=True), checked: finite, and
+        away from the singularities of the angular-velocity map."""
+        x = np.ascontiguousarray(x, dtype=float)
+        if x.shape[-1:] != (6,) or x.ndim != (2 if rows else 1):
+            raise ValueError(f"x must have shape {'(n, 6)' if rows else '(6,)'}, got {x.shape}")
+        if not np.all(np.isfinite(x)):
+            raise ValueError("x must be finite")
+        cos_alpha, cos_beta = np.cos(x[..., 3]), np.cos(x[..., 4])
+        if np.any(np.abs(cos_beta) < _GIMBAL_TOLERANCE):
+            raise ValueError("beta = +-pi/2 rad is the gimbal lock of the Euler angles (cos beta = 0)")
+        if self.angular_velocity == "paper" and np.any(np.abs(cos_alpha) < _GIMBAL_TOLERANCE):
+            raise ValueError("alpha = +-pi/2 rad is where the paper's angular-velocity map is singular")
         return x
 
     def _terms(self, x, xd):
         x = self._pose(x)
         xd = _vector("xd", xd)
-        out = dict(q=np.empty(9), l=np.empty(6), J=np.empty((6, 6)), jdot_xd=np.empty(6),
-                   M=np.empty((6, 6)), c=np.empty(6), G=np.empty(6))
+        out = dict(q=np.empty(9), l=np.empty(6), J=np.empty((6, 6)), M=np.empty((6, 6)), c=np.empty(6),
+                   G=np.empty(6))
         mechanics.mechanical_terms(self.form, x, xd, self._b, self._gt, self._platform, self._leg,
                                    *out.values())
         return out
 
     # -- kinematics -------------------------------------------------------------------
     def leg_lengths(self, x):
-        """l_i = |P + R GT_i - B_i| [6], (6,)."""
-        x = self._pose(x)
-        q = np.empty(9)
-        kinematics.pose_coordinates(x, q)
-        l = np.empty(6)
-        for i in range(6):
-            kinematics.leg_length(q, self._b, self._gt, i, l)
-        return l
+        """l_i = |P + R GT_i - B_i| [6]: (6,) for one pose, (n, 6) for poses x of shape (n, 6)."""
+        rows = np.ndim(x) == 2
+        xs = self._pose(x, rows=rows).reshape(-1, 6)
+        out = np.empty((len(xs), 6))
+        mechanics.leg_lengths_along(xs, self._b, self._gt, out)
+        return out if rows else out[0]
 
     def jacobian(self, x):
         """J (6, 6) with l_dot = J @ xd."""
@@ -135,7 +139,7 @@ class Model:
         x = self._pose(x)
         xd = _vector("xd", xd)
         forces = _vector("forces", forces)
-        ws = [np.empty(9), np.empty(6), np.empty((6, 6)), np.empty(6), np.empty((6, 6)), np.empty(6), np.empty(6)]
+        ws = [np.empty(9), np.empty(6), np.empty((6, 6)), np.empty((6, 6)), np.empty(6), np.empty(6)]
         xdd = np.empty(6)
         ok = mechanics.forward_dynamics_into(self.form, x, xd, forces, self._b, self._gt, self._platform,
                                              self._leg, *ws, xdd)

@@ -10,7 +10,7 @@ from .results import atomic_open
 
 STYLES = {
     "reference": dict(color="black", linestyle="--", linewidth=1.2),
-    "Sim-A": dict(color="tab:blue", linewidth=1.0),
+    "Sim-A": dict(color="tab:blue", linewidth=2.2, alpha=0.6),
     "Sim-B": dict(color="tab:orange", linewidth=1.0),
     "exact": dict(color="tab:green", linewidth=1.0),
     "measured": dict(color="tab:gray", linestyle=":", linewidth=1.5),

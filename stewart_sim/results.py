@@ -121,7 +121,7 @@ def format_cost_table(rows, names=None, title="Cost E [70] in mm"):
         table5 = paper.TABLE5_COST_MM.get(n, (None, None))
         cells = [values.get((n, c)) for c in columns] + list(table5)
         body.append([(names or {}).get(n, str(n))] + ["-" if v is None else f"{v:.4f}" for v in cells])
-    widths = [max(len(h), *(len(r[k]) for r in body)) for k, h in enumerate(headers)]
+    widths = [max([len(h)] + [len(r[k]) for r in body]) for k, h in enumerate(headers)]
 
     def line(cells):
         return "  ".join(c.ljust(w) if k == 0 else c.rjust(w) for k, (c, w) in enumerate(zip(cells, widths)))

@@ -62,8 +62,11 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
     l, J, jd = np.empty(6), np.zeros((6, 6)), np.empty(6)
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     b, gt = np.ascontiguousarray(params.base_joints), np.ascontiguousarray(params.platform_joints)
+    dispatch.leg_machine_terms(model.form, q, xd, b, gt, params.platform_vector(),
+                               params.leg_vector("two_mass"), leg, l, J, jd, M, c, G)
+    M2, c2, G2 = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     dispatch.leg_terms(model.form, q, xd, b, gt, params.platform_vector(), params.leg_vector("two_mass"),
-                       leg, l, J, jd, M, c, G)
+                       leg, l, J, M2, c2, G2)
     Mp, cp, Gp = np.empty((6, 6)), np.empty(6), np.empty(6)
     dispatch.platform_terms(model.form, q, xd, params.platform_vector(), Mp, cp, Gp)
     Jdot_row = model.jacobian_dot(x, xd)[leg]
@@ -74,6 +77,9 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
         "Jdot": (Jdot_row, evaluate(sym_leg["Jdot"]).ravel()),
         "jdot_xd": (jd[leg], evaluate(sym_leg["Jdot"] * Xd).item()),
         "M_leg": (M, evaluate(sym_leg["M"])),
+        "M_leg (leg_terms)": (M2, evaluate(sym_leg["M"])),
+        "c_leg (leg_terms)": (c2, evaluate(sym_leg["c"]).ravel()),
+        "G_leg (leg_terms)": (G2, evaluate(sym_leg["G"]).ravel()),
         "c_leg": (c, evaluate(sym_leg["c"]).ravel()),
         "G_leg": (G, evaluate(sym_leg["G"]).ravel()),
         "M_platform": (Mp, evaluate(sym_platform["M"])),

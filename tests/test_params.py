@@ -148,6 +148,10 @@ VELOCITY_METHODS = ["jacobian_dot", "coriolis_matrix", "coriolis_vector", "forwa
 @pytest.mark.parametrize("bad", [np.zeros(5), np.zeros(7), np.zeros((6, 1)), np.zeros((2, 6))],
                          ids=["5", "7", "6x1", "2x6"])
 def test_wrong_pose_shape(params, model, name, bad):
+    if name == "leg_lengths" and bad.shape == (2, 6):
+        # leg_lengths also takes many poses, one per row
+        assert model.leg_lengths(bad).shape == (2, 6)
+        return
     with pytest.raises(ValueError):
         _methods(model, None, None)[name](bad, np.zeros(6))
 

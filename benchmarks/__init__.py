@@ -1,0 +1,1 @@
+"""Benchmarks of the derivation, the kernels and the simulations (`make bench`)."""

@@ -1,0 +1,210 @@
+"""python -m benchmarks [--skip-derive]: the figures of `make bench`, printed, not asserted.
+
+Timings are the best of several repeats on this machine; ratios are measured side by side
+in the same run.  Compile times run in a fresh process with an empty numba cache.
+"""
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def best(fn, repeat=5):
+    """Best wall time of fn() over repeats, seconds."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def section(title):
+    print(f"\n== {title}")
+
+
+def bench_derive():
+    section("derivation (python -m derive into a temporary folder)")
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "derive", "--out", tmp], cwd=ROOT, check=True,
+                       stdout=subprocess.DEVNULL)
+        print(f"make derive: {time.perf_counter() - t0:.1f} s")
+
+
+def bench_operation_counts():
+    import importlib
+    from generated import dispatch, kinematics
+    section("operations after CSE, per kernel (one leg or the platform)")
+    for module in [kinematics] + [importlib.import_module(f"generated.{m}") for m in dispatch.MODULES]:
+        counts = ", ".join(f"{k} {n}" for k, n in module.OPERATION_COUNTS.items())
+        print(f"{module.__name__.split('.')[-1]:>15}: {counts}")
+
+
+COMPILE_SCRIPT = textwrap.dedent("""
+    import time, numpy as np
+    t0 = time.perf_counter()
+    from stewart_sim import Model
+    m = Model({form})
+    x = m.params.home_pose
+    m.forward_dynamics(x, np.zeros(6), np.zeros(6))
+    m.rk4(x, np.zeros(6), np.zeros(6), 1e-3, 2)
+    print(time.perf_counter() - t0)
+""")
+
+
+def bench_compile():
+    section("numba compile (fresh process, forward dynamics + RK4 of the mechanical model)")
+    for form in ('"A", "exact"',):
+        with tempfile.TemporaryDirectory() as cache:
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+            script = COMPILE_SCRIPT.format(form=form)
+            run = lambda: float(subprocess.run([sys.executable, "-c", script], env=env, check=True,
+                                               capture_output=True, text=True).stdout)
+            cold, cached = run(), run()
+        print(f"Model({form}): cold {cold:.1f} s (the dispatch compiles all four forms' kernels), "
+              f"cached start {cached:.2f} s")
+
+
+def bench_kernels(model, n=20000):
+    from benchmarks import loops
+    from generated import dispatch, kinematics
+    section(f"per-call times, {model!r} (from Python / inside a compiled loop)")
+    form, b, gt, platform, leg = model.kernel_arguments
+    rng = np.random.default_rng(0)
+    x = model.params.home_pose + np.r_[rng.uniform(-0.02, 0.02, 3), np.radians(rng.uniform(-10, 10, 3))]
+    xd = np.r_[rng.uniform(-0.05, 0.05, 3), rng.uniform(-0.5, 0.5, 3)]
+    F = model.inverse_dynamics(x, xd, np.zeros(6))
+    q = np.empty(9)
+    kinematics.pose_coordinates(x, q)
+    l, J, M, c, G = np.empty(6), np.empty((6, 6)), np.zeros((6, 6)), np.zeros(6), np.zeros(6)
+    rows = [
+        ("leg_terms (one leg)", lambda: dispatch.leg_terms(form, q, xd, b, gt, platform, leg, 0, l, J, M, c, G),
+         lambda k: loops.time_leg_terms(form, k, x, xd, b, gt, platform, leg)),
+        ("platform_terms", lambda: dispatch.platform_terms(form, q, xd, platform, M, c, G),
+         lambda k: loops.time_platform_terms(form, k, x, xd, platform)),
+        ("coriolis matrix (platform + 6 legs)", lambda: model.coriolis_matrix(x, xd),
+         lambda k: loops.time_coriolis_matrix(form, k, x, xd, b, gt, platform, leg)),
+        ("forward_dynamics", lambda: model.forward_dynamics(x, xd, F),
+         lambda k: loops.time_forward_dynamics(form, k, x, xd, F, b, gt, platform, leg)),
+    ]
+    for name, python_call, compiled_loop in rows:
+        python_call()
+        compiled_loop(1)
+        py = best(lambda: [python_call() for _ in range(2000)]) / 2000
+        jit = best(lambda: compiled_loop(n)) / n
+        print(f"{name:>36}: {py * 1e6:8.2f} us from Python, {jit * 1e6:8.3f} us in a compiled loop")
+    return x, xd
+
+
+def bench_rk4(model, n=20000):
+    section(f"RK4 of the mechanical model, {model!r}")
+    x0 = model.params.home_pose
+    F = model.inverse_dynamics(x0, np.zeros(6), np.zeros(6))
+    model.rk4(x0, np.zeros(6), F, 1e-4, 1)
+    t = best(lambda: model.rk4(x0, np.zeros(6), F, 1e-4, n), repeat=3)
+    print(f"{n / t:,.0f} steps/s, {t / n * 1e6:.2f} us per step")
+
+
+def bench_lambdify(model, x, xd):
+    import sympy as sp
+    from derive import kernels
+    from derive.symbols import B, GT, LEG_PARAMETERS, PLATFORM_PARAMETERS, X, Xd
+    from derive.lagrange import coriolis_matrix
+    section("baseline: the same M, V_m, G through sympy.lambdify (numpy), platform + 6 legs")
+    leg_form = model.angular_velocity if model.jacobian_variant == "B" else None
+    t0 = time.perf_counter()
+    leg_q = kernels._leg_quantities(model.jacobian_variant, leg_form)
+    plat_q = kernels._platform_quantities(model.angular_velocity)
+    args = list(X) + list(Xd) + list(B) + list(GT) + list(PLATFORM_PARAMETERS) + list(LEG_PARAMETERS)
+    leg_f = sp.lambdify(args, [leg_q["M"], coriolis_matrix(leg_q["M"]), leg_q["G"]], "numpy", cse=True)
+    plat_f = sp.lambdify(args, [plat_q["M"], coriolis_matrix(plat_q["M"]), plat_q["G"]], "numpy", cse=True)
+    print(f"building the lambdified functions: {time.perf_counter() - t0:.1f} s")
+    p = model.params
+    platform, leg = p.platform_vector(), model.kernel_arguments[4]
+
+    def lambdified():
+        values = plat_f(*x, *xd, *p.base_joints[0], *p.platform_joints[0], *platform, *leg)
+        M, V, G = (np.array(v, dtype=float) for v in values)
+        for i in range(6):
+            Mi, Vi, Gi = leg_f(*x, *xd, *p.base_joints[i], *p.platform_joints[i], *platform, *leg)
+            M, V, G = M + Mi, V + Vi, G + np.ravel(Gi)
+        return M, V, G
+
+    M, V, G = lambdified()
+    assert np.allclose(M, model.mass_matrix(x)) and np.allclose(V, model.coriolis_matrix(x, xd))
+    compiled = lambda: (model.mass_matrix(x), model.coriolis_matrix(x, xd), model.gravity(x))
+    t_lamb = best(lambda: [lambdified() for _ in range(20)]) / 20
+    t_ours = best(lambda: [compiled() for _ in range(500)]) / 500
+    print(f"lambdify: {t_lamb * 1e6:.0f} us; generated kernels from Python: {t_ours * 1e6:.1f} us; "
+          f"ratio {t_lamb / t_ours:.0f}x")
+
+
+def bench_machine():
+    from benchmarks import loops
+    from stewart_sim import machine_core
+    from stewart_sim.experiments import EXPERIMENTS, run_experiment, reference_lengths, DEFAULT_OMEGA
+    from stewart_sim.machine import Machine
+    from stewart_sim.model import Model
+    section("the whole machine (18 states + integrated legs), lumped legs")
+    mach = Machine(Model("A", "paper"), electrical="dynamic")
+    y = mach.initial_state()
+    form, b, gt, platform, leg = mach.model.kernel_arguments
+    loops.time_machine_derivative(form, 0, 1, y, np.ones(6), b, gt, platform, leg, mach._act)
+    n = 20000
+    t = best(lambda: loops.time_machine_derivative(form, 0, n, y, np.ones(6), b, gt, platform, leg, mach._act)) / n
+    print(f"right-hand side in a compiled loop: {t * 1e6:.2f} us")
+    volts = np.ones((20000, 6))
+    mach.simulate(volts[:10], 1e-5)
+    t = best(lambda: mach.simulate(volts, 1e-5, record_every=100), repeat=3) / len(volts)
+    print(f"RK4 step of the full machine: {t * 1e6:.2f} us ({1 / t:,.0f} steps/s)")
+    for electrical, dt in (("dynamic", 1e-5), ("static", 5e-4)):
+        for number in EXPERIMENTS:
+            run_experiment(number, dt=dt, electrical=electrical, simulations={"Sim-A": ("A", "paper")})
+            t = best(lambda: run_experiment(number, dt=dt, electrical=electrical,
+                                            simulations={"Sim-A": ("A", "paper")}), repeat=2)
+            print(f"experiment {number}, {electrical}, dt {dt:g} s: {t:.3f} s for one simulation of 2 s")
+
+    section("experiment 3: fixed-step RK4 against solve_ivp (Radau), static electrical, 0.5 ms steps")
+    dt = 5e-4
+    static = Machine(Model("A", "paper"), electrical="static")
+    ref = reference_lengths(static.model, EXPERIMENTS[3], np.arange(int(2.0 / dt)) * dt, DEFAULT_OMEGA)
+    truth = static.solve(ref, dt, tracking=True, rtol=1e-11, atol=1e-13, record_every=20).leg_lengths_integrated
+    t_rk4 = best(lambda: static.track(ref, dt, record_every=20), repeat=3)
+    err_rk4 = np.abs(static.track(ref, dt, record_every=20).leg_lengths_integrated - truth).max()
+    print(f"RK4: {t_rk4:.3f} s, max leg-length error {err_rk4:.1e} m")
+    for rtol in (1e-5, 1e-7, 1e-9):
+        t0 = time.perf_counter()
+        res = static.solve(ref, dt, tracking=True, rtol=rtol, atol=rtol * 1e-3, record_every=20)
+        t = time.perf_counter() - t0
+        err = np.abs(res.leg_lengths_integrated - truth).max()
+        print(f"Radau rtol {rtol:g}: {t:.2f} s, error {err:.1e} m ({t / t_rk4:.0f}x the RK4 time)")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
+    parser.add_argument("--skip-derive", action="store_true", help="do not time the derivation")
+    args = parser.parse_args(argv)
+    from stewart_sim import Model
+    if not args.skip_derive:
+        bench_derive()
+    bench_operation_counts()
+    bench_compile()
+    model = Model("A", "exact", "lumped")
+    x, xd = bench_kernels(model)
+    bench_kernels(Model("B", "paper", "lumped"))
+    bench_rk4(model)
+    bench_lambdify(model, x, xd)
+    bench_machine()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,242 @@
+"""The command line (stewart-sim), its result files and its TOML checks.
+
+Runs use electrical = "static" and dt = 5e-4 s (an experiment in well under a second);
+the example TOML runs as written (dynamic, dt = 2e-5 s, about 2 s).
+"""
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from stewart_sim import cli, results
+from stewart_sim.experiments import SIMULATIONS
+
+EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "simulate.toml"
+FAST = ["--electrical", "static", "--dt", "5e-4"]
+STROKE_MARGIN_M = 0.025 + 0.002
+
+
+@pytest.fixture(scope="module")
+def experiment_1(tmp_path_factory):
+    out = tmp_path_factory.mktemp("exp1")
+    assert cli.main(["experiments", "1", *FAST, "--out", str(out)]) == 0
+    return out
+
+
+def test_help_as_subprocess():
+    done = subprocess.run([sys.executable, "-m", "stewart_sim.cli", "--help"], capture_output=True, text=True)
+    assert done.returncode == 0
+    for command in ("experiments", "simulate", "derive", "check-generated"):
+        assert command in done.stdout
+
+
+def test_no_command_is_usage_error(capsys):
+    assert cli.main([]) == 2
+
+
+def test_check_generated_passthrough_help(capfd):
+    """Only --help: the derivation itself takes a minute."""
+    assert cli.main(["check-generated", "--help"]) == 0
+    assert "--check" in capfd.readouterr().out
+
+
+def test_derive_passthrough_command(monkeypatch, tmp_path):
+    calls = []
+    monkeypatch.setattr(cli.subprocess, "call", lambda cmd: calls.append(cmd) or 3)
+    monkeypatch.setattr(cli, "ROOT", tmp_path)
+    assert cli.main(["derive", "--out", "x"]) == 3
+    assert cli.main(["check-generated"]) == 3
+    assert calls == [[sys.executable, "-m", "derive", "--out", "x"], [sys.executable, "-m", "derive", "--check"]]
+
+
+def test_experiment_files(experiment_1):
+    for name in ("experiment_1.csv", "experiment_1.npz", "experiment_1.png", "cost.csv", "params.json"):
+        assert (experiment_1 / name).stat().st_size > 0, name
+    assert (experiment_1 / "experiment_1.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(experiment_1.glob(".*.tmp"))
+
+
+def test_npz_finite_and_within_stroke(experiment_1):
+    with np.load(experiment_1 / "experiment_1.npz") as data:
+        home = data["home"]
+        assert data["t"].shape[0] == data["reference"].shape[0]
+        for name in SIMULATIONS:
+            for field in ("x", "xd", "current", "voltage", "leg_lengths", "leg_lengths_integrated"):
+                assert np.all(np.isfinite(data[f"{name}/{field}"])), (name, field)
+            for field in ("leg_lengths", "leg_lengths_integrated"):
+                assert np.all(np.abs(data[f"{name}/{field}"] - home) < STROKE_MARGIN_M), (name, field)
+
+
+def test_series_csv_columns(experiment_1):
+    with open(experiment_1 / "experiment_1.csv", newline="") as f:
+        header = next(csv.reader(f))
+    assert header[0] == "t_s"
+    for column in ("reference_l6_mm", "Sim-A_l1_mm", "Sim-B_l3_integrated_mm", "exact_z_m",
+                   "Sim-A_voltage1_V", "Sim-B_current6_A"):
+        assert column in header
+
+
+def test_cost_csv_and_table(experiment_1, capsys):
+    with open(experiment_1 / "cost.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert list(rows[0]) == ["experiment", "comparison", "E_mm"]
+    assert len(rows) == 3 and all(r["experiment"] == "1" for r in rows)
+    assert all(float(r["E_mm"]) >= 0 for r in rows)
+    table = results.format_cost_table([(1, r["comparison"], float(r["E_mm"])) for r in rows], {1: "1-EXP(z)"})
+    assert "1-EXP(z)" in table and "paper T5: Sim-A vs robot" in table and "4.4337" in table
+
+
+def test_params_json(experiment_1):
+    record = json.loads((experiment_1 / "params.json").read_text())
+    assert record["params"]["platform_mass"] == {"value": 1.1324, "unit": "kg", "doc": "m_up"}
+    assert len(record["params"]["base_joints"]["value"]) == 6
+    assert record["electrical"] == "static" and record["dt_s"] == 5e-4
+    assert record["omega_rad_s"] == pytest.approx(np.pi)
+    assert record["leg_loop"] == {"kp_V_per_m": 40000.0, "kd_V_s_per_m": 0.0, "voltage_limit_V": 60.0}
+
+
+def test_measured_file(experiment_1, tmp_path, capsys):
+    with np.load(experiment_1 / "experiment_1.npz") as data:
+        t, reference = data["t"], data["reference"]
+    measured = tmp_path / "measured.csv"
+    np.savetxt(measured, np.column_stack([t, 1e3 * reference]), delimiter=",",
+               header="t_s,l1_mm,l2_mm,l3_mm,l4_mm,l5_mm,l6_mm", comments="")
+    out = tmp_path / "out"
+    assert cli.main(["experiments", "1", *FAST, "--out", str(out), "--measured", f"1={measured}"]) == 0
+    assert "Sim-A vs measured" in capsys.readouterr().out
+    with open(out / "cost.csv", newline="") as f:
+        costs = {r["comparison"]: float(r["E_mm"]) for r in csv.DictReader(f)}
+    assert len(costs) == 5
+    assert costs["Sim-A vs measured"] == pytest.approx(costs["Sim-A vs reference"], abs=1e-5)
+
+
+def test_lengths_from_pose(tmp_path, capsys):
+    assert cli.main(["experiments", "1", *FAST, "--lengths", "pose", "--out", str(tmp_path)]) == 0
+    assert "leg lengths pose" in capsys.readouterr().out
+    assert json.loads((tmp_path / "params.json").read_text())["lengths_compared"] == "leg_lengths"
+
+
+@pytest.mark.parametrize("text, message", [
+    ("t_s,a,b,c,d,e,f\n0,1,2,3,4,5\n", "columns"),
+    ("t_s,a,b,c,d,e,f\n0,1,2,3,4,5,x\n", "not numeric"),
+    ("t_s,a,b,c,d,e,f\n0,1,2,3,4,5,6\n0,1,2,3,4,5,6\n", "not strictly increasing"),
+    ("t_s,a,b,c,d,e,f\n", "at least one data row"),
+])
+def test_measured_reader_errors(tmp_path, text, message):
+    path = tmp_path / "bad_measured.csv"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message) as info:
+        results.read_measured_csv(path)
+    assert "bad_measured.csv" in str(info.value)
+
+
+def test_bad_measured_file_is_exit_2(tmp_path, capsys):
+    path = tmp_path / "bad_measured.csv"
+    path.write_text("t,a,b,c,d,e,f\n0,1,2\n")
+    assert cli.main(["experiments", "1", *FAST, "--out", str(tmp_path), "--measured", f"1={path}"]) == 2
+    assert "bad_measured.csv" in capsys.readouterr().err
+
+
+def test_example_toml(tmp_path, capsys):
+    assert cli.main(["simulate", str(EXAMPLE), "--out", str(tmp_path)]) == 0
+    assert "vs reference" in capsys.readouterr().out
+    for suffix in (".csv", ".npz", ".png", ".params.json"):
+        assert (tmp_path / f"simulate{suffix}").is_file(), suffix
+    with np.load(tmp_path / "simulate.npz") as data:
+        assert np.all(np.isfinite(data["Sim-B/leg_lengths_integrated"]))
+
+
+def test_toml_voltage_file(tmp_path):
+    volts = np.tile([1.0, -1.0, 0.5, 0.0, 2.0, -2.0], (100, 1))
+    np.savetxt(tmp_path / "volts.csv", volts, delimiter=",", header="v1,v2,v3,v4,v5,v6", comments="")
+    config = tmp_path / "open.loop.toml"
+    config.write_text('[model]\nelectrical = "static"\n[input]\nkind = "voltage"\nfile = "volts.csv"\n'
+                      '[run]\ndt = 5e-4\nrecord_every = 1\n[output]\ndir = "out"\nplot = false\n')
+    assert cli.main(["simulate", str(config)]) == 0
+    with np.load(tmp_path / "out" / "open.loop.npz") as data:
+        assert np.allclose(data["exact/voltage"][:-1], volts)
+    assert (tmp_path / "out" / "open.loop.csv").is_file()
+    assert not (tmp_path / "out" / "open.loop.png").exists()
+
+
+def _write(tmp_path, text, name="bad.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("text, key", [
+    ("[run]\ndt = 1e-5\nstep = 3\n", "run.step"),                          # unknown key
+    ("[runs]\ndt = 1e-5\n", "runs"),                                       # unknown section
+    ("[run]\ndt = \"1e-5\"\n", "run.dt"),                                  # wrong type
+    ("[output]\nplot = 1\n", "output.plot"),                               # wrong type
+    ("[run]\ndt = 0.0\n", "run.dt"),                                       # dt <= 0
+    ("[run]\ndt = -1e-5\n", "run.dt"),
+    ("[run]\ndt = 1e-3\n", "run.dt"),                                      # above the RK4 limit
+    ("[run]\nduration = 0\n", "run.duration"),
+    ("[model]\njacobian = \"C\"\n", "model.jacobian"),                     # unknown option
+    ("[model]\nelectrical = \"quasi\"\n", "model.electrical"),
+    ("[params]\nplatform_mass = -1.0\n", "params.platform_mass"),          # Params validation
+    ("[params]\nplatform_mas = 1.0\n", "params.platform_mas"),
+    ("[params]\nbase_joints = [[0.1, 0.0, 0.0]]\n", "params.base_joints"),
+    ("[input]\nkind = \"experiment\"\nnumber = 4\n", "input.number"),
+    ("[input]\nkind = \"voltage\"\nvoltage = [1, 2]\n", "input.voltage"),
+    ("[input]\nkind = \"voltage\"\nvoltage = [1, 1, 1, 1, 1, 1]\n[controller]\nkp = 1.0\n", "controller.kp"),
+    ("[controller]\nvoltage_limit = -5.0\n", "controller.voltage_limit"),
+    ("[run\ndt = 1e-5\n", "TOML"),                                         # unreadable TOML
+])
+def test_bad_toml(tmp_path, capsys, text, key):
+    path = _write(tmp_path, text)
+    assert cli.main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert key in err and str(path) in err, err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_missing_toml(tmp_path, capsys):
+    assert cli.main(["simulate", str(tmp_path / "none.toml")]) == 2
+    assert "none.toml" in capsys.readouterr().err
+
+
+def test_simulation_failure_is_exit_1(tmp_path, capsys):
+    path = _write(tmp_path, '[model]\nelectrical = "static"\n[input]\nkind = "voltage"\n'
+                            'voltage = [1e6, -1e6, 1e6, -1e6, 1e6, -1e6]\n[run]\ndt = 5e-4\nduration = 0.5\n')
+    assert cli.main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 1
+    err = capsys.readouterr().err
+    assert "FloatingPointError" in err and "Traceback" not in err
+
+
+class Boom(RuntimeError):
+    pass
+
+
+def test_atomic_open_leaves_no_partial_file(tmp_path):
+    target = tmp_path / "table.csv"
+    with pytest.raises(Boom):
+        with results.atomic_open(target) as f:
+            f.write("half a row,")
+            raise Boom
+    assert not target.exists()
+    assert list(tmp_path.iterdir()) == []
+    target.write_text("old\n")
+    with pytest.raises(Boom):
+        with results.atomic_open(target) as f:
+            f.write("new")
+            raise Boom
+    assert target.read_text() == "old\n"
+
+
+def test_npz_write_failure_leaves_no_file(tmp_path, monkeypatch):
+    def failing_savez(f, **arrays):
+        f.write(b"PK partial zip")
+        raise Boom("disk full")
+    monkeypatch.setattr(results.np, "savez", failing_savez)
+    target = tmp_path / "series.npz"
+    with pytest.raises(Boom):
+        results.write_series_npz(target, np.zeros(3), {})
+    assert not target.exists() and list(tmp_path.iterdir()) == []
