@@ -141,11 +141,16 @@ def bench_lambdify(model, x, xd):
 
     M, V, G = lambdified()
     assert np.allclose(M, model.mass_matrix(x)) and np.allclose(V, model.coriolis_matrix(x, xd))
+    from benchmarks import loops
+    form, b, gt, _, _ = model.kernel_arguments
     compiled = lambda: (model.mass_matrix(x), model.coriolis_matrix(x, xd), model.gravity(x))
     t_lamb = best(lambda: [lambdified() for _ in range(20)]) / 20
-    t_ours = best(lambda: [compiled() for _ in range(500)]) / 500
-    print(f"lambdify: {t_lamb * 1e6:.0f} us; generated kernels from Python: {t_ours * 1e6:.1f} us; "
-          f"ratio {t_lamb / t_ours:.0f}x")
+    t_python = best(lambda: [compiled() for _ in range(500)]) / 500
+    loops.time_mass_coriolis_gravity(form, 1, x, xd, b, gt, platform, leg)
+    t_loop = best(lambda: loops.time_mass_coriolis_gravity(form, 20000, x, xd, b, gt, platform, leg)) / 20000
+    print(f"lambdify: {t_lamb * 1e6:.0f} us per evaluation of M, V_m, G")
+    print(f"generated kernels, three Model calls from Python: {t_python * 1e6:.1f} us ({t_lamb / t_python:.0f}x)")
+    print(f"generated kernels in a compiled loop: {t_loop * 1e6:.2f} us ({t_lamb / t_loop:.0f}x)")
 
 
 def bench_machine():

@@ -56,3 +56,16 @@ def time_machine_derivative(form, electrical, n, y, voltage, b, gt, platform, le
         machine_core.machine_derivative(form, electrical, y, voltage, b, gt, platform, leg, act, ws, dy)
         s += dy[8]
     return s
+
+
+@numba.njit(cache=True)
+def time_mass_coriolis_gravity(form, n, x, xd, b, gt, platform, leg):
+    """M, V_m (matrix) and G of platform and legs, n times."""
+    q, l, J = np.empty(9), np.empty(6), np.empty((6, 6))
+    M, c, G, V = np.empty((6, 6)), np.empty(6), np.empty(6), np.empty((6, 6))
+    s = 0.0
+    for _ in range(n):
+        mechanics.mechanical_terms(form, x, xd, b, gt, platform, leg, q, l, J, M, c, G)
+        mechanics.coriolis_matrix_into(form, x, xd, b, gt, platform, leg, q, V)
+        s += M[0, 0] + V[0, 0] + G[2]
+    return s

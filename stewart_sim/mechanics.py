@@ -42,6 +42,41 @@ def leg_lengths_along(xs, b, gt, out):
 
 
 @numba.njit(**NJIT)
+def jacobian_into(form, x, b, gt, q, l, J):
+    """l and J at x."""
+    kinematics.pose_coordinates(x, q)
+    for i in range(6):
+        dispatch.leg_jacobian(form, q, b, gt, i, l, J)
+
+
+@numba.njit(**NJIT)
+def jacobian_dot_into(form, x, xd, b, gt, q, Jd):
+    """dJ/dt along xd at x."""
+    kinematics.pose_coordinates(x, q)
+    for i in range(6):
+        dispatch.leg_jacobian_dot(form, q, xd, b, gt, i, Jd)
+
+
+@numba.njit(**NJIT)
+def coriolis_matrix_into(form, x, xd, b, gt, platform, leg, q, V):
+    """V_m (Christoffel form) of the platform and the six legs."""
+    kinematics.pose_coordinates(x, q)
+    dispatch.platform_coriolis_matrix(form, q, xd, platform, V)
+    for i in range(6):
+        dispatch.leg_coriolis_matrix(form, q, xd, b, gt, leg, i, V)
+
+
+@numba.njit(**NJIT)
+def potential_energy(x, b, gt, platform, leg, q, P):
+    """Potential energy of the platform and the six legs into P[0]."""
+    kinematics.pose_coordinates(x, q)
+    kinematics.platform_potential_energy(q, platform, P)
+    for i in range(6):
+        kinematics.leg_potential_energy(q, b, gt, platform, leg, i, P)
+    return P[0]
+
+
+@numba.njit(**NJIT)
 def cholesky_solve(A, y):
     """Solve A z = y for symmetric positive definite A (6x6); A and y are overwritten
     (A by its Cholesky factor, y by z).  Returns False if A is not positive definite."""

@@ -1,7 +1,7 @@
 """The mechanical model of the platform and its legs: the public ``Model`` class."""
-import numpy as np
+import math
 
-from generated import dispatch, kinematics
+import numpy as np
 
 from . import mechanics
 from .kernels import ensure_current, form_index
@@ -10,11 +10,18 @@ from .params import LEG_MODELS, Params
 _GIMBAL_TOLERANCE = 1e-9
 
 
+def _finite(arr):
+    """All entries finite (fast for the small arrays of single calls)."""
+    if arr.size <= 36:
+        return all(map(math.isfinite, arr.ravel().tolist()))
+    return bool(np.isfinite(arr).all())
+
+
 def _vector(name, value, n=6):
     arr = np.ascontiguousarray(value, dtype=float)
     if arr.shape != (n,):
         raise ValueError(f"{name} must have shape ({n},), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not _finite(arr):
         raise ValueError(f"{name} must be finite, got {arr}")
     return arr
 
@@ -61,12 +68,15 @@ class Model:
         x = np.ascontiguousarray(x, dtype=float)
         if x.shape[-1:] != (6,) or x.ndim != (2 if rows else 1):
             raise ValueError(f"x must have shape {'(n, 6)' if rows else '(6,)'}, got {x.shape}")
-        if not np.all(np.isfinite(x)):
+        if not _finite(x):
             raise ValueError("x must be finite")
-        cos_alpha, cos_beta = np.cos(x[..., 3]), np.cos(x[..., 4])
-        if np.any(np.abs(cos_beta) < _GIMBAL_TOLERANCE):
+        if rows:
+            cos_alpha, cos_beta = np.abs(np.cos(x[:, 3])).min(), np.abs(np.cos(x[:, 4])).min()
+        else:
+            cos_alpha, cos_beta = abs(math.cos(x[3])), abs(math.cos(x[4]))
+        if cos_beta < _GIMBAL_TOLERANCE:
             raise ValueError("beta = +-pi/2 rad is the gimbal lock of the Euler angles (cos beta = 0)")
-        if self.angular_velocity == "paper" and np.any(np.abs(cos_alpha) < _GIMBAL_TOLERANCE):
+        if self.angular_velocity == "paper" and cos_alpha < _GIMBAL_TOLERANCE:
             raise ValueError("alpha = +-pi/2 rad is where the paper's angular-velocity map is singular")
         return x
 
@@ -77,6 +87,7 @@ class Model:
                    G=np.empty(6))
         mechanics.mechanical_terms(self.form, x, xd, self._b, self._gt, self._platform, self._leg,
                                    *out.values())
+        out["x"] = x
         return out
 
     # -- kinematics -------------------------------------------------------------------
@@ -90,23 +101,15 @@ class Model:
 
     def jacobian(self, x):
         """J (6, 6) with l_dot = J @ xd."""
-        x = self._pose(x)
-        q = np.empty(9)
-        kinematics.pose_coordinates(x, q)
-        l, J = np.empty(6), np.empty((6, 6))
-        for i in range(6):
-            dispatch.leg_jacobian(self.form, q, self._b, self._gt, i, l, J)
+        J = np.empty((6, 6))
+        mechanics.jacobian_into(self.form, self._pose(x), self._b, self._gt, np.empty(9), np.empty(6), J)
         return J
 
     def jacobian_dot(self, x, xd):
         """dJ/dt along xd, (6, 6)."""
-        x = self._pose(x)
-        xd = _vector("xd", xd)
-        q = np.empty(9)
-        kinematics.pose_coordinates(x, q)
         Jd = np.empty((6, 6))
-        for i in range(6):
-            dispatch.leg_jacobian_dot(self.form, q, xd, self._b, self._gt, i, Jd)
+        mechanics.jacobian_dot_into(self.form, self._pose(x), _vector("xd", xd), self._b, self._gt,
+                                    np.empty(9), Jd)
         return Jd
 
     # -- dynamics ---------------------------------------------------------------------
@@ -116,14 +119,9 @@ class Model:
 
     def coriolis_matrix(self, x, xd):
         """V_m (6, 6) in Christoffel form: Mdot - 2 V_m is skew-symmetric."""
-        x = self._pose(x)
-        xd = _vector("xd", xd)
-        q = np.empty(9)
-        kinematics.pose_coordinates(x, q)
         V = np.empty((6, 6))
-        dispatch.platform_coriolis_matrix(self.form, q, xd, self._platform, V)
-        for i in range(6):
-            dispatch.leg_coriolis_matrix(self.form, q, xd, self._b, self._gt, self._leg, i, V)
+        mechanics.coriolis_matrix_into(self.form, self._pose(x), _vector("xd", xd), self._b, self._gt,
+                                       self._platform, self._leg, np.empty(9), V)
         return V
 
     def coriolis_vector(self, x, xd):
@@ -157,11 +155,9 @@ class Model:
         """(kinetic, potential) in joules; potential referred to Pz = 0 and the base joints."""
         t = self._terms(x, xd)
         xd = np.asarray(xd, dtype=float)
-        P = np.zeros(1)
-        kinematics.platform_potential_energy(t["q"], self._platform, P)
-        for i in range(6):
-            kinematics.leg_potential_energy(t["q"], self._b, self._gt, self._platform, self._leg, i, P)
-        return 0.5 * xd @ t["M"] @ xd, P[0]
+        P = mechanics.potential_energy(t["x"], self._b, self._gt, self._platform, self._leg,
+                                       np.empty(9), np.zeros(1))
+        return 0.5 * xd @ t["M"] @ xd, P
 
     def rk4(self, x0, xd0, forces, dt, n_steps):
         """Fixed-step RK4 under constant leg forces: (xs, xds), each (n_steps + 1, 6)."""
