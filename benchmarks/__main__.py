@@ -77,7 +77,7 @@ def bench_compile():
 def bench_kernels(model, n=20000):
     from benchmarks import loops
     from generated import dispatch, kinematics
-    section(f"per-call times, {model!r} (from Python / inside a compiled loop)")
+    section(f"per-call times, {model!r}")
     form, b, gt, platform, leg = model.kernel_arguments
     rng = np.random.default_rng(0)
     x = model.params.home_pose + np.r_[rng.uniform(-0.02, 0.02, 3), np.radians(rng.uniform(-10, 10, 3))]
@@ -95,13 +95,20 @@ def bench_kernels(model, n=20000):
          lambda k: loops.time_coriolis_matrix(form, k, x, xd, b, gt, platform, leg)),
         ("forward_dynamics", lambda: model.forward_dynamics(x, xd, F),
          lambda k: loops.time_forward_dynamics(form, k, x, xd, F, b, gt, platform, leg)),
+        ("leg_machine_terms (fused, with Jdot Xd)", None,
+         lambda k: loops.time_leg_fused_jdot(form, k, x, xd, b, gt, platform, leg)),
+        ("leg_terms + leg_jacobian_dot (split)", None,
+         lambda k: loops.time_leg_split_jdot(form, k, x, xd, b, gt, platform, leg)),
     ]
     for name, python_call, compiled_loop in rows:
-        python_call()
         compiled_loop(1)
-        py = best(lambda: [python_call() for _ in range(2000)]) / 2000
         jit = best(lambda: compiled_loop(n)) / n
-        print(f"{name:>36}: {py * 1e6:8.2f} us from Python, {jit * 1e6:8.3f} us in a compiled loop")
+        line = f"{name:>40}: {jit * 1e6:8.3f} us in a compiled loop"
+        if python_call is not None:
+            python_call()
+            py = best(lambda: [python_call() for _ in range(2000)]) / 2000
+            line += f", {py * 1e6:8.2f} us from Python"
+        print(line)
     return x, xd
 
 

@@ -69,3 +69,29 @@ def time_mass_coriolis_gravity(form, n, x, xd, b, gt, platform, leg):
         mechanics.coriolis_matrix_into(form, x, xd, b, gt, platform, leg, q, V)
         s += M[0, 0] + V[0, 0] + G[2]
     return s
+
+
+@numba.njit(cache=True)
+def time_leg_fused_jdot(form, n, x, xd, b, gt, platform, leg):
+    """One leg's J, M, c, G and Jdot Xd in one kernel (one CSE pass)."""
+    q, l, J, jd = np.empty(9), np.empty(6), np.empty((6, 6)), np.empty(6)
+    M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
+    kinematics.pose_coordinates(x, q)
+    for _ in range(n):
+        dispatch.leg_machine_terms(form, q, xd, b, gt, platform, leg, 0, l, J, jd, M, c, G)
+    return jd[0]
+
+
+@numba.njit(cache=True)
+def time_leg_split_jdot(form, n, x, xd, b, gt, platform, leg):
+    """The same from two kernels: leg_terms, then the Jdot row times Xd."""
+    q, l, J, Jd = np.empty(9), np.empty(6), np.empty((6, 6)), np.empty((6, 6))
+    M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
+    kinematics.pose_coordinates(x, q)
+    s = 0.0
+    for _ in range(n):
+        dispatch.leg_terms(form, q, xd, b, gt, platform, leg, 0, l, J, M, c, G)
+        dispatch.leg_jacobian_dot(form, q, xd, b, gt, 0, Jd)
+        for k in range(6):
+            s += Jd[0, k] * xd[k]
+    return s

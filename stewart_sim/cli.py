@@ -52,11 +52,10 @@ def leg_loop_record(loop):
 
 def check_step(machine, dt, name):
     """UsageError unless 0 < dt <= the machine's RK4 stability limit (s)."""
-    if not (math.isfinite(dt) and dt > 0):
-        raise UsageError(f"{name} must be a positive number of seconds, got {dt!r}")
-    if dt > machine.max_step:
-        raise UsageError(f"{name} = {dt:g} s is above the RK4 stability limit of {machine.max_step:.3g} s "
-                         f"for electrical = {machine.electrical!r}")
+    try:
+        machine.check_step(dt)
+    except ValueError as e:
+        raise UsageError(f"{name}: {e}") from None
 
 
 def _read(reader, path, what):

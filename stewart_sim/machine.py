@@ -110,7 +110,8 @@ class Machine:
         _, b, gt, platform, leg = self.model.kernel_arguments
         return b, gt, platform, leg, self._act
 
-    def _check_step(self, dt):
+    def check_step(self, dt):
+        """ValueError unless 0 < dt <= the RK4 stability limit of the electrical option."""
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
         if dt > self.max_step:
@@ -120,7 +121,7 @@ class Machine:
                 + (" (use a smaller step or electrical='static')" if self.electrical == "dynamic" else ""))
 
     def _run(self, controller, inputs, dt, y, record_every, gains, progress):
-        self._check_step(dt)
+        self.check_step(dt)
         record_every = int(record_every)
         if record_every < 1:
             raise ValueError(f"record_every must be a positive integer, got {record_every}")

@@ -1,6 +1,8 @@
 """The whole machine: actuators (MODEL 7), task-space model (MODEL 8), RK4 and solve_ivp."""
 import dataclasses
 
+import numba
+
 import numpy as np
 import pytest
 from scipy.linalg import expm
@@ -125,3 +127,40 @@ def test_fixed_step_agrees_with_radau_on_experiment_1():
     radau = mach.solve(ref, dt, tracking=True, record_every=40)
     assert np.abs(rk4.leg_lengths_integrated - radau.leg_lengths_integrated).max() < 1e-7
     assert np.abs(rk4.current - radau.current).max() < 1e-5
+
+
+@numba.njit
+def _user_leg_loop(t, reference, l, ld, y, gains, voltage):
+    """A user's controller: the default loop written again, outside the package."""
+    for i in range(6):
+        voltage[i] = min(max(gains[0] * (reference[i] - l[i]) - gains[1] * ld[i], -gains[2]), gains[2])
+
+
+def test_user_controller_runs_in_the_compiled_loop():
+    """A user's compiled controller with the default loop's law gives the default loop's run
+    exactly (same operations), and its gains are its own."""
+    mach = Machine(electrical="static")
+    dt = 5e-4
+    t = np.arange(400) * dt
+    ref = reference_lengths(mach.model, EXPERIMENTS[3], t, DEFAULT_OMEGA)
+    builtin = mach.track(ref, dt, record_every=10)
+    user = mach.track(ref, dt, controller=_user_leg_loop, gains=mach.leg_loop.vector(), record_every=10)
+    assert np.array_equal(builtin.x, user.x) and np.array_equal(builtin.voltage, user.voltage)
+    weak = mach.track(ref, dt, controller=_user_leg_loop, gains=[1000.0, 0.0, 60.0], record_every=10)
+    assert np.abs(weak.x - builtin.x).max() > 1e-4
+    with pytest.raises(ValueError, match="numba"):
+        mach.track(ref, dt, controller=lambda *a: None)
+
+
+def test_chunked_run_with_progress_equals_one_pass(monkeypatch):
+    """The loop advanced in chunks (as for the progress bar) gives the same records bit for
+    bit as one pass."""
+    import stewart_sim.machine as machine_module
+    mach = Machine(electrical="dynamic")
+    volts = np.tile([1.0, 2.0, -1.0, 0.5, 0.0, 3.0], (2500, 1))
+    one = mach.simulate(volts, 1e-5, record_every=7, progress=False)
+    monkeypatch.setattr(machine_module, "CHUNK_STEPS", 333)
+    chunked = mach.simulate(volts, 1e-5, record_every=7, progress=True)
+    for name, series in one.arrays().items():
+        assert np.array_equal(series, getattr(chunked, name)), name
+    assert len(one.t) == 2500 // 7 + 1
