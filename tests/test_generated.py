@@ -89,3 +89,16 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
     for name, (got, expected) in checks.items():
         scale = max(np.abs(expected).max(), 1e-300)
         assert np.allclose(got, expected, rtol=1e-12, atol=1e-12 * scale), name
+
+
+def test_check_lists_the_files_that_differ(tmp_path):
+    """The comparison behind `make check-generated` names a changed, a missing and an extra file."""
+    from derive.__main__ import compare
+    fresh = {p.name: p.read_text() for p in (ROOT / "generated").glob("*.py")}
+    for name, text in fresh.items():
+        (tmp_path / name).write_text(text)
+    assert compare(fresh, tmp_path) == []
+    (tmp_path / "legs_A.py").write_text(fresh["legs_A.py"].replace("t1", "t2", 1))
+    (tmp_path / "kinematics.py").unlink()
+    (tmp_path / "stray.py").write_text("")
+    assert sorted(compare(fresh, tmp_path)) == ["kinematics.py", "legs_A.py", "stray.py"]
