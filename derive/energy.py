@@ -1,7 +1,7 @@
 """Kinetic and potential energies of the platform and of one leg (MODEL 5)."""
 import sympy as sp
 
-from .kinematics import leg_length, leg_unit_vector, rotation
+from .kinematics import rotation, top_joint
 from .symbols import GT, I_x, I_y, I_z, Q0, Q1, S0, S1, S2, Xd, g, m_up, pz
 
 THETA_D = Xd[3:, :]
@@ -25,20 +25,26 @@ def platform_potential_energy():
     return m_up * g * pz
 
 
-def leg_kinetic_energy(b, velocity_map):
-    """K_Li for point masses m_k at a_k + c_k l_i from B_i (MODEL 5):
+def leg_kinetic_energy_of_top_joint(b, t, v):
+    """K_Li for point masses m_k at a_k + c_k l_i from B_i (MODEL 5), as a function of the top
+    joint's position t and velocity v:
 
     K = 1/2 sum_k m_k (c_k^2 ldot^2 + ((a_k + c_k l)/l)^2 |V_perp|^2)
-      = 1/2 (S2 ldot^2 + (S0/l^2 + 2 S1/l + S2) (|V|^2 - ldot^2)),
-    with V = D_i Xd the top joint's velocity, ldot = u_i . V and the moments S of
-    the runtime (``stewart_sim.params``): S0 = sum m a^2, S1 = sum m a c, S2 = sum m c^2.  The paper's lumped leg [32]-[36] is the case of one mass.
+      = 1/2 (S2 ldot^2 + (S0/l^2 + 2 S1/l + S2) (|v|^2 - ldot^2)),
+    with l = |t - b|, ldot = u . v and the moments S0 = sum m a^2, S1 = sum m a c,
+    S2 = sum m c^2 (computed by the runtime, ``stewart_sim.params``).  The paper's lumped leg
+    [32]-[36] is the case of one mass.
     """
-    l = leg_length(b, GT)
-    u = leg_unit_vector(b, GT)
-    V = velocity_map * Xd
-    ldot = u.dot(V)
+    L = t - b
+    l = sp.sqrt(L.dot(L))
+    ldot = L.dot(v) / l
     across = S0 / l**2 + 2 * S1 / l + S2
-    return (S2 * ldot**2 + across * (V.dot(V) - ldot**2)) / 2
+    return (S2 * ldot**2 + across * (v.dot(v) - ldot**2)) / 2
+
+
+def leg_kinetic_energy(b, velocity_map):
+    """K_Li in X and Xd: the top joint at T_i(X) [5], moving at V_i = D_i Xd (MODEL 5)."""
+    return leg_kinetic_energy_of_top_joint(b, top_joint(GT), velocity_map * Xd)
 
 
 def leg_potential_energy_of_top_joint(b, t):

@@ -85,12 +85,15 @@ def _leg_quantities(jacobian, angular_velocity):
     D = kinematics.top_joint_velocity_map(jacobian, E, GT)
     u = kinematics.leg_unit_vector(B, GT)
     J = kinematics.leg_jacobian_row(u, D)
+    T = kinematics.top_joint(GT)
     K = energy.leg_kinetic_energy(B, D)
+    c = lagrange.coriolis_vector_through_point(
+        lambda t, v: energy.leg_kinetic_energy_of_top_joint(B, t, v), T, D)
     G = lagrange.gravity_through_velocity_map(
-        lambda t: energy.leg_potential_energy_of_top_joint(B, t), kinematics.top_joint(GT), D)
+        lambda t: energy.leg_potential_energy_of_top_joint(B, t), T, D)
     return {
         "l": kinematics.leg_length(B, GT), "J": J, "Jdot": lagrange.time_derivative(J),
-        "K": K, "M": lagrange.mass_matrix(K), "c": lagrange.coriolis_vector(K), "G": G,
+        "K": K, "M": lagrange.mass_matrix(K), "c": c, "G": G,
     }
 
 

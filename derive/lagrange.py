@@ -34,6 +34,32 @@ def coriolis_vector(kinetic_energy):
     return time_derivative(momentum) - sp.Matrix([sp.diff(kinetic_energy, x) for x in X])
 
 
+def coriolis_vector_through_point(energy_of_point, point, velocity_map):
+    """V_m Xd for K(X, Xd) = k(t(X), D(X) Xd): the energy of a point t moving at v = D Xd.
+
+    The same d/dt(dK/dXd) - dK/dX at Xdd = 0 as ``coriolis_vector``, by the chain rule through
+    the point (k_v = dk/dv, and so on; tdot = (dt/dX) Xd, Ddot = d D/dt along Xd,
+    N = d(D Xd)/dX):
+        Ddot^T k_v + D^T (k_vv Ddot Xd + k_vt tdot) - (dt/dX)^T k_t - N^T k_v.
+    Differentiating k in its six arguments, not in X, keeps the expressions small.  For
+    variant A, D = dt/dX and N = Ddot, so the first and last terms cancel.
+    """
+    t = sp.Matrix(sp.symbols("t_x t_y t_z", real=True))
+    v = sp.Matrix(sp.symbols("v_x v_y v_z", real=True))
+    k = energy_of_point(t, v)
+    k_t = sp.Matrix([sp.diff(k, ti) for ti in t])
+    k_v = sp.Matrix([sp.diff(k, vi) for vi in v])
+    k_vv = k_v.jacobian(v)
+    k_vt = k_v.jacobian(t)
+    dt_dX = point.jacobian(X)
+    D_dot = time_derivative(velocity_map)
+    N = (velocity_map * Xd).jacobian(X)
+    c = (D_dot.T * k_v + velocity_map.T * (k_vv * (D_dot * Xd) + k_vt * (dt_dX * Xd))
+         - dt_dX.T * k_t - N.T * k_v)
+    at_point = dict(zip(t, point)) | dict(zip(v, velocity_map * Xd))
+    return c.subs(at_point, simultaneous=True)
+
+
 def gravity(potential_energy):
     """G = dP/dX [48]."""
     return sp.Matrix([sp.diff(potential_energy, x) for x in X])
