@@ -63,15 +63,16 @@ COMPILE_SCRIPT = textwrap.dedent("""
 
 def bench_compile():
     section("numba compile (fresh process, forward dynamics + RK4 of the mechanical model)")
-    for form in ('"A", "exact"',):
-        with tempfile.TemporaryDirectory() as cache:
-            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-            script = COMPILE_SCRIPT.format(form=form)
-            run = lambda: float(subprocess.run([sys.executable, "-c", script], env=env, check=True,
-                                               capture_output=True, text=True).stdout)
-            cold, cached = run(), run()
-        print(f"Model({form}): cold {cold:.1f} s (the dispatch compiles all four forms' kernels), "
-              f"cached start {cached:.2f} s")
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        script = COMPILE_SCRIPT.format(form='"A", "exact"')
+
+        def start():
+            return float(subprocess.run([sys.executable, "-c", script], env=env, check=True,
+                                        capture_output=True, text=True).stdout)
+        cold, cached = start(), start()
+    print(f"Model('A', 'exact'): cold {cold:.1f} s (the dispatch compiles all four forms' kernels), "
+          f"cached start {cached:.2f} s")
 
 
 def bench_kernels(model, n=20000):
@@ -162,7 +163,6 @@ def bench_lambdify(model, x, xd):
 
 def bench_machine():
     from benchmarks import loops
-    from stewart_sim import machine_core
     from stewart_sim.experiments import EXPERIMENTS, run_experiment, reference_lengths, DEFAULT_OMEGA
     from stewart_sim.machine import Machine
     from stewart_sim.model import Model

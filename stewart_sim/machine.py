@@ -22,7 +22,7 @@ class LegLoop:
     frequency (5 pi rad/s); the 12 ms mechanical pole damps it, so no kd is needed.  The
     experiments' fastest legs need about 48 V (Exp. 2) and 60 V (Exp. 3): with a 60 V limit the
     loop saturates only while it catches the jump of the reference at t = 0 (Exp. 2 and 3,
-    about 0.06 s) and for about 1 % of Exp. 3 after that.
+    under 0.1 s) and for about 1 % of Exp. 3 after that.
     """
     kp: float = 40000.0           # V/m
     kd: float = 0.0               # V s/m
