@@ -130,8 +130,8 @@ def bench_lambdify(model, x, xd):
     section("baseline: the same M, V_m, G through sympy.lambdify (numpy), platform + 6 legs")
     leg_form = model.angular_velocity if model.jacobian_variant == "B" else None
     t0 = time.perf_counter()
-    leg_q = kernels._leg_quantities(model.jacobian_variant, leg_form)
-    plat_q = kernels._platform_quantities(model.angular_velocity)
+    leg_q = kernels.leg_quantities(model.jacobian_variant, leg_form)
+    plat_q = kernels.platform_quantities(model.angular_velocity)
     args = list(X) + list(Xd) + list(B) + list(GT) + list(PLATFORM_PARAMETERS) + list(LEG_PARAMETERS)
     leg_f = sp.lambdify(args, [leg_q["M"], coriolis_matrix(leg_q["M"]), leg_q["G"]], "numpy", cse=True)
     plat_f = sp.lambdify(args, [plat_q["M"], coriolis_matrix(plat_q["M"]), plat_q["G"]], "numpy", cse=True)

@@ -2,8 +2,9 @@
 
 A *model form* is a choice of Jacobian variant (A, B) and angular-velocity map (exact,
 paper).  The platform's functions depend on the map only and the legs' on the variant (and,
-for B, the map), so each is emitted once: ``platform_<map>`` and ``legs_<variant>[_<map>]``.  The leg model is not a
-form: every leg model is a set of point masses whose moments are runtime parameters.
+for B, the map), so each is emitted once: ``platform_<map>`` and ``legs_<variant>[_<map>]``.
+The leg model is not a form: every leg model is a set of point masses whose moments are
+runtime parameters.
 Every function works on one leg (joint positions ``b[i]``, ``gt[i]``) or on the platform;
 the runtime sums the six legs.
 """
@@ -79,7 +80,7 @@ ARGUMENT_SOURCES = {
 }
 
 
-def _leg_quantities(jacobian, angular_velocity):
+def leg_quantities(jacobian, angular_velocity):
     """Leg i's Jacobian row, Jdot row, M, V_m, G and Coriolis vector for one form."""
     E = kinematics.ANGULAR_VELOCITY_MAPS[angular_velocity]() if angular_velocity else None
     D = kinematics.top_joint_velocity_map(jacobian, E, GT)
@@ -97,7 +98,8 @@ def _leg_quantities(jacobian, angular_velocity):
     }
 
 
-def _platform_quantities(angular_velocity):
+def platform_quantities(angular_velocity):
+    """The platform's M, V_m Xd and G for one angular-velocity map."""
     E = kinematics.ANGULAR_VELOCITY_MAPS[angular_velocity]()
     K = energy.platform_kinetic_energy(E)
     return {"M": lagrange.mass_matrix(K), "c": lagrange.coriolis_vector(K),
@@ -107,7 +109,7 @@ def _platform_quantities(angular_velocity):
 @lru_cache(maxsize=None)
 def platform_kernels(angular_velocity):
     """The platform's functions; they depend on the angular-velocity map only."""
-    platform = _platform_quantities(angular_velocity)
+    platform = platform_quantities(angular_velocity)
     terms = Kernel(
         "platform_terms",
         "Platform's M, V_m Xd and G: writes M (6x6), c (6), G (6).",
@@ -127,7 +129,7 @@ def platform_kernels(angular_velocity):
 @lru_cache(maxsize=None)
 def leg_kernels(jacobian, angular_velocity):
     """One leg's functions (angular_velocity None for variant A, whose legs do not use it)."""
-    leg = _leg_quantities(jacobian, angular_velocity)
+    leg = leg_quantities(jacobian, angular_velocity)
     terms = Kernel(
         "leg_terms",
         "Leg i: writes l[i], J[i, :]; adds its M, V_m Xd, G to M, c, G.",

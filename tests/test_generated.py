@@ -53,8 +53,8 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
     def evaluate(expr):
         return np.array(sp.Matrix(expr).xreplace(values).evalf(30).tolist(), dtype=float)
 
-    sym_leg = kernels._leg_quantities(jacobian, angular_velocity if jacobian == "B" else None)
-    sym_platform = kernels._platform_quantities(angular_velocity)
+    sym_leg = kernels.leg_quantities(jacobian, angular_velocity if jacobian == "B" else None)
+    sym_platform = kernels.platform_quantities(angular_velocity)
 
     # the generated kernels for that one leg and for the platform, into zeroed arrays
     q = np.empty(9)
