@@ -46,12 +46,10 @@ def _wrap(line, indent):
     """Break a long assignment at spaces, continuing inside the parentheses it opens."""
     if len(indent) + len(line) <= LINE_WIDTH:
         return [indent + line]
-    target, expr = line.split(" = ", 1) if " = " in line else line.split(" += ", 1)
     op = " = " if " = " in line else " += "
-    pieces = textwrap.wrap(expr, LINE_WIDTH - len(indent) - 8, break_long_words=False,
-                           break_on_hyphens=False)
-    lines = [f"{indent}{target}{op}(" + pieces[0]]
-    lines += [indent + "    " + p for p in pieces[1:]]
+    target, expr = line.split(op, 1)
+    lines = textwrap.wrap(expr, LINE_WIDTH - 1, initial_indent=f"{indent}{target}{op}(",
+                          subsequent_indent=indent + "    ", break_long_words=False, break_on_hyphens=False)
     lines[-1] += ")"
     return lines
 
@@ -91,6 +89,14 @@ def render_kernel(kernel):
     return "\n".join(lines) + "\n", ops
 
 
+def _constant(name, value):
+    """``name = value``, a dict one item per line when it does not fit on one."""
+    line = f"{name} = {value!r}"
+    if len(line) <= LINE_WIDTH or not isinstance(value, dict):
+        return line
+    return "\n".join([f"{name} = {{"] + [f"    {k!r}: {v!r}," for k, v in value.items()] + ["}"])
+
+
 def render_module(title, kernels, constants):
     """A whole generated module: header, constants, kernels; and the operation counts."""
     rendered = [render_kernel(k) for k in kernels]
@@ -106,6 +112,6 @@ def render_module(title, kernels, constants):
         "",
         f'DERIVATION_HASH = "{derivation_hash()}"',
     ]
-    header += [f"{name} = {value!r}" for name, value in constants.items()]
-    header.append(f"OPERATION_COUNTS = {ops!r}")
+    constants = {**constants, "OPERATION_COUNTS": ops}
+    header += [_constant(name, value) for name, value in constants.items()]
     return "\n".join(header) + "\n\n\n" + "\n\n".join(src for src, _ in rendered), ops
