@@ -81,20 +81,21 @@ ARGUMENT_SOURCES = {
 
 
 def leg_quantities(jacobian, angular_velocity):
-    """Leg i's Jacobian row, Jdot row, M, V_m, G and Coriolis vector for one form."""
+    """Leg i's length, Jacobian row, Jdot row, K, M, G, Coriolis vector c = V_m Xd and V_m."""
     E = kinematics.ANGULAR_VELOCITY_MAPS[angular_velocity]() if angular_velocity else None
     D = kinematics.top_joint_velocity_map(jacobian, E, GT)
     u = kinematics.leg_unit_vector(B, GT)
     J = kinematics.leg_jacobian_row(u, D)
     T = kinematics.top_joint(GT)
     K = energy.leg_kinetic_energy(B, D)
-    c = lagrange.coriolis_vector_through_point(
-        lambda t, v: energy.leg_kinetic_energy_of_top_joint(B, t, v), T, D)
+    through_T = lagrange.PointEnergy(lambda t, v: energy.leg_kinetic_energy_of_top_joint(B, t, v), T, D)
     G = lagrange.gravity_through_velocity_map(
         lambda t: energy.leg_potential_energy_of_top_joint(B, t), T, D)
     return {
         "l": kinematics.leg_length(B, GT), "J": J, "Jdot": lagrange.time_derivative(J),
-        "K": K, "M": lagrange.mass_matrix(K), "c": c, "G": G,
+        "K": K, "M": lagrange.mass_matrix(K), "G": G,
+        "c": lagrange.coriolis_vector_through_point(through_T),
+        "V": lagrange.coriolis_matrix_through_point(through_T),
     }
 
 
@@ -102,7 +103,8 @@ def platform_quantities(angular_velocity):
     """The platform's M, V_m Xd and G for one angular-velocity map."""
     E = kinematics.ANGULAR_VELOCITY_MAPS[angular_velocity]()
     K = energy.platform_kinetic_energy(E)
-    return {"M": lagrange.mass_matrix(K), "c": lagrange.coriolis_vector(K),
+    M = lagrange.mass_matrix(K)
+    return {"M": M, "c": lagrange.coriolis_vector(K), "V": lagrange.coriolis_matrix(M),
             "G": lagrange.gravity(energy.platform_potential_energy())}
 
 
@@ -122,7 +124,7 @@ def platform_kernels(angular_velocity):
         "platform_coriolis_matrix",
         "Platform's V_m (Christoffel form): writes V (6x6).",
         ("q", "xd", "platform", "V"))
-    coriolis.set_matrix("V", lagrange.coriolis_matrix(platform["M"]))
+    coriolis.set_matrix("V", platform["V"])
     return (terms, coriolis)
 
 
@@ -150,7 +152,7 @@ def leg_kernels(jacobian, angular_velocity):
         "leg_coriolis_matrix",
         "Leg i's V_m (Christoffel form): adds it to V (6x6).",
         ("q", "xd", "b", "gt", "leg", "i", "V"))
-    coriolis.set_matrix("V", lagrange.coriolis_matrix(leg["M"]), "+=")
+    coriolis.set_matrix("V", leg["V"], "+=")
 
     jacobian = Kernel(
         "leg_jacobian",

@@ -34,30 +34,61 @@ def coriolis_vector(kinetic_energy):
     return time_derivative(momentum) - sp.Matrix([sp.diff(kinetic_energy, x) for x in X])
 
 
-def coriolis_vector_through_point(energy_of_point, point, velocity_map):
-    """V_m Xd for K(X, Xd) = k(t(X), D(X) Xd): the energy of a point t moving at v = D Xd.
+class PointEnergy:
+    """The kinetic energy k(t, v) of a point t(X) moving at v = D(X) Xd, and its derivatives
+    in its six arguments; ``at_state`` puts t = t(X), v = D Xd back in.
 
-    The same d/dt(dK/dXd) - dK/dX at Xdd = 0 as ``coriolis_vector``, by the chain rule through
-    the point (k_v = dk/dv, and so on; tdot = (dt/dX) Xd, Ddot = d D/dt along Xd,
-    N = d(D Xd)/dX):
-        Ddot^T k_v + D^T (k_vv Ddot Xd + k_vt tdot) - (dt/dX)^T k_t - N^T k_v.
-    Differentiating k in its six arguments, not in X, keeps the expressions small.  For
-    variant A, D = dt/dX and N = Ddot, so the first and last terms cancel.
+    Lagrange's terms of K(X, Xd) = k(t(X), D(X) Xd) follow by the chain rule through the
+    point, which keeps the expressions far smaller than differentiating K in X."""
+
+    def __init__(self, energy_of_point, point, velocity_map):
+        self.t = sp.Matrix(sp.symbols("t_x t_y t_z", real=True))
+        self.v = sp.Matrix(sp.symbols("v_x v_y v_z", real=True))
+        k = energy_of_point(self.t, self.v)
+        self.k_t = sp.Matrix([sp.diff(k, ti) for ti in self.t])
+        self.k_v = sp.Matrix([sp.diff(k, vi) for vi in self.v])
+        self.k_vv = self.k_v.jacobian(self.v)
+        self.k_vt = self.k_v.jacobian(self.t)
+        self.D = velocity_map
+        self.dt_dX = point.jacobian(X)
+        self.t_dot = self.dt_dX * Xd
+        self.D_dot = time_derivative(velocity_map)
+        self.N = (velocity_map * Xd).jacobian(X)      # d(D Xd)/dX at constant Xd
+        self._state = dict(zip(self.t, point)) | dict(zip(self.v, velocity_map * Xd))
+
+    def at_state(self, expr):
+        return expr.xreplace(self._state)
+
+
+def coriolis_vector_through_point(energy):
+    """V_m Xd = d/dt(dK/dXd) - dK/dX at Xdd = 0, for K = k(t(X), D(X) Xd) (a PointEnergy):
+
+        Ddot^T k_v + D^T (k_vv Ddot Xd + k_vt tdot) - (dt/dX)^T k_t - N^T k_v,
+    tdot = (dt/dX) Xd, Ddot = dD/dt along Xd, N = d(D Xd)/dX.  For variant A, D = dt/dX and
+    N = Ddot, so the first and last terms cancel.
     """
-    t = sp.Matrix(sp.symbols("t_x t_y t_z", real=True))
-    v = sp.Matrix(sp.symbols("v_x v_y v_z", real=True))
-    k = energy_of_point(t, v)
-    k_t = sp.Matrix([sp.diff(k, ti) for ti in t])
-    k_v = sp.Matrix([sp.diff(k, vi) for vi in v])
-    k_vv = k_v.jacobian(v)
-    k_vt = k_v.jacobian(t)
-    dt_dX = point.jacobian(X)
-    D_dot = time_derivative(velocity_map)
-    N = (velocity_map * Xd).jacobian(X)
-    c = (D_dot.T * k_v + velocity_map.T * (k_vv * (D_dot * Xd) + k_vt * (dt_dX * Xd))
-         - dt_dX.T * k_t - N.T * k_v)
-    at_point = dict(zip(t, point)) | dict(zip(v, velocity_map * Xd))
-    return c.subs(at_point, simultaneous=True)
+    e = energy
+    c = (e.D_dot.T * e.k_v + e.D.T * (e.k_vv * (e.D_dot * Xd) + e.k_vt * e.t_dot)
+         - e.dt_dX.T * e.k_t - e.N.T * e.k_v)
+    return e.at_state(c)
+
+
+def coriolis_matrix_through_point(energy):
+    """V_m in Christoffel form for K = k(t(X), D(X) Xd) (a PointEnergy).
+
+    The Christoffel sum of ``coriolis_matrix`` equals 1/2 (Mdot + dp/dX - (dp/dX)^T) with
+    p = M Xd = D^T k_v the momentum (dp/dX at constant Xd).  Through the point, with
+    W = k_vv (a function of t alone, k being quadratic in v):
+        Mdot = Ddot^T W D + D^T W Ddot + D^T Wdot D,  Wdot = sum_m dW/dt_m tdot_m,
+        dp/dX[:, j] = (dD/dX_j)^T k_v + D^T (k_vt (dt/dX)[:, j] + W N[:, j]).
+    """
+    e = energy
+    W = e.k_vv
+    W_dot = sum((W.diff(tm) * td for tm, td in zip(e.t, e.t_dot)), sp.zeros(3, 3))
+    M_dot = e.D_dot.T * W * e.D + e.D.T * W * e.D_dot + e.D.T * W_dot * e.D
+    dp_dX = (sp.Matrix.hstack(*[e.D.diff(xj).T * e.k_v for xj in X])
+             + e.D.T * (e.k_vt * e.dt_dX + W * e.N))
+    return e.at_state((M_dot + dp_dX - dp_dX.T) / 2)
 
 
 def gravity(potential_energy):
@@ -73,4 +104,4 @@ def gravity_through_velocity_map(potential_of_point, point, velocity_map):
     """
     t = sp.Matrix(sp.symbols("t_x t_y t_z", real=True))
     force_on_point = sp.Matrix([sp.diff(potential_of_point(t), ti) for ti in t])
-    return (velocity_map.T * force_on_point).subs(dict(zip(t, point)), simultaneous=True)
+    return (velocity_map.T * force_on_point).xreplace(dict(zip(t, point)))

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derive import kernels
+from derive import kernels, lagrange
 from generated import dispatch, kinematics
 from derive.symbols import B, GT, LEG_PARAMETERS, PLATFORM_PARAMETERS, X, Xd
 from stewart_sim import Model, Params
@@ -37,7 +37,7 @@ def _state(rng, params):
 
 @pytest.mark.parametrize("jacobian,angular_velocity", [("A", "paper"), ("B", "paper"), ("B", "exact")])
 def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
-    """One leg's J, Jdot, M, V_m xd, G and the platform's M and V_m xd, evaluated by sympy
+    """One leg's J, Jdot, M, V_m xd, V_m, G and the platform's M, V_m xd, G, evaluated by sympy
     (xreplace + evalf, 30 digits) from the unsimplified expressions, equal the generated
     kernels summed the same way (1e-12 relative), at a random state."""
     params = Params.paper()
@@ -67,6 +67,8 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
     M2, c2, G2 = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     dispatch.leg_terms(model.form, q, xd, b, gt, params.platform_vector(), params.leg_vector("two_mass"),
                        leg, l, J, M2, c2, G2)
+    V = np.zeros((6, 6))
+    dispatch.leg_coriolis_matrix(model.form, q, xd, b, gt, params.leg_vector("two_mass"), leg, V)
     Mp, cp, Gp = np.empty((6, 6)), np.empty(6), np.empty(6)
     dispatch.platform_terms(model.form, q, xd, params.platform_vector(), Mp, cp, Gp)
     Jdot_row = model.jacobian_dot(x, xd)[leg]
@@ -82,6 +84,9 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
         "G_leg (leg_terms)": (G2, evaluate(sym_leg["G"]).ravel()),
         "c_leg": (c, evaluate(sym_leg["c"]).ravel()),
         "G_leg": (G, evaluate(sym_leg["G"]).ravel()),
+        # the kernel uses 1/2 (Mdot + dp/dX - dp/dX^T) through the top joint; this is the
+        # literal Christoffel sum of MODEL 6 over the symbolic M
+        "V_leg (Christoffel)": (V, evaluate(lagrange.coriolis_matrix(sym_leg["M"]))),
         "M_platform": (Mp, evaluate(sym_platform["M"])),
         "c_platform": (cp, evaluate(sym_platform["c"]).ravel()),
         "G_platform": (Gp, evaluate(sym_platform["G"]).ravel()),
