@@ -75,31 +75,38 @@ def bench_compile():
           f"cached start {cached:.2f} s")
 
 
+def random_states(model, n_states=64, seed=0):
+    """Poses within +-20 mm and +-10 deg of home and velocities of 0.05 m/s, 0.5 rad/s."""
+    rng = np.random.default_rng(seed)
+    xs = model.params.home_pose + np.column_stack([rng.uniform(-0.02, 0.02, (n_states, 3)),
+                                                    np.radians(rng.uniform(-10, 10, (n_states, 3)))])
+    xds = np.column_stack([rng.uniform(-0.05, 0.05, (n_states, 3)), rng.uniform(-0.5, 0.5, (n_states, 3))])
+    return xs, xds
+
+
 def bench_kernels(model, n=20000):
     from benchmarks import loops
-    from generated import dispatch, kinematics
+    from generated import dispatch
     section(f"per-call times, {model!r}")
     form, b, gt, platform, leg = model.kernel_arguments
-    rng = np.random.default_rng(0)
-    x = model.params.home_pose + np.r_[rng.uniform(-0.02, 0.02, 3), np.radians(rng.uniform(-10, 10, 3))]
-    xd = np.r_[rng.uniform(-0.05, 0.05, 3), rng.uniform(-0.5, 0.5, 3)]
+    xs, xds = random_states(model)
+    qs = loops.pose_rows(xs)
+    x, xd, q = xs[0], xds[0], qs[0]
     F = model.inverse_dynamics(x, xd, np.zeros(6))
-    q = np.empty(9)
-    kinematics.pose_coordinates(x, q)
     l, J, M, c, G = np.empty(6), np.empty((6, 6)), np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     rows = [
         ("leg_terms (one leg)", lambda: dispatch.leg_terms(form, q, xd, b, gt, platform, leg, 0, l, J, M, c, G),
-         lambda k: loops.time_leg_terms(form, k, x, xd, b, gt, platform, leg)),
+         lambda k: loops.time_leg_terms(form, k, qs, xds, b, gt, platform, leg)),
         ("platform_terms", lambda: dispatch.platform_terms(form, q, xd, platform, M, c, G),
-         lambda k: loops.time_platform_terms(form, k, x, xd, platform)),
+         lambda k: loops.time_platform_terms(form, k, qs, xds, platform)),
         ("coriolis matrix (platform + 6 legs)", lambda: model.coriolis_matrix(x, xd),
-         lambda k: loops.time_coriolis_matrix(form, k, x, xd, b, gt, platform, leg)),
+         lambda k: loops.time_coriolis_matrix(form, k, xs, xds, b, gt, platform, leg)),
         ("forward_dynamics", lambda: model.forward_dynamics(x, xd, F),
-         lambda k: loops.time_forward_dynamics(form, k, x, xd, F, b, gt, platform, leg)),
+         lambda k: loops.time_forward_dynamics(form, k, xs, xds, F, b, gt, platform, leg)),
         ("leg_machine_terms (fused, with Jdot Xd)", None,
-         lambda k: loops.time_leg_fused_jdot(form, k, x, xd, b, gt, platform, leg)),
+         lambda k: loops.time_leg_fused_jdot(form, k, qs, xds, b, gt, platform, leg)),
         ("leg_terms + leg_jacobian_dot (split)", None,
-         lambda k: loops.time_leg_split_jdot(form, k, x, xd, b, gt, platform, leg)),
+         lambda k: loops.time_leg_split_jdot(form, k, qs, xds, b, gt, platform, leg)),
     ]
     for name, python_call, compiled_loop in rows:
         compiled_loop(1)
@@ -110,7 +117,6 @@ def bench_kernels(model, n=20000):
             py = best(lambda: [python_call() for _ in range(2000)]) / 2000
             line += f", {py * 1e6:8.2f} us from Python"
         print(line)
-    return x, xd
 
 
 def bench_rk4(model, n=20000):
@@ -122,19 +128,19 @@ def bench_rk4(model, n=20000):
     print(f"{n / t:,.0f} steps/s, {t / n * 1e6:.2f} us per step")
 
 
-def bench_lambdify(model, x, xd):
+def bench_lambdify(model):
     import sympy as sp
+    from benchmarks import loops
     from derive import kernels
     from derive.symbols import B, GT, LEG_PARAMETERS, PLATFORM_PARAMETERS, X, Xd
-    from derive.lagrange import coriolis_matrix
     section("baseline: the same M, V_m, G through sympy.lambdify (numpy), platform + 6 legs")
     leg_form = model.angular_velocity if model.jacobian_variant == "B" else None
     t0 = time.perf_counter()
     leg_q = kernels.leg_quantities(model.jacobian_variant, leg_form)
     plat_q = kernels.platform_quantities(model.angular_velocity)
     args = list(X) + list(Xd) + list(B) + list(GT) + list(PLATFORM_PARAMETERS) + list(LEG_PARAMETERS)
-    leg_f = sp.lambdify(args, [leg_q["M"], coriolis_matrix(leg_q["M"]), leg_q["G"]], "numpy", cse=True)
-    plat_f = sp.lambdify(args, [plat_q["M"], coriolis_matrix(plat_q["M"]), plat_q["G"]], "numpy", cse=True)
+    leg_f = sp.lambdify(args, [leg_q["M"], leg_q["V"], leg_q["G"]], "numpy", cse=True)
+    plat_f = sp.lambdify(args, [plat_q["M"], plat_q["V"], plat_q["G"]], "numpy", cse=True)
     print(f"building the lambdified functions: {time.perf_counter() - t0:.1f} s")
     p = model.params
     platform, leg = p.platform_vector(), model.kernel_arguments[4]
@@ -147,15 +153,16 @@ def bench_lambdify(model, x, xd):
             M, V, G = M + Mi, V + Vi, G + np.ravel(Gi)
         return M, V, G
 
+    xs, xds = random_states(model)
+    x, xd = xs[0], xds[0]
     M, V, G = lambdified()
     assert np.allclose(M, model.mass_matrix(x)) and np.allclose(V, model.coriolis_matrix(x, xd))
-    from benchmarks import loops
     form, b, gt, _, _ = model.kernel_arguments
     compiled = lambda: (model.mass_matrix(x), model.coriolis_matrix(x, xd), model.gravity(x))
     t_lamb = best(lambda: [lambdified() for _ in range(20)]) / 20
     t_python = best(lambda: [compiled() for _ in range(500)]) / 500
-    loops.time_mass_coriolis_gravity(form, 1, x, xd, b, gt, platform, leg)
-    t_loop = best(lambda: loops.time_mass_coriolis_gravity(form, 20000, x, xd, b, gt, platform, leg)) / 20000
+    loops.time_mass_coriolis_gravity(form, 1, xs, xds, b, gt, platform, leg)
+    t_loop = best(lambda: loops.time_mass_coriolis_gravity(form, 20000, xs, xds, b, gt, platform, leg)) / 20000
     print(f"lambdify: {t_lamb * 1e6:.0f} us per evaluation of M, V_m, G")
     print(f"generated kernels, three Model calls from Python: {t_python * 1e6:.1f} us ({t_lamb / t_python:.0f}x)")
     print(f"generated kernels in a compiled loop: {t_loop * 1e6:.2f} us ({t_lamb / t_loop:.0f}x)")
@@ -168,11 +175,13 @@ def bench_machine():
     from stewart_sim.model import Model
     section("the whole machine (18 states + integrated legs), lumped legs")
     mach = Machine(Model("A", "paper"), electrical="dynamic")
-    y = mach.initial_state()
+    xs, xds = random_states(mach.model)
+    ys = np.array([mach.initial_state(x, xd, np.full(6, 0.5)) for x, xd in zip(xs, xds)])
     form, b, gt, platform, leg = mach.model.kernel_arguments
-    loops.time_machine_derivative(form, 0, 1, y, np.ones(6), b, gt, platform, leg, mach._act)
+    loops.time_machine_derivative(form, 0, 1, ys, np.ones(6), b, gt, platform, leg, mach._act)
     n = 20000
-    t = best(lambda: loops.time_machine_derivative(form, 0, n, y, np.ones(6), b, gt, platform, leg, mach._act)) / n
+    t = best(lambda: loops.time_machine_derivative(form, 0, n, ys, np.ones(6), b, gt, platform, leg,
+                                                   mach._act)) / n
     print(f"right-hand side in a compiled loop: {t * 1e6:.2f} us")
     volts = np.ones((20000, 6))
     mach.simulate(volts[:10], 1e-5)
@@ -211,10 +220,10 @@ def main(argv=None):
     bench_operation_counts()
     bench_compile()
     model = Model("A", "exact", "lumped")
-    x, xd = bench_kernels(model)
+    bench_kernels(model)
     bench_kernels(Model("B", "paper", "lumped"))
     bench_rk4(model)
-    bench_lambdify(model, x, xd)
+    bench_lambdify(model)
     bench_machine()
 
 
