@@ -107,3 +107,17 @@ def test_check_lists_the_files_that_differ(tmp_path):
     (tmp_path / "kinematics.py").unlink()
     (tmp_path / "stray.py").write_text("")
     assert sorted(compare(fresh, tmp_path)) == ["kinematics.py", "legs_A.py", "stray.py"]
+
+
+def test_check_exits_non_zero_and_names_the_file(tmp_path, monkeypatch, capsys):
+    """`python -m derive --check` (make check-generated) exits 1 and names the differing file;
+    the derivation itself is replaced by the checked-in files to keep this fast."""
+    import derive.__main__ as cli
+    fresh = {p.name: p.read_text() for p in (ROOT / "generated").glob("*.py")}
+    monkeypatch.setattr(cli, "derive_all", lambda: (fresh, {}))
+    for name, text in fresh.items():
+        (tmp_path / name).write_text(text)
+    assert cli.main(["--check", "--out", str(tmp_path)]) == 0
+    (tmp_path / "dispatch.py").write_text(fresh["dispatch.py"] + "# edited by hand\n")
+    assert cli.main(["--check", "--out", str(tmp_path)]) == 1
+    assert "dispatch.py" in capsys.readouterr().err
