@@ -52,11 +52,6 @@ class Actuator:
         return self.K_t * self.K_b * self.motor_speed_per_leg_speed / (self.R * self.K_a)
 
     @property
-    def force_per_volt(self):
-        """N/V at stall, inductance neglected: K_t / (R K_a)."""
-        return self.K_t / (self.R * self.K_a)
-
-    @property
     def electrical_pole(self):
         """-R/L, 1/s."""
         return -self.R / self.L
