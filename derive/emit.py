@@ -3,19 +3,32 @@
 Each kernel becomes straight-line scalar code: its inputs are read into locals, the
 expressions go through sympy's common-subexpression elimination with fixed temporary
 names, and the results are stored into (or added to) the arrays the caller passes.
+Every generated file starts with the same header (``module_header``) and every compiled
+function with the same decorator (``EmitConfig``).
 """
 import textwrap
+from dataclasses import dataclass
 from functools import lru_cache
 
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
 from .fingerprint import SYMPY_VERSION, derivation_hash
-from .kernels import ARGUMENT_SOURCES
-from .symbols import SIN_COS
 
-DECORATOR = '@numba.njit(cache=True, error_model="numpy")'
-LINE_WIDTH = 99
+
+@dataclass(frozen=True)
+class EmitConfig:
+    """How generated code is written: numba.njit's options and the line width."""
+    jit_options: tuple = (("cache", True), ("error_model", "numpy"))
+    line_width: int = 99
+
+    @property
+    def decorator(self):
+        options = ", ".join(f'{k}="{v}"' if isinstance(v, str) else f"{k}={v}" for k, v in self.jit_options)
+        return f"@numba.njit({options})"
+
+
+CONFIG = EmitConfig()
 
 
 class KernelPrinter(PythonCodePrinter):
@@ -42,28 +55,37 @@ class KernelPrinter(PythonCodePrinter):
         return f"{int(expr)}.0"
 
 
-def _wrap(line, indent):
+def wrap(line, indent, width=CONFIG.line_width):
     """Break a long assignment at spaces, continuing inside the parentheses it opens."""
-    if len(indent) + len(line) <= LINE_WIDTH:
+    if len(indent) + len(line) <= width:
         return [indent + line]
     op = " = " if " = " in line else " += "
     target, expr = line.split(op, 1)
-    lines = textwrap.wrap(expr, LINE_WIDTH - 1, initial_indent=f"{indent}{target}{op}(",
+    lines = textwrap.wrap(expr, width - 1, initial_indent=f"{indent}{target}{op}(",
                           subsequent_indent=indent + "    ", break_long_words=False, break_on_hyphens=False)
     lines[-1] += ")"
     return lines
 
 
+def docstring(kernel, indent="    ", width=CONFIG.line_width):
+    """The kernel's doc, then one line per argument: name, shape, in or out, layout."""
+    written = kernel.written
+    lines = [kernel.doc, ""]
+    for a in kernel.args:
+        role = {"=": "written", "+=": "added to"}.get(written.get(a), "in")
+        lines += textwrap.wrap(f"{a.name}: {a.shape}, {role}; {a.layout}", width, initial_indent=indent,
+                               subsequent_indent=indent + "    ")
+    return '"""' + "\n".join(lines) + f"\n{indent}" + '"""'
+
+
 @lru_cache(maxsize=None)
-def render_kernel(kernel):
+def render_kernel(kernel, config=CONFIG):
     """Source of one kernel and its operation count after CSE."""
-    written = {t.split("[")[0] for targets, _, _ in kernel.outputs for t in targets}
-    inputs = [a for a in kernel.args if a not in written]
-    sources = {}
-    for arg in inputs:
-        sources.update(ARGUMENT_SOURCES.get(arg, {}))
-    trig = SIN_COS if "q" in inputs else {}
-    exprs = [sp.sympify(e).xreplace(trig) for _, e, _ in kernel.outputs]
+    sources, substitutions = {}, {}
+    for arg in kernel.inputs:
+        sources.update(arg.sources())
+        substitutions.update(dict(arg.substitutions))
+    exprs = [sp.sympify(out.expr).xreplace(substitutions) for out in kernel.outputs]
     unknown = set().union(*(e.free_symbols for e in exprs)) - set(sources)
     if unknown:
         raise ValueError(f"{kernel.name}: no argument provides {sorted(map(str, unknown))}")
@@ -73,45 +95,74 @@ def render_kernel(kernel):
     ops = sum(sp.count_ops(e) for _, e in replacements) + sum(sp.count_ops(e) for e in reduced)
 
     used = set().union(*(e.free_symbols for _, e in replacements), *(e.free_symbols for e in reduced))
-    body = [f'"""{kernel.doc}"""']
-    body += [f"{s} = {src}" for s, src in sources.items() if s in used]
+    body = [f"{s} = {src}" for s, src in sources.items() if s in used]
     body += [f"{s} = {printer.doprint(e)}" for s, e in replacements]
-    for (targets, _, op), e in zip(kernel.outputs, reduced):
+    for out, e in zip(kernel.outputs, reduced):
         value = printer.doprint(e)
-        if len(targets) > 1 and not (e.is_Symbol or e.is_Number):
+        if len(out.targets) > 1 and not (e.is_Symbol or e.is_Number):
             tmp = next(temps)
             body.append(f"{tmp} = {value}")
             value = str(tmp)
-        body += [f"{t} {op} {value}" for t in targets]
-    lines = [DECORATOR, f"def {kernel.name}({', '.join(kernel.args)}):"]
+        body += [f"{t} {out.op} {value}" for t in out.targets]
+    lines = [config.decorator, f"def {kernel.name}({', '.join(a.name for a in kernel.args)}):",
+             "    " + docstring(kernel)]
     for line in body:
-        lines += _wrap(line, "    ")
+        lines += wrap(line, "    ", config.line_width)
     return "\n".join(lines) + "\n", ops
 
 
-def _constant(name, value):
-    """``name = value``, a dict one item per line when it does not fit on one."""
-    line = f"{name} = {value!r}"
-    if len(line) <= LINE_WIDTH or not isinstance(value, dict):
-        return line
-    return "\n".join([f"{name} = {{"] + [f"    {k!r}: {v!r}," for k, v in value.items()] + ["}"])
+def constant(name, value, width=CONFIG.line_width):
+    """``name = value``; a dict that does not fit on one line has one item per line (nested
+    dicts likewise)."""
+    return f"{name} = " + _literal(value, "", width - len(name) - 3)
 
 
-def render_module(title, kernels, constants):
-    """A whole generated module: header, constants, kernels; and the operation counts."""
-    rendered = [render_kernel(k) for k in kernels]
-    ops = {k.name: n for k, (_, n) in zip(kernels, rendered)}
-    header = [
-        f"# {title}",
-        "# GENERATED by derive/ (python -m derive) -- DO NOT EDIT.",
+def _literal(value, indent, width):
+    text = repr(value)
+    if len(indent) + len(text) <= width or not isinstance(value, dict):
+        return text
+    inner = indent + "    "
+    items = [f"{inner}{k!r}: {_literal(v, inner, width - len(repr(k)) - 2)}," for k, v in value.items()]
+    return "\n".join(["{", *items, indent + "}"])
+
+
+def module_header(title, imports=("import numba",)):
+    """The first lines of every generated file: its docstring, where it comes from, how to
+    regenerate it, its imports and the derivation hash."""
+    return [
+        f'"""{title}"""',
+        "# GENERATED by derive/ (python -m stewart_sim.derive) -- DO NOT EDIT.",
         "# Regenerate with `make derive`; `make check-generated` compares with a fresh derivation.",
         f"# sympy {SYMPY_VERSION}; derivation hash {derivation_hash()}.",
-        "import math",
-        "",
-        "import numba",
+        *imports,
         "",
         f'DERIVATION_HASH = "{derivation_hash()}"',
     ]
+
+
+def render_module(title, kernels, constants, config=CONFIG):
+    """A whole generated module of kernels: header, constants, kernels; and the operation counts."""
+    rendered = [render_kernel(k, config) for k in kernels]
+    ops = {k.name: n for k, (_, n) in zip(kernels, rendered)}
+    header = module_header(title, ("import math", "", "import numba"))
     constants = {**constants, "OPERATION_COUNTS": ops}
-    header += [_constant(name, value) for name, value in constants.items()]
+    header += [constant(name, value, config.line_width) for name, value in constants.items()]
     return "\n".join(header) + "\n\n\n" + "\n\n".join(src for src, _ in rendered), ops
+
+
+def render_dispatch(title, kernels_by_form, imports, constants, config=CONFIG):
+    """A module of kernels that take a form index first and call that form's kernel.
+
+    ``kernels_by_form``: {kernel name: [(module, kernel) for each form index]}; the kernels of
+    one name have the same arguments in every form.
+    """
+    lines = module_header(title, ("import numba", "", imports))
+    lines += [constant(name, value, config.line_width) for name, value in constants.items()]
+    for name, per_form in kernels_by_form.items():
+        first = per_form[0][1]
+        args = ", ".join(a.name for a in first.args)
+        lines += ["", "", config.decorator, f"def {name}(form, {args}):", "    " + docstring(first)]
+        for k, (module, _) in enumerate(per_form):
+            keyword = "if" if k == 0 else "elif"
+            lines += [f"    {keyword} form == {k}:", f"        {module}.{name}({args})"]
+    return "\n".join(lines) + "\n"

@@ -14,9 +14,9 @@ from functools import lru_cache
 import sympy as sp
 
 from . import energy, kinematics, lagrange
-from .symbols import (B, GT, LEG_PARAMETERS, P, PLATFORM_PARAMETERS, SIN_COS, X, Xd)
+from .symbols import B, GT, LEG_PARAMETERS, P, PLATFORM_PARAMETERS, SIN_COS, X, Xd
 
-JACOBIANS = ("A", "B")
+JACOBIANS = tuple(kinematics.JACOBIAN_VARIANTS)
 ANGULAR_VELOCITY_MAPS = tuple(kinematics.ANGULAR_VELOCITY_MAPS)
 FORMS = tuple((j, w) for j in JACOBIANS for w in ANGULAR_VELOCITY_MAPS)
 
@@ -30,58 +30,133 @@ def platform_module(angular_velocity):
 
 
 def leg_module(jacobian, angular_velocity):
-    """Module of a form's leg kernels; variant A's legs do not use the map, so A shares one."""
-    return f"legs_{jacobian}" if jacobian == "A" else f"legs_{jacobian}_{angular_velocity}"
+    """Module of a form's leg kernels: one per variant, and per map if the variant uses it."""
+    jacobian, angular_velocity = kinematics.leg_form(jacobian, angular_velocity)
+    return f"legs_{jacobian}" if angular_velocity is None else f"legs_{jacobian}_{angular_velocity}"
+
+
+# -- the arguments of generated functions -------------------------------------------------
+@dataclass(frozen=True)
+class Argument:
+    """One argument of a generated function, with its shape and layout for the docstring.
+
+    An input lists the symbol each element stands for (``symbols``); a per-leg input is read
+    at row ``row`` (the leg index argument); ``substitutions`` are expressions that the
+    elements stand for (q holds sin and cos of the angles).  An output array has no symbols.
+    """
+    name: str
+    shape: str
+    layout: str
+    symbols: tuple = ()
+    row: "Argument | None" = None
+    substitutions: tuple = ()
+
+    def element(self, k):
+        """Source text of element k (of row ``row`` for per-leg arrays)."""
+        return f"{self.name}[{k}]" if self.row is None else f"{self.name}[{self.row.name}, {k}]"
+
+    def sources(self):
+        """{symbol: source text} of the elements."""
+        return {s: self.element(k) for k, s in enumerate(self.symbols)}
+
+    def __getitem__(self, index):
+        return Target(self, index if isinstance(index, tuple) else (index,))
+
+
+@dataclass(frozen=True)
+class Target:
+    """One element of an output array: the array and its index (integers or an Argument)."""
+    array: Argument
+    index: tuple
+
+    def __str__(self):
+        parts = (i.name if isinstance(i, Argument) else str(i) for i in self.index)
+        return f"{self.array.name}[{', '.join(parts)}]"
+
+
+@dataclass(frozen=True)
+class Output:
+    """``expr`` stored (op "=") or added (op "+=") to every target."""
+    targets: tuple
+    expr: object
+    op: str
+
+
+LEG = Argument("i", "int", "the leg, 0 to 5")
+POSE = Argument("x", "(6,)", "pose X = [Px, Py, Pz, alpha, beta, gamma] (m, rad)", tuple(X))
+POSE_VECTOR = Argument(
+    "q", "(9,)", "pose coordinates [Px, Py, Pz, sin alpha, cos alpha, sin beta, cos beta, "
+    "sin gamma, cos gamma] (pose_coordinates)", POSE_COORDINATES,
+    substitutions=tuple(SIN_COS.items()))
+RATE = Argument("xd", "(6,)", "Xd = [Pdot, alphadot, betadot, gammadot] (m/s, rad/s)", tuple(Xd))
+BASE_JOINTS = Argument("b", "(6, 3)", "base joints B_i in {B} (m), row i", tuple(B), row=LEG)
+PLATFORM_JOINTS = Argument("gt", "(6, 3)", "platform joints GT_i in {T} (m), row i", tuple(GT), row=LEG)
+PLATFORM = Argument("platform", f"({len(PLATFORM_PARAMETERS)},)",
+                    "[" + ", ".join(map(str, PLATFORM_PARAMETERS)) + "] (PLATFORM_PARAMETERS)",
+                    PLATFORM_PARAMETERS)
+LEG_MOMENTS = Argument("leg", f"({len(LEG_PARAMETERS)},)",
+                       "[" + ", ".join(map(str, LEG_PARAMETERS)) + "] leg point-mass moments "
+                       "(LEG_PARAMETERS)", LEG_PARAMETERS)
+POSE_OUT = Argument("q", "(9,)", "pose coordinates (layout POSE_COORDINATES)")
+LENGTHS = Argument("l", "(6,)", "leg lengths (m)")
+JACOBIAN = Argument("J", "(6, 6)", "J, row i = leg i, ldot = J Xd")
+JACOBIAN_DOT = Argument("Jd", "(6, 6)", "dJ/dt along Xd, row i = leg i")
+JDOT_XD = Argument("jdot_xd", "(6,)", "(Jdot Xd)_i")
+MASS = Argument("M", "(6, 6)", "mass matrix M")
+CORIOLIS = Argument("c", "(6,)", "Coriolis vector V_m Xd")
+GRAVITY = Argument("G", "(6,)", "gravity vector G")
+CORIOLIS_MATRIX = Argument("V", "(6, 6)", "Coriolis matrix V_m (Christoffel form)")
+POTENTIAL = Argument("P", "(1,)", "potential energy (J) in P[0]")
 
 
 @dataclass(eq=False)
 class Kernel:
-    """One generated function: ``name(*args)`` writes ``outputs`` into the caller's arrays.
-
-    Each output is (targets, expression, op): the expression is stored (op "=") or added
-    (op "+=") to every target, so a symmetric matrix costs one expression per pair.
-    """
+    """One generated function: ``name(*args)`` writes ``outputs`` into the caller's arrays."""
     name: str
     doc: str
     args: tuple
     outputs: list = field(default_factory=list)
 
     def set(self, target, expr, op="="):
-        self.outputs.append(((target,), expr, op))
+        self.outputs.append(Output((target,), expr, op))
 
-    def set_vector(self, target, exprs, op="="):
+    def set_vector(self, array, exprs, op="="):
         for k, e in enumerate(exprs):
-            self.set(f"{target}[{k}]", e, op)
+            self.set(array[k], e, op)
 
-    def set_row(self, target, row, exprs, op="="):
+    def set_row(self, array, row, exprs, op="="):
         for k, e in enumerate(exprs):
-            self.set(f"{target}[{row}, {k}]", e, op)
+            self.set(array[row, k], e, op)
 
-    def set_matrix(self, target, M, op="="):
+    def set_matrix(self, array, M, op="="):
         for k in range(M.rows):
-            self.set_row(target, k, M.row(k), op)
+            self.set_row(array, k, M.row(k), op)
 
-    def set_symmetric(self, target, M, op="="):
+    def set_symmetric(self, array, M, op="="):
+        """Upper triangle: one expression per pair, stored to both places."""
         for k in range(M.rows):
             for j in range(k, M.cols):
-                targets = (f"{target}[{k}, {j}]",) + ((f"{target}[{j}, {k}]",) if j != k else ())
-                self.outputs.append((targets, M[k, j], op))
+                targets = (array[k, j],) + ((array[j, k],) if j != k else ())
+                self.outputs.append(Output(targets, M[k, j], op))
 
+    @property
+    def written(self):
+        """The output arrays, in argument order, each with how it is written ("=" or "+=")."""
+        ops = {}
+        for out in self.outputs:
+            for t in out.targets:
+                ops.setdefault(t.array, out.op)
+        return {a: ops[a] for a in self.args if a in ops}
 
-# Where each symbol comes from in the generated code.
-ARGUMENT_SOURCES = {
-    "x": {s: f"x[{k}]" for k, s in enumerate(X)},
-    "q": {s: f"q[{k}]" for k, s in enumerate(POSE_COORDINATES)},
-    "xd": {s: f"xd[{k}]" for k, s in enumerate(Xd)},
-    "b": {s: f"b[i, {k}]" for k, s in enumerate(B)},
-    "gt": {s: f"gt[i, {k}]" for k, s in enumerate(GT)},
-    "platform": {s: f"platform[{k}]" for k, s in enumerate(PLATFORM_PARAMETERS)},
-    "leg": {s: f"leg[{k}]" for k, s in enumerate(LEG_PARAMETERS)},
-}
+    @property
+    def inputs(self):
+        return tuple(a for a in self.args if a not in self.written)
 
 
 def leg_quantities(jacobian, angular_velocity):
-    """Leg i's length, Jacobian row, Jdot row, K, M, G, Coriolis vector c = V_m Xd and V_m."""
+    """Leg i's length, Jacobian row, Jdot row, K, M, G, Coriolis vector c = V_m Xd and V_m
+    (a variant that does not use the angular-velocity map ignores ``angular_velocity``)."""
+    jacobian, angular_velocity = kinematics.leg_form(jacobian, angular_velocity)
     E = kinematics.ANGULAR_VELOCITY_MAPS[angular_velocity]() if angular_velocity else None
     D = kinematics.top_joint_velocity_map(jacobian, E, GT)
     u = kinematics.leg_unit_vector(B, GT)
@@ -115,77 +190,83 @@ def platform_kernels(angular_velocity):
     terms = Kernel(
         "platform_terms",
         "Platform's M, V_m Xd and G: writes M (6x6), c (6), G (6).",
-        ("q", "xd", "platform", "M", "c", "G"))
-    terms.set_symmetric("M", platform["M"])
-    terms.set_vector("c", platform["c"])
-    terms.set_vector("G", platform["G"])
+        (POSE_VECTOR, RATE, PLATFORM, MASS, CORIOLIS, GRAVITY))
+    terms.set_symmetric(MASS, platform["M"])
+    terms.set_vector(CORIOLIS, platform["c"])
+    terms.set_vector(GRAVITY, platform["G"])
 
     coriolis = Kernel(
         "platform_coriolis_matrix",
         "Platform's V_m (Christoffel form): writes V (6x6).",
-        ("q", "xd", "platform", "V"))
-    coriolis.set_matrix("V", platform["V"])
+        (POSE_VECTOR, RATE, PLATFORM, CORIOLIS_MATRIX))
+    coriolis.set_matrix(CORIOLIS_MATRIX, platform["V"])
     return (terms, coriolis)
 
 
-@lru_cache(maxsize=None)
 def leg_kernels(jacobian, angular_velocity):
-    """One leg's functions (angular_velocity None for variant A, whose legs do not use it)."""
+    """One leg's functions (the same for every map if the variant does not use it)."""
+    return _leg_kernels(*kinematics.leg_form(jacobian, angular_velocity))
+
+
+@lru_cache(maxsize=None)
+def _leg_kernels(jacobian, angular_velocity):
     leg = leg_quantities(jacobian, angular_velocity)
     terms = Kernel(
         "leg_terms",
         "Leg i: writes l[i], J[i, :]; adds its M, V_m Xd, G to M, c, G.",
-        ("q", "xd", "b", "gt", "platform", "leg", "i", "l", "J", "M", "c", "G"))
+        (POSE_VECTOR, RATE, BASE_JOINTS, PLATFORM_JOINTS, PLATFORM, LEG_MOMENTS, LEG, LENGTHS, JACOBIAN, MASS,
+         CORIOLIS, GRAVITY))
     machine_terms = Kernel(
         "leg_machine_terms",
         "leg_terms and jdot_xd[i] = (Jdot Xd)_i, for the actuators (one CSE pass for all).",
-        ("q", "xd", "b", "gt", "platform", "leg", "i", "l", "J", "jdot_xd", "M", "c", "G"))
+        (POSE_VECTOR, RATE, BASE_JOINTS, PLATFORM_JOINTS, PLATFORM, LEG_MOMENTS, LEG, LENGTHS, JACOBIAN, JDOT_XD,
+         MASS, CORIOLIS, GRAVITY))
     for kernel in (terms, machine_terms):
-        kernel.set("l[i]", leg["l"])
-        kernel.set_row("J", "i", leg["J"])
-        kernel.set_symmetric("M", leg["M"], "+=")
-        kernel.set_vector("c", leg["c"], "+=")
-        kernel.set_vector("G", leg["G"], "+=")
-    machine_terms.set("jdot_xd[i]", (leg["Jdot"] * Xd)[0, 0])
+        kernel.set(LENGTHS[LEG], leg["l"])
+        kernel.set_row(JACOBIAN, LEG, leg["J"])
+        kernel.set_symmetric(MASS, leg["M"], "+=")
+        kernel.set_vector(CORIOLIS, leg["c"], "+=")
+        kernel.set_vector(GRAVITY, leg["G"], "+=")
+    machine_terms.set(JDOT_XD[LEG], (leg["Jdot"] * Xd)[0, 0])
 
     coriolis = Kernel(
         "leg_coriolis_matrix",
         "Leg i's V_m (Christoffel form): adds it to V (6x6).",
-        ("q", "xd", "b", "gt", "leg", "i", "V"))
-    coriolis.set_matrix("V", leg["V"], "+=")
+        (POSE_VECTOR, RATE, BASE_JOINTS, PLATFORM_JOINTS, LEG_MOMENTS, LEG, CORIOLIS_MATRIX))
+    coriolis.set_matrix(CORIOLIS_MATRIX, leg["V"], "+=")
 
     jacobian = Kernel(
         "leg_jacobian",
         "Leg i's length and row of J: writes l[i], J[i, :].",
-        ("q", "b", "gt", "i", "l", "J"))
-    jacobian.set("l[i]", leg["l"])
-    jacobian.set_row("J", "i", leg["J"])
+        (POSE_VECTOR, BASE_JOINTS, PLATFORM_JOINTS, LEG, LENGTHS, JACOBIAN))
+    jacobian.set(LENGTHS[LEG], leg["l"])
+    jacobian.set_row(JACOBIAN, LEG, leg["J"])
 
     jacobian_dot = Kernel(
         "leg_jacobian_dot",
         "Leg i's row of dJ/dt along Xd: writes Jd[i, :].",
-        ("q", "xd", "b", "gt", "i", "Jd"))
-    jacobian_dot.set_row("Jd", "i", leg["Jdot"])
+        (POSE_VECTOR, RATE, BASE_JOINTS, PLATFORM_JOINTS, LEG, JACOBIAN_DOT))
+    jacobian_dot.set_row(JACOBIAN_DOT, LEG, leg["Jdot"])
     return (terms, machine_terms, coriolis, jacobian, jacobian_dot)
 
 
 def kinematics_kernels():
     """Functions shared by every form: the pose vector, leg lengths, potential energy."""
     pose = Kernel("pose_coordinates", "q = [Px, Py, Pz, sin/cos of alpha, beta, gamma] from x.",
-                  ("x", "q"))
+                  (POSE, POSE_OUT))
     values = list(P) + [f(a) for a in X[3:] for f in (sp.sin, sp.cos)]
-    pose.set_vector("q", values)
+    pose.set_vector(POSE_OUT, values)
 
-    length = Kernel("leg_length", "Leg i's length: writes l[i] [6].", ("q", "b", "gt", "i", "l"))
-    length.set("l[i]", kinematics.leg_length(B, GT))
+    length = Kernel("leg_length", "Leg i's length: writes l[i] [6].", (POSE_VECTOR, BASE_JOINTS, PLATFORM_JOINTS, LEG, LENGTHS))
+    length.set(LENGTHS[LEG], kinematics.leg_length(B, GT))
 
     platform_potential = Kernel(
         "platform_potential_energy", "Potential energy of the platform: writes P[0] [31].",
-        ("q", "platform", "P"))
-    platform_potential.set("P[0]", energy.platform_potential_energy())
+        (POSE_VECTOR, PLATFORM, POTENTIAL))
+    platform_potential.set(POTENTIAL[0], energy.platform_potential_energy())
 
     leg_potential = Kernel(
         "leg_potential_energy", "Potential energy of leg i: adds it to P[0] [38].",
-        ("q", "b", "gt", "platform", "leg", "i", "P"))
-    leg_potential.set("P[0]", energy.leg_potential_energy_of_top_joint(B, kinematics.top_joint(GT)), "+=")
+        (POSE_VECTOR, BASE_JOINTS, PLATFORM_JOINTS, PLATFORM, LEG_MOMENTS, LEG, POTENTIAL))
+    leg_potential.set(POTENTIAL[0], energy.leg_potential_energy_of_top_joint(B, kinematics.top_joint(GT)), "+=")
     return [pose, length, platform_potential, leg_potential]

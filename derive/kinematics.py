@@ -1,4 +1,7 @@
-"""Rotation, angular-velocity maps, legs and Jacobians (MODEL 1, 3, 4)."""
+"""Rotation, angular-velocity maps, legs and Jacobians (derivation §1, §3, §4)."""
+from dataclasses import dataclass
+from typing import Callable
+
 import sympy as sp
 
 from .symbols import ANGLES, P, X
@@ -42,6 +45,7 @@ ANGULAR_VELOCITY_MAPS = {
     "exact": angular_velocity_map_exact,
     "paper": angular_velocity_map_paper,
 }
+"""The angular-velocity maps E(X) by name: adding one means a function above and an entry here."""
 
 
 def top_joint(gt):
@@ -65,18 +69,47 @@ def leg_unit_vector(b, gt):
     return leg_vector(b, gt) / leg_length(b, gt)
 
 
-def top_joint_velocity_map(jacobian, angular_velocity_map, gt):
-    """D_i (3x6) with V_i = D_i Xd, the velocity of T_i as each Jacobian variant forms it.
+def velocity_map_exact_derivative(angular_velocity_map, gt):
+    """Variant A [9], [13]: D = dT_i/dX = [I3, dR/dalpha GT_i, dR/dbeta GT_i, dR/dgamma GT_i]
+    (the angular-velocity map does not enter)."""
+    return top_joint(gt).jacobian(X)
 
-    Variant A [9], [13]: D = dT_i/dX = [I3, dR/dalpha GT_i, dR/dbeta GT_i, dR/dgamma GT_i].
-    Variant B [18]: V = Pdot + (E_B Thetadot) x (R GT_i), so D = [I3, -S(R GT_i) E_B].
-    """
-    if jacobian == "A":
-        return top_joint(gt).jacobian(X)
-    if jacobian == "B":
-        arm = rotation() * gt
-        return sp.eye(3).row_join(-skew(arm) * angular_velocity_map)
-    raise ValueError(f"unknown Jacobian variant {jacobian!r}")
+
+def velocity_map_paper(angular_velocity_map, gt):
+    """Variant B [18]: V = Pdot + (E_B Thetadot) x (R GT_i), so D = [I3, -S(R GT_i) E_B]."""
+    arm = rotation() * gt
+    return sp.eye(3).row_join(-skew(arm) * angular_velocity_map)
+
+
+@dataclass(frozen=True)
+class JacobianVariant:
+    """How a Jacobian variant forms the velocity of a top joint, V_i = D_i Xd (derivation §4)."""
+    name: str
+    doc: str
+    uses_angular_velocity_map: bool
+    top_joint_velocity_map: Callable
+
+
+JACOBIAN_VARIANTS = {
+    "A": JacobianVariant("A", "exact derivative of the leg lengths, J_A = dl/dX [8]-[15]", False,
+                         velocity_map_exact_derivative),
+    "B": JacobianVariant("B", "the paper's J_B = J_IB J_IIB through the angular-velocity map [16]-[23]",
+                         True, velocity_map_paper),
+}
+"""The Jacobian variants: adding one means a function above and an entry here."""
+
+
+def leg_form(jacobian, angular_velocity):
+    """(jacobian, map) that a variant's leg terms depend on: the map is None where unused."""
+    uses_map = JACOBIAN_VARIANTS[jacobian].uses_angular_velocity_map
+    return jacobian, angular_velocity if uses_map else None
+
+
+def top_joint_velocity_map(jacobian, angular_velocity_map, gt):
+    """D_i (3x6) with V_i = D_i Xd, the velocity of T_i as the Jacobian variant forms it."""
+    if jacobian not in JACOBIAN_VARIANTS:
+        raise ValueError(f"unknown Jacobian variant {jacobian!r}")
+    return JACOBIAN_VARIANTS[jacobian].top_joint_velocity_map(angular_velocity_map, gt)
 
 
 def leg_jacobian_row(u, velocity_map):

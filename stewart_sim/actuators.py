@@ -1,16 +1,31 @@
-"""DC motor and ball screw of each leg (MODEL 7, [52]-[58])."""
+"""DC motor and ball screw of each leg (derivation §7, [52]-[58]), and the electrical options."""
 import math
-from dataclasses import dataclass
-
-import numpy as np
+from typing import NamedTuple
 
 RK4_STABILITY_LIMIT = 2.785
 """|lambda dt| at which RK4's stability region ends on the negative real axis."""
 
+ELECTRICAL = {
+    "dynamic": "the motor current is a state: L di/dt = V - R i - K_b w_m [57]",
+    "static": "the inductance is neglected: i = (V - K_b w_m) / R",
+}
+"""The electrical options by name; the compiled machine takes the index of the name here."""
 
-@dataclass(frozen=True)
-class Actuator:
-    """The constants of [53]-[58] for one leg, computed from Params (all legs are alike)."""
+
+def electrical_index(name):
+    """The index of an electrical option, as compiled code takes it."""
+    if name not in ELECTRICAL:
+        raise ValueError(f"unknown electrical {name!r}; allowed: {', '.join(ELECTRICAL)}")
+    return tuple(ELECTRICAL).index(name)
+
+
+DYNAMIC, STATIC = electrical_index("dynamic"), electrical_index("static")
+
+
+class Actuator(NamedTuple):
+    """The constants of [53]-[58] for one leg, computed from Params (all legs are alike).
+
+    A NamedTuple of floats, so that compiled code takes it as it is (machine_core)."""
     M_a: float   # kg m  : 2 pi/(n p) (J_s + n^2 J_m)   [53]
     N_a: float   # kg m/s: 2 pi/(n p) (b_s + n^2 b_m)   [54]
     K_a: float   # m     : p / (2 pi n)                 [55]
@@ -21,7 +36,7 @@ class Actuator:
     motor_speed_per_leg_speed: float   # rad/m: w_m = (2 pi n / p) ldot [58]
 
     @classmethod
-    def from_params(cls, p):
+    def from_params(cls, p) -> "Actuator":
         n, lead = p.gear_ratio, p.screw_lead
         return cls(
             M_a=2 * math.pi / (n * lead) * (p.screw_inertia + n**2 * p.motor_inertia),
@@ -30,11 +45,6 @@ class Actuator:
             K_t=p.torque_constant, R=p.motor_resistance, L=p.motor_inductance, K_b=p.back_emf_constant,
             motor_speed_per_leg_speed=2 * math.pi * n / lead,
         )
-
-    def vector(self):
-        """The constants in the order the compiled machine reads them."""
-        return np.array([self.M_a, self.N_a, self.K_a, self.K_t, self.R, self.L, self.K_b,
-                         self.motor_speed_per_leg_speed])
 
     @property
     def reflected_mass(self):
@@ -63,5 +73,5 @@ class Actuator:
 
     def max_step(self, electrical):
         """Largest RK4 step, s, that is stable for the fastest pole of the electrical option."""
-        pole = self.electrical_pole if electrical == "dynamic" else self.mechanical_pole
+        pole = self.electrical_pole if electrical_index(electrical) == DYNAMIC else self.mechanical_pole
         return RK4_STABILITY_LIMIT / abs(pole)

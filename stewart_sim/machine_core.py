@@ -1,92 +1,123 @@
-"""Compiled right-hand side and fixed-step RK4 loops of the whole machine (MODEL 8).
+"""Compiled right-hand side and fixed-step RK4 loops of the whole machine (derivation §8).
 
-State y (30): X (6), Xd (6), motor currents i (6), then the leg lengths and rates got by
-integrating ldd = J Xdd + Jdot Xd (6 + 6), as the paper's Figure 9 does.  Input: the six
-motor voltages.  ``electrical`` 0 keeps the current as a state (L di/dt = V - R i - K_b w_m);
-1 neglects the inductance (i = (V - K_b w_m)/R, the current slots then hold that value).
+State y (STATE_SIZE = 30), in named slices: the pose X, its rate XD, the motor currents
+CURRENT, then the leg lengths and rates got by integrating ldd = J Xdd + Jdot Xd
+(LENGTH_INTEGRATED, RATE_INTEGRATED), as the paper's Figure 9 does.  Input: the six motor
+voltages.  The electrical option (actuators.ELECTRICAL) "dynamic" keeps the current as a state
+(L di/dt = V - R i - K_b w_m); "static" neglects the inductance (i = (V - K_b w_m)/R: the
+current slots of y then stay put, and records hold the current of that formula).
+
+A step k, in every integrator (``run``, ``run_custom``, and ``Machine``'s solve_ivp path):
+the controller sets the voltage from input row k at t = k dt, held over the step (zero-order
+hold); the state is evaluated and, if k is a multiple of record_every, recorded; then it is
+integrated over [k dt, (k + 1) dt], unless k is the last input row + 1.
 """
 import math
+from typing import NamedTuple
 
-import numba
 import numpy as np
 
-from .mechanics import NJIT, cholesky_solve, machine_terms
+from .actuators import DYNAMIC, Actuator
+from .compiled_cache import njit
+from .controllers import LEG_LOOP, OPEN_LOOP
+from .mechanics import ModelData, Workspace, cholesky_solve, machine_terms, new_workspace
 
+X, XD, CURRENT = slice(0, 6), slice(6, 12), slice(12, 18)
+LENGTH_INTEGRATED, RATE_INTEGRATED = slice(18, 24), slice(24, 30)
 STATE_SIZE = 30
-X, XD, CURRENT, L_INT, LD_INT = slice(0, 6), slice(6, 12), slice(12, 18), slice(18, 24), slice(24, 30)
+LENGTH_FROM_POSE = slice(30, 36)
+"""A record row is the state (its current slots holding the current), then l from X."""
 RECORD_SIZE = 36
-LENGTHS = slice(30, 36)
-"""A record row is the state, its current slots holding the current, then l from X."""
-DYNAMIC, STATIC = 0, 1
-# Actuator vector layout (Actuator.vector): M_a, N_a, K_a, K_t, R, L, K_b, w_m per ldot.
-M_A, N_A, K_A, K_T, RES, IND, K_B, W_PER_LD = range(8)
 
 
-@numba.njit(**NJIT)
-def new_workspace():
-    """Arrays the right-hand side writes into: q, l, J, jdot_xd, M, c, G, ld, current."""
-    return (np.empty(9), np.empty(6), np.empty((6, 6)), np.empty(6), np.empty((6, 6)),
-            np.empty(6), np.empty(6), np.empty(6), np.empty(6))
+class MachineData(NamedTuple):
+    """What the machine's compiled code needs besides the state."""
+    model: ModelData
+    electrical: int       # index in actuators.ELECTRICAL
+    actuator: Actuator
 
 
-@numba.njit(**NJIT)
-def machine_derivative(form, electrical, y, voltage, b, gt, platform, leg, act, ws, dy):
-    """dy = f(y, V), the SPD task-space form of MODEL 8:
+class MachineWorkspace(NamedTuple):
+    terms: Workspace      # the model's terms at the evaluated state
+    ld: np.ndarray        # (6,) leg rates J Xd
+    current: np.ndarray   # (6,) motor currents
+
+
+@njit()
+def new_machine_workspace():
+    return MachineWorkspace(new_workspace(), np.empty(6), np.empty(6))
+
+
+@njit()
+def static_current(act, voltage, ld, current):
+    """i = (V - K_b w_m) / R with w_m = (2 pi n / p) ldot: the inductance neglected."""
+    for i in range(6):
+        current[i] = (voltage[i] - act.K_b * act.motor_speed_per_leg_speed * ld[i]) / act.R
+
+
+@njit()
+def machine_derivative(machine, y, voltage, ws, dy):
+    """dy = f(y, V), the SPD task-space form of derivation §8:
     (M + J^T (M_a/K_a) J) Xdd = J^T (K_t i/K_a - (M_a/K_a) Jdot Xd - (N_a/K_a) J Xd) - V_m Xd - G.
     Also leaves l (from X), ldot and the current in ws.  False if the matrix is not SPD."""
-    q, l, J, jdot_xd, M, c, G, ld, current = ws
-    machine_terms(form, y[X], y[XD], b, gt, platform, leg, q, l, J, jdot_xd, M, c, G)
-    mass = act[M_A] / act[K_A]
-    damping = act[N_A] / act[K_A]
+    act = machine.actuator
+    t = ws.terms
+    machine_terms(machine.model, y[X], y[XD], t)
+    mass = act.M_a / act.K_a
+    damping = act.N_a / act.K_a
+    xd, current_state, current_rate = y[XD], y[CURRENT], dy[CURRENT]
     for i in range(6):
         s = 0.0
         for k in range(6):
-            s += J[i, k] * y[6 + k]
-        ld[i] = s
-        back_emf = act[K_B] * act[W_PER_LD] * s
-        if electrical == DYNAMIC:
-            current[i] = y[12 + i]
-            dy[12 + i] = (voltage[i] - act[RES] * current[i] - back_emf) / act[IND]
-        else:
-            current[i] = (voltage[i] - back_emf) / act[RES]
-            dy[12 + i] = 0.0
+            s += t.J[i, k] * xd[k]
+        ws.ld[i] = s
+    if machine.electrical == DYNAMIC:
+        for i in range(6):
+            ws.current[i] = current_state[i]
+            current_rate[i] = (voltage[i] - act.R * current_state[i]
+                               - act.K_b * act.motor_speed_per_leg_speed * ws.ld[i]) / act.L
+    else:
+        static_current(act, voltage, ws.ld, ws.current)
+        current_rate[:] = 0.0
     xdd = dy[XD]
     for k in range(6):
-        s = -c[k] - G[k]
+        s = -t.c[k] - t.G[k]
         for i in range(6):
-            s += J[i, k] * (act[K_T] * current[i] / act[K_A] - mass * jdot_xd[i] - damping * ld[i])
+            s += t.J[i, k] * (act.K_t * ws.current[i] / act.K_a - mass * t.jdot_xd[i] - damping * ws.ld[i])
         xdd[k] = s
         for j in range(k, 6):
             s = 0.0
             for i in range(6):
-                s += J[i, k] * J[i, j]
-            M[k, j] += mass * s
-            M[j, k] = M[k, j]
-    ok = cholesky_solve(M, xdd)
+                s += t.J[i, k] * t.J[i, j]
+            t.M[k, j] += mass * s
+            t.M[j, k] = t.M[k, j]
+    ok = cholesky_solve(t.M, xdd)
+    dy[X] = xd
+    dy[LENGTH_INTEGRATED] = y[RATE_INTEGRATED]
+    rate_of_rate = dy[RATE_INTEGRATED]
     for i in range(6):
-        dy[i] = y[6 + i]
-        dy[18 + i] = y[24 + i]
-        s = jdot_xd[i]
+        s = t.jdot_xd[i]
         for k in range(6):
-            s += J[i, k] * xdd[k]
-        dy[24 + i] = s
+            s += t.J[i, k] * xdd[k]
+        rate_of_rate[i] = s
     return ok
 
 
-@numba.njit(**NJIT)
-def rk4_finish(form, electrical, y, voltage, dt, b, gt, platform, leg, act, ws, k1, k2, k3, k4, tmp):
-    """Complete an RK4 step of y in place, given k1 = f(y); the voltage is held over the step.
-    False on failure."""
+@njit()
+def rk4_finish(machine, y, voltage, dt, ws, stages):
+    """Complete an RK4 step of y in place, given k1 = f(y) in stages[0]; the voltage is held
+    over the step.  False on failure."""
+    k1, k2, k3, k4, tmp = stages
     n = y.shape[0]
     for m in range(n):
         tmp[m] = y[m] + 0.5 * dt * k1[m]
-    ok = machine_derivative(form, electrical, tmp, voltage, b, gt, platform, leg, act, ws, k2)
+    ok = machine_derivative(machine, tmp, voltage, ws, k2)
     for m in range(n):
         tmp[m] = y[m] + 0.5 * dt * k2[m]
-    ok &= machine_derivative(form, electrical, tmp, voltage, b, gt, platform, leg, act, ws, k3)
+    ok &= machine_derivative(machine, tmp, voltage, ws, k3)
     for m in range(n):
         tmp[m] = y[m] + dt * k3[m]
-    ok &= machine_derivative(form, electrical, tmp, voltage, b, gt, platform, leg, act, ws, k4)
+    ok &= machine_derivative(machine, tmp, voltage, ws, k4)
     finite = True
     for m in range(n):
         y[m] += dt / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
@@ -94,88 +125,85 @@ def rk4_finish(form, electrical, y, voltage, dt, b, gt, platform, leg, act, ws, 
     return ok and finite
 
 
-@numba.njit(**NJIT)
+@njit()
 def leg_loop_voltage(t, reference, l, ld, y, gains, voltage):
-    """The default per-leg position loop (MODEL 9): V = clip(Kp (l_ref - l) - Kd ldot, +-V_max).
-
-    Every controller has this signature: time (s), the input row (here the reference leg
-    lengths, m), the leg lengths l and rates ld that the motor encoders measure (the
-    integral of J Xd from the initial lengths), the state y, the gains array, and the six
-    voltages to write."""
+    """The default per-leg position loop (derivation §9): V = clip(Kp (l_ref - l) - Kd ldot, +-V_max),
+    gains = [kp, kd, voltage_limit] (controllers.LegLoop)."""
     kp, kd, v_max = gains[0], gains[1], gains[2]
     for i in range(6):
         v = kp * (reference[i] - l[i]) - kd * ld[i]
         voltage[i] = min(max(v, -v_max), v_max)
 
 
-OPEN_LOOP, LEG_LOOP = 0, 1
-"""Built-in controllers of ``run``: the input row is the voltage, or the reference of the leg loop."""
+@njit()
+def controller_voltage(controller, t, row, y, gains, voltage):
+    """The voltage of a built-in controller (its index in controllers.CONTROLLERS)."""
+    if controller == OPEN_LOOP:
+        voltage[:] = row
+    elif controller == LEG_LOOP:
+        leg_loop_voltage(t, row, y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], y, gains, voltage)
 
 
-@numba.njit(**NJIT)
-def _record_and_step(form, electrical, y, voltage, dt, step, n_steps, record_every,
-                     b, gt, platform, leg, act, ws, stages, record, volt_record):
-    """Evaluate f at step k's state, record it (every record_every steps), then finish the
-    RK4 step unless k = n_steps."""
-    k1, k2, k3, k4, tmp = stages
-    ok = machine_derivative(form, electrical, y, voltage, b, gt, platform, leg, act, ws, k1)
+@njit()
+def input_row(inputs, step):
+    """The input row of step k: the last row is held for the final evaluation."""
+    return inputs[min(step, inputs.shape[0] - 1)]
+
+
+@njit()
+def evaluate_and_record(machine, y, voltage, step, record_every, ws, k1, record, volt_record):
+    """k1 = f(y) at step k; record the state (if k is a multiple of record_every) into row
+    k // record_every, with its current, its leg lengths from X and its voltage."""
+    ok = machine_derivative(machine, y, voltage, ws, k1)
     if step % record_every == 0:
         r = step // record_every
         record[r, :STATE_SIZE] = y
-        record[r, CURRENT] = ws[8]
-        record[r, LENGTHS] = ws[1]
+        record[r, CURRENT] = ws.current
+        record[r, LENGTH_FROM_POSE] = ws.terms.l
         volt_record[r] = voltage
-    if step == n_steps:
-        return ok
-    return ok and rk4_finish(form, electrical, y, voltage, dt, b, gt, platform, leg, act, ws,
-                             k1, k2, k3, k4, tmp)
+    return ok
 
 
-@numba.njit(**NJIT)
-def _stages(n):
+@njit()
+def new_stages(n):
+    """RK4's k1..k4 and its intermediate state."""
     return np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
 
 
-@numba.njit(**NJIT)
-def run(form, electrical, controller, y, inputs, gains, dt, step0, step1, record_every,
-        b, gt, platform, leg, act, record, volt_record):
-    """Advance y in place through steps step0 .. step1 - 1 (the caller goes chunk by chunk).
-
-    Step k sets the voltage from inputs[k], by ``controller`` (OPEN_LOOP or LEG_LOOP), held
-    over the step (zero-order hold, like a digital controller); records the state (if k is
-    a multiple of record_every) into row k // record_every of record, with its current and
-    voltage; then integrates over [k dt, (k + 1) dt] unless k = len(inputs) (so the final
-    chunk ends at len(inputs) + 1).  Returns -1, or the step that failed.
-    """
-    ws = new_workspace()
-    stages = _stages(y.shape[0])
+@njit()
+def run(machine, controller, y, inputs, gains, dt, step0, step1, record_every, record, volt_record):
+    """Advance y in place through steps step0 .. step1 - 1 (the caller goes chunk by chunk),
+    with a built-in controller (see the module's docstring for a step).  The last chunk ends at
+    len(inputs) + 1.  Returns -1, or the step that failed."""
+    ws = new_machine_workspace()
+    stages = new_stages(y.shape[0])
     voltage = np.zeros(6)
     n_steps = inputs.shape[0]
     for step in range(step0, step1):
-        row = inputs[min(step, n_steps - 1)]
-        if controller == OPEN_LOOP:
-            voltage[:] = row
-        else:
-            leg_loop_voltage(step * dt, row, y[L_INT], y[LD_INT], y, gains, voltage)
-        if not _record_and_step(form, electrical, y, voltage, dt, step, n_steps, record_every,
-                                b, gt, platform, leg, act, ws, stages, record, volt_record):
+        controller_voltage(controller, step * dt, input_row(inputs, step), y, gains, voltage)
+        ok = evaluate_and_record(machine, y, voltage, step, record_every, ws, stages[0], record, volt_record)
+        if ok and step < n_steps:
+            ok = rk4_finish(machine, y, voltage, dt, ws, stages)
+        if not ok:
             return step
     return -1
 
 
-@numba.njit(error_model="numpy")
-def run_custom(form, electrical, controller, y, inputs, gains, dt, step0, step1, record_every,
-               b, gt, platform, leg, act, record, volt_record):
-    """``run`` with a user's compiled controller(t, reference, l, ld, y, gains, voltage).
+@njit(cache=False)
+def run_custom(machine, controller, y, inputs, gains, dt, step0, step1, record_every, record, volt_record):
+    """``run`` with a user's compiled controller(t, row, l, ld, y, gains, voltage).
 
     Not cached: numba cannot cache a function that takes another as an argument."""
-    ws = new_workspace()
-    stages = _stages(y.shape[0])
+    ws = new_machine_workspace()
+    stages = new_stages(y.shape[0])
     voltage = np.zeros(6)
     n_steps = inputs.shape[0]
     for step in range(step0, step1):
-        controller(step * dt, inputs[min(step, n_steps - 1)], y[L_INT], y[LD_INT], y, gains, voltage)
-        if not _record_and_step(form, electrical, y, voltage, dt, step, n_steps, record_every,
-                                b, gt, platform, leg, act, ws, stages, record, volt_record):
+        controller(step * dt, input_row(inputs, step), y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], y, gains,
+                   voltage)
+        ok = evaluate_and_record(machine, y, voltage, step, record_every, ws, stages[0], record, volt_record)
+        if ok and step < n_steps:
+            ok = rk4_finish(machine, y, voltage, dt, ws, stages)
+        if not ok:
             return step
     return -1

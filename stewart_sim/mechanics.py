@@ -1,82 +1,117 @@
 """Compiled evaluation of the mechanical model: sums the generated per-leg kernels.
 
-Every function here is numba-compiled and allocation-free except ``rk4_mechanical``, which
-allocates its workspace once before its loop.  ``form`` is the index of a model form.
+Every function here is numba-compiled and allocation-free, except ``new_workspace`` and
+``rk4_mechanical`` (which allocates its workspace once before its loop).  The model's
+constants travel as one ``ModelData`` and the arrays the kernels write as one ``Workspace``,
+so a new parameter or output touches those records, not every signature.
 """
 import math
+from typing import NamedTuple
 
-import numba
 import numpy as np
 
-from generated import dispatch, kinematics
+from .compiled_cache import njit
+from .generated_code import POSE_COORDINATES, dispatch, kinematics
 
-NJIT = dict(cache=True, error_model="numpy")
+POSE_SIZE = len(POSE_COORDINATES)
 
 
-@numba.njit(**NJIT)
-def mechanical_terms(form, x, xd, b, gt, platform, leg, q, l, J, M, c, G):
+class ModelData(NamedTuple):
+    """What the kernels of one model need besides the state."""
+    form: int                    # index of (jacobian, angular_velocity) in the generated FORMS
+    base_joints: np.ndarray      # (6, 3) B_i in {B}, m
+    platform_joints: np.ndarray  # (6, 3) GT_i in {T}, m
+    platform: np.ndarray         # generated PLATFORM_PARAMETERS
+    leg: np.ndarray              # generated LEG_PARAMETERS (the leg model's moments)
+
+
+class Workspace(NamedTuple):
+    """The arrays the kernels write: the pose vector and the model's terms at one state."""
+    q: np.ndarray        # (POSE_SIZE,) pose coordinates
+    l: np.ndarray        # (6,) leg lengths
+    J: np.ndarray        # (6, 6) Jacobian
+    jdot_xd: np.ndarray  # (6,) Jdot Xd
+    M: np.ndarray        # (6, 6) mass matrix
+    c: np.ndarray        # (6,) V_m Xd
+    G: np.ndarray        # (6,) gravity
+
+
+@njit()
+def new_workspace():
+    return Workspace(np.empty(POSE_SIZE), np.empty(6), np.empty((6, 6)), np.empty(6), np.empty((6, 6)),
+                     np.empty(6), np.empty(6))
+
+
+@njit()
+def mechanical_terms(model, x, xd, ws):
     """M, V_m Xd (c), G, J and l at (x, xd): platform plus the six legs."""
-    kinematics.pose_coordinates(x, q)
-    dispatch.platform_terms(form, q, xd, platform, M, c, G)
+    b, gt = model.base_joints, model.platform_joints
+    kinematics.pose_coordinates(x, ws.q)
+    dispatch.platform_terms(model.form, ws.q, xd, model.platform, ws.M, ws.c, ws.G)
     for i in range(6):
-        dispatch.leg_terms(form, q, xd, b, gt, platform, leg, i, l, J, M, c, G)
+        dispatch.leg_terms(model.form, ws.q, xd, b, gt, model.platform, model.leg, i, ws.l, ws.J, ws.M, ws.c,
+                           ws.G)
 
 
-@numba.njit(**NJIT)
-def machine_terms(form, x, xd, b, gt, platform, leg, q, l, J, jdot_xd, M, c, G):
+@njit()
+def machine_terms(model, x, xd, ws):
     """mechanical_terms and Jdot Xd, for the actuators."""
-    kinematics.pose_coordinates(x, q)
-    dispatch.platform_terms(form, q, xd, platform, M, c, G)
+    b, gt = model.base_joints, model.platform_joints
+    kinematics.pose_coordinates(x, ws.q)
+    dispatch.platform_terms(model.form, ws.q, xd, model.platform, ws.M, ws.c, ws.G)
     for i in range(6):
-        dispatch.leg_machine_terms(form, q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+        dispatch.leg_machine_terms(model.form, ws.q, xd, b, gt, model.platform, model.leg, i, ws.l, ws.J,
+                                   ws.jdot_xd, ws.M, ws.c, ws.G)
 
 
-@numba.njit(**NJIT)
-def leg_lengths_along(xs, b, gt, out):
+@njit()
+def leg_lengths_along(model, xs, out):
     """out[k] = the six leg lengths at pose xs[k] [6]."""
-    q = np.empty(9)
+    q = np.empty(POSE_SIZE)
     for k in range(xs.shape[0]):
         kinematics.pose_coordinates(xs[k], q)
         for i in range(6):
-            kinematics.leg_length(q, b, gt, i, out[k])
+            kinematics.leg_length(q, model.base_joints, model.platform_joints, i, out[k])
 
 
-@numba.njit(**NJIT)
-def jacobian_into(form, x, b, gt, q, l, J):
-    """l and J at x."""
-    kinematics.pose_coordinates(x, q)
+@njit()
+def jacobian_into(model, x, ws):
+    """l and J at x, into the workspace."""
+    kinematics.pose_coordinates(x, ws.q)
     for i in range(6):
-        dispatch.leg_jacobian(form, q, b, gt, i, l, J)
+        dispatch.leg_jacobian(model.form, ws.q, model.base_joints, model.platform_joints, i, ws.l, ws.J)
 
 
-@numba.njit(**NJIT)
-def jacobian_dot_into(form, x, xd, b, gt, q, Jd):
+@njit()
+def jacobian_dot_into(model, x, xd, q, Jd):
     """dJ/dt along xd at x."""
     kinematics.pose_coordinates(x, q)
     for i in range(6):
-        dispatch.leg_jacobian_dot(form, q, xd, b, gt, i, Jd)
+        dispatch.leg_jacobian_dot(model.form, q, xd, model.base_joints, model.platform_joints, i, Jd)
 
 
-@numba.njit(**NJIT)
-def coriolis_matrix_into(form, x, xd, b, gt, platform, leg, q, V):
+@njit()
+def coriolis_matrix_into(model, x, xd, q, V):
     """V_m (Christoffel form) of the platform and the six legs."""
     kinematics.pose_coordinates(x, q)
-    dispatch.platform_coriolis_matrix(form, q, xd, platform, V)
+    dispatch.platform_coriolis_matrix(model.form, q, xd, model.platform, V)
     for i in range(6):
-        dispatch.leg_coriolis_matrix(form, q, xd, b, gt, leg, i, V)
+        dispatch.leg_coriolis_matrix(model.form, q, xd, model.base_joints, model.platform_joints, model.leg,
+                                     i, V)
 
 
-@numba.njit(**NJIT)
-def potential_energy(x, b, gt, platform, leg, q, P):
+@njit()
+def potential_energy(model, x, q, P):
     """Potential energy of the platform and the six legs into P[0]."""
     kinematics.pose_coordinates(x, q)
-    kinematics.platform_potential_energy(q, platform, P)
+    kinematics.platform_potential_energy(q, model.platform, P)
     for i in range(6):
-        kinematics.leg_potential_energy(q, b, gt, platform, leg, i, P)
+        kinematics.leg_potential_energy(q, model.base_joints, model.platform_joints, model.platform,
+                                        model.leg, i, P)
     return P[0]
 
 
-@numba.njit(**NJIT)
+@njit()
 def cholesky_solve(A, y):
     """Solve A z = y for symmetric positive definite A (6x6); A and y are overwritten
     (A by its Cholesky factor, y by z).  Returns False if A is not positive definite."""
@@ -107,38 +142,33 @@ def cholesky_solve(A, y):
     return True
 
 
-@numba.njit(**NJIT)
-def forward_dynamics_into(form, x, xd, forces, b, gt, platform, leg, q, l, J, M, c, G, xdd):
+@njit()
+def forward_dynamics_into(model, x, xd, forces, ws, xdd):
     """xdd solving M xdd + V_m xd + G = J^T F; False if M is not positive definite."""
-    mechanical_terms(form, x, xd, b, gt, platform, leg, q, l, J, M, c, G)
+    mechanical_terms(model, x, xd, ws)
     for k in range(6):
-        s = -c[k] - G[k]
+        s = -ws.c[k] - ws.G[k]
         for i in range(6):
-            s += J[i, k] * forces[i]
+            s += ws.J[i, k] * forces[i]
         xdd[k] = s
-    return cholesky_solve(M, xdd)
+    return cholesky_solve(ws.M, xdd)
 
 
-@numba.njit(**NJIT)
-def _mechanical_derivative(form, y, forces, b, gt, platform, leg, q, l, J, M, c, G, dy):
-    ok = forward_dynamics_into(form, y[:6], y[6:], forces, b, gt, platform, leg, q, l, J, M, c, G, dy[6:])
+@njit()
+def _mechanical_derivative(model, y, forces, ws, dy):
+    ok = forward_dynamics_into(model, y[:6], y[6:], forces, ws, dy[6:])
     dy[:6] = y[6:]
     return ok
 
 
-@numba.njit(**NJIT)
-def rk4_mechanical(form, x0, xd0, forces, dt, n_steps, b, gt, platform, leg, out):
+@njit()
+def rk4_mechanical(model, x0, xd0, forces, dt, n_steps, out):
     """Fixed-step RK4 of the platform and legs under constant leg forces.
 
     Writes out[k] = [x, xd] after k steps (out has n_steps + 1 rows).  Returns -1, or the
     step at which the state became non-finite or M stopped being positive definite.
     """
-    q = np.empty(9)
-    l = np.empty(6)
-    J = np.empty((6, 6))
-    M = np.empty((6, 6))
-    c = np.empty(6)
-    G = np.empty(6)
+    ws = new_workspace()
     y = np.empty(12)
     tmp = np.empty(12)
     k1 = np.empty(12)
@@ -149,16 +179,16 @@ def rk4_mechanical(form, x0, xd0, forces, dt, n_steps, b, gt, platform, leg, out
     y[6:] = xd0
     out[0] = y
     for step in range(n_steps):
-        ok = _mechanical_derivative(form, y, forces, b, gt, platform, leg, q, l, J, M, c, G, k1)
+        ok = _mechanical_derivative(model, y, forces, ws, k1)
         for n in range(12):
             tmp[n] = y[n] + 0.5 * dt * k1[n]
-        ok &= _mechanical_derivative(form, tmp, forces, b, gt, platform, leg, q, l, J, M, c, G, k2)
+        ok &= _mechanical_derivative(model, tmp, forces, ws, k2)
         for n in range(12):
             tmp[n] = y[n] + 0.5 * dt * k2[n]
-        ok &= _mechanical_derivative(form, tmp, forces, b, gt, platform, leg, q, l, J, M, c, G, k3)
+        ok &= _mechanical_derivative(model, tmp, forces, ws, k3)
         for n in range(12):
             tmp[n] = y[n] + dt * k3[n]
-        ok &= _mechanical_derivative(form, tmp, forces, b, gt, platform, leg, q, l, J, M, c, G, k4)
+        ok &= _mechanical_derivative(model, tmp, forces, ws, k4)
         finite = True
         for n in range(12):
             y[n] += dt / 6.0 * (k1[n] + 2.0 * k2[n] + 2.0 * k3[n] + k4[n])

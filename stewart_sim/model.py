@@ -4,26 +4,12 @@ import math
 import numpy as np
 
 from . import mechanics
-from .kernels import ensure_current, form_index
-from .params import LEG_MODELS, Params
+from .checks import count, finite, positive_step, vector
+from .generated_code import POSE_COORDINATES, choice, form_index
+from .legs import LEG_MODELS
+from .params import Params
 
 _GIMBAL_TOLERANCE = 1e-9
-
-
-def _finite(arr):
-    """All entries finite (fast for the small arrays of single calls)."""
-    if arr.size <= 36:
-        return all(map(math.isfinite, arr.ravel().tolist()))
-    return bool(np.isfinite(arr).all())
-
-
-def _vector(name, value, n=6):
-    arr = np.ascontiguousarray(value, dtype=float)
-    if arr.shape != (n,):
-        raise ValueError(f"{name} must have shape ({n},), got {arr.shape}")
-    if not _finite(arr):
-        raise ValueError(f"{name} must be finite, got {arr}")
-    return arr
 
 
 class Model:
@@ -34,10 +20,9 @@ class Model:
     "lumped" (the paper's [32]-[39]) or "two_mass".  SI units, radians.
     """
 
-    def __init__(self, jacobian="A", angular_velocity="exact", legs="lumped", params=None):
-        ensure_current()
-        if legs not in LEG_MODELS:
-            raise ValueError(f"unknown legs {legs!r}; allowed: {', '.join(LEG_MODELS)}")
+    def __init__(self, jacobian: str = "A", angular_velocity: str = "exact", legs: str = "lumped",
+                 params: Params | None = None):
+        choice("legs", legs, LEG_MODELS)
         if params is None:
             params = Params.paper()
         if not isinstance(params, Params):
@@ -47,19 +32,14 @@ class Model:
         self.angular_velocity = angular_velocity
         self.legs = legs
         self.params = params
-        self._b = np.ascontiguousarray(params.base_joints)
-        self._gt = np.ascontiguousarray(params.platform_joints)
-        self._platform = params.platform_vector()
-        self._leg = params.leg_vector(legs)
+        self.data = mechanics.ModelData(self.form, np.ascontiguousarray(params.base_joints),
+                                        np.ascontiguousarray(params.platform_joints),
+                                        params.platform_vector(), params.leg_vector(legs))
+        """The model's constants as compiled code takes them (mechanics.ModelData)."""
 
     def __repr__(self):
         return (f"Model(jacobian={self.jacobian_variant!r}, angular_velocity={self.angular_velocity!r}, "
                 f"legs={self.legs!r})")
-
-    @property
-    def kernel_arguments(self):
-        """(form, base joints, platform joints, platform vector, leg vector) for compiled code."""
-        return self.form, self._b, self._gt, self._platform, self._leg
 
     # -- checks -----------------------------------------------------------------------
     def _pose(self, x, rows=False):
@@ -68,7 +48,7 @@ class Model:
         x = np.ascontiguousarray(x, dtype=float)
         if x.shape[-1:] != (6,) or x.ndim != (2 if rows else 1):
             raise ValueError(f"x must have shape {'(n, 6)' if rows else '(6,)'}, got {x.shape}")
-        if not _finite(x):
+        if not finite(x):
             raise ValueError("x must be finite")
         if rows:
             cos_alpha, cos_beta = np.abs(np.cos(x[:, 3])).min(), np.abs(np.cos(x[:, 4])).min()
@@ -81,14 +61,10 @@ class Model:
         return x
 
     def _terms(self, x, xd):
-        x = self._pose(x)
-        xd = _vector("xd", xd)
-        out = dict(q=np.empty(9), l=np.empty(6), J=np.empty((6, 6)), M=np.empty((6, 6)), c=np.empty(6),
-                   G=np.empty(6))
-        mechanics.mechanical_terms(self.form, x, xd, self._b, self._gt, self._platform, self._leg,
-                                   *out.values())
-        out["x"] = x
-        return out
+        """The workspace of mechanical_terms at (x, xd), checked."""
+        ws = mechanics.new_workspace()
+        mechanics.mechanical_terms(self.data, self._pose(x), vector("xd", xd), ws)
+        return ws
 
     # -- kinematics -------------------------------------------------------------------
     def leg_lengths(self, x):
@@ -96,82 +72,75 @@ class Model:
         rows = np.ndim(x) == 2
         xs = self._pose(x, rows=rows).reshape(-1, 6)
         out = np.empty((len(xs), 6))
-        mechanics.leg_lengths_along(xs, self._b, self._gt, out)
+        mechanics.leg_lengths_along(self.data, xs, out)
         return out if rows else out[0]
 
     def jacobian(self, x):
         """J (6, 6) with l_dot = J @ xd."""
-        J = np.empty((6, 6))
-        mechanics.jacobian_into(self.form, self._pose(x), self._b, self._gt, np.empty(9), np.empty(6), J)
-        return J
+        ws = mechanics.new_workspace()
+        mechanics.jacobian_into(self.data, self._pose(x), ws)
+        return ws.J
 
     def jacobian_dot(self, x, xd):
         """dJ/dt along xd, (6, 6)."""
         Jd = np.empty((6, 6))
-        mechanics.jacobian_dot_into(self.form, self._pose(x), _vector("xd", xd), self._b, self._gt,
-                                    np.empty(9), Jd)
+        mechanics.jacobian_dot_into(self.data, self._pose(x), vector("xd", xd), np.empty(len(POSE_COORDINATES)),
+                                    Jd)
         return Jd
 
     # -- dynamics ---------------------------------------------------------------------
     def mass_matrix(self, x):
         """M (6, 6), symmetric positive definite."""
-        return self._terms(x, np.zeros(6))["M"]
+        return self._terms(x, np.zeros(6)).M
 
     def coriolis_matrix(self, x, xd):
         """V_m (6, 6) in Christoffel form: Mdot - 2 V_m is skew-symmetric."""
         V = np.empty((6, 6))
-        mechanics.coriolis_matrix_into(self.form, self._pose(x), _vector("xd", xd), self._b, self._gt,
-                                       self._platform, self._leg, np.empty(9), V)
+        mechanics.coriolis_matrix_into(self.data, self._pose(x), vector("xd", xd), np.empty(len(POSE_COORDINATES)),
+                                       V)
         return V
 
     def coriolis_vector(self, x, xd):
         """V_m xd (6,), from its own kernel."""
-        return self._terms(x, xd)["c"]
+        return self._terms(x, xd).c
 
     def gravity(self, x):
         """G (6,)."""
-        return self._terms(x, np.zeros(6))["G"]
+        return self._terms(x, np.zeros(6)).G
 
     def forward_dynamics(self, x, xd, forces):
         """xdd (6,) solving M xdd + V_m xd + G = J^T F (platform and legs, no motors)."""
         x = self._pose(x)
-        xd = _vector("xd", xd)
-        forces = _vector("forces", forces)
-        ws = [np.empty(9), np.empty(6), np.empty((6, 6)), np.empty((6, 6)), np.empty(6), np.empty(6)]
         xdd = np.empty(6)
-        ok = mechanics.forward_dynamics_into(self.form, x, xd, forces, self._b, self._gt, self._platform,
-                                             self._leg, *ws, xdd)
+        ok = mechanics.forward_dynamics_into(self.data, x, vector("xd", xd), vector("forces", forces),
+                                             mechanics.new_workspace(), xdd)
         if not ok:
             raise ValueError(f"the mass matrix is not positive definite at x = {x}")
         return xdd
 
     def inverse_dynamics(self, x, xd, xdd):
         """Leg forces F (6,) with J^T F = M xdd + V_m xd + G."""
-        xdd = _vector("xdd", xdd)
+        xdd = vector("xdd", xdd)
         t = self._terms(x, xd)
-        return np.linalg.solve(t["J"].T, t["M"] @ xdd + t["c"] + t["G"])
+        return np.linalg.solve(t.J.T, t.M @ xdd + t.c + t.G)
 
     def energy(self, x, xd):
         """(kinetic, potential) in joules; potential referred to Pz = 0 and the base joints."""
+        x = self._pose(x)
         t = self._terms(x, xd)
         xd = np.asarray(xd, dtype=float)
-        P = mechanics.potential_energy(t["x"], self._b, self._gt, self._platform, self._leg,
-                                       np.empty(9), np.zeros(1))
-        return 0.5 * xd @ t["M"] @ xd, P
+        P = mechanics.potential_energy(self.data, x, np.empty(len(POSE_COORDINATES)), np.zeros(1))
+        return 0.5 * xd @ t.M @ xd, P
 
     def rk4(self, x0, xd0, forces, dt, n_steps):
         """Fixed-step RK4 under constant leg forces: (xs, xds), each (n_steps + 1, 6)."""
         x0 = self._pose(x0)
-        xd0 = _vector("xd0", xd0)
-        forces = _vector("forces", forces)
-        if not (np.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a positive number of seconds, got {dt}")
-        n_steps = int(n_steps)
-        if n_steps < 0:
-            raise ValueError(f"n_steps must not be negative, got {n_steps}")
+        xd0 = vector("xd0", xd0)
+        forces = vector("forces", forces)
+        dt = positive_step(dt)
+        n_steps = count(n_steps, "n_steps")
         out = np.empty((n_steps + 1, 12))
-        failed = mechanics.rk4_mechanical(self.form, x0, xd0, forces, float(dt), n_steps, self._b, self._gt,
-                                          self._platform, self._leg, out)
+        failed = mechanics.rk4_mechanical(self.data, x0, xd0, forces, dt, n_steps, out)
         if failed >= 0:
             raise FloatingPointError(
                 f"RK4 stopped at step {failed} (t = {failed * dt:.6g} s): the state is not finite or "

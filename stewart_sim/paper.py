@@ -1,10 +1,17 @@
-"""The numbers of the paper's tables, each stated once with its unit.
+"""Everything that comes from the paper, in one place: each number of its tables once, with
+its unit; the parameters built from them; its three experiments and its two simulations; its
+Table 5 and the reading of w (derivation §2, §9, §12).
 
 Bingul & Karahan, "Dynamic Modeling and Simulation of Stewart Platform" (2012).
-``Params.paper()`` builds the runtime parameters from these; Tables 1-2 (printed joint
-coordinates, rounded) and Table 5 (costs) are kept for checking and reporting.
+Tables 1-2 (printed joint coordinates, truncated to 0.1 mm) and Table 5 (costs) are kept for
+checking and reporting.
 """
+import math
+
 import numpy as np
+
+from .geometry import base_joint_angles_deg, joints_on_circle, platform_joint_angles_deg
+from .trajectories import SumOfSines, Term
 
 # Geometry (Table 3, Figure 1).  Table 3 calls the first two radii; they are diameters
 # (MODEL 2, Reading): the joints of Tables 1-2 lie at half of these values.
@@ -49,5 +56,69 @@ TABLE2_BASE_JOINTS_M = np.array([
     [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
 ]).T
 
-# Table 5: cost E [70] in mm, simulation against the robot: {experiment: (Sim-A, Sim-B)}.
-TABLE5_COST_MM = {1: (4.4337, 5.0121), 2: (4.5389, 4.5877), 3: (3.6470, 3.3697)}
+# Table 5: cost E [70] in mm, simulation against the robot: {experiment: {simulation: E}}.
+TABLE5_COST_MM = {1: {"Sim-A": 4.4337, "Sim-B": 5.0121}, 2: {"Sim-A": 4.5389, "Sim-B": 4.5877},
+                  3: {"Sim-A": 3.6470, "Sim-B": 3.3697}}
+
+
+def params():
+    """Params of Tables 1-4: joints from the diameters and angles (derivation §2)."""
+    from .params import Params
+    return Params(
+        base_joints=joints_on_circle(BASE_DIAMETER_M / 2, base_joint_angles_deg(BASE_JOINT_SEPARATION_DEG)),
+        platform_joints=joints_on_circle(PLATFORM_DIAMETER_M / 2,
+                                         platform_joint_angles_deg(PLATFORM_JOINT_SEPARATION_DEG)),
+        home_height=HOME_HEIGHT_M,
+        stroke=STROKE_M,
+        platform_mass=PLATFORM_MASS_KG,
+        platform_inertia=np.array(PLATFORM_INERTIA_KGM2),
+        lower_leg_mass=LOWER_LEG_MASS_KG,
+        upper_leg_mass=UPPER_LEG_MASS_KG,
+        lower_leg_length=LOWER_LEG_LENGTH_M,
+        upper_leg_length=UPPER_LEG_LENGTH_M,
+        g=GRAVITY_M_S2,
+        motor_resistance=MOTOR_RESISTANCE_OHM,
+        motor_inductance=MOTOR_INDUCTANCE_H,
+        back_emf_constant=BACK_EMF_CONSTANT_V_PER_RPM * 60.0 / (2.0 * math.pi),
+        torque_constant=TORQUE_CONSTANT_NM_PER_A,
+        gear_ratio=GEAR_RATIO,
+        motor_inertia=MOTOR_INERTIA_KGM2,
+        screw_inertia=SCREW_INERTIA_KGM2,
+        motor_damping=MOTOR_DAMPING_NMS_PER_RAD,
+        screw_damping=SCREW_DAMPING_NMS_PER_RAD,
+        screw_lead=SCREW_LEAD_M,
+    )
+
+
+# -- the experiments (Section 4, [67]-[69]) ------------------------------------------------
+DEFAULT_OMEGA = math.pi
+"""w in rad/s: the printed w = 1 lost a pi (derivation §9)."""
+OMEGA_NOTE = "omega in rad/s; default pi, the reading of derivation §9 (the paper prints 1, a pi lost)"
+DURATION_S = 2.0
+"""Every experiment starts at rest at home and lasts 2 s."""
+
+EXPERIMENTS = {
+    1: SumOfSines("1-EXP(z)", (Term("z", 10.0, "sin", 1),)),                                   # [67]
+    2: SumOfSines("2-EXP(x,y,z,a,b,g)", (                                                      # [68]
+        Term("x", 5.0, "sin", 1), Term("y", 5.0, "cos", 1), Term("z", 1.0, "sin", 1),
+        Term("alpha", 10.0, "cos", 2), Term("beta", 10.0, "sin", 2), Term("gamma", 10.0, "cos", 2))),
+    3: SumOfSines("3-EXP(x,y,z,a,b,g)", (                                                      # [69]
+        Term("x", 10.0, "sin", 2), Term("y", 10.0, "cos", 3), Term("z", 3.0, "sin", 1),
+        Term("alpha", 5.0, "cos", 4), Term("beta", 5.0, "sin", 5), Term("gamma", 5.0, "cos", 3))),
+}
+"""Translations in mm about home, angles in degrees (derivation §9)."""
+
+SIMULATIONS = {
+    "Sim-A": ("A", "paper"),     # the paper's two models use its angular-velocity map [19]
+    "Sim-B": ("B", "paper"),
+    "exact": ("A", "exact"),     # with the exact map, variants A and B are one model
+}
+"""The simulations of each experiment: name -> (jacobian, angular_velocity)."""
+COMPARED = ("Sim-A", "Sim-B")
+"""The simulations whose costs the paper's Table 5 gives."""
+
+
+def table5_columns():
+    """{column header: {experiment: E mm}} of the paper's Table 5, for ``format_cost_table``."""
+    return {f"paper T5: {name} vs robot": {n: costs[name] for n, costs in TABLE5_COST_MM.items()}
+            for name in COMPARED}

@@ -1,14 +1,21 @@
 """Runtime parameters of the platform, its legs and its actuators (SI units)."""
 import dataclasses
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import paper
-from .geometry import base_joint_angles_deg, joints_on_circle, platform_joint_angles_deg
+from .generated_code import LEG_PARAMETERS, PLATFORM_PARAMETERS, choice
+from .legs import LEG_MODELS, MOMENTS
 
-LEG_MODELS = ("massless", "lumped", "two_mass")
+
+_PLATFORM_VALUES = {
+    "m_up": lambda p: p.platform_mass,
+    "I_x": lambda p: p.platform_inertia[0],
+    "I_y": lambda p: p.platform_inertia[1],
+    "I_z": lambda p: p.platform_inertia[2],
+    "g": lambda p: p.g,
+}
+"""Each parameter that the generated platform kernels take (PLATFORM_PARAMETERS), by its name."""
 
 
 def _number(unit, check="finite", doc=""):
@@ -45,33 +52,10 @@ class Params:
     screw_lead: float = _number("m", "positive", "p, travel per screw revolution")
 
     @classmethod
-    def paper(cls):
-        """Tables 1-4 of the paper; joints from the diameters and angles (MODEL 2)."""
-        return cls(
-            base_joints=joints_on_circle(paper.BASE_DIAMETER_M / 2,
-                                         base_joint_angles_deg(paper.BASE_JOINT_SEPARATION_DEG)),
-            platform_joints=joints_on_circle(paper.PLATFORM_DIAMETER_M / 2,
-                                             platform_joint_angles_deg(paper.PLATFORM_JOINT_SEPARATION_DEG)),
-            home_height=paper.HOME_HEIGHT_M,
-            stroke=paper.STROKE_M,
-            platform_mass=paper.PLATFORM_MASS_KG,
-            platform_inertia=np.array(paper.PLATFORM_INERTIA_KGM2),
-            lower_leg_mass=paper.LOWER_LEG_MASS_KG,
-            upper_leg_mass=paper.UPPER_LEG_MASS_KG,
-            lower_leg_length=paper.LOWER_LEG_LENGTH_M,
-            upper_leg_length=paper.UPPER_LEG_LENGTH_M,
-            g=paper.GRAVITY_M_S2,
-            motor_resistance=paper.MOTOR_RESISTANCE_OHM,
-            motor_inductance=paper.MOTOR_INDUCTANCE_H,
-            back_emf_constant=paper.BACK_EMF_CONSTANT_V_PER_RPM * 60.0 / (2.0 * math.pi),
-            torque_constant=paper.TORQUE_CONSTANT_NM_PER_A,
-            gear_ratio=paper.GEAR_RATIO,
-            motor_inertia=paper.MOTOR_INERTIA_KGM2,
-            screw_inertia=paper.SCREW_INERTIA_KGM2,
-            motor_damping=paper.MOTOR_DAMPING_NMS_PER_RAD,
-            screw_damping=paper.SCREW_DAMPING_NMS_PER_RAD,
-            screw_lead=paper.SCREW_LEAD_M,
-        )
+    def paper(cls) -> "Params":
+        """Tables 1-4 of the paper; joints from the diameters and angles (derivation §2)."""
+        from . import paper
+        return paper.params()
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -113,36 +97,23 @@ class Params:
         return hash(self._key())
 
     @property
-    def home_pose(self):
+    def home_pose(self) -> np.ndarray:
         """X0 = [0, 0, home_height, 0, 0, 0]."""
         return np.array([0.0, 0.0, self.home_height, 0.0, 0.0, 0.0])
 
-    def platform_vector(self):
-        """The platform parameters in the generated kernels' order (m_up, I_x, I_y, I_z, g)."""
-        return np.array([self.platform_mass, *self.platform_inertia, self.g])
+    def platform_vector(self) -> np.ndarray:
+        """The platform parameters in the order of the generated PLATFORM_PARAMETERS, by name."""
+        return np.array([_PLATFORM_VALUES[name](self) for name in PLATFORM_PARAMETERS])
 
-    def leg_point_masses(self, legs):
-        """(mass kg, a m, c) of each point mass of a leg, at a + c l from B_i (MODEL 5)."""
-        m1, m2, l1, l2 = self.lower_leg_mass, self.upper_leg_mass, self.lower_leg_length, self.upper_leg_length
-        if legs == "massless":
-            return []
-        if legs == "lumped":
-            total = m1 + m2
-            if total == 0:
-                return []
-            return [(total, (m1 * l1 - m2 * l2) / (2 * total), m2 / total)]    # [33]
-        if legs == "two_mass":
-            return [(m1, l1 / 2, 0.0), (m2, -l2 / 2, 1.0)]
-        raise ValueError(f"unknown leg model {legs!r}; allowed: {', '.join(LEG_MODELS)}")
+    def leg_point_masses(self, legs: str) -> tuple:
+        """The point masses (mass kg, a m, c) of a leg model, at a + c l from B_i (derivation §11)."""
+        return LEG_MODELS[choice("legs", legs, LEG_MODELS)](self)
 
-    def leg_vector(self, legs):
-        """The leg moments in the generated kernels' order (S0, S1, S2, Q0, Q1)."""
+    def leg_vector(self, legs: str) -> np.ndarray:
+        """The leg moments in the order of the generated LEG_PARAMETERS, by name."""
         masses = self.leg_point_masses(legs)
-        return np.array([
-            sum(m * a * a for m, a, _ in masses), sum(m * a * c for m, a, c in masses),
-            sum(m * c * c for m, _, c in masses), sum(m * a for m, a, _ in masses),
-            sum(m * c for m, _, c in masses)], dtype=float)
+        return np.array([MOMENTS[name](masses) for name in LEG_PARAMETERS], dtype=float)
 
-    def units(self):
+    def units(self) -> dict:
         """{field: unit} of every parameter."""
         return {f.name: f.metadata["unit"] for f in dataclasses.fields(self)}

@@ -6,7 +6,7 @@ home length against time in s, one line per series (reference, simulations, meas
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from .results import atomic_open
+from .files import atomic_open
 
 STYLES = {
     "reference": dict(color="black", linestyle="--", linewidth=1.2),

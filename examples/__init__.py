@@ -1,0 +1,1 @@
+"""Example run descriptions, shipped with the package (`stewart-sim example-config`)."""

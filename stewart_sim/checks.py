@@ -1,0 +1,54 @@
+"""Checks of the inputs of public functions: each names the argument it refuses."""
+import math
+
+import numpy as np
+
+
+class ArgumentError(ValueError):
+    """A bad argument of a run, found before it starts; ``argument`` names it."""
+
+    def __init__(self, argument, message):
+        super().__init__(message)
+        self.argument = argument
+
+
+def finite(arr) -> bool:
+    """All entries finite (fast for the small arrays of single calls)."""
+    if arr.size <= 36:
+        return all(map(math.isfinite, arr.ravel().tolist()))
+    return bool(np.isfinite(arr).all())
+
+
+def vector(name, value, n=6) -> np.ndarray:
+    """``value`` as a contiguous float array of shape (n,), finite."""
+    arr = np.ascontiguousarray(value, dtype=float)
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},), got {arr.shape}")
+    if not finite(arr):
+        raise ValueError(f"{name} must be finite, got {arr}")
+    return arr
+
+
+def rows(name, value, n=6) -> np.ndarray:
+    """``value`` as a contiguous float array of shape (n_rows >= 1, n), finite."""
+    arr = np.ascontiguousarray(value, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] != n or arr.shape[0] < 1:
+        raise ValueError(f"{name} must have shape (n_steps, {n}), got {arr.shape}")
+    if not finite(arr):
+        raise ValueError(f"{name} must be finite")
+    return arr
+
+
+def positive_step(dt, name="dt") -> float:
+    """``dt`` as a positive, finite number of seconds."""
+    if isinstance(dt, (bool, np.bool_)) or not isinstance(dt, (int, float, np.integer, np.floating)) \
+            or not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"{name} must be a positive number of seconds, got {dt!r}")
+    return float(dt)
+
+
+def count(value, name, minimum=0) -> int:
+    """``value`` as a whole number >= minimum (an integer, not a float, bool or string)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)

@@ -1,0 +1,199 @@
+"""The TOML run description of ``stewart-sim simulate`` (see examples/simulate.toml), read
+and checked; every value is checked by the object it builds (Params, LegLoop, Machine), and an
+error names the file and the key (``ConfigError``)."""
+import dataclasses
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:                                      # Python 3.10
+    import tomli as tomllib
+
+from . import paper
+from .actuators import ELECTRICAL
+from .controllers import LegLoop
+from .generated_code import ANGULAR_VELOCITY_MAPS, JACOBIAN_VARIANTS
+from .legs import LEG_MODELS
+from .machine import Machine
+from .model import Model
+from .params import Params
+from .readers import read_voltage_csv
+from .runs import default_record_every
+
+
+class ConfigError(ValueError):
+    """A TOML run description that cannot be run: the message names the file and the key."""
+
+
+SECTIONS = ("model", "params", "input", "controller", "run", "output")
+_TOML_TYPES = {bool: "boolean", int: "integer", float: "float", str: "string", list: "array", dict: "table"}
+
+
+def _toml_type(value):
+    return _TOML_TYPES.get(type(value), type(value).__name__)
+
+
+class Section:
+    """One table of the TOML file, checked key by key; errors name the file and the key."""
+
+    def __init__(self, path, name, table, allowed, note=""):
+        self.path, self.name, self.table = path, name, table
+        for key in table:
+            if key not in allowed:
+                raise self.error(key, f"is not a known key{note} (allowed: {', '.join(allowed)})")
+
+    def error(self, key, message):
+        return ConfigError(f"{self.path}: {self.name}.{key} {message}")
+
+    def get(self, key, kind, default, choices=None, positive=False, unit=""):
+        """The value of ``key`` (``default`` if absent) checked to be a ``kind`` ("number",
+        "integer", "string", "boolean"), one of ``choices``, and > 0 if ``positive``."""
+        if key not in self.table:
+            return default
+        value = self.table[key]
+        ok = {"number": type(value) in (int, float), "integer": type(value) is int,
+              "string": type(value) is str, "boolean": type(value) is bool}[kind]
+        if not ok:
+            raise self.error(key, f"must be a {kind}, got {_toml_type(value)} {value!r}")
+        if kind == "number":
+            value = float(value)
+            if not math.isfinite(value):
+                raise self.error(key, f"must be a finite number, got {value!r}")
+        if choices is not None and value not in choices:
+            raise self.error(key, f"must be one of {', '.join(map(repr, choices))}, got {value!r}")
+        if positive and not value > 0:
+            raise self.error(key, f"must be > 0{' ' + unit if unit else ''}, got {value!r}")
+        return value
+
+
+def _is_number_array(value):
+    if type(value) is list:
+        return len(value) > 0 and all(_is_number_array(v) for v in value)
+    return type(value) in (int, float)
+
+
+def _params(path, table):
+    """Params.paper() with the [params] overrides, each checked by Params' own validation."""
+    params = Params.paper()
+    names = [f.name for f in dataclasses.fields(Params)]
+    section = Section(path, "params", table, names)
+    for key, value in table.items():
+        array = np.ndim(getattr(params, key)) > 0
+        if not (_is_number_array(value) if array else type(value) in (int, float)):
+            kind = "array of numbers" if array else "number"
+            raise section.error(key, f"must be a{'n' if array else ''} {kind}, got {_toml_type(value)} {value!r}")
+        try:
+            params = dataclasses.replace(params, **{key: value})
+        except ValueError as e:
+            message = str(e).removeprefix(f"Params.{key}").lstrip(": ")
+            raise section.error(key, message) from None
+    return params
+
+
+@dataclasses.dataclass
+class Config:
+    """A run described by a TOML file (see examples/simulate.toml); paths are absolute."""
+    path: Path
+    model: dict          # jacobian, angular_velocity, legs, electrical
+    machine: Machine     # the model with these options and params, and the leg loop
+    input: dict          # kind, and number + omega (experiment) or voltage / file and voltages (n_steps, 6)
+    dt: float            # s
+    n_steps: int         # steps of dt
+    record_every: int
+    out: Path
+    outputs: dict        # series format (csv, npz, png) -> bool
+
+
+def load_config(path):
+    """Read and check a TOML run description; ConfigError naming the file and the key."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+    except OSError as e:
+        raise ConfigError(f"cannot read {path}: {e.strerror or e}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise ConfigError(f"{path}: not valid TOML: {e}") from None
+    for key, value in data.items():
+        if key not in SECTIONS:
+            raise ConfigError(f"{path}: {key} is not a known section (allowed: {', '.join(SECTIONS)})")
+        if type(value) is not dict:
+            raise ConfigError(f"{path}: {key} must be a table ([{key}]), got {_toml_type(value)}")
+    here = path.resolve().parent
+
+    m = Section(path, "model", data.get("model", {}), ("jacobian", "angular_velocity", "legs", "electrical"))
+    model = {"jacobian": m.get("jacobian", "string", "A", tuple(JACOBIAN_VARIANTS)),
+             "angular_velocity": m.get("angular_velocity", "string", "exact", tuple(ANGULAR_VELOCITY_MAPS)),
+             "legs": m.get("legs", "string", "lumped", tuple(LEG_MODELS)),
+             "electrical": m.get("electrical", "string", "dynamic", tuple(ELECTRICAL))}
+    params = _params(path, data.get("params", {}))
+
+    table = data.get("input", {})
+    kind = Section(path, "input", table, ("kind", "number", "omega", "voltage", "file")).get(
+        "kind", "string", "experiment", ("experiment", "voltage"))
+    allowed = ("kind", "number", "omega") if kind == "experiment" else ("kind", "voltage", "file")
+    i = Section(path, "input", table, allowed, note=f" for kind = {kind!r}")
+    inputs = {"kind": kind}
+    if kind == "experiment":
+        inputs["number"] = i.get("number", "integer", 1, tuple(paper.EXPERIMENTS))
+        inputs["omega"] = i.get("omega", "number", paper.DEFAULT_OMEGA, positive=True, unit="rad/s")
+    else:
+        if ("voltage" in table) == ("file" in table):
+            raise i.error("voltage", "or input.file: give exactly one of them for kind = 'voltage'")
+        if "voltage" in table:
+            v = table["voltage"]
+            if not (type(v) is list and len(v) == 6 and all(type(x) in (int, float) and math.isfinite(x) for x in v)):
+                raise i.error("voltage", f"must be an array of 6 finite numbers (V), got {v!r}")
+            inputs["voltage"] = [float(x) for x in v]
+        else:
+            inputs["file"] = here / i.get("file", "string", None)
+
+    c = Section(path, "controller", data.get("controller", {}), ("kp", "kd", "voltage_limit"))
+    if kind != "experiment" and c.table:
+        raise c.error(next(iter(c.table)), "applies only to input kind = 'experiment' (a leg loop tracks its reference)")
+    gains = {key: c.get(key, "number", getattr(LegLoop, key)) for key in ("kp", "kd", "voltage_limit")}
+    try:
+        leg_loop = LegLoop(**gains)
+    except ValueError as e:                     # LegLoop's own checks, named as the TOML key
+        key = str(e).split(" ")[0].removeprefix("LegLoop.")
+        raise c.error(key, str(e).split(" ", 1)[1]) from None
+
+    r = Section(path, "run", data.get("run", {}), ("dt", "duration", "record_every"))
+    dt = r.get("dt", "number", 1e-5, positive=True, unit="s")
+    duration = r.get("duration", "number", None, positive=True, unit="s")
+    record_every = r.get("record_every", "integer", default_record_every(dt), positive=True)
+    if duration is not None and duration < dt:
+        raise r.error("duration", f"= {duration:g} s is shorter than one step (run.dt = {dt:g} s)")
+    try:
+        machine = Machine(Model(model["jacobian"], model["angular_velocity"], model["legs"], params),
+                          model["electrical"], leg_loop)
+        machine.check_step(dt)
+    except ValueError as e:
+        raise r.error("dt", str(e)) from None
+
+    if kind == "voltage":
+        if "file" in inputs:
+            try:
+                voltages = read_voltage_csv(inputs["file"])
+            except OSError as e:
+                raise i.error("file", f"cannot read {inputs['file']}: {e.strerror or e}") from None
+            except (ValueError, UnicodeDecodeError) as e:
+                raise i.error("file", str(e)) from None
+        else:
+            voltages = np.array([inputs["voltage"]])
+    duration = duration or (len(voltages) * dt if kind == "voltage" and "file" in inputs else paper.DURATION_S)
+    n_steps = int(round(duration / dt))
+    if kind == "voltage":
+        if "file" in inputs and n_steps > len(voltages):
+            raise r.error("duration", f"= {duration:g} s needs {n_steps} steps, input.file has {len(voltages)}")
+        inputs["voltages"] = voltages if "file" in inputs else np.tile(voltages, (n_steps, 1))
+
+    o = Section(path, "output", data.get("output", {}), ("dir", "csv", "npz", "plot"))
+    out = o.get("dir", "string", None)
+    outputs = {fmt: o.get(key, "boolean", True) for fmt, key in (("csv", "csv"), ("npz", "npz"), ("png", "plot"))}
+    return Config(path, model, machine, inputs, dt, n_steps, record_every,
+                  Path("results") if out is None else here / out, outputs)

@@ -1,0 +1,70 @@
+"""Reading files: measured leg lengths and voltage inputs (CSV), and the series files that
+``writers`` writes (CSV, NPZ), back into SI arrays."""
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from .writers import REFERENCE, SERIES_FIELDS, TIME_COLUMN
+
+# -- input files ------------------------------------------------------------------------
+def _read_numeric_csv(path, n_columns, what):
+    """(rows, n_columns) floats of a CSV with one header row; ValueError naming the file."""
+    path = Path(path)
+    with open(path, newline="", encoding="utf-8") as f:
+        lines = [r for r in csv.reader(f) if r and any(c.strip() for c in r)]
+    if len(lines) < 2:
+        raise ValueError(f"{path}: {what} needs a header row and at least one data row")
+    data = np.empty((len(lines) - 1, n_columns))
+    for k, row in enumerate(lines[1:]):
+        if len(row) != n_columns:
+            raise ValueError(f"{path}: row {k + 2} has {len(row)} columns, {what} needs {n_columns}")
+        try:
+            data[k] = [float(c) for c in row]
+        except ValueError:
+            raise ValueError(f"{path}: row {k + 2} is not numeric: {','.join(row)}") from None
+        if not np.all(np.isfinite(data[k])):
+            raise ValueError(f"{path}: row {k + 2} is not finite: {','.join(row)}")
+    return data
+
+
+def read_measured_csv(path):
+    """Measured leg lengths: a header row, then rows of time (s) and the six leg lengths (mm,
+    absolute, not about home), time strictly increasing.  Returns (t s (n,), lengths m (n, 6))."""
+    data = _read_numeric_csv(path, 7, "a measured file (time in s, six legs in mm)")
+    t = data[:, 0]
+    if np.any(np.diff(t) <= 0):
+        k = int(np.argmax(np.diff(t) <= 0))
+        raise ValueError(f"{path}: time is not strictly increasing at row {k + 3} ({t[k + 1]:g} s after {t[k]:g} s)")
+    return t, 1e-3 * data[:, 1:]
+
+
+def read_voltage_csv(path):
+    """Motor voltages: a header row, then one row per time step of six voltages (V)."""
+    return _read_numeric_csv(path, 6, "a voltage file (six voltages in V per step)")
+
+
+def read_series_npz(path) -> dict:
+    """The series of an NPZ written by ``writers.write_npz``: {t, reference, <sim>/<field>}, SI."""
+    with np.load(path) as data:
+        return {k: data[k] for k in data.files if k in ("t", "reference") or "/" in k}
+
+
+def read_series_csv(path) -> dict:
+    """The series of a CSV written by ``writers.write_csv``, in the NPZ's keys and SI units."""
+    path = Path(path)
+    with open(path, newline="", encoding="utf-8") as f:
+        header = next(csv.reader(f))
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    column = {name: data[:, k] for k, name in enumerate(header)}
+    series = {"t": column.pop(TIME_COLUMN)}
+    if REFERENCE.columns[0] in column:
+        series["reference"] = np.column_stack([column.pop(c) for c in REFERENCE.columns]) / REFERENCE.scale
+    names = [h[:-len("_" + SERIES_FIELDS["x"].columns[0])] for h in header
+             if h.endswith("_" + SERIES_FIELDS["x"].columns[0])]
+    for name in names:
+        for key, spec in SERIES_FIELDS.items():
+            series[f"{name}/{key}"] = np.column_stack([column.pop(f"{name}_{c}") for c in spec.columns]) / spec.scale
+    if column:
+        raise ValueError(f"{path}: columns {', '.join(column)} are not series fields")
+    return series

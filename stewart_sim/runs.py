@@ -1,0 +1,196 @@
+"""Running the paper's experiments and TOML-described simulations, with their files: the
+Python API behind ``stewart-sim experiments`` and ``stewart-sim simulate``.
+
+    from stewart_sim import runs
+    outcome = runs.run_experiments([1, 2, 3], out="results")     # files, runs and the cost rows
+    print(runs.experiments_table(outcome))
+"""
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import paper
+from .checks import ArgumentError
+from .files import parameters_record, write_json
+from .machine import Machine, SimulationResult
+from .metrics import cost, cost_table, format_cost_table
+from .model import Model
+from .params import Params
+from .writers import Series, write_cost_csv, write_series
+
+LENGTH_SOURCES = {"integrated": "leg_lengths_integrated", "pose": "leg_lengths"}
+"""Leg lengths to compare and plot: integrated from ldd = J Xdd + Jdot Xd [66] (the paper's
+Figure 9, and what the leg loop feeds back), or from the pose X by [6]."""
+
+
+def default_record_every(dt) -> int:
+    """Steps per record for about one record per millisecond."""
+    return max(1, int(round(1e-3 / dt)))
+
+
+def reference_lengths(model, trajectory, t, omega) -> np.ndarray:
+    """Leg lengths of the trajectory by inverse kinematics [6], saturated to +-stroke about
+    the home lengths (Figure 10)."""
+    p = model.params
+    home = model.leg_lengths(p.home_pose)
+    lengths = model.leg_lengths(trajectory.poses(t, omega, p.home_pose))
+    return np.clip(lengths, home - p.stroke, home + p.stroke)
+
+
+def simulation_name(model) -> str:
+    """The paper's name of a model form (Sim-A, Sim-B, exact), else jacobian-map."""
+    names = {v: k for k, v in paper.SIMULATIONS.items()}
+    return names.get((model.jacobian_variant, model.angular_velocity),
+                     f"{model.jacobian_variant}-{model.angular_velocity}")
+
+
+@dataclass
+class ExperimentRun:
+    number: int
+    omega: float
+    t: np.ndarray
+    reference: np.ndarray
+    results: dict        # simulation name -> SimulationResult
+
+
+def run_experiment(number, omega=paper.DEFAULT_OMEGA, dt=1e-5, electrical="dynamic", record_every=None,
+                   params=None, legs="lumped", leg_loop=None, simulations=paper.SIMULATIONS,
+                   progress=None) -> ExperimentRun:
+    """Run one of the paper's experiments for each simulation {name: (jacobian, map)}; records
+    about every 1 ms by default."""
+    if number not in paper.EXPERIMENTS:
+        raise ValueError(f"unknown experiment {number!r}; allowed: {', '.join(map(str, paper.EXPERIMENTS))}")
+    if not (isinstance(omega, (int, float)) and math.isfinite(omega) and omega > 0):
+        raise ValueError(f"omega must be a positive number of rad/s, got {omega!r}")
+    n_steps = int(round(paper.DURATION_S / dt))
+    if record_every is None:
+        record_every = default_record_every(dt)
+    t_steps = np.arange(n_steps) * dt
+    results = {}
+    reference = None
+    for name, (jacobian, angular_velocity) in simulations.items():
+        model = Model(jacobian, angular_velocity, legs, params)
+        if reference is None:
+            reference = reference_lengths(model, paper.EXPERIMENTS[number], t_steps, omega)
+        machine = Machine(model, electrical=electrical, leg_loop=leg_loop)
+        results[name] = machine.track(reference, dt, record_every=record_every, progress=progress)
+    first = next(iter(results.values()))
+    return ExperimentRun(number, omega, first.t, first.reference, results)
+
+
+@dataclass
+class ExperimentsOutcome:
+    runs: list
+    rows: list           # cost_table rows
+    written: list        # paths
+    settings: dict = field(default_factory=dict)
+
+
+def run_experiments(numbers, out="results", omega=paper.DEFAULT_OMEGA, dt=1e-5, electrical="dynamic",
+                    legs="lumped", measured=None, lengths="integrated", record_every=None, leg_loop=None,
+                    log=None) -> ExperimentsOutcome:
+    """Run the paper's experiments ``numbers`` and write, into ``out``, per experiment
+    experiment_N.csv/.npz/.png, and cost.csv and params.json.  ``measured``: {experiment:
+    (t s, lengths m)}.  ``log``: a function of one line, told of each experiment's progress."""
+    log = log or (lambda line: None)
+    params = Params.paper()
+    model = Model(params=params, legs=legs)
+    from .controllers import LegLoop
+    leg_loop = leg_loop or LegLoop()
+    try:
+        Machine(model, electrical).check_step(dt)
+    except ValueError as e:
+        raise ArgumentError("dt", str(e)) from None
+    record_every = record_every or default_record_every(dt)
+    field_name = LENGTH_SOURCES[lengths]
+    home = model.leg_lengths(params.home_pose)
+    measured = measured or {}
+    out = Path(out)
+    settings = dict(
+        command="experiments", experiments=list(numbers), omega_rad_s=omega, omega_note=paper.OMEGA_NOTE,
+        dt_s=dt, duration_s=paper.DURATION_S, record_every=record_every, electrical=electrical, legs=legs,
+        simulations={k: {"jacobian": j, "angular_velocity": w} for k, (j, w) in paper.SIMULATIONS.items()},
+        leg_loop=leg_loop.record(), lengths_compared=field_name)
+    written = [out / "params.json"]
+    write_json(written[0], parameters_record(params, **settings))
+    runs = []
+    for n in numbers:
+        name = paper.EXPERIMENTS[n].name
+        log(f"experiment {n} ({name}): {', '.join(paper.SIMULATIONS)}, dt = {dt:g} s, electrical = {electrical} ...")
+        start = time.perf_counter()
+        run = run_experiment(n, omega=omega, dt=dt, electrical=electrical, record_every=record_every,
+                             params=params, legs=legs, leg_loop=leg_loop)
+        series = Series(run.t, {k: run.results[k] for k in paper.SIMULATIONS}, run.reference,
+                        f"{name}, omega = {run.omega:.6g} rad/s; leg lengths {lengths}", home, field_name,
+                        measured={"measured": measured[n]} if n in measured else {},
+                        metadata=dict(experiment=n, omega=run.omega, dt=dt, home=home))
+        written += write_series(out / f"experiment_{n}", series)
+        log(f"experiment {n}: done in {time.perf_counter() - start:.1f} s")
+        runs.append(run)
+    rows = cost_table(runs, lengths=field_name, measured=measured, simulations=paper.COMPARED)
+    write_cost_csv(out / "cost.csv", rows)
+    written.append(out / "cost.csv")
+    return ExperimentsOutcome(runs, rows, written, settings)
+
+
+def experiments_table(outcome) -> str:
+    """The cost table of ``run_experiments`` laid out like the paper's Table 5."""
+    s = outcome.settings
+    return format_cost_table(
+        outcome.rows, {run.number: paper.EXPERIMENTS[run.number].name for run in outcome.runs},
+        title=f"Cost E [70] in mm, leg lengths {s['lengths_compared'].replace('leg_lengths_', '')}; "
+              f"omega = {s['omega_rad_s']:.6g} rad/s, dt = {s['dt_s']:g} s, electrical = {s['electrical']}, "
+              f"legs = {s['legs']}",
+        reference_columns=paper.table5_columns())
+
+
+@dataclass
+class SimulationOutcome:
+    result: SimulationResult
+    name: str
+    written: list
+    elapsed_s: float
+    cost_mm: float | None       # E against the reference (tracking runs)
+    final_lengths_mm: np.ndarray  # integrated leg lengths about home at the end
+
+
+def run_config(config, out=None) -> SimulationOutcome:
+    """Run the simulation a ``config.Config`` describes; write its series, figure and parameters
+    into ``out`` (default the config's output folder)."""
+    out = Path(out) if out is not None else config.out
+    machine = config.machine
+    model, params = machine.model, machine.model.params
+    inp = config.input
+    n_steps = config.n_steps
+    name = simulation_name(model)
+    home = model.leg_lengths(params.home_pose)
+    written = [out / f"{config.path.stem}.params.json"]
+    tracking = inp["kind"] == "experiment"
+    write_json(written[0], parameters_record(
+        params, command="simulate", config=str(config.path), model=config.model, label=name,
+        input={**{k: (str(v) if isinstance(v, Path) else v) for k, v in inp.items() if k != "voltages"},
+               **({"omega_note": paper.OMEGA_NOTE} if tracking else {})},
+        leg_loop=machine.leg_loop.record() if tracking else None,
+        dt_s=config.dt, duration_s=n_steps * config.dt, n_steps=n_steps, record_every=config.record_every,
+        lengths_compared=LENGTH_SOURCES["integrated"]))
+    start = time.perf_counter()
+    if tracking:
+        trajectory = paper.EXPERIMENTS[inp["number"]]
+        t_steps = np.arange(n_steps) * config.dt
+        result = machine.track(reference_lengths(model, trajectory, t_steps, inp["omega"]), config.dt,
+                               record_every=config.record_every)
+        title = f"{trajectory.name}, omega = {inp['omega']:.6g} rad/s, {name}"
+    else:
+        result = machine.simulate(inp["voltages"][:n_steps], config.dt, record_every=config.record_every)
+        title = f"{config.path.name}: voltage input, {name}"
+    elapsed = time.perf_counter() - start
+    series = Series(result.t, {name: result}, result.reference, title, home,
+                    metadata=dict(dt=config.dt, home=home))
+    formats = [fmt for fmt, wanted in config.outputs.items() if wanted]
+    written += write_series(out / config.path.stem, series, formats)
+    lengths = result.leg_lengths_integrated
+    return SimulationOutcome(result, name, written, elapsed,
+                             cost(lengths, result.reference) if tracking else None, 1e3 * (lengths[-1] - home))

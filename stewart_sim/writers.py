@@ -1,0 +1,125 @@
+"""Writing a run's series: one registry of writers (CSV, NPZ, PNG) over the same fields, and
+the cost table (CSV).
+
+The fields of a run: ``t`` (s), ``reference`` leg lengths (m, for a tracking run), and per
+simulation every array of its SimulationResult (``SERIES_FIELDS``).  The NPZ holds them in SI
+units under ``t``, ``reference`` and ``<simulation>/<field>``, plus the run's metadata; the CSV
+holds the same fields, one column per component, with the unit in each header.
+Adding an output format means a function ``write_<format>(path, series)`` and an entry in
+``SERIES_WRITERS`` (and a reader in ``readers`` if it is read back).
+"""
+import csv
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import plots
+from .files import atomic_open
+
+LEG_NUMBERS = range(1, 7)
+
+
+@dataclass(frozen=True)
+class SeriesField:
+    """How one (n, 6) field appears in a CSV: a column suffix per component, and the scale
+    from SI to the column's unit."""
+    columns: tuple
+    scale: float = 1.0
+
+
+def _per_leg(pattern):
+    return tuple(pattern.format(i=i) for i in LEG_NUMBERS)
+
+
+SERIES_FIELDS = {
+    "leg_lengths": SeriesField(_per_leg("l{i}_mm"), 1e3),
+    "leg_lengths_integrated": SeriesField(_per_leg("l{i}_integrated_mm"), 1e3),
+    "x": SeriesField(("x_m", "y_m", "z_m", "alpha_rad", "beta_rad", "gamma_rad")),
+    "xd": SeriesField(("vx_m_s", "vy_m_s", "vz_m_s", "alpha_rate_rad_s", "beta_rate_rad_s", "gamma_rate_rad_s")),
+    "voltage": SeriesField(_per_leg("voltage{i}_V")),
+    "current": SeriesField(_per_leg("current{i}_A")),
+}
+"""The fields of each simulation (SimulationResult), in the order of the CSV columns."""
+REFERENCE = SeriesField(_per_leg("reference_l{i}_mm"), 1e3)
+TIME_COLUMN = "t_s"
+
+
+@dataclass
+class Series:
+    """One run's series, as every writer takes them."""
+    t: np.ndarray                    # (n,) s
+    results: dict                    # simulation name -> SimulationResult
+    reference: np.ndarray | None     # (n, 6) m, or None
+    title: str                       # for figures
+    home: np.ndarray                 # (6,) home leg lengths, m
+    lengths: str = "leg_lengths_integrated"   # the leg lengths a figure shows
+    measured: dict = field(default_factory=dict)   # label -> (t (m,), lengths (m, 6) m), figures only
+    metadata: dict = field(default_factory=dict)   # scalars or arrays stored in the NPZ beside the series
+
+    def arrays(self) -> dict:
+        """{key: SI array}: t, reference, <simulation>/<field>."""
+        arrays = {"t": np.asarray(self.t)}
+        if self.reference is not None:
+            arrays["reference"] = np.asarray(self.reference)
+        for name, result in self.results.items():
+            for key in SERIES_FIELDS:
+                arrays[f"{name}/{key}"] = np.asarray(getattr(result, key))
+        return arrays
+
+
+def csv_columns(series) -> dict:
+    """{column header: (n,) values} of the series' fields, in the CSV's units."""
+    columns = {TIME_COLUMN: np.asarray(series.t)}
+    if series.reference is not None:
+        columns.update(zip(REFERENCE.columns, REFERENCE.scale * np.asarray(series.reference).T))
+    for name, result in series.results.items():
+        for key, spec in SERIES_FIELDS.items():
+            values = spec.scale * np.asarray(getattr(result, key)).T
+            columns.update((f"{name}_{suffix}", v) for suffix, v in zip(spec.columns, values))
+    return columns
+
+
+def write_csv(path, series):
+    """CSV of ``csv_columns``: a header row, then one row per record."""
+    columns = csv_columns(series)
+    with atomic_open(path, "w") as f:
+        np.savetxt(f, np.column_stack(list(columns.values())), delimiter=",", fmt="%.10g",
+                   header=",".join(columns), comments="")
+
+
+def write_npz(path, series):
+    """NPZ of ``Series.arrays`` (SI units) plus the metadata."""
+    arrays = series.arrays()
+    arrays.update({k: np.asarray(v) for k, v in series.metadata.items()})
+    with atomic_open(path, "wb") as f:
+        np.savez(f, **arrays)
+
+
+def write_png(path, series):
+    """The six-panel figure of the leg lengths about home: reference, simulations, measured."""
+    lines = {"reference": (series.t, series.reference)} if series.reference is not None else {}
+    lines.update({name: (series.t, getattr(r, series.lengths)) for name, r in series.results.items()})
+    lines.update(series.measured)
+    plots.save_png(plots.leg_figure(series.title, series.home, lines), path)
+
+
+SERIES_WRITERS = {"csv": write_csv, "npz": write_npz, "png": write_png}
+"""The series formats by file suffix."""
+
+
+def write_series(stem, series, formats=tuple(SERIES_WRITERS)):
+    """Write ``stem.<format>`` for each format; returns the paths written."""
+    written = []
+    for fmt in formats:
+        path = stem.with_name(f"{stem.name}.{fmt}")
+        SERIES_WRITERS[fmt](path, series)
+        written.append(path)
+    return written
+
+
+def write_cost_csv(path, rows):
+    """CSV with columns experiment, comparison, E_mm: the rows of ``metrics.cost_table``."""
+    with atomic_open(path, "w") as f:
+        writer = csv.writer(f, lineterminator="\n")
+        writer.writerow(("experiment", "comparison", "E_mm"))
+        writer.writerows((n, comparison, f"{e:.6f}") for n, comparison, e in rows)
