@@ -1,16 +1,14 @@
 PYTHON ?= python
-# numba's cache does not notice when a called function in another file changes:
-# after re-deriving, drop the cached machine code of generated/ and stewart_sim/.
-CLEAN_NUMBA_CACHE = find generated stewart_sim -name '*.nbi' -delete -o -name '*.nbc' -delete
 
 .PHONY: derive check-generated test bench experiments clean-cache
 
+# numba caches into a folder keyed by the generated code and the compiled runtime modules
+# (stewart_sim/compiled_cache.py), so re-deriving needs no cache clean-up.
 derive:
-	$(PYTHON) -m derive
-	$(CLEAN_NUMBA_CACHE)
+	$(PYTHON) -m stewart_sim.derive
 
 check-generated:
-	$(PYTHON) -m derive --check
+	$(PYTHON) -m stewart_sim.derive --check
 
 test:
 	$(PYTHON) -m pytest -q
@@ -22,4 +20,4 @@ experiments:
 	stewart-sim experiments --out results
 
 clean-cache:
-	$(CLEAN_NUMBA_CACHE)
+	$(PYTHON) -c "import shutil, stewart_sim.compiled_cache as c; shutil.rmtree(c.cache_root(), ignore_errors=True); print('removed', c.cache_root())"

@@ -35,16 +35,16 @@ def bench_derive():
     section("derivation (python -m derive into a temporary folder)")
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "derive", "--out", tmp], cwd=ROOT, check=True,
+        subprocess.run([sys.executable, "-m", "stewart_sim.derive", "--out", tmp], cwd=ROOT, check=True,
                        stdout=subprocess.DEVNULL)
         print(f"make derive: {time.perf_counter() - t0:.1f} s")
 
 
 def bench_operation_counts():
     import importlib
-    from generated import dispatch, kinematics
+    from stewart_sim.generated_code import dispatch, kinematics
     section("operations after CSE, per kernel (one leg or the platform)")
-    for module in [kinematics] + [importlib.import_module(f"generated.{m}") for m in dispatch.MODULES]:
+    for module in [kinematics] + [importlib.import_module(f"stewart_sim.generated.{m}") for m in dispatch.MODULES]:
         counts = ", ".join(f"{k} {n}" for k, n in module.OPERATION_COUNTS.items())
         print(f"{module.__name__.split('.')[-1]:>15}: {counts}")
 
@@ -76,19 +76,17 @@ def bench_compile():
 
 
 def random_states(model, n_states=64, seed=0):
-    """Poses within +-20 mm and +-10 deg of home and velocities of 0.05 m/s, 0.5 rad/s."""
-    rng = np.random.default_rng(seed)
-    xs = model.params.home_pose + np.column_stack([rng.uniform(-0.02, 0.02, (n_states, 3)),
-                                                    np.radians(rng.uniform(-10, 10, (n_states, 3)))])
-    xds = np.column_stack([rng.uniform(-0.05, 0.05, (n_states, 3)), rng.uniform(-0.5, 0.5, (n_states, 3))])
-    return xs, xds
+    """Poses within +-20 mm and +-10 deg of home and rates within 0.05 m/s, 0.5 rad/s."""
+    from stewart_sim.sampling import random_state_arrays
+    return random_state_arrays(seed, model.params.home_pose, n_states)
 
 
 def bench_kernels(model, n=20000):
     from benchmarks import loops
-    from generated import dispatch
+    from stewart_sim.generated_code import dispatch
     section(f"per-call times, {model!r}")
-    form, b, gt, platform, leg = model.kernel_arguments
+    data = model.data
+    form, b, gt, platform, leg = data
     xs, xds = random_states(model)
     qs = loops.pose_rows(xs)
     x, xd, q = xs[0], xds[0], qs[0]
@@ -96,17 +94,17 @@ def bench_kernels(model, n=20000):
     l, J, M, c, G = np.empty(6), np.empty((6, 6)), np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     rows = [
         ("leg_terms (one leg)", lambda: dispatch.leg_terms(form, q, xd, b, gt, platform, leg, 0, l, J, M, c, G),
-         lambda k: loops.time_leg_terms(form, k, qs, xds, b, gt, platform, leg)),
+         lambda k: loops.time_leg_terms(data, k, qs, xds)),
         ("platform_terms", lambda: dispatch.platform_terms(form, q, xd, platform, M, c, G),
-         lambda k: loops.time_platform_terms(form, k, qs, xds, platform)),
+         lambda k: loops.time_platform_terms(data, k, qs, xds)),
         ("coriolis matrix (platform + 6 legs)", lambda: model.coriolis_matrix(x, xd),
-         lambda k: loops.time_coriolis_matrix(form, k, xs, xds, b, gt, platform, leg)),
+         lambda k: loops.time_coriolis_matrix(data, k, xs, xds)),
         ("forward_dynamics", lambda: model.forward_dynamics(x, xd, F),
-         lambda k: loops.time_forward_dynamics(form, k, xs, xds, F, b, gt, platform, leg)),
+         lambda k: loops.time_forward_dynamics(data, k, xs, xds, F)),
         ("leg_machine_terms (fused, with Jdot Xd)", None,
-         lambda k: loops.time_leg_fused_jdot(form, k, qs, xds, b, gt, platform, leg)),
+         lambda k: loops.time_leg_fused_jdot(data, k, qs, xds)),
         ("leg_terms + leg_jacobian_dot (split)", None,
-         lambda k: loops.time_leg_split_jdot(form, k, qs, xds, b, gt, platform, leg)),
+         lambda k: loops.time_leg_split_jdot(data, k, qs, xds)),
     ]
     for name, python_call, compiled_loop in rows:
         compiled_loop(1)
@@ -131,19 +129,18 @@ def bench_rk4(model, n=20000):
 def bench_lambdify(model):
     import sympy as sp
     from benchmarks import loops
-    from derive import kernels
-    from derive.symbols import B, GT, LEG_PARAMETERS, PLATFORM_PARAMETERS, X, Xd
+    from stewart_sim.derive import kernels
+    from stewart_sim.derive.symbols import B, GT, LEG_PARAMETERS, PLATFORM_PARAMETERS, X, Xd
     section("baseline: the same M, V_m, G through sympy.lambdify (numpy), platform + 6 legs")
-    leg_form = model.angular_velocity if model.jacobian_variant == "B" else None
     t0 = time.perf_counter()
-    leg_q = kernels.leg_quantities(model.jacobian_variant, leg_form)
+    leg_q = kernels.leg_quantities(model.jacobian_variant, model.angular_velocity)
     plat_q = kernels.platform_quantities(model.angular_velocity)
     args = list(X) + list(Xd) + list(B) + list(GT) + list(PLATFORM_PARAMETERS) + list(LEG_PARAMETERS)
     leg_f = sp.lambdify(args, [leg_q["M"], leg_q["V"], leg_q["G"]], "numpy", cse=True)
     plat_f = sp.lambdify(args, [plat_q["M"], plat_q["V"], plat_q["G"]], "numpy", cse=True)
     print(f"building the lambdified functions: {time.perf_counter() - t0:.1f} s")
     p = model.params
-    platform, leg = p.platform_vector(), model.kernel_arguments[4]
+    platform, leg = model.data.platform, model.data.leg
 
     def lambdified():
         values = plat_f(*x, *xd, *p.base_joints[0], *p.platform_joints[0], *platform, *leg)
@@ -157,12 +154,11 @@ def bench_lambdify(model):
     x, xd = xs[0], xds[0]
     M, V, G = lambdified()
     assert np.allclose(M, model.mass_matrix(x)) and np.allclose(V, model.coriolis_matrix(x, xd))
-    form, b, gt, _, _ = model.kernel_arguments
     compiled = lambda: (model.mass_matrix(x), model.coriolis_matrix(x, xd), model.gravity(x))
     t_lamb = best(lambda: [lambdified() for _ in range(20)]) / 20
     t_python = best(lambda: [compiled() for _ in range(500)]) / 500
-    loops.time_mass_coriolis_gravity(form, 1, xs, xds, b, gt, platform, leg)
-    t_loop = best(lambda: loops.time_mass_coriolis_gravity(form, 20000, xs, xds, b, gt, platform, leg)) / 20000
+    loops.time_mass_coriolis_gravity(model.data, 1, xs, xds)
+    t_loop = best(lambda: loops.time_mass_coriolis_gravity(model.data, 20000, xs, xds)) / 20000
     print(f"lambdify: {t_lamb * 1e6:.0f} us per evaluation of M, V_m, G")
     print(f"generated kernels, three Model calls from Python: {t_python * 1e6:.1f} us ({t_lamb / t_python:.0f}x)")
     print(f"generated kernels in a compiled loop: {t_loop * 1e6:.2f} us ({t_lamb / t_loop:.0f}x)")
@@ -170,18 +166,17 @@ def bench_lambdify(model):
 
 def bench_machine():
     from benchmarks import loops
-    from stewart_sim.experiments import EXPERIMENTS, run_experiment, reference_lengths, DEFAULT_OMEGA
+    from stewart_sim.paper import DEFAULT_OMEGA, EXPERIMENTS
+    from stewart_sim.runs import reference_lengths, run_experiment
     from stewart_sim.machine import Machine
     from stewart_sim.model import Model
     section("the whole machine (18 states + integrated legs), lumped legs")
     mach = Machine(Model("A", "paper"), electrical="dynamic")
     xs, xds = random_states(mach.model)
     ys = np.array([mach.initial_state(x, xd, np.full(6, 0.5)) for x, xd in zip(xs, xds)])
-    form, b, gt, platform, leg = mach.model.kernel_arguments
-    loops.time_machine_derivative(form, 0, 1, ys, np.ones(6), b, gt, platform, leg, mach._act)
+    loops.time_machine_derivative(mach.data, 1, ys, np.ones(6))
     n = 20000
-    t = best(lambda: loops.time_machine_derivative(form, 0, n, ys, np.ones(6), b, gt, platform, leg,
-                                                   mach._act)) / n
+    t = best(lambda: loops.time_machine_derivative(mach.data, n, ys, np.ones(6))) / n
     print(f"right-hand side in a compiled loop: {t * 1e6:.2f} us")
     volts = np.ones((20000, 6))
     mach.simulate(volts[:10], 1e-5)
@@ -198,13 +193,13 @@ def bench_machine():
     dt = 5e-4
     static = Machine(Model("A", "paper"), electrical="static")
     ref = reference_lengths(static.model, EXPERIMENTS[3], np.arange(int(2.0 / dt)) * dt, DEFAULT_OMEGA)
-    truth = static.solve(ref, dt, tracking=True, rtol=1e-11, atol=1e-13, record_every=20).leg_lengths_integrated
+    truth = static.track(ref, dt, method="Radau", rtol=1e-11, atol=1e-13, record_every=20).leg_lengths_integrated
     t_rk4 = best(lambda: static.track(ref, dt, record_every=20), repeat=3)
     err_rk4 = np.abs(static.track(ref, dt, record_every=20).leg_lengths_integrated - truth).max()
     print(f"RK4: {t_rk4:.3f} s, max leg-length error {err_rk4:.1e} m")
     for rtol in (1e-5, 1e-7, 1e-9):
         t0 = time.perf_counter()
-        res = static.solve(ref, dt, tracking=True, rtol=rtol, atol=rtol * 1e-3, record_every=20)
+        res = static.track(ref, dt, method="Radau", rtol=rtol, atol=rtol * 1e-3, record_every=20)
         t = time.perf_counter() - t0
         err = np.abs(res.leg_lengths_integrated - truth).max()
         print(f"Radau rtol {rtol:g}: {t:.2f} s, error {err:.1e} m ({t / t_rk4:.0f}x the RK4 time)")

@@ -7,21 +7,22 @@ its stores.  Every loop returns a sum of outputs so that nothing is dead code.
 import numba
 import numpy as np
 
-from generated import dispatch, kinematics
 from stewart_sim import machine_core, mechanics
+from stewart_sim.generated_code import dispatch, kinematics
 
 
 @numba.njit(cache=True)
 def pose_rows(xs):
     """q = pose_coordinates(x) for each row of xs."""
-    qs = np.empty((xs.shape[0], 9))
+    qs = np.empty((xs.shape[0], mechanics.POSE_SIZE))
     for k in range(xs.shape[0]):
         kinematics.pose_coordinates(xs[k], qs[k])
     return qs
 
 
 @numba.njit(cache=True)
-def time_leg_terms(form, n, qs, xds, b, gt, platform, leg):
+def time_leg_terms(m, n, qs, xds):
+    form, b, gt, platform, leg = m
     l, J = np.empty(6), np.empty((6, 6))
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     for it in range(n):
@@ -31,7 +32,8 @@ def time_leg_terms(form, n, qs, xds, b, gt, platform, leg):
 
 
 @numba.njit(cache=True)
-def time_platform_terms(form, n, qs, xds, platform):
+def time_platform_terms(m, n, qs, xds):
+    form, platform = m.form, m.platform
     M, c, G = np.empty((6, 6)), np.empty(6), np.empty(6)
     s = 0.0
     for it in range(n):
@@ -42,8 +44,9 @@ def time_platform_terms(form, n, qs, xds, platform):
 
 
 @numba.njit(cache=True)
-def time_leg_fused_jdot(form, n, qs, xds, b, gt, platform, leg):
+def time_leg_fused_jdot(m, n, qs, xds):
     """One leg's J, M, c, G and Jdot Xd in one kernel (one CSE pass)."""
+    form, b, gt, platform, leg = m
     l, J, jd = np.empty(6), np.empty((6, 6)), np.empty(6)
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     s = 0.0
@@ -55,8 +58,9 @@ def time_leg_fused_jdot(form, n, qs, xds, b, gt, platform, leg):
 
 
 @numba.njit(cache=True)
-def time_leg_split_jdot(form, n, qs, xds, b, gt, platform, leg):
+def time_leg_split_jdot(m, n, qs, xds):
     """The same from two kernels: leg_terms, then the Jdot row times Xd."""
+    form, b, gt, platform, leg = m
     l, J, Jd = np.empty(6), np.empty((6, 6)), np.empty((6, 6))
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     s = 0.0
@@ -70,49 +74,46 @@ def time_leg_split_jdot(form, n, qs, xds, b, gt, platform, leg):
 
 
 @numba.njit(cache=True)
-def time_coriolis_matrix(form, n, xs, xds, b, gt, platform, leg):
-    q, V = np.empty(9), np.empty((6, 6))
+def time_coriolis_matrix(m, n, xs, xds):
+    q, V = np.empty(mechanics.POSE_SIZE), np.empty((6, 6))
     s = 0.0
     for it in range(n):
         k = it % xs.shape[0]
-        mechanics.coriolis_matrix_into(form, xs[k], xds[k], b, gt, platform, leg, q, V)
+        mechanics.coriolis_matrix_into(m, xs[k], xds[k], q, V)
         s += V[0, 3]
     return s
 
 
 @numba.njit(cache=True)
-def time_forward_dynamics(form, n, xs, xds, forces, b, gt, platform, leg):
-    q, l, J = np.empty(9), np.empty(6), np.empty((6, 6))
-    M, c, G, xdd = np.empty((6, 6)), np.empty(6), np.empty(6), np.empty(6)
+def time_forward_dynamics(m, n, xs, xds, forces):
+    ws, xdd = mechanics.new_workspace(), np.empty(6)
     s = 0.0
     for it in range(n):
         k = it % xs.shape[0]
-        mechanics.forward_dynamics_into(form, xs[k], xds[k], forces, b, gt, platform, leg, q, l, J, M, c, G, xdd)
+        mechanics.forward_dynamics_into(m, xs[k], xds[k], forces, ws, xdd)
         s += xdd[2]
     return s
 
 
 @numba.njit(cache=True)
-def time_mass_coriolis_gravity(form, n, xs, xds, b, gt, platform, leg):
+def time_mass_coriolis_gravity(m, n, xs, xds):
     """M, V_m (matrix) and G of platform and legs, n times."""
-    q, l, J = np.empty(9), np.empty(6), np.empty((6, 6))
-    M, c, G, V = np.empty((6, 6)), np.empty(6), np.empty(6), np.empty((6, 6))
+    ws, V = mechanics.new_workspace(), np.empty((6, 6))
     s = 0.0
     for it in range(n):
         k = it % xs.shape[0]
-        mechanics.mechanical_terms(form, xs[k], xds[k], b, gt, platform, leg, q, l, J, M, c, G)
-        mechanics.coriolis_matrix_into(form, xs[k], xds[k], b, gt, platform, leg, q, V)
-        s += M[0, 0] + V[0, 0] + G[2]
+        mechanics.mechanical_terms(m, xs[k], xds[k], ws)
+        mechanics.coriolis_matrix_into(m, xs[k], xds[k], ws.q, V)
+        s += ws.M[0, 0] + V[0, 0] + ws.G[2]
     return s
 
 
 @numba.njit(cache=True)
-def time_machine_derivative(form, electrical, n, ys, voltage, b, gt, platform, leg, act):
-    ws = machine_core.new_workspace()
+def time_machine_derivative(machine, n, ys, voltage):
+    ws = machine_core.new_machine_workspace()
     dy = np.empty(ys.shape[1])
     s = 0.0
     for it in range(n):
-        machine_core.machine_derivative(form, electrical, ys[it % ys.shape[0]], voltage, b, gt, platform,
-                                        leg, act, ws, dy)
+        machine_core.machine_derivative(machine, ys[it % ys.shape[0]], voltage, ws, dy)
         s += dy[8]
     return s

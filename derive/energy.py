@@ -1,4 +1,4 @@
-"""Kinetic and potential energies of the platform and of one leg (MODEL 5)."""
+"""Kinetic and potential energies of the platform and of one leg (derivation §5)."""
 import sympy as sp
 
 from .kinematics import rotation, top_joint
@@ -9,7 +9,7 @@ P_D = Xd[:3, :]
 
 
 def platform_angular_velocity(angular_velocity_map):
-    """w_T = R^T E Thetadot, the platform's angular velocity in {T} (MODEL 5, Reading)."""
+    """w_T = R^T E Thetadot, the platform's angular velocity in {T} (derivation §5, §12)."""
     return rotation().T * angular_velocity_map * THETA_D
 
 
@@ -26,7 +26,7 @@ def platform_potential_energy():
 
 
 def leg_kinetic_energy_of_top_joint(b, t, v):
-    """K_Li for point masses m_k at a_k + c_k l_i from B_i (MODEL 5), as a function of the top
+    """K_Li for point masses m_k at a_k + c_k l_i from B_i (derivation §5), as a function of the top
     joint's position t and velocity v:
 
     K = 1/2 sum_k m_k (c_k^2 ldot^2 + ((a_k + c_k l)/l)^2 |V_perp|^2)
@@ -43,12 +43,12 @@ def leg_kinetic_energy_of_top_joint(b, t, v):
 
 
 def leg_kinetic_energy(b, velocity_map):
-    """K_Li in X and Xd: the top joint at T_i(X) [5], moving at V_i = D_i Xd (MODEL 5)."""
+    """K_Li in X and Xd: the top joint at T_i(X) [5], moving at V_i = D_i Xd (derivation §5)."""
     return leg_kinetic_energy_of_top_joint(b, top_joint(GT), velocity_map * Xd)
 
 
 def leg_potential_energy_of_top_joint(b, t):
-    """P_Li as a function of the top joint position t (MODEL 5, [38]):
+    """P_Li as a function of the top joint position t (derivation §5, [38]):
 
     g sum_k m_k z_k = g (Q0 (t_z - b_z)/l + Q1 (t_z - b_z)) + const, l = |t - b|,
     with Q0 = sum m a, Q1 = sum m c; for the lumped leg M_l g (Ihat/l + m2/M_l) z_T.

@@ -22,7 +22,7 @@ def rotation():
 
 
 def angular_velocity_map_exact():
-    """E with w = E Thetadot in {B}, the exact map for R = Rz Ry Rx (MODEL 1)."""
+    """E with w = E Thetadot in {B}, the exact map for R = Rz Ry Rx (derivation §1)."""
     _, b, c = ANGLES
     return sp.Matrix([
         [sp.cos(b) * sp.cos(c), -sp.sin(c), 0],
@@ -32,7 +32,7 @@ def angular_velocity_map_exact():
 
 
 def angular_velocity_map_paper():
-    """E_paper, the paper's [19]/[23] with its signs restored (MODEL 4, Reading)."""
+    """E_paper, the paper's [19]/[23] with its signs restored (derivation §4, §12)."""
     a, b, _ = ANGLES
     return sp.Matrix([
         [sp.cos(b), 0, 0],

@@ -1,4 +1,4 @@
-"""Lagrange's equations: M, V_m (Christoffel form) and G (MODEL 6, [40]-[51])."""
+"""Lagrange's equations: M, V_m (Christoffel form) and G (derivation §6, [40]-[51])."""
 import sympy as sp
 
 from .symbols import X, Xd
@@ -19,7 +19,7 @@ def time_derivative(expr):
 def coriolis_matrix(M):
     """V_m[k, j] = sum_i 1/2 (dM[k,j]/dX_i + dM[k,i]/dX_j - dM[i,j]/dX_k) Xd_i.
 
-    The correct Christoffel form (MODEL 6, Reading): the printed [45]-[47] sum the same
+    The correct Christoffel form (derivation §6, §12): the printed [45]-[47] sum the same
     symbols over the wrong index.
     """
     n = len(X)
@@ -100,7 +100,7 @@ def gravity_through_velocity_map(potential_of_point, point, velocity_map):
     """G = D^T dP/dt for a potential of a point t whose derivative in X the variant forms as D.
 
     For variant A, D = dt/dX and this is dP/dX [49]; for variant B it is the paper's rule
-    [50], [51] (dl_i/dX from J_B), which is not the gradient of any potential (MODEL 5).
+    [50], [51] (dl_i/dX from J_B), which is not the gradient of any potential (derivation §5).
     """
     t = sp.Matrix(sp.symbols("t_x t_y t_z", real=True))
     force_on_point = sp.Matrix([sp.diff(potential_of_point(t), ti) for ti in t])

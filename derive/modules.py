@@ -1,5 +1,5 @@
 """What generated/ holds: the kernel modules of every form, the dispatch over forms, the
-package's ``__init__`` and the manifest of content hashes (derivation §12 lists the forms)."""
+package's ``__init__`` and the manifest of content hashes (the forms: derivation §4)."""
 from . import kernels
 from .emit import constant, module_header, render_dispatch, render_module
 from .fingerprint import SYMPY_VERSION, content_hash

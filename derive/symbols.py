@@ -5,7 +5,7 @@ functions take it as an argument and changing it needs no re-derivation.
 """
 import sympy as sp
 
-# Pose X = [Px, Py, Pz, alpha, beta, gamma] and its rate Xd (Euler-angle rates), MODEL 1.
+# Pose X = [Px, Py, Pz, alpha, beta, gamma] and its rate Xd (Euler-angle rates), derivation §1.
 px, py, pz, alpha, beta, gamma = sp.symbols("px py pz alpha beta gamma", real=True)
 X = sp.Matrix([px, py, pz, alpha, beta, gamma])
 P = sp.Matrix([px, py, pz])
@@ -13,7 +13,7 @@ ANGLES = (alpha, beta, gamma)
 
 Xd = sp.Matrix(sp.symbols("vx vy vz alpha_d beta_d gamma_d", real=True))
 
-# One leg's joints: B_i on the base (in {B}) and GT_i on the platform (in {T}), MODEL 2.
+# One leg's joints: B_i on the base (in {B}) and GT_i on the platform (in {T}), derivation §2.
 B = sp.Matrix(sp.symbols("bx by bz", real=True))
 GT = sp.Matrix(sp.symbols("gtx gty gtz", real=True))
 
@@ -21,7 +21,7 @@ GT = sp.Matrix(sp.symbols("gtx gty gtz", real=True))
 m_up, I_x, I_y, I_z, g = sp.symbols("m_up I_x I_y I_z g", positive=True)
 PLATFORM_PARAMETERS = (m_up, I_x, I_y, I_z, g)
 
-# One leg as point masses m_k at distances a_k + c_k l from B_i (MODEL 5) enters the energies
+# One leg as point masses m_k at distances a_k + c_k l from B_i (derivation §5) enters the energies
 # only through these moments (see energy.leg_mass_moments); g is the platform's.
 S0, S1, S2, Q0, Q1 = sp.symbols("S0 S1 S2 Q0 Q1", real=True)
 LEG_PARAMETERS = (S0, S1, S2, Q0, Q1)

@@ -37,7 +37,7 @@ def code_key() -> str:
     digest = hashlib.sha256((Path(generated.__file__).parent / "manifest.py").read_bytes())
     for path in sorted(_HERE.glob("*.py")):
         text = path.read_bytes()
-        if b"njit" in text:
+        if b"@njit(" in text or path.name == "compiled_cache.py":
             digest.update(path.name.encode() + text)
     return digest.hexdigest()[:16]
 

@@ -1,4 +1,4 @@
-"""Joint positions from the radii and angles of the paper (MODEL 2, [1], [2])."""
+"""Joint positions from the radii and angles of the paper (derivation §2, [1], [2])."""
 import numpy as np
 
 

@@ -2,6 +2,7 @@
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import mechanics
 from .checks import count, finite, positive_step, vector
@@ -13,10 +14,10 @@ _GIMBAL_TOLERANCE = 1e-9
 
 
 class Model:
-    """Platform and legs: M(X) Xdd + V_m(X, Xd) Xd + G(X) = J^T F (MODEL 6).
+    """Platform and legs: M(X) Xdd + V_m(X, Xd) Xd + G(X) = J^T F (derivation §6).
 
     ``jacobian``: "A" (exact derivative of the leg lengths) or "B" (the paper's map [16]-[23]);
-    ``angular_velocity``: "exact" (MODEL 1) or "paper" ([19]); ``legs``: "massless",
+    ``angular_velocity``: "exact" (derivation §1) or "paper" ([19]); ``legs``: "massless",
     "lumped" (the paper's [32]-[39]) or "two_mass".  SI units, radians.
     """
 
@@ -27,12 +28,11 @@ class Model:
             params = Params.paper()
         if not isinstance(params, Params):
             raise ValueError(f"params must be a Params, got {type(params).__name__}")
-        self.form = form_index(jacobian, angular_velocity)
         self.jacobian_variant = jacobian
         self.angular_velocity = angular_velocity
         self.legs = legs
         self.params = params
-        self.data = mechanics.ModelData(self.form, np.ascontiguousarray(params.base_joints),
+        self.data = mechanics.ModelData(form_index(jacobian, angular_velocity), np.ascontiguousarray(params.base_joints),
                                         np.ascontiguousarray(params.platform_joints),
                                         params.platform_vector(), params.leg_vector(legs))
         """The model's constants as compiled code takes them (mechanics.ModelData)."""
@@ -67,7 +67,7 @@ class Model:
         return ws
 
     # -- kinematics -------------------------------------------------------------------
-    def leg_lengths(self, x):
+    def leg_lengths(self, x: ArrayLike) -> np.ndarray:
         """l_i = |P + R GT_i - B_i| [6]: (6,) for one pose, (n, 6) for poses x of shape (n, 6)."""
         rows = np.ndim(x) == 2
         xs = self._pose(x, rows=rows).reshape(-1, 6)
@@ -75,13 +75,13 @@ class Model:
         mechanics.leg_lengths_along(self.data, xs, out)
         return out if rows else out[0]
 
-    def jacobian(self, x):
+    def jacobian(self, x: ArrayLike) -> np.ndarray:
         """J (6, 6) with l_dot = J @ xd."""
         ws = mechanics.new_workspace()
         mechanics.jacobian_into(self.data, self._pose(x), ws)
         return ws.J
 
-    def jacobian_dot(self, x, xd):
+    def jacobian_dot(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
         """dJ/dt along xd, (6, 6)."""
         Jd = np.empty((6, 6))
         mechanics.jacobian_dot_into(self.data, self._pose(x), vector("xd", xd), np.empty(len(POSE_COORDINATES)),
@@ -89,26 +89,26 @@ class Model:
         return Jd
 
     # -- dynamics ---------------------------------------------------------------------
-    def mass_matrix(self, x):
+    def mass_matrix(self, x: ArrayLike) -> np.ndarray:
         """M (6, 6), symmetric positive definite."""
         return self._terms(x, np.zeros(6)).M
 
-    def coriolis_matrix(self, x, xd):
+    def coriolis_matrix(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
         """V_m (6, 6) in Christoffel form: Mdot - 2 V_m is skew-symmetric."""
         V = np.empty((6, 6))
         mechanics.coriolis_matrix_into(self.data, self._pose(x), vector("xd", xd), np.empty(len(POSE_COORDINATES)),
                                        V)
         return V
 
-    def coriolis_vector(self, x, xd):
+    def coriolis_vector(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
         """V_m xd (6,), from its own kernel."""
         return self._terms(x, xd).c
 
-    def gravity(self, x):
+    def gravity(self, x: ArrayLike) -> np.ndarray:
         """G (6,)."""
         return self._terms(x, np.zeros(6)).G
 
-    def forward_dynamics(self, x, xd, forces):
+    def forward_dynamics(self, x: ArrayLike, xd: ArrayLike, forces: ArrayLike) -> np.ndarray:
         """xdd (6,) solving M xdd + V_m xd + G = J^T F (platform and legs, no motors)."""
         x = self._pose(x)
         xdd = np.empty(6)
@@ -118,13 +118,13 @@ class Model:
             raise ValueError(f"the mass matrix is not positive definite at x = {x}")
         return xdd
 
-    def inverse_dynamics(self, x, xd, xdd):
+    def inverse_dynamics(self, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike) -> np.ndarray:
         """Leg forces F (6,) with J^T F = M xdd + V_m xd + G."""
         xdd = vector("xdd", xdd)
         t = self._terms(x, xd)
         return np.linalg.solve(t.J.T, t.M @ xdd + t.c + t.G)
 
-    def energy(self, x, xd):
+    def energy(self, x: ArrayLike, xd: ArrayLike) -> tuple[float, float]:
         """(kinetic, potential) in joules; potential referred to Pz = 0 and the base joints."""
         x = self._pose(x)
         t = self._terms(x, xd)
@@ -132,7 +132,8 @@ class Model:
         P = mechanics.potential_energy(self.data, x, np.empty(len(POSE_COORDINATES)), np.zeros(1))
         return 0.5 * xd @ t.M @ xd, P
 
-    def rk4(self, x0, xd0, forces, dt, n_steps):
+    def rk4(self, x0: ArrayLike, xd0: ArrayLike, forces: ArrayLike, dt: float,
+            n_steps: int) -> tuple[np.ndarray, np.ndarray]:
         """Fixed-step RK4 under constant leg forces: (xs, xds), each (n_steps + 1, 6)."""
         x0 = self._pose(x0)
         xd0 = vector("xd0", xd0)

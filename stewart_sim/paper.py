@@ -14,13 +14,13 @@ from .geometry import base_joint_angles_deg, joints_on_circle, platform_joint_an
 from .trajectories import SumOfSines, Term
 
 # Geometry (Table 3, Figure 1).  Table 3 calls the first two radii; they are diameters
-# (MODEL 2, Reading): the joints of Tables 1-2 lie at half of these values.
+# (derivation §2, §12): the joints of Tables 1-2 lie at half of these values.
 BASE_DIAMETER_M = 0.29326616983
 PLATFORM_DIAMETER_M = 0.18867975191
 BASE_JOINT_SEPARATION_DEG = 16.41456206      # theta_b, between B1-B2, B3-B4, B5-B6
 PLATFORM_JOINT_SEPARATION_DEG = 25.68141134  # theta_p, between T2-T3, T4-T5, T6-T1
 HOME_HEIGHT_M = 0.25                         # Pz of the home pose (Figure 1)
-HOME_LEG_LENGTH_M = 0.26718                  # every leg at home (MODEL 2)
+HOME_LEG_LENGTH_M = 0.26718                  # every leg at home (derivation §2)
 STROKE_M = 0.025                             # reference lengths limited to +-25 mm (Section 4.1)
 
 # Masses (Table 3).
@@ -35,7 +35,7 @@ GRAVITY_M_S2 = 9.81
 # Motor and ball screw (Table 4).
 MOTOR_RESISTANCE_OHM = 7.10
 MOTOR_INDUCTANCE_H = 265e-6
-BACK_EMF_CONSTANT_V_PER_RPM = 2.730e-3        # = 0.02607 V s/rad (MODEL 7, Units)
+BACK_EMF_CONSTANT_V_PER_RPM = 2.730e-3        # = 0.02607 V s/rad (derivation §7, Units)
 TORQUE_CONSTANT_NM_PER_A = 26.10e-3
 GEAR_RATIO = 1.0                              # n, rad/rad
 MOTOR_INERTIA_KGM2 = 0.58e-6                  # J_m

@@ -113,7 +113,7 @@ def run_experiments(numbers, out="results", omega=paper.DEFAULT_OMEGA, dt=1e-5, 
         command="experiments", experiments=list(numbers), omega_rad_s=omega, omega_note=paper.OMEGA_NOTE,
         dt_s=dt, duration_s=paper.DURATION_S, record_every=record_every, electrical=electrical, legs=legs,
         simulations={k: {"jacobian": j, "angular_velocity": w} for k, (j, w) in paper.SIMULATIONS.items()},
-        leg_loop=leg_loop.record(), lengths_compared=field_name)
+        leg_loop=leg_loop.record(), lengths=lengths, lengths_compared=field_name)
     written = [out / "params.json"]
     write_json(written[0], parameters_record(params, **settings))
     runs = []
@@ -141,7 +141,7 @@ def experiments_table(outcome) -> str:
     s = outcome.settings
     return format_cost_table(
         outcome.rows, {run.number: paper.EXPERIMENTS[run.number].name for run in outcome.runs},
-        title=f"Cost E [70] in mm, leg lengths {s['lengths_compared'].replace('leg_lengths_', '')}; "
+        title=f"Cost E [70] in mm, leg lengths {s['lengths']}; "
               f"omega = {s['omega_rad_s']:.6g} rad/s, dt = {s['dt_s']:g} s, electrical = {s['electrical']}, "
               f"legs = {s['legs']}",
         reference_columns=paper.table5_columns())

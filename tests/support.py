@@ -1,39 +1,19 @@
 """Shared helpers for the tests: model forms, random states, finite differences.
 
-Random poses lie within +-20 mm and +-10 deg of home; random velocities within
-+-0.05 m/s and +-0.5 rad/s (uniform).  Every generator takes a seeded numpy Generator.
+Random states come from ``stewart_sim.sampling`` (poses within +-20 mm and +-10 deg of home,
+rates within +-0.05 m/s and +-0.5 rad/s, uniform, seeded).
 """
 import numpy as np
 
-FORMS = (("A", "exact"), ("A", "paper"), ("B", "exact"), ("B", "paper"))
-LEGS = ("massless", "lumped", "two_mass")
-ALL_MODELS = tuple((j, w, l) for j, w in FORMS for l in LEGS)
+from stewart_sim.generated_code import FORMS
+from stewart_sim.legs import LEG_MODELS
+from stewart_sim.sampling import random_pose, random_rate, random_states  # noqa: F401 (re-exported)
 
-TRANSLATION_RANGE_M = 0.020
-ANGLE_RANGE_RAD = np.radians(10.0)
-LINEAR_SPEED_M_S = 0.05
-ANGULAR_SPEED_RAD_S = 0.5
+ALL_MODELS = tuple((j, w, l) for j, w in FORMS for l in LEG_MODELS)
 
 
 def model_id(key):
     return "-".join(key)
-
-
-def random_pose(rng, home):
-    d = np.concatenate([rng.uniform(-TRANSLATION_RANGE_M, TRANSLATION_RANGE_M, 3),
-                        rng.uniform(-ANGLE_RANGE_RAD, ANGLE_RANGE_RAD, 3)])
-    return np.asarray(home, dtype=float) + d
-
-
-def random_velocity(rng):
-    return np.concatenate([rng.uniform(-LINEAR_SPEED_M_S, LINEAR_SPEED_M_S, 3),
-                           rng.uniform(-ANGULAR_SPEED_RAD_S, ANGULAR_SPEED_RAD_S, 3)])
-
-
-def random_states(seed, home, n):
-    """n (pose, velocity) pairs from a fixed seed."""
-    rng = np.random.default_rng(seed)
-    return [(random_pose(rng, home), random_velocity(rng)) for _ in range(n)]
 
 
 def central_difference(f, x, h):

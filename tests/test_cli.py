@@ -12,8 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from stewart_sim import cli, results
-from stewart_sim.experiments import SIMULATIONS
+import stewart_sim
+from stewart_sim import cli, files, paper, readers, writers
+from stewart_sim.metrics import format_cost_table
+from stewart_sim.paper import SIMULATIONS
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "simulate.toml"
 FAST = ["--electrical", "static", "--dt", "5e-4"]
@@ -44,13 +46,25 @@ def test_check_generated_passthrough_help(capfd):
     assert "--check" in capfd.readouterr().out
 
 
-def test_derive_passthrough_command(monkeypatch, tmp_path):
+def test_derive_passthrough_command(monkeypatch):
     calls = []
     monkeypatch.setattr(cli.subprocess, "call", lambda cmd: calls.append(cmd) or 3)
-    monkeypatch.setattr(cli, "ROOT", tmp_path)
     assert cli.main(["derive", "--out", "x"]) == 3
     assert cli.main(["check-generated"]) == 3
-    assert calls == [[sys.executable, "-m", "derive", "--out", "x"], [sys.executable, "-m", "derive", "--check"]]
+    assert calls == [[sys.executable, "-m", "stewart_sim.derive", "--out", "x"],
+                     [sys.executable, "-m", "stewart_sim.derive", "--check"]]
+
+
+def test_version(capsys):
+    assert cli.main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"stewart-sim {stewart_sim.__version__}"
+    assert stewart_sim.__version__[0].isdigit()
+
+
+def test_example_config_is_shipped(capsys, tmp_path):
+    """The example TOML comes with the package; printed, it is the repository's file."""
+    assert cli.main(["example-config"]) == 0
+    assert capsys.readouterr().out == EXAMPLE.read_text()
 
 
 def test_experiment_files(experiment_1):
@@ -86,7 +100,8 @@ def test_cost_csv_and_table(experiment_1, capsys):
     assert list(rows[0]) == ["experiment", "comparison", "E_mm"]
     assert len(rows) == 3 and all(r["experiment"] == "1" for r in rows)
     assert all(float(r["E_mm"]) >= 0 for r in rows)
-    table = results.format_cost_table([(1, r["comparison"], float(r["E_mm"])) for r in rows], {1: "1-EXP(z)"})
+    table = format_cost_table([(1, r["comparison"], float(r["E_mm"])) for r in rows], {1: "1-EXP(z)"},
+                              reference_columns=paper.table5_columns())
     assert "1-EXP(z)" in table and "paper T5: Sim-A vs robot" in table and "4.4337" in table
 
 
@@ -97,6 +112,19 @@ def test_params_json(experiment_1):
     assert record["electrical"] == "static" and record["dt_s"] == 5e-4
     assert record["omega_rad_s"] == pytest.approx(np.pi)
     assert record["leg_loop"] == {"kp_V_per_m": 40000.0, "kd_V_s_per_m": 0.0, "voltage_limit_V": 60.0}
+    assert record["version"]["stewart_sim"] == stewart_sim.__version__
+    assert len(record["version"].get("git_commit", "0" * 40).removesuffix("-dirty")) == 40
+
+
+def test_csv_and_npz_carry_the_same_fields(experiment_1):
+    """Read back, the CSV and the NPZ hold the same series (keys; values to the CSV's 10
+    significant digits), velocities included."""
+    from_csv = readers.read_series_csv(experiment_1 / "experiment_1.csv")
+    from_npz = readers.read_series_npz(experiment_1 / "experiment_1.npz")
+    assert sorted(from_csv) == sorted(from_npz)
+    assert {"t", "reference", "exact/xd", "Sim-B/leg_lengths_integrated"} <= set(from_csv)
+    for key, values in from_npz.items():
+        np.testing.assert_allclose(from_csv[key], values, rtol=1e-9, atol=1e-12, err_msg=key)
 
 
 def test_measured_file(experiment_1, tmp_path, capsys):
@@ -130,7 +158,7 @@ def test_measured_reader_errors(tmp_path, text, message):
     path = tmp_path / "bad_measured.csv"
     path.write_text(text)
     with pytest.raises(ValueError, match=message) as info:
-        results.read_measured_csv(path)
+        readers.read_measured_csv(path)
     assert "bad_measured.csv" in str(info.value)
 
 
@@ -218,14 +246,14 @@ class Boom(RuntimeError):
 def test_atomic_open_leaves_no_partial_file(tmp_path):
     target = tmp_path / "table.csv"
     with pytest.raises(Boom):
-        with results.atomic_open(target) as f:
+        with files.atomic_open(target) as f:
             f.write("half a row,")
             raise Boom
     assert not target.exists()
     assert list(tmp_path.iterdir()) == []
     target.write_text("old\n")
     with pytest.raises(Boom):
-        with results.atomic_open(target) as f:
+        with files.atomic_open(target) as f:
             f.write("new")
             raise Boom
     assert target.read_text() == "old\n"
@@ -235,8 +263,8 @@ def test_npz_write_failure_leaves_no_file(tmp_path, monkeypatch):
     def failing_savez(f, **arrays):
         f.write(b"PK partial zip")
         raise Boom("disk full")
-    monkeypatch.setattr(results.np, "savez", failing_savez)
+    monkeypatch.setattr(writers.np, "savez", failing_savez)
     target = tmp_path / "series.npz"
     with pytest.raises(Boom):
-        results.write_series_npz(target, np.zeros(3), {})
+        writers.write_npz(target, writers.Series(np.zeros(3), {}, None, "", np.zeros(6)))
     assert not target.exists() and list(tmp_path.iterdir()) == []

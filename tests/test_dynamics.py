@@ -1,4 +1,4 @@
-"""Lagrange's equations (MODEL 6) for every form (A/B x exact/paper) and leg model:
+"""Lagrange's equations (derivation §6) for every form (A/B x exact/paper) and leg model:
 M symmetric positive definite, Mdot - 2 V_m skew-symmetric, V_m Xd from the energy,
 G = dP/dX where it must be, and inverse dynamics undoing forward dynamics."""
 import numpy as np
@@ -134,7 +134,7 @@ def test_gravity_is_gradient_of_potential(models, states, key):
 
 @pytest.mark.parametrize("legs", ["lumped", "two_mass"])
 def test_gravity_B_paper_is_not_gradient(models, states, legs):
-    """MODEL 5: in variant B with E_paper the leg gravity terms are formed with the map, which is not
+    """derivation §5: in variant B with E_paper the leg gravity terms are formed with the map, which is not
     the derivative of any position, so G is not dP/dX.  Assert the angular rows of G differ from
     the gradient by more than 1e-3 of their size at some random pose (A's G is within 1e-7)."""
     m = models[("B", "paper", legs)]

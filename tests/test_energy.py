@@ -1,9 +1,10 @@
-"""Energy along RK4 trajectories (MODEL 5-6): conservation with F = 0, the power balance
+"""Energy along RK4 trajectories (derivation §5-6): conservation with F = 0, the power balance
 d(K + P)/dt = F . ldot under constant leg forces, and the forces that hold the platform at home."""
 import numpy as np
 import pytest
 
-from support import ALL_MODELS, LEGS, model_id, random_pose, random_velocity
+from support import ALL_MODELS, model_id, random_pose, random_rate
+from stewart_sim.legs import LEG_MODELS
 
 DT = 1e-3
 # F = 0 conservation: RK4's energy error at dt = 1e-3 s over 500 steps is ~dt^4; require
@@ -28,7 +29,7 @@ def start(params):
     """A random pose near home, starting at rest, and a random small velocity (20% of the
     test range: <= 0.01 m/s, 0.1 rad/s)."""
     rng = np.random.default_rng(1)
-    return random_pose(rng, params.home_pose), 0.2 * random_velocity(rng)
+    return random_pose(rng, params.home_pose), 0.2 * random_rate(rng)
 
 
 def holding_forces(m, x):
@@ -58,7 +59,7 @@ def test_energy_conserved_without_forces(models, start, key, moving):
 
 @pytest.mark.parametrize("legs", ["lumped", "two_mass"])
 def test_energy_not_conserved_B_paper(models, start, legs):
-    """MODEL 5: with E_paper, variant B's leg gravity is not a gradient, so K + P drifts: more than
+    """derivation §5: with E_paper, variant B's leg gravity is not a gradient, so K + P drifts: more than
     10x the conservation tolerance over the same free-fall run."""
     m = models[("B", "paper", legs)]
     x0, xd0 = start
@@ -125,7 +126,7 @@ def test_holding_forces_keep_platform_at_home(params, models, key):
     np.testing.assert_allclose(xds, 0.0, rtol=0, atol=HOLD_ATOL)
 
 
-@pytest.mark.parametrize("legs", LEGS)
+@pytest.mark.parametrize("legs", LEG_MODELS)
 def test_holding_force_massless_is_weight_share(params, models, legs):
     """Massless legs: 6 F u_z = m_up g, u_z = (Pz - 0)/l at home (1e-12 relative); with leg mass
     the legs need more (their own weight)."""

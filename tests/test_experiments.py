@@ -1,10 +1,12 @@
-"""The paper's experiments (MODEL 9) on the whole machine; static electrical, 0.5 ms steps
+"""The paper's experiments (derivation §9) on the whole machine; static electrical, 0.5 ms steps
 for speed (the dynamic model at 10 us is exercised by the benchmarks and the CLI run)."""
 import numpy as np
 import pytest
 
 from stewart_sim import Params
-from stewart_sim.experiments import EXPERIMENTS, cost, cost_table, run_experiment
+from stewart_sim.metrics import cost, cost_table, format_cost_table
+from stewart_sim.paper import COMPARED, EXPERIMENTS
+from stewart_sim.runs import run_experiment
 
 DT = 5e-4
 P = Params.paper()
@@ -78,13 +80,28 @@ def test_cost_function():
     assert cost(a, b) == pytest.approx((4 * 6 * 1.0 + 2.0) / 4)   # 6 legs x 1 mm, plus 2 mm once
     with pytest.raises(ValueError, match="shape"):
         cost(a, b[:3])
+    with pytest.raises(ValueError, match="shape"):
+        cost(a[:0], b[:0])           # no samples: an error, not nan
 
 
 def test_cost_table_rows(paper_runs):
-    rows = cost_table(paper_runs.values())
+    rows = cost_table(paper_runs.values(), simulations=COMPARED)
     assert [(n, c) for n, c, _ in rows[:3]] == [
         (1, "Sim-A vs reference"), (1, "Sim-B vs reference"), (1, "Sim-A vs Sim-B")]
     assert len(rows) == 9 and all(e >= 0 for *_, e in rows)
+
+
+def test_cost_table_of_any_simulations(paper_runs):
+    """Every simulation of a run by default: 3 against the reference and 3 pairs per experiment;
+    the values are those of ``cost`` on the series, and the text table has a column for each."""
+    rows = cost_table(paper_runs.values())
+    assert len(rows) == 3 * (3 + 3)
+    run = paper_runs[3]
+    values = {c: e for n, c, e in rows if n == 3}
+    assert values["Sim-B vs exact"] == cost(run.results["Sim-B"].leg_lengths_integrated,
+                                            run.results["exact"].leg_lengths_integrated)
+    table = format_cost_table(rows, reference_columns={"other": {3: 1.25}})
+    assert "exact vs reference" in table and "Sim-A vs exact" in table and "1.2500" in table
 
 
 def test_unknown_experiment_and_bad_omega():

@@ -1,14 +1,14 @@
-"""Geometry (MODEL 2): the joints of Params.paper() against Tables 1-2 and the home leg length."""
+"""Geometry (derivation §2): the joints of Params.paper() against Tables 1-2 and the home leg length."""
 import numpy as np
 import pytest
 
 from stewart_sim import Model, Params, paper
 
-# Tables 1-2 are printed to 0.1 mm; MODEL 2 claims agreement "to within 0.1 mm".  The printed
+# Tables 1-2 are printed to 0.1 mm; derivation §2 claims agreement "to within 0.1 mm".  The printed
 # digits are truncated rather than rounded in places (joint B4 x = -0.090694 m is printed
 # -0.0906, T4 x = -0.091981 m is printed -0.0919), so the tolerance is a whole 0.1 mm, not 0.05 mm.
 TABLE_ATOL_M = 1e-4
-# MODEL 2 states the home leg length as 0.26718 m (5 decimals): allow 1e-5 m.
+# derivation §2 states the home leg length as 0.26718 m (5 decimals): allow 1e-5 m.
 HOME_LENGTH_ATOL_M = 1e-5
 
 
@@ -25,7 +25,7 @@ def test_base_joints_reproduce_table2():
 
 
 def test_joints_lie_on_circles_of_half_the_table3_values():
-    """Table 3's 'radii' are diameters (MODEL 2, Reading): |B_i| and |T_i| are half of them (1e-12 m)."""
+    """Table 3's 'radii' are diameters (derivation §2, §12): |B_i| and |T_i| are half of them (1e-12 m)."""
     p = Params.paper()
     np.testing.assert_allclose(np.linalg.norm(p.base_joints, axis=1), paper.BASE_DIAMETER_M / 2, rtol=0, atol=1e-12)
     np.testing.assert_allclose(np.linalg.norm(p.platform_joints, axis=1), paper.PLATFORM_DIAMETER_M / 2,

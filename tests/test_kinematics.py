@@ -1,9 +1,10 @@
-"""Kinematics (MODEL 3-4): J_A = dl/dX, Jdot = dJ/dt, J_B = J_A with the exact map, and how the
+"""Kinematics (derivation §3-4): J_A = dl/dX, Jdot = dJ/dt, J_B = J_A with the exact map, and how the
 paper's map E_paper separates variants A and B."""
 import numpy as np
 import pytest
 
-from support import FORMS, LEGS, central_difference, directional_derivative, random_states, rel_err
+from stewart_sim.legs import LEG_MODELS
+from support import FORMS, central_difference, directional_derivative, random_states, rel_err
 
 # Finite-difference steps.  l(X) is smooth with derivatives of order 1 (m/m, m/rad): a central
 # difference of step 1e-6 has truncation error ~1e-12 and rounding error ~eps*l/h ~ 3e-11.
@@ -67,9 +68,9 @@ def test_jacobian_dot_is_time_derivative_of_jacobian(models, states, form):
     assert worst < JACOBIAN_DOT_RTOL, f"max |Jdot - FD| / max|Jdot| = {worst:.3g} (tolerance {JACOBIAN_DOT_RTOL})"
 
 
-@pytest.mark.parametrize("legs", LEGS)
+@pytest.mark.parametrize("legs", LEG_MODELS)
 def test_exact_map_makes_B_equal_A(models, states, legs):
-    """MODEL 4: with the exact E, J_B == J_A, and then M, V_m, G of B equal those of A (1e-10 rel)."""
+    """derivation §4: with the exact E, J_B == J_A, and then M, V_m, G of B equal those of A (1e-10 rel)."""
     a, b = models[("A", "exact", legs)], models[("B", "exact", legs)]
     for x, xd in states[:20]:
         assert rel_err(b.jacobian(x), a.jacobian(x)) < ROUNDING_RTOL
@@ -80,20 +81,20 @@ def test_exact_map_makes_B_equal_A(models, states, legs):
         assert rel_err(b.gravity(x), a.gravity(x)) < ROUNDING_RTOL
 
 
-# A pose away from home with alpha and gamma nonzero, where E_paper != E (MODEL 4, Reading).
+# A pose away from home with alpha and gamma nonzero, where E_paper != E (derivation §4, §12).
 OFF_HOME_DELTA = np.array([0.005, -0.008, 0.01, np.radians(8.0), np.radians(-5.0), np.radians(9.0)])
 # "Clearly different": at such a pose the maps differ by O(sin 8 deg) ~ 0.1, so J_B - J_A is
 # of order 1e-3..1e-2 (lever arm ~0.1 m); require a difference above 1e-4 relative.
 CLEAR_DIFFERENCE = 1e-4
 
 
-@pytest.mark.parametrize("legs", LEGS)
+@pytest.mark.parametrize("legs", LEG_MODELS)
 def test_paper_map_separates_A_and_B_away_from_home(params, models, legs):
     x = params.home_pose + OFF_HOME_DELTA
     a, b = models[("A", "paper", legs)], models[("B", "paper", legs)]
     assert rel_err(b.jacobian(x), a.jacobian(x)) > CLEAR_DIFFERENCE
     if legs == "massless":
-        # The platform energy is the same in both (MODEL 5): with massless legs M and G agree.
+        # The platform energy is the same in both (derivation §5): with massless legs M and G agree.
         assert rel_err(b.mass_matrix(x), a.mass_matrix(x)) < ROUNDING_RTOL
         assert rel_err(b.gravity(x), a.gravity(x)) < ROUNDING_RTOL
     else:
@@ -105,13 +106,13 @@ def test_paper_map_separates_A_and_B_away_from_home(params, models, legs):
 
 
 def test_paper_J_B_is_not_derivative_of_leg_lengths(params, models):
-    """J_B with E_paper is not dl/dX away from home (that is the point of MODEL 4's Reading)."""
+    """J_B with E_paper is not dl/dX away from home (that is the point of derivation §4's Reading)."""
     m = models[("B", "paper", "massless")]
     x = params.home_pose + OFF_HOME_DELTA
     assert rel_err(m.jacobian(x), central_difference(m.leg_lengths, x, FD_STEP)) > CLEAR_DIFFERENCE
 
 
-@pytest.mark.parametrize("legs", LEGS)
+@pytest.mark.parametrize("legs", LEG_MODELS)
 def test_paper_map_A_and_B_agree_at_home(params, models, legs):
     """At home E_paper = E (alpha = gamma = 0): J, M, G of A and B paper agree to rounding;
     V_m(home, 0) = 0 for both, so their forward dynamics agree at home at rest (1e-10 rel)."""
@@ -128,7 +129,7 @@ def test_paper_map_A_and_B_agree_at_home(params, models, legs):
 
 
 def test_paper_map_A_and_B_differ_at_home_in_motion(params, models):
-    """MODEL 5: at home the two maps' derivatives differ, so Jdot (and V_m with leg mass) differ
+    """derivation §5: at home the two maps' derivatives differ, so Jdot (and V_m with leg mass) differ
     for a nonzero velocity: a difference above 1e-4 relative."""
     x0 = params.home_pose
     xd = np.array([0.02, -0.03, 0.01, 0.4, -0.3, 0.5])

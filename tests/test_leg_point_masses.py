@@ -1,4 +1,4 @@
-"""Independent numpy check of the energies against the legs' point masses (MODEL 1-5).
+"""Independent numpy check of the energies against the legs' point masses (derivation §1-5).
 
 Everything the reference side needs is written here from the physics, with no use of the
 project's own leg moments (``Params.leg_point_masses`` / ``leg_vector``), of ``derive/`` or of
@@ -13,7 +13,7 @@ the generated kinematics:
   x(t) = x + t xd; the platform's angular velocity comes from R^T Rdot = S(w_T), with Rdot by the
   same central difference;
 * K = 1/2 m_up |Pdot|^2 + 1/2 w_T^T diag(I) w_T + 1/2 sum m |v|^2,
-  P = m_up g Pz + g sum m z, less the constant g sum m b_z,i that the model drops (MODEL 5).
+  P = m_up g Pz + g sum m z, less the constant g sum m b_z,i that the model drops (derivation §5).
 
 Tolerances (the model's energies are float64 kernels, good to ~1e-15 relative):
 * kinetic energy: central differences with h = 1e-6 s have a truncation error ~ h^2/6 |p'''|
@@ -28,7 +28,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from stewart_sim import Model, Params
+from stewart_sim import Model, Params, sampling
 
 FORMS_EXACT = (("A", "exact"), ("B", "exact"))
 LEGS = ("massless", "lumped", "two_mass")
@@ -111,14 +111,7 @@ def reference_energy(x, xd, p, legs):
 # -- states and parameters ----------------------------------------------------------------
 def random_states(seed, home, n=N_STATES):
     """n (pose, rate) pairs: +-20 mm, +-10 deg about home; +-0.05 m/s, +-0.5 rad/s."""
-    rng = np.random.default_rng(seed)
-    a = np.radians(10.0)
-    out = []
-    for _ in range(n):
-        x = np.asarray(home, dtype=float) + np.concatenate([rng.uniform(-0.02, 0.02, 3), rng.uniform(-a, a, 3)])
-        xd = np.concatenate([rng.uniform(-0.05, 0.05, 3), rng.uniform(-0.5, 0.5, 3)])
-        out.append((x, xd))
-    return out
+    return sampling.random_states(seed, home, n)
 
 
 def lifted(p):
@@ -172,7 +165,7 @@ def test_reference_geometry_matches_model_leg_lengths():
 
 
 def test_reference_velocities_against_rigid_body_formula():
-    """The central difference reproduces V_T = Pdot + w x (R GT) with w = E Thetadot (MODEL 1)
+    """The central difference reproduces V_T = Pdot + w x (R GT) with w = E Thetadot (derivation §1)
     to 1e-9 m/s, so the finite-difference noise is as small as the docstring says."""
     p = PARAMS["paper"]
     for x, xd in random_states(2, p.home_pose, 4):
@@ -195,7 +188,7 @@ def test_energy_equals_platform_plus_point_masses(form, legs, params_name):
     """K and P of the exact models (A and B) = platform + legs' point masses, at 12 random states.
 
     P is compared absolutely, with the constant g sum m b_z,i removed from the reference
-    (MODEL 5: the model refers the potential energy to Pz = 0 and to the base joints)."""
+    (derivation §5: the model refers the potential energy to Pz = 0 and to the base joints)."""
     p = PARAMS[params_name]
     m = model(*form, legs, params_name)
     seed = 100 + list(PARAMS).index(params_name)

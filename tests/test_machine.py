@@ -1,4 +1,4 @@
-"""The whole machine: actuators (MODEL 7), task-space model (MODEL 8), RK4 and solve_ivp."""
+"""The whole machine: actuators (derivation §7), task-space model (derivation §8), RK4 and solve_ivp."""
 import dataclasses
 
 import numba
@@ -8,8 +8,10 @@ import pytest
 from scipy.linalg import expm
 
 from stewart_sim import Model, Params
-from stewart_sim.experiments import reference_lengths, EXPERIMENTS, DEFAULT_OMEGA
-from stewart_sim.machine import Machine, LegLoop
+from stewart_sim.controllers import LegLoop
+from stewart_sim.machine import Machine
+from stewart_sim.paper import DEFAULT_OMEGA, EXPERIMENTS
+from stewart_sim.runs import reference_lengths
 from stewart_sim import machine_core as core
 
 P = Params.paper()
@@ -21,7 +23,7 @@ def free_actuators_params():
 
 
 def test_unloaded_actuator_matches_closed_form():
-    """Under a constant voltage from rest, leg speed and current follow the linear ODE of MODEL 7
+    """Under a constant voltage from rest, leg speed and current follow the linear ODE of derivation §7
     (matrix exponential) to 1e-6 relative, reach the closed-form steady state, and the two time
     constants are L/R ~ 37 us and ~12 ms."""
     mach = Machine(Model(legs="massless", params=free_actuators_params()), electrical="dynamic")
@@ -44,7 +46,7 @@ def test_unloaded_actuator_matches_closed_form():
     assert steady[1] == pytest.approx(a.N_a * ld_ss / a.K_t, rel=1e-12)
     taus = sorted(-1.0 / np.linalg.eigvals(A).real)
     assert taus[0] == pytest.approx(a.L / a.R, rel=0.02)      # 37 us
-    assert taus[1] == pytest.approx(12.4e-3, rel=0.05)        # MODEL 7: ~12 ms
+    assert taus[1] == pytest.approx(12.4e-3, rel=0.05)        # derivation §7: ~12 ms
     # all six legs alike
     assert np.allclose(res.current, res.current[:, :1], rtol=1e-9, atol=1e-12)
 
@@ -75,7 +77,7 @@ def test_spd_form_equals_papers_task_space_form(jacobian, angular_velocity):
 
 def test_step_above_stability_limit_is_refused():
     mach = Machine(electrical="dynamic")
-    assert mach.max_step == pytest.approx(104e-6, rel=0.01)   # MODEL 7: ~104 us
+    assert mach.max_step == pytest.approx(104e-6, rel=0.01)   # derivation §7: ~104 us
     with pytest.raises(ValueError, match="stability limit"):
         mach.simulate(np.zeros((10, 6)), 2e-4)
     static = Machine(electrical="static")
@@ -124,7 +126,7 @@ def test_fixed_step_agrees_with_radau_on_experiment_1():
     t = np.arange(int(round(2.0 / dt))) * dt
     ref = reference_lengths(mach.model, EXPERIMENTS[1], t, DEFAULT_OMEGA)
     rk4 = mach.track(ref, dt, record_every=40)
-    radau = mach.solve(ref, dt, tracking=True, record_every=40)
+    radau = mach.track(ref, dt, record_every=40, method="Radau")
     assert np.abs(rk4.leg_lengths_integrated - radau.leg_lengths_integrated).max() < 1e-7
     assert np.abs(rk4.current - radau.current).max() < 1e-5
 

@@ -1,4 +1,4 @@
-"""An independent Newton-Euler model of the platform on massless legs (MODEL 1, 3), written here
+"""An independent Newton-Euler model of the platform on massless legs (derivation §1, 3), written here
 in numpy, against Model.forward_dynamics with the exact angular-velocity map.
 
 Body: m a = sum F_i u_i - m g z;  I_B dw/dt + w x (I_B w) = sum (R GT_i) x (F_i u_i),
@@ -113,7 +113,7 @@ def test_inverse_dynamics_matches_newton_euler(params, models, jacobian):
 
 @pytest.mark.parametrize("jacobian", ["A", "B"])
 def test_paper_map_is_not_rigid_body_dynamics(params, models, jacobian):
-    """With E_paper the rotational energy is not that of a rigid body (MODEL 5, Reading): the
+    """With E_paper the rotational energy is not that of a rigid body (derivation §5, §12): the
     angular accelerations disagree with Newton-Euler by more than 1e-3 relative at a random state."""
     m = models[(jacobian, "paper", "massless")]
     rng = np.random.default_rng(99)

@@ -3,13 +3,11 @@ no sympy at run time, and the stale-generated-code guard."""
 import dataclasses
 import subprocess
 import sys
-import types
 
 import numpy as np
 import pytest
 
-from stewart_sim import Model, Params, StaleGeneratedCode
-from stewart_sim import kernels
+from stewart_sim import Model, Params
 
 
 @pytest.fixture(scope="module")
@@ -197,7 +195,7 @@ def test_gimbal_lock_rejected(params, model, name, beta):
 
 
 def test_paper_map_singular_alpha_rejected(params):
-    """E_paper is singular at cos(alpha) = 0 (MODEL 5): refused for the paper map only."""
+    """E_paper is singular at cos(alpha) = 0 (derivation §5): refused for the paper map only."""
     x = params.home_pose.copy()
     x[3] = np.pi / 2
     with pytest.raises(ValueError):
@@ -216,28 +214,6 @@ def test_model_does_not_load_sympy():
             "m.leg_lengths(m.params.home_pose); print('sympy' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300)
     assert out.stdout.strip().splitlines()[-1] == "False", out.stdout + out.stderr
-
-
-def test_verify_rejects_stale_module():
-    from derive.fingerprint import derivation_hash
-    fake = types.SimpleNamespace(__name__="fake", DERIVATION_HASH="0" * 16)
-    with pytest.raises(StaleGeneratedCode) as info:
-        kernels.verify([fake], derivation_hash())
-    assert "make derive" in str(info.value)
-    assert "fake" in str(info.value)
-
-
-def test_verify_rejects_module_without_hash():
-    from derive.fingerprint import derivation_hash
-    with pytest.raises(StaleGeneratedCode):
-        kernels.verify([types.SimpleNamespace(__name__="nohash")], derivation_hash())
-
-
-def test_generated_code_is_current():
-    """The checked-in generated/ modules carry the hash of the current derive/ sources."""
-    from derive.fingerprint import derivation_hash
-    kernels.verify(kernels.generated_modules(), derivation_hash())
-    assert issubclass(StaleGeneratedCode, Exception)
 
 
 def test_params_equality_and_hash():
