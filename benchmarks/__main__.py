@@ -32,7 +32,7 @@ def section(title):
 
 
 def bench_derive():
-    section("derivation (python -m derive into a temporary folder)")
+    section("derivation (python -m stewart_sim.derive into a temporary folder)")
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         subprocess.run([sys.executable, "-m", "stewart_sim.derive", "--out", tmp], cwd=ROOT, check=True,

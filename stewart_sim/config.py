@@ -163,17 +163,17 @@ def load_config(path):
         raise c.error(key, str(e).split(" ", 1)[1]) from None
 
     r = Section(path, "run", data.get("run", {}), ("dt", "duration", "record_every"))
-    dt = r.get("dt", "number", 1e-5, positive=True, unit="s")
+    dt = r.get("dt", "number", 1e-5)
+    try:
+        machine = Machine(Model(model["jacobian"], model["angular_velocity"], model["legs"], params),
+                          model["electrical"], leg_loop)
+        dt = machine.check_step(dt)
+    except ValueError as e:
+        raise r.error("dt", str(e)) from None
     duration = r.get("duration", "number", None, positive=True, unit="s")
     record_every = r.get("record_every", "integer", default_record_every(dt), positive=True)
     if duration is not None and duration < dt:
         raise r.error("duration", f"= {duration:g} s is shorter than one step (run.dt = {dt:g} s)")
-    try:
-        machine = Machine(Model(model["jacobian"], model["angular_velocity"], model["legs"], params),
-                          model["electrical"], leg_loop)
-        machine.check_step(dt)
-    except ValueError as e:
-        raise r.error("dt", str(e)) from None
 
     if kind == "voltage":
         if "file" in inputs:

@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_generated_matches_fresh_derivation_under_two_hash_seeds():
-    """`python -m derive --check` passes under two PYTHONHASHSEEDs (run side by side): the
+    """`python -m stewart_sim.derive --check` passes under two PYTHONHASHSEEDs (run side by side): the
     checked-in files are what a fresh derivation writes, whatever the hash order."""
     runs = []
     for seed in ("0", "4242"):
