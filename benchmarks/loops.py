@@ -2,16 +2,18 @@
 
 Each loop cycles through arrays of states (rows of x, xd; q = pose_coordinates(x)): with one
 constant state the compiler may hoist the kernel's arithmetic out of the loop and time only
-its stores.  Every loop returns a sum of outputs so that nothing is dead code.
+its stores.  Every loop returns a sum of outputs so that nothing is dead code.  They cache
+through ``stewart_sim.compiled_cache``, so a change of the runtime recompiles them (numba's
+own cache would keep machine code that inlined the old runtime).
 """
-import numba
 import numpy as np
 
 from stewart_sim import machine_core, mechanics
+from stewart_sim.compiled_cache import njit
 from stewart_sim.generated_code import dispatch, kinematics
 
 
-@numba.njit(cache=True)
+@njit(cache=True, error_model="python")
 def pose_rows(xs):
     """q = pose_coordinates(x) for each row of xs."""
     qs = np.empty((xs.shape[0], mechanics.POSE_SIZE))
@@ -20,7 +22,7 @@ def pose_rows(xs):
     return qs
 
 
-@numba.njit(cache=True)
+@njit(cache=True, error_model="python")
 def time_leg_terms(m, n, qs, xds):
     form, b, gt, platform, leg = m
     l, J = np.empty(6), np.empty((6, 6))
@@ -31,7 +33,7 @@ def time_leg_terms(m, n, qs, xds):
     return M[0, 0] + c[0] + G[2]
 
 
-@numba.njit(cache=True)
+@njit(cache=True, error_model="python")
 def time_platform_terms(m, n, qs, xds):
     form, platform = m.form, m.platform
     M, c, G = np.empty((6, 6)), np.empty(6), np.empty(6)
@@ -43,7 +45,7 @@ def time_platform_terms(m, n, qs, xds):
     return s
 
 
-@numba.njit(cache=True)
+@njit(cache=True, error_model="python")
 def time_leg_fused_jdot(m, n, qs, xds):
     """One leg's J, M, c, G and Jdot Xd in one kernel (one CSE pass)."""
     form, b, gt, platform, leg = m
@@ -57,7 +59,7 @@ def time_leg_fused_jdot(m, n, qs, xds):
     return s + M[0, 0]
 
 
-@numba.njit(cache=True)
+@njit(cache=True, error_model="python")
 def time_leg_split_jdot(m, n, qs, xds):
     """The same from two kernels: leg_terms, then the Jdot row times Xd."""
     form, b, gt, platform, leg = m
@@ -73,7 +75,7 @@ def time_leg_split_jdot(m, n, qs, xds):
     return s + M[0, 0]
 
 
-@numba.njit(cache=True)
+@njit(cache=True, error_model="python")
 def time_coriolis_matrix(m, n, xs, xds):
     q, V = np.empty(mechanics.POSE_SIZE), np.empty((6, 6))
     s = 0.0
@@ -84,7 +86,7 @@ def time_coriolis_matrix(m, n, xs, xds):
     return s
 
 
-@numba.njit(cache=True)
+@njit(cache=True, error_model="python")
 def time_forward_dynamics(m, n, xs, xds, forces):
     ws, xdd = mechanics.new_workspace(), np.empty(6)
     s = 0.0
@@ -95,7 +97,7 @@ def time_forward_dynamics(m, n, xs, xds, forces):
     return s
 
 
-@numba.njit(cache=True)
+@njit(cache=True, error_model="python")
 def time_mass_coriolis_gravity(m, n, xs, xds):
     """M, V_m (matrix) and G of platform and legs, n times."""
     ws, V = mechanics.new_workspace(), np.empty((6, 6))
@@ -108,7 +110,7 @@ def time_mass_coriolis_gravity(m, n, xs, xds):
     return s
 
 
-@numba.njit(cache=True)
+@njit(cache=True, error_model="python")
 def time_machine_derivative(machine, n, ys, voltage):
     ws = machine_core.new_machine_workspace()
     dy = np.empty(ys.shape[1])

@@ -23,6 +23,11 @@ from .model import Model
 from .params import Params
 from .readers import read_voltage_csv
 from .runs import default_record_every
+from .writers import SERIES_WRITERS
+
+
+OUTPUT_KEYS = {("plot" if fmt == "png" else fmt): fmt for fmt in SERIES_WRITERS}
+"""[output] keys: one per series format (writers.SERIES_WRITERS); the figure's key is "plot"."""
 
 
 class ConfigError(ValueError):
@@ -192,8 +197,8 @@ def load_config(path):
             raise r.error("duration", f"= {duration:g} s needs {n_steps} steps, input.file has {len(voltages)}")
         inputs["voltages"] = voltages if "file" in inputs else np.tile(voltages, (n_steps, 1))
 
-    o = Section(path, "output", data.get("output", {}), ("dir", "csv", "npz", "plot"))
+    o = Section(path, "output", data.get("output", {}), ("dir", *OUTPUT_KEYS))
     out = o.get("dir", "string", None)
-    outputs = {fmt: o.get(key, "boolean", True) for fmt, key in (("csv", "csv"), ("npz", "npz"), ("png", "plot"))}
+    outputs = {fmt: o.get(key, "boolean", True) for key, fmt in OUTPUT_KEYS.items()}
     return Config(path, model, machine, inputs, dt, n_steps, record_every,
                   Path("results") if out is None else here / out, outputs)

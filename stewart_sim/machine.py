@@ -77,8 +77,7 @@ class Machine:
     def derivative(self, y, voltage) -> np.ndarray:
         """dy/dt of the 30-entry state under the six voltages."""
         y = vector("y", y, core.STATE_SIZE)
-        dy = np.empty(core.STATE_SIZE)
-        ok = core.machine_derivative(self.data, y, vector("voltage", voltage), core.new_machine_workspace(), dy)
+        dy, ok = core.derivative_at(self.data, y, vector("voltage", voltage))
         if not ok:
             raise FloatingPointError(f"the task-space mass matrix is not positive definite at x = {y[core.X]}")
         return dy

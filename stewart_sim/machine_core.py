@@ -60,47 +60,56 @@ def machine_derivative(machine, y, voltage, ws, dy):
     """dy = f(y, V), the SPD task-space form of derivation §8:
     (M + J^T (M_a/K_a) J) Xdd = J^T (K_t i/K_a - (M_a/K_a) Jdot Xd - (N_a/K_a) J Xd) - V_m Xd - G.
     Also leaves l (from X), ldot and the current in ws.  False if the matrix is not SPD."""
-    act = machine.actuator
-    t = ws.terms
-    machine_terms(machine.model, y[X], y[XD], t)
+    _, electrical, act = machine
+    terms, ld, current = ws
+    _, _, J, jdot_xd, M, c, G = terms
+    machine_terms(machine.model, y[X], y[XD], terms)
     mass = act.M_a / act.K_a
     damping = act.N_a / act.K_a
+    back_emf_per_rate = act.K_b * act.motor_speed_per_leg_speed
     xd, current_state, current_rate = y[XD], y[CURRENT], dy[CURRENT]
     for i in range(6):
         s = 0.0
         for k in range(6):
-            s += t.J[i, k] * xd[k]
-        ws.ld[i] = s
-    if machine.electrical == DYNAMIC:
+            s += J[i, k] * xd[k]
+        ld[i] = s
+    if electrical == DYNAMIC:
         for i in range(6):
-            ws.current[i] = current_state[i]
-            current_rate[i] = (voltage[i] - act.R * current_state[i]
-                               - act.K_b * act.motor_speed_per_leg_speed * ws.ld[i]) / act.L
+            current[i] = current_state[i]
+            current_rate[i] = (voltage[i] - act.R * current_state[i] - back_emf_per_rate * ld[i]) / act.L
     else:
-        static_current(act, voltage, ws.ld, ws.current)
+        static_current(act, voltage, ld, current)
         current_rate[:] = 0.0
     xdd = dy[XD]
     for k in range(6):
-        s = -t.c[k] - t.G[k]
+        s = -c[k] - G[k]
         for i in range(6):
-            s += t.J[i, k] * (act.K_t * ws.current[i] / act.K_a - mass * t.jdot_xd[i] - damping * ws.ld[i])
+            s += J[i, k] * (act.K_t * current[i] / act.K_a - mass * jdot_xd[i] - damping * ld[i])
         xdd[k] = s
         for j in range(k, 6):
             s = 0.0
             for i in range(6):
-                s += t.J[i, k] * t.J[i, j]
-            t.M[k, j] += mass * s
-            t.M[j, k] = t.M[k, j]
-    ok = cholesky_solve(t.M, xdd)
+                s += J[i, k] * J[i, j]
+            M[k, j] += mass * s
+            M[j, k] = M[k, j]
+    ok = cholesky_solve(M, xdd)
     dy[X] = xd
     dy[LENGTH_INTEGRATED] = y[RATE_INTEGRATED]
     rate_of_rate = dy[RATE_INTEGRATED]
     for i in range(6):
-        s = t.jdot_xd[i]
+        s = jdot_xd[i]
         for k in range(6):
-            s += t.J[i, k] * xdd[k]
+            s += J[i, k] * xdd[k]
         rate_of_rate[i] = s
     return ok
+
+
+@njit()
+def derivative_at(machine, y, voltage):
+    """(dy, ok) of machine_derivative, for calls from Python."""
+    dy = np.empty(y.shape[0])
+    ok = machine_derivative(machine, y, voltage, new_machine_workspace(), dy)
+    return dy, ok
 
 
 @njit()

@@ -3,7 +3,9 @@
 Every function here is numba-compiled and allocation-free, except ``new_workspace`` and
 ``rk4_mechanical`` (which allocates its workspace once before its loop).  The model's
 constants travel as one ``ModelData`` and the arrays the kernels write as one ``Workspace``,
-so a new parameter or output touches those records, not every signature.
+so a new parameter or output touches those records, not every signature.  Each function
+unpacks a record once, at its top: every access to an array in a record costs a reference
+count, which, repeated in the inner loops, cost 30 % of a step.
 """
 import math
 from typing import NamedTuple
@@ -45,69 +47,72 @@ def new_workspace():
 @njit()
 def mechanical_terms(model, x, xd, ws):
     """M, V_m Xd (c), G, J and l at (x, xd): platform plus the six legs."""
-    b, gt = model.base_joints, model.platform_joints
-    kinematics.pose_coordinates(x, ws.q)
-    dispatch.platform_terms(model.form, ws.q, xd, model.platform, ws.M, ws.c, ws.G)
+    form, b, gt, platform, leg = model
+    q, l, J, _, M, c, G = ws
+    kinematics.pose_coordinates(x, q)
+    dispatch.platform_terms(form, q, xd, platform, M, c, G)
     for i in range(6):
-        dispatch.leg_terms(model.form, ws.q, xd, b, gt, model.platform, model.leg, i, ws.l, ws.J, ws.M, ws.c,
-                           ws.G)
+        dispatch.leg_terms(form, q, xd, b, gt, platform, leg, i, l, J, M, c, G)
 
 
 @njit()
 def machine_terms(model, x, xd, ws):
     """mechanical_terms and Jdot Xd, for the actuators."""
-    b, gt = model.base_joints, model.platform_joints
-    kinematics.pose_coordinates(x, ws.q)
-    dispatch.platform_terms(model.form, ws.q, xd, model.platform, ws.M, ws.c, ws.G)
+    form, b, gt, platform, leg = model
+    q, l, J, jdot_xd, M, c, G = ws
+    kinematics.pose_coordinates(x, q)
+    dispatch.platform_terms(form, q, xd, platform, M, c, G)
     for i in range(6):
-        dispatch.leg_machine_terms(model.form, ws.q, xd, b, gt, model.platform, model.leg, i, ws.l, ws.J,
-                                   ws.jdot_xd, ws.M, ws.c, ws.G)
+        dispatch.leg_machine_terms(form, q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
 
 
 @njit()
 def leg_lengths_along(model, xs, out):
     """out[k] = the six leg lengths at pose xs[k] [6]."""
+    b, gt = model.base_joints, model.platform_joints
     q = np.empty(POSE_SIZE)
     for k in range(xs.shape[0]):
         kinematics.pose_coordinates(xs[k], q)
         for i in range(6):
-            kinematics.leg_length(q, model.base_joints, model.platform_joints, i, out[k])
+            kinematics.leg_length(q, b, gt, i, out[k])
 
 
 @njit()
 def jacobian_into(model, x, ws):
     """l and J at x, into the workspace."""
-    kinematics.pose_coordinates(x, ws.q)
+    form, b, gt, q, l, J = model.form, model.base_joints, model.platform_joints, ws.q, ws.l, ws.J
+    kinematics.pose_coordinates(x, q)
     for i in range(6):
-        dispatch.leg_jacobian(model.form, ws.q, model.base_joints, model.platform_joints, i, ws.l, ws.J)
+        dispatch.leg_jacobian(form, q, b, gt, i, l, J)
 
 
 @njit()
 def jacobian_dot_into(model, x, xd, q, Jd):
     """dJ/dt along xd at x."""
+    form, b, gt = model.form, model.base_joints, model.platform_joints
     kinematics.pose_coordinates(x, q)
     for i in range(6):
-        dispatch.leg_jacobian_dot(model.form, q, xd, model.base_joints, model.platform_joints, i, Jd)
+        dispatch.leg_jacobian_dot(form, q, xd, b, gt, i, Jd)
 
 
 @njit()
 def coriolis_matrix_into(model, x, xd, q, V):
     """V_m (Christoffel form) of the platform and the six legs."""
+    form, b, gt, platform, leg = model
     kinematics.pose_coordinates(x, q)
-    dispatch.platform_coriolis_matrix(model.form, q, xd, model.platform, V)
+    dispatch.platform_coriolis_matrix(form, q, xd, platform, V)
     for i in range(6):
-        dispatch.leg_coriolis_matrix(model.form, q, xd, model.base_joints, model.platform_joints, model.leg,
-                                     i, V)
+        dispatch.leg_coriolis_matrix(form, q, xd, b, gt, leg, i, V)
 
 
 @njit()
 def potential_energy(model, x, q, P):
     """Potential energy of the platform and the six legs into P[0]."""
+    _, b, gt, platform, leg = model
     kinematics.pose_coordinates(x, q)
-    kinematics.platform_potential_energy(q, model.platform, P)
+    kinematics.platform_potential_energy(q, platform, P)
     for i in range(6):
-        kinematics.leg_potential_energy(q, model.base_joints, model.platform_joints, model.platform,
-                                        model.leg, i, P)
+        kinematics.leg_potential_energy(q, b, gt, platform, leg, i, P)
     return P[0]
 
 
@@ -146,12 +151,56 @@ def cholesky_solve(A, y):
 def forward_dynamics_into(model, x, xd, forces, ws, xdd):
     """xdd solving M xdd + V_m xd + G = J^T F; False if M is not positive definite."""
     mechanical_terms(model, x, xd, ws)
+    J, M, c, G = ws.J, ws.M, ws.c, ws.G
     for k in range(6):
-        s = -ws.c[k] - ws.G[k]
+        s = -c[k] - G[k]
         for i in range(6):
-            s += ws.J[i, k] * forces[i]
+            s += J[i, k] * forces[i]
         xdd[k] = s
-    return cholesky_solve(ws.M, xdd)
+    return cholesky_solve(M, xdd)
+
+
+# -- value-returning forms, for calls from Python: one compiled call, only the results boxed --
+@njit()
+def terms_at(model, x, xd):
+    """(J, M, c, G) at (x, xd)."""
+    ws = new_workspace()
+    mechanical_terms(model, x, xd, ws)
+    return ws.J, ws.M, ws.c, ws.G
+
+
+@njit()
+def jacobian_at(model, x):
+    ws = new_workspace()
+    jacobian_into(model, x, ws)
+    return ws.J
+
+
+@njit()
+def jacobian_dot_at(model, x, xd):
+    Jd = np.empty((6, 6))
+    jacobian_dot_into(model, x, xd, np.empty(POSE_SIZE), Jd)
+    return Jd
+
+
+@njit()
+def coriolis_matrix_at(model, x, xd):
+    V = np.empty((6, 6))
+    coriolis_matrix_into(model, x, xd, np.empty(POSE_SIZE), V)
+    return V
+
+
+@njit()
+def potential_energy_at(model, x):
+    return potential_energy(model, x, np.empty(POSE_SIZE), np.zeros(1))
+
+
+@njit()
+def forward_dynamics_at(model, x, xd, forces):
+    """(xdd, ok): ok is False if M is not positive definite."""
+    xdd = np.empty(6)
+    ok = forward_dynamics_into(model, x, xd, forces, new_workspace(), xdd)
+    return xdd, ok
 
 
 @njit()

@@ -6,7 +6,7 @@ from numpy.typing import ArrayLike
 
 from . import mechanics
 from .checks import count, finite, positive_step, vector
-from .generated_code import POSE_COORDINATES, choice, form_index
+from .generated_code import choice, form_index
 from .legs import LEG_MODELS
 from .params import Params
 
@@ -61,10 +61,8 @@ class Model:
         return x
 
     def _terms(self, x, xd):
-        """The workspace of mechanical_terms at (x, xd), checked."""
-        ws = mechanics.new_workspace()
-        mechanics.mechanical_terms(self.data, self._pose(x), vector("xd", xd), ws)
-        return ws
+        """(J, M, c, G) at (x, xd), checked."""
+        return mechanics.terms_at(self.data, self._pose(x), vector("xd", xd))
 
     # -- kinematics -------------------------------------------------------------------
     def leg_lengths(self, x: ArrayLike) -> np.ndarray:
@@ -77,43 +75,33 @@ class Model:
 
     def jacobian(self, x: ArrayLike) -> np.ndarray:
         """J (6, 6) with l_dot = J @ xd."""
-        ws = mechanics.new_workspace()
-        mechanics.jacobian_into(self.data, self._pose(x), ws)
-        return ws.J
+        return mechanics.jacobian_at(self.data, self._pose(x))
 
     def jacobian_dot(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
         """dJ/dt along xd, (6, 6)."""
-        Jd = np.empty((6, 6))
-        mechanics.jacobian_dot_into(self.data, self._pose(x), vector("xd", xd), np.empty(len(POSE_COORDINATES)),
-                                    Jd)
-        return Jd
+        return mechanics.jacobian_dot_at(self.data, self._pose(x), vector("xd", xd))
 
     # -- dynamics ---------------------------------------------------------------------
     def mass_matrix(self, x: ArrayLike) -> np.ndarray:
         """M (6, 6), symmetric positive definite."""
-        return self._terms(x, np.zeros(6)).M
+        return self._terms(x, np.zeros(6))[1]
 
     def coriolis_matrix(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
         """V_m (6, 6) in Christoffel form: Mdot - 2 V_m is skew-symmetric."""
-        V = np.empty((6, 6))
-        mechanics.coriolis_matrix_into(self.data, self._pose(x), vector("xd", xd), np.empty(len(POSE_COORDINATES)),
-                                       V)
-        return V
+        return mechanics.coriolis_matrix_at(self.data, self._pose(x), vector("xd", xd))
 
     def coriolis_vector(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
         """V_m xd (6,), from its own kernel."""
-        return self._terms(x, xd).c
+        return self._terms(x, xd)[2]
 
     def gravity(self, x: ArrayLike) -> np.ndarray:
         """G (6,)."""
-        return self._terms(x, np.zeros(6)).G
+        return self._terms(x, np.zeros(6))[3]
 
     def forward_dynamics(self, x: ArrayLike, xd: ArrayLike, forces: ArrayLike) -> np.ndarray:
         """xdd (6,) solving M xdd + V_m xd + G = J^T F (platform and legs, no motors)."""
         x = self._pose(x)
-        xdd = np.empty(6)
-        ok = mechanics.forward_dynamics_into(self.data, x, vector("xd", xd), vector("forces", forces),
-                                             mechanics.new_workspace(), xdd)
+        xdd, ok = mechanics.forward_dynamics_at(self.data, x, vector("xd", xd), vector("forces", forces))
         if not ok:
             raise ValueError(f"the mass matrix is not positive definite at x = {x}")
         return xdd
@@ -121,16 +109,15 @@ class Model:
     def inverse_dynamics(self, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike) -> np.ndarray:
         """Leg forces F (6,) with J^T F = M xdd + V_m xd + G."""
         xdd = vector("xdd", xdd)
-        t = self._terms(x, xd)
-        return np.linalg.solve(t.J.T, t.M @ xdd + t.c + t.G)
+        J, M, c, G = self._terms(x, xd)
+        return np.linalg.solve(J.T, M @ xdd + c + G)
 
     def energy(self, x: ArrayLike, xd: ArrayLike) -> tuple[float, float]:
         """(kinetic, potential) in joules; potential referred to Pz = 0 and the base joints."""
         x = self._pose(x)
-        t = self._terms(x, xd)
+        M = self._terms(x, xd)[1]
         xd = np.asarray(xd, dtype=float)
-        P = mechanics.potential_energy(self.data, x, np.empty(len(POSE_COORDINATES)), np.zeros(1))
-        return 0.5 * xd @ t.M @ xd, P
+        return 0.5 * xd @ M @ xd, mechanics.potential_energy_at(self.data, x)
 
     def rk4(self, x0: ArrayLike, xd0: ArrayLike, forces: ArrayLike, dt: float,
             n_steps: int) -> tuple[np.ndarray, np.ndarray]:
