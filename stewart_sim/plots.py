@@ -10,11 +10,23 @@ from .files import atomic_open
 
 STYLES = {
     "reference": dict(color="black", linestyle="--", linewidth=1.2),
-    "Sim-A": dict(color="tab:blue", linewidth=2.2, alpha=0.6),
-    "Sim-B": dict(color="tab:orange", linewidth=1.0),
-    "exact": dict(color="tab:green", linewidth=1.0),
     "measured": dict(color="tab:gray", linestyle=":", linewidth=1.5),
 }
+"""Styles of the series that are not simulations."""
+SIMULATION_STYLES = (
+    dict(color="tab:blue", linewidth=2.2, alpha=0.6),     # wide and light, so that a second
+    dict(color="tab:orange", linewidth=1.0),              # simulation on top of it shows
+    dict(color="tab:green", linewidth=1.0),
+    dict(color="tab:red", linewidth=1.0),
+    dict(color="tab:purple", linewidth=1.0),
+)
+"""Styles of the simulations, in the order they are given."""
+
+
+def _styles(labels):
+    simulations = [label for label in labels if label not in STYLES]
+    return {label: STYLES.get(label) or SIMULATION_STYLES[simulations.index(label) % len(SIMULATION_STYLES)]
+            for label in labels}
 
 
 def leg_figure(title, home, series):
@@ -22,9 +34,10 @@ def leg_figure(title, home, series):
     fig = Figure(figsize=(10, 8), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(3, 2, sharex=True).ravel()
+    styles = _styles(list(series))
     for i, ax in enumerate(axes):
         for label, (t, lengths) in series.items():
-            ax.plot(t, 1e3 * (lengths[:, i] - home[i]), label=label, **STYLES.get(label, {}))
+            ax.plot(t, 1e3 * (lengths[:, i] - home[i]), label=label, **styles[label])
         ax.set_title(f"leg {i + 1}", fontsize=10)
         ax.set_ylabel("l - l_home (mm)")
         ax.grid(True, alpha=0.3)
