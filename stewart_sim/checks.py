@@ -19,9 +19,20 @@ def finite(arr) -> bool:
     return bool(np.isfinite(arr).all())
 
 
+def real_array(name, value) -> np.ndarray:
+    """``value`` as a contiguous float array, refusing what is not real numbers: strings,
+    booleans, complex numbers, objects (which numpy would otherwise convert or reject late)."""
+    if isinstance(value, (str, bytes)):
+        raise ValueError(f"{name} must be real numbers, got the string {value!r}")
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "iuf":
+        raise ValueError(f"{name} must be real numbers, got {arr.dtype} values")
+    return np.ascontiguousarray(arr, dtype=float)
+
+
 def vector(name, value, n=6) -> np.ndarray:
     """``value`` as a contiguous float array of shape (n,), finite."""
-    arr = np.ascontiguousarray(value, dtype=float)
+    arr = real_array(name, value)
     if arr.shape != (n,):
         raise ValueError(f"{name} must have shape ({n},), got {arr.shape}")
     if not finite(arr):
@@ -31,12 +42,27 @@ def vector(name, value, n=6) -> np.ndarray:
 
 def rows(name, value, n=6) -> np.ndarray:
     """``value`` as a contiguous float array of shape (n_rows >= 1, n), finite."""
-    arr = np.ascontiguousarray(value, dtype=float)
+    arr = real_array(name, value)
     if arr.ndim != 2 or arr.shape[1] != n or arr.shape[0] < 1:
         raise ValueError(f"{name} must have shape (n_steps, {n}), got {arr.shape}")
     if not finite(arr):
         raise ValueError(f"{name} must be finite")
     return arr
+
+
+def pose_text(x) -> str:
+    """A pose (or any array) on one line, for messages."""
+    return np.array2string(np.asarray(x), precision=6, max_line_width=10**6)
+
+
+def finite_result(what, x, *values):
+    """FloatingPointError unless every value is finite: no public function returns NaN or inf."""
+    for v in values:
+        if not finite(np.asarray(v)):
+            raise FloatingPointError(
+                f"{what} is not finite at x = {pose_text(np.asarray(x))}: a leg of zero "
+                "length, a pose or rate far outside the workspace, or a singular configuration")
+    return values[0] if len(values) == 1 else values
 
 
 def positive_step(dt, name="dt") -> float:

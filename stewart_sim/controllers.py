@@ -5,7 +5,9 @@ the input row of this step (voltages, or reference leg lengths in m), the leg le
 rates ld that the motor encoders measure (the integral of J Xd from the initial lengths), the
 machine state y, its gains array, and the six voltages to write.  The built-in ones are listed
 in ``CONTROLLERS``; compiled code selects them by their index there (``machine_core``).
-A user's own numba function of the same signature goes through an uncached loop.
+A user's own numba function of the same signature, wrapped in a ``UserController`` that says
+how many gains it reads (checked against the gains it is given, so that compiled code never
+reads past them), goes through an uncached loop.
 Adding a built-in controller means its compiled function in ``machine_core``, its branch in
 ``machine_core.controller_voltage``, an entry here, and tests.
 """
@@ -63,6 +65,32 @@ CONTROLLERS = {
                            "reference leg lengths (m)", LegLoop),
 }
 """The built-in controllers by name; compiled code takes the index of the name here."""
+
+
+@dataclass(frozen=True)
+class UserController:
+    """A user's numba-compiled controller(t, row, l, ld, y, gains, voltage) and the number of
+    gains it reads (gains[0] .. gains[n_gains - 1]).  It may read the six entries of row, l, ld
+    and voltage and the STATE_SIZE (30) entries of y (machine_core), nothing else."""
+    function: object
+    n_gains: int
+    name: str = "user"
+
+    def __post_init__(self):
+        if not hasattr(self.function, "py_func"):
+            raise ValueError("UserController.function must be a numba.njit function")
+        if isinstance(self.n_gains, bool) or not isinstance(self.n_gains, int) or self.n_gains < 0:
+            raise ValueError(f"UserController.n_gains must be a whole number >= 0, got {self.n_gains!r}")
+
+    def check_gains(self, gains) -> np.ndarray:
+        """The gains as a float array of exactly n_gains finite numbers."""
+        from .checks import real_array
+        gains = real_array("gains", [] if gains is None else gains)
+        if gains.shape != (self.n_gains,):
+            raise ValueError(f"gains must have shape ({self.n_gains},) for {self.name}, got {gains.shape}")
+        if not np.all(np.isfinite(gains)):
+            raise ValueError(f"gains must be finite, got {gains}")
+        return gains
 
 
 def controller_index(name):

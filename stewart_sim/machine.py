@@ -5,21 +5,48 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import machine_core as core
-from .actuators import ELECTRICAL, Actuator, electrical_index
-from .checks import count, positive_step, rows, vector
-from .controllers import CONTROLLERS, LEG_LOOP, OPEN_LOOP, LegLoop
-from .model import Model
+from .actuators import ELECTRICAL, RK4_STABILITY_LIMIT, Actuator, electrical_index
+from .checks import count, pose_text, positive_step, rows, vector
+from .controllers import CONTROLLERS, LEG_LOOP, OPEN_LOOP, LegLoop, UserController
+from .model import GIMBAL_COS_LIMIT, SINGULARITY_LIMIT, Model
 
 CHUNK_STEPS = 20000
-"""Steps per compiled call: the progress bar and Ctrl-C act between chunks."""
+"""Steps per compiled call: inputs are evaluated, the progress bar and Ctrl-C act between chunks."""
+END_STOPS = ("spring", "error")
+"""What a leg's end stop does: push back (a stiff spring and damper, Params.end_stop_*), or
+stop the run with an error naming the leg and the time."""
+MAX_STEPS = 10**9
+"""Runs of more steps are refused (a step takes about 10 us: 10^9 steps are about 3 hours)."""
+MAX_RECORD_BYTES = 2 * 1024**3
+"""Runs whose records would take more memory than this are refused before allocating."""
+OVERRUN_M = 0.005
+"""A leg this far past its end stop means the stop cannot hold the load: the run stops."""
+REASONS = {
+    core.NOT_FINITE: "the state is not finite or the mass matrix is not positive definite",
+    core.NOT_SPD: "the task-space mass matrix is not positive definite",
+    core.GIMBAL: "the pose reached the gimbal lock of the Euler angles",
+    core.SINGULAR: "the pose reached a singularity (scaled Jacobian's condition number above the limit)",
+    core.END_STOP: "a leg reached its end stop",
+}
 INTEGRATORS = ("RK4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 """RK4: the compiled fixed-step loop; the others: scipy's solve_ivp, one call per step."""
 
 
+class SimulationError(FloatingPointError):
+    """A run that stopped: the message names the time, the pose and why; ``result`` holds the
+    records up to there."""
+
+    def __init__(self, message, result):
+        super().__init__(message)
+        self.result = result
+
+
 @dataclass
 class SimulationResult:
-    """One row per record: t (s), x (m, rad), xd, current (A), voltage (V), leg lengths (m)
-    from X by inverse kinematics, and the same integrated from ldd = J Xdd + Jdot Xd."""
+    """One row per record (every record_every steps, and always the final state): t (s), x (m,
+    rad), xd, current (A), voltage (V), leg lengths (m) from X by inverse kinematics, and the same
+    integrated from ldd = J Xdd + Jdot Xd.  ``events``: what happened on the way (end stops,
+    voltage saturation; see ``Machine.events``)."""
     t: np.ndarray
     x: np.ndarray
     xd: np.ndarray
@@ -28,9 +55,10 @@ class SimulationResult:
     leg_lengths: np.ndarray
     leg_lengths_integrated: np.ndarray
     reference: np.ndarray | None = field(default=None)
+    events: dict = field(default_factory=dict)
 
     def arrays(self) -> dict:
-        return {k: v for k, v in vars(self).items() if v is not None}
+        return {k: v for k, v in vars(self).items() if v is not None and k != "events"}
 
 
 class Machine:
@@ -42,16 +70,33 @@ class Machine:
     millisecond.  ``leg_loop``: the gains of the default controller of ``track``.
     """
 
-    def __init__(self, model: Model | None = None, electrical: str = "dynamic", leg_loop: LegLoop | None = None):
+    def __init__(self, model: Model | None = None, electrical: str = "dynamic", leg_loop: LegLoop | None = None,
+                 end_stops: str = "spring"):
         self.model = Model() if model is None else model
         if not isinstance(self.model, Model):
             raise ValueError(f"model must be a Model, got {type(self.model).__name__}")
         self.leg_loop = LegLoop() if leg_loop is None else leg_loop
         if not isinstance(self.leg_loop, LegLoop):
             raise ValueError(f"leg_loop must be a LegLoop, got {type(self.leg_loop).__name__}")
+        if end_stops not in END_STOPS:
+            raise ValueError(f"unknown end_stops {end_stops!r}; allowed: {', '.join(END_STOPS)}")
         self.electrical = electrical
-        self.actuator = Actuator.from_params(self.model.params)
-        self.data = core.MachineData(self.model.data, electrical_index(electrical), self.actuator)
+        self.end_stops = end_stops
+        p = self.model.params
+        self.actuator = Actuator.from_params(p)
+        if not self.actuator.reflected_mass > 0:
+            raise ValueError("Params.motor_inertia and Params.screw_inertia are both 0: the actuator needs "
+                             "inertia (the end stops and the static electrical model divide by it)")
+        home = self.model.leg_lengths(p.home_pose)
+        self.leg_limits = (home - p.leg_travel, home + p.leg_travel)
+        """(min, max) leg lengths, m: the end stops."""
+        if not self.leg_limits[0].min() > 0:
+            raise ValueError(f"Params.leg_travel = {p.leg_travel:g} m is longer than a leg at home")
+        limits = core.Limits(
+            self.leg_limits[0], self.leg_limits[1], p.end_stop_stiffness, p.end_stop_damping,
+            core.SPRING if end_stops == "spring" else core.ERROR, OVERRUN_M, self.model.angular_velocity == "paper",
+            GIMBAL_COS_LIMIT, self.model.characteristic_length, SINGULARITY_LIMIT, self.leg_loop.voltage_limit)
+        self.data = core.MachineData(self.model.data, electrical_index(electrical), self.actuator, limits)
         """The machine's constants as compiled code takes them (machine_core.MachineData)."""
 
     def __repr__(self):
@@ -59,8 +104,11 @@ class Machine:
 
     @property
     def max_step(self) -> float:
-        """Largest stable RK4 step (s) for the electrical option."""
-        return self.actuator.max_step(self.electrical)
+        """Largest stable RK4 step (s): the electrical option's fastest pole, and an end stop's
+        (its spring and damper on the reflected actuator mass)."""
+        p, m = self.model.params, self.actuator.reflected_mass
+        stop_pole = max(abs(r) for r in np.roots([m, p.end_stop_damping, p.end_stop_stiffness]))
+        return min(self.actuator.max_step(self.electrical), RK4_STABILITY_LIMIT / stop_pole)
 
     def initial_state(self, x0=None, xd0=None, current0=None) -> np.ndarray:
         """The 30-entry state: X, Xd, currents, integrated leg lengths and rates."""
@@ -94,110 +142,192 @@ class Machine:
 
     # -- runs -------------------------------------------------------------------------
     def simulate(self, voltages, dt, x0=None, xd0=None, current0=None, record_every=1, progress=None,
-                 method="RK4", rtol=1e-10, atol=1e-12) -> SimulationResult:
-        """Run under voltages (n_steps, 6) V, each row held over one step of dt seconds.
+                 method="RK4", rtol=1e-10, atol=1e-12, n_steps=None) -> SimulationResult:
+        """Run under motor voltages, each held over one step of dt seconds: an (n_steps, 6)
+        array in V, or a function of the step times t (m,) returning (m, 6) volts, evaluated
+        chunk by chunk (then give ``n_steps``), so that no (n_steps, 6) array is needed.
 
         ``method``: "RK4" (compiled fixed step) or one of solve_ivp's (``INTEGRATORS``), with
         the same steps and records: for checking the fixed-step results and stiff runs with few
         steps (a stiff method: Radau, BDF), to ``rtol``/``atol``.
         """
-        voltages = rows("voltages", voltages)
+        inputs, n_steps = _inputs("voltages", voltages, n_steps)
         y = self.initial_state(x0, xd0, current0)
-        return self._run(OPEN_LOOP, voltages, dt, y, record_every, np.zeros(0), progress, method, rtol, atol)
+        return self._run((OPEN_LOOP, None), inputs, n_steps, dt, y, record_every, np.zeros(0), progress, method,
+                         rtol, atol)
 
     def track(self, reference_lengths, dt, controller=None, record_every=1, x0=None, xd0=None,
-              current0=None, gains=None, progress=None, method="RK4", rtol=1e-10, atol=1e-12) -> SimulationResult:
-        """Follow reference leg lengths (n_steps, 6) m through a controller.
+              current0=None, gains=None, progress=None, method="RK4", rtol=1e-10, atol=1e-12,
+              n_steps=None) -> SimulationResult:
+        """Follow reference leg lengths through a controller: an (n_steps, 6) array in m, or a
+        function of the step times (see ``simulate``).
 
-        ``controller`` is None or "leg-loop" for the default LegLoop, or a numba-compiled
-        function ``controller(t, reference, l, ld, y, gains, voltage)`` (see
-        ``stewart_sim.controllers``) with ``gains`` a float array of its own.  ``method`` as
-        in ``simulate``.
+        ``controller`` is None or "leg-loop" for the default LegLoop, or a
+        ``controllers.UserController`` (a numba-compiled function with the number of gains it
+        reads), given its ``gains``.  ``method`` as in ``simulate``.
         """
-        reference = rows("reference_lengths", reference_lengths)
+        inputs, n_steps = _inputs("reference_lengths", reference_lengths, n_steps)
         if controller is None or controller == "leg-loop":
-            controller, gains = LEG_LOOP, self.leg_loop.vector()
+            control, gains = (LEG_LOOP, None), self.leg_loop.vector()
         elif isinstance(controller, str):
             raise ValueError(f"unknown controller {controller!r} for track; allowed: leg-loop "
-                             f"(of {', '.join(CONTROLLERS)}) or a numba function")
-        elif not hasattr(controller, "py_func"):
-            raise ValueError("controller must be a numba.njit function (see stewart_sim.controllers)")
-        gains = np.zeros(0) if gains is None else np.ascontiguousarray(gains, dtype=float)
+                             f"(of {', '.join(CONTROLLERS)}) or a controllers.UserController")
+        elif isinstance(controller, UserController):
+            control, gains = (None, controller.function), controller.check_gains(gains)
+        else:
+            raise ValueError("controller must be None, 'leg-loop' or a controllers.UserController "
+                             "(a numba function and the number of gains it reads)")
         y = self.initial_state(x0, xd0, current0)
-        result = self._run(controller, reference, dt, y, record_every, gains, progress, method, rtol, atol)
-        result.reference = np.vstack([reference, reference[-1:]])[::record_every]
-        return result
+        return self._run(control, inputs, n_steps, dt, y, record_every, gains, progress, method, rtol, atol,
+                         tracking=True)
 
-    def _run(self, controller, inputs, dt, y, record_every, gains, progress, method, rtol, atol):
-        dt = self.check_step(dt) if method == "RK4" else positive_step(dt)
-        record_every = count(record_every, "record_every", minimum=1)
+    def record_steps(self, n_steps, record_every):
+        """The steps a run records: every record_every-th, and always the last."""
+        steps = np.arange(0, n_steps + 1, record_every)
+        return steps if steps[-1] == n_steps else np.r_[steps, n_steps]
+
+    def _run(self, control, inputs, n_steps, dt, y, record_every, gains, progress, method, rtol, atol,
+             tracking=False):
+        """``control``: (the index of a built-in controller, None) or (None, a user's function)."""
         if method not in INTEGRATORS:
             raise ValueError(f"unknown method {method!r}; allowed: {', '.join(INTEGRATORS)}")
-        n_steps = inputs.shape[0]
-        n_records = n_steps // record_every + 1
-        record = np.empty((n_records, core.RECORD_SIZE))
-        volt_record = np.empty((n_records, 6))
-        if method == "RK4":
-            self._rk4(controller, inputs, dt, y, record_every, gains, progress, record, volt_record)
-        else:
-            self._solve_ivp(controller, inputs, dt, y, record_every, gains, method, rtol, atol, record,
-                            volt_record)
-        return SimulationResult(
-            t=np.arange(n_records) * record_every * dt, x=record[:, core.X].copy(),
-            xd=record[:, core.XD].copy(), current=record[:, core.CURRENT].copy(), voltage=volt_record,
-            leg_lengths=record[:, core.LENGTH_FROM_POSE].copy(),
-            leg_lengths_integrated=record[:, core.LENGTH_INTEGRATED].copy())
+        dt = self.check_step(dt) if method == "RK4" else positive_step(dt)
+        record_every = count(record_every, "record_every", minimum=1)
+        if n_steps > MAX_STEPS:
+            raise ValueError(f"{n_steps:.3g} steps are more than {MAX_STEPS:.0e} (about "
+                             f"{n_steps * 1e-5 / 3600:.3g} hours at 10 us a step): use a larger dt or a shorter run")
+        steps = self.record_steps(n_steps, record_every)
+        size = len(steps) * (core.RECORD_SIZE + 6) * 8
+        if size > MAX_RECORD_BYTES:
+            raise ValueError(f"{len(steps):.3g} records would take {size / 1024**3:.3g} GiB (limit "
+                             f"{MAX_RECORD_BYTES / 1024**3:g} GiB): record less often (record_every)")
+        record = np.empty((len(steps), core.RECORD_SIZE))
+        volt_record = np.empty((len(steps), 6))
+        events = np.zeros((3, 6), dtype=np.int64)
+        events[core.FIRST_CONTACT] = -1
+        integrate = self._rk4 if method == "RK4" else self._solve_ivp
+        try:
+            integrate(control, inputs, n_steps, dt, y, record_every, gains, progress, record, volt_record,
+                      events, method, rtol, atol)
+        except _Stopped as stop:
+            kept = steps <= stop.step
+            result = self._result(steps[kept], dt, record[kept], volt_record[kept], events, inputs, n_steps,
+                                  tracking)
+            raise SimulationError(
+                f"the simulation stopped at step {stop.step} (t = {stop.step * dt:.6g} s): {stop.why}; "
+                f"x = {pose_text(y[core.X])}", result) from None
+        return self._result(steps, dt, record, volt_record, events, inputs, n_steps, tracking)
 
-    def _rk4(self, controller, inputs, dt, y, record_every, gains, progress, record, volt_record):
-        """The compiled loop, chunk by chunk."""
-        n_steps = inputs.shape[0]
-        runner = core.run_custom if hasattr(controller, "py_func") else core.run
+    def _result(self, steps, dt, record, volt_record, events, inputs, n_steps, tracking):
+        result = SimulationResult(
+            t=steps * dt, x=record[:, core.X].copy(), xd=record[:, core.XD].copy(),
+            current=record[:, core.CURRENT].copy(), voltage=volt_record,
+            leg_lengths=record[:, core.LENGTH_FROM_POSE].copy(),
+            leg_lengths_integrated=record[:, core.LENGTH_INTEGRATED].copy(),
+            events=self._events(events, steps, dt))
+        if tracking:
+            result.reference = _rows_at(inputs, np.minimum(steps, n_steps - 1), dt)
+        return result
+
+    def _events(self, events, steps, dt):
+        """{"end_stop": {leg: {"first_t_s", "steps"}}, "voltage_saturated": {leg: fraction of the
+        steps}} for the legs where it happened (legs numbered 1-6)."""
+        n = int(steps[-1]) + 1 if len(steps) else 1
+        return {
+            "end_stop": {i + 1: {"first_t_s": float(events[core.FIRST_CONTACT, i] * dt),
+                                 "steps": int(events[core.IN_CONTACT, i])}
+                         for i in range(6) if events[core.IN_CONTACT, i] > 0},
+            "voltage_saturated": {i + 1: float(events[core.SATURATED, i] / n)
+                                  for i in range(6) if events[core.SATURATED, i] > 0},
+        }
+
+    def _rk4(self, control, inputs, n_steps, dt, y, record_every, gains, progress, record, volt_record,
+             events, method, rtol, atol):
+        """The compiled loop, chunk by chunk: input rows evaluated per chunk."""
+        code, function = control
+        runner, controller = (core.run, code) if function is None else (core.run_custom, function)
         bar = _progress_bar(n_steps, progress)
         try:
             for step0 in range(0, n_steps + 1, CHUNK_STEPS):
-                step1 = min(step0 + CHUNK_STEPS, n_steps + 1)
-                failed = runner(self.data, controller, y, inputs, gains, dt, step0, step1, record_every, record,
-                                volt_record)
+                chunk = np.arange(step0, min(step0 + CHUNK_STEPS, n_steps + 1))
+                rows = _rows_at(inputs, np.minimum(chunk, n_steps - 1), dt)
+                failed, reason = runner(self.data, controller, y, rows, gains, dt, step0, n_steps, record_every,
+                                        record, volt_record, events)
                 if failed >= 0:
-                    raise _failure(failed, dt)
+                    raise _Stopped(failed, self._why(reason, y))
                 if bar is not None:
-                    bar.update(min(step1, n_steps) - step0)
+                    bar.update(min(chunk[-1], n_steps) - step0)
         finally:
             if bar is not None:
                 bar.close()
 
-    def _solve_ivp(self, controller, inputs, dt, y, record_every, gains, method, rtol, atol, record,
-                   volt_record):
+    def _why(self, reason, y):
+        if reason == core.END_STOP:
+            low, high = self.leg_limits
+            length = y[core.LENGTH_INTEGRATED]
+            legs = [i + 1 for i in range(6) if not low[i] <= length[i] <= high[i]]
+            what = "stopped the run (end_stops='error')" if self.end_stops == "error" else \
+                f"is {1e3 * OVERRUN_M:g} mm past it: the stop cannot hold the load"
+            return f"leg {', '.join(map(str, legs))} reached its end stop and {what}"
+        return REASONS[reason]
+
+    def _solve_ivp(self, control, inputs, n_steps, dt, y, record_every, gains, progress, record, volt_record,
+                   events, method, rtol, atol):
         """The same steps as the compiled loop, each integrated by scipy's solve_ivp."""
         from scipy.integrate import solve_ivp
 
-        n_steps = inputs.shape[0]
         ws = core.new_machine_workspace()
         k1 = np.empty(core.STATE_SIZE)
         voltage = np.zeros(6)
         for step in range(n_steps + 1):
-            row = core.input_row(inputs, step)
-            if hasattr(controller, "py_func"):
-                controller(step * dt, row, y[core.LENGTH_INTEGRATED], y[core.RATE_INTEGRATED], y, gains, voltage)
+            row = _rows_at(inputs, np.array([min(step, n_steps - 1)]), dt)[0]
+            code, function = control
+            if function is None:
+                core.controller_voltage(code, step * dt, row, y, gains, voltage)
             else:
-                core.controller_voltage(controller, step * dt, row, y, gains, voltage)
-            if not core.evaluate_and_record(self.data, y, voltage, step, record_every, ws, k1, record,
+                function(step * dt, row, y[core.LENGTH_INTEGRATED], y[core.RATE_INTEGRATED], y, gains, voltage)
+            if not core.evaluate_and_record(self.data, y, voltage, step, n_steps, record_every, ws, k1, record,
                                             volt_record):
-                raise _failure(step, dt)
+                raise _Stopped(step, REASONS[core.NOT_SPD])
+            reason = core.state_check(self.data, y, ws, step, events, voltage)
+            if reason != core.OK:
+                raise _Stopped(step, self._why(reason, y))
             if step == n_steps:
                 break
             held = voltage.copy()
             sol = solve_ivp(lambda t, z: self.derivative(z, held), (step * dt, (step + 1) * dt), y,
                             method=method, rtol=rtol, atol=atol)
             if not sol.success:
-                raise FloatingPointError(f"solve_ivp failed at step {step}: {sol.message}")
+                raise _Stopped(step, f"solve_ivp failed: {sol.message}")
             y[:] = sol.y[:, -1]
 
 
-def _failure(step, dt):
-    return FloatingPointError(
-        f"the simulation failed at step {step} (t = {step * dt:.6g} s): the state is not finite or the "
-        f"mass matrix is not positive definite")
+class _Stopped(Exception):
+    def __init__(self, step, why):
+        super().__init__(why)
+        self.step, self.why = step, why
+
+
+def _inputs(name, value, n_steps):
+    """(array (n_steps, 6) or function of t, n_steps), checked."""
+    if callable(value):
+        n_steps = count(n_steps, "n_steps", minimum=1)
+        rows(name, _rows_at(value, np.array([0, n_steps - 1]), 1.0))   # the function's output is checked
+        return value, n_steps
+    value = rows(name, value)
+    if n_steps is not None and count(n_steps, "n_steps", minimum=1) != len(value):
+        raise ValueError(f"n_steps = {n_steps} but {name} has {len(value)} rows")
+    return value, len(value)
+
+
+def _rows_at(inputs, steps, dt):
+    """The input rows of the given steps: rows of the array, or the function at t = step dt."""
+    if callable(inputs):
+        out = rows("the input function's value", inputs(steps * dt))
+        if len(out) != len(steps):
+            raise ValueError(f"the input function returned {len(out)} rows for {len(steps)} times")
+        return out
+    return inputs[steps]
 
 
 def _progress_bar(n_steps, progress):
@@ -210,4 +340,4 @@ def _progress_bar(n_steps, progress):
     return tqdm(total=n_steps, unit="step", unit_scale=True, leave=False)
 
 
-__all__ = ["Machine", "SimulationResult", "ELECTRICAL", "INTEGRATORS"]
+__all__ = ["Machine", "SimulationResult", "SimulationError", "ELECTRICAL", "INTEGRATORS", "END_STOPS"]

@@ -30,22 +30,136 @@ LENGTH_FROM_POSE = slice(30, 36)
 RECORD_SIZE = 36
 
 
+class Limits(NamedTuple):
+    """Where a run must stop, or push back (derivation §7, end stops)."""
+    min_length: np.ndarray    # (6,) m, the legs' end stops
+    max_length: np.ndarray    # (6,) m
+    stiffness: float          # N/m of an end stop
+    damping: float            # N s/m of an end stop, while it is pressed
+    end_stops: int            # SPRING: the stops push back; ERROR: reaching one stops the run
+    overrun: float            # m past a stop at which even a spring stop stops the run
+    check_alpha: bool         # the paper's map is singular at cos(alpha) = 0 too
+    gimbal_cos: float         # the run stops where |cos beta| (|cos alpha|) falls below this
+    length_scale: float       # m, the angular columns of J are divided by it
+    max_condition: float      # the run stops where the scaled J's condition number exceeds this
+    voltage_limit: float      # V; steps at or above it are counted as saturated
+
+
+SPRING, ERROR = 0, 1
+"""End-stop modes."""
+OK, NOT_FINITE, NOT_SPD, GIMBAL, SINGULAR, END_STOP = range(6)
+"""Why a run stopped; ``run`` returns it with the step."""
+CONDITION_EVERY = 64
+"""Steps between checks of the Jacobian's conditioning (an eigenvalue sweep costs ~2 us)."""
+IN_CONTACT, FIRST_CONTACT, SATURATED = range(3)
+"""Rows of the events array (3, 6): steps a leg's stop was pressed, the first such step (-1:
+never), steps its voltage was at or beyond the voltage limit."""
+
+
 class MachineData(NamedTuple):
     """What the machine's compiled code needs besides the state."""
     model: ModelData
     electrical: int       # index in actuators.ELECTRICAL
     actuator: Actuator
+    limits: Limits
 
 
 class MachineWorkspace(NamedTuple):
     terms: Workspace      # the model's terms at the evaluated state
     ld: np.ndarray        # (6,) leg rates J Xd
     current: np.ndarray   # (6,) motor currents
+    stop_force: np.ndarray  # (6,) N along each leg from its end stops
+    work: np.ndarray      # (6, 6) scratch of the conditioning check
 
 
 @njit()
 def new_machine_workspace():
-    return MachineWorkspace(new_workspace(), np.empty(6), np.empty(6))
+    return MachineWorkspace(new_workspace(), np.empty(6), np.empty(6), np.empty(6), np.empty((6, 6)))
+
+
+@njit()
+def end_stop_forces(limits, length, rate, force):
+    """The force of each leg's end stop (N, along the leg): a spring and damper while the leg
+    is past a stop (its encoder length, which is the screw's travel), pushing only, zero else."""
+    for i in range(6):
+        f = 0.0
+        if limits.end_stops == SPRING:
+            over = length[i] - limits.max_length[i]
+            under = limits.min_length[i] - length[i]
+            if over > 0.0:
+                f = min(0.0, -limits.stiffness * over - limits.damping * rate[i])
+            elif under > 0.0:
+                f = max(0.0, limits.stiffness * under - limits.damping * rate[i])
+        force[i] = f
+
+
+@njit()
+def scaled_condition(J, length_scale, work):
+    """Condition number of J with its angular columns divided by length_scale: the square root
+    of the eigenvalue ratio of Js^T Js, by cyclic Jacobi rotations in ``work`` (6x6)."""
+    for a in range(6):
+        for b in range(6):
+            s = 0.0
+            for i in range(6):
+                sa = J[i, a] / length_scale if a >= 3 else J[i, a]
+                sb = J[i, b] / length_scale if b >= 3 else J[i, b]
+                s += sa * sb
+            work[a, b] = s
+    for sweep in range(30):
+        off = 0.0
+        for a in range(6):
+            for b in range(a + 1, 6):
+                off += work[a, b] * work[a, b]
+        if off <= 1e-30 * (work[0, 0] * work[0, 0] + 1e-300):
+            break
+        for p in range(5):
+            for q in range(p + 1, 6):
+                if work[p, q] == 0.0:
+                    continue
+                theta = (work[q, q] - work[p, p]) / (2.0 * work[p, q])
+                t = (1.0 if theta >= 0 else -1.0) / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                sn = t * c
+                for k in range(6):
+                    akp, akq = work[k, p], work[k, q]
+                    work[k, p] = c * akp - sn * akq
+                    work[k, q] = sn * akp + c * akq
+                for k in range(6):
+                    apk, aqk = work[p, k], work[q, k]
+                    work[p, k] = c * apk - sn * aqk
+                    work[q, k] = sn * apk + c * aqk
+    largest, smallest = 0.0, math.inf
+    for a in range(6):
+        largest = max(largest, work[a, a])
+        smallest = min(smallest, work[a, a])
+    if not smallest > 0.0:
+        return math.inf
+    return math.sqrt(largest / smallest)
+
+
+@njit()
+def state_check(machine, y, ws, step, events, voltage):
+    """After step k's evaluation: why the run must stop (OK if not), and the events counted."""
+    limits = machine.limits
+    length = y[LENGTH_INTEGRATED]
+    for i in range(6):
+        if length[i] > limits.max_length[i] or length[i] < limits.min_length[i]:
+            if limits.end_stops == ERROR:
+                return END_STOP
+            events[IN_CONTACT, i] += 1
+            if events[FIRST_CONTACT, i] < 0:
+                events[FIRST_CONTACT, i] = step
+            if (length[i] > limits.max_length[i] + limits.overrun
+                    or length[i] < limits.min_length[i] - limits.overrun):
+                return END_STOP
+        if abs(voltage[i]) >= limits.voltage_limit:
+            events[SATURATED, i] += 1
+    if abs(math.cos(y[4])) < limits.gimbal_cos or (limits.check_alpha and abs(math.cos(y[3])) < limits.gimbal_cos):
+        return GIMBAL
+    if step % CONDITION_EVERY == 0:
+        if not scaled_condition(ws.terms.J, limits.length_scale, ws.work) <= limits.max_condition:
+            return SINGULAR
+    return OK
 
 
 @njit()
@@ -60,8 +174,8 @@ def machine_derivative(machine, y, voltage, ws, dy):
     """dy = f(y, V), the SPD task-space form of derivation §8:
     (M + J^T (M_a/K_a) J) Xdd = J^T (K_t i/K_a - (M_a/K_a) Jdot Xd - (N_a/K_a) J Xd) - V_m Xd - G.
     Also leaves l (from X), ldot and the current in ws.  False if the matrix is not SPD."""
-    _, electrical, act = machine
-    terms, ld, current = ws
+    _, electrical, act, limits = machine
+    terms, ld, current, stop_force, _ = ws
     _, _, J, jdot_xd, M, c, G = terms
     machine_terms(machine.model, y[X], y[XD], terms)
     mass = act.M_a / act.K_a
@@ -80,11 +194,13 @@ def machine_derivative(machine, y, voltage, ws, dy):
     else:
         static_current(act, voltage, ld, current)
         current_rate[:] = 0.0
+    end_stop_forces(limits, y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], stop_force)
     xdd = dy[XD]
     for k in range(6):
         s = -c[k] - G[k]
         for i in range(6):
-            s += J[i, k] * (act.K_t * current[i] / act.K_a - mass * jdot_xd[i] - damping * ld[i])
+            s += J[i, k] * (act.K_t * current[i] / act.K_a - mass * jdot_xd[i] - damping * ld[i]
+                            + stop_force[i])
         xdd[k] = s
         for j in range(k, 6):
             s = 0.0
@@ -154,18 +270,13 @@ def controller_voltage(controller, t, row, y, gains, voltage):
 
 
 @njit()
-def input_row(inputs, step):
-    """The input row of step k: the last row is held for the final evaluation."""
-    return inputs[min(step, inputs.shape[0] - 1)]
-
-
-@njit()
-def evaluate_and_record(machine, y, voltage, step, record_every, ws, k1, record, volt_record):
-    """k1 = f(y) at step k; record the state (if k is a multiple of record_every) into row
-    k // record_every, with its current, its leg lengths from X and its voltage."""
+def evaluate_and_record(machine, y, voltage, step, n_steps, record_every, ws, k1, record, volt_record):
+    """k1 = f(y) at step k; record the state (if k is a multiple of record_every, or the last
+    step) into row k // record_every (the last row for the last step), with its current, its
+    leg lengths from X and its voltage."""
     ok = machine_derivative(machine, y, voltage, ws, k1)
-    if step % record_every == 0:
-        r = step // record_every
+    if step % record_every == 0 or step == n_steps:
+        r = step // record_every if step % record_every == 0 else record.shape[0] - 1
         record[r, :STATE_SIZE] = y
         record[r, CURRENT] = ws.current
         record[r, LENGTH_FROM_POSE] = ws.terms.l
@@ -180,39 +291,50 @@ def new_stages(n):
 
 
 @njit()
-def run(machine, controller, y, inputs, gains, dt, step0, step1, record_every, record, volt_record):
-    """Advance y in place through steps step0 .. step1 - 1 (the caller goes chunk by chunk),
-    with a built-in controller (see the module's docstring for a step).  The last chunk ends at
-    len(inputs) + 1.  Returns -1, or the step that failed."""
+def _step(machine, y, voltage, step, n_steps, dt, record_every, ws, stages, record, volt_record, events):
+    """Evaluate, record, check and (unless k = n_steps) integrate step k: the reason to stop."""
+    if not evaluate_and_record(machine, y, voltage, step, n_steps, record_every, ws, stages[0], record,
+                               volt_record):
+        return NOT_SPD
+    reason = state_check(machine, y, ws, step, events, voltage)
+    if reason == OK and step < n_steps and not rk4_finish(machine, y, voltage, dt, ws, stages):
+        reason = NOT_FINITE
+    return reason
+
+
+@njit()
+def run(machine, controller, y, rows, gains, dt, step0, n_steps, record_every, record, volt_record, events):
+    """Advance y in place through the steps step0 .. step0 + len(rows) - 1 (the caller goes
+    chunk by chunk; rows[j] is the input row of step step0 + j; the last chunk ends with step
+    n_steps, whose row repeats the last input), with a built-in controller (see the module's
+    docstring for a step).  Returns (step, reason): (-1, OK), or where and why it stopped."""
     ws = new_machine_workspace()
     stages = new_stages(y.shape[0])
     voltage = np.zeros(6)
-    n_steps = inputs.shape[0]
-    for step in range(step0, step1):
-        controller_voltage(controller, step * dt, input_row(inputs, step), y, gains, voltage)
-        ok = evaluate_and_record(machine, y, voltage, step, record_every, ws, stages[0], record, volt_record)
-        if ok and step < n_steps:
-            ok = rk4_finish(machine, y, voltage, dt, ws, stages)
-        if not ok:
-            return step
-    return -1
+    for j in range(rows.shape[0]):
+        step = step0 + j
+        controller_voltage(controller, step * dt, rows[j], y, gains, voltage)
+        reason = _step(machine, y, voltage, step, n_steps, dt, record_every, ws, stages, record, volt_record,
+                       events)
+        if reason != OK:
+            return step, reason
+    return -1, OK
 
 
 @njit(cache=False)
-def run_custom(machine, controller, y, inputs, gains, dt, step0, step1, record_every, record, volt_record):
+def run_custom(machine, controller, y, rows, gains, dt, step0, n_steps, record_every, record, volt_record,
+               events):
     """``run`` with a user's compiled controller(t, row, l, ld, y, gains, voltage).
 
     Not cached: numba cannot cache a function that takes another as an argument."""
     ws = new_machine_workspace()
     stages = new_stages(y.shape[0])
     voltage = np.zeros(6)
-    n_steps = inputs.shape[0]
-    for step in range(step0, step1):
-        controller(step * dt, input_row(inputs, step), y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], y, gains,
-                   voltage)
-        ok = evaluate_and_record(machine, y, voltage, step, record_every, ws, stages[0], record, volt_record)
-        if ok and step < n_steps:
-            ok = rk4_finish(machine, y, voltage, dt, ws, stages)
-        if not ok:
-            return step
-    return -1
+    for j in range(rows.shape[0]):
+        step = step0 + j
+        controller(step * dt, rows[j], y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], y, gains, voltage)
+        reason = _step(machine, y, voltage, step, n_steps, dt, record_every, ws, stages, record, volt_record,
+                       events)
+        if reason != OK:
+            return step, reason
+    return -1, OK

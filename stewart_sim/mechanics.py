@@ -163,17 +163,18 @@ def forward_dynamics_into(model, x, xd, forces, ws, xdd):
 # -- value-returning forms, for calls from Python: one compiled call, only the results boxed --
 @njit()
 def terms_at(model, x, xd):
-    """(J, M, c, G) at (x, xd)."""
+    """(l, J, M, c, G) at (x, xd)."""
     ws = new_workspace()
     mechanical_terms(model, x, xd, ws)
-    return ws.J, ws.M, ws.c, ws.G
+    return ws.l, ws.J, ws.M, ws.c, ws.G
 
 
 @njit()
 def jacobian_at(model, x):
+    """(l, J) at x."""
     ws = new_workspace()
     jacobian_into(model, x, ws)
-    return ws.J
+    return ws.l, ws.J
 
 
 @njit()

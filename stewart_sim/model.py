@@ -5,12 +5,20 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import mechanics
-from .checks import count, finite, positive_step, vector
+from .checks import count, finite, finite_result, pose_text, positive_step, real_array, vector
 from .generated_code import choice, form_index
 from .legs import LEG_MODELS
 from .params import Params
 
-_GIMBAL_TOLERANCE = 1e-9
+GIMBAL_COS_LIMIT = 0.01
+"""Poses with |cos beta| (and, with the paper's map, |cos alpha|) below this are refused, and a
+simulation that reaches one stops: within 0.57 deg of the gimbal lock the Euler-angle rates
+blow up (derivation §1)."""
+SINGULARITY_LIMIT = 1e3
+"""Largest condition number of the scaled Jacobian (``Model.conditioning``) that analysis calls
+and simulations accept: the paper's platform has 3.8 at home and at most 4.04 along the three
+experiments; 1e3 is reached near 89.9 deg of yaw, where a newton of platform load needs
+kilonewtons in a leg."""
 
 
 class Model:
@@ -36,6 +44,9 @@ class Model:
                                         np.ascontiguousarray(params.platform_joints),
                                         params.platform_vector(), params.leg_vector(legs))
         """The model's constants as compiled code takes them (mechanics.ModelData)."""
+        self._base_top = float(np.max(params.base_joints[:, 2]))
+        self.characteristic_length = float(np.mean(np.linalg.norm(params.platform_joints, axis=1)))
+        """L, m: the mean distance of the platform joints from the platform's centre."""
 
     def __repr__(self):
         return (f"Model(jacobian={self.jacobian_variant!r}, angular_velocity={self.angular_velocity!r}, "
@@ -45,24 +56,33 @@ class Model:
     def _pose(self, x, rows=False):
         """x as a float array of shape (6,) (or (n, 6) with rows=True), checked: finite, and
         away from the singularities of the angular-velocity map."""
-        x = np.ascontiguousarray(x, dtype=float)
+        x = real_array("x", x)
         if x.shape[-1:] != (6,) or x.ndim != (2 if rows else 1):
             raise ValueError(f"x must have shape {'(n, 6)' if rows else '(6,)'}, got {x.shape}")
         if not finite(x):
             raise ValueError("x must be finite")
         if rows:
             cos_alpha, cos_beta = np.abs(np.cos(x[:, 3])).min(), np.abs(np.cos(x[:, 4])).min()
+            height = x[:, 2].min()
         else:
-            cos_alpha, cos_beta = abs(math.cos(x[3])), abs(math.cos(x[4]))
-        if cos_beta < _GIMBAL_TOLERANCE:
-            raise ValueError("beta = +-pi/2 rad is the gimbal lock of the Euler angles (cos beta = 0)")
-        if self.angular_velocity == "paper" and cos_alpha < _GIMBAL_TOLERANCE:
-            raise ValueError("alpha = +-pi/2 rad is where the paper's angular-velocity map is singular")
+            cos_alpha, cos_beta, height = abs(math.cos(x[3])), abs(math.cos(x[4])), x[2]
+        if cos_beta < GIMBAL_COS_LIMIT:
+            raise ValueError(f"beta within {math.degrees(math.asin(GIMBAL_COS_LIMIT)):.2f} deg of +-pi/2 rad is the "
+                             "gimbal lock of the Euler angles (cos beta = 0)")
+        if self.angular_velocity == "paper" and cos_alpha < GIMBAL_COS_LIMIT:
+            raise ValueError("alpha within 0.57 deg of +-pi/2 rad is where the paper's angular-velocity map is "
+                             "singular")
+        if not height > self._base_top:
+            raise ValueError(f"x: the platform centre (Pz = {height:g} m) must be above the base joints "
+                             f"(z = {self._base_top:g} m)")
         return x
 
     def _terms(self, x, xd):
         """(J, M, c, G) at (x, xd), checked."""
-        return mechanics.terms_at(self.data, self._pose(x), vector("xd", xd))
+        x = self._pose(x)
+        l, *terms = mechanics.terms_at(self.data, x, vector("xd", xd))
+        self._check_legs(x, l)
+        return finite_result("the model's terms", x, *terms)
 
     # -- kinematics -------------------------------------------------------------------
     def leg_lengths(self, x: ArrayLike) -> np.ndarray:
@@ -71,15 +91,45 @@ class Model:
         xs = self._pose(x, rows=rows).reshape(-1, 6)
         out = np.empty((len(xs), 6))
         mechanics.leg_lengths_along(self.data, xs, out)
+        for k in np.flatnonzero(~(np.isfinite(out).all(axis=1) & (out.min(axis=1) > 0)))[:1]:
+            self._check_legs(xs[k], out[k])
         return out if rows else out[0]
 
     def jacobian(self, x: ArrayLike) -> np.ndarray:
         """J (6, 6) with l_dot = J @ xd."""
-        return mechanics.jacobian_at(self.data, self._pose(x))
+        x = self._pose(x)
+        l, J = mechanics.jacobian_at(self.data, x)
+        self._check_legs(x, l)
+        return finite_result("jacobian", x, J)
 
     def jacobian_dot(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
         """dJ/dt along xd, (6, 6)."""
-        return mechanics.jacobian_dot_at(self.data, self._pose(x), vector("xd", xd))
+        x = self._pose(x)
+        return finite_result("jacobian_dot", x, mechanics.jacobian_dot_at(self.data, x, vector("xd", xd)))
+
+    def _check_legs(self, x, l):
+        """ValueError unless every leg length is positive and finite (a pose in reach)."""
+        if not (finite(l) and l.min() > 0):
+            raise ValueError(f"x = {pose_text(x)} is out of reach: leg lengths {l}")
+
+    def conditioning(self, x: ArrayLike) -> float:
+        """Distance to a singularity that does not depend on units: the condition number of J
+        with its angular columns divided by ``characteristic_length`` (m/rad), so that every
+        column maps a velocity to leg rates in the same unit.  1 is isotropic; analysis calls
+        and simulations refuse more than ``SINGULARITY_LIMIT``."""
+        x = self._pose(x)
+        return self._scaled_condition(self.jacobian(x))
+
+    def _scaled_condition(self, J):
+        scaled = J * np.r_[1.0, 1.0, 1.0, np.full(3, 1.0 / self.characteristic_length)]
+        sv = np.linalg.svd(scaled, compute_uv=False)
+        return float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
+
+    def _check_conditioning(self, x, J):
+        condition = self._scaled_condition(J)
+        if not condition <= SINGULARITY_LIMIT:
+            raise ValueError(f"x = {pose_text(x)} is too near a singularity: the scaled "
+                             f"Jacobian's condition number is {condition:.3g} (limit {SINGULARITY_LIMIT:g})")
 
     # -- dynamics ---------------------------------------------------------------------
     def mass_matrix(self, x: ArrayLike) -> np.ndarray:
@@ -88,7 +138,8 @@ class Model:
 
     def coriolis_matrix(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
         """V_m (6, 6) in Christoffel form: Mdot - 2 V_m is skew-symmetric."""
-        return mechanics.coriolis_matrix_at(self.data, self._pose(x), vector("xd", xd))
+        x = self._pose(x)
+        return finite_result("coriolis_matrix", x, mechanics.coriolis_matrix_at(self.data, x, vector("xd", xd)))
 
     def coriolis_vector(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
         """V_m xd (6,), from its own kernel."""
@@ -104,20 +155,22 @@ class Model:
         xdd, ok = mechanics.forward_dynamics_at(self.data, x, vector("xd", xd), vector("forces", forces))
         if not ok:
             raise ValueError(f"the mass matrix is not positive definite at x = {x}")
-        return xdd
+        return finite_result("forward_dynamics", x, xdd)
 
     def inverse_dynamics(self, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike) -> np.ndarray:
         """Leg forces F (6,) with J^T F = M xdd + V_m xd + G."""
         xdd = vector("xdd", xdd)
+        x = self._pose(x)
         J, M, c, G = self._terms(x, xd)
-        return np.linalg.solve(J.T, M @ xdd + c + G)
+        self._check_conditioning(x, J)
+        return finite_result("inverse_dynamics", x, np.linalg.solve(J.T, M @ xdd + c + G))
 
     def energy(self, x: ArrayLike, xd: ArrayLike) -> tuple[float, float]:
         """(kinetic, potential) in joules; potential referred to Pz = 0 and the base joints."""
         x = self._pose(x)
         M = self._terms(x, xd)[1]
         xd = np.asarray(xd, dtype=float)
-        return 0.5 * xd @ M @ xd, mechanics.potential_energy_at(self.data, x)
+        return finite_result("energy", x, 0.5 * xd @ M @ xd, mechanics.potential_energy_at(self.data, x))
 
     def rk4(self, x0: ArrayLike, xd0: ArrayLike, forces: ArrayLike, dt: float,
             n_steps: int) -> tuple[np.ndarray, np.ndarray]:

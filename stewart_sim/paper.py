@@ -21,7 +21,7 @@ BASE_JOINT_SEPARATION_DEG = 16.41456206      # theta_b, between B1-B2, B3-B4, B5
 PLATFORM_JOINT_SEPARATION_DEG = 25.68141134  # theta_p, between T2-T3, T4-T5, T6-T1
 HOME_HEIGHT_M = 0.25                         # Pz of the home pose (Figure 1)
 HOME_LEG_LENGTH_M = 0.26718                  # every leg at home (derivation §2)
-STROKE_M = 0.025                             # reference lengths limited to +-25 mm (Section 4.1)
+STROKE_M = 0.025                             # +-25 mm about home: the references and the legs' travel (Section 4.1)
 
 # Masses (Table 3).
 PLATFORM_MASS_KG = 1.1324                     # m_up
@@ -87,6 +87,7 @@ def params():
         motor_damping=MOTOR_DAMPING_NMS_PER_RAD,
         screw_damping=SCREW_DAMPING_NMS_PER_RAD,
         screw_lead=SCREW_LEAD_M,
+        leg_travel=STROKE_M,
     )
 
 

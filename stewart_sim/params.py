@@ -18,8 +18,8 @@ _PLATFORM_VALUES = {
 """Each parameter that the generated platform kernels take (PLATFORM_PARAMETERS), by its name."""
 
 
-def _number(unit, check="finite", doc=""):
-    return field(metadata={"unit": unit, "check": check, "doc": doc})
+def _number(unit, check="finite", doc="", **default):
+    return field(metadata={"unit": unit, "check": check, "doc": doc}, **default)
 
 
 @dataclass(frozen=True, eq=False)
@@ -50,6 +50,11 @@ class Params:
     motor_damping: float = _number("N m s/rad", "nonnegative", "b_m")
     screw_damping: float = _number("N m s/rad", "nonnegative", "b_s")
     screw_lead: float = _number("m", "positive", "p, travel per screw revolution")
+    leg_travel: float = _number("m", "positive", "end stops of every leg at +-leg_travel about its home length")
+    end_stop_stiffness: float = _number("N/m", "positive", "spring of an end stop (ours, not the paper's)",
+                                        default=1e7)
+    end_stop_damping: float = _number("N s/m", "nonnegative", "damper of an end stop while pressed (ours)",
+                                      default=5e4)
 
     @classmethod
     def paper(cls) -> "Params":

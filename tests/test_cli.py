@@ -236,7 +236,8 @@ def test_simulation_failure_is_exit_1(tmp_path, capsys):
                             'voltage = [1e6, -1e6, 1e6, -1e6, 1e6, -1e6]\n[run]\ndt = 5e-4\nduration = 0.5\n')
     assert cli.main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 1
     err = capsys.readouterr().err
-    assert "FloatingPointError" in err and "Traceback" not in err
+    assert "SimulationError" in err and "end stop" in err and "t = " in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
 
 
 class Boom(RuntimeError):

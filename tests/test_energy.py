@@ -7,7 +7,8 @@ from support import ALL_MODELS, model_id, random_pose, random_rate
 from stewart_sim.legs import LEG_MODELS
 
 DT = 1e-3
-# F = 0 conservation: RK4's energy error at dt = 1e-3 s over 500 steps is ~dt^4; require
+FREE_FALL_STEPS = 200
+# F = 0 conservation: RK4's energy error at dt = 1e-3 s over 200 steps is ~dt^4; require
 # max |E(t) - E(0)| < 1e-7 of the largest kinetic energy along the run.
 CONSERVATION_RTOL = 1e-7
 # Under constant forces: the central difference (E(t+dt) - E(t-dt)) / 2dt differs from dE/dt by
@@ -45,12 +46,13 @@ def energies(m, xs, xds):
 @pytest.mark.parametrize("key", CONSERVATIVE_FORMS, ids=model_id)
 @pytest.mark.parametrize("moving", [False, True], ids=["at_rest", "small_velocity"])
 def test_energy_conserved_without_forces(models, start, key, moving):
-    """With F = 0 the platform falls freely: in 0.5 s it drops ~1.2 m, through the base plane (the
-    model has no contact, and the legs stay longer than 2 cm, so nothing is singular).  K + P is
-    conserved for variant A with either map: the paper's platform energy is still a Lagrangian."""
+    """With F = 0 the platform falls freely: in 0.2 s it drops ~0.2 m, staying above the base
+    plane (the model refuses poses below it) with legs longer than 2 cm, so nothing is singular.
+    K + P is conserved for variant A with either map: the paper's platform energy is still a
+    Lagrangian."""
     m = models[key]
     x0, xd0 = start
-    xs, xds = m.rk4(x0, xd0 if moving else np.zeros(6), np.zeros(6), DT, 500)
+    xs, xds = m.rk4(x0, xd0 if moving else np.zeros(6), np.zeros(6), DT, FREE_FALL_STEPS)
     assert min(np.min(m.leg_lengths(x)) for x in xs[::10]) > 0.02
     K, E = energies(m, xs, xds)
     drift = np.max(np.abs(E - E[0]))
@@ -63,7 +65,7 @@ def test_energy_not_conserved_B_paper(models, start, legs):
     10x the conservation tolerance over the same free-fall run."""
     m = models[("B", "paper", legs)]
     x0, xd0 = start
-    xs, xds = m.rk4(x0, xd0, np.zeros(6), DT, 500)
+    xs, xds = m.rk4(x0, xd0, np.zeros(6), DT, FREE_FALL_STEPS)
     K, E = energies(m, xs, xds)
     assert np.max(np.abs(E - E[0])) > 10 * CONSERVATION_RTOL * np.max(K)
 

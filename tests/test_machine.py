@@ -8,7 +8,7 @@ import pytest
 from scipy.linalg import expm
 
 from stewart_sim import Model, Params
-from stewart_sim.controllers import LegLoop
+from stewart_sim.controllers import LegLoop, UserController
 from stewart_sim.machine import Machine
 from stewart_sim.paper import DEFAULT_OMEGA, EXPERIMENTS
 from stewart_sim.runs import reference_lengths
@@ -54,8 +54,9 @@ def test_unloaded_actuator_matches_closed_form():
 @pytest.mark.parametrize("jacobian", ["A", "B"])
 @pytest.mark.parametrize("angular_velocity", ["exact", "paper"])
 def test_spd_form_equals_papers_task_space_form(jacobian, angular_velocity):
-    """Xdd of the SPD form equals M_c^-1 (tau - N_c Xd - G_c) of [59]-[65], to 1e-9 relative."""
-    model = Model(jacobian, angular_velocity)
+    """Xdd of the SPD form equals M_c^-1 (tau - N_c Xd - G_c) of [59]-[65], to 1e-9 relative
+    (with the end stops out of the way: the random poses reach the +-25 mm travel)."""
+    model = Model(jacobian, angular_velocity, params=dataclasses.replace(P, leg_travel=0.1))
     mach = Machine(model)
     a = mach.actuator
     rng = np.random.default_rng(3)
@@ -146,12 +147,26 @@ def test_user_controller_runs_in_the_compiled_loop():
     t = np.arange(400) * dt
     ref = reference_lengths(mach.model, EXPERIMENTS[3], t, DEFAULT_OMEGA)
     builtin = mach.track(ref, dt, record_every=10)
-    user = mach.track(ref, dt, controller=_user_leg_loop, gains=mach.leg_loop.vector(), record_every=10)
+    user_loop = UserController(_user_leg_loop, n_gains=3)
+    user = mach.track(ref, dt, controller=user_loop, gains=mach.leg_loop.vector(), record_every=10)
     assert np.array_equal(builtin.x, user.x) and np.array_equal(builtin.voltage, user.voltage)
-    weak = mach.track(ref, dt, controller=_user_leg_loop, gains=[1000.0, 0.0, 60.0], record_every=10)
+    weak = mach.track(ref, dt, controller=user_loop, gains=[1000.0, 0.0, 60.0], record_every=10)
     assert np.abs(weak.x - builtin.x).max() > 1e-4
     with pytest.raises(ValueError, match="numba"):
-        mach.track(ref, dt, controller=lambda *a: None)
+        UserController(lambda *a: None, 3)
+    with pytest.raises(ValueError, match="UserController"):
+        mach.track(ref, dt, controller=_user_leg_loop, gains=mach.leg_loop.vector())
+
+
+def test_user_controller_gains_are_checked_against_what_it_reads():
+    """Gains shorter (or longer) than the controller declares are refused before any compiled
+    code could read past them (it used to read neighbouring memory and not move)."""
+    mach = Machine(electrical="static")
+    ref = np.tile(mach.model.leg_lengths(P.home_pose), (10, 1))
+    user_loop = UserController(_user_leg_loop, n_gains=3)
+    for bad in ([40000.0], [1.0, 2.0, 3.0, 4.0], None, [np.nan, 0.0, 60.0], ["a", "b", "c"]):
+        with pytest.raises(ValueError, match="gains"):
+            mach.track(ref, 5e-4, controller=user_loop, gains=bad)
 
 
 def test_chunked_run_with_progress_equals_one_pass(monkeypatch):
@@ -165,4 +180,18 @@ def test_chunked_run_with_progress_equals_one_pass(monkeypatch):
     chunked = mach.simulate(volts, 1e-5, record_every=7, progress=True)
     for name, series in one.arrays().items():
         assert np.array_equal(series, getattr(chunked, name)), name
-    assert len(one.t) == 2500 // 7 + 1
+    assert len(one.t) == 2500 // 7 + 2                   # every 7th step, and the final state
+    assert one.t[-1] == pytest.approx(2500 * 1e-5) and one.t[-2] == pytest.approx(2499 * 1e-5)
+
+
+@pytest.mark.parametrize("n_steps, record_every", [(10, 3), (10, 10), (5, 50), (1, 1)])
+def test_last_record_is_the_final_state(n_steps, record_every):
+    """Whatever record_every, the last record is the state after the last step (it used to be
+    dropped, and with record_every > n_steps only t = 0 was kept)."""
+    mach = Machine(electrical="static")
+    volts = np.tile([3.0, -2.0, 1.0, 2.5, -1.5, 0.5], (n_steps, 1))
+    every = mach.simulate(volts, 5e-4, record_every=1)
+    sparse = mach.simulate(volts, 5e-4, record_every=record_every)
+    assert sparse.t[-1] == pytest.approx(n_steps * 5e-4)
+    np.testing.assert_array_equal(sparse.x[-1], every.x[-1])
+    np.testing.assert_array_equal(sparse.x, every.x[mach.record_steps(n_steps, record_every)])

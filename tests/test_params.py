@@ -148,7 +148,7 @@ VELOCITY_METHODS = ["jacobian_dot", "coriolis_matrix", "coriolis_vector", "forwa
 def test_wrong_pose_shape(params, model, name, bad):
     if name == "leg_lengths" and bad.shape == (2, 6):
         # leg_lengths also takes many poses, one per row
-        assert model.leg_lengths(bad).shape == (2, 6)
+        assert model.leg_lengths(bad + params.home_pose).shape == (2, 6)
         return
     with pytest.raises(ValueError):
         _methods(model, None, None)[name](bad, np.zeros(6))
