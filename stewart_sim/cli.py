@@ -16,6 +16,7 @@ import argparse
 import math
 import subprocess
 import sys
+import warnings
 from importlib import resources
 from pathlib import Path
 
@@ -116,7 +117,10 @@ def command_simulate(args):
         config = load_config(args.config)
     except ConfigError as e:
         raise UsageError(str(e)) from None
-    outcome = runs.run_config(config, args.out)
+    try:
+        outcome = runs.run_config(config, args.out)
+    except ArgumentError as e:
+        raise UsageError(f"--out: {e}" if e.argument == "out" else str(e)) from None
     _log(f"simulated {config.n_steps * config.dt:g} s ({config.n_steps} steps of {config.dt:g} s, "
          f"{outcome.name}, electrical = {config.model['electrical']}) in {outcome.elapsed_s:.1f} s")
     if outcome.cost_mm is not None:
@@ -195,6 +199,7 @@ def main(argv=None):
     first = next((k for k, a in enumerate(argv) if not a.startswith("-")), None)
     if first is not None and argv[first] in PASSTHROUGH:
         return run_derive(argv[first], argv[first + 1:])
+    warnings.formatwarning = lambda message, category, *rest, **kw: f"stewart-sim: warning: {message}\n"
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -18,7 +18,7 @@ from .actuators import ELECTRICAL
 from .controllers import LegLoop
 from .generated_code import ANGULAR_VELOCITY_MAPS, JACOBIAN_VARIANTS
 from .legs import LEG_MODELS
-from .machine import Machine
+from .machine import MAX_STEPS, Machine
 from .model import Model
 from .params import Params
 from .readers import read_voltage_csv
@@ -172,6 +172,9 @@ def load_config(path):
     try:
         machine = Machine(Model(model["jacobian"], model["angular_velocity"], model["legs"], params),
                           model["electrical"], leg_loop)
+    except ValueError as e:
+        raise ConfigError(f"{path}: [params] {e}") from None
+    try:
         dt = machine.check_step(dt)
     except ValueError as e:
         raise r.error("dt", str(e)) from None
@@ -191,11 +194,15 @@ def load_config(path):
         else:
             voltages = np.array([inputs["voltage"]])
     duration = duration or (len(voltages) * dt if kind == "voltage" and "file" in inputs else paper.DURATION_S)
-    n_steps = int(round(duration / dt))
+    if duration / dt > MAX_STEPS:
+        raise r.error("duration", f"= {duration:g} s at run.dt = {dt:g} s makes {duration / dt:.3g} steps, "
+                                  f"more than {MAX_STEPS:.0e}")
+    n_steps = max(1, int(round(duration / dt)))
     if kind == "voltage":
         if "file" in inputs and n_steps > len(voltages):
             raise r.error("duration", f"= {duration:g} s needs {n_steps} steps, input.file has {len(voltages)}")
-        inputs["voltages"] = voltages if "file" in inputs else np.tile(voltages, (n_steps, 1))
+        constant = voltages[0]
+        inputs["voltages"] = voltages if "file" in inputs else (lambda t: np.tile(constant, (len(t), 1)))
 
     o = Section(path, "output", data.get("output", {}), ("dir", *OUTPUT_KEYS))
     out = o.get("dir", "string", None)

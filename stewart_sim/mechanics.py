@@ -212,11 +212,12 @@ def _mechanical_derivative(model, y, forces, ws, dy):
 
 
 @njit()
-def rk4_mechanical(model, x0, xd0, forces, dt, n_steps, out):
+def rk4_mechanical(model, x0, xd0, forces, dt, n_steps, gimbal_cos, check_alpha, out):
     """Fixed-step RK4 of the platform and legs under constant leg forces.
 
     Writes out[k] = [x, xd] after k steps (out has n_steps + 1 rows).  Returns -1, or the
-    step at which the state became non-finite or M stopped being positive definite.
+    step at which the state became non-finite, M stopped being positive definite, or the pose
+    came within gimbal_cos of the gimbal lock (|cos beta|, and |cos alpha| if check_alpha).
     """
     ws = new_workspace()
     y = np.empty(12)
@@ -244,6 +245,7 @@ def rk4_mechanical(model, x0, xd0, forces, dt, n_steps, out):
             y[n] += dt / 6.0 * (k1[n] + 2.0 * k2[n] + 2.0 * k3[n] + k4[n])
             finite &= math.isfinite(y[n])
         out[step + 1] = y
-        if not (ok and finite):
+        locked = abs(math.cos(y[4])) < gimbal_cos or (check_alpha and abs(math.cos(y[3])) < gimbal_cos)
+        if not (ok and finite) or locked:
             return step
     return -1

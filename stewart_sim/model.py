@@ -181,9 +181,11 @@ class Model:
         dt = positive_step(dt)
         n_steps = count(n_steps, "n_steps")
         out = np.empty((n_steps + 1, 12))
-        failed = mechanics.rk4_mechanical(self.data, x0, xd0, forces, dt, n_steps, out)
+        failed = mechanics.rk4_mechanical(self.data, x0, xd0, forces, dt, n_steps, GIMBAL_COS_LIMIT,
+                                          self.angular_velocity == "paper", out)
         if failed >= 0:
             raise FloatingPointError(
-                f"RK4 stopped at step {failed} (t = {failed * dt:.6g} s): the state is not finite or "
-                f"M is not positive definite")
+                f"RK4 stopped at step {failed} (t = {(failed + 1) * dt:.6g} s, x = {pose_text(out[failed + 1, :6])}): "
+                "the state is not finite, M is not positive definite, or the pose reached the gimbal lock "
+                f"(|cos beta| < {GIMBAL_COS_LIMIT:g})")
         return out[:, :6].copy(), out[:, 6:].copy()

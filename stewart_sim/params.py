@@ -86,6 +86,10 @@ class Params:
                 if np.min(gaps) < 1e-6:
                     i, j = np.unravel_index(np.argmin(gaps), gaps.shape)
                     raise ValueError(f"Params.{f.name}: joints {i + 1} and {j + 1} coincide")
+                spread = np.linalg.svd(arr - arr.mean(axis=0), compute_uv=False)
+                if spread[1] < 1e-6 * spread[0]:
+                    raise ValueError(f"Params.{f.name}: the six joints lie on one line (the platform could "
+                                     "turn about it freely: every pose is singular)")
             if shape:
                 arr.setflags(write=False)
                 object.__setattr__(self, f.name, arr)

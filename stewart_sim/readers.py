@@ -1,6 +1,7 @@
 """Reading files: measured leg lengths and voltage inputs (CSV), and the series files that
 ``writers`` writes (CSV, NPZ), back into SI arrays."""
 import csv
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,9 @@ def _read_numeric_csv(path, n_columns, what):
         lines = [r for r in csv.reader(f) if r and any(c.strip() for c in r)]
     if len(lines) < 2:
         raise ValueError(f"{path}: {what} needs a header row and at least one data row")
+    if _numeric(lines[0]):
+        raise ValueError(f"{path}: the first row is numbers, not a header: {what} needs a header row "
+                         "(its first row would otherwise be lost)")
     data = np.empty((len(lines) - 1, n_columns))
     for k, row in enumerate(lines[1:]):
         if len(row) != n_columns:
@@ -28,6 +32,18 @@ def _read_numeric_csv(path, n_columns, what):
     return data
 
 
+def _numeric(row):
+    try:
+        [float(c) for c in row]
+        return True
+    except ValueError:
+        return False
+
+
+PLAUSIBLE_LEG_MM = (10.0, 10000.0)
+"""Absolute leg lengths outside this range (mm) are most likely in another unit."""
+
+
 def read_measured_csv(path):
     """Measured leg lengths: a header row, then rows of time (s) and the six leg lengths (mm,
     absolute, not about home), time strictly increasing.  Returns (t s (n,), lengths m (n, 6))."""
@@ -36,7 +52,12 @@ def read_measured_csv(path):
     if np.any(np.diff(t) <= 0):
         k = int(np.argmax(np.diff(t) <= 0))
         raise ValueError(f"{path}: time is not strictly increasing at row {k + 3} ({t[k + 1]:g} s after {t[k]:g} s)")
-    return t, 1e-3 * data[:, 1:]
+    lengths_mm = data[:, 1:]
+    if lengths_mm.min() < PLAUSIBLE_LEG_MM[0] or lengths_mm.max() > PLAUSIBLE_LEG_MM[1]:
+        warnings.warn(f"{path}: leg lengths from {lengths_mm.min():g} to {lengths_mm.max():g} mm are implausible "
+                      "for absolute lengths in mm (in metres they would be "
+                      f"{lengths_mm.min() * 1e3:g} to {lengths_mm.max() * 1e3:g} mm)", stacklevel=2)
+    return t, 1e-3 * lengths_mm
 
 
 def read_voltage_csv(path):

@@ -8,14 +8,15 @@ Python API behind ``stewart-sim experiments`` and ``stewart-sim simulate``.
 import math
 import time
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 
 from . import paper
-from .checks import ArgumentError
-from .files import parameters_record, write_json
-from .machine import Machine, SimulationResult
+from .checks import ArgumentError, positive_step
+from .files import RunFolder, parameters_record, write_json
+from .machine import MAX_STEPS, Machine, SimulationError, SimulationResult
 from .metrics import cost, cost_table, format_cost_table
 from .model import Model
 from .params import Params
@@ -38,6 +39,19 @@ def reference_lengths(model, trajectory, t, omega) -> np.ndarray:
     home = model.leg_lengths(p.home_pose)
     lengths = model.leg_lengths(trajectory.poses(t, omega, p.home_pose))
     return np.clip(lengths, home - p.stroke, home + p.stroke)
+
+
+def reference_clipping(model, trajectory, omega, dt, n_steps, chunk=20000) -> dict:
+    """{leg: fraction of the steps} where the reference leg length was clipped to the stroke,
+    for the legs where it was (legs numbered 1-6); evaluated chunk by chunk."""
+    p = model.params
+    home = model.leg_lengths(p.home_pose)
+    clipped = np.zeros(6, dtype=np.int64)
+    for step0 in range(0, n_steps, chunk):
+        t = np.arange(step0, min(step0 + chunk, n_steps)) * dt
+        lengths = model.leg_lengths(trajectory.poses(t, omega, p.home_pose))
+        clipped += (np.abs(lengths - home) > p.stroke).sum(axis=0)
+    return {i + 1: float(clipped[i] / n_steps) for i in range(6) if clipped[i]}
 
 
 def simulation_name(model) -> str:
@@ -65,18 +79,27 @@ def run_experiment(number, omega=paper.DEFAULT_OMEGA, dt=1e-5, electrical="dynam
         raise ValueError(f"unknown experiment {number!r}; allowed: {', '.join(map(str, paper.EXPERIMENTS))}")
     if not (isinstance(omega, (int, float)) and math.isfinite(omega) and omega > 0):
         raise ValueError(f"omega must be a positive number of rad/s, got {omega!r}")
+    dt = positive_step(dt)
     n_steps = int(round(paper.DURATION_S / dt))
     if record_every is None:
         record_every = default_record_every(dt)
-    t_steps = np.arange(n_steps) * dt
     results = {}
     reference = None
     for name, (jacobian, angular_velocity) in simulations.items():
         model = Model(jacobian, angular_velocity, legs, params)
-        if reference is None:
-            reference = reference_lengths(model, paper.EXPERIMENTS[number], t_steps, omega)
+        if reference is None:          # the first model's: every form has the same leg lengths [6]
+            trajectory = paper.EXPERIMENTS[number]
+            reference = partial(reference_lengths, model, trajectory, omega=omega)
         machine = Machine(model, electrical=electrical, leg_loop=leg_loop)
-        results[name] = machine.track(reference, dt, record_every=record_every, progress=progress)
+        try:
+            results[name] = machine.track(reference, dt, record_every=record_every, progress=progress,
+                                          n_steps=n_steps)
+        except SimulationError as e:
+            e.run = ExperimentRun(number, omega, e.result.t, e.result.reference, {**results, name: e.result})
+            raise
+    clipped = reference_clipping(model, trajectory, omega, dt, n_steps)
+    for result in results.values():
+        result.events["reference_clipped"] = clipped
     first = next(iter(results.values()))
     return ExperimentRun(number, omega, first.t, first.reference, results)
 
@@ -104,36 +127,46 @@ def run_experiments(numbers, out="results", omega=paper.DEFAULT_OMEGA, dt=1e-5, 
         Machine(model, electrical).check_step(dt)
     except ValueError as e:
         raise ArgumentError("dt", str(e)) from None
+    if paper.DURATION_S / dt > MAX_STEPS:
+        raise ArgumentError("dt", f"dt = {dt:g} s makes {paper.DURATION_S / dt:.3g} steps, more than {MAX_STEPS:.0e}")
     record_every = record_every or default_record_every(dt)
     field_name = LENGTH_SOURCES[lengths]
     home = model.leg_lengths(params.home_pose)
     measured = measured or {}
-    out = Path(out)
+    folder = RunFolder(out)
     settings = dict(
         command="experiments", experiments=list(numbers), omega_rad_s=omega, omega_note=paper.OMEGA_NOTE,
         dt_s=dt, duration_s=paper.DURATION_S, record_every=record_every, electrical=electrical, legs=legs,
         simulations={k: {"jacobian": j, "angular_velocity": w} for k, (j, w) in paper.SIMULATIONS.items()},
         leg_loop=leg_loop.record(), lengths=lengths, lengths_compared=field_name)
-    written = [out / "params.json"]
-    write_json(written[0], parameters_record(params, **settings))
+    def series_of(run):
+        name = paper.EXPERIMENTS[run.number].name
+        return Series(run.t, dict(run.results), run.reference,
+                      f"{name}, omega = {run.omega:.6g} rad/s; leg lengths {lengths}", home, field_name,
+                      measured={"measured": measured[run.number]} if run.number in measured else {},
+                      metadata=dict(experiment=run.number, omega=run.omega, dt=dt, home=home))
+
     runs = []
-    for n in numbers:
-        name = paper.EXPERIMENTS[n].name
-        log(f"experiment {n} ({name}): {', '.join(paper.SIMULATIONS)}, dt = {dt:g} s, electrical = {electrical} ...")
-        start = time.perf_counter()
-        run = run_experiment(n, omega=omega, dt=dt, electrical=electrical, record_every=record_every,
-                             params=params, legs=legs, leg_loop=leg_loop)
-        series = Series(run.t, {k: run.results[k] for k in paper.SIMULATIONS}, run.reference,
-                        f"{name}, omega = {run.omega:.6g} rad/s; leg lengths {lengths}", home, field_name,
-                        measured={"measured": measured[n]} if n in measured else {},
-                        metadata=dict(experiment=n, omega=run.omega, dt=dt, home=home))
-        written += write_series(out / f"experiment_{n}", series)
-        log(f"experiment {n}: done in {time.perf_counter() - start:.1f} s")
-        runs.append(run)
-    rows = cost_table(runs, lengths=field_name, measured=measured, simulations=paper.COMPARED)
-    write_cost_csv(out / "cost.csv", rows)
-    written.append(out / "cost.csv")
-    return ExperimentsOutcome(runs, rows, written, settings)
+    with folder:
+        write_json(folder.path("params.json"), parameters_record(params, **settings))
+        for n in numbers:
+            log(f"experiment {n} ({paper.EXPERIMENTS[n].name}): {', '.join(paper.SIMULATIONS)}, dt = {dt:g} s, "
+                f"electrical = {electrical} ...")
+            start = time.perf_counter()
+            try:
+                run = run_experiment(n, omega=omega, dt=dt, electrical=electrical, record_every=record_every,
+                                     params=params, legs=legs, leg_loop=leg_loop)
+            except SimulationError as e:      # keep what was computed, in the partial folder
+                write_series(folder, f"experiment_{n}", series_of(e.run))
+                raise
+            write_series(folder, f"experiment_{n}", series_of(run))
+            log(f"experiment {n}: done in {time.perf_counter() - start:.1f} s")
+            runs.append(run)
+        rows = cost_table(runs, lengths=field_name, measured=measured, simulations=paper.COMPARED)
+        write_cost_csv(folder.path("cost.csv"), rows)
+        settings["events"] = {run.number: {k: r.events for k, r in run.results.items()} for run in runs}
+        write_json(folder.path("events.json"), settings["events"])
+    return ExperimentsOutcome(runs, rows, [folder.final(n) for n in folder.names], settings)
 
 
 def experiments_table(outcome) -> str:
@@ -160,37 +193,48 @@ class SimulationOutcome:
 def run_config(config, out=None) -> SimulationOutcome:
     """Run the simulation a ``config.Config`` describes; write its series, figure and parameters
     into ``out`` (default the config's output folder)."""
-    out = Path(out) if out is not None else config.out
+    folder = RunFolder(out if out is not None else config.out)
     machine = config.machine
     model, params = machine.model, machine.model.params
     inp = config.input
     n_steps = config.n_steps
     name = simulation_name(model)
     home = model.leg_lengths(params.home_pose)
-    written = [out / f"{config.path.stem}.params.json"]
+    stem = config.path.stem
     tracking = inp["kind"] == "experiment"
-    write_json(written[0], parameters_record(
-        params, command="simulate", config=str(config.path), model=config.model, label=name,
-        input={**{k: (str(v) if isinstance(v, Path) else v) for k, v in inp.items() if k != "voltages"},
-               **({"omega_note": paper.OMEGA_NOTE} if tracking else {})},
-        leg_loop=machine.leg_loop.record() if tracking else None,
-        dt_s=config.dt, duration_s=n_steps * config.dt, n_steps=n_steps, record_every=config.record_every,
-        lengths_compared=LENGTH_SOURCES["integrated"]))
     start = time.perf_counter()
-    if tracking:
-        trajectory = paper.EXPERIMENTS[inp["number"]]
-        t_steps = np.arange(n_steps) * config.dt
-        result = machine.track(reference_lengths(model, trajectory, t_steps, inp["omega"]), config.dt,
-                               record_every=config.record_every)
-        title = f"{trajectory.name}, omega = {inp['omega']:.6g} rad/s, {name}"
-    else:
-        result = machine.simulate(inp["voltages"][:n_steps], config.dt, record_every=config.record_every)
-        title = f"{config.path.name}: voltage input, {name}"
-    elapsed = time.perf_counter() - start
-    series = Series(result.t, {name: result}, result.reference, title, home,
-                    metadata=dict(dt=config.dt, home=home))
-    formats = [fmt for fmt, wanted in config.outputs.items() if wanted]
-    written += write_series(out / config.path.stem, series, formats)
+    with folder:
+        write_json(folder.path(f"{stem}.params.json"), parameters_record(
+            params, command="simulate", config=str(config.path), model=config.model, label=name,
+            input={**{k: (str(v) if isinstance(v, Path) else v) for k, v in inp.items() if k != "voltages"},
+                   **({"omega_note": paper.OMEGA_NOTE} if tracking else {})},
+            leg_loop=machine.leg_loop.record() if tracking else None,
+            dt_s=config.dt, duration_s=n_steps * config.dt, n_steps=n_steps, record_every=config.record_every,
+            lengths_compared=LENGTH_SOURCES["integrated"]))
+        formats = [fmt for fmt, wanted in config.outputs.items() if wanted]
+        if tracking:
+            trajectory = paper.EXPERIMENTS[inp["number"]]
+            title = f"{trajectory.name}, omega = {inp['omega']:.6g} rad/s, {name}"
+            run = partial(machine.track, partial(reference_lengths, model, trajectory, omega=inp["omega"]),
+                          n_steps=n_steps)
+        else:
+            title = f"{config.path.name}: voltage input, {name}"
+            voltages = inp["voltages"]
+            run = partial(machine.simulate, voltages if callable(voltages) else voltages[:n_steps], n_steps=n_steps)
+        try:
+            result = run(config.dt, record_every=config.record_every)
+            if tracking:
+                result.events["reference_clipped"] = reference_clipping(model, trajectory, inp["omega"], config.dt,
+                                                                        n_steps)
+        except SimulationError as e:          # keep what was computed, in the partial folder
+            write_series(folder, stem, Series(e.result.t, {name: e.result}, e.result.reference, title, home),
+                         formats)
+            raise
+        elapsed = time.perf_counter() - start
+        write_series(folder, stem, Series(result.t, {name: result}, result.reference, title, home,
+                                          metadata=dict(dt=config.dt, home=home)), formats)
+        write_json(folder.path(f"{stem}.events.json"), result.events)
     lengths = result.leg_lengths_integrated
+    written = [folder.final(n) for n in folder.names]
     return SimulationOutcome(result, name, written, elapsed,
                              cost(lengths, result.reference) if tracking else None, 1e3 * (lengths[-1] - home))

@@ -107,14 +107,10 @@ SERIES_WRITERS = {"csv": write_csv, "npz": write_npz, "png": write_png}
 """The series formats by file suffix."""
 
 
-def write_series(stem, series, formats=tuple(SERIES_WRITERS)):
-    """Write ``stem.<format>`` for each format; returns the paths written."""
-    written = []
+def write_series(folder, stem, series, formats=tuple(SERIES_WRITERS)):
+    """Write ``<stem>.<format>`` for each format into ``folder`` (a files.RunFolder)."""
     for fmt in formats:
-        path = stem.with_name(f"{stem.name}.{fmt}")
-        SERIES_WRITERS[fmt](path, series)
-        written.append(path)
-    return written
+        SERIES_WRITERS[fmt](folder.path(f"{stem}.{fmt}"), series)
 
 
 def write_cost_csv(path, rows):
