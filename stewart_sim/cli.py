@@ -106,6 +106,10 @@ def command_experiments(args):
     except ArgumentError as e:
         raise UsageError(f"--{e.argument.replace('_', '-')}: {e}") from None
     print(runs.experiments_table(outcome))
+    for run in outcome.runs:
+        for name, result in run.results.items():
+            for line in runs.events_summary(f"experiment {run.number}, {name}", result.events):
+                _log(line)
     _wrote(outcome.written)
     return 0
 
@@ -126,6 +130,8 @@ def command_simulate(args):
     if outcome.cost_mm is not None:
         print(f"E ({outcome.name} vs reference, leg lengths integrated) = {outcome.cost_mm:.4f} mm")
     print("final leg lengths about home (mm): " + " ".join(f"{v:.3f}" for v in outcome.final_lengths_mm))
+    for line in runs.events_summary(outcome.name, outcome.result.events):
+        _log(line)
     _wrote(outcome.written)
     return 0
 

@@ -54,6 +54,22 @@ def reference_clipping(model, trajectory, omega, dt, n_steps, chunk=20000) -> di
     return {i + 1: float(clipped[i] / n_steps) for i in range(6) if clipped[i]}
 
 
+def events_summary(label, events) -> list:
+    """Lines that say what happened on the way (``SimulationResult.events``), if anything."""
+    lines = []
+    if events.get("end_stop"):
+        legs = ", ".join(f"leg {leg} from {e['first_t_s']:.3g} s for {e['steps']} steps"
+                         for leg, e in events["end_stop"].items())
+        lines.append(f"{label}: at its end stop: {legs}")
+    if events.get("voltage_saturated"):
+        legs = ", ".join(f"leg {leg} {100 * f:.1f} %" for leg, f in events["voltage_saturated"].items())
+        lines.append(f"{label}: voltage at the limit for {legs} of the steps")
+    if events.get("reference_clipped"):
+        legs = ", ".join(f"leg {leg} {100 * f:.1f} %" for leg, f in events["reference_clipped"].items())
+        lines.append(f"{label}: reference clipped to the stroke for {legs} of the steps")
+    return lines
+
+
 def simulation_name(model) -> str:
     """The paper's name of a model form (Sim-A, Sim-B, exact), else jacobian-map."""
     names = {v: k for k, v in paper.SIMULATIONS.items()}

@@ -198,13 +198,17 @@ def test_absurd_voltage_stops_the_run(machine):
 
 def test_heavy_platform_reports_saturation():
     """A 20 kg platform on Exp. 3 saturated the voltage with no word: the results give the
-    fraction of the steps each leg spent at the limit (measured here, static at 0.5 ms: 12.7 %
-    for leg 1, 0.6 % for leg 6; the paper's 1.13 kg platform: under 1.2 %)."""
+    fraction of the steps each leg spent at the limit, and the command line says it (measured
+    here, static at 0.5 ms with the start transient: leg 1 12.7 % with 20 kg, 11.6 % with the
+    paper's 1.13 kg platform)."""
     from stewart_sim.runs import run_experiment
     heavy = dataclasses.replace(P, platform_mass=20.0)
     run = run_experiment(3, dt=DT, electrical="static", params=heavy, simulations={"exact": ("A", "exact")})
     saturated = run.results["exact"].events["voltage_saturated"]
     assert set(saturated) == set(range(1, 7)) and max(saturated.values()) > 0.05
+    from stewart_sim.runs import events_summary
+    [line] = events_summary("Exp. 3", run.results["exact"].events)
+    assert "voltage at the limit for leg 1" in line
     assert run.results["exact"].events["reference_clipped"] == {}
 
 
