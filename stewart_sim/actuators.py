@@ -14,7 +14,7 @@ ELECTRICAL = {
 
 def electrical_index(name):
     """The index of an electrical option, as compiled code takes it."""
-    if name not in ELECTRICAL:
+    if not isinstance(name, str) or name not in ELECTRICAL:
         raise ValueError(f"unknown electrical {name!r}; allowed: {', '.join(ELECTRICAL)}")
     return tuple(ELECTRICAL).index(name)
 
@@ -38,13 +38,21 @@ class Actuator(NamedTuple):
     @classmethod
     def from_params(cls, p) -> "Actuator":
         n, lead = p.gear_ratio, p.screw_lead
-        return cls(
-            M_a=2 * math.pi / (n * lead) * (p.screw_inertia + n**2 * p.motor_inertia),
-            N_a=2 * math.pi / (n * lead) * (p.screw_damping + n**2 * p.motor_damping),
-            K_a=lead / (2 * math.pi * n),
-            K_t=p.torque_constant, R=p.motor_resistance, L=p.motor_inductance, K_b=p.back_emf_constant,
-            motor_speed_per_leg_speed=2 * math.pi * n / lead,
-        )
+        try:
+            actuator = cls(
+                M_a=2 * math.pi / (n * lead) * (p.screw_inertia + n**2 * p.motor_inertia),
+                N_a=2 * math.pi / (n * lead) * (p.screw_damping + n**2 * p.motor_damping),
+                K_a=lead / (2 * math.pi * n),
+                K_t=p.torque_constant, R=p.motor_resistance, L=p.motor_inductance, K_b=p.back_emf_constant,
+                motor_speed_per_leg_speed=2 * math.pi * n / lead,
+            )
+        except (OverflowError, ZeroDivisionError):
+            actuator = None
+        if actuator is None or not all(math.isfinite(v) for v in actuator) or not actuator.K_a > 0 \
+                or not actuator.motor_speed_per_leg_speed > 0:
+            raise ValueError(f"Params.gear_ratio = {n:g} and screw_lead = {lead:g} m (with the inertias and dampings) "
+                             "give actuator constants out of the range of floats")
+        return actuator
 
     @property
     def reflected_mass(self):

@@ -24,10 +24,23 @@ def real_array(name, value) -> np.ndarray:
     booleans, complex numbers, objects (which numpy would otherwise convert or reject late)."""
     if isinstance(value, (str, bytes)):
         raise ValueError(f"{name} must be real numbers, got the string {value!r}")
-    arr = np.asarray(value)
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError, OverflowError) as e:          # ragged lists and the like
+        raise ValueError(f"{name} must be an array of real numbers: {e}") from None
     if arr.dtype.kind not in "iuf":
         raise ValueError(f"{name} must be real numbers, got {arr.dtype} values")
-    return np.ascontiguousarray(arr, dtype=float)
+    return np.ascontiguousarray(arr, dtype=float) if arr.ndim else arr.astype(float)
+
+
+def real_number(name, value) -> float:
+    """``value`` as a float: a real number (not a bool or string) that a float can hold."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    try:
+        return float(value)
+    except OverflowError:
+        raise ValueError(f"{name} = {value!r} is too large for a float") from None
 
 
 def vector(name, value, n=6) -> np.ndarray:
@@ -67,14 +80,18 @@ def finite_result(what, x, *values):
 
 def positive_step(dt, name="dt") -> float:
     """``dt`` as a positive, finite number of seconds."""
-    if isinstance(dt, (bool, np.bool_)) or not isinstance(dt, (int, float, np.integer, np.floating)) \
-            or not (math.isfinite(dt) and dt > 0):
+    value = real_number(name, dt)
+    if not (math.isfinite(value) and value > 0):
         raise ValueError(f"{name} must be a positive number of seconds, got {dt!r}")
-    return float(dt)
+    return value
 
 
-def count(value, name, minimum=0) -> int:
-    """``value`` as a whole number >= minimum (an integer, not a float, bool or string)."""
+def count(value, name, minimum=0, maximum=None) -> int:
+    """``value`` as a whole number >= minimum (an integer, not a float, bool or string), and at
+    most ``maximum`` if given."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    if maximum is not None and value > maximum:
+        raise ValueError(f"{name} = {value if value < 10**30 else 'over 1e30'} is more than {maximum:.0e}: "
+                         f"at about 10 us a step, {maximum:.0e} steps are about {maximum * 1e-5 / 3600:.3g} hours")
     return int(value)

@@ -33,10 +33,10 @@ class LegLoop:
     voltage_limit: float = 60.0   # V
 
     def __post_init__(self):
+        from .checks import real_number
         for name in ("kp", "kd", "voltage_limit"):
             value = getattr(self, name)
-            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)) \
-                    or not (np.isfinite(value) and value >= 0):
+            if not (np.isfinite(real_number(f"LegLoop.{name}", value)) and value >= 0):
                 raise ValueError(f"LegLoop.{name} must be a finite non-negative number, got {value!r}")
         if self.voltage_limit == 0:
             raise ValueError("LegLoop.voltage_limit must be positive")

@@ -1,4 +1,5 @@
 """The whole machine: platform, legs, ball screws and DC motors driven by voltages (derivation §7-8)."""
+import math
 import sys
 from dataclasses import dataclass, field
 
@@ -6,8 +7,9 @@ import numpy as np
 
 from . import machine_core as core
 from .actuators import ELECTRICAL, RK4_STABILITY_LIMIT, Actuator, electrical_index
-from .checks import count, pose_text, positive_step, rows, vector
+from .checks import count, finite_result, pose_text, positive_step, rows, vector
 from .controllers import CONTROLLERS, LEG_LOOP, OPEN_LOOP, LegLoop, UserController
+from .generated_code import choice
 from .model import GIMBAL_COS_LIMIT, SINGULARITY_LIMIT, Model
 
 CHUNK_STEPS = 20000
@@ -78,8 +80,7 @@ class Machine:
         self.leg_loop = LegLoop() if leg_loop is None else leg_loop
         if not isinstance(self.leg_loop, LegLoop):
             raise ValueError(f"leg_loop must be a LegLoop, got {type(self.leg_loop).__name__}")
-        if end_stops not in END_STOPS:
-            raise ValueError(f"unknown end_stops {end_stops!r}; allowed: {', '.join(END_STOPS)}")
+        choice("end_stops", end_stops, END_STOPS)
         self.electrical = electrical
         self.end_stops = end_stops
         p = self.model.params
@@ -90,6 +91,9 @@ class Machine:
         home = self.model.leg_lengths(p.home_pose)
         self.leg_limits = (home - p.leg_travel, home + p.leg_travel)
         """(min, max) leg lengths, m: the end stops."""
+        if not (math.isfinite(self.max_step) and self.max_step > 0):
+            raise ValueError("Params: the actuator's poles (inertia, damping, electrical constants) are out of the "
+                             f"range of floats: no RK4 step is stable (max_step = {self.max_step!r})")
         if not self.leg_limits[0].min() > 0:
             raise ValueError(f"Params.leg_travel = {p.leg_travel:g} m is longer than a leg at home")
         limits = core.Limits(
@@ -107,8 +111,13 @@ class Machine:
         """Largest stable RK4 step (s): the electrical option's fastest pole, and an end stop's
         (its spring and damper on the reflected actuator mass)."""
         p, m = self.model.params, self.actuator.reflected_mass
-        stop_pole = max(abs(r) for r in np.roots([m, p.end_stop_damping, p.end_stop_stiffness]))
-        return min(self.actuator.max_step(self.electrical), RK4_STABILITY_LIMIT / stop_pole)
+        with np.errstate(all="ignore"):
+            try:
+                stop_pole = max(abs(r) for r in np.roots([m, p.end_stop_damping, p.end_stop_stiffness]))
+                step = min(self.actuator.max_step(self.electrical), RK4_STABILITY_LIMIT / stop_pole)
+            except (ZeroDivisionError, OverflowError, ValueError, np.linalg.LinAlgError):
+                return math.nan
+        return float(step)
 
     def initial_state(self, x0=None, xd0=None, current0=None) -> np.ndarray:
         """The 30-entry state: X, Xd, currents, integrated leg lengths and rates."""
@@ -128,7 +137,7 @@ class Machine:
         dy, ok = core.derivative_at(self.data, y, vector("voltage", voltage))
         if not ok:
             raise FloatingPointError(f"the task-space mass matrix is not positive definite at x = {y[core.X]}")
-        return dy
+        return finite_result("Machine.derivative", y[core.X], dy)
 
     def check_step(self, dt) -> float:
         """dt, or ValueError unless 0 < dt <= the RK4 stability limit of the electrical option."""
@@ -183,6 +192,8 @@ class Machine:
 
     def record_steps(self, n_steps, record_every):
         """The steps a run records: every record_every-th, and always the last."""
+        n_steps = count(n_steps, "n_steps", minimum=1, maximum=MAX_STEPS)
+        record_every = min(count(record_every, "record_every", minimum=1), n_steps)
         steps = np.arange(0, n_steps + 1, record_every)
         return steps if steps[-1] == n_steps else np.r_[steps, n_steps]
 
@@ -192,10 +203,7 @@ class Machine:
         if method not in INTEGRATORS:
             raise ValueError(f"unknown method {method!r}; allowed: {', '.join(INTEGRATORS)}")
         dt = self.check_step(dt) if method == "RK4" else positive_step(dt)
-        record_every = count(record_every, "record_every", minimum=1)
-        if n_steps > MAX_STEPS:
-            raise ValueError(f"{n_steps:.3g} steps are more than {MAX_STEPS:.0e} (about "
-                             f"{n_steps * 1e-5 / 3600:.3g} hours at 10 us a step): use a larger dt or a shorter run")
+        record_every = min(count(record_every, "record_every", minimum=1), n_steps)
         steps = self.record_steps(n_steps, record_every)
         size = len(steps) * (core.RECORD_SIZE + 6) * 8
         if size > MAX_RECORD_BYTES:
@@ -311,7 +319,7 @@ class _Stopped(Exception):
 def _inputs(name, value, n_steps):
     """(array (n_steps, 6) or function of t, n_steps), checked."""
     if callable(value):
-        n_steps = count(n_steps, "n_steps", minimum=1)
+        n_steps = count(n_steps, "n_steps", minimum=1, maximum=MAX_STEPS)
         rows(name, _rows_at(value, np.array([0, n_steps - 1]), 1.0))   # the function's output is checked
         return value, n_steps
     value = rows(name, value)

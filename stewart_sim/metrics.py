@@ -1,17 +1,26 @@
 """The cost E [70] between leg-length series, and tables of it for any set of simulations."""
+import math
 from itertools import combinations
 
 import numpy as np
 
+from .checks import real_array
+
 
 def cost(a, b) -> float:
     """E = 1/N sum_k sum_i |e_i(k)| [70], e the difference of two leg-length series (m), in mm."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    a, b = real_array("a", a), real_array("b", b)
     if a.shape != b.shape:
         raise ValueError(f"leg-length series differ in shape: {a.shape} and {b.shape}")
     if a.ndim != 2 or a.shape[0] == 0 or a.shape[1] != 6:
         raise ValueError(f"leg-length series must have shape (n >= 1, 6), got {a.shape}")
-    return float(np.mean(np.sum(np.abs(a - b), axis=1)) * 1e3)
+    if not (np.isfinite(a).all() and np.isfinite(b).all()):
+        raise ValueError("leg-length series must be finite")
+    with np.errstate(over="ignore"):
+        e = float(np.mean(np.sum(np.abs(a - b), axis=1)) * 1e3)
+    if not math.isfinite(e):
+        raise FloatingPointError("the cost of these series overflows: they are not leg lengths in metres")
+    return e
 
 
 def cost_table(runs, lengths="leg_lengths_integrated", measured=None, simulations=None) -> list:

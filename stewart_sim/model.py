@@ -14,6 +14,8 @@ GIMBAL_COS_LIMIT = 0.01
 """Poses with |cos beta| (and, with the paper's map, |cos alpha|) below this are refused, and a
 simulation that reaches one stops: within 0.57 deg of the gimbal lock the Euler-angle rates
 blow up (derivation §1)."""
+MAX_STATES = 10**7
+"""Model.rk4 returns every state: at most this many steps (1 GB)."""
 SINGULARITY_LIMIT = 1e3
 """Largest condition number of the scaled Jacobian (``Model.conditioning``) that analysis calls
 and simulations accept: the paper's platform has 3.8 at home and at most 4.04 along the three
@@ -118,12 +120,16 @@ class Model:
         column maps a velocity to leg rates in the same unit.  1 is isotropic; analysis calls
         and simulations refuse more than ``SINGULARITY_LIMIT``."""
         x = self._pose(x)
-        return self._scaled_condition(self.jacobian(x))
+        condition = self._scaled_condition(self.jacobian(x))
+        if not math.isfinite(condition):
+            raise FloatingPointError(f"x = {pose_text(x)} is a singularity: the scaled Jacobian is rank deficient")
+        return condition
 
     def _scaled_condition(self, J):
         scaled = J * np.r_[1.0, 1.0, 1.0, np.full(3, 1.0 / self.characteristic_length)]
         sv = np.linalg.svd(scaled, compute_uv=False)
-        return float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
+        with np.errstate(all="ignore"):
+            return float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
 
     def _check_conditioning(self, x, J):
         condition = self._scaled_condition(J)
@@ -179,7 +185,7 @@ class Model:
         xd0 = vector("xd0", xd0)
         forces = vector("forces", forces)
         dt = positive_step(dt)
-        n_steps = count(n_steps, "n_steps")
+        n_steps = count(n_steps, "n_steps", maximum=MAX_STATES)
         out = np.empty((n_steps + 1, 12))
         failed = mechanics.rk4_mechanical(self.data, x0, xd0, forces, dt, n_steps, GIMBAL_COS_LIMIT,
                                           self.angular_velocity == "paper", out)

@@ -4,6 +4,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .checks import real_array
 from .generated_code import LEG_PARAMETERS, PLATFORM_PARAMETERS, choice
 from .legs import LEG_MODELS, MOMENTS
 
@@ -69,10 +70,8 @@ class Params:
             shape = (6, 3) if check == "joints" else (3,) if f.name == "platform_inertia" else ()
             if isinstance(value, (bool, np.bool_, str)):
                 raise ValueError(f"Params.{f.name} must be a number or array of numbers, got {value!r}")
-            try:
-                arr = np.array(value, dtype=float)
-            except (TypeError, ValueError):
-                raise ValueError(f"Params.{f.name} must be a number or array of numbers, got {value!r}") from None
+            with np.errstate(over="ignore"):
+                arr = np.array(real_array(f"Params.{f.name}", value))
             if arr.shape != shape:
                 raise ValueError(f"Params.{f.name} must have shape {shape}, got {arr.shape}")
             if not np.all(np.isfinite(arr)):

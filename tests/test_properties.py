@@ -1,43 +1,46 @@
 """Property-based tests of every public entry point: a finite answer or a clear error.
 
-The property, for every public function and constructor of ``stewart_sim`` that takes numbers
-(``Model`` and its methods, ``Machine`` and its methods, ``Params``, ``LegLoop``,
+The property, for every public function, method and constructor of ``stewart_sim`` that takes
+numbers (``Model`` and its methods, ``Machine`` and its methods, ``Params``, ``LegLoop``,
 ``UserController.check_gains``, ``metrics.cost``), whatever it is given:
 
 * it returns a finite answer: every number in what it returns (recursing into tuples, lists,
   dicts and ``SimulationResult``) is a real number and finite -- never NaN, never inf, never a
   complex or object array; or
-* it raises a *clear error*: a ``ValueError`` (a bad argument) or a ``FloatingPointError``
-  (a computation that left the finite numbers: ``machine.SimulationError`` is one), with a
+* it raises a *clear error*: a ``ValueError`` (a bad argument) or a ``FloatingPointError`` (a
+  computation that left the finite numbers; ``machine.SimulationError`` is one), with a
   non-empty message.
 
-Anything else is a failure: a NaN or inf returned (it would flow silently into results and
-plots), a ``TypeError``, ``IndexError``, ``ZeroDivisionError``, ``OverflowError``,
-``MemoryError`` or ``SystemError`` out of numpy or Python (the caller cannot tell a bad
-argument from a bug, and the message does not name the argument), or any numba error (also
-the ones that subclass ValueError or TypeError: an argument reached compiled code without
-being checked).
+Anything else is a failure: NaN or inf returned (it would flow silently into results, files
+and plots), a ``TypeError``, ``IndexError``, ``ZeroDivisionError``, ``OverflowError``,
+``MemoryError`` or ``SystemError`` out of Python or numpy (the caller cannot tell a bad
+argument from a bug, and the message names no argument), or any numba error, even one that
+subclasses ValueError (an argument reached compiled code unchecked).
 
-Why: the package promises "nothing silent" (checks.finite_result: no public function returns
-NaN or inf) and names the argument it refuses.  Example-based tests check the inputs someone
-thought of; these throw random shapes ((5,), (7,), (6, 1), (2, 6), empty ...), dtypes (bool,
-complex, strings, None, objects, datetimes, Python ints too large for a float), non-finite
-values and extreme magnitudes (1e200, 1e-300, 5e-324, 1.7e308) at every argument, next to
-valid values (poses within +-30 mm and +-20 deg of home, rates of a few m/s or rad/s) so that
-one bad argument among good ones reaches the deep code paths.
+Why: the package promises "nothing silent" (``checks.finite_result``: no public function
+returns NaN or inf) and refusals that name the argument.  Example-based tests check the inputs
+someone thought of; these draw each argument either valid (poses within +-30 mm and +-20 deg
+of home or anywhere in a wide box, rates of a few m/s or rad/s, in any container: list,
+tuple, float32, int, long double, strided, Fortran order) or bad: extreme magnitudes (1e200,
+1.7e308, 1e-300, 5e-324, 0), NaN and inf, wrong shapes ((5,), (7,), (6, 1), (2, 6), empty),
+wrong types (bool, complex, string, datetime, object and structured arrays, None, Python ints
+too large for a float, lists of strings, ragged lists).  Most calls get one or two bad
+arguments among good ones, so that a bad value reaches the deep code paths rather than being
+refused by the first check.  ``test_known_inputs`` replays inputs that broke the property once,
+whatever the random search draws.
 
 Runs are reproducible (derandomize=True, no example database) and bounded (max_examples per
-test, a few compiled steps per simulation).  A failure is a bug in the library, not in this
-file: the test stays strict.
+test, at most 20 compiled steps per run): about 20 s once numba's cache is warm.  A failure
+is a bug in the library, not in this file: keep the test strict.
 """
 import dataclasses
 import math
-import operator
+from typing import NamedTuple
 
 import numba
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -71,7 +74,7 @@ def _check_finite(value, path):
     elif isinstance(value, RETURNED_OBJECTS):
         pass
     elif isinstance(value, np.ndarray):
-        assert value.dtype.kind in "fiu", f"{path} is a {value.dtype} array, not real numbers"
+        assert value.dtype.kind in "fiu", f"{path} is a {value.dtype} array, not real numbers: {value!r}"
         assert np.isfinite(value).all(), f"{path} is not finite: {value!r}"
     elif isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
         pass
@@ -81,23 +84,23 @@ def _check_finite(value, path):
         raise AssertionError(f"{path} is of unexpected type {type(value).__name__}: {value!r}")
 
 
-def assert_finite_or_clear_error(call):
+def assert_finite_or_clear_error(call, what="the call"):
     """Run ``call()``: return its result if every number in it is finite, None if it raised a
     clear error (ValueError or FloatingPointError with a message, not from numba); anything
-    else is an AssertionError, chained to the original exception (so that hypothesis reports
-    each kind of failure separately)."""
+    else is an AssertionError naming ``what``, chained to the original exception (so that
+    hypothesis reports each kind of failure on its own)."""
     try:
         result = call()
     except CLEAR_ERRORS as error:
         if type(error).__module__.startswith("numba"):
-            raise AssertionError(f"numba error {type(error).__qualname__} escaped: {error}") from error
+            raise AssertionError(f"{what}: numba error {type(error).__qualname__} escaped: {error}") from error
         if not str(error).strip():
-            raise AssertionError(f"{type(error).__name__} with an empty message") from error
+            raise AssertionError(f"{what}: {type(error).__name__} with an empty message") from error
         return None
     except Exception as error:   # noqa: BLE001 (the point: any other exception is a failure)
-        raise AssertionError(f"unexpected {type(error).__module__}.{type(error).__qualname__}: "
+        raise AssertionError(f"{what}: unexpected {type(error).__module__}.{type(error).__qualname__}: "
                              f"{str(error)[:300]}") from error
-    _check_finite(result, "the result")
+    _check_finite(result, f"{what}: the result")
     return result
 
 
@@ -110,10 +113,13 @@ MACHINES = {
     "static B paper two_mass": Machine(MODELS["B", "paper", "two_mass"], electrical="static"),
     "dynamic A paper massless": Machine(MODELS["A", "paper", "massless"], electrical="dynamic"),
 }
+MODEL = MODELS["A", "exact", "lumped"]
+MACHINE = MACHINES["static A exact lumped"]
 HOME = PAPER.home_pose
-HOME_LENGTHS = MODELS["A", "exact", "lumped"].leg_lengths(HOME)
+HOME_LENGTHS = MODEL.leg_lengths(HOME)
 
 SETTINGS = settings(deadline=None, derandomize=True, database=None, print_blob=False,
+                    phases=(Phase.explicit, Phase.generate, Phase.shrink),   # no explain: it costs minutes
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                            HealthCheck.large_base_example, HealthCheck.filter_too_much])
 
@@ -125,11 +131,14 @@ def bounded(n):
 models = st.sampled_from(sorted(MODELS)).map(MODELS.__getitem__)
 machines = st.sampled_from(sorted(MACHINES)).map(MACHINES.__getitem__)
 
-# -- strategies --------------------------------------------------------------------------
+# -- values ------------------------------------------------------------------------------
 
 NAN, INF = math.nan, math.inf
-SPECIAL_FLOATS = (0.0, -0.0, 5e-324, 1e-300, -1e-300, 1e200, -1e200, 1.7e308, -1.7e308, NAN, INF, -INF)
-special_floats = st.sampled_from(SPECIAL_FLOATS)
+FINITE_EXTREMES = (0.0, -0.0, 5e-324, -5e-324, 1e-300, -1e-300, 1e150, -1e150, 1e200, -1e200, 1.7e308, -1.7e308)
+NON_FINITE = (NAN, INF, -INF)
+special_floats = st.one_of(st.sampled_from(FINITE_EXTREMES), st.sampled_from(FINITE_EXTREMES),
+                           st.sampled_from(NON_FINITE))
+SCALES = (0.0, -1.0, 1e-300, 1e150, 1e200, 1e300, -1e300)
 ANGLE = math.radians(20.0)
 
 
@@ -138,9 +147,13 @@ def vectors(*entries):
     return st.tuples(*entries).map(lambda t: np.array(t, dtype=float))
 
 
+def row_arrays(row, min_rows=1, max_rows=20):
+    return st.lists(row, min_size=min_rows, max_size=max_rows).map(lambda rs: np.array(rs).reshape(-1, 6))
+
+
 near_home_poses = vectors(*[st.floats(-0.03, 0.03)] * 2, st.floats(0.22, 0.28), *[st.floats(-ANGLE, ANGLE)] * 3)
 wide_poses = vectors(*[st.floats(-1.0, 1.0)] * 2, st.floats(-0.5, 1.5), *[st.floats(-7.0, 7.0)] * 3)
-"""Anywhere: out of reach, below the base, at the gimbal lock, near singularities."""
+"""Anywhere: out of reach, below the base, at the gimbal lock, near singularities (refusals)."""
 poses = st.one_of(near_home_poses, near_home_poses, wide_poses)
 rates = vectors(*[st.floats(-3.0, 3.0)] * 6)
 forces = vectors(*[st.floats(-3000.0, 3000.0)] * 6)
@@ -152,17 +165,21 @@ leg_lengths = vectors(*[st.floats(0.25, 0.285)] * 6)
 
 @st.composite
 def spoiled(draw, valid):
-    """A valid array with some entries replaced by extreme or non-finite values."""
+    """A valid array with one to three entries replaced by extreme or non-finite values, or all
+    of it scaled to an extreme magnitude."""
     arr = np.array(draw(valid), dtype=float)
     if arr.size == 0:
         return arr
-    for k in draw(st.lists(st.integers(0, arr.size - 1), min_size=1, max_size=arr.size, unique=True)):
+    if draw(st.integers(0, 3)) == 0:
+        with np.errstate(over="ignore", under="ignore"):
+            return arr * draw(st.sampled_from(SCALES))
+    for k in draw(st.lists(st.integers(0, arr.size - 1), min_size=1, max_size=3, unique=True)):
         arr.flat[k] = draw(special_floats)
     return arr
 
 
 def _present(arr, how):
-    """The same numbers in another container or layout."""
+    """The same numbers in another container, dtype or memory layout."""
     if how == "list":
         return arr.tolist()
     if how == "tuple":
@@ -176,7 +193,7 @@ def _present(arr, how):
     if how == "longdouble":
         return arr.astype(np.longdouble)
     if how == "strided":
-        wide = np.zeros(arr.shape[:-1] + (2 * arr.shape[-1],)) if arr.ndim else np.zeros(2)
+        wide = np.zeros(arr.shape[:-1] + (2 * arr.shape[-1],))
         wide[..., ::2] = arr
         return wide[..., ::2]
     if how == "fortran":
@@ -190,7 +207,7 @@ def presented(arrays):
         lambda t: _present(*t))
 
 
-WRONG_SHAPES = [(), (0,), (1,), (5,), (7,), (6, 1), (1, 6), (2, 6), (3, 2), (6, 6), (0, 6), (2, 3, 6), (30,)]
+WRONG_SHAPES = [(), (0,), (1,), (5,), (7,), (6, 1), (1, 6), (2, 6), (3, 2), (6, 6), (0, 6), (2, 3, 6), (29,), (30, 1)]
 any_floats = st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True)
 junk = st.one_of(
     st.none(), st.booleans(), st.just(np.True_), st.just(Ellipsis), st.just(object()), st.just({}),
@@ -211,82 +228,111 @@ junk = st.one_of(
 """Never a valid argument where an array of numbers is expected."""
 
 
-def argument(valid):
-    """Valid values half of the time (in any container), else spoiled values or junk."""
-    return st.one_of(valid, valid, presented(valid), presented(spoiled(valid)), spoiled(valid), junk)
+class Arg(NamedTuple):
+    """The good and the bad values of one argument."""
+    good: st.SearchStrategy
+    bad: st.SearchStrategy
 
 
-def row_arrays(row, min_rows=1, max_rows=20):
-    return st.lists(row, min_size=min_rows, max_size=max_rows).map(lambda rs: np.array(rs).reshape(-1, 6))
+def array_arg(valid, good_extra=None, bad_extra=None):
+    """An array argument: valid values in any container; bad ones spoiled, or junk."""
+    good = st.one_of(valid, valid, presented(valid), *([good_extra] if good_extra is not None else []))
+    bad = st.one_of(spoiled(valid), presented(spoiled(valid)), junk, *([bad_extra] if bad_extra is not None else []))
+    return Arg(good, bad)
 
 
-dts = st.one_of(
-    st.floats(1e-5, 1e-3), st.floats(1e-5, 1e-3), st.floats(1e-5, 1e-3),
-    st.sampled_from([0, 0.0, -5e-4, NAN, INF, -INF, 5e-324, 1e-300, 1.0, 1e200, 1.7e308, 10**400, True, False, None,
-                     "5e-4", 1 + 0j, [5e-4], np.float32(5e-4), np.float16(5e-4), np.int64(1), np.array(5e-4),
-                     np.bool_(True), np.longdouble(5e-4)]))
-counts = st.one_of(
-    st.integers(0, 20), st.integers(0, 20),
-    st.sampled_from([-1, -10**400, 1.5, 3.0, True, False, None, "3", [3], np.int64(3), np.uint8(2), np.float64(3.0),
-                     np.array(3), 10**13, 2**62, 2**63, 10**400]))
-"""Step and record counts; 10**13 and beyond cannot be allocated (never a real run)."""
+@st.composite
+def calls(draw, **args):
+    """Keyword arguments, each good except none, one or two of them (chosen at random)."""
+    names = list(args)
+    n_bad = min(draw(st.sampled_from([1, 1, 1, 0, 2])), len(names))
+    bad = draw(st.lists(st.sampled_from(names), min_size=n_bad, max_size=n_bad, unique=True))
+    return {name: draw(args[name].bad if name in bad else args[name].good) for name in names}
 
+
+BAD_DTS = [0, 0.0, -0.0, -5e-4, NAN, INF, -INF, 5e-324, 1e-300, 1.0, 1e200, 1.7e308, 10**400, -10**400, True, False,
+           None, "5e-4", b"1", 1 + 0j, [5e-4], (5e-4,), np.array(5e-4), np.array([5e-4]), np.bool_(True), {}, object()]
+BAD_COUNTS = [-1, -10**400, 1.5, 3.0, True, False, None, "3", [3], (3,), np.float64(3.0), np.array(3), np.array([3]),
+              np.bool_(True), 1 + 0j, NAN, INF, 10**13, 2**62, 2**63, 2**64, 10**400, {}, object()]
+"""Step and record counts: 10**13 and more steps can never be allocated (never a real run)."""
+counts = Arg(st.one_of(st.integers(0, 20), st.sampled_from([np.int64(3), np.int32(2), np.uint8(1)])),
+             st.sampled_from(BAD_COUNTS))
+positive_counts = Arg(st.one_of(st.integers(1, 20), st.sampled_from([np.int64(3), np.uint8(1)])),
+                      st.sampled_from([0, *BAD_COUNTS]))
+model_dts = Arg(st.one_of(st.floats(1e-5, 1e-3), st.sampled_from([np.float32(5e-4), np.float64(2e-4),
+                                                                  np.longdouble(5e-4), np.int64(0) + 1e-4])),
+                st.sampled_from(BAD_DTS))
+machine_dts = Arg(st.one_of(st.floats(1e-5, 1e-4), st.sampled_from([5e-4, 1e-3, np.float32(5e-5), np.float64(2e-5)])),
+                  st.sampled_from(BAD_DTS))
+"""Up to 1e-3 s: the static machines take all of them, the dynamic one refuses the larger ones."""
 
 # -- Model -------------------------------------------------------------------------------
 
-names = st.one_of(st.sampled_from(["A", "B", "exact", "paper", "massless", "lumped", "two_mass"]),
-                  st.sampled_from(["", "a", " A", "A ", "LUMPED", "Exact"]), junk)
+bad_names = st.one_of(st.sampled_from(["", "a", " A", "A ", "LUMPED", "Exact", "lumped\x00"]), junk,
+                      st.just(["A"]), st.just(("A",)), st.just(np.array(["A"])), st.just(np.str_("C")))
 
 
 @bounded(150)
-@given(jacobian=names, angular_velocity=names, legs=names,
-       params=st.one_of(st.none(), st.just(PAPER), junk, st.just(Params), st.just(dataclasses.asdict(PAPER))))
-def test_model_construction(jacobian, angular_velocity, legs, params):
-    """Model(jacobian, angular_velocity, legs, params) with any names and params."""
-    assert_finite_or_clear_error(lambda: Model(jacobian, angular_velocity, legs, params=params))
+@given(a=calls(jacobian=Arg(st.sampled_from(["A", "B", np.str_("A")]), bad_names),
+               angular_velocity=Arg(st.sampled_from(["exact", "paper"]), bad_names),
+               legs=Arg(st.sampled_from(sorted(LEG_MODELS)), bad_names),
+               params=Arg(st.sampled_from([None, PAPER]), st.one_of(junk, st.sampled_from(
+                   [Params, dataclasses.asdict(PAPER), MODEL, "paper"])))))
+def test_model_construction(a):
+    """Model(jacobian, angular_velocity, legs, params)."""
+    assert_finite_or_clear_error(lambda: Model(**a))
+
+
+POSE = array_arg(poses)
+RATE = array_arg(rates)
 
 
 @pytest.mark.parametrize("method", ["leg_lengths", "jacobian", "mass_matrix", "gravity", "conditioning"])
-@bounded(120)
-@given(model=models, x=argument(poses))
-def test_model_pose_methods(method, model, x):
+@bounded(150)
+@given(model=models, a=calls(x=POSE))
+def test_model_pose_methods(method, model, a):
     """Methods of one pose x (6,)."""
-    assert_finite_or_clear_error(lambda: getattr(model, method)(x))
+    assert_finite_or_clear_error(lambda: getattr(model, method)(a["x"]), method)
 
 
-@bounded(120)
-@given(model=models, xs=st.one_of(argument(row_arrays(poses, 0, 5)), argument(poses)))
-def test_leg_lengths_of_rows(model, xs):
-    """leg_lengths of an (n, 6) array of poses (or one pose)."""
-    result = assert_finite_or_clear_error(lambda: model.leg_lengths(xs))
+@bounded(150)
+@given(model=models, a=calls(xs=array_arg(row_arrays(poses, 0, 5))))
+def test_leg_lengths_of_rows(model, a):
+    """leg_lengths of an (n, 6) array of poses, n from 0 to 5."""
+    result = assert_finite_or_clear_error(lambda: model.leg_lengths(a["xs"]), "leg_lengths")
     if result is not None:
-        assert result.shape == np.shape(xs)
+        assert result.shape == np.shape(a["xs"])
 
 
 @pytest.mark.parametrize("method", ["jacobian_dot", "coriolis_matrix", "coriolis_vector", "energy"])
-@bounded(120)
-@given(model=models, x=argument(poses), xd=argument(rates))
-def test_model_state_methods(method, model, x, xd):
+@bounded(150)
+@given(model=models, a=calls(x=POSE, xd=RATE))
+def test_model_state_methods(method, model, a):
     """Methods of a state (x, xd)."""
-    assert_finite_or_clear_error(lambda: getattr(model, method)(x, xd))
+    assert_finite_or_clear_error(lambda: getattr(model, method)(a["x"], a["xd"]), method)
 
 
-@pytest.mark.parametrize("method, third", [("forward_dynamics", forces), ("inverse_dynamics", accelerations)])
-@bounded(150)
-@given(data=st.data(), model=models, x=argument(poses), xd=argument(rates))
-def test_model_dynamics(method, third, data, model, x, xd):
-    """forward_dynamics(x, xd, forces) and inverse_dynamics(x, xd, xdd)."""
-    z = data.draw(argument(third), label="forces" if method == "forward_dynamics" else "xdd")
-    assert_finite_or_clear_error(lambda: getattr(model, method)(x, xd, z))
+@bounded(200)
+@given(model=models, a=calls(x=POSE, xd=RATE, forces=array_arg(forces)))
+def test_forward_dynamics(model, a):
+    """forward_dynamics(x, xd, forces)."""
+    assert_finite_or_clear_error(lambda: model.forward_dynamics(**a), "forward_dynamics")
 
 
-@bounded(150)
-@given(model=models, x0=argument(poses), xd0=argument(rates), f=argument(forces), dt=dts, n_steps=counts)
-def test_model_rk4(model, x0, xd0, f, dt, n_steps):
+@bounded(200)
+@given(model=models, a=calls(x=POSE, xd=RATE, xdd=array_arg(accelerations)))
+def test_inverse_dynamics(model, a):
+    """inverse_dynamics(x, xd, xdd)."""
+    assert_finite_or_clear_error(lambda: model.inverse_dynamics(**a), "inverse_dynamics")
+
+
+@bounded(200)
+@given(model=models, a=calls(x0=POSE, xd0=RATE, forces=array_arg(forces), dt=model_dts, n_steps=counts))
+def test_model_rk4(model, a):
     """rk4(x0, xd0, forces, dt, n_steps), at most 20 steps."""
-    result = assert_finite_or_clear_error(lambda: model.rk4(x0, xd0, f, dt, n_steps))
+    result = assert_finite_or_clear_error(lambda: model.rk4(**a), "rk4")
     if result is not None:
-        assert result[0].shape == result[1].shape == (n_steps + 1, 6)
+        assert result[0].shape == result[1].shape == (a["n_steps"] + 1, 6)
 
 
 # -- Params ------------------------------------------------------------------------------
@@ -311,71 +357,92 @@ values = st.one_of(
 @given(field=st.sampled_from(FIELDS), value=values)
 def test_params_replace(field, value):
     """dataclasses.replace(Params.paper(), field=value) with any value."""
-    assert_finite_or_clear_error(lambda: dataclasses.replace(PAPER, **{field: value}))
+    assert_finite_or_clear_error(lambda: dataclasses.replace(PAPER, **{field: value}), f"Params.{field}")
 
 
 EXTREME_SCALES = [0.0, 5e-324, 1e-300, 1e-150, 1e-30, 1e30, 1e150, 1e200, 1e300, 1.7e308]
+XD, F = np.full(6, 0.1), np.full(6, 10.0)
+ON_THE_MODEL = {
+    "leg_lengths": lambda m, x: m.leg_lengths(x),
+    "jacobian": lambda m, x: m.jacobian(x),
+    "jacobian_dot": lambda m, x: m.jacobian_dot(x, XD),
+    "mass_matrix": lambda m, x: m.mass_matrix(x),
+    "coriolis_matrix": lambda m, x: m.coriolis_matrix(x, XD),
+    "coriolis_vector": lambda m, x: m.coriolis_vector(x, XD),
+    "gravity": lambda m, x: m.gravity(x),
+    "energy": lambda m, x: m.energy(x, XD),
+    "forward_dynamics": lambda m, x: m.forward_dynamics(x, XD, F),
+    "inverse_dynamics": lambda m, x: m.inverse_dynamics(x, XD, np.zeros(6)),
+    "conditioning": lambda m, x: m.conditioning(x),
+    "rk4": lambda m, x: m.rk4(x, XD, F, 5e-4, 3),
+}
+"""Each model method at a state x near home."""
+ON_THE_MACHINE = {
+    "max_step": lambda mach, x: mach.max_step,
+    "initial_state": lambda mach, x: mach.initial_state(x, XD),
+    "derivative": lambda mach, x: mach.derivative(mach.initial_state(x, XD), np.ones(6)),
+    "simulate": lambda mach, x: mach.simulate(np.ones((5, 6)), 5e-5, x0=x),
+    "track": lambda mach, x: mach.track(np.tile(mach.model.leg_lengths(x), (5, 1)), 5e-5, x0=x),
+}
+"""The same for the machine."""
 
 
 def _extreme(field, scale):
     """The paper's value of ``field`` times ``scale`` (joints: their coordinates times it)."""
-    return np.asarray(getattr(PAPER, field)) * scale if field in SHAPES else getattr(PAPER, field) * scale
+    with np.errstate(over="ignore", under="ignore"):
+        return np.asarray(getattr(PAPER, field)) * scale if field in SHAPES else getattr(PAPER, field) * scale
 
 
-@bounded(150)
-@given(field=st.sampled_from(FIELDS), scale=st.sampled_from(EXTREME_SCALES), legs=st.sampled_from(sorted(LEG_MODELS)),
-       form=st.sampled_from(FORMS), electrical=st.sampled_from(["static", "dynamic"]))
-def test_extreme_params_through_the_model_and_machine(field, scale, legs, form, electrical):
-    """Params with one field at an extreme (but possibly valid) magnitude, then everything built
-    on them: Model, its methods at home, Machine, its state, derivative and a 5-step run."""
-    p = assert_finite_or_clear_error(lambda: dataclasses.replace(PAPER, **{field: _extreme(field, scale)}))
+@pytest.mark.parametrize("field", FIELDS)
+@bounded(30)
+@given(scale=st.sampled_from(EXTREME_SCALES), legs=st.sampled_from(sorted(LEG_MODELS)), form=st.sampled_from(FORMS),
+       electrical=st.sampled_from(["static", "dynamic"]),
+       offset=st.one_of(st.just(np.zeros(6)), near_home_poses.map(lambda x: x - HOME)))
+def test_extreme_params(field, scale, legs, form, electrical, offset):
+    """Params with one field at an extreme (but possibly valid) magnitude, and everything built on
+    them: Params, Model, each model method at (or near) the home pose, Machine, and what the
+    machine computes there."""
+    p = assert_finite_or_clear_error(lambda: dataclasses.replace(PAPER, **{field: _extreme(field, scale)}),
+                                     f"Params.{field}")
     if p is None:
         return
-    model = assert_finite_or_clear_error(lambda: Model(*form, legs, params=p))
-    assert model is not None, "Model refused valid Params"
-    x, xd, f = p.home_pose, np.full(6, 0.1), np.full(6, 10.0)
-    for call in (lambda: model.leg_lengths(x), lambda: model.jacobian(x), lambda: model.jacobian_dot(x, xd),
-                 lambda: model.mass_matrix(x), lambda: model.coriolis_matrix(x, xd),
-                 lambda: model.coriolis_vector(x, xd), lambda: model.gravity(x), lambda: model.energy(x, xd),
-                 lambda: model.forward_dynamics(x, xd, f), lambda: model.inverse_dynamics(x, xd, np.zeros(6)),
-                 lambda: model.conditioning(x), lambda: model.rk4(x, xd, f, 5e-4, 3)):
-        assert_finite_or_clear_error(call)
-    machine = assert_finite_or_clear_error(lambda: Machine(model, electrical=electrical))
-    if machine is None:
-        return
-    dt = assert_finite_or_clear_error(lambda: min(5e-5, 0.5 * machine.max_step))
-    y = assert_finite_or_clear_error(lambda: machine.initial_state(x, xd))
-    if y is not None:
-        assert_finite_or_clear_error(lambda: machine.derivative(y, np.full(6, 1.0)))
-    if dt is not None:
-        assert_finite_or_clear_error(lambda: machine.simulate(np.full((5, 6), 1.0), dt))
+    model = assert_finite_or_clear_error(lambda: Model(*form, legs, params=p), "Model")
+    assert model is not None, "Model refused Params that Params accepted"
+    x = p.home_pose + offset
+    for what, call in ON_THE_MODEL.items():
+        assert_finite_or_clear_error(lambda: call(model, x), what)
+    machine = assert_finite_or_clear_error(lambda: Machine(model, electrical=electrical), "Machine")
+    if machine is not None:
+        for what, call in ON_THE_MACHINE.items():
+            assert_finite_or_clear_error(lambda: call(machine, x), what)
 
 
-# -- Machine -----------------------------------------------------------------------------
+# -- Machine, LegLoop, UserController ------------------------------------------------------
 
-electricals = st.one_of(st.sampled_from(["static", "dynamic", "Static", "", "quasi"]), junk)
-end_stops = st.one_of(st.sampled_from(["spring", "error", "Spring", ""]), junk)
+@bounded(150)
+@given(a=calls(model=Arg(st.one_of(st.none(), models), st.one_of(junk, st.sampled_from([Model, MACHINE, PAPER]))),
+               electrical=Arg(st.sampled_from(["static", "dynamic"]),
+                              st.one_of(st.sampled_from(["Static", "", "quasi"]), junk, st.just(["static"]))),
+               leg_loop=Arg(st.sampled_from([None, LegLoop(), LegLoop(kp=1.0, kd=2.0, voltage_limit=3.0)]),
+                            st.one_of(junk, st.sampled_from([LegLoop, (40000.0, 0.0, 60.0)]))),
+               end_stops=Arg(st.sampled_from(["spring", "error"]),
+                             st.one_of(st.sampled_from(["Spring", "", "none"]), junk, st.just(["spring"])))))
+def test_machine_construction(a):
+    """Machine(model, electrical, leg_loop, end_stops)."""
+    assert_finite_or_clear_error(lambda: Machine(**a), "Machine")
+
+
+GAIN = Arg(st.one_of(st.floats(0.0, 1e5), st.sampled_from([1, np.float32(1.0), np.int64(3), np.float64(60.0)])),
+           st.one_of(special_floats, junk, st.sampled_from([10**400, np.uint64(2**64 - 1), np.longdouble("1e4000")])))
 
 
 @bounded(150)
-@given(model=st.one_of(st.none(), models, junk, st.just(Model), st.just(MACHINES["static A exact lumped"])),
-       electrical=electricals, leg_loop=st.one_of(st.none(), st.just(LegLoop()), junk), stops=end_stops)
-def test_machine_construction(model, electrical, leg_loop, stops):
-    """Machine(model, electrical, leg_loop, end_stops) with anything."""
-    assert_finite_or_clear_error(lambda: Machine(model, electrical=electrical, leg_loop=leg_loop, end_stops=stops))
-
-
-gains = st.one_of(st.floats(0.0, 1e5), special_floats, junk, st.just(10**400), st.just(np.float32(1.0)),
-                  st.just(np.int64(3)), st.just(np.uint64(2**64 - 1)))
-
-
-@bounded(150)
-@given(kp=gains, kd=gains, voltage_limit=gains)
-def test_leg_loop_construction(kp, kd, voltage_limit):
+@given(a=calls(kp=GAIN, kd=GAIN, voltage_limit=GAIN))
+def test_leg_loop_construction(a):
     """LegLoop(kp, kd, voltage_limit) and its gain vector."""
-    loop = assert_finite_or_clear_error(lambda: LegLoop(kp, kd, voltage_limit))
+    loop = assert_finite_or_clear_error(lambda: LegLoop(**a), "LegLoop")
     if loop is not None:
-        assert_finite_or_clear_error(loop.vector)
+        assert_finite_or_clear_error(loop.vector, "LegLoop.vector")
 
 
 @numba.njit
@@ -384,126 +451,221 @@ def _hold_zero(t, row, l, ld, y, g, voltage):   # never compiled: check_gains do
 
 
 @bounded(100)
-@given(n_gains=st.one_of(st.integers(0, 4), junk), given_gains=st.one_of(argument(vectors(*[st.floats(-1, 1)] * 3)),
-                                                                        st.none()))
-def test_user_controller_gains(n_gains, given_gains):
+@given(a=calls(n_gains=Arg(st.integers(0, 4), st.one_of(junk, st.sampled_from([-1, 2.0, np.int64(2), True]))),
+               gains=array_arg(hnp.arrays(np.float64, st.integers(0, 4), elements=st.floats(-10, 10)),
+                               good_extra=st.none())))
+def test_user_controller_gains(a):
     """UserController(function, n_gains) and check_gains(gains)."""
-    controller = assert_finite_or_clear_error(lambda: UserController(_hold_zero, n_gains))
+    controller = assert_finite_or_clear_error(lambda: UserController(_hold_zero, a["n_gains"]), "UserController")
     if controller is not None:
-        assert_finite_or_clear_error(lambda: controller.check_gains(given_gains))
+        assert_finite_or_clear_error(lambda: controller.check_gains(a["gains"]), "check_gains")
 
 
 @st.composite
 def machine_states(draw):
     """A valid 30-entry state, from initial_state at a state near home."""
-    machine = MACHINES["static A exact lumped"]
-    return machine.initial_state(draw(near_home_poses), draw(rates), draw(currents))
+    return MACHINE.initial_state(draw(near_home_poses), draw(rates), draw(currents))
 
 
-states = st.one_of(machine_states(), machine_states(), presented(machine_states()), spoiled(machine_states()),
-                   hnp.arrays(np.float64, (30,), elements=st.floats(allow_nan=False, allow_infinity=False)),
-                   hnp.arrays(np.float64, st.sampled_from([(29,), (31,), (6,), (30, 1), (1, 30)])), junk)
+STATE = Arg(st.one_of(machine_states(), presented(machine_states())),
+            st.one_of(spoiled(machine_states()), presented(spoiled(machine_states())), junk,
+                      hnp.arrays(np.float64, (30,), elements=st.floats(allow_nan=False, allow_infinity=False))))
 
 
 @bounded(150)
-@given(machine=machines, x0=st.one_of(st.none(), argument(poses)), xd0=st.one_of(st.none(), argument(rates)),
-       current0=st.one_of(st.none(), argument(currents)))
-def test_machine_initial_state(machine, x0, xd0, current0):
-    """initial_state(x0, xd0, current0), each argument possibly None (the default)."""
-    result = assert_finite_or_clear_error(lambda: machine.initial_state(x0, xd0, current0))
+@given(machine=machines, a=calls(x0=array_arg(poses, good_extra=st.none()), xd0=array_arg(rates, good_extra=st.none()),
+                                 current0=array_arg(currents, good_extra=st.none())))
+def test_machine_initial_state(machine, a):
+    """initial_state(x0, xd0, current0), each possibly None (the default)."""
+    result = assert_finite_or_clear_error(lambda: machine.initial_state(**a), "initial_state")
     if result is not None:
         assert result.shape == (30,)
 
 
-@bounded(150)
-@given(machine=machines, y=states, voltage=argument(voltages))
-def test_machine_derivative(machine, y, voltage):
+@bounded(200)
+@given(machine=machines, a=calls(y=STATE, voltage=array_arg(voltages)))
+def test_machine_derivative(machine, a):
     """derivative(y (30,), voltage (6,))."""
-    assert_finite_or_clear_error(lambda: machine.derivative(y, voltage))
+    assert_finite_or_clear_error(lambda: machine.derivative(**a), "derivative")
 
 
-@bounded(100)
-@given(machine=machines, dt=dts, n_steps=counts, record_every=counts)
-def test_machine_step_checks(machine, dt, n_steps, record_every):
-    """check_step(dt) and record_steps(n_steps, record_every) (counts at most 20, or junk)."""
-    assert_finite_or_clear_error(lambda: machine.check_step(dt))
-    assert_finite_or_clear_error(lambda: machine.record_steps(n_steps, record_every))
+@bounded(150)
+@given(machine=machines, a=calls(dt=machine_dts))
+def test_machine_check_step(machine, a):
+    """check_step(dt)."""
+    assert_finite_or_clear_error(lambda: machine.check_step(**a), "check_step")
 
 
-def _input_function(kind):
-    """Input functions of the step times t (m,), well- or badly-behaved."""
-    return {
-        "zeros": lambda t: np.zeros((len(t), 6)),
-        "home lengths": lambda t: np.tile(HOME_LENGTHS, (len(t), 1)),
-        "nan": lambda t: np.full((len(t), 6), NAN),
-        "huge": lambda t: np.full((len(t), 6), 1e200),
-        "five columns": lambda t: np.zeros((len(t), 5)),
-        "one row": lambda t: np.zeros((1, 6)),
-        "scalar": lambda t: 0.0,
-        "strings": lambda t: [["a"] * 6] * len(t),
-        "complex": lambda t: np.zeros((len(t), 6), dtype=complex),
-        "None": lambda t: None,
-    }[kind]
+@bounded(150)
+@given(machine=machines, a=calls(n_steps=counts, record_every=positive_counts))
+def test_machine_record_steps(machine, a):
+    """record_steps(n_steps, record_every): the steps a run records."""
+    assert_finite_or_clear_error(lambda: machine.record_steps(**a), "record_steps")
 
 
-input_functions = st.sampled_from(["zeros", "home lengths", "nan", "huge", "five columns", "one row", "scalar",
-                                   "strings", "complex", "None"]).map(_input_function)
-methods = st.one_of(st.just("RK4"), st.just("RK4"), st.just("RK4"),
-                    st.sampled_from(["RK45", "Radau", "LSODA", "rk4", "", "Euler"]), junk)
-tolerances = st.one_of(st.just(1e-10), st.sampled_from([1e-3, 0.0, -1.0, 1e-300, NAN, INF, "1e-6", None, [1e-6] * 30]))
+GOOD_FUNCTIONS = {
+    "zeros": lambda t: np.zeros((len(t), 6)),
+    "sine": lambda t: np.sin(np.outer(t, np.arange(1.0, 7.0))),
+    "home lengths": lambda t: np.tile(HOME_LENGTHS, (len(t), 1)),
+}
+BAD_FUNCTIONS = {
+    "nan": lambda t: np.full((len(t), 6), NAN),
+    "huge": lambda t: np.full((len(t), 6), 1.7e308),
+    "five columns": lambda t: np.zeros((len(t), 5)),
+    "one row": lambda t: np.zeros((1, 6)),
+    "scalar": lambda t: 0.0,
+    "strings": lambda t: [["a"] * 6] * len(t),
+    "complex": lambda t: np.zeros((len(t), 6), dtype=complex),
+    "None": lambda t: None,
+    "ragged": lambda t: [[0.0] * 6, [0.0]] * len(t),
+}
+"""Inputs as functions of the step times t (m,)."""
 
 
-def _run_inputs(valid_rows, data, machine):
-    inputs = data.draw(st.one_of(argument(row_arrays(valid_rows, 1, 20)), input_functions), label="inputs")
-    n_steps = data.draw(st.one_of(st.none(), counts) if not callable(inputs) else counts, label="n_steps")
-    return inputs, n_steps
+def _function(name):
+    function = {**GOOD_FUNCTIONS, **BAD_FUNCTIONS}[name]
+    function.__qualname__ = f"input function {name!r}"   # for hypothesis' report
+    return function
 
 
-@bounded(120)
-@given(data=st.data(), machine=machines, dt=dts, record_every=counts,
-       x0=st.one_of(st.none(), st.none(), argument(poses)), method=methods, rtol=tolerances, atol=tolerances)
-def test_machine_simulate(data, machine, dt, record_every, x0, method, rtol, atol):
-    """simulate(voltages (n <= 20, 6) or a function of t, dt, x0, record_every, method, rtol, atol, n_steps)."""
-    inputs, n_steps = _run_inputs(voltages, data, machine)
-    assert_finite_or_clear_error(lambda: machine.simulate(inputs, dt, x0=x0, record_every=record_every,
-                                                          method=method, rtol=rtol, atol=atol, n_steps=n_steps))
+def run_inputs(valid_rows):
+    """The input argument of a run: (n <= 20, 6) rows or a function of t."""
+    return array_arg(row_arrays(valid_rows), good_extra=st.sampled_from(sorted(GOOD_FUNCTIONS)).map(_function),
+                     bad_extra=st.sampled_from(sorted(BAD_FUNCTIONS)).map(_function))
 
 
-controllers = st.one_of(st.none(), st.none(), st.just("leg-loop"), st.sampled_from(["open-loop", "", "pid"]), junk)
+RUN = dict(
+    dt=machine_dts,
+    record_every=positive_counts,
+    x0=array_arg(poses, good_extra=st.none()),
+    n_steps=Arg(st.none(), positive_counts.bad),
+)
 
 
-@bounded(120)
-@given(data=st.data(), machine=machines, dt=dts, record_every=counts,
-       x0=st.one_of(st.none(), st.none(), argument(poses)), controller=controllers,
-       gains_=st.one_of(st.none(), junk))
-def test_machine_track(data, machine, dt, record_every, x0, controller, gains_):
-    """track(reference lengths (n <= 20, 6) or a function of t, dt, controller, x0, record_every, n_steps)."""
-    inputs, n_steps = _run_inputs(leg_lengths, data, machine)
-    assert_finite_or_clear_error(lambda: machine.track(inputs, dt, controller=controller, record_every=record_every,
-                                                       x0=x0, gains=gains_, n_steps=n_steps))
+def _run_arguments(a, data):
+    """A run's arguments: a function of t needs n_steps (a good one, unless n_steps is bad)."""
+    a = dict(a)
+    inputs = a.pop("inputs")
+    if callable(inputs) and a["n_steps"] is None:
+        a["n_steps"] = data.draw(st.integers(1, 20), label="n_steps for the function")
+    return inputs, a
+
+
+@bounded(150)
+@given(data=st.data(), machine=machines, a=calls(
+    inputs=run_inputs(voltages), **RUN,
+    method=Arg(st.sampled_from(["RK4", "RK4", "RK4", "RK45", "Radau", "LSODA"]),
+               st.one_of(st.sampled_from(["rk4", "", "Euler", "RK4 "]), junk, st.just(["RK4"]))),
+    rtol=Arg(st.sampled_from([1e-10, 1e-6]), st.one_of(st.sampled_from([0.0, -1.0, 1e-300, "1e-6"]), junk)),
+    atol=Arg(st.sampled_from([1e-12, 1e-8]), st.one_of(st.sampled_from([0.0, -1.0, 1e-300, "1e-6"]), junk))))
+def test_machine_simulate(data, machine, a):
+    """simulate(voltages (n <= 20, 6) or a function of t, dt, x0, record_every, n_steps, method,
+    rtol, atol)."""
+    inputs, a = _run_arguments(a, data)
+    assert_finite_or_clear_error(lambda: machine.simulate(inputs, **a), "simulate")
+
+
+@bounded(150)
+@given(data=st.data(), machine=machines, a=calls(
+    inputs=run_inputs(leg_lengths), **RUN,
+    controller=Arg(st.sampled_from([None, "leg-loop"]),
+                   st.one_of(st.sampled_from(["open-loop", "", "pid", "leg-loop "]), junk, st.just(["leg-loop"]))),
+    gains=Arg(st.none(), junk)))
+def test_machine_track(data, machine, a):
+    """track(reference lengths (n <= 20, 6) or a function of t, dt, controller, gains, x0,
+    record_every, n_steps)."""
+    inputs, a = _run_arguments(a, data)
+    assert_finite_or_clear_error(lambda: machine.track(inputs, **a), "track")
 
 
 # -- metrics -----------------------------------------------------------------------------
 
-@st.composite
-def cost_pairs(draw):
-    """Two leg-length series: of one shape (valid or spoiled), or anything."""
-    a = draw(argument(row_arrays(leg_lengths, 1, 10)))
-    shape = np.shape(a) if isinstance(a, np.ndarray) and a.dtype.kind in "fiu" else None
-    if shape is not None and draw(st.booleans()):
-        b = draw(st.one_of(hnp.arrays(np.float64, shape, elements=st.floats(0.25, 0.285)),
-                           spoiled(hnp.arrays(np.float64, shape, elements=st.floats(0.25, 0.285)))))
-    else:
-        b = draw(argument(row_arrays(leg_lengths, 1, 10)))
-    return a, b
-
-
-@bounded(150)
-@given(pair=cost_pairs(), swap=st.booleans())
-def test_cost(pair, swap):
+@bounded(200)
+@given(data=st.data(), n=st.integers(1, 10))
+def test_cost(data, n):
     """metrics.cost(a, b) of two (n, 6) leg-length series."""
-    a, b = pair[::-1] if swap else pair
-    assert_finite_or_clear_error(lambda: cost(a, b))
+    series = hnp.arrays(np.float64, (n, 6), elements=st.floats(0.25, 0.285))
+    a = data.draw(calls(a=array_arg(series), b=array_arg(series)), label="a, b")
+    assert_finite_or_clear_error(lambda: cost(**a), "cost")
+
+
+# -- inputs that broke the property once: replayed every run --------------------------------
+
+def _state(**entries):
+    """A valid machine state at home, with some entries set."""
+    y = MACHINE.initial_state(HOME)
+    for k, v in entries.items():
+        y[int(k[1:])] = v
+    return y
+
+
+def _machine(**fields):
+    return Machine(Model(params=dataclasses.replace(PAPER, **fields)), electrical="static")
+
+
+NEAR_HOME = np.array([0.01, -0.01, 0.26, 0.1, -0.1, 0.2])
+KNOWN_INPUTS = {
+    # Params and what is built on them
+    "Params(platform_mass=10**400)": lambda: dataclasses.replace(PAPER, platform_mass=10**400),
+    "Params(platform_inertia=[10**400] * 3)": lambda: dataclasses.replace(PAPER, platform_inertia=[10**400] * 3),
+    "Machine(gear_ratio=1e200)": lambda: _machine(gear_ratio=1e200),
+    "Machine(gear_ratio=5e-324)": lambda: _machine(gear_ratio=5e-324),
+    "Machine(screw_lead=1e-300, gear_ratio=1e-300)": lambda: _machine(screw_lead=1e-300, gear_ratio=1e-300),
+    "Machine(motor_inertia=1.7e308).max_step": lambda: _machine(motor_inertia=1.7e308).max_step,
+    "Machine(motor_inductance=1e300, dynamic).max_step": lambda: Machine(
+        Model(params=dataclasses.replace(PAPER, motor_inductance=1e300)), electrical="dynamic").max_step,
+    "Machine(lower_leg_mass=1.7e308).derivative": lambda: _machine(lower_leg_mass=1.7e308).derivative(
+        _state(), np.ones(6)),
+    "Model(home_height=1e-300).conditioning(home)": lambda: Model(
+        params=dataclasses.replace(PAPER, home_height=1e-300)).conditioning([0, 0, 1e-300, 0, 0, 0]),
+    # Model
+    "conditioning(Pz=2.2e-309)": lambda: MODEL.conditioning([0, 0, 2.2e-309, 0, 0, 0]),
+    "conditioning(Px=1e150)": lambda: MODEL.conditioning([1e150, 0, 0.25, 0, 0, 0]),
+    "rk4(dt=10**400)": lambda: MODEL.rk4(HOME, np.zeros(6), np.zeros(6), 10**400, 2),
+    "rk4(n_steps=10**13)": lambda: MODEL.rk4(HOME, np.zeros(6), np.zeros(6), 1e-3, 10**13),
+    # Machine
+    "Machine(electrical=['static'])": lambda: Machine(MODEL, electrical=["static"]),
+    "Machine(electrical={})": lambda: Machine(MODEL, electrical={}),
+    "initial_state(xd0=1e308)": lambda: MACHINE.initial_state(HOME, np.full(6, 1e308)),
+    "derivative(y[6]=1e200)": lambda: MACHINE.derivative(_state(y6=1e200), np.zeros(6)),
+    "derivative(voltage=1.7e308)": lambda: MACHINE.derivative(_state(), [1.7e308, 0, 0, 0, 0, 0]),
+    "check_step(10**400)": lambda: MACHINE.check_step(10**400),
+    "record_steps(5, 0)": lambda: MACHINE.record_steps(5, 0),
+    "record_steps(-1, 1)": lambda: MACHINE.record_steps(-1, 1),
+    "record_steps(None, 1)": lambda: MACHINE.record_steps(None, 1),
+    "record_steps(True, 1)": lambda: MACHINE.record_steps(True, 1),
+    "record_steps(10**400, 1)": lambda: MACHINE.record_steps(10**400, 1),
+    "record_steps(10**13, 1)": lambda: MACHINE.record_steps(10**13, 1),
+    "simulate(dt=10**400)": lambda: MACHINE.simulate(np.zeros((3, 6)), 10**400),
+    "simulate(record_every=10**400)": lambda: MACHINE.simulate(np.zeros((3, 6)), 5e-4, record_every=10**400),
+    "simulate(record_every=2**63)": lambda: MACHINE.simulate(np.zeros((3, 6)), 5e-4, record_every=2**63),
+    "simulate(function, n_steps=10**400)": lambda: MACHINE.simulate(lambda t: np.zeros((len(t), 6)), 5e-4,
+                                                                    n_steps=10**400),
+    "track(controller=array)": lambda: MACHINE.track(np.tile(HOME_LENGTHS, (3, 1)), 5e-4,
+                                                     controller=np.zeros(6, dtype="datetime64[s]")),
+    "LegLoop(kp=10**400)": lambda: LegLoop(kp=10**400),
+    # metrics
+    "cost(nan)": lambda: cost([[NAN] * 6], [[0.25] * 6]),
+    "cost(None rows)": lambda: cost([[None] * 6], [[0.25] * 6]),
+    "cost(1e308 - -1e308)": lambda: cost([[1e308] * 6], [[-1e308] * 6]),
+    "cost(10**400)": lambda: cost([[10**400] * 6], [[0.25] * 6]),
+    "cost(dicts)": lambda: cost([[{}] * 6], [[0.25] * 6]),
+    "cost(None, Ellipsis)": lambda: cost(None, Ellipsis),
+    "cost(complex)": lambda: cost(np.full((1, 6), 0.25 + 1j), np.full((1, 6), 0.25)),
+    # these hold (kept so that they stay so)
+    "leg_lengths(near home)": lambda: MODEL.leg_lengths(NEAR_HOME),
+    "forward_dynamics(xd=1e200)": lambda: MODEL.forward_dynamics(NEAR_HOME, np.full(6, 1e200), np.zeros(6)),
+    "energy(angles=1e300)": lambda: MODEL.energy([0, 0, 0.25, 1e300, 1e300, 1e300], np.ones(6)),
+    "jacobian(longdouble 1e4000)": lambda: MODEL.jacobian(np.array([np.longdouble("1e4000"), 0, 0.25, 0, 0, 0])),
+    "simulate(voltage=1.7e308)": lambda: MACHINE.simulate(np.full((3, 6), 1.7e308), 5e-4),
+    "rk4(n_steps=2**62)": lambda: MODEL.rk4(HOME, np.zeros(6), np.zeros(6), 1e-3, 2**62),
+}
+
+
+@pytest.mark.parametrize("name", list(KNOWN_INPUTS))
+def test_known_inputs(name):
+    """Each input here once broke the property (or is a near miss of one that did)."""
+    assert_finite_or_clear_error(KNOWN_INPUTS[name], name)
 
 
 # -- the helper itself ---------------------------------------------------------------------
@@ -519,9 +681,9 @@ def test_the_helper_tells_failures_from_clear_errors():
     assert assert_finite_or_clear_error(raising(ValueError("x must be finite"))) is None
     assert assert_finite_or_clear_error(raising(FloatingPointError("overflow"))) is None
     for bad in (lambda: np.array([1.0, NAN]), lambda: (1.0, INF), lambda: np.ones(2, dtype=complex),
-                lambda: {"a": -INF}, lambda: None, lambda: "1.0", raising(ValueError("")),
-                raising(TypeError("t")), raising(IndexError("i")), raising(ZeroDivisionError("z")),
-                raising(OverflowError("o")), raising(numba.core.errors.NumbaValueError("n")),
-                lambda: operator.truediv(1, 0)):
+                lambda: np.array([0, 1], dtype=object), lambda: {"a": -INF}, lambda: None, lambda: "1.0",
+                raising(ValueError("")), raising(TypeError("t")), raising(IndexError("i")),
+                raising(ZeroDivisionError("z")), raising(OverflowError("o")), raising(MemoryError("m")),
+                raising(numba.core.errors.NumbaValueError("n"))):
         with pytest.raises(AssertionError):
             assert_finite_or_clear_error(bad)
