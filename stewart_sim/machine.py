@@ -2,6 +2,7 @@
 import math
 import sys
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -151,7 +152,7 @@ class Machine:
 
     # -- runs -------------------------------------------------------------------------
     def simulate(self, voltages, dt, x0=None, xd0=None, current0=None, record_every=1, progress=None,
-                 method="RK4", rtol=1e-10, atol=1e-12, n_steps=None) -> SimulationResult:
+                 method="RK4", rtol=1e-10, atol=1e-12, n_steps=None, records_to=None) -> SimulationResult:
         """Run under motor voltages, each held over one step of dt seconds: an (n_steps, 6)
         array in V, or a function of the step times t (m,) returning (m, 6) volts, evaluated
         chunk by chunk (then give ``n_steps``), so that no (n_steps, 6) array is needed.
@@ -159,21 +160,25 @@ class Machine:
         ``method``: "RK4" (compiled fixed step) or one of solve_ivp's (``INTEGRATORS``), with
         the same steps and records: for checking the fixed-step results and stiff runs with few
         steps (a stiff method: Radau, BDF), to ``rtol``/``atol``.
+
+        ``records_to``: a path prefix; the records then stream into ``<prefix>.records.npy``
+        (the state rows) and ``<prefix>.voltages.npy`` as the run goes, and the result's arrays
+        are views of those files, so a long run's records need not fit in memory.
         """
         inputs, n_steps = _inputs("voltages", voltages, n_steps)
         y = self.initial_state(x0, xd0, current0)
         return self._run((OPEN_LOOP, None), inputs, n_steps, dt, y, record_every, np.zeros(0), progress, method,
-                         rtol, atol)
+                         rtol, atol, records_to=records_to)
 
     def track(self, reference_lengths, dt, controller=None, record_every=1, x0=None, xd0=None,
               current0=None, gains=None, progress=None, method="RK4", rtol=1e-10, atol=1e-12,
-              n_steps=None) -> SimulationResult:
+              n_steps=None, records_to=None) -> SimulationResult:
         """Follow reference leg lengths through a controller: an (n_steps, 6) array in m, or a
         function of the step times (see ``simulate``).
 
         ``controller`` is None or "leg-loop" for the default LegLoop, or a
         ``controllers.UserController`` (a numba-compiled function with the number of gains it
-        reads), given its ``gains``.  ``method`` as in ``simulate``.
+        reads), given its ``gains``.  ``method`` and ``records_to`` as in ``simulate``.
         """
         inputs, n_steps = _inputs("reference_lengths", reference_lengths, n_steps)
         if controller is None or controller == "leg-loop":
@@ -188,7 +193,7 @@ class Machine:
                              "(a numba function and the number of gains it reads)")
         y = self.initial_state(x0, xd0, current0)
         return self._run(control, inputs, n_steps, dt, y, record_every, gains, progress, method, rtol, atol,
-                         tracking=True)
+                         tracking=True, records_to=records_to)
 
     def record_steps(self, n_steps, record_every):
         """The steps a run records: every record_every-th, and always the last."""
@@ -198,7 +203,7 @@ class Machine:
         return steps if steps[-1] == n_steps else np.r_[steps, n_steps]
 
     def _run(self, control, inputs, n_steps, dt, y, record_every, gains, progress, method, rtol, atol,
-             tracking=False):
+             tracking=False, records_to=None):
         """``control``: (the index of a built-in controller, None) or (None, a user's function)."""
         if method not in INTEGRATORS:
             raise ValueError(f"unknown method {method!r}; allowed: {', '.join(INTEGRATORS)}")
@@ -206,11 +211,11 @@ class Machine:
         record_every = min(count(record_every, "record_every", minimum=1), n_steps)
         steps = self.record_steps(n_steps, record_every)
         size = len(steps) * (core.RECORD_SIZE + 6) * 8
-        if size > MAX_RECORD_BYTES:
+        if size > MAX_RECORD_BYTES and records_to is None:
             raise ValueError(f"{len(steps):.3g} records would take {size / 1024**3:.3g} GiB (limit "
-                             f"{MAX_RECORD_BYTES / 1024**3:g} GiB): record less often (record_every)")
-        record = np.empty((len(steps), core.RECORD_SIZE))
-        volt_record = np.empty((len(steps), 6))
+                             f"{MAX_RECORD_BYTES / 1024**3:g} GiB): record less often (record_every), or "
+                             "stream them to disk (records_to)")
+        record, volt_record = _record_arrays(len(steps), records_to)
         events = np.zeros((3, 6), dtype=np.int64)
         events[core.FIRST_CONTACT] = -1
         integrate = self._rk4 if method == "RK4" else self._solve_ivp
@@ -227,11 +232,12 @@ class Machine:
         return self._result(steps, dt, record, volt_record, events, inputs, n_steps, tracking)
 
     def _result(self, steps, dt, record, volt_record, events, inputs, n_steps, tracking):
+        keep = (lambda a: a) if isinstance(record, np.memmap) else np.copy     # views of streamed records
         result = SimulationResult(
-            t=steps * dt, x=record[:, core.X].copy(), xd=record[:, core.XD].copy(),
-            current=record[:, core.CURRENT].copy(), voltage=volt_record,
-            leg_lengths=record[:, core.LENGTH_FROM_POSE].copy(),
-            leg_lengths_integrated=record[:, core.LENGTH_INTEGRATED].copy(),
+            t=steps * dt, x=keep(record[:, core.X]), xd=keep(record[:, core.XD]),
+            current=keep(record[:, core.CURRENT]), voltage=volt_record,
+            leg_lengths=keep(record[:, core.LENGTH_FROM_POSE]),
+            leg_lengths_integrated=keep(record[:, core.LENGTH_INTEGRATED]),
             events=self._events(events, steps, dt))
         if tracking:
             result.reference = _rows_at(inputs, np.minimum(steps, n_steps - 1), dt)
@@ -308,6 +314,21 @@ class Machine:
             if not sol.success:
                 raise _Stopped(step, f"solve_ivp failed: {sol.message}")
             y[:] = sol.y[:, -1]
+
+
+def _record_arrays(n_records, records_to):
+    """(state records, voltage records): in memory, or memory-mapped .npy files at records_to."""
+    if records_to is None:
+        return np.empty((n_records, core.RECORD_SIZE)), np.empty((n_records, 6))
+    prefix = Path(records_to)
+    try:
+        prefix.parent.mkdir(parents=True, exist_ok=True)
+        return (np.lib.format.open_memmap(prefix.with_name(prefix.name + ".records.npy"), mode="w+",
+                                          shape=(n_records, core.RECORD_SIZE)),
+                np.lib.format.open_memmap(prefix.with_name(prefix.name + ".voltages.npy"), mode="w+",
+                                          shape=(n_records, 6)))
+    except OSError as e:
+        raise ValueError(f"records_to: cannot write {prefix}: {e.strerror or e}") from None
 
 
 class _Stopped(Exception):

@@ -290,6 +290,19 @@ def test_memory_follows_the_records(machine):
     assert large - small < 5e5, (small, large)
 
 
+def test_records_stream_to_disk(machine, tmp_path):
+    """With records_to the records go into .npy files as the run goes; the result's arrays are
+    views of them, equal to an in-memory run's."""
+    volts = np.tile([1.0, -1.0, 0.5, 0.0, 2.0, -2.0], (300, 1))
+    in_memory = machine.simulate(volts, DT, record_every=7)
+    streamed = machine.simulate(volts, DT, record_every=7, records_to=tmp_path / "long" / "run")
+    assert isinstance(streamed.x.base, np.memmap) or isinstance(streamed.x, np.memmap)
+    for name, series in in_memory.arrays().items():
+        np.testing.assert_array_equal(getattr(streamed, name), series, err_msg=name)
+    on_disk = np.load(tmp_path / "long" / "run.records.npy")
+    np.testing.assert_array_equal(on_disk[:, :6], in_memory.x)
+
+
 def _cli_error(argv, capsys):
     code = cli.main(argv)
     err = capsys.readouterr().err
