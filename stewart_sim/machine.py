@@ -81,6 +81,7 @@ class Machine:
         self.leg_loop = LegLoop() if leg_loop is None else leg_loop
         if not isinstance(self.leg_loop, LegLoop):
             raise ValueError(f"leg_loop must be a LegLoop, got {type(self.leg_loop).__name__}")
+        electrical_index(electrical)
         choice("end_stops", end_stops, END_STOPS)
         self.electrical = electrical
         self.end_stops = end_stops
