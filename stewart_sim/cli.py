@@ -205,7 +205,15 @@ def main(argv=None):
     first = next((k for k, a in enumerate(argv) if not a.startswith("-")), None)
     if first is not None and argv[first] in PASSTHROUGH:
         return run_derive(argv[first], argv[first + 1:])
+    previous_format = warnings.formatwarning
     warnings.formatwarning = lambda message, category, *rest, **kw: f"stewart-sim: warning: {message}\n"
+    try:
+        return _main(argv)
+    finally:
+        warnings.formatwarning = previous_format
+
+
+def _main(argv):
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

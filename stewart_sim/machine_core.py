@@ -81,15 +81,16 @@ def new_machine_workspace():
 def end_stop_forces(limits, length, rate, force):
     """The force of each leg's end stop (N, along the leg): a spring and damper while the leg
     is past a stop (its encoder length, which is the screw's travel), pushing only, zero else."""
+    low, high, k, c, mode = limits.min_length, limits.max_length, limits.stiffness, limits.damping, limits.end_stops
     for i in range(6):
         f = 0.0
-        if limits.end_stops == SPRING:
-            over = length[i] - limits.max_length[i]
-            under = limits.min_length[i] - length[i]
+        if mode == SPRING:
+            over = length[i] - high[i]
+            under = low[i] - length[i]
             if over > 0.0:
-                f = min(0.0, -limits.stiffness * over - limits.damping * rate[i])
+                f = min(0.0, -k * over - c * rate[i])
             elif under > 0.0:
-                f = max(0.0, limits.stiffness * under - limits.damping * rate[i])
+                f = max(0.0, k * under - c * rate[i])
         force[i] = f
 
 
@@ -141,18 +142,18 @@ def scaled_condition(J, length_scale, work):
 def state_check(machine, y, ws, step, events, voltage):
     """After step k's evaluation: why the run must stop (OK if not), and the events counted."""
     limits = machine.limits
+    low, high, overrun, v_max = limits.min_length, limits.max_length, limits.overrun, limits.voltage_limit
     length = y[LENGTH_INTEGRATED]
     for i in range(6):
-        if length[i] > limits.max_length[i] or length[i] < limits.min_length[i]:
+        if length[i] > high[i] or length[i] < low[i]:
             if limits.end_stops == ERROR:
                 return END_STOP
             events[IN_CONTACT, i] += 1
             if events[FIRST_CONTACT, i] < 0:
                 events[FIRST_CONTACT, i] = step
-            if (length[i] > limits.max_length[i] + limits.overrun
-                    or length[i] < limits.min_length[i] - limits.overrun):
+            if length[i] > high[i] + overrun or length[i] < low[i] - overrun:
                 return END_STOP
-        if abs(voltage[i]) >= limits.voltage_limit:
+        if abs(voltage[i]) >= v_max:
             events[SATURATED, i] += 1
     if abs(math.cos(y[4])) < limits.gimbal_cos or (limits.check_alpha and abs(math.cos(y[3])) < limits.gimbal_cos):
         return GIMBAL
