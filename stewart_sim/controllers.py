@@ -26,7 +26,8 @@ class LegLoop:
     frequency (5 pi rad/s); the 12 ms mechanical pole damps it, so no kd is needed.  The
     experiments' fastest legs need about 48 V (Exp. 2) and 60 V (Exp. 3): with a 60 V limit the
     loop saturates only while it catches the jump of the reference at t = 0 (Exp. 2 and 3,
-    under 0.1 s) and for about 1 % of Exp. 3 after that.
+    under 0.1 s) and, in Exp. 3 after that, legs 1 and 2 for 7.6 % and 5.7 % of the time (the
+    others never; measured at 10 us, reported per run in ``SimulationResult.events``).
     """
     kp: float = 40000.0           # V/m
     kd: float = 0.0               # V s/m
