@@ -8,7 +8,7 @@ import numpy as np
 
 from . import machine_core as core
 from .actuators import ELECTRICAL, RK4_STABILITY_LIMIT, Actuator, electrical_index
-from .checks import count, finite_result, pose_text, positive_step, rows, vector
+from .checks import count, finite_result, pose_text, positive_step, real_number, rows, vector
 from .controllers import CONTROLLERS, LEG_LOOP, OPEN_LOOP, LegLoop, UserController
 from .generated_code import choice
 from .model import GIMBAL_COS_LIMIT, SINGULARITY_LIMIT, Model
@@ -33,6 +33,8 @@ REASONS = {
 }
 INTEGRATORS = ("RK4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 """RK4: the compiled fixed-step loop; the others: scipy's solve_ivp, one call per step."""
+MIN_RTOL = 1e-13
+"""Tighter relative tolerances than this are below double precision: solve_ivp would grind."""
 
 
 class SimulationError(FloatingPointError):
@@ -206,8 +208,12 @@ class Machine:
     def _run(self, control, inputs, n_steps, dt, y, record_every, gains, progress, method, rtol, atol,
              tracking=False, records_to=None):
         """``control``: (the index of a built-in controller, None) or (None, a user's function)."""
-        if method not in INTEGRATORS:
-            raise ValueError(f"unknown method {method!r}; allowed: {', '.join(INTEGRATORS)}")
+        choice("method", method, INTEGRATORS)
+        if method != "RK4":
+            rtol, atol = real_number("rtol", rtol), real_number("atol", atol)
+            if not (MIN_RTOL <= rtol <= 1.0 and 0.0 < atol < math.inf):
+                raise ValueError(f"rtol must be in [{MIN_RTOL:g}, 1] and atol a positive finite number, got "
+                                 f"rtol = {rtol!r}, atol = {atol!r}")
         dt = self.check_step(dt) if method == "RK4" else positive_step(dt)
         record_every = min(count(record_every, "record_every", minimum=1), n_steps)
         steps = self.record_steps(n_steps, record_every)

@@ -162,11 +162,29 @@ def forward_dynamics_into(model, x, xd, forces, ws, xdd):
 
 # -- value-returning forms, for calls from Python: one compiled call, only the results boxed --
 @njit()
+def all_finite(a):
+    for v in a.ravel():
+        if not math.isfinite(v):
+            return False
+    return True
+
+
+@njit()
+def in_reach(l):
+    """Every leg length positive and finite."""
+    for v in l:
+        if not (math.isfinite(v) and v > 0.0):
+            return False
+    return True
+
+
+@njit()
 def terms_at(model, x, xd):
-    """(l, J, M, c, G) at (x, xd)."""
+    """(l, J, M, c, G, legs in reach, all finite) at (x, xd)."""
     ws = new_workspace()
     mechanical_terms(model, x, xd, ws)
-    return ws.l, ws.J, ws.M, ws.c, ws.G
+    finite = all_finite(ws.J) and all_finite(ws.M) and all_finite(ws.c) and all_finite(ws.G)
+    return ws.l, ws.J, ws.M, ws.c, ws.G, in_reach(ws.l), finite
 
 
 @njit()

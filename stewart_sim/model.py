@@ -82,9 +82,12 @@ class Model:
     def _terms(self, x, xd):
         """(J, M, c, G) at (x, xd), checked."""
         x = self._pose(x)
-        l, *terms = mechanics.terms_at(self.data, x, vector("xd", xd))
-        self._check_legs(x, l)
-        return finite_result("the model's terms", x, *terms)
+        l, J, M, c, G, reach, finite = mechanics.terms_at(self.data, x, vector("xd", xd))
+        if not reach:
+            self._check_legs(x, l)
+        if not finite:
+            finite_result("the model's terms", x, J, M, c, G)
+        return J, M, c, G
 
     # -- kinematics -------------------------------------------------------------------
     def leg_lengths(self, x: ArrayLike) -> np.ndarray:

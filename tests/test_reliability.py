@@ -453,3 +453,10 @@ def test_two_concurrent_runs_leave_one_consistent_set(tmp_path):
     assert len(omegas) == 1 and omegas <= {2.0, 2.5}
     assert {"params.json", "cost.csv", "events.json"} | {f"experiment_{n}.{s}" for n in (1, 2, 3)
                                                           for s in ("csv", "npz", "png")} == files
+
+
+@pytest.mark.parametrize("rtol, atol", [(5e-324, 1e-12), (0.0, 1e-12), (1e-6, 0.0), (np.nan, 1e-12), (2.0, 1e-12)])
+def test_solve_ivp_tolerances_are_checked(machine, rtol, atol):
+    """A relative tolerance below double precision made LSODA grind for minutes on 2 GB."""
+    with pytest.raises(ValueError, match="rtol"):
+        machine.simulate(np.zeros((2, 6)), DT, method="LSODA", rtol=rtol, atol=atol)
