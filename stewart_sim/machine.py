@@ -184,7 +184,7 @@ class Machine:
         reads), given its ``gains``.  ``method`` and ``records_to`` as in ``simulate``.
         """
         inputs, n_steps = _inputs("reference_lengths", reference_lengths, n_steps)
-        if controller is None or controller == "leg-loop":
+        if controller is None or (isinstance(controller, str) and controller == "leg-loop"):
             control, gains = (LEG_LOOP, None), self.leg_loop.vector()
         elif isinstance(controller, str):
             raise ValueError(f"unknown controller {controller!r} for track; allowed: leg-loop "

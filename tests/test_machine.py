@@ -156,6 +156,8 @@ def test_user_controller_runs_in_the_compiled_loop():
         UserController(lambda *a: None, 3)
     with pytest.raises(ValueError, match="UserController"):
         mach.track(ref, dt, controller=_user_leg_loop, gains=mach.leg_loop.vector())
+    with pytest.raises(ValueError, match="UserController"):
+        mach.track(ref, dt, controller=np.zeros(6, dtype=[("a", float)]))
 
 
 def test_user_controller_gains_are_checked_against_what_it_reads():
