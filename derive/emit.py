@@ -32,7 +32,10 @@ CONFIG = EmitConfig()
 
 
 class KernelPrinter(PythonCodePrinter):
-    """Python printer that writes small powers as products and half powers with sqrt."""
+    """Python printer that writes small powers as products and half powers with sqrt.
+
+    The root is numpy's, which numba compiles for complex arguments too: the kernels then
+    take complex inputs, as the runtime's complex-step derivatives need (derivation §13)."""
 
     def _print_Pow(self, expr, rational=False):
         base, exp = expr.as_base_exp()
@@ -42,7 +45,7 @@ class KernelPrinter(PythonCodePrinter):
             body = "*".join([b] * n) if n <= 4 else f"{b}**{n}"
             return f"({body})" if exp > 0 and n > 1 else (body if exp > 0 else f"(1.0/({body}))")
         if exp.is_Rational and exp.q == 2:
-            root = f"math.sqrt({self._print(base)})"
+            root = f"np.sqrt({self._print(base)})"
             n = abs(int(exp.p))
             body = root if n == 1 else f"({root}**{n})"
             return body if exp > 0 else f"(1.0/{body})"
@@ -144,10 +147,17 @@ def render_module(title, kernels, constants, config=CONFIG):
     """A whole generated module of kernels: header, constants, kernels; and the operation counts."""
     rendered = [render_kernel(k, config) for k in kernels]
     ops = {k.name: n for k, (_, n) in zip(kernels, rendered)}
-    header = module_header(title, ("import math", "", "import numba"))
+    body = "\n".join(src for src, _ in rendered)
+    header = module_header(title, imports_of(body))
     constants = {**constants, "OPERATION_COUNTS": ops}
     header += [constant(name, value, config.line_width) for name, value in constants.items()]
     return "\n".join(header) + "\n\n\n" + "\n\n".join(src for src, _ in rendered), ops
+
+
+def imports_of(source):
+    """The import lines a module's source needs: math and numpy only if it calls them."""
+    return (*(("import math", "") if "math." in source else ()), "import numba",
+            *(("import numpy as np",) if "np." in source else ()))
 
 
 def render_dispatch(title, kernels_by_form, imports, constants, config=CONFIG):

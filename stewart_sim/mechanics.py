@@ -267,3 +267,91 @@ def rk4_mechanical(model, x0, xd0, forces, dt, n_steps, gimbal_cos, check_alpha,
         if not (ok and finite) or locked:
             return step
     return -1
+
+
+# -- derivatives by complex step through the generated kernels (derivation §13) ------------
+COMPLEX_STEP = 1e-30
+"""h of the complex step: f(z + i h v) = f(z) + i h f'(z) v + O(h^2), and no difference is
+taken, so the derivative is exact to rounding for any h this small."""
+
+
+@njit()
+def new_complex_workspace():
+    """A Workspace of complex arrays, for ``terms_derivative``."""
+    c = np.complex128
+    return Workspace(np.empty(POSE_SIZE, c), np.empty(6, c), np.empty((6, 6), c), np.empty(6, c),
+                     np.empty((6, 6), c), np.empty(6, c), np.empty(6, c))
+
+
+@njit()
+def terms_derivative(model, x, xd, dx, dxd, cws, value, slope):
+    """The machine's terms (machine_terms) at (x, xd) into ``value``, and their derivative along
+    the direction (dx, dxd) into ``slope``: d/ds of l, J, Jdot Xd, M, V_m Xd and G at
+    (x + s dx, xd + s dxd), s = 0.  The generated kernels are evaluated once with complex inputs
+    (x + i h dx), so the derivative is analytic, not a difference; ``value`` comes from the real
+    kernels (complex square roots and divisions round differently).  ``slope.q`` holds dq."""
+    form, b, gt, platform, leg = model
+    q, l, J, jdot_xd, M, c, G = cws
+    machine_terms(model, x, xd, value)
+    qr, dq = value.q, slope.q
+    for k in range(3):
+        dq[k] = dx[k]
+        s, co, da = qr[3 + 2 * k], qr[4 + 2 * k], dx[3 + k]
+        dq[3 + 2 * k] = co * da
+        dq[4 + 2 * k] = -s * da
+    for k in range(POSE_SIZE):
+        q[k] = complex(qr[k], COMPLEX_STEP * dq[k])
+    xdc = np.empty(6, np.complex128)
+    for k in range(6):
+        xdc[k] = complex(xd[k], COMPLEX_STEP * dxd[k])
+    dispatch.platform_terms(form, q, xdc, platform, M, c, G)
+    for i in range(6):
+        dispatch.leg_machine_terms(form, q, xdc, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+    _slope(l, slope.l)
+    _slope(jdot_xd, slope.jdot_xd)
+    _slope(c, slope.c)
+    _slope(G, slope.G)
+    for i in range(6):
+        _slope(J[i], slope.J[i])
+        _slope(M[i], slope.M[i])
+
+
+@njit()
+def _slope(z, slope):
+    for k in range(z.shape[0]):
+        slope[k] = z[k].imag / COMPLEX_STEP
+
+
+@njit()
+def solve_linear(A, y):
+    """Solve A z = y (6x6, general) by Gaussian elimination with partial pivoting; A and y are
+    overwritten (y by z).  Returns False if A is singular to working precision."""
+    n = A.shape[0]
+    scale = 0.0
+    for i in range(n):
+        for j in range(n):
+            scale = max(scale, abs(A[i, j]))
+    if not scale > 0.0 or not math.isfinite(scale):
+        return False
+    for k in range(n):
+        p = k
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > abs(A[p, k]):
+                p = i
+        if not abs(A[p, k]) > 1e-14 * scale:
+            return False
+        if p != k:
+            for j in range(n):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+            y[k], y[p] = y[p], y[k]
+        for i in range(k + 1, n):
+            f = A[i, k] / A[k, k]
+            for j in range(k, n):
+                A[i, j] -= f * A[k, j]
+            y[i] -= f * y[k]
+    for i in range(n - 1, -1, -1):
+        s = y[i]
+        for j in range(i + 1, n):
+            s -= A[i, j] * y[j]
+        y[i] = s / A[i, i]
+    return True

@@ -1,5 +1,6 @@
 """Runtime parameters of the platform, its legs and its actuators (SI units)."""
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -56,6 +57,9 @@ class Params:
                                         default=1e7)
     end_stop_damping: float = _number("N s/m", "nonnegative", "damper of an end stop while pressed (ours)",
                                       default=5e4)
+    joint_angle_limit: float = _number("rad", "angle", "largest angle of a leg from the normal of its base joint "
+                                       "and from that of its platform joint (the passive joints); pi: none",
+                                       default=math.pi)
 
     @classmethod
     def paper(cls) -> "Params":
@@ -80,6 +84,8 @@ class Params:
                 raise ValueError(f"Params.{f.name} must be positive ({f.metadata['unit']}), got {value!r}")
             if check == "nonnegative" and np.any(arr < 0):
                 raise ValueError(f"Params.{f.name} must not be negative ({f.metadata['unit']}), got {value!r}")
+            if check == "angle" and not 0 < arr <= math.pi:
+                raise ValueError(f"Params.{f.name} must be in (0, pi] rad, got {value!r}")
             if check == "joints":
                 gaps = np.linalg.norm(arr[:, None, :] - arr[None, :, :], axis=-1) + np.eye(6)
                 if np.min(gaps) < 1e-6:
