@@ -18,3 +18,13 @@ def joints_on_circle(radius_m, angles_deg):
     """(6, 3) points at the given angles on a circle of the given radius in the z = 0 plane."""
     a = np.radians(angles_deg)
     return np.column_stack([radius_m * np.cos(a), radius_m * np.sin(a), np.zeros(6)])
+
+
+def circular_layout(base_radius_m, platform_radius_m, base_separation_deg, platform_separation_deg):
+    """(base joints, platform joints), each (6, 3) in its own frame, of the usual circular layout:
+    leg i joins B_i to T_i; the base joints pair up (B1, B2), (B3, B4), (B5, B6) about 0, 120 and
+    240 deg, theta_b apart; the platform joints pair up (T2, T3), (T4, T5), (T6, T1) about 60, 180
+    and 300 deg, theta_p apart; so legs 1 and 2 leave the base pair at 0 deg for the two platform
+    pairs beside it."""
+    return (joints_on_circle(base_radius_m, base_joint_angles_deg(base_separation_deg)),
+            joints_on_circle(platform_radius_m, platform_joint_angles_deg(platform_separation_deg)))

@@ -355,3 +355,54 @@ def solve_linear(A, y):
             s -= A[i, j] * y[j]
         y[i] = s / A[i, i]
     return True
+
+
+# -- forward kinematics: Newton's method on l(X) = lengths with the exact Jacobian -----------
+FK_MAX_ITERATIONS = 40
+FK_TOLERANCE_M = 1e-14
+"""Newton stops when every leg length is within this of its target (about 50 ulp of 0.3 m)."""
+FK_MAX_STEP = (0.05, 0.05, 0.05, 0.2, 0.2, 0.2)
+"""Largest Newton step per iteration (m, rad): far from the solution a full step can jump
+into another assembly mode or through the base."""
+FK_OK, FK_NOT_CONVERGED, FK_SINGULAR = 0, -1, -2
+
+
+@njit()
+def forward_kinematics_into(kinematic, lengths, x, ws, dx):
+    """Solve l(x) = lengths for the pose x in place (x holds the start), by Newton's method
+    with the exact Jacobian dl/dX (``kinematic`` has the form of variant A with the exact map;
+    the leg lengths do not depend on the form).  Returns the iterations taken, FK_NOT_CONVERGED
+    or FK_SINGULAR."""
+    J, l = ws.J, ws.l
+    for iteration in range(FK_MAX_ITERATIONS):
+        jacobian_into(kinematic, x, ws)
+        worst = 0.0
+        for i in range(6):
+            dx[i] = lengths[i] - l[i]
+            worst = max(worst, abs(dx[i]))
+        if worst <= FK_TOLERANCE_M:
+            return iteration
+        if not (math.isfinite(worst) and solve_linear(J, dx)):
+            return FK_SINGULAR
+        shrink = 1.0
+        for k in range(6):
+            shrink = min(shrink, FK_MAX_STEP[k] / max(abs(dx[k]), 1e-300))
+        for k in range(6):
+            x[k] += shrink * dx[k]
+    return FK_NOT_CONVERGED
+
+
+@njit()
+def forward_kinematics_along(kinematic, lengths, x0, out, status):
+    """out[k] = the pose with leg lengths lengths[k], Newton started from out[k - 1] (x0 for
+    k = 0); status[k] = iterations or a failure code.  Stops at the first failure."""
+    ws = new_workspace()
+    x = x0.copy()
+    dx = np.empty(6)
+    for k in range(lengths.shape[0]):
+        code = forward_kinematics_into(kinematic, lengths[k], x, ws, dx)
+        out[k] = x
+        status[k] = code
+        if code < 0:
+            return k
+    return -1

@@ -46,6 +46,8 @@ class Model:
                                         np.ascontiguousarray(params.platform_joints),
                                         params.platform_vector(), params.leg_vector(legs))
         """The model's constants as compiled code takes them (mechanics.ModelData)."""
+        self.kinematic_data = self.data._replace(form=form_index("A", "exact"))
+        """The same with the exact Jacobian dl/dX (variant A, exact map): for forward kinematics."""
         self._base_top = float(np.max(params.base_joints[:, 2]))
         self.characteristic_length = float(np.mean(np.linalg.norm(params.platform_joints, axis=1)))
         """L, m: the mean distance of the platform joints from the platform's centre."""
@@ -111,6 +113,38 @@ class Model:
         """dJ/dt along xd, (6, 6)."""
         x = self._pose(x)
         return finite_result("jacobian_dot", x, mechanics.jacobian_dot_at(self.data, x, vector("xd", xd)))
+
+    def forward_kinematics(self, leg_lengths: ArrayLike, x0: ArrayLike | None = None) -> np.ndarray:
+        """The pose X with the given leg lengths (m): (6,) from (6,), (n, 6) from (n, 6).
+
+        Newton's method with the exact Jacobian dl/dX (compiled; the leg lengths [6] are the
+        same in every model form), from ``x0`` (default home) for the first row and from the
+        previous row's pose for the next: the solution reached is the assembly mode connected
+        to the start.  Converged when every leg is within 1e-14 m of its length.  ValueError
+        if Newton does not converge (lengths out of reach from there), or the pose reached is
+        below the base or at the gimbal lock."""
+        lengths = real_array("leg_lengths", leg_lengths)
+        rows = lengths.ndim == 2
+        if lengths.shape[-1:] != (6,) or lengths.ndim not in (1, 2) or lengths.size == 0:
+            raise ValueError(f"leg_lengths must have shape (6,) or (n, 6), got {lengths.shape}")
+        if not (finite(lengths) and lengths.min() > 0):
+            raise ValueError("leg_lengths must be positive and finite")
+        start = self.params.home_pose if x0 is None else self._pose(x0)
+        lengths = lengths.reshape(-1, 6)
+        out = np.empty((len(lengths), 6))
+        status = np.empty(len(lengths), dtype=np.int64)
+        failed = mechanics.forward_kinematics_along(self.kinematic_data, lengths, start, out, status)
+        if failed >= 0:
+            where = f"row {failed} " if rows else ""
+            why = "the Jacobian is singular" if status[failed] == mechanics.FK_SINGULAR else \
+                f"Newton did not converge in {mechanics.FK_MAX_ITERATIONS} iterations"
+            raise ValueError(f"leg_lengths {where}{lengths[failed]} m are out of reach from "
+                             f"x = {pose_text(start if failed == 0 else out[failed - 1])}: {why}")
+        try:
+            self._pose(out, rows=True)
+        except ValueError as e:
+            raise ValueError(f"forward kinematics of leg_lengths reached a pose the model refuses: {e}") from None
+        return out if rows else out[0]
 
     def _check_legs(self, x, l):
         """ValueError unless every leg length is positive and finite (a pose in reach)."""

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from .geometry import base_joint_angles_deg, joints_on_circle, platform_joint_angles_deg
+from .geometry import circular_layout
 from .trajectories import SumOfSines, Term
 
 # Geometry (Table 3, Figure 1).  Table 3 calls the first two radii; they are diameters
@@ -64,10 +64,11 @@ TABLE5_COST_MM = {1: {"Sim-A": 4.4337, "Sim-B": 5.0121}, 2: {"Sim-A": 4.5389, "S
 def params():
     """Params of Tables 1-4: joints from the diameters and angles (derivation §2)."""
     from .params import Params
+    base, platform = circular_layout(BASE_DIAMETER_M / 2, PLATFORM_DIAMETER_M / 2, BASE_JOINT_SEPARATION_DEG,
+                                     PLATFORM_JOINT_SEPARATION_DEG)
     return Params(
-        base_joints=joints_on_circle(BASE_DIAMETER_M / 2, base_joint_angles_deg(BASE_JOINT_SEPARATION_DEG)),
-        platform_joints=joints_on_circle(PLATFORM_DIAMETER_M / 2,
-                                         platform_joint_angles_deg(PLATFORM_JOINT_SEPARATION_DEG)),
+        base_joints=base,
+        platform_joints=platform,
         home_height=HOME_HEIGHT_M,
         stroke=STROKE_M,
         platform_mass=PLATFORM_MASS_KG,

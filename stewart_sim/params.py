@@ -67,6 +67,33 @@ class Params:
         from . import paper
         return paper.params()
 
+    @classmethod
+    def circular(cls, base_radius: float, platform_radius: float, base_separation_deg: float,
+                 platform_separation_deg: float, home_height: float, platform_mass: float,
+                 platform_inertia, **overrides) -> "Params":
+        """A platform of the usual circular layout (geometry.circular_layout): joints on a base
+        circle and a platform circle (radii in m), in pairs theta_b and theta_p apart (degrees),
+        leg i from B_i to T_i, with B1-B2 about 0 deg and T6-T1 about 300 deg.  The payload's mass
+        (kg) and principal inertia (3,) kg m^2 about its centre; every other field (legs, motors,
+        stroke, leg_travel, ...) is the paper's unless given in ``overrides``."""
+        from .checks import real_number
+        from .geometry import circular_layout
+        values = {}
+        for name, value in (("base_radius", base_radius), ("platform_radius", platform_radius),
+                            ("base_separation_deg", base_separation_deg),
+                            ("platform_separation_deg", platform_separation_deg)):
+            values[name] = real_number(f"Params.circular: {name}", value)
+            if not (math.isfinite(values[name]) and values[name] >= 0) or (values[name] == 0 and "radius" in name):
+                raise ValueError(f"Params.circular: {name} must be a positive finite number, got {value!r}")
+        for name in ("base_separation_deg", "platform_separation_deg"):
+            if not values[name] < 120:
+                raise ValueError(f"Params.circular: {name} must be under 120 deg (the pairs would overlap), "
+                                 f"got {values[name]!r}")
+        base, platform = circular_layout(values["base_radius"], values["platform_radius"],
+                                         values["base_separation_deg"], values["platform_separation_deg"])
+        return dataclasses.replace(cls.paper(), base_joints=base, platform_joints=platform, home_height=home_height,
+                                   platform_mass=platform_mass, platform_inertia=platform_inertia, **overrides)
+
     def __post_init__(self):
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
