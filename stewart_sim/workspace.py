@@ -237,9 +237,10 @@ def constant_orientation(model: Model, orientation=(0.0, 0.0, 0.0), resolution: 
               f"{2 * resolution} columns, averaged over {len(SHIFTS)} fixed random shifts of that grid (each an "
               f"unbiased estimate); error: the larger of 3 standard errors of that mean and its change from "
               f"the unshifted {resolution} x {resolution} grid (halving)")
+    error = max(3 * standard_error, abs(volume - coarse))
     return ConstantOrientationWorkspace(
-        orientation, float(volume), float(max(3 * standard_error, abs(volume - coarse))), method, box, resolution, xs, ys, zs,
-        mask, column_length, lim, n_columns / seconds_columns, time.perf_counter() - t0, model.params, problem)
+        orientation, float(volume), float(error), method, box, resolution, xs, ys, zs, mask, column_length, lim,
+        n_columns / seconds_columns, time.perf_counter() - t0, model.params, problem)
 
 
 def _column_lengths(problem, x, y):
@@ -478,8 +479,8 @@ def orientation(model: Model, position=None, resolution: int = 40, bounds=None) 
               f"joint angles at each pose) times the cell's volume, averaged over {len(SHIFTS3)} fixed random "
               f"shifts of the grid (each an unbiased estimate); error: the larger of 3 standard errors of that "
               f"mean and its change from the unshifted grid")
-    return OrientationWorkspace(position, float(volume), float(max(3 * standard_error, abs(volume - mask.sum() * cell))),
-                                method, box, resolution, *axes, mask, lim, poses / (time.perf_counter() - t1),
+    error = max(3 * standard_error, abs(volume - mask.sum() * cell))
+    return OrientationWorkspace(position, float(volume), float(error), method, box, resolution, *axes, mask, lim, poses / (time.perf_counter() - t1),
                                 time.perf_counter() - t0, model.params)
 
 
