@@ -480,8 +480,8 @@ def orientation(model: Model, position=None, resolution: int = 40, bounds=None) 
               f"shifts of the grid (each an unbiased estimate); error: the larger of 3 standard errors of that "
               f"mean and its change from the unshifted grid")
     error = max(3 * standard_error, abs(volume - mask.sum() * cell))
-    return OrientationWorkspace(position, float(volume), float(error), method, box, resolution, *axes, mask, lim, poses / (time.perf_counter() - t1),
-                                time.perf_counter() - t0, model.params)
+    return OrientationWorkspace(position, float(volume), float(error), method, box, resolution, *axes, mask, lim,
+                                poses / (time.perf_counter() - t1), time.perf_counter() - t0, model.params)
 
 
 def _reachable_grid(model, position, axes, lim):
