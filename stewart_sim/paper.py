@@ -99,16 +99,23 @@ OMEGA_NOTE = "omega in rad/s; default pi, the reading of derivation §9 (the pap
 DURATION_S = 2.0
 """Every experiment starts at rest at home and lasts 2 s."""
 
+HOME_POSE = (0.0, 0.0, HOME_HEIGHT_M, 0.0, 0.0, 0.0)
+"""The home pose X0 (m, rad) about which the experiments move."""
+
 EXPERIMENTS = {
-    1: SumOfSines("1-EXP(z)", (Term("z", 10.0, "sin", 1),)),                                   # [67]
+    1: SumOfSines("1-EXP(z)", (Term("z", 10.0, "sin", 1),),                                    # [67]
+                  omega=DEFAULT_OMEGA, offset=HOME_POSE),
     2: SumOfSines("2-EXP(x,y,z,a,b,g)", (                                                      # [68]
         Term("x", 5.0, "sin", 1), Term("y", 5.0, "cos", 1), Term("z", 1.0, "sin", 1),
-        Term("alpha", 10.0, "cos", 2), Term("beta", 10.0, "sin", 2), Term("gamma", 10.0, "cos", 2))),
+        Term("alpha", 10.0, "cos", 2), Term("beta", 10.0, "sin", 2), Term("gamma", 10.0, "cos", 2)),
+        omega=DEFAULT_OMEGA, offset=HOME_POSE),
     3: SumOfSines("3-EXP(x,y,z,a,b,g)", (                                                      # [69]
         Term("x", 10.0, "sin", 2), Term("y", 10.0, "cos", 3), Term("z", 3.0, "sin", 1),
-        Term("alpha", 5.0, "cos", 4), Term("beta", 5.0, "sin", 5), Term("gamma", 5.0, "cos", 3))),
+        Term("alpha", 5.0, "cos", 4), Term("beta", 5.0, "sin", 5), Term("gamma", 5.0, "cos", 3)),
+        omega=DEFAULT_OMEGA, offset=HOME_POSE),
 }
-"""Translations in mm about home, angles in degrees (derivation §9)."""
+"""The trajectories of the experiments about the home pose: Term amplitudes in mm and degrees
+(derivation §9); ``dataclasses.replace(EXPERIMENTS[n], omega=w)`` for another w."""
 
 SIMULATIONS = {
     "Sim-A": ("A", "paper"),     # the paper's two models use its angular-velocity map [19]

@@ -1,6 +1,7 @@
 """Reading files: measured leg lengths and voltage inputs (CSV), and the series files that
 ``writers`` writes (CSV, NPZ), back into SI arrays."""
 import csv
+import math
 import warnings
 from pathlib import Path
 
@@ -48,16 +49,56 @@ def read_measured_csv(path):
     """Measured leg lengths: a header row, then rows of time (s) and the six leg lengths (mm,
     absolute, not about home), time strictly increasing.  Returns (t s (n,), lengths m (n, 6))."""
     data = _read_numeric_csv(path, 7, "a measured file (time in s, six legs in mm)")
-    t = data[:, 0]
-    if np.any(np.diff(t) <= 0):
-        k = int(np.argmax(np.diff(t) <= 0))
-        raise ValueError(f"{path}: time is not strictly increasing at row {k + 3} ({t[k + 1]:g} s after {t[k]:g} s)")
+    t = _increasing_time(path, data[:, 0])
     lengths_mm = data[:, 1:]
     if lengths_mm.min() < PLAUSIBLE_LEG_MM[0] or lengths_mm.max() > PLAUSIBLE_LEG_MM[1]:
         warnings.warn(f"{path}: leg lengths from {lengths_mm.min():g} to {lengths_mm.max():g} mm are implausible "
                       "for absolute lengths in mm (in metres they would be "
                       f"{lengths_mm.min() * 1e3:g} to {lengths_mm.max() * 1e3:g} mm)", stacklevel=2)
     return t, 1e-3 * lengths_mm
+
+
+def _increasing_time(path, t):
+    """The time column t (s), refused unless strictly increasing (rows counted as in the file)."""
+    if np.any(np.diff(t) <= 0):
+        k = int(np.argmax(np.diff(t) <= 0))
+        raise ValueError(f"{path}: time is not strictly increasing at row {k + 3} ({t[k + 1]:g} s after {t[k]:g} s)")
+    return t
+
+
+POSE_UNITS = {"m": 1.0, "mm": 1e-3, "rad": 1.0, "deg": math.pi / 180.0}
+"""SI units per unit of a pose column, by the suffix of its header (``x_mm``, ``alpha_deg``)."""
+POSE_COLUMN_UNITS = (("s",),) + (("m", "mm"),) * 3 + (("rad", "deg"),) * 3
+"""The units a pose file allows in each column: time, three translations, three angles."""
+
+
+def _header(path):
+    """The first non-empty row of a CSV, its cells stripped."""
+    with open(path, newline="", encoding="utf-8") as f:
+        for row in csv.reader(f):
+            if row and any(c.strip() for c in row):
+                return [c.strip() for c in row]
+    return []
+
+
+def read_pose_csv(path):
+    """Poses: a header row, then rows of time and the pose X = [Px, Py, Pz, alpha, beta, gamma],
+    time strictly increasing.  The header gives each column's unit by its suffix: ``_s`` for
+    time, ``_m`` or ``_mm`` for the translations, ``_rad`` or ``_deg`` for the angles, e.g.
+    ``t_s,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg``; a column without a unit is refused.
+    Returns (t s (n,), poses m and rad (n, 6))."""
+    path = Path(path)
+    data = _read_numeric_csv(path, 7, "a pose file (time in s, then x, y, z, alpha, beta, gamma)")
+    scale = np.empty(7)
+    for k, (cell, units) in enumerate(zip(_header(path), POSE_COLUMN_UNITS)):
+        unit = cell.rsplit("_", 1)[1] if "_" in cell else ""
+        if unit not in units:
+            what = "time" if k == 0 else ("a translation" if k < 4 else "an angle")
+            raise ValueError(f"{path}: row 1, column {k + 1} {cell!r}: {what} needs its unit as the suffix "
+                             f"{' or '.join('_' + u for u in units)} (e.g. t_s,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg)")
+        scale[k] = 1.0 if unit == "s" else POSE_UNITS[unit]
+    t = _increasing_time(path, data[:, 0])
+    return t, data[:, 1:] * scale[1:]
 
 
 def read_voltage_csv(path):

@@ -7,7 +7,7 @@ Python API behind ``stewart-sim experiments`` and ``stewart-sim simulate``.
 """
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 
@@ -37,7 +37,7 @@ def reference_lengths(model, trajectory, t, omega) -> np.ndarray:
     the home lengths (Figure 10)."""
     p = model.params
     home = model.leg_lengths(p.home_pose)
-    lengths = model.leg_lengths(trajectory.poses(t, omega, p.home_pose))
+    lengths = model.leg_lengths(replace(trajectory, omega=omega, offset=p.home_pose).poses(t))
     return np.clip(lengths, home - p.stroke, home + p.stroke)
 
 
@@ -49,7 +49,7 @@ def reference_clipping(model, trajectory, omega, dt, n_steps, chunk=20000) -> di
     clipped = np.zeros(6, dtype=np.int64)
     for step0 in range(0, n_steps, chunk):
         t = np.arange(step0, min(step0 + chunk, n_steps)) * dt
-        lengths = model.leg_lengths(trajectory.poses(t, omega, p.home_pose))
+        lengths = model.leg_lengths(replace(trajectory, omega=omega, offset=p.home_pose).poses(t))
         clipped += (np.abs(lengths - home) > p.stroke).sum(axis=0)
     return {i + 1: float(clipped[i] / n_steps) for i in range(6) if clipped[i]}
 

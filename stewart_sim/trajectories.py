@@ -1,40 +1,463 @@
-"""Platform trajectories X(t) given as data."""
+"""Platform trajectories X(t) with exact derivatives: pose, rate, acceleration and jerk.
+
+Every trajectory is a frozen dataclass with
+
+    evaluate(t, order=2) -> (X, Xd, Xdd, Xddd)[:order + 1]   # each (n, 6): m, rad and their rates
+    poses(t)             -> X (n, 6)
+    duration             -> the time (s) after which it is at rest, None if it never is
+
+X = [Px, Py, Pz, alpha, beta, gamma] (m, rad), Xd its time derivative (Euler-angle rates), and so
+on.  The derivatives are exact: analytic (sums of sines, the minimum-jerk quintic) or of the
+piecewise polynomial (the quintic splines of waypoints and samples), not differences.
+
+    SumOfSines        offset + sums of A sin/cos(k w t), the paper's [67]-[69]; periodic
+    MinimumJerk       rest-to-rest quintic from one pose to another
+    Waypoints         a rest-to-rest quintic spline through given poses
+    PoseSamples       the same spline through sampled poses (a CSV of t and X)
+    LegLengthSamples  the same spline through sampled leg lengths (not poses: evaluate_lengths)
+
+``trajectory_from_table`` builds one from a TOML table.
+"""
+import dataclasses
 import math
-from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
+from .checks import count, positive_step, real_array, real_number, rows, vector
+
 COORDINATES = ("x", "y", "z", "alpha", "beta", "gamma")
 """Pose coordinates by name, in the order of X."""
+MAX_ORDER = 3
+"""The highest derivative a trajectory gives: the jerk."""
 
 
-@dataclass(frozen=True)
+def sample_times(name, t) -> np.ndarray:
+    """``t`` as a 1-D float array of finite times (s)."""
+    arr = real_array(name, t)
+    if arr.ndim != 1:
+        raise ValueError(f"{name} must be a 1-D array of times in s, got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name} must be finite")
+    return arr
+
+
+def derivative_order(order) -> int:
+    """``order`` as an integer 0..3 (pose, rate, acceleration, jerk)."""
+    order = count(order, "order")
+    if order > MAX_ORDER:
+        raise ValueError(f"order must be 0 (pose) to {MAX_ORDER} (jerk), got {order}")
+    return order
+
+
+def increasing_times(name, t) -> np.ndarray:
+    """``t`` as at least two finite times (s), strictly increasing."""
+    arr = sample_times(name, t)
+    if arr.size < 2:
+        raise ValueError(f"{name} needs at least 2 times, got {arr.size}")
+    steps = np.diff(arr)
+    if np.any(steps <= 0):
+        k = int(np.argmax(steps <= 0))
+        raise ValueError(f"{name} must be strictly increasing: {name}[{k + 1}] = {arr[k + 1]:g} s "
+                         f"after {name}[{k}] = {arr[k]:g} s")
+    return arr
+
+
+def finite_seconds(name, value) -> float:
+    """``value`` as a finite number of seconds."""
+    value = real_number(name, value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number of seconds, got {value!r}")
+    return value
+
+
+def _frozen_array(arr) -> np.ndarray:
+    arr = np.array(arr, dtype=float)
+    arr.flags.writeable = False
+    return arr
+
+
+class Trajectory:
+    """Base of the pose trajectories: ``evaluate`` checks its arguments and calls ``_evaluate``;
+    subclasses give ``name``, ``duration`` and ``_evaluate(t, order)`` (t checked, 1-D)."""
+    name: str
+
+    def evaluate(self, t, order=2) -> tuple:
+        """(X, Xd, Xdd, Xddd)[:order + 1] at the times t (n,) s, each (n, 6): pose (m, rad),
+        rate (m/s, rad/s), acceleration (m/s^2, rad/s^2), jerk (m/s^3, rad/s^3)."""
+        return self._evaluate(sample_times("t", t), derivative_order(order))
+
+    def poses(self, t) -> np.ndarray:
+        """(n, 6) poses X(t), m and rad."""
+        return self.evaluate(t, 0)[0]
+
+    @property
+    def end_time(self):
+        """The time (s) after which it is at rest, None if never: ``duration`` (but t0 +
+        duration for ``MinimumJerk``, whose ``duration`` is the length of its motion)."""
+        return self.duration
+
+    def _evaluate(self, t, order):
+        raise NotImplementedError
+
+
+# -- sums of sines (the paper's experiments) ------------------------------------------------
+_SIN_DERIVATIVES = ((1, "sin"), (1, "cos"), (-1, "sin"), (-1, "cos"))
+"""(sign, f) with d^m/du^m sin u = sign * f(u), m = 0..3; those of cos u start one further on."""
+
+
+@dataclasses.dataclass(frozen=True)
 class Term:
-    """amplitude * f(harmonic * w t) added to one pose coordinate (mm or degrees)."""
+    """amplitude * f(harmonic * w t) added to one pose coordinate: amplitude in mm for x, y, z
+    and in degrees for alpha, beta, gamma (the paper's units)."""
     coordinate: str
     amplitude: float
     function: str     # "sin" or "cos"
-    harmonic: int
+    harmonic: int     # >= 1
 
     def __post_init__(self):
         if self.coordinate not in COORDINATES:
             raise ValueError(f"Term.coordinate {self.coordinate!r} is not one of {', '.join(COORDINATES)}")
         if self.function not in ("sin", "cos"):
             raise ValueError(f"Term.function must be 'sin' or 'cos', got {self.function!r}")
+        amplitude = real_number("Term.amplitude", self.amplitude)
+        if not math.isfinite(amplitude):
+            raise ValueError(f"Term.amplitude must be finite, got {self.amplitude!r}")
+        count(self.harmonic, "Term.harmonic", minimum=1)
+
+    @property
+    def scale(self) -> float:
+        """SI units per unit of the amplitude: 1e-3 m/mm or pi/180 rad/deg."""
+        return 1e-3 if COORDINATES.index(self.coordinate) < 3 else math.pi / 180.0
 
 
-@dataclass(frozen=True)
-class SumOfSines:
-    """A pose about home plus sums of sines and cosines of multiples of w t (the paper's [67]-[69])."""
+@dataclasses.dataclass(frozen=True)
+class SumOfSines(Trajectory):
+    """X(t) = offset + sum over the terms of scale * amplitude * f(harmonic * omega * t): the
+    paper's [67]-[69].  offset (6,) is a pose in SI (m, rad); the terms' amplitudes are in mm
+    and degrees (``Term``); omega in rad/s.  Periodic: never at rest (duration None)."""
     name: str
     terms: tuple
+    omega: float = math.pi
+    offset: tuple = (0.0,) * 6
 
-    def poses(self, t, omega, home):
-        """(len(t), 6) platform poses X(t) in m and rad."""
-        x = np.tile(np.asarray(home, dtype=float), (len(t), 1))
+    def __post_init__(self):
+        terms = tuple(self.terms)
+        for k, term in enumerate(terms):
+            if not isinstance(term, Term):
+                raise ValueError(f"SumOfSines.terms[{k}] must be a Term, got {term!r}")
+        omega = real_number("SumOfSines.omega", self.omega)
+        if not (math.isfinite(omega) and omega > 0):
+            raise ValueError(f"SumOfSines.omega must be a positive number of rad/s, got {self.omega!r}")
+        object.__setattr__(self, "terms", terms)
+        object.__setattr__(self, "omega", omega)
+        object.__setattr__(self, "offset", tuple(vector("SumOfSines.offset", self.offset).tolist()))
+
+    @property
+    def duration(self):
+        return None
+
+    def _evaluate(self, t, order):
+        out = [np.tile(np.asarray(self.offset, dtype=float), (len(t), 1))]
+        out += [np.zeros((len(t), 6)) for _ in range(order)]
         for term in self.terms:
             k = COORDINATES.index(term.coordinate)
-            wave = np.sin if term.function == "sin" else np.cos
-            scale = 1e-3 if k < 3 else math.pi / 180.0
-            x[:, k] += scale * term.amplitude * wave(term.harmonic * omega * t)
-        return x
+            rate = term.harmonic * self.omega                  # rad/s of this term
+            shift = 0 if term.function == "sin" else 1
+            derivatives = [_SIN_DERIVATIVES[(m + shift) % 4] for m in range(order + 1)]
+            waves = {f: getattr(np, f)(rate * t) for f in {f for _, f in derivatives}}
+            amplitude = term.scale * term.amplitude            # m or rad
+            for m, (sign, f) in enumerate(derivatives):
+                out[m][:, k] += (amplitude if m == 0 else sign * amplitude * rate ** m) * waves[f]
+        return tuple(out)
+
+
+# -- minimum jerk ------------------------------------------------------------------------
+_QUINTIC = np.array([[0.0, 0.0, 0.0, 10.0, -15.0, 6.0],
+                     [0.0, 0.0, 30.0, -60.0, 30.0, 0.0],
+                     [0.0, 60.0, -180.0, 120.0, 0.0, 0.0],
+                     [60.0, -360.0, 360.0, 0.0, 0.0, 0.0]])
+"""s(u) = 10 u^3 - 15 u^4 + 6 u^5 and its first three derivatives, coefficients of u^0..u^5."""
+
+
+@dataclasses.dataclass(frozen=True)
+class MinimumJerk(Trajectory):
+    """The rest-to-rest minimum-jerk motion: X = start + (end - start) s((t - t0) / duration),
+    s(u) = 10 u^3 - 15 u^4 + 6 u^5, zero rate and acceleration at both ends; held at start
+    before t0 and at end after t0 + duration.  Poses in m and rad, t0 and duration in s.
+
+    Here ``duration`` is the length of the motion; it is at rest after ``end_time`` =
+    t0 + duration.  The jerk steps from 0 to 60 (end - start) / duration^3 at t0 and at the end
+    (a quintic cannot also start with zero jerk)."""
+    start: tuple
+    end: tuple
+    duration: float
+    t0: float = 0.0
+    name: str = "minimum-jerk"
+
+    def __post_init__(self):
+        object.__setattr__(self, "start", tuple(vector("MinimumJerk.start", self.start).tolist()))
+        object.__setattr__(self, "end", tuple(vector("MinimumJerk.end", self.end).tolist()))
+        object.__setattr__(self, "duration", positive_step(self.duration, "MinimumJerk.duration"))
+        object.__setattr__(self, "t0", finite_seconds("MinimumJerk.t0", self.t0))
+
+    @property
+    def end_time(self) -> float:
+        """The time (s) after which it is at end, at rest: t0 + duration."""
+        return self.t0 + self.duration
+
+    def _evaluate(self, t, order):
+        start, end = np.asarray(self.start), np.asarray(self.end)
+        u = (t - self.t0) / self.duration
+        moving = (u >= 0.0) & (u <= 1.0)
+        uc = np.clip(u, 0.0, 1.0)
+        powers = uc[:, None] ** np.arange(6)
+        out = []
+        for m in range(order + 1):
+            s = powers @ _QUINTIC[m] / self.duration ** m
+            if m:
+                s = np.where(moving, s, 0.0)
+            out.append((start if m == 0 else 0.0) + s[:, None] * (end - start))
+        return tuple(out)
+
+
+# -- rest-to-rest quintic splines ---------------------------------------------------------
+@dataclasses.dataclass(frozen=True, eq=False)
+class RestToRestSpline:
+    """The interpolating quintic spline (scipy B-spline, k = 5) through values (n, m) at the
+    strictly increasing times (n,) s, with zero first and second derivatives at both ends;
+    C^4 inside, held at the end values outside [times[0], times[-1]] (there the jerk steps to 0)."""
+    times: np.ndarray
+    values: np.ndarray
+
+    def __post_init__(self):
+        from scipy.interpolate import make_interp_spline
+        zero = np.zeros(self.values.shape[1])
+        ends = [(1, zero), (2, zero)]
+        object.__setattr__(self, "_spline", make_interp_spline(self.times, self.values, k=5, bc_type=(ends, ends)))
+
+    def evaluate(self, t, order) -> tuple:
+        """(value, d/dt, d2/dt2, d3/dt3)[:order + 1] at the checked times t (n,), each (n, m)."""
+        t0, t1 = self.times[0], self.times[-1]
+        inside = ((t >= t0) & (t <= t1))[:, None]
+        tc = np.clip(t, t0, t1)
+        return tuple(self._spline(tc, nu=m) if m == 0 else np.where(inside, self._spline(tc, nu=m), 0.0)
+                     for m in range(order + 1))
+
+
+class _SplineTrajectory(Trajectory):
+    """A pose trajectory given by a ``RestToRestSpline`` in ``self._spline``."""
+
+    @property
+    def duration(self) -> float:
+        """The time (s) after which it is at rest: the last time."""
+        return float(self._spline.times[-1])
+
+    def _evaluate(self, t, order):
+        return self._spline.evaluate(t, order)
+
+
+def _spline_of(trajectory, what, times, values, positive=False):
+    """Check and freeze (times, values) of ``trajectory`` and give it its spline."""
+    cls = type(trajectory).__name__
+    times = increasing_times(f"{cls}.times", times)
+    values = rows(f"{cls}.{what}", values)
+    if len(values) != len(times):
+        raise ValueError(f"{cls}.{what} has {len(values)} rows, {cls}.times has {len(times)} times")
+    if positive and np.any(values <= 0):
+        raise ValueError(f"{cls}.{what} must be positive (leg lengths in m), got a minimum of {values.min():g}")
+    times, values = _frozen_array(times), _frozen_array(values)
+    object.__setattr__(trajectory, "times", times)
+    object.__setattr__(trajectory, what, values)
+    object.__setattr__(trajectory, "_spline", RestToRestSpline(times, values))
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Waypoints(_SplineTrajectory):
+    """Poses (n >= 2, 6) m, rad at strictly increasing times (n,) s, joined by a quintic spline
+    that starts and ends at rest (``RestToRestSpline``) and passes through every waypoint;
+    held at the first and last waypoints outside [times[0], times[-1]]."""
+    times: np.ndarray
+    waypoints: np.ndarray
+    name: str = "waypoints"
+
+    def __post_init__(self):
+        _spline_of(self, "waypoints", self.times, self.waypoints)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class PoseSamples(_SplineTrajectory):
+    """Sampled poses (n >= 2, 6) m, rad at strictly increasing times (n,) s (measured or
+    planned), interpolated by the quintic spline of ``Waypoints`` (at rest at both ends)."""
+    times: np.ndarray
+    samples: np.ndarray
+    name: str = "pose samples"
+
+    def __post_init__(self):
+        _spline_of(self, "samples", self.times, self.samples)
+
+    @classmethod
+    def from_csv(cls, path, name=None):
+        """From a CSV of time and pose with units in the header (``readers.read_pose_csv``)."""
+        from .readers import read_pose_csv
+        t, poses = read_pose_csv(path)
+        return cls(t, poses, Path(path).stem if name is None else name)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class LegLengthSamples:
+    """Sampled absolute leg lengths (n >= 2, 6) m at strictly increasing times (n,) s,
+    interpolated by the quintic spline of ``Waypoints``; not a pose trajectory: a reference
+    for the legs themselves (``evaluate_lengths``)."""
+    times: np.ndarray
+    lengths: np.ndarray
+    name: str = "leg-length samples"
+
+    def __post_init__(self):
+        _spline_of(self, "lengths", self.times, self.lengths, positive=True)
+
+    @property
+    def duration(self) -> float:
+        """The time (s) after which the legs are at rest: the last time."""
+        return float(self.times[-1])
+
+    @property
+    def end_time(self) -> float:
+        """The same as ``duration``, as for the pose trajectories."""
+        return self.duration
+
+    def evaluate_lengths(self, t, order=2) -> tuple:
+        """(l, ld, ldd, lddd)[:order + 1] at the times t (n,) s, each (n, 6): m, m/s, m/s^2, m/s^3."""
+        return self._spline.evaluate(sample_times("t", t), derivative_order(order))
+
+    @classmethod
+    def from_csv(cls, path, name=None):
+        """From a measured file: header, time s, six absolute leg lengths mm
+        (``readers.read_measured_csv``)."""
+        from .readers import read_measured_csv
+        t, lengths = read_measured_csv(path)
+        return cls(t, lengths, Path(path).stem if name is None else name)
+
+
+# -- from a TOML table -----------------------------------------------------------------------
+TABLE_KEYS = {
+    "experiment": ("number", "omega"),
+    "sum-of-sines": ("terms", "omega", "offset", "name"),
+    "minimum-jerk": ("from", "to", "duration", "t0", "name"),
+    "waypoints": ("times", "poses", "name"),
+    "poses": ("file", "name"),
+    "lengths": ("file", "name"),
+}
+"""The keys of a [trajectory] table besides ``kind``, by kind."""
+TABLE_REQUIRED = {"experiment": ("number",), "sum-of-sines": ("terms",), "minimum-jerk": ("to", "duration"),
+                  "waypoints": ("times", "poses"), "poses": ("file",), "lengths": ("file",)}
+"""The keys a [trajectory] table of each kind must have."""
+TERM_KEYS = ("coordinate", "amplitude", "function", "harmonic")
+
+
+def trajectory_from_table(table: dict, base: Path, home) -> "Trajectory | LegLengthSamples":
+    """The trajectory a TOML table (a plain dict) describes; ``base`` is the folder that file
+    names are relative to, ``home`` (6,) the home pose (m, rad).  ValueError("trajectory.<key>
+    ...") names the key it refuses.  The table, by ``kind`` (poses SI: m and rad; times s):
+
+        kind = "experiment"      number = 1 | 2 | 3, omega = rad/s (default pi): the paper's
+                                 [67]-[69] about home
+        kind = "sum-of-sines"    terms = [{coordinate = "z", amplitude = 10, function = "sin",
+                                 harmonic = 1}, ...] (amplitude mm or deg; function default
+                                 "sin", harmonic default 1), omega = rad/s (default pi),
+                                 offset = pose (default home)
+        kind = "minimum-jerk"    to = pose, from = pose (default home), duration = s (> 0),
+                                 t0 = s (default 0)
+        kind = "waypoints"       times = [s, ...] (strictly increasing, >= 2),
+                                 poses = [[6 numbers], ...] (one per time)
+        kind = "poses"           file = "poses.csv": a pose file (``readers.read_pose_csv``:
+                                 t_s, then x, y, z in _m or _mm, angles in _rad or _deg)
+        kind = "lengths"         file = "legs.csv": a measured file (``readers.read_measured_csv``:
+                                 t s, six absolute leg lengths mm); gives a ``LegLengthSamples``
+
+    and ``name`` = "..." for every kind but experiment.
+    """
+    from . import paper                     # paper builds its experiments from this module
+    if not isinstance(table, dict):
+        raise ValueError(f"trajectory must be a table, got {type(table).__name__}")
+    home = vector("home", home)
+    if "kind" not in table:
+        raise ValueError(f"trajectory.kind is missing (one of {', '.join(map(repr, TABLE_KEYS))})")
+    kind = table["kind"]
+    if not isinstance(kind, str) or kind not in TABLE_KEYS:
+        raise ValueError(f"trajectory.kind must be one of {', '.join(map(repr, TABLE_KEYS))}, got {kind!r}")
+    allowed = TABLE_KEYS[kind]
+    for key in table:
+        if key != "kind" and key not in allowed:
+            raise ValueError(f"trajectory.{key} is not a key of kind = {kind!r} (allowed: {', '.join(allowed)})")
+    for key in TABLE_REQUIRED[kind]:
+        if key not in table:
+            raise ValueError(f"trajectory.{key} is missing: kind = {kind!r} needs {key}")
+    name = _table_string("trajectory.name", table.get("name", kind))
+
+    if kind == "experiment":
+        number = count(table["number"], "trajectory.number", minimum=1)
+        if number not in paper.EXPERIMENTS:
+            raise ValueError(f"trajectory.number must be one of {', '.join(map(str, paper.EXPERIMENTS))}, got {number}")
+        return dataclasses.replace(paper.EXPERIMENTS[number], offset=tuple(home.tolist()),
+                                   omega=_omega(table.get("omega", paper.DEFAULT_OMEGA)))
+    if kind == "sum-of-sines":
+        terms = table["terms"]
+        if not isinstance(terms, list) or not terms:
+            raise ValueError(f"trajectory.terms must be a non-empty array of tables, got {terms!r}")
+        return SumOfSines(name, tuple(_term(f"trajectory.terms[{k}]", term) for k, term in enumerate(terms)),
+                          omega=_omega(table.get("omega", paper.DEFAULT_OMEGA)),
+                          offset=tuple(vector("trajectory.offset", table.get("offset", home)).tolist()))
+    if kind == "minimum-jerk":
+        return MinimumJerk(vector("trajectory.from", table.get("from", home)), vector("trajectory.to", table["to"]),
+                           positive_step(table["duration"], "trajectory.duration"),
+                           finite_seconds("trajectory.t0", table.get("t0", 0.0)), name)
+    if kind == "waypoints":
+        times = increasing_times("trajectory.times", table["times"])
+        poses = rows("trajectory.poses", table["poses"])
+        if len(poses) != len(times):
+            raise ValueError(f"trajectory.poses has {len(poses)} poses, trajectory.times has {len(times)} times")
+        return Waypoints(times, poses, name)
+    path = Path(base) / _table_string("trajectory.file", table["file"])
+    cls = PoseSamples if kind == "poses" else LegLengthSamples
+    try:
+        return cls.from_csv(path, table.get("name"))
+    except OSError as e:
+        raise ValueError(f"trajectory.file: cannot read {path}: {e.strerror or e}") from None
+    except (ValueError, UnicodeDecodeError) as e:
+        raise ValueError(f"trajectory.file: {e}") from None
+
+
+def _table_string(name, value) -> str:
+    if not isinstance(value, str) or not value:
+        raise ValueError(f"{name} must be a non-empty string, got {value!r}")
+    return value
+
+
+def _omega(value) -> float:
+    omega = real_number("trajectory.omega", value)
+    if not (math.isfinite(omega) and omega > 0):
+        raise ValueError(f"trajectory.omega must be a positive number of rad/s, got {value!r}")
+    return omega
+
+
+def _term(name, table) -> Term:
+    """A Term from its TOML table; ValueError naming ``name``.key."""
+    if not isinstance(table, dict):
+        raise ValueError(f"{name} must be a table {{coordinate, amplitude, function, harmonic}}, got {table!r}")
+    for key in table:
+        if key not in TERM_KEYS:
+            raise ValueError(f"{name}.{key} is not a key of a term (allowed: {', '.join(TERM_KEYS)})")
+    for key in ("coordinate", "amplitude"):
+        if key not in table:
+            raise ValueError(f"{name}.{key} is missing")
+    coordinate = table["coordinate"]
+    if coordinate not in COORDINATES:
+        raise ValueError(f"{name}.coordinate must be one of {', '.join(COORDINATES)}, got {coordinate!r}")
+    function = table.get("function", "sin")
+    if function not in ("sin", "cos"):
+        raise ValueError(f"{name}.function must be 'sin' or 'cos', got {function!r}")
+    amplitude = real_number(f"{name}.amplitude", table["amplitude"])
+    if not math.isfinite(amplitude):
+        raise ValueError(f"{name}.amplitude must be finite (mm or deg), got {amplitude!r}")
+    return Term(coordinate, amplitude, function, count(table.get("harmonic", 1), f"{name}.harmonic", minimum=1))
