@@ -95,7 +95,8 @@ def read_pose_csv(path):
         if unit not in units:
             what = "time" if k == 0 else ("a translation" if k < 4 else "an angle")
             raise ValueError(f"{path}: row 1, column {k + 1} {cell!r}: {what} needs its unit as the suffix "
-                             f"{' or '.join('_' + u for u in units)} (e.g. t_s,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg)")
+                             f"{' or '.join('_' + u for u in units)} "
+                             "(e.g. t_s,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg)")
         scale[k] = 1.0 if unit == "s" else POSE_UNITS[unit]
     t = _increasing_time(path, data[:, 0])
     return t, data[:, 1:] * scale[1:]

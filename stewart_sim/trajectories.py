@@ -71,6 +71,13 @@ def finite_seconds(name, value) -> float:
     return value
 
 
+def nonempty_string(name, value) -> str:
+    """``value``, refused unless a non-empty string."""
+    if not isinstance(value, str) or not value:
+        raise ValueError(f"{name} must be a non-empty string, got {value!r}")
+    return value
+
+
 def _frozen_array(arr) -> np.ndarray:
     arr = np.array(arr, dtype=float)
     arr.flags.writeable = False
@@ -79,7 +86,8 @@ def _frozen_array(arr) -> np.ndarray:
 
 class Trajectory:
     """Base of the pose trajectories: ``evaluate`` checks its arguments and calls ``_evaluate``;
-    subclasses give ``name``, ``duration`` and ``_evaluate(t, order)`` (t checked, 1-D)."""
+    subclasses give ``name``, ``duration`` (the time in s after which they are at rest, None
+    if never) and ``_evaluate(t, order)`` (t checked, 1-D; order 0..3)."""
     name: str
 
     def evaluate(self, t, order=2) -> tuple:
@@ -142,6 +150,7 @@ class SumOfSines(Trajectory):
     offset: tuple = (0.0,) * 6
 
     def __post_init__(self):
+        nonempty_string("SumOfSines.name", self.name)
         terms = tuple(self.terms)
         for k, term in enumerate(terms):
             if not isinstance(term, Term):
@@ -155,6 +164,7 @@ class SumOfSines(Trajectory):
 
     @property
     def duration(self):
+        """None: periodic, never at rest."""
         return None
 
     def _evaluate(self, t, order):
@@ -196,6 +206,7 @@ class MinimumJerk(Trajectory):
     name: str = "minimum-jerk"
 
     def __post_init__(self):
+        nonempty_string("MinimumJerk.name", self.name)
         object.__setattr__(self, "start", tuple(vector("MinimumJerk.start", self.start).tolist()))
         object.__setattr__(self, "end", tuple(vector("MinimumJerk.end", self.end).tolist()))
         object.__setattr__(self, "duration", positive_step(self.duration, "MinimumJerk.duration"))
@@ -260,6 +271,7 @@ class _SplineTrajectory(Trajectory):
 def _spline_of(trajectory, what, times, values, positive=False):
     """Check and freeze (times, values) of ``trajectory`` and give it its spline."""
     cls = type(trajectory).__name__
+    nonempty_string(f"{cls}.name", trajectory.name)
     times = increasing_times(f"{cls}.times", times)
     values = rows(f"{cls}.{what}", values)
     if len(values) != len(times):
@@ -393,7 +405,7 @@ def trajectory_from_table(table: dict, base: Path, home) -> "Trajectory | LegLen
     for key in TABLE_REQUIRED[kind]:
         if key not in table:
             raise ValueError(f"trajectory.{key} is missing: kind = {kind!r} needs {key}")
-    name = _table_string("trajectory.name", table.get("name", kind))
+    name = nonempty_string("trajectory.name", table.get("name", kind))
 
     if kind == "experiment":
         number = count(table["number"], "trajectory.number", minimum=1)
@@ -418,7 +430,7 @@ def trajectory_from_table(table: dict, base: Path, home) -> "Trajectory | LegLen
         if len(poses) != len(times):
             raise ValueError(f"trajectory.poses has {len(poses)} poses, trajectory.times has {len(times)} times")
         return Waypoints(times, poses, name)
-    path = Path(base) / _table_string("trajectory.file", table["file"])
+    path = Path(base) / nonempty_string("trajectory.file", table["file"])
     cls = PoseSamples if kind == "poses" else LegLengthSamples
     try:
         return cls.from_csv(path, table.get("name"))
@@ -426,12 +438,6 @@ def trajectory_from_table(table: dict, base: Path, home) -> "Trajectory | LegLen
         raise ValueError(f"trajectory.file: cannot read {path}: {e.strerror or e}") from None
     except (ValueError, UnicodeDecodeError) as e:
         raise ValueError(f"trajectory.file: {e}") from None
-
-
-def _table_string(name, value) -> str:
-    if not isinstance(value, str) or not value:
-        raise ValueError(f"{name} must be a non-empty string, got {value!r}")
-    return value
 
 
 def _omega(value) -> float:

@@ -56,12 +56,12 @@ def knots(trajectory):
 
 @pytest.mark.parametrize("kind", TRAJECTORIES)
 def test_derivatives_are_central_differences_of_the_lower_order(kind):
-    """Xd, Xdd, Xddd equal central differences (h = 1e-5 s) of X, Xd, Xdd to 1e-6 of the
+    """Xd, Xdd, Xddd equal central differences (h = 3e-6 s) of X, Xd, Xdd to 1e-6 of the
     largest value of each, inside the motion and held outside it (away from its ends by 10 h,
     where the jerk steps)."""
     trajectory = TRAJECTORIES[kind]
     a, b = span(trajectory)
-    h = 1e-5
+    h = 3e-6
     t = np.r_[RNG.uniform(a, b, 300), a - 0.3, a - 1e-3, b + 1e-3, b + 0.3]
     t = t[np.min(np.abs(t[:, None] - [a, b]), axis=1) > 10 * h]
     d = evaluate(trajectory, t, 3)
@@ -91,9 +91,9 @@ def test_orders_are_prefixes(kind):
 @pytest.mark.parametrize("kind", SPLINES + ("minimum-jerk",))
 def test_continuous_at_the_joints_and_at_rest_at_the_ends(kind):
     """Across every interior knot, X .. Xddd change by less than 1e-6 of their largest value
-    over +-1e-8 s; at the ends X is continuous to 1e-12, Xd and Xdd vanish (1e-9 of their largest
-    value; 1e-8 s beside the end, within 1.5 times what the largest jerk gives), and outside the motion X is the end value exactly and Xd .. Xddd
-    are exactly 0."""
+    over +-1e-8 s; at the ends X is continuous to 1e-12, Xd and Xdd vanish (1e-9 of their
+    largest value; 1e-8 s beside the end, within 1.5 times what the largest jerk gives), and
+    outside the motion X is the end value exactly and Xd .. Xddd are exactly 0."""
     trajectory = TRAJECTORIES[kind]
     a, b = span(trajectory)
     scales = [np.abs(v).max(axis=0) for v in evaluate(trajectory, np.linspace(a, b, 2001), 3)]
@@ -193,7 +193,7 @@ def test_bad_times_refused(kind, t):
 
 
 @pytest.mark.parametrize("build, message", [
-    (lambda: Waypoints([0.0, 1.0, 1.0], np.tile(HOME, (3, 1))), "Waypoints.times must be strictly increasing"),
+    (lambda: Waypoints([0.0, 1.0, 1.0], np.tile(HOME, (3, 1))), "Waypoints.times must be strictly incr"),
     (lambda: Waypoints([0.0], [HOME]), "Waypoints.times needs at least 2"),
     (lambda: Waypoints([0.0, np.nan], np.tile(HOME, (2, 1))), "Waypoints.times must be finite"),
     (lambda: Waypoints([0.0, 1.0], np.tile(HOME, (3, 1))), "Waypoints.waypoints has 3 rows"),
@@ -207,6 +207,9 @@ def test_bad_times_refused(kind, t):
     (lambda: SumOfSines("a", ("z",)), r"SumOfSines.terms\[0\]"),
     (lambda: SumOfSines("a", (), offset=[0.0] * 5), "SumOfSines.offset"),
     (lambda: Term("z", np.nan, "sin", 1), "Term.amplitude"),
+    (lambda: SumOfSines(None, ()), "SumOfSines.name"),
+    (lambda: MinimumJerk(HOME, HOME, 1.0, name=""), "MinimumJerk.name"),
+    (lambda: PoseSamples([0.0, 1.0], [HOME, HOME], name=3), "PoseSamples.name"),
     (lambda: Term("z", 1.0, "sin", 0), "Term.harmonic"),
     (lambda: Term("w", 1.0, "sin", 1), "Term.coordinate"),
     (lambda: Term("z", 1.0, "tan", 1), "Term.function"),
