@@ -1,0 +1,241 @@
+"""Linearization (stewart_sim.linearization): A, B of the model and A, B, C, D of the machine
+against central differences of the nonlinear equations, the static hold, the modes, and the
+frequency response against a simulated sinusoidal voltage."""
+import csv
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from stewart_sim import Machine, Model, Params
+from stewart_sim import machine_core as core
+from stewart_sim import linearization as lin
+from support import ALL_MODELS, central_difference, model_id, random_states, rel_err
+
+P = Params.paper()
+WIDE = dataclasses.replace(P, leg_travel=0.1)
+"""End stops at +-0.1 m, so that the random poses (+-20 mm, +-10 deg) keep every leg inside them."""
+H = 1e-6
+"""Central-difference step (m, rad, m/s, rad/s, A): truncation ~H^2 and rounding ~1e-16/H of
+the scale, so the differences are good to ~1e-9 relative; the tolerances below are 1e-6."""
+
+
+@pytest.mark.parametrize("key", ALL_MODELS, ids=model_id)
+def test_model_linearization_matches_central_differences(models, key):
+    """A = d[Xd, Xdd]/d[X, Xd] and B = d[Xd, Xdd]/dF of the model against central differences of
+    Model.forward_dynamics, to 1e-6 of the largest entry of each block (B to 1e-9: Xdd is linear in F)."""
+    model = models[key]
+    rng = np.random.default_rng(7)
+    for x, xd in random_states(5, model.params.home_pose, 2):
+        forces = model.inverse_dynamics(x, xd, rng.normal(size=6)) + rng.normal(size=6)
+        A, B = lin.linearize_model(model, x, xd, forces)
+        f = lambda s: np.r_[s[6:], model.forward_dynamics(s[:6], s[6:], forces)]
+        numeric = central_difference(f, np.r_[x, xd], H)
+        np.testing.assert_array_equal(A[:6], np.c_[np.zeros((6, 6)), np.eye(6)])
+        assert rel_err(A[6:, :6], numeric[6:, :6]) < 1e-6
+        assert rel_err(A[6:, 6:], numeric[6:, 6:]) < 1e-6
+        numeric_B = central_difference(lambda F: model.forward_dynamics(x, xd, F), forces, 1.0)
+        assert np.all(B[:6] == 0) and rel_err(B[6:], numeric_B) < 1e-9
+
+
+def close(exact, numeric, tolerance=1e-6):
+    """max |exact - numeric| within tolerance of max |numeric| (a zero block must be exactly zero)."""
+    return np.max(np.abs(exact - numeric)) <= tolerance * np.abs(numeric).max()
+
+
+def machine_outputs(machine, x, xd, current, voltage):
+    """Leg lengths by inverse kinematics and the current the machine records at step 0 of a
+    one-step simulation (with "static", the current of i = (V - K_b w_m)/R)."""
+    res = machine.simulate(np.atleast_2d(voltage), 1e-6, x0=x, xd0=xd, current0=current)
+    return np.r_[machine.model.leg_lengths(x), res.current[0]]
+
+
+@pytest.mark.parametrize("electrical", ["dynamic", "static"])
+@pytest.mark.parametrize("key", [("A", "exact", "lumped"), ("B", "paper", "two_mass")], ids=model_id)
+def test_machine_linearization_matches_central_differences(key, electrical):
+    """A, B, C, D of the machine against central differences of Machine.derivative (the kept
+    states only) and of the outputs (inverse kinematics, the recorded current), to 1e-6 of the
+    largest entry of each block; with "static" the current slots of the 30-entry state are not
+    states: the derivative does not depend on them."""
+    machine = Machine(Model(*key, params=WIDE), electrical=electrical)
+    n = 18 if electrical == "dynamic" else 12
+    rng = np.random.default_rng(11)
+    for x, xd in random_states(13, WIDE.home_pose, 2):
+        voltage, current = rng.normal(size=6), 0.1 * rng.normal(size=6)
+        system = lin.linearize_machine(machine, x, xd, current if electrical == "dynamic" else None, voltage)
+        assert system.A.shape == (n, n) and system.B.shape == (n, 6) and system.C.shape == (12, n)
+        y0 = machine.initial_state(x, xd, current)
+
+        def state(s):
+            y = y0.copy()
+            y[:n] = s
+            return y
+        f = lambda s: machine.derivative(state(s), voltage)[:n]
+        s0 = y0[:n]
+        numeric_A = central_difference(f, s0, H)
+        numeric_B = central_difference(lambda v: machine.derivative(y0, v)[:n], voltage, 1e-3)
+        outputs = lambda s: machine_outputs(machine, s[:6], s[6:12], s[12:] if n == 18 else current, voltage)
+        numeric_C = central_difference(outputs, s0, H)
+        numeric_D = central_difference(lambda v: machine_outputs(machine, x, xd, current, v), voltage, 1e-3)
+        blocks = [slice(0, 6), slice(6, 12), slice(12, n)][: n // 6]
+        for r in blocks:
+            for c in blocks:
+                assert close(system.A[r, c], numeric_A[r, c])
+            assert close(system.B[r], numeric_B[r])
+        for r in (slice(0, 6), slice(6, 12)):
+            for c in blocks:
+                assert close(system.C[r, c], numeric_C[r, c])
+            assert close(system.D[r], numeric_D[r])
+        if electrical == "static":
+            y = y0.copy()
+            y[core.CURRENT] += 1.0
+            np.testing.assert_array_equal(machine.derivative(y, voltage), machine.derivative(y0, voltage))
+            assert np.all(system.D[6:] == np.eye(6) / machine.actuator.R)
+
+
+@pytest.mark.parametrize("electrical", ["dynamic", "static"])
+def test_static_hold_is_at_rest(electrical):
+    """At the static hold the machine's derivative is 0 to 1e-9 (every entry), J^T F = G to
+    1e-12 relative, F equals Model.inverse_dynamics(x, 0, 0), and the linearization about it has
+    zero acceleration and the same forces."""
+    model = Model(params=WIDE)
+    machine = Machine(model, electrical=electrical)
+    act = machine.actuator
+    for x in [WIDE.home_pose] + [x for x, _ in random_states(17, WIDE.home_pose, 3)]:
+        hold = lin.static_hold(machine, x)
+        y = machine.initial_state(x, np.zeros(6), hold.current)
+        assert np.abs(machine.derivative(y, hold.voltage)).max() < 1e-9
+        assert rel_err(model.jacobian(x).T @ hold.forces, model.gravity(x)) < 1e-12
+        np.testing.assert_allclose(hold.forces, model.inverse_dynamics(x, np.zeros(6), np.zeros(6)), rtol=1e-12)
+        np.testing.assert_allclose(hold.voltage, act.R * act.K_a / act.K_t * hold.forces, rtol=1e-12)
+        point = lin.linearize_machine(machine, x).operating_point
+        assert np.abs(point.xdd).max() < 1e-9
+        np.testing.assert_allclose(point.forces, hold.forces, rtol=1e-9)
+        np.testing.assert_allclose(point.current, hold.current, rtol=1e-12)
+
+
+def test_modes_of_the_paper_machine():
+    """At home: the fastest pole of the dynamic machine is the electrical pole -R/L to 1 %, the
+    static machine's fastest is the unloaded leg's mechanical pole (derivation §7) to 5 %; every
+    mode is finite and the modes account for every state (a complex pair counts twice)."""
+    for electrical in ("dynamic", "static"):
+        machine = Machine(Model(), electrical=electrical)
+        system = lin.linearize_machine(machine)
+        found = lin.modes(system)
+        assert sum(2 if m.kind == "oscillatory" else 1 for m in found) == system.A.shape[0]
+        assert all(math.isfinite(m.frequency_hz) and math.isfinite(m.damping_ratio) for m in found)
+        fastest = found[-1]
+        pole = machine.actuator.electrical_pole if electrical == "dynamic" else machine.actuator.mechanical_pole
+        assert fastest.eigenvalue.real == pytest.approx(pole, rel=0.01 if electrical == "dynamic" else 0.05)
+        assert fastest.damping_ratio == 1.0 and fastest.frequency_hz == pytest.approx(abs(fastest.eigenvalue) / (2 * math.pi))
+        A = system.A
+        for m in found:      # each shape is an eigenvector of A
+            assert np.abs(A @ m.shape - m.eigenvalue * m.shape).max() < 1e-6 * np.abs(A).max()
+
+
+def test_modes_of_known_systems():
+    """A damped oscillator (w = 3 rad/s, zeta = 0.2), an integrator and an unstable pole: the
+    closed-form frequency, damping ratio and kind, to 1e-12."""
+    w, zeta = 3.0, 0.2
+    A = np.zeros((4, 4))
+    A[:2, :2] = [[0.0, 1.0], [-w * w, -2 * zeta * w]]
+    A[3, 3] = 0.5
+    point = lin.OperatingPoint(*(np.zeros(6),) * 6)
+    system = lin.LinearSystem(A, np.zeros((4, 1)), np.zeros((1, 4)), np.zeros((1, 1)),
+                              ("a", "b", "c", "d"), ("u",), ("y",), point)
+    integrator, unstable, oscillator = lin.modes(system)
+    assert (integrator.kind, integrator.frequency_hz, integrator.damping_ratio) == ("integrator", 0.0, 0.0)
+    assert integrator.shape[2] == 1.0
+    assert unstable.kind == "real" and unstable.damping_ratio == -1.0
+    assert unstable.frequency_hz == pytest.approx(0.5 / (2 * math.pi), rel=1e-12)
+    assert oscillator.kind == "oscillatory" and oscillator.eigenvalue.imag > 0
+    assert oscillator.frequency_hz == pytest.approx(w / (2 * math.pi), rel=1e-12)
+    assert oscillator.damping_ratio == pytest.approx(zeta, rel=1e-12)
+
+
+@pytest.mark.parametrize("electrical, dt, frequency, duration", [("static", 2e-4, 5.0, 1.0),
+                                                                 ("dynamic", 1e-5, 10.0, 0.5)])
+def test_frequency_response_matches_simulated_sinusoid(electrical, dt, frequency, duration):
+    """A 0.5 V sinusoid on leg 1's voltage about the static hold at home, simulated open loop
+    (Machine.simulate, RK4): the complex amplitude of every leg length in the second half of the
+    run (fitted with a quadratic for the drift of the slow poles) against the frequency response
+    at that frequency, to 1e-3 of the direct gain.  The voltage is sampled at the middle of each
+    held step, so that the zero-order hold adds no delay (its sinc is within 2e-6 of 1 here)."""
+    machine = Machine(Model(), electrical=electrical)
+    hold = lin.static_hold(machine)
+    system = lin.linearize_machine(machine)
+    G = lin.frequency_response(system, [frequency], inputs=["voltage1_V"]).response[0, :, 0]
+    amplitude, w = 0.5, 2 * math.pi * frequency
+    n = round(duration / dt)
+    volts = np.tile(hold.voltage, (n, 1))
+    volts[:, 0] += amplitude * np.sin(w * (np.arange(n) + 0.5) * dt)
+    res = machine.simulate(volts, dt, x0=hold.x, current0=hold.current, record_every=10)
+    keep = res.t >= duration / 2
+    t = res.t[keep]
+    basis = np.c_[np.ones_like(t), t, t * t, np.sin(w * t), np.cos(w * t)]
+    coef = np.linalg.lstsq(basis, res.leg_lengths[keep], rcond=None)[0]
+    simulated = (coef[3] + 1j * coef[4]) / amplitude       # l = Im(G a e^{jwt}) = a (Re G sin + Im G cos)
+    assert np.abs(simulated - G).max() < 1e-3 * abs(G[0])
+
+
+def test_frequency_response_is_the_transfer_matrix():
+    """At one frequency the response equals C (jwI - A)^-1 B + D computed by inverting the
+    matrix (1e-10), and the selections by name and by index agree (1e-12: one column solved
+    alone rounds differently from six)."""
+    system = lin.linearize_machine(Machine(Model(), electrical="static"))
+    f = 7.0
+    full = system.C @ np.linalg.inv(2j * math.pi * f * np.eye(12) - system.A) @ system.B + system.D
+    r = lin.frequency_response(system, [f], outputs=None)
+    assert np.abs(r.response[0] - full).max() < 1e-10 * np.abs(full).max()
+    by_name = lin.frequency_response(system, [f], inputs=["voltage2_V"], outputs=["l3_m", "current1_A"])
+    by_index = lin.frequency_response(system, [f], inputs=[1], outputs=[2, 6])
+    np.testing.assert_array_equal(by_name.response, by_index.response)
+    np.testing.assert_allclose(by_name.response[0], r.response[0][np.ix_([2, 6], [1])], rtol=1e-12)
+
+
+def test_bad_inputs_name_the_argument():
+    model = Model()
+    machine = Machine(model, electrical="static")
+    x, z = P.home_pose, np.zeros(6)
+    cases = [
+        (lambda: lin.linearize_model(model, x[:5], z, z), "x must have shape"),
+        (lambda: lin.linearize_model(model, x, z, [np.nan] * 6), "forces"),
+        (lambda: lin.linearize_model(model, x, "abc", z), "xd"),
+        (lambda: lin.linearize_model("model", x, z, z), "model must be a Model"),
+        (lambda: lin.linearize_machine(model), "machine must be a Machine"),
+        (lambda: lin.linearize_machine(machine, current=z), "current"),
+        (lambda: lin.linearize_machine(machine, voltage=[1.0] * 5), "voltage"),
+        (lambda: lin.linearize_machine(machine, x + [0, 0, 0.05, 0, 0, 0]), "leg 1"),
+        (lambda: lin.static_hold(machine, x - [0, 0, 0.05, 0, 0, 0]), "end stops"),
+        (lambda: lin.frequency_response(lin.linearize_machine(machine), [1.0, -2.0]), "frequencies_hz"),
+        (lambda: lin.frequency_response(lin.linearize_machine(machine), [[1.0]]), "frequencies_hz"),
+        (lambda: lin.frequency_response(lin.linearize_machine(machine), [1.0], inputs=["V9"]), "inputs"),
+        (lambda: lin.modes("A"), "system"),
+    ]
+    for call, words in cases:
+        with pytest.raises(ValueError, match=words):
+            call()
+
+
+def test_save_writes_every_file(tmp_path):
+    """The CSV matrices read back bit for bit with their names; the JSON holds the modes and the
+    operating point; the PNG is a PNG."""
+    system = lin.linearize_machine(Machine(Model(), electrical="dynamic"))
+    results = lin.analyse(system, np.logspace(0, 3, 31))
+    names = lin.save(results, tmp_path / "out", "lin")
+    out = tmp_path / "out"
+    assert all((out / name).is_file() for name in names) and len(names) == 8
+    for key, rows_, cols in (("A", system.state_names, system.state_names), ("C", system.output_names,
+                                                                             system.state_names)):
+        table = list(csv.reader((out / f"lin_{key}.csv").open()))
+        assert tuple(table[0][1:]) == cols and tuple(r[0] for r in table[1:]) == rows_
+        np.testing.assert_array_equal(np.array([[float(v) for v in r[1:]] for r in table[1:]]), getattr(system, key))
+    record = json.loads((out / "lin.json").read_text())
+    assert len(record["modes"]) == len(results.modes)
+    assert record["operating_point"]["voltage"] == system.operating_point.voltage.tolist()
+    bode = np.loadtxt(out / "lin_bode.csv", delimiter=",", skiprows=1)
+    assert bode.shape == (31, 1 + 2 * 36)
+    np.testing.assert_allclose(bode[:, 1], results.response.magnitude_db[:, 0, 0], rtol=1e-9)
+    assert (out / "lin.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
