@@ -156,8 +156,11 @@ def test_voltage_is_the_motor_equation(params, machine, static_machine):
 
 # -- the replay: computed voltages, open loop, reproduce the trajectory ------------------------
 REPLAY = {"dynamic": 1e-5, "static": 1e-4}
-REPLAY_POSE_M = 2e-6         # m and rad: measured <= 0.26e-6 (see the report of sizing); 8x margin
-REPLAY_LENGTH_M = 2e-6       # m: leg lengths, measured <= 0.17e-6
+"""The step of each electrical option's replay, s."""
+REPLAY_TOLERANCE = {"dynamic": (2e-10, 2e-11), "static": (2e-8, 2e-9)}
+"""(pose m and rad, leg lengths m) over 2 s.  Measured (worst of the two trajectories, the sines):
+dynamic at 1e-5 s 1.4e-11 rad and 1.9e-12 m, static at 1e-4 s 1.4e-9 rad and 1.9e-10 m; both
+fall 4x per halving of dt (the midpoint hold is second order).  About 10x margin."""
 
 
 @pytest.mark.parametrize("electrical", REPLAY)
@@ -166,7 +169,7 @@ def test_replay_reproduces_the_trajectory(params, electrical, trajectory):
     """Drive Machine.simulate open loop with the voltages of the inverse dynamics, evaluated at
     the middle of each step (t + dt/2: the machine holds a step's voltage over it), from the
     trajectory's own initial pose, rate and current: over 2 s the simulated pose and leg lengths
-    stay within REPLAY_POSE_M (m, rad) and REPLAY_LENGTH_M of the trajectory."""
+    (from the pose and integrated) stay within REPLAY_TOLERANCE of the trajectory."""
     dt = REPLAY[electrical]
     machine = Machine(Model("A", "exact", params=params), electrical=electrical)
     traj = trajectory(params)
@@ -176,9 +179,22 @@ def test_replay_reproduces_the_trajectory(params, electrical, trajectory):
                            x0=start.x[0], xd0=start.xd[0], current0=start.current[0], n_steps=n_steps,
                            record_every=int(round(0.01 / dt)))
     x_ref = traj.evaluate(res.t)[0]
-    assert np.abs(res.x - x_ref).max() < REPLAY_POSE_M
-    assert np.abs(res.leg_lengths - machine.model.leg_lengths(x_ref)).max() < REPLAY_LENGTH_M
-    assert np.abs(res.leg_lengths_integrated - machine.model.leg_lengths(x_ref)).max() < REPLAY_LENGTH_M
+    pose_tolerance, length_tolerance = REPLAY_TOLERANCE[electrical]
+    assert np.abs(res.x - x_ref).max() < pose_tolerance
+    assert np.abs(res.leg_lengths - machine.model.leg_lengths(x_ref)).max() < length_tolerance
+    assert np.abs(res.leg_lengths_integrated - machine.model.leg_lengths(x_ref)).max() < length_tolerance
+
+
+def test_replay_needs_the_inductance_term(params, machine, static_machine):
+    """The L di/dt term matters: the "static" voltages (no L di/dt) replayed on the dynamic
+    machine miss the sines trajectory's leg lengths by more than 1000x the dynamic replay's
+    tolerance within 0.2 s (measured 6.8e-7 m against 1.9e-12 m with the term)."""
+    dt, traj = REPLAY["dynamic"], sines(params)
+    start = sizing.inverse_dynamics_of(machine, traj, np.zeros(1))
+    volts = sizing.inverse_dynamics_of(static_machine, traj, (np.arange(20000) + 0.5) * dt).voltage
+    res = machine.simulate(volts, dt, x0=start.x[0], xd0=start.xd[0], current0=start.current[0], record_every=100)
+    miss = np.abs(res.leg_lengths - machine.model.leg_lengths(traj.evaluate(res.t)[0])).max()
+    assert miss > 1000 * REPLAY_TOLERANCE["dynamic"][1]
 
 
 # -- the sizing report ----------------------------------------------------------------------
