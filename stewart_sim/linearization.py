@@ -292,7 +292,7 @@ class FrequencyResponse:
             pairs.append(tuple(int(v) for v in np.unravel_index(np.argmax(gain), gain.shape)))
         return pairs
 
-    def figure(self, path=None):
+    def figure(self, path=None, title="frequency response"):
         """Bode plots (magnitude in dB, phase in degrees, against Hz on a log axis) of ``pairs()``;
         saved as a PNG at ``path`` if given.  Returns the matplotlib Figure."""
         from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -315,7 +315,7 @@ class FrequencyResponse:
         for ax in (magnitude_ax, phase_ax):
             ax.grid(True, which="both", alpha=0.3)
         magnitude_ax.legend(fontsize=8, loc="best")
-        fig.suptitle("frequency response")
+        fig.suptitle(title)
         if path is not None:
             save_png(fig, path)
         return fig
@@ -591,7 +591,8 @@ def save(system_or_results, folder, stem) -> list:
     if system.params is not None:
         record = {**parameters_record(system.params), **record}
     write_json(folder.path(written[-2]), record)
-    response.figure(folder.path(written[-1]))
+    title = ", ".join(str(v) for v in system.description.values())
+    response.figure(folder.path(written[-1]), title=f"frequency response: {title}" if title else "frequency response")
     return written
 
 

@@ -129,7 +129,8 @@ def test_modes_of_the_paper_machine():
         fastest = found[-1]
         pole = machine.actuator.electrical_pole if electrical == "dynamic" else machine.actuator.mechanical_pole
         assert fastest.eigenvalue.real == pytest.approx(pole, rel=0.01 if electrical == "dynamic" else 0.05)
-        assert fastest.damping_ratio == 1.0 and fastest.frequency_hz == pytest.approx(abs(fastest.eigenvalue) / (2 * math.pi))
+        assert fastest.damping_ratio == 1.0
+        assert fastest.frequency_hz == pytest.approx(abs(fastest.eigenvalue) / (2 * math.pi), rel=1e-15)
         A = system.A
         for m in found:      # each shape is an eigenvector of A
             assert np.abs(A @ m.shape - m.eigenvalue * m.shape).max() < 1e-6 * np.abs(A).max()
@@ -161,8 +162,9 @@ def test_frequency_response_matches_simulated_sinusoid(electrical, dt, frequency
     """A 0.5 V sinusoid on leg 1's voltage about the static hold at home, simulated open loop
     (Machine.simulate, RK4): the complex amplitude of every leg length in the second half of the
     run (fitted with a quadratic for the drift of the slow poles) against the frequency response
-    at that frequency, to 1e-3 of the direct gain.  The voltage is sampled at the middle of each
-    held step, so that the zero-order hold adds no delay (its sinc is within 2e-6 of 1 here)."""
+    at that frequency, to 1e-4 of the direct gain (found: 3e-6 static, 1e-6 dynamic).  The voltage
+    is sampled at the middle of each held step, so that the zero-order hold adds no delay (its
+    sinc is within 2e-6 of 1 here)."""
     machine = Machine(Model(), electrical=electrical)
     hold = lin.static_hold(machine)
     system = lin.linearize_machine(machine)
@@ -177,7 +179,7 @@ def test_frequency_response_matches_simulated_sinusoid(electrical, dt, frequency
     basis = np.c_[np.ones_like(t), t, t * t, np.sin(w * t), np.cos(w * t)]
     coef = np.linalg.lstsq(basis, res.leg_lengths[keep], rcond=None)[0]
     simulated = (coef[3] + 1j * coef[4]) / amplitude       # l = Im(G a e^{jwt}) = a (Re G sin + Im G cos)
-    assert np.abs(simulated - G).max() < 1e-3 * abs(G[0])
+    assert np.abs(simulated - G).max() < 1e-4 * abs(G[0])
 
 
 def test_frequency_response_is_the_transfer_matrix():
