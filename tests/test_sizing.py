@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from stewart_sim import Machine, Model, Params, files, sizing
+from stewart_sim import Machine, Model, files, sizing
 from support import rel_err
 from test_newton_euler import lagrange_to_body, newton_euler, rotation
 
