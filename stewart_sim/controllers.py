@@ -1,19 +1,60 @@
-"""The controllers that set the motor voltages at each step, by name (derivation §9).
+"""The controllers that set the motor voltages, by name (derivation §9, §14).
 
-A controller is a numba function ``controller(t, row, l, ld, y, gains, voltage)``: time (s),
-the input row of this step (voltages, or reference leg lengths in m), the leg lengths l and
-rates ld that the motor encoders measure (the integral of J Xd from the initial lengths), the
-machine state y, its gains array, and the six voltages to write.  The built-in ones are listed
-in ``CONTROLLERS``; compiled code selects them by their index there (``machine_core``).
-A user's own numba function of the same signature, wrapped in a ``UserController`` that says
-how many gains it reads (checked against the gains it is given, so that compiled code never
-reads past them), goes through an uncached loop.
-Adding a built-in controller means its compiled function in ``machine_core``, its branch in
-``machine_core.controller_voltage``, an entry here, and tests.
+A controller runs at its samples (every step for the leg loop, every ``sample_period`` for the
+model-based ones: a digital controller, its voltage held in between) and reads the input row
+of that step: the voltages (open loop), the reference leg lengths (leg loop), or the reference
+rows [l, ld, ldd] (REFERENCE_WIDTH) that the model-based laws turn into a task-space
+reference by forward kinematics.  It senses the leg lengths and rates the motor encoders
+measure (the integral of J Xd from the initial lengths), and the model-based ones the pose
+those give by forward kinematics (or the true state, ``feedback="true"``).
+
+The built-in ones are listed in ``CONTROLLERS`` with the type of their gains; compiled code
+selects them by their index there (``machine_core.controller_voltage``, the laws in
+``control_laws``).  A user's own numba function, wrapped in a ``UserController`` that says how
+many gains and memory entries it reads (checked, so that compiled code never reads past them),
+goes through an uncached loop; a plain Python function (``PythonController``) through a
+slower loop that returns to Python at each sample.
+Adding a built-in controller means its law in ``control_laws``, its branch in
+``machine_core.controller_voltage``, its gains class and entry here, and tests.
 """
+import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from .control_laws import FEEDBACK, REFERENCE_WIDTH
+
+
+def _check_numbers(obj, names):
+    """Each named field of a gains dataclass a finite non-negative number; errors name it."""
+    from .checks import real_number
+    for name in names:
+        value = getattr(obj, name)
+        if not (math.isfinite(real_number(f"{type(obj).__name__}.{name}", value)) and value >= 0):
+            raise ValueError(f"{type(obj).__name__}.{name} must be a finite non-negative number, got {value!r}")
+    if obj.voltage_limit == 0:
+        raise ValueError(f"{type(obj).__name__}.voltage_limit must be positive")
+
+
+def _check_sampling(obj):
+    from .checks import real_number
+    period = obj.sample_period
+    if period is not None and not (math.isfinite(real_number(f"{type(obj).__name__}.sample_period", period))
+                                   and period > 0):
+        raise ValueError(f"{type(obj).__name__}.sample_period must be a positive number of s, got {period!r}")
+    if not isinstance(obj.feedback, str) or obj.feedback not in FEEDBACK:
+        raise ValueError(f"{type(obj).__name__}.feedback must be one of {', '.join(FEEDBACK)}, got {obj.feedback!r}")
+
+
+def sample_steps(period, dt) -> int:
+    """Steps of dt per controller sample: period / dt, which must be a whole number (None: 1)."""
+    if period is None:
+        return 1
+    steps = round(period / dt)
+    if steps < 1 or abs(steps * dt - period) > 1e-9 * period:
+        raise ValueError(f"the controller's sample_period = {period:g} s must be a whole number of steps of "
+                         f"dt = {dt:g} s")
+    return steps
 
 
 @dataclass(frozen=True)
@@ -33,14 +74,11 @@ class LegLoop:
     kd: float = 0.0               # V s/m
     voltage_limit: float = 60.0   # V
 
+    sample_period = None          # every step
+    feedback = "encoders"
+
     def __post_init__(self):
-        from .checks import real_number
-        for name in ("kp", "kd", "voltage_limit"):
-            value = getattr(self, name)
-            if not (np.isfinite(real_number(f"LegLoop.{name}", value)) and value >= 0):
-                raise ValueError(f"LegLoop.{name} must be a finite non-negative number, got {value!r}")
-        if self.voltage_limit == 0:
-            raise ValueError("LegLoop.voltage_limit must be positive")
+        _check_numbers(self, ("kp", "kd", "voltage_limit"))
 
     def vector(self) -> np.ndarray:
         """The gains as the compiled loop reads them: kp, kd, voltage_limit."""
@@ -52,36 +90,132 @@ class LegLoop:
 
 
 @dataclass(frozen=True)
+class ComputedTorque:
+    """Computed torque in task space (derivation §14): F = J^-T (M (Xdd_ref + kd e_d + kp e) +
+    V_m Xd + G), e = X_ref - X, at the sensed state, through the actuator model to voltages.
+
+    kp = w^2 and kd = 2 w (critical damping) with w = 200 rad/s by default, the same gains for
+    every coordinate (1/s^2, 1/s: the law is an acceleration, so metres and radians share them).
+    Sampled every ``sample_period`` s (zero-order hold); ``feedback`` "encoders" (the pose by
+    forward kinematics of the encoder lengths) or "true" (the simulation's state)."""
+    kp: float = 4e4               # 1/s^2
+    kd: float = 400.0             # 1/s
+    sample_period: float = 1e-3   # s
+    feedback: str = "encoders"
+    voltage_limit: float = 60.0   # V
+
+    def __post_init__(self):
+        _check_numbers(self, ("kp", "kd", "voltage_limit"))
+        _check_sampling(self)
+
+    def vector(self) -> np.ndarray:
+        """kp, kd, voltage_limit, and 1 for the true state (control_laws.computed_torque)."""
+        return np.array([self.kp, self.kd, self.voltage_limit, float(self.feedback == "true")])
+
+    def record(self) -> dict:
+        return {"kp_per_s2": self.kp, "kd_per_s": self.kd, "sample_period_s": self.sample_period,
+                "feedback": self.feedback, "voltage_limit_V": self.voltage_limit}
+
+
+@dataclass(frozen=True)
+class PassivityBased:
+    """Slotine and Li's passivity-based law (derivation §14), which rests on the skew-symmetry
+    of Mdot - 2 V_m: Xd_r = Xd_ref + lam e, s = Xd_r - Xd,
+    F = J^-T (M Xdd_r + V_m Xd_r + G + kd M s).  Sampled and sensed like ComputedTorque."""
+    lam: float = 200.0            # 1/s
+    kd: float = 200.0             # 1/s
+    sample_period: float = 1e-3   # s
+    feedback: str = "encoders"
+    voltage_limit: float = 60.0   # V
+
+    def __post_init__(self):
+        _check_numbers(self, ("lam", "kd", "voltage_limit"))
+        _check_sampling(self)
+
+    def vector(self) -> np.ndarray:
+        return np.array([self.lam, self.kd, self.voltage_limit, float(self.feedback == "true")])
+
+    def record(self) -> dict:
+        return {"lambda_per_s": self.lam, "kd_per_s": self.kd, "sample_period_s": self.sample_period,
+                "feedback": self.feedback, "voltage_limit_V": self.voltage_limit}
+
+
+@dataclass(frozen=True)
+class FeedforwardPD:
+    """The voltages of the reference's inverse dynamics through the actuator model, plus a
+    per-leg PD on the encoder lengths: V = V_ff + kp (l_ref - l) + kd (ld_ref - ld), clipped."""
+    kp: float = 40000.0           # V/m
+    kd: float = 0.0               # V s/m
+    sample_period: float = 1e-3   # s
+    feedback = "encoders"
+    voltage_limit: float = 60.0   # V
+
+    def __post_init__(self):
+        _check_numbers(self, ("kp", "kd", "voltage_limit"))
+        _check_sampling(self)
+
+    def vector(self) -> np.ndarray:
+        return np.array([self.kp, self.kd, self.voltage_limit])
+
+    def record(self) -> dict:
+        return {"kp_V_per_m": self.kp, "kd_V_s_per_m": self.kd, "sample_period_s": self.sample_period,
+                "voltage_limit_V": self.voltage_limit}
+
+
+@dataclass(frozen=True)
 class Controller:
     """A built-in controller: what its input rows are, and the type of its gains (or None)."""
     name: str
     doc: str
     input: str
     gains: type | None
+    reference_width: int = 6      # columns of its input rows: 6, or REFERENCE_WIDTH ([l, ld, ldd])
 
 
+_REFERENCE_ROWS = "reference leg lengths, rates and accelerations [l, ld, ldd] (m, m/s, m/s^2)"
 CONTROLLERS = {
     "open-loop": Controller("open-loop", "the input row is the six motor voltages", "voltages (V)", None),
     "leg-loop": Controller("leg-loop", "per-leg position loop on the encoder lengths (LegLoop)",
                            "reference leg lengths (m)", LegLoop),
+    "computed-torque": Controller("computed-torque", "computed torque in task space (ComputedTorque)",
+                                  _REFERENCE_ROWS, ComputedTorque, REFERENCE_WIDTH),
+    "passivity": Controller("passivity", "Slotine-Li passivity-based control (PassivityBased)",
+                            _REFERENCE_ROWS, PassivityBased, REFERENCE_WIDTH),
+    "feedforward-pd": Controller("feedforward-pd", "inverse-dynamics feed-forward plus per-leg PD (FeedforwardPD)",
+                                 _REFERENCE_ROWS, FeedforwardPD, REFERENCE_WIDTH),
 }
 """The built-in controllers by name; compiled code takes the index of the name here."""
 
 
 @dataclass(frozen=True)
 class UserController:
-    """A user's numba-compiled controller(t, row, l, ld, y, gains, voltage) and the number of
-    gains it reads (gains[0] .. gains[n_gains - 1]).  It may read the six entries of row, l, ld
-    and voltage and the STATE_SIZE (30) entries of y (machine_core), nothing else."""
+    """A user's numba-compiled controller and what it reads, for ``Machine.track``:
+
+        controller(t, row, l, ld, x, xd, terms, gains, memory, voltage)
+
+    at each sample (every ``sample_period`` s; None: every step): the time (s), the input row
+    (6 reference lengths, or REFERENCE_WIDTH columns [l, ld, ldd] for a trajectory), the encoder
+    lengths and rates, the sensed pose and rate (``feedback``: forward kinematics of the
+    encoders, or the true state), the model's terms there (a mechanics.Workspace: J, M,
+    jdot_xd, c = V_m Xd, G, l), its ``n_gains`` gains, its own ``n_memory`` entries of memory
+    that persist over the run (zero at the start), and the six voltages to write (held until
+    the next sample).  It may read those entries and nothing else."""
     function: object
     n_gains: int
+    n_memory: int = 0
+    sample_period: float | None = None
+    feedback: str = "encoders"
     name: str = "user"
 
     def __post_init__(self):
         if not hasattr(self.function, "py_func"):
-            raise ValueError("UserController.function must be a numba.njit function")
-        if isinstance(self.n_gains, bool) or not isinstance(self.n_gains, int) or self.n_gains < 0:
-            raise ValueError(f"UserController.n_gains must be a whole number >= 0, got {self.n_gains!r}")
+            raise ValueError("UserController.function must be a numba.njit function (for a plain Python "
+                             "function use PythonController)")
+        for field_name in ("n_gains", "n_memory"):
+            value = getattr(self, field_name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ValueError(f"UserController.{field_name} must be a whole number >= 0, got {value!r}")
+        _check_sampling(self)
 
     def check_gains(self, gains) -> np.ndarray:
         """The gains as a float array of exactly n_gains finite numbers."""
@@ -94,10 +228,41 @@ class UserController:
         return gains
 
 
+@dataclass(frozen=True)
+class PythonController:
+    """A plain Python controller, the slower path: ``function(t, row, l, ld, x, xd, terms,
+    memory) -> six voltages``, called from Python at each sample (every ``sample_period`` s)
+    with copies of the arrays (``terms`` a dict of J, M, jdot_xd, c, G, l) and its ``memory``
+    (``n_memory`` floats, persistent); between samples the compiled loop holds the voltages.
+    About 30 us of Python per sample: a 1 kHz controller costs 0.03 s per simulated second."""
+    function: object
+    n_memory: int = 0
+    sample_period: float = 1e-3
+    feedback: str = "encoders"
+    name: str = "python"
+
+    def __post_init__(self):
+        if not callable(self.function):
+            raise ValueError("PythonController.function must be callable")
+        if isinstance(self.n_memory, bool) or not isinstance(self.n_memory, int) or self.n_memory < 0:
+            raise ValueError(f"PythonController.n_memory must be a whole number >= 0, got {self.n_memory!r}")
+        _check_sampling(self)
+        if self.sample_period is None:
+            raise ValueError("PythonController.sample_period must be a number of s")
+
+
 def controller_index(name):
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; allowed: {', '.join(CONTROLLERS)}")
     return tuple(CONTROLLERS).index(name)
 
 
-OPEN_LOOP, LEG_LOOP = controller_index("open-loop"), controller_index("leg-loop")
+OPEN_LOOP, LEG_LOOP, COMPUTED_TORQUE, PASSIVITY_BASED, FEEDFORWARD_PD = map(controller_index, CONTROLLERS)
+
+
+def controller_of(gains):
+    """The registry entry of a gains object (LegLoop, ComputedTorque, ...)."""
+    for entry in CONTROLLERS.values():
+        if entry.gains is not None and type(gains) is entry.gains:
+            return entry
+    raise ValueError(f"not the gains of a built-in controller: {gains!r}")

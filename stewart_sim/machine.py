@@ -3,13 +3,16 @@ import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from . import machine_core as core
 from .actuators import ELECTRICAL, RK4_STABILITY_LIMIT, Actuator, electrical_index
 from .checks import count, finite_result, pose_text, positive_step, real_number, rows, vector
-from .controllers import CONTROLLERS, LEG_LOOP, OPEN_LOOP, LegLoop, UserController
+from . import control_laws, references
+from .controllers import (CONTROLLERS, OPEN_LOOP, LegLoop, PythonController, UserController, controller_index,
+                          controller_of, sample_steps)
 from .generated_code import choice
 from .model import GIMBAL_COS_LIMIT, SINGULARITY_LIMIT, Model
 
@@ -30,6 +33,8 @@ REASONS = {
     core.GIMBAL: "the pose reached the gimbal lock of the Euler angles",
     core.SINGULAR: "the pose reached a singularity (scaled Jacobian's condition number above the limit)",
     core.END_STOP: "a leg reached its end stop",
+    core.CONTROL_FK: "the controller's forward kinematics of the encoder or reference lengths did not converge",
+    core.CONTROL_SINGULAR: "the controller met a singular Jacobian",
 }
 INTEGRATORS = ("RK4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 """RK4: the compiled fixed-step loop; the others: scipy's solve_ivp, one call per step."""
@@ -104,7 +109,8 @@ class Machine:
             self.leg_limits[0], self.leg_limits[1], p.end_stop_stiffness, p.end_stop_damping,
             core.SPRING if end_stops == "spring" else core.ERROR, OVERRUN_M, self.model.angular_velocity == "paper",
             GIMBAL_COS_LIMIT, self.model.characteristic_length, SINGULARITY_LIMIT, self.leg_loop.voltage_limit)
-        self.data = core.MachineData(self.model.data, electrical_index(electrical), self.actuator, limits)
+        self.data = core.MachineData(self.model.data, electrical_index(electrical), self.actuator, limits,
+                                     self.model.kinematic_data)
         """The machine's constants as compiled code takes them (machine_core.MachineData)."""
 
     def __repr__(self):
@@ -154,6 +160,11 @@ class Machine:
         return dt
 
     # -- runs -------------------------------------------------------------------------
+    def encoder_poses(self, result) -> np.ndarray:
+        """The poses the encoders report: forward kinematics of ``result.leg_lengths_integrated``
+        (from the first recorded pose), what a real controller knows of the platform."""
+        return self.model.forward_kinematics(result.leg_lengths_integrated, x0=result.x[0])
+
     def simulate(self, voltages, dt, x0=None, xd0=None, current0=None, record_every=1, progress=None,
                  method="RK4", rtol=1e-10, atol=1e-12, n_steps=None, records_to=None) -> SimulationResult:
         """Run under motor voltages, each held over one step of dt seconds: an (n_steps, 6)
@@ -170,33 +181,69 @@ class Machine:
         """
         inputs, n_steps = _inputs("voltages", voltages, n_steps)
         y = self.initial_state(x0, xd0, current0)
-        return self._run((OPEN_LOOP, None), inputs, n_steps, dt, y, record_every, np.zeros(0), progress, method,
-                         rtol, atol, records_to=records_to)
+        return self._run(_Control(OPEN_LOOP, None, np.zeros(0)), inputs, n_steps, dt, y, record_every, progress,
+                         method, rtol, atol, records_to=records_to)
 
-    def track(self, reference_lengths, dt, controller=None, record_every=1, x0=None, xd0=None,
+    def track(self, reference, dt, controller=None, record_every=1, x0=None, xd0=None,
               current0=None, gains=None, progress=None, method="RK4", rtol=1e-10, atol=1e-12,
               n_steps=None, records_to=None) -> SimulationResult:
-        """Follow reference leg lengths through a controller: an (n_steps, 6) array in m, or a
-        function of the step times (see ``simulate``).
+        """Follow a reference through a controller.  ``reference``: a trajectory
+        (stewart_sim.trajectories: poses, or leg lengths), saturated to the stroke
+        (references.reference_rows; n_steps defaults to its end_time); or reference leg lengths as
+        an (n_steps, 6) array in m, or a function of the step times (see ``simulate``), or rows
+        [l, ld, ldd] (n_steps, 18) for the model-based controllers.
 
-        ``controller`` is None or "leg-loop" for the default LegLoop, or a
-        ``controllers.UserController`` (a numba-compiled function with the number of gains it
-        reads), given its ``gains``.  ``method`` and ``records_to`` as in ``simulate``.
+        ``controller``: None or "leg-loop" for the machine's LegLoop; a built-in's name
+        ("computed-torque", "passivity", "feedforward-pd", with its default gains) or its gains
+        object (LegLoop, ComputedTorque, PassivityBased, FeedforwardPD); a
+        ``controllers.UserController`` (a numba function, given ``gains``); or a
+        ``controllers.PythonController``.  ``method`` and ``records_to`` as in ``simulate``.
         """
-        inputs, n_steps = _inputs("reference_lengths", reference_lengths, n_steps)
-        if controller is None or (isinstance(controller, str) and controller == "leg-loop"):
-            control, gains = (LEG_LOOP, None), self.leg_loop.vector()
-        elif isinstance(controller, str):
-            raise ValueError(f"unknown controller {controller!r} for track; allowed: leg-loop "
-                             f"(of {', '.join(CONTROLLERS)}) or a controllers.UserController")
-        elif isinstance(controller, UserController):
-            control, gains = (None, controller.function), controller.check_gains(gains)
-        else:
-            raise ValueError("controller must be None, 'leg-loop' or a controllers.UserController "
-                             "(a numba function and the number of gains it reads)")
+        control = self._control(controller, gains)
+        if references.is_trajectory(reference):
+            trajectory = reference
+            end = getattr(trajectory, "end_time", None)
+            if n_steps is None and end is not None:
+                n_steps = max(1, int(round(end / positive_step(dt))))
+            if n_steps is None:
+                raise ValueError("n_steps must be given for a trajectory that does not end (end_time None)")
+            def reference(t):
+                return references.reference_rows(self.model, trajectory, t, control.width)
+        inputs, n_steps = _inputs("reference", reference, n_steps, widths=(6, control_laws.REFERENCE_WIDTH))
+        width = _rows_at(inputs, np.array([0]), 1.0).shape[1]
+        if width < control.width:
+            raise ValueError(f"the controller {control.name!r} needs reference rows [l, ld, ldd] "
+                             f"({control.width} columns): give a trajectory (stewart_sim.trajectories), not "
+                             "leg lengths alone")
         y = self.initial_state(x0, xd0, current0)
-        return self._run(control, inputs, n_steps, dt, y, record_every, gains, progress, method, rtol, atol,
+        return self._run(control, inputs, n_steps, dt, y, record_every, progress, method, rtol, atol,
                          tracking=True, records_to=records_to)
+
+    def _control(self, controller, gains):
+        """The controller of ``track`` as a _Control."""
+        if controller is None:
+            controller = self.leg_loop
+        elif isinstance(controller, str):
+            if controller not in CONTROLLERS or controller == "open-loop":
+                raise ValueError(f"unknown controller {controller!r} for track; allowed: "
+                                 f"{', '.join(c for c in CONTROLLERS if c != 'open-loop')}, a gains object, a "
+                                 "controllers.UserController or a controllers.PythonController")
+            controller = self.leg_loop if controller == "leg-loop" else CONTROLLERS[controller].gains()
+        if isinstance(controller, UserController):
+            return _Control(None, controller.function, controller.check_gains(gains), controller.sample_period,
+                            6, controller.name, controller.feedback, controller.n_memory)
+        if isinstance(controller, PythonController):
+            return _Control(None, controller, np.zeros(0), controller.sample_period, 6, controller.name,
+                            controller.feedback, controller.n_memory)
+        try:
+            entry = controller_of(controller)
+        except ValueError:
+            raise ValueError("controller must be None, a built-in controller's name or gains object, a "
+                             "controllers.UserController or a controllers.PythonController") from None
+        if gains is not None:
+            raise ValueError(f"gains are for a UserController; the gains of {entry.name!r} are its object's fields")
+        return _Control(controller_index(entry.name), None, controller.vector(), controller.sample_period,
+                        entry.reference_width, entry.name, controller.feedback, 0, controller.voltage_limit)
 
     def record_steps(self, n_steps, record_every):
         """The steps a run records: every record_every-th, and always the last."""
@@ -205,9 +252,9 @@ class Machine:
         steps = np.arange(0, n_steps + 1, record_every)
         return steps if steps[-1] == n_steps else np.r_[steps, n_steps]
 
-    def _run(self, control, inputs, n_steps, dt, y, record_every, gains, progress, method, rtol, atol,
+    def _run(self, control, inputs, n_steps, dt, y, record_every, progress, method, rtol, atol,
              tracking=False, records_to=None):
-        """``control``: (the index of a built-in controller, None) or (None, a user's function)."""
+        """Integrate from y under ``control`` (a _Control) and record."""
         choice("method", method, INTEGRATORS)
         if method != "RK4":
             rtol, atol = real_number("rtol", rtol), real_number("atol", atol)
@@ -215,6 +262,7 @@ class Machine:
                 raise ValueError(f"rtol must be in [{MIN_RTOL:g}, 1] and atol a positive finite number, got "
                                  f"rtol = {rtol!r}, atol = {atol!r}")
         dt = self.check_step(dt) if method == "RK4" else positive_step(dt)
+        sample_every = sample_steps(control.sample_period, dt)
         record_every = min(count(record_every, "record_every", minimum=1), n_steps)
         steps = self.record_steps(n_steps, record_every)
         size = len(steps) * (core.RECORD_SIZE + 6) * 8
@@ -225,10 +273,17 @@ class Machine:
         record, volt_record = _record_arrays(len(steps), records_to)
         events = np.zeros((3, 6), dtype=np.int64)
         events[core.FIRST_CONTACT] = -1
-        integrate = self._rk4 if method == "RK4" else self._solve_ivp
+        integrate = self._solve_ivp if method != "RK4" else \
+            self._rk4_python if isinstance(control.function, PythonController) else self._rk4
+        data = self.data
+        if control.voltage_limit is not None:
+            data = data._replace(limits=data.limits._replace(voltage_limit=control.voltage_limit))
+        memory = np.zeros(control_laws.USER_MEMORY + control.n_memory)
+        memory[control_laws.SENSED_POSE] = memory[control_laws.REFERENCE_POSE] = y[core.X]
+        run = _RunState(data, sample_every, memory, np.zeros(6))
         try:
-            integrate(control, inputs, n_steps, dt, y, record_every, gains, progress, record, volt_record,
-                      events, method, rtol, atol)
+            integrate(control, run, inputs, n_steps, dt, y, record_every, progress, record, volt_record, events,
+                      method, rtol, atol)
         except _Stopped as stop:
             kept = steps <= stop.step
             result = self._result(steps[kept], dt, record[kept], volt_record[kept], events, inputs, n_steps,
@@ -247,7 +302,7 @@ class Machine:
             leg_lengths_integrated=keep(record[:, core.LENGTH_INTEGRATED]),
             events=self._events(events, steps, dt))
         if tracking:
-            result.reference = _rows_at(inputs, np.minimum(steps, n_steps - 1), dt)
+            result.reference = _rows_at(inputs, np.minimum(steps, n_steps - 1), dt)[:, :6]    # the lengths
         return result
 
     def _events(self, events, steps, dt):
@@ -262,18 +317,22 @@ class Machine:
                                   for i in range(6) if events[core.SATURATED, i] > 0},
         }
 
-    def _rk4(self, control, inputs, n_steps, dt, y, record_every, gains, progress, record, volt_record,
-             events, method, rtol, atol):
+    def _rk4(self, control, run, inputs, n_steps, dt, y, record_every, progress, record, volt_record, events,
+             method, rtol, atol):
         """The compiled loop, chunk by chunk: input rows evaluated per chunk."""
-        code, function = control
-        runner, controller = (core.run, code) if function is None else (core.run_custom, function)
         bar = _progress_bar(n_steps, progress)
         try:
             for step0 in range(0, n_steps + 1, CHUNK_STEPS):
                 chunk = np.arange(step0, min(step0 + CHUNK_STEPS, n_steps + 1))
                 rows = _rows_at(inputs, np.minimum(chunk, n_steps - 1), dt)
-                failed, reason = runner(self.data, controller, y, rows, gains, dt, step0, n_steps, record_every,
-                                        record, volt_record, events)
+                if control.function is None:
+                    failed, reason = core.run(run.data, control.code, y, rows, control.gains, dt, step0, n_steps,
+                                              record_every, run.sample_every, run.memory, run.voltage, record,
+                                              volt_record, events)
+                else:
+                    failed, reason = core.run_custom(run.data, control.function, y, rows, control.gains, dt, step0,
+                                                     n_steps, record_every, run.sample_every, run.memory,
+                                                     run.voltage, record, volt_record, events, control.true_state)
                 if failed >= 0:
                     raise _Stopped(failed, self._why(reason, y))
                 if bar is not None:
@@ -281,6 +340,34 @@ class Machine:
         finally:
             if bar is not None:
                 bar.close()
+
+    def _rk4_python(self, control, run, inputs, n_steps, dt, y, record_every, progress, record, volt_record,
+                    events, method, rtol, atol):
+        """The compiled loop between the samples of a Python controller, which Python calls at each."""
+        cws = control_laws.new_control_workspace()
+        for step0 in range(0, n_steps + 1, run.sample_every):
+            steps = np.arange(step0, min(step0 + run.sample_every, n_steps + 1))
+            self._python_voltage(control, run, step0, dt, _rows_at(inputs, np.array([min(step0, n_steps - 1)]), dt)[0],
+                                 y, cws)
+            failed, reason = core.run(run.data, OPEN_LOOP, y, np.tile(run.voltage, (len(steps), 1)), control.gains,
+                                      dt, step0, n_steps, record_every, 1, run.memory, run.voltage, record,
+                                      volt_record, events)
+            if failed >= 0:
+                raise _Stopped(failed, self._why(reason, y))
+
+    def _python_voltage(self, control, run, step, dt, row, y, cws):
+        """Call a PythonController at a sample: its voltages into run.voltage, checked."""
+        reason = core.user_sample(run.data, y, control.true_state, run.memory, cws)
+        if reason != core.OK:
+            raise _Stopped(step, REASONS[reason])
+        t = step * dt
+        t_terms = cws.terms
+        terms = {"J": t_terms.J.copy(), "M": t_terms.M.copy(), "jdot_xd": t_terms.jdot_xd.copy(),
+                 "c": t_terms.c.copy(), "G": t_terms.G.copy(), "l": t_terms.l.copy()}
+        mine = run.memory[control_laws.USER_MEMORY:]
+        voltage = control.function.function(t, row.copy(), y[core.LENGTH_INTEGRATED].copy(),
+                                            y[core.RATE_INTEGRATED].copy(), cws.x.copy(), cws.xd.copy(), terms, mine)
+        run.voltage[:] = vector(f"the voltages of {control.name} at t = {t:g} s", voltage)
 
     def _why(self, reason, y):
         if reason == core.END_STOP:
@@ -292,25 +379,36 @@ class Machine:
             return f"leg {', '.join(map(str, legs))} reached its end stop and {what}"
         return REASONS[reason]
 
-    def _solve_ivp(self, control, inputs, n_steps, dt, y, record_every, gains, progress, record, volt_record,
+    def _solve_ivp(self, control, run, inputs, n_steps, dt, y, record_every, progress, record, volt_record,
                    events, method, rtol, atol):
         """The same steps as the compiled loop, each integrated by scipy's solve_ivp."""
         from scipy.integrate import solve_ivp
 
         ws = core.new_machine_workspace()
+        cws = control_laws.new_control_workspace()
         k1 = np.empty(core.STATE_SIZE)
-        voltage = np.zeros(6)
+        voltage, data = run.voltage, run.data
         for step in range(n_steps + 1):
-            row = _rows_at(inputs, np.array([min(step, n_steps - 1)]), dt)[0]
-            code, function = control
-            if function is None:
-                core.controller_voltage(code, step * dt, row, y, gains, voltage)
-            else:
-                function(step * dt, row, y[core.LENGTH_INTEGRATED], y[core.RATE_INTEGRATED], y, gains, voltage)
-            if not core.evaluate_and_record(self.data, y, voltage, step, n_steps, record_every, ws, k1, record,
+            if step % run.sample_every == 0:
+                row = _rows_at(inputs, np.array([min(step, n_steps - 1)]), dt)[0]
+                if isinstance(control.function, PythonController):
+                    self._python_voltage(control, run, step, dt, row, y, cws)
+                    reason = core.OK
+                elif control.function is None:
+                    reason = core.controller_voltage(data, control.code, step * dt, row, y, control.gains,
+                                                     run.memory, cws, voltage)
+                else:
+                    reason = core.user_sample(data, y, control.true_state, run.memory, cws)
+                    if reason == core.OK:
+                        control.function(step * dt, row, y[core.LENGTH_INTEGRATED], y[core.RATE_INTEGRATED], cws.x,
+                                         cws.xd, cws.terms, control.gains, run.memory[control_laws.USER_MEMORY:],
+                                         voltage)
+                if reason != core.OK:
+                    raise _Stopped(step, REASONS[reason])
+            if not core.evaluate_and_record(data, y, voltage, step, n_steps, record_every, ws, k1, record,
                                             volt_record):
                 raise _Stopped(step, REASONS[core.NOT_SPD])
-            reason = core.state_check(self.data, y, ws, step, events, voltage)
+            reason = core.state_check(data, y, ws, step, events, voltage)
             if reason != core.OK:
                 raise _Stopped(step, self._why(reason, y))
             if step == n_steps:
@@ -321,6 +419,33 @@ class Machine:
             if not sol.success:
                 raise _Stopped(step, f"solve_ivp failed: {sol.message}")
             y[:] = sol.y[:, -1]
+
+
+class _Control(NamedTuple):
+    """A run's controller: a built-in's index (code) or a user's function, its gains, how often
+    it runs (s; None: every step), the reference columns it reads, and what it senses."""
+    code: int | None
+    function: object
+    gains: np.ndarray
+    sample_period: float | None = None
+    width: int = 6
+    name: str = "open-loop"
+    feedback: str = "encoders"
+    n_memory: int = 0
+    voltage_limit: float | None = None
+
+    @property
+    def true_state(self):
+        return self.feedback == "true"
+
+
+class _RunState(NamedTuple):
+    """What persists over a run's chunks: the machine's data (with the controller's voltage
+    limit), steps per sample, the controller's memory and its held voltages."""
+    data: core.MachineData
+    sample_every: int
+    memory: np.ndarray
+    voltage: np.ndarray
 
 
 def _record_arrays(n_records, records_to):
@@ -344,22 +469,28 @@ class _Stopped(Exception):
         self.step, self.why = step, why
 
 
-def _inputs(name, value, n_steps):
-    """(array (n_steps, 6) or function of t, n_steps), checked."""
+def _inputs(name, value, n_steps, widths=(6,)):
+    """(array (n_steps, width) or function of t, n_steps), checked; width one of ``widths``."""
     if callable(value):
         n_steps = count(n_steps, "n_steps", minimum=1, maximum=MAX_STEPS)
-        rows(name, _rows_at(value, np.array([0, n_steps - 1]), 1.0))   # the function's output is checked
+        _rows_at(value, np.array([0, n_steps - 1]), 1.0, widths)   # the function's output is checked
         return value, n_steps
-    value = rows(name, value)
+    value = _checked_rows(name, value, widths)
     if n_steps is not None and count(n_steps, "n_steps", minimum=1) != len(value):
         raise ValueError(f"n_steps = {n_steps} but {name} has {len(value)} rows")
     return value, len(value)
 
 
-def _rows_at(inputs, steps, dt):
+def _checked_rows(name, value, widths):
+    """``value`` as finite rows of one of the widths (checks.rows)."""
+    width = np.shape(value)[-1] if np.ndim(value) == 2 and np.shape(value)[-1] in widths else widths[0]
+    return rows(name, value, width)
+
+
+def _rows_at(inputs, steps, dt, widths=(6, control_laws.REFERENCE_WIDTH)):
     """The input rows of the given steps: rows of the array, or the function at t = step dt."""
     if callable(inputs):
-        out = rows("the input function's value", inputs(steps * dt))
+        out = _checked_rows("the input function's value", inputs(steps * dt), widths)
         if len(out) != len(steps):
             raise ValueError(f"the input function returned {len(out)} rows for {len(steps)} times")
         return out

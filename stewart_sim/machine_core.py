@@ -19,7 +19,8 @@ import numpy as np
 
 from .actuators import DYNAMIC, Actuator
 from .compiled_cache import njit
-from .controllers import LEG_LOOP, OPEN_LOOP
+from . import control_laws as laws
+from .controllers import COMPUTED_TORQUE, FEEDFORWARD_PD, LEG_LOOP, OPEN_LOOP, PASSIVITY_BASED
 from .mechanics import ModelData, Workspace, cholesky_solve, machine_terms, new_workspace
 
 X, XD, CURRENT = slice(0, 6), slice(6, 12), slice(12, 18)
@@ -47,7 +48,7 @@ class Limits(NamedTuple):
 
 SPRING, ERROR = 0, 1
 """End-stop modes."""
-OK, NOT_FINITE, NOT_SPD, GIMBAL, SINGULAR, END_STOP = range(6)
+OK, NOT_FINITE, NOT_SPD, GIMBAL, SINGULAR, END_STOP, CONTROL_FK, CONTROL_SINGULAR = range(8)
 """Why a run stopped; ``run`` returns it with the step."""
 CONDITION_EVERY = 64
 """Steps between checks of the Jacobian's conditioning (an eigenvalue sweep costs ~2 us)."""
@@ -62,6 +63,7 @@ class MachineData(NamedTuple):
     electrical: int       # index in actuators.ELECTRICAL
     actuator: Actuator
     limits: Limits
+    kinematic: ModelData  # the model's data with the exact Jacobian dl/dX, for forward kinematics
 
 
 class MachineWorkspace(NamedTuple):
@@ -175,7 +177,7 @@ def machine_derivative(machine, y, voltage, ws, dy):
     """dy = f(y, V), the SPD task-space form of derivation §8:
     (M + J^T (M_a/K_a) J) Xdd = J^T (K_t i/K_a - (M_a/K_a) Jdot Xd - (N_a/K_a) J Xd) - V_m Xd - G.
     Also leaves l (from X), ldot and the current in ws.  False if the matrix is not SPD."""
-    _, electrical, act, limits = machine
+    electrical, act, limits = machine.electrical, machine.actuator, machine.limits
     terms, ld, current, stop_force, _ = ws
     _, _, J, jdot_xd, M, c, G = terms
     machine_terms(machine.model, y[X], y[XD], terms)
@@ -262,12 +264,30 @@ def leg_loop_voltage(t, reference, l, ld, y, gains, voltage):
 
 
 @njit()
-def controller_voltage(controller, t, row, y, gains, voltage):
-    """The voltage of a built-in controller (its index in controllers.CONTROLLERS)."""
+def controller_voltage(machine, controller, t, row, y, gains, memory, cws, voltage):
+    """Write the voltage of a built-in controller (its index in controllers.CONTROLLERS) at a
+    sample; returns OK, or CONTROL_FK / CONTROL_SINGULAR where a model-based law cannot act."""
     if controller == OPEN_LOOP:
         voltage[:] = row
-    elif controller == LEG_LOOP:
+        return OK
+    if controller == LEG_LOOP:
         leg_loop_voltage(t, row, y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], y, gains, voltage)
+        return OK
+    model, kinematic, act = machine.model, machine.kinematic, machine.actuator
+    status = laws.task_reference(kinematic, row, memory, cws)
+    if status == laws.OK:
+        if controller == FEEDFORWARD_PD:
+            status = laws.feedforward_pd(model, act, gains, row, y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], cws,
+                                         voltage)
+        else:
+            status = laws.sense(model, kinematic, y[X], y[XD], y[LENGTH_INTEGRATED], y[RATE_INTEGRATED],
+                                gains[3] != 0.0, memory, cws)
+            if status == laws.OK:
+                if controller == COMPUTED_TORQUE:
+                    status = laws.computed_torque(model, act, gains, cws, voltage)
+                elif controller == PASSIVITY_BASED:
+                    status = laws.passivity_based(model, act, gains, cws, voltage)
+    return OK if status == laws.OK else CONTROL_FK if status == laws.FK_FAILED else CONTROL_SINGULAR
 
 
 @njit()
@@ -304,17 +324,23 @@ def _step(machine, y, voltage, step, n_steps, dt, record_every, ws, stages, reco
 
 
 @njit()
-def run(machine, controller, y, rows, gains, dt, step0, n_steps, record_every, record, volt_record, events):
+def run(machine, controller, y, rows, gains, dt, step0, n_steps, record_every, sample_every, memory, voltage,
+        record, volt_record, events):
     """Advance y in place through the steps step0 .. step0 + len(rows) - 1 (the caller goes
     chunk by chunk; rows[j] is the input row of step step0 + j; the last chunk ends with step
-    n_steps, whose row repeats the last input), with a built-in controller (see the module's
-    docstring for a step).  Returns (step, reason): (-1, OK), or where and why it stopped."""
+    n_steps, whose row repeats the last input), with a built-in controller sampled every
+    sample_every steps (its voltage held in between, in ``voltage``; its state in ``memory``;
+    see the module's docstring for a step).  Returns (step, reason): (-1, OK), or where and why
+    it stopped."""
     ws = new_machine_workspace()
+    cws = laws.new_control_workspace()
     stages = new_stages(y.shape[0])
-    voltage = np.zeros(6)
     for j in range(rows.shape[0]):
         step = step0 + j
-        controller_voltage(controller, step * dt, rows[j], y, gains, voltage)
+        if step % sample_every == 0:
+            reason = controller_voltage(machine, controller, step * dt, rows[j], y, gains, memory, cws, voltage)
+            if reason != OK:
+                return step, reason
         reason = _step(machine, y, voltage, step, n_steps, dt, record_every, ws, stages, record, volt_record,
                        events)
         if reason != OK:
@@ -322,18 +348,37 @@ def run(machine, controller, y, rows, gains, dt, step0, n_steps, record_every, r
     return -1, OK
 
 
+@njit()
+def user_sample(machine, y, true_state, memory, cws):
+    """What a user's controller is given at a sample: the sensed pose and rate (cws.x, cws.xd)
+    and the model's terms there (cws.terms); OK, CONTROL_FK or CONTROL_SINGULAR."""
+    status = laws.sense(machine.model, machine.kinematic, y[X], y[XD], y[LENGTH_INTEGRATED], y[RATE_INTEGRATED],
+                        true_state, memory, cws)
+    if status != laws.OK:
+        return CONTROL_FK if status == laws.FK_FAILED else CONTROL_SINGULAR
+    machine_terms(machine.model, cws.x, cws.xd, cws.terms)
+    return OK
+
+
 @njit(cache=False)
-def run_custom(machine, controller, y, rows, gains, dt, step0, n_steps, record_every, record, volt_record,
-               events):
-    """``run`` with a user's compiled controller(t, row, l, ld, y, gains, voltage).
+def run_custom(machine, controller, y, rows, gains, dt, step0, n_steps, record_every, sample_every, memory,
+               voltage, record, volt_record, events, true_state):
+    """``run`` with a user's compiled controller(t, row, l, ld, x, xd, terms, gains, memory,
+    voltage) (controllers.UserController), given the sensed state and the model's terms there.
 
     Not cached: numba cannot cache a function that takes another as an argument."""
     ws = new_machine_workspace()
+    cws = laws.new_control_workspace()
     stages = new_stages(y.shape[0])
-    voltage = np.zeros(6)
+    mine = memory[laws.USER_MEMORY:]
     for j in range(rows.shape[0]):
         step = step0 + j
-        controller(step * dt, rows[j], y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], y, gains, voltage)
+        if step % sample_every == 0:
+            reason = user_sample(machine, y, true_state, memory, cws)
+            if reason != OK:
+                return step, reason
+            controller(step * dt, rows[j], y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], cws.x, cws.xd, cws.terms,
+                       gains, mine, voltage)
         reason = _step(machine, y, voltage, step, n_steps, dt, record_every, ws, stages, record, volt_record,
                        events)
         if reason != OK:

@@ -133,7 +133,7 @@ def test_fixed_step_agrees_with_radau_on_experiment_1():
 
 
 @numba.njit
-def _user_leg_loop(t, reference, l, ld, y, gains, voltage):
+def _user_leg_loop(t, reference, l, ld, x, xd, terms, gains, memory, voltage):
     """A user's controller: the default loop written again, outside the package."""
     for i in range(6):
         voltage[i] = min(max(gains[0] * (reference[i] - l[i]) - gains[1] * ld[i], -gains[2]), gains[2])

@@ -1,0 +1,217 @@
+"""Compiled model-based control laws and what they sense (derivation §14).
+
+Every law runs at a sample of the controller: it reads the reference row [l, ld, ldd]
+(REFERENCE_WIDTH, leg space, already saturated to the stroke), turns it into a task-space
+reference by forward kinematics, senses the platform's pose and rate, evaluates the model's
+terms there, and writes the six voltages.  What it senses (``FEEDBACK``): by default the pose
+that forward kinematics gives for the encoder lengths and the rate J^-1 ldot of the encoder
+rates, which is what a real controller knows; or, for comparison, the simulation's true state.
+
+The leg force a law asks for becomes a voltage through the actuator model of [53]-[58]
+(derivation §7): K_t i / K_a = F + (M_a/K_a) ldd + (N_a/K_a) ld, V = R i + K_b w_m, with
+w_m = (2 pi n / p) ld; the inductance's L di/dt is left out (the electrical pole, 37 us, is far
+faster than any sample period), and V is clipped to the voltage limit.
+
+Controller memory (``memory``, persistent over a run): [0:6] the last sensed pose and [6:12]
+the last reference pose, where the next forward kinematics starts; a user's memory follows
+(USER_MEMORY).
+"""
+from typing import NamedTuple
+
+import numpy as np
+
+from .compiled_cache import njit
+from .mechanics import (ModelData, Workspace, coriolis_matrix_into, forward_kinematics_into, jacobian_dot_into,
+                        jacobian_into, machine_terms, new_workspace, solve_linear)
+
+REFERENCE_WIDTH = 18
+"""A tracking row: reference leg lengths (m), rates (m/s) and accelerations (m/s^2)."""
+LENGTHS, RATES, ACCELERATIONS = slice(0, 6), slice(6, 12), slice(12, 18)
+SENSED_POSE, REFERENCE_POSE = slice(0, 6), slice(6, 12)
+USER_MEMORY = 12
+"""memory[USER_MEMORY:] is a user controller's own."""
+FEEDBACK = ("encoders", "true")
+"""What a model-based controller feeds back: forward kinematics of the encoder lengths, or the true state."""
+OK, FK_FAILED, SINGULAR = 0, 1, 2
+"""What a law returns: its voltages are written, or the forward kinematics of the sensed or
+reference lengths did not converge, or J was singular."""
+
+
+class ControlWorkspace(NamedTuple):
+    """The arrays a law writes, allocated once per run."""
+    terms: Workspace     # the model's terms at the sensed state
+    scratch: Workspace   # forward kinematics and the reference's Jacobians
+    x: np.ndarray        # (6,) sensed pose
+    xd: np.ndarray       # (6,) sensed rate
+    x_ref: np.ndarray    # (6,) reference pose, rate, acceleration
+    xd_ref: np.ndarray
+    xdd_ref: np.ndarray
+    a: np.ndarray        # (6,) commanded task acceleration
+    v: np.ndarray        # (6,) scratch vectors
+    w: np.ndarray
+    force: np.ndarray    # (6,) leg forces asked for
+    A: np.ndarray        # (6, 6) scratch matrices
+    B: np.ndarray
+
+
+@njit()
+def new_control_workspace():
+    return ControlWorkspace(new_workspace(), new_workspace(), np.empty(6), np.empty(6), np.empty(6), np.empty(6),
+                            np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty((6, 6)),
+                            np.empty((6, 6)))
+
+
+@njit()
+def _solve(A, b, out, scratch):
+    """out = A^-1 b (A and b kept); False if A is singular."""
+    scratch[:, :] = A
+    out[:] = b
+    return solve_linear(scratch, out)
+
+
+@njit()
+def _solve_transposed(A, b, out, scratch):
+    """out = A^-T b (A and b kept); False if A is singular."""
+    scratch[:, :] = A.T
+    out[:] = b
+    return solve_linear(scratch, out)
+
+
+@njit()
+def _mat_vec(A, v, out, add):
+    """out = A v (+ out if add)."""
+    for i in range(6):
+        s = out[i] if add else 0.0
+        for k in range(6):
+            s += A[i, k] * v[k]
+        out[i] = s
+
+
+@njit()
+def sense(model, kinematic, y_x, y_xd, lengths, rates, true_state, memory, cws):
+    """The sensed pose and rate into cws.x, cws.xd: the true (y_x, y_xd), or forward kinematics
+    of the encoder lengths (from the last sensed pose) and its rate, (dl/dX)^-1 of the encoder
+    rates (the exact Jacobian: with the paper's J_B the encoder lengths are not a function of
+    the pose, and the pose forward kinematics gives moves as the exact one says)."""
+    x, xd, scratch = cws.x, cws.xd, cws.scratch
+    if true_state:
+        x[:] = y_x
+        xd[:] = y_xd
+        return OK
+    x[:] = memory[SENSED_POSE]
+    if forward_kinematics_into(kinematic, lengths, x, scratch, cws.v) < 0:
+        return FK_FAILED
+    memory[SENSED_POSE] = x
+    jacobian_into(kinematic, x, scratch)
+    if not _solve(scratch.J, rates, xd, cws.A):
+        return SINGULAR
+    return OK
+
+
+@njit()
+def task_reference(kinematic, row, memory, cws):
+    """The reference pose, rate and acceleration from the leg-space row by forward kinematics
+    and the exact Jacobian: Xd = J^-1 ld, Xdd = J^-1 (ldd - Jdot Xd)."""
+    scratch, x_ref, xd_ref, xdd_ref, v = cws.scratch, cws.x_ref, cws.xd_ref, cws.xdd_ref, cws.v
+    x_ref[:] = memory[REFERENCE_POSE]
+    if forward_kinematics_into(kinematic, row[LENGTHS], x_ref, scratch, v) < 0:
+        return FK_FAILED
+    memory[REFERENCE_POSE] = x_ref
+    jacobian_into(kinematic, x_ref, scratch)
+    if not _solve(scratch.J, row[RATES], xd_ref, cws.A):
+        return SINGULAR
+    jacobian_dot_into(kinematic, x_ref, xd_ref, scratch.q, cws.B)
+    for i in range(6):
+        s = row[12 + i]
+        for k in range(6):
+            s -= cws.B[i, k] * xd_ref[k]
+        v[i] = s
+    if not _solve(scratch.J, v, xdd_ref, cws.A):
+        return SINGULAR
+    return OK
+
+
+@njit()
+def motor_voltage(act, force, ldd, ld_force, ld_emf, v_max, voltage):
+    """V = R i + K_b w_m(ld_emf), clipped to +-v_max, for the current with
+    K_t i / K_a = F + (M_a/K_a) ldd + (N_a/K_a) ld_force (derivation §7)."""
+    mass, damping = act.M_a / act.K_a, act.N_a / act.K_a
+    emf = act.K_b * act.motor_speed_per_leg_speed
+    for i in range(6):
+        current = act.K_a / act.K_t * (force[i] + mass * ldd[i] + damping * ld_force[i])
+        v = act.R * current + emf * ld_emf[i]
+        voltage[i] = min(max(v, -v_max), v_max)
+
+
+@njit()
+def computed_torque(model, act, gains, cws, voltage):
+    """F = J^-T (M (Xdd_ref + kd e_d + kp e) + V_m Xd + G) at the sensed state, e = X_ref - X;
+    gains = [kp 1/s^2, kd 1/s, voltage_limit V, true_state]."""
+    kp, kd, v_max = gains[0], gains[1], gains[2]
+    x, xd, a, v, w = cws.x, cws.xd, cws.a, cws.v, cws.w
+    terms = cws.terms
+    machine_terms(model, x, xd, terms)
+    J, M = terms.J, terms.M
+    for k in range(6):
+        a[k] = cws.xdd_ref[k] + kd * (cws.xd_ref[k] - xd[k]) + kp * (cws.x_ref[k] - x[k])
+    _mat_vec(M, a, v, False)
+    for k in range(6):
+        v[k] += terms.c[k] + terms.G[k]
+    if not _solve_transposed(J, v, cws.force, cws.A):
+        return SINGULAR
+    _mat_vec(J, a, w, False)                       # leg accelerations J a + Jdot Xd
+    for i in range(6):
+        w[i] += terms.jdot_xd[i]
+    _mat_vec(J, xd, v, False)                      # leg rates
+    motor_voltage(act, cws.force, w, v, v, v_max, voltage)
+    return OK
+
+
+@njit()
+def passivity_based(model, act, gains, cws, voltage):
+    """Slotine and Li: Xd_r = Xd_ref + lam e, s = Xd_r - Xd,
+    F = J^-T (M Xdd_r + V_m Xd_r + G + kd M s), with the actuator's inertia and damping
+    added along the same reference (derivation §14); gains = [lam 1/s, kd 1/s, voltage_limit V, true_state]."""
+    lam, kd, v_max = gains[0], gains[1], gains[2]
+    x, xd, a, v, w = cws.x, cws.xd, cws.a, cws.v, cws.w
+    terms, xd_r = cws.terms, cws.xd_ref          # xd_ref becomes Xd_r, a becomes Xdd_r + kd s
+    machine_terms(model, x, xd, terms)
+    J, M = terms.J, terms.M
+    for k in range(6):
+        e, ed = cws.x_ref[k] - x[k], cws.xd_ref[k] - xd[k]
+        a[k] = cws.xdd_ref[k] + lam * ed
+        xd_r[k] = cws.xd_ref[k] + lam * e
+    coriolis_matrix_into(model, x, xd, cws.scratch.q, cws.B)
+    _mat_vec(cws.B, xd_r, w, False)               # V_m Xd_r
+    for k in range(6):
+        w[k] += terms.G[k]
+        v[k] = a[k] + kd * (xd_r[k] - xd[k])
+    _mat_vec(M, v, w, True)                       # + M (Xdd_r + kd s)
+    if not _solve_transposed(J, w, cws.force, cws.A):
+        return SINGULAR
+    jacobian_dot_into(model, x, xd, cws.scratch.q, cws.B)
+    _mat_vec(J, a, w, False)                      # J Xdd_r + Jdot Xd_r
+    _mat_vec(cws.B, xd_r, w, True)
+    _mat_vec(J, xd_r, v, False)                   # J Xd_r
+    _mat_vec(J, xd, a, False)                     # the measured leg rates, for the back-emf
+    motor_voltage(act, cws.force, w, v, a, v_max, voltage)
+    return OK
+
+
+@njit()
+def feedforward_pd(model, act, gains, row, lengths, rates, cws, voltage):
+    """V = V_ff + kp (l_ref - l) + kd (ld_ref - ld), V_ff the inverse dynamics of the reference
+    (X_ref, Xd_ref, Xdd_ref) through the actuator model; gains = [kp V/m, kd V s/m, voltage_limit V]."""
+    kp, kd, v_max = gains[0], gains[1], gains[2]
+    terms, v = cws.terms, cws.v
+    machine_terms(model, cws.x_ref, cws.xd_ref, terms)
+    _mat_vec(terms.M, cws.xdd_ref, v, False)
+    for k in range(6):
+        v[k] += terms.c[k] + terms.G[k]
+    if not _solve_transposed(terms.J, v, cws.force, cws.A):
+        return SINGULAR
+    motor_voltage(act, cws.force, row[ACCELERATIONS], row[RATES], row[RATES], np.inf, voltage)
+    for i in range(6):
+        u = voltage[i] + kp * (row[i] - lengths[i]) + kd * (row[6 + i] - rates[i])
+        voltage[i] = min(max(u, -v_max), v_max)
+    return OK

@@ -1,0 +1,78 @@
+"""The reference a tracking run follows: rows of reference leg lengths (and their rates and
+accelerations) from a trajectory, saturated to the stroke (derivation §9, §14).
+
+Every controller tracks the same saturated reference: the leg lengths of the trajectory by
+inverse kinematics [6], each clipped to +-``Params.stroke`` about its home length; where a leg
+is clipped its rate and acceleration are zero.  The leg loop reads the lengths; the
+model-based controllers read the rows [l, ld, ldd] (control_laws.REFERENCE_WIDTH), with
+ld = J Xd and ldd = J Xdd + Jdot Xd (J = dl/dX exact), and turn them into a task-space reference
+by forward kinematics.
+"""
+import numpy as np
+
+from .compiled_cache import njit
+from .control_laws import REFERENCE_WIDTH
+from .generated_code import kinematics
+from .mechanics import POSE_SIZE, jacobian_dot_into, jacobian_into, new_workspace
+
+
+@njit()
+def leg_space_along(kinematic, x, xd, xdd, out):
+    """out[k] = [l, J Xd, J Xdd + Jdot Xd] at the k-th pose, rate and acceleration (the lengths
+    from the same kernel as Model.leg_lengths, so that they agree to the bit)."""
+    ws = new_workspace()
+    q = np.empty(POSE_SIZE)
+    Jd = np.empty((6, 6))
+    b, gt = kinematic.base_joints, kinematic.platform_joints
+    for k in range(x.shape[0]):
+        jacobian_into(kinematic, x[k], ws)
+        jacobian_dot_into(kinematic, x[k], xd[k], q, Jd)
+        row = out[k]
+        for i in range(6):
+            kinematics.leg_length(ws.q, b, gt, i, row)
+            s, a = 0.0, 0.0
+            for j in range(6):
+                s += ws.J[i, j] * xd[k, j]
+                a += ws.J[i, j] * xdd[k, j] + Jd[i, j] * xd[k, j]
+            row[6 + i] = s
+            row[12 + i] = a
+
+
+def saturate(model, rows):
+    """Clip the lengths of rows ((m, 6) or (m, 18)) to +-stroke about home, in place; the rate and
+    acceleration of a clipped leg become zero.  Returns rows."""
+    p = model.params
+    home = model.leg_lengths(p.home_pose)
+    lengths = rows[:, :6]
+    clipped = np.abs(lengths - home) > p.stroke
+    np.clip(lengths, home - p.stroke, home + p.stroke, out=lengths)
+    if rows.shape[1] == REFERENCE_WIDTH:
+        rows[:, 6:12][clipped] = 0.0
+        rows[:, 12:18][clipped] = 0.0
+    return rows
+
+
+def reference_rows(model, trajectory, t, width=REFERENCE_WIDTH) -> np.ndarray:
+    """(len(t), width) saturated reference rows of a trajectory at times t: width 6 gives the
+    lengths, REFERENCE_WIDTH the lengths, rates and accelerations.  ``trajectory``: a pose
+    trajectory (``evaluate(t, order)``) or a leg-length one (``evaluate_lengths(t, order)``)."""
+    t = np.asarray(t, dtype=float)
+    if hasattr(trajectory, "evaluate_lengths"):
+        parts = trajectory.evaluate_lengths(t, 0 if width == 6 else 2)
+        rows = np.ascontiguousarray(np.concatenate(parts, axis=1))
+    elif width == 6:
+        rows = model.leg_lengths(trajectory.poses(t)).reshape(len(t), 6)
+    else:
+        x, xd, xdd = trajectory.evaluate(t, 2)
+        x = model._pose(x, rows=True)
+        rows = np.empty((len(t), REFERENCE_WIDTH))
+        leg_space_along(model.kinematic_data, x, np.ascontiguousarray(xd, dtype=float),
+                        np.ascontiguousarray(xdd, dtype=float), rows)
+        if not np.isfinite(rows).all():
+            raise ValueError("the trajectory's reference rows are not finite (a pose out of reach?)")
+    return saturate(model, rows)
+
+
+def is_trajectory(value) -> bool:
+    """A pose trajectory or a leg-length trajectory (stewart_sim.trajectories)."""
+    return callable(getattr(value, "evaluate", None)) or callable(getattr(value, "evaluate_lengths", None))
