@@ -43,7 +43,8 @@ ZERO_EIGENVALUE = 1e-9
 smallest normal number) are reported as integrator modes (``Mode.kind`` "integrator")."""
 DEFAULT_FREQUENCIES_HZ = np.logspace(-1, 4, 251)
 """0.1 Hz to 10 kHz, 50 points a decade: below the slowest mechanical pole (~13 Hz) to above
-the electrical one (~4.3 kHz)."""
+the electrical one (~4.3 kHz).  Read-only."""
+DEFAULT_FREQUENCIES_HZ.setflags(write=False)
 
 
 # -- compiled: the chain rule on the exact directional derivatives ---------------------------
@@ -239,6 +240,20 @@ class LinearSystem:
     """What was linearized (model, electrical option), for the records."""
     params: object = None
     """The Params of the machine, for the records (files.parameters_record)."""
+
+    def __post_init__(self):
+        n = len(self.state_names)
+        shapes = {"A": (n, n), "B": (n, len(self.input_names)), "C": (len(self.output_names), n),
+                  "D": (len(self.output_names), len(self.input_names))}
+        for key, shape in shapes.items():
+            matrix = real_array(f"LinearSystem.{key}", getattr(self, key))
+            if matrix.shape != shape:
+                raise ValueError(f"LinearSystem.{key} must have shape {shape} (from the names), got {matrix.shape}")
+            if not finite(matrix):
+                raise ValueError(f"LinearSystem.{key} must be finite")
+            object.__setattr__(self, key, matrix)
+        if not isinstance(self.operating_point, OperatingPoint):
+            raise ValueError("LinearSystem.operating_point must be an OperatingPoint")
 
 
 @dataclass(frozen=True)
@@ -563,14 +578,14 @@ def save(system_or_results, folder, stem) -> list:
     ``<stem>.json`` (operating point, names, modes, parameters) and ``<stem>.png`` (Bode plots).
     A LinearSystem is analysed first (``analyse``, the default frequencies).  Returns the names
     written."""
+    if not isinstance(stem, str) or not stem or Path(stem).name != stem:
+        raise ValueError(f"stem must be a file name without folders, got {stem!r}")
     results = system_or_results
     if isinstance(results, LinearSystem):
         results = analyse(results)
     if not isinstance(results, LinearizationResults):
         raise ValueError("system_or_results must be a LinearSystem or LinearizationResults, got "
                          f"{type(results).__name__}")
-    if not isinstance(stem, str) or not stem or Path(stem).name != stem:
-        raise ValueError(f"stem must be a file name without folders, got {stem!r}")
     if not isinstance(folder, RunFolder):
         with RunFolder(folder) as run:
             return save(results, run, stem)

@@ -215,6 +215,9 @@ def test_bad_inputs_name_the_argument():
         (lambda: lin.frequency_response(lin.linearize_machine(machine), [[1.0]]), "frequencies_hz"),
         (lambda: lin.frequency_response(lin.linearize_machine(machine), [1.0], inputs=["V9"]), "inputs"),
         (lambda: lin.modes("A"), "system"),
+        (lambda: lin.LinearSystem(np.eye(2), np.eye(2), np.eye(2), np.eye(2), ("a",), ("u", "v"), ("y", "z"),
+                                  lin.static_hold(machine)), "LinearSystem.A must have shape"),
+        (lambda: lin.save(lin.linearize_machine(machine), "/tmp", "a/b"), "stem"),
     ]
     for call, words in cases:
         with pytest.raises(ValueError, match=words):
