@@ -1,9 +1,10 @@
 """stewart-sim: the paper's experiments, TOML-described runs, and the derivation.
 
     stewart-sim experiments [1|2|3|all ...] [--out DIR] [--omega W] [--dt S] [--electrical E]
-                            [--legs L] [--measured N=FILE ...] [--record-every K]
+                            [--legs L] [--measured N=FILE ...] [--record-every K] [--controller C ...]
     stewart-sim simulate CONFIG.toml [--out DIR]
-    stewart-sim example-config          # print the example TOML (examples/simulate.toml)
+    stewart-sim workspace|size|linearize|forward-kinematics CONFIG.toml [--out DIR]
+    stewart-sim example-config [NAME] [--copy DIR]   # print an example TOML (examples/), or copy them all
     stewart-sim derive [...]            # python -m stewart_sim.derive [...]
     stewart-sim check-generated [...]   # python -m stewart_sim.derive --check [...]
 
@@ -102,10 +103,13 @@ def command_experiments(args):
     try:
         outcome = runs.run_experiments(numbers, out=args.out, omega=args.omega, dt=args.dt,
                                        electrical=args.electrical, legs=args.legs, measured=measured,
-                                       lengths=args.lengths, record_every=args.record_every, log=_log)
+                                       lengths=args.lengths, record_every=args.record_every,
+                                       controllers=args.controller, log=_log)
     except ArgumentError as e:
         raise UsageError(f"--{e.argument.replace('_', '-')}: {e}") from None
     print(runs.experiments_table(outcome))
+    print()
+    print(runs.tracking_table(outcome.tracking))
     for run in outcome.runs:
         for name, result in run.results.items():
             for line in runs.events_summary(f"experiment {run.number}, {name}", result.events):
@@ -136,8 +140,54 @@ def command_simulate(args):
     return 0
 
 
+ANALYSES = {
+    "workspace": ("run_workspace", "reachable positions or orientations, or a conditioning map ([workspace])"),
+    "size": ("run_sizing", "inverse dynamics of [trajectory] through the actuators, and a sizing report ([sizing])"),
+    "linearize": ("run_linearize", "the machine linearized at a static hold: modes and Bode plots ([linearize])"),
+    "forward-kinematics": ("run_forward_kinematics", "poses from a file of leg lengths ([forward_kinematics])"),
+}
+"""Analysis commands: the function of stewart_sim.analyses each calls, and what it does."""
+
+
+def command_analysis(args):
+    from . import analyses
+    from .config import ConfigError, load_config
+    try:
+        config = load_config(args.config)
+        outcome = getattr(analyses, ANALYSES[args.command][0])(config, args.out)
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    except ArgumentError as e:
+        raise UsageError(f"--out: {e}" if e.argument == "out" else str(e)) from None
+    for line in outcome.summary:
+        print(line)
+    _wrote(outcome.written)
+    return 0
+
+
+def _examples():
+    """{name: file} of the shipped example files (TOML run files and the CSV they read)."""
+    folder = resources.files("stewart_sim.examples")
+    return {f.name: f for f in sorted(folder.iterdir(), key=lambda f: f.name) if f.name.endswith((".toml", ".csv"))}
+
+
 def command_example_config(args):
-    sys.stdout.write(resources.files("stewart_sim.examples").joinpath("simulate.toml").read_text(encoding="utf-8"))
+    examples = _examples()
+    if args.copy is not None:
+        folder = Path(args.copy)
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            for name, source in examples.items():
+                (folder / name).write_text(source.read_text(encoding="utf-8"), encoding="utf-8")
+        except OSError as e:
+            raise UsageError(f"--copy: cannot write into {folder}: {e.strerror or e}") from None
+        _wrote([folder / name for name in examples])
+        return 0
+    name = args.name if args.name.endswith(".toml") else f"{args.name}.toml"
+    if name not in examples:
+        raise UsageError(f"no example {args.name!r}; examples: "
+                         f"{', '.join(n.removesuffix('.toml') for n in examples if n.endswith('.toml'))}")
+    sys.stdout.write(examples[name].read_text(encoding="utf-8"))
     return 0
 
 
@@ -149,6 +199,8 @@ def run_derive(command, rest):
 # -- main -------------------------------------------------------------------------------
 def build_parser():
     from .actuators import ELECTRICAL
+    from .controllers import CONTROLLERS
+    model_based = tuple(name for name, c in CONTROLLERS.items() if c.reference_width > 6)
     from .legs import LEG_MODELS
     from .paper import DEFAULT_OMEGA, OMEGA_NOTE
     from .runs import LENGTH_SOURCES
@@ -180,6 +232,9 @@ def build_parser():
                         "Figure 9; the leg loop feeds these back) or from the pose X by [6]")
     e.add_argument("--record-every", type=_positive_int, default=None, metavar="K",
                    help="record every K steps (default: about every 1 ms)")
+    e.add_argument("--controller", action="append", default=[], choices=model_based,
+                   help="also run each simulation under this controller, with its default gains "
+                        "(stewart_sim.controllers); repeatable")
     e.set_defaults(run=command_experiments)
 
     s = sub.add_parser("simulate", help="run a simulation described by a TOML file",
@@ -189,7 +244,20 @@ def build_parser():
     s.add_argument("--out", default=None, help="output folder (default [output] dir, else results)")
     s.set_defaults(run=command_simulate)
 
-    x = sub.add_parser("example-config", help="print the example TOML run description")
+    for name, (_, doc) in ANALYSES.items():
+        a = sub.add_parser(name, help=doc, description=f"{doc[0].upper()}{doc[1:]}, from a TOML file "
+                           "([model], [params] and its section; see `stewart-sim example-config my_platform`); writes its "
+                           "CSV, JSON and PNG into --out.")
+        a.add_argument("config", type=Path, help="TOML file")
+        a.add_argument("--out", default=None, help="output folder (default [output] dir, else results)")
+        a.set_defaults(run=command_analysis)
+
+    x = sub.add_parser("example-config", help="print an example TOML run file, or copy them all",
+                       description="Print an example TOML run file (simulate: the paper's machine; my_platform: "
+                                   "your own platform under every command; forward_kinematics), or --copy every "
+                                   "example, with the CSV files they read, into a folder.")
+    x.add_argument("name", nargs="?", default="simulate", help="simulate (default), my_platform, forward_kinematics")
+    x.add_argument("--copy", metavar="DIR", default=None, help="copy every example file into DIR")
     x.set_defaults(run=command_example_config)
 
     sub.add_parser("derive", help="re-derive generated/ (python -m stewart_sim.derive; needs sympy)",

@@ -1,6 +1,11 @@
-"""The TOML run description of ``stewart-sim simulate`` (see examples/simulate.toml), read
-and checked; every value is checked by the object it builds (Params, LegLoop, Machine), and an
-error names the file and the key (``ConfigError``)."""
+"""The TOML run descriptions of ``stewart-sim simulate``, ``workspace``, ``size``,
+``linearize`` and ``forward-kinematics`` (see examples/), read and checked; every value is
+checked by the object it builds (Params, the controller's gains, Machine, the trajectory), and
+an error names the file and the key (``ConfigError``).
+
+One file layout for every command: [model] and [params] (or the circular layout's keys) make
+the machine; [trajectory] a motion; [input], [controller], [run], [output] a simulation; and
+[workspace], [sizing], [linearize], [forward_kinematics] the analyses (``ANALYSIS_KEYS``)."""
 import dataclasses
 import math
 import sys
@@ -15,7 +20,7 @@ else:                                      # Python 3.10
 
 from . import paper
 from .actuators import ELECTRICAL
-from .controllers import LegLoop
+from .controllers import CONTROLLERS, LegLoop, sample_steps
 from .generated_code import ANGULAR_VELOCITY_MAPS, JACOBIAN_VARIANTS
 from .legs import LEG_MODELS
 from .machine import MAX_STEPS, Machine
@@ -34,7 +39,17 @@ class ConfigError(ValueError):
     """A TOML run description that cannot be run: the message names the file and the key."""
 
 
-SECTIONS = ("model", "params", "input", "controller", "run", "output")
+ANALYSIS_KEYS = {
+    "workspace": ("kind", "orientation", "position", "resolution", "plane", "center", "extent"),
+    "sizing": ("dt", "duration", "voltage_limit"),
+    "linearize": ("pose", "f_min_hz", "f_max_hz", "n_frequencies"),
+    "forward_kinematics": ("file", "x0"),
+}
+"""The keys of each analysis section; their values are checked by the analysis (runs)."""
+SECTIONS = ("model", "params", "trajectory", "input", "controller", "run", "output", *ANALYSIS_KEYS)
+LAYOUT_KEYS = ("base_radius", "platform_radius", "base_separation_deg", "platform_separation_deg")
+"""[params] keys of Params.circular, the usual circular layout (with home_height, platform_mass
+and platform_inertia, default the paper's, and any other field)."""
 _TOML_TYPES = {bool: "boolean", int: "integer", float: "float", str: "string", list: "array", dict: "table"}
 
 
@@ -82,10 +97,31 @@ def _is_number_array(value):
 
 
 def _params(path, table):
-    """Params.paper() with the [params] overrides, each checked by Params' own validation."""
+    """Params.paper() with the [params] overrides, each checked by Params' own validation; with
+    the LAYOUT_KEYS, Params.circular's joints first."""
     params = Params.paper()
     names = [f.name for f in dataclasses.fields(Params)]
-    section = Section(path, "params", table, names)
+    section = Section(path, "params", table, names + list(LAYOUT_KEYS))
+    layout = {key: table[key] for key in LAYOUT_KEYS if key in table}
+    if layout:
+        missing = [key for key in LAYOUT_KEYS if key not in table]
+        if missing:
+            raise section.error(missing[0], f"is missing: the circular layout needs {', '.join(LAYOUT_KEYS)}")
+        for key in ("base_joints", "platform_joints"):
+            if key in table:
+                raise section.error(key, "cannot be given with the circular layout's keys")
+        for key, value in layout.items():
+            if type(value) not in (int, float):
+                raise section.error(key, f"must be a number, got {_toml_type(value)} {value!r}")
+        try:
+            params = Params.circular(**layout, home_height=table.get("home_height", params.home_height),
+                                     platform_mass=table.get("platform_mass", params.platform_mass),
+                                     platform_inertia=table.get("platform_inertia", params.platform_inertia))
+        except ValueError as e:
+            key = next((k for k in (*LAYOUT_KEYS, "home_height", "platform_mass", "platform_inertia") if k in str(e)),
+                       LAYOUT_KEYS[0])
+            raise section.error(key, str(e)) from None
+        table = {k: v for k, v in table.items() if k not in LAYOUT_KEYS}
     for key, value in table.items():
         array = np.ndim(getattr(params, key)) > 0
         if not (_is_number_array(value) if array else type(value) in (int, float)):
@@ -111,6 +147,9 @@ class Config:
     record_every: int
     out: Path
     outputs: dict        # series format (csv, npz, png) -> bool
+    trajectory: object = None     # the tracked motion (kind experiment or trajectory), else None
+    controller: object = None     # its controller's gains (LegLoop, ComputedTorque, ...)
+    analyses: dict = dataclasses.field(default_factory=dict)   # section -> Section of the analysis keys
 
 
 def load_config(path):
@@ -139,14 +178,15 @@ def load_config(path):
 
     table = data.get("input", {})
     kind = Section(path, "input", table, ("kind", "number", "omega", "voltage", "file")).get(
-        "kind", "string", "experiment", ("experiment", "voltage"))
-    allowed = ("kind", "number", "omega") if kind == "experiment" else ("kind", "voltage", "file")
+        "kind", "string", "trajectory" if "trajectory" in data else "experiment", INPUT_KINDS)
+    allowed = {"experiment": ("kind", "number", "omega"), "voltage": ("kind", "voltage", "file"),
+               "trajectory": ("kind",)}[kind]
     i = Section(path, "input", table, allowed, note=f" for kind = {kind!r}")
     inputs = {"kind": kind}
     if kind == "experiment":
         inputs["number"] = i.get("number", "integer", 1, tuple(paper.EXPERIMENTS))
         inputs["omega"] = i.get("omega", "number", paper.DEFAULT_OMEGA, positive=True, unit="rad/s")
-    else:
+    elif kind == "voltage":
         if ("voltage" in table) == ("file" in table):
             raise i.error("voltage", "or input.file: give exactly one of them for kind = 'voltage'")
         if "voltage" in table:
@@ -156,16 +196,14 @@ def load_config(path):
             inputs["voltage"] = [float(x) for x in v]
         else:
             inputs["file"] = here / i.get("file", "string", None)
+    trajectory = _trajectory(path, data, here, params, inputs)
 
-    c = Section(path, "controller", data.get("controller", {}), ("kp", "kd", "voltage_limit"))
-    if kind != "experiment" and c.table:
-        raise c.error(next(iter(c.table)), "applies only to input kind = 'experiment' (a leg loop tracks its reference)")
-    gains = {key: c.get(key, "number", getattr(LegLoop, key)) for key in ("kp", "kd", "voltage_limit")}
-    try:
-        leg_loop = LegLoop(**gains)
-    except ValueError as e:                     # LegLoop's own checks, named as the TOML key
-        key = str(e).split(" ")[0].removeprefix("LegLoop.")
-        raise c.error(key, str(e).split(" ", 1)[1]) from None
+    c = Section(path, "controller", data.get("controller", {}), ("kind", *_GAIN_KEYS))
+    if kind == "voltage" and c.table:
+        raise c.error(next(iter(c.table)), "applies only to the input kinds that track a reference "
+                                           "(experiment, trajectory)")
+    controller = _controller(c)
+    leg_loop = controller if isinstance(controller, LegLoop) else LegLoop()
 
     r = Section(path, "run", data.get("run", {}), ("dt", "duration", "record_every"))
     dt = r.get("dt", "number", 1e-5)
@@ -178,6 +216,11 @@ def load_config(path):
         dt = machine.check_step(dt)
     except ValueError as e:
         raise r.error("dt", str(e)) from None
+    if kind != "voltage":
+        try:
+            sample_steps(controller.sample_period, dt)
+        except ValueError as e:
+            raise c.error("sample_period", str(e)) from None
     duration = r.get("duration", "number", None, positive=True, unit="s")
     record_every = r.get("record_every", "integer", default_record_every(dt), positive=True)
     if duration is not None and duration < dt:
@@ -193,7 +236,8 @@ def load_config(path):
                 raise i.error("file", str(e)) from None
         else:
             voltages = np.array([inputs["voltage"]])
-    duration = duration or (len(voltages) * dt if kind == "voltage" and "file" in inputs else paper.DURATION_S)
+    end = getattr(trajectory, "end_time", None) if kind == "trajectory" else None
+    duration = duration or (len(voltages) * dt if kind == "voltage" and "file" in inputs else end or paper.DURATION_S)
     if duration / dt > MAX_STEPS:
         raise r.error("duration", f"= {duration:g} s at run.dt = {dt:g} s makes {duration / dt:.3g} steps, "
                                   f"more than {MAX_STEPS:.0e}")
@@ -207,5 +251,54 @@ def load_config(path):
     o = Section(path, "output", data.get("output", {}), ("dir", *OUTPUT_KEYS))
     out = o.get("dir", "string", None)
     outputs = {fmt: o.get(key, "boolean", True) for key, fmt in OUTPUT_KEYS.items()}
+    analyses = {name: Section(path, name, data[name], keys) for name, keys in ANALYSIS_KEYS.items() if name in data}
     return Config(path, model, machine, inputs, dt, n_steps, record_every,
-                  Path("results") if out is None else here / out, outputs)
+                  Path("results") if out is None else here / out, outputs, trajectory, controller, analyses)
+
+
+INPUT_KINDS = ("experiment", "voltage", "trajectory")
+"""[input] kinds: track one of the paper's experiments, open-loop voltages, or track [trajectory]."""
+_GAIN_KEYS = tuple(dict.fromkeys(f.name for entry in CONTROLLERS.values() if entry.gains is not None
+                                 for f in dataclasses.fields(entry.gains)))
+
+
+def _trajectory(path, data, here, params, inputs):
+    """The tracked trajectory: [trajectory] (trajectories.trajectory_from_table), or the
+    paper's experiment of [input]; None for voltages.  [sizing] reads [trajectory] too."""
+    from .trajectories import trajectory_from_table
+    kind = inputs["kind"]
+    if kind == "experiment" and "trajectory" not in data:
+        table = {"kind": "experiment", "number": inputs["number"], "omega": inputs["omega"]}
+    elif kind == "trajectory" or ("trajectory" in data and "sizing" in data):
+        if "trajectory" not in data:
+            raise ConfigError(f"{path}: input.kind = 'trajectory' needs a [trajectory] table")
+        table = data["trajectory"]
+    else:
+        if "trajectory" in data:
+            raise ConfigError(f"{path}: [trajectory] is read with input.kind = 'trajectory' (or by [sizing])")
+        return None
+    try:
+        return trajectory_from_table(table, here, params.home_pose)
+    except (ValueError, OSError) as e:
+        raise ConfigError(f"{path}: {e}") from None
+
+
+def _controller(section):
+    """The gains object of [controller]: kind (default leg-loop) and that controller's fields."""
+    kinds = tuple(name for name, entry in CONTROLLERS.items() if entry.gains is not None)
+    kind = section.get("kind", "string", "leg-loop", kinds)
+    cls = CONTROLLERS[kind].gains
+    fields = [f.name for f in dataclasses.fields(cls)]
+    values = {}
+    for key in section.table:
+        if key == "kind":
+            continue
+        if key not in fields:
+            raise section.error(key, f"is not a gain of kind = {kind!r} (allowed: {', '.join(fields)})")
+        values[key] = section.get(key, "string" if key == "feedback" else "number", None)
+    try:
+        return cls(**values)
+    except ValueError as e:                     # the gains' own checks, named as the TOML key
+        message = str(e)
+        key = next((k for k in values if f"{cls.__name__}.{k} " in message), "kind")
+        raise section.error(key, message.removeprefix(f"{cls.__name__}.{key} ")) from None

@@ -160,6 +160,12 @@ class Machine:
         return dt
 
     # -- runs -------------------------------------------------------------------------
+    def linearize(self, x=None, xd=None, current=None, voltage=None):
+        """The machine linearized about a state, voltages in, leg lengths and currents out
+        (linearization.linearize_machine: exact, by complex step through the kernels)."""
+        from .linearization import linearize_machine
+        return linearize_machine(self, x, xd, current, voltage)
+
     def encoder_poses(self, result) -> np.ndarray:
         """The poses the encoders report: forward kinematics of ``result.leg_lengths_integrated``
         (from the first recorded pose), what a real controller knows of the platform."""
@@ -179,7 +185,7 @@ class Machine:
         (the state rows) and ``<prefix>.voltages.npy`` as the run goes, and the result's arrays
         are views of those files, so a long run's records need not fit in memory.
         """
-        inputs, n_steps = _inputs("voltages", voltages, n_steps)
+        inputs, n_steps = _inputs("voltages", voltages, n_steps, dt)
         y = self.initial_state(x0, xd0, current0)
         return self._run(_Control(OPEN_LOOP, None, np.zeros(0)), inputs, n_steps, dt, y, record_every, progress,
                          method, rtol, atol, records_to=records_to)
@@ -209,8 +215,8 @@ class Machine:
                 raise ValueError("n_steps must be given for a trajectory that does not end (end_time None)")
             def reference(t):
                 return references.reference_rows(self.model, trajectory, t, control.width)
-        inputs, n_steps = _inputs("reference", reference, n_steps, widths=(6, control_laws.REFERENCE_WIDTH))
-        width = _rows_at(inputs, np.array([0]), 1.0).shape[1]
+        inputs, n_steps = _inputs("reference", reference, n_steps, dt, widths=(6, control_laws.REFERENCE_WIDTH))
+        width = _rows_at(inputs, np.array([0]), dt).shape[1]
         if width < control.width:
             raise ValueError(f"the controller {control.name!r} needs reference rows [l, ld, ldd] "
                              f"({control.width} columns): give a trajectory (stewart_sim.trajectories), not "
@@ -469,11 +475,11 @@ class _Stopped(Exception):
         self.step, self.why = step, why
 
 
-def _inputs(name, value, n_steps, widths=(6,)):
+def _inputs(name, value, n_steps, dt, widths=(6,)):
     """(array (n_steps, width) or function of t, n_steps), checked; width one of ``widths``."""
     if callable(value):
         n_steps = count(n_steps, "n_steps", minimum=1, maximum=MAX_STEPS)
-        _rows_at(value, np.array([0, n_steps - 1]), 1.0, widths)   # the function's output is checked
+        _rows_at(value, np.array([0, n_steps - 1]), positive_step(dt), widths)   # its output is checked
         return value, n_steps
     value = _checked_rows(name, value, widths)
     if n_steps is not None and count(n_steps, "n_steps", minimum=1) != len(value):

@@ -275,12 +275,17 @@ COMPLEX_STEP = 1e-30
 taken, so the derivative is exact to rounding for any h this small."""
 
 
+class ComplexWorkspace(NamedTuple):
+    """The complex arrays of ``terms_derivative``: the terms, and the perturbed rate."""
+    terms: Workspace
+    xd: np.ndarray
+
+
 @njit()
 def new_complex_workspace():
-    """A Workspace of complex arrays, for ``terms_derivative``."""
     c = np.complex128
-    return Workspace(np.empty(POSE_SIZE, c), np.empty(6, c), np.empty((6, 6), c), np.empty(6, c),
-                     np.empty((6, 6), c), np.empty(6, c), np.empty(6, c))
+    return ComplexWorkspace(Workspace(np.empty(POSE_SIZE, c), np.empty(6, c), np.empty((6, 6), c), np.empty(6, c),
+                                      np.empty((6, 6), c), np.empty(6, c), np.empty(6, c)), np.empty(6, c))
 
 
 @njit()
@@ -291,7 +296,7 @@ def terms_derivative(model, x, xd, dx, dxd, cws, value, slope):
     (x + i h dx), so the derivative is analytic, not a difference; ``value`` comes from the real
     kernels (complex square roots and divisions round differently).  ``slope.q`` holds dq."""
     form, b, gt, platform, leg = model
-    q, l, J, jdot_xd, M, c, G = cws
+    (q, l, J, jdot_xd, M, c, G), xdc = cws
     machine_terms(model, x, xd, value)
     qr, dq = value.q, slope.q
     for k in range(3):
@@ -301,7 +306,6 @@ def terms_derivative(model, x, xd, dx, dxd, cws, value, slope):
         dq[4 + 2 * k] = -s * da
     for k in range(POSE_SIZE):
         q[k] = complex(qr[k], COMPLEX_STEP * dq[k])
-    xdc = np.empty(6, np.complex128)
     for k in range(6):
         xdc[k] = complex(xd[k], COMPLEX_STEP * dxd[k])
     dispatch.platform_terms(form, q, xdc, platform, M, c, G)

@@ -208,6 +208,12 @@ class Model:
         self._check_conditioning(x, J)
         return finite_result("inverse_dynamics", x, np.linalg.solve(J.T, M @ xdd + c + G))
 
+    def linearize(self, x: ArrayLike, xd: ArrayLike, forces: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) of d[X, Xd]/dt = f(X, Xd, F) about (x, xd, forces): A 12x12, B 12x6
+        (linearization.linearize_model: exact, by complex step through the kernels)."""
+        from .linearization import linearize_model
+        return linearize_model(self, x, xd, forces)
+
     def energy(self, x: ArrayLike, xd: ArrayLike) -> tuple[float, float]:
         """(kinetic, potential) in joules; potential referred to Pz = 0 and the base joints."""
         x = self._pose(x)

@@ -13,18 +13,22 @@ from pathlib import Path
 
 import numpy as np
 
-from . import paper
+from . import paper, references
 from .checks import ArgumentError, positive_step
 from .files import RunFolder, parameters_record, write_json
 from .machine import MAX_STEPS, Machine, SimulationError, SimulationResult
 from .metrics import cost, cost_table, format_cost_table
 from .model import Model
 from .params import Params
-from .writers import Series, write_cost_csv, write_series
+from .writers import Series, write_cost_csv, write_series, write_tracking_csv
 
 LENGTH_SOURCES = {"integrated": "leg_lengths_integrated", "pose": "leg_lengths"}
 """Leg lengths to compare and plot: integrated from ldd = J Xdd + Jdot Xd [66] (the paper's
 Figure 9, and what the leg loop feeds back), or from the pose X by [6]."""
+
+
+TRANSIENT_S = 0.5
+"""Tracking errors are measured from this time on, past the start transient (s)."""
 
 
 def default_record_every(dt) -> int:
@@ -32,24 +36,30 @@ def default_record_every(dt) -> int:
     return max(1, int(round(1e-3 / dt)))
 
 
+def experiment_trajectory(model, number, omega):
+    """The paper's trajectory ``number`` at w = omega about the model's own home pose."""
+    return replace(paper.EXPERIMENTS[number], omega=omega, offset=model.params.home_pose)
+
+
 def reference_lengths(model, trajectory, t, omega) -> np.ndarray:
-    """Leg lengths of the trajectory by inverse kinematics [6], saturated to +-stroke about
-    the home lengths (Figure 10)."""
-    p = model.params
-    home = model.leg_lengths(p.home_pose)
-    lengths = model.leg_lengths(replace(trajectory, omega=omega, offset=p.home_pose).poses(t))
-    return np.clip(lengths, home - p.stroke, home + p.stroke)
+    """Leg lengths of one of the paper's trajectories by inverse kinematics [6], saturated to
+    +-stroke about the home lengths (Figure 10; references.reference_rows)."""
+    bound = replace(trajectory, omega=omega, offset=model.params.home_pose)
+    return references.reference_rows(model, bound, t, width=6)
 
 
-def reference_clipping(model, trajectory, omega, dt, n_steps, chunk=20000) -> dict:
-    """{leg: fraction of the steps} where the reference leg length was clipped to the stroke,
-    for the legs where it was (legs numbered 1-6); evaluated chunk by chunk."""
+def reference_clipping(model, trajectory, dt, n_steps, chunk=20000) -> dict:
+    """{leg: fraction of the steps} where the trajectory's reference leg length was clipped to
+    the stroke, for the legs where it was (legs numbered 1-6); evaluated chunk by chunk."""
     p = model.params
     home = model.leg_lengths(p.home_pose)
     clipped = np.zeros(6, dtype=np.int64)
     for step0 in range(0, n_steps, chunk):
         t = np.arange(step0, min(step0 + chunk, n_steps)) * dt
-        lengths = model.leg_lengths(replace(trajectory, omega=omega, offset=p.home_pose).poses(t))
+        if hasattr(trajectory, "evaluate_lengths"):
+            lengths = trajectory.evaluate_lengths(t, 0)[0]
+        else:
+            lengths = model.leg_lengths(trajectory.poses(t)).reshape(-1, 6)
         clipped += (np.abs(lengths - home) > p.stroke).sum(axis=0)
     return {i + 1: float(clipped[i] / n_steps) for i in range(6) if clipped[i]}
 
@@ -86,11 +96,18 @@ class ExperimentRun:
     results: dict        # simulation name -> SimulationResult
 
 
+def run_name(simulation, controller=None) -> str:
+    """The name of a run in files and tables: the simulation's, then the controller's if it is
+    not the default leg loop (e.g. Sim-A-computed-torque)."""
+    return simulation if controller in (None, "leg-loop") else f"{simulation}-{controller}"
+
+
 def run_experiment(number, omega=paper.DEFAULT_OMEGA, dt=1e-5, electrical="dynamic", record_every=None,
                    params=None, legs="lumped", leg_loop=None, simulations=paper.SIMULATIONS,
-                   progress=None) -> ExperimentRun:
-    """Run one of the paper's experiments for each simulation {name: (jacobian, map)}; records
-    about every 1 ms by default."""
+                   progress=None, controllers=("leg-loop",)) -> ExperimentRun:
+    """Run one of the paper's experiments for each simulation {name: (jacobian, map)} and each
+    controller (names of controllers.CONTROLLERS, or gains objects), all tracking the same
+    saturated reference; results by ``run_name``; records about every 1 ms by default."""
     if number not in paper.EXPERIMENTS:
         raise ValueError(f"unknown experiment {number!r}; allowed: {', '.join(map(str, paper.EXPERIMENTS))}")
     if not (isinstance(omega, (int, float)) and math.isfinite(omega) and omega > 0):
@@ -100,24 +117,33 @@ def run_experiment(number, omega=paper.DEFAULT_OMEGA, dt=1e-5, electrical="dynam
     if record_every is None:
         record_every = default_record_every(dt)
     results = {}
-    reference = None
-    for name, (jacobian, angular_velocity) in simulations.items():
+    for simulation, (jacobian, angular_velocity) in simulations.items():
         model = Model(jacobian, angular_velocity, legs, params)
-        if reference is None:          # the first model's: every form has the same leg lengths [6]
-            trajectory = paper.EXPERIMENTS[number]
-            reference = partial(reference_lengths, model, trajectory, omega=omega)
+        trajectory = experiment_trajectory(model, number, omega)   # every form has the same leg lengths [6]
         machine = Machine(model, electrical=electrical, leg_loop=leg_loop)
-        try:
-            results[name] = machine.track(reference, dt, record_every=record_every, progress=progress,
-                                          n_steps=n_steps)
-        except SimulationError as e:
-            e.run = ExperimentRun(number, omega, e.result.t, e.result.reference, {**results, name: e.result})
-            raise
-    clipped = reference_clipping(model, trajectory, omega, dt, n_steps)
+        for controller in controllers:
+            name = run_name(simulation, _controller_name(controller))
+            try:
+                results[name] = machine.track(trajectory, dt, controller=controller, record_every=record_every,
+                                              progress=progress, n_steps=n_steps)
+            except SimulationError as e:
+                e.run = ExperimentRun(number, omega, e.result.t, e.result.reference, {**results, name: e.result})
+                raise
+    clipped = reference_clipping(model, trajectory, dt, n_steps)
     for result in results.values():
         result.events["reference_clipped"] = clipped
     first = next(iter(results.values()))
     return ExperimentRun(number, omega, first.t, first.reference, results)
+
+
+def _controller_name(controller) -> str:
+    """The name of a controller given by name, gains object or user controller."""
+    if controller is None or isinstance(controller, str):
+        return controller
+    if hasattr(controller, "function"):
+        return controller.name
+    from .controllers import controller_of
+    return controller_of(controller).name
 
 
 @dataclass
@@ -126,14 +152,18 @@ class ExperimentsOutcome:
     rows: list           # cost_table rows
     written: list        # paths
     settings: dict = field(default_factory=dict)
+    tracking: list = field(default_factory=list)   # tracking_rows
 
 
 def run_experiments(numbers, out="results", omega=paper.DEFAULT_OMEGA, dt=1e-5, electrical="dynamic",
                     legs="lumped", measured=None, lengths="integrated", record_every=None, leg_loop=None,
-                    log=None) -> ExperimentsOutcome:
+                    controllers=(), log=None) -> ExperimentsOutcome:
     """Run the paper's experiments ``numbers`` and write, into ``out``, per experiment
-    experiment_N.csv/.npz/.png, and cost.csv and params.json.  ``measured``: {experiment:
-    (t s, lengths m)}.  ``log``: a function of one line, told of each experiment's progress."""
+    experiment_N.csv/.npz/.png, and cost.csv, tracking.csv, events.json and params.json.
+    ``measured``: {experiment: (t s, lengths m)}.  ``controllers``: names of controllers run
+    besides the default leg loop (each simulation once per controller; the cost table and
+    tracking.csv gain their rows).  ``log``: a function of one line, told of each experiment's
+    progress."""
     log = log or (lambda line: None)
     params = Params.paper()
     model = Model(params=params, legs=legs)
@@ -145,6 +175,12 @@ def run_experiments(numbers, out="results", omega=paper.DEFAULT_OMEGA, dt=1e-5, 
         raise ArgumentError("dt", str(e)) from None
     if paper.DURATION_S / dt > MAX_STEPS:
         raise ArgumentError("dt", f"dt = {dt:g} s makes {paper.DURATION_S / dt:.3g} steps, more than {MAX_STEPS:.0e}")
+    from .controllers import CONTROLLERS
+    for name in controllers:
+        if name not in CONTROLLERS or CONTROLLERS[name].gains is None:
+            raise ArgumentError("controller", f"unknown controller {name!r}; allowed: "
+                                f"{', '.join(c for c in CONTROLLERS if CONTROLLERS[c].gains is not None)}")
+    controllers = ("leg-loop", *(c for c in dict.fromkeys(controllers) if c != "leg-loop"))
     record_every = record_every or default_record_every(dt)
     field_name = LENGTH_SOURCES[lengths]
     home = model.leg_lengths(params.home_pose)
@@ -154,7 +190,8 @@ def run_experiments(numbers, out="results", omega=paper.DEFAULT_OMEGA, dt=1e-5, 
         command="experiments", experiments=list(numbers), omega_rad_s=omega, omega_note=paper.OMEGA_NOTE,
         dt_s=dt, duration_s=paper.DURATION_S, record_every=record_every, electrical=electrical, legs=legs,
         simulations={k: {"jacobian": j, "angular_velocity": w} for k, (j, w) in paper.SIMULATIONS.items()},
-        leg_loop=leg_loop.record(), lengths=lengths, lengths_compared=field_name)
+        leg_loop=leg_loop.record(), lengths=lengths, lengths_compared=field_name,
+        controllers={c: (leg_loop if c == "leg-loop" else CONTROLLERS[c].gains()).record() for c in controllers})
     def series_of(run):
         name = paper.EXPERIMENTS[run.number].name
         return Series(run.t, dict(run.results), run.reference,
@@ -171,18 +208,44 @@ def run_experiments(numbers, out="results", omega=paper.DEFAULT_OMEGA, dt=1e-5, 
             start = time.perf_counter()
             try:
                 run = run_experiment(n, omega=omega, dt=dt, electrical=electrical, record_every=record_every,
-                                     params=params, legs=legs, leg_loop=leg_loop)
+                                     params=params, legs=legs, leg_loop=leg_loop, controllers=controllers)
             except SimulationError as e:      # keep what was computed, in the partial folder
                 write_series(folder, f"experiment_{n}", series_of(e.run))
                 raise
             write_series(folder, f"experiment_{n}", series_of(run))
             log(f"experiment {n}: done in {time.perf_counter() - start:.1f} s")
             runs.append(run)
-        rows = cost_table(runs, lengths=field_name, measured=measured, simulations=paper.COMPARED)
+        rows = []
+        for controller in controllers:
+            rows += cost_table(runs, lengths=field_name, measured=measured,
+                               simulations=[run_name(s, controller) for s in paper.COMPARED])
+        rows.sort(key=lambda row: row[0])
         write_cost_csv(folder.path("cost.csv"), rows)
+        tracking = tracking_rows(runs, field_name)
+        write_tracking_csv(folder.path("tracking.csv"), tracking)
         settings["events"] = {run.number: {k: r.events for k, r in run.results.items()} for run in runs}
         write_json(folder.path("events.json"), settings["events"])
-    return ExperimentsOutcome(runs, rows, [folder.final(n) for n in folder.names], settings)
+    return ExperimentsOutcome(runs, rows, [folder.final(n) for n in folder.names], settings, tracking)
+
+
+def tracking_rows(runs, lengths="leg_lengths_integrated", after=TRANSIENT_S) -> list:
+    """Rows (experiment, run, RMS mm, max mm) of each run's leg-length error against the
+    reference over t >= ``after`` (past the start transient), all legs together."""
+    rows = []
+    for run in runs:
+        keep = run.t >= after
+        for name, result in run.results.items():
+            error = (getattr(result, lengths) - run.reference)[keep]
+            rows.append((run.number, name, 1e3 * float(np.sqrt(np.mean(error**2))), 1e3 * float(np.abs(error).max())))
+    return rows
+
+
+def tracking_table(rows) -> str:
+    """The tracking errors as text: a row per experiment and run."""
+    lines = [f"Leg-length tracking error against the reference for t >= {TRANSIENT_S:g} s (mm)",
+             f"{'experiment':<10}  {'run':<28}  {'RMS':>8}  {'max':>8}"]
+    lines += [f"{n:<10}  {name:<28}  {rms:8.4f}  {worst:8.4f}" for n, name, rms, worst in rows]
+    return "\n".join(lines)
 
 
 def experiments_table(outcome) -> str:
@@ -217,22 +280,26 @@ def run_config(config, out=None) -> SimulationOutcome:
     name = simulation_name(model)
     home = model.leg_lengths(params.home_pose)
     stem = config.path.stem
-    tracking = inp["kind"] == "experiment"
+    tracking = config.trajectory is not None
+    controller = config.controller
+    if tracking:
+        name = run_name(name, _controller_name(controller))
     start = time.perf_counter()
     with folder:
         write_json(folder.path(f"{stem}.params.json"), parameters_record(
             params, command="simulate", config=str(config.path), model=config.model, label=name,
             input={**{k: (str(v) if isinstance(v, Path) else v) for k, v in inp.items() if k != "voltages"},
-                   **({"omega_note": paper.OMEGA_NOTE} if tracking else {})},
-            leg_loop=machine.leg_loop.record() if tracking else None,
+                   **({"omega_note": paper.OMEGA_NOTE} if inp["kind"] == "experiment" else {}),
+                   **({"trajectory": repr(config.trajectory)} if inp["kind"] == "trajectory" else {})},
+            controller={"kind": _controller_name(controller), **controller.record()} if tracking else None,
             dt_s=config.dt, duration_s=n_steps * config.dt, n_steps=n_steps, record_every=config.record_every,
             lengths_compared=LENGTH_SOURCES["integrated"]))
         formats = [fmt for fmt, wanted in config.outputs.items() if wanted]
         if tracking:
-            trajectory = paper.EXPERIMENTS[inp["number"]]
-            title = f"{trajectory.name}, omega = {inp['omega']:.6g} rad/s, {name}"
-            run = partial(machine.track, partial(reference_lengths, model, trajectory, omega=inp["omega"]),
-                          n_steps=n_steps)
+            trajectory = config.trajectory
+            title = f"{trajectory.name}" + (f", omega = {inp['omega']:.6g} rad/s" if inp["kind"] == "experiment"
+                                            else "") + f", {name}"
+            run = partial(machine.track, trajectory, controller=controller, n_steps=n_steps)
         else:
             title = f"{config.path.name}: voltage input, {name}"
             voltages = inp["voltages"]
@@ -240,8 +307,7 @@ def run_config(config, out=None) -> SimulationOutcome:
         try:
             result = run(config.dt, record_every=config.record_every)
             if tracking:
-                result.events["reference_clipped"] = reference_clipping(model, trajectory, inp["omega"], config.dt,
-                                                                        n_steps)
+                result.events["reference_clipped"] = reference_clipping(model, trajectory, config.dt, n_steps)
         except SimulationError as e:          # keep what was computed, in the partial folder
             write_series(folder, stem, Series(e.result.t, {name: e.result}, e.result.reference, title, home),
                          formats)

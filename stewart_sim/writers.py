@@ -119,3 +119,11 @@ def write_cost_csv(path, rows):
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(("experiment", "comparison", "E_mm"))
         writer.writerows((n, comparison, f"{e:.6f}") for n, comparison, e in rows)
+
+
+def write_tracking_csv(path, rows):
+    """CSV with columns experiment, run, rms_mm, max_mm: the rows of ``runs.tracking_rows``."""
+    with atomic_open(path, "w") as f:
+        writer = csv.writer(f, lineterminator="\n")
+        writer.writerow(("experiment", "run", "rms_error_mm", "max_error_mm"))
+        writer.writerows((n, name, f"{rms:.6f}", f"{worst:.6f}") for n, name, rms, worst in rows)
