@@ -14,17 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.timing import best
+
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def best(fn, repeat=5):
-    """Best wall time of fn() over repeats, seconds."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def section(title):
@@ -220,6 +212,11 @@ def main(argv=None):
     bench_rk4(model)
     bench_lambdify(model)
     bench_machine()
+    from benchmarks import linearization, sizing, toolkit, workspace
+    toolkit.run()
+    workspace.run()
+    sizing.run()
+    linearization.run()
 
 
 if __name__ == "__main__":

@@ -6,20 +6,10 @@ pose and reach checks, the compiled chain rule on 12 complex-step directional de
 and of the compiled kernel alone, and the time of the modes (numpy's eig) and of a frequency
 response at 251 frequencies.
 """
-import time
 
 import numpy as np
 
-
-def best(fn, number, repeat=5):
-    """Best time of one call of fn over ``repeat`` runs of ``number`` calls, seconds."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        times.append((time.perf_counter() - t0) / number)
-    return min(times)
+from benchmarks.timing import best
 
 
 def run():
@@ -34,8 +24,8 @@ def run():
     forces = model.inverse_dynamics(x, xd, np.zeros(6))
     A, B = np.empty((12, 12)), np.empty((12, 6))
     lin.linearize_model(model, x, xd, forces)
-    t_call = best(lambda: lin.linearize_model(model, x, xd, forces), 200)
-    t_kernel = best(lambda: lin.model_linearization(model.data, x, xd, forces, A, B), 200)
+    t_call = best(lambda: lin.linearize_model(model, x, xd, forces), number=200)
+    t_kernel = best(lambda: lin.model_linearization(model.data, x, xd, forces, A, B), number=200)
     print(f"{'linearize_model':>34}: {t_call * 1e6:8.1f} us from Python, {t_kernel * 1e6:8.1f} us compiled kernel")
     for electrical in ("dynamic", "static"):
         machine = Machine(model, electrical=electrical)
@@ -44,11 +34,11 @@ def run():
         point = system.operating_point
         A, B, C, D = np.empty((n, n)), np.empty((n, 6)), np.empty((12, n)), np.empty((12, 6))
         xdd, f = np.empty(6), np.empty(6)
-        t_call = best(lambda: lin.linearize_machine(machine), 200)
+        t_call = best(lambda: lin.linearize_machine(machine), number=200)
         t_kernel = best(lambda: lin.machine_linearization(machine.data, point.x, point.xd, point.current,
                                                           point.voltage, A, B, C, D, xdd, f), 200)
-        t_modes = best(lambda: lin.modes(system), 50)
-        t_response = best(lambda: lin.frequency_response(system), 20)
+        t_modes = best(lambda: lin.modes(system), number=50)
+        t_response = best(lambda: lin.frequency_response(system), number=20)
         print(f"{'linearize_machine (' + electrical + ')':>34}: {t_call * 1e6:8.1f} us from Python, "
               f"{t_kernel * 1e6:8.1f} us compiled kernel; modes {t_modes * 1e6:.0f} us, "
               f"frequency response (251 frequencies) {t_response * 1e3:.2f} ms")

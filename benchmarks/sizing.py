@@ -4,18 +4,9 @@
 by complex step, currents, voltages, joint angles, the conditioning check), the same samples'
 forces alone through ``Model.inverse_dynamics`` from Python, and the sizing report's time.
 """
-import time
-
 import numpy as np
 
-
-def _best(fn, repeat=5):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+from benchmarks.timing import best
 
 
 def run(n=20000):
@@ -27,11 +18,11 @@ def run(n=20000):
         t = np.linspace(0.0, 2.0, n)
         x, xd, xdd, xddd = EXPERIMENTS[2].evaluate(t, order=3)
         sizing.inverse_dynamics(machine, t[:2], x[:2], xd[:2], xdd[:2], xddd[:2])
-        batched = _best(lambda: sizing.inverse_dynamics(machine, t, x, xd, xdd, xddd)) / n
+        batched = best(lambda: sizing.inverse_dynamics(machine, t, x, xd, xdd, xddd)) / n
         m, k = machine.model, min(n, 2000)
-        single = _best(lambda: [m.inverse_dynamics(x[i], xd[i], xdd[i]) for i in range(k)], repeat=3) / k
+        single = best(lambda: [m.inverse_dynamics(x[i], xd[i], xdd[i]) for i in range(k)], repeat=3) / k
         result = sizing.inverse_dynamics(machine, t, x, xd, xdd, xddd)
-        report = _best(lambda: sizing.sizing_report(result)) / n
+        report = best(lambda: sizing.sizing_report(result)) / n
         print(f"{m!r}: {batched * 1e6:.2f} us per sample batched (F, dF/dt, i, di/dt, V, joints); "
               f"Model.inverse_dynamics (F only) from Python {single * 1e6:.1f} us; "
               f"sizing_report {report * 1e6:.3f} us per sample")

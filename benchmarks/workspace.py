@@ -1,19 +1,9 @@
 """Workspace and conditioning-map figures (stewart_sim.workspace), printed: best of repeats."""
 import dataclasses
 import math
-import time
 
+from benchmarks.timing import best_with_result
 from stewart_sim import Model, workspace
-
-
-def _best(fn, repeat=3):
-    """(best wall time s, last result) of fn() over repeats."""
-    times, result = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), result
 
 
 def run():
@@ -22,13 +12,13 @@ def run():
     limited = Model(params=dataclasses.replace(model.params, joint_angle_limit=math.radians(30.0)))
     workspace.constant_orientation(model, resolution=10)                 # load the compiled kernels
     for name, m in (("no joint limit", model), ("joints within 30 deg", limited)):
-        t, r = _best(lambda: workspace.constant_orientation(m))
+        t, r = best_with_result(lambda: workspace.constant_orientation(m))
         print(f"constant orientation 0, {name}, resolution {r.resolution}: {r.volume * 1e6:.4f} cm^3 "
               f"+- {r.volume_error * 1e6:.2g} cm^3 in {t:.2f} s ({r.columns_per_second:,.0f} columns/s)")
-    t, r = _best(lambda: workspace.orientation(model))
+    t, r = best_with_result(lambda: workspace.orientation(model))
     print(f"orientation at home, resolution {r.resolution}: {r.volume:.5f} +- {r.volume_error:.2g} rad^3 in "
           f"{t:.2f} s ({r.poses_per_second:,.0f} poses/s)")
-    t, r = _best(lambda: workspace.conditioning_map(model))
+    t, r = best_with_result(lambda: workspace.conditioning_map(model))
     print(f"conditioning map xy {r.resolution}x{r.resolution}: {t:.2f} s ({r.poses_per_second:,.0f} poses/s)")
 
 

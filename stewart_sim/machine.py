@@ -36,6 +36,8 @@ REASONS = {
     core.CONTROL_FK: "the controller's forward kinematics of the encoder or reference lengths did not converge",
     core.CONTROL_SINGULAR: "the controller met a singular Jacobian",
 }
+CONTROL_FAILURES = (core.CONTROL_FK, core.CONTROL_SINGULAR)
+"""Reasons to stop found by the controller, before the step is recorded."""
 INTEGRATORS = ("RK4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 """RK4: the compiled fixed-step loop; the others: scipy's solve_ivp, one call per step."""
 MIN_RTOL = 1e-13
@@ -206,15 +208,16 @@ class Machine:
         ``controllers.PythonController``.  ``method`` and ``records_to`` as in ``simulate``.
         """
         control = self._control(controller, gains)
-        if references.is_trajectory(reference):
-            trajectory = reference
+        trajectory = reference if references.is_trajectory(reference) else None
+        if trajectory is not None:
             end = getattr(trajectory, "end_time", None)
             if n_steps is None and end is not None:
                 n_steps = max(1, int(round(end / positive_step(dt))))
             if n_steps is None:
                 raise ValueError("n_steps must be given for a trajectory that does not end (end_time None)")
+            width = control_laws.REFERENCE_WIDTH if control.code is None else control.width   # users get it all
             def reference(t):
-                return references.reference_rows(self.model, trajectory, t, control.width)
+                return references.reference_rows(self.model, trajectory, t, width)
         inputs, n_steps = _inputs("reference", reference, n_steps, dt, widths=(6, control_laws.REFERENCE_WIDTH))
         width = _rows_at(inputs, np.array([0]), dt).shape[1]
         if width < control.width:
@@ -222,8 +225,11 @@ class Machine:
                              f"({control.width} columns): give a trajectory (stewart_sim.trajectories), not "
                              "leg lengths alone")
         y = self.initial_state(x0, xd0, current0)
-        return self._run(control, inputs, n_steps, dt, y, record_every, progress, method, rtol, atol,
-                         tracking=True, records_to=records_to)
+        result = self._run(control, inputs, n_steps, dt, y, record_every, progress, method, rtol, atol,
+                           tracking=True, records_to=records_to)
+        if trajectory is not None:
+            result.events["reference_clipped"] = references.reference_clipping(self.model, trajectory, dt, n_steps)
+        return result
 
     def _control(self, controller, gains):
         """The controller of ``track`` as a _Control."""
@@ -291,7 +297,7 @@ class Machine:
             integrate(control, run, inputs, n_steps, dt, y, record_every, progress, record, volt_record, events,
                       method, rtol, atol)
         except _Stopped as stop:
-            kept = steps <= stop.step
+            kept = steps <= stop.step if stop.recorded else steps < stop.step
             result = self._result(steps[kept], dt, record[kept], volt_record[kept], events, inputs, n_steps,
                                   tracking)
             raise SimulationError(
@@ -340,7 +346,7 @@ class Machine:
                                                      n_steps, record_every, run.sample_every, run.memory,
                                                      run.voltage, record, volt_record, events, control.true_state)
                 if failed >= 0:
-                    raise _Stopped(failed, self._why(reason, y))
+                    raise _Stopped(failed, self._why(reason, y), reason not in CONTROL_FAILURES)
                 if bar is not None:
                     bar.update(min(chunk[-1], n_steps) - step0)
         finally:
@@ -365,7 +371,7 @@ class Machine:
         """Call a PythonController at a sample: its voltages into run.voltage, checked."""
         reason = core.user_sample(run.data, y, control.true_state, run.memory, cws)
         if reason != core.OK:
-            raise _Stopped(step, REASONS[reason])
+            raise _Stopped(step, REASONS[reason], recorded=False)
         t = step * dt
         t_terms = cws.terms
         terms = {"J": t_terms.J.copy(), "M": t_terms.M.copy(), "jdot_xd": t_terms.jdot_xd.copy(),
@@ -410,7 +416,7 @@ class Machine:
                                          cws.xd, cws.terms, control.gains, run.memory[control_laws.USER_MEMORY:],
                                          voltage)
                 if reason != core.OK:
-                    raise _Stopped(step, REASONS[reason])
+                    raise _Stopped(step, REASONS[reason], recorded=False)
             if not core.evaluate_and_record(data, y, voltage, step, n_steps, record_every, ws, k1, record,
                                             volt_record):
                 raise _Stopped(step, REASONS[core.NOT_SPD])
@@ -470,9 +476,12 @@ def _record_arrays(n_records, records_to):
 
 
 class _Stopped(Exception):
-    def __init__(self, step, why):
+    """A run stopped at ``step``: ``recorded`` if that step's state was recorded before (not so
+    when its controller could not act)."""
+
+    def __init__(self, step, why, recorded=True):
         super().__init__(why)
-        self.step, self.why = step, why
+        self.step, self.why, self.recorded = step, why, recorded
 
 
 def _inputs(name, value, n_steps, dt, widths=(6,)):

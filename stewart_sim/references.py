@@ -76,3 +76,19 @@ def reference_rows(model, trajectory, t, width=REFERENCE_WIDTH) -> np.ndarray:
 def is_trajectory(value) -> bool:
     """A pose trajectory or a leg-length trajectory (stewart_sim.trajectories)."""
     return callable(getattr(value, "evaluate", None)) or callable(getattr(value, "evaluate_lengths", None))
+
+
+def reference_clipping(model, trajectory, dt, n_steps, chunk=20000) -> dict:
+    """{leg: fraction of the steps} where the trajectory's reference leg length was clipped to
+    the stroke, for the legs where it was (legs numbered 1-6); evaluated chunk by chunk."""
+    p = model.params
+    home = model.leg_lengths(p.home_pose)
+    clipped = np.zeros(6, dtype=np.int64)
+    for step0 in range(0, n_steps, chunk):
+        t = np.arange(step0, min(step0 + chunk, n_steps)) * dt
+        if hasattr(trajectory, "evaluate_lengths"):
+            lengths = trajectory.evaluate_lengths(t, 0)[0]
+        else:
+            lengths = model.leg_lengths(trajectory.poses(t)).reshape(-1, 6)
+        clipped += (np.abs(lengths - home) > p.stroke).sum(axis=0)
+    return {i + 1: float(clipped[i] / n_steps) for i in range(6) if clipped[i]}

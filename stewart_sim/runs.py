@@ -48,22 +48,6 @@ def reference_lengths(model, trajectory, t, omega) -> np.ndarray:
     return references.reference_rows(model, bound, t, width=6)
 
 
-def reference_clipping(model, trajectory, dt, n_steps, chunk=20000) -> dict:
-    """{leg: fraction of the steps} where the trajectory's reference leg length was clipped to
-    the stroke, for the legs where it was (legs numbered 1-6); evaluated chunk by chunk."""
-    p = model.params
-    home = model.leg_lengths(p.home_pose)
-    clipped = np.zeros(6, dtype=np.int64)
-    for step0 in range(0, n_steps, chunk):
-        t = np.arange(step0, min(step0 + chunk, n_steps)) * dt
-        if hasattr(trajectory, "evaluate_lengths"):
-            lengths = trajectory.evaluate_lengths(t, 0)[0]
-        else:
-            lengths = model.leg_lengths(trajectory.poses(t)).reshape(-1, 6)
-        clipped += (np.abs(lengths - home) > p.stroke).sum(axis=0)
-    return {i + 1: float(clipped[i] / n_steps) for i in range(6) if clipped[i]}
-
-
 def events_summary(label, events) -> list:
     """Lines that say what happened on the way (``SimulationResult.events``), if anything."""
     lines = []
@@ -129,9 +113,6 @@ def run_experiment(number, omega=paper.DEFAULT_OMEGA, dt=1e-5, electrical="dynam
             except SimulationError as e:
                 e.run = ExperimentRun(number, omega, e.result.t, e.result.reference, {**results, name: e.result})
                 raise
-    clipped = reference_clipping(model, trajectory, dt, n_steps)
-    for result in results.values():
-        result.events["reference_clipped"] = clipped
     first = next(iter(results.values()))
     return ExperimentRun(number, omega, first.t, first.reference, results)
 
@@ -306,8 +287,6 @@ def run_config(config, out=None) -> SimulationOutcome:
             run = partial(machine.simulate, voltages if callable(voltages) else voltages[:n_steps], n_steps=n_steps)
         try:
             result = run(config.dt, record_every=config.record_every)
-            if tracking:
-                result.events["reference_clipped"] = reference_clipping(model, trajectory, config.dt, n_steps)
         except SimulationError as e:          # keep what was computed, in the partial folder
             write_series(folder, stem, Series(e.result.t, {name: e.result}, e.result.reference, title, home),
                          formats)

@@ -107,7 +107,7 @@ def test_compiled_laws_equal_a_numpy_reimplementation(exact, law, gains_type, fe
     trajectory = small_move(exact)
     compiled = exact.track(trajectory, DT, controller=gains, n_steps=n_steps, record_every=10)
     function, state = numpy_law(model, law, gains, feedback)
-    # rows given as an array: a trajectory gives a PythonController 6 columns (see the xfail below)
+    # the same rows as an array, so that both runs read the very same reference
     rows = reference_rows(model, trajectory, np.arange(n_steps) * DT)
     mine = exact.track(rows, DT, controller=PythonController(function, sample_period=gains.sample_period,
                                                               feedback=feedback), record_every=10)
@@ -310,7 +310,7 @@ def test_unreachable_references(exact):
     with pytest.raises(SimulationError, match=r"stopped at step 0 .*forward kinematics of the encoder or "
                                               r"reference lengths did not converge") as info:
         exact.track(rows, DT, controller="computed-torque")
-    assert info.value.result.t[-1] == 0.0
+    assert len(info.value.result.t) == 0          # the controller failed before step 0 was recorded
     below = MinimumJerk(tuple(home), tuple(home + [0.0, 0.0, -0.3, 0.0, 0.0, 0.0]), 0.01)
     with pytest.raises(ValueError, match=r"platform centre \(Pz = .*must be above the base joints"):
         exact.track(below, DT, controller="computed-torque")
@@ -318,13 +318,11 @@ def test_unreachable_references(exact):
     result = exact.track(up, DT, controller="computed-torque", n_steps=3000, record_every=100)
     top = exact.model.leg_lengths(home) + exact.model.params.stroke
     np.testing.assert_allclose(result.reference[-1], top, rtol=0, atol=1e-15)
+    assert set(result.events["reference_clipped"]) == {1, 2, 3, 4, 5, 6}     # and says so
     assert np.abs(result.leg_lengths_integrated[-1] - top).max() < 1e-6
 
 
 # -- found: the lead's code against its own docs -------------------------------------------------
-@pytest.mark.xfail(strict=True, reason="Machine._control builds user/Python controllers with width 6, so a "
-                                       "trajectory gives them only the lengths, not [l, ld, ldd] as the "
-                                       "UserController docstring says")
 def test_a_trajectory_gives_user_controllers_reference_rows(exact):
     widths = set()
 
@@ -336,10 +334,6 @@ def test_a_trajectory_gives_user_controllers_reference_rows(exact):
     assert widths == {(18,)}
 
 
-@pytest.mark.xfail(strict=True, reason="README ('Nothing silent', Events) says every result tells how often "
-                                       "the reference was clipped to the stroke; Machine.track with a "
-                                       "trajectory clips it (references.saturate) without a word in "
-                                       "result.events (only runs.run_experiment adds 'reference_clipped')")
 def test_track_reports_a_clipped_reference(exact):
     home = home_of(exact)
     up = MinimumJerk(tuple(home), tuple(home + [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]), 0.1)
@@ -347,10 +341,6 @@ def test_track_reports_a_clipped_reference(exact):
     assert result.events.get("reference_clipped")
 
 
-@pytest.mark.xfail(strict=True, reason="Machine._run keeps the records of steps <= the failing step, but a "
-                                       "controller that fails (CONTROL_FK, CONTROL_SINGULAR) fails before that "
-                                       "step is evaluated and recorded: SimulationError.result's last row is "
-                                       "uninitialised memory (np.empty), e.g. x = 1.2e39, voltage = 7e254")
 def test_a_controller_failure_keeps_only_recorded_states(exact):
     """The reference becomes unreachable (10 mm legs) at step 50: the run stops there, and the
     records it keeps are real states (the platform at rest at home, 0.15 V holding voltages)."""

@@ -27,8 +27,8 @@ def printed(expr):
 
 @pytest.mark.parametrize("expr, text", [
     (a**2, "(a*a)"), (a**4, "(a*a*a*a)"), (a**7, "(a**7)"), (1 / a, "(1.0/(a))"), (a**-2, "(1.0/(a*a))"),
-    (sp.sqrt(a), "math.sqrt(a)"), (a**sp.Rational(-1, 2), "(1.0/math.sqrt(a))"),
-    (a**sp.Rational(3, 2), "(math.sqrt(a)**3)"), (sp.Rational(1, 4) * a, "(0.25)*a"), (sp.Integer(3) + a, "a + 3.0"),
+    (sp.sqrt(a), "np.sqrt(a)"), (a**sp.Rational(-1, 2), "(1.0/np.sqrt(a))"),
+    (a**sp.Rational(3, 2), "(np.sqrt(a)**3)"), (sp.Rational(1, 4) * a, "(0.25)*a"), (sp.Integer(3) + a, "a + 3.0"),
 ])
 def test_printer(expr, text):
     assert printed(expr) == text

@@ -93,8 +93,8 @@ def test_edit_refused_even_with_warm_numba_cache(tmp_path):
     assert first.stdout.startswith(str(package)) and list((tmp_path / "cache").rglob("*.nbc"))
     kinematics = package / "generated" / "kinematics.py"
     text = kinematics.read_text()
-    assert "l[i] = (math.sqrt(" in text
-    kinematics.write_text(text.replace("l[i] = (math.sqrt(", "l[i] = 1.001*(math.sqrt(", 1))
+    assert "l[i] = (np.sqrt(" in text
+    kinematics.write_text(text.replace("l[i] = (np.sqrt(", "l[i] = 1.001*(np.sqrt(", 1))
     second = run()
     assert second.returncode != 0
     assert "StaleGeneratedCode" in second.stderr and "kinematics.py edited" in second.stderr

@@ -451,7 +451,7 @@ def test_two_concurrent_runs_leave_one_consistent_set(tmp_path):
         assert proc.returncode == 0, err
     files, omegas = _omega_of_every_file(out)
     assert len(omegas) == 1 and omegas <= {2.0, 2.5}
-    assert {"params.json", "cost.csv", "events.json"} | {f"experiment_{n}.{s}" for n in (1, 2, 3)
+    assert {"params.json", "cost.csv", "tracking.csv", "events.json"} | {f"experiment_{n}.{s}" for n in (1, 2, 3)
                                                           for s in ("csv", "npz", "png")} == files
 
 

@@ -1,0 +1,165 @@
+"""The toolkit from the command line and the TOML: your own platform under every command, the
+analyses' files checked against independent computations, experiments with model-based
+controllers, and TOML errors that name the file and the key."""
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from stewart_sim import Model, Params, cli, workspace
+from stewart_sim.config import ConfigError, load_config
+
+FAST = ["--electrical", "static", "--dt", "5e-4"]
+
+
+@pytest.fixture(scope="module")
+def examples(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("examples")
+    assert cli.main(["example-config", "--copy", str(folder)]) == 0
+    return folder
+
+
+def _rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_own_platform_from_the_toml_is_the_circular_layout(examples):
+    config = load_config(examples / "my_platform.toml")
+    p = config.machine.model.params
+    expected = Params.circular(0.5, 0.3, 20.0, 30.0, 0.6, 20.0, [0.45, 0.45, 0.9], lower_leg_length=0.5,
+                               upper_leg_length=0.2, stroke=0.05, leg_travel=0.05)
+    assert p == expected
+    assert config.controller.sample_period == 1e-3 and config.trajectory.end_time == pytest.approx(1.1)
+
+
+def test_simulate_own_platform_tracks_its_trajectory(examples, tmp_path):
+    assert cli.main(["simulate", str(examples / "my_platform.toml"), "--out", str(tmp_path)]) == 0
+    rows = _rows(tmp_path / "my_platform.csv")
+    run = "exact-computed-torque"
+    error = max(abs(float(r[f"{run}_l{i}_integrated_mm"]) - float(r[f"reference_l{i}_mm"]))
+                for r in rows for i in range(1, 7))
+    moved = max(abs(float(rows[-1][f"reference_l{i}_mm"]) - float(rows[0][f"reference_l{i}_mm"]))
+                for i in range(1, 7))
+    assert moved > 30.0 and error < 0.05          # a 40 mm move tracked within 50 um (measured 3 um)
+    record = json.loads((tmp_path / "my_platform.params.json").read_text())
+    assert record["controller"]["kind"] == "computed-torque"
+
+
+def test_workspace_command_writes_the_volume_of_the_api(examples, tmp_path):
+    assert cli.main(["workspace", str(examples / "my_platform.toml"), "--out", str(tmp_path)]) == 0
+    record = json.loads((tmp_path / "my_platform.json").read_text())["workspace"]
+    direct = workspace.constant_orientation(load_config(examples / "my_platform.toml").machine.model)
+    assert record["volume_m3"] == direct.volume and record["volume_error_m3"] < 0.005 * direct.volume
+    assert (tmp_path / "my_platform.png").stat().st_size > 1000 and (tmp_path / "my_platform.csv").exists()
+
+
+def test_size_command_table_and_voltage_replay(examples, tmp_path):
+    assert cli.main(["size", str(examples / "my_platform.toml"), "--out", str(tmp_path)]) == 0
+    table = _rows(tmp_path / "my_platform_sizing.csv")
+    assert len(table) == 6
+    series = np.genfromtxt(tmp_path / "my_platform.csv", delimiter=",", names=True)
+    assert len(series) == 1101          # 1.1 s at 1 ms, both ends
+    for name in ("my_platform.json", "my_platform.png"):
+        assert (tmp_path / name).exists()
+
+
+def test_linearize_command_modes_and_matrices(examples, tmp_path):
+    assert cli.main(["linearize", str(examples / "my_platform.toml"), "--out", str(tmp_path)]) == 0
+    A = np.genfromtxt(tmp_path / "my_platform_A.csv", delimiter=",", skip_header=1)[:, 1:]
+    config = load_config(examples / "my_platform.toml")
+    assert np.allclose(A, config.machine.linearize().A, rtol=1e-12, atol=0)
+    modes = _rows(tmp_path / "my_platform_modes.csv")
+    assert len(modes) >= 6 and (tmp_path / "my_platform_bode.csv").exists()
+
+
+def test_forward_kinematics_command_inverts_the_file(examples, tmp_path):
+    assert cli.main(["forward-kinematics", str(examples / "forward_kinematics.toml"), "--out", str(tmp_path)]) == 0
+    data = np.genfromtxt(tmp_path / "forward_kinematics_poses.csv", delimiter=",", names=True)
+    poses = np.column_stack([data[name] for name in data.dtype.names[1:]])
+    lengths = np.genfromtxt(examples / "leg_lengths.csv", delimiter=",", skip_header=1)[:, 1:] * 1e-3
+    # independent: inverse kinematics of the written poses gives the file's lengths (written to 12 digits)
+    assert np.abs(Model().leg_lengths(poses) - lengths).max() < 1e-9
+
+
+def test_analysis_commands_of_one_file_keep_each_others_files(examples, tmp_path):
+    """Without --out each analysis writes into <[output] dir>/<command>."""
+    config_path = tmp_path / "mine.toml"
+    config_path.write_text((examples / "my_platform.toml").read_text().replace(
+        'dir = "my_platform_results"', f'dir = "{tmp_path / "out"}"'))
+    assert cli.main(["linearize", str(config_path)]) == 0
+    assert cli.main(["forward-kinematics", str(examples / "forward_kinematics.toml"), "--out",
+                     str(tmp_path / "out" / "fk")]) == 0
+    assert (tmp_path / "out" / "linearize" / "mine_A.csv").exists()
+
+
+def test_experiments_with_model_based_controllers(tmp_path):
+    plain, both = tmp_path / "plain", tmp_path / "both"
+    assert cli.main(["experiments", "2", *FAST, "--out", str(plain)]) == 0
+    assert cli.main(["experiments", "2", *FAST, "--controller", "computed-torque", "--out", str(both)]) == 0
+    costs = {r["comparison"]: float(r["E_mm"]) for r in _rows(both / "cost.csv")}
+    for r in _rows(plain / "cost.csv"):                      # the leg loop's rows are unchanged
+        assert costs[r["comparison"]] == float(r["E_mm"])
+    assert "Sim-A-computed-torque vs reference" in costs and "Sim-A-computed-torque vs Sim-B-computed-torque" in costs
+    tracking = {r["run"]: float(r["rms_error_mm"]) for r in _rows(both / "tracking.csv")}
+    assert tracking["Sim-A-computed-torque"] < tracking["Sim-A"] / 10
+    header = (both / "experiment_2.csv").read_text().splitlines()[0].split(",")
+    assert "reference_l1_mm" in header and "Sim-A-computed-torque_l1_integrated_mm" in header
+
+
+@pytest.mark.parametrize("edit, key", [
+    ({"controller": 'kind = "nope"'}, "controller.kind"),
+    ({"controller": 'kind = "computed-torque"\nkp = -1.0'}, "controller.kp"),
+    ({"controller": 'kind = "computed-torque"\nlam = 1.0'}, "controller.lam"),
+    ({"controller": 'kind = "computed-torque"\nsample_period = 1.5e-4'}, "controller.sample_period"),
+    ({"controller": 'kind = "passivity"\nfeedback = "radar"'}, "controller.feedback"),
+    ({"params": "base_radius = 0.5"}, "params.platform_radius"),
+    ({"params": 'base_radius = 0.5\nplatform_radius = 0.3\nbase_separation_deg = 20\nplatform_separation_deg = 200'},
+     "params.platform_separation_deg"),
+    ({"params": 'base_radius = 0.5\nplatform_radius = 0.3\nbase_separation_deg = 20\nplatform_separation_deg = 30\n'
+                'base_joints = [[0.0, 0.0, 0.0]]'}, "params.base_joints"),
+    ({"trajectory": 'kind = "minimum-jerk"\nto = [0.0, 0.0, 0.26, 0.0, 0.0, 0.0]\nduration = 1.0\nspeed = 2'},
+     "trajectory.speed"),
+    ({"workspace": 'kind = "volume"'}, "workspace.kind"),
+    ({"workspace": 'kind = "orientation"\norientation = [0, 0, 0]'}, "workspace.orientation"),
+    ({"linearize": "pose = [0.0, 0.25]"}, "linearize.pose"),
+])
+def test_toml_errors_name_the_file_and_the_key(tmp_path, edit, key):
+    text = "\n".join(f"[{section}]\n{body}" for section, body in edit.items())
+    if "trajectory" not in edit and "controller" in edit:
+        text += '\n[input]\nkind = "experiment"\n'
+    path = tmp_path / "bad.toml"
+    path.write_text(text + "\n[run]\ndt = 1e-4\n[model]\nelectrical = \"static\"\n")
+    command = "workspace" if "workspace" in edit else "linearize" if "linearize" in edit else "simulate"
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        config = load_config(path)
+        from stewart_sim import analyses
+        {"workspace": analyses.run_workspace, "linearize": analyses.run_linearize}[command](config, tmp_path / "o")
+    assert cli.main([command, str(path), "--out", str(tmp_path / "out")]) == 2
+
+
+def test_sizing_needs_a_pose_trajectory(examples, tmp_path):
+    """Sizing reads [trajectory], else the experiment of [input]; leg lengths alone are refused."""
+    path = tmp_path / "size.toml"
+    path.write_text(f'[sizing]\ndt = 1e-3\n[trajectory]\nkind = "lengths"\nfile = "{examples / "leg_lengths.csv"}"\n')
+    assert cli.main(["size", str(path), "--out", str(tmp_path / "o")]) == 2
+    path.write_text('[sizing]\ndt = 1e-2\n[input]\nkind = "experiment"\nnumber = 2\n')
+    assert cli.main(["size", str(path), "--out", str(tmp_path / "o")]) == 0
+    assert len(_rows(tmp_path / "o" / "size_sizing.csv")) == 6
+
+
+def test_example_config_prints_and_refuses_unknown_names(capsys):
+    assert cli.main(["example-config", "my_platform"]) == 0
+    assert "base_radius" in capsys.readouterr().out
+    assert cli.main(["example-config", "nope"]) == 2
+    assert "my_platform" in capsys.readouterr().err
+
+
+def test_readme_example_for_own_platform_runs():
+    """The README's Python example for a user's own platform, as written there."""
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    start = readme.index("```python\n# your own platform")
+    code = readme[start + len("```python\n"):readme.index("```", start + 10)]
+    exec(compile(code, "README.md", "exec"), {})
