@@ -30,6 +30,8 @@ def real_array(name, value) -> np.ndarray:
         raise ValueError(f"{name} must be an array of real numbers: {e}") from None
     if arr.dtype.kind not in "iuf":
         raise ValueError(f"{name} must be real numbers, got {arr.dtype} values")
+    if arr.ndim and arr.dtype == float and arr.flags.c_contiguous and not arr.flags.writeable:
+        return arr.copy()         # numba compiles (and caches) read-only arrays apart: 17 s for nothing
     return np.ascontiguousarray(arr, dtype=float) if arr.ndim else arr.astype(float)
 
 
@@ -78,11 +80,16 @@ def finite_result(what, x, *values):
     return values[0] if len(values) == 1 else values
 
 
+MIN_STEP_S = 1e-9
+"""Shorter steps than a nanosecond are refused: the machine's fastest pole is 37 us, and an
+adaptive solver handed 5e-324 s grinds forever."""
+
+
 def positive_step(dt, name="dt") -> float:
-    """``dt`` as a positive, finite number of seconds."""
+    """``dt`` as a finite number of seconds, at least MIN_STEP_S."""
     value = real_number(name, dt)
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a positive number of seconds, got {dt!r}")
+    if not (math.isfinite(value) and value >= MIN_STEP_S):
+        raise ValueError(f"{name} must be a number of seconds >= {MIN_STEP_S:g}, got {dt!r}")
     return value
 
 

@@ -42,6 +42,11 @@ INTEGRATORS = ("RK4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 """RK4: the compiled fixed-step loop; the others: scipy's solve_ivp, one call per step."""
 MIN_RTOL = 1e-13
 """Tighter relative tolerances than this are below double precision: solve_ivp would grind."""
+MIN_ATOL = 1e-15
+"""Smaller absolute tolerances than this ask for more than double precision of a state near 0."""
+MAX_EVALUATIONS_PER_STEP = 100000
+"""solve_ivp is stopped when one step of dt takes more evaluations than this (a stiff or
+diverging run that would grind for hours)."""
 
 
 class SimulationError(FloatingPointError):
@@ -270,9 +275,9 @@ class Machine:
         choice("method", method, INTEGRATORS)
         if method != "RK4":
             rtol, atol = real_number("rtol", rtol), real_number("atol", atol)
-            if not (MIN_RTOL <= rtol <= 1.0 and 0.0 < atol < math.inf):
-                raise ValueError(f"rtol must be in [{MIN_RTOL:g}, 1] and atol a positive finite number, got "
-                                 f"rtol = {rtol!r}, atol = {atol!r}")
+            if not (MIN_RTOL <= rtol <= 1.0 and MIN_ATOL <= atol < math.inf):
+                raise ValueError(f"rtol must be in [{MIN_RTOL:g}, 1] and atol a finite number >= {MIN_ATOL:g}, "
+                                 f"got rtol = {rtol!r}, atol = {atol!r}")
         dt = self.check_step(dt) if method == "RK4" else positive_step(dt)
         sample_every = sample_steps(control.sample_period, dt)
         record_every = min(count(record_every, "record_every", minimum=1), n_steps)
@@ -426,8 +431,16 @@ class Machine:
             if step == n_steps:
                 break
             held = voltage.copy()
-            sol = solve_ivp(lambda t, z: self.derivative(z, held), (step * dt, (step + 1) * dt), y,
-                            method=method, rtol=rtol, atol=atol)
+            evaluations = [0]
+
+            def rate(t, z):
+                evaluations[0] += 1
+                if evaluations[0] > MAX_EVALUATIONS_PER_STEP:
+                    raise _Stopped(step, f"solve_ivp took more than {MAX_EVALUATIONS_PER_STEP} evaluations in "
+                                         f"one step of {dt:g} s (stiff or diverging: use RK4, a stiff method or "
+                                         "looser tolerances)")
+                return self.derivative(z, held)
+            sol = solve_ivp(rate, (step * dt, (step + 1) * dt), y, method=method, rtol=rtol, atol=atol)
             if not sol.success:
                 raise _Stopped(step, f"solve_ivp failed: {sol.message}")
             y[:] = sol.y[:, -1]

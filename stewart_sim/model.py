@@ -61,8 +61,8 @@ class Model:
         """x as a float array of shape (6,) (or (n, 6) with rows=True), checked: finite, and
         away from the singularities of the angular-velocity map."""
         x = real_array("x", x)
-        if x.shape[-1:] != (6,) or x.ndim != (2 if rows else 1):
-            raise ValueError(f"x must have shape {'(n, 6)' if rows else '(6,)'}, got {x.shape}")
+        if x.shape[-1:] != (6,) or x.ndim != (2 if rows else 1) or x.size == 0:
+            raise ValueError(f"x must have shape {'(n >= 1, 6)' if rows else '(6,)'}, got {x.shape}")
         if not finite(x):
             raise ValueError("x must be finite")
         if rows:

@@ -460,3 +460,30 @@ def test_solve_ivp_tolerances_are_checked(machine, rtol, atol):
     """A relative tolerance below double precision made LSODA grind for minutes on 2 GB."""
     with pytest.raises(ValueError, match="rtol"):
         machine.simulate(np.zeros((2, 6)), DT, method="LSODA", rtol=rtol, atol=atol)
+
+
+def test_solve_ivp_never_grinds():
+    """Steps under a nanosecond and absolute tolerances under 1e-15 are refused; a run that
+    would take more than MAX_EVALUATIONS_PER_STEP evaluations in one step (1e200 V) stops with
+    the step and why (it used to grind for hours)."""
+    from stewart_sim.machine import MAX_EVALUATIONS_PER_STEP, SimulationError
+    machine = Machine(Model(), electrical="static")
+    with pytest.raises(ValueError, match="dt must be a number of seconds >= 1e-09"):
+        machine.simulate(np.ones((3, 6)), 5e-324, method="LSODA")
+    with pytest.raises(ValueError, match="atol a finite number >= 1e-15"):
+        machine.simulate(np.ones((3, 6)), 1e-4, method="LSODA", atol=1e-300)
+    with pytest.raises(SimulationError, match=f"more than {MAX_EVALUATIONS_PER_STEP} evaluations in one step"):
+        with np.errstate(all="ignore"):
+            machine.simulate(np.full((3, 6), 1e200), 1e-4, method="RK45")
+
+
+def test_read_only_inputs_are_copied_not_compiled_apart():
+    """A read-only pose is copied where it enters, so compiled code sees the one array type it
+    was compiled (and cached) for; an empty batch of poses is refused by name."""
+    from stewart_sim.checks import real_array
+    x = Model().params.home_pose
+    x.setflags(write=False)
+    assert real_array("x", x).flags.writeable
+    np.testing.assert_array_equal(Model().leg_lengths(x), Model().leg_lengths(x.copy()))
+    with pytest.raises(ValueError, match=r"x must have shape \(n >= 1, 6\)"):
+        Model().leg_lengths(np.zeros((0, 6)))
