@@ -9,13 +9,13 @@ measure (the integral of J Xd from the initial lengths), and the model-based one
 those give by forward kinematics (or the true state, ``feedback="true"``).
 
 The built-in ones are listed in ``CONTROLLERS`` with the type of their gains; compiled code
-selects them by their index there (``machine_core.controller_voltage``, the laws in
-``control_laws``).  A user's own numba function, wrapped in a ``UserController`` that says how
+selects them by their index there (``machine_core.builtin_voltage`` and
+``model_based_voltage``, the laws in ``control_laws``).  A user's own numba function, wrapped in a ``UserController`` that says how
 many gains and memory entries it reads (checked, so that compiled code never reads past them),
 goes through an uncached loop; a plain Python function (``PythonController``) through a
 slower loop that returns to Python at each sample.
 Adding a built-in controller means its law in ``control_laws``, its branch in
-``machine_core.controller_voltage``, its gains class and entry here, and tests.
+``machine_core.model_based_voltage``, its gains class and entry here, and tests.
 """
 import math
 from dataclasses import dataclass

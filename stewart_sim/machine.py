@@ -11,7 +11,7 @@ from . import machine_core as core
 from .actuators import ELECTRICAL, RK4_STABILITY_LIMIT, Actuator, electrical_index
 from .checks import count, finite_result, pose_text, positive_step, real_number, rows, vector
 from . import control_laws, references
-from .controllers import (CONTROLLERS, OPEN_LOOP, LegLoop, PythonController, UserController, controller_index,
+from .controllers import (CONTROLLERS, LEG_LOOP, OPEN_LOOP, LegLoop, PythonController, UserController, controller_index,
                           controller_of, sample_steps)
 from .generated_code import choice
 from .model import GIMBAL_COS_LIMIT, SINGULARITY_LIMIT, Model
@@ -37,6 +37,8 @@ REASONS = {
     core.CONTROL_SINGULAR: "the controller met a singular Jacobian",
 }
 CONTROL_FAILURES = (core.CONTROL_FK, core.CONTROL_SINGULAR)
+BUILTIN_LOOPS = (OPEN_LOOP, LEG_LOOP)
+"""Controllers that ``machine_core.run`` runs; the model-based ones go through ``run_model_based``."""
 """Reasons to stop found by the controller, before the step is recorded."""
 INTEGRATORS = ("RK4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 """RK4: the compiled fixed-step loop; the others: scipy's solve_ivp, one call per step."""
@@ -343,9 +345,10 @@ class Machine:
                 chunk = np.arange(step0, min(step0 + CHUNK_STEPS, n_steps + 1))
                 rows = _rows_at(inputs, np.minimum(chunk, n_steps - 1), dt)
                 if control.function is None:
-                    failed, reason = core.run(run.data, control.code, y, rows, control.gains, dt, step0, n_steps,
-                                              record_every, run.sample_every, run.memory, run.voltage, record,
-                                              volt_record, events)
+                    runner = core.run if control.code in BUILTIN_LOOPS else core.run_model_based
+                    failed, reason = runner(run.data, control.code, y, rows, control.gains, dt, step0, n_steps,
+                                            record_every, run.sample_every, run.memory, run.voltage, record,
+                                            volt_record, events)
                 else:
                     failed, reason = core.run_custom(run.data, control.function, y, rows, control.gains, dt, step0,
                                                      n_steps, record_every, run.sample_every, run.memory,
@@ -411,9 +414,12 @@ class Machine:
                 if isinstance(control.function, PythonController):
                     self._python_voltage(control, run, step, dt, row, y, cws)
                     reason = core.OK
+                elif control.code in BUILTIN_LOOPS:
+                    core.builtin_voltage(control.code, step * dt, row, y, control.gains, voltage)
+                    reason = core.OK
                 elif control.function is None:
-                    reason = core.controller_voltage(data, control.code, step * dt, row, y, control.gains,
-                                                     run.memory, cws, voltage)
+                    reason = core.model_based_voltage(data, control.code, row, y, control.gains, run.memory, cws,
+                                                      voltage)
                 else:
                     reason = core.user_sample(data, y, control.true_state, run.memory, cws)
                     if reason == core.OK:

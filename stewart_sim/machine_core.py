@@ -7,7 +7,8 @@ voltages.  The electrical option (actuators.ELECTRICAL) "dynamic" keeps the curr
 (L di/dt = V - R i - K_b w_m); "static" neglects the inductance (i = (V - K_b w_m)/R: the
 current slots of y then stay put, and records hold the current of that formula).
 
-A step k, in every integrator (``run``, ``run_custom``, and ``Machine``'s solve_ivp path):
+A step k, in every integrator (``run``, ``run_model_based``, ``run_custom``, and ``Machine``'s
+solve_ivp path):
 the controller sets the voltage from input row k at t = k dt, held over the step (zero-order
 hold); the state is evaluated and, if k is a multiple of record_every, recorded; then it is
 integrated over [k dt, (k + 1) dt], unless k is the last input row + 1.
@@ -264,15 +265,19 @@ def leg_loop_voltage(t, reference, l, ld, y, gains, voltage):
 
 
 @njit()
-def controller_voltage(machine, controller, t, row, y, gains, memory, cws, voltage):
-    """Write the voltage of a built-in controller (its index in controllers.CONTROLLERS) at a
-    sample; returns OK, or CONTROL_FK / CONTROL_SINGULAR where a model-based law cannot act."""
+def builtin_voltage(controller, t, row, y, gains, voltage):
+    """The voltage of the open loop or the leg loop (their indices in controllers.CONTROLLERS)."""
     if controller == OPEN_LOOP:
         voltage[:] = row
-        return OK
-    if controller == LEG_LOOP:
+    elif controller == LEG_LOOP:
         leg_loop_voltage(t, row, y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], y, gains, voltage)
-        return OK
+
+
+@njit()
+def model_based_voltage(machine, controller, row, y, gains, memory, cws, voltage):
+    """Write the voltage of a model-based controller (control_laws) at a sample; returns OK, or
+    CONTROL_FK / CONTROL_SINGULAR where the law cannot act.  Compiled apart from ``run``, so
+    that runs without these laws do not compile them."""
     model, kinematic, act = machine.model, machine.kinematic, machine.actuator
     status = laws.task_reference(kinematic, row, memory, cws)
     if status == laws.OK:
@@ -328,17 +333,34 @@ def run(machine, controller, y, rows, gains, dt, step0, n_steps, record_every, s
         record, volt_record, events):
     """Advance y in place through the steps step0 .. step0 + len(rows) - 1 (the caller goes
     chunk by chunk; rows[j] is the input row of step step0 + j; the last chunk ends with step
-    n_steps, whose row repeats the last input), with a built-in controller sampled every
-    sample_every steps (its voltage held in between, in ``voltage``; its state in ``memory``;
-    see the module's docstring for a step).  Returns (step, reason): (-1, OK), or where and why
-    it stopped."""
+    n_steps, whose row repeats the last input), under the open loop or the leg loop, sampled
+    every sample_every steps (the voltage held in between, in ``voltage``; see the module's
+    docstring for a step).  ``memory`` is unused (the signature is ``run_model_based``'s).
+    Returns (step, reason): (-1, OK), or where and why it stopped."""
+    ws = new_machine_workspace()
+    stages = new_stages(y.shape[0])
+    for j in range(rows.shape[0]):
+        step = step0 + j
+        if step % sample_every == 0:
+            builtin_voltage(controller, step * dt, rows[j], y, gains, voltage)
+        reason = _step(machine, y, voltage, step, n_steps, dt, record_every, ws, stages, record, volt_record,
+                       events)
+        if reason != OK:
+            return step, reason
+    return -1, OK
+
+
+@njit()
+def run_model_based(machine, controller, y, rows, gains, dt, step0, n_steps, record_every, sample_every, memory,
+                    voltage, record, volt_record, events):
+    """``run`` under a model-based controller (model_based_voltage), its state in ``memory``."""
     ws = new_machine_workspace()
     cws = laws.new_control_workspace()
     stages = new_stages(y.shape[0])
     for j in range(rows.shape[0]):
         step = step0 + j
         if step % sample_every == 0:
-            reason = controller_voltage(machine, controller, step * dt, rows[j], y, gains, memory, cws, voltage)
+            reason = model_based_voltage(machine, controller, rows[j], y, gains, memory, cws, voltage)
             if reason != OK:
                 return step, reason
         reason = _step(machine, y, voltage, step, n_steps, dt, record_every, ws, stages, record, volt_record,
