@@ -144,7 +144,9 @@ def run_linearize(config, out=None) -> AnalysisOutcome:
         raise s.error("f_max_hz", f"= {f_max:g} Hz must be above f_min_hz = {f_min:g} Hz")
     system = _checked(s, lambda: machine.linearize(x=pose))
     results = linearization.analyse(system, np.geomspace(f_min, f_max, n))
-    summary = [f"{system.description}: {len(system.state_names)} states; modes (Hz, damping ratio):"]
+    what = ", ".join(f"{k} {v}" if k == "electrical" else str(v) for k, v in system.description.items())
+    summary = [f"the machine at the static hold ({what}): {len(system.state_names)} states; modes "
+               "(kind, frequency, damping ratio):"]
     summary += [f"  {m.kind:>11} {m.frequency_hz:12.6g} Hz  {m.damping_ratio:+.4f}" for m in results.modes]
     folder = _folder(config, out, "linearize")
     with folder:

@@ -446,7 +446,8 @@ def linearize_machine(machine, x=None, xd=None, current=None, voltage=None) -> L
     point = OperatingPoint(x=x.copy(), xd=xd.copy(), current=current.copy(), voltage=voltage.copy(), forces=forces,
                            xdd=xdd)
     return LinearSystem(A, B, C, D, states, VOLTAGE_NAMES, LENGTH_NAMES + CURRENT_NAMES, point,
-                        description={"machine": repr(machine), "electrical": machine.electrical},
+                        description={"model": f"jacobian {model.jacobian_variant}, map {model.angular_velocity}, "
+                                              f"legs {model.legs}", "electrical": machine.electrical},
                         params=model.params)
 
 

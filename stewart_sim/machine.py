@@ -178,6 +178,8 @@ class Machine:
     def encoder_poses(self, result) -> np.ndarray:
         """The poses the encoders report: forward kinematics of ``result.leg_lengths_integrated``
         (from the first recorded pose), what a real controller knows of the platform."""
+        if not isinstance(result, SimulationResult) or len(result.t) == 0:
+            raise ValueError(f"result must be a SimulationResult with records, got {type(result).__name__}")
         return self.model.forward_kinematics(result.leg_lengths_integrated, x0=result.x[0])
 
     def simulate(self, voltages, dt, x0=None, xd0=None, current0=None, record_every=1, progress=None,
