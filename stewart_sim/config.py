@@ -152,19 +152,31 @@ class Config:
     analyses: dict = dataclasses.field(default_factory=dict)   # section -> Section of the analysis keys
 
 
-def load_config(path):
-    """Read and check a TOML run description; ConfigError naming the file and the key."""
+def read_toml(path) -> dict:
+    """The tables of a TOML file; ConfigError naming the file if it cannot be read or parsed."""
     path = Path(path)
     try:
         with open(path, "rb") as f:
-            data = tomllib.load(f)
+            return tomllib.load(f)
     except OSError as e:
         raise ConfigError(f"cannot read {path}: {e.strerror or e}") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise ConfigError(f"{path}: not valid TOML: {e}") from None
+
+
+def load_config(path):
+    """Read and check a TOML run description; ConfigError naming the file and the key."""
+    return config_from_data(read_toml(path), path)
+
+
+def config_from_data(data, path, sections=SECTIONS):
+    """Check and build the Config of TOML tables ``data`` (as ``read_toml`` gives them) read
+    from ``path`` (relative file names are relative to its folder); ``sections``: the tables
+    allowed."""
+    path = Path(path)
     for key, value in data.items():
-        if key not in SECTIONS:
-            raise ConfigError(f"{path}: {key} is not a known section (allowed: {', '.join(SECTIONS)})")
+        if key not in sections:
+            raise ConfigError(f"{path}: {key} is not a known section (allowed: {', '.join(sections)})")
         if type(value) is not dict:
             raise ConfigError(f"{path}: {key} must be a table ([{key}]), got {_toml_type(value)}")
     here = path.resolve().parent

@@ -1,5 +1,7 @@
 """Compiled right-hand side and fixed-step RK4 loops of the whole machine (derivation §8).
 
+The loops release the GIL (nogil), so that runs in threads go on all cores (batch).
+
 State y (STATE_SIZE = 30), in named slices: the pose X, its rate XD, the motor currents
 CURRENT, then the leg lengths and rates got by integrating ldd = J Xdd + Jdot Xd
 (LENGTH_INTEGRATED, RATE_INTEGRATED), as the paper's Figure 9 does.  Input: the six motor
@@ -328,7 +330,7 @@ def _step(machine, y, voltage, step, n_steps, dt, record_every, ws, stages, reco
     return reason
 
 
-@njit()
+@njit(nogil=True)
 def run(machine, controller, y, rows, gains, dt, step0, n_steps, record_every, sample_every, memory, voltage,
         record, volt_record, events):
     """Advance y in place through the steps step0 .. step0 + len(rows) - 1 (the caller goes
@@ -350,7 +352,7 @@ def run(machine, controller, y, rows, gains, dt, step0, n_steps, record_every, s
     return -1, OK
 
 
-@njit()
+@njit(nogil=True)
 def run_model_based(machine, controller, y, rows, gains, dt, step0, n_steps, record_every, sample_every, memory,
                     voltage, record, volt_record, events):
     """``run`` under a model-based controller (model_based_voltage), its state in ``memory``."""
@@ -382,7 +384,7 @@ def user_sample(machine, y, true_state, memory, cws):
     return OK
 
 
-@njit(cache=False)
+@njit(cache=False, nogil=True)
 def run_custom(machine, controller, y, rows, gains, dt, step0, n_steps, record_every, sample_every, memory,
                voltage, record, volt_record, events, true_state):
     """``run`` with a user's compiled controller(t, row, l, ld, x, xd, terms, gains, memory,
