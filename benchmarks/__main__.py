@@ -212,7 +212,8 @@ def main(argv=None):
     bench_rk4(model)
     bench_lambdify(model)
     bench_machine()
-    from benchmarks import linearization, sizing, toolkit, workspace
+    from benchmarks import batch, linearization, sizing, toolkit, workspace
+    batch.run()
     toolkit.run()
     workspace.run()
     sizing.run()
