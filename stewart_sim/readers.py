@@ -3,6 +3,7 @@
 import csv
 import math
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -131,3 +132,84 @@ def read_series_csv(path) -> dict:
     if column:
         raise ValueError(f"{path}: columns {', '.join(column)} are not series fields")
     return series
+
+
+# -- measured records (identification) ---------------------------------------------------
+RECORD_TIME_COLUMN = "t_s"
+RECORD_VOLTAGE_COLUMNS = tuple(f"voltage{i}_V" for i in range(1, 7))
+RECORD_LENGTH_COLUMNS = tuple(f"l{i}_mm" for i in range(1, 7))
+RECORD_CURRENT_COLUMNS = tuple(f"current{i}_A" for i in range(1, 7))
+"""The header of a measured record (``read_record_csv``), in any order; the currents are optional."""
+
+
+@dataclass
+class Record:
+    """A measured record in SI units: t (n,) s, strictly increasing; the six motor voltages
+    (n, 6) V, row k held from t[k] until t[k + 1]; the six absolute encoder leg lengths (n, 6) m
+    at t; the six motor currents (n, 6) A at t, or None.  ``source``: where it came from."""
+    t: np.ndarray
+    voltages: np.ndarray
+    lengths: np.ndarray
+    currents: np.ndarray | None = None
+    source: str = ""
+
+
+def read_record_csv(path) -> Record:
+    """A measured record: a header row naming the columns (any order) ``t_s``,
+    ``voltage1_V``..``voltage6_V``, ``l1_mm``..``l6_mm`` (absolute encoder lengths) and
+    optionally ``current1_A``..``current6_A`` (all six or none), then one row per sample, time
+    strictly increasing.  ValueError naming the file, the line and the column of a bad cell."""
+    path = Path(path)
+    with open(path, newline="", encoding="utf-8") as f:
+        reader = csv.reader(f)
+        lines = [(reader.line_num, r) for r in reader if r and any(c.strip() for c in r)]
+    if len(lines) < 3:
+        raise ValueError(f"{path}: a record needs a header row and at least two data rows")
+    header_line, header = lines[0][0], [c.strip() for c in lines[0][1]]
+    known = (RECORD_TIME_COLUMN, *RECORD_VOLTAGE_COLUMNS, *RECORD_LENGTH_COLUMNS, *RECORD_CURRENT_COLUMNS)
+    for k, name in enumerate(header):
+        if name not in known:
+            raise ValueError(f"{path}: line {header_line}, column {k + 1} {name!r} is not a record column "
+                             f"(allowed: t_s, voltage1_V..voltage6_V, l1_mm..l6_mm, current1_A..current6_A)")
+        if header.index(name) != k:
+            raise ValueError(f"{path}: line {header_line}, column {k + 1} {name!r} repeats column "
+                             f"{header.index(name) + 1}")
+    required = (RECORD_TIME_COLUMN, *RECORD_VOLTAGE_COLUMNS, *RECORD_LENGTH_COLUMNS)
+    missing = [name for name in required if name not in header]
+    if missing:
+        raise ValueError(f"{path}: line {header_line}: the header lacks the column(s) {', '.join(missing)}")
+    currents = [name in header for name in RECORD_CURRENT_COLUMNS]
+    if any(currents) and not all(currents):
+        missing = [name for name, here in zip(RECORD_CURRENT_COLUMNS, currents) if not here]
+        raise ValueError(f"{path}: line {header_line}: the currents need all six columns; missing "
+                         f"{', '.join(missing)}")
+    data = np.empty((len(lines) - 1, len(header)))
+    for r, (line, row) in enumerate(lines[1:]):
+        if len(row) != len(header):
+            raise ValueError(f"{path}: line {line} has {len(row)} columns, the header {len(header)}")
+        for k, cell in enumerate(row):
+            try:
+                data[r, k] = float(cell)
+            except ValueError:
+                raise ValueError(f"{path}: line {line}, column {k + 1} ({header[k]}) is not a number: "
+                                 f"{cell!r}") from None
+            if not math.isfinite(data[r, k]):
+                raise ValueError(f"{path}: line {line}, column {k + 1} ({header[k]}) is not finite: {cell!r}")
+    column = {name: data[:, k] for k, name in enumerate(header)}
+    t = column[RECORD_TIME_COLUMN]
+    if np.any(np.diff(t) <= 0):
+        r = int(np.argmax(np.diff(t) <= 0)) + 1
+        raise ValueError(f"{path}: line {lines[r + 1][0]}, column {header.index(RECORD_TIME_COLUMN) + 1} "
+                         f"({RECORD_TIME_COLUMN}): time is not strictly increasing ({t[r]:g} s after {t[r - 1]:g} s)")
+    lengths_mm = np.column_stack([column[c] for c in RECORD_LENGTH_COLUMNS])
+    if lengths_mm.min() <= 0:
+        r, i = np.unravel_index(np.argmin(lengths_mm), lengths_mm.shape)
+        raise ValueError(f"{path}: line {lines[r + 1][0]}, column {header.index(RECORD_LENGTH_COLUMNS[i]) + 1} "
+                         f"({RECORD_LENGTH_COLUMNS[i]}): a leg length must be positive, got {lengths_mm[r, i]:g} mm")
+    if lengths_mm.min() < PLAUSIBLE_LEG_MM[0] or lengths_mm.max() > PLAUSIBLE_LEG_MM[1]:
+        warnings.warn(f"{path}: leg lengths from {lengths_mm.min():g} to {lengths_mm.max():g} mm are implausible "
+                      "for absolute lengths in mm", stacklevel=2)
+    return Record(t=t.copy(), voltages=np.column_stack([column[c] for c in RECORD_VOLTAGE_COLUMNS]),
+                  lengths=1e-3 * lengths_mm,
+                  currents=np.column_stack([column[c] for c in RECORD_CURRENT_COLUMNS]) if all(currents) else None,
+                  source=str(path))

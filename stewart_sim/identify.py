@@ -1,0 +1,527 @@
+"""Parameter identification from a measured record: ``identify``, ``save``, ``run_identify``.
+
+The record's voltages (readers.Record: each row held until the next row) are replayed open
+loop through ``Machine.simulate`` from rest at the pose that forward kinematics gives for the
+first encoder lengths, and the named scalar ``Params`` fields are fitted with
+``scipy.optimize.least_squares`` (trust-region reflective) so that the simulated encoder lengths
+(``leg_lengths_integrated``) meet the measured ones at the record's rows; with measured
+currents, the currents too (weighted, see ``identify``).  The fit is in log-parameters
+theta = log(value / initial), so a fitted value is always > 0; its Jacobian is finite
+differences of the simulation in theta, each column a run of ``batch.simulate_many`` (on all
+cores).
+
+    from stewart_sim import Machine, Model, identify, readers
+    record = readers.read_record_csv("robot.csv")
+    result = identify.identify(Machine(Model(), electrical="static"), record,
+                               ["screw_damping", "screw_inertia", "torque_constant"])
+    print("\\n".join(result.summary()))
+
+What a record of encoder lengths can tell apart (the paper's machine; see ``identify``):
+with the static electrical model R and K_t act only through K_t/R, so they cannot both be fitted
+without the currents; b_s and b_m (and J_s and J_m) act only through b_s + n^2 b_m (J_s + n^2 J_m).
+"""
+import dataclasses
+import math
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import batch
+from .checks import count, real_number, rows
+from .machine import Machine, SimulationError
+from .model import Model
+from .params import Params
+from .readers import Record
+
+CONDITION_LIMIT = 1e3
+"""A Jacobian (columns scaled to unit norm) of a larger condition number is near-singular: the
+parameters along its smallest singular vectors are not identifiable from the record."""
+CORRELATION_LIMIT = 0.99
+"""Two fitted parameters more correlated than this are not identifiable apart."""
+DEFAULT_BOUND_FACTOR = 10.0
+"""Default bounds of a parameter: its initial value divided and multiplied by this."""
+DIFFERENCES = {"forward": "2-point", "central": "3-point"}
+"""Finite differences of the Jacobian: one run per parameter (forward) or two (central)."""
+DEFAULT_RELATIVE_STEP = {"forward": 1e-6, "central": 1e-4}
+"""The step in theta = log(value/initial) of each difference (a relative change of the value)."""
+UNIFORM_ROWS = 1e-6
+"""Rows whose spacing differs by more than this fraction of the mean spacing are refused."""
+
+
+@dataclass
+class Identification:
+    """The result of ``identify``.  ``names``: the fitted fields; ``values``, ``std`` (one
+    standard deviation, from the Jacobian at the solution and the residual variance; inf for a
+    parameter the record does not determine at all) and ``initial`` in SI units;
+    ``correlation`` (p, p); ``residual_rms_m``: RMS of the fitted minus measured encoder lengths
+    (rows after the first); ``initial_rms_m`` the same at the initial values; ``t``, ``measured``,
+    ``initial_lengths`` and ``fitted_lengths`` (n, 6) m; ``condition``: the condition number of
+    the Jacobian with unit columns; ``warnings``: what is not identifiable; ``settings``: dt, the
+    weights and the options of the fit; ``params``: the machine's Params with the fitted values."""
+    names: list
+    values: np.ndarray
+    std: np.ndarray
+    initial: np.ndarray
+    correlation: np.ndarray
+    residual_rms_m: float
+    initial_rms_m: float
+    t: np.ndarray
+    measured: np.ndarray
+    initial_lengths: np.ndarray
+    fitted_lengths: np.ndarray
+    condition: float
+    params: Params
+    warnings: list = field(default_factory=list)
+    settings: dict = field(default_factory=dict)
+    current_rms_a: float | None = None
+
+    def value(self, name) -> float:
+        return float(self.values[self.names.index(name)])
+
+    def summary(self) -> list:
+        """Lines to print: each parameter with its std and change, the residuals, the warnings."""
+        lines = [f"identified {len(self.names)} parameter(s) from {len(self.t)} rows "
+                 f"(dt = {self.settings.get('dt_s', float('nan')):g} s, {self.settings.get('evaluations', 0)} "
+                 "simulations):"]
+        for k, name in enumerate(self.names):
+            std = "not determined" if not math.isfinite(self.std[k]) else \
+                f"+- {self.std[k]:.3g} ({100 * self.std[k] / self.values[k]:.2g} %)"
+            lines.append(f"  {name:>20} = {self.values[k]:.6g} {std}   (initial {self.initial[k]:.6g})")
+        lines.append(f"  encoder residual RMS {1e6 * self.residual_rms_m:.4g} um (initial "
+                     f"{1e6 * self.initial_rms_m:.4g} um)"
+                     + (f"; current residual RMS {self.current_rms_a:.4g} A" if self.current_rms_a is not None else ""))
+        lines += [f"  warning: {w}" for w in self.warnings]
+        return lines
+
+
+def fittable_fields() -> tuple:
+    """The Params fields ``identify`` can fit: the scalar (float) ones."""
+    return tuple(f.name for f in dataclasses.fields(Params) if f.type in (float, "float"))
+
+
+def _fit_names(fit):
+    if isinstance(fit, str):
+        fit = [name.strip() for name in fit.split(",")]
+    if not isinstance(fit, (list, tuple)) or not fit:
+        raise ValueError(f"fit must be a non-empty list of Params field names, got {fit!r}")
+    allowed = fittable_fields()
+    every = {f.name for f in dataclasses.fields(Params)}
+    for name in fit:
+        if not isinstance(name, str) or name not in allowed:
+            why = "is not a scalar Params field (arrays cannot be fitted)" if name in every else \
+                "is not a Params field"
+            raise ValueError(f"fit: {name!r} {why}; fittable: {', '.join(allowed)}")
+    if len(set(fit)) != len(fit):
+        raise ValueError(f"fit names a field twice: {', '.join(fit)}")
+    return list(fit)
+
+
+def _checked_record(record):
+    """(t, voltages, lengths, currents or None, row spacing s) of a Record, checked."""
+    if not isinstance(record, Record):
+        raise ValueError(f"record must be a readers.Record, got {type(record).__name__}")
+    t = rows("record.t", np.asarray(record.t, dtype=float).reshape(-1, 1), 1)[:, 0]
+    n = len(t)
+    if n < 3:
+        raise ValueError(f"record.t must have at least 3 rows, got {n}")
+    voltages = rows("record.voltages", record.voltages)
+    lengths = rows("record.lengths", record.lengths)
+    currents = None if record.currents is None else rows("record.currents", record.currents)
+    for name, arr in (("record.voltages", voltages), ("record.lengths", lengths), ("record.currents", currents)):
+        if arr is not None and len(arr) != n:
+            raise ValueError(f"{name} has {len(arr)} rows, record.t {n}")
+    if not lengths.min() > 0:
+        raise ValueError("record.lengths must be positive (absolute leg lengths in m)")
+    spacing = np.diff(t)
+    h = float(spacing.mean())
+    if not (h > 0 and np.all(np.abs(spacing - h) <= UNIFORM_ROWS * h)):
+        raise ValueError(f"record.t must be uniformly spaced and increasing (rows from {spacing.min():g} to "
+                         f"{spacing.max():g} s apart)")
+    return t, voltages, lengths, currents, h
+
+
+def _step(machine, h, dt):
+    """(dt, steps per row): dt must divide the row spacing h; default the largest stable divisor."""
+    if dt is None:
+        k = max(1, math.ceil(h / machine.max_step - 1e-9))
+        while h / k > machine.max_step:
+            k += 1
+        return machine.check_step(h / k), k
+    dt = machine.check_step(dt)
+    k = round(h / dt)
+    if k < 1 or abs(k * dt - h) > 1e-9 * h:
+        raise ValueError(f"dt = {dt:g} s must divide the record's row spacing {h:g} s")
+    return h / k, k
+
+
+def _machine_like(machine, params):
+    """A Machine with the options of ``machine`` and these Params."""
+    m = machine.model
+    model = Model(jacobian=m.jacobian_variant, angular_velocity=m.angular_velocity, legs=m.legs, params=params)
+    return Machine(model, electrical=machine.electrical, leg_loop=machine.leg_loop, end_stops=machine.end_stops)
+
+
+def _start_values(params, names, initial):
+    """The initial values (SI) of the fitted fields: the machine's, overridden by ``initial``."""
+    initial = {} if initial is None else initial
+    if not isinstance(initial, dict):
+        raise ValueError(f"initial must be a dict {{field: value}}, got {type(initial).__name__}")
+    for name in initial:
+        if name not in names:
+            raise ValueError(f"initial: {name!r} is not one of the fitted fields ({', '.join(names)})")
+    values = np.empty(len(names))
+    for k, name in enumerate(names):
+        v = real_number(f"initial[{name!r}]", initial.get(name, getattr(params, name)))
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f"initial[{name!r}] = {v!r}: a fitted value must start positive and finite "
+                             "(the fit is in log(value/initial))")
+        values[k] = v
+    try:
+        dataclasses.replace(params, **dict(zip(names, values)))
+    except ValueError as e:
+        raise ValueError(f"initial: {e}") from None
+    return values
+
+
+def _log_bounds(names, start, bounds):
+    """(lower, upper) of theta = log(value/start) from the bounds in SI (default start/10, 10 start)."""
+    bounds = {} if bounds is None else bounds
+    if not isinstance(bounds, dict):
+        raise ValueError(f"bounds must be a dict {{field: (low, high)}}, got {type(bounds).__name__}")
+    for name in bounds:
+        if name not in names:
+            raise ValueError(f"bounds: {name!r} is not one of the fitted fields ({', '.join(names)})")
+    lower, upper = np.empty(len(names)), np.empty(len(names))
+    checks = {f.name: f.metadata["check"] for f in dataclasses.fields(Params)}
+    for k, name in enumerate(names):
+        default = (start[k] / DEFAULT_BOUND_FACTOR, start[k] * DEFAULT_BOUND_FACTOR)
+        if checks[name] == "angle":
+            default = (default[0], min(default[1], math.pi))
+        pair = bounds.get(name, default)
+        if not (isinstance(pair, (tuple, list)) and len(pair) == 2):
+            raise ValueError(f"bounds[{name!r}] must be (low, high) in SI units, got {pair!r}")
+        low, high = (real_number(f"bounds[{name!r}]", v) for v in pair)
+        if not (0 <= low < start[k] < high):
+            raise ValueError(f"bounds[{name!r}] = ({low!r}, {high!r}) must satisfy 0 <= low < initial value "
+                             f"{start[k]:g} < high (the fitted value stays positive)")
+        lower[k] = -math.inf if low == 0 else math.log(low / start[k])
+        upper[k] = math.log(high / start[k]) if math.isfinite(high) else math.inf
+    return lower, upper
+
+
+def _noise_free_scale(values):
+    """A positive scale of a measured block: its spread over the record (std), else its size."""
+    spread = float(np.std(values - values[0]))
+    return spread if spread > 0 else max(float(np.abs(values).max()), 1.0)
+
+
+def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_currents=True, current_weight=None,
+             difference="forward", relative_step=None, max_iterations=30, workers=None) -> Identification:
+    """Fit the Params fields ``fit`` (a list of scalar field names, or "a,b") of ``machine`` to a
+    measured ``record`` (readers.Record, uniformly spaced rows).
+
+    The voltages are replayed open loop (row k held from t[k] to t[k + 1]) from rest at
+    ``model.forward_kinematics(record.lengths[0])``, with steps ``dt`` that divide the row
+    spacing (default: the row spacing if ``machine.check_step`` allows it, else its largest
+    divisor that it allows); a trial whose step is unstable or whose run stops is a rejected step
+    of the fit.  Residuals: simulated minus measured encoder lengths (m) at rows 1..n-1 and, if
+    the record has currents and ``use_currents``, the currents (A) times ``current_weight`` (m/A;
+    default: a first fit weighted by the spread of each block, then refitted with the ratio of the
+    two blocks' residual RMS, so that both are weighted by their noise).
+
+    ``initial``: {field: value} to start from (default the machine's); ``bounds``: {field: (low,
+    high)} in SI (default initial/10 to 10 initial; low may be 0); the fit is in theta =
+    log(value/initial), so values stay positive.  ``difference``: "forward" or "central"
+    (``DIFFERENCES``) finite differences of step ``relative_step`` in theta, run in parallel by
+    ``batch.simulate_many`` on ``workers`` threads.  ``max_iterations``: Jacobian evaluations.
+
+    The standard deviations are sqrt(diag(s^2 (J^T J)^-1)) with s^2 = SSR/(N - p), in theta,
+    times the value (the delta method); a warning (in the result and by ``warnings.warn``)
+    names the parameters that the record does not identify: a Jacobian whose unit-column
+    condition number exceeds CONDITION_LIMIT, or a correlation above CORRELATION_LIMIT.
+    """
+    if not isinstance(machine, Machine):
+        raise ValueError(f"machine must be a Machine, got {type(machine).__name__}")
+    names = _fit_names(fit)
+    t, voltages, measured, currents, h = _checked_record(record)
+    if difference not in DIFFERENCES:
+        raise ValueError(f"difference must be one of {', '.join(DIFFERENCES)}, got {difference!r}")
+    relative_step = DEFAULT_RELATIVE_STEP[difference] if relative_step is None else \
+        real_number("relative_step", relative_step)
+    if not 1e-10 <= relative_step <= 0.1:
+        raise ValueError(f"relative_step must be in [1e-10, 0.1], got {relative_step!r}")
+    max_iterations = count(max_iterations, "max_iterations", minimum=1)
+    if not isinstance(use_currents, bool):
+        raise ValueError(f"use_currents must be True or False, got {use_currents!r}")
+    with_currents = currents is not None and use_currents
+    if current_weight is not None:
+        current_weight = real_number("current_weight", current_weight)
+        if not (math.isfinite(current_weight) and current_weight > 0):
+            raise ValueError(f"current_weight must be a positive number of m/A, got {current_weight!r}")
+    dt, per_row = _step(machine, h, dt)
+    base = machine.model.params
+    start = _start_values(base, names, initial)
+    lower, upper = _log_bounds(names, start, bounds)
+    try:
+        x0 = machine.model.forward_kinematics(measured[0])
+    except ValueError as e:
+        raise ValueError(f"record.lengths[0]: {e}") from None
+    n_rows = len(t)
+    n_steps = (n_rows - 1) * per_row
+
+    def voltage_of(times):
+        row = np.minimum(np.rint(times / dt).astype(np.int64) // per_row, n_rows - 1)
+        return voltages[row]
+
+    evaluations = [0]
+
+    def machine_at(theta):
+        values = start * np.exp(theta)
+        try:
+            return _machine_like(machine, dataclasses.replace(base, **dict(zip(names, values.tolist()))))
+        except ValueError:
+            return None
+
+    def run_all(thetas):
+        """[(lengths, currents) or None] of the trial points (None: the run failed)."""
+        machines = [machine_at(th) for th in thetas]
+        ok = [m is not None and dt <= m.max_step for m in machines]
+        runnable = [m for m, good in zip(machines, ok) if good]
+        results = batch.simulate_many(runnable, voltage_of, dt, record_every=per_row, workers=workers,
+                                      errors="keep", x0=x0, n_steps=n_steps) if runnable else []
+        evaluations[0] += len(runnable)
+        out, it = [], iter(results)
+        for good in ok:
+            r = next(it) if good else None
+            out.append(None if r is None or isinstance(r, SimulationError) else
+                       (r.leg_lengths_integrated, r.current))
+        return out
+
+    cache = {}
+
+    def simulated(theta):
+        key = theta.tobytes()
+        if key not in cache:
+            if len(cache) > 64:
+                cache.clear()
+            cache[key] = run_all([theta])[0]
+        return cache[key]
+
+    weight = [current_weight]
+
+    def residual_of(sim):
+        lengths, current = sim
+        r = (lengths[1:] - measured[1:]).ravel()
+        if with_currents:
+            r = np.concatenate([r, weight[0] * (current[1:] - currents[1:]).ravel()])
+        return r
+
+    n_residuals = 6 * (n_rows - 1) * (2 if with_currents else 1)
+
+    def fun(theta):
+        sim = simulated(np.asarray(theta, dtype=float))
+        return np.full(n_residuals, np.nan) if sim is None else residual_of(sim)
+
+    def jac(theta, *args):
+        theta = np.asarray(theta, dtype=float)
+        r0 = fun(theta)
+        p = len(theta)
+        steps = [relative_step] * p
+        trials = []
+        for k in range(p):
+            e = np.zeros(p)
+            e[k] = relative_step
+            trials.append(theta + e if theta[k] + relative_step <= upper[k] else theta - e)
+            if difference == "central":
+                trials.append(theta - e)
+        sims = run_all(trials)
+        J = np.empty((len(r0), p))
+        for k in range(p):
+            if difference == "central":
+                plus, minus = sims[2 * k], sims[2 * k + 1]
+                if plus is not None and minus is not None:
+                    J[:, k] = (residual_of(plus) - residual_of(minus)) / (2 * steps[k])
+                    continue
+                side, sign = (plus, 1) if plus is not None else (minus, -1)
+            else:
+                side = sims[k]
+                sign = 1 if trials[k][k] > theta[k] else -1
+            if side is None:
+                raise SimulationError(f"identify: the simulation fails next to {names[k]} = "
+                                      f"{start[k] * math.exp(theta[k]):g}", None)
+            J[:, k] = sign * (residual_of(side) - r0) / steps[k]
+        return J
+
+    from scipy.optimize import least_squares
+
+    theta0 = np.zeros(len(names))
+    first = simulated(theta0)
+    if first is None:
+        raise ValueError("identify: the simulation of the record with the initial parameters stops (check the "
+                         "record's voltages, dt and the machine)")
+    initial_lengths = first[0]
+    if with_currents and weight[0] is None:
+        weight[0] = _noise_free_scale(measured) / _noise_free_scale(currents)     # first pass: by the spread
+        estimated = True
+    else:
+        estimated = False
+    x_scale = np.ones(len(names))
+    solution = least_squares(fun, theta0, jac=jac, bounds=(lower, upper), method="trf", x_scale=x_scale,
+                             max_nfev=max_iterations, xtol=1e-10, ftol=1e-12, gtol=1e-12)
+    passes = 1
+    if estimated:
+        sim = simulated(solution.x)
+        length_rms = float(np.sqrt(np.mean((sim[0][1:] - measured[1:]) ** 2)))
+        current_rms = float(np.sqrt(np.mean((sim[1][1:] - currents[1:]) ** 2)))
+        if length_rms > 0 and current_rms > 0:
+            weight[0] = length_rms / current_rms
+            solution = least_squares(fun, solution.x, jac=jac, bounds=(lower, upper), method="trf",
+                                     x_scale=x_scale, max_nfev=max_iterations, xtol=1e-10, ftol=1e-12, gtol=1e-12)
+            passes = 2
+    theta = solution.x
+    sim = simulated(theta)
+    r = residual_of(sim)
+    J = jac(theta)
+    values = start * np.exp(theta)
+    std_theta, correlation, condition, notes = _statistics(J, r, names)
+    std = values * std_theta
+    fitted_lengths, fitted_current = sim
+    params = dataclasses.replace(base, **dict(zip(names, values.tolist())))
+    at_bound = [names[k] for k in range(len(names)) if solution.active_mask[k] != 0]
+    if at_bound:
+        notes.append(f"{', '.join(at_bound)} ended at a bound: the fit may want a value beyond it")
+    for note in notes:
+        warnings.warn(f"identify: {note}", stacklevel=2)
+    settings = {
+        "fit": names, "dt_s": dt, "steps_per_row": per_row, "row_spacing_s": h, "rows": n_rows,
+        "electrical": machine.electrical, "jacobian": machine.model.jacobian_variant,
+        "angular_velocity": machine.model.angular_velocity, "legs": machine.model.legs,
+        "x0": x0.tolist(), "currents_used": with_currents,
+        "current_weight_m_per_a": weight[0] if with_currents else None,
+        "current_weight": ("estimated (residual RMS ratio)" if estimated else "given") if with_currents else None,
+        "difference": difference, "relative_step": relative_step,
+        "bounds": {name: [float(start[k] * math.exp(lower[k])), float(start[k] * math.exp(upper[k]))]
+                   for k, name in enumerate(names)},
+        "passes": passes, "evaluations": evaluations[0], "optimizer": f"scipy least_squares trf: {solution.message}",
+        "parameterization": "theta = log(value / initial)",
+        "source": getattr(record, "source", ""),
+    }
+    return Identification(
+        names=names, values=values, std=std, initial=start, correlation=correlation,
+        residual_rms_m=float(np.sqrt(np.mean((fitted_lengths[1:] - measured[1:]) ** 2))),
+        initial_rms_m=float(np.sqrt(np.mean((initial_lengths[1:] - measured[1:]) ** 2))),
+        t=t.copy(), measured=measured.copy(), initial_lengths=initial_lengths, fitted_lengths=fitted_lengths,
+        condition=condition, params=params, warnings=notes, settings=settings,
+        current_rms_a=float(np.sqrt(np.mean((fitted_current[1:] - currents[1:]) ** 2))) if with_currents else None)
+
+
+def _statistics(J, r, names):
+    """(std in theta, correlation, condition number of J with unit columns, warnings)."""
+    n, p = J.shape
+    notes = []
+    norms = np.linalg.norm(J, axis=0)
+    dead = [names[k] for k in range(p) if not norms[k] > 0]
+    scale = np.where(norms > 0, norms, 1.0)
+    Js = J / scale
+    u, s, vt = np.linalg.svd(Js, full_matrices=False)
+    condition = float(s[0] / s[-1]) if s[-1] > 0 else math.inf
+    dof = max(n - p, 1)
+    s2 = float(r @ r) / dof
+    rank = s > 1e-10 * s[0]
+    inv = (vt[rank].T / s[rank] ** 2) @ vt[rank]          # (Js^T Js)^+
+    cov = s2 * inv / np.outer(scale, scale)
+    std = np.sqrt(np.clip(np.diag(cov), 0, None))
+    null = vt[~rank]
+    undetermined = [k for k in range(p) if not norms[k] > 0 or (len(null) and np.abs(null[:, k]).max() > 0.1)]
+    for k in undetermined:
+        std[k] = math.inf
+    d = np.sqrt(np.clip(np.diag(inv), 1e-300, None))
+    correlation = np.clip(inv / np.outer(d, d), -1.0, 1.0)
+    np.fill_diagonal(correlation, 1.0)
+    if dead:
+        notes.append(f"{', '.join(dead)} does not move the encoder lengths of this record: not identifiable")
+    if condition > CONDITION_LIMIT:
+        v = vt[-1]
+        involved = [names[k] for k in np.argsort(-np.abs(v)) if abs(v[k]) > 0.1 and names[k] not in dead]
+        notes.append(f"the Jacobian is near-singular (condition number {condition:.3g} > {CONDITION_LIMIT:g}): "
+                     f"{', '.join(involved)} are not identifiable apart from this record (their combination "
+                     + " ".join(f"{v[names.index(m)]:+.3f} log {m}" for m in involved) + " is undetermined)")
+    for i in range(p):
+        for j in range(i + 1, p):
+            if abs(correlation[i, j]) > CORRELATION_LIMIT:
+                notes.append(f"{names[i]} and {names[j]} are correlated {correlation[i, j]:+.4f} "
+                             f"(|corr| > {CORRELATION_LIMIT:g}): not identifiable apart from this record")
+    return std, correlation, condition, notes
+
+
+def save(identification, folder, stem="identified"):
+    """Write ``<stem>.json`` ({name: {"value", "std", "initial", "unit"}}, "correlation",
+    "residual_rms_m", "warnings", "settings", the Params record) and ``<stem>.png`` (six panels:
+    measured, fitted and initial encoder lengths about home) into a files.RunFolder."""
+    from .files import RunFolder, parameters_record, write_json
+    from .plots import leg_figure, save_png
+    if not isinstance(identification, Identification):
+        raise ValueError(f"identification must be an Identification, got {type(identification).__name__}")
+    if not isinstance(folder, RunFolder):
+        raise ValueError(f"folder must be a files.RunFolder, got {type(folder).__name__}")
+    if not isinstance(stem, str) or not stem or "/" in stem or "\\" in stem:
+        raise ValueError(f"stem must be a file name without a folder, got {stem!r}")
+    ident = identification
+    units = ident.params.units()
+    record = {name: {"value": float(ident.values[k]), "std": float(ident.std[k]),
+                     "initial": float(ident.initial[k]), "unit": units[name]} for k, name in enumerate(ident.names)}
+    record.update({
+        "correlation": {"names": ident.names, "matrix": ident.correlation.tolist()},
+        "residual_rms_m": ident.residual_rms_m, "initial_residual_rms_m": ident.initial_rms_m,
+        "current_residual_rms_a": ident.current_rms_a, "condition_number": ident.condition,
+        "warnings": list(ident.warnings), "settings": ident.settings,
+    })
+    write_json(folder.path(f"{stem}.json"), {**record, **parameters_record(ident.params, command="identify")})
+    home = ident.params.home_pose
+    from .model import Model as _Model
+    home_lengths = _Model(params=ident.params).leg_lengths(home)
+    fig = leg_figure(f"identification of {', '.join(ident.names)}: encoder RMS {1e6 * ident.initial_rms_m:.3g} um "
+                     f"-> {1e6 * ident.residual_rms_m:.3g} um", home_lengths,
+                     {"measured": (ident.t, ident.measured), "fitted": (ident.t, ident.fitted_lengths),
+                      "initial": (ident.t, ident.initial_lengths)})
+    save_png(fig, folder.path(f"{stem}.png"))
+    return [folder.final(f"{stem}.json"), folder.final(f"{stem}.png")]
+
+
+def run_identify(record_path, fit_names, config_path=None, out=None, **options):
+    """The command ``stewart-sim identify RECORD.csv --fit NAME[,NAME...] [--config RUN.toml]
+    [--out DIR]``: the machine of the TOML file (config.load_config(config_path).machine; default
+    Machine(Model()) with the paper's Params), the record (readers.read_record_csv), ``identify``
+    with ``options``, saved into ``out`` (default <[output] dir of the file, else results>/identify)
+    as identified.json and .png.  Returns an analyses.AnalysisOutcome (result, summary lines,
+    written paths).  Errors: config.ConfigError or ValueError naming the input."""
+    from .analyses import AnalysisOutcome
+    from .config import load_config
+    from .files import RunFolder
+    from .readers import read_record_csv
+    if config_path is not None:
+        config = load_config(config_path)
+        machine, default_out = config.machine, config.out / "identify"
+    else:
+        machine, default_out = Machine(Model()), Path("results") / "identify"
+    path = Path(record_path)
+    try:
+        record = read_record_csv(path)
+    except OSError as e:
+        raise ValueError(f"record: cannot read {path}: {e.strerror or e}") from None
+    except UnicodeDecodeError as e:
+        raise ValueError(f"record: {path} is not UTF-8 text: {e}") from None
+    names = _fit_names(fit_names)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")        # the warnings are in the result and its summary
+        result = identify(machine, record, names, **options)
+    folder = RunFolder(default_out if out is None else out)
+    with folder:
+        save(result, folder)
+    return AnalysisOutcome(result, result.summary(), [folder.final(n) for n in folder.names])
+
+
+__all__ = ["identify", "save", "run_identify", "Identification", "fittable_fields", "CONDITION_LIMIT",
+           "CORRELATION_LIMIT"]
