@@ -46,6 +46,10 @@ DIFFERENCES = {"forward": "2-point", "central": "3-point"}
 """Finite differences of the Jacobian: one run per parameter (forward) or two (central)."""
 DEFAULT_RELATIVE_STEP = {"forward": 1e-6, "central": 1e-4}
 """The step in theta = log(value/initial) of each difference (a relative change of the value)."""
+START_BOUND_M = 1e-3
+"""The fitted starting leg lengths stay within this of the first measured row (m)."""
+START_UNIT_M = 1e-6
+"""The starting offsets are fitted in um (so that their scale is near that of theta)."""
 UNIFORM_ROWS = 1e-6
 """Rows whose spacing differs by more than this fraction of the mean spacing are refused."""
 
@@ -76,6 +80,7 @@ class Identification:
     warnings: list = field(default_factory=list)
     settings: dict = field(default_factory=dict)
     current_rms_a: float | None = None
+    start_offset_m: np.ndarray | None = None
 
     def value(self, name) -> float:
         return float(self.values[self.names.index(name)])
@@ -218,7 +223,8 @@ def _noise_free_scale(values):
 
 
 def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_currents=True, current_weight=None,
-             difference="forward", relative_step=None, max_iterations=30, workers=None) -> Identification:
+             fit_start=True, difference="forward", relative_step=None, max_iterations=30,
+             workers=None) -> Identification:
     """Fit the Params fields ``fit`` (a list of scalar field names, or "a,b") of ``machine`` to a
     measured ``record`` (readers.Record, uniformly spaced rows).
 
@@ -230,6 +236,12 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
     the record has currents and ``use_currents``, the currents (A) times ``current_weight`` (m/A;
     default: a first fit weighted by the spread of each block, then refitted with the ratio of the
     two blocks' residual RMS, so that both are weighted by their noise).
+
+    ``fit_start``: also fit the six starting leg lengths (offsets from the first measured row,
+    nuisance parameters in um, within +-START_BOUND_M): the first row's encoder noise would
+    otherwise offset the whole replay, the legs being integrators of their voltages, and bias
+    the parameters.  Their values are ``Identification.start_offset_m``; the stds and
+    correlations of the named parameters account for them.
 
     ``initial``: {field: value} to start from (default the machine's); ``bounds``: {field: (low,
     high)} in SI (default initial/10 to 10 initial; low may be 0); the fit is in theta =
@@ -268,6 +280,20 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
         x0 = machine.model.forward_kinematics(measured[0])
     except ValueError as e:
         raise ValueError(f"record.lengths[0]: {e}") from None
+    p = len(names)
+    n_start = 6 if fit_start else 0
+    if not isinstance(fit_start, bool):
+        raise ValueError(f"fit_start must be True or False, got {fit_start!r}")
+    lower = np.r_[lower, np.full(n_start, -START_BOUND_M / START_UNIT_M)]
+    upper = np.r_[upper, np.full(n_start, START_BOUND_M / START_UNIT_M)]
+
+    def start_pose(z):
+        if not n_start or not np.any(z[p:]):
+            return x0
+        try:
+            return machine.model.forward_kinematics(measured[0] + START_UNIT_M * z[p:], x0=x0)
+        except ValueError:
+            return None
     n_rows = len(t)
     n_steps = (n_rows - 1) * per_row
 
@@ -278,7 +304,7 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
     evaluations = [0]
 
     def machine_at(theta):
-        values = start * np.exp(theta)
+        values = start * np.exp(theta[:p])
         try:
             return _machine_like(machine, dataclasses.replace(base, **dict(zip(names, values.tolist()))))
         except ValueError:
@@ -287,16 +313,23 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
     def run_all(thetas):
         """[(lengths, currents) or None] of the trial points (None: the run failed)."""
         machines = [machine_at(th) for th in thetas]
-        ok = [m is not None and dt <= m.max_step for m in machines]
-        runnable = [m for m, good in zip(machines, ok) if good]
-        results = batch.simulate_many(runnable, voltage_of, dt, record_every=per_row, workers=workers,
-                                      errors="keep", x0=x0, n_steps=n_steps) if runnable else []
-        evaluations[0] += len(runnable)
-        out, it = [], iter(results)
-        for good in ok:
-            r = next(it) if good else None
-            out.append(None if r is None or isinstance(r, SimulationError) else
-                       (r.leg_lengths_integrated, r.current))
+        poses = [start_pose(th) for th in thetas]
+        ok = [m is not None and x is not None and dt <= m.max_step for m, x in zip(machines, poses)]
+        out = [None] * len(thetas)
+        groups = {}                      # runs of one starting pose go to simulate_many together
+        for k, good in enumerate(ok):
+            if good:
+                groups.setdefault(poses[k].tobytes(), []).append(k)
+        calls = [lambda m=machines[k], x=poses[k]: m.simulate(voltage_of, dt, x0=x, record_every=per_row,
+                                                               n_steps=n_steps, progress=False)
+                 for k in range(len(thetas)) if ok[k]]
+        results = batch.run_many(calls, workers, errors="keep") if calls else []
+        evaluations[0] += len(calls)
+        it = iter(results)
+        for k, good in enumerate(ok):
+            if good:
+                r = next(it)
+                out[k] = None if isinstance(r, SimulationError) else (r.leg_lengths_integrated, r.current)
         return out
 
     cache = {}
@@ -327,18 +360,18 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
     def jac(theta, *args):
         theta = np.asarray(theta, dtype=float)
         r0 = fun(theta)
-        p = len(theta)
-        steps = [relative_step] * p
+        q = len(theta)
+        steps = [relative_step if k < p else 1e-3 for k in range(q)]     # offsets: 1e-3 um (linear in them)
         trials = []
-        for k in range(p):
-            e = np.zeros(p)
-            e[k] = relative_step
-            trials.append(theta + e if theta[k] + relative_step <= upper[k] else theta - e)
+        for k in range(q):
+            e = np.zeros(q)
+            e[k] = steps[k]
+            trials.append(theta + e if theta[k] + steps[k] <= upper[k] else theta - e)
             if difference == "central":
                 trials.append(theta - e)
         sims = run_all(trials)
-        J = np.empty((len(r0), p))
-        for k in range(p):
+        J = np.empty((len(r0), q))
+        for k in range(q):
             if difference == "central":
                 plus, minus = sims[2 * k], sims[2 * k + 1]
                 if plus is not None and minus is not None:
@@ -349,14 +382,14 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
                 side = sims[k]
                 sign = 1 if trials[k][k] > theta[k] else -1
             if side is None:
-                raise SimulationError(f"identify: the simulation fails next to {names[k]} = "
-                                      f"{start[k] * math.exp(theta[k]):g}", None)
+                what = f"{names[k]} = {start[k] * math.exp(theta[k]):g}" if k < p else f"start of leg {k - p + 1}"
+                raise SimulationError(f"identify: the simulation fails next to {what}", None)
             J[:, k] = sign * (residual_of(side) - r0) / steps[k]
         return J
 
     from scipy.optimize import least_squares
 
-    theta0 = np.zeros(len(names))
+    theta0 = np.zeros(p + n_start)
     first = simulated(theta0)
     if first is None:
         raise ValueError("identify: the simulation of the record with the initial parameters stops (check the "
@@ -367,7 +400,7 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
         estimated = True
     else:
         estimated = False
-    x_scale = np.ones(len(names))
+    x_scale = np.ones(p + n_start)
     solution = least_squares(fun, theta0, jac=jac, bounds=(lower, upper), method="trf", x_scale=x_scale,
                              max_nfev=max_iterations, xtol=1e-10, ftol=1e-12, gtol=1e-12)
     passes = 1
@@ -384,12 +417,12 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
     sim = simulated(theta)
     r = residual_of(sim)
     J = jac(theta)
-    values = start * np.exp(theta)
-    std_theta, correlation, condition, notes = _statistics(J, r, names)
+    values = start * np.exp(theta[:p])
+    std_theta, correlation, condition, notes = _statistics(J[:, :p], r, names, J[:, p:], n_start)
     std = values * std_theta
     fitted_lengths, fitted_current = sim
     params = dataclasses.replace(base, **dict(zip(names, values.tolist())))
-    at_bound = [names[k] for k in range(len(names)) if solution.active_mask[k] != 0]
+    at_bound = [names[k] for k in range(p) if solution.active_mask[k] != 0]
     if at_bound:
         notes.append(f"{', '.join(at_bound)} ended at a bound: the fit may want a value beyond it")
     for note in notes:
@@ -398,7 +431,7 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
         "fit": names, "dt_s": dt, "steps_per_row": per_row, "row_spacing_s": h, "rows": n_rows,
         "electrical": machine.electrical, "jacobian": machine.model.jacobian_variant,
         "angular_velocity": machine.model.angular_velocity, "legs": machine.model.legs,
-        "x0": x0.tolist(), "currents_used": with_currents,
+        "x0": start_pose(theta).tolist(), "fit_start": fit_start, "currents_used": with_currents,
         "current_weight_m_per_a": weight[0] if with_currents else None,
         "current_weight": ("estimated (residual RMS ratio)" if estimated else "given") if with_currents else None,
         "difference": difference, "relative_step": relative_step,
@@ -414,20 +447,27 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
         initial_rms_m=float(np.sqrt(np.mean((initial_lengths[1:] - measured[1:]) ** 2))),
         t=t.copy(), measured=measured.copy(), initial_lengths=initial_lengths, fitted_lengths=fitted_lengths,
         condition=condition, params=params, warnings=notes, settings=settings,
-        current_rms_a=float(np.sqrt(np.mean((fitted_current[1:] - currents[1:]) ** 2))) if with_currents else None)
+        current_rms_a=float(np.sqrt(np.mean((fitted_current[1:] - currents[1:]) ** 2))) if with_currents else None,
+        start_offset_m=START_UNIT_M * theta[p:] if n_start else np.zeros(6))
 
 
-def _statistics(J, r, names):
-    """(std in theta, correlation, condition number of J with unit columns, warnings)."""
+def _statistics(J, r, names, nuisance=None, n_nuisance=0):
+    """(std in theta, correlation, condition number of J with unit columns, warnings) of the
+    named parameters, the nuisance columns (the starting offsets) projected out."""
     n, p = J.shape
+    dof = max(n - p - n_nuisance, 1)
+    if nuisance is not None and nuisance.shape[1]:
+        q, _ = np.linalg.qr(nuisance)
+        J = J - q @ (q.T @ J)
     notes = []
     norms = np.linalg.norm(J, axis=0)
     dead = [names[k] for k in range(p) if not norms[k] > 0]
     scale = np.where(norms > 0, norms, 1.0)
     Js = J / scale
     u, s, vt = np.linalg.svd(Js, full_matrices=False)
-    condition = float(s[0] / s[-1]) if s[-1] > 0 else math.inf
-    dof = max(n - p, 1)
+    live = norms > 0
+    s_live = np.linalg.svd(Js[:, live], compute_uv=False) if live.any() else np.zeros(1)
+    condition = float(s_live[0] / s_live[-1]) if s_live[-1] > 0 else math.inf
     s2 = float(r @ r) / dof
     rank = s > 1e-10 * s[0]
     inv = (vt[rank].T / s[rank] ** 2) @ vt[rank]          # (Js^T Js)^+
@@ -442,17 +482,20 @@ def _statistics(J, r, names):
     np.fill_diagonal(correlation, 1.0)
     if dead:
         notes.append(f"{', '.join(dead)} does not move the encoder lengths of this record: not identifiable")
-    if condition > CONDITION_LIMIT:
-        v = vt[-1]
-        involved = [names[k] for k in np.argsort(-np.abs(v)) if abs(v[k]) > 0.1 and names[k] not in dead]
+    v = np.linalg.svd(Js[:, live])[2][-1] if live.any() else np.zeros(0)
+    live_names = [names[k] for k in range(p) if live[k]]
+    involved = [live_names[k] for k in np.argsort(-np.abs(v)) if abs(v[k]) > 0.1]
+    if condition > CONDITION_LIMIT and involved:
+        v = dict(zip(live_names, v))
         notes.append(f"the Jacobian is near-singular (condition number {condition:.3g} > {CONDITION_LIMIT:g}): "
                      f"{', '.join(involved)} are not identifiable apart from this record (their combination "
-                     + " ".join(f"{v[names.index(m)]:+.3f} log {m}" for m in involved) + " is undetermined)")
+                     + " ".join(f"{v[m]:+.3f} log {m}" for m in involved) + " is undetermined)")
     for i in range(p):
         for j in range(i + 1, p):
             if abs(correlation[i, j]) > CORRELATION_LIMIT:
                 notes.append(f"{names[i]} and {names[j]} are correlated {correlation[i, j]:+.4f} "
-                             f"(|corr| > {CORRELATION_LIMIT:g}): not identifiable apart from this record")
+                             f"(|corr| > {CORRELATION_LIMIT:g}): not identifiable apart from this record but "
+                             f"as far as its noise allows (relative std {std[i]:.2g} and {std[j]:.2g})")
     return std, correlation, condition, notes
 
 
