@@ -605,8 +605,11 @@ def run_sweep(path, out=None, scheduler=None, workers=None, chunk_size=None, pro
             chunk_size = count(chunk_size, "chunk_size", minimum=1)
         except ValueError as e:
             raise ArgumentError("chunk_size", str(e)) from None
-    if scheduler is not None:
-        _distributed()                                  # a clear error before any work
+    if scheduler is not None:                          # a clear error before any work
+        distributed = _distributed()
+        if not (isinstance(scheduler, distributed.Client) or (isinstance(scheduler, str) and scheduler)):
+            raise ArgumentError("scheduler", f"must be a scheduler address such as tcp://host:8786 or a "
+                                             f"distributed.Client, got {scheduler!r}")
     t0 = time.perf_counter()
     plan = plan_sweep(path)
     checked_s = time.perf_counter() - t0
@@ -684,7 +687,7 @@ def _write(outcome, out, checked_s):
         base = run_config_of(plan.path, plan.data, 0, plan.values[0])
         record = parameters_record(
             base.machine.model.params, command="sweep", config=str(plan.path), kind=plan.kind,
-            definition=plan.definition(), digest=plan.digest, runs=len(plan.values), names=plan.names,
+            definition=plan.definition(), tables=plan.data, digest=plan.digest, runs=len(plan.values), names=plan.names,
             model=base.model, dt_s=base.dt, duration_s=base.n_steps * base.dt, record_every=base.record_every,
             columns={k: {"unit": u, "doc": d} for k, (u, d) in METRICS.items()},
             execution={**outcome.settings, "computed": outcome.computed, "reused": outcome.reused,
