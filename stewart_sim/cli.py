@@ -4,6 +4,8 @@
                             [--legs L] [--measured N=FILE ...] [--record-every K] [--controller C ...]
     stewart-sim simulate CONFIG.toml [--out DIR]
     stewart-sim workspace|size|linearize|forward-kinematics CONFIG.toml [--out DIR]
+    stewart-sim identify RECORD.csv --fit NAME[,NAME...] [--config RUN.toml] [--out DIR]
+    stewart-sim sweep CONFIG.toml [--scheduler ADDRESS] [--workers N] [--out DIR]
     stewart-sim example-config [NAME] [--copy DIR]   # print an example TOML (examples/), or copy them all
     stewart-sim derive [...]            # python -m stewart_sim.derive [...]
     stewart-sim check-generated [...]   # python -m stewart_sim.derive --check [...]
@@ -171,6 +173,33 @@ def _examples():
     return {f.name: f for f in sorted(folder.iterdir(), key=lambda f: f.name) if f.name.endswith((".toml", ".csv"))}
 
 
+def command_identify(args):
+    from .config import ConfigError
+    from .identify import run_identify
+    try:
+        outcome = run_identify(args.record, args.fit, config_path=args.config, out=args.out)
+    except (ConfigError, ValueError, OSError) as e:
+        raise UsageError(str(e)) from None
+    for line in outcome.summary:
+        print(line)
+    _wrote(outcome.written)
+    return 0
+
+
+def command_sweep(args):
+    from .config import ConfigError
+    from .sweep import run_sweep
+    try:
+        outcome = run_sweep(args.config, out=args.out, scheduler=args.scheduler, workers=args.workers,
+                            progress=None)
+    except (ConfigError, ValueError) as e:
+        raise UsageError(str(e)) from None
+    for line in outcome.summary:
+        print(line)
+    _wrote(outcome.written)
+    return 0
+
+
 def command_example_config(args):
     examples = _examples()
     if args.copy is not None:
@@ -251,6 +280,28 @@ def build_parser():
         a.add_argument("config", type=Path, help="TOML file")
         a.add_argument("--out", default=None, help="output folder (default [output] dir, else results)")
         a.set_defaults(run=command_analysis)
+
+    i = sub.add_parser("identify", help="fit Params fields to a measured record (voltages in, encoder lengths out)",
+                       description="Replay a record's voltages (CSV: t_s, voltage1_V..voltage6_V, l1_mm..l6_mm, "
+                                   "optionally current1_A..current6_A) and fit the named Params fields by least "
+                                   "squares; write identified.json (values, standard deviations, correlations) and "
+                                   "identified.png into --out.")
+    i.add_argument("record", type=Path, help="the measured record (CSV)")
+    i.add_argument("--fit", required=True, metavar="NAME[,NAME...]", help="Params fields to fit")
+    i.add_argument("--config", type=Path, default=None, help="TOML run file of the machine (default the paper's)")
+    i.add_argument("--out", default=None, help="output folder (default <[output] dir>/identify, else results/identify)")
+    i.set_defaults(run=command_identify)
+
+    w = sub.add_parser("sweep", help="a sweep or Monte Carlo over a simulate TOML's keys ([sweep]), locally or on Dask",
+                       description="Run the simulation of a TOML file for every value set of its [sweep] table "
+                                   "(Cartesian product of arrays, or [sweep.random] Monte Carlo) and write one row "
+                                   "per run into sweep.csv, with sweep.json and sweep.png; an interrupted sweep "
+                                   "resumes.  Locally on every core, or on a Dask cluster (--scheduler).")
+    w.add_argument("config", type=Path, help="TOML file with a [sweep] table")
+    w.add_argument("--out", default=None, help="output folder (default <[output] dir>/sweep)")
+    w.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler, e.g. tcp://host:8786")
+    w.add_argument("--workers", type=_positive_int, default=None, help="local threads (default every core)")
+    w.set_defaults(run=command_sweep)
 
     x = sub.add_parser("example-config", help="print an example TOML run file, or copy them all",
                        description="Print an example TOML run file (simulate: the paper's machine; my_platform: "

@@ -163,3 +163,27 @@ def test_readme_example_for_own_platform_runs():
     start = readme.index("```python\n# your own platform")
     code = readme[start + len("```python\n"):readme.index("```", start + 10)]
     exec(compile(code, "README.md", "exec"), {})
+
+
+def test_identify_command_recovers_a_damping_from_a_record(tmp_path):
+    """A record made with the screw damping 20 % above the paper's (leg-loop voltages of Exp. 1,
+    replayed open loop, rows every 1 ms, no noise) gives it back from the paper's value."""
+    import dataclasses
+
+    from stewart_sim import Machine, paper
+    true = dataclasses.replace(Params.paper(), screw_damping=1.2 * Params.paper().screw_damping)
+    machine = Machine(Model(params=true), electrical="static")
+    run = machine.track(paper.EXPERIMENTS[1], 1e-4, n_steps=3000, record_every=10)
+    replay = machine.simulate(lambda t: run.voltage[np.minimum((t / 1e-3 + 1e-9).astype(int), len(run.t) - 1)],
+                              1e-4, n_steps=3000, record_every=10)
+    columns = ["t_s", *(f"voltage{i}_V" for i in range(1, 7)), *(f"l{i}_mm" for i in range(1, 7))]
+    path = tmp_path / "record.csv"
+    np.savetxt(path, np.column_stack([replay.t, run.voltage, 1e3 * replay.leg_lengths_integrated]), delimiter=",",
+               header=",".join(columns), comments="", fmt="%.15g")
+    config = tmp_path / "static.toml"
+    config.write_text('[model]\nelectrical = "static"\n')
+    assert cli.main(["identify", str(path), "--fit", "screw_damping", "--config", str(config),
+                     "--out", str(tmp_path / "fit")]) == 0
+    found = json.loads((tmp_path / "fit" / "identified.json").read_text())
+    assert found["screw_damping"]["value"] == pytest.approx(true.screw_damping, rel=1e-3)
+    assert cli.main(["identify", str(path), "--fit", "no_such_field", "--out", str(tmp_path / "bad")]) == 2
