@@ -5,7 +5,7 @@
     stewart-sim simulate CONFIG.toml [--out DIR]
     stewart-sim workspace|size|linearize|forward-kinematics CONFIG.toml [--out DIR]
     stewart-sim identify RECORD.csv --fit NAME[,NAME...] [--config RUN.toml] [--out DIR]
-    stewart-sim sweep CONFIG.toml [--scheduler ADDRESS] [--workers N] [--out DIR]
+    stewart-sim sweep CONFIG.toml [--scheduler ADDRESS] [--workers N] [--chunk-size N] [--out DIR]
     stewart-sim example-config [NAME] [--copy DIR]   # print an example TOML (examples/), or copy them all
     stewart-sim derive [...]            # python -m stewart_sim.derive [...]
     stewart-sim check-generated [...]   # python -m stewart_sim.derive --check [...]
@@ -188,15 +188,13 @@ def command_identify(args):
 
 def command_sweep(args):
     from .config import ConfigError
-    from .sweep import run_sweep
+    from .sweep import run_sweep, sweep_summary
     try:
         outcome = run_sweep(args.config, out=args.out, scheduler=args.scheduler, workers=args.workers,
-                            progress=None)
-    except (ConfigError, ValueError) as e:
+                            chunk_size=args.chunk_size, progress=sys.stderr.isatty(), log=_log)
+    except (ConfigError, ArgumentError, ImportError) as e:
         raise UsageError(str(e)) from None
-    for line in outcome.summary:
-        print(line)
-    _wrote(outcome.written)
+    print(sweep_summary(outcome))
     return 0
 
 
@@ -298,9 +296,11 @@ def build_parser():
                                    "per run into sweep.csv, with sweep.json and sweep.png; an interrupted sweep "
                                    "resumes.  Locally on every core, or on a Dask cluster (--scheduler).")
     w.add_argument("config", type=Path, help="TOML file with a [sweep] table")
-    w.add_argument("--out", default=None, help="output folder (default <[output] dir>/sweep)")
+    w.add_argument("--out", default=None, help="output folder (default [output] dir, else results)")
     w.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler, e.g. tcp://host:8786")
     w.add_argument("--workers", type=_positive_int, default=None, help="local threads (default every core)")
+    w.add_argument("--chunk-size", type=_positive_int, default=None, metavar="N",
+                   help="runs per Dask task (default runs / (4 x the cluster's threads))")
     w.set_defaults(run=command_sweep)
 
     x = sub.add_parser("example-config", help="print an example TOML run file, or copy them all",

@@ -187,3 +187,16 @@ def test_identify_command_recovers_a_damping_from_a_record(tmp_path):
     found = json.loads((tmp_path / "fit" / "identified.json").read_text())
     assert found["screw_damping"]["value"] == pytest.approx(true.screw_damping, rel=1e-3)
     assert cli.main(["identify", str(path), "--fit", "no_such_field", "--out", str(tmp_path / "bad")]) == 2
+
+
+def test_sweep_command_writes_one_row_per_run(tmp_path):
+    path = tmp_path / "sweep.toml"
+    path.write_text('[model]\nelectrical = "static"\n[input]\nkind = "experiment"\nnumber = 1\n[run]\ndt = 5e-4\n'
+                    'duration = 0.6\n[sweep]\n"params.platform_mass" = [1.0, 2.0]\n"controller.kp" = [20000.0, 40000.0]\n')
+    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "out")]) == 0
+    rows = _rows(tmp_path / "out" / "sweep.csv")
+    assert [(float(r["params.platform_mass"]), float(r["controller.kp"])) for r in rows] == \
+        [(1.0, 20000.0), (1.0, 40000.0), (2.0, 20000.0), (2.0, 40000.0)]
+    assert all(r["status"] == "ok" for r in rows)
+    path.write_text(path.read_text().replace("[1.0, 2.0]", "[-1.0]"))
+    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "bad")]) == 2
