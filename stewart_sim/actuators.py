@@ -1,6 +1,8 @@
-"""DC motor and ball screw of each leg (derivation §7, [52]-[58]), and the electrical options."""
+"""DC motor and ball screw of each leg (derivation §7, [52]-[58]), their friction, and the electrical options."""
 import math
 from typing import NamedTuple
+
+from .compiled_cache import njit
 
 RK4_STABILITY_LIMIT = 2.785
 """|lambda dt| at which RK4's stability region ends on the negative real axis."""
@@ -34,6 +36,10 @@ class Actuator(NamedTuple):
     L: float     # H
     K_b: float   # V s/rad
     motor_speed_per_leg_speed: float   # rad/m: w_m = (2 pi n / p) ldot [58]
+    F_c: float   # N   : Coulomb (dry) friction along the leg (ours; friction_force)
+    F_s: float   # N   : Stribeck breakaway force at rest, beyond F_c
+    v_s: float   # m/s : Stribeck velocity
+    v_eps: float  # m/s: smoothing velocity of the regularized sign tanh(v / v_eps)
 
     @classmethod
     def from_params(cls, p) -> "Actuator":
@@ -45,6 +51,8 @@ class Actuator(NamedTuple):
                 K_a=lead / (2 * math.pi * n),
                 K_t=p.torque_constant, R=p.motor_resistance, L=p.motor_inductance, K_b=p.back_emf_constant,
                 motor_speed_per_leg_speed=2 * math.pi * n / lead,
+                F_c=p.coulomb_friction, F_s=p.stribeck_friction, v_s=p.stribeck_velocity,
+                v_eps=p.friction_smoothing_velocity,
             )
         except (OverflowError, ZeroDivisionError):
             actuator = None
@@ -79,7 +87,71 @@ class Actuator(NamedTuple):
         """1/s of one unloaded leg with the inductance neglected (the fastest mechanical mode)."""
         return -(self.reflected_damping + self.back_emf_damping) / self.reflected_mass
 
+    @property
+    def has_friction(self):
+        """True if the legs have Coulomb or Stribeck friction (F_c + F_s > 0)."""
+        return self.F_c > 0.0 or self.F_s > 0.0
+
+    @property
+    def friction_slope(self):
+        """-dF_f/dv at v = 0, N s/m: (F_c + F_s)/v_eps, the steepest (dissipative) slope of the
+        regularized friction, a viscous damping near rest."""
+        return (self.F_c + self.F_s) / self.v_eps
+
+    @property
+    def friction_pole(self):
+        """-(F_c + F_s)/(v_eps M_a/K_a), 1/s: the friction's slope at rest on the reflected mass
+        (0 without friction)."""
+        return -self.friction_slope / self.reflected_mass if self.has_friction else 0.0
+
+    def fastest_pole(self, electrical):
+        """The pole, 1/s, that bounds the RK4 step of the electrical option (derivation §7).
+
+        Without friction: "dynamic" the electrical pole -R/L, "static" the unloaded leg's
+        mechanical pole.  With friction, the unloaded leg at rest, its friction linearized
+        (slope s = (F_c + F_s)/v_eps): "static", -(N_a/K_a + back-emf damping + s)/(M_a/K_a);
+        "dynamic", the eigenvalue of largest modulus of the leg's 2x2 system in (ldot, i),
+            m ldd = (K_t/K_a) i - (N_a/K_a + s) ld,   L di/dt = -R i - K_b (2 pi n/p) ld,
+        or -R/L if that is larger (complex eigenvalues count by their modulus)."""
+        dynamic = electrical_index(electrical) == DYNAMIC
+        if not self.has_friction:
+            return self.electrical_pole if dynamic else self.mechanical_pole
+        m, s = self.reflected_mass, self.friction_slope
+        if not dynamic:
+            return self.mechanical_pole - s / m
+        a, b = (self.reflected_damping + s) / m, self.R / self.L
+        coupling = self.K_t / self.K_a * self.K_b * self.motor_speed_per_leg_speed / (m * self.L)
+        half, det = 0.5 * (a + b), a * b + coupling
+        disc = half * half - det
+        size = half + math.sqrt(disc) if disc >= 0 else math.sqrt(det)
+        return -max(size, b)
+
     def max_step(self, electrical):
-        """Largest RK4 step, s, that is stable for the fastest pole of the electrical option."""
-        pole = self.electrical_pole if electrical_index(electrical) == DYNAMIC else self.mechanical_pole
-        return RK4_STABILITY_LIMIT / abs(pole)
+        """Largest RK4 step, s, that is stable for the fastest pole of the electrical option
+        (``fastest_pole``: with friction, its slope at rest included)."""
+        return RK4_STABILITY_LIMIT / abs(self.fastest_pole(electrical))
+
+
+@njit()
+def friction_force(act, v):
+    """The friction force on a leg moving at v = ldot (m/s), N along the leg (derivation §7):
+        F_f(v) = -(F_c + F_s exp(-(v/v_s)^2)) tanh(v/v_eps),
+    a regularized sign: smooth, so that fixed-step RK4 keeps its order through v = 0, and
+    linear near rest with the slope -(F_c + F_s)/v_eps, a viscous damping that bounds the step
+    (``Actuator.fastest_pole``).  Callers skip it when F_c = F_s = 0 (``act.F_c > 0 or act.F_s > 0``)."""
+    r = v / act.v_s
+    return -(act.F_c + act.F_s * math.exp(-r * r)) * math.tanh(v / act.v_eps)
+
+
+@njit()
+def friction_slope_at(act, v):
+    """dF_f/dv (N s/m) at v = ldot (m/s), of ``friction_force``:
+        -(F_c + F_s e) (1 - tanh^2(v/v_eps))/v_eps + 2 F_s (v/v_s^2) e tanh(v/v_eps),  e = exp(-(v/v_s)^2);
+    the second term (the Stribeck force fading with speed) is 0 where e underflows."""
+    r = v / act.v_s
+    e = math.exp(-r * r)
+    t = math.tanh(v / act.v_eps)
+    slope = -(act.F_c + act.F_s * e) * (1.0 - t * t) / act.v_eps
+    if e > 0.0 and act.F_s > 0.0:
+        slope += 2.0 * act.F_s * (r / act.v_s) * e * t
+    return slope

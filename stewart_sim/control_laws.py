@@ -8,8 +8,9 @@ that forward kinematics gives for the encoder lengths and the rate J^-1 ldot of 
 rates, which is what a real controller knows; or, for comparison, the simulation's true state.
 
 The leg force a law asks for becomes a voltage through the actuator model of [53]-[58]
-(derivation §7): K_t i / K_a = F + (M_a/K_a) ldd + (N_a/K_a) ld, V = R i + K_b w_m, with
-w_m = (2 pi n / p) ld; the inductance's L di/dt is left out (the electrical pole, 37 us, is far
+(derivation §7): K_t i / K_a = F + (M_a/K_a) ldd + (N_a/K_a) ld - F_f(ld), V = R i + K_b w_m,
+with w_m = (2 pi n / p) ld and F_f the legs' friction (actuators.friction_force, fed forward at
+the rate the law damps with; nothing when F_c = F_s = 0); the inductance's L di/dt is left out (the electrical pole, 37 us, is far
 faster than any sample period), and V is clipped to the voltage limit.
 
 Controller memory (``memory``, persistent over a run): [0:6] the last sensed pose and [6:12]
@@ -20,6 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .actuators import friction_force
 from .compiled_cache import njit
 from .mechanics import (ModelData, Workspace, coriolis_matrix_into, forward_kinematics_into, jacobian_dot_into,
                         jacobian_into, machine_terms, new_workspace, solve_linear)
@@ -134,11 +136,16 @@ def task_reference(kinematic, row, memory, cws):
 @njit()
 def motor_voltage(act, force, ldd, ld_force, ld_emf, v_max, voltage):
     """V = R i + K_b w_m(ld_emf), clipped to +-v_max, for the current with
-    K_t i / K_a = F + (M_a/K_a) ldd + (N_a/K_a) ld_force (derivation §7)."""
+    K_t i / K_a = F + (M_a/K_a) ldd + (N_a/K_a) ld_force - F_f(ld_force) (derivation §7): the
+    friction is fed forward at the same rate as the viscous damping."""
     mass, damping = act.M_a / act.K_a, act.N_a / act.K_a
     emf = act.K_b * act.motor_speed_per_leg_speed
+    friction = act.F_c > 0.0 or act.F_s > 0.0
     for i in range(6):
-        current = act.K_a / act.K_t * (force[i] + mass * ldd[i] + damping * ld_force[i])
+        drive = force[i] + mass * ldd[i] + damping * ld_force[i]
+        if friction:
+            drive -= friction_force(act, ld_force[i])
+        current = act.K_a / act.K_t * drive
         v = act.R * current + emf * ld_emf[i]
         voltage[i] = min(max(v, -v_max), v_max)
 

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .actuators import DYNAMIC
+from .actuators import DYNAMIC, friction_force, friction_slope_at
 from .checks import finite, finite_result, pose_text, real_array, vector
 from .compiled_cache import njit
 from .files import RunFolder, atomic_open, parameters_record, write_json
@@ -117,9 +117,11 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
     States [X, Xd] and, with the dynamic electrical option, the six currents (A is 18x18, else
     12x12); inputs the six voltages; outputs the six leg lengths l(X) and the six currents.
     With the static option ``current`` is not read: i = (V - K_b w_m)/R.  The derivative of
-        (M + m_a J^T J) Xdd = J^T u - V_m Xd - G,  u = k_f i - m_a Jdot Xd - n_a J Xd
-    (m_a = M_a/K_a, n_a = N_a/K_a, k_f = K_t/K_a) along a direction d is
-        dXdd = Mt^-1 (dJ^T u + J^T du - d(V_m Xd) - dG - (dM + m_a (dJ^T J + J^T dJ)) Xdd).
+        (M + m_a J^T J) Xdd = J^T u - V_m Xd - G,  u = k_f i - m_a Jdot Xd - n_a J Xd + F_f(J Xd)
+    (m_a = M_a/K_a, n_a = N_a/K_a, k_f = K_t/K_a, F_f the legs' friction, actuators.friction_force)
+    along a direction d is
+        dXdd = Mt^-1 (dJ^T u + J^T du - d(V_m Xd) - dG - (dM + m_a (dJ^T J + J^T dJ)) Xdd),
+    du = k_f di - m_a d(Jdot Xd) - n_a d(J Xd) + F_f'(J Xd) d(J Xd).
     False if the task-space mass matrix is not positive definite."""
     model, electrical, act = machine.model, machine.electrical, machine.actuator
     cws, value, slope = new_complex_workspace(), new_workspace(), new_workspace()
@@ -127,6 +129,7 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
     _, dl, dJ, djdot_xd, dM, dc, dG = slope
     dx, dxd = np.zeros(6), np.zeros(6)
     ld, cur, u, dld, di, rhs = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
+    friction, friction_slope = act.F_c > 0.0 or act.F_s > 0.0, np.zeros(6)
     Mt, work = np.empty((6, 6)), np.empty((6, 6))
     dynamic = electrical == DYNAMIC
     mass, damping, force_per_current = act.M_a / act.K_a, act.N_a / act.K_a, act.K_t / act.K_a
@@ -145,6 +148,9 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
     for i in range(6):
         cur[i] = current[i] if dynamic else (voltage[i] - back_emf_per_rate * ld[i]) / R
         u[i] = force_per_current * cur[i] - mass * jdot_xd[i] - damping * ld[i]
+        if friction:
+            u[i] += friction_force(act, ld[i])
+            friction_slope[i] = friction_slope_at(act, ld[i])
     for k in range(6):
         for j in range(6):
             s = M[k, j]
@@ -178,6 +184,8 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
             s = -dc[k] - dG[k]
             for i in range(6):
                 du = force_per_current * di[i] - mass * djdot_xd[i] - damping * dld[i]
+                if friction:
+                    du += friction_slope[i] * dld[i]
                 s += dJ[i, k] * u[i] + J[i, k] * du
             for j in range(6):
                 dmt = dM[k, j]

@@ -127,8 +127,9 @@ class Machine:
 
     @property
     def max_step(self) -> float:
-        """Largest stable RK4 step (s): the electrical option's fastest pole, and an end stop's
-        (its spring and damper on the reflected actuator mass)."""
+        """Largest stable RK4 step (s): the electrical option's fastest pole (with friction, its
+        slope at rest (F_c + F_s)/v_eps as a damping on the reflected actuator mass included:
+        ``Actuator.fastest_pole``), and an end stop's (its spring and damper on that mass)."""
         p, m = self.model.params, self.actuator.reflected_mass
         with np.errstate(all="ignore"):
             try:
@@ -164,8 +165,19 @@ class Machine:
         if dt > self.max_step:
             raise ValueError(
                 f"dt = {dt:g} s is above the RK4 stability limit of {self.max_step:.3g} s for "
-                f"electrical={self.electrical!r}"
-                + (" (use a smaller step or electrical='static')" if self.electrical == "dynamic" else ""))
+                f"electrical={self.electrical!r}" + self._step_hint())
+        return dt
+
+    def _step_hint(self):
+        """What sets max_step, for check_step's message."""
+        act = self.actuator
+        if act.friction_pole != 0 and RK4_STABILITY_LIMIT / abs(act.friction_pole) <= 2 * self.max_step:
+            p = self.model.params
+            return (f" (the friction's slope at rest, (coulomb_friction + stribeck_friction)/"
+                    f"friction_smoothing_velocity = {act.friction_slope:.3g} N s/m on the {act.reflected_mass:.3g} kg "
+                    f"reflected mass, is a pole at {act.friction_pole:.3g} 1/s: use a smaller step or a larger "
+                    f"Params.friction_smoothing_velocity than {p.friction_smoothing_velocity:g} m/s)")
+        return " (use a smaller step or electrical='static')" if self.electrical == "dynamic" else ""
         return dt
 
     # -- runs -------------------------------------------------------------------------

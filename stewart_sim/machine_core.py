@@ -20,7 +20,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .actuators import DYNAMIC, Actuator
+from .actuators import DYNAMIC, Actuator, friction_force
 from .compiled_cache import njit
 from . import control_laws as laws
 from .controllers import COMPUTED_TORQUE, FEEDFORWARD_PD, LEG_LOOP, OPEN_LOOP, PASSIVITY_BASED
@@ -73,7 +73,7 @@ class MachineWorkspace(NamedTuple):
     terms: Workspace      # the model's terms at the evaluated state
     ld: np.ndarray        # (6,) leg rates J Xd
     current: np.ndarray   # (6,) motor currents
-    stop_force: np.ndarray  # (6,) N along each leg from its end stops
+    stop_force: np.ndarray  # (6,) N along each leg from its end stops, plus its friction (if any)
     work: np.ndarray      # (6, 6) scratch of the conditioning check
 
 
@@ -178,8 +178,10 @@ def static_current(act, voltage, ld, current):
 @njit()
 def machine_derivative(machine, y, voltage, ws, dy):
     """dy = f(y, V), the SPD task-space form of derivation §8:
-    (M + J^T (M_a/K_a) J) Xdd = J^T (K_t i/K_a - (M_a/K_a) Jdot Xd - (N_a/K_a) J Xd) - V_m Xd - G.
-    Also leaves l (from X), ldot and the current in ws.  False if the matrix is not SPD."""
+    (M + J^T (M_a/K_a) J) Xdd = J^T (K_t i/K_a - (M_a/K_a) Jdot Xd - (N_a/K_a) J Xd + F_stop + F_f) - V_m Xd - G,
+    F_stop the end stops' forces, F_f the friction of each leg at its rate J Xd (actuators.friction_force,
+    skipped when F_c = F_s = 0).  Also leaves l (from X), ldot, the current and F_stop + F_f in ws.  False if
+    the matrix is not SPD."""
     electrical, act, limits = machine.electrical, machine.actuator, machine.limits
     terms, ld, current, stop_force, _ = ws
     _, _, J, jdot_xd, M, c, G = terms
@@ -201,6 +203,9 @@ def machine_derivative(machine, y, voltage, ws, dy):
         static_current(act, voltage, ld, current)
         current_rate[:] = 0.0
     end_stop_forces(limits, y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], stop_force)
+    if act.F_c > 0.0 or act.F_s > 0.0:
+        for i in range(6):
+            stop_force[i] += friction_force(act, ld[i])
     xdd = dy[XD]
     for k in range(6):
         s = -c[k] - G[k]

@@ -60,6 +60,15 @@ class Params:
     joint_angle_limit: float = _number("rad", "angle", "largest angle of a leg from the normal of its base joint "
                                        "and from that of its platform joint (the passive joints); pi: none",
                                        default=math.pi)
+    coulomb_friction: float = _number("N", "nonnegative", "F_c, the ball screw's and motor's dry friction along each "
+                                      "leg, opposing its rate (ours, not the paper's; derivation §7)", default=0.0)
+    stribeck_friction: float = _number("N", "nonnegative", "F_s, the breakaway force at rest beyond F_c, fading as "
+                                       "exp(-(v/stribeck_velocity)^2) (ours)", default=0.0)
+    stribeck_velocity: float = _number("m/s", "positive", "v_s, the leg rate over which the Stribeck force fades",
+                                       default=1e-3)
+    friction_smoothing_velocity: float = _number("m/s", "positive", "v_eps of the friction's regularized sign "
+                                                 "tanh(v/v_eps); its slope (F_c + F_s)/v_eps bounds the RK4 step",
+                                                 default=1e-4)
 
     @classmethod
     def paper(cls) -> "Params":

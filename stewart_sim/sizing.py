@@ -6,8 +6,10 @@ Given a platform trajectory X(t) with its rate, acceleration and jerk, every sam
 - the leg forces F (N) from J^T F = M Xdd + V_m Xd + G (platform and legs);
 - the leg lengths l (m), rates ld = J Xd (m/s), accelerations ldd = J Xdd + Jdot Xd (m/s^2)
   and jerks lddd = dJ Xdd + J Xddd + d(Jdot Xd)/dt (m/s^3);
-- the motor current i (A) from K_t i / K_a = F + (M_a/K_a) ldd + (N_a/K_a) ld, its rate di/dt
-  (A/s) from dF/dt = J^-T (dM Xdd + M Xddd + d(V_m Xd) + dG - dJ^T F) and lddd;
+- the motor current i (A) from K_t i / K_a = F + (M_a/K_a) ldd + (N_a/K_a) ld - F_f(ld), F_f the
+  leg's friction (actuators.friction_force, derivation §7; 0 by default), its rate di/dt (A/s)
+  from dF/dt = J^-T (dM Xdd + M Xddd + d(V_m Xd) + dG - dJ^T F), lddd and, by the chain rule,
+  dF_f/dt = F_f'(ld) ldd;
 - the motor speed w_m = (2 pi n / p) ld (rad/s) and torque K_t i (N m);
 - the voltage V = R i + L di/dt + K_b w_m (V) for the "dynamic" electrical option; for "static"
   (inductance neglected, as the machine integrates it) V = R i + K_b w_m, with no L di/dt term;
@@ -32,7 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import files, plots
-from .actuators import DYNAMIC
+from .actuators import DYNAMIC, friction_force, friction_slope_at
 from .checks import pose_text, real_array, real_number, rows
 from .compiled_cache import njit
 from .machine import Machine
@@ -79,6 +81,7 @@ def inverse_dynamics_along(machine, x, xd, xdd, xddd, out):
     amps_per_newton = act.K_a / act.K_t
     emf_per_rate = act.K_b * act.motor_speed_per_leg_speed
     inductance = act.L if electrical == DYNAMIC else 0.0
+    friction = act.F_c > 0.0 or act.F_s > 0.0
     for k in range(x.shape[0]):
         xk, xdk, xddk, xdddk = x[k], xd[k], xdd[k], xddd[k]
         terms_derivative(model, xk, xdk, xdk, xddk, cws, value, slope)
@@ -117,8 +120,13 @@ def inverse_dynamics_along(machine, x, xd, xdd, xddd, out):
                 ldd += J[i, b] * xddk[b]
                 lddd += dJ[i, b] * xddk[b] + J[i, b] * xdddk[b]
             f, df = force[k, i], y[i]
-            amps = amps_per_newton * (f + mass * ldd + damping * ld)
-            amps_rate = amps_per_newton * (df + mass * lddd + damping * ldd)
+            drive = f + mass * ldd + damping * ld                 # K_t i / K_a
+            drive_rate = df + mass * lddd + damping * ldd
+            if friction:                                          # the motor also overcomes F_f(ld)
+                drive -= friction_force(act, ld)
+                drive_rate -= friction_slope_at(act, ld) * ldd
+            amps = amps_per_newton * drive
+            amps_rate = amps_per_newton * drive_rate
             volts = act.R * amps + inductance * amps_rate + emf_per_rate * ld
             force_rate[k, i] = df
             length[k, i] = l[i]
@@ -178,6 +186,16 @@ class InverseDynamics:
     def motor_speed(self) -> np.ndarray:
         """w_m = (2 pi n / p) ld, rad/s."""
         return self.machine.actuator.motor_speed_per_leg_speed * self.rate
+
+    @property
+    def friction(self) -> np.ndarray:
+        """F_f(ld), N along each leg: the friction of the screw and motor at the leg's rate
+        (derivation §7; negative against a positive rate, 0 without friction), which the motor
+        overcomes besides F."""
+        act = self.machine.actuator
+        if not act.has_friction:
+            return np.zeros_like(self.rate)
+        return -(act.F_c + act.F_s * np.exp(-(self.rate / act.v_s) ** 2)) * np.tanh(self.rate / act.v_eps)
 
     @property
     def mechanical_power(self) -> np.ndarray:
