@@ -10,8 +10,9 @@ rates, which is what a real controller knows; or, for comparison, the simulation
 The leg force a law asks for becomes a voltage through the actuator model of [53]-[58]
 (derivation §7): K_t i / K_a = F + (M_a/K_a) ldd + (N_a/K_a) ld - F_f(ld), V = R i + K_b w_m,
 with w_m = (2 pi n / p) ld and F_f the legs' friction (actuators.friction_force, fed forward at
-the rate the law damps with; nothing when F_c = F_s = 0); the inductance's L di/dt is left out (the electrical pole, 37 us, is far
-faster than any sample period), and V is clipped to the voltage limit.
+the rate the law damps with; nothing when F_c = F_s = 0); the inductance's L di/dt is left out
+(the electrical pole, 37 us, is far faster than any sample period), and V is clipped to the
+voltage limit.
 
 Controller memory (``memory``, persistent over a run): [0:6] the last sensed pose and [6:12]
 the last reference pose, where the next forward kinematics starts; a user's memory follows

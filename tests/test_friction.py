@@ -231,3 +231,129 @@ def test_max_step_includes_the_friction_pole(electrical):
     assert plain.check_step(1e-5) == 1e-5 and machine.max_step < 1e-5
     with pytest.raises(ValueError, match="friction_smoothing_velocity"):
         machine.simulate(np.zeros((3, 6)), 1e-5)
+
+
+# -- inverse dynamics and linearization with friction ---------------------------------------------
+REPLAY_DT = 1e-5
+REPLAY_FRICTION_TOLERANCE = (5e-9, 7e-10)
+"""(pose m and rad, leg lengths m) over 2 s of the replay with friction at 10 us (dynamic).
+Measured (the sines, worst): 4.9e-10 rad and 6.7e-11 m (the quintic 2.1e-12 rad); 2.0e-9, 1.2e-10
+rad at 20 and 5 us: 4x per halving of dt, as without friction, but 35x larger (the friction turns
+within ~4 ms at each reversal).  About 10x margin."""
+
+
+@pytest.mark.parametrize("trajectory", [quintic, sines], ids=["quintic", "sines"])
+def test_replay_with_friction_reproduces_the_trajectory(trajectory):
+    """The voltages of the inverse dynamics with friction, replayed open loop (midpoint samples,
+    as tests/test_sizing.py's replay) through Machine.simulate with the same friction, reproduce
+    the trajectory within REPLAY_FRICTION_TOLERANCE over 2 s; the legs pass through rest (the sines
+    several times), where the friction turns; the friction changes the voltages by more than 1 V,
+    and the frictionless voltages replayed on the machine with friction miss by > 1000x the tolerance."""
+    p = with_friction()
+    machine = Machine(Model("A", "exact", params=p), electrical="dynamic")
+    plain = Machine(Model("A", "exact", params=P), electrical="dynamic")
+    traj = trajectory(p)
+    start = sizing.inverse_dynamics_of(machine, traj, np.zeros(1))
+    n_steps = int(round(DURATION / REPLAY_DT))
+    mid = lambda m: (lambda t: sizing.inverse_dynamics_of(m, traj, t + REPLAY_DT / 2).voltage)
+    kwargs = dict(x0=start.x[0], xd0=start.xd[0], current0=start.current[0], n_steps=n_steps, record_every=1000)
+    res = machine.simulate(mid(machine), REPLAY_DT, **kwargs)
+    x_ref = traj.evaluate(res.t)[0]
+    pose_tolerance, length_tolerance = REPLAY_FRICTION_TOLERANCE
+    lengths = machine.model.leg_lengths(x_ref)
+    assert np.abs(res.x - x_ref).max() < pose_tolerance
+    assert np.abs(res.leg_lengths - lengths).max() < length_tolerance
+    assert np.abs(res.leg_lengths_integrated - lengths).max() < length_tolerance
+    t = np.linspace(0.0, DURATION, 2001)
+    with_f, without = sizing.inverse_dynamics_of(machine, traj, t), sizing.inverse_dynamics_of(plain, traj, t)
+    if trajectory is sines:                                  # every leg turns, through rest
+        assert np.all(np.any(np.diff(np.sign(with_f.rate), axis=0) != 0, axis=0))
+    else:                                                    # from rest to rest
+        assert np.abs(with_f.rate[[0, -1]]).max() == 0.0
+    np.testing.assert_allclose(with_f.friction, numpy_friction(with_f.rate, **{
+        "F_c": p.coulomb_friction, "F_s": p.stribeck_friction, "v_s": p.stribeck_velocity,
+        "v_eps": p.friction_smoothing_velocity}), rtol=0, atol=1e-13)
+    drive = with_f.current * machine.actuator.K_t / machine.actuator.K_a
+    np.testing.assert_allclose(drive - without.current * machine.actuator.K_t / machine.actuator.K_a,
+                               -with_f.friction, rtol=0, atol=1e-10 * np.abs(drive).max())
+    assert np.abs(with_f.voltage - without.voltage).max() > 1.0
+    res_plain = machine.simulate(mid(plain), REPLAY_DT, **{**kwargs, "current0": without.current[0]})
+    assert np.abs(res_plain.leg_lengths - lengths).max() > 1000 * length_tolerance
+
+
+H = 3e-8
+"""Central-difference step (m, rad, m/s, rad/s, A) for the linearization with friction: at rest a
+leg's rate changes by ~H against v_eps = 1e-4 m/s, a truncation of ~(H/v_eps)^2/3 = 3e-8 of the
+friction's slope (at H = 1e-7 it was 3e-7, too near the tolerance), rounding ~1e-16/H of the scale.
+Tolerance 1e-6 of each block; measured at most 2.6e-8 (the rate columns of the rate rows, at rest)."""
+
+
+def close(exact, numeric, tolerance=1e-6):
+    """max |exact - numeric| within tolerance of max |numeric| (a zero block must be exactly zero)."""
+    return np.max(np.abs(exact - numeric)) <= tolerance * np.abs(numeric).max()
+
+
+@pytest.mark.parametrize("electrical", ["dynamic", "static"])
+@pytest.mark.parametrize("moving", [False, True], ids=["at_rest", "moving"])
+def test_linearization_with_friction_matches_central_differences(electrical, moving):
+    """A and B of the machine with friction against central differences of Machine.derivative (the
+    kept states), to 1e-6 of the largest entry of each block: at rest (xd = 0, every leg at v = 0,
+    the friction's slope -(F_c + F_s)/v_eps at its steepest) and moving (random rates, the legs'
+    rates across the Stribeck velocity, chosen 0.02 m/s here); the friction changes A's rate
+    columns there by more than 1e-3 of their largest entry (it is tested, not negligible)."""
+    p = with_friction(dataclasses.replace(P, leg_travel=0.1), stribeck_velocity=0.02)
+    machine = Machine(Model("A", "exact", "lumped", params=p), electrical=electrical)
+    plain = Machine(Model("A", "exact", "lumped", params=dataclasses.replace(P, leg_travel=0.1)),
+                    electrical=electrical)
+    n = 18 if electrical == "dynamic" else 12
+    rng = np.random.default_rng(12)
+    for x, xd in random_states(14, P.home_pose, 2):
+        xd = xd if moving else np.zeros(6)
+        voltage, current = rng.normal(size=6), 0.1 * rng.normal(size=6)
+        dynamic_current = current if electrical == "dynamic" else None
+        system = lin.linearize_machine(machine, x, xd, dynamic_current, voltage)
+        y0 = machine.initial_state(x, xd, current)
+
+        def state(s):
+            y = y0.copy()
+            y[:n] = s
+            return y
+        numeric_A = central_difference(lambda s: machine.derivative(state(s), voltage)[:n], y0[:n], H)
+        numeric_B = central_difference(lambda v: machine.derivative(y0, v)[:n], voltage, 1e-3)
+        blocks = [slice(0, 6), slice(6, 12), slice(12, n)][: n // 6]
+        for r in blocks:
+            for c in blocks:
+                assert close(system.A[r, c], numeric_A[r, c]), (r, c, rel_err(system.A[r, c], numeric_A[r, c]))
+            assert close(system.B[r], numeric_B[r])
+        A_plain = lin.linearize_machine(plain, x, xd, dynamic_current, voltage).A
+        rates = slice(6, 12)
+        change = np.abs(system.A[rates, rates] - A_plain[rates, rates]).max()
+        assert change > 1e-3 * np.abs(system.A[rates, rates]).max()
+        if moving:
+            ld = machine.model.jacobian(x) @ xd
+            assert np.abs(ld).min() < p.stribeck_velocity < np.abs(ld).max()
+
+
+def test_steps_past_max_step_give_wrong_creep_silently():
+    """Why max_step must include the friction's pole: driven past it (the compiled loop called
+    directly, check_step bypassed), RK4 does not blow up, it settles on a wrong rate.  An unloaded
+    leg with v_eps = 1e-6 m/s under 5 % of its breakaway force creeps at the steady rate (1e-6
+    relative) at 0.9 max_step; at 1.05 max_step the computed rate has the wrong sign."""
+    machine = Machine(Model(legs="massless", params=unloaded(friction_smoothing_velocity=1e-6)), electrical="static")
+    act = machine.actuator
+    volts = np.full(6, 0.05 * (act.F_c + act.F_s) * act.R * act.K_a / act.K_t)
+    expected = steady_rate(act, volts[0])
+    rates = {}
+    for factor in (0.9, 1.05):
+        n = 2000
+        y = machine.initial_state()
+        record, volt_record = np.empty((n + 1, core.RECORD_SIZE)), np.empty((n + 1, 6))
+        events = np.zeros((3, 6), dtype=np.int64)
+        events[core.FIRST_CONTACT] = -1
+        step, why = core.run(machine.data, OPEN_LOOP, y, np.tile(volts, (n + 1, 1)), np.zeros(0),
+                             factor * machine.max_step, 0, n, 1, 1, np.zeros(12), np.zeros(6), record, volt_record,
+                             events)
+        assert (step, why) == (-1, core.OK)
+        rates[factor] = machine.model.jacobian(record[-1, core.X]) @ record[-1, core.XD]
+    assert rel_err(rates[0.9], np.full(6, expected)) < 1e-6
+    assert np.all(rates[1.05] < 0)
