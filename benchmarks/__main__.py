@@ -212,8 +212,10 @@ def main(argv=None):
     bench_rk4(model)
     bench_lambdify(model)
     bench_machine()
-    from benchmarks import batch, linearization, sizing, toolkit, workspace
+    from benchmarks import batch, batched_kernels, linearization, sizing, sweep, toolkit, workspace
     batch.run()
+    sweep.run()
+    batched_kernels.run()
     toolkit.run()
     workspace.run()
     sizing.run()

@@ -181,3 +181,23 @@ def test_run_identify_writes_json_and_figure(truth, tmp_path):
         ident.run_identify(tmp_path / "rec.csv", "screw_damping,nonsense", tmp_path / "run.toml", out=tmp_path / "o")
     with pytest.raises(ValueError, match="missing.csv"):
         ident.run_identify(tmp_path / "missing.csv", "screw_damping", tmp_path / "run.toml", out=tmp_path / "o")
+
+
+def test_coulomb_friction_is_identifiable():
+    """A record of a machine with 20 N of Coulomb friction per screw (the paper's otherwise),
+    made as above: the friction and the screw damping come back from a start at 10 N."""
+    true = dataclasses.replace(Params.paper(), coulomb_friction=20.0)
+    machine = Machine(Model(params=true), electrical="static")
+    voltages = machine.track(paper.EXPERIMENTS[3], ROW_S, n_steps=1000).voltage
+    replay = machine.simulate(np.repeat(voltages[:-1], FINE, axis=0), ROW_S / FINE, record_every=FINE)
+    rng = np.random.default_rng(7)
+    record = Record(replay.t, voltages, replay.leg_lengths_integrated + 2e-6 * rng.standard_normal((len(replay.t), 6)),
+                    replay.current + 5e-3 * rng.standard_normal((len(replay.t), 6)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fit = ident.identify(Machine(Model(), electrical="static"), record, ["coulomb_friction", "screw_damping"],
+                             initial={"coulomb_friction": 10.0})
+    friction, damping = fit.values
+    assert friction == pytest.approx(20.0, rel=0.02)
+    assert damping == pytest.approx(true.screw_damping, rel=0.02)
+    assert abs(friction - 20.0) < 4 * fit.std[0] + 1e-9
