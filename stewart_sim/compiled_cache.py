@@ -7,11 +7,13 @@ runtime's compiled modules: new generated code or an edited compiled module mean
 and stale machine code is never loaded.  The folder is under ``$STEWART_SIM_CACHE_DIR``, else
 ``$NUMBA_CACHE_DIR``, else the user's cache folder (``$XDG_CACHE_HOME`` or ``~/.cache``); when
 none is writable (a read-only install and home) it falls back to a temporary folder, with a
-warning.  ``make clean-cache`` removes it.
+warning.  ``make clean-cache`` removes it.  When the folder holds no compiled kernels yet (the
+first run of this code), one line on stderr says that they are being compiled, once per process.
 """
 import contextlib
 import hashlib
 import os
+import sys
 import tempfile
 import warnings
 from functools import lru_cache
@@ -52,11 +54,33 @@ def _writable(folder):
         return False
 
 
+COMPILE_NOTICE = ("stewart-sim: compiling the kernels into {folder} (about a minute on 2 cores; later runs "
+                  "load them)")
+"""What the first run of new code prints on stderr (once per process)."""
+_noticed = False
+
+
+def _notice_compiling(folder):
+    """Say once per process that the kernels will be compiled, when ``folder`` holds none yet
+    (no numba index files: a new key, or an emptied cache)."""
+    global _noticed
+    if _noticed:
+        return
+    try:
+        empty = next(folder.rglob("*.nbi"), None) is None
+    except OSError:
+        empty = True
+    if empty:
+        _noticed = True
+        print(COMPILE_NOTICE.format(folder=folder), file=sys.stderr, flush=True)
+
+
 @lru_cache(maxsize=None)
 def cache_folder() -> Path:
     """The cache folder of this code; a temporary one (with a warning) if none is writable."""
     folder = cache_root() / code_key()
     if _writable(folder):
+        _notice_compiling(folder)
         return folder
     fallback = Path(tempfile.gettempdir()) / f"stewart-sim-cache-{os.getuid() if hasattr(os, 'getuid') else 0}" \
         / code_key()
@@ -64,6 +88,7 @@ def cache_folder() -> Path:
         fallback = Path(tempfile.mkdtemp(prefix="stewart-sim-cache-"))
     warnings.warn(f"numba cache: {folder} is not writable; compiling into {fallback} "
                   "(set STEWART_SIM_CACHE_DIR to a writable folder to keep the cache)", stacklevel=2)
+    _notice_compiling(fallback)
     return fallback
 
 

@@ -1,6 +1,7 @@
 """The whole machine: platform, legs, ball screws and DC motors driven by voltages (derivation §7-8)."""
 import math
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -353,7 +354,7 @@ class Machine:
     def _rk4(self, control, run, inputs, n_steps, dt, y, record_every, progress, record, volt_record, events,
              method, rtol, atol):
         """The compiled loop, chunk by chunk: input rows evaluated per chunk."""
-        bar = _progress_bar(n_steps, progress)
+        bar = _progress_bar(n_steps, progress, f"{self!r}, {control.name}")
         try:
             for step0 in range(0, n_steps + 1, CHUNK_STEPS):
                 chunk = np.arange(step0, min(step0 + CHUNK_STEPS, n_steps + 1))
@@ -370,7 +371,7 @@ class Machine:
                 if failed >= 0:
                     raise _Stopped(failed, self._why(reason, y), reason not in CONTROL_FAILURES)
                 if bar is not None:
-                    bar.update(min(chunk[-1], n_steps) - step0)
+                    bar.update(min(chunk[-1] + 1, n_steps) - step0)
         finally:
             if bar is not None:
                 bar.close()
@@ -545,14 +546,62 @@ def _rows_at(inputs, steps, dt, widths=(6, control_laws.REFERENCE_WIDTH)):
     return inputs[steps]
 
 
-def _progress_bar(n_steps, progress):
-    """A tqdm bar for long runs on a terminal (progress=None decides by the terminal)."""
+def _progress_bar(n_steps, progress, label=None):
+    """A progress bar over a run's steps (tqdm.auto: a widget in a notebook, text on a terminal).
+
+    ``progress``: None shows one for runs of more than 5 chunks on a terminal or in a notebook;
+    True always shows one; a string always shows one, labelled with it (else ``label`` labels
+    it: the machine and the controller); False none.  When stderr is neither a terminal nor a
+    notebook (a log file, a pipe), a requested bar is a line per chunk."""
+    if isinstance(progress, str):
+        label, progress = progress, True
+    interactive = _in_notebook() or _isatty(sys.stderr)
     if progress is None:
-        progress = sys.stderr.isatty() and n_steps > 5 * CHUNK_STEPS
+        progress = interactive and n_steps > 5 * CHUNK_STEPS
     if not progress:
         return None
-    from tqdm import tqdm
-    return tqdm(total=n_steps, unit="step", unit_scale=True, leave=False)
+    if not interactive:
+        return _ProgressLines(n_steps, label)
+    import warnings
+    from tqdm import TqdmWarning
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TqdmWarning)      # no ipywidgets: tqdm.auto falls back to text
+        from tqdm.auto import tqdm
+    return tqdm(total=n_steps, unit="step", unit_scale=True, leave=False, desc=label)
+
+
+def _isatty(stream):
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):        # no isatty, or a closed stream
+        return False
+
+
+def _in_notebook():
+    """Whether this runs in a Jupyter kernel (where stderr is no terminal but shows a bar)."""
+    ipython = sys.modules.get("IPython")
+    try:
+        return ipython is not None and "IPKernelApp" in ipython.get_ipython().config
+    except Exception:                           # no running IPython (get_ipython() is None)
+        return False
+
+
+class _ProgressLines:
+    """A progress "bar" for output that is not a terminal: one line per update on stderr."""
+
+    def __init__(self, total, label):
+        self.total, self.done, self.label = total, 0, label or "simulation"
+        self.start = time.perf_counter()
+
+    def update(self, n):
+        if n <= 0:
+            return
+        self.done += n
+        print(f"{self.label}: {self.done}/{self.total} steps ({100 * self.done / self.total:.0f} %), "
+              f"{time.perf_counter() - self.start:.1f} s", file=sys.stderr, flush=True)
+
+    def close(self):
+        pass
 
 
 __all__ = ["Machine", "SimulationResult", "SimulationError", "ELECTRICAL", "INTEGRATORS", "END_STOPS"]
