@@ -26,13 +26,17 @@ from .legs import LEG_MODELS
 from .machine import MAX_STEPS, Machine
 from .model import Model
 from .params import Params
+from .plots import DEFAULT_DPI, FIGURE_FORMATS, check_dpi, check_formats
 from .readers import read_voltage_csv
 from .runs import default_record_every
 from .writers import SERIES_WRITERS
 
 
 OUTPUT_KEYS = {("plot" if fmt == "png" else fmt): fmt for fmt in SERIES_WRITERS}
-"""[output] keys: one per series format (writers.SERIES_WRITERS); the figure's key is "plot"."""
+"""[output] keys: one per series format (writers.SERIES_WRITERS); the figures' key is "plot".
+Besides them (FIGURE_KEYS), ``figure_formats``, an array of plots.FIGURE_FORMATS (default
+["png"]), and ``dpi``, of the PNGs (default plots.DEFAULT_DPI)."""
+FIGURE_KEYS = ("figure_formats", "dpi")
 
 
 class ConfigError(ValueError):
@@ -150,6 +154,8 @@ class Config:
     trajectory: object = None     # the tracked motion (kind experiment or trajectory), else None
     controller: object = None     # its controller's gains (LegLoop, ComputedTorque, ...)
     analyses: dict = dataclasses.field(default_factory=dict)   # section -> Section of the analysis keys
+    figure_formats: tuple = ("png",)   # the figures' formats (plots.FIGURE_FORMATS), if outputs["png"]
+    dpi: float = DEFAULT_DPI           # of the PNG figures
 
 
 def read_toml(path) -> dict:
@@ -260,12 +266,32 @@ def config_from_data(data, path, sections=SECTIONS):
         constant = voltages[0]
         inputs["voltages"] = voltages if "file" in inputs else (lambda t: np.tile(constant, (len(t), 1)))
 
-    o = Section(path, "output", data.get("output", {}), ("dir", *OUTPUT_KEYS))
+    o = Section(path, "output", data.get("output", {}), ("dir", *OUTPUT_KEYS, *FIGURE_KEYS))
     out = o.get("dir", "string", None)
     outputs = {fmt: o.get(key, "boolean", True) for key, fmt in OUTPUT_KEYS.items()}
+    figure_formats, dpi = _figure_options(o)
     analyses = {name: Section(path, name, data[name], keys) for name, keys in ANALYSIS_KEYS.items() if name in data}
     return Config(path, model, machine, inputs, dt, n_steps, record_every,
-                  Path("results") if out is None else here / out, outputs, trajectory, controller, analyses)
+                  Path("results") if out is None else here / out, outputs, trajectory, controller, analyses,
+                  figure_formats, dpi)
+
+
+def _figure_options(section):
+    """[output] figure_formats (an array of format names) and dpi (a number), checked by plots."""
+    formats = section.table.get("figure_formats", ["png"])
+    if type(formats) is not list or not all(type(f) is str for f in formats):
+        raise section.error("figure_formats", f"must be an array of strings ({', '.join(FIGURE_FORMATS)}), "
+                                              f"got {_toml_type(formats)} {formats!r}")
+    try:
+        formats = check_formats(formats, "figure_formats")
+    except ValueError as e:
+        raise section.error("figure_formats", str(e).removeprefix("figure_formats").lstrip(": ")) from None
+    dpi = section.get("dpi", "number", DEFAULT_DPI)
+    try:
+        dpi = check_dpi(dpi)
+    except ValueError as e:
+        raise section.error("dpi", str(e).removeprefix("dpi ")) from None
+    return formats, dpi
 
 
 INPUT_KINDS = ("experiment", "voltage", "trajectory")

@@ -1,0 +1,255 @@
+"""The figures of a run (plots, writers.write_figures): each a returned Figure with its axes and
+mathematical labels, every simulation present and distinguishable, the error panels' data, PNG
+at the requested dpi, PDF and SVG, the checks of formats and dpi, the TOML keys and the run's
+plumbing (run_experiments, run_config)."""
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+from PIL import Image
+
+from stewart_sim import plots, runs, writers
+from stewart_sim.checks import ArgumentError
+from stewart_sim.config import ConfigError, config_from_data
+from stewart_sim.machine import SimulationResult
+
+N = 201
+T = np.linspace(0.0, 2.0, N)
+HOME = np.linspace(0.5, 0.55, 6)
+NAMES = ("Sim-A", "Sim-B", "exact")
+MAGIC = {"png": b"\x89PNG\r\n\x1a\n", "pdf": b"%PDF-", "svg": b"<?xml"}
+
+
+def _result(k):
+    wave = np.sin(np.outer(T, np.arange(1, 7)) + 0.1 * k)
+    return SimulationResult(t=T, x=0.01 * wave, xd=0.02 * wave, current=0.5 * wave, voltage=20.0 * wave + k,
+                            leg_lengths=HOME + 0.011 * wave, leg_lengths_integrated=HOME + 0.01 * wave + 1e-4 * k)
+
+
+@pytest.fixture
+def series():
+    reference = HOME + 0.01 * np.sin(np.outer(T, np.arange(1, 7)))
+    measured = {"measured": (T[::4], reference[::4] + 2e-4)}
+    return writers.Series(T, {name: _result(k) for k, name in enumerate(NAMES)}, reference,
+                          "test run", HOME, measured=measured)
+
+
+def _lines(ax):
+    return {line.get_label(): line for line in ax.get_lines() if not line.get_label().startswith("_")}
+
+
+def _distinct_styles(lines):
+    pairs = [(str(line.get_color()), str(line.get_linestyle())) for line in lines]
+    return len(set(pairs)) == len(pairs)
+
+
+def test_leg_figure_axes_labels_and_lines(series):
+    fig = plots.leg_figure(series)
+    assert isinstance(fig, Figure) and len(fig.axes) == 12
+    lengths, errors = fig.axes[0::2], fig.axes[1::2]
+    for i, (ax, err) in enumerate(zip(lengths, errors), start=1):
+        assert ax.get_ylabel() == f"$l_{i} - l_{{{i},0}}$ (mm)"
+        assert err.get_ylabel() == f"$l_{i} - l_{{{i},\\mathrm{{ref}}}}$ (mm)"
+        lines = _lines(ax)
+        assert set(lines) == {"reference", *NAMES, "measured"}
+        assert lines["reference"].get_linestyle() == "--"
+        assert _distinct_styles(lines.values())
+        assert all(lines[name].get_marker() not in (None, "None", "") for name in NAMES)
+        assert set(_lines(err)) == {f"{name} $-$ reference" for name in NAMES}
+        assert _distinct_styles(_lines(err).values())
+    assert [ax.get_xlabel() for ax in errors[-2:]] == ["$t$ (s)", "$t$ (s)"]
+    assert fig.get_suptitle() == "test run"
+    assert {text.get_text() for text in fig.legends[0].get_texts()} == {"reference", *NAMES, "measured"}
+
+
+def test_leg_figure_data_in_mm(series):
+    fig = plots.leg_figure(series)
+    for i, ax in enumerate(fig.axes[0::2]):
+        lines = _lines(ax)
+        for name in NAMES:
+            want = 1e3 * (series.results[name].leg_lengths_integrated[:, i] - HOME[i])
+            np.testing.assert_allclose(lines[name].get_ydata(), want, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(lines["reference"].get_ydata(), 1e3 * (series.reference[:, i] - HOME[i]),
+                                   rtol=0, atol=1e-12)
+
+
+def test_error_panels_are_simulation_minus_reference_in_mm(series):
+    fig = plots.leg_figure(series)
+    for i, err in enumerate(fig.axes[1::2]):
+        lines = _lines(err)
+        for name in NAMES:
+            want = 1e3 * (series.results[name].leg_lengths_integrated[:, i] - series.reference[:, i])
+            line = lines[f"{name} $-$ reference"]
+            np.testing.assert_array_equal(line.get_xdata(), T)
+            np.testing.assert_allclose(line.get_ydata(), want, rtol=0, atol=1e-12)
+
+
+def test_leg_figure_follows_the_lengths_field_and_without_reference(series):
+    series.lengths = "leg_lengths"
+    err = _lines(plots.leg_figure(series).axes[1])["exact $-$ reference"]
+    want = 1e3 * (series.results["exact"].leg_lengths[:, 0] - series.reference[:, 0])
+    np.testing.assert_allclose(err.get_ydata(), want, rtol=0, atol=1e-12)
+    series.reference = None
+    fig = plots.leg_figure(series)
+    assert len(fig.axes) == 6 and set(_lines(fig.axes[0])) == {*NAMES, "measured"}
+
+
+def test_leg_figure_older_form_still_works():
+    """identify.save draws leg_figure(title, home, {label: (t, lengths)})."""
+    lines = {"measured": (T, HOME + 0 * T[:, None]), "fitted": (T, np.tile(HOME + 1e-3, (N, 1)))}
+    fig = plots.leg_figure("old", HOME, lines)
+    assert len(fig.axes) == 6 and set(_lines(fig.axes[0])) == {"measured", "fitted"}
+
+
+@pytest.mark.parametrize("draw, field, labels, scales", [
+    (plots.pose_figure, "x", ["$x$ (mm)", "$\\alpha$ (deg)", "$y$ (mm)", "$\\beta$ (deg)", "$z$ (mm)",
+                              "$\\gamma$ (deg)"], None),
+    (plots.voltage_figure, "voltage", [f"$V_{i}$ (V)" for i in range(1, 7)], [1.0] * 6),
+    (plots.current_figure, "current", [f"$I_{i}$ (A)" for i in range(1, 7)], [1.0] * 6),
+])
+def test_pose_voltage_current_figures(series, draw, field, labels, scales):
+    fig = draw(series)
+    assert isinstance(fig, Figure) and len(fig.axes) == 6
+    assert [ax.get_ylabel() for ax in fig.axes] == labels
+    assert [ax.get_xlabel() for ax in fig.axes[-2:]] == ["$t$ (s)", "$t$ (s)"]
+    # fig.axes is row by row; the pose's components are x, y, z down the left column
+    component = [0, 3, 1, 4, 2, 5] if field == "x" else list(range(6))
+    scale = [1e3, 180 / np.pi, 1e3, 180 / np.pi, 1e3, 180 / np.pi] if scales is None else scales
+    for ax, j, s in zip(fig.axes, component, scale):
+        lines = _lines(ax)
+        assert set(lines) == set(NAMES) and _distinct_styles(lines.values())
+        for name in NAMES:
+            np.testing.assert_allclose(lines[name].get_ydata(), s * getattr(series.results[name], field)[:, j],
+                                       rtol=1e-14, atol=1e-12)
+
+
+def test_simulation_styles_are_distinct():
+    styles = [plots.simulation_style(k) for k in range(50)]
+    assert len({(s["color"], str(s["linestyle"])) for s in styles}) == 50
+    assert all(s["linestyle"] != "--" for s in styles)       # the reference's
+
+
+@pytest.mark.parametrize("dpi, kinds", [(60, tuple(writers.FIGURE_KINDS)), (300, ("legs",))])
+def test_png_at_the_requested_dpi(series, tmp_path, dpi, kinds):
+    written = writers.write_figures(tmp_path, "run", series, formats=("png",), dpi=dpi, kinds=kinds)
+    assert [p.name for p in written] == ["run.png", "run_pose.png", "run_voltage.png", "run_current.png"][:len(kinds)]
+    for path, draw in zip(written, (plots.leg_figure, plots.pose_figure, plots.voltage_figure, plots.current_figure)):
+        width, height = draw(series).get_size_inches()
+        with Image.open(path) as image:
+            assert image.format == "PNG"
+            assert image.size == (round(width * dpi), round(height * dpi)), path.name
+
+
+def test_default_png_dpi_is_150(series, tmp_path):
+    writers.write_figures(tmp_path, "run", series, kinds=("legs",))
+    with Image.open(tmp_path / "run.png") as image:
+        assert image.size == (1500, 1650)
+    writers.write_png(tmp_path / "old.png", series)        # the SERIES_WRITERS entry
+    with Image.open(tmp_path / "old.png") as image:
+        assert image.size == (1500, 1650)
+
+
+def test_pdf_and_svg(series, tmp_path):
+    written = writers.write_figures(tmp_path, "run", series, formats=("pdf", "svg", "png"), dpi=40)
+    assert [p.name for p in written][:3] == ["run.pdf", "run.svg", "run.png"] and len(written) == 12
+    for path in written:
+        data = path.read_bytes()
+        assert len(data) > 1000 and data.startswith(MAGIC[path.suffix[1:]]), path.name
+    assert b"<svg" in (tmp_path / "run_pose.svg").read_bytes()[:2000]
+    again = tmp_path / "again"
+    writers.write_figures(again, "run", series, formats=("pdf", "svg"), kinds=("voltage",), dpi=72)
+    for fmt in ("pdf", "svg"):     # no dates inside, and dpi does not matter to vector formats
+        assert (again / f"run_voltage.{fmt}").read_bytes() == (tmp_path / f"run_voltage.{fmt}").read_bytes()
+
+
+@pytest.mark.parametrize("kwargs, argument", [
+    (dict(formats=("jpg",)), "formats"),
+    (dict(formats=()), "formats"),
+    (dict(formats=(3,)), "formats"),
+    (dict(dpi=0), "dpi"),
+    (dict(dpi=-150), "dpi"),
+    (dict(dpi=float("nan")), "dpi"),
+    (dict(dpi=1e5), "dpi"),
+    (dict(dpi="150"), "dpi"),
+    (dict(dpi=True), "dpi"),
+    (dict(kinds=("legz",)), "kinds"),
+])
+def test_bad_format_dpi_kind_refused(series, tmp_path, kwargs, argument):
+    with pytest.raises(ArgumentError) as info:
+        writers.write_figures(tmp_path / "out", "run", series, **kwargs)
+    assert info.value.argument == argument and argument in str(info.value)
+    assert not (tmp_path / "out").exists() or not list((tmp_path / "out").iterdir())
+
+
+def test_save_figure_checks(series, tmp_path):
+    fig = plots.voltage_figure(series)
+    plots.save_figure(fig, tmp_path / "v.svg")            # the format from the suffix
+    assert (tmp_path / "v.svg").read_bytes().startswith(MAGIC["svg"])
+    with pytest.raises(ArgumentError, match="format"):
+        plots.save_figure(fig, tmp_path / "v.gif")
+    with pytest.raises(ArgumentError, match="dpi"):
+        plots.save_figure(fig, tmp_path / "v.png", dpi=0)
+
+
+@pytest.mark.parametrize("output, want", [
+    ({}, (("png",), 150.0)),
+    ({"figure_formats": ["png", "pdf"], "dpi": 300}, (("png", "pdf"), 300.0)),
+    ({"figure_formats": ["SVG"], "dpi": 96.5}, (("svg",), 96.5)),
+])
+def test_toml_figure_keys(output, want):
+    config = config_from_data({"output": output}, "run.toml")
+    assert (config.figure_formats, config.dpi) == want
+
+
+@pytest.mark.parametrize("output, key", [
+    ({"figure_formats": ["jpg"]}, "output.figure_formats"),
+    ({"figure_formats": "png"}, "output.figure_formats"),
+    ({"figure_formats": []}, "output.figure_formats"),
+    ({"figure_formats": [1]}, "output.figure_formats"),
+    ({"dpi": 0}, "output.dpi"),
+    ({"dpi": "300"}, "output.dpi"),
+    ({"dpi": True}, "output.dpi"),
+    ({"dpi": 1e6}, "output.dpi"),
+    ({"dpl": 300}, "output.dpl"),
+])
+def test_toml_bad_figure_keys(output, key):
+    with pytest.raises(ConfigError) as info:
+        config_from_data({"output": output}, "run.toml")
+    assert key in str(info.value) and "run.toml" in str(info.value)
+
+
+FAST = dict(electrical="static", dt=5e-4)
+
+
+def test_run_experiments_writes_the_figures(tmp_path):
+    outcome = runs.run_experiments([1], out=tmp_path, figure_formats=("png", "pdf"), dpi=50, **FAST)
+    names = {p.name for p in outcome.written}
+    for stem in ("experiment_1", "experiment_1_pose", "experiment_1_voltage", "experiment_1_current"):
+        assert {f"{stem}.png", f"{stem}.pdf"} <= names, stem
+        assert (tmp_path / f"{stem}.pdf").read_bytes().startswith(MAGIC["pdf"])
+    assert not any(name.endswith(".svg") for name in names)
+    with Image.open(tmp_path / "experiment_1.png") as image:
+        assert image.size == (500, 550)
+
+
+@pytest.mark.parametrize("kwargs, argument", [(dict(figure_formats=("tiff",)), "figure_format"),
+                                              (dict(dpi=0), "dpi")])
+def test_run_experiments_refuses_bad_figure_options_before_running(tmp_path, kwargs, argument):
+    with pytest.raises(ArgumentError) as info:
+        runs.run_experiments([1], out=tmp_path / "out", **FAST, **kwargs)
+    assert info.value.argument == argument
+    assert not (tmp_path / "out").exists()
+
+
+def test_run_config_takes_the_toml_figure_keys(tmp_path):
+    path = tmp_path / "hold.toml"
+    path.write_text('[model]\nelectrical = "static"\n[input]\nkind = "voltage"\nvoltage = [1, 1, 1, 1, 1, 1]\n'
+                    '[run]\ndt = 5e-4\nduration = 0.05\n[output]\ndir = "out"\nfigure_formats = ["svg", "png"]\n'
+                    'dpi = 40\n')
+    from stewart_sim.config import load_config
+    outcome = runs.run_config(load_config(path))
+    names = {p.name for p in outcome.written}
+    assert {"hold.svg", "hold.png", "hold_pose.svg", "hold_current.png"} <= names
+    with Image.open(tmp_path / "out" / "hold.png") as image:     # no reference: six panels, 10 x 8 in
+        assert image.size == (400, 320)
+    outcome = runs.run_config(load_config(path), out=tmp_path / "other", figure_formats=("pdf",), dpi=100)
+    assert {p.suffix for p in outcome.written if "voltage" in p.name} == {".pdf"}
