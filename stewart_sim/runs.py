@@ -20,6 +20,7 @@ from .machine import MAX_STEPS, Machine, SimulationError, SimulationResult
 from .metrics import cost, cost_table, format_cost_table
 from .model import Model
 from .params import Params
+from .plots import DEFAULT_DPI, check_dpi, check_formats
 from .writers import Series, params_metadata, write_cost_csv, write_series, write_tracking_csv
 
 LENGTH_SOURCES = {"integrated": "leg_lengths_integrated", "pose": "leg_lengths"}
@@ -138,14 +139,18 @@ class ExperimentsOutcome:
 
 def run_experiments(numbers, out="results", omega=paper.DEFAULT_OMEGA, dt=1e-5, electrical="dynamic",
                     legs="lumped", measured=None, lengths="integrated", record_every=None, leg_loop=None,
-                    controllers=(), log=None) -> ExperimentsOutcome:
+                    controllers=(), log=None, figure_formats=("png",), dpi=DEFAULT_DPI) -> ExperimentsOutcome:
     """Run the paper's experiments ``numbers`` and write, into ``out``, per experiment
-    experiment_N.csv/.npz/.png, and cost.csv, tracking.csv, events.json and params.json.
+    experiment_N.csv/.npz, its figures (writers.write_figures: experiment_N.<format> the leg
+    lengths, experiment_N_pose, _voltage, _current, in each of ``figure_formats``, PNG at
+    ``dpi``), and cost.csv, tracking.csv, events.json and params.json.
     ``measured``: {experiment: (t s, lengths m)}.  ``controllers``: names of controllers run
     besides the default leg loop (each simulation once per controller; the cost table and
     tracking.csv gain their rows).  ``log``: a function of one line, told of each experiment's
     progress."""
     log = log or (lambda line: None)
+    figure_formats = check_formats(figure_formats, "figure_format")
+    dpi = check_dpi(dpi)
     params = Params.paper()
     model = Model(params=params, legs=legs)
     from .controllers import LegLoop
@@ -192,9 +197,9 @@ def run_experiments(numbers, out="results", omega=paper.DEFAULT_OMEGA, dt=1e-5, 
                 run = run_experiment(n, omega=omega, dt=dt, electrical=electrical, record_every=record_every,
                                      params=params, legs=legs, leg_loop=leg_loop, controllers=controllers)
             except SimulationError as e:      # keep what was computed, in the partial folder
-                write_series(folder, f"experiment_{n}", series_of(e.run))
+                write_series(folder, f"experiment_{n}", series_of(e.run), figure_formats=figure_formats, dpi=dpi)
                 raise
-            write_series(folder, f"experiment_{n}", series_of(run))
+            write_series(folder, f"experiment_{n}", series_of(run), figure_formats=figure_formats, dpi=dpi)
             log(f"experiment {n}: done in {time.perf_counter() - start:.1f} s")
             runs.append(run)
         rows = []
@@ -251,9 +256,14 @@ class SimulationOutcome:
     final_lengths_mm: np.ndarray  # integrated leg lengths about home at the end
 
 
-def run_config(config, out=None) -> SimulationOutcome:
-    """Run the simulation a ``config.Config`` describes; write its series, figure and parameters
-    into ``out`` (default the config's output folder)."""
+def run_config(config, out=None, figure_formats=None, dpi=None) -> SimulationOutcome:
+    """Run the simulation a ``config.Config`` describes; write its series, figures and parameters
+    into ``out`` (default the config's output folder).  ``figure_formats`` and ``dpi``: those of
+    the figures (writers.write_figures), default the config's ([output] figure_formats, dpi)."""
+    figure_formats = check_formats(config.figure_formats if figure_formats is None else figure_formats,
+                                   "figure_format")
+    dpi = check_dpi(config.dpi if dpi is None else dpi)
+    figures = dict(figure_formats=figure_formats, dpi=dpi)
     folder = RunFolder(out if out is not None else config.out)
     machine = config.machine
     model, params = machine.model, machine.model.params
@@ -291,12 +301,12 @@ def run_config(config, out=None) -> SimulationOutcome:
         except SimulationError as e:          # keep what was computed, in the partial folder
             write_series(folder, stem, Series(e.result.t, {name: e.result}, e.result.reference, title, home,
                                               metadata=dict(dt=config.dt, home=home, **params_metadata(params))),
-                         formats)
+                         formats, **figures)
             raise
         elapsed = time.perf_counter() - start
         write_series(folder, stem, Series(result.t, {name: result}, result.reference, title, home,
                                           metadata=dict(dt=config.dt, home=home,
-                                                        **params_metadata(params))), formats)
+                                                        **params_metadata(params))), formats, **figures)
         write_json(folder.path(f"{stem}.events.json"), result.events)
     lengths = result.leg_lengths_integrated
     written = [folder.final(n) for n in folder.names]

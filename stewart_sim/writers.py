@@ -14,10 +14,12 @@ import csv
 import dataclasses
 import json
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from . import plots
+from .checks import ArgumentError
 from .files import atomic_open
 
 LEG_NUMBERS = range(1, 7)
@@ -109,22 +111,74 @@ def write_npz(path, series):
         np.savez(f, **arrays)
 
 
-def write_png(path, series):
-    """The six-panel figure of the leg lengths about home: reference, simulations, measured."""
-    lines = {"reference": (series.t, series.reference)} if series.reference is not None else {}
-    lines.update({name: (series.t, getattr(r, series.lengths)) for name, r in series.results.items()})
-    lines.update(series.measured)
-    plots.save_png(plots.leg_figure(series.title, series.home, lines), path)
+def write_png(path, series, dpi=plots.DEFAULT_DPI):
+    """The leg figure (``plots.leg_figure``) as PNG: reference, simulations, measured, errors."""
+    plots.save_figure(plots.leg_figure(series), path, "png", dpi)
 
 
 SERIES_WRITERS = {"csv": write_csv, "npz": write_npz, "png": write_png}
-"""The series formats by file suffix."""
+"""The series formats by file suffix; "png" stands for the figures (``write_figures``) in
+``write_series``."""
+FIGURES = "png"
+"""The SERIES_WRITERS key that asks ``write_series`` for the figures."""
+
+FIGURE_KINDS = {"legs": ("", plots.leg_figure), "pose": ("_pose", plots.pose_figure),
+                "voltage": ("_voltage", plots.voltage_figure), "current": ("_current", plots.current_figure)}
+"""The figures of a run: kind -> (suffix of the file's stem, the function of a Series that
+draws it).  The leg figure keeps the run's stem (<stem>.png)."""
 
 
-def write_series(folder, stem, series, formats=tuple(SERIES_WRITERS)):
-    """Write ``<stem>.<format>`` for each format into ``folder`` (a files.RunFolder)."""
+def check_kinds(kinds, argument="kinds") -> tuple:
+    """``kinds`` (names of FIGURE_KINDS) as a tuple; ArgumentError naming ``argument`` otherwise."""
+    if isinstance(kinds, str):
+        kinds = (kinds,)
+    kinds = tuple(dict.fromkeys(kinds))
+    for kind in kinds:
+        if kind not in FIGURE_KINDS:
+            raise ArgumentError(argument, f"{argument}: unknown figure {kind!r}; allowed: {', '.join(FIGURE_KINDS)}")
+    return kinds
+
+
+def figure_names(stem, formats=("png",), kinds=tuple(FIGURE_KINDS)) -> list:
+    """The file names ``write_figures`` writes: <stem><suffix>.<format>, kind by kind."""
+    return [f"{stem}{FIGURE_KINDS[kind][0]}.{fmt}" for kind in check_kinds(kinds)
+            for fmt in plots.check_formats(formats)]
+
+
+def write_figures(folder, stem, series, formats=("png",), dpi=plots.DEFAULT_DPI, kinds=tuple(FIGURE_KINDS)) -> list:
+    """Write each figure of ``kinds`` in each of ``formats`` (plots.FIGURE_FORMATS) into
+    ``folder`` (a files.RunFolder, or a folder path): <stem>.<format> the leg figure,
+    <stem>_pose, <stem>_voltage, <stem>_current the others; PNG at ``dpi`` (vector formats
+    ignore it).  Each figure is drawn once for all formats.  Returns the paths written."""
+    formats = plots.check_formats(formats)
+    dpi = plots.check_dpi(dpi)
+    kinds = check_kinds(kinds)
+    if isinstance(folder, (str, Path)):
+        Path(folder).mkdir(parents=True, exist_ok=True)
+        path_of = lambda name: Path(folder) / name
+    else:
+        path_of = folder.path
+    written = []
+    for kind in kinds:
+        suffix, draw = FIGURE_KINDS[kind]
+        fig = draw(series)
+        for fmt in formats:
+            path = path_of(f"{stem}{suffix}.{fmt}")
+            plots.save_figure(fig, path, fmt, dpi)
+            written.append(path)
+    return written
+
+
+def write_series(folder, stem, series, formats=tuple(SERIES_WRITERS), figure_formats=("png",),
+                 dpi=plots.DEFAULT_DPI, figure_kinds=tuple(FIGURE_KINDS)):
+    """Write ``<stem>.<format>`` for each data format of ``formats`` into ``folder`` (a
+    files.RunFolder) and, if ``formats`` holds "png" (``FIGURES``), the figures
+    (``write_figures`` with ``figure_formats``, ``dpi`` and ``figure_kinds``)."""
     for fmt in formats:
-        SERIES_WRITERS[fmt](folder.path(f"{stem}.{fmt}"), series)
+        if fmt == FIGURES:
+            write_figures(folder, stem, series, figure_formats, dpi, figure_kinds)
+        else:
+            SERIES_WRITERS[fmt](folder.path(f"{stem}.{fmt}"), series)
 
 
 def write_cost_csv(path, rows):
