@@ -106,7 +106,8 @@ def command_experiments(args):
         outcome = runs.run_experiments(numbers, out=args.out, omega=args.omega, dt=args.dt,
                                        electrical=args.electrical, legs=args.legs, measured=measured,
                                        lengths=args.lengths, record_every=args.record_every,
-                                       controllers=args.controller, log=_log)
+                                       controllers=args.controller, figure_formats=args.figure_format, dpi=args.dpi,
+                                       log=_log)
     except ArgumentError as e:
         raise UsageError(f"--{e.argument.replace('_', '-')}: {e}") from None
     print(runs.experiments_table(outcome))
@@ -128,7 +129,7 @@ def command_simulate(args):
     except ConfigError as e:
         raise UsageError(str(e)) from None
     try:
-        outcome = runs.run_config(config, args.out)
+        outcome = runs.run_config(config, args.out, figure_formats=args.figure_format, dpi=args.dpi)
     except ArgumentError as e:
         raise UsageError(f"--out: {e}" if e.argument == "out" else str(e)) from None
     _log(f"simulated {config.n_steps * config.dt:g} s ({config.n_steps} steps of {config.dt:g} s, "
@@ -223,6 +224,14 @@ def run_derive(command, rest):
     return subprocess.call([sys.executable, "-m", "stewart_sim.derive", *PASSTHROUGH[command], *rest])
 
 
+def _figure_arguments(parser, formats, dpi):
+    """--figure-format and --dpi, with the given defaults (None: the TOML's)."""
+    parser.add_argument("--figure-format", nargs="+", default=formats, metavar="FMT",
+                        help="figure formats: png, pdf, svg (default " + ("png" if formats else "the TOML's") + ")")
+    parser.add_argument("--dpi", type=_positive_int, default=dpi,
+                        help="PNG resolution (default " + (f"{dpi}" if dpi else "the TOML's, else 150") + ")")
+
+
 # -- main -------------------------------------------------------------------------------
 def build_parser():
     from .actuators import ELECTRICAL
@@ -259,6 +268,7 @@ def build_parser():
                         "Figure 9; the leg loop feeds these back) or from the pose X by [6]")
     e.add_argument("--record-every", type=_positive_int, default=None, metavar="K",
                    help="record every K steps (default: about every 1 ms)")
+    _figure_arguments(e, ("png",), 150)
     e.add_argument("--controller", action="append", default=[], choices=model_based,
                    help="also run each simulation under this controller, with its default gains "
                         "(stewart_sim.controllers); repeatable")
@@ -269,6 +279,7 @@ def build_parser():
                                    "write <stem>.csv/.npz/.png and <stem>.params.json.")
     s.add_argument("config", type=Path, help="TOML file")
     s.add_argument("--out", default=None, help="output folder (default [output] dir, else results)")
+    _figure_arguments(s, None, None)
     s.set_defaults(run=command_simulate)
 
     for name, (_, doc) in ANALYSES.items():
