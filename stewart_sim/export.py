@@ -1,0 +1,351 @@
+"""Export the machine to MuJoCo (MJCF): ``export_mjcf(model, path=None) -> str``.
+
+The MJCF model is the same machine as ``Model`` (platform and legs, no motors or screws): the
+platform is a free body, each leg a universal joint, a cylinder, a prismatic joint and a piston,
+and the six closed chains are equality ``connect`` constraints between each piston tip and T_i.
+
+World frame = our base frame {B} (z up), gravity ``-Params.g`` along z.
+
+**Bodies and joints** (names in brackets; i = 1..6 is our leg i):
+
+- ``platform``: a ``freejoint`` (``platform_free``, first in qpos: position, then quaternion),
+  its mass ``platform_mass`` and principal inertia ``platform_inertia`` about its centre, the
+  body frame being our {T} (origin at the centre of mass); sites ``platform_T{i}`` at GT_i.
+- ``base``: the fixed base (a visual geom only), child of the world.
+- ``leg{i}_cylinder``: at B_i, its z axis along leg i at the home pose; a universal joint at B_i
+  made of two hinges, ``leg{i}_u1`` about the cylinder's x axis then ``leg{i}_u2`` about its
+  (turned) y axis, both across the leg (we chose two hinges, not a ball joint: with a universal
+  joint the leg cannot spin about its own axis, which our point-mass legs have no inertia for,
+  so the 6-UPS chain has no free spin mode; the joint is singular only if a leg turns 90 deg
+  from its home direction).
+- ``leg{i}_piston``: child of the cylinder, its frame at T_i at home, sliding along the leg on
+  ``leg{i}_slide`` (qpos = l_i - l_i(home)); site ``leg{i}_tip`` at its frame origin.
+- the leg's point masses (``Params.leg_point_masses(model.legs)``, mass m at a + c l from
+  B_i): those with c = 0 on the cylinder, those with c = 1 on the piston, and each other one
+  on its own body ``leg{i}_mass{k}`` sliding along the leg on ``leg{i}_mass{k}_slide``, which an
+  equality ``joint`` constraint holds at c times the piston's slide (qpos = c (l - l_home)).
+  So "two_mass" is m1 on the cylinder at l1/2 and m2 on the piston l2/2 below the tip, and
+  "lumped" [33] is its one mass M_l on a slider at Ihat + (m2/M_l) l: exactly the paper's
+  distribution (a single rigid body could not carry it: a point moving at c = m2/M_l of the
+  leg's rate is neither on the cylinder nor on the piston).
+- Empty bodies. MuJoCo needs a positive mass on every moving body. A cylinder or piston that
+  its leg model leaves empty gets ``EMPTY_BODY_MASS_RATIO`` x platform_mass (1.1e-4 kg for the
+  paper's platform). Where the leg model has a mass with 0 < c < 1 ("lumped"), that mass is
+  taken from it: (1 - c) of it onto the cylinder and c onto the piston, both at the point's
+  home place, which keeps the leg's total mass and its first moments Q0, Q1 (so its centre
+  of mass and its gravity at every pose) exactly, and changes the second moments S0, S1, S2
+  of derivation §11 by that small amount only.  "massless" legs have no mass to take it
+  from: the machine then weighs 12 x that more than ours.  Why not tinier: the connect
+  constraints are soft in MuJoCo's sense, their compliance scaling with the inverse mass of
+  what they join, so a chain closing on a 1e-9 kg piston would open by millimetres under the
+  leg forces; 1e-4 of the platform keeps the chains closed to micrometres (tests) while
+  changing the accelerations by about 1e-3 relative.
+- Inertias. Our legs are points on the leg axis with no moment of inertia of their own
+  (derivation §11). Each leg body gets the inertia of its point masses about its centre
+  (sum m (z - z_c)^2 across the axis for several masses on one body) plus an isotropic
+  m r^2 with r = ``LEG_GYRATION_RADIUS`` = 1 mm, which MuJoCo needs positive: against the
+  m s^2 (s ~ 0.1 m) that the point masses have about B_i it is 1e-4 of the legs' turning
+  inertia.
+
+**Actuators**: ``leg{i}_motor``, a ``<motor>`` on ``leg{i}_slide`` with gear 1: ctrl is the leg
+force F_i in N along the leg, positive extending it, as in our J^T F. No control limits.
+
+**Initial state**: qpos0 is the home pose (the model is written at home, every hinge and slide
+at 0, so the chains close there); keyframe ``home`` is that state with ctrl = the static
+holding forces ``model.inverse_dynamics(home, 0, 0)``.
+
+**Solver** (``<option>``): timestep ``TIMESTEP`` = 2e-4 s, the ``implicitfast`` integrator, the
+Newton solver (100 iterations, tolerance 1e-12), contacts disabled (the geoms are visual only,
+contype = conaffinity = 0, and carry no mass: ``inertiafromgeom="false"``). Every equality has
+solref = (2 ms, damping ratio 1), ten time steps, and solimp = (0.9999, 0.9999, ...),
+MuJoCo's stiffest impedance: the constraint forces then differ from the hard ones by about
+1e-4 relative, and the chains stay closed to within 1e-5 m under the paper's loads (tests).
+
+**State from ours**: ``mujoco_state(model, x, xd)`` gives qpos and qvel by joint name for a pose
+and its rates: the free joint's position P and quaternion of R = Rz Ry Rx, its velocity
+(dP/dt in the world, then the angular velocity in the platform frame, R^T E dTheta/dt: MuJoCo's
+free-joint convention), and each leg's joints by inverse kinematics (the leg direction gives the
+hinge angles, its length the slide). ``set_state`` writes them into an ``MjData``;
+``euler_accelerations`` turns the free joint's qacc back into our Xdd.
+
+**URDF: not exported** (there is no ``export_urdf``). URDF describes trees only: the six
+closures of the chains, the lumped leg's coupled slider and a free-floating platform are all
+outside it (its ``floating`` joint and ``mimic`` are ignored or read differently by most
+consumers). An open tree of platform plus six dangling legs would be a different machine,
+which falls and flails under the same leg forces, so every user would have to re-add the
+closures in a tool-specific way; MJCF expresses the machine as it is.
+"""
+import math
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from .files import atomic_open
+
+EMPTY_BODY_MASS_RATIO = 1e-5
+"""Mass given to a leg body its leg model leaves empty, as a fraction of the platform's mass."""
+SLIDER_SHARE = 1e-2
+"""Fraction of a sliding point mass (0 < c < 1: "lumped") moved onto an empty cylinder and piston."""
+LEG_GYRATION_RADIUS = 1e-3
+"""m: the isotropic radius of gyration added to every leg body's inertia (MuJoCo needs it > 0)."""
+TIMESTEP = 2e-4
+"""s: the MJCF model's time step."""
+EQUALITY_SOLREF = (0.002, 1.0)
+"""solref of every equality: time constant (s) and damping ratio."""
+EQUALITY_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+"""solimp of every equality: MuJoCo's largest impedance (its limit is 0.9999)."""
+
+
+# -- rotations --------------------------------------------------------------------------
+def rotation(x) -> np.ndarray:
+    """R = Rz(gamma) Ry(beta) Rx(alpha) of pose x (derivation §1)."""
+    a, b, g = x[3], x[4], x[5]
+    ca, sa, cb, sb, cg, sg = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(g), math.sin(g)
+    rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
+    ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
+    rz = np.array([[cg, -sg, 0], [sg, cg, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def _angular_map(x):
+    """(E, dE/dbeta, dE/dgamma): omega = E dTheta/dt in {B} (derivation §1, the exact map)."""
+    b, g = x[4], x[5]
+    cb, sb, cg, sg = math.cos(b), math.sin(b), math.cos(g), math.sin(g)
+    E = np.array([[cb * cg, -sg, 0], [cb * sg, cg, 0], [-sb, 0, 1]])
+    dEb = np.array([[-sb * cg, 0, 0], [-sb * sg, 0, 0], [-cb, 0, 0]])
+    dEg = np.array([[-cb * sg, -cg, 0], [cb * cg, -sg, 0], [0, 0, 0]])
+    return E, dEb, dEg
+
+
+def _quaternion(x):
+    """MuJoCo's (w, x, y, z) of R = Rz Ry Rx: q = qz qy qx."""
+    def product(p, q):
+        w1, x1, y1, z1 = p
+        w2, x2, y2, z2 = q
+        return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                         w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+    a, b, g = x[3] / 2, x[4] / 2, x[5] / 2
+    qx = np.array([math.cos(a), math.sin(a), 0, 0])
+    qy = np.array([math.cos(b), 0, math.sin(b), 0])
+    qz = np.array([math.cos(g), 0, 0, math.sin(g)])
+    return product(qz, product(qy, qx))
+
+
+def _home_frames(model):
+    """Per leg (R0 (3, 3): columns x, y, z of the cylinder frame, z along the leg at home; l0)."""
+    p = model.params
+    home = p.home_pose
+    R = rotation(home)
+    frames = []
+    for b, gt in zip(p.base_joints, p.platform_joints):
+        leg = home[:3] + R @ gt - b
+        length = float(np.linalg.norm(leg))
+        z = leg / length
+        across = np.cross([0.0, 0.0, 1.0], z)
+        if np.linalg.norm(across) < 1e-9:                # a vertical leg: any x across it
+            across = np.array([1.0, 0.0, 0.0])
+        xaxis = across / np.linalg.norm(across)
+        frames.append((np.column_stack([xaxis, np.cross(z, xaxis), z]), length))
+    return frames
+
+
+# -- the leg's bodies ---------------------------------------------------------------------
+def leg_bodies(model) -> dict:
+    """How the leg model's point masses sit on each leg's bodies.
+
+    {"cylinder": [(mass, z)], "piston": [(mass, z)], "sliders": [(mass, a, c)], "home_length": l0}
+    with z along the leg from the body's frame (B_i for the cylinder, the tip for the piston)
+    and a slider's mass at a + c l from B_i.  Every leg has the same home length only for
+    symmetric platforms, so this is for leg 1; ``_leg_xml`` builds each leg from its own l0."""
+    return _distribute(model, _home_frames(model)[0][1])
+
+
+def _distribute(model, l0):
+    p = model.params
+    cylinder, piston, sliders = [], [], []
+    for m in p.leg_point_masses(model.legs):
+        if m.mass == 0:
+            continue
+        if m.c == 0:
+            cylinder.append((m.mass, m.a))
+        elif m.c == 1:
+            piston.append((m.mass, m.a))
+        else:
+            sliders.append([m.mass, m.a, m.c])
+    tiny = EMPTY_BODY_MASS_RATIO * p.platform_mass
+    if not cylinder or not piston:
+        donors = [s for s in sliders if 0 < s[2] < 1]
+        if donors:
+            donor = max(donors, key=lambda s: s[0])
+            mass, a, c = donor
+            tiny = SLIDER_SHARE * mass
+            donor[0] = mass - tiny
+            home_place = a + c * l0
+            cylinder.append((tiny * (1 - c), home_place))
+            piston.append((tiny * c, home_place - l0))
+        else:
+            if not cylinder:
+                cylinder.append((tiny, l0 / 2))
+            if not piston:
+                piston.append((tiny, 0.0))
+    return {"cylinder": cylinder, "piston": piston, "sliders": [tuple(s) for s in sliders], "home_length": l0}
+
+
+def _inertial(masses):
+    """<inertial> of point masses [(m, z)] on a body's z axis, plus m r^2 isotropic."""
+    total = sum(m for m, _ in masses)
+    centre = sum(m * z for m, z in masses) / total
+    across = sum(m * (z - centre) ** 2 for m, z in masses) + total * LEG_GYRATION_RADIUS ** 2
+    along = total * LEG_GYRATION_RADIUS ** 2
+    return (f'<inertial pos="0 0 {_n(centre)}" mass="{_n(total)}" '
+            f'diaginertia="{_n(across)} {_n(across)} {_n(along)}"/>')
+
+
+def _n(value) -> str:
+    return repr(float(value))
+
+
+def _v(values) -> str:
+    return " ".join(_n(v) for v in values)
+
+
+# -- MJCF ---------------------------------------------------------------------------------
+def export_mjcf(model, path=None) -> str:
+    """The MuJoCo MJCF of ``model``'s machine (module docstring); written to ``path`` if given."""
+    from .model import Model
+    if not isinstance(model, Model):
+        raise ValueError(f"model must be a Model, got {type(model).__name__}")
+    p = model.params
+    home = p.home_pose
+    hold = model.inverse_dynamics(home, np.zeros(6), np.zeros(6))
+    frames = _home_frames(model)
+    hidden = 'contype="0" conaffinity="0"'
+    platform_radius = float(np.max(np.linalg.norm(p.platform_joints[:, :2], axis=1)))
+    base_radius = float(np.max(np.linalg.norm(p.base_joints[:, :2], axis=1)))
+    lines = [
+        f"<!-- Stewart platform exported by stewart_sim.export from {model!r}: legs {model.legs!r}. "
+        "SI units. ctrl = leg forces in N (positive extends the leg). -->",
+        '<mujoco model="stewart_platform">',
+        '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
+        f'  <option timestep="{_n(TIMESTEP)}" gravity="0 0 {_n(-p.g)}" integrator="implicitfast" solver="Newton" '
+        'iterations="100" tolerance="1e-12">',
+        '    <flag contact="disable"/>',
+        "  </option>",
+        "  <worldbody>",
+        f'    <body name="platform" pos="{_v(home[:3])}" quat="1 0 0 0">',
+        '      <freejoint name="platform_free"/>',
+        f'      <inertial pos="0 0 0" mass="{_n(p.platform_mass)}" diaginertia="{_v(p.platform_inertia)}"/>',
+        f'      <geom name="platform_plate" type="cylinder" size="{_n(platform_radius)} 0.004" {hidden} '
+        'rgba="0.3 0.5 0.8 0.8"/>',
+    ]
+    for i, gt in enumerate(p.platform_joints, 1):
+        lines.append(f'      <site name="platform_T{i}" pos="{_v(gt)}" size="0.004"/>')
+    lines += ["    </body>",
+              '    <body name="base" pos="0 0 0">',
+              f'      <geom name="base_plate" type="cylinder" pos="0 0 -0.005" size="{_n(base_radius)} 0.005" {hidden} '
+              'rgba="0.4 0.4 0.4 1"/>',
+              *[f'      <site name="base_B{i}" pos="{_v(b)}" size="0.004"/>' for i, b in enumerate(p.base_joints, 1)],
+              "    </body>"]
+    equalities = []
+    tendons = []
+    solref, solimp = _v(EQUALITY_SOLREF), _v(EQUALITY_SOLIMP)
+    for i, (b, (R0, l0)) in enumerate(zip(p.base_joints, frames), 1):
+        bodies = _distribute(model, l0)
+        xy = _v(np.r_[R0[:, 0], R0[:, 1]])
+        lines += [
+            f'    <body name="leg{i}_cylinder" pos="{_v(b)}" xyaxes="{xy}">',
+            f'      <joint name="leg{i}_u1" type="hinge" axis="1 0 0"/>',
+            f'      <joint name="leg{i}_u2" type="hinge" axis="0 1 0"/>',
+            "      " + _inertial(bodies["cylinder"]),
+            f'      <geom name="leg{i}_cylinder_geom" type="capsule" fromto="0 0 0 0 0 {_n(0.6 * l0)}" size="0.008" '
+            f'{hidden} rgba="0.7 0.7 0.7 1"/>',
+            f'      <body name="leg{i}_piston" pos="0 0 {_n(l0)}">',
+            f'        <joint name="leg{i}_slide" type="slide" axis="0 0 1"/>',
+            "        " + _inertial(bodies["piston"]),
+            f'        <geom name="leg{i}_piston_geom" type="capsule" fromto="0 0 {_n(-0.5 * l0)} 0 0 0" size="0.005" '
+            f'{hidden} rgba="0.9 0.6 0.2 1"/>',
+            f'        <site name="leg{i}_tip" pos="0 0 0" size="0.004"/>',
+            "      </body>",
+        ]
+        for k, (mass, a, c) in enumerate(bodies["sliders"], 1):
+            lines += [
+                f'      <body name="leg{i}_mass{k}" pos="0 0 {_n(a + c * l0)}">',
+                f'        <joint name="leg{i}_mass{k}_slide" type="slide" axis="0 0 1"/>',
+                "        " + _inertial([(mass, 0.0)]),
+                "      </body>",
+            ]
+            tendons.append(f'    <fixed name="leg{i}_mass{k}_travel"><joint joint="leg{i}_mass{k}_slide" coef="1"/></fixed>')
+            equalities.append(f'    <tendon name="leg{i}_mass{k}_coupling" tendon1="leg{i}_mass{k}_travel" '
+                              f'tendon2="leg{i}_length" polycoef="0 {_n(c)} 0 0 0" solref="{solref}" solimp="{solimp}"/>')
+        lines.append("    </body>")
+        tendons.insert(i - 1, f'    <spatial name="leg{i}_length"><site site="base_B{i}"/><site site="platform_T{i}"/></spatial>')
+        equalities.insert(i - 1, f'    <connect name="leg{i}_closure" site1="leg{i}_tip" site2="platform_T{i}" '
+                                 f'solref="{solref}" solimp="{solimp}"/>')
+    lines += ["  </worldbody>", *(["  <tendon>", *tendons, "  </tendon>"] if len(tendons) > 6 else []), "  <equality>", *equalities, "  </equality>", "  <actuator>"]
+    lines += [f'    <motor name="leg{i}_motor" joint="leg{i}_slide" gear="1"/>' for i in range(1, 7)]
+    qpos0 = np.r_[home[:3], 1.0, 0.0, 0.0, 0.0, np.zeros(_leg_dofs(model))]
+    lines += ["  </actuator>", "  <keyframe>",
+              f'    <key name="home" time="0" qpos="{_v(qpos0)}" ctrl="{_v(hold)}"/>',
+              "  </keyframe>", "</mujoco>", ""]
+    xml = "\n".join(lines)
+    if path is not None:
+        with atomic_open(path, "w") as f:
+            f.write(xml)
+    return xml
+
+
+def _leg_dofs(model):
+    frames = _home_frames(model)
+    return sum(3 + len(_distribute(model, l0)["sliders"]) for _, l0 in frames)
+
+
+# -- states -------------------------------------------------------------------------------
+def mujoco_state(model, x, xd) -> dict:
+    """{joint name: (qpos, qvel)} of the exported model at our pose x and rates xd (module docstring)."""
+    p = model.params
+    x = np.asarray(x, dtype=float)
+    xd = np.asarray(xd, dtype=float)
+    model.leg_lengths(x)                                 # checks the pose
+    R = rotation(x)
+    E = _angular_map(x)[0]
+    omega = E @ xd[3:]
+    state = {"platform_free": (np.r_[x[:3], _quaternion(x)], np.r_[xd[:3], R.T @ omega])}
+    for i, (b, gt, (R0, l0)) in enumerate(zip(p.base_joints, p.platform_joints, _home_frames(model)), 1):
+        arm = R @ gt
+        leg = x[:3] + arm - b
+        length = float(np.linalg.norm(leg))
+        u = leg / length
+        velocity = xd[:3] + np.cross(omega, arm)
+        rate = float(u @ velocity)
+        w = R0.T @ u
+        wd = R0.T @ ((velocity - rate * u) / length)
+        q2 = math.asin(max(-1.0, min(1.0, w[0])))
+        q1 = math.atan2(-w[1], w[2])
+        q2d = wd[0] / math.cos(q2)
+        q1d = (w[1] * wd[2] - w[2] * wd[1]) / (w[1] ** 2 + w[2] ** 2)
+        state[f"leg{i}_u1"] = (np.array([q1]), np.array([q1d]))
+        state[f"leg{i}_u2"] = (np.array([q2]), np.array([q2d]))
+        state[f"leg{i}_slide"] = (np.array([length - l0]), np.array([rate]))
+        for k, (_, _, c) in enumerate(_distribute(model, l0)["sliders"], 1):
+            state[f"leg{i}_mass{k}_slide"] = (np.array([c * (length - l0)]), np.array([c * rate]))
+    return state
+
+
+def set_state(mj_model, mj_data, model, x, xd):
+    """Write ``mujoco_state(model, x, xd)`` into ``mj_data`` (qpos, qvel; by joint name)."""
+    for name, (q, qd) in mujoco_state(model, x, xd).items():
+        joint = mj_model.joint(name)
+        mj_data.qpos[joint.qposadr[0]:joint.qposadr[0] + len(q)] = q
+        mj_data.qvel[joint.dofadr[0]:joint.dofadr[0] + len(qd)] = qd
+
+
+def euler_accelerations(x, xd, free_qacc) -> np.ndarray:
+    """Our Xdd from the free joint's qacc (6,) = [d2P/dt2 in {B}, d(omega_T)/dt in {T}] at (x, xd):
+    domega/dt = R d(omega_T)/dt, and d2Theta/dt2 = E^-1 (domega/dt - dE/dt dTheta/dt)."""
+    x = np.asarray(x, dtype=float)
+    xd = np.asarray(xd, dtype=float)
+    free_qacc = np.asarray(free_qacc, dtype=float)
+    E, dEb, dEg = _angular_map(x)
+    Edot = dEb * xd[4] + dEg * xd[5]
+    angular = rotation(x) @ free_qacc[3:]
+    return np.r_[free_qacc[:3], np.linalg.solve(E, angular - Edot @ xd[3:])]

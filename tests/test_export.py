@@ -1,0 +1,138 @@
+"""The MuJoCo export (stewart_sim.export): the MJCF loads, weighs what our machine weighs, holds
+still under our static holding forces, sags without them, and its platform accelerations agree
+with Model.forward_dynamics."""
+import math
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+from stewart_sim import export                      # noqa: E402
+from stewart_sim.model import Model                  # noqa: E402
+
+LEGS = ("two_mass", "lumped", "massless")
+ACCELERATION_TOLERANCE = {"two_mass": 2e-3, "massless": 2e-3, "lumped": 3e-2}
+"""Relative error of the platform's linear and angular accelerations (each against its norm):
+measured 1.1e-3 / 4e-5 (two_mass), 2.2e-4 / 5e-5 (massless, 1.1e-5 kg leg bodies), 1.4e-2 /
+6e-3 (lumped: a 0.55 kg slider coupled through a 1 % share on the piston, whose soft
+coupling dominates)."""
+CHAIN_TOLERANCE = 1e-4
+"""m: largest gap between a piston tip and its T_i while holding; measured 7e-9 m (two_mass), 4e-7 m
+(lumped), 6e-5 m (massless: the soft connect's compliance grows as 1/mass of the 1.1e-5 kg piston)."""
+
+
+@pytest.fixture(scope="module", params=LEGS)
+def machine(request):
+    model = Model("A", "exact", request.param)
+    mj_model = mujoco.MjModel.from_xml_string(export.export_mjcf(model))
+    return model, mj_model
+
+
+def _ours_total_mass(model):
+    p = model.params
+    return p.platform_mass + 6 * sum(m.mass for m in p.leg_point_masses(model.legs))
+
+
+def test_file_loads_and_names(tmp_path, machine):
+    model, _ = machine
+    path = tmp_path / "stewart.xml"
+    xml = export.export_mjcf(model, path)
+    assert path.read_text(encoding="utf-8") == xml
+    mj_model = mujoco.MjModel.from_xml_path(str(path))
+    for name in ("base", "platform", *[f"leg{i}_{part}" for i in range(1, 7) for part in ("cylinder", "piston")]):
+        mj_model.body(name)
+    for i in range(1, 7):
+        assert mj_model.actuator(f"leg{i}_motor").trnid[0] == mj_model.joint(f"leg{i}_slide").id
+    assert [mj_model.actuator(i).name for i in range(mj_model.nu)] == [f"leg{i}_motor" for i in range(1, 7)]
+    assert mj_model.nkey == 1 and mj_model.opt.gravity[2] == -model.params.g
+
+
+def test_total_mass(machine):
+    model, mj_model = machine
+    extra = 0.0
+    if model.legs == "massless":                    # 12 leg bodies of EMPTY_BODY_MASS_RATIO * platform mass
+        extra = 12 * export.EMPTY_BODY_MASS_RATIO * model.params.platform_mass
+    assert abs(mj_model.body_subtreemass[0] - (_ours_total_mass(model) + extra)) < 1e-9
+
+
+def test_home_state_closes_the_chains(machine):
+    model, mj_model = machine
+    data = mujoco.MjData(mj_model)
+    mujoco.mj_resetDataKeyframe(mj_model, data, 0)
+    qpos = data.qpos.copy()
+    export.set_state(mj_model, data, model, model.params.home_pose, np.zeros(6))
+    assert np.allclose(data.qpos, qpos, atol=1e-12) and np.allclose(data.qpos, mj_model.qpos0, atol=1e-12)
+    mujoco.mj_forward(mj_model, data)
+    assert np.abs(data.efc_pos[:data.ne]).max() < 1e-12
+
+
+def _simulate(model, mj_model, ctrl, seconds=0.5):
+    data = mujoco.MjData(mj_model)
+    mujoco.mj_resetDataKeyframe(mj_model, data, 0)
+    data.ctrl[:] = ctrl
+    home = model.params.home_pose[:3]
+    drift = gap = 0.0
+    for _ in range(int(round(seconds / mj_model.opt.timestep))):
+        mujoco.mj_step(mj_model, data)
+        drift = max(drift, np.linalg.norm(data.qpos[:3] - home))
+        gap = max(gap, max(np.linalg.norm(data.site(f"leg{i}_tip").xpos - data.site(f"platform_T{i}").xpos)
+                           for i in range(1, 7)))
+    return data, drift, gap
+
+
+def test_holds_under_static_forces_and_sags_without(machine):
+    model, mj_model = machine
+    hold = model.inverse_dynamics(model.params.home_pose, np.zeros(6), np.zeros(6))
+    data = mujoco.MjData(mj_model)
+    mujoco.mj_resetDataKeyframe(mj_model, data, 0)
+    assert np.allclose(data.ctrl, hold)
+    _, drift, gap = _simulate(model, mj_model, hold)
+    assert drift < 1e-3 and gap < CHAIN_TOLERANCE
+    data, _, _ = _simulate(model, mj_model, np.zeros(6))
+    assert data.qpos[2] < model.params.home_pose[2] - 1e-3
+
+
+def _states(model, n=4, seed=1):
+    rng = np.random.default_rng(seed)
+    home = model.params.home_pose
+    hold = model.inverse_dynamics(home, np.zeros(6), np.zeros(6))
+    yield home, np.zeros(6), hold + rng.uniform(-2, 2, 6)
+    for _ in range(n - 1):
+        yield (home + np.r_[rng.uniform(-0.02, 0.02, 3), rng.uniform(-0.1, 0.1, 3)],
+               np.r_[rng.uniform(-0.1, 0.1, 3), rng.uniform(-0.5, 0.5, 3)], hold + rng.uniform(-2, 2, 6))
+
+
+def test_accelerations_agree_with_forward_dynamics(machine):
+    model, mj_model = machine
+    data = mujoco.MjData(mj_model)
+    worst = np.zeros(2)
+    for x, xd, forces in _states(model):
+        mujoco.mj_resetData(mj_model, data)
+        export.set_state(mj_model, data, model, x, xd)
+        data.ctrl[:] = forces
+        mujoco.mj_forward(mj_model, data)
+        assert np.abs(data.efc_pos[:data.ne]).max() < 1e-12     # the state closes every chain ...
+        assert np.abs(data.efc_vel[:data.ne]).max() < 1e-12     # ... and moves along them
+        ours = model.forward_dynamics(x, xd, forces)
+        theirs = export.euler_accelerations(x, xd, data.qacc[:6])
+        worst = np.maximum(worst, [np.linalg.norm(theirs[:3] - ours[:3]) / np.linalg.norm(ours[:3]),
+                                   np.linalg.norm(theirs[3:] - ours[3:]) / np.linalg.norm(ours[3:])])
+    print(model.legs, "relative acceleration error (linear, angular):", worst)
+    assert worst.max() < ACCELERATION_TOLERANCE[model.legs]
+
+
+def test_state_conversion_matches_mujoco_kinematics():
+    """qvel of set_state is the derivative of its qpos: integrate qpos by MuJoCo over a short step
+    and compare with set_state at the pose reached by our rates."""
+    model = Model("A", "exact", "two_mass")
+    mj_model = mujoco.MjModel.from_xml_string(export.export_mjcf(model))
+    data = mujoco.MjData(mj_model)
+    x = model.params.home_pose + np.array([0.01, -0.005, 0.01, 0.05, -0.04, 0.08])
+    xd = np.array([0.05, 0.02, -0.03, 0.3, -0.2, 0.4])
+    h = 1e-6
+    export.set_state(mj_model, data, model, x, xd)
+    qpos = data.qpos.copy()
+    mujoco.mj_integratePos(mj_model, qpos, data.qvel, h)
+    export.set_state(mj_model, data, model, x + h * xd, xd)
+    assert np.abs(qpos - data.qpos).max() < 1e-10
