@@ -22,24 +22,29 @@ World frame = our base frame {B} (z up), gravity ``-Params.g`` along z.
   ``leg{i}_slide`` (qpos = l_i - l_i(home)); site ``leg{i}_tip`` at its frame origin.
 - the leg's point masses (``Params.leg_point_masses(model.legs)``, mass m at a + c l from
   B_i): those with c = 0 on the cylinder, those with c = 1 on the piston, and each other one
-  on its own body ``leg{i}_mass{k}`` sliding along the leg on ``leg{i}_mass{k}_slide``, which an
-  equality ``joint`` constraint holds at c times the piston's slide (qpos = c (l - l_home)).
-  So "two_mass" is m1 on the cylinder at l1/2 and m2 on the piston l2/2 below the tip, and
-  "lumped" [33] is its one mass M_l on a slider at Ihat + (m2/M_l) l: exactly the paper's
-  distribution (a single rigid body could not carry it: a point moving at c = m2/M_l of the
-  leg's rate is neither on the cylinder nor on the piston).
-- Empty bodies. MuJoCo needs a positive mass on every moving body. A cylinder or piston that
-  its leg model leaves empty gets ``EMPTY_BODY_MASS_RATIO`` x platform_mass (1.1e-4 kg for the
-  paper's platform). Where the leg model has a mass with 0 < c < 1 ("lumped"), that mass is
-  taken from it: (1 - c) of it onto the cylinder and c onto the piston, both at the point's
-  home place, which keeps the leg's total mass and its first moments Q0, Q1 (so its centre
-  of mass and its gravity at every pose) exactly, and changes the second moments S0, S1, S2
-  of derivation §11 by that small amount only.  "massless" legs have no mass to take it
-  from: the machine then weighs 12 x that more than ours.  Why not tinier: the connect
-  constraints are soft in MuJoCo's sense, their compliance scaling with the inverse mass of
-  what they join, so a chain closing on a 1e-9 kg piston would open by millimetres under the
-  leg forces; 1e-4 of the platform keeps the chains closed to micrometres (tests) while
-  changing the accelerations by about 1e-3 relative.
+  on its own body ``leg{i}_mass{k}``, a child of the cylinder sliding along the leg on
+  ``leg{i}_mass{k}_slide``, held at c (l - l_home) by an equality ``tendon`` constraint between
+  the fixed tendon of that slide and the spatial tendon ``leg{i}_length`` from site ``base_B{i}``
+  to ``platform_T{i}`` (whose length is l). So "two_mass" is m1 on the cylinder at l1/2 and m2
+  on the piston l2/2 below the tip, exactly; "lumped" [33] is its mass M_l on a slider at
+  Ihat + (m2/M_l) l. (No pair of masses on the cylinder and piston alone can be the lumped
+  leg: a point moving at c = m2/M_l of the leg's rate is on neither, and masses with c = 0
+  and c = 1 always have S2 = Q1, the lumped one S2 = c Q1.) The coupling acts on the spatial
+  tendon, not on the piston's slide: through the light piston it would be far softer (below).
+- Empty bodies. MuJoCo needs a positive mass on every moving body.
+  - "lumped": ``SLIDER_SHARE`` = 1 % of the sliding mass is moved onto the cylinder ((1 - c) of
+    it) and the piston (c of it), both at the point's home place. That keeps the leg's total
+    mass and its first moments Q0, Q1 exactly (its centre of mass at home and its weight at
+    every pose), and adds 1 % x c (1 - c) M_l (1e-3 kg) to the sliding inertia S2 (derivation §11).
+  - "massless": each cylinder and piston weighs ``EMPTY_BODY_MASS_RATIO`` = 1e-5 x
+    platform_mass (1.1e-5 kg for the paper's platform), the cylinder's at l/2, the piston's at
+    the tip; the machine then weighs 12 x that more than ours (1.4e-4 kg, 1.2e-4 relative).
+  Why not tinier: MuJoCo's equality constraints are soft, each with a compliance R of 1e-4
+  (its stiffest impedance, 0.9999) times its row's inverse inertia at qpos0, and the piston's
+  inverse mass dominates that of the connect: the chains' gap under load grows as 1/mass
+  (6e-5 m under the holding forces with 1.1e-5 kg pistons), and a heavy slider coupled through
+  a light piston would see accelerations off by tens of percent. The lumped leg's 1 % is the
+  measured compromise between that softness and the S2 it adds (accelerations within 1.5 %).
 - Inertias. Our legs are points on the leg axis with no moment of inertia of their own
   (derivation §11). Each leg body gets the inertia of its point masses about its centre
   (sum m (z - z_c)^2 across the axis for several masses on one body) plus an isotropic
@@ -59,7 +64,8 @@ Newton solver (100 iterations, tolerance 1e-12), contacts disabled (the geoms ar
 contype = conaffinity = 0, and carry no mass: ``inertiafromgeom="false"``). Every equality has
 solref = (2 ms, damping ratio 1), ten time steps, and solimp = (0.9999, 0.9999, ...),
 MuJoCo's stiffest impedance: the constraint forces then differ from the hard ones by about
-1e-4 relative, and the chains stay closed to within 1e-5 m under the paper's loads (tests).
+1e-4 relative, and the chains stay closed to within 1e-4 m while holding the paper's platform
+(measured 7e-9 m two_mass, 4e-7 m lumped, 6e-5 m massless; tests).
 
 **State from ours**: ``mujoco_state(model, x, xd)`` gives qpos and qvel by joint name for a pose
 and its rates: the free joint's position P and quaternion of R = Rz Ry Rx, its velocity
@@ -83,7 +89,7 @@ import numpy as np
 from .files import atomic_open
 
 EMPTY_BODY_MASS_RATIO = 1e-5
-"""Mass given to a leg body its leg model leaves empty, as a fraction of the platform's mass."""
+"""Mass of a leg body that a leg model with no sliding mass ("massless") leaves empty, per platform mass."""
 SLIDER_SHARE = 1e-2
 """Fraction of a sliding point mass (0 < c < 1: "lumped") moved onto an empty cylinder and piston."""
 LEG_GYRATION_RADIUS = 1e-3
@@ -155,8 +161,8 @@ def leg_bodies(model) -> dict:
 
     {"cylinder": [(mass, z)], "piston": [(mass, z)], "sliders": [(mass, a, c)], "home_length": l0}
     with z along the leg from the body's frame (B_i for the cylinder, the tip for the piston)
-    and a slider's mass at a + c l from B_i.  Every leg has the same home length only for
-    symmetric platforms, so this is for leg 1; ``_leg_xml`` builds each leg from its own l0."""
+    and a slider's mass at a + c l from B_i.  For leg 1 (legs differ only by their home
+    length l0, which ``export_mjcf`` takes per leg)."""
     return _distribute(model, _home_frames(model)[0][1])
 
 

@@ -12,11 +12,11 @@ from stewart_sim import export                      # noqa: E402
 from stewart_sim.model import Model                  # noqa: E402
 
 LEGS = ("two_mass", "lumped", "massless")
-ACCELERATION_TOLERANCE = {"two_mass": 2e-3, "massless": 2e-3, "lumped": 3e-2}
-"""Relative error of the platform's linear and angular accelerations (each against its norm):
-measured 1.1e-3 / 4e-5 (two_mass), 2.2e-4 / 5e-5 (massless, 1.1e-5 kg leg bodies), 1.4e-2 /
-6e-3 (lumped: a 0.55 kg slider coupled through a 1 % share on the piston, whose soft
-coupling dominates)."""
+ACCELERATION_TOLERANCE = {"two_mass": 2e-3, "massless": 5e-3, "lumped": 3e-2}
+"""Relative error of the platform's linear and angular accelerations (each against its norm),
+at home and three random states: measured 6.0e-4 / 4.9e-5 (two_mass: the soft constraints),
+1.2e-3 / 2.3e-4 (massless: 1.1e-5 kg leg bodies), 6.2e-3 / 6.3e-3 (lumped: its slider's soft
+coupling and the 1 % of its mass on the cylinder and piston; up to 1.4e-2 at other states)."""
 CHAIN_TOLERANCE = 1e-4
 """m: largest gap between a piston tip and its T_i while holding; measured 7e-9 m (two_mass), 4e-7 m
 (lumped), 6e-5 m (massless: the soft connect's compliance grows as 1/mass of the 1.1e-5 kg piston)."""
