@@ -5,6 +5,7 @@
     stewart-sim simulate CONFIG.toml [--out DIR]
     stewart-sim workspace|size|linearize|forward-kinematics CONFIG.toml [--out DIR]
     stewart-sim identify RECORD.csv --fit NAME[,NAME...] [--config RUN.toml] [--out DIR]
+    stewart-sim export mjcf [--config RUN.toml] --out FILE.xml
     stewart-sim sweep CONFIG.toml [--scheduler ADDRESS] [--workers N] [--chunk-size N] [--out DIR]
     stewart-sim example-config [NAME] [--copy DIR]   # print an example TOML (examples/), or copy them all
     stewart-sim derive [...]            # python -m stewart_sim.derive [...]
@@ -199,6 +200,25 @@ def command_sweep(args):
     return 0
 
 
+def command_export(args):
+    from .config import ConfigError, load_config
+    from .export import export_mjcf
+    from .model import Model
+    try:
+        model = load_config(args.config).machine.model if args.config is not None else Model()
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    out = Path(args.out)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        export_mjcf(model, out)
+    except OSError as e:
+        raise UsageError(f"--out: cannot write {out}: {e.strerror or e}") from None
+    _log(f"{args.format}: {model!r} (the closed chains as equality constraints, ctrl = leg forces in N)")
+    _wrote([out])
+    return 0
+
+
 def command_example_config(args):
     examples = _examples()
     if args.copy is not None:
@@ -313,6 +333,17 @@ def build_parser():
     w.add_argument("--chunk-size", type=_positive_int, default=None, metavar="N",
                    help="runs per Dask task (default runs / (4 x the cluster's threads))")
     w.set_defaults(run=command_sweep)
+
+    m = sub.add_parser("export", help="write the machine as a MuJoCo model (mjcf)",
+                       description="Write the machine of a TOML file (default the paper's) as a MuJoCo MJCF model: "
+                                   "the platform a free body, each leg a universal joint, a cylinder, a slide joint "
+                                   "and a piston, the closed chains as equality constraints, six force actuators "
+                                   "(ctrl = leg force in N), gravity, and the home pose.  URDF cannot hold the "
+                                   "closed chains (stewart_sim.export).")
+    m.add_argument("format", choices=("mjcf",), help="mjcf")
+    m.add_argument("--config", type=Path, default=None, help="TOML run file of the machine (default the paper's)")
+    m.add_argument("--out", required=True, help="the file to write, e.g. stewart.xml")
+    m.set_defaults(run=command_export)
 
     x = sub.add_parser("example-config", help="print an example TOML run file, or copy them all",
                        description="Print an example TOML run file (simulate: the paper's machine; my_platform: "

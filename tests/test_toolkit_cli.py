@@ -200,3 +200,13 @@ def test_sweep_command_writes_one_row_per_run(tmp_path):
     assert all(r["status"] == "ok" for r in rows)
     path.write_text(path.read_text().replace("[1.0, 2.0]", "[-1.0]"))
     assert cli.main(["sweep", str(path), "--out", str(tmp_path / "bad")]) == 2
+
+
+def test_export_command_writes_a_mujoco_model_of_the_file(examples, tmp_path):
+    mujoco = pytest.importorskip("mujoco")
+    out = tmp_path / "mine.xml"
+    assert cli.main(["export", "mjcf", "--config", str(examples / "my_platform.toml"), "--out", str(out)]) == 0
+    mj = mujoco.MjModel.from_xml_path(str(out))
+    p = load_config(examples / "my_platform.toml").machine.model.params
+    assert mj.nu == 6 and abs(mj.body("platform").mass[0] - p.platform_mass) < 1e-12
+    assert cli.main(["export", "urdf", "--out", str(out)]) == 2
