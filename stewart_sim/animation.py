@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from matplotlib.animation import FuncAnimation
 
 from .checks import ArgumentError
 from .files import atomic_open
@@ -55,9 +56,10 @@ class AnimationParts:
     ``times`` (n,) s and ``poses`` (n, 6) m, rad: each frame's time and interpolated pose;
     ``draw(k)``: set every artist to frame k (what the animation calls); the artists: the
     ``cylinders`` and ``pistons`` (six Line3D each, leg i in row i), the ``platform`` polygon
-    (Line3D, closed), the body ``frame_axes`` (three Line3D: x, y, z), the ``trail`` of the
-    platform centre (Line3D or None), the time ``cursor`` (Line2D or None); ``simulation``: the
-    name of the simulation shown (None for a SimulationResult)."""
+    (Line3D, closed) and its fill (``platform_fill``), the body ``frame_axes`` (three Line3D:
+    x, y, z), the ``trail`` of the platform centre (Line3D or None), the time ``cursor`` (Line2D
+    or None), the ``clock`` text; ``simulation``: the name of the simulation shown (None for a
+    SimulationResult); ``fps`` and ``dpi``: those ``animate`` was given."""
     figure: object
     times: np.ndarray
     poses: np.ndarray
@@ -65,10 +67,14 @@ class AnimationParts:
     cylinders: list
     pistons: list
     platform: object
+    platform_fill: object
     frame_axes: list
     trail: object
     cursor: object
+    clock: object
     simulation: str | None
+    fps: float = 30.0
+    dpi: float = 100.0
 
 
 # -- the records ------------------------------------------------------------------------
@@ -185,6 +191,22 @@ def leg_segments(params, pose) -> tuple:
 
 
 # -- the animation ----------------------------------------------------------------------
+class StewartAnimation(FuncAnimation):
+    """The FuncAnimation ``animate`` returns: its ``to_jshtml`` (what a notebook shows) writes
+    through ``save``, which draws only each frame's moving artists, several times faster than
+    matplotlib's; ``parts``: the frames and artists (``AnimationParts``)."""
+
+    def to_jshtml(self, fps=None, embed_frames=True, default_mode=None):
+        if not embed_frames or default_mode not in (None, "loop") or not hasattr(self, "parts"):
+            return super().to_jshtml(fps, embed_frames, default_mode)
+        if getattr(self, "_stewart_html", None) is None:
+            import tempfile
+            with tempfile.TemporaryDirectory() as folder:
+                path = save(self, Path(folder) / "animation.html", fps or self.parts.fps, self.parts.dpi)
+                self._stewart_html = path.read_text(encoding="utf-8")
+        return self._stewart_html
+
+
 def _model_of(model):
     from .model import Model
     from .params import Params
@@ -213,7 +235,6 @@ def animate(result, model, path=None, fps=30, speed=1.0, trail=True, lengths=Tru
     (``to_jshtml``: plays in a browser or Jupyter), written atomically.  ``dpi``, ``figsize``:
     of the frames; ``title``: above the figure (default the simulation's name).
     """
-    from matplotlib.animation import FuncAnimation
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
@@ -309,25 +330,92 @@ def animate(result, model, path=None, fps=30, speed=1.0, trail=True, lengths=Tru
                 *([trail_line] if trail_line is not None else []), *([cursor] if cursor is not None else [])]
 
     draw(0)
-    anim = FuncAnimation(fig, draw, frames=n, init_func=lambda: draw(0), interval=1000.0 / fps, blit=False,
+    anim = StewartAnimation(fig, draw, frames=n, init_func=lambda: draw(0), interval=1000.0 / fps, blit=False,
                          repeat=True, cache_frame_data=False)
-    anim.parts = AnimationParts(fig, times, poses, draw, cylinders, pistons, platform, frame_axes, trail_line,
-                                cursor, name)
+    anim.parts = AnimationParts(fig, times, poses, draw, cylinders, pistons, platform, platform_fill, frame_axes,
+                                trail_line, cursor, clock, name, fps, dpi)
     if path is not None:
         save(anim, path, fps, dpi=dpi, suffix=suffix)
     return anim
+
+
+class _Frames:
+    """The figure as the movie writers see it (``writer.saving(frames, ...)``): ``savefig``
+    renders the current frame by blitting, the moving artists over the still background (the
+    axes, their ticks and labels, the base, the side panel's lines), drawn once; so that each
+    frame draws only the artists that move.  Within ``with``: the moving artists are animated
+    (left out of a full draw) and the figure at ``dpi``."""
+
+    def __init__(self, parts, dpi):
+        self.parts, self.dpi = parts, dpi
+        self.figure = parts.figure
+        self._key = self._background = None
+
+    def moving(self):
+        parts = self.parts
+        return [*parts.cylinders, *parts.pistons, parts.platform, parts.platform_fill, *parts.frame_axes,
+                parts.clock, *(a for a in (parts.trail, parts.cursor) if a is not None)]
+
+    def __enter__(self):
+        self._saved = (self.figure.dpi, [(a, a.get_animated()) for a in self.moving()])
+        self.figure.dpi = self.dpi
+        for a in self.moving():
+            a.set_animated(True)
+        return self
+
+    def __exit__(self, *exc):
+        dpi, animated = self._saved
+        for a, flag in animated:
+            a.set_animated(flag)
+        self.figure.dpi = dpi
+        self._key = self._background = None
+
+    def get_size_inches(self):
+        return self.figure.get_size_inches()
+
+    def set_size_inches(self, w, h=None, forward=True):
+        self.figure.set_size_inches(w, h, forward=forward)
+
+    def render(self):
+        """The current frame, RGBA (h, w, 4) uint8."""
+        canvas = self.figure.canvas
+        key = (tuple(self.figure.get_size_inches()), self.figure.dpi)
+        if key != self._key:
+            canvas.draw()
+            self._background, self._key = canvas.copy_from_bbox(self.figure.bbox), key
+        canvas.restore_region(self._background)
+        for artist in self.moving():
+            if hasattr(artist, "do_3d_projection"):
+                artist.do_3d_projection()
+            artist.axes.draw_artist(artist)
+        return np.asarray(canvas.buffer_rgba())
+
+    def savefig(self, fname, format=None, dpi=None, **kwargs):
+        if dpi is not None and dpi != self.figure.dpi:
+            raise ValueError(f"frames are drawn at dpi = {self.figure.dpi}, not {dpi}")
+        rgba = self.render()
+        if format == "rgba":
+            fname.write(rgba.tobytes())
+        elif format == "png":
+            from PIL import Image
+            Image.fromarray(rgba).save(fname, format="PNG")
+        else:
+            raise ValueError(f"frames as {format!r}: only 'rgba' and 'png'")
 
 
 def save(anim, path, fps=30, dpi=100, suffix=None):
     """Write ``anim`` (of ``animate``) to ``path`` by its suffix (``SUFFIXES``), atomically:
     .gif with matplotlib's PillowWriter, .mp4 with its FFMpegWriter (ValueError naming "out"
     where matplotlib finds no ffmpeg), .html with its HTMLWriter, frames embedded (what
-    ``to_jshtml`` writes).  Each frame is drawn once.  Returns the path."""
+    ``to_jshtml`` writes; up to ``HTML_EMBED_LIMIT_MB``).  The still parts are drawn once and
+    each frame draws only what moves (``_Frames``), several times faster than
+    ``anim.save``, with the same pixels.  Returns the path."""
     from matplotlib import rc_context
     from matplotlib.animation import FFMpegWriter, HTMLWriter, PillowWriter
     path = Path(path)
     suffix = suffix or _suffix(path)
     fps = _positive("fps", fps, "frames per second")
+    dpi = _positive("dpi", dpi, "dots per inch")
     parts = anim.parts
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.{uuid.uuid4().hex[:8]}.tmp{suffix}")
@@ -339,7 +427,7 @@ def save(anim, path, fps=30, dpi=100, suffix=None):
         with rc_context({"animation.embed_limit": HTML_EMBED_LIMIT_MB}):
             writer = HTMLWriter(fps=fps, embed_frames=True, default_mode="loop")
     try:
-        with writer.saving(parts.figure, tmp, dpi):
+        with _Frames(parts, dpi) as frames, writer.saving(frames, tmp, dpi):
             for k in range(len(parts.times)):
                 parts.draw(k)
                 writer.grab_frame()
@@ -348,11 +436,7 @@ def save(anim, path, fps=30, dpi=100, suffix=None):
     finally:
         if tmp.exists():
             tmp.unlink()
-        if suffix == ".html":                      # HTMLWriter's frames folder, if any
-            frames = tmp.with_name(tmp.stem + "_frames")
-            if frames.is_dir():
-                import shutil
-                shutil.rmtree(frames, ignore_errors=True)
+    parts.draw(0)
     return path
 
 

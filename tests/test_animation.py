@@ -36,7 +36,9 @@ def result(model):
 
 @pytest.fixture(scope="module")
 def anim(result, model):
-    return animation.animate(result, model, fps=FPS, speed=SPEED)
+    anim = animation.animate(result, model, fps=FPS, speed=SPEED)
+    yield anim
+    anim._draw_was_started = True     # never saved, on purpose: no "deleted without rendering" warning
 
 
 def test_frames_are_the_resampled_records(anim, result):
@@ -115,6 +117,32 @@ def test_html_holds_the_frames(anim, tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["run.html"]
 
 
+def test_frames_drawn_by_blitting_match_a_full_draw(anim):
+    """save draws the still parts once and each frame's moving artists over them: the same
+    picture as a full draw but for the order of overlapping parts (the moving ones on top)."""
+    frames = animation._Frames(anim.parts, DPI)
+    canvas = anim.parts.figure.canvas
+    with frames:
+        for k in (1, N_FRAMES - 1):
+            anim.parts.draw(k)
+            blitted = frames.render().copy()
+            for artist in frames.moving():
+                artist.set_animated(False)
+            canvas.draw()
+            full = np.asarray(canvas.buffer_rgba())
+            assert np.mean(np.any(blitted != full, axis=-1)) < 0.01
+            for artist in frames.moving():
+                artist.set_animated(True)
+    assert not any(artist.get_animated() for artist in frames.moving())
+    assert anim.parts.figure.dpi == 100
+
+
+def test_to_jshtml_is_the_html_file(result, model):
+    anim = animation.animate(result, model, fps=FPS, speed=SPEED, dpi=DPI)
+    html = anim.to_jshtml()
+    assert html.count("data:image/png;base64") == N_FRAMES and anim.to_jshtml() is html
+
+
 def test_mp4_refused_without_ffmpeg(result, model, tmp_path, monkeypatch):
     from matplotlib import animation as mpl_animation
     monkeypatch.setattr(mpl_animation.writers, "is_available", lambda name: False)
@@ -173,6 +201,8 @@ def test_series_dicts(result, model, tmp_path):
     np.testing.assert_array_equal(second.parts.poses[0], result.x[-1])
     plain = animation.animate({"t": result.t, "x": result.x}, model.params, fps=FPS, speed=SPEED)
     np.testing.assert_array_equal(plain.parts.poses, first.parts.poses)
+    for anim in (first, second, plain):
+        anim._draw_was_started = True     # not saved, on purpose
     with pytest.raises(ArgumentError):
         animation.animate(series, model, simulation="c")
     with pytest.raises(ValueError, match="strictly increasing"):
