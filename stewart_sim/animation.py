@@ -28,6 +28,7 @@ import math
 import os
 import uuid
 import warnings
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,7 +36,6 @@ import numpy as np
 from matplotlib.animation import FuncAnimation
 
 from .checks import ArgumentError
-from .files import atomic_open
 
 SUFFIXES = (".gif", ".mp4", ".html")
 """The animation files ``animate`` and ``animate_file`` write, by the output's suffix."""
@@ -357,23 +357,26 @@ class _Frames:
                 parts.clock, *(a for a in (parts.trail, parts.cursor) if a is not None)]
 
     def __enter__(self):
-        self._saved = (self.figure.dpi, [(a, a.get_animated()) for a in self.moving()])
+        self._saved = (self.figure.dpi, self.figure.get_size_inches().copy(),
+                       [(a, a.get_animated()) for a in self.moving()])
         self.figure.dpi = self.dpi
         for a in self.moving():
             a.set_animated(True)
         return self
 
     def __exit__(self, *exc):
-        dpi, animated = self._saved
+        dpi, size, animated = self._saved
         for a, flag in animated:
             a.set_animated(flag)
         self.figure.dpi = dpi
+        self.figure.set_size_inches(size)          # FFMpegWriter may have evened the pixel sizes
         self._key = self._background = None
 
     def get_size_inches(self):
         return self.figure.get_size_inches()
 
     def set_size_inches(self, w, h=None, forward=True):
+        """What FFMpegWriter calls for h264's even pixel sizes: the figure's (then a new background)."""
         self.figure.set_size_inches(w, h, forward=forward)
 
     def render(self):
@@ -475,7 +478,10 @@ def animate_file(npz_path, simulation=None, out=None, fps=30, speed=1.0, trail=T
     fps, speed = _positive("fps", fps, "frames per second"), _positive("speed", speed, "simulated s per played s")
     if not npz_path.is_file():
         raise ArgumentError("npz_path", f"{str(npz_path)!r} is not a file")
-    series = read_series_npz(npz_path)
+    try:
+        series = read_series_npz(npz_path)
+    except (OSError, ValueError, zipfile.BadZipFile) as e:
+        raise ArgumentError("npz_path", f"{str(npz_path)!r} is not a readable NPZ of a run: {e}") from None
     names = _simulations(series)
     if not names:
         raise ValueError(f"{npz_path}: the NPZ holds no simulation")

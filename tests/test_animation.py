@@ -152,6 +152,15 @@ def test_mp4_refused_without_ffmpeg(result, model, tmp_path, monkeypatch):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.skipif(not __import__("matplotlib.animation").animation.writers.is_available("ffmpeg"),
+                    reason="no ffmpeg")
+def test_mp4_where_ffmpeg_is(anim, tmp_path):
+    size = anim.parts.figure.get_size_inches().copy()
+    path = animation.save(anim, tmp_path / "run.mp4", fps=FPS, dpi=37)    # odd pixel sizes: h264 evens them
+    assert path.stat().st_size > 0 and [p.name for p in tmp_path.iterdir()] == ["run.mp4"]
+    np.testing.assert_array_equal(anim.parts.figure.get_size_inches(), size)
+
+
 @pytest.mark.parametrize("kwargs, argument", [
     (dict(fps=0), "fps"), (dict(fps=float("nan")), "fps"), (dict(speed=-1.0), "speed"), (dict(speed="2"), "speed"),
     (dict(path="run.avi"), "out"), (dict(path="run"), "out"), (dict(fps=1e6, speed=1e-6), "fps")])
@@ -189,6 +198,11 @@ def test_npz_round_trip(result, model, tmp_path):
     with pytest.raises(ArgumentError) as e:
         animation.animate_file(npz, out=tmp_path / "run.png")
     assert e.value.argument == "out"
+    (tmp_path / "bad.npz").write_text("not an npz")
+    for path in (tmp_path / "bad.npz", tmp_path / "missing.npz"):
+        with pytest.raises(ArgumentError) as e:
+            animation.animate_file(path)
+        assert e.value.argument == "npz_path" and path.name in str(e.value)
 
 
 def test_series_dicts(result, model, tmp_path):
