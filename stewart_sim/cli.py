@@ -5,6 +5,7 @@
     stewart-sim simulate CONFIG.toml [--out DIR]
     stewart-sim workspace|size|linearize|forward-kinematics CONFIG.toml [--out DIR]
     stewart-sim identify RECORD.csv --fit NAME[,NAME...] [--config RUN.toml] [--out DIR]
+    stewart-sim animate RESULT.npz [--out FILE.gif|.mp4|.html] [--fps N] [--speed X] [--simulation NAME]
     stewart-sim export mjcf [--config RUN.toml] --out FILE.xml
     stewart-sim sweep CONFIG.toml [--scheduler ADDRESS] [--workers N] [--chunk-size N] [--out DIR]
     stewart-sim example-config [NAME] [--copy DIR]   # print an example TOML (examples/), or copy them all
@@ -200,6 +201,18 @@ def command_sweep(args):
     return 0
 
 
+def command_animate(args):
+    from .animation import animate_file
+    try:
+        path = animate_file(args.result, simulation=args.simulation, out=args.out, fps=args.fps, speed=args.speed)
+    except ArgumentError as e:
+        raise UsageError(f"--{e.argument.replace('_', '-')}: {e}" if e.argument != "npz_path" else str(e)) from None
+    except (ValueError, OSError) as e:
+        raise UsageError(str(e)) from None
+    _wrote([path])
+    return 0
+
+
 def command_export(args):
     from .config import ConfigError, load_config
     from .export import export_mjcf
@@ -333,6 +346,17 @@ def build_parser():
     w.add_argument("--chunk-size", type=_positive_int, default=None, metavar="N",
                    help="runs per Dask task (default runs / (4 x the cluster's threads))")
     w.set_defaults(run=command_sweep)
+
+    a = sub.add_parser("animate", help="a 3-D animation of a run's NPZ (GIF, MP4 where ffmpeg exists, HTML)",
+                       description="Animate a run's NPZ (base, platform and its frame, the six legs as cylinder and "
+                                   "piston, the platform centre's trail, the leg lengths beside): .gif (pillow), .mp4 "
+                                   "(only where ffmpeg exists) or .html (plays in Jupyter).")
+    a.add_argument("result", type=Path, help="a run's NPZ (experiment_N.npz, <stem>.npz)")
+    a.add_argument("--out", default=None, help="FILE.gif, .mp4 or .html (default <stem>.gif beside the NPZ)")
+    a.add_argument("--fps", type=_positive_float, default=30.0, help="frames per second (default 30)")
+    a.add_argument("--speed", type=_positive_float, default=1.0, help="run seconds per second of film (default 1)")
+    a.add_argument("--simulation", default=None, help="which simulation of the file (default the first)")
+    a.set_defaults(run=command_animate)
 
     m = sub.add_parser("export", help="write the machine as a MuJoCo model (mjcf)",
                        description="Write the machine of a TOML file (default the paper's) as a MuJoCo MJCF model: "

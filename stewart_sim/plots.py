@@ -239,3 +239,9 @@ def save_png(fig, path, dpi=120):
 def plot_legs(path, title, home, series):
     """Save the six-panel figure of ``series`` (see ``lines_figure``) as a PNG at ``path``."""
     save_png(lines_figure(title, home, series), path)
+
+
+def animate(result, model, path=None, **options):
+    """A 3-D animation of a run: ``animation.animate`` (returns the matplotlib animation)."""
+    from .animation import animate as animate_run
+    return animate_run(result, model, path, **options)

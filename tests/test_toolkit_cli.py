@@ -210,3 +210,16 @@ def test_export_command_writes_a_mujoco_model_of_the_file(examples, tmp_path):
     p = load_config(examples / "my_platform.toml").machine.model.params
     assert mj.nu == 6 and abs(mj.body("platform").mass[0] - p.platform_mass) < 1e-12
     assert cli.main(["export", "urdf", "--out", str(out)]) == 2
+
+
+def test_animate_command_writes_a_gif_of_an_experiment(tmp_path):
+    from PIL import Image
+    assert cli.main(["experiments", "1", *FAST, "--out", str(tmp_path)]) == 0
+    out = tmp_path / "exp1.gif"
+    assert cli.main(["animate", str(tmp_path / "experiment_1.npz"), "--out", str(out), "--fps", "5",
+                     "--simulation", "Sim-A"]) == 0
+    with Image.open(out) as gif:
+        assert gif.n_frames == 11                 # 2 s at 5 frames per second, both ends
+    assert cli.main(["animate", str(tmp_path / "experiment_1.npz"), "--out", str(tmp_path / "x.avi")]) == 2
+    assert cli.main(["animate", str(tmp_path / "experiment_1.npz"), "--simulation", "nope",
+                     "--out", str(tmp_path / "y.gif")]) == 2
