@@ -451,8 +451,9 @@ def test_two_concurrent_runs_leave_one_consistent_set(tmp_path):
         assert proc.returncode == 0, err
     files, omegas = _omega_of_every_file(out)
     assert len(omegas) == 1 and omegas <= {2.0, 2.5}
-    assert {"params.json", "cost.csv", "tracking.csv", "events.json"} | {f"experiment_{n}.{s}" for n in (1, 2, 3)
-                                                          for s in ("csv", "npz", "png")} == files
+    assert {"params.json", "cost.csv", "tracking.csv", "events.json"} | {
+        f"experiment_{n}{s}" for n in (1, 2, 3)
+        for s in (".csv", ".npz", ".png", "_pose.png", "_voltage.png", "_current.png")} == files
 
 
 @pytest.mark.parametrize("rtol, atol", [(5e-324, 1e-12), (0.0, 1e-12), (1e-6, 0.0), (np.nan, 1e-12), (2.0, 1e-12)])
