@@ -223,3 +223,18 @@ def test_animate_command_writes_a_gif_of_an_experiment(tmp_path):
     assert cli.main(["animate", str(tmp_path / "experiment_1.npz"), "--out", str(tmp_path / "x.avi")]) == 2
     assert cli.main(["animate", str(tmp_path / "experiment_1.npz"), "--simulation", "nope",
                      "--out", str(tmp_path / "y.gif")]) == 2
+
+
+def test_export_and_encoder_poses_refuse_what_they_cannot_use():
+    from stewart_sim import Machine
+    from stewart_sim.export import export_mjcf
+    with pytest.raises(ValueError, match="model must be a Model"):
+        export_mjcf("paper")
+    machine = Machine(Model(), electrical="static")
+    for bad in (None, {"x": np.zeros((3, 6))}):
+        with pytest.raises(ValueError, match="result must be a SimulationResult"):
+            machine.encoder_poses(bad)
+    empty = machine.simulate(np.zeros((2, 6)), 1e-4)
+    empty.t = empty.t[:0]
+    with pytest.raises(ValueError, match="with records"):
+        machine.encoder_poses(empty)
