@@ -171,9 +171,10 @@ def command_analysis(args):
 
 
 def _examples():
-    """{name: file} of the shipped example files (TOML run files and the CSV they read)."""
+    """{name: file} of the shipped example files (TOML run files, the CSV they read, the notebook)."""
     folder = resources.files("stewart_sim.examples")
-    return {f.name: f for f in sorted(folder.iterdir(), key=lambda f: f.name) if f.name.endswith((".toml", ".csv"))}
+    return {f.name: f for f in sorted(folder.iterdir(), key=lambda f: f.name)
+            if f.name.endswith((".toml", ".csv", ".ipynb"))}
 
 
 def command_identify(args):

@@ -150,6 +150,10 @@ def test_sizing_needs_a_pose_trajectory(examples, tmp_path):
     assert len(_rows(tmp_path / "o" / "size_sizing.csv")) == 6
 
 
+def test_example_config_copies_the_notebook_too(examples):
+    assert (examples / "quickstart.ipynb").stat().st_size > 1000
+
+
 def test_example_config_prints_and_refuses_unknown_names(capsys):
     assert cli.main(["example-config", "my_platform"]) == 0
     assert "base_radius" in capsys.readouterr().out
