@@ -1,0 +1,430 @@
+"""Linearization of the machine about a state; trims, modes, frequency response, margins.
+
+``linearize_machine``: the whole machine (derivation §7-8) with the six motor voltages as
+input, the leg lengths l(X) and the motor currents as outputs: a ``LinearSystem``.  Exact to
+rounding, not finite differences: the model's terms (l, J, Jdot Xd, M, V_m Xd, G) are
+differentiated along each unit direction of the state by complex step through the generated
+kernels (``model.derivatives``, derivation §13), and the chain rule is applied in compiled code
+(``machine.derivatives``).  ``Model.linearize`` gives the mechanical model's (A, B).
+
+``static_hold``: the trim at rest at a pose (leg forces, currents, voltages).  ``modes``: the
+eigenvalues of A as frequencies and damping ratios.  ``frequency_response`` and ``margins`` go
+through python-control (the ``control`` extra): ``LinearSystem.to_control()`` is its
+``StateSpace`` with named states, inputs and outputs.  Everything here computes and returns a
+result; files and figures are ``stewart_sim.io`` and ``stewart_sim.viz``.  SI units and radians.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..core.checks import finite, finite_result, pose_text, real_array, vector
+from ..core.errors import ArgumentError, NonFiniteError
+from ..machine.derivatives import machine_linearization
+from ..machine.fields import CURRENT_NAMES, LENGTH_NAMES, POSE_NAMES, RATE_NAMES, VOLTAGE_NAMES
+from ..machine.machine import Machine
+from ..model.params import Params
+
+__all__ = ["OperatingPoint", "LinearSystem", "Mode", "FrequencyResponse", "Margins", "LinearizationResults",
+           "static_hold", "linearize_machine", "modes", "frequency_response", "margins", "analyse",
+           "ZERO_EIGENVALUE", "DEFAULT_FREQUENCIES_HZ", "CONTROL_EXTRA"]
+
+ZERO_EIGENVALUE = 1e-9
+"""Eigenvalues with |lambda| at most this times the largest |lambda| of A (and at least the
+smallest normal number) are reported as integrator modes (``Mode.kind`` "integrator")."""
+DEFAULT_FREQUENCIES_HZ = np.logspace(-1, 4, 251)
+"""0.1 Hz to 10 kHz, 50 points a decade: below the slowest mechanical pole (~13 Hz) to above
+the electrical one (~4.3 kHz).  Read-only."""
+DEFAULT_FREQUENCIES_HZ.setflags(write=False)
+CONTROL_EXTRA = 'pip install "stewart-sim[control]" (python-control)'
+"""How to install what the frequency response and the margins need."""
+
+
+def _python_control() -> Any:
+    """The python-control package (optional: the ``control`` extra); ImportError naming the extra."""
+    try:
+        import control  # optional dependency: the "control" extra
+    except ImportError:
+        raise ImportError(f"frequency responses and margins go through python-control: {CONTROL_EXTRA}") from None
+    return control
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """A state of the machine and its input: pose x (m, rad), rates xd (m/s, rad/s), motor
+    currents (A), voltages (V), the leg forces F (N) the actuators exert there, and the
+    acceleration xdd (m/s^2, rad/s^2) of that state (zero at a trim)."""
+    x: np.ndarray
+    xd: np.ndarray
+    current: np.ndarray
+    voltage: np.ndarray
+    forces: np.ndarray
+    xdd: np.ndarray
+
+    def to_dict(self) -> dict[str, list[float]]:
+        return {name: getattr(self, name).tolist() for name in ("x", "xd", "current", "voltage", "forces", "xdd")}
+
+
+@dataclass(frozen=True)
+class LinearSystem:
+    """ds/dt = A s + B u, y = C s + D u about ``operating_point`` (deviations from it): states,
+    inputs and outputs in the order of their names (which carry the units)."""
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    output_names: tuple[str, ...]
+    operating_point: OperatingPoint
+    description: dict[str, str] = field(default_factory=dict)
+    """What was linearized (model, electrical option), for the records."""
+    params: Params | None = None
+    """The Params of the machine, for the records."""
+
+    def __post_init__(self) -> None:
+        n = len(self.state_names)
+        shapes = {"A": (n, n), "B": (n, len(self.input_names)), "C": (len(self.output_names), n),
+                  "D": (len(self.output_names), len(self.input_names))}
+        for key, shape in shapes.items():
+            matrix = real_array(f"LinearSystem.{key}", getattr(self, key))
+            if matrix.shape != shape:
+                raise ArgumentError(f"LinearSystem.{key}", f"LinearSystem.{key} must have shape {shape} (from the "
+                                                           f"names), got {matrix.shape}")
+            if not finite(matrix):
+                raise ArgumentError(f"LinearSystem.{key}", f"LinearSystem.{key} must be finite")
+            object.__setattr__(self, key, matrix)
+        if not isinstance(self.operating_point, OperatingPoint):
+            raise ArgumentError("LinearSystem.operating_point", "LinearSystem.operating_point must be an "
+                                                                "OperatingPoint")
+
+    def to_control(self) -> Any:
+        """The system as a python-control ``StateSpace`` (the ``control`` extra), its states,
+        inputs and outputs named as here, so that ``sys["l1_m", "voltage1_V"]`` selects a pair."""
+        control = _python_control()
+        return control.ss(self.A, self.B, self.C, self.D, states=list(self.state_names),
+                          inputs=list(self.input_names), outputs=list(self.output_names),
+                          name=", ".join(self.description.values()) or "stewart machine")
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One eigenvalue of A: ``frequency_hz`` = |lambda|/2 pi, ``damping_ratio`` = -Re(lambda)/|lambda|
+    (1 for a stable real pole, -1 for an unstable one), ``shape`` the eigenvector (complex, over
+    the states, scaled so that its largest entry is 1).  ``kind``: "oscillatory" (a complex pair,
+    reported once, with Im(lambda) > 0), "real", or "integrator" (|lambda| below ZERO_EIGENVALUE
+    of the largest: frequency 0, damping ratio 0, the computed eigenvalue kept)."""
+    frequency_hz: float
+    damping_ratio: float
+    eigenvalue: complex
+    shape: np.ndarray
+    kind: str
+
+    def to_dict(self, state_names: tuple[str, ...]) -> dict[str, Any]:
+        return {"frequency_hz": self.frequency_hz, "damping_ratio": self.damping_ratio,
+                "eigenvalue": [self.eigenvalue.real, self.eigenvalue.imag], "kind": self.kind,
+                "shape": {name: [v.real, v.imag] for name, v in zip(state_names, self.shape.tolist())}}
+
+
+@dataclass(frozen=True)
+class FrequencyResponse:
+    """response[f, o, i]: complex gain from input i to output o at frequencies_hz[f] (output
+    units per input unit, e.g. m/V)."""
+    frequencies_hz: np.ndarray
+    response: np.ndarray
+    input_names: tuple[str, ...]
+    output_names: tuple[str, ...]
+
+    @property
+    def magnitude_db(self) -> np.ndarray:
+        """20 log10 |response| (dB of the output unit per input unit); -inf where it is 0."""
+        with np.errstate(divide="ignore"):
+            return 20.0 * np.log10(np.abs(self.response))
+
+    @property
+    def phase_deg(self) -> np.ndarray:
+        """Phase in degrees, unwrapped along the frequencies."""
+        return np.degrees(np.unwrap(np.angle(self.response), axis=0))
+
+    def pairs(self) -> list[tuple[int, int]]:
+        """The (output, input) index pairs a figure shows: the diagonal (output k from input k)
+        and the off-diagonal pair of the largest gain at the lowest frequency."""
+        n = min(len(self.input_names), len(self.output_names))
+        pairs = [(k, k) for k in range(n)]
+        gain = np.abs(self.response[0]).copy()
+        for k in range(n):
+            gain[k, k] = -1.0
+        if gain.max() > 0:
+            pairs.append(tuple(int(v) for v in np.unravel_index(np.argmax(gain), gain.shape)))  # type: ignore[misc]
+        return pairs
+
+
+@dataclass(frozen=True)
+class Margins:
+    """The classical margins of one loop (python-control's ``stability_margins``): gain margin
+    (ratio; inf where the phase never crosses -180 deg) at ``phase_crossover_hz``, phase margin
+    (deg) at ``gain_crossover_hz``, stability margin (the least distance of the loop's Nyquist
+    curve from -1) at ``stability_crossover_hz``; crossovers NaN where there is none."""
+    gain_margin: float
+    phase_margin_deg: float
+    stability_margin: float
+    phase_crossover_hz: float
+    gain_crossover_hz: float
+    stability_crossover_hz: float
+    input_name: str
+    output_name: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: (v if not isinstance(v, float) or math.isfinite(v) else None) for k, v in vars(self).items()}
+
+
+@dataclass(frozen=True)
+class LinearizationResults:
+    """A linear system with its modes and frequency response (None without python-control)."""
+    system: LinearSystem
+    modes: list[Mode]
+    response: FrequencyResponse | None
+
+    def tables(self) -> dict[str, tuple[tuple[str, ...], list[list[Any]]]]:
+        """{suffix: (header, rows)}: the matrices (names of the rows in the first column), the
+        modes and, where computed, the Bode data (dB and degrees of every output/input pair)."""
+        s = self.system
+        names = {"A": (s.state_names, s.state_names), "B": (s.state_names, s.input_names),
+                 "C": (s.output_names, s.state_names), "D": (s.output_names, s.input_names)}
+        out: dict[str, tuple[tuple[str, ...], list[list[Any]]]] = {}
+        for key, (row_names, column_names) in names.items():
+            out[f"_{key}"] = (("", *column_names),
+                              [[name, *(repr(float(v)) for v in row)] for name, row in zip(row_names, getattr(s, key))])
+        out["_modes"] = (("frequency_hz", "damping_ratio", "eigenvalue_real_1_s", "eigenvalue_imag_1_s", "kind",
+                          *(f"shape_abs_{name}" for name in s.state_names)),
+                         [[repr(m.frequency_hz), repr(m.damping_ratio), repr(m.eigenvalue.real),
+                           repr(m.eigenvalue.imag), m.kind, *(f"{abs(v):.6g}" for v in m.shape)] for m in self.modes])
+        if self.response is not None:
+            r = self.response
+            magnitude, phase = r.magnitude_db, r.phase_deg
+            header, columns = ["frequency_hz"], [r.frequencies_hz]
+            for o, output in enumerate(r.output_names):
+                for i, inp in enumerate(r.input_names):
+                    header += [f"{output}/{inp}_dB", f"{output}/{inp}_deg"]
+                    columns += [magnitude[:, o, i], phase[:, o, i]]
+            out["_bode"] = (tuple(header), [[f"{v:.10g}" for v in row] for row in np.column_stack(columns)])
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        """The JSON-ready record: what was linearized, the operating point, names and modes."""
+        s = self.system
+        return {"description": s.description, "operating_point": s.operating_point.to_dict(),
+                "state_names": list(s.state_names), "input_names": list(s.input_names),
+                "output_names": list(s.output_names), "modes": [m.to_dict(s.state_names) for m in self.modes],
+                "frequency_response": "computed" if self.response is not None else
+                f"not computed: python-control is not installed ({CONTROL_EXTRA})"}
+
+
+# -- public functions ------------------------------------------------------------------------
+def _check_machine(machine: Any) -> Machine:
+    if not isinstance(machine, Machine):
+        raise ArgumentError("machine", f"machine must be a Machine, got {type(machine).__name__}")
+    return machine
+
+
+def _check_in_stops(machine: Machine, x: np.ndarray) -> np.ndarray:
+    """ArgumentError naming x unless every leg length l(x) is strictly inside its end stops."""
+    low, high = machine.leg_limits
+    lengths = machine.model.leg_lengths(x)
+    for i in range(6):
+        if not low[i] < lengths[i] < high[i]:
+            raise ArgumentError("x", f"x = {pose_text(x)}: leg {i + 1} (l = {lengths[i]:.6g} m) is not inside its end "
+                                     f"stops [{low[i]:.6g}, {high[i]:.6g}] m: the linearization assumes the stops are "
+                                     "not pressed")
+    return lengths
+
+
+def static_hold(machine: Machine, x: Any = None) -> OperatingPoint:
+    """The trim at rest at pose ``x`` (default home): leg forces F = J^-T G (N), currents
+    i = (K_a/K_t) F (A), voltages V = R i (V); xd = xdd = 0.  The legs must be inside their end
+    stops and the pose away from singularities (Model.inverse_dynamics refuses them)."""
+    machine = _check_machine(machine)
+    model = machine.model
+    x = model.params.home_pose if x is None else model.check_pose(x)
+    _check_in_stops(machine, x)
+    act = machine.actuator
+    forces = model.inverse_dynamics(x, np.zeros(6), np.zeros(6))
+    current = act.K_a / act.K_t * forces
+    return OperatingPoint(x=x.copy(), xd=np.zeros(6), current=current, voltage=act.R * current, forces=forces,
+                          xdd=np.zeros(6))
+
+
+def linearize_machine(machine: Machine, x: Any = None, xd: Any = None, current: Any = None,
+                      voltage: Any = None) -> LinearSystem:
+    """The machine (platform, legs, ball screws, DC motors; derivation §8) linearized about a
+    state, with the six motor voltages (V) as inputs.
+
+    Parameters
+    ----------
+    machine : Machine
+    x, xd : array_like (6,), optional
+        The state (default home, at rest).
+    current : array_like (6,), optional
+        The motor currents (A; "dynamic" only): default the ones at which di/dt = 0,
+        i = (V - K_b w_m)/R.
+    voltage : array_like (6,), optional
+        The voltages (V): default the static hold at x (``static_hold``).
+
+    Returns
+    -------
+    LinearSystem
+        States X (m, rad), Xd (m/s, rad/s) and, with the "dynamic" electrical option, the six
+        motor currents (A); outputs the six leg lengths l(X) (m: the physical lengths, their
+        derivative dl/dX exact, which is not J for jacobian "B") and the six currents (A; with
+        "static" through a D term 1/R).  The matrices act on deviations from the operating point.
+
+    Raises
+    ------
+    ArgumentError
+        For bad input, a leg on its end stop, or a pose near a singularity.
+
+    Notes
+    -----
+    The integrated leg lengths and rates of the machine's 30-entry state (the paper's Figure
+    9, which the leg loop reads) are left out: with the end stops not pressed nothing else
+    depends on them, so A is exact for the states kept.
+    """
+    machine = _check_machine(machine)
+    model = machine.model
+    x = model.params.home_pose if x is None else model.check_pose(x)
+    xd = np.zeros(6) if xd is None else vector("xd", xd)
+    _check_in_stops(machine, x)
+    dynamic = machine.electrical == "dynamic"
+    if current is not None and not dynamic:
+        raise ArgumentError("current", "current: with electrical='static' the current is not a state "
+                                       "(i = (V - K_b w_m)/R); give the voltage only")
+    voltage = static_hold(machine, x).voltage if voltage is None else vector("voltage", voltage)
+    J = model.terms(x, xd)[0]                # reach and finite terms, else an error naming x
+    model.check_conditioning(x, J)
+    act = machine.actuator
+    if current is None:
+        current = (voltage - act.K_b * act.motor_speed_per_leg_speed * (J @ xd)) / act.R
+    else:
+        current = vector("current", current)
+    n = 18 if dynamic else 12
+    A, B, C, D = np.empty((n, n)), np.empty((n, 6)), np.empty((12, n)), np.empty((12, 6))
+    xdd, forces = np.empty(6), np.empty(6)
+    if not machine_linearization(machine.compiled, x, xd, current, voltage, A, B, C, D, xdd, forces):
+        raise NonFiniteError("x", f"the task-space mass matrix is not positive definite at x = {pose_text(x)}")
+    finite_result("linearize_machine", x, A, B, C, D, xdd, forces)
+    states = POSE_NAMES + RATE_NAMES + (CURRENT_NAMES if dynamic else ())
+    point = OperatingPoint(x=x.copy(), xd=xd.copy(), current=current.copy(), voltage=voltage.copy(), forces=forces,
+                           xdd=xdd)
+    return LinearSystem(A, B, C, D, states, VOLTAGE_NAMES, LENGTH_NAMES + CURRENT_NAMES, point,
+                        description={"model": f"jacobian {model.jacobian_variant}, map {model.angular_velocity}, "
+                                              f"legs {model.legs}", "electrical": machine.electrical},
+                        params=model.params)
+
+
+def _check_system(system: Any) -> LinearSystem:
+    if not isinstance(system, LinearSystem):
+        raise ArgumentError("system", f"system must be a LinearSystem, got {type(system).__name__}")
+    return system
+
+
+def modes(system: LinearSystem) -> list[Mode]:
+    """The modes of ``system`` from the eigenvalues of A, slowest first (see ``Mode``): a
+    complex pair is one mode, frequency |lambda|/2 pi (the undamped natural frequency) and
+    damping ratio -Re(lambda)/|lambda|; a real pole has damping 1 (stable) or -1 (unstable) and
+    frequency |lambda|/2 pi; an eigenvalue within ZERO_EIGENVALUE of zero (relative to the
+    largest) is an integrator or rigid-body mode: kind "integrator", frequency 0, damping 0."""
+    system = _check_system(system)
+    values, vectors = np.linalg.eig(system.A)
+    zero = max(ZERO_EIGENVALUE * np.abs(values).max(), np.finfo(float).tiny)
+    out = []
+    for k in np.argsort(np.abs(values), kind="stable"):
+        lam = complex(values[k])
+        if lam.imag < 0 and abs(lam.imag) > zero:
+            continue                         # the conjugate of a pair: reported once
+        shape = vectors[:, k] / vectors[np.argmax(np.abs(vectors[:, k])), k]
+        size = abs(lam)
+        if size <= zero:
+            out.append(Mode(0.0, 0.0, lam, shape, "integrator"))
+        else:
+            kind = "oscillatory" if abs(lam.imag) > zero else "real"
+            out.append(Mode(size / (2 * math.pi), -lam.real / size, lam, shape, kind))
+    return out
+
+
+def _select(names: tuple[str, ...], chosen: Any, what: str) -> list[int]:
+    """Indices of ``chosen`` (names or indices) among ``names``."""
+    if chosen is None:
+        return list(range(len(names)))
+    if isinstance(chosen, (str, int, np.integer)):
+        chosen = [chosen]
+    out = []
+    for c in chosen:
+        if isinstance(c, str) and c in names:
+            out.append(names.index(c))
+        elif isinstance(c, (int, np.integer)) and not isinstance(c, bool) and 0 <= c < len(names):
+            out.append(int(c))
+        else:
+            raise ArgumentError(what, f"{what}: {c!r} is not one of {', '.join(names)} (or an index below "
+                                      f"{len(names)})")
+    if not out:
+        raise ArgumentError(what, f"{what} must name at least one of {', '.join(names)}")
+    return out
+
+
+def _check_frequencies(frequencies_hz: Any) -> np.ndarray:
+    """``frequencies_hz`` as a 1-D float array of positive finite frequencies (Hz), checked."""
+    f = real_array("frequencies_hz", frequencies_hz)
+    if f.ndim != 1 or f.size < 1:
+        raise ArgumentError("frequencies_hz", f"frequencies_hz must be a 1-D array of at least one frequency, got "
+                                              f"shape {f.shape}")
+    if not (finite(f) and f.min() > 0):
+        raise ArgumentError("frequencies_hz", "frequencies_hz must be positive and finite (Hz)")
+    return f
+
+
+def frequency_response(system: LinearSystem, frequencies_hz: Any = DEFAULT_FREQUENCIES_HZ, inputs: Any = None,
+                       outputs: Any = LENGTH_NAMES) -> FrequencyResponse:
+    """C (jwI - A)^-1 B + D at w = 2 pi f for each of ``frequencies_hz`` (Hz), from the chosen
+    ``inputs`` to the chosen ``outputs`` (names or indices of the system's; default every
+    voltage to every leg length, m/V), by python-control (``LinearSystem.to_control``), which
+    solves at each frequency directly (no transfer-function polynomials, which would lose the
+    stiff system's accuracy).  Needs the ``control`` extra."""
+    system = _check_system(system)
+    f = _check_frequencies(frequencies_hz)
+    cols = _select(system.input_names, inputs, "inputs")
+    rows_ = _select(system.output_names, outputs, "outputs")
+    sys_ = system.to_control()[rows_, cols]
+    response = np.asarray(sys_(2j * math.pi * f, squeeze=False, warn_infinite=False))    # (outputs, inputs, f)
+    response = np.moveaxis(response, 2, 0)
+    if not np.isfinite(response).all():
+        raise NonFiniteError("frequencies_hz", "the frequency response is not finite (a pole on the imaginary axis)")
+    return FrequencyResponse(f, response, tuple(system.input_names[c] for c in cols),
+                             tuple(system.output_names[r] for r in rows_))
+
+
+def margins(system: LinearSystem, input: str | int = 0, output: str | int = 0) -> Margins:
+    """The gain, phase and stability margins of the loop from ``input`` to ``output`` (a name or
+    an index of the system's), by python-control's ``stability_margins``; the system is the
+    loop gain (e.g. a controller in series with the plant).  Needs the ``control`` extra."""
+    system = _check_system(system)
+    control = _python_control()
+    i = _select(system.input_names, input, "input")[0]
+    o = _select(system.output_names, output, "output")[0]
+    gm, pm, sm, wpc, wgc, wms = control.stability_margins(system.to_control()[o, i])
+    hz = (lambda w: float(w) / (2 * math.pi) if w is not None and math.isfinite(w) else math.nan)
+    return Margins(float(gm), float(pm), float(sm), hz(wpc), hz(wgc), hz(wms), system.input_names[i],
+                   system.output_names[o])
+
+
+def analyse(system: LinearSystem, frequencies_hz: Any = DEFAULT_FREQUENCIES_HZ) -> LinearizationResults:
+    """``system`` with its modes and its frequency response (every voltage to every leg length;
+    None, said in the summary, where python-control is not installed)."""
+    system = _check_system(system)
+    try:
+        response: FrequencyResponse | None = frequency_response(system, frequencies_hz)
+    except ImportError:
+        response = None
+    return LinearizationResults(system, modes(system), response)

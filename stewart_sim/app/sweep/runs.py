@@ -1,0 +1,44 @@
+"""One run of a sweep, without files: its row of metrics (``analysis.metrics.run_metrics``), or
+the message of the SimulationError that stopped it; ``run_chunk`` is one Dask task."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from ...analysis.metrics import METRICS, run_metrics
+from ...core.errors import SimulationError
+from ...machine.machine import RunOptions
+from .plan import run_config_of
+
+__all__ = ["RunRow", "run_one", "run_chunk"]
+
+
+class RunRow(NamedTuple):
+    """What a run gives: its index, "ok" or why it stopped, and the METRICS (None: not applicable)."""
+    index: int
+    status: str
+    metrics: dict[str, Any]
+
+
+def run_one(path: Path, data: dict[str, Any], index: int, values: dict[str, Any]) -> RunRow:
+    """Run ``index`` of a sweep (run tables ``data`` of the file ``path``, its ``values``) as
+    runs.run_config runs a file, without files; a SimulationError is its row's status."""
+    config = run_config_of(path, data, index, values)
+    machine, inp, n_steps = config.machine, config.input, config.n_steps
+    tracking = config.trajectory is not None
+    options = RunOptions(record_every=config.record_every, progress=False)
+    try:
+        if tracking:
+            result = machine.track(config.trajectory, config.dt, config.controller, n_steps, options=options)
+        else:
+            voltages = inp["voltages"]
+            result = machine.simulate(voltages if callable(voltages) else voltages[:n_steps], config.dt, n_steps,
+                                      options=options)
+    except SimulationError as e:
+        return RunRow(index, " ".join(str(e).split()) or "SimulationError", dict.fromkeys(METRICS))
+    return RunRow(index, "ok", run_metrics(machine, result, tracking))
+
+
+def run_chunk(path: Any, data: dict[str, Any], jobs: list[tuple[int, dict[str, Any]]]) -> list[RunRow]:
+    """[run_one(path, data, index, values) for (index, values) in jobs]: one Dask task."""
+    return [run_one(path, data, index, values) for index, values in jobs]

@@ -1,0 +1,136 @@
+"""Checks of the inputs of public functions: each names the argument it refuses
+(``ArgumentError.argument``)."""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .errors import ArgumentError, NonFiniteError
+
+__all__ = ["finite", "real_array", "real_number", "vector", "rows", "pose_text", "finite_result",
+           "MIN_STEP_S", "positive_step", "count", "choice", "positive_number", "nonnegative_number"]
+
+
+def finite(arr: np.ndarray) -> bool:
+    """All entries finite (fast for the small arrays of single calls)."""
+    if arr.size <= 36:
+        return all(map(math.isfinite, arr.ravel().tolist()))
+    return bool(np.isfinite(arr).all())
+
+
+def real_array(name: str, value: Any) -> np.ndarray:
+    """``value`` as a contiguous float array, refusing what is not real numbers: strings,
+    booleans, complex numbers, objects (which numpy would otherwise convert or reject late)."""
+    if isinstance(value, (str, bytes)):
+        raise ArgumentError(name, f"{name} must be real numbers, got the string {value!r}")
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError, OverflowError) as e:          # ragged lists and the like
+        raise ArgumentError(name, f"{name} must be an array of real numbers: {e}") from None
+    if arr.dtype.kind not in "iuf":
+        raise ArgumentError(name, f"{name} must be real numbers, got {arr.dtype} values")
+    if arr.ndim and arr.dtype == float and arr.flags.c_contiguous and not arr.flags.writeable:
+        return arr.copy()         # numba compiles (and caches) read-only arrays apart: 17 s for nothing
+    with np.errstate(over="ignore"):
+        return np.ascontiguousarray(arr, dtype=float) if arr.ndim else arr.astype(float)
+
+
+def real_number(name: str, value: Any) -> float:
+    """``value`` as a float: a real number (not a bool or string) that a float can hold."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ArgumentError(name, f"{name} must be a number, got {value!r}")
+    try:
+        return float(value)
+    except OverflowError:
+        raise ArgumentError(name, f"{name} = {_short(value)} is too large for a float") from None
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} digits)"
+
+
+def positive_number(name: str, value: Any, unit: str = "") -> float:
+    """``value`` as a finite float > 0."""
+    v = real_number(name, value)
+    if not (math.isfinite(v) and v > 0):
+        raise ArgumentError(name, f"{name} must be a positive finite number{' of ' + unit if unit else ''}, "
+                                  f"got {value!r}")
+    return v
+
+
+def nonnegative_number(name: str, value: Any, unit: str = "") -> float:
+    """``value`` as a finite float >= 0."""
+    v = real_number(name, value)
+    if not (math.isfinite(v) and v >= 0):
+        raise ArgumentError(name, f"{name} must be a finite number >= 0{' ' + unit if unit else ''}, got {value!r}")
+    return v
+
+
+def vector(name: str, value: Any, n: int = 6) -> np.ndarray:
+    """``value`` as a contiguous float array of shape (n,), finite."""
+    arr = real_array(name, value)
+    if arr.shape != (n,):
+        raise ArgumentError(name, f"{name} must have shape ({n},), got {arr.shape}")
+    if not finite(arr):
+        raise ArgumentError(name, f"{name} must be finite, got {arr}")
+    return arr
+
+
+def rows(name: str, value: Any, n: int = 6) -> np.ndarray:
+    """``value`` as a contiguous float array of shape (n_rows >= 1, n), finite."""
+    arr = real_array(name, value)
+    if arr.ndim != 2 or arr.shape[1] != n or arr.shape[0] < 1:
+        raise ArgumentError(name, f"{name} must have shape (n_steps, {n}), got {arr.shape}")
+    if not finite(arr):
+        raise ArgumentError(name, f"{name} must be finite")
+    return arr
+
+
+def pose_text(x: Any) -> str:
+    """A pose (or any array) on one line, for messages."""
+    return np.array2string(np.asarray(x), precision=6, max_line_width=10**6)
+
+
+def finite_result(what: str, x: Any, *values: Any) -> Any:
+    """NonFiniteError (naming ``x``) unless every value is finite: no public function returns
+    NaN or inf.  Returns the values (one value alone)."""
+    for v in values:
+        if not finite(np.asarray(v)):
+            raise NonFiniteError("x", f"{what} is not finite at x = {pose_text(np.asarray(x))}: a leg of zero "
+                                      "length, a pose or rate far outside the workspace, or a singular configuration")
+    return values[0] if len(values) == 1 else values
+
+
+MIN_STEP_S = 1e-9
+"""Shorter steps than a nanosecond are refused: the machine's fastest pole is 37 us, and an
+adaptive solver handed 5e-324 s grinds forever."""
+
+
+def positive_step(dt: Any, name: str = "dt") -> float:
+    """``dt`` as a finite number of seconds, at least MIN_STEP_S."""
+    value = real_number(name, dt)
+    if not (math.isfinite(value) and value >= MIN_STEP_S):
+        raise ArgumentError(name, f"{name} must be a number of seconds >= {MIN_STEP_S:g}, got {dt!r}")
+    return value
+
+
+def count(value: Any, name: str, minimum: int = 0, maximum: int | None = None) -> int:
+    """``value`` as a whole number >= minimum (an integer, not a float, bool or string), and at
+    most ``maximum`` if given."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ArgumentError(name, f"{name} must be an integer >= {minimum}, got {_short(value)}")
+    if maximum is not None and value > maximum:
+        raise ArgumentError(name, f"{name} = {value if value < 10**30 else 'over 1e30'} is more than "
+                                  f"{maximum:.0e}")
+    return int(value)
+
+
+def choice(name: str, value: Any, allowed: Any) -> str:
+    """``value`` if it is one of ``allowed`` (a registry or sequence of names), else an
+    ArgumentError that names the argument and lists the names."""
+    if not isinstance(value, str) or value not in allowed:
+        raise ArgumentError(name, f"unknown {name} {value!r}; allowed: {', '.join(allowed)}")
+    return value

@@ -1,0 +1,77 @@
+"""The errors stewart-sim raises on purpose: one family under ``StewartError``.
+
+Each keeps the standard base a caller may already catch (``ValueError`` for bad input,
+``FloatingPointError`` for a run or a result that is not finite, ``RuntimeError`` for stale
+generated code), and carries what caused it as an attribute: ``ArgumentError.argument`` names
+the argument or field (``"dt"``, ``"Params.platform_mass"``, ``"ComputedTorque.kp"``), which
+``stewart_sim.app.config`` maps to the TOML key.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["StewartError", "ArgumentError", "NonFiniteError", "ConfigError", "SimulationError",
+           "StaleGeneratedCode"]
+
+
+class StewartError(Exception):
+    """The base of every error stewart-sim raises on purpose."""
+
+
+class ArgumentError(StewartError, ValueError):
+    """A bad argument, found where it enters.
+
+    Parameters
+    ----------
+    argument : str
+        The argument or field that is refused: a parameter's name (``"dt"``), or
+        ``"<Class>.<field>"`` for a field of a parameter object (``"Params.platform_mass"``).
+    message : str
+        What is wrong with it, naming it.
+    """
+
+    def __init__(self, argument: str, message: str):
+        super().__init__(message)
+        self.argument = argument
+
+    @property
+    def field(self) -> str:
+        """The field of ``argument`` without its class (``"platform_mass"``), or the argument."""
+        return self.argument.rsplit(".", 1)[-1]
+
+
+class NonFiniteError(StewartError, FloatingPointError):
+    """A result that would not be finite (a pose out of reach, rates that overflow): refused
+    rather than returned.  ``argument`` names the input that led there (e.g. ``"x"``)."""
+
+    def __init__(self, argument: str, message: str):
+        super().__init__(message)
+        self.argument = argument
+
+
+class ConfigError(StewartError, ValueError):
+    """A TOML run description that cannot be run: the message names the file and the key;
+    ``path`` is the file and ``key`` the dotted key (``"params.platform_mass"``), where known."""
+
+    def __init__(self, message: str, path: Any = None, key: str | None = None):
+        super().__init__(message)
+        self.path = path
+        self.key = key
+
+
+class SimulationError(StewartError, FloatingPointError):
+    """A run that stopped: the message names the time, the pose and why.
+
+    ``result`` holds the records up to there (a ``SimulationResult``, or None where nothing was
+    recorded); ``status`` is the ``core.status.Status`` of the stop, where the compiled loop
+    gave one, and ``step`` the step at which it stopped."""
+
+    def __init__(self, message: str, result: Any = None, status: Any = None, step: int | None = None):
+        super().__init__(message)
+        self.result = result
+        self.status = status
+        self.step = step
+
+
+class StaleGeneratedCode(StewartError, RuntimeError):
+    """The generated kernels differ from what the current derive/ sources produce."""

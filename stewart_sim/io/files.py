@@ -1,0 +1,264 @@
+"""Writing files: atomically, a run's files together (``RunFolder``), with a record of the
+parameters and of the code that ran.
+
+Every file is written into a temporary file in the target's folder, then moved over the
+target with ``os.replace``, so a failure leaves no partial file.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import shutil
+import signal
+import stat
+import subprocess
+import tempfile
+import threading
+import time
+import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from ..core.errors import ArgumentError
+
+__all__ = ["atomic_open", "code_version", "parameters_record", "write_json", "json_ready", "RunFolder"]
+
+
+@contextmanager
+def atomic_open(path: str | os.PathLike[str], mode: str = "w") -> Iterator[IO[Any]]:
+    """Open a temporary file beside ``path`` for writing ("w" text or "wb" binary); on a clean
+    exit it replaces ``path``, on an exception it is removed and ``path`` is left untouched."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, mode, **({} if "b" in mode else {"newline": "", "encoding": "utf-8"})) as f:
+            yield f
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())      # mkstemp makes 0600 files: give the usual mode
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+# -- parameters -------------------------------------------------------------------------
+def json_ready(value: Any) -> Any:
+    """``value`` as plain JSON data: arrays as lists, dataclasses and dicts as objects, paths as
+    text, and non-finite floats as None (JSON has no NaN or infinity)."""
+    if isinstance(value, np.ndarray):
+        return json_ready(value.tolist())
+    if isinstance(value, np.generic):
+        return json_ready(value.item())
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: json_ready(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, dict):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v) for v in value]
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+def code_version() -> dict[str, str]:
+    """The package version and, in a git checkout, the commit (with "-dirty" if it has changes)."""
+    try:
+        record = {"stewart_sim": version("stewart-sim")}
+    except PackageNotFoundError:          # a source tree that is not installed
+        record = {"stewart_sim": "0+unknown"}
+    root = Path(__file__).resolve().parent.parent.parent
+    try:
+        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
+                                timeout=10)
+        if commit.returncode == 0:
+            dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                                   capture_output=True, text=True, timeout=10).stdout.strip()
+            record["git_commit"] = commit.stdout.strip() + ("-dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return record
+
+
+def parameters_record(params: Any, **settings: Any) -> dict[str, Any]:
+    """{"version": code_version(), "params": {field: {"value", "unit", "doc"}} of every Params
+    field, **settings}, JSON-ready."""
+    fields = {f.name: {"value": json_ready(getattr(params, f.name)), "unit": f.metadata["unit"],
+                       "doc": f.metadata["doc"]} for f in dataclasses.fields(params)}
+    return {"version": code_version(), "params": fields, **json_ready(settings)}
+
+
+def write_json(path: str | os.PathLike[str], record: Any) -> None:
+    """Write ``record`` as JSON (indented), atomically; non-finite numbers become null (JSON has
+    none), never the non-standard NaN or Infinity."""
+    with atomic_open(path, "w") as f:
+        json.dump(json_ready(record), f, indent=2, allow_nan=False)
+        f.write("\n")
+
+
+class RunFolder:
+    """The files of one run appear in ``out`` together, or not at all.
+
+    Writers write into a staging folder ``out/.staging-<run id>``.  ``commit()`` moves them into
+    ``out`` under a lock, with Ctrl-C held off, removes the files of the previous run that this
+    one does not write again (as listed in ``out/stewart-sim-run.json``, the manifest of the run
+    in place, which it then replaces), and removes the staging folder.  ``abandon(reason)``
+    leaves the older set untouched and keeps what was computed in ``out/partial-<run id>``
+    with a PARTIAL.txt that says why.  As a context manager it commits on success and
+    abandons on an exception (re-raised)."""
+
+    MANIFEST = "stewart-sim-run.json"
+
+    def __init__(self, out: str | os.PathLike[str]):
+        self.out = Path(out)
+        if self.out.exists() and not self.out.is_dir():
+            raise ArgumentError("out", f"{self.out} is a file, not a folder")
+        try:
+            self.out.mkdir(parents=True, exist_ok=True)
+            self.run_id = f"{time.strftime('%Y%m%dT%H%M%S')}-{os.getpid()}-{uuid.uuid4().hex[:6]}"
+            self.staging = Path(tempfile.mkdtemp(prefix=f".staging-{self.run_id}-", dir=self.out))
+        except OSError as e:
+            raise ArgumentError("out", f"cannot write into {self.out}: {e.strerror or e}") from None
+        self.names: list[str] = []
+        self.partial: Path | None = None
+
+    def path(self, name: str) -> Path:
+        """Where to write the run's file ``name`` (a plain file name; in the staging folder)."""
+        if not _plain_name(name):
+            raise ArgumentError("name", f"a run's file must be a plain file name without folders, got {name!r}")
+        if name not in self.names:
+            self.names.append(name)
+        return self.staging / name
+
+    def final(self, name: str) -> Path:
+        """Where ``name`` will be once committed."""
+        return self.out / name
+
+    def commit(self) -> list[Path]:
+        """Move the run's files into place together; returns their final paths.  A file of the
+        previous run is removed only if the manifest lists it as a plain name in this folder and
+        it is still the file that run wrote (its size and modification time as recorded)."""
+        with _lock(self.out / ".stewart-sim.lock"), _signals_held():
+            for stale in self._stale_files():
+                stale.unlink()
+            stamps = {}
+            for name in self.names:
+                if (self.staging / name).exists():
+                    os.replace(self.staging / name, self.out / name)
+                    info = (self.out / name).stat()
+                    stamps[name] = [info.st_size, info.st_mtime_ns]
+            with atomic_open(self.out / self.MANIFEST) as f:
+                json.dump({"run_id": self.run_id, "files": self.names, "stamps": stamps}, f, indent=2)
+                f.write("\n")
+            shutil.rmtree(self.staging, ignore_errors=True)
+        return [self.out / name for name in self.names]
+
+    def _stale_files(self) -> list[Path]:
+        """The previous run's files that this one does not write again and that are still its own."""
+        previous = self._manifest()
+        files, stamps = previous.get("files"), previous.get("stamps")
+        if not isinstance(files, list) or not isinstance(stamps, dict):
+            return []
+        stale = []
+        for name in files:
+            if not (isinstance(name, str) and _plain_name(name)) or name in self.names:
+                continue
+            path = self.out / name
+            try:
+                info = os.lstat(path)
+            except OSError:
+                continue
+            if stat.S_ISREG(info.st_mode) and stamps.get(name) == [info.st_size, info.st_mtime_ns]:
+                stale.append(path)
+        return stale
+
+    def abandon(self, reason: str) -> Path | None:
+        """Keep what was written under ``out/partial-<run id>`` with the reason; the run in
+        place is left as it was."""
+        partial = self.out / f"partial-{self.run_id}"
+        try:
+            os.replace(self.staging, partial)
+            (partial / "PARTIAL.txt").write_text(
+                f"run {self.run_id} did not complete: {reason}\nThese files are what it computed before "
+                f"that; the files in {self.out} are those of the last complete run.\n", encoding="utf-8")
+        except OSError:
+            shutil.rmtree(self.staging, ignore_errors=True)
+            return None
+        return partial
+
+    def _manifest(self) -> dict[str, Any]:
+        try:
+            manifest = json.loads((self.out / self.MANIFEST).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return {}
+        return manifest if isinstance(manifest, dict) else {}
+
+    def __enter__(self) -> RunFolder:
+        return self
+
+    def __exit__(self, kind: Any, error: Any, traceback: Any) -> bool:
+        if kind is None:
+            try:
+                self.commit()
+            except BaseException as e:          # nothing moved half-way stays: keep it as a partial run
+                self.partial = self.abandon(f"committing the files failed: {type(e).__name__}: {e}")
+                raise
+        else:
+            self.partial = self.abandon(f"{kind.__name__}: {error}" if str(error) else kind.__name__)
+        return False
+
+
+def _plain_name(name: str) -> bool:
+    """A file name without folders: not empty, no separator, not "." or ".."."""
+    return bool(name) and name not in (".", "..") and "/" not in name and "\\" not in name and \
+        "\0" not in name and Path(name).name == name
+
+
+@contextmanager
+def _lock(path: Path) -> Iterator[None]:
+    """An exclusive lock on ``path`` (fcntl; no lock where fcntl is missing)."""
+    try:
+        import fcntl
+    except ImportError:                      # not POSIX
+        yield
+        return
+    with open(path, "a") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+@contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM off (in the main thread) until the block ends, then deliver them."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received = []
+    previous = {s: signal.signal(s, lambda number, frame: received.append(number))
+                for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        for number in received[:1]:
+            signal.raise_signal(number)

@@ -1,0 +1,375 @@
+"""Export the machine to MuJoCo (MJCF): ``export_mjcf(model, path=None) -> str``.
+
+The MJCF model is the same machine as ``Model`` (platform and legs, no motors or screws): the
+platform is a free body, each leg a universal joint, a cylinder, a prismatic joint and a piston,
+and the six closed chains are equality ``connect`` constraints between each piston tip and T_i.
+
+World frame = our base frame {B} (z up), gravity ``-Params.g`` along z.
+
+**Bodies and joints** (names in brackets; i = 1..6 is our leg i):
+
+- ``platform``: a ``freejoint`` (``platform_free``, first in qpos: position, then quaternion),
+  its mass ``platform_mass`` and principal inertia ``platform_inertia`` about its centre, the
+  body frame being our {T} (origin at the centre of mass); sites ``platform_T{i}`` at GT_i.
+- ``base``: the fixed base (a visual geom only), child of the world.
+- ``leg{i}_cylinder``: at B_i, its z axis along leg i at the home pose; a universal joint at B_i
+  made of two hinges, ``leg{i}_u1`` about the cylinder's x axis then ``leg{i}_u2`` about its
+  (turned) y axis, both across the leg (we chose two hinges, not a ball joint: with a universal
+  joint the leg cannot spin about its own axis, which our point-mass legs have no inertia for,
+  so the 6-UPS chain has no free spin mode; the joint is singular only if a leg turns 90 deg
+  from its home direction).
+- ``leg{i}_piston``: child of the cylinder, its frame at T_i at home, sliding along the leg on
+  ``leg{i}_slide`` (qpos = l_i - l_i(home)); site ``leg{i}_tip`` at its frame origin.
+- the leg's point masses (``Params.leg_point_masses(model.legs)``, mass m at a + c l from
+  B_i): those with c = 0 on the cylinder, those with c = 1 on the piston, and each other one
+  on its own body ``leg{i}_mass{k}``, a child of the cylinder sliding along the leg on
+  ``leg{i}_mass{k}_slide``, held at c (l - l_home) by an equality ``tendon`` constraint between
+  the fixed tendon of that slide and the spatial tendon ``leg{i}_length`` from site ``base_B{i}``
+  to ``platform_T{i}`` (whose length is l). So "two_mass" is m1 on the cylinder at l1/2 and m2
+  on the piston l2/2 below the tip, exactly; "lumped" [33] is its mass M_l on a slider at
+  Ihat + (m2/M_l) l. (No pair of masses on the cylinder and piston alone can be the lumped
+  leg: a point moving at c = m2/M_l of the leg's rate is on neither, and masses with c = 0
+  and c = 1 always have S2 = Q1, the lumped one S2 = c Q1.) The coupling acts on the spatial
+  tendon, not on the piston's slide: through the light piston it would be far softer (below).
+- Empty bodies. MuJoCo needs a positive mass on every moving body.
+  - "lumped": ``SLIDER_SHARE`` = 1 % of the sliding mass is moved onto the cylinder ((1 - c) of
+    it) and the piston (c of it), both at the point's home place. That keeps the leg's total
+    mass and its first moments Q0, Q1 exactly (its centre of mass at home and its weight at
+    every pose), and adds 1 % x c (1 - c) M_l (1e-3 kg) to the sliding inertia S2 (derivation §11).
+  - "massless": each cylinder and piston weighs ``EMPTY_BODY_MASS_RATIO`` = 1e-5 x
+    platform_mass (1.1e-5 kg for the paper's platform), the cylinder's at l/2, the piston's at
+    the tip; the machine then weighs 12 x that more than ours (1.4e-4 kg, 1.2e-4 relative).
+  Why not tinier: MuJoCo's equality constraints are soft, each with a compliance R of 1e-4
+  (its stiffest impedance, 0.9999) times its row's inverse inertia at qpos0, and the piston's
+  inverse mass dominates that of the connect: the chains' gap under load grows as 1/mass
+  (6e-5 m under the holding forces with 1.1e-5 kg pistons), and a heavy slider coupled through
+  a light piston would see accelerations off by tens of percent. The lumped leg's 1 % is the
+  measured compromise between that softness and the S2 it adds (accelerations within 1.5 %).
+- Inertias. Our legs are points on the leg axis with no moment of inertia of their own
+  (derivation §11). Each leg body gets the inertia of its point masses about its centre
+  (sum m (z - z_c)^2 across the axis for several masses on one body) plus an isotropic
+  m r^2 with r = ``LEG_GYRATION_RADIUS`` = 1 mm, which MuJoCo needs positive: against the
+  m s^2 (s ~ 0.1 m) that the point masses have about B_i it is 1e-4 of the legs' turning
+  inertia.
+
+**Actuators**: ``leg{i}_motor``, a ``<motor>`` on ``leg{i}_slide`` with gear 1: ctrl is the leg
+force F_i in N along the leg, positive extending it, as in our J^T F. No control limits.
+
+**Initial state**: qpos0 is the home pose (the model is written at home, every hinge and slide
+at 0, so the chains close there); keyframe ``home`` is that state with ctrl = the static
+holding forces ``model.inverse_dynamics(home, 0, 0)``.
+
+**Solver** (``<option>``): timestep ``TIMESTEP`` = 2e-4 s, the ``implicitfast`` integrator, the
+Newton solver (100 iterations, tolerance 1e-12), contacts disabled (the geoms are visual only,
+contype = conaffinity = 0, and carry no mass: ``inertiafromgeom="false"``). Every equality has
+solref = (2 ms, damping ratio 1), ten time steps, and solimp = (0.9999, 0.9999, ...),
+MuJoCo's stiffest impedance: the constraint forces then differ from the hard ones by about
+1e-4 relative, and the chains stay closed to within 1e-4 m while holding the paper's platform
+(measured 7e-9 m two_mass, 4e-7 m lumped, 6e-5 m massless; tests).
+
+**State from ours**: ``mujoco_state(model, x, xd)`` gives qpos and qvel by joint name for a pose
+and its rates: the free joint's position P and quaternion of R = Rz Ry Rx, its velocity
+(dP/dt in the world, then the angular velocity in the platform frame, R^T E dTheta/dt: MuJoCo's
+free-joint convention), and each leg's joints by inverse kinematics (the leg direction gives the
+hinge angles, its length the slide). ``set_state`` writes them into an ``MjData``;
+``euler_accelerations`` turns the free joint's qacc back into our Xdd.
+
+**URDF: not exported** (there is no ``export_urdf``). URDF describes trees only: the six
+closures of the chains, the lumped leg's coupled slider and a free-floating platform are all
+outside it (its ``floating`` joint and ``mimic`` are ignored or read differently by most
+consumers). An open tree of platform plus six dangling legs would be a different machine,
+which falls and flails under the same leg forces, so every user would have to re-add the
+closures in a tool-specific way; MJCF expresses the machine as it is.
+"""
+from __future__ import annotations
+
+import math
+import os
+import xml.etree.ElementTree as ET
+from typing import Any
+
+import numpy as np
+
+from ..core.errors import ArgumentError
+from ..model.geometry import angular_velocity_map, rotation
+from ..model.model import Model
+from .files import atomic_open
+
+__all__ = ["export_mjcf", "leg_bodies", "mujoco_state", "set_state", "euler_accelerations", "TIMESTEP",
+           "EQUALITY_SOLREF", "EQUALITY_SOLIMP", "EMPTY_BODY_MASS_RATIO", "SLIDER_SHARE", "LEG_GYRATION_RADIUS",
+           "MJCF_LIMITS"]
+
+EMPTY_BODY_MASS_RATIO = 1e-5
+"""Mass of a leg body that a leg model with no sliding mass ("massless") leaves empty, per platform mass."""
+SLIDER_SHARE = 1e-2
+"""Fraction of a sliding point mass (0 < c < 1: "lumped") moved onto an empty cylinder and piston."""
+LEG_GYRATION_RADIUS = 1e-3
+"""m: the isotropic radius of gyration added to every leg body's inertia (MuJoCo needs it > 0)."""
+TIMESTEP = 2e-4
+"""s: the MJCF model's time step."""
+EQUALITY_SOLREF = (0.002, 1.0)
+"""solref of every equality: time constant (s) and damping ratio."""
+EQUALITY_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+"""solimp of every equality: MuJoCo's largest impedance (its limit is 0.9999)."""
+
+
+# -- rotations ----------------------------------------------------------------------------
+def _quaternion(x):
+    """MuJoCo's (w, x, y, z) of R = Rz Ry Rx: q = qz qy qx."""
+    def product(p, q):
+        w1, x1, y1, z1 = p
+        w2, x2, y2, z2 = q
+        return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                         w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+    a, b, g = x[3] / 2, x[4] / 2, x[5] / 2
+    qx = np.array([math.cos(a), math.sin(a), 0, 0])
+    qy = np.array([math.cos(b), 0, math.sin(b), 0])
+    qz = np.array([math.cos(g), 0, 0, math.sin(g)])
+    return product(qz, product(qy, qx))
+
+
+def _home_frames(model):
+    """Per leg (R0 (3, 3): columns x, y, z of the cylinder frame, z along the leg at home; l0)."""
+    p = model.params
+    home = p.home_pose
+    R = rotation(home)
+    frames = []
+    for b, gt in zip(p.base_joints, p.platform_joints):
+        leg = home[:3] + R @ gt - b
+        length = float(np.linalg.norm(leg))
+        z = leg / length
+        across = np.cross([0.0, 0.0, 1.0], z)
+        if np.linalg.norm(across) < 1e-9:                # a vertical leg: any x across it
+            across = np.array([1.0, 0.0, 0.0])
+        xaxis = across / np.linalg.norm(across)
+        frames.append((np.column_stack([xaxis, np.cross(z, xaxis), z]), length))
+    return frames
+
+
+# -- the leg's bodies ---------------------------------------------------------------------
+def leg_bodies(model) -> dict:
+    """How the leg model's point masses sit on each leg's bodies.
+
+    {"cylinder": [(mass, z)], "piston": [(mass, z)], "sliders": [(mass, a, c)], "home_length": l0}
+    with z along the leg from the body's frame (B_i for the cylinder, the tip for the piston)
+    and a slider's mass at a + c l from B_i.  For leg 1 (legs differ only by their home
+    length l0, which ``export_mjcf`` takes per leg)."""
+    return _distribute(model, _home_frames(model)[0][1])
+
+
+def _distribute(model, l0):
+    p = model.params
+    cylinder, piston, sliders = [], [], []
+    for m in p.leg_point_masses(model.legs):
+        if m.mass == 0:
+            continue
+        if m.c == 0:
+            cylinder.append((m.mass, m.a))
+        elif m.c == 1:
+            piston.append((m.mass, m.a))
+        else:
+            sliders.append([m.mass, m.a, m.c])
+    tiny = EMPTY_BODY_MASS_RATIO * p.platform_mass
+    if not cylinder or not piston:
+        donors = [s for s in sliders if 0 < s[2] < 1]
+        if donors:
+            donor = max(donors, key=lambda s: s[0])
+            mass, a, c = donor
+            tiny = SLIDER_SHARE * mass
+            donor[0] = mass - tiny
+            home_place = a + c * l0
+            cylinder.append((tiny * (1 - c), home_place))
+            piston.append((tiny * c, home_place - l0))
+        else:
+            if not cylinder:
+                cylinder.append((tiny, l0 / 2))
+            if not piston:
+                piston.append((tiny, 0.0))
+    return {"cylinder": cylinder, "piston": piston, "sliders": [tuple(s) for s in sliders], "home_length": l0}
+
+
+MJCF_LIMITS = (1e-10, 1e10)
+"""The range of positive masses and inertias (SI) MuJoCo's compiler accepts (mjMINVAL, mjMAXVAL):
+a model outside it is refused here, naming the field, rather than written and refused by MuJoCo."""
+
+
+def _inertial(parent: ET.Element, masses: list[tuple[float, float]]) -> None:
+    """<inertial> of point masses [(m, z)] on a body's z axis, plus m r^2 isotropic."""
+    total = sum(m for m, _ in masses)
+    centre = sum(m * z for m, z in masses) / total
+    across = sum(m * (z - centre) ** 2 for m, z in masses) + total * LEG_GYRATION_RADIUS ** 2
+    along = total * LEG_GYRATION_RADIUS ** 2
+    ET.SubElement(parent, "inertial", pos=_v([0, 0, centre]), mass=_n(total), diaginertia=_v([across, across, along]))
+
+
+def _n(value: float) -> str:
+    return repr(float(value))
+
+
+def _v(values: Any) -> str:
+    return " ".join(_n(v) for v in values)
+
+
+def _check_exportable(model: Model) -> None:
+    """ArgumentError naming the field if MuJoCo would refuse the model's masses or inertias."""
+    low, high = MJCF_LIMITS
+    p = model.params
+    for name, values in (("platform_mass", [p.platform_mass]), ("platform_inertia", list(p.platform_inertia))):
+        for v in values:
+            if not low <= v <= high:
+                raise ArgumentError(f"Params.{name}", f"Params.{name} = {v:g} is outside the range MuJoCo accepts "
+                                                      f"({low:g} to {high:g} in SI units): not exported")
+
+
+# -- MJCF ---------------------------------------------------------------------------------
+def export_mjcf(model: Model, path: str | os.PathLike[str] | None = None) -> str:
+    """The MuJoCo MJCF of ``model``'s machine (module docstring), as an XML string built as an
+    element tree; written to ``path`` if given (atomically).
+
+    Raises
+    ------
+    ArgumentError
+        If ``model`` is not a Model, or MuJoCo would refuse its masses or inertias (``MJCF_LIMITS``).
+    """
+    if not isinstance(model, Model):
+        raise ArgumentError("model", f"model must be a Model, got {type(model).__name__}")
+    _check_exportable(model)
+    p = model.params
+    home = p.home_pose
+    hold = model.inverse_dynamics(home, np.zeros(6), np.zeros(6))
+    frames = _home_frames(model)
+    hidden = {"contype": "0", "conaffinity": "0"}
+    platform_radius = float(np.max(np.linalg.norm(p.platform_joints[:, :2], axis=1)))
+    base_radius = float(np.max(np.linalg.norm(p.base_joints[:, :2], axis=1)))
+
+    root = ET.Element("mujoco", model="stewart_platform")
+    root.append(ET.Comment(f" Stewart platform exported by stewart_sim.io.mjcf from {model!r}: legs {model.legs!r}. "
+                           "SI units. ctrl = leg forces in N (positive extends the leg). "))
+    ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
+    option = ET.SubElement(root, "option", timestep=_n(TIMESTEP), gravity=_v([0, 0, -p.g]), integrator="implicitfast",
+                           solver="Newton", iterations="100", tolerance="1e-12")
+    ET.SubElement(option, "flag", contact="disable")
+    world = ET.SubElement(root, "worldbody")
+    platform = ET.SubElement(world, "body", name="platform", pos=_v(home[:3]), quat="1 0 0 0")
+    ET.SubElement(platform, "freejoint", name="platform_free")
+    ET.SubElement(platform, "inertial", pos="0 0 0", mass=_n(p.platform_mass), diaginertia=_v(p.platform_inertia))
+    ET.SubElement(platform, "geom", name="platform_plate", type="cylinder", size=_v([platform_radius, 0.004]),
+                  rgba="0.3 0.5 0.8 0.8", **hidden)
+    for i, gt in enumerate(p.platform_joints, 1):
+        ET.SubElement(platform, "site", name=f"platform_T{i}", pos=_v(gt), size="0.004")
+    base = ET.SubElement(world, "body", name="base", pos="0 0 0")
+    ET.SubElement(base, "geom", name="base_plate", type="cylinder", pos="0 0 -0.005", size=_v([base_radius, 0.005]),
+                  rgba="0.4 0.4 0.4 1", **hidden)
+    for i, b in enumerate(p.base_joints, 1):
+        ET.SubElement(base, "site", name=f"base_B{i}", pos=_v(b), size="0.004")
+
+    solref, solimp = _v(EQUALITY_SOLREF), _v(EQUALITY_SOLIMP)
+    closures, couplings, lengths, travels = [], [], [], []
+    for i, (b, (R0, l0)) in enumerate(zip(p.base_joints, frames), 1):
+        bodies = _distribute(model, l0)
+        cylinder = ET.SubElement(world, "body", name=f"leg{i}_cylinder", pos=_v(b),
+                                 xyaxes=_v(np.r_[R0[:, 0], R0[:, 1]]))
+        ET.SubElement(cylinder, "joint", name=f"leg{i}_u1", type="hinge", axis="1 0 0")
+        ET.SubElement(cylinder, "joint", name=f"leg{i}_u2", type="hinge", axis="0 1 0")
+        _inertial(cylinder, bodies["cylinder"])
+        ET.SubElement(cylinder, "geom", name=f"leg{i}_cylinder_geom", type="capsule", fromto=_v([0, 0, 0, 0, 0, 0.6 * l0]),
+                      size="0.008", rgba="0.7 0.7 0.7 1", **hidden)
+        piston = ET.SubElement(cylinder, "body", name=f"leg{i}_piston", pos=_v([0, 0, l0]))
+        ET.SubElement(piston, "joint", name=f"leg{i}_slide", type="slide", axis="0 0 1")
+        _inertial(piston, bodies["piston"])
+        ET.SubElement(piston, "geom", name=f"leg{i}_piston_geom", type="capsule", fromto=_v([0, 0, -0.5 * l0, 0, 0, 0]),
+                      size="0.005", rgba="0.9 0.6 0.2 1", **hidden)
+        ET.SubElement(piston, "site", name=f"leg{i}_tip", pos="0 0 0", size="0.004")
+        for k, (mass, a, c) in enumerate(bodies["sliders"], 1):
+            slider = ET.SubElement(cylinder, "body", name=f"leg{i}_mass{k}", pos=_v([0, 0, a + c * l0]))
+            ET.SubElement(slider, "joint", name=f"leg{i}_mass{k}_slide", type="slide", axis="0 0 1")
+            _inertial(slider, [(mass, 0.0)])
+            travels.append((f"leg{i}_mass{k}_travel", f"leg{i}_mass{k}_slide"))
+            couplings.append(dict(name=f"leg{i}_mass{k}_coupling", tendon1=f"leg{i}_mass{k}_travel",
+                                  tendon2=f"leg{i}_length", polycoef=_v([0, c, 0, 0, 0]), solref=solref, solimp=solimp))
+        lengths.append((f"leg{i}_length", f"base_B{i}", f"platform_T{i}"))
+        closures.append(dict(name=f"leg{i}_closure", site1=f"leg{i}_tip", site2=f"platform_T{i}", solref=solref,
+                             solimp=solimp))
+    if couplings:
+        tendon = ET.SubElement(root, "tendon")
+        for name, site1, site2 in lengths:
+            spatial = ET.SubElement(tendon, "spatial", name=name)
+            ET.SubElement(spatial, "site", site=site1)
+            ET.SubElement(spatial, "site", site=site2)
+        for name, joint in travels:
+            fixed = ET.SubElement(tendon, "fixed", name=name)
+            ET.SubElement(fixed, "joint", joint=joint, coef="1")
+    equality = ET.SubElement(root, "equality")
+    for attributes in closures:
+        ET.SubElement(equality, "connect", **attributes)
+    for attributes in couplings:
+        ET.SubElement(equality, "tendon", **attributes)
+    actuator = ET.SubElement(root, "actuator")
+    for i in range(1, 7):
+        ET.SubElement(actuator, "motor", name=f"leg{i}_motor", joint=f"leg{i}_slide", gear="1")
+    qpos0 = np.r_[home[:3], 1.0, 0.0, 0.0, 0.0, np.zeros(_leg_dofs(model))]
+    keyframe = ET.SubElement(root, "keyframe")
+    ET.SubElement(keyframe, "key", name="home", time="0", qpos=_v(qpos0), ctrl=_v(hold))
+    ET.indent(root, space="  ")
+    xml = ET.tostring(root, encoding="unicode") + "\n"
+    if path is not None:
+        with atomic_open(path, "w") as f:
+            f.write(xml)
+    return xml
+
+
+def _leg_dofs(model):
+    frames = _home_frames(model)
+    return sum(3 + len(_distribute(model, l0)["sliders"]) for _, l0 in frames)
+
+
+# -- states -------------------------------------------------------------------------------
+def mujoco_state(model, x, xd) -> dict:
+    """{joint name: (qpos, qvel)} of the exported model at our pose x and rates xd (module docstring)."""
+    p = model.params
+    x = np.asarray(x, dtype=float)
+    xd = np.asarray(xd, dtype=float)
+    model.leg_lengths(x)                                 # checks the pose
+    R = rotation(x)
+    E = angular_velocity_map(x)[0]
+    omega = E @ xd[3:]
+    state = {"platform_free": (np.r_[x[:3], _quaternion(x)], np.r_[xd[:3], R.T @ omega])}
+    for i, (b, gt, (R0, l0)) in enumerate(zip(p.base_joints, p.platform_joints, _home_frames(model)), 1):
+        arm = R @ gt
+        leg = x[:3] + arm - b
+        length = float(np.linalg.norm(leg))
+        u = leg / length
+        velocity = xd[:3] + np.cross(omega, arm)
+        rate = float(u @ velocity)
+        w = R0.T @ u
+        wd = R0.T @ ((velocity - rate * u) / length)
+        q2 = math.asin(max(-1.0, min(1.0, w[0])))
+        q1 = math.atan2(-w[1], w[2])
+        q2d = wd[0] / math.cos(q2)
+        q1d = (w[1] * wd[2] - w[2] * wd[1]) / (w[1] ** 2 + w[2] ** 2)
+        state[f"leg{i}_u1"] = (np.array([q1]), np.array([q1d]))
+        state[f"leg{i}_u2"] = (np.array([q2]), np.array([q2d]))
+        state[f"leg{i}_slide"] = (np.array([length - l0]), np.array([rate]))
+        for k, (_, _, c) in enumerate(_distribute(model, l0)["sliders"], 1):
+            state[f"leg{i}_mass{k}_slide"] = (np.array([c * (length - l0)]), np.array([c * rate]))
+    return state
+
+
+def set_state(mj_model, mj_data, model, x, xd):
+    """Write ``mujoco_state(model, x, xd)`` into ``mj_data`` (qpos, qvel; by joint name)."""
+    for name, (q, qd) in mujoco_state(model, x, xd).items():
+        joint = mj_model.joint(name)
+        mj_data.qpos[joint.qposadr[0]:joint.qposadr[0] + len(q)] = q
+        mj_data.qvel[joint.dofadr[0]:joint.dofadr[0] + len(qd)] = qd
+
+
+def euler_accelerations(x, xd, free_qacc) -> np.ndarray:
+    """Our Xdd from the free joint's qacc (6,) = [d2P/dt2 in {B}, d(omega_T)/dt in {T}] at (x, xd):
+    domega/dt = R d(omega_T)/dt, and d2Theta/dt2 = E^-1 (domega/dt - dE/dt dTheta/dt)."""
+    x = np.asarray(x, dtype=float)
+    xd = np.asarray(xd, dtype=float)
+    free_qacc = np.asarray(free_qacc, dtype=float)
+    E, dEb, dEg = angular_velocity_map(x)
+    Edot = dEb * xd[4] + dEg * xd[5]
+    angular = rotation(x) @ free_qacc[3:]
+    return np.r_[free_qacc[:3], np.linalg.solve(E, angular - Edot @ xd[3:])]

@@ -1,0 +1,120 @@
+"""The machine's exact linearization, compiled: the chain rule on the complex-step derivatives
+of the model's terms (``model.derivatives``) through the actuator model of derivation §7-8.
+``analysis.linearization`` turns its matrices into a ``LinearSystem``."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.codes import Electrical
+from ..core.compiled import njit
+from ..model.derivatives import new_complex_data, solve_into, terms_derivative, unit_direction
+from ..model.mechanics import machine_terms, new_data
+from .actuators import friction_force, friction_slope_at
+
+__all__ = ["machine_linearization"]
+
+
+@njit()
+def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, forces):
+    """A, B, C, D of the machine (derivation §8, end stops not pressed) at (x, xd, current) under
+    ``voltage``, into the given arrays (zeroed here); also Xdd and the leg forces F (N) there.
+
+    States [X, Xd] and, with the dynamic electrical option, the six currents (A is 18x18, else
+    12x12); inputs the six voltages; outputs the six leg lengths l(X) and the six currents.
+    With the static option ``current`` is not read: i = (V - K_b w_m)/R.  The derivative of
+        (M + m_a J^T J) Xdd = J^T u - V_m Xd - G,  u = k_f i - m_a Jdot Xd - n_a J Xd + F_f(J Xd)
+    (m_a = M_a/K_a, n_a = N_a/K_a, k_f = K_t/K_a, F_f the legs' friction, actuators.friction_force)
+    along a direction d is
+        dXdd = Mt^-1 (dJ^T u + J^T du - d(V_m Xd) - dG - (dM + m_a (dJ^T J + J^T dJ)) Xdd),
+    du = k_f di - m_a d(Jdot Xd) - n_a d(J Xd) + F_f'(J Xd) d(J Xd).
+    False if the task-space mass matrix is not positive definite."""
+    model, electrical, act = machine.model, machine.electrical, machine.actuator
+    complex_data, value, slope = new_complex_data(), new_data(), new_data()
+    _, _, J, jdot_xd, M, c, G = value
+    _, dl, dJ, djdot_xd, dM, dc, dG = slope
+    dx, dxd = np.zeros(6), np.zeros(6)
+    ld, cur, u, dld, di, rhs = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
+    friction, friction_slope = act.F_c > 0.0 or act.F_s > 0.0, np.zeros(6)
+    Mt, work = np.empty((6, 6)), np.empty((6, 6))
+    dynamic = electrical == Electrical.DYNAMIC
+    mass, damping, force_per_current = act.M_a / act.K_a, act.N_a / act.K_a, act.K_t / act.K_a
+    back_emf_per_rate = act.K_b * act.motor_speed_per_leg_speed
+    R, L = act.R, act.L
+    A[:, :] = 0.0
+    B[:, :] = 0.0
+    C[:, :] = 0.0
+    D[:, :] = 0.0
+    machine_terms(model, x, xd, value)
+    for i in range(6):
+        s = 0.0
+        for k in range(6):
+            s += J[i, k] * xd[k]
+        ld[i] = s
+    for i in range(6):
+        cur[i] = current[i] if dynamic else (voltage[i] - back_emf_per_rate * ld[i]) / R
+        u[i] = force_per_current * cur[i] - mass * jdot_xd[i] - damping * ld[i]
+        if friction:
+            u[i] += friction_force(act, ld[i])
+            friction_slope[i] = friction_slope_at(act, ld[i])
+    for k in range(6):
+        for j in range(6):
+            s = M[k, j]
+            for i in range(6):
+                s += mass * J[i, k] * J[i, j]
+            Mt[k, j] = s
+        s = -c[k] - G[k]
+        for i in range(6):
+            s += J[i, k] * u[i]
+        rhs[k] = s
+    ok = solve_into(Mt, work, rhs, A, 6, 0)        # Xdd, parked in A's first column for now
+    for k in range(6):
+        xdd[k] = A[6 + k, 0]
+        A[6 + k, 0] = 0.0
+        A[k, 6 + k] = 1.0
+    for i in range(6):
+        s = u[i]
+        for k in range(6):
+            s -= mass * J[i, k] * xdd[k]
+        forces[i] = s
+    for n in range(12):
+        unit_direction(n, dx, dxd)
+        terms_derivative(model, x, xd, dx, dxd, complex_data, value, slope)
+        for i in range(6):
+            s = 0.0
+            for k in range(6):
+                s += dJ[i, k] * xd[k] + J[i, k] * dxd[k]
+            dld[i] = s
+            di[i] = 0.0 if dynamic else -back_emf_per_rate * dld[i] / R
+        for k in range(6):
+            s = -dc[k] - dG[k]
+            for i in range(6):
+                du = force_per_current * di[i] - mass * djdot_xd[i] - damping * dld[i]
+                if friction:
+                    du += friction_slope[i] * dld[i]
+                s += dJ[i, k] * u[i] + J[i, k] * du
+            for j in range(6):
+                dmt = dM[k, j]
+                for i in range(6):
+                    dmt += mass * (dJ[i, k] * J[i, j] + J[i, k] * dJ[i, j])
+                s -= dmt * xdd[j]
+            rhs[k] = s
+        ok &= solve_into(Mt, work, rhs, A, 6, n)
+        for i in range(6):
+            C[i, n] = dl[i]
+            if dynamic:
+                A[12 + i, n] = -back_emf_per_rate * dld[i] / L
+            else:
+                C[6 + i, n] = di[i]
+    for m in range(6):
+        scale = force_per_current if dynamic else force_per_current / R
+        for k in range(6):
+            rhs[k] = J[m, k] * scale
+        if dynamic:                      # d/d i_m, then d/d V_m
+            ok &= solve_into(Mt, work, rhs, A, 6, 12 + m)
+            A[12 + m, 12 + m] = -R / L
+            B[12 + m, m] = 1.0 / L
+            C[6 + m, 12 + m] = 1.0
+        else:                            # d/d V_m through i = (V - K_b w_m)/R
+            ok &= solve_into(Mt, work, rhs, B, 6, m)
+            D[6 + m, m] = 1.0 / R
+    return ok

@@ -1,0 +1,231 @@
+"""Compiled model-based control laws and what they sense (derivation §14).
+
+Every law runs at a sample of the controller: it reads the reference row [l, ld, ldd]
+(REFERENCE_WIDTH, leg space, already saturated to the stroke), turns it into a task-space
+reference by forward kinematics, senses the platform's pose and rate, evaluates the model's
+terms there, and writes the six voltages.  What it senses (``FEEDBACK``): by default the pose
+that forward kinematics gives for the encoder lengths and the rate J^-1 ldot of the encoder
+rates, which is what a real controller knows; or, for comparison, the simulation's true state.
+
+The leg force a law asks for becomes a voltage through the actuator model of [53]-[58]
+(derivation §7): K_t i / K_a = F + (M_a/K_a) ldd + (N_a/K_a) ld - F_f(ld), V = R i + K_b w_m,
+with w_m = (2 pi n / p) ld and F_f the legs' friction (actuators.friction_force, fed forward at
+the rate the law damps with; nothing when F_c = F_s = 0); the inductance's L di/dt is left out
+(the electrical pole, 37 us, is far faster than any sample period), and V is clipped to the
+voltage limit.
+
+Controller memory (``memory``, persistent over a run): [0:6] the last sensed pose and [6:12]
+the last reference pose, where the next forward kinematics starts; a user's memory follows
+(USER_MEMORY).
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..core.codes import Status
+from ..core.compiled import njit
+from ..model.mechanics import (Data, coriolis_matrix_into, forward_kinematics_into, jacobian_dot_into, jacobian_into,
+                               machine_terms, new_data, solve_linear)
+from .actuators import friction_force
+
+__all__ = ["REFERENCE_WIDTH", "LENGTHS", "RATES", "ACCELERATIONS", "SENSED_POSE", "REFERENCE_POSE", "USER_MEMORY",
+           "FEEDBACK", "ControlData", "new_control_data", "sense", "task_reference", "motor_voltage",
+           "computed_torque", "passivity_based", "feedforward_pd"]
+
+REFERENCE_WIDTH = 18
+"""A tracking row: reference leg lengths (m), rates (m/s) and accelerations (m/s^2)."""
+LENGTHS, RATES, ACCELERATIONS = slice(0, 6), slice(6, 12), slice(12, 18)
+SENSED_POSE, REFERENCE_POSE = slice(0, 6), slice(6, 12)
+USER_MEMORY = 12
+"""memory[USER_MEMORY:] is a user controller's own."""
+FEEDBACK = ("encoders", "true")
+"""What a model-based controller feeds back: forward kinematics of the encoder lengths, or the true state."""
+# A law returns a core.codes.Status: OK (its voltages are written), CONTROL_FK (the forward
+# kinematics of the sensed or reference lengths did not converge) or CONTROL_SINGULAR (J was singular).
+
+
+class ControlData(NamedTuple):
+    """The arrays a law writes, allocated once per run."""
+    terms: Data     # the model's terms at the sensed state
+    scratch: Data   # forward kinematics and the reference's Jacobians
+    x: np.ndarray        # (6,) sensed pose
+    xd: np.ndarray       # (6,) sensed rate
+    x_ref: np.ndarray    # (6,) reference pose, rate, acceleration
+    xd_ref: np.ndarray
+    xdd_ref: np.ndarray
+    a: np.ndarray        # (6,) commanded task acceleration
+    v: np.ndarray        # (6,) scratch vectors
+    w: np.ndarray
+    force: np.ndarray    # (6,) leg forces asked for
+    A: np.ndarray        # (6, 6) scratch matrices
+    B: np.ndarray
+
+
+@njit()
+def new_control_data():
+    return ControlData(new_data(), new_data(), np.empty(6), np.empty(6), np.empty(6), np.empty(6),
+                            np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty((6, 6)),
+                            np.empty((6, 6)))
+
+
+@njit()
+def _solve(A, b, out, scratch):
+    """out = A^-1 b (A and b kept); False if A is singular."""
+    scratch[:, :] = A
+    out[:] = b
+    return solve_linear(scratch, out)
+
+
+@njit()
+def _solve_transposed(A, b, out, scratch):
+    """out = A^-T b (A and b kept); False if A is singular."""
+    scratch[:, :] = A.T
+    out[:] = b
+    return solve_linear(scratch, out)
+
+
+@njit()
+def _mat_vec(A, v, out, add):
+    """out = A v (+ out if add)."""
+    for i in range(6):
+        s = out[i] if add else 0.0
+        for k in range(6):
+            s += A[i, k] * v[k]
+        out[i] = s
+
+
+@njit()
+def sense(model, kinematic, y_x, y_xd, lengths, rates, true_state, memory, cdata):
+    """The sensed pose and rate into cdata.x, cdata.xd: the true (y_x, y_xd), or forward kinematics
+    of the encoder lengths (from the last sensed pose) and its rate, (dl/dX)^-1 of the encoder
+    rates (the exact Jacobian: with the paper's J_B the encoder lengths are not a function of
+    the pose, and the pose forward kinematics gives moves as the exact one says)."""
+    x, xd, scratch = cdata.x, cdata.xd, cdata.scratch
+    if true_state:
+        x[:] = y_x
+        xd[:] = y_xd
+        return Status.OK
+    x[:] = memory[SENSED_POSE]
+    if forward_kinematics_into(kinematic, lengths, x, scratch, cdata.v) != Status.OK:
+        return Status.CONTROL_FK
+    memory[SENSED_POSE] = x
+    jacobian_into(kinematic, x, scratch)
+    if not _solve(scratch.J, rates, xd, cdata.A):
+        return Status.CONTROL_SINGULAR
+    return Status.OK
+
+
+@njit()
+def task_reference(kinematic, row, memory, cdata):
+    """The reference pose, rate and acceleration from the leg-space row by forward kinematics
+    and the exact Jacobian: Xd = J^-1 ld, Xdd = J^-1 (ldd - Jdot Xd)."""
+    scratch, x_ref, xd_ref, xdd_ref, v = cdata.scratch, cdata.x_ref, cdata.xd_ref, cdata.xdd_ref, cdata.v
+    x_ref[:] = memory[REFERENCE_POSE]
+    if forward_kinematics_into(kinematic, row[LENGTHS], x_ref, scratch, v) != Status.OK:
+        return Status.CONTROL_FK
+    memory[REFERENCE_POSE] = x_ref
+    jacobian_into(kinematic, x_ref, scratch)
+    if not _solve(scratch.J, row[RATES], xd_ref, cdata.A):
+        return Status.CONTROL_SINGULAR
+    jacobian_dot_into(kinematic, x_ref, xd_ref, scratch.q, cdata.B)
+    for i in range(6):
+        s = row[12 + i]
+        for k in range(6):
+            s -= cdata.B[i, k] * xd_ref[k]
+        v[i] = s
+    if not _solve(scratch.J, v, xdd_ref, cdata.A):
+        return Status.CONTROL_SINGULAR
+    return Status.OK
+
+
+@njit()
+def motor_voltage(act, force, ldd, ld_force, ld_emf, v_max, voltage):
+    """V = R i + K_b w_m(ld_emf), clipped to +-v_max, for the current with
+    K_t i / K_a = F + (M_a/K_a) ldd + (N_a/K_a) ld_force - F_f(ld_force) (derivation §7): the
+    friction is fed forward at the same rate as the viscous damping."""
+    mass, damping = act.M_a / act.K_a, act.N_a / act.K_a
+    emf = act.K_b * act.motor_speed_per_leg_speed
+    friction = act.F_c > 0.0 or act.F_s > 0.0
+    for i in range(6):
+        drive = force[i] + mass * ldd[i] + damping * ld_force[i]
+        if friction:
+            drive -= friction_force(act, ld_force[i])
+        current = act.K_a / act.K_t * drive
+        v = act.R * current + emf * ld_emf[i]
+        voltage[i] = min(max(v, -v_max), v_max)
+
+
+@njit()
+def computed_torque(model, act, gains, cdata, voltage):
+    """F = J^-T (M (Xdd_ref + kd e_d + kp e) + V_m Xd + G) at the sensed state, e = X_ref - X;
+    gains = [kp 1/s^2, kd 1/s, voltage_limit V, true_state]."""
+    kp, kd, v_max = gains[0], gains[1], gains[2]
+    x, xd, a, v, w = cdata.x, cdata.xd, cdata.a, cdata.v, cdata.w
+    terms = cdata.terms
+    machine_terms(model, x, xd, terms)
+    J, M = terms.J, terms.M
+    for k in range(6):
+        a[k] = cdata.xdd_ref[k] + kd * (cdata.xd_ref[k] - xd[k]) + kp * (cdata.x_ref[k] - x[k])
+    _mat_vec(M, a, v, False)
+    for k in range(6):
+        v[k] += terms.c[k] + terms.G[k]
+    if not _solve_transposed(J, v, cdata.force, cdata.A):
+        return Status.CONTROL_SINGULAR
+    _mat_vec(J, a, w, False)                       # leg accelerations J a + Jdot Xd
+    for i in range(6):
+        w[i] += terms.jdot_xd[i]
+    _mat_vec(J, xd, v, False)                      # leg rates
+    motor_voltage(act, cdata.force, w, v, v, v_max, voltage)
+    return Status.OK
+
+
+@njit()
+def passivity_based(model, act, gains, cdata, voltage):
+    """Slotine and Li: Xd_r = Xd_ref + lam e, s = Xd_r - Xd,
+    F = J^-T (M Xdd_r + V_m Xd_r + G + kd M s), with the actuator's inertia and damping
+    added along the same reference (derivation §14); gains = [lam 1/s, kd 1/s, voltage_limit V, true_state]."""
+    lam, kd, v_max = gains[0], gains[1], gains[2]
+    x, xd, a, v, w = cdata.x, cdata.xd, cdata.a, cdata.v, cdata.w
+    terms, xd_r = cdata.terms, cdata.xd_ref          # xd_ref becomes Xd_r, a becomes Xdd_r + kd s
+    machine_terms(model, x, xd, terms)
+    J, M = terms.J, terms.M
+    for k in range(6):
+        e, ed = cdata.x_ref[k] - x[k], cdata.xd_ref[k] - xd[k]
+        a[k] = cdata.xdd_ref[k] + lam * ed
+        xd_r[k] = cdata.xd_ref[k] + lam * e
+    coriolis_matrix_into(model, x, xd, cdata.scratch.q, cdata.B)
+    _mat_vec(cdata.B, xd_r, w, False)               # V_m Xd_r
+    for k in range(6):
+        w[k] += terms.G[k]
+        v[k] = a[k] + kd * (xd_r[k] - xd[k])
+    _mat_vec(M, v, w, True)                       # + M (Xdd_r + kd s)
+    if not _solve_transposed(J, w, cdata.force, cdata.A):
+        return Status.CONTROL_SINGULAR
+    jacobian_dot_into(model, x, xd, cdata.scratch.q, cdata.B)
+    _mat_vec(J, a, w, False)                      # J Xdd_r + Jdot Xd_r
+    _mat_vec(cdata.B, xd_r, w, True)
+    _mat_vec(J, xd_r, v, False)                   # J Xd_r
+    _mat_vec(J, xd, a, False)                     # the measured leg rates, for the back-emf
+    motor_voltage(act, cdata.force, w, v, a, v_max, voltage)
+    return Status.OK
+
+
+@njit()
+def feedforward_pd(model, act, gains, row, lengths, rates, cdata, voltage):
+    """V = V_ff + kp (l_ref - l) + kd (ld_ref - ld), V_ff the inverse dynamics of the reference
+    (X_ref, Xd_ref, Xdd_ref) through the actuator model; gains = [kp V/m, kd V s/m, voltage_limit V]."""
+    kp, kd, v_max = gains[0], gains[1], gains[2]
+    terms, v = cdata.terms, cdata.v
+    machine_terms(model, cdata.x_ref, cdata.xd_ref, terms)
+    _mat_vec(terms.M, cdata.xdd_ref, v, False)
+    for k in range(6):
+        v[k] += terms.c[k] + terms.G[k]
+    if not _solve_transposed(terms.J, v, cdata.force, cdata.A):
+        return Status.CONTROL_SINGULAR
+    motor_voltage(act, cdata.force, row[ACCELERATIONS], row[RATES], row[RATES], np.inf, voltage)
+    for i in range(6):
+        u = voltage[i] + kp * (row[i] - lengths[i]) + kd * (row[6 + i] - rates[i])
+        voltage[i] = min(max(u, -v_max), v_max)
+    return Status.OK

@@ -1,0 +1,426 @@
+"""Compiled right-hand side and fixed-step RK4 loops of the whole machine (derivation §8).
+
+The loops release the GIL (nogil), so that runs in threads go on all cores (batch).
+
+State y (STATE_SIZE = 30), in named slices: the pose X, its rate XD, the motor currents
+CURRENT, then the leg lengths and rates got by integrating ldd = J Xdd + Jdot Xd
+(LENGTH_INTEGRATED, RATE_INTEGRATED), as the paper's Figure 9 does.  Input: the six motor
+voltages.  The electrical option (actuators.ELECTRICAL) "dynamic" keeps the current as a state
+(L di/dt = V - R i - K_b w_m); "static" neglects the inductance (i = (V - K_b w_m)/R: the
+current slots of y then stay put, and records hold the current of that formula).
+
+The records, as in Pinocchio and MuJoCo: ``CompiledMachine`` holds the plant's constants
+(``Machine.compiled``), ``MachineData`` the scratch arrays of an evaluation, ``RunSettings``
+the constants of one run (its step, records, sampling and the controller's voltage limit).
+
+A step k, in every integrator (``run``, ``run_model_based``, ``run_custom``, and ``Machine``'s
+solve_ivp path):
+the controller sets the voltage from input row k at t = k dt, held over the step (zero-order
+hold); the state is evaluated and, if k is a multiple of record_every, recorded; then it is
+integrated over [k dt, (k + 1) dt], unless k is the last input row + 1.
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ..core.codes import ControlLaw, Electrical, EndStopMode, EventRow, Status
+from ..core.compiled import njit
+from ..model.mechanics import CompiledModel, Data, cholesky_solve, machine_terms, new_data
+from . import laws
+from .actuators import Actuator, friction_force
+
+__all__ = ["X", "XD", "CURRENT", "LENGTH_INTEGRATED", "RATE_INTEGRATED", "STATE_SIZE", "LENGTH_FROM_POSE",
+           "RECORD_SIZE", "PlantLimits", "CompiledMachine", "MachineData", "RunSettings", "CONDITION_EVERY",
+           "new_machine_data", "end_stop_forces", "scaled_condition", "state_check", "static_current",
+           "machine_derivative", "derivative_at", "rk4_finish", "leg_loop_voltage", "builtin_voltage",
+           "model_based_voltage", "evaluate_and_record", "new_stages", "run", "run_model_based", "user_sample",
+           "run_custom"]
+
+X, XD, CURRENT = slice(0, 6), slice(6, 12), slice(12, 18)
+LENGTH_INTEGRATED, RATE_INTEGRATED = slice(18, 24), slice(24, 30)
+STATE_SIZE = 30
+LENGTH_FROM_POSE = slice(30, 36)
+"""A record row is the state (its current slots holding the current), then l from X."""
+RECORD_SIZE = 36
+
+
+class PlantLimits(NamedTuple):
+    """Where a run of the plant must stop, or push back (derivation §7, end stops)."""
+    min_length: np.ndarray    # (6,) m, the legs' end stops
+    max_length: np.ndarray    # (6,) m
+    stiffness: float          # N/m of an end stop
+    damping: float            # N s/m of an end stop, while it is pressed
+    end_stops: int            # EndStopMode: SPRING, the stops push back; ERROR, reaching one stops the run
+    overrun: float            # m past a stop at which even a spring stop stops the run
+    check_alpha: bool         # the paper's map is singular at cos(alpha) = 0 too
+    gimbal_cos: float         # the run stops where |cos beta| (|cos alpha|) falls below this
+    length_scale: float       # m, the angular columns of J are divided by it
+    max_condition: float      # the run stops where the scaled J's condition number exceeds this
+
+
+CONDITION_EVERY = 64
+"""Steps between checks of the Jacobian's conditioning (an eigenvalue sweep costs ~2 us)."""
+
+
+class CompiledMachine(NamedTuple):
+    """The plant's constants as compiled code takes them (``Machine.compiled``)."""
+    model: CompiledModel
+    electrical: int          # core.codes.Electrical
+    actuator: Actuator
+    limits: PlantLimits
+    kinematic: CompiledModel  # the model's constants with the exact Jacobian dl/dX, for forward kinematics
+
+
+class MachineData(NamedTuple):
+    """The scratch arrays of one evaluation of the machine."""
+    terms: Data           # the model's terms at the evaluated state
+    ld: np.ndarray        # (6,) leg rates J Xd
+    current: np.ndarray   # (6,) motor currents
+    stop_force: np.ndarray  # (6,) N along each leg from its end stops, plus its friction (if any)
+    work: np.ndarray      # (6, 6) scratch of the conditioning check
+
+
+class RunSettings(NamedTuple):
+    """The constants of one run."""
+    dt: float             # s
+    n_steps: int          # steps of the run (the records end with step n_steps)
+    record_every: int     # steps between records
+    sample_every: int     # steps between the controller's samples
+    voltage_limit: float  # V: steps with a voltage at or beyond it are counted as saturated
+
+
+@njit()
+def new_machine_data():
+    return MachineData(new_data(), np.empty(6), np.empty(6), np.empty(6), np.empty((6, 6)))
+
+
+@njit()
+def end_stop_forces(limits, length, rate, force):
+    """The force of each leg's end stop (N, along the leg): a spring and damper while the leg
+    is past a stop (its encoder length, which is the screw's travel), pushing only, zero else."""
+    low, high, k, c, mode = limits.min_length, limits.max_length, limits.stiffness, limits.damping, limits.end_stops
+    for i in range(6):
+        f = 0.0
+        if mode == EndStopMode.SPRING:
+            over = length[i] - high[i]
+            under = low[i] - length[i]
+            if over > 0.0:
+                f = min(0.0, -k * over - c * rate[i])
+            elif under > 0.0:
+                f = max(0.0, k * under - c * rate[i])
+        force[i] = f
+
+
+@njit()
+def scaled_condition(J, length_scale, work):
+    """Condition number of J with its angular columns divided by length_scale: the square root
+    of the eigenvalue ratio of Js^T Js, by cyclic Jacobi rotations in ``work`` (6x6)."""
+    for a in range(6):
+        for b in range(6):
+            s = 0.0
+            for i in range(6):
+                sa = J[i, a] / length_scale if a >= 3 else J[i, a]
+                sb = J[i, b] / length_scale if b >= 3 else J[i, b]
+                s += sa * sb
+            work[a, b] = s
+    for sweep in range(30):
+        off = 0.0
+        for a in range(6):
+            for b in range(a + 1, 6):
+                off += work[a, b] * work[a, b]
+        if off <= 1e-30 * (work[0, 0] * work[0, 0] + 1e-300):
+            break
+        for p in range(5):
+            for q in range(p + 1, 6):
+                if work[p, q] == 0.0:
+                    continue
+                theta = (work[q, q] - work[p, p]) / (2.0 * work[p, q])
+                t = (1.0 if theta >= 0 else -1.0) / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                sn = t * c
+                for k in range(6):
+                    akp, akq = work[k, p], work[k, q]
+                    work[k, p] = c * akp - sn * akq
+                    work[k, q] = sn * akp + c * akq
+                for k in range(6):
+                    apk, aqk = work[p, k], work[q, k]
+                    work[p, k] = c * apk - sn * aqk
+                    work[q, k] = sn * apk + c * aqk
+    largest, smallest = 0.0, math.inf
+    for a in range(6):
+        largest = max(largest, work[a, a])
+        smallest = min(smallest, work[a, a])
+    if not smallest > 0.0:
+        return math.inf
+    return math.sqrt(largest / smallest)
+
+
+@njit()
+def state_check(machine, settings, y, data, step, events, voltage):
+    """After step k's evaluation: why the run must stop (Status.OK if not), and the events counted."""
+    limits = machine.limits
+    low, high, overrun, v_max = limits.min_length, limits.max_length, limits.overrun, settings.voltage_limit
+    length = y[LENGTH_INTEGRATED]
+    for i in range(6):
+        if length[i] > high[i] or length[i] < low[i]:
+            if limits.end_stops == EndStopMode.ERROR:
+                return Status.END_STOP
+            events[EventRow.IN_CONTACT, i] += 1
+            if events[EventRow.FIRST_CONTACT, i] < 0:
+                events[EventRow.FIRST_CONTACT, i] = step
+            if length[i] > high[i] + overrun or length[i] < low[i] - overrun:
+                return Status.END_STOP
+        if abs(voltage[i]) >= v_max:
+            events[EventRow.SATURATED, i] += 1
+    if abs(math.cos(y[4])) < limits.gimbal_cos or (limits.check_alpha and abs(math.cos(y[3])) < limits.gimbal_cos):
+        return Status.GIMBAL
+    if step % CONDITION_EVERY == 0:
+        if not scaled_condition(data.terms.J, limits.length_scale, data.work) <= limits.max_condition:
+            return Status.SINGULAR
+    return Status.OK
+
+
+@njit()
+def static_current(act, voltage, ld, current):
+    """i = (V - K_b w_m) / R with w_m = (2 pi n / p) ldot: the inductance neglected."""
+    for i in range(6):
+        current[i] = (voltage[i] - act.K_b * act.motor_speed_per_leg_speed * ld[i]) / act.R
+
+
+@njit()
+def machine_derivative(machine, y, voltage, data, dy):
+    """dy = f(y, V), the SPD task-space form of derivation §8:
+    (M + J^T (M_a/K_a) J) Xdd = J^T (K_t i/K_a - (M_a/K_a) Jdot Xd - (N_a/K_a) J Xd + F_stop + F_f) - V_m Xd - G,
+    F_stop the end stops' forces, F_f the friction of each leg at its rate J Xd (actuators.friction_force,
+    skipped when F_c = F_s = 0).  Also leaves l (from X), ldot, the current and F_stop + F_f in data.  False if
+    the matrix is not SPD."""
+    electrical, act, limits = machine.electrical, machine.actuator, machine.limits
+    terms, ld, current, stop_force, _ = data
+    _, _, J, jdot_xd, M, c, G = terms
+    machine_terms(machine.model, y[X], y[XD], terms)
+    mass = act.M_a / act.K_a
+    damping = act.N_a / act.K_a
+    back_emf_per_rate = act.K_b * act.motor_speed_per_leg_speed
+    xd, current_state, current_rate = y[XD], y[CURRENT], dy[CURRENT]
+    for i in range(6):
+        s = 0.0
+        for k in range(6):
+            s += J[i, k] * xd[k]
+        ld[i] = s
+    if electrical == Electrical.DYNAMIC:
+        for i in range(6):
+            current[i] = current_state[i]
+            current_rate[i] = (voltage[i] - act.R * current_state[i] - back_emf_per_rate * ld[i]) / act.L
+    else:
+        static_current(act, voltage, ld, current)
+        current_rate[:] = 0.0
+    end_stop_forces(limits, y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], stop_force)
+    if act.F_c > 0.0 or act.F_s > 0.0:
+        for i in range(6):
+            stop_force[i] += friction_force(act, ld[i])
+    xdd = dy[XD]
+    for k in range(6):
+        s = -c[k] - G[k]
+        for i in range(6):
+            s += J[i, k] * (act.K_t * current[i] / act.K_a - mass * jdot_xd[i] - damping * ld[i]
+                            + stop_force[i])
+        xdd[k] = s
+        for j in range(k, 6):
+            s = 0.0
+            for i in range(6):
+                s += J[i, k] * J[i, j]
+            M[k, j] += mass * s
+            M[j, k] = M[k, j]
+    ok = cholesky_solve(M, xdd)
+    dy[X] = xd
+    dy[LENGTH_INTEGRATED] = y[RATE_INTEGRATED]
+    rate_of_rate = dy[RATE_INTEGRATED]
+    for i in range(6):
+        s = jdot_xd[i]
+        for k in range(6):
+            s += J[i, k] * xdd[k]
+        rate_of_rate[i] = s
+    return ok
+
+
+@njit()
+def derivative_at(machine, y, voltage):
+    """(dy, ok) of machine_derivative, for calls from Python."""
+    dy = np.empty(y.shape[0])
+    ok = machine_derivative(machine, y, voltage, new_machine_data(), dy)
+    return dy, ok
+
+
+@njit()
+def rk4_finish(machine, y, voltage, dt, data, stages):
+    """Complete an RK4 step of y in place, given k1 = f(y) in stages[0]; the voltage is held
+    over the step.  False on failure."""
+    k1, k2, k3, k4, tmp = stages
+    n = y.shape[0]
+    for m in range(n):
+        tmp[m] = y[m] + 0.5 * dt * k1[m]
+    ok = machine_derivative(machine, tmp, voltage, data, k2)
+    for m in range(n):
+        tmp[m] = y[m] + 0.5 * dt * k2[m]
+    ok &= machine_derivative(machine, tmp, voltage, data, k3)
+    for m in range(n):
+        tmp[m] = y[m] + dt * k3[m]
+    ok &= machine_derivative(machine, tmp, voltage, data, k4)
+    finite = True
+    for m in range(n):
+        y[m] += dt / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
+        finite &= math.isfinite(y[m])
+    return ok and finite
+
+
+@njit()
+def leg_loop_voltage(t, reference, l, ld, y, gains, voltage):
+    """The default per-leg position loop (derivation §9): V = clip(Kp (l_ref - l) - Kd ldot, +-V_max),
+    gains = [kp, kd, voltage_limit] (controllers.LegLoop)."""
+    kp, kd, v_max = gains[0], gains[1], gains[2]
+    for i in range(6):
+        v = kp * (reference[i] - l[i]) - kd * ld[i]
+        voltage[i] = min(max(v, -v_max), v_max)
+
+
+@njit()
+def builtin_voltage(law, t, row, y, gains, voltage):
+    """The voltage of the open loop or the leg loop (ControlLaw.OPEN_LOOP, LEG_LOOP)."""
+    if law == ControlLaw.OPEN_LOOP:
+        voltage[:] = row
+    elif law == ControlLaw.LEG_LOOP:
+        leg_loop_voltage(t, row, y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], y, gains, voltage)
+
+
+@njit()
+def model_based_voltage(machine, law, row, y, gains, memory, cdata, voltage):
+    """Write the voltage of a model-based controller (laws) at a sample; returns Status.OK, or
+    CONTROL_FK / CONTROL_SINGULAR where the law cannot act.  Compiled apart from ``run``, so
+    that runs without these laws do not compile them."""
+    model, kinematic, act = machine.model, machine.kinematic, machine.actuator
+    status = laws.task_reference(kinematic, row, memory, cdata)
+    if status == Status.OK:
+        if law == ControlLaw.FEEDFORWARD_PD:
+            status = laws.feedforward_pd(model, act, gains, row, y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], cdata,
+                                         voltage)
+        else:
+            status = laws.sense(model, kinematic, y[X], y[XD], y[LENGTH_INTEGRATED], y[RATE_INTEGRATED],
+                                gains[3] != 0.0, memory, cdata)
+            if status == Status.OK:
+                if law == ControlLaw.COMPUTED_TORQUE:
+                    status = laws.computed_torque(model, act, gains, cdata, voltage)
+                elif law == ControlLaw.PASSIVITY_BASED:
+                    status = laws.passivity_based(model, act, gains, cdata, voltage)
+    return status
+
+
+@njit()
+def evaluate_and_record(machine, settings, y, voltage, step, data, k1, record, volt_record):
+    """k1 = f(y) at step k; record the state (if k is a multiple of record_every, or the last
+    step) into row k // record_every (the last row for the last step), with its current, its
+    leg lengths from X and its voltage."""
+    ok = machine_derivative(machine, y, voltage, data, k1)
+    record_every = settings.record_every
+    if step % record_every == 0 or step == settings.n_steps:
+        r = step // record_every if step % record_every == 0 else record.shape[0] - 1
+        record[r, :STATE_SIZE] = y
+        record[r, CURRENT] = data.current
+        record[r, LENGTH_FROM_POSE] = data.terms.l
+        volt_record[r] = voltage
+    return ok
+
+
+@njit()
+def new_stages(n):
+    """RK4's k1..k4 and its intermediate state."""
+    return np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+
+
+@njit()
+def _step(machine, settings, y, voltage, step, data, stages, record, volt_record, events):
+    """Evaluate, record, check and (unless k = n_steps) integrate step k: the reason to stop."""
+    if not evaluate_and_record(machine, settings, y, voltage, step, data, stages[0], record, volt_record):
+        return Status.NOT_SPD
+    reason = state_check(machine, settings, y, data, step, events, voltage)
+    if reason == Status.OK and step < settings.n_steps and not rk4_finish(machine, y, voltage, settings.dt, data,
+                                                                         stages):
+        reason = Status.NOT_FINITE
+    return reason
+
+
+@njit(nogil=True)
+def run(machine, law, settings, y, rows, gains, step0, memory, voltage, record, volt_record, events):
+    """Advance y in place through the steps step0 .. step0 + len(rows) - 1 (the caller goes
+    chunk by chunk; rows[j] is the input row of step step0 + j; the last chunk ends with step
+    n_steps, whose row repeats the last input), under the open loop or the leg loop, sampled
+    every sample_every steps (the voltage held in between, in ``voltage``; see the module's
+    docstring for a step).  ``memory`` is unused (the signature is ``run_model_based``'s).
+    Returns (step, reason): (-1, Status.OK), or where and why it stopped."""
+    data = new_machine_data()
+    stages = new_stages(y.shape[0])
+    for j in range(rows.shape[0]):
+        step = step0 + j
+        if step % settings.sample_every == 0:
+            builtin_voltage(law, step * settings.dt, rows[j], y, gains, voltage)
+        reason = _step(machine, settings, y, voltage, step, data, stages, record, volt_record, events)
+        if reason != Status.OK:
+            return step, reason
+    return -1, Status.OK
+
+
+@njit(nogil=True)
+def run_model_based(machine, law, settings, y, rows, gains, step0, memory, voltage, record, volt_record, events):
+    """``run`` under a model-based controller (model_based_voltage), its state in ``memory``."""
+    data = new_machine_data()
+    cdata = laws.new_control_data()
+    stages = new_stages(y.shape[0])
+    for j in range(rows.shape[0]):
+        step = step0 + j
+        if step % settings.sample_every == 0:
+            reason = model_based_voltage(machine, law, rows[j], y, gains, memory, cdata, voltage)
+            if reason != Status.OK:
+                return step, reason
+        reason = _step(machine, settings, y, voltage, step, data, stages, record, volt_record, events)
+        if reason != Status.OK:
+            return step, reason
+    return -1, Status.OK
+
+
+@njit()
+def user_sample(machine, y, true_state, memory, cdata):
+    """What a user's controller is given at a sample: the sensed pose and rate (cdata.x, cdata.xd)
+    and the model's terms there (cdata.terms); Status.OK, CONTROL_FK or CONTROL_SINGULAR."""
+    status = laws.sense(machine.model, machine.kinematic, y[X], y[XD], y[LENGTH_INTEGRATED], y[RATE_INTEGRATED],
+                        true_state, memory, cdata)
+    if status != Status.OK:
+        return status
+    machine_terms(machine.model, cdata.x, cdata.xd, cdata.terms)
+    return Status.OK
+
+
+@njit(cache=False, nogil=True)
+def run_custom(machine, controller, settings, y, rows, gains, step0, memory, voltage, record, volt_record, events,
+               true_state):
+    """``run`` with a user's compiled controller(t, row, l, ld, x, xd, terms, gains, memory,
+    voltage) (controllers.UserController), given the sensed state and the model's terms there.
+
+    Not cached: numba cannot cache a function that takes another as an argument."""
+    data = new_machine_data()
+    cdata = laws.new_control_data()
+    stages = new_stages(y.shape[0])
+    mine = memory[laws.USER_MEMORY:]
+    for j in range(rows.shape[0]):
+        step = step0 + j
+        if step % settings.sample_every == 0:
+            reason = user_sample(machine, y, true_state, memory, cdata)
+            if reason != Status.OK:
+                return step, reason
+            controller(step * settings.dt, rows[j], y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], cdata.x, cdata.xd,
+                       cdata.terms, gains, mine, voltage)
+        reason = _step(machine, settings, y, voltage, step, data, stages, record, volt_record, events)
+        if reason != Status.OK:
+            return step, reason
+    return -1, Status.OK

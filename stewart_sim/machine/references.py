@@ -1,0 +1,102 @@
+"""The reference a tracking run follows: rows of reference leg lengths (and their rates and
+accelerations) from a trajectory, saturated to the stroke (derivation §9, §14).
+
+Every controller tracks the same saturated reference: the leg lengths of the trajectory by
+inverse kinematics [6], each clipped to +-``Params.stroke`` about its home length; where a leg
+is clipped its rate and acceleration are zero.  The leg loop reads the lengths; the
+model-based controllers read the rows [l, ld, ldd] (control_laws.REFERENCE_WIDTH), with
+ld = J Xd and ldd = J Xdd + Jdot Xd (J = dl/dX exact), and turn them into a task-space reference
+by forward kinematics.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..core.compiled import njit
+from ..core.errors import ArgumentError
+from ..model.kernels import kinematics
+from ..model.mechanics import POSE_SIZE, jacobian_dot_into, jacobian_into, new_data
+from ..model.model import Model
+from .laws import REFERENCE_WIDTH
+
+__all__ = ["leg_space_along", "saturate", "reference_rows", "is_trajectory", "reference_clipping"]
+
+
+@njit()
+def leg_space_along(kinematic, x, xd, xdd, out):
+    """out[k] = [l, J Xd, J Xdd + Jdot Xd] at the k-th pose, rate and acceleration (the lengths
+    from the same kernel as Model.leg_lengths, so that they agree to the bit)."""
+    data = new_data()
+    q = np.empty(POSE_SIZE)
+    Jd = np.empty((6, 6))
+    b, gt = kinematic.base_joints, kinematic.platform_joints
+    for k in range(x.shape[0]):
+        jacobian_into(kinematic, x[k], data)
+        jacobian_dot_into(kinematic, x[k], xd[k], q, Jd)
+        row = out[k]
+        for i in range(6):
+            kinematics.leg_length(data.q, b, gt, i, row)
+            s, a = 0.0, 0.0
+            for j in range(6):
+                s += data.J[i, j] * xd[k, j]
+                a += data.J[i, j] * xdd[k, j] + Jd[i, j] * xd[k, j]
+            row[6 + i] = s
+            row[12 + i] = a
+
+
+def saturate(model: Model, rows: np.ndarray) -> np.ndarray:
+    """Clip the lengths of rows ((m, 6) or (m, 18)) to +-stroke about home, in place; the rate and
+    acceleration of a clipped leg become zero.  Returns rows."""
+    p = model.params
+    home = model.leg_lengths(p.home_pose)
+    lengths = rows[:, :6]
+    clipped = np.abs(lengths - home) > p.stroke
+    np.clip(lengths, home - p.stroke, home + p.stroke, out=lengths)
+    if rows.shape[1] == REFERENCE_WIDTH:
+        rows[:, 6:12][clipped] = 0.0
+        rows[:, 12:18][clipped] = 0.0
+    return rows
+
+
+def reference_rows(model: Model, trajectory: Any, t: np.ndarray, width: int = REFERENCE_WIDTH) -> np.ndarray:
+    """(len(t), width) saturated reference rows of a trajectory at times t: width 6 gives the
+    lengths, REFERENCE_WIDTH the lengths, rates and accelerations.  ``trajectory``: a pose
+    trajectory (``evaluate(t, order)``) or a leg-length one (``evaluate_lengths(t, order)``)."""
+    t = np.asarray(t, dtype=float)
+    if hasattr(trajectory, "evaluate_lengths"):
+        parts = trajectory.evaluate_lengths(t, 0 if width == 6 else 2)
+        rows = np.ascontiguousarray(np.concatenate(parts, axis=1))
+    elif width == 6:
+        rows = model.leg_lengths(trajectory.poses(t)).reshape(len(t), 6)
+    else:
+        x, xd, xdd = trajectory.evaluate(t, 2)
+        x = model.check_pose(x, rows=True)
+        rows = np.empty((len(t), REFERENCE_WIDTH))
+        leg_space_along(model.kinematic, x, np.ascontiguousarray(xd, dtype=float),
+                        np.ascontiguousarray(xdd, dtype=float), rows)
+        if not np.isfinite(rows).all():
+            raise ArgumentError("reference", "the trajectory's reference rows are not finite (a pose out of reach?)")
+    return saturate(model, rows)
+
+
+def is_trajectory(value: Any) -> bool:
+    """A pose trajectory or a leg-length trajectory (stewart_sim.trajectories)."""
+    return callable(getattr(value, "evaluate", None)) or callable(getattr(value, "evaluate_lengths", None))
+
+
+def reference_clipping(model: Model, trajectory: Any, dt: float, n_steps: int, chunk: int = 20000) -> dict[int, float]:
+    """{leg: fraction of the steps} where the trajectory's reference leg length was clipped to
+    the stroke, for the legs where it was (legs numbered 1-6); evaluated chunk by chunk."""
+    p = model.params
+    home = model.leg_lengths(p.home_pose)
+    clipped = np.zeros(6, dtype=np.int64)
+    for step0 in range(0, n_steps, chunk):
+        t = np.arange(step0, min(step0 + chunk, n_steps)) * dt
+        if hasattr(trajectory, "evaluate_lengths"):
+            lengths = trajectory.evaluate_lengths(t, 0)[0]
+        else:
+            lengths = model.leg_lengths(trajectory.poses(t)).reshape(-1, 6)
+        clipped += (np.abs(lengths - home) > p.stroke).sum(axis=0)
+    return {i + 1: float(clipped[i] / n_steps) for i in range(6) if clipped[i]}

@@ -1,0 +1,138 @@
+"""Exact derivatives of the model's terms by complex step through the generated kernels
+(derivation §13), and the model's linearization built on them.
+
+``terms_derivative`` evaluates the generated kernels once with complex inputs, x + i h dx:
+f(z + i h v) = f(z) + i h f'(z) v + O(h^2) and no difference is taken, so the derivative is
+exact to rounding.  ``model_linearization`` applies the chain rule in compiled code:
+    dXdd = M^-1 (dJ^T F - d(V_m Xd) - dG - dM Xdd).
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..core.compiled import njit
+from .kernels import dispatch
+from .mechanics import POSE_SIZE, Data, cholesky_solve, machine_terms, new_data
+
+__all__ = ["COMPLEX_STEP", "ComplexData", "new_complex_data", "terms_derivative", "unit_direction",
+           "solve_into", "model_linearization"]
+
+COMPLEX_STEP = 1e-30
+"""h of the complex step: f(z + i h v) = f(z) + i h f'(z) v + O(h^2), and no difference is
+taken, so the derivative is exact to rounding for any h this small."""
+
+
+class ComplexData(NamedTuple):
+    """The complex arrays of ``terms_derivative``: the terms, and the perturbed rate."""
+    terms: Data
+    xd: np.ndarray
+
+
+@njit()
+def new_complex_data():
+    c = np.complex128
+    return ComplexData(Data(np.empty(POSE_SIZE, c), np.empty(6, c), np.empty((6, 6), c), np.empty(6, c),
+                            np.empty((6, 6), c), np.empty(6, c), np.empty(6, c)), np.empty(6, c))
+
+
+@njit()
+def terms_derivative(model, x, xd, dx, dxd, complex_data, value, slope):
+    """The machine's terms (machine_terms) at (x, xd) into ``value``, and their derivative along
+    the direction (dx, dxd) into ``slope``: d/ds of l, J, Jdot Xd, M, V_m Xd and G at
+    (x + s dx, xd + s dxd), s = 0.  The generated kernels are evaluated once with complex inputs
+    (x + i h dx), so the derivative is analytic, not a difference; ``value`` comes from the real
+    kernels (complex square roots and divisions round differently).  ``slope.q`` holds dq."""
+    form, b, gt, platform, leg = model
+    (q, l, J, jdot_xd, M, c, G), xdc = complex_data
+    machine_terms(model, x, xd, value)
+    qr, dq = value.q, slope.q
+    for k in range(3):
+        dq[k] = dx[k]
+        s, co, da = qr[3 + 2 * k], qr[4 + 2 * k], dx[3 + k]
+        dq[3 + 2 * k] = co * da
+        dq[4 + 2 * k] = -s * da
+    for k in range(POSE_SIZE):
+        q[k] = complex(qr[k], COMPLEX_STEP * dq[k])
+    for k in range(6):
+        xdc[k] = complex(xd[k], COMPLEX_STEP * dxd[k])
+    dispatch.platform_terms(form, q, xdc, platform, M, c, G)
+    for i in range(6):
+        dispatch.leg_machine_terms(form, q, xdc, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+    _slope(l, slope.l)
+    _slope(jdot_xd, slope.jdot_xd)
+    _slope(c, slope.c)
+    _slope(G, slope.G)
+    for i in range(6):
+        _slope(J[i], slope.J[i])
+        _slope(M[i], slope.M[i])
+
+
+@njit()
+def _slope(z, slope):
+    for k in range(z.shape[0]):
+        slope[k] = z[k].imag / COMPLEX_STEP
+
+
+@njit()
+def unit_direction(n, dx, dxd):
+    """(dx, dxd) = the n-th unit vector of the 12 states [X, Xd]."""
+    for k in range(6):
+        dx[k] = 0.0
+        dxd[k] = 0.0
+    if n < 6:
+        dx[n] = 1.0
+    else:
+        dxd[n - 6] = 1.0
+
+
+@njit()
+def solve_into(matrix, work, rhs, out, row, column):
+    """out[row:row + 6, column] = matrix^-1 rhs (matrix SPD, 6x6; ``work`` and ``rhs`` are overwritten)."""
+    for a in range(6):
+        for b in range(6):
+            work[a, b] = matrix[a, b]
+    ok = cholesky_solve(work, rhs)
+    for a in range(6):
+        out[row + a, column] = rhs[a]
+    return ok
+
+
+@njit()
+def model_linearization(model, x, xd, forces, A, B):
+    """A (12x12) and B (12x6) of the mechanical model at (x, xd) under leg forces F (N), into A
+    and B.  False if M is not positive definite."""
+    complex_data, value, slope = new_complex_data(), new_data(), new_data()
+    _, _, J, _, M, c, G = value
+    _, _, dJ, _, dM, dc, dG = slope
+    dx, dxd, xdd, rhs, work = np.zeros(6), np.zeros(6), np.empty(6), np.empty(6), np.empty((6, 6))
+    machine_terms(model, x, xd, value)
+    for k in range(6):
+        s = -c[k] - G[k]
+        for i in range(6):
+            s += J[i, k] * forces[i]
+        rhs[k] = s
+    ok = solve_into(M, work, rhs, A, 6, 0)        # Xdd, parked in A's first column for now
+    for k in range(6):
+        xdd[k] = A[6 + k, 0]
+    A[:, :] = 0.0
+    B[:, :] = 0.0
+    for k in range(6):
+        A[k, 6 + k] = 1.0
+    for n in range(12):
+        unit_direction(n, dx, dxd)
+        terms_derivative(model, x, xd, dx, dxd, complex_data, value, slope)
+        for k in range(6):
+            s = -dc[k] - dG[k]
+            for i in range(6):
+                s += dJ[i, k] * forces[i] - dM[k, i] * xdd[i]
+            rhs[k] = s
+        ok &= solve_into(M, work, rhs, A, 6, n)
+    for m in range(6):
+        for k in range(6):
+            rhs[k] = J[m, k]
+        ok &= solve_into(M, work, rhs, B, 6, m)
+    return ok
+
+

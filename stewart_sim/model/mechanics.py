@@ -1,0 +1,376 @@
+"""Compiled evaluation of the mechanical model: sums the generated per-leg kernels.
+
+Every function here is numba-compiled and allocation-free, except ``new_data`` and
+``rk4_mechanical`` (which allocates its data once before its loop).  As in Pinocchio and
+MuJoCo, the model's constants travel as one record (``CompiledModel``, what ``Model.compiled``
+holds) and the arrays the kernels write as another (``Data``, scratch), so a new parameter or
+output touches those records, not every signature.  Each function
+unpacks a record once, at its top: every access to an array in a record costs a reference
+count, which, repeated in the inner loops, cost 30 % of a step.
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ..core.codes import Status
+from ..core.compiled import njit
+from .kernels import POSE_COORDINATES, dispatch, kinematics
+
+__all__ = ["POSE_SIZE", "CompiledModel", "Data", "new_data", "mechanical_terms", "machine_terms",
+           "leg_lengths_along", "jacobian_into", "jacobian_dot_into", "coriolis_matrix_into", "potential_energy",
+           "cholesky_solve", "forward_dynamics_into", "all_finite", "in_reach", "terms_at", "jacobian_at",
+           "jacobian_dot_at", "coriolis_matrix_at", "potential_energy_at", "forward_dynamics_at", "rk4_mechanical",
+           "solve_linear", "FK_MAX_ITERATIONS", "FK_TOLERANCE_M", "FK_TOLERANCE", "FK_MAX_STEP", "forward_kinematics_into",
+           "forward_kinematics_along"]
+
+POSE_SIZE = len(POSE_COORDINATES)
+
+
+class CompiledModel(NamedTuple):
+    """The constants of one model as compiled code takes them (Pinocchio's ``Model``)."""
+    form: int                    # index of (jacobian, angular_velocity) in the generated FORMS
+    base_joints: np.ndarray      # (6, 3) B_i in {B}, m
+    platform_joints: np.ndarray  # (6, 3) GT_i in {T}, m
+    platform: np.ndarray         # generated PLATFORM_PARAMETERS
+    leg: np.ndarray              # generated LEG_PARAMETERS (the leg model's moments)
+
+
+class Data(NamedTuple):
+    """The arrays the kernels write (Pinocchio's ``Data``): the pose vector and the model's
+    terms at one state."""
+    q: np.ndarray        # (POSE_SIZE,) pose coordinates
+    l: np.ndarray        # (6,) leg lengths
+    J: np.ndarray        # (6, 6) Jacobian
+    jdot_xd: np.ndarray  # (6,) Jdot Xd
+    M: np.ndarray        # (6, 6) mass matrix
+    c: np.ndarray        # (6,) V_m Xd
+    G: np.ndarray        # (6,) gravity
+
+
+@njit()
+def new_data():
+    return Data(np.empty(POSE_SIZE), np.empty(6), np.empty((6, 6)), np.empty(6), np.empty((6, 6)),
+                     np.empty(6), np.empty(6))
+
+
+@njit()
+def mechanical_terms(model, x, xd, data):
+    """M, V_m Xd (c), G, J and l at (x, xd): platform plus the six legs."""
+    form, b, gt, platform, leg = model
+    q, l, J, _, M, c, G = data
+    kinematics.pose_coordinates(x, q)
+    dispatch.platform_terms(form, q, xd, platform, M, c, G)
+    for i in range(6):
+        dispatch.leg_terms(form, q, xd, b, gt, platform, leg, i, l, J, M, c, G)
+
+
+@njit()
+def machine_terms(model, x, xd, data):
+    """mechanical_terms and Jdot Xd, for the actuators."""
+    form, b, gt, platform, leg = model
+    q, l, J, jdot_xd, M, c, G = data
+    kinematics.pose_coordinates(x, q)
+    dispatch.platform_terms(form, q, xd, platform, M, c, G)
+    for i in range(6):
+        dispatch.leg_machine_terms(form, q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+
+
+@njit()
+def leg_lengths_along(model, xs, out):
+    """out[k] = the six leg lengths at pose xs[k] [6]."""
+    b, gt = model.base_joints, model.platform_joints
+    q = np.empty(POSE_SIZE)
+    for k in range(xs.shape[0]):
+        kinematics.pose_coordinates(xs[k], q)
+        for i in range(6):
+            kinematics.leg_length(q, b, gt, i, out[k])
+
+
+@njit()
+def jacobian_into(model, x, data):
+    """l and J at x, into the data."""
+    form, b, gt, q, l, J = model.form, model.base_joints, model.platform_joints, data.q, data.l, data.J
+    kinematics.pose_coordinates(x, q)
+    for i in range(6):
+        dispatch.leg_jacobian(form, q, b, gt, i, l, J)
+
+
+@njit()
+def jacobian_dot_into(model, x, xd, q, Jd):
+    """dJ/dt along xd at x."""
+    form, b, gt = model.form, model.base_joints, model.platform_joints
+    kinematics.pose_coordinates(x, q)
+    for i in range(6):
+        dispatch.leg_jacobian_dot(form, q, xd, b, gt, i, Jd)
+
+
+@njit()
+def coriolis_matrix_into(model, x, xd, q, V):
+    """V_m (Christoffel form) of the platform and the six legs."""
+    form, b, gt, platform, leg = model
+    kinematics.pose_coordinates(x, q)
+    dispatch.platform_coriolis_matrix(form, q, xd, platform, V)
+    for i in range(6):
+        dispatch.leg_coriolis_matrix(form, q, xd, b, gt, leg, i, V)
+
+
+@njit()
+def potential_energy(model, x, q, P):
+    """Potential energy of the platform and the six legs into P[0]."""
+    _, b, gt, platform, leg = model
+    kinematics.pose_coordinates(x, q)
+    kinematics.platform_potential_energy(q, platform, P)
+    for i in range(6):
+        kinematics.leg_potential_energy(q, b, gt, platform, leg, i, P)
+    return P[0]
+
+
+@njit()
+def cholesky_solve(A, y):
+    """Solve A z = y for symmetric positive definite A (6x6); A and y are overwritten
+    (A by its Cholesky factor, y by z).  Returns False if A is not positive definite."""
+    n = A.shape[0]
+    for j in range(n):
+        s = A[j, j]
+        for k in range(j):
+            s -= A[j, k] * A[j, k]
+        if not s > 0.0:
+            return False
+        d = math.sqrt(s)
+        A[j, j] = d
+        for i in range(j + 1, n):
+            s = A[i, j]
+            for k in range(j):
+                s -= A[i, k] * A[j, k]
+            A[i, j] = s / d
+    for i in range(n):
+        s = y[i]
+        for k in range(i):
+            s -= A[i, k] * y[k]
+        y[i] = s / A[i, i]
+    for i in range(n - 1, -1, -1):
+        s = y[i]
+        for k in range(i + 1, n):
+            s -= A[k, i] * y[k]
+        y[i] = s / A[i, i]
+    return True
+
+
+@njit()
+def forward_dynamics_into(model, x, xd, forces, data, xdd):
+    """xdd solving M xdd + V_m xd + G = J^T F; False if M is not positive definite."""
+    mechanical_terms(model, x, xd, data)
+    J, M, c, G = data.J, data.M, data.c, data.G
+    for k in range(6):
+        s = -c[k] - G[k]
+        for i in range(6):
+            s += J[i, k] * forces[i]
+        xdd[k] = s
+    return cholesky_solve(M, xdd)
+
+
+# -- value-returning forms, for calls from Python: one compiled call, only the results boxed --
+@njit()
+def all_finite(a):
+    for v in a.ravel():
+        if not math.isfinite(v):
+            return False
+    return True
+
+
+@njit()
+def in_reach(l):
+    """Every leg length positive and finite."""
+    for v in l:
+        if not (math.isfinite(v) and v > 0.0):
+            return False
+    return True
+
+
+@njit()
+def terms_at(model, x, xd):
+    """(l, J, M, c, G, legs in reach, all finite) at (x, xd)."""
+    data = new_data()
+    mechanical_terms(model, x, xd, data)
+    finite = all_finite(data.J) and all_finite(data.M) and all_finite(data.c) and all_finite(data.G)
+    return data.l, data.J, data.M, data.c, data.G, in_reach(data.l), finite
+
+
+@njit()
+def jacobian_at(model, x):
+    """(l, J) at x."""
+    data = new_data()
+    jacobian_into(model, x, data)
+    return data.l, data.J
+
+
+@njit()
+def jacobian_dot_at(model, x, xd):
+    Jd = np.empty((6, 6))
+    jacobian_dot_into(model, x, xd, np.empty(POSE_SIZE), Jd)
+    return Jd
+
+
+@njit()
+def coriolis_matrix_at(model, x, xd):
+    V = np.empty((6, 6))
+    coriolis_matrix_into(model, x, xd, np.empty(POSE_SIZE), V)
+    return V
+
+
+@njit()
+def potential_energy_at(model, x):
+    return potential_energy(model, x, np.empty(POSE_SIZE), np.zeros(1))
+
+
+@njit()
+def forward_dynamics_at(model, x, xd, forces):
+    """(xdd, ok): ok is False if M is not positive definite."""
+    xdd = np.empty(6)
+    ok = forward_dynamics_into(model, x, xd, forces, new_data(), xdd)
+    return xdd, ok
+
+
+@njit()
+def _mechanical_derivative(model, y, forces, data, dy):
+    ok = forward_dynamics_into(model, y[:6], y[6:], forces, data, dy[6:])
+    dy[:6] = y[6:]
+    return ok
+
+
+@njit()
+def rk4_mechanical(model, x0, xd0, forces, dt, n_steps, gimbal_cos, check_alpha, out):
+    """Fixed-step RK4 of the platform and legs under constant leg forces.
+
+    Writes out[k] = [x, xd] after k steps (out has n_steps + 1 rows).  Returns -1, or the
+    step at which the state became non-finite, M stopped being positive definite, or the pose
+    came within gimbal_cos of the gimbal lock (|cos beta|, and |cos alpha| if check_alpha).
+    """
+    data = new_data()
+    y = np.empty(12)
+    tmp = np.empty(12)
+    k1 = np.empty(12)
+    k2 = np.empty(12)
+    k3 = np.empty(12)
+    k4 = np.empty(12)
+    y[:6] = x0
+    y[6:] = xd0
+    out[0] = y
+    for step in range(n_steps):
+        ok = _mechanical_derivative(model, y, forces, data, k1)
+        for n in range(12):
+            tmp[n] = y[n] + 0.5 * dt * k1[n]
+        ok &= _mechanical_derivative(model, tmp, forces, data, k2)
+        for n in range(12):
+            tmp[n] = y[n] + 0.5 * dt * k2[n]
+        ok &= _mechanical_derivative(model, tmp, forces, data, k3)
+        for n in range(12):
+            tmp[n] = y[n] + dt * k3[n]
+        ok &= _mechanical_derivative(model, tmp, forces, data, k4)
+        finite = True
+        for n in range(12):
+            y[n] += dt / 6.0 * (k1[n] + 2.0 * k2[n] + 2.0 * k3[n] + k4[n])
+            finite &= math.isfinite(y[n])
+        out[step + 1] = y
+        locked = abs(math.cos(y[4])) < gimbal_cos or (check_alpha and abs(math.cos(y[3])) < gimbal_cos)
+        if not (ok and finite) or locked:
+            return step
+    return -1
+
+
+@njit()
+def solve_linear(A, y):
+    """Solve A z = y (6x6, general) by Gaussian elimination with partial pivoting; A and y are
+    overwritten (y by z).  Returns False if A is singular to working precision."""
+    n = A.shape[0]
+    scale = 0.0
+    for i in range(n):
+        for j in range(n):
+            scale = max(scale, abs(A[i, j]))
+    if not scale > 0.0 or not math.isfinite(scale):
+        return False
+    for k in range(n):
+        p = k
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > abs(A[p, k]):
+                p = i
+        if not abs(A[p, k]) > 1e-14 * scale:
+            return False
+        if p != k:
+            for j in range(n):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+            y[k], y[p] = y[p], y[k]
+        for i in range(k + 1, n):
+            f = A[i, k] / A[k, k]
+            for j in range(k, n):
+                A[i, j] -= f * A[k, j]
+            y[i] -= f * y[k]
+    for i in range(n - 1, -1, -1):
+        s = y[i]
+        for j in range(i + 1, n):
+            s -= A[i, j] * y[j]
+        y[i] = s / A[i, i]
+    return True
+
+
+# -- forward kinematics: Newton's method on l(X) = lengths with the exact Jacobian -----------
+FK_MAX_ITERATIONS = 40
+FK_TOLERANCE_M = 1e-14
+FK_TOLERANCE = 3e-14
+"""Newton stops when every leg length is within max(FK_TOLERANCE_M, FK_TOLERANCE times the
+longest target length) of its target: about 50 ulp of a 0.3 m leg, and relative for large
+machines (at 150 m the spacing of floats is 2.8e-14 m, so an absolute 1e-14 m is never met)."""
+FK_MAX_STEP = (0.05, 0.05, 0.05, 0.2, 0.2, 0.2)
+"""Largest Newton step per iteration (m, rad) for a machine of unit size (scaled by the
+longest target length where it is longer than 1 m): far from the solution a full step can jump
+into another assembly mode or through the base."""
+
+
+@njit()
+def forward_kinematics_into(kinematic, lengths, x, data, dx):
+    """Solve l(x) = lengths for the pose x in place (x holds the start), by Newton's method
+    with the exact Jacobian dl/dX (``kinematic`` has the form of variant A with the exact map;
+    the leg lengths do not depend on the form).  Returns Status.OK, Status.FK_NOT_CONVERGED or
+    Status.SINGULAR."""
+    J, l = data.J, data.l
+    longest = 0.0
+    for i in range(6):
+        longest = max(longest, abs(lengths[i]))
+    tolerance = max(FK_TOLERANCE_M, FK_TOLERANCE * longest)
+    scale = max(1.0, longest)
+    for iteration in range(FK_MAX_ITERATIONS):
+        jacobian_into(kinematic, x, data)
+        worst = 0.0
+        for i in range(6):
+            dx[i] = lengths[i] - l[i]
+            worst = max(worst, abs(dx[i]))
+        if worst <= tolerance:
+            return Status.OK
+        if not (math.isfinite(worst) and solve_linear(J, dx)):
+            return Status.SINGULAR
+        shrink = 1.0
+        for k in range(6):
+            limit = FK_MAX_STEP[k] * scale if k < 3 else FK_MAX_STEP[k]
+            shrink = min(shrink, limit / max(abs(dx[k]), 1e-300))
+        for k in range(6):
+            x[k] += shrink * dx[k]
+    return Status.FK_NOT_CONVERGED
+
+
+@njit()
+def forward_kinematics_along(kinematic, lengths, x0, out, status):
+    """out[k] = the pose with leg lengths lengths[k], Newton started from out[k - 1] (x0 for
+    k = 0); status[k] = its Status.  Stops at the first failure; returns its row, or -1."""
+    data = new_data()
+    x = x0.copy()
+    dx = np.empty(6)
+    for k in range(lengths.shape[0]):
+        code = forward_kinematics_into(kinematic, lengths[k], x, data, dx)
+        out[k] = x
+        status[k] = code
+        if code != Status.OK:
+            return k
+    return -1

@@ -1,0 +1,250 @@
+"""Runtime parameters of the platform, its legs and its actuators (SI units): ``Params``.
+
+Every number of the model is a field here, with its unit; changing one never needs a
+re-derivation.  The paper's machine is a preset (``stewart_sim.presets.paper.params()``), and
+``Params.circular`` builds the usual circular layout from radii and angles.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..core.checks import choice, real_array, real_number
+from ..core.errors import ArgumentError
+from .geometry import circular_layout
+from .kernels import LEG_PARAMETERS, PLATFORM_PARAMETERS
+from .legs import LEG_MODELS, MOMENTS, PointMass
+
+__all__ = ["Params", "LARGEST_MAGNITUDE", "SMALLEST_POSITIVE"]
+
+_PLATFORM_VALUES = {
+    "m_up": lambda p: p.platform_mass,
+    "I_x": lambda p: p.platform_inertia[0],
+    "I_y": lambda p: p.platform_inertia[1],
+    "I_z": lambda p: p.platform_inertia[2],
+    "g": lambda p: p.g,
+}
+"""Each parameter that the generated platform kernels take (PLATFORM_PARAMETERS), by its name."""
+LARGEST_MAGNITUDE = 1e12
+"""No field may exceed this in SI units (a 1e12 kg platform or a 1e12 m leg is a typing error)."""
+SMALLEST_POSITIVE = 1e-12
+"""A positive field below this (in SI units) is refused: the model would divide by it."""
+
+
+def _number(unit: str, check: str = "finite", doc: str = "", **default: Any) -> Any:
+    return field(metadata={"unit": unit, "check": check, "doc": doc}, **default)
+
+
+@dataclass(frozen=True, eq=False)
+class Params:
+    """Every number of the model, in SI units (the unit of each field is in its metadata).
+
+    Frozen: change a value with ``dataclasses.replace(p, platform_mass=1.5)``.  Validated on
+    construction: a bad value is an ``ArgumentError`` whose ``argument`` is ``"Params.<field>"``.
+    """
+    base_joints: np.ndarray = _number("m", "joints", "(6, 3) B_i in {B}, row i = joint i+1")
+    platform_joints: np.ndarray = _number("m", "joints", "(6, 3) GT_i in {T}, row i = joint i+1")
+    home_height: float = _number("m", "positive", "Pz of the home pose")
+    stroke: float = _number("m", "positive", "reference leg lengths limited to +-stroke about home")
+    platform_mass: float = _number("kg", "positive", "m_up")
+    platform_inertia: np.ndarray = _number("kg m^2", "inertia", "(3,) principal inertia I_mf about the centre of "
+                                                                "mass")
+    lower_leg_mass: float = _number("kg", "nonnegative", "m1, fixed to the base joint")
+    upper_leg_mass: float = _number("kg", "nonnegative", "m2, sliding, joined to the platform")
+    lower_leg_length: float = _number("m", "positive", "l1")
+    upper_leg_length: float = _number("m", "positive", "l2")
+    g: float = _number("m/s^2", "nonnegative", "gravity along -z")
+    motor_resistance: float = _number("ohm", "positive", "R")
+    motor_inductance: float = _number("H", "positive", "L")
+    back_emf_constant: float = _number("V s/rad", "positive", "K_b")
+    torque_constant: float = _number("N m/A", "positive", "K_t")
+    gear_ratio: float = _number("rad/rad", "positive", "n")
+    motor_inertia: float = _number("kg m^2", "nonnegative", "J_m")
+    screw_inertia: float = _number("kg m^2", "nonnegative", "J_s")
+    motor_damping: float = _number("N m s/rad", "nonnegative", "b_m")
+    screw_damping: float = _number("N m s/rad", "nonnegative", "b_s")
+    screw_lead: float = _number("m", "positive", "p, travel per screw revolution")
+    leg_travel: float = _number("m", "positive", "end stops of every leg at +-leg_travel about its home length")
+    end_stop_stiffness: float = _number("N/m", "positive", "spring of an end stop (ours, not the paper's)",
+                                        default=1e7)
+    end_stop_damping: float = _number("N s/m", "nonnegative", "damper of an end stop while pressed (ours)",
+                                      default=5e4)
+    joint_angle_limit: float = _number("rad", "angle", "largest angle of a leg from the normal of its base joint "
+                                       "and from that of its platform joint (the passive joints); pi: none",
+                                       default=math.pi)
+    coulomb_friction: float = _number("N", "nonnegative", "F_c, the ball screw's and motor's dry friction along each "
+                                      "leg, opposing its rate (ours, not the paper's; derivation §7)", default=0.0)
+    stribeck_friction: float = _number("N", "nonnegative", "F_s, the breakaway force at rest beyond F_c, fading as "
+                                       "exp(-(v/stribeck_velocity)^2) (ours)", default=0.0)
+    stribeck_velocity: float = _number("m/s", "positive", "v_s, the leg rate over which the Stribeck force fades",
+                                       default=1e-3)
+    friction_smoothing_velocity: float = _number("m/s", "positive", "v_eps of the friction's regularized sign "
+                                                 "tanh(v/v_eps); its slope (F_c + F_s)/v_eps bounds the RK4 step",
+                                                 default=1e-4)
+
+    @classmethod
+    def required_fields(cls) -> tuple[str, ...]:
+        """The fields without a default, which every Params must be given."""
+        return tuple(f.name for f in dataclasses.fields(cls) if f.default is dataclasses.MISSING)
+
+    @classmethod
+    def circular(cls, base_radius: float, platform_radius: float, base_separation_deg: float,
+                 platform_separation_deg: float, home_height: float, platform_mass: float,
+                 platform_inertia: Any, like: Params | None = None, **fields: Any) -> Params:
+        """A platform of the usual circular layout (``geometry.circular_layout``).
+
+        Parameters
+        ----------
+        base_radius, platform_radius : float
+            Radii of the base and platform joint circles, m.
+        base_separation_deg, platform_separation_deg : float
+            Angle between the two joints of a pair, degrees (under 120).  Leg i joins B_i to
+            T_i, with B1-B2 about 0 deg and T6-T1 about 300 deg.
+        home_height : float
+            Pz of the home pose, m.
+        platform_mass : float
+            The payload's mass, kg.
+        platform_inertia : array_like, shape (3,)
+            Its principal inertia about its centre of mass, kg m^2.
+        like : Params, optional
+            Where every other field (legs, motors, stroke, ...) comes from, e.g.
+            ``presets.paper.params()``; without it, ``fields`` must give all of them.
+        **fields
+            Any other field, overriding ``like``.
+
+        Returns
+        -------
+        Params
+
+        Raises
+        ------
+        ArgumentError
+            Naming the argument or field: a bad value, or fields missing without ``like``.
+        """
+        values = {}
+        for name, value in (("base_radius", base_radius), ("platform_radius", platform_radius),
+                            ("base_separation_deg", base_separation_deg),
+                            ("platform_separation_deg", platform_separation_deg)):
+            argument = f"Params.circular.{name}"
+            values[name] = real_number(argument, value)
+            if not (math.isfinite(values[name]) and values[name] >= 0) or (values[name] == 0 and "radius" in name):
+                raise ArgumentError(argument, f"Params.circular: {name} must be a positive finite number, "
+                                              f"got {value!r}")
+        for name in ("base_separation_deg", "platform_separation_deg"):
+            if not values[name] < 120:
+                raise ArgumentError(f"Params.circular.{name}", f"Params.circular: {name} must be under 120 deg "
+                                                               f"(the pairs would overlap), got {values[name]!r}")
+        base, platform = circular_layout(values["base_radius"], values["platform_radius"],
+                                         values["base_separation_deg"], values["platform_separation_deg"])
+        given = dict(base_joints=base, platform_joints=platform, home_height=home_height,
+                     platform_mass=platform_mass, platform_inertia=platform_inertia, **fields)
+        if like is not None:
+            if not isinstance(like, Params):
+                raise ArgumentError("Params.circular.like", f"like must be a Params, got {type(like).__name__}")
+            return dataclasses.replace(like, **given)
+        missing = [name for name in cls.required_fields() if name not in given]
+        if missing:
+            raise ArgumentError(f"Params.{missing[0]}", f"Params.circular: {', '.join(missing)} missing: give "
+                                "them, or like=<a Params to take them from> (e.g. presets.paper.params())")
+        return cls(**given)
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            object.__setattr__(self, f.name, _checked_field(f, getattr(self, f.name)))
+        _check_leg_parts(self)
+
+    def _key(self) -> tuple[bytes, ...]:
+        return tuple(np.asarray(getattr(self, f.name)).tobytes() for f in dataclasses.fields(self))
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Params) and self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    @property
+    def home_pose(self) -> np.ndarray:
+        """X0 = [0, 0, home_height, 0, 0, 0]."""
+        return np.array([0.0, 0.0, self.home_height, 0.0, 0.0, 0.0])
+
+    def home_leg_lengths(self) -> np.ndarray:
+        """(6,) m: the leg lengths |P0 + GT_i - B_i| at the home pose (no rotation)."""
+        return np.linalg.norm(self.home_pose[:3] + self.platform_joints - self.base_joints, axis=1)
+
+    def platform_vector(self) -> np.ndarray:
+        """The platform parameters in the order of the generated PLATFORM_PARAMETERS, by name."""
+        return np.array([_PLATFORM_VALUES[name](self) for name in PLATFORM_PARAMETERS])
+
+    def leg_point_masses(self, legs: str) -> tuple[PointMass, ...]:
+        """The point masses (mass kg, a m, c) of a leg model, at a + c l from B_i (derivation §11)."""
+        return LEG_MODELS[choice("legs", legs, LEG_MODELS)](self)
+
+    def leg_vector(self, legs: str) -> np.ndarray:
+        """The leg moments in the order of the generated LEG_PARAMETERS, by name."""
+        masses = self.leg_point_masses(legs)
+        return np.array([MOMENTS[name](masses) for name in LEG_PARAMETERS], dtype=float)
+
+    def units(self) -> dict[str, str]:
+        """{field: unit} of every parameter."""
+        return {f.name: f.metadata["unit"] for f in dataclasses.fields(self)}
+
+
+def _checked_field(f: dataclasses.Field, value: Any) -> Any:
+    """One field's value, checked by its metadata's ``check`` and converted (float, or a
+    read-only float array); ArgumentError("Params.<field>") otherwise."""
+    name, check, unit = f"Params.{f.name}", f.metadata["check"], f.metadata["unit"]
+    shape = (6, 3) if check == "joints" else (3,) if check == "inertia" else ()
+    if isinstance(value, (bool, np.bool_, str)):
+        raise ArgumentError(name, f"{name} must be a number or array of numbers, got {value!r}")
+    arr = np.array(real_array(name, value))
+    if arr.shape != shape:
+        raise ArgumentError(name, f"{name} must have shape {shape}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ArgumentError(name, f"{name} must be finite, got {value!r}")
+    if np.any(np.abs(arr) > LARGEST_MAGNITUDE):
+        raise ArgumentError(name, f"{name} = {value!r} {unit} is beyond {LARGEST_MAGNITUDE:g} in SI units "
+                                  "(a value in the wrong unit?)")
+    if check in ("positive", "inertia") and np.any(arr < SMALLEST_POSITIVE):
+        raise ArgumentError(name, f"{name} must be positive, at least {SMALLEST_POSITIVE:g} {unit}, got {value!r}")
+    if check == "nonnegative" and np.any(arr < 0):
+        raise ArgumentError(name, f"{name} must not be negative ({unit}), got {value!r}")
+    if check == "angle" and not 0 < arr <= math.pi:
+        raise ArgumentError(name, f"{name} must be in (0, pi] rad, got {value!r}")
+    if check == "inertia":
+        for k in range(3):
+            others = arr.sum() - arr[k]
+            if arr[k] > others * (1 + 1e-12):
+                raise ArgumentError(name, f"{name} = {arr.tolist()} kg m^2 is not a rigid body's: the principal "
+                                          f"inertia {'xyz'[k]} ({arr[k]:g}) exceeds the sum of the other two "
+                                          f"({others:g})")
+    if check == "joints":
+        _check_joints(name, arr)
+    if shape:
+        arr.setflags(write=False)
+        return arr
+    return float(arr)
+
+
+def _check_joints(name: str, arr: np.ndarray) -> None:
+    gaps = np.linalg.norm(arr[:, None, :] - arr[None, :, :], axis=-1) + np.eye(6)
+    if np.min(gaps) < 1e-6:
+        i, j = np.unravel_index(np.argmin(gaps), gaps.shape)
+        raise ArgumentError(name, f"{name}: joints {i + 1} and {j + 1} coincide")
+    spread = np.linalg.svd(arr - arr.mean(axis=0), compute_uv=False)
+    if spread[1] < 1e-6 * spread[0]:
+        raise ArgumentError(name, f"{name}: the six joints lie on one line (the platform could turn about it "
+                                  "freely: every pose is singular)")
+
+
+def _check_leg_parts(p: Params) -> None:
+    """Each part of a leg fits in the leg at its shortest (home length - leg_travel)."""
+    shortest = float(p.home_leg_lengths().min() - p.leg_travel)
+    for name in ("lower_leg_length", "upper_leg_length"):
+        value = getattr(p, name)
+        if shortest > 0 and value > shortest:
+            raise ArgumentError(f"Params.{name}", f"Params.{name} = {value:g} m is longer than the shortest leg "
+                                f"({shortest:.6g} m: the home lengths less leg_travel): the part would not fit")

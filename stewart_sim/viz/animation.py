@@ -1,0 +1,481 @@
+"""A 3-D animation of a run: the base, the platform and its body axes, and the six legs, each
+drawn as a cylinder and a piston, moving with the recorded poses; a trail of the platform
+centre, and the leg lengths against time beside it with a moving time cursor.
+
+    from stewart_sim.viz import animation
+    anim = animation.animate(result, model, "run.gif")       # a SimulationResult and its Model
+    animation.animate_file("results/experiment_1.npz", simulation="exact", out="exp1.html")
+
+In a notebook, ``animate`` returns a matplotlib FuncAnimation: show it with
+``IPython.display.HTML(anim.to_jshtml())`` (or ``matplotlib.rcParams["animation.html"] = "jshtml"``
+and leave it as a cell's value).  The figure is a ``matplotlib.figure.Figure`` on the Agg canvas
+(no pyplot): no window opens and no display is needed.
+
+Frames: one each ``speed / fps`` seconds of simulated time, from the first record to the last,
+``n = floor((t_end - t_0) fps / speed) + 1`` of them, played at ``fps``: a run of T seconds plays
+in T / speed seconds.  The pose of a frame is the linear interpolation of the recorded poses X =
+[P, alpha, beta, gamma] at the frame's time (the Euler angles too: between records a few
+milliseconds apart this is far below what a figure shows); the legs are drawn at that pose, so a
+leg's drawn length is exactly the model's leg length |P + R GT_i - B_i| of the frame's pose.
+
+A leg is drawn as two segments on the line from its base joint B_i to its platform joint T_i:
+the cylinder from B_i, of the lower leg's length ``Params.lower_leg_length`` (clipped to the leg),
+thick; the piston from T_i back towards B_i, of the upper leg's length ``Params.upper_leg_length``
+(clipped to the leg), thinner, and lengthened to meet the cylinder where the leg is longer than
+the two together, so that a leg is always drawn whole, from B_i to T_i.
+"""
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+import uuid
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib import animation as mpl_animation
+from matplotlib import rc_context
+from matplotlib.animation import FFMpegWriter, FuncAnimation, HTMLWriter, PillowWriter
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+from PIL import Image
+
+from ..core.errors import ArgumentError
+from ..io.readers import read_params, read_series_npz
+from ..machine.machine import SimulationResult
+from ..model.geometry import rotation_matrices
+from ..model.model import Model
+from ..model.params import Params
+from ..presets import paper
+
+__all__ = ["SUFFIXES", "MAX_FRAMES", "AnimationParts", "frame_times", "frame_poses", "platform_joints",
+           "leg_segments", "StewartAnimation", "animate", "save", "animate_file"]
+
+SUFFIXES = (".gif", ".mp4", ".html")
+"""The animation files ``animate`` and ``animate_file`` write, by the output's suffix."""
+MAX_FRAMES = 100000
+"""Animations of more frames than this are refused (lower fps or raise speed)."""
+HTML_EMBED_LIMIT_MB = 500.0
+"""matplotlib's limit of an HTML animation's size (its default, 20 MB, would drop frames)."""
+CYLINDER_STYLE = dict(color="dimgray", linewidth=7.0, solid_capstyle="butt")
+PISTON_STYLE = dict(color="tab:orange", linewidth=3.0, solid_capstyle="butt")
+AXIS_COLORS = ("tab:red", "tab:green", "tab:blue")
+LEG_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+
+
+@dataclass
+class AnimationParts:
+    """What ``animate`` drew, attached to the returned animation as ``anim.parts``.
+
+    ``times`` (n,) s and ``poses`` (n, 6) m, rad: each frame's time and interpolated pose;
+    ``draw(k)``: set every artist to frame k (what the animation calls); the artists: the
+    ``cylinders`` and ``pistons`` (six Line3D each, leg i in row i), the ``platform`` polygon
+    (Line3D, closed) and its fill (``platform_fill``), the body ``frame_axes`` (three Line3D:
+    x, y, z), the ``trail`` of the platform centre (Line3D or None), the time ``cursor`` (Line2D
+    or None), the ``clock`` text; ``simulation``: the name of the simulation shown (None for a
+    SimulationResult); ``fps`` and ``dpi``: those ``animate`` was given."""
+    figure: object
+    times: np.ndarray
+    poses: np.ndarray
+    draw: object
+    cylinders: list
+    pistons: list
+    platform: object
+    platform_fill: object
+    frame_axes: list
+    trail: object
+    cursor: object
+    clock: object
+    simulation: str | None
+    fps: float = 30.0
+    dpi: float = 100.0
+
+
+# -- the records ------------------------------------------------------------------------
+def _simulations(series) -> list:
+    """The simulation names of a ``readers.read_series_npz`` dict (those with poses), in order."""
+    return [k[:-len("/x")] for k in series if k.endswith("/x")]
+
+
+def _records(result, simulation=None):
+    """(t (n,), x (n, 6), leg lengths (n, 6) or None, simulation name or None) of ``result``."""
+    if isinstance(result, SimulationResult):
+        if simulation is not None:
+            raise ArgumentError("simulation", f"simulation={simulation!r} is for a series dict; a SimulationResult "
+                                "is one simulation")
+        t, x, lengths, name = result.t, result.x, result.leg_lengths, None
+    elif isinstance(result, dict):
+        if "x" in result:                      # one simulation's fields
+            t, x, lengths, name = result.get("t"), result["x"], result.get("leg_lengths"), simulation
+        else:                                  # the dict of readers.read_series_npz
+            names = _simulations(result)
+            if not names:
+                raise ArgumentError("result", "result: the series holds no simulation (no '<simulation>/x' poses)")
+            if simulation is None:
+                simulation = names[0]
+            if simulation not in names:
+                raise ArgumentError("simulation", f"simulation {simulation!r} is not in the series; it holds "
+                                    f"{', '.join(names)}")
+            t, x, lengths, name = (result.get("t"), result[f"{simulation}/x"],
+                                   result.get(f"{simulation}/leg_lengths"), simulation)
+        if t is None:
+            raise ArgumentError("result", "result: the dict has no 't' (record times, s)")
+    else:
+        raise ArgumentError("result", "result must be a SimulationResult or a dict of series (io.readers.read_series_npz, or "
+                         f"{{'t', 'x'[, 'leg_lengths']}}), got {type(result).__name__}")
+    t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
+    if t.ndim != 1 or len(t) == 0 or x.shape != (len(t), 6):
+        raise ArgumentError("result", f"result: t must be (n >= 1,) and x (n, 6), got {t.shape} and {x.shape}")
+    if not (np.isfinite(t).all() and np.isfinite(x).all()):
+        raise ArgumentError("result", "result: the record times and poses must be finite")
+    if np.any(np.diff(t) <= 0):
+        raise ArgumentError("result", "result: the record times must be strictly increasing")
+    if lengths is not None:
+        lengths = np.asarray(lengths, dtype=float)
+        if lengths.shape != x.shape:
+            raise ArgumentError("result", f"result: leg_lengths must be (n, 6) like x, got {lengths.shape}")
+    return t, x, lengths, name
+
+
+def _positive(name, value, what):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ArgumentError(name, f"{name} must be a positive number ({what}), got {value!r}")
+    if not (math.isfinite(value) and value > 0):
+        raise ArgumentError(name, f"{name} must be a positive number ({what}), got {value!r}")
+    return float(value)
+
+
+def _suffix(path):
+    suffix = Path(path).suffix.lower()
+    if suffix not in SUFFIXES:
+        raise ArgumentError("out", f"out: unknown animation format {Path(path).suffix or '(no suffix)'!r} of "
+                            f"{str(path)!r}; allowed: {', '.join(SUFFIXES)}")
+    if suffix == ".mp4":
+        if not mpl_animation.writers.is_available("ffmpeg"):
+            raise ArgumentError("out", f"out: {str(path)!r}: writing .mp4 needs ffmpeg, which matplotlib does not "
+                                "find on this machine (install it, or set rcParams['animation.ffmpeg_path']); "
+                                "write a .gif (pillow) or an .html (plays in a browser or Jupyter) instead")
+    return suffix
+
+
+def frame_times(t, fps=30, speed=1.0) -> np.ndarray:
+    """The frame times (s): t[0] + k speed/fps, k = 0 .. floor((t[-1] - t[0]) fps/speed)."""
+    fps, speed = _positive("fps", fps, "frames per second"), _positive("speed", speed, "simulated s per played s")
+    t = np.asarray(t, dtype=float)
+    step = speed / fps
+    span = (t[-1] - t[0]) / step
+    n = int(math.floor(span * (1 + 1e-12))) + 1
+    if n > MAX_FRAMES:
+        raise ArgumentError("fps", f"fps = {fps:g} at speed = {speed:g} makes {n} frames of the {t[-1] - t[0]:g} s "
+                            f"run, more than {MAX_FRAMES}: lower fps or raise speed")
+    return np.minimum(t[0] + step * np.arange(n), t[-1])
+
+
+def frame_poses(t, x, times) -> np.ndarray:
+    """The poses (len(times), 6) at ``times``: linear interpolation of the records (t, x)."""
+    return np.column_stack([np.interp(times, t, x[:, k]) for k in range(6)])
+
+
+def _rotations(poses):
+    return rotation_matrices(np.asarray(poses, dtype=float).reshape(-1, 6)[:, 3:])
+
+
+def platform_joints(params, pose) -> np.ndarray:
+    """T_i = P + R GT_i (6, 3) in {B} at one pose (the same rotation as the model's)."""
+    R = _rotations(pose)[0]
+    return np.asarray(pose[:3]) + params.platform_joints @ R.T
+
+
+def leg_segments(params, pose) -> tuple:
+    """(cylinders, pistons), each (6, 2, 3): the ends of the segments drawn for each leg at
+    ``pose`` (module docstring): the cylinder from B_i, the piston from T_i back along the leg."""
+    base = np.asarray(params.base_joints)
+    top = platform_joints(params, pose)
+    legs = top - base
+    length = np.sqrt((legs * legs).sum(axis=1))
+    unit = legs / length[:, None]
+    cylinder = np.minimum(params.lower_leg_length, length)
+    piston = np.minimum(np.maximum(params.upper_leg_length, length - cylinder), length)
+    cylinders = np.stack([base, base + cylinder[:, None] * unit], axis=1)
+    pistons = np.stack([top, top - piston[:, None] * unit], axis=1)
+    return cylinders, pistons
+
+
+# -- the animation ----------------------------------------------------------------------
+class StewartAnimation(FuncAnimation):
+    """The FuncAnimation ``animate`` returns: its ``to_jshtml`` (what a notebook shows) writes
+    through ``save``, which draws only each frame's moving artists, several times faster than
+    matplotlib's; ``parts``: the frames and artists (``AnimationParts``)."""
+
+    def to_jshtml(self, fps=None, embed_frames=True, default_mode=None):
+        if not embed_frames or default_mode not in (None, "loop") or not hasattr(self, "parts"):
+            return super().to_jshtml(fps, embed_frames, default_mode)
+        if getattr(self, "_stewart_html", None) is None:
+            with tempfile.TemporaryDirectory() as folder:
+                path = save(self, Path(folder) / "animation.html", fps or self.parts.fps, self.parts.dpi)
+                self._stewart_html = path.read_text(encoding="utf-8")
+        return self._stewart_html
+
+
+def _model_of(model):
+    if isinstance(model, Params):
+        return Model(params=model)
+    if not isinstance(model, Model):
+        raise ArgumentError("model", f"model must be a Model (or Params), got {type(model).__name__}")
+    return model
+
+
+def animate(result, model, path=None, fps=30, speed=1.0, trail=True, lengths=True, *, simulation=None, dpi=100,
+            figsize=None, title=None):
+    """A 3-D animation of a run, written to ``path`` if given, returned as a matplotlib
+    FuncAnimation (``anim.parts``: the frames and artists, ``AnimationParts``).
+
+    ``result``: a ``SimulationResult``; or the dict of ``readers.read_series_npz`` (then
+    ``simulation`` names the simulation shown, default the first in the file); or a dict
+    {"t": (n,) s, "x": (n, 6) poses[, "leg_lengths": (n, 6) m]} of one simulation.  ``model``:
+    the Model (or Params) of the run, for the geometry (its joints and leg parts).
+    ``fps``: frames per second of the animation; ``speed``: simulated seconds per played second
+    (frames every speed/fps s of simulated time, poses interpolated linearly; module docstring).
+    ``trail``: draw the path of the platform centre so far; ``lengths``: a side panel of the
+    six leg lengths about home (mm) against time, with a cursor at the frame's time (the records'
+    ``leg_lengths``, from the poses; computed from the poses if the dict has none).
+    ``path``: .gif (pillow), .mp4 (needs ffmpeg: ValueError otherwise) or .html
+    (``to_jshtml``: plays in a browser or Jupyter), written atomically.  ``dpi``, ``figsize``:
+    of the frames; ``title``: above the figure (default the simulation's name).
+    """
+    t, x, recorded, name = _records(result, simulation)
+    model = _model_of(model)
+    fps, speed = _positive("fps", fps, "frames per second"), _positive("speed", speed, "simulated s per played s")
+    suffix = _suffix(path) if path is not None else None
+    dpi = _positive("dpi", dpi, "dots per inch")
+    p = model.params
+    times = frame_times(t, fps, speed)
+    poses = frame_poses(t, x, times)
+    n = len(times)
+    R = _rotations(poses)                                                          # (n, 3, 3)
+    centres = poses[:, :3]
+    tops = centres[:, None, :] + p.platform_joints @ R.transpose(0, 2, 1)          # (n, 6, 3)
+    axis_length = 0.6 * model.characteristic_length
+
+    fig = Figure(figsize=figsize or ((11.0, 5.5) if lengths else (6.5, 6.0)), dpi=dpi)
+    FigureCanvasAgg(fig)
+    if lengths:
+        grid = fig.add_gridspec(1, 2, width_ratios=(1.25, 1.0), left=0.02, right=0.97, bottom=0.11, top=0.9,
+                                wspace=0.12)
+        ax = fig.add_subplot(grid[0, 0], projection="3d")
+        side = fig.add_subplot(grid[0, 1])
+    else:
+        ax = fig.add_subplot(1, 1, 1, projection="3d")
+        side = None
+    fig.suptitle(title if title is not None else (f"{name}" if name else "Stewart platform"), fontsize=11)
+
+    # fixed limits over the whole run, equal scales on the three axes
+    points = np.concatenate([p.base_joints, tops.reshape(-1, 3),
+                             (centres[:, None, :] + axis_length * R.transpose(0, 2, 1)).reshape(-1, 3)])
+    low, high = points.min(axis=0), points.max(axis=0)
+    pad = 0.05 * (high - low).max()
+    low, high = low - pad, high + pad
+    span = np.maximum(high - low, 1e-3 * (high - low).max())
+    for setter, a, b in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), low, low + span):
+        setter(a, b)
+    ax.set_box_aspect(span)
+    ax.set_xlabel("x (m)", fontsize=8)
+    ax.set_ylabel("y (m)", fontsize=8)
+    ax.set_zlabel("z (m)", fontsize=8)
+    ax.tick_params(labelsize=7)
+
+    base = np.asarray(p.base_joints)
+    ring = np.r_[base, base[:1]]
+    ax.plot(*ring.T, color="black", linewidth=1.5, label="base")
+    ax.add_collection3d(Poly3DCollection([base], facecolor="tab:gray", alpha=0.25, edgecolor="none"))
+    ax.scatter(*base.T, color="black", s=12)
+    platform_fill = Poly3DCollection([tops[0]], facecolor="tab:blue", alpha=0.25, edgecolor="none")
+    ax.add_collection3d(platform_fill)
+    platform, = ax.plot(*np.r_[tops[0], tops[0][:1]].T, color="tab:blue", linewidth=1.5, label="platform")
+    cylinders = [ax.plot([], [], [], label=f"cylinder {i + 1}", **CYLINDER_STYLE)[0] for i in range(6)]
+    pistons = [ax.plot([], [], [], label=f"piston {i + 1}", **PISTON_STYLE)[0] for i in range(6)]
+    frame_axes = [ax.plot([], [], [], color=c, linewidth=2.0, label=f"platform {a}")[0]
+                  for c, a in zip(AXIS_COLORS, "xyz")]
+    trail_line = ax.plot([], [], [], color="tab:purple", linewidth=1.0, alpha=0.8, label="trail")[0] if trail else None
+    clock = ax.text2D(0.02, 0.95, "", transform=ax.transAxes, fontsize=9)
+
+    cursor = None
+    if side is not None:
+        home = model.leg_lengths(p.home_pose)
+        shown = recorded if recorded is not None else model.leg_lengths(x)
+        for i in range(6):
+            side.plot(t, 1e3 * (shown[:, i] - home[i]), color=LEG_COLORS[i], linewidth=1.0, label=f"leg {i + 1}")
+        cursor = side.axvline(times[0], color="black", linewidth=1.0)
+        side.set_xlabel("t (s)")
+        side.set_ylabel("l - l_home (mm)")
+        side.set_xlim(t[0], t[-1] if t[-1] > t[0] else t[0] + 1.0)
+        side.grid(True, alpha=0.3)
+        side.legend(fontsize=7, loc="upper right", ncols=3)
+        side.set_title("leg lengths (from the poses)", fontsize=9)
+
+    def draw(k):
+        pose = poses[k]
+        top = tops[k]
+        cyl, pis = leg_segments(p, pose)
+        for i in range(6):
+            cylinders[i].set_data_3d(*cyl[i].T)
+            pistons[i].set_data_3d(*pis[i].T)
+        platform.set_data_3d(*np.r_[top, top[:1]].T)
+        platform_fill.set_verts([top])
+        for a, line in enumerate(frame_axes):
+            end = pose[:3] + axis_length * R[k][:, a]
+            line.set_data_3d(*np.stack([pose[:3], end]).T)
+        if trail_line is not None:
+            trail_line.set_data_3d(*centres[:k + 1].T)
+        if cursor is not None:
+            cursor.set_xdata([times[k], times[k]])
+        clock.set_text(f"t = {times[k]:.3f} s")
+        return [*cylinders, *pistons, platform, platform_fill, *frame_axes, clock,
+                *([trail_line] if trail_line is not None else []), *([cursor] if cursor is not None else [])]
+
+    draw(0)
+    anim = StewartAnimation(fig, draw, frames=n, init_func=lambda: draw(0), interval=1000.0 / fps, blit=False,
+                         repeat=True, cache_frame_data=False)
+    anim.parts = AnimationParts(fig, times, poses, draw, cylinders, pistons, platform, platform_fill, frame_axes,
+                                trail_line, cursor, clock, name, fps, dpi)
+    if path is not None:
+        save(anim, path, fps, dpi=dpi, suffix=suffix)
+    return anim
+
+
+class _Frames:
+    """The figure as the movie writers see it (``writer.saving(frames, ...)``): ``savefig``
+    renders the current frame by blitting, the moving artists over the still background (the
+    axes, their ticks and labels, the base, the side panel's lines), drawn once; so that each
+    frame draws only the artists that move.  Within ``with``: the moving artists are animated
+    (left out of a full draw) and the figure at ``dpi``."""
+
+    def __init__(self, parts, dpi):
+        self.parts, self.dpi = parts, dpi
+        self.figure = parts.figure
+        self._key = self._background = None
+
+    def moving(self):
+        parts = self.parts
+        return [*parts.cylinders, *parts.pistons, parts.platform, parts.platform_fill, *parts.frame_axes,
+                parts.clock, *(a for a in (parts.trail, parts.cursor) if a is not None)]
+
+    def __enter__(self):
+        self._saved = (self.figure.dpi, self.figure.get_size_inches().copy(),
+                       [(a, a.get_animated()) for a in self.moving()])
+        self.figure.dpi = self.dpi
+        for a in self.moving():
+            a.set_animated(True)
+        return self
+
+    def __exit__(self, *exc):
+        dpi, size, animated = self._saved
+        for a, flag in animated:
+            a.set_animated(flag)
+        self.figure.dpi = dpi
+        self.figure.set_size_inches(size)          # FFMpegWriter may have evened the pixel sizes
+        self._key = self._background = None
+
+    def get_size_inches(self):
+        return self.figure.get_size_inches()
+
+    def set_size_inches(self, w, h=None, forward=True):
+        """What FFMpegWriter calls for h264's even pixel sizes: the figure's (then a new background)."""
+        self.figure.set_size_inches(w, h, forward=forward)
+
+    def render(self):
+        """The current frame, RGBA (h, w, 4) uint8."""
+        canvas = self.figure.canvas
+        key = (tuple(self.figure.get_size_inches()), self.figure.dpi)
+        if key != self._key:
+            canvas.draw()
+            self._background, self._key = canvas.copy_from_bbox(self.figure.bbox), key
+        canvas.restore_region(self._background)
+        for artist in self.moving():
+            if hasattr(artist, "do_3d_projection"):
+                artist.do_3d_projection()
+            artist.axes.draw_artist(artist)
+        return np.asarray(canvas.buffer_rgba())
+
+    def savefig(self, fname, format=None, dpi=None, **kwargs):
+        if dpi is not None and dpi != self.figure.dpi:
+            raise ValueError(f"frames are drawn at dpi = {self.figure.dpi}, not {dpi}")
+        rgba = self.render()
+        if format == "rgba":
+            fname.write(rgba.tobytes())
+        elif format == "png":
+            Image.fromarray(rgba).save(fname, format="PNG")
+        else:
+            raise ValueError(f"frames as {format!r}: only 'rgba' and 'png'")
+
+
+def save(anim, path, fps=30, dpi=100, suffix=None):
+    """Write ``anim`` (of ``animate``) to ``path`` by its suffix (``SUFFIXES``), atomically:
+    .gif with matplotlib's PillowWriter, .mp4 with its FFMpegWriter (ValueError naming "out"
+    where matplotlib finds no ffmpeg), .html with its HTMLWriter, frames embedded (what
+    ``to_jshtml`` writes; up to ``HTML_EMBED_LIMIT_MB``).  The still parts are drawn once and
+    each frame draws only what moves (``_Frames``), several times faster than
+    ``anim.save``, with the same pixels.  Returns the path."""
+    path = Path(path)
+    suffix = suffix or _suffix(path)
+    fps = _positive("fps", fps, "frames per second")
+    dpi = _positive("dpi", dpi, "dots per inch")
+    parts = anim.parts
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.{uuid.uuid4().hex[:8]}.tmp{suffix}")
+    if suffix == ".gif":
+        writer = PillowWriter(fps=fps)
+    elif suffix == ".mp4":
+        writer = FFMpegWriter(fps=fps)
+    else:
+        with rc_context({"animation.embed_limit": HTML_EMBED_LIMIT_MB}):
+            writer = HTMLWriter(fps=fps, embed_frames=True, default_mode="loop")
+    try:
+        with _Frames(parts, dpi) as frames, writer.saving(frames, tmp, dpi):
+            for k in range(len(parts.times)):
+                parts.draw(k)
+                writer.grab_frame()
+        os.replace(tmp, path)
+        anim._draw_was_started = True              # drawn: no "deleted without rendering" warning
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    parts.draw(0)
+    return path
+
+
+# -- from a results file ----------------------------------------------------------------
+def animate_file(npz_path, simulation=None, out=None, fps=30, speed=1.0, trail=True, lengths=True, dpi=100) -> Path:
+    """Read a run's NPZ (``writers.write_npz``, with its parameters) and write its animation
+    (``animate``) to ``out``: .gif, .mp4 or .html; default ``<npz stem>.gif`` beside the NPZ
+    (``<stem>.<simulation>.gif`` when the file holds several simulations).  ``simulation``: the
+    one shown, default the first in the file.  Returns the path written.  Bad arguments are
+    ``checks.ArgumentError`` naming them ("fps", "speed", "out", "simulation")."""
+    npz_path = Path(npz_path)
+    fps, speed = _positive("fps", fps, "frames per second"), _positive("speed", speed, "simulated s per played s")
+    if not npz_path.is_file():
+        raise ArgumentError("npz_path", f"{str(npz_path)!r} is not a file")
+    try:
+        series = read_series_npz(npz_path)
+    except (OSError, ValueError, zipfile.BadZipFile) as e:
+        raise ArgumentError("npz_path", f"{str(npz_path)!r} is not a readable NPZ of a run: {e}") from None
+    names = _simulations(series)
+    if not names:
+        raise ArgumentError("npz_path", f"{npz_path}: the NPZ holds no simulation")
+    if simulation is not None and simulation not in names:
+        raise ArgumentError("simulation", f"simulation {simulation!r} is not in {npz_path.name}; it holds "
+                            f"{', '.join(names)}")
+    chosen = simulation or names[0]
+    if out is None:
+        out = npz_path.with_name(f"{npz_path.stem}.gif" if len(names) == 1 else
+                                 f"{npz_path.stem}.{chosen}.gif")
+    _suffix(out)
+    model = Model(params=read_params(npz_path, experiment_default=paper.params()))
+    anim = animate(series, model, out, fps=fps, speed=speed, trail=trail, lengths=lengths, simulation=chosen, dpi=dpi,
+                   title=f"{npz_path.stem}: {chosen}")
+    del anim
+    return Path(out)
