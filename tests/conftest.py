@@ -1,13 +1,14 @@
 import pytest
 
-from stewart_sim import Model, Params
+from stewart_sim import Model
+from stewart_sim.presets import paper
 
 from support import ALL_MODELS
 
 
 @pytest.fixture(scope="module")
 def params():
-    return Params.paper()
+    return paper.params()
 
 
 @pytest.fixture(scope="module")

@@ -1,13 +1,13 @@
 """Shared helpers for the tests: model forms, random states, finite differences.
 
-Random states come from ``stewart_sim.sampling`` (poses within +-20 mm and +-10 deg of home,
+Random states come from ``stewart_sim.model.sampling`` (poses within +-20 mm and +-10 deg of home,
 rates within +-0.05 m/s and +-0.5 rad/s, uniform, seeded).
 """
 import numpy as np
 
-from stewart_sim.generated_code import FORMS
-from stewart_sim.legs import LEG_MODELS
-from stewart_sim.sampling import random_pose, random_rate, random_states  # noqa: F401 (re-exported)
+from stewart_sim.model.kernels import FORMS
+from stewart_sim.model.legs import LEG_MODELS
+from stewart_sim.model.sampling import random_pose, random_rate, random_states  # noqa: F401 (re-exported)
 
 ALL_MODELS = tuple((j, w, l) for j, w in FORMS for l in LEG_MODELS)
 
