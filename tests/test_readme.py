@@ -1,6 +1,6 @@
-"""Every ```python block of README.md runs as written: in order, each in a fresh namespace, in a
-temporary working directory (so the files a block writes land there).  Each block's time is
-printed (pytest -s shows them)."""
+"""Every ```python block of README.md and of the user guide (docs/guide.md) runs as written: in
+order, each in a fresh namespace, in a temporary working directory (so the files a block writes
+land there).  Each block's time is printed (pytest -s shows them)."""
 import os
 import re
 import time
@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+DOCUMENTS = (ROOT / "README.md", ROOT / "docs" / "guide.md")
 BLOCK = re.compile(r"^([ \t]*)```python[ \t]*\n(.*?)^\1```[ \t]*$", re.S | re.M)
 
 
@@ -24,21 +25,23 @@ def python_blocks(text):
     return blocks
 
 
-BLOCKS = python_blocks(README.read_text())
+BLOCKS = [(f"{path.relative_to(ROOT)}:{line}", code) for path in DOCUMENTS
+          for line, code in python_blocks(path.read_text())]
 
 
-def test_readme_has_python_blocks():
-    assert len(BLOCKS) >= 2
+def test_documents_have_python_blocks():
+    assert sum(name.startswith("README.md") for name, _ in BLOCKS) >= 1
+    assert sum(name.startswith("docs") for name, _ in BLOCKS) >= 2
 
 
-@pytest.mark.parametrize("line, code", BLOCKS, ids=[f"README.md:{line}" for line, _ in BLOCKS])
-def test_readme_block_runs(line, code, tmp_path, monkeypatch):
+@pytest.mark.parametrize("where, code", BLOCKS, ids=[where for where, _ in BLOCKS])
+def test_document_block_runs(where, code, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MPLBACKEND", "Agg")
     namespace = {"__name__": "__readme__"}
     start = time.perf_counter()
-    exec(compile(code, f"README.md:{line}", "exec"), namespace)
-    print(f"README.md block at line {line}: {time.perf_counter() - start:.1f} s; files written: "
+    exec(compile(code, where, "exec"), namespace)
+    print(f"{where}: {time.perf_counter() - start:.1f} s; files written: "
           f"{sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob('*') if p.is_file())[:10]}")
 
 
@@ -49,8 +52,8 @@ def test_first_run_says_it_is_compiling(tmp_path):
     import subprocess
     import sys
     env = dict(os.environ, STEWART_SIM_CACHE_DIR=str(tmp_path / "cache"))
-    code = ("from stewart_sim import Model; m = Model(); print(m.leg_lengths(m.params.home_pose)[0]); "
-            "print(m.leg_lengths(m.params.home_pose + 0.01)[0])")
+    code = ("from stewart_sim import Model, presets; m = Model(params=presets.paper.params()); "
+            "print(m.leg_lengths(m.params.home_pose)[0]); print(m.leg_lengths(m.params.home_pose + 0.01)[0])")
 
     def run():
         done = subprocess.run([sys.executable, "-c", code], env=env, cwd=tmp_path, capture_output=True, text=True,
