@@ -1,17 +1,30 @@
 PYTHON ?= python
 
-.PHONY: derive check-generated test bench experiments clean-cache
+.PHONY: derive check-generated check lint docs test bench experiments clean-cache
 
 # numba caches into a folder keyed by the generated code and the compiled runtime modules
-# (stewart_sim/compiled_cache.py), so re-deriving needs no cache clean-up.
+# (stewart_sim/core/compiled.py), so re-deriving needs no cache clean-up.
 derive:
 	$(PYTHON) -m stewart_sim.derive
 
 check-generated:
 	$(PYTHON) -m stewart_sim.derive --check
 
+# lint, formatting, types and the import contracts (fast: run before the tests), then the docs
+check: lint docs
+
+lint:
+	$(PYTHON) -m ruff check stewart_sim derive tests benchmarks
+	$(PYTHON) -m ruff format --check stewart_sim derive tests benchmarks
+	$(PYTHON) -m mypy
+	lint-imports
+
+docs:
+	$(PYTHON) -m sphinx -W --keep-going -q -b html docs/api docs/_build/html
+
+# the test suite on every core (pytest-xdist), the generated-code check included
 test:
-	$(PYTHON) -m pytest -q
+	$(PYTHON) -m pytest -q -n auto
 
 bench:
 	$(PYTHON) -m benchmarks
@@ -20,4 +33,4 @@ experiments:
 	stewart-sim experiments --out results
 
 clean-cache:
-	$(PYTHON) -c "import shutil, stewart_sim.compiled_cache as c; shutil.rmtree(c.cache_root(), ignore_errors=True); print('removed', c.cache_root())"
+	$(PYTHON) -c "import shutil, stewart_sim.core.compiled as c; shutil.rmtree(c.cache_root(), ignore_errors=True); print('removed', c.cache_root())"
