@@ -10,6 +10,7 @@ stewart_sim`` (and the derivation, ``python -m stewart_sim.derive``) loads neith
 the kernels.  The layers, each a subpackage that imports only those below it: ``core``,
 ``model`` and ``motion``, ``presets``, ``machine``, ``analysis``, ``io``, ``viz``, ``app``.
 """
+
 from __future__ import annotations
 
 from importlib import import_module
@@ -18,37 +19,64 @@ from typing import Any
 
 try:
     __version__ = version("stewart-sim")
-except PackageNotFoundError:          # running from a source tree that is not installed
+except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0+unknown"
 
 _EXPORTS = {
     # the model
-    "Model": "model.model", "Params": "model.params", "LEG_MODELS": "model.legs",
-    "JACOBIAN_VARIANTS": "model.kernels", "ANGULAR_VELOCITY_MAPS": "model.kernels",
-    "SINGULARITY_LIMIT": "model.model", "GIMBAL_COS_LIMIT": "model.model",
+    "Model": "model.model",
+    "Params": "model.params",
+    "LEG_MODELS": "model.legs",
+    "JACOBIAN_VARIANTS": "model.kernels",
+    "ANGULAR_VELOCITY_MAPS": "model.kernels",
+    "SINGULARITY_LIMIT": "model.model",
+    "GIMBAL_COS_LIMIT": "model.model",
     # the machine
-    "Machine": "machine.machine", "SimulationResult": "machine.machine", "Start": "machine.machine",
-    "RunOptions": "machine.machine", "ELECTRICAL": "machine.actuators",
-    "simulate_many": "machine.batch", "track_many": "machine.batch",
-    "CONTROLLERS": "machine.controllers", "LegLoop": "machine.controllers", "ComputedTorque": "machine.controllers",
-    "PassivityBased": "machine.controllers", "FeedforwardPD": "machine.controllers",
-    "UserController": "machine.controllers", "PythonController": "machine.controllers",
+    "Machine": "machine.machine",
+    "SimulationResult": "machine.machine",
+    "Start": "machine.machine",
+    "RunOptions": "machine.machine",
+    "ELECTRICAL": "machine.actuators",
+    "simulate_many": "machine.batch",
+    "track_many": "machine.batch",
+    "CONTROLLERS": "machine.controllers",
+    "LegLoop": "machine.controllers",
+    "ComputedTorque": "machine.controllers",
+    "PassivityBased": "machine.controllers",
+    "FeedforwardPD": "machine.controllers",
+    "UserController": "machine.controllers",
+    "PythonController": "machine.controllers",
     # motions
-    "Term": "motion.trajectories", "SumOfSines": "motion.trajectories", "MinimumJerk": "motion.trajectories",
-    "Waypoints": "motion.trajectories", "PoseSamples": "motion.trajectories",
+    "Term": "motion.trajectories",
+    "SumOfSines": "motion.trajectories",
+    "MinimumJerk": "motion.trajectories",
+    "Waypoints": "motion.trajectories",
+    "PoseSamples": "motion.trajectories",
     "LegLengthSamples": "motion.trajectories",
     # the analyses
-    "linearize_machine": "analysis.linearization", "static_hold": "analysis.linearization",
-    "modes": "analysis.linearization", "frequency_response": "analysis.linearization",
-    "margins": "analysis.linearization", "LinearSystem": "analysis.linearization",
-    "constant_orientation": "analysis.workspace", "orientation": "analysis.workspace",
-    "conditioning_map": "analysis.workspace", "reachable": "analysis.workspace",
-    "inverse_dynamics": "analysis.sizing", "sizing_report": "analysis.sizing",
-    "identify": "analysis.identify", "MeasuredRecord": "analysis.identify", "cost": "analysis.metrics",
+    "linearize_machine": "analysis.linearization",
+    "static_hold": "analysis.linearization",
+    "modes": "analysis.linearization",
+    "frequency_response": "analysis.linearization",
+    "margins": "analysis.linearization",
+    "LinearSystem": "analysis.linearization",
+    "constant_orientation": "analysis.workspace",
+    "orientation": "analysis.workspace",
+    "conditioning_map": "analysis.workspace",
+    "reachable": "analysis.workspace",
+    "inverse_dynamics": "analysis.sizing",
+    "sizing_report": "analysis.sizing",
+    "identify": "analysis.identify",
+    "MeasuredRecord": "analysis.identify",
+    "cost": "analysis.metrics",
     "poses_from_lengths": "analysis.poses",
     # the errors
-    "StewartError": "core.errors", "ArgumentError": "core.errors", "ConfigError": "core.errors",
-    "SimulationError": "core.errors", "StaleGeneratedCode": "core.errors", "NonFiniteError": "core.errors",
+    "StewartError": "core.errors",
+    "ArgumentError": "core.errors",
+    "ConfigError": "core.errors",
+    "SimulationError": "core.errors",
+    "StaleGeneratedCode": "core.errors",
+    "NonFiniteError": "core.errors",
 }
 _SUBPACKAGES = ("core", "model", "motion", "presets", "machine", "analysis", "io", "viz", "app")
 __all__ = ["__version__", *_EXPORTS, *_SUBPACKAGES]

@@ -1,4 +1,5 @@
 """``python -m stewart_sim``: the stewart-sim command (app.cli)."""
+
 import sys
 
 from .app.cli import main

@@ -21,6 +21,7 @@ What a record of encoder lengths can tell apart (the paper's machine; see ``iden
 with the static electrical model R and K_t act only through K_t/R, so they cannot both be fitted
 without the currents; b_s and b_m (and J_s and J_m) act only through b_s + n^2 b_m (J_s + n^2 J_m).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -39,8 +40,15 @@ from ..machine.machine import Machine, RunOptions, Start
 from ..model.model import Model
 from ..model.params import Params
 
-__all__ = ["identify", "Identification", "MeasuredRecord", "fittable_fields", "fit_names", "CONDITION_LIMIT",
-           "CORRELATION_LIMIT"]
+__all__ = [
+    "identify",
+    "Identification",
+    "MeasuredRecord",
+    "fittable_fields",
+    "fit_names",
+    "CONDITION_LIMIT",
+    "CORRELATION_LIMIT",
+]
 
 CONDITION_LIMIT = 1e3
 """A Jacobian (columns scaled to unit norm) of a larger condition number is near-singular: the
@@ -67,6 +75,7 @@ class MeasuredRecord:
     (n, 6) V, row k held from t[k] until t[k + 1]; the six absolute encoder leg lengths (n, 6) m
     at t; the six motor currents (n, 6) A at t, or None.  ``source``: where it came from
     (``io.readers.read_record_csv`` reads one from a CSV)."""
+
     t: np.ndarray
     voltages: np.ndarray
     lengths: np.ndarray
@@ -84,6 +93,7 @@ class Identification:
     ``initial_lengths`` and ``fitted_lengths`` (n, 6) m; ``condition``: the condition number of
     the Jacobian with unit columns; ``warnings``: what is not identifiable; ``settings``: dt, the
     weights and the options of the fit; ``params``: the machine's Params with the fitted values."""
+
     names: list
     values: np.ndarray
     std: np.ndarray
@@ -108,9 +118,15 @@ class Identification:
     def tables(self) -> dict[str, tuple[tuple[str, ...], Any]]:
         """{"_lengths": (header, rows)}: per row of the record, the measured, fitted and initial
         encoder lengths (mm)."""
-        header = ("t_s", *(f"measured_l{i}_mm" for i in range(1, 7)), *(f"fitted_l{i}_mm" for i in range(1, 7)),
-                  *(f"initial_l{i}_mm" for i in range(1, 7)))
-        rows_ = np.column_stack([self.t, 1e3 * self.measured, 1e3 * self.fitted_lengths, 1e3 * self.initial_lengths])
+        header = (
+            "t_s",
+            *(f"measured_l{i}_mm" for i in range(1, 7)),
+            *(f"fitted_l{i}_mm" for i in range(1, 7)),
+            *(f"initial_l{i}_mm" for i in range(1, 7)),
+        )
+        rows_ = np.column_stack(
+            [self.t, 1e3 * self.measured, 1e3 * self.fitted_lengths, 1e3 * self.initial_lengths]
+        )
         return {"_lengths": (header, [[f"{v:.12g}" for v in row] for row in rows_])}
 
     def summary(self) -> dict[str, Any]:
@@ -118,34 +134,58 @@ class Identification:
         determine it: no finite std exists), the correlations, residuals, warnings and settings."""
         units = self.params.units()
         record: dict[str, Any] = {
-            name: {"value": float(self.values[k]),
-                   "std": float(self.std[k]) if math.isfinite(self.std[k]) else None,
-                   "initial": float(self.initial[k]), "unit": units[name]}
-            for k, name in enumerate(self.names)}
+            name: {
+                "value": float(self.values[k]),
+                "std": float(self.std[k]) if math.isfinite(self.std[k]) else None,
+                "initial": float(self.initial[k]),
+                "unit": units[name],
+            }
+            for k, name in enumerate(self.names)
+        }
         for k, name in enumerate(self.names):
             if not math.isfinite(self.std[k]):
-                record[name]["std_note"] = "null: the record does not determine this parameter (no finite std)"
-        record.update({
-            "correlation": {"names": self.names, "matrix": self.correlation.tolist()},
-            "residual_rms_m": self.residual_rms_m, "initial_residual_rms_m": self.initial_rms_m,
-            "current_residual_rms_a": self.current_rms_a,
-            "condition_number": self.condition if math.isfinite(self.condition) else None,
-            "warnings": list(self.warnings), "settings": self.settings,
-        })
+                record[name]["std_note"] = (
+                    "null: the record does not determine this parameter (no finite std)"
+                )
+        record.update(
+            {
+                "correlation": {"names": self.names, "matrix": self.correlation.tolist()},
+                "residual_rms_m": self.residual_rms_m,
+                "initial_residual_rms_m": self.initial_rms_m,
+                "current_residual_rms_a": self.current_rms_a,
+                "condition_number": self.condition if math.isfinite(self.condition) else None,
+                "warnings": list(self.warnings),
+                "settings": self.settings,
+            }
+        )
         return record
 
     def summary_lines(self) -> list[str]:
         """Lines to print: each parameter with its std and change, the residuals, the warnings."""
-        lines = [f"identified {len(self.names)} parameter(s) from {len(self.t)} rows "
-                 f"(dt = {self.settings.get('dt_s', float('nan')):g} s, {self.settings.get('evaluations', 0)} "
-                 "simulations):"]
+        lines = [
+            f"identified {len(self.names)} parameter(s) from {len(self.t)} rows "
+            f"(dt = {self.settings.get('dt_s', float('nan')):g} s, "
+            f"{self.settings.get('evaluations', 0)} "
+            "simulations):"
+        ]
         for k, name in enumerate(self.names):
-            std = "not determined" if not math.isfinite(self.std[k]) else \
-                f"+- {self.std[k]:.3g} ({100 * self.std[k] / self.values[k]:.2g} %)"
-            lines.append(f"  {name:>20} = {self.values[k]:.6g} {std}   (initial {self.initial[k]:.6g})")
-        lines.append(f"  encoder residual RMS {1e6 * self.residual_rms_m:.4g} um (initial "
-                     f"{1e6 * self.initial_rms_m:.4g} um)"
-                     + (f"; current residual RMS {self.current_rms_a:.4g} A" if self.current_rms_a is not None else ""))
+            std = (
+                "not determined"
+                if not math.isfinite(self.std[k])
+                else f"+- {self.std[k]:.3g} ({100 * self.std[k] / self.values[k]:.2g} %)"
+            )
+            lines.append(
+                f"  {name:>20} = {self.values[k]:.6g} {std}   (initial {self.initial[k]:.6g})"
+            )
+        lines.append(
+            f"  encoder residual RMS {1e6 * self.residual_rms_m:.4g} um (initial "
+            f"{1e6 * self.initial_rms_m:.4g} um)"
+            + (
+                f"; current residual RMS {self.current_rms_a:.4g} A"
+                if self.current_rms_a is not None
+                else ""
+            )
+        )
         lines += [f"  warning: {w}" for w in self.warnings]
         return lines
 
@@ -160,13 +200,18 @@ def fit_names(fit: Any) -> list[str]:
     if isinstance(fit, str):
         fit = [name.strip() for name in fit.split(",")]
     if not isinstance(fit, (list, tuple)) or not fit:
-        raise ArgumentError("fit", f"fit must be a non-empty list of Params field names, got {fit!r}")
+        raise ArgumentError(
+            "fit", f"fit must be a non-empty list of Params field names, got {fit!r}"
+        )
     allowed = fittable_fields()
     every = {f.name for f in dataclasses.fields(Params)}
     for name in fit:
         if not isinstance(name, str) or name not in allowed:
-            why = "is not a scalar Params field (arrays cannot be fitted)" if name in every else \
-                "is not a Params field"
+            why = (
+                "is not a scalar Params field (arrays cannot be fitted)"
+                if name in every
+                else "is not a Params field"
+            )
             raise ArgumentError("fit", f"fit: {name!r} {why}; fittable: {', '.join(allowed)}")
     if len(set(fit)) != len(fit):
         raise ArgumentError("fit", f"fit names a field twice: {', '.join(fit)}")
@@ -176,7 +221,9 @@ def fit_names(fit: Any) -> list[str]:
 def _checked_record(record):
     """(t, voltages, lengths, currents or None, row spacing s) of a Record, checked."""
     if not isinstance(record, MeasuredRecord):
-        raise ArgumentError("record", f"record must be a MeasuredRecord, got {type(record).__name__}")
+        raise ArgumentError(
+            "record", f"record must be a MeasuredRecord, got {type(record).__name__}"
+        )
     t = rows("record.t", np.asarray(record.t, dtype=float).reshape(-1, 1), 1)[:, 0]
     n = len(t)
     if n < 3:
@@ -184,16 +231,25 @@ def _checked_record(record):
     voltages = rows("record.voltages", record.voltages)
     lengths = rows("record.lengths", record.lengths)
     currents = None if record.currents is None else rows("record.currents", record.currents)
-    for name, arr in (("record.voltages", voltages), ("record.lengths", lengths), ("record.currents", currents)):
+    for name, arr in (
+        ("record.voltages", voltages),
+        ("record.lengths", lengths),
+        ("record.currents", currents),
+    ):
         if arr is not None and len(arr) != n:
             raise ArgumentError(name, f"{name} has {len(arr)} rows, record.t {n}")
     if not lengths.min() > 0:
-        raise ArgumentError("record.lengths", "record.lengths must be positive (absolute leg lengths in m)")
+        raise ArgumentError(
+            "record.lengths", "record.lengths must be positive (absolute leg lengths in m)"
+        )
     spacing = np.diff(t)
     h = float(spacing.mean())
     if not (h > 0 and np.all(np.abs(spacing - h) <= UNIFORM_ROWS * h)):
-        raise ArgumentError("record.t", f"record.t must be uniformly spaced and increasing (rows from {spacing.min():g} to "
-                         f"{spacing.max():g} s apart)")
+        raise ArgumentError(
+            "record.t",
+            f"record.t must be uniformly spaced and increasing (rows from {spacing.min():g} to "
+            f"{spacing.max():g} s apart)",
+        )
     return t, voltages, lengths, currents, h
 
 
@@ -214,7 +270,9 @@ def _step(machine, h, dt):
 def _machine_like(machine, params):
     """A Machine with the options of ``machine`` and these Params."""
     m = machine.model
-    model = Model(jacobian=m.jacobian_variant, angular_velocity=m.angular_velocity, legs=m.legs, params=params)
+    model = Model(
+        jacobian=m.jacobian_variant, angular_velocity=m.angular_velocity, legs=m.legs, params=params
+    )
     return Machine(model, electrical=machine.electrical, end_stops=machine.end_stops)
 
 
@@ -222,19 +280,26 @@ def _start_values(params, names, initial):
     """The initial values (SI) of the fitted fields: the machine's, overridden by ``initial``."""
     initial = {} if initial is None else initial
     if not isinstance(initial, dict):
-        raise ArgumentError("initial", f"initial must be a dict {{field: value}}, got {type(initial).__name__}")
+        raise ArgumentError(
+            "initial", f"initial must be a dict {{field: value}}, got {type(initial).__name__}"
+        )
     for name in initial:
         if name not in names:
-            raise ArgumentError("initial", f"initial: {name!r} is not one of the fitted fields ({', '.join(names)})")
+            raise ArgumentError(
+                "initial", f"initial: {name!r} is not one of the fitted fields ({', '.join(names)})"
+            )
     values = np.empty(len(names))
     for k, name in enumerate(names):
         v = real_number(f"initial[{name!r}]", initial.get(name, getattr(params, name)))
         if not (math.isfinite(v) and v > 0):
-            raise ArgumentError("initial", f"initial[{name!r}] = {v!r}: a fitted value must start positive and finite "
-                             "(the fit is in log(value/initial))")
+            raise ArgumentError(
+                "initial",
+                f"initial[{name!r}] = {v!r}: a fitted value must start positive and finite "
+                "(the fit is in log(value/initial))",
+            )
         values[k] = v
     try:
-        dataclasses.replace(params, **dict(zip(names, values)))
+        dataclasses.replace(params, **dict(zip(names, values, strict=True)))
     except ValueError as e:
         raise ArgumentError("initial", f"initial: {e}") from None
     return values
@@ -244,10 +309,14 @@ def _log_bounds(names, start, bounds):
     """(lower, upper) of theta = log(value/start) from the bounds in SI (default start/10, 10 start)."""
     bounds = {} if bounds is None else bounds
     if not isinstance(bounds, dict):
-        raise ArgumentError("bounds", f"bounds must be a dict {{field: (low, high)}}, got {type(bounds).__name__}")
+        raise ArgumentError(
+            "bounds", f"bounds must be a dict {{field: (low, high)}}, got {type(bounds).__name__}"
+        )
     for name in bounds:
         if name not in names:
-            raise ArgumentError("bounds", f"bounds: {name!r} is not one of the fitted fields ({', '.join(names)})")
+            raise ArgumentError(
+                "bounds", f"bounds: {name!r} is not one of the fitted fields ({', '.join(names)})"
+            )
     lower, upper = np.empty(len(names)), np.empty(len(names))
     checks = {f.name: f.metadata["check"] for f in dataclasses.fields(Params)}
     for k, name in enumerate(names):
@@ -256,11 +325,16 @@ def _log_bounds(names, start, bounds):
             default = (default[0], min(default[1], math.pi))
         pair = bounds.get(name, default)
         if not (isinstance(pair, (tuple, list)) and len(pair) == 2):
-            raise ArgumentError("bounds", f"bounds[{name!r}] must be (low, high) in SI units, got {pair!r}")
+            raise ArgumentError(
+                "bounds", f"bounds[{name!r}] must be (low, high) in SI units, got {pair!r}"
+            )
         low, high = (real_number(f"bounds[{name!r}]", v) for v in pair)
         if not (0 <= low < start[k] < high):
-            raise ArgumentError("bounds", f"bounds[{name!r}] = ({low!r}, {high!r}) must satisfy 0 <= low < initial value "
-                             f"{start[k]:g} < high (the fitted value stays positive)")
+            raise ArgumentError(
+                "bounds",
+                f"bounds[{name!r}] = ({low!r}, {high!r}) must satisfy 0 <= low < initial value "
+                f"{start[k]:g} < high (the fitted value stays positive)",
+            )
         lower[k] = -math.inf if low == 0 else math.log(low / start[k])
         upper[k] = math.log(high / start[k]) if math.isfinite(high) else math.inf
     return lower, upper
@@ -272,9 +346,21 @@ def _noise_free_scale(values):
     return spread if spread > 0 else max(float(np.abs(values).max()), 1.0)
 
 
-def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_currents=True, current_weight=None,
-             fit_start=True, difference="forward", relative_step=None, max_iterations=30,
-             workers=None) -> Identification:
+def identify(
+    machine,
+    record,
+    fit,
+    dt=None,
+    initial=None,
+    bounds=None,
+    use_currents=True,
+    current_weight=None,
+    fit_start=True,
+    difference="forward",
+    relative_step=None,
+    max_iterations=30,
+    workers=None,
+) -> Identification:
     """Fit the Params fields ``fit`` (a list of scalar field names, or "a,b") of ``machine`` to a
     measured ``record`` (readers.Record, uniformly spaced rows).
 
@@ -309,21 +395,33 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
     names = fit_names(fit)
     t, voltages, measured, currents, h = _checked_record(record)
     if difference not in DIFFERENCES:
-        raise ArgumentError("difference", f"difference must be one of {', '.join(DIFFERENCES)}, got {difference!r}")
-    relative_step = DEFAULT_RELATIVE_STEP[difference] if relative_step is None else \
-        real_number("relative_step", relative_step)
+        raise ArgumentError(
+            "difference", f"difference must be one of {', '.join(DIFFERENCES)}, got {difference!r}"
+        )
+    relative_step = (
+        DEFAULT_RELATIVE_STEP[difference]
+        if relative_step is None
+        else real_number("relative_step", relative_step)
+    )
     if not 1e-10 <= relative_step <= 0.1:
-        raise ArgumentError("relative_step", f"relative_step must be in [1e-10, 0.1], got {relative_step!r}")
+        raise ArgumentError(
+            "relative_step", f"relative_step must be in [1e-10, 0.1], got {relative_step!r}"
+        )
     max_iterations = count(max_iterations, "max_iterations", minimum=1)
     if not isinstance(fit_start, bool):
         raise ArgumentError("fit_start", f"fit_start must be True or False, got {fit_start!r}")
     if not isinstance(use_currents, bool):
-        raise ArgumentError("use_currents", f"use_currents must be True or False, got {use_currents!r}")
+        raise ArgumentError(
+            "use_currents", f"use_currents must be True or False, got {use_currents!r}"
+        )
     with_currents = currents is not None and use_currents
     if current_weight is not None:
         current_weight = real_number("current_weight", current_weight)
         if not (math.isfinite(current_weight) and current_weight > 0):
-            raise ArgumentError("current_weight", f"current_weight must be a positive number of m/A, got {current_weight!r}")
+            raise ArgumentError(
+                "current_weight",
+                f"current_weight must be a positive number of m/A, got {current_weight!r}",
+            )
     dt, per_row = _step(machine, h, dt)
     base = machine.model.params
     start = _start_values(base, names, initial)
@@ -344,6 +442,7 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
             return machine.model.forward_kinematics(measured[0] + START_UNIT_M * z[p:], x0=x0)
         except ValueError:
             return None
+
     n_rows = len(t)
     n_steps = (n_rows - 1) * per_row
 
@@ -356,7 +455,9 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
     def machine_at(theta):
         values = start * np.exp(theta[:p])
         try:
-            return _machine_like(machine, dataclasses.replace(base, **dict(zip(names, values.tolist()))))
+            return _machine_like(
+                machine, dataclasses.replace(base, **dict(zip(names, values.tolist(), strict=True)))
+            )
         except ValueError:
             return None
 
@@ -364,22 +465,34 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
         """[(lengths, currents) or None] of the trial points (None: the run failed)."""
         machines = [machine_at(th) for th in thetas]
         poses = [start_pose(th) for th in thetas]
-        ok = [m is not None and x is not None and dt <= m.max_step for m, x in zip(machines, poses)]
+        ok = [
+            m is not None and x is not None and dt <= m.max_step
+            for m, x in zip(machines, poses, strict=True)
+        ]
         out = [None] * len(thetas)
-        groups = {}                      # runs of one starting pose go to simulate_many together
+        groups = {}  # runs of one starting pose go to simulate_many together
         for k, good in enumerate(ok):
             if good:
                 groups.setdefault(poses[k].tobytes(), []).append(k)
         options = RunOptions(record_every=per_row, progress=False)
-        calls = [lambda m=machines[k], x=poses[k]: m.simulate(voltage_of, dt, n_steps, Start(x=x), options)
-                 for k in range(len(thetas)) if ok[k]]
+        calls = [
+            lambda m=machines[k], x=poses[k]: m.simulate(
+                voltage_of, dt, n_steps, Start(x=x), options
+            )
+            for k in range(len(thetas))
+            if ok[k]
+        ]
         results = batch.run_many(calls, workers, errors="keep") if calls else []
         evaluations[0] += len(calls)
         it = iter(results)
         for k, good in enumerate(ok):
             if good:
                 r = next(it)
-                out[k] = None if isinstance(r, SimulationError) else (r.leg_lengths_integrated, r.current)
+                out[k] = (
+                    None
+                    if isinstance(r, SimulationError)
+                    else (r.leg_lengths_integrated, r.current)
+                )
         return out
 
     cache = {}
@@ -411,7 +524,9 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
         theta = np.asarray(theta, dtype=float)
         r0 = fun(theta)
         q = len(theta)
-        steps = [relative_step if k < p else 1e-3 for k in range(q)]     # offsets: 1e-3 um (linear in them)
+        steps = [
+            relative_step if k < p else 1e-3 for k in range(q)
+        ]  # offsets: 1e-3 um (linear in them)
         trials = []
         for k in range(q):
             e = np.zeros(q)
@@ -432,7 +547,11 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
                 side = sims[k]
                 sign = 1 if trials[k][k] > theta[k] else -1
             if side is None:
-                what = f"{names[k]} = {start[k] * math.exp(theta[k]):g}" if k < p else f"start of leg {k - p + 1}"
+                what = (
+                    f"{names[k]} = {start[k] * math.exp(theta[k]):g}"
+                    if k < p
+                    else f"start of leg {k - p + 1}"
+                )
                 raise SimulationError(f"identify: the simulation fails next to {what}", None)
             J[:, k] = sign * (residual_of(side) - r0) / steps[k]
         return J
@@ -440,17 +559,32 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
     theta0 = np.zeros(p + n_start)
     first = simulated(theta0)
     if first is None:
-        raise ArgumentError("initial", "identify: the simulation of the record with the initial parameters stops (check the "
-                         "record's voltages, dt and the machine)")
+        raise ArgumentError(
+            "initial",
+            "identify: the simulation of the record with the initial parameters stops (check the "
+            "record's voltages, dt and the machine)",
+        )
     initial_lengths = first[0]
     if with_currents and weight[0] is None:
-        weight[0] = _noise_free_scale(measured) / _noise_free_scale(currents)     # first pass: by the spread
+        weight[0] = _noise_free_scale(measured) / _noise_free_scale(
+            currents
+        )  # first pass: by the spread
         estimated = True
     else:
         estimated = False
     x_scale = np.ones(p + n_start)
-    solution = least_squares(fun, theta0, jac=jac, bounds=(lower, upper), method="trf", x_scale=x_scale,
-                             max_nfev=max_iterations, xtol=1e-10, ftol=1e-12, gtol=1e-12)
+    solution = least_squares(
+        fun,
+        theta0,
+        jac=jac,
+        bounds=(lower, upper),
+        method="trf",
+        x_scale=x_scale,
+        max_nfev=max_iterations,
+        xtol=1e-10,
+        ftol=1e-12,
+        gtol=1e-12,
+    )
     passes = 1
     if estimated:
         sim = simulated(solution.x)
@@ -458,8 +592,18 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
         current_rms = float(np.sqrt(np.mean((sim[1][1:] - currents[1:]) ** 2)))
         if length_rms > 0 and current_rms > 0:
             weight[0] = length_rms / current_rms
-            solution = least_squares(fun, solution.x, jac=jac, bounds=(lower, upper), method="trf",
-                                     x_scale=x_scale, max_nfev=max_iterations, xtol=1e-10, ftol=1e-12, gtol=1e-12)
+            solution = least_squares(
+                fun,
+                solution.x,
+                jac=jac,
+                bounds=(lower, upper),
+                method="trf",
+                x_scale=x_scale,
+                max_nfev=max_iterations,
+                xtol=1e-10,
+                ftol=1e-12,
+                gtol=1e-12,
+            )
             passes = 2
     theta = solution.x
     sim = simulated(theta)
@@ -469,34 +613,62 @@ def identify(machine, record, fit, dt=None, initial=None, bounds=None, use_curre
     std_theta, correlation, condition, notes = _statistics(J[:, :p], r, names, J[:, p:], n_start)
     std = values * std_theta
     fitted_lengths, fitted_current = sim
-    params = dataclasses.replace(base, **dict(zip(names, values.tolist())))
+    params = dataclasses.replace(base, **dict(zip(names, values.tolist(), strict=True)))
     at_bound = [names[k] for k in range(p) if solution.active_mask[k] != 0]
     if at_bound:
         notes.append(f"{', '.join(at_bound)} ended at a bound: the fit may want a value beyond it")
     for note in notes:
         warnings.warn(f"identify: {note}", stacklevel=2)
     settings = {
-        "fit": names, "dt_s": dt, "steps_per_row": per_row, "row_spacing_s": h, "rows": n_rows,
-        "electrical": machine.electrical, "jacobian": machine.model.jacobian_variant,
-        "angular_velocity": machine.model.angular_velocity, "legs": machine.model.legs,
-        "x0": start_pose(theta).tolist(), "fit_start": fit_start, "currents_used": with_currents,
+        "fit": names,
+        "dt_s": dt,
+        "steps_per_row": per_row,
+        "row_spacing_s": h,
+        "rows": n_rows,
+        "electrical": machine.electrical,
+        "jacobian": machine.model.jacobian_variant,
+        "angular_velocity": machine.model.angular_velocity,
+        "legs": machine.model.legs,
+        "x0": start_pose(theta).tolist(),
+        "fit_start": fit_start,
+        "currents_used": with_currents,
         "current_weight_m_per_a": weight[0] if with_currents else None,
-        "current_weight": ("estimated (residual RMS ratio)" if estimated else "given") if with_currents else None,
-        "difference": difference, "relative_step": relative_step,
-        "bounds": {name: [float(start[k] * math.exp(lower[k])), float(start[k] * math.exp(upper[k]))]
-                   for k, name in enumerate(names)},
-        "passes": passes, "evaluations": evaluations[0], "optimizer": f"scipy least_squares trf: {solution.message}",
+        "current_weight": ("estimated (residual RMS ratio)" if estimated else "given")
+        if with_currents
+        else None,
+        "difference": difference,
+        "relative_step": relative_step,
+        "bounds": {
+            name: [float(start[k] * math.exp(lower[k])), float(start[k] * math.exp(upper[k]))]
+            for k, name in enumerate(names)
+        },
+        "passes": passes,
+        "evaluations": evaluations[0],
+        "optimizer": f"scipy least_squares trf: {solution.message}",
         "parameterization": "theta = log(value / initial)",
         "source": getattr(record, "source", ""),
     }
     return Identification(
-        names=names, values=values, std=std, initial=start, correlation=correlation,
+        names=names,
+        values=values,
+        std=std,
+        initial=start,
+        correlation=correlation,
         residual_rms_m=float(np.sqrt(np.mean((fitted_lengths[1:] - measured[1:]) ** 2))),
         initial_rms_m=float(np.sqrt(np.mean((initial_lengths[1:] - measured[1:]) ** 2))),
-        t=t.copy(), measured=measured.copy(), initial_lengths=initial_lengths, fitted_lengths=fitted_lengths,
-        condition=condition, params=params, warnings=notes, settings=settings,
-        current_rms_a=float(np.sqrt(np.mean((fitted_current[1:] - currents[1:]) ** 2))) if with_currents else None,
-        start_offset_m=START_UNIT_M * theta[p:] if n_start else np.zeros(6))
+        t=t.copy(),
+        measured=measured.copy(),
+        initial_lengths=initial_lengths,
+        fitted_lengths=fitted_lengths,
+        condition=condition,
+        params=params,
+        warnings=notes,
+        settings=settings,
+        current_rms_a=float(np.sqrt(np.mean((fitted_current[1:] - currents[1:]) ** 2)))
+        if with_currents
+        else None,
+        start_offset_m=START_UNIT_M * theta[p:] if n_start else np.zeros(6),
+    )
 
 
 def _statistics(J, r, names, nuisance=None, n_nuisance=0):
@@ -518,30 +690,41 @@ def _statistics(J, r, names, nuisance=None, n_nuisance=0):
     condition = float(s_live[0] / s_live[-1]) if s_live[-1] > 0 else math.inf
     s2 = float(r @ r) / dof
     rank = s > 1e-10 * s[0]
-    inv = (vt[rank].T / s[rank] ** 2) @ vt[rank]          # (Js^T Js)^+
+    inv = (vt[rank].T / s[rank] ** 2) @ vt[rank]  # (Js^T Js)^+
     cov = s2 * inv / np.outer(scale, scale)
     std = np.sqrt(np.clip(np.diag(cov), 0, None))
     null = vt[~rank]
-    undetermined = [k for k in range(p) if not norms[k] > 0 or (len(null) and np.abs(null[:, k]).max() > 0.1)]
+    undetermined = [
+        k for k in range(p) if not norms[k] > 0 or (len(null) and np.abs(null[:, k]).max() > 0.1)
+    ]
     for k in undetermined:
         std[k] = math.inf
     d = np.sqrt(np.clip(np.diag(inv), 1e-300, None))
     correlation = np.clip(inv / np.outer(d, d), -1.0, 1.0)
     np.fill_diagonal(correlation, 1.0)
     if dead:
-        notes.append(f"{', '.join(dead)} does not move the encoder lengths of this record: not identifiable")
+        notes.append(
+            f"{', '.join(dead)} does not move the encoder lengths of this record: not identifiable"
+        )
     v = np.linalg.svd(Js[:, live])[2][-1] if live.any() else np.zeros(0)
     live_names = [names[k] for k in range(p) if live[k]]
     involved = [live_names[k] for k in np.argsort(-np.abs(v)) if abs(v[k]) > 0.1]
     if condition > CONDITION_LIMIT and involved:
-        v = dict(zip(live_names, v))
-        notes.append(f"the Jacobian is near-singular (condition number {condition:.3g} > {CONDITION_LIMIT:g}): "
-                     f"{', '.join(involved)} are not identifiable apart from this record (their combination "
-                     + " ".join(f"{v[m]:+.3f} log {m}" for m in involved) + " is undetermined)")
+        v = dict(zip(live_names, v, strict=True))
+        notes.append(
+            f"the Jacobian is near-singular (condition number {condition:.3g} > "
+            f"{CONDITION_LIMIT:g}): "
+            f"{', '.join(involved)} are not identifiable apart from this record (their combination "
+            + " ".join(f"{v[m]:+.3f} log {m}" for m in involved)
+            + " is undetermined)"
+        )
     for i in range(p):
         for j in range(i + 1, p):
             if abs(correlation[i, j]) > CORRELATION_LIMIT:
-                notes.append(f"{names[i]} and {names[j]} are correlated {correlation[i, j]:+.4f} "
-                             f"(|corr| > {CORRELATION_LIMIT:g}): not identifiable apart from this record but "
-                             f"as far as its noise allows (relative std {std[i]:.2g} and {std[j]:.2g})")
+                notes.append(
+                    f"{names[i]} and {names[j]} are correlated {correlation[i, j]:+.4f} "
+                    f"(|corr| > {CORRELATION_LIMIT:g}): not identifiable apart from this record "
+                    "but "
+                    f"as far as its noise allows (relative std {std[i]:.2g} and {std[j]:.2g})"
+                )
     return std, correlation, condition, notes

@@ -13,6 +13,7 @@ through python-control (the ``control`` extra): ``LinearSystem.to_control()`` is
 ``StateSpace`` with named states, inputs and outputs.  Everything here computes and returns a
 result; files and figures are ``stewart_sim.io`` and ``stewart_sim.viz``.  SI units and radians.
 """
+
 from __future__ import annotations
 
 import math
@@ -28,9 +29,23 @@ from ..machine.fields import CURRENT_NAMES, LENGTH_NAMES, POSE_NAMES, RATE_NAMES
 from ..machine.machine import Machine
 from ..model.params import Params
 
-__all__ = ["OperatingPoint", "LinearSystem", "Mode", "FrequencyResponse", "Margins", "LinearizationResults",
-           "static_hold", "linearize_machine", "modes", "frequency_response", "margins", "analyse",
-           "ZERO_EIGENVALUE", "DEFAULT_FREQUENCIES_HZ", "CONTROL_EXTRA"]
+__all__ = [
+    "OperatingPoint",
+    "LinearSystem",
+    "Mode",
+    "FrequencyResponse",
+    "Margins",
+    "LinearizationResults",
+    "static_hold",
+    "linearize_machine",
+    "modes",
+    "frequency_response",
+    "margins",
+    "analyse",
+    "ZERO_EIGENVALUE",
+    "DEFAULT_FREQUENCIES_HZ",
+    "CONTROL_EXTRA",
+]
 
 ZERO_EIGENVALUE = 1e-9
 """Eigenvalues with |lambda| at most this times the largest |lambda| of A (and at least the
@@ -48,7 +63,9 @@ def _python_control() -> Any:
     try:
         import control  # optional dependency: the "control" extra
     except ImportError:
-        raise ImportError(f"frequency responses and margins go through python-control: {CONTROL_EXTRA}") from None
+        raise ImportError(
+            f"frequency responses and margins go through python-control: {CONTROL_EXTRA}"
+        ) from None
     return control
 
 
@@ -57,6 +74,7 @@ class OperatingPoint:
     """A state of the machine and its input: pose x (m, rad), rates xd (m/s, rad/s), motor
     currents (A), voltages (V), the leg forces F (N) the actuators exert there, and the
     acceleration xdd (m/s^2, rad/s^2) of that state (zero at a trim)."""
+
     x: np.ndarray
     xd: np.ndarray
     current: np.ndarray
@@ -65,13 +83,17 @@ class OperatingPoint:
     xdd: np.ndarray
 
     def to_dict(self) -> dict[str, list[float]]:
-        return {name: getattr(self, name).tolist() for name in ("x", "xd", "current", "voltage", "forces", "xdd")}
+        return {
+            name: getattr(self, name).tolist()
+            for name in ("x", "xd", "current", "voltage", "forces", "xdd")
+        }
 
 
 @dataclass(frozen=True)
 class LinearSystem:
     """ds/dt = A s + B u, y = C s + D u about ``operating_point`` (deviations from it): states,
     inputs and outputs in the order of their names (which carry the units)."""
+
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray
@@ -87,27 +109,43 @@ class LinearSystem:
 
     def __post_init__(self) -> None:
         n = len(self.state_names)
-        shapes = {"A": (n, n), "B": (n, len(self.input_names)), "C": (len(self.output_names), n),
-                  "D": (len(self.output_names), len(self.input_names))}
+        shapes = {
+            "A": (n, n),
+            "B": (n, len(self.input_names)),
+            "C": (len(self.output_names), n),
+            "D": (len(self.output_names), len(self.input_names)),
+        }
         for key, shape in shapes.items():
             matrix = real_array(f"LinearSystem.{key}", getattr(self, key))
             if matrix.shape != shape:
-                raise ArgumentError(f"LinearSystem.{key}", f"LinearSystem.{key} must have shape {shape} (from the "
-                                                           f"names), got {matrix.shape}")
+                raise ArgumentError(
+                    f"LinearSystem.{key}",
+                    f"LinearSystem.{key} must have shape {shape} (from the "
+                    f"names), got {matrix.shape}",
+                )
             if not finite(matrix):
                 raise ArgumentError(f"LinearSystem.{key}", f"LinearSystem.{key} must be finite")
             object.__setattr__(self, key, matrix)
         if not isinstance(self.operating_point, OperatingPoint):
-            raise ArgumentError("LinearSystem.operating_point", "LinearSystem.operating_point must be an "
-                                                                "OperatingPoint")
+            raise ArgumentError(
+                "LinearSystem.operating_point",
+                "LinearSystem.operating_point must be an OperatingPoint",
+            )
 
     def to_control(self) -> Any:
         """The system as a python-control ``StateSpace`` (the ``control`` extra), its states,
         inputs and outputs named as here, so that ``sys["l1_m", "voltage1_V"]`` selects a pair."""
         control = _python_control()
-        return control.ss(self.A, self.B, self.C, self.D, states=list(self.state_names),
-                          inputs=list(self.input_names), outputs=list(self.output_names),
-                          name=", ".join(self.description.values()) or "stewart machine")
+        return control.ss(
+            self.A,
+            self.B,
+            self.C,
+            self.D,
+            states=list(self.state_names),
+            inputs=list(self.input_names),
+            outputs=list(self.output_names),
+            name=", ".join(self.description.values()) or "stewart machine",
+        )
 
 
 @dataclass(frozen=True)
@@ -117,6 +155,7 @@ class Mode:
     the states, scaled so that its largest entry is 1).  ``kind``: "oscillatory" (a complex pair,
     reported once, with Im(lambda) > 0), "real", or "integrator" (|lambda| below ZERO_EIGENVALUE
     of the largest: frequency 0, damping ratio 0, the computed eigenvalue kept)."""
+
     frequency_hz: float
     damping_ratio: float
     eigenvalue: complex
@@ -124,15 +163,23 @@ class Mode:
     kind: str
 
     def to_dict(self, state_names: tuple[str, ...]) -> dict[str, Any]:
-        return {"frequency_hz": self.frequency_hz, "damping_ratio": self.damping_ratio,
-                "eigenvalue": [self.eigenvalue.real, self.eigenvalue.imag], "kind": self.kind,
-                "shape": {name: [v.real, v.imag] for name, v in zip(state_names, self.shape.tolist())}}
+        return {
+            "frequency_hz": self.frequency_hz,
+            "damping_ratio": self.damping_ratio,
+            "eigenvalue": [self.eigenvalue.real, self.eigenvalue.imag],
+            "kind": self.kind,
+            "shape": {
+                name: [v.real, v.imag]
+                for name, v in zip(state_names, self.shape.tolist(), strict=True)
+            },
+        }
 
 
 @dataclass(frozen=True)
 class FrequencyResponse:
     """response[f, o, i]: complex gain from input i to output o at frequencies_hz[f] (output
     units per input unit, e.g. m/V)."""
+
     frequencies_hz: np.ndarray
     response: np.ndarray
     input_names: tuple[str, ...]
@@ -168,6 +215,7 @@ class Margins:
     (ratio; inf where the phase never crosses -180 deg) at ``phase_crossover_hz``, phase margin
     (deg) at ``gain_crossover_hz``, stability margin (the least distance of the loop's Nyquist
     curve from -1) at ``stability_crossover_hz``; crossovers NaN where there is none."""
+
     gain_margin: float
     phase_margin_deg: float
     stability_margin: float
@@ -178,12 +226,16 @@ class Margins:
     output_name: str
 
     def to_dict(self) -> dict[str, Any]:
-        return {k: (v if not isinstance(v, float) or math.isfinite(v) else None) for k, v in vars(self).items()}
+        return {
+            k: (v if not isinstance(v, float) or math.isfinite(v) else None)
+            for k, v in vars(self).items()
+        }
 
 
 @dataclass(frozen=True)
 class LinearizationResults:
     """A linear system with its modes and frequency response (None without python-control)."""
+
     system: LinearSystem
     modes: list[Mode]
     response: FrequencyResponse | None
@@ -192,16 +244,42 @@ class LinearizationResults:
         """{suffix: (header, rows)}: the matrices (names of the rows in the first column), the
         modes and, where computed, the Bode data (dB and degrees of every output/input pair)."""
         s = self.system
-        names = {"A": (s.state_names, s.state_names), "B": (s.state_names, s.input_names),
-                 "C": (s.output_names, s.state_names), "D": (s.output_names, s.input_names)}
+        names = {
+            "A": (s.state_names, s.state_names),
+            "B": (s.state_names, s.input_names),
+            "C": (s.output_names, s.state_names),
+            "D": (s.output_names, s.input_names),
+        }
         out: dict[str, tuple[tuple[str, ...], list[list[Any]]]] = {}
         for key, (row_names, column_names) in names.items():
-            out[f"_{key}"] = (("", *column_names),
-                              [[name, *(repr(float(v)) for v in row)] for name, row in zip(row_names, getattr(s, key))])
-        out["_modes"] = (("frequency_hz", "damping_ratio", "eigenvalue_real_1_s", "eigenvalue_imag_1_s", "kind",
-                          *(f"shape_abs_{name}" for name in s.state_names)),
-                         [[repr(m.frequency_hz), repr(m.damping_ratio), repr(m.eigenvalue.real),
-                           repr(m.eigenvalue.imag), m.kind, *(f"{abs(v):.6g}" for v in m.shape)] for m in self.modes])
+            out[f"_{key}"] = (
+                ("", *column_names),
+                [
+                    [name, *(repr(float(v)) for v in row)]
+                    for name, row in zip(row_names, getattr(s, key), strict=True)
+                ],
+            )
+        out["_modes"] = (
+            (
+                "frequency_hz",
+                "damping_ratio",
+                "eigenvalue_real_1_s",
+                "eigenvalue_imag_1_s",
+                "kind",
+                *(f"shape_abs_{name}" for name in s.state_names),
+            ),
+            [
+                [
+                    repr(m.frequency_hz),
+                    repr(m.damping_ratio),
+                    repr(m.eigenvalue.real),
+                    repr(m.eigenvalue.imag),
+                    m.kind,
+                    *(f"{abs(v):.6g}" for v in m.shape),
+                ]
+                for m in self.modes
+            ],
+        )
         if self.response is not None:
             r = self.response
             magnitude, phase = r.magnitude_db, r.phase_deg
@@ -210,17 +288,26 @@ class LinearizationResults:
                 for i, inp in enumerate(r.input_names):
                     header += [f"{output}/{inp}_dB", f"{output}/{inp}_deg"]
                     columns += [magnitude[:, o, i], phase[:, o, i]]
-            out["_bode"] = (tuple(header), [[f"{v:.10g}" for v in row] for row in np.column_stack(columns)])
+            out["_bode"] = (
+                tuple(header),
+                [[f"{v:.10g}" for v in row] for row in np.column_stack(columns)],
+            )
         return out
 
     def summary(self) -> dict[str, Any]:
         """The JSON-ready record: what was linearized, the operating point, names and modes."""
         s = self.system
-        return {"description": s.description, "operating_point": s.operating_point.to_dict(),
-                "state_names": list(s.state_names), "input_names": list(s.input_names),
-                "output_names": list(s.output_names), "modes": [m.to_dict(s.state_names) for m in self.modes],
-                "frequency_response": "computed" if self.response is not None else
-                f"not computed: python-control is not installed ({CONTROL_EXTRA})"}
+        return {
+            "description": s.description,
+            "operating_point": s.operating_point.to_dict(),
+            "state_names": list(s.state_names),
+            "input_names": list(s.input_names),
+            "output_names": list(s.output_names),
+            "modes": [m.to_dict(s.state_names) for m in self.modes],
+            "frequency_response": "computed"
+            if self.response is not None
+            else f"not computed: python-control is not installed ({CONTROL_EXTRA})",
+        }
 
 
 # -- public functions ------------------------------------------------------------------------
@@ -236,9 +323,12 @@ def _check_in_stops(machine: Machine, x: np.ndarray) -> np.ndarray:
     lengths = machine.model.leg_lengths(x)
     for i in range(6):
         if not low[i] < lengths[i] < high[i]:
-            raise ArgumentError("x", f"x = {pose_text(x)}: leg {i + 1} (l = {lengths[i]:.6g} m) is not inside its end "
-                                     f"stops [{low[i]:.6g}, {high[i]:.6g}] m: the linearization assumes the stops are "
-                                     "not pressed")
+            raise ArgumentError(
+                "x",
+                f"x = {pose_text(x)}: leg {i + 1} (l = {lengths[i]:.6g} m) is not inside its end "
+                f"stops [{low[i]:.6g}, {high[i]:.6g}] m: the linearization assumes the stops are "
+                "not pressed",
+            )
     return lengths
 
 
@@ -253,12 +343,19 @@ def static_hold(machine: Machine, x: Any = None) -> OperatingPoint:
     act = machine.actuator
     forces = model.inverse_dynamics(x, np.zeros(6), np.zeros(6))
     current = act.K_a / act.K_t * forces
-    return OperatingPoint(x=x.copy(), xd=np.zeros(6), current=current, voltage=act.R * current, forces=forces,
-                          xdd=np.zeros(6))
+    return OperatingPoint(
+        x=x.copy(),
+        xd=np.zeros(6),
+        current=current,
+        voltage=act.R * current,
+        forces=forces,
+        xdd=np.zeros(6),
+    )
 
 
-def linearize_machine(machine: Machine, x: Any = None, xd: Any = None, current: Any = None,
-                      voltage: Any = None) -> LinearSystem:
+def linearize_machine(
+    machine: Machine, x: Any = None, xd: Any = None, current: Any = None, voltage: Any = None
+) -> LinearSystem:
     """The machine (platform, legs, ball screws, DC motors; derivation §8) linearized about a
     state, with the six motor voltages (V) as inputs.
 
@@ -299,10 +396,13 @@ def linearize_machine(machine: Machine, x: Any = None, xd: Any = None, current: 
     _check_in_stops(machine, x)
     dynamic = machine.electrical == "dynamic"
     if current is not None and not dynamic:
-        raise ArgumentError("current", "current: with electrical='static' the current is not a state "
-                                       "(i = (V - K_b w_m)/R); give the voltage only")
+        raise ArgumentError(
+            "current",
+            "current: with electrical='static' the current is not a state "
+            "(i = (V - K_b w_m)/R); give the voltage only",
+        )
     voltage = static_hold(machine, x).voltage if voltage is None else vector("voltage", voltage)
-    J = model.terms(x, xd)[0]                # reach and finite terms, else an error naming x
+    J = model.terms(x, xd)[0]  # reach and finite terms, else an error naming x
     model.check_conditioning(x, J)
     act = machine.actuator
     if current is None:
@@ -312,16 +412,38 @@ def linearize_machine(machine: Machine, x: Any = None, xd: Any = None, current: 
     n = 18 if dynamic else 12
     A, B, C, D = np.empty((n, n)), np.empty((n, 6)), np.empty((12, n)), np.empty((12, 6))
     xdd, forces = np.empty(6), np.empty(6)
-    if not machine_linearization(machine.compiled, x, xd, current, voltage, A, B, C, D, xdd, forces):
-        raise NonFiniteError("x", f"the task-space mass matrix is not positive definite at x = {pose_text(x)}")
+    if not machine_linearization(
+        machine.compiled, x, xd, current, voltage, A, B, C, D, xdd, forces
+    ):
+        raise NonFiniteError(
+            "x", f"the task-space mass matrix is not positive definite at x = {pose_text(x)}"
+        )
     finite_result("linearize_machine", x, A, B, C, D, xdd, forces)
     states = POSE_NAMES + RATE_NAMES + (CURRENT_NAMES if dynamic else ())
-    point = OperatingPoint(x=x.copy(), xd=xd.copy(), current=current.copy(), voltage=voltage.copy(), forces=forces,
-                           xdd=xdd)
-    return LinearSystem(A, B, C, D, states, VOLTAGE_NAMES, LENGTH_NAMES + CURRENT_NAMES, point,
-                        description={"model": f"jacobian {model.jacobian_variant}, map {model.angular_velocity}, "
-                                              f"legs {model.legs}", "electrical": machine.electrical},
-                        params=model.params)
+    point = OperatingPoint(
+        x=x.copy(),
+        xd=xd.copy(),
+        current=current.copy(),
+        voltage=voltage.copy(),
+        forces=forces,
+        xdd=xdd,
+    )
+    return LinearSystem(
+        A,
+        B,
+        C,
+        D,
+        states,
+        VOLTAGE_NAMES,
+        LENGTH_NAMES + CURRENT_NAMES,
+        point,
+        description={
+            "model": f"jacobian {model.jacobian_variant}, map {model.angular_velocity}, "
+            f"legs {model.legs}",
+            "electrical": machine.electrical,
+        },
+        params=model.params,
+    )
 
 
 def _check_system(system: Any) -> LinearSystem:
@@ -343,7 +465,7 @@ def modes(system: LinearSystem) -> list[Mode]:
     for k in np.argsort(np.abs(values), kind="stable"):
         lam = complex(values[k])
         if lam.imag < 0 and abs(lam.imag) > zero:
-            continue                         # the conjugate of a pair: reported once
+            continue  # the conjugate of a pair: reported once
         shape = vectors[:, k] / vectors[np.argmax(np.abs(vectors[:, k])), k]
         size = abs(lam)
         if size <= zero:
@@ -367,8 +489,10 @@ def _select(names: tuple[str, ...], chosen: Any, what: str) -> list[int]:
         elif isinstance(c, (int, np.integer)) and not isinstance(c, bool) and 0 <= c < len(names):
             out.append(int(c))
         else:
-            raise ArgumentError(what, f"{what}: {c!r} is not one of {', '.join(names)} (or an index below "
-                                      f"{len(names)})")
+            raise ArgumentError(
+                what,
+                f"{what}: {c!r} is not one of {', '.join(names)} (or an index below {len(names)})",
+            )
     if not out:
         raise ArgumentError(what, f"{what} must name at least one of {', '.join(names)}")
     return out
@@ -378,15 +502,21 @@ def _check_frequencies(frequencies_hz: Any) -> np.ndarray:
     """``frequencies_hz`` as a 1-D float array of positive finite frequencies (Hz), checked."""
     f = real_array("frequencies_hz", frequencies_hz)
     if f.ndim != 1 or f.size < 1:
-        raise ArgumentError("frequencies_hz", f"frequencies_hz must be a 1-D array of at least one frequency, got "
-                                              f"shape {f.shape}")
+        raise ArgumentError(
+            "frequencies_hz",
+            f"frequencies_hz must be a 1-D array of at least one frequency, got shape {f.shape}",
+        )
     if not (finite(f) and f.min() > 0):
         raise ArgumentError("frequencies_hz", "frequencies_hz must be positive and finite (Hz)")
     return f
 
 
-def frequency_response(system: LinearSystem, frequencies_hz: Any = DEFAULT_FREQUENCIES_HZ, inputs: Any = None,
-                       outputs: Any = LENGTH_NAMES) -> FrequencyResponse:
+def frequency_response(
+    system: LinearSystem,
+    frequencies_hz: Any = DEFAULT_FREQUENCIES_HZ,
+    inputs: Any = None,
+    outputs: Any = LENGTH_NAMES,
+) -> FrequencyResponse:
     """C (jwI - A)^-1 B + D at w = 2 pi f for each of ``frequencies_hz`` (Hz), from the chosen
     ``inputs`` to the chosen ``outputs`` (names or indices of the system's; default every
     voltage to every leg length, m/V), by python-control (``LinearSystem.to_control``), which
@@ -397,12 +527,20 @@ def frequency_response(system: LinearSystem, frequencies_hz: Any = DEFAULT_FREQU
     cols = _select(system.input_names, inputs, "inputs")
     rows_ = _select(system.output_names, outputs, "outputs")
     sys_ = system.to_control()[rows_, cols]
-    response = np.asarray(sys_(2j * math.pi * f, squeeze=False, warn_infinite=False))    # (outputs, inputs, f)
+    response = np.asarray(
+        sys_(2j * math.pi * f, squeeze=False, warn_infinite=False)
+    )  # (outputs, inputs, f)
     response = np.moveaxis(response, 2, 0)
     if not np.isfinite(response).all():
-        raise NonFiniteError("frequencies_hz", "the frequency response is not finite (a pole on the imaginary axis)")
-    return FrequencyResponse(f, response, tuple(system.input_names[c] for c in cols),
-                             tuple(system.output_names[r] for r in rows_))
+        raise NonFiniteError(
+            "frequencies_hz", "the frequency response is not finite (a pole on the imaginary axis)"
+        )
+    return FrequencyResponse(
+        f,
+        response,
+        tuple(system.input_names[c] for c in cols),
+        tuple(system.output_names[r] for r in rows_),
+    )
 
 
 def margins(system: LinearSystem, input: str | int = 0, output: str | int = 0) -> Margins:
@@ -414,12 +552,25 @@ def margins(system: LinearSystem, input: str | int = 0, output: str | int = 0) -
     i = _select(system.input_names, input, "input")[0]
     o = _select(system.output_names, output, "output")[0]
     gm, pm, sm, wpc, wgc, wms = control.stability_margins(system.to_control()[o, i])
-    hz = (lambda w: float(w) / (2 * math.pi) if w is not None and math.isfinite(w) else math.nan)
-    return Margins(float(gm), float(pm), float(sm), hz(wpc), hz(wgc), hz(wms), system.input_names[i],
-                   system.output_names[o])
+
+    def hz(w: Any) -> float:
+        return float(w) / (2 * math.pi) if w is not None and math.isfinite(w) else math.nan
+
+    return Margins(
+        float(gm),
+        float(pm),
+        float(sm),
+        hz(wpc),
+        hz(wgc),
+        hz(wms),
+        system.input_names[i],
+        system.output_names[o],
+    )
 
 
-def analyse(system: LinearSystem, frequencies_hz: Any = DEFAULT_FREQUENCIES_HZ) -> LinearizationResults:
+def analyse(
+    system: LinearSystem, frequencies_hz: Any = DEFAULT_FREQUENCIES_HZ
+) -> LinearizationResults:
     """``system`` with its modes and its frequency response (every voltage to every leg length;
     None, said in the summary, where python-control is not installed)."""
     system = _check_system(system)

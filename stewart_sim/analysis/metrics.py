@@ -1,5 +1,6 @@
 """The cost E [70] between leg-length series, tables of it for any set of simulations, and the
 metrics of a run (tracking errors, peaks, final lengths)."""
+
 from __future__ import annotations
 
 import math
@@ -12,8 +13,16 @@ from ..core.checks import real_array
 from ..core.errors import ArgumentError, NonFiniteError
 from ..machine.machine import Machine, SimulationResult
 
-__all__ = ["cost", "cost_table", "format_cost_table", "TRANSIENT_S", "tracking_rows", "tracking_table", "METRICS",
-           "run_metrics"]
+__all__ = [
+    "cost",
+    "cost_table",
+    "format_cost_table",
+    "TRANSIENT_S",
+    "tracking_rows",
+    "tracking_table",
+    "METRICS",
+    "run_metrics",
+]
 
 TRANSIENT_S = 0.5
 """Tracking errors are measured from this time on, past the start transient (s)."""
@@ -31,12 +40,18 @@ def cost(a: Any, b: Any) -> float:
     with np.errstate(over="ignore"):
         e = float(np.mean(np.sum(np.abs(a - b), axis=1)) * 1e3)
     if not math.isfinite(e):
-        raise NonFiniteError("a", "the cost of these series overflows: they are not leg lengths in metres")
+        raise NonFiniteError(
+            "a", "the cost of these series overflows: they are not leg lengths in metres"
+        )
     return e
 
 
-def cost_table(runs: Any, lengths: str = "leg_lengths_integrated", measured: dict[int, Any] | None = None,
-               simulations: Any = None) -> list[tuple[int, str, float]]:
+def cost_table(
+    runs: Any,
+    lengths: str = "leg_lengths_integrated",
+    measured: dict[int, Any] | None = None,
+    simulations: Any = None,
+) -> list[tuple[int, str, float]]:
     """Rows (experiment, comparison, E in mm) for each run (an object with number, t, reference
     and results {name: SimulationResult}): each simulation against the reference, each pair of
     simulations against each other, and each against measured lengths ({experiment: (t s,
@@ -46,20 +61,31 @@ def cost_table(runs: Any, lengths: str = "leg_lengths_integrated", measured: dic
     for run in runs:
         names = list(run.results) if simulations is None else list(simulations)
         series = {name: getattr(run.results[name], lengths) for name in names}
-        rows += [(run.number, f"{name} vs reference", cost(s, run.reference)) for name, s in series.items()]
-        rows += [(run.number, f"{a} vs {b}", cost(series[a], series[b])) for a, b in combinations(names, 2)]
+        rows += [
+            (run.number, f"{name} vs reference", cost(s, run.reference))
+            for name, s in series.items()
+        ]
+        rows += [
+            (run.number, f"{a} vs {b}", cost(series[a], series[b]))
+            for a, b in combinations(names, 2)
+        ]
         if measured and run.number in measured:
             t_m, l_m = measured[run.number]
             on_grid = np.column_stack([np.interp(run.t, t_m, l_m[:, i]) for i in range(6)])
             inside = (run.t >= t_m[0]) & (run.t <= t_m[-1])
-            rows += [(run.number, f"{name} vs measured", cost(s[inside], on_grid[inside]))
-                     for name, s in series.items()]
+            rows += [
+                (run.number, f"{name} vs measured", cost(s[inside], on_grid[inside]))
+                for name, s in series.items()
+            ]
     return rows
 
 
-def format_cost_table(rows: list[tuple[int, str, float]], names: dict[int, str] | None = None,
-                      title: str = "Cost E [70] in mm", reference_columns: dict[str, dict[int, float]] | None = None
-                      ) -> str:
+def format_cost_table(
+    rows: list[tuple[int, str, float]],
+    names: dict[int, str] | None = None,
+    title: str = "Cost E [70] in mm",
+    reference_columns: dict[str, dict[int, float]] | None = None,
+) -> str:
     """The costs as a text table: a row per experiment, a column per comparison (in the order
     they first appear), then ``reference_columns`` ({header: {experiment: E}}, e.g. the paper's
     Table 5)."""
@@ -70,19 +96,27 @@ def format_cost_table(rows: list[tuple[int, str, float]], names: dict[int, str] 
     headers = ["Experiment"] + columns + list(reference_columns)
     body = []
     for n in experiments:
-        cells = [values.get((n, c)) for c in columns] + [col.get(n) for col in reference_columns.values()]
-        body.append([(names or {}).get(n, str(n))] + ["-" if v is None else f"{v:.4f}" for v in cells])
+        cells = [values.get((n, c)) for c in columns] + [
+            col.get(n) for col in reference_columns.values()
+        ]
+        body.append(
+            [(names or {}).get(n, str(n))] + ["-" if v is None else f"{v:.4f}" for v in cells]
+        )
     widths = [max([len(h)] + [len(r[k]) for r in body]) for k, h in enumerate(headers)]
 
     def line(cells):
-        return "  ".join(c.ljust(w) if k == 0 else c.rjust(w) for k, (c, w) in enumerate(zip(cells, widths)))
+        return "  ".join(
+            c.ljust(w) if k == 0 else c.rjust(w)
+            for k, (c, w) in enumerate(zip(cells, widths, strict=True))
+        )
 
     rule = "-" * len(line(headers))
     return "\n".join([title, rule, line(headers), rule, *map(line, body), rule])
 
 
-def tracking_rows(runs: Any, lengths: str = "leg_lengths_integrated",
-                  after: float = TRANSIENT_S) -> list[tuple[int, str, float, float]]:
+def tracking_rows(
+    runs: Any, lengths: str = "leg_lengths_integrated", after: float = TRANSIENT_S
+) -> list[tuple[int, str, float, float]]:
     """Rows (experiment, run, RMS mm, max mm) of each run's leg-length error against the
     reference over t >= ``after`` (past the start transient), all legs together."""
     rows = []
@@ -90,35 +124,58 @@ def tracking_rows(runs: Any, lengths: str = "leg_lengths_integrated",
         keep = run.t >= after
         for name, result in run.results.items():
             error = (getattr(result, lengths) - run.reference)[keep]
-            rows.append((run.number, name, 1e3 * float(np.sqrt(np.mean(error**2))), 1e3 * float(np.abs(error).max())))
+            rows.append(
+                (
+                    run.number,
+                    name,
+                    1e3 * float(np.sqrt(np.mean(error**2))),
+                    1e3 * float(np.abs(error).max()),
+                )
+            )
     return rows
 
 
 def tracking_table(rows: list[tuple[int, str, float, float]]) -> str:
     """The tracking errors as text: a row per experiment and run."""
-    lines = [f"Leg-length tracking error against the reference for t >= {TRANSIENT_S:g} s (mm)",
-             f"{'experiment':<10}  {'run':<28}  {'RMS':>8}  {'max':>8}"]
+    lines = [
+        f"Leg-length tracking error against the reference for t >= {TRANSIENT_S:g} s (mm)",
+        f"{'experiment':<10}  {'run':<28}  {'RMS':>8}  {'max':>8}",
+    ]
     lines += [f"{n:<10}  {name:<28}  {rms:8.4f}  {worst:8.4f}" for n, name, rms, worst in rows]
     return "\n".join(lines)
 
 
 METRICS = {
-    "E_mm": ("mm", "cost E [70] of the integrated leg lengths against the (clipped) reference, tracking inputs"),
-    "rms_error_mm": ("mm", f"RMS leg-length tracking error over t >= {TRANSIENT_S:g} s, all legs (TRANSIENT_S)"),
+    "E_mm": (
+        "mm",
+        "cost E [70] of the integrated leg lengths against the (clipped) reference, tracking inputs",
+    ),
+    "rms_error_mm": (
+        "mm",
+        f"RMS leg-length tracking error over t >= {TRANSIENT_S:g} s, all legs (TRANSIENT_S)",
+    ),
     "max_error_mm": ("mm", f"largest |leg-length tracking error| over t >= {TRANSIENT_S:g} s"),
     "peak_voltage_V": ("V", "largest |motor voltage| over the records"),
     "peak_current_A": ("A", "largest |motor current| over the records"),
-    "peak_thrust_N": ("N", "largest |K_t i / K_a| over the records: the screw thrust of the motor torque, "
-                           "the leg force plus the actuator's own inertial and damping forces (the leg force "
-                           "itself needs Xdd at each record, which the results do not hold)"),
-    **{f"final_l{i}_mm": ("mm", f"integrated length of leg {i} about its home length at the end") for i in range(1, 7)},
+    "peak_thrust_N": (
+        "N",
+        "largest |K_t i / K_a| over the records: the screw thrust of the motor torque, "
+        "the leg force plus the actuator's own inertial and damping forces (the leg force "
+        "itself needs Xdd at each record, which the results do not hold)",
+    ),
+    **{
+        f"final_l{i}_mm": ("mm", f"integrated length of leg {i} about its home length at the end")
+        for i in range(1, 7)
+    },
     "end_stop_legs": ("", "how many legs touched their end stops"),
 }
 """The metrics of a run: name -> (unit, meaning).  None where a metric does not apply: E and the
 tracking errors for voltage inputs, the tracking errors for runs shorter than TRANSIENT_S."""
 
 
-def run_metrics(machine: Machine, result: SimulationResult, tracking: bool) -> dict[str, float | int | None]:
+def run_metrics(
+    machine: Machine, result: SimulationResult, tracking: bool
+) -> dict[str, float | int | None]:
     """The METRICS of one SimulationResult (``tracking``: it has a reference to compare)."""
     model = machine.model
     home = model.leg_lengths(model.params.home_pose)
@@ -141,5 +198,7 @@ def run_metrics(machine: Machine, result: SimulationResult, tracking: bool) -> d
     metrics["end_stop_legs"] = len(result.events.get("end_stop") or {})
     for key, value in metrics.items():
         if value is not None and not math.isfinite(value):
-            raise NonFiniteError(key, f"the run's metric {key} is {value!r}: the result is not finite")
+            raise NonFiniteError(
+                key, f"the run's metric {key} is {value!r}: the result is not finite"
+            )
     return metrics

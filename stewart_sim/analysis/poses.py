@@ -1,4 +1,5 @@
 """Poses from measured leg lengths: forward kinematics along a record, with its residual."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -21,6 +22,7 @@ METHOD = "Newton's method with the exact dl/dX, each row from the last"
 class PosesFromLengths:
     """Poses (n, 6) m, rad at the times t (n,) s of the leg lengths (n, 6) m, with the largest
     leg-length residual |l(X) - lengths| (m) and the model's Params."""
+
     t: np.ndarray
     lengths: np.ndarray
     poses: np.ndarray
@@ -29,8 +31,12 @@ class PosesFromLengths:
 
     def tables(self) -> dict[str, tuple[tuple[str, ...], Any]]:
         """{"": (header, rows)}: t_s and the pose columns."""
-        return {"": ((TIME_COLUMN, *POSE_NAMES),
-                           [[f"{v:.12g}" for v in row] for row in np.column_stack([self.t, self.poses])])}
+        return {
+            "": (
+                (TIME_COLUMN, *POSE_NAMES),
+                [[f"{v:.12g}" for v in row] for row in np.column_stack([self.t, self.poses])],
+            )
+        }
 
     def summary(self) -> dict[str, Any]:
         return {"samples": len(self.t), "residual_m": self.residual_m, "method": METHOD}
@@ -44,7 +50,9 @@ def poses_from_lengths(model: Model, t: Any, lengths: Any, x0: Any = None) -> Po
     lengths = rows("lengths", lengths)
     t = real_array("t", t)
     if t.shape != (len(lengths),):
-        raise ArgumentError("t", f"t must have shape ({len(lengths)},) like the lengths' rows, got {t.shape}")
+        raise ArgumentError(
+            "t", f"t must have shape ({len(lengths)},) like the lengths' rows, got {t.shape}"
+        )
     poses = model.forward_kinematics(lengths, x0)
     residual = float(np.abs(model.leg_lengths(poses) - lengths).max())
     return PosesFromLengths(t, lengths, poses, residual, model.params)

@@ -25,6 +25,7 @@ joint-angle margins); its ``tables()`` and ``summary()`` are what ``io.results``
 mean copper loss) are taken by the trapezoid rule over t, so uneven samples are weighted by the
 time they stand for; a single sample is its own average.
 """
+
 from __future__ import annotations
 
 import math
@@ -39,28 +40,37 @@ from ..core.codes import Electrical, Status
 from ..core.compiled import njit
 from ..core.errors import ArgumentError
 from ..machine.actuators import friction_force, friction_slope_at
-from ..machine.loop import scaled_condition
 from ..machine.fields import POSE_NAMES
+from ..machine.loop import scaled_condition
 from ..machine.machine import Machine
 from ..model.derivatives import new_complex_data, terms_derivative
 from ..model.mechanics import in_reach, new_data, solve_linear
 
-__all__ = ["InverseDynamics", "SizingReport", "inverse_dynamics", "inverse_dynamics_of", "sizing_report",
-           "QUANTITIES", "time_weights", "SERIES_COLUMNS"]
+__all__ = [
+    "InverseDynamics",
+    "SizingReport",
+    "inverse_dynamics",
+    "inverse_dynamics_of",
+    "sizing_report",
+    "QUANTITIES",
+    "time_weights",
+    "SERIES_COLUMNS",
+]
 
 
 class InverseDynamicsArrays(NamedTuple):
     """The (n, 6) arrays the compiled loop writes, one row per sample, one column per leg."""
-    force: np.ndarray           # N
-    force_rate: np.ndarray      # N/s
-    length: np.ndarray          # m
-    rate: np.ndarray            # m/s
-    acceleration: np.ndarray    # m/s^2
-    jerk: np.ndarray            # m/s^3
-    current: np.ndarray         # A
-    current_rate: np.ndarray    # A/s
-    voltage: np.ndarray         # V
-    base_angle: np.ndarray      # rad, leg from the base normal +z
+
+    force: np.ndarray  # N
+    force_rate: np.ndarray  # N/s
+    length: np.ndarray  # m
+    rate: np.ndarray  # m/s
+    acceleration: np.ndarray  # m/s^2
+    jerk: np.ndarray  # m/s^3
+    current: np.ndarray  # A
+    current_rate: np.ndarray  # A/s
+    voltage: np.ndarray  # V
+    base_angle: np.ndarray  # rad, leg from the base normal +z
     platform_angle: np.ndarray  # rad, leg from the platform normal R e_z
 
 
@@ -69,9 +79,25 @@ def inverse_dynamics_along(machine, x, xd, xdd, xddd, out):
     """Fill ``out`` (InverseDynamicsArrays of (n, 6) arrays) sample by sample; allocation-free in
     the loop.  Returns (-1, Status.OK), or the sample and the reason (Status.OUT_OF_REACH,
     SINGULAR, NOT_FINITE)."""
-    model, electrical, act, limits = machine.model, machine.electrical, machine.actuator, machine.limits
-    force, force_rate, length, rate, acceleration, jerk, current, current_rate, voltage, base_angle, \
-        platform_angle = out
+    model, electrical, act, limits = (
+        machine.model,
+        machine.electrical,
+        machine.actuator,
+        machine.limits,
+    )
+    (
+        force,
+        force_rate,
+        length,
+        rate,
+        acceleration,
+        jerk,
+        current,
+        current_rate,
+        voltage,
+        base_angle,
+        platform_angle,
+    ) = out
     length_scale, max_condition = limits.length_scale, limits.max_condition
     value, slope, complex_data = new_data(), new_data(), new_complex_data()
     q, l, J, jdot_xd, M, c, G = value
@@ -120,9 +146,9 @@ def inverse_dynamics_along(machine, x, xd, xdd, xddd, out):
                 ldd += J[i, b] * xddk[b]
                 lddd += dJ[i, b] * xddk[b] + J[i, b] * xdddk[b]
             f, df = force[k, i], y[i]
-            drive = f + mass * ldd + damping * ld                 # K_t i / K_a
+            drive = f + mass * ldd + damping * ld  # K_t i / K_a
             drive_rate = df + mass * lddd + damping * ldd
-            if friction:                                          # the motor also overcomes F_f(ld)
+            if friction:  # the motor also overcomes F_f(ld)
                 drive -= friction_force(act, ld)
                 drive_rate -= friction_slope_at(act, ld) * ldd
             amps = amps_per_newton * drive
@@ -138,7 +164,9 @@ def inverse_dynamics_along(machine, x, xd, xdd, xddd, out):
             voltage[k, i] = volts
             # J[i, :3] is the leg's unit vector u_i (every Jacobian variant)
             base_angle[k, i] = math.acos(min(1.0, max(-1.0, J[i, 2])))
-            platform_angle[k, i] = math.acos(min(1.0, max(-1.0, J[i, 0] * nx + J[i, 1] * ny + J[i, 2] * nz)))
+            platform_angle[k, i] = math.acos(
+                min(1.0, max(-1.0, J[i, 0] * nx + J[i, 1] * ny + J[i, 2] * nz))
+            )
             finite &= math.isfinite(volts) and math.isfinite(amps_rate) and math.isfinite(lddd)
         if not finite:
             return k, Status.NOT_FINITE
@@ -155,6 +183,7 @@ class InverseDynamics:
     ``current_rate`` A/s; ``voltage`` V (no L di/dt term for electrical "static");
     ``base_angle``, ``platform_angle`` rad (the passive joints); ``machine`` the Machine used.
     """
+
     machine: Machine
     t: np.ndarray
     x: np.ndarray
@@ -195,7 +224,9 @@ class InverseDynamics:
         act = self.machine.actuator
         if not act.has_friction:
             return np.zeros_like(self.rate)
-        return -(act.F_c + act.F_s * np.exp(-(self.rate / act.v_s) ** 2)) * np.tanh(self.rate / act.v_eps)
+        return -(act.F_c + act.F_s * np.exp(-((self.rate / act.v_s) ** 2))) * np.tanh(
+            self.rate / act.v_eps
+        )
 
     @property
     def mechanical_power(self) -> np.ndarray:
@@ -221,12 +252,15 @@ def _times(t) -> np.ndarray:
         raise ArgumentError("t", "t must be finite")
     if t.size > 1 and not np.all(np.diff(t) > 0):
         k = int(np.flatnonzero(np.diff(t) <= 0)[0])
-        raise ArgumentError("t", f"t must be strictly increasing: t[{k}] = {t[k]!r}, t[{k + 1}] = {t[k + 1]!r}")
+        raise ArgumentError(
+            "t", f"t must be strictly increasing: t[{k}] = {t[k]!r}, t[{k + 1}] = {t[k + 1]!r}"
+        )
     return t
 
 
-def inverse_dynamics(machine: Machine, t: ArrayLike, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike,
-                     xddd: ArrayLike) -> InverseDynamics:
+def inverse_dynamics(
+    machine: Machine, t: ArrayLike, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike, xddd: ArrayLike
+) -> InverseDynamics:
     """Leg forces, motor currents and voltages along a trajectory given as arrays: ``t`` (n,) s,
     strictly increasing, and ``x`` (m, rad), ``xd``, ``xdd``, ``xddd`` (their rates), each (n, 6).
 
@@ -241,16 +275,24 @@ def inverse_dynamics(machine: Machine, t: ArrayLike, x: ArrayLike, xd: ArrayLike
     for name, value in (("x", x), ("xd", xd), ("xdd", xdd), ("xddd", xddd)):
         arr = rows(name, value)
         if arr.shape[0] != t.size:
-            raise ArgumentError(name, f"{name} must have shape ({t.size}, 6) to match t, got {arr.shape}")
+            raise ArgumentError(
+                name, f"{name} must have shape ({t.size}, 6) to match t, got {arr.shape}"
+            )
         arrays[name] = arr
-    arrays["x"] = machine.model.check_pose(arrays["x"], rows=True)    # gimbal lock, platform above the base
+    arrays["x"] = machine.model.check_pose(
+        arrays["x"], rows=True
+    )  # gimbal lock, platform above the base
     n = t.size
     out = InverseDynamicsArrays(*(np.empty((n, 6)) for _ in InverseDynamicsArrays._fields))
-    failed, reason = inverse_dynamics_along(machine.compiled, arrays["x"], arrays["xd"], arrays["xdd"], arrays["xddd"],
-                                            out)
+    failed, reason = inverse_dynamics_along(
+        machine.compiled, arrays["x"], arrays["xd"], arrays["xdd"], arrays["xddd"], out
+    )
     if failed >= 0:
-        raise ArgumentError("x", f"inverse_dynamics: at t = {t[failed]:.9g} s (sample {failed}), "
-                                 f"x = {pose_text(arrays['x'][failed])}: {Status(reason).message}")
+        raise ArgumentError(
+            "x",
+            f"inverse_dynamics: at t = {t[failed]:.9g} s (sample {failed}), "
+            f"x = {pose_text(arrays['x'][failed])}: {Status(reason).message}",
+        )
     return InverseDynamics(machine, t, **arrays, **out._asdict())
 
 
@@ -260,11 +302,15 @@ def inverse_dynamics_of(machine: Machine, trajectory, t: ArrayLike) -> InverseDy
     t = _times(t)
     evaluate = getattr(trajectory, "evaluate", None)
     if not callable(evaluate):
-        raise ArgumentError("trajectory", f"trajectory must have a method evaluate(t, order=3), got "
-                                          f"{type(trajectory).__name__}")
+        raise ArgumentError(
+            "trajectory",
+            f"trajectory must have a method evaluate(t, order=3), got {type(trajectory).__name__}",
+        )
     values = evaluate(t, order=3)
     if not isinstance(values, (tuple, list)) or len(values) != 4:
-        raise ArgumentError("trajectory", "trajectory.evaluate(t, order=3) must return (X, Xd, Xdd, Xddd)")
+        raise ArgumentError(
+            "trajectory", "trajectory.evaluate(t, order=3) must return (X, Xd, Xdd, Xddd)"
+        )
     return inverse_dynamics(machine, t, *values)
 
 
@@ -301,6 +347,7 @@ class SizingReport:
     ``QUANTITIES``; ``copper_loss_mean`` W; ``duty`` = fraction of the time |V| exceeds
     ``voltage_limit`` V; ``stroke_margin`` m (smallest distance to an end stop, negative past
     it); ``base_angle_max``, ``platform_angle_max`` rad against ``joint_angle_limit`` rad."""
+
     result: InverseDynamics
     voltage_limit: float
     peak: dict
@@ -338,27 +385,37 @@ class SizingReport:
                 suffix = unit.replace(" ", "").replace("/", "_per_")
                 row[f"{name}_peak_{suffix}"] = float(self.peak[name][i])
                 row[f"{name}_rms_{suffix}"] = float(self.rms[name][i])
-            row.update({
-                "copper_loss_mean_W": float(self.copper_loss_mean[i]),
-                "voltage_duty": float(self.duty[i]),
-                "voltage_ok": bool(self.voltage_ok[i]),
-                "stroke_margin_mm": float(1e3 * self.stroke_margin[i]),
-                "stroke_ok": bool(self.stroke_ok[i]),
-                "base_joint_angle_max_deg": float(np.degrees(self.base_angle_max[i])),
-                "platform_joint_angle_max_deg": float(np.degrees(self.platform_angle_max[i])),
-                "joints_ok": bool(self.joints_ok[i]),
-            })
+            row.update(
+                {
+                    "copper_loss_mean_W": float(self.copper_loss_mean[i]),
+                    "voltage_duty": float(self.duty[i]),
+                    "voltage_ok": bool(self.voltage_ok[i]),
+                    "stroke_margin_mm": float(1e3 * self.stroke_margin[i]),
+                    "stroke_ok": bool(self.stroke_ok[i]),
+                    "base_joint_angle_max_deg": float(np.degrees(self.base_angle_max[i])),
+                    "platform_joint_angle_max_deg": float(np.degrees(self.platform_angle_max[i])),
+                    "joints_ok": bool(self.joints_ok[i]),
+                }
+            )
             out.append(row)
         return out
 
     def text(self) -> str:
         """The table as printable text: one column per leg."""
-        labels = [("force", "N", 1.0), ("torque", "mN m", 1e3), ("speed", "rad/s", 1.0), ("current", "A", 1.0),
-                  ("voltage", "V", 1.0), ("mechanical_power", "W", 1.0), ("electrical_power", "W", 1.0)]
+        labels = [
+            ("force", "N", 1.0),
+            ("torque", "mN m", 1e3),
+            ("speed", "rad/s", 1.0),
+            ("current", "A", 1.0),
+            ("voltage", "V", 1.0),
+            ("mechanical_power", "W", 1.0),
+            ("electrical_power", "W", 1.0),
+        ]
         lines = [f"{'':>28}" + "".join(f"{f'leg {i + 1}':>10}" for i in range(6))]
 
         def line(label, values, fmt="{:10.4g}"):
             lines.append(f"{label:>28}" + "".join(fmt.format(v) for v in values))
+
         for name, unit, scale in labels:
             line(f"{name} peak ({unit})", scale * self.peak[name])
             line(f"{name} rms ({unit})", scale * self.rms[name])
@@ -367,10 +424,15 @@ class SizingReport:
         line("stroke margin (mm)", 1e3 * self.stroke_margin)
         line("base joint max (deg)", np.degrees(self.base_angle_max))
         line("platform joint max (deg)", np.degrees(self.platform_angle_max))
-        ok = lambda flags: ["ok" if f else "FAILS" for f in flags]
+
+        def ok(flags: np.ndarray) -> list[str]:
+            return ["ok" if f else "FAILS" for f in flags]
+
         line("voltage", ok(self.voltage_ok), "{:>10}")
         line(f"stroke +-{1e3 * self.leg_travel:g} mm", ok(self.stroke_ok), "{:>10}")
-        line(f"joints <= {math.degrees(self.joint_angle_limit):g} deg", ok(self.joints_ok), "{:>10}")
+        line(
+            f"joints <= {math.degrees(self.joint_angle_limit):g} deg", ok(self.joints_ok), "{:>10}"
+        )
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -382,21 +444,36 @@ class SizingReport:
         columns = series_columns(self.result)
         series = [[f"{v:.10g}" for v in row] for row in np.column_stack(list(columns.values()))]
         table = self.table()
-        return {"": (tuple(columns), series), "_sizing": (tuple(table[0]), [list(row.values()) for row in table])}
+        return {
+            "": (tuple(columns), series),
+            "_sizing": (tuple(table[0]), [list(row.values()) for row in table]),
+        }
 
     def summary(self) -> dict[str, Any]:
         """The JSON-ready record: the machine, the samples, the limits, what was checked and passed, the table."""
         machine, r = self.result.machine, self.result
-        return {"model": repr(machine.model), "electrical": machine.electrical, "samples": int(r.t.size),
-                "t_span_s": [float(r.t[0]), float(r.t[-1])],
-                "limits": {"voltage_limit_V": self.voltage_limit if math.isfinite(self.voltage_limit) else None,
-                           "leg_travel_m": self.leg_travel, "joint_angle_limit_rad": self.joint_angle_limit,
-                           "leg_length_min_m": machine.leg_limits[0].tolist(),
-                           "leg_length_max_m": machine.leg_limits[1].tolist()},
-                "checked": self.checks,
-                "passed": {"voltage": bool(self.voltage_ok.all()), "stroke": bool(self.stroke_ok.all()),
-                           "joints": bool(self.joints_ok.all())},
-                "table": self.table()}
+        return {
+            "model": repr(machine.model),
+            "electrical": machine.electrical,
+            "samples": int(r.t.size),
+            "t_span_s": [float(r.t[0]), float(r.t[-1])],
+            "limits": {
+                "voltage_limit_V": self.voltage_limit
+                if math.isfinite(self.voltage_limit)
+                else None,
+                "leg_travel_m": self.leg_travel,
+                "joint_angle_limit_rad": self.joint_angle_limit,
+                "leg_length_min_m": machine.leg_limits[0].tolist(),
+                "leg_length_max_m": machine.leg_limits[1].tolist(),
+            },
+            "checked": self.checks,
+            "passed": {
+                "voltage": bool(self.voltage_ok.all()),
+                "stroke": bool(self.stroke_ok.all()),
+                "joints": bool(self.joints_ok.all()),
+            },
+            "table": self.table(),
+        }
 
     @property
     def params(self) -> Any:
@@ -415,15 +492,19 @@ def sizing_report(result: InverseDynamics, voltage_limit: float | None = None) -
         (the report says so; the duty is then 0).
     """
     if not isinstance(result, InverseDynamics):
-        raise ArgumentError("result", f"result must be an InverseDynamics, got {type(result).__name__}")
+        raise ArgumentError(
+            "result", f"result must be an InverseDynamics, got {type(result).__name__}"
+        )
     machine = result.machine
     if voltage_limit is None:
         voltage_limit = math.inf
     else:
         voltage_limit = real_number("voltage_limit", voltage_limit)
         if not (math.isfinite(voltage_limit) and voltage_limit > 0):
-            raise ArgumentError("voltage_limit", f"voltage_limit must be a positive finite number of volts, got "
-                                                 f"{voltage_limit!r}")
+            raise ArgumentError(
+                "voltage_limit",
+                f"voltage_limit must be a positive finite number of volts, got {voltage_limit!r}",
+            )
     w = time_weights(result.t)
     peak, rms = {}, {}
     for name, (attribute, _) in QUANTITIES.items():
@@ -434,28 +515,55 @@ def sizing_report(result: InverseDynamics, voltage_limit: float | None = None) -
     low, high = machine.leg_limits
     margin = np.minimum(result.length - low, high - result.length).min(axis=0)
     checks = {
-        "voltage": (f"|V| <= {voltage_limit:g} V at every sample (duty: fraction of the time above)"
-                    if math.isfinite(voltage_limit) else "not checked: no voltage limit was given"),
-        "stroke": f"leg length within home +- {params.leg_travel:g} m (Params.leg_travel) at every sample",
-        "joints": f"angle of each leg from the base normal +z and from the platform normal R e_z <= "
-                  f"{params.joint_angle_limit:g} rad (Params.joint_angle_limit) at every sample",
-        "electrical": f"{machine.electrical}: " + ("V = R i + L di/dt + K_b w_m" if machine.electrical == "dynamic"
-                                                   else "V = R i + K_b w_m (no L di/dt term)"),
+        "voltage": (
+            f"|V| <= {voltage_limit:g} V at every sample (duty: fraction of the time above)"
+            if math.isfinite(voltage_limit)
+            else "not checked: no voltage limit was given"
+        ),
+        "stroke": f"leg length within home +- {params.leg_travel:g} m (Params.leg_travel) at every "
+        "sample",
+        "joints": "angle of each leg from the base normal +z and from the platform normal R e_z "
+        "<= "
+        f"{params.joint_angle_limit:g} rad (Params.joint_angle_limit) at every sample",
+        "electrical": f"{machine.electrical}: "
+        + (
+            "V = R i + L di/dt + K_b w_m"
+            if machine.electrical == "dynamic"
+            else "V = R i + K_b w_m (no L di/dt term)"
+        ),
     }
-    return SizingReport(result, voltage_limit, peak, rms, w @ result.copper_loss, w @ (np.abs(result.voltage)
-                        > voltage_limit), margin, result.base_angle.max(axis=0), result.platform_angle.max(axis=0),
-                        params.joint_angle_limit, params.leg_travel, checks)
-
-
+    return SizingReport(
+        result,
+        voltage_limit,
+        peak,
+        rms,
+        w @ result.copper_loss,
+        w @ (np.abs(result.voltage) > voltage_limit),
+        margin,
+        result.base_angle.max(axis=0),
+        result.platform_angle.max(axis=0),
+        params.joint_angle_limit,
+        params.leg_travel,
+        checks,
+    )
 
 
 SERIES_COLUMNS = (
-    ("force", "F{i}_N", 1.0), ("force_rate", "dF{i}_N_s", 1.0), ("length", "l{i}_mm", 1e3),
-    ("rate", "ld{i}_m_s", 1.0), ("acceleration", "ldd{i}_m_s2", 1.0), ("jerk", "lddd{i}_m_s3", 1.0),
-    ("current", "current{i}_A", 1.0), ("current_rate", "di{i}_A_s", 1.0), ("voltage", "voltage{i}_V", 1.0),
-    ("torque", "torque{i}_Nm", 1.0), ("motor_speed", "motor_speed{i}_rad_s", 1.0),
-    ("mechanical_power", "mechanical_power{i}_W", 1.0), ("electrical_power", "electrical_power{i}_W", 1.0),
-    ("copper_loss", "copper_loss{i}_W", 1.0), ("base_angle", "base_joint_angle{i}_rad", 1.0),
+    ("force", "F{i}_N", 1.0),
+    ("force_rate", "dF{i}_N_s", 1.0),
+    ("length", "l{i}_mm", 1e3),
+    ("rate", "ld{i}_m_s", 1.0),
+    ("acceleration", "ldd{i}_m_s2", 1.0),
+    ("jerk", "lddd{i}_m_s3", 1.0),
+    ("current", "current{i}_A", 1.0),
+    ("current_rate", "di{i}_A_s", 1.0),
+    ("voltage", "voltage{i}_V", 1.0),
+    ("torque", "torque{i}_Nm", 1.0),
+    ("motor_speed", "motor_speed{i}_rad_s", 1.0),
+    ("mechanical_power", "mechanical_power{i}_W", 1.0),
+    ("electrical_power", "electrical_power{i}_W", 1.0),
+    ("copper_loss", "copper_loss{i}_W", 1.0),
+    ("base_angle", "base_joint_angle{i}_rad", 1.0),
     ("platform_angle", "platform_joint_angle{i}_rad", 1.0),
 )
 """The per-leg columns of the series table: (InverseDynamics attribute, header with {i} the leg, scale)."""
@@ -464,7 +572,7 @@ SERIES_COLUMNS = (
 def series_columns(result: InverseDynamics) -> dict[str, np.ndarray]:
     """{header: (n,) values} of the time series, in the units of the headers."""
     columns = {"t_s": result.t}
-    columns.update(zip(POSE_NAMES, result.x.T))
+    columns.update(zip(POSE_NAMES, result.x.T, strict=True))
     for attribute, header, scale in SERIES_COLUMNS:
         values = scale * getattr(result, attribute)
         columns.update((header.format(i=i + 1), values[:, i]) for i in range(6))

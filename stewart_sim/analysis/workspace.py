@@ -20,6 +20,7 @@ Each result gives ``tables()`` (its points or grid) and ``summary()`` (volume, e
 limits, speed), which ``io.results`` writes; its figure is ``viz.figures``'.  SI units and
 radians throughout.
 """
+
 from __future__ import annotations
 
 import math
@@ -35,9 +36,22 @@ from ..model import mechanics
 from ..model.geometry import rotation_matrices
 from ..model.model import GIMBAL_COS_LIMIT, Model
 
-__all__ = ["ReachLimits", "limits", "joint_angles", "reachable", "ConstantOrientationWorkspace",
-           "constant_orientation", "OrientationWorkspace", "orientation", "ConditioningMap", "conditioning_map",
-           "PLANES", "BETA_LIMIT", "COORDINATES", "UNITS"]
+__all__ = [
+    "ReachLimits",
+    "limits",
+    "joint_angles",
+    "reachable",
+    "ConstantOrientationWorkspace",
+    "constant_orientation",
+    "OrientationWorkspace",
+    "orientation",
+    "ConditioningMap",
+    "conditioning_map",
+    "PLANES",
+    "BETA_LIMIT",
+    "COORDINATES",
+    "UNITS",
+]
 
 BETA_LIMIT = math.radians(89.0)
 """|beta| at most this (rad) in the orientation workspace and the conditioning maps: the model
@@ -48,8 +62,14 @@ SCAN_RESOLUTION = 49
 that falls between the scan's points is missed: pass bounds for such cases."""
 CHUNK = 1 << 16
 """Poses per batch of ``reachable`` (bounds the memory of the joint-angle arrays)."""
-PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2),
-          "alpha-beta": (3, 4), "alpha-gamma": (3, 5), "beta-gamma": (4, 5)}
+PLANES = {
+    "xy": (0, 1),
+    "xz": (0, 2),
+    "yz": (1, 2),
+    "alpha-beta": (3, 4),
+    "alpha-gamma": (3, 5),
+    "beta-gamma": (4, 5),
+}
 """The planes of ``conditioning_map``: name -> the two pose coordinates it varies."""
 SHIFTS = np.random.default_rng(20240601).uniform(-0.5, 0.5, (8, 2))
 SHIFTS3 = np.random.default_rng(20240602).uniform(-0.5, 0.5, (8, 3))
@@ -62,18 +82,23 @@ UNITS = ("m", "m", "m", "rad", "rad", "rad")
 @dataclass(frozen=True)
 class ReachLimits:
     """The limits that make a pose reachable (SI units)."""
-    leg_min: np.ndarray      # (6,) m, home length - leg_travel
-    leg_max: np.ndarray      # (6,) m, home length + leg_travel
-    joint_angle: float       # rad, largest angle of a leg from either joint's normal (pi: none)
-    floor: float             # m, the platform centre must be above this (max base-joint z)
+
+    leg_min: np.ndarray  # (6,) m, home length - leg_travel
+    leg_max: np.ndarray  # (6,) m, home length + leg_travel
+    joint_angle: float  # rad, largest angle of a leg from either joint's normal (pi: none)
+    floor: float  # m, the platform centre must be above this (max base-joint z)
 
     @property
     def limits_joints(self) -> bool:
         return self.joint_angle < math.pi
 
     def summary(self) -> dict[str, Any]:
-        return {"leg_min_m": self.leg_min.tolist(), "leg_max_m": self.leg_max.tolist(),
-                "joint_angle_limit_rad": self.joint_angle, "platform_centre_above_m": self.floor}
+        return {
+            "leg_min_m": self.leg_min.tolist(),
+            "leg_max_m": self.leg_max.tolist(),
+            "joint_angle_limit_rad": self.joint_angle,
+            "platform_centre_above_m": self.floor,
+        }
 
 
 def limits(model: Model) -> ReachLimits:
@@ -82,7 +107,12 @@ def limits(model: Model) -> ReachLimits:
     _check_model(model)
     p = model.params
     home = model.leg_lengths(p.home_pose)
-    return ReachLimits(home - p.leg_travel, home + p.leg_travel, p.joint_angle_limit, float(p.base_joints[:, 2].max()))
+    return ReachLimits(
+        home - p.leg_travel,
+        home + p.leg_travel,
+        p.joint_angle_limit,
+        float(p.base_joints[:, 2].max()),
+    )
 
 
 def joint_angles(model: Model, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -92,7 +122,9 @@ def joint_angles(model: Model, poses: np.ndarray) -> tuple[np.ndarray, np.ndarra
     poses = _poses(poses)
     p = model.params
     R = rotation_matrices(poses[:, 3:])
-    legs = poses[:, None, :3] + p.platform_joints @ R.transpose(0, 2, 1) - p.base_joints     # (n, 6, 3)
+    legs = (
+        poses[:, None, :3] + p.platform_joints @ R.transpose(0, 2, 1) - p.base_joints
+    )  # (n, 6, 3)
     length = np.sqrt((legs * legs).sum(axis=-1))
     with np.errstate(invalid="ignore", divide="ignore"):
         base = np.arccos(np.clip(legs[..., 2] / length, -1.0, 1.0))
@@ -111,7 +143,7 @@ def reachable(model: Model, poses: np.ndarray, limits_: ReachLimits | None = Non
         ok &= np.abs(np.cos(poses[:, 3])) >= GIMBAL_COS_LIMIT
     index = np.flatnonzero(ok)
     for start in range(0, len(index), CHUNK):
-        k = index[start:start + CHUNK]
+        k = index[start : start + CHUNK]
         x = poses[k]
         lengths = np.empty((len(k), 6))
         mechanics.leg_lengths_along(model.compiled, x, lengths)
@@ -133,6 +165,7 @@ class ConstantOrientationWorkspace:
     indexed [x, y, z]; ``points`` (m, 3) m, its reachable points; ``column_length`` (n, n) m,
     the exact reachable length of each column (x_i, y_j) of the grid.
     """
+
     orientation: np.ndarray
     volume: float
     volume_error: float
@@ -147,8 +180,8 @@ class ConstantOrientationWorkspace:
     limits: ReachLimits
     columns_per_second: float
     seconds: float
-    params: Any              # the Params of the model
-    _problem: "_Columns"
+    params: Any  # the Params of the model
+    _problem: _Columns
 
     @property
     def points(self) -> np.ndarray:
@@ -164,19 +197,28 @@ class ConstantOrientationWorkspace:
         return self._problem.intervals(np.array([x]), np.array([y]))[0]
 
     def summary(self) -> dict[str, Any]:
-        return {"kind": "constant_orientation", "orientation_rad": self.orientation.tolist(),
-                "volume_m3": self.volume, "volume_error_m3": self.volume_error, "method": self.method,
-                "bounds_m": self.bounds.tolist(), "resolution": self.resolution, "limits": self.limits.to_dict(),
-                "columns_per_second": self.columns_per_second, "seconds": self.seconds,
-                "reachable_points": int(self.reachable.sum())}
+        return {
+            "kind": "constant_orientation",
+            "orientation_rad": self.orientation.tolist(),
+            "volume_m3": self.volume,
+            "volume_error_m3": self.volume_error,
+            "method": self.method,
+            "bounds_m": self.bounds.tolist(),
+            "resolution": self.resolution,
+            "limits": self.limits.to_dict(),
+            "columns_per_second": self.columns_per_second,
+            "seconds": self.seconds,
+            "reachable_points": int(self.reachable.sum()),
+        }
 
     def tables(self) -> dict[str, tuple[tuple[str, ...], Any]]:
         """{"": (header, rows)}: the reachable points."""
         return {"": (("x_m", "y_m", "z_m"), self.points.tolist())}
 
 
-def constant_orientation(model: Model, orientation=(0.0, 0.0, 0.0), resolution: int = 80,
-                         bounds=None) -> ConstantOrientationWorkspace:
+def constant_orientation(
+    model: Model, orientation=(0.0, 0.0, 0.0), resolution: int = 80, bounds=None
+) -> ConstantOrientationWorkspace:
     """The positions of the platform centre reachable at ``orientation`` (alpha, beta, gamma)
     rad, within ``bounds`` ((3, 2) m, [[x_min, x_max], [y_min, y_max], [z_min, z_max]]; by
     default a box found by a coarse scan that holds every reachable column).
@@ -196,36 +238,63 @@ def constant_orientation(model: Model, orientation=(0.0, 0.0, 0.0), resolution: 
         problem = _Columns(model, orientation, lim, (0.0, 0.0))
         box = problem.box()
         if box is None:
-            raise ArgumentError("orientation", f"orientation {orientation.tolist()} rad: no position is reachable (the leg "
-                             "length limits' balls do not meet above the base)")
+            raise ArgumentError(
+                "orientation",
+                f"orientation {orientation.tolist()} rad: no position is reachable (the leg "
+                "length limits' balls do not meet above the base)",
+            )
         problem.z_range = tuple(box[2])
         box = _scanned_box(problem, box)
         if box is None:
-            raise ArgumentError("orientation", f"orientation {orientation.tolist()} rad: no position is reachable "
-                             f"(a {SCAN_RESOLUTION} x {SCAN_RESOLUTION} scan found no reachable column)")
+            raise ArgumentError(
+                "orientation",
+                f"orientation {orientation.tolist()} rad: no position is reachable "
+                f"(a {SCAN_RESOLUTION} x {SCAN_RESOLUTION} scan found no reachable column)",
+            )
     xs, ys = _centres(box[0], resolution), _centres(box[1], resolution)
     column_length = _column_lengths(problem, xs, ys)
     coarse = column_length.sum() * (xs[1] - xs[0]) * (ys[1] - ys[0])
     shifted = np.array([_shifted_volume(problem, box, 2 * resolution, shift) for shift in SHIFTS])
     volume = shifted.mean()
     standard_error = shifted.std(ddof=1) / math.sqrt(len(shifted))
-    n_columns = resolution ** 2 + len(SHIFTS) * (2 * resolution + 2) ** 2
+    n_columns = resolution**2 + len(SHIFTS) * (2 * resolution + 2) ** 2
     seconds_columns = time.perf_counter() - t0
     zs = _centres(box[2], resolution)
     grid = np.empty((resolution, resolution, resolution, 6))
     grid[..., 0], grid[..., 1], grid[..., 2] = np.meshgrid(xs, ys, zs, indexing="ij")
     grid[..., 3:] = orientation
     mask = reachable(model, grid.reshape(-1, 6), lim).reshape((resolution,) * 3)
-    method = (f"exact reachable length of each vertical line (its ends are the roots of the quadratics of the "
-              f"leg-length shells and joint-angle cones; each piece between them tested at its middle with "
-              f"model.leg_lengths), integrated over (x, y) by the midpoint rule on {2 * resolution} x "
-              f"{2 * resolution} columns, averaged over {len(SHIFTS)} fixed random shifts of that grid (each an "
-              f"unbiased estimate); error: the larger of 3 standard errors of that mean and its change from "
-              f"the unshifted {resolution} x {resolution} grid (halving)")
+    method = (
+        "exact reachable length of each vertical line (its ends are the roots of the quadratics "
+        "of the "
+        "leg-length shells and joint-angle cones; each piece between them tested at its middle "
+        "with "
+        f"model.leg_lengths), integrated over (x, y) by the midpoint rule on {2 * resolution} x "
+        f"{2 * resolution} columns, averaged over {len(SHIFTS)} fixed random shifts of that grid "
+        "(each an "
+        "unbiased estimate); error: the larger of 3 standard errors of that mean and its change "
+        "from "
+        f"the unshifted {resolution} x {resolution} grid (halving)"
+    )
     error = max(3 * standard_error, abs(volume - coarse))
     return ConstantOrientationWorkspace(
-        orientation, float(volume), float(error), method, box, resolution, xs, ys, zs, mask, column_length, lim,
-        n_columns / seconds_columns, time.perf_counter() - t0, model.params, problem)
+        orientation,
+        float(volume),
+        float(error),
+        method,
+        box,
+        resolution,
+        xs,
+        ys,
+        zs,
+        mask,
+        column_length,
+        lim,
+        n_columns / seconds_columns,
+        time.perf_counter() - t0,
+        model.params,
+        problem,
+    )
 
 
 def _column_lengths(problem, x, y):
@@ -262,7 +331,10 @@ def _scanned_box(problem, box):
     out = box.copy()
     for axis, centres in ((0, X.ravel()), (1, Y.ravel())):
         cell = (box[axis, 1] - box[axis, 0]) / n
-        out[axis] = [max(box[axis, 0], centres[hit].min() - 2 * cell), min(box[axis, 1], centres[hit].max() + 2 * cell)]
+        out[axis] = [
+            max(box[axis, 0], centres[hit].min() - 2 * cell),
+            min(box[axis, 1], centres[hit].max() + 2 * cell),
+        ]
     low = np.where(inside, ends[:, :-1], np.inf).min()
     high = np.where(inside, ends[:, 1:], -np.inf).max()
     margin = 0.02 * (high - low)
@@ -277,8 +349,8 @@ class _Columns:
         self.model, self.orientation, self.lim = model, orientation, lim
         p = model.params
         R = rotation_matrices(orientation[None])[0]
-        self.centres = p.base_joints - p.platform_joints @ R.T        # c_i = B_i - R GT_i, (6, 3)
-        self.normal = R[:, 2]                                         # platform normal R e_z
+        self.centres = p.base_joints - p.platform_joints @ R.T  # c_i = B_i - R GT_i, (6, 3)
+        self.normal = R[:, 2]  # platform normal R e_z
         self.z_range = z_range
 
     def box(self):
@@ -294,25 +366,33 @@ class _Columns:
         are reachable (n, K - 1).  The ends are every root of every constraint along the line,
         so each constraint holds on a whole piece or nowhere in it: its middle decides."""
         c, lim = self.centres, self.lim
-        dx, dy = x[:, None] - c[:, 0], y[:, None] - c[:, 1]          # (n, 6)
+        dx, dy = x[:, None] - c[:, 0], y[:, None] - c[:, 1]  # (n, 6)
         rho2 = dx * dx + dy * dy
         cz = c[:, 2]
         z0, z1 = self.z_range
         with np.errstate(invalid="ignore"):
-            outer = np.sqrt(lim.leg_max ** 2 - rho2)                   # NaN where the line misses a ball
-            inner = np.sqrt(np.maximum(lim.leg_min ** 2 - rho2, 0.0))
-            lo = np.maximum((cz - outer).max(axis=1), max(z0, lim.floor))   # NaN if a ball is missed
+            outer = np.sqrt(lim.leg_max**2 - rho2)  # NaN where the line misses a ball
+            inner = np.sqrt(np.maximum(lim.leg_min**2 - rho2, 0.0))
+            lo = np.maximum((cz - outer).max(axis=1), max(z0, lim.floor))  # NaN if a ball is missed
             hi = np.minimum((cz + outer).min(axis=1), z1)
         live = lo < hi
         lo, hi = np.where(live, lo, z0), np.where(live, hi, z0)
         ends = [cz - inner, cz + inner, cz - outer, cz + outer]
         if lim.limits_joints:
             k = math.cos(lim.joint_angle)
-            for m in (np.array([0.0, 0.0, 1.0]), self.normal):          # the base and platform joints' cones
+            for m in (
+                np.array([0.0, 0.0, 1.0]),
+                self.normal,
+            ):  # the base and platform joints' cones
                 a = dx * m[0] + dy * m[1]
-                ends += [cz + t for t in _quadratic_roots(m[2] ** 2 - k * k, a * m[2], a * a - k * k * rho2)]
+                ends += [
+                    cz + t
+                    for t in _quadratic_roots(m[2] ** 2 - k * k, a * m[2], a * a - k * k * rho2)
+                ]
         ends = np.concatenate([lo[:, None], hi[:, None]] + ends, axis=1)
-        ends = np.sort(np.clip(np.where(np.isnan(ends), lo[:, None], ends), lo[:, None], hi[:, None]), axis=1)
+        ends = np.sort(
+            np.clip(np.where(np.isnan(ends), lo[:, None], ends), lo[:, None], hi[:, None]), axis=1
+        )
         inside = np.zeros((len(x), ends.shape[1] - 1), dtype=bool)
         i, j = np.nonzero((ends[:, 1:] > ends[:, :-1]) & live[:, None])
         if len(i):
@@ -328,15 +408,15 @@ class _Columns:
         out = np.empty(len(x))
         step = max(1, CHUNK // 64)
         for s in range(0, len(x), step):
-            ends, inside = self._segments(x[s:s + step], y[s:s + step])
-            out[s:s + step] = (np.diff(ends, axis=1) * inside).sum(axis=1)
+            ends, inside = self._segments(x[s : s + step], y[s : s + step])
+            out[s : s + step] = (np.diff(ends, axis=1) * inside).sum(axis=1)
         return out
 
     def intervals(self, x, y):
         """The reachable z-intervals of each column: a list of (k, 2) arrays, m."""
         ends, inside = self._segments(x, y)
         result = []
-        for e, ok in zip(ends, inside):
+        for e, ok in zip(ends, inside, strict=True):
             runs = []
             for j in np.flatnonzero(ok):
                 if runs and runs[-1][1] == e[j]:
@@ -368,6 +448,7 @@ class OrientationWorkspace:
     it is taken in; ``alpha``, ``beta``, ``gamma`` (n,) rad, the centres of the grid's cells;
     ``reachable`` (n, n, n) bool indexed [alpha, beta, gamma]; ``points`` (m, 3) rad.
     """
+
     position: np.ndarray
     volume: float
     volume_error: float
@@ -381,7 +462,7 @@ class OrientationWorkspace:
     limits: ReachLimits
     poses_per_second: float
     seconds: float
-    params: Any              # the Params of the model
+    params: Any  # the Params of the model
 
     @property
     def points(self) -> np.ndarray:
@@ -389,22 +470,34 @@ class OrientationWorkspace:
         return np.column_stack([self.alpha[i], self.beta[j], self.gamma[k]])
 
     def summary(self) -> dict[str, Any]:
-        return {"kind": "orientation", "position_m": self.position.tolist(), "volume_rad3": self.volume,
-                "volume_error_rad3": self.volume_error, "method": self.method, "bounds_rad": self.bounds.tolist(),
-                "resolution": self.resolution, "limits": self.limits.to_dict(),
-                "poses_per_second": self.poses_per_second, "seconds": self.seconds,
-                "reachable_points": int(self.reachable.sum())}
+        return {
+            "kind": "orientation",
+            "position_m": self.position.tolist(),
+            "volume_rad3": self.volume,
+            "volume_error_rad3": self.volume_error,
+            "method": self.method,
+            "bounds_rad": self.bounds.tolist(),
+            "resolution": self.resolution,
+            "limits": self.limits.to_dict(),
+            "poses_per_second": self.poses_per_second,
+            "seconds": self.seconds,
+            "reachable_points": int(self.reachable.sum()),
+        }
 
     def tables(self) -> dict[str, tuple[tuple[str, ...], Any]]:
         """{"": (header, rows)}: the reachable orientations."""
         return {"": (("alpha_rad", "beta_rad", "gamma_rad"), self.points.tolist())}
 
 
-ORIENTATION_SCAN_BOX = np.array([[-math.pi, math.pi], [-BETA_LIMIT, BETA_LIMIT], [-math.pi, math.pi]])
+ORIENTATION_SCAN_BOX = np.array(
+    [[-math.pi, math.pi], [-BETA_LIMIT, BETA_LIMIT], [-math.pi, math.pi]]
+)
 """Where ``orientation`` looks for reachable orientations when no bounds are given (rad)."""
 
 
-def orientation(model: Model, position=None, resolution: int = 40, bounds=None) -> OrientationWorkspace:
+def orientation(
+    model: Model, position=None, resolution: int = 40, bounds=None
+) -> OrientationWorkspace:
     """The orientations (alpha, beta, gamma) rad reachable at ``position`` (3,) m (default:
     home), within ``bounds`` ((3, 2) rad, |beta| <= 89 deg; by default the part of
     ``ORIENTATION_SCAN_BOX`` that a coarse scan finds reachable, widened by two scan cells).
@@ -413,19 +506,27 @@ def orientation(model: Model, position=None, resolution: int = 40, bounds=None) 
     random shifts of the grid; ``reachable`` is the unshifted grid."""
     t0 = time.perf_counter()
     _check_model(model)
-    position = model.params.home_pose[:3].copy() if position is None else vector("position", position, 3)
+    position = (
+        model.params.home_pose[:3].copy() if position is None else vector("position", position, 3)
+    )
     resolution = count(resolution, "resolution", minimum=2, maximum=400)
     lim = limits(model)
     if not position[2] > lim.floor:
-        raise ArgumentError("position", f"position: the platform centre (z = {position[2]:g} m) must be above the base joints "
-                         f"(z = {lim.floor:g} m)")
+        raise ArgumentError(
+            "position",
+            f"position: the platform centre (z = {position[2]:g} m) must be above the base joints "
+            f"(z = {lim.floor:g} m)",
+        )
     if bounds is None:
         box = ORIENTATION_SCAN_BOX
         centres = [_centres(box[k], SCAN_RESOLUTION) for k in range(3)]
         hit = _reachable_grid(model, position, centres, lim)
         if not hit.any():
-            raise ArgumentError("position", f"position {position.tolist()} m: no orientation is reachable (a "
-                             f"{SCAN_RESOLUTION}^3 scan of {box.tolist()} rad found none)")
+            raise ArgumentError(
+                "position",
+                f"position {position.tolist()} m: no orientation is reachable (a "
+                f"{SCAN_RESOLUTION}^3 scan of {box.tolist()} rad found none)",
+            )
         box = box.copy()
         for k in range(3):
             cell = (box[k, 1] - box[k, 0]) / SCAN_RESOLUTION
@@ -434,8 +535,12 @@ def orientation(model: Model, position=None, resolution: int = 40, bounds=None) 
     else:
         box = _bounds(bounds, "rad")
         if np.abs(box[1]).max() > BETA_LIMIT:
-            raise ArgumentError("bounds", f"bounds: beta must stay within +-{BETA_LIMIT:.4g} rad (89 deg) of 0, away from the "
-                             f"gimbal lock, got {box[1].tolist()}")
+            raise ArgumentError(
+                "bounds",
+                f"bounds: beta must stay within +-{BETA_LIMIT:.4g} rad (89 deg) of 0, away from "
+                "the "
+                f"gimbal lock, got {box[1].tolist()}",
+            )
     t1 = time.perf_counter()
     axes = [_centres(box[k], resolution) for k in range(3)]
     mask = _reachable_grid(model, position, axes, lim)
@@ -443,20 +548,39 @@ def orientation(model: Model, position=None, resolution: int = 40, bounds=None) 
     shifted = []
     for shift in SHIFTS3:
         h = (box[:, 1] - box[:, 0]) / resolution
-        grid = [box[k, 0] + (np.arange(-1, resolution + 1) + 0.5 + shift[k]) * h[k] for k in range(3)]
+        grid = [
+            box[k, 0] + (np.arange(-1, resolution + 1) + 0.5 + shift[k]) * h[k] for k in range(3)
+        ]
         grid = [g[(g >= box[k, 0]) & (g < box[k, 1])] for k, g in enumerate(grid)]
         shifted.append(_reachable_grid(model, position, grid, lim).sum() * cell)
     shifted = np.array(shifted)
     volume = shifted.mean()
     standard_error = shifted.std(ddof=1) / math.sqrt(len(shifted))
-    poses = resolution ** 3 * (1 + len(SHIFTS3))
-    method = (f"the reachable centres of a {resolution}^3 grid of the box (reachable: model.leg_lengths and the "
-              f"joint angles at each pose) times the cell's volume, averaged over {len(SHIFTS3)} fixed random "
-              f"shifts of the grid (each an unbiased estimate); error: the larger of 3 standard errors of that "
-              f"mean and its change from the unshifted grid")
+    poses = resolution**3 * (1 + len(SHIFTS3))
+    method = (
+        f"the reachable centres of a {resolution}^3 grid of the box (reachable: model.leg_lengths "
+        "and the "
+        f"joint angles at each pose) times the cell's volume, averaged over {len(SHIFTS3)} fixed "
+        "random "
+        "shifts of the grid (each an unbiased estimate); error: the larger of 3 standard errors "
+        "of that "
+        f"mean and its change from the unshifted grid"
+    )
     error = max(3 * standard_error, abs(volume - mask.sum() * cell))
-    return OrientationWorkspace(position, float(volume), float(error), method, box, resolution, *axes, mask, lim,
-                                poses / (time.perf_counter() - t1), time.perf_counter() - t0, model.params)
+    return OrientationWorkspace(
+        position,
+        float(volume),
+        float(error),
+        method,
+        box,
+        resolution,
+        *axes,
+        mask,
+        lim,
+        poses / (time.perf_counter() - t1),
+        time.perf_counter() - t0,
+        model.params,
+    )
 
 
 def _reachable_grid(model, position, axes, lim):
@@ -471,7 +595,9 @@ def _reachable_grid(model, position, axes, lim):
 # -- helpers --------------------------------------------------------------------------------
 def _check_model(model):
     if not isinstance(model, Model):
-        raise ArgumentError("model", f"model must be a stewart_sim.Model, got {type(model).__name__}")
+        raise ArgumentError(
+            "model", f"model must be a stewart_sim.Model, got {type(model).__name__}"
+        )
 
 
 def _poses(poses):
@@ -486,19 +612,28 @@ def _poses(poses):
 def _angles(name, value):
     angles = vector(name, value, 3)
     if abs(angles[1]) > BETA_LIMIT:
-        raise ArgumentError(name, f"{name}: |beta| = {abs(angles[1]):.4g} rad is more than {BETA_LIMIT:.4g} rad (89 deg), "
-                         "too near the gimbal lock of the Euler angles")
+        raise ArgumentError(
+            name,
+            f"{name}: |beta| = {abs(angles[1]):.4g} rad is more than {BETA_LIMIT:.4g} rad (89 "
+            "deg), "
+            "too near the gimbal lock of the Euler angles",
+        )
     return angles
 
 
 def _bounds(bounds, unit, name="bounds"):
     box = real_array(name, bounds)
     if box.shape != (3, 2):
-        raise ArgumentError(name, f"{name} must have shape (3, 2) ([[min, max]] per coordinate, {unit}), got {box.shape}")
+        raise ArgumentError(
+            name,
+            f"{name} must have shape (3, 2) ([[min, max]] per coordinate, {unit}), got {box.shape}",
+        )
     if not np.isfinite(box).all():
         raise ArgumentError(name, f"{name} must be finite")
     if not np.all(box[:, 0] < box[:, 1]):
-        raise ArgumentError(name, f"{name}: each row must be [min, max] with min < max ({unit}), got {box.tolist()}")
+        raise ArgumentError(
+            name, f"{name}: each row must be [min, max] with min < max ({unit}), got {box.tolist()}"
+        )
     return box
 
 
@@ -517,6 +652,7 @@ class ConditioningMap:
     ``condition`` (n, n) indexed [u, v]: the scaled condition number where ``reachable``, NaN
     (the mask) where not; inf where the scaled Jacobian is singular to working precision.
     """
+
     plane: str
     center: np.ndarray
     extent: np.ndarray
@@ -529,7 +665,7 @@ class ConditioningMap:
     limits: ReachLimits
     poses_per_second: float
     seconds: float
-    params: Any              # the Params of the model
+    params: Any  # the Params of the model
 
     def poses(self) -> np.ndarray:
         """The poses (n, n, 6) of the grid."""
@@ -537,23 +673,42 @@ class ConditioningMap:
 
     def summary(self) -> dict[str, Any]:
         values = self.condition[self.reachable & np.isfinite(self.condition)]
-        return {"kind": "conditioning_map", "plane": self.plane, "center": self.center.tolist(),
-                "extent": self.extent.tolist(), "resolution": self.resolution, "limits": self.limits.to_dict(),
-                "reachable_poses": int(self.reachable.sum()),
-                "condition_min": float(values.min()) if values.size else None,
-                "condition_max": float(values.max()) if values.size else None,
-                "poses_per_second": self.poses_per_second, "seconds": self.seconds}
+        return {
+            "kind": "conditioning_map",
+            "plane": self.plane,
+            "center": self.center.tolist(),
+            "extent": self.extent.tolist(),
+            "resolution": self.resolution,
+            "limits": self.limits.to_dict(),
+            "reachable_poses": int(self.reachable.sum()),
+            "condition_min": float(values.min()) if values.size else None,
+            "condition_max": float(values.max()) if values.size else None,
+            "poses_per_second": self.poses_per_second,
+            "seconds": self.seconds,
+        }
 
     def tables(self) -> dict[str, tuple[tuple[str, ...], Any]]:
         """{"": (header, rows)}: the grid, reachability and condition number of every pose."""
         U, V = np.meshgrid(self.u, self.v, indexing="ij")
         names = [f"{COORDINATES[k]}_{UNITS[k]}" for k in self.axes]
-        return {"": ((*names, "reachable", "condition"), np.column_stack(
-            [U.ravel(), V.ravel(), self.reachable.ravel().astype(float), self.condition.ravel()]).tolist())}
+        return {
+            "": (
+                (*names, "reachable", "condition"),
+                np.column_stack(
+                    [
+                        U.ravel(),
+                        V.ravel(),
+                        self.reachable.ravel().astype(float),
+                        self.condition.ravel(),
+                    ]
+                ).tolist(),
+            )
+        }
 
 
-def conditioning_map(model: Model, plane: str = "xy", center=None, extent=None,
-                     resolution: int = 101) -> ConditioningMap:
+def conditioning_map(
+    model: Model, plane: str = "xy", center=None, extent=None, resolution: int = 101
+) -> ConditioningMap:
     """``Model.conditioning`` on a ``resolution`` x ``resolution`` grid of poses: ``center``
     (6,) (default home) with the two coordinates of ``plane`` (a key of ``PLANES``) varied by
     +-``extent`` (a number or (2,), m for positions, rad for angles; default 2 leg_travel, or
@@ -569,14 +724,22 @@ def conditioning_map(model: Model, plane: str = "xy", center=None, extent=None,
     extent = real_array("extent", extent)
     extent = np.broadcast_to(extent, (2,)).copy() if extent.shape in ((), (1,), (2,)) else None
     if extent is None or not (np.isfinite(extent).all() and (extent > 0).all()):
-        raise ArgumentError("extent", "extent must be a positive number or two positive numbers (m or rad)")
+        raise ArgumentError(
+            "extent", "extent must be a positive number or two positive numbers (m or rad)"
+        )
     resolution = count(resolution, "resolution", minimum=2, maximum=2000)
-    for k, e in zip(axes, extent):
+    for k, e in zip(axes, extent, strict=True):
         if k == 4 and abs(center[4]) + e > BETA_LIMIT:
-            raise ArgumentError("extent", f"extent: beta would reach {abs(center[4]) + e:.4g} rad, beyond {BETA_LIMIT:.4g} rad "
-                             "(89 deg), too near the gimbal lock")
+            raise ArgumentError(
+                "extent",
+                f"extent: beta would reach {abs(center[4]) + e:.4g} rad, beyond {BETA_LIMIT:.4g} "
+                "rad "
+                "(89 deg), too near the gimbal lock",
+            )
     if abs(center[4]) > BETA_LIMIT:
-        raise ArgumentError("center", f"center: |beta| must be at most {BETA_LIMIT:.4g} rad (89 deg)")
+        raise ArgumentError(
+            "center", f"center: |beta| must be at most {BETA_LIMIT:.4g} rad (89 deg)"
+        )
     lim = limits(model)
     u = np.linspace(center[axes[0]] - extent[0], center[axes[0]] + extent[0], resolution)
     v = np.linspace(center[axes[1]] - extent[1], center[axes[1]] + extent[1], resolution)
@@ -586,12 +749,25 @@ def conditioning_map(model: Model, plane: str = "xy", center=None, extent=None,
     for k in np.flatnonzero(ok):
         try:
             condition[k] = model.conditioning(poses[k])
-        except NonFiniteError:                         # exactly singular: documented as inf
+        except NonFiniteError:  # exactly singular: documented as inf
             condition[k] = math.inf
     seconds = time.perf_counter() - t0
     shape = (resolution, resolution)
-    return ConditioningMap(plane, center, extent, resolution, axes, u, v, ok.reshape(shape),
-                           condition.reshape(shape), lim, len(poses) / seconds, seconds, model.params)
+    return ConditioningMap(
+        plane,
+        center,
+        extent,
+        resolution,
+        axes,
+        u,
+        v,
+        ok.reshape(shape),
+        condition.reshape(shape),
+        lim,
+        len(poses) / seconds,
+        seconds,
+        model.params,
+    )
 
 
 def _plane_poses(center, axes, u, v):

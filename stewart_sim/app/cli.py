@@ -17,6 +17,7 @@ Exit codes: 0 success, 2 bad input (arguments, TOML, input files; one line on st
 lengths in files and tables are in mm where the column or header says so.
 This module parses arguments, calls the app's runs and commands, and prints; nothing else.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -29,7 +30,8 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
-from ..core.errors import ArgumentError, ConfigError
+from ..analysis.metrics import tracking_table
+from ..core.errors import ArgumentError, ConfigError, StewartError
 from ..io.mjcf import export_mjcf
 from ..io.readers import read_measured_csv
 from ..machine.actuators import ELECTRICAL
@@ -41,21 +43,21 @@ from ..viz.animation import animate_file
 from . import runs
 from .commands import COMMANDS, run_identify
 from .config import load_config
-from .runs import LENGTH_SOURCES, tracking_table
+from .runs import LENGTH_SOURCES
 from .sweep import run_sweep, sweep_summary
 
 __all__ = ["main", "build_parser", "UsageError"]
 
 try:
     __version__ = version("stewart-sim")
-except PackageNotFoundError:          # a source tree that is not installed
+except PackageNotFoundError:  # a source tree that is not installed
     __version__ = "0+unknown"
 
 PASSTHROUGH = {"derive": [], "check-generated": ["--check"]}
 EXPERIMENT_NUMBERS = ("1", "2", "3")
 
 
-class UsageError(Exception):
+class UsageError(StewartError):
     """Bad input from the user: reported as one line on stderr, exit code 2."""
 
 
@@ -70,16 +72,18 @@ def _wrote(paths):
 # -- argument types ---------------------------------------------------------------------
 def _experiment_argument(text):
     if text != "all" and text not in EXPERIMENT_NUMBERS:
-        raise argparse.ArgumentTypeError(f"unknown experiment {text!r}; choose from "
-                                         f"{', '.join(EXPERIMENT_NUMBERS)} or all")
+        raise argparse.ArgumentTypeError(
+            f"unknown experiment {text!r}; choose from {', '.join(EXPERIMENT_NUMBERS)} or all"
+        )
     return text
 
 
 def _measured_argument(text):
     number, sep, path = text.partition("=")
     if not sep or not path or number.strip() not in EXPERIMENT_NUMBERS:
-        raise argparse.ArgumentTypeError(f"expected N=FILE with N one of {', '.join(EXPERIMENT_NUMBERS)}, "
-                                         f"got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected N=FILE with N one of {', '.join(EXPERIMENT_NUMBERS)}, got {text!r}"
+        )
     return int(number), Path(path)
 
 
@@ -87,7 +91,9 @@ def _omega_argument(text):
     try:
         value = math.pi if text.strip().lower() == "pi" else float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number of rad/s or 'pi', got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"must be a number of rad/s or 'pi', got {text!r}"
+        ) from None
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"must be a positive number of rad/s, got {text!r}")
     return value
@@ -95,6 +101,7 @@ def _omega_argument(text):
 
 def _positive(kind, noun):
     """An argparse type: a positive finite ``kind`` (int or float)."""
+
     def parse(text):
         try:
             value = kind(text)
@@ -103,6 +110,7 @@ def _positive(kind, noun):
         if value is None or not (math.isfinite(value) and value > 0):
             raise argparse.ArgumentTypeError(f"must be a positive {noun}, got {text!r}")
         return value
+
     return parse
 
 
@@ -112,7 +120,9 @@ _positive_float = _positive(float, "number")
 
 # -- commands ---------------------------------------------------------------------------
 def command_experiments(args: argparse.Namespace) -> int:
-    numbers = sorted({int(n) for w in args.which for n in (EXPERIMENT_NUMBERS if w == "all" else [w])})
+    numbers = sorted(
+        {int(n) for w in args.which for n in (EXPERIMENT_NUMBERS if w == "all" else [w])}
+    )
     measured = {}
     for n, path in args.measured:
         try:
@@ -122,15 +132,27 @@ def command_experiments(args: argparse.Namespace) -> int:
         except (ValueError, UnicodeDecodeError) as e:
             raise UsageError(f"--measured: {e}") from None
         if t[-1] < 0 or t[0] > paper.DURATION_S:
-            raise UsageError(f"--measured {n}={path}: its times {t[0]:g}..{t[-1]:g} s miss the run's "
-                             f"0..{paper.DURATION_S:g} s")
+            raise UsageError(
+                f"--measured {n}={path}: its times {t[0]:g}..{t[-1]:g} s miss the run's "
+                f"0..{paper.DURATION_S:g} s"
+            )
         measured[n] = (t, lengths)
     try:
-        outcome = runs.run_experiments(numbers, out=args.out, omega=args.omega, dt=args.dt,
-                                       electrical=args.electrical, legs=args.legs, measured=measured,
-                                       lengths=args.lengths, record_every=args.record_every,
-                                       controllers=args.controller, figure_formats=args.figure_format, dpi=args.dpi,
-                                       log=_log)
+        outcome = runs.run_experiments(
+            numbers,
+            out=args.out,
+            omega=args.omega,
+            dt=args.dt,
+            electrical=args.electrical,
+            legs=args.legs,
+            measured=measured,
+            lengths=args.lengths,
+            record_every=args.record_every,
+            controllers=args.controller,
+            figure_formats=args.figure_format,
+            dpi=args.dpi,
+            log=_log,
+        )
     except ArgumentError as e:
         raise UsageError(f"--{e.argument.replace('_', '-')}: {e}") from None
     print(runs.experiments_table(outcome))
@@ -153,11 +175,16 @@ def command_simulate(args: argparse.Namespace) -> int:
         outcome = runs.run_config(config, args.out, figure_formats=args.figure_format, dpi=args.dpi)
     except ArgumentError as e:
         raise UsageError(f"--out: {e}" if e.argument == "out" else str(e)) from None
-    _log(f"simulated {config.n_steps * config.dt:g} s ({config.n_steps} steps of {config.dt:g} s, "
-         f"{outcome.name}, electrical = {config.model['electrical']}) in {outcome.elapsed_s:.1f} s")
+    _log(
+        f"simulated {config.n_steps * config.dt:g} s ({config.n_steps} steps of {config.dt:g} s, "
+        f"{outcome.name}, electrical = {config.model['electrical']}) in {outcome.elapsed_s:.1f} s"
+    )
     if outcome.cost_mm is not None:
         print(f"E ({outcome.name} vs reference, leg lengths integrated) = {outcome.cost_mm:.4f} mm")
-    print("final leg lengths about home (mm): " + " ".join(f"{v:.3f}" for v in outcome.final_lengths_mm))
+    print(
+        "final leg lengths about home (mm): "
+        + " ".join(f"{v:.3f}" for v in outcome.final_lengths_mm)
+    )
     for line in runs.events_summary(outcome.name, outcome.result.events):
         _log(line)
     _wrote(outcome.written)
@@ -190,8 +217,11 @@ def command_analysis(args: argparse.Namespace) -> int:
 def _examples() -> dict[str, Any]:
     """{name: file} of the shipped example files (TOML run files, the CSV they read, the notebook)."""
     folder = resources.files("stewart_sim.examples")
-    return {f.name: f for f in sorted(folder.iterdir(), key=lambda f: f.name)
-            if f.name.endswith((".toml", ".csv", ".ipynb"))}
+    return {
+        f.name: f
+        for f in sorted(folder.iterdir(), key=lambda f: f.name)
+        if f.name.endswith((".toml", ".csv", ".ipynb"))
+    }
 
 
 def command_identify(args: argparse.Namespace) -> int:
@@ -207,8 +237,15 @@ def command_identify(args: argparse.Namespace) -> int:
 
 def command_sweep(args: argparse.Namespace) -> int:
     try:
-        outcome = run_sweep(args.config, out=args.out, scheduler=args.scheduler, workers=args.workers,
-                            chunk_size=args.chunk_size, progress=sys.stderr.isatty(), log=_log)
+        outcome = run_sweep(
+            args.config,
+            out=args.out,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            chunk_size=args.chunk_size,
+            progress=sys.stderr.isatty(),
+            log=_log,
+        )
     except (ConfigError, ArgumentError, ImportError) as e:
         raise UsageError(str(e)) from None
     print(sweep_summary(outcome))
@@ -217,9 +254,13 @@ def command_sweep(args: argparse.Namespace) -> int:
 
 def command_animate(args: argparse.Namespace) -> int:
     try:
-        path = animate_file(args.result, simulation=args.simulation, out=args.out, fps=args.fps, speed=args.speed)
+        path = animate_file(
+            args.result, simulation=args.simulation, out=args.out, fps=args.fps, speed=args.speed
+        )
     except ArgumentError as e:
-        raise UsageError(f"--{e.argument.replace('_', '-')}: {e}" if e.argument != "npz_path" else str(e)) from None
+        raise UsageError(
+            f"--{e.argument.replace('_', '-')}: {e}" if e.argument != "npz_path" else str(e)
+        ) from None
     except (ValueError, OSError) as e:
         raise UsageError(str(e)) from None
     _wrote([path])
@@ -228,7 +269,11 @@ def command_animate(args: argparse.Namespace) -> int:
 
 def command_export(args: argparse.Namespace) -> int:
     try:
-        model = load_config(args.config).machine.model if args.config is not None else Model(params=paper.params())
+        model = (
+            load_config(args.config).machine.model
+            if args.config is not None
+            else Model(params=paper.params())
+        )
     except ConfigError as e:
         raise UsageError(str(e)) from None
     out = Path(args.out)
@@ -239,7 +284,10 @@ def command_export(args: argparse.Namespace) -> int:
         raise UsageError(str(e)) from None
     except OSError as e:
         raise UsageError(f"--out: cannot write {out}: {e.strerror or e}") from None
-    _log(f"{args.format}: {model!r} (the closed chains as equality constraints, ctrl = leg forces in N)")
+    _log(
+        f"{args.format}: {model!r} (the closed chains as equality constraints, ctrl = leg forces "
+        "in N)"
+    )
     _wrote([out])
     return 0
 
@@ -258,136 +306,273 @@ def command_example_config(args: argparse.Namespace) -> int:
         return 0
     name = args.name if args.name.endswith(".toml") else f"{args.name}.toml"
     if name not in examples:
-        raise UsageError(f"no example {args.name!r}; examples: "
-                         f"{', '.join(n.removesuffix('.toml') for n in examples if n.endswith('.toml'))}")
+        raise UsageError(
+            f"no example {args.name!r}; examples: "
+            f"{', '.join(n.removesuffix('.toml') for n in examples if n.endswith('.toml'))}"
+        )
     sys.stdout.write(examples[name].read_text(encoding="utf-8"))
     return 0
 
 
 def run_derive(command: str, rest: list[str]) -> int:
     """``python -m stewart_sim.derive [--check] rest...`` in a subprocess; its exit code."""
-    return subprocess.call([sys.executable, "-m", "stewart_sim.derive", *PASSTHROUGH[command], *rest])
+    return subprocess.call(
+        [sys.executable, "-m", "stewart_sim.derive", *PASSTHROUGH[command], *rest]
+    )
 
 
 def _figure_arguments(parser: argparse.ArgumentParser, formats: Any, dpi: Any) -> None:
     """--figure-format and --dpi, with the given defaults (None: the TOML's)."""
-    parser.add_argument("--figure-format", nargs="+", default=formats, metavar="FMT",
-                        help="figure formats: png, pdf, svg (default " + ("png" if formats else "the TOML's") + ")")
-    parser.add_argument("--dpi", type=_positive_int, default=dpi,
-                        help="PNG resolution (default " + (f"{dpi}" if dpi else "the TOML's, else 150") + ")")
+    parser.add_argument(
+        "--figure-format",
+        nargs="+",
+        default=formats,
+        metavar="FMT",
+        help="figure formats: png, pdf, svg (default " + ("png" if formats else "the TOML's") + ")",
+    )
+    parser.add_argument(
+        "--dpi",
+        type=_positive_int,
+        default=dpi,
+        help="PNG resolution (default " + (f"{dpi}" if dpi else "the TOML's, else 150") + ")",
+    )
 
 
 # -- main -------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     model_based = ("computed-torque", "passivity", "feedforward-pd")
 
-    parser = argparse.ArgumentParser(prog="stewart-sim", description=__doc__.split("\n")[0],
-                                     epilog="Exit codes: 0 success, 2 bad input, 1 failure while running.")
+    parser = argparse.ArgumentParser(
+        prog="stewart-sim",
+        description=__doc__.split("\n")[0],
+        epilog="Exit codes: 0 success, 2 bad input, 1 failure while running.",
+    )
     parser.add_argument("--version", action="version", version=f"stewart-sim {__version__}")
     parser.add_argument("--traceback", action="store_true", help="show the traceback of a failure")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
-    e = sub.add_parser("experiments", help="run the paper's experiments (Sim-A, Sim-B, exact)",
-                       description="Run the paper's experiments [67]-[69] and write, into --out, per experiment "
-                                   "experiment_N.csv/.npz/.png, and cost.csv and params.json; print the cost "
-                                   f"table like the paper's Table 5.  {OMEGA_NOTE}.")
-    e.add_argument("which", nargs="*", default=["all"], type=_experiment_argument, metavar="{1,2,3,all}",
-                   help="experiments to run (default all)")
+    e = sub.add_parser(
+        "experiments",
+        help="run the paper's experiments (Sim-A, Sim-B, exact)",
+        description="Run the paper's experiments [67]-[69] and write, into --out, per experiment "
+        "experiment_N.csv/.npz/.png, and cost.csv and params.json; print the cost "
+        f"table like the paper's Table 5.  {OMEGA_NOTE}.",
+    )
+    e.add_argument(
+        "which",
+        nargs="*",
+        default=["all"],
+        type=_experiment_argument,
+        metavar="{1,2,3,all}",
+        help="experiments to run (default all)",
+    )
     e.add_argument("--out", default="results", help="output folder (default results)")
-    e.add_argument("--omega", type=_omega_argument, default=DEFAULT_OMEGA,
-                   help="frequency w in rad/s, a number or 'pi' (default pi)")
-    e.add_argument("--dt", type=_positive_float, default=1e-5,
-                   help="RK4 step in s (default 1e-5; < ~1.04e-4 for dynamic)")
-    e.add_argument("--electrical", choices=tuple(ELECTRICAL), default="dynamic",
-                   help="motor current as a state (dynamic) or neglecting the inductance (static)")
-    e.add_argument("--legs", choices=tuple(LEG_MODELS), default="lumped", help="leg mass model (default lumped)")
-    e.add_argument("--measured", type=_measured_argument, action="append", default=[], metavar="N=FILE",
-                   help="measured leg lengths of experiment N: CSV with a header, time (s) and six legs (mm)")
-    e.add_argument("--lengths", choices=tuple(LENGTH_SOURCES), default="integrated",
-                   help="leg lengths compared and plotted: integrated from ldd [66] (default, the paper's "
-                        "Figure 9; the leg loop feeds these back) or from the pose X by [6]")
-    e.add_argument("--record-every", type=_positive_int, default=None, metavar="K",
-                   help="record every K steps (default: about every 1 ms)")
+    e.add_argument(
+        "--omega",
+        type=_omega_argument,
+        default=DEFAULT_OMEGA,
+        help="frequency w in rad/s, a number or 'pi' (default pi)",
+    )
+    e.add_argument(
+        "--dt",
+        type=_positive_float,
+        default=1e-5,
+        help="RK4 step in s (default 1e-5; < ~1.04e-4 for dynamic)",
+    )
+    e.add_argument(
+        "--electrical",
+        choices=tuple(ELECTRICAL),
+        default="dynamic",
+        help="motor current as a state (dynamic) or neglecting the inductance (static)",
+    )
+    e.add_argument(
+        "--legs",
+        choices=tuple(LEG_MODELS),
+        default="lumped",
+        help="leg mass model (default lumped)",
+    )
+    e.add_argument(
+        "--measured",
+        type=_measured_argument,
+        action="append",
+        default=[],
+        metavar="N=FILE",
+        help="measured leg lengths of experiment N: CSV with a header, time (s) and six legs (mm)",
+    )
+    e.add_argument(
+        "--lengths",
+        choices=tuple(LENGTH_SOURCES),
+        default="integrated",
+        help="leg lengths compared and plotted: integrated from ldd [66] (default, the paper's "
+        "Figure 9; the leg loop feeds these back) or from the pose X by [6]",
+    )
+    e.add_argument(
+        "--record-every",
+        type=_positive_int,
+        default=None,
+        metavar="K",
+        help="record every K steps (default: about every 1 ms)",
+    )
     _figure_arguments(e, ("png",), 150)
-    e.add_argument("--controller", action="append", default=[], choices=model_based,
-                   help="also run each simulation under this controller, with its default gains "
-                        "(stewart_sim.controllers); repeatable")
+    e.add_argument(
+        "--controller",
+        action="append",
+        default=[],
+        choices=model_based,
+        help="also run each simulation under this controller, with its default gains "
+        "(stewart_sim.controllers); repeatable",
+    )
     e.set_defaults(run=command_experiments)
 
-    s = sub.add_parser("simulate", help="run a simulation described by a TOML file",
-                       description="Run the simulation a TOML file describes (see `stewart-sim example-config`); "
-                                   "write <stem>.csv/.npz/.png and <stem>.params.json.")
+    s = sub.add_parser(
+        "simulate",
+        help="run a simulation described by a TOML file",
+        description="Run the simulation a TOML file describes (see `stewart-sim example-config`); "
+        "write <stem>.csv/.npz/.png and <stem>.params.json.",
+    )
     s.add_argument("config", type=Path, help="TOML file")
     s.add_argument("--out", default=None, help="output folder (default [output] dir, else results)")
     _figure_arguments(s, None, None)
     s.set_defaults(run=command_simulate)
 
     for name, doc in ANALYSES.items():
-        a = sub.add_parser(name, help=doc, description=f"{doc[0].upper()}{doc[1:]}, from a TOML file "
-                           "([model], [params] and its section; see `stewart-sim example-config my_platform`); writes its "
-                           "CSV, JSON and PNG into --out.")
+        a = sub.add_parser(
+            name,
+            help=doc,
+            description=f"{doc[0].upper()}{doc[1:]}, from a TOML file "
+            "([model], [params] and its section; see `stewart-sim example-config my_platform`); "
+            "writes its "
+            "CSV, JSON and PNG into --out.",
+        )
         a.add_argument("config", type=Path, help="TOML file")
-        a.add_argument("--out", default=None, help="output folder (default [output] dir, else results)")
+        a.add_argument(
+            "--out", default=None, help="output folder (default [output] dir, else results)"
+        )
         a.set_defaults(run=command_analysis)
 
-    i = sub.add_parser("identify", help="fit Params fields to a measured record (voltages in, encoder lengths out)",
-                       description="Replay a record's voltages (CSV: t_s, voltage1_V..voltage6_V, l1_mm..l6_mm, "
-                                   "optionally current1_A..current6_A) and fit the named Params fields by least "
-                                   "squares; write identified.json (values, standard deviations, correlations) and "
-                                   "identified.png into --out.")
+    i = sub.add_parser(
+        "identify",
+        help="fit Params fields to a measured record (voltages in, encoder lengths out)",
+        description="Replay a record's voltages (CSV: t_s, voltage1_V..voltage6_V, l1_mm..l6_mm, "
+        "optionally current1_A..current6_A) and fit the named Params fields by least "
+        "squares; write identified.json (values, standard deviations, correlations) and "
+        "identified.png into --out.",
+    )
     i.add_argument("record", type=Path, help="the measured record (CSV)")
     i.add_argument("--fit", required=True, metavar="NAME[,NAME...]", help="Params fields to fit")
-    i.add_argument("--config", type=Path, default=None, help="TOML run file of the machine (default the paper's)")
-    i.add_argument("--out", default=None, help="output folder (default <[output] dir>/identify, else results/identify)")
+    i.add_argument(
+        "--config",
+        type=Path,
+        default=None,
+        help="TOML run file of the machine (default the paper's)",
+    )
+    i.add_argument(
+        "--out",
+        default=None,
+        help="output folder (default <[output] dir>/identify, else results/identify)",
+    )
     i.set_defaults(run=command_identify)
 
-    w = sub.add_parser("sweep", help="a sweep or Monte Carlo over a simulate TOML's keys ([sweep]), locally or on Dask",
-                       description="Run the simulation of a TOML file for every value set of its [sweep] table "
-                                   "(Cartesian product of arrays, or [sweep.random] Monte Carlo) and write one row "
-                                   "per run into sweep.csv, with sweep.json and sweep.png; an interrupted sweep "
-                                   "resumes.  Locally on every core, or on a Dask cluster (--scheduler).")
+    w = sub.add_parser(
+        "sweep",
+        help="a sweep or Monte Carlo over a simulate TOML's keys ([sweep]), locally or on Dask",
+        description="Run the simulation of a TOML file for every value set of its [sweep] table "
+        "(Cartesian product of arrays, or [sweep.random] Monte Carlo) and write one row "
+        "per run into sweep.csv, with sweep.json and sweep.png; an interrupted sweep "
+        "resumes.  Locally on every core, or on a Dask cluster (--scheduler).",
+    )
     w.add_argument("config", type=Path, help="TOML file with a [sweep] table")
     w.add_argument("--out", default=None, help="output folder (default [output] dir, else results)")
-    w.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler, e.g. tcp://host:8786")
-    w.add_argument("--workers", type=_positive_int, default=None, help="local threads (default every core)")
-    w.add_argument("--chunk-size", type=_positive_int, default=None, metavar="N",
-                   help="runs per Dask task (default runs / (4 x the cluster's threads))")
+    w.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="a Dask scheduler, e.g. tcp://host:8786",
+    )
+    w.add_argument(
+        "--workers", type=_positive_int, default=None, help="local threads (default every core)"
+    )
+    w.add_argument(
+        "--chunk-size",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="runs per Dask task (default runs / (4 x the cluster's threads))",
+    )
     w.set_defaults(run=command_sweep)
 
-    a = sub.add_parser("animate", help="a 3-D animation of a run's NPZ (GIF, MP4 where ffmpeg exists, HTML)",
-                       description="Animate a run's NPZ (base, platform and its frame, the six legs as cylinder and "
-                                   "piston, the platform centre's trail, the leg lengths beside): .gif (pillow), .mp4 "
-                                   "(only where ffmpeg exists) or .html (plays in Jupyter).")
+    a = sub.add_parser(
+        "animate",
+        help="a 3-D animation of a run's NPZ (GIF, MP4 where ffmpeg exists, HTML)",
+        description="Animate a run's NPZ (base, platform and its frame, the six legs as cylinder "
+        "and "
+        "piston, the platform centre's trail, the leg lengths beside): .gif (pillow), .mp4 "
+        "(only where ffmpeg exists) or .html (plays in Jupyter).",
+    )
     a.add_argument("result", type=Path, help="a run's NPZ (experiment_N.npz, <stem>.npz)")
-    a.add_argument("--out", default=None, help="FILE.gif, .mp4 or .html (default <stem>.gif beside the NPZ)")
-    a.add_argument("--fps", type=_positive_float, default=30.0, help="frames per second (default 30)")
-    a.add_argument("--speed", type=_positive_float, default=1.0, help="run seconds per second of film (default 1)")
-    a.add_argument("--simulation", default=None, help="which simulation of the file (default the first)")
+    a.add_argument(
+        "--out", default=None, help="FILE.gif, .mp4 or .html (default <stem>.gif beside the NPZ)"
+    )
+    a.add_argument(
+        "--fps", type=_positive_float, default=30.0, help="frames per second (default 30)"
+    )
+    a.add_argument(
+        "--speed",
+        type=_positive_float,
+        default=1.0,
+        help="run seconds per second of film (default 1)",
+    )
+    a.add_argument(
+        "--simulation", default=None, help="which simulation of the file (default the first)"
+    )
     a.set_defaults(run=command_animate)
 
-    m = sub.add_parser("export", help="write the machine as a MuJoCo model (mjcf)",
-                       description="Write the machine of a TOML file (default the paper's) as a MuJoCo MJCF model: "
-                                   "the platform a free body, each leg a universal joint, a cylinder, a slide joint "
-                                   "and a piston, the closed chains as equality constraints, six force actuators "
-                                   "(ctrl = leg force in N), gravity, and the home pose.  URDF cannot hold the "
-                                   "closed chains (stewart_sim.export).")
+    m = sub.add_parser(
+        "export",
+        help="write the machine as a MuJoCo model (mjcf)",
+        description="Write the machine of a TOML file (default the paper's) as a MuJoCo MJCF "
+        "model: "
+        "the platform a free body, each leg a universal joint, a cylinder, a slide joint "
+        "and a piston, the closed chains as equality constraints, six force actuators "
+        "(ctrl = leg force in N), gravity, and the home pose.  URDF cannot hold the "
+        "closed chains (stewart_sim.export).",
+    )
     m.add_argument("format", choices=("mjcf",), help="mjcf")
-    m.add_argument("--config", type=Path, default=None, help="TOML run file of the machine (default the paper's)")
+    m.add_argument(
+        "--config",
+        type=Path,
+        default=None,
+        help="TOML run file of the machine (default the paper's)",
+    )
     m.add_argument("--out", required=True, help="the file to write, e.g. stewart.xml")
     m.set_defaults(run=command_export)
 
-    x = sub.add_parser("example-config", help="print an example TOML run file, or copy them all",
-                       description="Print an example TOML run file (simulate: the paper's machine; my_platform: "
-                                   "your own platform under every command; forward_kinematics), or --copy every "
-                                   "example, with the CSV files they read, into a folder.")
-    x.add_argument("name", nargs="?", default="simulate", help="simulate (default), my_platform, forward_kinematics")
+    x = sub.add_parser(
+        "example-config",
+        help="print an example TOML run file, or copy them all",
+        description="Print an example TOML run file (simulate: the paper's machine; my_platform: "
+        "your own platform under every command; forward_kinematics), or --copy every "
+        "example, with the CSV files they read, into a folder.",
+    )
+    x.add_argument(
+        "name",
+        nargs="?",
+        default="simulate",
+        help="simulate (default), my_platform, forward_kinematics",
+    )
     x.add_argument("--copy", metavar="DIR", default=None, help="copy every example file into DIR")
     x.set_defaults(run=command_example_config)
 
-    sub.add_parser("derive", help="re-derive generated/ (python -m stewart_sim.derive; needs sympy)",
-                   add_help=False)
-    sub.add_parser("check-generated", help="compare generated/ with a fresh derivation (needs sympy)",
-                   add_help=False)
+    sub.add_parser(
+        "derive",
+        help="re-derive generated/ (python -m stewart_sim.derive; needs sympy)",
+        add_help=False,
+    )
+    sub.add_parser(
+        "check-generated",
+        help="compare generated/ with a fresh derivation (needs sympy)",
+        add_help=False,
+    )
     return parser
 
 
@@ -396,9 +581,11 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     first = next((k for k, a in enumerate(argv) if not a.startswith("-")), None)
     if first is not None and argv[first] in PASSTHROUGH:
-        return run_derive(argv[first], argv[first + 1:])
+        return run_derive(argv[first], argv[first + 1 :])
     previous_format = warnings.formatwarning
-    warnings.formatwarning = lambda message, category, *rest, **kw: f"stewart-sim: warning: {message}\n"
+    warnings.formatwarning = lambda message, category, *rest, **kw: (
+        f"stewart-sim: warning: {message}\n"
+    )
     try:
         return _main(argv)
     finally:
@@ -409,7 +596,7 @@ def _main(argv: list[str]) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-    except SystemExit as e:          # --help, --version (0) or a usage error (2), already printed
+    except SystemExit as e:  # --help, --version (0) or a usage error (2), already printed
         return e.code if isinstance(e.code, int) else 0 if e.code is None else 2
     if args.command is None:
         parser.print_help(sys.stderr)

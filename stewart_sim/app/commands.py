@@ -11,17 +11,17 @@ and summary (``io.results``) and its figure (``viz.figures``) into the output fo
     outcome = commands.run_workspace(config.load_config("examples/my_platform.toml"), out="ws")
     print("\\n".join(outcome.summary))
 """
+
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-import warnings
 
 from ..analysis import linearization, sizing, workspace
 from ..analysis.identify import fit_names, identify
@@ -30,21 +30,29 @@ from ..core.errors import ArgumentError, ConfigError
 from ..io.files import RunFolder
 from ..io.readers import read_measured_csv, read_record_csv
 from ..io.results import write_result
-from ..viz.figures import figure_of, poses_figure
-from ..viz.plots import save_png
 from ..machine.machine import Machine
 from ..model.model import Model
 from ..presets import paper
+from ..viz.figures import figure_of, poses_figure
+from ..viz.plots import save_png
 from .config import ANALYSIS_KEYS, Config, Section, load_config
 
-__all__ = ["AnalysisOutcome", "run_workspace", "run_sizing", "run_linearize", "run_forward_kinematics",
-           "run_identify", "WORKSPACE_KINDS", "COMMANDS"]
+__all__ = [
+    "AnalysisOutcome",
+    "run_workspace",
+    "run_sizing",
+    "run_linearize",
+    "run_forward_kinematics",
+    "run_identify",
+    "WORKSPACE_KINDS",
+    "COMMANDS",
+]
 
 
 @dataclass
 class AnalysisOutcome:
-    result: Any          # the analysis' result object
-    summary: list[str]   # lines to print
+    result: Any  # the analysis' result object
+    summary: list[str]  # lines to print
     written: list[Path]  # paths
 
 
@@ -58,8 +66,12 @@ def _vector(section: Section, key: str, n: int, default: Any) -> Any:
     if key not in section.table:
         return default
     value = section.table[key]
-    if not (type(value) is list and len(value) == n and all(type(v) in (int, float) for v in value)
-            and all(math.isfinite(v) for v in value)):
+    if not (
+        type(value) is list
+        and len(value) == n
+        and all(type(v) in (int, float) for v in value)
+        and all(math.isfinite(v) for v in value)
+    ):
         raise section.error(key, f"must be an array of {n} finite numbers, got {value!r}")
     return np.array(value, dtype=float)
 
@@ -69,11 +81,20 @@ def _checked(section: Section, call: Callable[[], Any]) -> Any:
     try:
         return call()
     except ArgumentError as e:
-        raise ConfigError(f"{section.path}: [{section.name}] {e}", section.path, section.name) from None
+        raise ConfigError(
+            f"{section.path}: [{section.name}] {e}", section.path, section.name
+        ) from None
 
 
-def _save(config: Config, out: Any, command: str, result: Any, stem: str, summary: list[str],
-          **settings: Any) -> AnalysisOutcome:
+def _save(
+    config: Config,
+    out: Any,
+    command: str,
+    result: Any,
+    stem: str,
+    summary: list[str],
+    **settings: Any,
+) -> AnalysisOutcome:
     """Write the result's tables, summary and figure into ``out``, else <[output] dir>/<command>
     (so that the commands of one file do not replace each other's files)."""
     folder = RunFolder(out if out is not None else config.out / command)
@@ -95,8 +116,11 @@ def run_workspace(config: Config, out: Any = None) -> AnalysisOutcome:
     conditioning_map, saved as <stem>.csv/.json/.png."""
     s = _section(config, "workspace")
     kind = s.get("kind", "string", "constant-orientation", WORKSPACE_KINDS)
-    allowed = {"constant-orientation": ("orientation", "resolution"), "orientation": ("position", "resolution"),
-               "conditioning": ("plane", "center", "extent", "resolution")}[kind]
+    allowed = {
+        "constant-orientation": ("orientation", "resolution"),
+        "orientation": ("position", "resolution"),
+        "conditioning": ("plane", "center", "extent", "resolution"),
+    }[kind]
     for key in s.table:
         if key not in ("kind", *allowed):
             raise s.error(key, f"is not a key of kind = {kind!r} (allowed: {', '.join(allowed)})")
@@ -104,21 +128,41 @@ def run_workspace(config: Config, out: Any = None) -> AnalysisOutcome:
     resolution = s.get("resolution", "integer", None, positive=True)
     options = {} if resolution is None else {"resolution": resolution}
     if kind == "constant-orientation":
-        result = _checked(s, lambda: workspace.constant_orientation(
-            model, _vector(s, "orientation", 3, np.zeros(3)), **options))
-        summary = [f"constant-orientation workspace: {result.volume * 1e6:.4f} cm^3 +- {result.volume_error * 1e6:.2g}"
-                   f" cm^3 ({result.method})"]
+        result = _checked(
+            s,
+            lambda: workspace.constant_orientation(
+                model, _vector(s, "orientation", 3, np.zeros(3)), **options
+            ),
+        )
+        summary = [
+            f"constant-orientation workspace: {result.volume * 1e6:.4f} cm^3 +- "
+            f"{result.volume_error * 1e6:.2g}"
+            f" cm^3 ({result.method})"
+        ]
     elif kind == "orientation":
-        result = _checked(s, lambda: workspace.orientation(model, _vector(s, "position", 3, None), **options))
-        summary = [f"orientation workspace: {result.volume:.5g} rad^3 +- {result.volume_error:.2g} rad^3"]
+        result = _checked(
+            s, lambda: workspace.orientation(model, _vector(s, "position", 3, None), **options)
+        )
+        summary = [
+            f"orientation workspace: {result.volume:.5g} rad^3 +- {result.volume_error:.2g} rad^3"
+        ]
     else:
         extent = s.get("extent", "number", None, positive=True)
-        result = _checked(s, lambda: workspace.conditioning_map(
-            model, s.get("plane", "string", "xy", tuple(workspace.PLANES)), _vector(s, "center", 6, None),
-            extent, **options))
+        result = _checked(
+            s,
+            lambda: workspace.conditioning_map(
+                model,
+                s.get("plane", "string", "xy", tuple(workspace.PLANES)),
+                _vector(s, "center", 6, None),
+                extent,
+                **options,
+            ),
+        )
         values = result.condition[result.reachable & np.isfinite(result.condition)]
-        summary = [f"conditioning over the {result.plane} plane: {values.min():.4g} to {values.max():.4g} "
-                   f"on {int(result.reachable.sum())} reachable poses of {result.reachable.size}"]
+        summary = [
+            f"conditioning over the {result.plane} plane: {values.min():.4g} to {values.max():.4g} "
+            f"on {int(result.reachable.sum())} reachable poses of {result.reachable.size}"
+        ]
     return _save(config, out, "workspace", result, config.path.stem, summary, kind=kind)
 
 
@@ -129,14 +173,25 @@ def run_sizing(config: Config, out: Any = None) -> AnalysisOutcome:
     <stem>.csv (the series), <stem>_sizing.csv (the table), .json and .png."""
     s = _section(config, "sizing")
     if config.trajectory is None or not hasattr(config.trajectory, "evaluate"):
-        raise ConfigError(f"{config.path}: [sizing] needs a pose trajectory in [trajectory]", config.path, "trajectory")
+        raise ConfigError(
+            f"{config.path}: [sizing] needs a pose trajectory in [trajectory]",
+            config.path,
+            "trajectory",
+        )
     dt = s.get("dt", "number", 1e-3, positive=True, unit="s")
     end = getattr(config.trajectory, "end_time", None)
     duration = s.get("duration", "number", end or 2.0, positive=True, unit="s")
     if duration / dt > 1e7:
-        raise s.error("dt", f"= {dt:g} s makes {duration / dt:.3g} samples over {duration:g} s (at most 1e7)")
-    limit = s.get("voltage_limit", "number", getattr(config.controller, "voltage_limit", None), positive=True,
-                  unit="V")
+        raise s.error(
+            "dt", f"= {dt:g} s makes {duration / dt:.3g} samples over {duration:g} s (at most 1e7)"
+        )
+    limit = s.get(
+        "voltage_limit",
+        "number",
+        getattr(config.controller, "voltage_limit", None),
+        positive=True,
+        unit="V",
+    )
     t = np.arange(int(round(duration / dt)) + 1) * dt
     result = _checked(s, lambda: sizing.inverse_dynamics_of(config.machine, config.trajectory, t))
     report = sizing.sizing_report(result, limit)
@@ -158,10 +213,16 @@ def run_linearize(config: Config, out: Any = None) -> AnalysisOutcome:
         raise s.error("f_max_hz", f"= {f_max:g} Hz must be above f_min_hz = {f_min:g} Hz")
     system = _checked(s, lambda: linearization.linearize_machine(machine, x=pose))
     results = linearization.analyse(system, np.geomspace(f_min, f_max, n))
-    what = ", ".join(f"{k} {v}" if k == "electrical" else str(v) for k, v in system.description.items())
-    summary = [f"the machine at the static hold ({what}): {len(system.state_names)} states; modes "
-               "(kind, frequency, damping ratio):"]
-    summary += [f"  {m.kind:>11} {m.frequency_hz:12.6g} Hz  {m.damping_ratio:+.4f}" for m in results.modes]
+    what = ", ".join(
+        f"{k} {v}" if k == "electrical" else str(v) for k, v in system.description.items()
+    )
+    summary = [
+        f"the machine at the static hold ({what}): {len(system.state_names)} states; modes "
+        "(kind, frequency, damping ratio):"
+    ]
+    summary += [
+        f"  {m.kind:>11} {m.frequency_hz:12.6g} Hz  {m.damping_ratio:+.4f}" for m in results.modes
+    ]
     if results.response is None:
         summary.append(f"no frequency response or Bode plots: {linearization.CONTROL_EXTRA}")
     return _save(config, out, "linearize", results, config.path.stem, summary)
@@ -186,14 +247,28 @@ def run_forward_kinematics(config: Config, out: Any = None) -> AnalysisOutcome:
     stem = f"{config.path.stem}_poses"
     folder = RunFolder(out if out is not None else config.out / "forward-kinematics")
     with folder:
-        write_result(result, folder, stem, command="forward-kinematics", config=str(config.path), file=str(path))
-        save_png(poses_figure(result, f"{path.name}: poses by forward kinematics"), folder.path(f"{stem}.png"))
-    summary = [f"forward kinematics of {len(t)} samples: largest leg-length residual {result.residual_m:.3g} m"]
+        write_result(
+            result,
+            folder,
+            stem,
+            command="forward-kinematics",
+            config=str(config.path),
+            file=str(path),
+        )
+        save_png(
+            poses_figure(result, f"{path.name}: poses by forward kinematics"),
+            folder.path(f"{stem}.png"),
+        )
+    summary = [
+        f"forward kinematics of {len(t)} samples: largest leg-length residual "
+        f"{result.residual_m:.3g} m"
+    ]
     return AnalysisOutcome(result, summary, [folder.final(n) for n in folder.names])
 
 
-def run_identify(record_path: Any, fit: Any, config_path: Any = None, out: Any = None,
-                 **options: Any) -> AnalysisOutcome:
+def run_identify(
+    record_path: Any, fit: Any, config_path: Any = None, out: Any = None, **options: Any
+) -> AnalysisOutcome:
     """The command ``stewart-sim identify RECORD.csv --fit NAME[,NAME...] [--config RUN.toml]
     [--out DIR]``: the machine of the TOML file (default the paper's machine), the record
     (io.readers.read_record_csv), ``analysis.identify`` with ``options``, saved into ``out``
@@ -213,7 +288,7 @@ def run_identify(record_path: Any, fit: Any, config_path: Any = None, out: Any =
         raise ArgumentError("record", f"record: {path} is not UTF-8 text: {e}") from None
     names = fit_names(fit)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")        # the warnings are in the result and its summary
+        warnings.simplefilter("ignore")  # the warnings are in the result and its summary
         result = identify(machine, record, names, **options)
     folder = RunFolder(default_out if out is None else out)
     with folder:
@@ -223,9 +298,21 @@ def run_identify(record_path: Any, fit: Any, config_path: Any = None, out: Any =
 
 
 COMMANDS: dict[str, tuple[Callable[[Config, Any], AnalysisOutcome], str]] = {
-    "workspace": (run_workspace, "reachable positions or orientations, or a conditioning map ([workspace])"),
-    "size": (run_sizing, "inverse dynamics of [trajectory] through the actuators, and a sizing report ([sizing])"),
-    "linearize": (run_linearize, "the machine linearized at a static hold: modes and Bode plots ([linearize])"),
-    "forward-kinematics": (run_forward_kinematics, "poses from a file of leg lengths ([forward_kinematics])"),
+    "workspace": (
+        run_workspace,
+        "reachable positions or orientations, or a conditioning map ([workspace])",
+    ),
+    "size": (
+        run_sizing,
+        "inverse dynamics of [trajectory] through the actuators, and a sizing report ([sizing])",
+    ),
+    "linearize": (
+        run_linearize,
+        "the machine linearized at a static hold: modes and Bode plots ([linearize])",
+    ),
+    "forward-kinematics": (
+        run_forward_kinematics,
+        "poses from a file of leg lengths ([forward_kinematics])",
+    ),
 }
 """The analysis commands: the function each calls, and what it does."""

@@ -7,6 +7,7 @@ found from the ``argument`` of the object's own ArgumentError).
 One file layout for every command: [model] and [params] (or the circular layout's keys) make
 the machine; [trajectory] a motion; [input], [controller], [run], [output] a simulation; and
 [workspace], [sizing], [linearize], [forward_kinematics] the analyses (``ANALYSIS_KEYS``)."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -19,7 +20,7 @@ import numpy as np
 
 if sys.version_info >= (3, 11):
     import tomllib
-else:                                      # Python 3.10
+else:  # Python 3.10
     import tomli as tomllib
 
 from ..core.errors import ArgumentError, ConfigError
@@ -36,8 +37,21 @@ from ..presets import paper
 from ..viz.plots import DEFAULT_DPI, FIGURE_FORMATS, check_dpi, check_formats
 from .trajectory_table import trajectory_from_table
 
-__all__ = ["Config", "ConfigError", "Section", "load_config", "config_from_data", "read_toml", "SECTIONS",
-           "ANALYSIS_KEYS", "LAYOUT_KEYS", "INPUT_KINDS", "OUTPUT_KEYS", "default_record_every", "toml_key"]
+__all__ = [
+    "Config",
+    "ConfigError",
+    "Section",
+    "load_config",
+    "config_from_data",
+    "read_toml",
+    "SECTIONS",
+    "ANALYSIS_KEYS",
+    "LAYOUT_KEYS",
+    "INPUT_KINDS",
+    "OUTPUT_KEYS",
+    "default_record_every",
+    "toml_key",
+]
 
 
 OUTPUT_KEYS = {**{fmt: fmt for fmt in SERIES_WRITERS}, "plot": "png"}
@@ -76,7 +90,14 @@ SECTIONS = ("model", "params", "trajectory", "input", "controller", "run", "outp
 LAYOUT_KEYS = ("base_radius", "platform_radius", "base_separation_deg", "platform_separation_deg")
 """[params] keys of Params.circular, the usual circular layout (with home_height, platform_mass
 and platform_inertia, default the paper's, and any other field)."""
-_TOML_TYPES = {bool: "boolean", int: "integer", float: "float", str: "string", list: "array", dict: "table"}
+_TOML_TYPES = {
+    bool: "boolean",
+    int: "integer",
+    float: "float",
+    str: "string",
+    list: "array",
+    dict: "table",
+}
 
 
 def _toml_type(value):
@@ -93,28 +114,41 @@ class Section:
                 raise self.error(key, f"is not a known key{note} (allowed: {', '.join(allowed)})")
 
     def error(self, key: str, message: str) -> ConfigError:
-        return ConfigError(f"{self.path}: {self.name}.{key} {message}", self.path, f"{self.name}.{key}")
+        return ConfigError(
+            f"{self.path}: {self.name}.{key} {message}", self.path, f"{self.name}.{key}"
+        )
 
     def refused(self, error: ArgumentError) -> ConfigError:
         """A ConfigError naming the TOML key of an object's ArgumentError (``toml_key``)."""
         key = toml_key(error, self.name)
         return ConfigError(f"{self.path}: {key}: {error}", self.path, key)
 
-    def get(self, key: str, kind: str, default: Any, choices: Any = None, positive: bool = False,
-            unit: str = "") -> Any:
+    def get(
+        self,
+        key: str,
+        kind: str,
+        default: Any,
+        choices: Any = None,
+        positive: bool = False,
+        unit: str = "",
+    ) -> Any:
         """The value of ``key`` (``default`` if absent) checked to be a ``kind`` ("number",
         "integer", "string", "boolean"), one of ``choices``, and > 0 if ``positive``."""
         if key not in self.table:
             return default
         value = self.table[key]
-        ok = {"number": type(value) in (int, float), "integer": type(value) is int,
-              "string": type(value) is str, "boolean": type(value) is bool}[kind]
+        ok = {
+            "number": type(value) in (int, float),
+            "integer": type(value) is int,
+            "string": type(value) is str,
+            "boolean": type(value) is bool,
+        }[kind]
         if not ok:
             raise self.error(key, f"must be a {kind}, got {_toml_type(value)} {value!r}")
         if kind == "number":
             try:
                 value = float(value)
-            except OverflowError:                    # a TOML integer beyond a float
+            except OverflowError:  # a TOML integer beyond a float
                 raise self.error(key, f"= {str(value)[:20]}... is too large for a number") from None
             if not math.isfinite(value):
                 raise self.error(key, f"must be a finite number, got {value!r}")
@@ -142,7 +176,9 @@ def _params(path: Path, table: dict[str, Any]) -> Params:
     if layout:
         missing = [key for key in LAYOUT_KEYS if key not in table]
         if missing:
-            raise section.error(missing[0], f"is missing: the circular layout needs {', '.join(LAYOUT_KEYS)}")
+            raise section.error(
+                missing[0], f"is missing: the circular layout needs {', '.join(LAYOUT_KEYS)}"
+            )
         for key in ("base_joints", "platform_joints"):
             if key in table:
                 raise section.error(key, "cannot be given with the circular layout's keys")
@@ -150,10 +186,13 @@ def _params(path: Path, table: dict[str, Any]) -> Params:
             if type(value) not in (int, float):
                 raise section.error(key, f"must be a number, got {_toml_type(value)} {value!r}")
         try:
-            params = Params.circular(**layout, home_height=table.get("home_height", params.home_height),
-                                     platform_mass=table.get("platform_mass", params.platform_mass),
-                                     platform_inertia=table.get("platform_inertia", params.platform_inertia),
-                                     like=params)
+            params = Params.circular(
+                **layout,
+                home_height=table.get("home_height", params.home_height),
+                platform_mass=table.get("platform_mass", params.platform_mass),
+                platform_inertia=table.get("platform_inertia", params.platform_inertia),
+                like=params,
+            )
         except ArgumentError as e:
             raise section.refused(e) from None
         table = {k: v for k, v in table.items() if k not in LAYOUT_KEYS}
@@ -161,7 +200,9 @@ def _params(path: Path, table: dict[str, Any]) -> Params:
         array = np.ndim(getattr(params, key)) > 0
         if not (_is_number_array(value) if array else type(value) in (int, float)):
             kind = "array of numbers" if array else "number"
-            raise section.error(key, f"must be a{'n' if array else ''} {kind}, got {_toml_type(value)} {value!r}")
+            raise section.error(
+                key, f"must be a{'n' if array else ''} {kind}, got {_toml_type(value)} {value!r}"
+            )
         try:
             params = dataclasses.replace(params, **{key: value})
         except ArgumentError as e:
@@ -172,20 +213,27 @@ def _params(path: Path, table: dict[str, Any]) -> Params:
 @dataclasses.dataclass
 class Config:
     """A run described by a TOML file (see examples/simulate.toml); paths are absolute."""
+
     path: Path
-    model: dict[str, str]   # jacobian, angular_velocity, legs, electrical
-    machine: Machine     # the model with these options and params
-    input: dict[str, Any]   # kind, and number + omega (experiment) or voltage / file and voltages (n_steps, 6)
-    dt: float            # s
-    n_steps: int         # steps of dt
+    model: dict[str, str]  # jacobian, angular_velocity, legs, electrical
+    machine: Machine  # the model with these options and params
+    input: dict[
+        str, Any
+    ]  # kind, and number + omega (experiment) or voltage / file and voltages (n_steps, 6)
+    dt: float  # s
+    n_steps: int  # steps of dt
     record_every: int
     out: Path
-    outputs: dict[str, bool]   # series format (csv, npz, png) -> bool
-    trajectory: Any = None     # the tracked motion (kind experiment or trajectory), else None
-    controller: Any = None     # its controller's gains (LegLoop, ComputedTorque, ...)
-    analyses: dict[str, Section] = dataclasses.field(default_factory=dict)   # section -> its analysis keys
-    figure_formats: tuple[str, ...] = ("png",)   # the figures' formats (viz.plots.FIGURE_FORMATS), if outputs["png"]
-    dpi: float = DEFAULT_DPI           # of the PNG figures
+    outputs: dict[str, bool]  # series format (csv, npz, png) -> bool
+    trajectory: Any = None  # the tracked motion (kind experiment or trajectory), else None
+    controller: Any = None  # its controller's gains (LegLoop, ComputedTorque, ...)
+    analyses: dict[str, Section] = dataclasses.field(
+        default_factory=dict
+    )  # section -> its analysis keys
+    figure_formats: tuple[str, ...] = (
+        "png",
+    )  # the figures' formats (viz.plots.FIGURE_FORMATS), if outputs["png"]
+    dpi: float = DEFAULT_DPI  # of the PNG figures
 
 
 def read_toml(path: Any) -> dict[str, Any]:
@@ -212,23 +260,37 @@ def config_from_data(data: dict[str, Any], path: Any, sections: Any = SECTIONS) 
     path = Path(path)
     for key, value in data.items():
         if key not in sections:
-            raise ConfigError(f"{path}: {key} is not a known section (allowed: {', '.join(sections)})", path, key)
+            raise ConfigError(
+                f"{path}: {key} is not a known section (allowed: {', '.join(sections)})", path, key
+            )
         if type(value) is not dict:
-            raise ConfigError(f"{path}: {key} must be a table ([{key}]), got {_toml_type(value)}", path, key)
+            raise ConfigError(
+                f"{path}: {key} must be a table ([{key}]), got {_toml_type(value)}", path, key
+            )
     here = path.resolve().parent
 
-    m = Section(path, "model", data.get("model", {}), ("jacobian", "angular_velocity", "legs", "electrical"))
-    model = {"jacobian": m.get("jacobian", "string", "A", tuple(JACOBIAN_VARIANTS)),
-             "angular_velocity": m.get("angular_velocity", "string", "exact", tuple(ANGULAR_VELOCITY_MAPS)),
-             "legs": m.get("legs", "string", "lumped", tuple(LEG_MODELS)),
-             "electrical": m.get("electrical", "string", "dynamic", tuple(ELECTRICAL))}
+    m = Section(
+        path, "model", data.get("model", {}), ("jacobian", "angular_velocity", "legs", "electrical")
+    )
+    model = {
+        "jacobian": m.get("jacobian", "string", "A", tuple(JACOBIAN_VARIANTS)),
+        "angular_velocity": m.get(
+            "angular_velocity", "string", "exact", tuple(ANGULAR_VELOCITY_MAPS)
+        ),
+        "legs": m.get("legs", "string", "lumped", tuple(LEG_MODELS)),
+        "electrical": m.get("electrical", "string", "dynamic", tuple(ELECTRICAL)),
+    }
     params = _params(path, data.get("params", {}))
 
     table = data.get("input", {})
     kind = Section(path, "input", table, ("kind", "number", "omega", "voltage", "file")).get(
-        "kind", "string", "trajectory" if "trajectory" in data else "experiment", INPUT_KINDS)
-    allowed = {"experiment": ("kind", "number", "omega"), "voltage": ("kind", "voltage", "file"),
-               "trajectory": ("kind",)}[kind]
+        "kind", "string", "trajectory" if "trajectory" in data else "experiment", INPUT_KINDS
+    )
+    allowed = {
+        "experiment": ("kind", "number", "omega"),
+        "voltage": ("kind", "voltage", "file"),
+        "trajectory": ("kind",),
+    }[kind]
     i = Section(path, "input", table, allowed, note=f" for kind = {kind!r}")
     inputs = {"kind": kind}
     if kind == "experiment":
@@ -239,7 +301,11 @@ def config_from_data(data: dict[str, Any], path: Any, sections: Any = SECTIONS) 
             raise i.error("voltage", "or input.file: give exactly one of them for kind = 'voltage'")
         if "voltage" in table:
             v = table["voltage"]
-            if not (type(v) is list and len(v) == 6 and all(type(x) in (int, float) and math.isfinite(x) for x in v)):
+            if not (
+                type(v) is list
+                and len(v) == 6
+                and all(type(x) in (int, float) and math.isfinite(x) for x in v)
+            ):
                 raise i.error("voltage", f"must be an array of 6 finite numbers (V), got {v!r}")
             inputs["voltage"] = [float(x) for x in v]
         else:
@@ -248,15 +314,19 @@ def config_from_data(data: dict[str, Any], path: Any, sections: Any = SECTIONS) 
 
     c = Section(path, "controller", data.get("controller", {}), ("kind", *_GAIN_KEYS))
     if kind == "voltage" and c.table:
-        raise c.error(next(iter(c.table)), "applies only to the input kinds that track a reference "
-                                           "(experiment, trajectory)")
+        raise c.error(
+            next(iter(c.table)),
+            "applies only to the input kinds that track a reference (experiment, trajectory)",
+        )
     controller = _controller(c)
 
     r = Section(path, "run", data.get("run", {}), ("dt", "duration", "record_every"))
     dt = r.get("dt", "number", 1e-5)
     try:
-        machine = Machine(Model(model["jacobian"], model["angular_velocity"], model["legs"], params=params),
-                          model["electrical"])
+        machine = Machine(
+            Model(model["jacobian"], model["angular_velocity"], model["legs"], params=params),
+            model["electrical"],
+        )
     except ArgumentError as e:
         raise Section(path, "params", {}, ()).refused(e) from None
     try:
@@ -284,37 +354,69 @@ def config_from_data(data: dict[str, Any], path: Any, sections: Any = SECTIONS) 
         else:
             voltages = np.array([inputs["voltage"]])
     end = getattr(trajectory, "end_time", None) if kind == "trajectory" else None
-    duration = duration or (len(voltages) * dt if kind == "voltage" and "file" in inputs else end or paper.DURATION_S)
+    duration = duration or (
+        len(voltages) * dt if kind == "voltage" and "file" in inputs else end or paper.DURATION_S
+    )
     if duration / dt > MAX_STEPS:
-        raise r.error("duration", f"= {duration:g} s at run.dt = {dt:g} s makes {duration / dt:.3g} steps, "
-                                  f"more than {MAX_STEPS:.0e}")
+        raise r.error(
+            "duration",
+            f"= {duration:g} s at run.dt = {dt:g} s makes {duration / dt:.3g} steps, "
+            f"more than {MAX_STEPS:.0e}",
+        )
     n_steps = max(1, int(round(duration / dt)))
     if kind == "voltage":
         if "file" in inputs and n_steps > len(voltages):
-            raise r.error("duration", f"= {duration:g} s needs {n_steps} steps, input.file has {len(voltages)}")
+            raise r.error(
+                "duration",
+                f"= {duration:g} s needs {n_steps} steps, input.file has {len(voltages)}",
+            )
         constant = voltages[0]
-        inputs["voltages"] = voltages if "file" in inputs else (lambda t: np.tile(constant, (len(t), 1)))
+        inputs["voltages"] = (
+            voltages if "file" in inputs else (lambda t: np.tile(constant, (len(t), 1)))
+        )
 
     o = Section(path, "output", data.get("output", {}), ("dir", *OUTPUT_KEYS, *FIGURE_KEYS))
     out = o.get("dir", "string", None)
     outputs = {fmt: o.get(key, "boolean", True) for key, fmt in OUTPUT_KEYS.items()}
     figure_formats, dpi = _figure_options(o)
-    analyses = {name: Section(path, name, data[name], keys) for name, keys in ANALYSIS_KEYS.items() if name in data}
-    return Config(path, model, machine, inputs, dt, n_steps, record_every,
-                  Path("results") if out is None else here / out, outputs, trajectory, controller, analyses,
-                  figure_formats, dpi)
+    analyses = {
+        name: Section(path, name, data[name], keys)
+        for name, keys in ANALYSIS_KEYS.items()
+        if name in data
+    }
+    return Config(
+        path,
+        model,
+        machine,
+        inputs,
+        dt,
+        n_steps,
+        record_every,
+        Path("results") if out is None else here / out,
+        outputs,
+        trajectory,
+        controller,
+        analyses,
+        figure_formats,
+        dpi,
+    )
 
 
 def _figure_options(section: Section) -> tuple[tuple[str, ...], float]:
     """[output] figure_formats (an array of format names) and dpi (a number), checked by plots."""
     formats = section.table.get("figure_formats", ["png"])
     if type(formats) is not list or not all(type(f) is str for f in formats):
-        raise section.error("figure_formats", f"must be an array of strings ({', '.join(FIGURE_FORMATS)}), "
-                                              f"got {_toml_type(formats)} {formats!r}")
+        raise section.error(
+            "figure_formats",
+            f"must be an array of strings ({', '.join(FIGURE_FORMATS)}), "
+            f"got {_toml_type(formats)} {formats!r}",
+        )
     try:
         formats = check_formats(formats, "figure_formats")
     except ArgumentError as e:
-        raise section.error("figure_formats", str(e).removeprefix("figure_formats").lstrip(": ")) from None
+        raise section.error(
+            "figure_formats", str(e).removeprefix("figure_formats").lstrip(": ")
+        ) from None
     dpi = section.get("dpi", "number", DEFAULT_DPI)
     try:
         dpi = check_dpi(dpi)
@@ -325,11 +427,19 @@ def _figure_options(section: Section) -> tuple[tuple[str, ...], float]:
 
 INPUT_KINDS = ("experiment", "voltage", "trajectory")
 """[input] kinds: track one of the paper's experiments, open-loop voltages, or track [trajectory]."""
-_GAIN_KEYS = tuple(dict.fromkeys(f.name for entry in CONTROLLERS.values() if entry.gains is not None
-                                 for f in dataclasses.fields(entry.gains)))
+_GAIN_KEYS = tuple(
+    dict.fromkeys(
+        f.name
+        for entry in CONTROLLERS.values()
+        if entry.gains is not None
+        for f in dataclasses.fields(entry.gains)
+    )
+)
 
 
-def _trajectory(path: Path, data: dict[str, Any], here: Path, params: Params, inputs: dict[str, Any]) -> Any:
+def _trajectory(
+    path: Path, data: dict[str, Any], here: Path, params: Params, inputs: dict[str, Any]
+) -> Any:
     """The tracked trajectory: [trajectory] (trajectory_table.trajectory_from_table), or the
     paper's experiment of [input]; None for voltages.  [sizing] reads [trajectory] too."""
     kind = inputs["kind"]
@@ -337,12 +447,17 @@ def _trajectory(path: Path, data: dict[str, Any], here: Path, params: Params, in
         table = {"kind": "experiment", "number": inputs["number"], "omega": inputs["omega"]}
     elif kind == "trajectory" or ("trajectory" in data and "sizing" in data):
         if "trajectory" not in data:
-            raise ConfigError(f"{path}: input.kind = 'trajectory' needs a [trajectory] table", path, "input.kind")
+            raise ConfigError(
+                f"{path}: input.kind = 'trajectory' needs a [trajectory] table", path, "input.kind"
+            )
         table = data["trajectory"]
     else:
         if "trajectory" in data:
-            raise ConfigError(f"{path}: [trajectory] is read with input.kind = 'trajectory' (or by [sizing])", path,
-                              "trajectory")
+            raise ConfigError(
+                f"{path}: [trajectory] is read with input.kind = 'trajectory' (or by [sizing])",
+                path,
+                "trajectory",
+            )
         return None
     try:
         return trajectory_from_table(table, here, params.home_pose)
@@ -362,9 +477,11 @@ def _controller(section: Section) -> Any:
         if key == "kind":
             continue
         if key not in fields:
-            raise section.error(key, f"is not a gain of kind = {kind!r} (allowed: {', '.join(fields)})")
+            raise section.error(
+                key, f"is not a gain of kind = {kind!r} (allowed: {', '.join(fields)})"
+            )
         values[key] = section.get(key, "string" if key == "feedback" else "number", None)
     try:
         return cls(**values)
-    except ArgumentError as e:                  # the gains' own checks, named as the TOML key
+    except ArgumentError as e:  # the gains' own checks, named as the TOML key
         raise section.refused(e) from None

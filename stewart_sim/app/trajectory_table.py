@@ -1,6 +1,7 @@
 """Trajectories from a TOML [trajectory] table (a plain dict, as tomllib gives it):
 ``trajectory_from_table``.  Every key is checked by the object it builds, and an error is an
 ArgumentError whose ``argument`` is the table's key (``"trajectory.duration"``)."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -11,8 +12,18 @@ from typing import Any
 from ..core.checks import count, positive_step, real_number, rows, vector
 from ..core.errors import ArgumentError
 from ..io.readers import read_leg_length_samples, read_pose_samples
-from ..motion.trajectories import (COORDINATES, LegLengthSamples, MinimumJerk, SumOfSines, Term, Trajectory,
-                                   Waypoints, finite_seconds, increasing_times, nonempty_string)
+from ..motion.trajectories import (
+    COORDINATES,
+    LegLengthSamples,
+    MinimumJerk,
+    SumOfSines,
+    Term,
+    Trajectory,
+    Waypoints,
+    finite_seconds,
+    increasing_times,
+    nonempty_string,
+)
 from ..presets import paper
 
 __all__ = ["TABLE_KEYS", "TABLE_REQUIRED", "TERM_KEYS", "trajectory_from_table"]
@@ -26,13 +37,21 @@ TABLE_KEYS = {
     "lengths": ("file", "name"),
 }
 """The keys of a [trajectory] table besides ``kind``, by kind."""
-TABLE_REQUIRED = {"experiment": ("number",), "sum-of-sines": ("terms",), "minimum-jerk": ("to", "duration"),
-                  "waypoints": ("times", "poses"), "poses": ("file",), "lengths": ("file",)}
+TABLE_REQUIRED = {
+    "experiment": ("number",),
+    "sum-of-sines": ("terms",),
+    "minimum-jerk": ("to", "duration"),
+    "waypoints": ("times", "poses"),
+    "poses": ("file",),
+    "lengths": ("file",),
+}
 """The keys a [trajectory] table of each kind must have."""
 TERM_KEYS = ("coordinate", "amplitude", "function", "harmonic")
 
 
-def trajectory_from_table(table: dict[str, Any], base: Path, home: Any) -> Trajectory | LegLengthSamples:
+def trajectory_from_table(
+    table: dict[str, Any], base: Path, home: Any
+) -> Trajectory | LegLengthSamples:
     """The trajectory a TOML table (a plain dict) describes; ``base`` is the folder that file
     names are relative to, ``home`` (6,) the home pose (m, rad).  ValueError("trajectory.<key>
     ...") names the key it refuses.  The table, by ``kind`` (poses SI: m and rad; times s):
@@ -58,48 +77,81 @@ def trajectory_from_table(table: dict[str, Any], base: Path, home: Any) -> Traje
         raise ArgumentError("trajectory", f"trajectory must be a table, got {type(table).__name__}")
     home = vector("home", home)
     if "kind" not in table:
-        raise ArgumentError("trajectory.kind", f"trajectory.kind is missing (one of {', '.join(map(repr, TABLE_KEYS))})")
+        raise ArgumentError(
+            "trajectory.kind",
+            f"trajectory.kind is missing (one of {', '.join(map(repr, TABLE_KEYS))})",
+        )
     kind = table["kind"]
     if not isinstance(kind, str) or kind not in TABLE_KEYS:
-        raise ArgumentError("trajectory.kind", f"trajectory.kind must be one of {', '.join(map(repr, TABLE_KEYS))}, got {kind!r}")
+        raise ArgumentError(
+            "trajectory.kind",
+            f"trajectory.kind must be one of {', '.join(map(repr, TABLE_KEYS))}, got {kind!r}",
+        )
     allowed = TABLE_KEYS[kind]
     for key in table:
         if key != "kind" and key not in allowed:
-            raise ArgumentError(f"trajectory.{key}", f"trajectory.{key} is not a key of kind = {kind!r} (allowed: {', '.join(allowed)})")
+            raise ArgumentError(
+                f"trajectory.{key}",
+                f"trajectory.{key} is not a key of kind = {kind!r} (allowed: {', '.join(allowed)})",
+            )
     for key in TABLE_REQUIRED[kind]:
         if key not in table:
-            raise ArgumentError(f"trajectory.{key}", f"trajectory.{key} is missing: kind = {kind!r} needs {key}")
+            raise ArgumentError(
+                f"trajectory.{key}", f"trajectory.{key} is missing: kind = {kind!r} needs {key}"
+            )
     name = nonempty_string("trajectory.name", table.get("name", kind))
 
     if kind == "experiment":
         number = count(table["number"], "trajectory.number", minimum=1)
         if number not in paper.EXPERIMENTS:
-            raise ArgumentError("trajectory.number", f"trajectory.number must be one of {', '.join(map(str, paper.EXPERIMENTS))}, got {number}")
-        return dataclasses.replace(paper.EXPERIMENTS[number], offset=tuple(home.tolist()),
-                                   omega=_omega(table.get("omega", paper.DEFAULT_OMEGA)))
+            raise ArgumentError(
+                "trajectory.number",
+                f"trajectory.number must be one of {', '.join(map(str, paper.EXPERIMENTS))}, got "
+                f"{number}",
+            )
+        return dataclasses.replace(
+            paper.EXPERIMENTS[number],
+            offset=tuple(home.tolist()),
+            omega=_omega(table.get("omega", paper.DEFAULT_OMEGA)),
+        )
     if kind == "sum-of-sines":
         terms = table["terms"]
         if not isinstance(terms, list) or not terms:
-            raise ArgumentError("trajectory.terms", f"trajectory.terms must be a non-empty array of tables, got {terms!r}")
-        return SumOfSines(name, tuple(_term(f"trajectory.terms[{k}]", term) for k, term in enumerate(terms)),
-                          omega=_omega(table.get("omega", paper.DEFAULT_OMEGA)),
-                          offset=tuple(vector("trajectory.offset", table.get("offset", home)).tolist()))
+            raise ArgumentError(
+                "trajectory.terms",
+                f"trajectory.terms must be a non-empty array of tables, got {terms!r}",
+            )
+        return SumOfSines(
+            name,
+            tuple(_term(f"trajectory.terms[{k}]", term) for k, term in enumerate(terms)),
+            omega=_omega(table.get("omega", paper.DEFAULT_OMEGA)),
+            offset=tuple(vector("trajectory.offset", table.get("offset", home)).tolist()),
+        )
     if kind == "minimum-jerk":
-        return MinimumJerk(vector("trajectory.from", table.get("from", home)), vector("trajectory.to", table["to"]),
-                           positive_step(table["duration"], "trajectory.duration"),
-                           finite_seconds("trajectory.t0", table.get("t0", 0.0)), name)
+        return MinimumJerk(
+            vector("trajectory.from", table.get("from", home)),
+            vector("trajectory.to", table["to"]),
+            positive_step(table["duration"], "trajectory.duration"),
+            finite_seconds("trajectory.t0", table.get("t0", 0.0)),
+            name,
+        )
     if kind == "waypoints":
         times = increasing_times("trajectory.times", table["times"])
         poses = rows("trajectory.poses", table["poses"])
         if len(poses) != len(times):
-            raise ArgumentError("trajectory.poses", f"trajectory.poses has {len(poses)} poses, trajectory.times has {len(times)} times")
+            raise ArgumentError(
+                "trajectory.poses",
+                f"trajectory.poses has {len(poses)} poses, trajectory.times has {len(times)} times",
+            )
         return Waypoints(times, poses, name)
     path = Path(base) / nonempty_string("trajectory.file", table["file"])
     read = read_pose_samples if kind == "poses" else read_leg_length_samples
     try:
         return read(path, table.get("name"))
     except OSError as e:
-        raise ArgumentError("trajectory.file", f"trajectory.file: cannot read {path}: {e.strerror or e}") from None
+        raise ArgumentError(
+            "trajectory.file", f"trajectory.file: cannot read {path}: {e.strerror or e}"
+        ) from None
     except (ValueError, UnicodeDecodeError) as e:
         raise ArgumentError("trajectory.file", f"trajectory.file: {e}") from None
 
@@ -107,27 +159,48 @@ def trajectory_from_table(table: dict[str, Any], base: Path, home: Any) -> Traje
 def _omega(value: Any) -> float:
     omega = real_number("trajectory.omega", value)
     if not (math.isfinite(omega) and omega > 0):
-        raise ArgumentError("trajectory.omega", f"trajectory.omega must be a positive number of rad/s, got {value!r}")
+        raise ArgumentError(
+            "trajectory.omega",
+            f"trajectory.omega must be a positive number of rad/s, got {value!r}",
+        )
     return omega
 
 
 def _term(name: str, table: Any) -> Term:
     """A Term from its TOML table; ValueError naming ``name``.key."""
     if not isinstance(table, dict):
-        raise ArgumentError(name, f"{name} must be a table {{coordinate, amplitude, function, harmonic}}, got {table!r}")
+        raise ArgumentError(
+            name,
+            f"{name} must be a table {{coordinate, amplitude, function, harmonic}}, got {table!r}",
+        )
     for key in table:
         if key not in TERM_KEYS:
-            raise ArgumentError(f"{name}.{key}", f"{name}.{key} is not a key of a term (allowed: {', '.join(TERM_KEYS)})")
+            raise ArgumentError(
+                f"{name}.{key}",
+                f"{name}.{key} is not a key of a term (allowed: {', '.join(TERM_KEYS)})",
+            )
     for key in ("coordinate", "amplitude"):
         if key not in table:
             raise ArgumentError(f"{name}.{key}", f"{name}.{key} is missing")
     coordinate = table["coordinate"]
     if coordinate not in COORDINATES:
-        raise ArgumentError(f"{name}.coordinate", f"{name}.coordinate must be one of {', '.join(COORDINATES)}, got {coordinate!r}")
+        raise ArgumentError(
+            f"{name}.coordinate",
+            f"{name}.coordinate must be one of {', '.join(COORDINATES)}, got {coordinate!r}",
+        )
     function = table.get("function", "sin")
     if function not in ("sin", "cos"):
-        raise ArgumentError(f"{name}.function", f"{name}.function must be 'sin' or 'cos', got {function!r}")
+        raise ArgumentError(
+            f"{name}.function", f"{name}.function must be 'sin' or 'cos', got {function!r}"
+        )
     amplitude = real_number(f"{name}.amplitude", table["amplitude"])
     if not math.isfinite(amplitude):
-        raise ArgumentError(f"{name}.amplitude", f"{name}.amplitude must be finite (mm or deg), got {amplitude!r}")
-    return Term(coordinate, amplitude, function, count(table.get("harmonic", 1), f"{name}.harmonic", minimum=1))
+        raise ArgumentError(
+            f"{name}.amplitude", f"{name}.amplitude must be finite (mm or deg), got {amplitude!r}"
+        )
+    return Term(
+        coordinate,
+        amplitude,
+        function,
+        count(table.get("harmonic", 1), f"{name}.harmonic", minimum=1),
+    )

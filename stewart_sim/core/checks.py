@@ -1,5 +1,6 @@
 """Checks of the inputs of public functions: each names the argument it refuses
 (``ArgumentError.argument``)."""
+
 from __future__ import annotations
 
 import math
@@ -9,8 +10,21 @@ import numpy as np
 
 from .errors import ArgumentError, NonFiniteError
 
-__all__ = ["finite", "real_array", "real_number", "vector", "rows", "pose_text", "finite_result",
-           "MIN_STEP_S", "positive_step", "count", "choice", "positive_number", "nonnegative_number"]
+__all__ = [
+    "finite",
+    "real_array",
+    "real_number",
+    "vector",
+    "rows",
+    "pose_text",
+    "finite_result",
+    "MIN_STEP_S",
+    "positive_step",
+    "count",
+    "choice",
+    "positive_number",
+    "nonnegative_number",
+]
 
 
 def finite(arr: np.ndarray) -> bool:
@@ -27,19 +41,21 @@ def real_array(name: str, value: Any) -> np.ndarray:
         raise ArgumentError(name, f"{name} must be real numbers, got the string {value!r}")
     try:
         arr = np.asarray(value)
-    except (ValueError, TypeError, OverflowError) as e:          # ragged lists and the like
+    except (ValueError, TypeError, OverflowError) as e:  # ragged lists and the like
         raise ArgumentError(name, f"{name} must be an array of real numbers: {e}") from None
     if arr.dtype.kind not in "iuf":
         raise ArgumentError(name, f"{name} must be real numbers, got {arr.dtype} values")
     if arr.ndim and arr.dtype == float and arr.flags.c_contiguous and not arr.flags.writeable:
-        return arr.copy()         # numba compiles (and caches) read-only arrays apart: 17 s for nothing
+        return arr.copy()  # numba compiles (and caches) read-only arrays apart: 17 s for nothing
     with np.errstate(over="ignore"):
         return np.ascontiguousarray(arr, dtype=float) if arr.ndim else arr.astype(float)
 
 
 def real_number(name: str, value: Any) -> float:
     """``value`` as a float: a real number (not a bool or string) that a float can hold."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (int, float, np.integer, np.floating)
+    ):
         raise ArgumentError(name, f"{name} must be a number, got {value!r}")
     try:
         return float(value)
@@ -56,8 +72,11 @@ def positive_number(name: str, value: Any, unit: str = "") -> float:
     """``value`` as a finite float > 0."""
     v = real_number(name, value)
     if not (math.isfinite(v) and v > 0):
-        raise ArgumentError(name, f"{name} must be a positive finite number{' of ' + unit if unit else ''}, "
-                                  f"got {value!r}")
+        raise ArgumentError(
+            name,
+            f"{name} must be a positive finite number{' of ' + unit if unit else ''}, "
+            f"got {value!r}",
+        )
     return v
 
 
@@ -65,7 +84,9 @@ def nonnegative_number(name: str, value: Any, unit: str = "") -> float:
     """``value`` as a finite float >= 0."""
     v = real_number(name, value)
     if not (math.isfinite(v) and v >= 0):
-        raise ArgumentError(name, f"{name} must be a finite number >= 0{' ' + unit if unit else ''}, got {value!r}")
+        raise ArgumentError(
+            name, f"{name} must be a finite number >= 0{' ' + unit if unit else ''}, got {value!r}"
+        )
     return v
 
 
@@ -99,8 +120,11 @@ def finite_result(what: str, x: Any, *values: Any) -> Any:
     NaN or inf.  Returns the values (one value alone)."""
     for v in values:
         if not finite(np.asarray(v)):
-            raise NonFiniteError("x", f"{what} is not finite at x = {pose_text(np.asarray(x))}: a leg of zero "
-                                      "length, a pose or rate far outside the workspace, or a singular configuration")
+            raise NonFiniteError(
+                "x",
+                f"{what} is not finite at x = {pose_text(np.asarray(x))}: a leg of zero "
+                "length, a pose or rate far outside the workspace, or a singular configuration",
+            )
     return values[0] if len(values) == 1 else values
 
 
@@ -113,18 +137,25 @@ def positive_step(dt: Any, name: str = "dt") -> float:
     """``dt`` as a finite number of seconds, at least MIN_STEP_S."""
     value = real_number(name, dt)
     if not (math.isfinite(value) and value >= MIN_STEP_S):
-        raise ArgumentError(name, f"{name} must be a number of seconds >= {MIN_STEP_S:g}, got {dt!r}")
+        raise ArgumentError(
+            name, f"{name} must be a number of seconds >= {MIN_STEP_S:g}, got {dt!r}"
+        )
     return value
 
 
 def count(value: Any, name: str, minimum: int = 0, maximum: int | None = None) -> int:
     """``value`` as a whole number >= minimum (an integer, not a float, bool or string), and at
     most ``maximum`` if given."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < minimum:
+    if (
+        isinstance(value, (bool, np.bool_))
+        or not isinstance(value, (int, np.integer))
+        or value < minimum
+    ):
         raise ArgumentError(name, f"{name} must be an integer >= {minimum}, got {_short(value)}")
     if maximum is not None and value > maximum:
-        raise ArgumentError(name, f"{name} = {value if value < 10**30 else 'over 1e30'} is more than "
-                                  f"{maximum:.0e}")
+        raise ArgumentError(
+            name, f"{name} = {value if value < 10**30 else 'over 1e30'} is more than {maximum:.0e}"
+        )
     return int(value)
 
 

@@ -5,6 +5,7 @@ Every code is an ``IntEnum`` member with a fixed value (never ``range()`` or a p
 dict), so compiled code reads the same number whatever order a registry lists its entries in;
 numba compiles comparisons with the members as constants.
 """
+
 from __future__ import annotations
 
 from enum import IntEnum
@@ -14,16 +15,17 @@ __all__ = ["Status", "EndStopMode", "Electrical", "ControlLaw", "EventRow", "MES
 
 class Status(IntEnum):
     """Why compiled code stopped; ``OK`` if it did not."""
+
     OK = 0
-    NOT_FINITE = 1          # the state or a result is not finite
-    NOT_SPD = 2             # a mass matrix is not positive definite
-    GIMBAL = 3              # the pose reached the gimbal lock of the Euler angles
-    SINGULAR = 4            # the scaled Jacobian's condition number is above the limit, or J is singular
-    END_STOP = 5            # a leg reached its end stop (error mode), or overran a spring stop
-    CONTROL_FK = 6          # the controller's forward kinematics did not converge
-    CONTROL_SINGULAR = 7    # the controller met a singular Jacobian
-    OUT_OF_REACH = 8        # a leg of zero or non-finite length
-    FK_NOT_CONVERGED = 9    # forward kinematics did not converge
+    NOT_FINITE = 1  # the state or a result is not finite
+    NOT_SPD = 2  # a mass matrix is not positive definite
+    GIMBAL = 3  # the pose reached the gimbal lock of the Euler angles
+    SINGULAR = 4  # the scaled Jacobian's condition number is above the limit, or J is singular
+    END_STOP = 5  # a leg reached its end stop (error mode), or overran a spring stop
+    CONTROL_FK = 6  # the controller's forward kinematics did not converge
+    CONTROL_SINGULAR = 7  # the controller met a singular Jacobian
+    OUT_OF_REACH = 8  # a leg of zero or non-finite length
+    FK_NOT_CONVERGED = 9  # forward kinematics did not converge
 
     @property
     def message(self) -> str:
@@ -36,9 +38,11 @@ MESSAGES = {
     Status.NOT_FINITE: "the state is not finite (a pose or rate far outside the workspace)",
     Status.NOT_SPD: "the mass matrix is not positive definite",
     Status.GIMBAL: "the pose reached the gimbal lock of the Euler angles",
-    Status.SINGULAR: "the pose reached a singularity (scaled Jacobian's condition number above the limit)",
+    Status.SINGULAR: "the pose reached a singularity (scaled Jacobian's condition number above the "
+    "limit)",
     Status.END_STOP: "a leg reached its end stop",
-    Status.CONTROL_FK: "the controller's forward kinematics of the encoder or reference lengths did not converge",
+    Status.CONTROL_FK: "the controller's forward kinematics of the encoder or reference lengths "
+    "did not converge",
     Status.CONTROL_SINGULAR: "the controller met a singular Jacobian",
     Status.OUT_OF_REACH: "the pose is out of reach (a leg of zero or non-finite length)",
     Status.FK_NOT_CONVERGED: "forward kinematics did not converge",
@@ -48,18 +52,21 @@ MESSAGES = {
 
 class EndStopMode(IntEnum):
     """What a leg's end stop does: push back (a spring and damper), or stop the run."""
+
     SPRING = 0
     ERROR = 1
 
 
 class Electrical(IntEnum):
     """The electrical model of the motors: the current a state, or the inductance neglected."""
+
     DYNAMIC = 0
     STATIC = 1
 
 
 class ControlLaw(IntEnum):
     """The built-in controllers' laws, as the compiled loops select them."""
+
     OPEN_LOOP = 0
     LEG_LOOP = 1
     COMPUTED_TORQUE = 2
@@ -70,6 +77,7 @@ class ControlLaw(IntEnum):
 class EventRow(IntEnum):
     """Rows of a run's events array (3, 6): steps a leg's stop was pressed, the first such step
     (-1: never), steps its voltage was at or beyond the voltage limit."""
+
     IN_CONTACT = 0
     FIRST_CONTACT = 1
     SATURATED = 2

@@ -11,6 +11,7 @@ with a warning.  ``make clean-cache`` removes it.  When the folder holds no comp
 (the first run of this code), one line on stderr says that they are being compiled, once per
 process.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -21,11 +22,13 @@ import sys
 import tempfile
 import warnings
 from collections.abc import Callable, Iterator
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 from typing import Any
 
 import numba
+
+from .. import generated
 
 __all__ = ["cache_root", "code_key", "cache_folder", "caching_here", "njit", "COMPILE_NOTICE"]
 
@@ -55,7 +58,6 @@ def compiled_sources() -> list[Path]:
 
 def code_key() -> str:
     """Hash of the generated manifest and of every runtime module that holds compiled code."""
-    from .. import generated
     digest = hashlib.sha256((Path(generated.__file__).parent / "manifest.py").read_bytes())
     for path in compiled_sources():
         digest.update(path.relative_to(_PACKAGE).as_posix().encode() + path.read_bytes())
@@ -72,8 +74,10 @@ def _writable(folder: Path) -> bool:
         return False
 
 
-COMPILE_NOTICE = ("stewart-sim: compiling the kernels into {folder} (about a minute on 2 cores; later runs "
-                  "load them)")
+COMPILE_NOTICE = (
+    "stewart-sim: compiling the kernels into {folder} (about a minute on 2 cores; later runs "
+    "load them)"
+)
 """What the first run of new code prints on stderr (once per process)."""
 _noticed = False
 
@@ -103,14 +107,18 @@ def _private_temporary_folder() -> Path:
     try:
         folder.mkdir(mode=0o700, exist_ok=True)
         info = os.lstat(folder)
-        private = (stat.S_ISDIR(info.st_mode) and not stat.S_ISLNK(info.st_mode)
-                   and (uid is None or info.st_uid == uid) and not info.st_mode & (stat.S_IWGRP | stat.S_IWOTH))
+        private = (
+            stat.S_ISDIR(info.st_mode)
+            and not stat.S_ISLNK(info.st_mode)
+            and (uid is None or info.st_uid == uid)
+            and not info.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
+        )
     except OSError:
         private = False
     return folder if private else Path(tempfile.mkdtemp(prefix="stewart-sim-cache-"))
 
 
-@lru_cache(maxsize=None)
+@cache
 def cache_folder() -> Path:
     """The cache folder of this code; a private temporary one (with a warning) if none is writable."""
     folder = cache_root() / code_key()
@@ -120,8 +128,11 @@ def cache_folder() -> Path:
     fallback = _private_temporary_folder() / code_key()
     if not _writable(fallback):
         fallback = Path(tempfile.mkdtemp(prefix="stewart-sim-cache-"))
-    warnings.warn(f"numba cache: {folder} is not writable; compiling into {fallback} "
-                  "(set STEWART_SIM_CACHE_DIR to a writable folder to keep the cache)", stacklevel=2)
+    warnings.warn(
+        f"numba cache: {folder} is not writable; compiling into {fallback} "
+        "(set STEWART_SIM_CACHE_DIR to a writable folder to keep the cache)",
+        stacklevel=2,
+    )
     _notice_compiling(fallback)
     return fallback
 
@@ -144,4 +155,5 @@ def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
     def decorate(function: Callable[..., Any]) -> Any:
         with caching_here():
             return numba.njit(**options)(function)
+
     return decorate

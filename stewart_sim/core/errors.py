@@ -6,12 +6,19 @@ generated code), and carries what caused it as an attribute: ``ArgumentError.arg
 the argument or field (``"dt"``, ``"Params.platform_mass"``, ``"ComputedTorque.kp"``), which
 ``stewart_sim.app.config`` maps to the TOML key.
 """
+
 from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["StewartError", "ArgumentError", "NonFiniteError", "ConfigError", "SimulationError",
-           "StaleGeneratedCode"]
+__all__ = [
+    "StewartError",
+    "ArgumentError",
+    "NonFiniteError",
+    "ConfigError",
+    "SimulationError",
+    "StaleGeneratedCode",
+]
 
 
 class StewartError(Exception):
@@ -66,7 +73,9 @@ class SimulationError(StewartError, FloatingPointError):
     recorded); ``status`` is the ``core.status.Status`` of the stop, where the compiled loop
     gave one, and ``step`` the step at which it stopped."""
 
-    def __init__(self, message: str, result: Any = None, status: Any = None, step: int | None = None):
+    def __init__(
+        self, message: str, result: Any = None, status: Any = None, step: int | None = None
+    ):
         super().__init__(message)
         self.result = result
         self.status = status

@@ -4,6 +4,7 @@ parameters and of the code that ran.
 Every file is written into a temporary file in the target's folder, then moved over the
 target with ``os.replace``, so a failure leaves no partial file.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -23,11 +24,23 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import IO, Any
 
+try:
+    import fcntl
+except ImportError:  # not POSIX: folders are not locked
+    fcntl = None  # type: ignore[assignment]
+
 import numpy as np
 
 from ..core.errors import ArgumentError
 
-__all__ = ["atomic_open", "code_version", "parameters_record", "write_json", "json_ready", "RunFolder"]
+__all__ = [
+    "atomic_open",
+    "code_version",
+    "parameters_record",
+    "write_json",
+    "json_ready",
+    "RunFolder",
+]
 
 
 @contextmanager
@@ -38,11 +51,13 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w") -> Iterator[IO[An
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, mode, **({} if "b" in mode else {"newline": "", "encoding": "utf-8"})) as f:
+        with os.fdopen(
+            fd, mode, **({} if "b" in mode else {"newline": "", "encoding": "utf-8"})
+        ) as f:
             yield f
             f.flush()
             os.fsync(f.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())      # mkstemp makes 0600 files: give the usual mode
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600 files: give the usual mode
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -81,15 +96,23 @@ def code_version() -> dict[str, str]:
     """The package version and, in a git checkout, the commit (with "-dirty" if it has changes)."""
     try:
         record = {"stewart_sim": version("stewart-sim")}
-    except PackageNotFoundError:          # a source tree that is not installed
+    except PackageNotFoundError:  # a source tree that is not installed
         record = {"stewart_sim": "0+unknown"}
     root = Path(__file__).resolve().parent.parent.parent
     try:
-        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
-                                timeout=10)
+        commit = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
         if commit.returncode == 0:
-            dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                                   capture_output=True, text=True, timeout=10).stdout.strip()
+            dirty = subprocess.run(
+                ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                capture_output=True,
+                text=True,
+                timeout=10,
+            ).stdout.strip()
             record["git_commit"] = commit.stdout.strip() + ("-dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         pass
@@ -99,8 +122,14 @@ def code_version() -> dict[str, str]:
 def parameters_record(params: Any, **settings: Any) -> dict[str, Any]:
     """{"version": code_version(), "params": {field: {"value", "unit", "doc"}} of every Params
     field, **settings}, JSON-ready."""
-    fields = {f.name: {"value": json_ready(getattr(params, f.name)), "unit": f.metadata["unit"],
-                       "doc": f.metadata["doc"]} for f in dataclasses.fields(params)}
+    fields = {
+        f.name: {
+            "value": json_ready(getattr(params, f.name)),
+            "unit": f.metadata["unit"],
+            "doc": f.metadata["doc"],
+        }
+        for f in dataclasses.fields(params)
+    }
     return {"version": code_version(), "params": fields, **json_ready(settings)}
 
 
@@ -141,7 +170,9 @@ class RunFolder:
     def path(self, name: str) -> Path:
         """Where to write the run's file ``name`` (a plain file name; in the staging folder)."""
         if not _plain_name(name):
-            raise ArgumentError("name", f"a run's file must be a plain file name without folders, got {name!r}")
+            raise ArgumentError(
+                "name", f"a run's file must be a plain file name without folders, got {name!r}"
+            )
         if name not in self.names:
             self.names.append(name)
         return self.staging / name
@@ -164,7 +195,9 @@ class RunFolder:
                     info = (self.out / name).stat()
                     stamps[name] = [info.st_size, info.st_mtime_ns]
             with atomic_open(self.out / self.MANIFEST) as f:
-                json.dump({"run_id": self.run_id, "files": self.names, "stamps": stamps}, f, indent=2)
+                json.dump(
+                    {"run_id": self.run_id, "files": self.names, "stamps": stamps}, f, indent=2
+                )
                 f.write("\n")
             shutil.rmtree(self.staging, ignore_errors=True)
         return [self.out / name for name in self.names]
@@ -195,8 +228,11 @@ class RunFolder:
         try:
             os.replace(self.staging, partial)
             (partial / "PARTIAL.txt").write_text(
-                f"run {self.run_id} did not complete: {reason}\nThese files are what it computed before "
-                f"that; the files in {self.out} are those of the last complete run.\n", encoding="utf-8")
+                f"run {self.run_id} did not complete: {reason}\nThese files are what it computed "
+                "before "
+                f"that; the files in {self.out} are those of the last complete run.\n",
+                encoding="utf-8",
+            )
         except OSError:
             shutil.rmtree(self.staging, ignore_errors=True)
             return None
@@ -216,26 +252,32 @@ class RunFolder:
         if kind is None:
             try:
                 self.commit()
-            except BaseException as e:          # nothing moved half-way stays: keep it as a partial run
+            except BaseException as e:  # nothing moved half-way stays: keep it as a partial run
                 self.partial = self.abandon(f"committing the files failed: {type(e).__name__}: {e}")
                 raise
         else:
-            self.partial = self.abandon(f"{kind.__name__}: {error}" if str(error) else kind.__name__)
+            self.partial = self.abandon(
+                f"{kind.__name__}: {error}" if str(error) else kind.__name__
+            )
         return False
 
 
 def _plain_name(name: str) -> bool:
     """A file name without folders: not empty, no separator, not "." or ".."."""
-    return bool(name) and name not in (".", "..") and "/" not in name and "\\" not in name and \
-        "\0" not in name and Path(name).name == name
+    return (
+        bool(name)
+        and name not in (".", "..")
+        and "/" not in name
+        and "\\" not in name
+        and "\0" not in name
+        and Path(name).name == name
+    )
 
 
 @contextmanager
 def _lock(path: Path) -> Iterator[None]:
     """An exclusive lock on ``path`` (fcntl; no lock where fcntl is missing)."""
-    try:
-        import fcntl
-    except ImportError:                      # not POSIX
+    if fcntl is None:  # not POSIX
         yield
         return
     with open(path, "a") as f:
@@ -253,8 +295,10 @@ def _signals_held() -> Iterator[None]:
         yield
         return
     received = []
-    previous = {s: signal.signal(s, lambda number, frame: received.append(number))
-                for s in (signal.SIGINT, signal.SIGTERM)}
+    previous = {
+        s: signal.signal(s, lambda number, frame: received.append(number))
+        for s in (signal.SIGINT, signal.SIGTERM)
+    }
     try:
         yield
     finally:

@@ -81,6 +81,7 @@ consumers). An open tree of platform plus six dangling legs would be a different
 which falls and flails under the same leg forces, so every user would have to re-add the
 closures in a tool-specific way; MJCF expresses the machine as it is.
 """
+
 from __future__ import annotations
 
 import math
@@ -95,9 +96,20 @@ from ..model.geometry import angular_velocity_map, rotation
 from ..model.model import Model
 from .files import atomic_open
 
-__all__ = ["export_mjcf", "leg_bodies", "mujoco_state", "set_state", "euler_accelerations", "TIMESTEP",
-           "EQUALITY_SOLREF", "EQUALITY_SOLIMP", "EMPTY_BODY_MASS_RATIO", "SLIDER_SHARE", "LEG_GYRATION_RADIUS",
-           "MJCF_LIMITS"]
+__all__ = [
+    "export_mjcf",
+    "leg_bodies",
+    "mujoco_state",
+    "set_state",
+    "euler_accelerations",
+    "TIMESTEP",
+    "EQUALITY_SOLREF",
+    "EQUALITY_SOLIMP",
+    "EMPTY_BODY_MASS_RATIO",
+    "SLIDER_SHARE",
+    "LEG_GYRATION_RADIUS",
+    "MJCF_LIMITS",
+]
 
 EMPTY_BODY_MASS_RATIO = 1e-5
 """Mass of a leg body that a leg model with no sliding mass ("massless") leaves empty, per platform mass."""
@@ -116,11 +128,19 @@ EQUALITY_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 # -- rotations ----------------------------------------------------------------------------
 def _quaternion(x):
     """MuJoCo's (w, x, y, z) of R = Rz Ry Rx: q = qz qy qx."""
+
     def product(p, q):
         w1, x1, y1, z1 = p
         w2, x2, y2, z2 = q
-        return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                         w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+        return np.array(
+            [
+                w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+                w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+            ]
+        )
+
     a, b, g = x[3] / 2, x[4] / 2, x[5] / 2
     qx = np.array([math.cos(a), math.sin(a), 0, 0])
     qy = np.array([math.cos(b), 0, math.sin(b), 0])
@@ -134,12 +154,12 @@ def _home_frames(model):
     home = p.home_pose
     R = rotation(home)
     frames = []
-    for b, gt in zip(p.base_joints, p.platform_joints):
+    for b, gt in zip(p.base_joints, p.platform_joints, strict=True):
         leg = home[:3] + R @ gt - b
         length = float(np.linalg.norm(leg))
         z = leg / length
         across = np.cross([0.0, 0.0, 1.0], z)
-        if np.linalg.norm(across) < 1e-9:                # a vertical leg: any x across it
+        if np.linalg.norm(across) < 1e-9:  # a vertical leg: any x across it
             across = np.array([1.0, 0.0, 0.0])
         xaxis = across / np.linalg.norm(across)
         frames.append((np.column_stack([xaxis, np.cross(z, xaxis), z]), length))
@@ -185,7 +205,12 @@ def _distribute(model, l0):
                 cylinder.append((tiny, l0 / 2))
             if not piston:
                 piston.append((tiny, 0.0))
-    return {"cylinder": cylinder, "piston": piston, "sliders": [tuple(s) for s in sliders], "home_length": l0}
+    return {
+        "cylinder": cylinder,
+        "piston": piston,
+        "sliders": [tuple(s) for s in sliders],
+        "home_length": l0,
+    }
 
 
 MJCF_LIMITS = (1e-10, 1e10)
@@ -197,9 +222,15 @@ def _inertial(parent: ET.Element, masses: list[tuple[float, float]]) -> None:
     """<inertial> of point masses [(m, z)] on a body's z axis, plus m r^2 isotropic."""
     total = sum(m for m, _ in masses)
     centre = sum(m * z for m, z in masses) / total
-    across = sum(m * (z - centre) ** 2 for m, z in masses) + total * LEG_GYRATION_RADIUS ** 2
-    along = total * LEG_GYRATION_RADIUS ** 2
-    ET.SubElement(parent, "inertial", pos=_v([0, 0, centre]), mass=_n(total), diaginertia=_v([across, across, along]))
+    across = sum(m * (z - centre) ** 2 for m, z in masses) + total * LEG_GYRATION_RADIUS**2
+    along = total * LEG_GYRATION_RADIUS**2
+    ET.SubElement(
+        parent,
+        "inertial",
+        pos=_v([0, 0, centre]),
+        mass=_n(total),
+        diaginertia=_v([across, across, along]),
+    )
 
 
 def _n(value: float) -> str:
@@ -214,11 +245,17 @@ def _check_exportable(model: Model) -> None:
     """ArgumentError naming the field if MuJoCo would refuse the model's masses or inertias."""
     low, high = MJCF_LIMITS
     p = model.params
-    for name, values in (("platform_mass", [p.platform_mass]), ("platform_inertia", list(p.platform_inertia))):
+    for name, values in (
+        ("platform_mass", [p.platform_mass]),
+        ("platform_inertia", list(p.platform_inertia)),
+    ):
         for v in values:
             if not low <= v <= high:
-                raise ArgumentError(f"Params.{name}", f"Params.{name} = {v:g} is outside the range MuJoCo accepts "
-                                                      f"({low:g} to {high:g} in SI units): not exported")
+                raise ArgumentError(
+                    f"Params.{name}",
+                    f"Params.{name} = {v:g} is outside the range MuJoCo accepts "
+                    f"({low:g} to {high:g} in SI units): not exported",
+                )
 
 
 # -- MJCF ---------------------------------------------------------------------------------
@@ -243,53 +280,121 @@ def export_mjcf(model: Model, path: str | os.PathLike[str] | None = None) -> str
     base_radius = float(np.max(np.linalg.norm(p.base_joints[:, :2], axis=1)))
 
     root = ET.Element("mujoco", model="stewart_platform")
-    root.append(ET.Comment(f" Stewart platform exported by stewart_sim.io.mjcf from {model!r}: legs {model.legs!r}. "
-                           "SI units. ctrl = leg forces in N (positive extends the leg). "))
+    root.append(
+        ET.Comment(
+            f" Stewart platform exported by stewart_sim.io.mjcf from {model!r}: legs "
+            f"{model.legs!r}. "
+            "SI units. ctrl = leg forces in N (positive extends the leg). "
+        )
+    )
     ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
-    option = ET.SubElement(root, "option", timestep=_n(TIMESTEP), gravity=_v([0, 0, -p.g]), integrator="implicitfast",
-                           solver="Newton", iterations="100", tolerance="1e-12")
+    option = ET.SubElement(
+        root,
+        "option",
+        timestep=_n(TIMESTEP),
+        gravity=_v([0, 0, -p.g]),
+        integrator="implicitfast",
+        solver="Newton",
+        iterations="100",
+        tolerance="1e-12",
+    )
     ET.SubElement(option, "flag", contact="disable")
     world = ET.SubElement(root, "worldbody")
     platform = ET.SubElement(world, "body", name="platform", pos=_v(home[:3]), quat="1 0 0 0")
     ET.SubElement(platform, "freejoint", name="platform_free")
-    ET.SubElement(platform, "inertial", pos="0 0 0", mass=_n(p.platform_mass), diaginertia=_v(p.platform_inertia))
-    ET.SubElement(platform, "geom", name="platform_plate", type="cylinder", size=_v([platform_radius, 0.004]),
-                  rgba="0.3 0.5 0.8 0.8", **hidden)
+    ET.SubElement(
+        platform,
+        "inertial",
+        pos="0 0 0",
+        mass=_n(p.platform_mass),
+        diaginertia=_v(p.platform_inertia),
+    )
+    ET.SubElement(
+        platform,
+        "geom",
+        name="platform_plate",
+        type="cylinder",
+        size=_v([platform_radius, 0.004]),
+        rgba="0.3 0.5 0.8 0.8",
+        **hidden,
+    )
     for i, gt in enumerate(p.platform_joints, 1):
         ET.SubElement(platform, "site", name=f"platform_T{i}", pos=_v(gt), size="0.004")
     base = ET.SubElement(world, "body", name="base", pos="0 0 0")
-    ET.SubElement(base, "geom", name="base_plate", type="cylinder", pos="0 0 -0.005", size=_v([base_radius, 0.005]),
-                  rgba="0.4 0.4 0.4 1", **hidden)
+    ET.SubElement(
+        base,
+        "geom",
+        name="base_plate",
+        type="cylinder",
+        pos="0 0 -0.005",
+        size=_v([base_radius, 0.005]),
+        rgba="0.4 0.4 0.4 1",
+        **hidden,
+    )
     for i, b in enumerate(p.base_joints, 1):
         ET.SubElement(base, "site", name=f"base_B{i}", pos=_v(b), size="0.004")
 
     solref, solimp = _v(EQUALITY_SOLREF), _v(EQUALITY_SOLIMP)
     closures, couplings, lengths, travels = [], [], [], []
-    for i, (b, (R0, l0)) in enumerate(zip(p.base_joints, frames), 1):
+    for i, (b, (R0, l0)) in enumerate(zip(p.base_joints, frames, strict=True), 1):
         bodies = _distribute(model, l0)
-        cylinder = ET.SubElement(world, "body", name=f"leg{i}_cylinder", pos=_v(b),
-                                 xyaxes=_v(np.r_[R0[:, 0], R0[:, 1]]))
+        cylinder = ET.SubElement(
+            world, "body", name=f"leg{i}_cylinder", pos=_v(b), xyaxes=_v(np.r_[R0[:, 0], R0[:, 1]])
+        )
         ET.SubElement(cylinder, "joint", name=f"leg{i}_u1", type="hinge", axis="1 0 0")
         ET.SubElement(cylinder, "joint", name=f"leg{i}_u2", type="hinge", axis="0 1 0")
         _inertial(cylinder, bodies["cylinder"])
-        ET.SubElement(cylinder, "geom", name=f"leg{i}_cylinder_geom", type="capsule", fromto=_v([0, 0, 0, 0, 0, 0.6 * l0]),
-                      size="0.008", rgba="0.7 0.7 0.7 1", **hidden)
+        ET.SubElement(
+            cylinder,
+            "geom",
+            name=f"leg{i}_cylinder_geom",
+            type="capsule",
+            fromto=_v([0, 0, 0, 0, 0, 0.6 * l0]),
+            size="0.008",
+            rgba="0.7 0.7 0.7 1",
+            **hidden,
+        )
         piston = ET.SubElement(cylinder, "body", name=f"leg{i}_piston", pos=_v([0, 0, l0]))
         ET.SubElement(piston, "joint", name=f"leg{i}_slide", type="slide", axis="0 0 1")
         _inertial(piston, bodies["piston"])
-        ET.SubElement(piston, "geom", name=f"leg{i}_piston_geom", type="capsule", fromto=_v([0, 0, -0.5 * l0, 0, 0, 0]),
-                      size="0.005", rgba="0.9 0.6 0.2 1", **hidden)
+        ET.SubElement(
+            piston,
+            "geom",
+            name=f"leg{i}_piston_geom",
+            type="capsule",
+            fromto=_v([0, 0, -0.5 * l0, 0, 0, 0]),
+            size="0.005",
+            rgba="0.9 0.6 0.2 1",
+            **hidden,
+        )
         ET.SubElement(piston, "site", name=f"leg{i}_tip", pos="0 0 0", size="0.004")
         for k, (mass, a, c) in enumerate(bodies["sliders"], 1):
-            slider = ET.SubElement(cylinder, "body", name=f"leg{i}_mass{k}", pos=_v([0, 0, a + c * l0]))
+            slider = ET.SubElement(
+                cylinder, "body", name=f"leg{i}_mass{k}", pos=_v([0, 0, a + c * l0])
+            )
             ET.SubElement(slider, "joint", name=f"leg{i}_mass{k}_slide", type="slide", axis="0 0 1")
             _inertial(slider, [(mass, 0.0)])
             travels.append((f"leg{i}_mass{k}_travel", f"leg{i}_mass{k}_slide"))
-            couplings.append(dict(name=f"leg{i}_mass{k}_coupling", tendon1=f"leg{i}_mass{k}_travel",
-                                  tendon2=f"leg{i}_length", polycoef=_v([0, c, 0, 0, 0]), solref=solref, solimp=solimp))
+            couplings.append(
+                dict(
+                    name=f"leg{i}_mass{k}_coupling",
+                    tendon1=f"leg{i}_mass{k}_travel",
+                    tendon2=f"leg{i}_length",
+                    polycoef=_v([0, c, 0, 0, 0]),
+                    solref=solref,
+                    solimp=solimp,
+                )
+            )
         lengths.append((f"leg{i}_length", f"base_B{i}", f"platform_T{i}"))
-        closures.append(dict(name=f"leg{i}_closure", site1=f"leg{i}_tip", site2=f"platform_T{i}", solref=solref,
-                             solimp=solimp))
+        closures.append(
+            dict(
+                name=f"leg{i}_closure",
+                site1=f"leg{i}_tip",
+                site2=f"platform_T{i}",
+                solref=solref,
+                solimp=solimp,
+            )
+        )
     if couplings:
         tendon = ET.SubElement(root, "tendon")
         for name, site1, site2 in lengths:
@@ -329,12 +434,14 @@ def mujoco_state(model, x, xd) -> dict:
     p = model.params
     x = np.asarray(x, dtype=float)
     xd = np.asarray(xd, dtype=float)
-    model.leg_lengths(x)                                 # checks the pose
+    model.leg_lengths(x)  # checks the pose
     R = rotation(x)
     E = angular_velocity_map(x)[0]
     omega = E @ xd[3:]
     state = {"platform_free": (np.r_[x[:3], _quaternion(x)], np.r_[xd[:3], R.T @ omega])}
-    for i, (b, gt, (R0, l0)) in enumerate(zip(p.base_joints, p.platform_joints, _home_frames(model)), 1):
+    for i, (b, gt, (R0, l0)) in enumerate(
+        zip(p.base_joints, p.platform_joints, _home_frames(model), strict=True), 1
+    ):
         arm = R @ gt
         leg = x[:3] + arm - b
         length = float(np.linalg.norm(leg))
@@ -359,8 +466,8 @@ def set_state(mj_model, mj_data, model, x, xd):
     """Write ``mujoco_state(model, x, xd)`` into ``mj_data`` (qpos, qvel; by joint name)."""
     for name, (q, qd) in mujoco_state(model, x, xd).items():
         joint = mj_model.joint(name)
-        mj_data.qpos[joint.qposadr[0]:joint.qposadr[0] + len(q)] = q
-        mj_data.qvel[joint.dofadr[0]:joint.dofadr[0] + len(qd)] = qd
+        mj_data.qpos[joint.qposadr[0] : joint.qposadr[0] + len(q)] = q
+        mj_data.qvel[joint.dofadr[0] : joint.dofadr[0] + len(qd)] = qd
 
 
 def euler_accelerations(x, xd, free_qacc) -> np.ndarray:

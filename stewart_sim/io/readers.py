@@ -1,6 +1,7 @@
 """Reading files: measured leg lengths, poses and voltage inputs (CSV), measured records, and
 the series files that ``io.series`` writes (CSV, NPZ), back into SI arrays and typed objects.
 A bad file is an ArgumentError naming the file (and the line and column where it can)."""
+
 from __future__ import annotations
 
 import csv
@@ -19,12 +20,27 @@ from ..machine.fields import REFERENCE, SERIES_FIELDS, TIME_COLUMN
 from ..model.params import Params
 from ..motion.trajectories import LegLengthSamples, PoseSamples
 
-__all__ = ["read_measured_csv", "read_pose_csv", "read_voltage_csv", "read_series_npz", "read_series_csv",
-           "read_record_csv", "read_params", "read_pose_samples", "read_leg_length_samples", "PLAUSIBLE_LEG_MM",
-           "POSE_UNITS", "RECORD_TIME_COLUMN", "RECORD_VOLTAGE_COLUMNS", "RECORD_LENGTH_COLUMNS",
-           "RECORD_CURRENT_COLUMNS", "PARAMS_KEY"]
+__all__ = [
+    "read_measured_csv",
+    "read_pose_csv",
+    "read_voltage_csv",
+    "read_series_npz",
+    "read_series_csv",
+    "read_record_csv",
+    "read_params",
+    "read_pose_samples",
+    "read_leg_length_samples",
+    "PLAUSIBLE_LEG_MM",
+    "POSE_UNITS",
+    "RECORD_TIME_COLUMN",
+    "RECORD_VOLTAGE_COLUMNS",
+    "RECORD_LENGTH_COLUMNS",
+    "RECORD_CURRENT_COLUMNS",
+    "PARAMS_KEY",
+]
 
 Path_ = str | os.PathLike[str]
+
 
 # -- input files ------------------------------------------------------------------------
 def _read_numeric_csv(path: Path_, n_columns: int, what: str) -> np.ndarray:
@@ -35,16 +51,23 @@ def _read_numeric_csv(path: Path_, n_columns: int, what: str) -> np.ndarray:
     if len(lines) < 2:
         raise ArgumentError("path", f"{path}: {what} needs a header row and at least one data row")
     if _numeric(lines[0]):
-        raise ArgumentError("path", f"{path}: the first row is numbers, not a header: {what} needs a header row "
-                         "(its first row would otherwise be lost)")
+        raise ArgumentError(
+            "path",
+            f"{path}: the first row is numbers, not a header: {what} needs a header row "
+            "(its first row would otherwise be lost)",
+        )
     data = np.empty((len(lines) - 1, n_columns))
     for k, row in enumerate(lines[1:]):
         if len(row) != n_columns:
-            raise ArgumentError("path", f"{path}: row {k + 2} has {len(row)} columns, {what} needs {n_columns}")
+            raise ArgumentError(
+                "path", f"{path}: row {k + 2} has {len(row)} columns, {what} needs {n_columns}"
+            )
         try:
             data[k] = [float(c) for c in row]
         except ValueError:
-            raise ArgumentError("path", f"{path}: row {k + 2} is not numeric: {','.join(row)}") from None
+            raise ArgumentError(
+                "path", f"{path}: row {k + 2} is not numeric: {','.join(row)}"
+            ) from None
         if not np.all(np.isfinite(data[k])):
             raise ArgumentError("path", f"{path}: row {k + 2} is not finite: {','.join(row)}")
     return data
@@ -69,9 +92,13 @@ def read_measured_csv(path: Path_) -> tuple[np.ndarray, np.ndarray]:
     t = _increasing_time(path, data[:, 0])
     lengths_mm = data[:, 1:]
     if lengths_mm.min() < PLAUSIBLE_LEG_MM[0] or lengths_mm.max() > PLAUSIBLE_LEG_MM[1]:
-        warnings.warn(f"{path}: leg lengths from {lengths_mm.min():g} to {lengths_mm.max():g} mm are implausible "
-                      "for absolute lengths in mm (in metres they would be "
-                      f"{lengths_mm.min() * 1e3:g} to {lengths_mm.max() * 1e3:g} mm)", stacklevel=2)
+        warnings.warn(
+            f"{path}: leg lengths from {lengths_mm.min():g} to {lengths_mm.max():g} mm are "
+            "implausible "
+            "for absolute lengths in mm (in metres they would be "
+            f"{lengths_mm.min() * 1e3:g} to {lengths_mm.max() * 1e3:g} mm)",
+            stacklevel=2,
+        )
     return t, 1e-3 * lengths_mm
 
 
@@ -79,7 +106,11 @@ def _increasing_time(path: Path_, t: np.ndarray) -> np.ndarray:
     """The time column t (s), refused unless strictly increasing (rows counted as in the file)."""
     if np.any(np.diff(t) <= 0):
         k = int(np.argmax(np.diff(t) <= 0))
-        raise ArgumentError("path", f"{path}: time is not strictly increasing at row {k + 3} ({t[k + 1]:g} s after {t[k]:g} s)")
+        raise ArgumentError(
+            "path",
+            f"{path}: time is not strictly increasing at row {k + 3} ({t[k + 1]:g} s after "
+            f"{t[k]:g} s)",
+        )
     return t
 
 
@@ -107,13 +138,16 @@ def read_pose_csv(path: Path_) -> tuple[np.ndarray, np.ndarray]:
     path = Path(path)
     data = _read_numeric_csv(path, 7, "a pose file (time in s, then x, y, z, alpha, beta, gamma)")
     scale = np.empty(7)
-    for k, (cell, units) in enumerate(zip(_header(path), POSE_COLUMN_UNITS)):
+    for k, (cell, units) in enumerate(zip(_header(path), POSE_COLUMN_UNITS, strict=True)):
         unit = cell.rsplit("_", 1)[1] if "_" in cell else ""
         if unit not in units:
             what = "time" if k == 0 else ("a translation" if k < 4 else "an angle")
-            raise ArgumentError("path", f"{path}: row 1, column {k + 1} {cell!r}: {what} needs its unit as the suffix "
-                             f"{' or '.join('_' + u for u in units)} "
-                             "(e.g. t_s,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg)")
+            raise ArgumentError(
+                "path",
+                f"{path}: row 1, column {k + 1} {cell!r}: {what} needs its unit as the suffix "
+                f"{' or '.join('_' + u for u in units)} "
+                "(e.g. t_s,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg)",
+            )
         scale[k] = 1.0 if unit == "s" else POSE_UNITS[unit]
     t = _increasing_time(path, data[:, 0])
     return t, data[:, 1:] * scale[1:]
@@ -139,12 +173,19 @@ def read_series_csv(path: Path_) -> dict[str, np.ndarray]:
     column = {name: data[:, k] for k, name in enumerate(header)}
     series = {"t": column.pop(TIME_COLUMN)}
     if REFERENCE.columns[0] in column:
-        series["reference"] = np.column_stack([column.pop(c) for c in REFERENCE.columns]) / REFERENCE.scale
-    names = [h[:-len("_" + SERIES_FIELDS["x"].columns[0])] for h in header
-             if h.endswith("_" + SERIES_FIELDS["x"].columns[0])]
+        series["reference"] = (
+            np.column_stack([column.pop(c) for c in REFERENCE.columns]) / REFERENCE.scale
+        )
+    names = [
+        h[: -len("_" + SERIES_FIELDS["x"].columns[0])]
+        for h in header
+        if h.endswith("_" + SERIES_FIELDS["x"].columns[0])
+    ]
     for name in names:
         for key, spec in SERIES_FIELDS.items():
-            series[f"{name}/{key}"] = np.column_stack([column.pop(f"{name}_{c}") for c in spec.columns]) / spec.scale
+            series[f"{name}/{key}"] = (
+                np.column_stack([column.pop(f"{name}_{c}") for c in spec.columns]) / spec.scale
+            )
     if column:
         raise ArgumentError("path", f"{path}: columns {', '.join(column)} are not series fields")
     return series
@@ -168,55 +209,100 @@ def read_record_csv(path: Path_) -> MeasuredRecord:
         reader = csv.reader(f)
         lines = [(reader.line_num, r) for r in reader if r and any(c.strip() for c in r)]
     if len(lines) < 3:
-        raise ArgumentError("path", f"{path}: a record needs a header row and at least two data rows")
+        raise ArgumentError(
+            "path", f"{path}: a record needs a header row and at least two data rows"
+        )
     header_line, header = lines[0][0], [c.strip() for c in lines[0][1]]
-    known = (RECORD_TIME_COLUMN, *RECORD_VOLTAGE_COLUMNS, *RECORD_LENGTH_COLUMNS, *RECORD_CURRENT_COLUMNS)
+    known = (
+        RECORD_TIME_COLUMN,
+        *RECORD_VOLTAGE_COLUMNS,
+        *RECORD_LENGTH_COLUMNS,
+        *RECORD_CURRENT_COLUMNS,
+    )
     for k, name in enumerate(header):
         if name not in known:
-            raise ArgumentError("path", f"{path}: line {header_line}, column {k + 1} {name!r} is not a record column "
-                             f"(allowed: t_s, voltage1_V..voltage6_V, l1_mm..l6_mm, current1_A..current6_A)")
+            raise ArgumentError(
+                "path",
+                f"{path}: line {header_line}, column {k + 1} {name!r} is not a record column "
+                f"(allowed: t_s, voltage1_V..voltage6_V, l1_mm..l6_mm, current1_A..current6_A)",
+            )
         if header.index(name) != k:
-            raise ArgumentError("path", f"{path}: line {header_line}, column {k + 1} {name!r} repeats column "
-                             f"{header.index(name) + 1}")
+            raise ArgumentError(
+                "path",
+                f"{path}: line {header_line}, column {k + 1} {name!r} repeats column "
+                f"{header.index(name) + 1}",
+            )
     required = (RECORD_TIME_COLUMN, *RECORD_VOLTAGE_COLUMNS, *RECORD_LENGTH_COLUMNS)
     missing = [name for name in required if name not in header]
     if missing:
-        raise ArgumentError("path", f"{path}: line {header_line}: the header lacks the column(s) {', '.join(missing)}")
+        raise ArgumentError(
+            "path",
+            f"{path}: line {header_line}: the header lacks the column(s) {', '.join(missing)}",
+        )
     currents = [name in header for name in RECORD_CURRENT_COLUMNS]
     if any(currents) and not all(currents):
-        missing = [name for name, here in zip(RECORD_CURRENT_COLUMNS, currents) if not here]
-        raise ArgumentError("path", f"{path}: line {header_line}: the currents need all six columns; missing "
-                         f"{', '.join(missing)}")
+        missing = [
+            name for name, here in zip(RECORD_CURRENT_COLUMNS, currents, strict=True) if not here
+        ]
+        raise ArgumentError(
+            "path",
+            f"{path}: line {header_line}: the currents need all six columns; missing "
+            f"{', '.join(missing)}",
+        )
     data = np.empty((len(lines) - 1, len(header)))
     for r, (line, row) in enumerate(lines[1:]):
         if len(row) != len(header):
-            raise ArgumentError("path", f"{path}: line {line} has {len(row)} columns, the header {len(header)}")
+            raise ArgumentError(
+                "path", f"{path}: line {line} has {len(row)} columns, the header {len(header)}"
+            )
         for k, cell in enumerate(row):
             try:
                 data[r, k] = float(cell)
             except ValueError:
-                raise ArgumentError("path", f"{path}: line {line}, column {k + 1} ({header[k]}) is not a number: "
-                                 f"{cell!r}") from None
+                raise ArgumentError(
+                    "path",
+                    f"{path}: line {line}, column {k + 1} ({header[k]}) is not a number: {cell!r}",
+                ) from None
             if not math.isfinite(data[r, k]):
-                raise ArgumentError("path", f"{path}: line {line}, column {k + 1} ({header[k]}) is not finite: {cell!r}")
+                raise ArgumentError(
+                    "path",
+                    f"{path}: line {line}, column {k + 1} ({header[k]}) is not finite: {cell!r}",
+                )
     column = {name: data[:, k] for k, name in enumerate(header)}
     t = column[RECORD_TIME_COLUMN]
     if np.any(np.diff(t) <= 0):
         r = int(np.argmax(np.diff(t) <= 0)) + 1
-        raise ArgumentError("path", f"{path}: line {lines[r + 1][0]}, column {header.index(RECORD_TIME_COLUMN) + 1} "
-                         f"({RECORD_TIME_COLUMN}): time is not strictly increasing ({t[r]:g} s after {t[r - 1]:g} s)")
+        raise ArgumentError(
+            "path",
+            f"{path}: line {lines[r + 1][0]}, column {header.index(RECORD_TIME_COLUMN) + 1} "
+            f"({RECORD_TIME_COLUMN}): time is not strictly increasing ({t[r]:g} s after "
+            f"{t[r - 1]:g} s)",
+        )
     lengths_mm = np.column_stack([column[c] for c in RECORD_LENGTH_COLUMNS])
     if lengths_mm.min() <= 0:
         r, i = np.unravel_index(np.argmin(lengths_mm), lengths_mm.shape)
-        raise ArgumentError("path", f"{path}: line {lines[r + 1][0]}, column {header.index(RECORD_LENGTH_COLUMNS[i]) + 1} "
-                         f"({RECORD_LENGTH_COLUMNS[i]}): a leg length must be positive, got {lengths_mm[r, i]:g} mm")
+        raise ArgumentError(
+            "path",
+            f"{path}: line {lines[r + 1][0]}, column {header.index(RECORD_LENGTH_COLUMNS[i]) + 1} "
+            f"({RECORD_LENGTH_COLUMNS[i]}): a leg length must be positive, got "
+            f"{lengths_mm[r, i]:g} mm",
+        )
     if lengths_mm.min() < PLAUSIBLE_LEG_MM[0] or lengths_mm.max() > PLAUSIBLE_LEG_MM[1]:
-        warnings.warn(f"{path}: leg lengths from {lengths_mm.min():g} to {lengths_mm.max():g} mm are implausible "
-                      "for absolute lengths in mm", stacklevel=2)
-    return MeasuredRecord(t=t.copy(), voltages=np.column_stack([column[c] for c in RECORD_VOLTAGE_COLUMNS]),
-                  lengths=1e-3 * lengths_mm,
-                  currents=np.column_stack([column[c] for c in RECORD_CURRENT_COLUMNS]) if all(currents) else None,
-                  source=str(path))
+        warnings.warn(
+            f"{path}: leg lengths from {lengths_mm.min():g} to {lengths_mm.max():g} mm are "
+            "implausible "
+            "for absolute lengths in mm",
+            stacklevel=2,
+        )
+    return MeasuredRecord(
+        t=t.copy(),
+        voltages=np.column_stack([column[c] for c in RECORD_VOLTAGE_COLUMNS]),
+        lengths=1e-3 * lengths_mm,
+        currents=np.column_stack([column[c] for c in RECORD_CURRENT_COLUMNS])
+        if all(currents)
+        else None,
+        source=str(path),
+    )
 
 
 def read_pose_samples(path: Path_, name: str | None = None) -> PoseSamples:
@@ -250,27 +336,45 @@ def read_params(npz_path: Path_, experiment_default: Any = None) -> Params:
             experiment = "experiment" in data.files
     if text is None:
         if experiment and experiment_default is not None:
-            warnings.warn(f"{npz_path}: no {PARAMS_KEY!r} entry (written by an older stewart-sim): using the "
-                          "paper's parameters, which the experiments use", stacklevel=2)
+            warnings.warn(
+                f"{npz_path}: no {PARAMS_KEY!r} entry (written by an older stewart-sim): using the "
+                "paper's parameters, which the experiments use",
+                stacklevel=2,
+            )
             return experiment_default
-        raise ArgumentError("path", f"{npz_path}: the NPZ records no parameters (no {PARAMS_KEY!r} entry; written "
-                                    "by an older stewart-sim): run it again")
+        raise ArgumentError(
+            "path",
+            f"{npz_path}: the NPZ records no parameters (no {PARAMS_KEY!r} entry; written "
+            "by an older stewart-sim): run it again",
+        )
     try:
         values = json.loads(text)
     except ValueError as e:
-        raise ArgumentError("path", f"{npz_path}: its {PARAMS_KEY!r} entry is not JSON: {e}") from None
+        raise ArgumentError(
+            "path", f"{npz_path}: its {PARAMS_KEY!r} entry is not JSON: {e}"
+        ) from None
     if not isinstance(values, dict):
-        raise ArgumentError("path", f"{npz_path}: its {PARAMS_KEY!r} entry must be a JSON object of Params fields, "
-                                    f"got {type(values).__name__}")
+        raise ArgumentError(
+            "path",
+            f"{npz_path}: its {PARAMS_KEY!r} entry must be a JSON object of Params fields, "
+            f"got {type(values).__name__}",
+        )
     known = set(Params.__dataclass_fields__)
     unknown = sorted(set(values) - known)
     if unknown:
-        raise ArgumentError("path", f"{npz_path}: its {PARAMS_KEY!r} entry has fields this stewart-sim does not know "
-                                    f"({', '.join(unknown)}): it was written by a newer version")
+        raise ArgumentError(
+            "path",
+            f"{npz_path}: its {PARAMS_KEY!r} entry has fields this stewart-sim does not know "
+            f"({', '.join(unknown)}): it was written by a newer version",
+        )
     missing = [f for f in Params.required_fields() if f not in values]
     if missing:
-        raise ArgumentError("path", f"{npz_path}: its {PARAMS_KEY!r} entry lacks {', '.join(missing)}")
+        raise ArgumentError(
+            "path", f"{npz_path}: its {PARAMS_KEY!r} entry lacks {', '.join(missing)}"
+        )
     try:
         return Params(**values)
     except ArgumentError as e:
-        raise ArgumentError("path", f"{npz_path}: its {PARAMS_KEY!r} entry is not valid Params: {e}") from None
+        raise ArgumentError(
+            "path", f"{npz_path}: its {PARAMS_KEY!r} entry is not valid Params: {e}"
+        ) from None

@@ -6,6 +6,7 @@
 with the summary and the caller's settings.  A new analysis needs no new writer: its result
 gives the two methods.
 """
+
 from __future__ import annotations
 
 import csv
@@ -19,6 +20,7 @@ __all__ = ["Result", "write_table", "write_result"]
 
 class Result(Protocol):
     """What ``write_result`` writes."""
+
     params: Any
 
     def tables(self) -> dict[str, tuple[tuple[str, ...], Any]]: ...
@@ -37,12 +39,23 @@ def write_result(result: Result, folder: RunFolder, stem: str, **settings: Any) 
     """Write ``result``'s tables and summary into ``folder`` (a RunFolder, committed by its
     caller) as ``<stem><suffix>.csv`` and ``<stem>.json`` (with ``settings``); the names written."""
     if not isinstance(folder, RunFolder):
-        raise ArgumentError("folder", f"folder must be an io.files.RunFolder, got {type(folder).__name__}")
-    if not isinstance(stem, str) or not stem or any(c in stem for c in "/\\") or stem.startswith("."):
-        raise ArgumentError("stem", f"stem must be a plain file name without a folder, got {stem!r}")
+        raise ArgumentError(
+            "folder", f"folder must be an io.files.RunFolder, got {type(folder).__name__}"
+        )
+    if (
+        not isinstance(stem, str)
+        or not stem
+        or any(c in stem for c in "/\\")
+        or stem.startswith(".")
+    ):
+        raise ArgumentError(
+            "stem", f"stem must be a plain file name without a folder, got {stem!r}"
+        )
     for method in ("tables", "summary"):
         if not callable(getattr(result, method, None)):
-            raise ArgumentError("result", f"result must have tables() and summary(), got {type(result).__name__}")
+            raise ArgumentError(
+                "result", f"result must have tables() and summary(), got {type(result).__name__}"
+            )
     written = []
     for suffix, (header, rows) in result.tables().items():
         name = f"{stem}{suffix}.csv"

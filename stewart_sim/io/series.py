@@ -11,6 +11,7 @@ Adding a data format means a function ``write_<format>(path, series)`` and an en
 ``SERIES_WRITERS`` (and a reader in ``readers`` if it is read back); the figures of a run are
 ``viz.plots``'.
 """
+
 from __future__ import annotations
 
 import csv
@@ -26,21 +27,35 @@ import numpy as np
 from ..machine.fields import REFERENCE, SERIES_FIELDS, TIME_COLUMN
 from .files import RunFolder, atomic_open
 
-__all__ = ["RunSeries", "csv_columns", "write_csv", "write_npz", "params_metadata", "SERIES_WRITERS",
-           "write_series", "write_cost_csv", "write_tracking_csv"]
+__all__ = [
+    "RunSeries",
+    "csv_columns",
+    "write_csv",
+    "write_npz",
+    "params_metadata",
+    "SERIES_WRITERS",
+    "write_series",
+    "write_cost_csv",
+    "write_tracking_csv",
+]
 
 
 @dataclass
 class RunSeries:
     """One run's series, as every writer (and every figure of a run) takes them."""
-    t: np.ndarray                    # (n,) s
-    results: dict[str, Any]          # simulation name -> SimulationResult
-    reference: np.ndarray | None     # (n, 6) m, or None
-    title: str                       # for figures
-    home: np.ndarray                 # (6,) home leg lengths, m
-    lengths: str = "leg_lengths_integrated"   # the leg lengths a figure shows
-    measured: dict[str, Any] = field(default_factory=dict)   # label -> (t (m,), lengths (m, 6) m), figures only
-    metadata: dict[str, Any] = field(default_factory=dict)   # scalars or arrays stored in the NPZ beside the series
+
+    t: np.ndarray  # (n,) s
+    results: dict[str, Any]  # simulation name -> SimulationResult
+    reference: np.ndarray | None  # (n, 6) m, or None
+    title: str  # for figures
+    home: np.ndarray  # (6,) home leg lengths, m
+    lengths: str = "leg_lengths_integrated"  # the leg lengths a figure shows
+    measured: dict[str, Any] = field(
+        default_factory=dict
+    )  # label -> (t (m,), lengths (m, 6) m), figures only
+    metadata: dict[str, Any] = field(
+        default_factory=dict
+    )  # scalars or arrays stored in the NPZ beside the series
 
     def arrays(self) -> dict[str, np.ndarray]:
         """{key: SI array}: t, reference, <simulation>/<field>."""
@@ -57,11 +72,15 @@ def csv_columns(series: RunSeries) -> dict[str, np.ndarray]:
     """{column header: (n,) values} of the series' fields, in the CSV's units."""
     columns = {TIME_COLUMN: np.asarray(series.t)}
     if series.reference is not None:
-        columns.update(zip(REFERENCE.columns, REFERENCE.scale * np.asarray(series.reference).T))
+        columns.update(
+            zip(REFERENCE.columns, REFERENCE.scale * np.asarray(series.reference).T, strict=True)
+        )
     for name, result in series.results.items():
         for key, spec in SERIES_FIELDS.items():
             values = spec.scale * np.asarray(getattr(result, key)).T
-            columns.update((f"{name}_{suffix}", v) for suffix, v in zip(spec.columns, values))
+            columns.update(
+                (f"{name}_{suffix}", v) for suffix, v in zip(spec.columns, values, strict=True)
+            )
     return columns
 
 
@@ -69,15 +88,23 @@ def write_csv(path: str | os.PathLike[str], series: RunSeries) -> None:
     """CSV of ``csv_columns``: a header row, then one row per record."""
     columns = csv_columns(series)
     with atomic_open(path, "w") as f:
-        np.savetxt(f, np.column_stack(list(columns.values())), delimiter=",", fmt="%.10g",
-                   header=",".join(columns), comments="")
+        np.savetxt(
+            f,
+            np.column_stack(list(columns.values())),
+            delimiter=",",
+            fmt="%.10g",
+            header=",".join(columns),
+            comments="",
+        )
 
 
 def params_metadata(params: Any) -> dict[str, str]:
     """{"params": JSON text of {field: value} of every Params field (SI; arrays as nested
     lists)}: the run's geometry and parameters in its NPZ, about 2 kB, read back without pickle
     (a 0-d unicode array; ``Params(**json.loads(str(npz["params"])))``, exact: floats by repr)."""
-    values = {f.name: np.asarray(getattr(params, f.name)).tolist() for f in dataclasses.fields(params)}
+    values = {
+        f.name: np.asarray(getattr(params, f.name)).tolist() for f in dataclasses.fields(params)
+    }
     return {"params": json.dumps(values)}
 
 
@@ -91,11 +118,16 @@ def write_npz(path: str | os.PathLike[str], series: RunSeries) -> None:
         np.savez(f, **arrays)
 
 
-SERIES_WRITERS: dict[str, Callable[[str | os.PathLike[str], RunSeries], None]] = {"csv": write_csv, "npz": write_npz}
+SERIES_WRITERS: dict[str, Callable[[str | os.PathLike[str], RunSeries], None]] = {
+    "csv": write_csv,
+    "npz": write_npz,
+}
 """The data formats of a run's series, by file suffix."""
 
 
-def write_series(folder: RunFolder, stem: str, series: RunSeries, formats: Any = tuple(SERIES_WRITERS)) -> None:
+def write_series(
+    folder: RunFolder, stem: str, series: RunSeries, formats: Any = tuple(SERIES_WRITERS)
+) -> None:
     """Write ``<stem>.<format>`` for each data format of ``formats`` into ``folder``."""
     for fmt in formats:
         SERIES_WRITERS[fmt](folder.path(f"{stem}.{fmt}"), series)
@@ -109,7 +141,9 @@ def write_cost_csv(path: str | os.PathLike[str], rows: list[tuple[int, str, floa
         writer.writerows((n, comparison, f"{e:.6f}") for n, comparison, e in rows)
 
 
-def write_tracking_csv(path: str | os.PathLike[str], rows: list[tuple[int, str, float, float]]) -> None:
+def write_tracking_csv(
+    path: str | os.PathLike[str], rows: list[tuple[int, str, float, float]]
+) -> None:
     """CSV with columns experiment, run, rms_mm, max_mm: the rows of ``analysis.metrics.tracking_rows``."""
     with atomic_open(path, "w") as f:
         writer = csv.writer(f, lineterminator="\n")

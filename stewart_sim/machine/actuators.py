@@ -1,4 +1,5 @@
 """DC motor and ball screw of each leg (derivation §7, [52]-[58]), their friction, and the electrical options."""
+
 from __future__ import annotations
 
 import math
@@ -10,13 +11,23 @@ from ..core.compiled import njit
 from ..core.errors import ArgumentError
 from ..model.params import Params
 
-__all__ = ["RK4_STABILITY_LIMIT", "ELECTRICAL", "electrical_code", "Actuator", "friction_force", "friction_slope_at"]
+__all__ = [
+    "RK4_STABILITY_LIMIT",
+    "ELECTRICAL",
+    "electrical_code",
+    "Actuator",
+    "friction_force",
+    "friction_slope_at",
+]
 
 RK4_STABILITY_LIMIT = 2.785
 """|lambda dt| at which RK4's stability region ends on the negative real axis."""
 
 ELECTRICAL = {
-    "dynamic": (Electrical.DYNAMIC, "the motor current is a state: L di/dt = V - R i - K_b w_m [57]"),
+    "dynamic": (
+        Electrical.DYNAMIC,
+        "the motor current is a state: L di/dt = V - R i - K_b w_m [57]",
+    ),
     "static": (Electrical.STATIC, "the inductance is neglected: i = (V - K_b w_m) / R"),
 }
 """The electrical options by name: (the code compiled code takes, what it means)."""
@@ -31,17 +42,18 @@ class Actuator(NamedTuple):
     """The constants of [53]-[58] for one leg, computed from Params (all legs are alike).
 
     A NamedTuple of floats, so that compiled code takes it as it is (machine_core)."""
-    M_a: float   # kg m  : 2 pi/(n p) (J_s + n^2 J_m)   [53]
-    N_a: float   # kg m/s: 2 pi/(n p) (b_s + n^2 b_m)   [54]
-    K_a: float   # m     : p / (2 pi n)                 [55]
-    K_t: float   # N m/A                                [56]
-    R: float     # ohm                                  [57]
-    L: float     # H
-    K_b: float   # V s/rad
-    motor_speed_per_leg_speed: float   # rad/m: w_m = (2 pi n / p) ldot [58]
-    F_c: float   # N   : Coulomb (dry) friction along the leg (ours; friction_force)
-    F_s: float   # N   : Stribeck breakaway force at rest, beyond F_c
-    v_s: float   # m/s : Stribeck velocity
+
+    M_a: float  # kg m  : 2 pi/(n p) (J_s + n^2 J_m)   [53]
+    N_a: float  # kg m/s: 2 pi/(n p) (b_s + n^2 b_m)   [54]
+    K_a: float  # m     : p / (2 pi n)                 [55]
+    K_t: float  # N m/A                                [56]
+    R: float  # ohm                                  [57]
+    L: float  # H
+    K_b: float  # V s/rad
+    motor_speed_per_leg_speed: float  # rad/m: w_m = (2 pi n / p) ldot [58]
+    F_c: float  # N   : Coulomb (dry) friction along the leg (ours; friction_force)
+    F_s: float  # N   : Stribeck breakaway force at rest, beyond F_c
+    v_s: float  # m/s : Stribeck velocity
     v_eps: float  # m/s: smoothing velocity of the regularized sign tanh(v / v_eps)
 
     @classmethod
@@ -52,17 +64,29 @@ class Actuator(NamedTuple):
                 M_a=2 * math.pi / (n * lead) * (p.screw_inertia + n**2 * p.motor_inertia),
                 N_a=2 * math.pi / (n * lead) * (p.screw_damping + n**2 * p.motor_damping),
                 K_a=lead / (2 * math.pi * n),
-                K_t=p.torque_constant, R=p.motor_resistance, L=p.motor_inductance, K_b=p.back_emf_constant,
+                K_t=p.torque_constant,
+                R=p.motor_resistance,
+                L=p.motor_inductance,
+                K_b=p.back_emf_constant,
                 motor_speed_per_leg_speed=2 * math.pi * n / lead,
-                F_c=p.coulomb_friction, F_s=p.stribeck_friction, v_s=p.stribeck_velocity,
+                F_c=p.coulomb_friction,
+                F_s=p.stribeck_friction,
+                v_s=p.stribeck_velocity,
                 v_eps=p.friction_smoothing_velocity,
             )
         except (OverflowError, ZeroDivisionError):
             actuator = None
-        if actuator is None or not all(math.isfinite(v) for v in actuator) or not actuator.K_a > 0 \
-                or not actuator.motor_speed_per_leg_speed > 0:
-            raise ArgumentError("Params.gear_ratio", f"Params.gear_ratio = {n:g} and screw_lead = {lead:g} m (with the "
-                                "inertias and dampings) give actuator constants out of the range of floats")
+        if (
+            actuator is None
+            or not all(math.isfinite(v) for v in actuator)
+            or not actuator.K_a > 0
+            or not actuator.motor_speed_per_leg_speed > 0
+        ):
+            raise ArgumentError(
+                "Params.gear_ratio",
+                f"Params.gear_ratio = {n:g} and screw_lead = {lead:g} m (with the "
+                "inertias and dampings) give actuator constants out of the range of floats",
+            )
         return actuator
 
     @property

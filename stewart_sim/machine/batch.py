@@ -8,6 +8,7 @@ in every Params field and option.
     from stewart_sim import Machine, Model, simulate_many
     results = simulate_many([Machine(Model(params=p)) for p in variants], voltages, 1e-5)
 """
+
 from __future__ import annotations
 
 import os
@@ -27,7 +28,9 @@ ERRORS = ("raise", "keep")
 it in the results list in the run's place."""
 
 
-def _jobs(machines: Machine | Sequence[Machine], inputs: Any, what: str) -> list[tuple[Machine, Any]]:
+def _jobs(
+    machines: Machine | Sequence[Machine], inputs: Any, what: str
+) -> list[tuple[Machine, Any]]:
     """[(machine, input)]: one machine for every input, or one input for every machine, or as many of each."""
     many_machines = isinstance(machines, (list, tuple))
     many_inputs = isinstance(inputs, (list, tuple))
@@ -37,27 +40,40 @@ def _jobs(machines: Machine | Sequence[Machine], inputs: Any, what: str) -> list
         raise ArgumentError("machines", f"machines and {what} must not be empty")
     for k, machine in enumerate(machines):
         if not isinstance(machine, Machine):
-            raise ArgumentError(f"machines[{k}]", f"machines[{k}] must be a Machine, got {type(machine).__name__}")
+            raise ArgumentError(
+                f"machines[{k}]", f"machines[{k}] must be a Machine, got {type(machine).__name__}"
+            )
     if len(machines) == 1:
         machines = machines * len(inputs)
     if len(inputs) == 1:
         inputs = inputs * len(machines)
     if len(machines) != len(inputs):
-        raise ArgumentError(what, f"{len(machines)} machines for {len(inputs)} {what}: give one of them, or as many "
-                                  "of each")
-    return list(zip(machines, inputs))
+        raise ArgumentError(
+            what,
+            f"{len(machines)} machines for {len(inputs)} {what}: give one of them, or as many "
+            "of each",
+        )
+    return list(zip(machines, inputs, strict=True))
 
 
 def workers_for(workers: int | None, n_runs: int) -> int:
     """Threads to use: ``workers`` (a whole number >= 1), else the cores this process may use."""
     if workers is None:
-        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+        cores = (
+            len(os.sched_getaffinity(0))
+            if hasattr(os, "sched_getaffinity")
+            else os.cpu_count() or 1
+        )
         return max(1, min(cores, n_runs))
     return max(1, min(count(workers, "workers", minimum=1), n_runs))
 
 
-def run_many(calls: Sequence[Callable[[], Any]], workers: int | None = None,
-             errors: Literal["raise", "keep"] = "raise", progress: bool | str | None = None) -> list[Any]:
+def run_many(
+    calls: Sequence[Callable[[], Any]],
+    workers: int | None = None,
+    errors: Literal["raise", "keep"] = "raise",
+    progress: bool | str | None = None,
+) -> list[Any]:
     """The results of calls (functions of no argument) in the pool, in their order; a call's
     SimulationError is kept in its place, then raised (errors="raise") after all have run."""
     if errors not in ERRORS:
@@ -88,14 +104,23 @@ def _quiet(options: RunOptions | None) -> RunOptions:
     if options is None:
         return RunOptions(progress=False)
     if not isinstance(options, RunOptions):
-        raise ArgumentError("options", f"options must be a RunOptions, got {type(options).__name__}")
+        raise ArgumentError(
+            "options", f"options must be a RunOptions, got {type(options).__name__}"
+        )
     return RunOptions(**{**vars(options), "progress": False})
 
 
-def simulate_many(machines: Machine | Sequence[Machine], inputs: Any, dt: float, n_steps: int | None = None,
-                  start: Start | None = None, options: RunOptions | None = None, workers: int | None = None,
-                  errors: Literal["raise", "keep"] = "raise",
-                  progress: bool | str | None = None) -> list[SimulationResult | SimulationError]:
+def simulate_many(
+    machines: Machine | Sequence[Machine],
+    inputs: Any,
+    dt: float,
+    n_steps: int | None = None,
+    start: Start | None = None,
+    options: RunOptions | None = None,
+    workers: int | None = None,
+    errors: Literal["raise", "keep"] = "raise",
+    progress: bool | str | None = None,
+) -> list[SimulationResult | SimulationError]:
     """``[machine.simulate(input, dt, n_steps, start, options)]`` for each pair, on ``workers``
     threads (default: every core); each result equals the one-by-one call's to the bit.
 
@@ -121,11 +146,18 @@ def simulate_many(machines: Machine | Sequence[Machine], inputs: Any, dt: float,
     return run_many(calls, workers, errors, progress)
 
 
-def track_many(machines: Machine | Sequence[Machine], references: Any, dt: float,
-               controller: ControllerArgument | list[ControllerArgument] = None, n_steps: int | None = None,
-               start: Start | None = None, options: RunOptions | None = None, workers: int | None = None,
-               errors: Literal["raise", "keep"] = "raise",
-               progress: bool | str | None = None) -> list[SimulationResult | SimulationError]:
+def track_many(
+    machines: Machine | Sequence[Machine],
+    references: Any,
+    dt: float,
+    controller: ControllerArgument | list[ControllerArgument] = None,
+    n_steps: int | None = None,
+    start: Start | None = None,
+    options: RunOptions | None = None,
+    workers: int | None = None,
+    errors: Literal["raise", "keep"] = "raise",
+    progress: bool | str | None = None,
+) -> list[SimulationResult | SimulationError]:
     """``[machine.track(reference, dt, controller, n_steps, start, options)]`` for each pair
     (references: trajectories, lengths or rows; see ``Machine.track``), as ``simulate_many``.
     ``controller`` is shared; a list gives one per run."""
@@ -134,5 +166,8 @@ def track_many(machines: Machine | Sequence[Machine], references: Any, dt: float
     if len(controllers) != len(jobs):
         raise ArgumentError("controller", f"{len(controllers)} controllers for {len(jobs)} runs")
     quiet = _quiet(options)
-    calls = [lambda m=m, r=r, c=c: m.track(r, dt, c, n_steps, start, quiet) for (m, r), c in zip(jobs, controllers)]
+    calls = [
+        lambda m=m, r=r, c=c: m.track(r, dt, c, n_steps, start, quiet)
+        for (m, r), c in zip(jobs, controllers, strict=True)
+    ]
     return run_many(calls, workers, errors, progress)

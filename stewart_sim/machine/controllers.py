@@ -17,12 +17,13 @@ plain Python function (``PythonController``) through a slower loop that returns 
 each sample.  Adding a built-in controller means its law in ``laws``, its branch in
 ``loop.model_based_voltage``, its gains class and its entry here, and tests.
 """
+
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Literal, Union
+from typing import Any, Literal
 
 import numpy as np
 
@@ -32,9 +33,21 @@ from ..core.errors import ArgumentError
 from . import loop
 from .laws import FEEDBACK, REFERENCE_WIDTH
 
-__all__ = ["LegLoop", "ComputedTorque", "PassivityBased", "FeedforwardPD", "Controller", "CONTROLLERS",
-           "UserController", "PythonController", "Gains", "Feedback", "sample_steps", "controller_of",
-           "controller_by_name"]
+__all__ = [
+    "LegLoop",
+    "ComputedTorque",
+    "PassivityBased",
+    "FeedforwardPD",
+    "Controller",
+    "CONTROLLERS",
+    "UserController",
+    "PythonController",
+    "Gains",
+    "Feedback",
+    "sample_steps",
+    "controller_of",
+    "controller_by_name",
+]
 
 Feedback = Literal["encoders", "true"]
 
@@ -45,7 +58,9 @@ def _check_numbers(obj: Any, names: tuple[str, ...]) -> None:
     for name in names:
         value = getattr(obj, name)
         if not (math.isfinite(real_number(f"{cls}.{name}", value)) and value >= 0):
-            raise ArgumentError(f"{cls}.{name}", f"{cls}.{name} must be a finite non-negative number, got {value!r}")
+            raise ArgumentError(
+                f"{cls}.{name}", f"{cls}.{name} must be a finite non-negative number, got {value!r}"
+            )
     if obj.voltage_limit == 0:
         raise ArgumentError(f"{cls}.voltage_limit", f"{cls}.voltage_limit must be positive")
 
@@ -53,12 +68,18 @@ def _check_numbers(obj: Any, names: tuple[str, ...]) -> None:
 def _check_sampling(obj: Any) -> None:
     cls = type(obj).__name__
     period = obj.sample_period
-    if period is not None and not (math.isfinite(real_number(f"{cls}.sample_period", period)) and period > 0):
-        raise ArgumentError(f"{cls}.sample_period", f"{cls}.sample_period must be a positive number of s, "
-                                                    f"got {period!r}")
+    if period is not None and not (
+        math.isfinite(real_number(f"{cls}.sample_period", period)) and period > 0
+    ):
+        raise ArgumentError(
+            f"{cls}.sample_period",
+            f"{cls}.sample_period must be a positive number of s, got {period!r}",
+        )
     if not isinstance(obj.feedback, str) or obj.feedback not in FEEDBACK:
-        raise ArgumentError(f"{cls}.feedback", f"{cls}.feedback must be one of {', '.join(FEEDBACK)}, "
-                                               f"got {obj.feedback!r}")
+        raise ArgumentError(
+            f"{cls}.feedback",
+            f"{cls}.feedback must be one of {', '.join(FEEDBACK)}, got {obj.feedback!r}",
+        )
 
 
 def sample_steps(period: float | None, dt: float) -> int:
@@ -67,8 +88,11 @@ def sample_steps(period: float | None, dt: float) -> int:
         return 1
     steps = round(period / dt)
     if steps < 1 or abs(steps * dt - period) > 1e-9 * period:
-        raise ArgumentError("sample_period", f"the controller's sample_period = {period:g} s must be a whole "
-                                             f"number of steps of dt = {dt:g} s")
+        raise ArgumentError(
+            "sample_period",
+            f"the controller's sample_period = {period:g} s must be a whole "
+            f"number of steps of dt = {dt:g} s",
+        )
     return steps
 
 
@@ -85,11 +109,12 @@ class LegLoop:
     under 0.1 s) and, in Exp. 3 after that, legs 1 and 2 for 7.6 % and 5.7 % of the time (the
     others never; measured at 10 us, reported per run in ``SimulationResult.events``).
     """
-    kp: float = 40000.0           # V/m
-    kd: float = 0.0               # V s/m
-    voltage_limit: float = 60.0   # V
 
-    sample_period = None          # every step
+    kp: float = 40000.0  # V/m
+    kd: float = 0.0  # V s/m
+    voltage_limit: float = 60.0  # V
+
+    sample_period = None  # every step
     feedback = "encoders"
 
     def __post_init__(self) -> None:
@@ -101,7 +126,11 @@ class LegLoop:
 
     def to_dict(self) -> dict[str, Any]:
         """The gains with their units, for params.json."""
-        return {"kp_V_per_m": self.kp, "kd_V_s_per_m": self.kd, "voltage_limit_V": self.voltage_limit}
+        return {
+            "kp_V_per_m": self.kp,
+            "kd_V_s_per_m": self.kd,
+            "voltage_limit_V": self.voltage_limit,
+        }
 
 
 @dataclass(frozen=True)
@@ -113,11 +142,12 @@ class ComputedTorque:
     every coordinate (1/s^2, 1/s: the law is an acceleration, so metres and radians share them).
     Sampled every ``sample_period`` s (zero-order hold); ``feedback`` "encoders" (the pose by
     forward kinematics of the encoder lengths) or "true" (the simulation's state)."""
-    kp: float = 4e4               # 1/s^2
-    kd: float = 400.0             # 1/s
-    sample_period: float = 1e-3   # s
+
+    kp: float = 4e4  # 1/s^2
+    kd: float = 400.0  # 1/s
+    sample_period: float = 1e-3  # s
     feedback: Feedback = "encoders"
-    voltage_limit: float = 60.0   # V
+    voltage_limit: float = 60.0  # V
 
     def __post_init__(self) -> None:
         _check_numbers(self, ("kp", "kd", "voltage_limit"))
@@ -128,8 +158,13 @@ class ComputedTorque:
         return np.array([self.kp, self.kd, self.voltage_limit, float(self.feedback == "true")])
 
     def to_dict(self) -> dict[str, Any]:
-        return {"kp_per_s2": self.kp, "kd_per_s": self.kd, "sample_period_s": self.sample_period,
-                "feedback": self.feedback, "voltage_limit_V": self.voltage_limit}
+        return {
+            "kp_per_s2": self.kp,
+            "kd_per_s": self.kd,
+            "sample_period_s": self.sample_period,
+            "feedback": self.feedback,
+            "voltage_limit_V": self.voltage_limit,
+        }
 
 
 @dataclass(frozen=True)
@@ -137,11 +172,12 @@ class PassivityBased:
     """Slotine and Li's passivity-based law (derivation §14), which rests on the skew-symmetry
     of Mdot - 2 V_m: Xd_r = Xd_ref + lam e, s = Xd_r - Xd,
     F = J^-T (M Xdd_r + V_m Xd_r + G + kd M s).  Sampled and sensed like ComputedTorque."""
-    lam: float = 200.0            # 1/s
-    kd: float = 200.0             # 1/s
-    sample_period: float = 1e-3   # s
+
+    lam: float = 200.0  # 1/s
+    kd: float = 200.0  # 1/s
+    sample_period: float = 1e-3  # s
     feedback: Feedback = "encoders"
-    voltage_limit: float = 60.0   # V
+    voltage_limit: float = 60.0  # V
 
     def __post_init__(self) -> None:
         _check_numbers(self, ("lam", "kd", "voltage_limit"))
@@ -151,19 +187,25 @@ class PassivityBased:
         return np.array([self.lam, self.kd, self.voltage_limit, float(self.feedback == "true")])
 
     def to_dict(self) -> dict[str, Any]:
-        return {"lambda_per_s": self.lam, "kd_per_s": self.kd, "sample_period_s": self.sample_period,
-                "feedback": self.feedback, "voltage_limit_V": self.voltage_limit}
+        return {
+            "lambda_per_s": self.lam,
+            "kd_per_s": self.kd,
+            "sample_period_s": self.sample_period,
+            "feedback": self.feedback,
+            "voltage_limit_V": self.voltage_limit,
+        }
 
 
 @dataclass(frozen=True)
 class FeedforwardPD:
     """The voltages of the reference's inverse dynamics through the actuator model, plus a
     per-leg PD on the encoder lengths: V = V_ff + kp (l_ref - l) + kd (ld_ref - ld), clipped."""
-    kp: float = 40000.0           # V/m
-    kd: float = 0.0               # V s/m
-    sample_period: float = 1e-3   # s
+
+    kp: float = 40000.0  # V/m
+    kd: float = 0.0  # V s/m
+    sample_period: float = 1e-3  # s
     feedback = "encoders"
-    voltage_limit: float = 60.0   # V
+    voltage_limit: float = 60.0  # V
 
     def __post_init__(self) -> None:
         _check_numbers(self, ("kp", "kd", "voltage_limit"))
@@ -173,11 +215,15 @@ class FeedforwardPD:
         return np.array([self.kp, self.kd, self.voltage_limit])
 
     def to_dict(self) -> dict[str, Any]:
-        return {"kp_V_per_m": self.kp, "kd_V_s_per_m": self.kd, "sample_period_s": self.sample_period,
-                "voltage_limit_V": self.voltage_limit}
+        return {
+            "kp_V_per_m": self.kp,
+            "kd_V_s_per_m": self.kd,
+            "sample_period_s": self.sample_period,
+            "voltage_limit_V": self.voltage_limit,
+        }
 
 
-Gains = Union[LegLoop, ComputedTorque, PassivityBased, FeedforwardPD]
+Gains = LegLoop | ComputedTorque | PassivityBased | FeedforwardPD
 """The gains objects of the built-in controllers."""
 
 
@@ -185,30 +231,61 @@ Gains = Union[LegLoop, ComputedTorque, PassivityBased, FeedforwardPD]
 class Controller:
     """A built-in controller's registry entry: what its input rows are, the type of its gains
     (None for the open loop), its law's code and the compiled loop that runs it."""
+
     name: str
     doc: str
     input: str
     gains: type | None
     law: ControlLaw
     loop: Callable[..., Any] = field(repr=False)
-    reference_width: int = 6      # columns of its input rows: 6, or REFERENCE_WIDTH ([l, ld, ldd])
+    reference_width: int = 6  # columns of its input rows: 6, or REFERENCE_WIDTH ([l, ld, ldd])
 
 
 _REFERENCE_ROWS = "reference leg lengths, rates and accelerations [l, ld, ldd] (m, m/s, m/s^2)"
 CONTROLLERS: dict[str, Controller] = {
-    "open-loop": Controller("open-loop", "the input row is the six motor voltages", "voltages (V)", None,
-                            ControlLaw.OPEN_LOOP, loop.run),
-    "leg-loop": Controller("leg-loop", "per-leg position loop on the encoder lengths (LegLoop)",
-                           "reference leg lengths (m)", LegLoop, ControlLaw.LEG_LOOP, loop.run),
-    "computed-torque": Controller("computed-torque", "computed torque in task space (ComputedTorque)",
-                                  _REFERENCE_ROWS, ComputedTorque, ControlLaw.COMPUTED_TORQUE, loop.run_model_based,
-                                  REFERENCE_WIDTH),
-    "passivity": Controller("passivity", "Slotine-Li passivity-based control (PassivityBased)",
-                            _REFERENCE_ROWS, PassivityBased, ControlLaw.PASSIVITY_BASED, loop.run_model_based,
-                            REFERENCE_WIDTH),
-    "feedforward-pd": Controller("feedforward-pd", "inverse-dynamics feed-forward plus per-leg PD (FeedforwardPD)",
-                                 _REFERENCE_ROWS, FeedforwardPD, ControlLaw.FEEDFORWARD_PD, loop.run_model_based,
-                                 REFERENCE_WIDTH),
+    "open-loop": Controller(
+        "open-loop",
+        "the input row is the six motor voltages",
+        "voltages (V)",
+        None,
+        ControlLaw.OPEN_LOOP,
+        loop.run,
+    ),
+    "leg-loop": Controller(
+        "leg-loop",
+        "per-leg position loop on the encoder lengths (LegLoop)",
+        "reference leg lengths (m)",
+        LegLoop,
+        ControlLaw.LEG_LOOP,
+        loop.run,
+    ),
+    "computed-torque": Controller(
+        "computed-torque",
+        "computed torque in task space (ComputedTorque)",
+        _REFERENCE_ROWS,
+        ComputedTorque,
+        ControlLaw.COMPUTED_TORQUE,
+        loop.run_model_based,
+        REFERENCE_WIDTH,
+    ),
+    "passivity": Controller(
+        "passivity",
+        "Slotine-Li passivity-based control (PassivityBased)",
+        _REFERENCE_ROWS,
+        PassivityBased,
+        ControlLaw.PASSIVITY_BASED,
+        loop.run_model_based,
+        REFERENCE_WIDTH,
+    ),
+    "feedforward-pd": Controller(
+        "feedforward-pd",
+        "inverse-dynamics feed-forward plus per-leg PD (FeedforwardPD)",
+        _REFERENCE_ROWS,
+        FeedforwardPD,
+        ControlLaw.FEEDFORWARD_PD,
+        loop.run_model_based,
+        REFERENCE_WIDTH,
+    ),
 }
 """The built-in controllers by name."""
 
@@ -228,6 +305,7 @@ class UserController:
     the next sample).  It may read those entries and nothing else: ``gains`` must have exactly
     ``n_gains`` finite numbers.  ``voltage_limit`` (V) only counts the steps at or beyond it
     as saturated (the function clips its own voltages)."""
+
     function: Any
     n_gains: int
     gains: Any = ()
@@ -239,19 +317,29 @@ class UserController:
 
     def __post_init__(self) -> None:
         if not hasattr(self.function, "py_func"):
-            raise ArgumentError("UserController.function", "UserController.function must be a numba.njit function "
-                                                           "(for a plain Python function use PythonController)")
+            raise ArgumentError(
+                "UserController.function",
+                "UserController.function must be a numba.njit function "
+                "(for a plain Python function use PythonController)",
+            )
         for field_name in ("n_gains", "n_memory"):
             value = getattr(self, field_name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise ArgumentError(f"UserController.{field_name}", f"UserController.{field_name} must be a whole "
-                                                                    f"number >= 0, got {value!r}")
+                raise ArgumentError(
+                    f"UserController.{field_name}",
+                    f"UserController.{field_name} must be a whole number >= 0, got {value!r}",
+                )
         gains = real_array("UserController.gains", [] if self.gains is None else self.gains)
         if gains.shape != (self.n_gains,):
-            raise ArgumentError("UserController.gains", f"UserController.gains must have shape ({self.n_gains},) "
-                                                        f"for {self.name}, got {gains.shape}")
+            raise ArgumentError(
+                "UserController.gains",
+                f"UserController.gains must have shape ({self.n_gains},) "
+                f"for {self.name}, got {gains.shape}",
+            )
         if not np.all(np.isfinite(gains)):
-            raise ArgumentError("UserController.gains", f"UserController.gains must be finite, got {gains}")
+            raise ArgumentError(
+                "UserController.gains", f"UserController.gains must be finite, got {gains}"
+            )
         gains.setflags(write=False)
         object.__setattr__(self, "gains", gains)
         _check_sampling(self)
@@ -264,6 +352,7 @@ class PythonController:
     with copies of the arrays (``terms`` a dict of J, M, jdot_xd, c, G, l) and its ``memory``
     (``n_memory`` floats, persistent); between samples the compiled loop holds the voltages.
     About 30 us of Python per sample: a 1 kHz controller costs 0.03 s per simulated second."""
+
     function: Callable[..., Any]
     n_memory: int = 0
     sample_period: float = 1e-3
@@ -273,14 +362,24 @@ class PythonController:
 
     def __post_init__(self) -> None:
         if not callable(self.function):
-            raise ArgumentError("PythonController.function", "PythonController.function must be callable")
-        if isinstance(self.n_memory, bool) or not isinstance(self.n_memory, int) or self.n_memory < 0:
-            raise ArgumentError("PythonController.n_memory", f"PythonController.n_memory must be a whole number "
-                                                             f">= 0, got {self.n_memory!r}")
+            raise ArgumentError(
+                "PythonController.function", "PythonController.function must be callable"
+            )
+        if (
+            isinstance(self.n_memory, bool)
+            or not isinstance(self.n_memory, int)
+            or self.n_memory < 0
+        ):
+            raise ArgumentError(
+                "PythonController.n_memory",
+                f"PythonController.n_memory must be a whole number >= 0, got {self.n_memory!r}",
+            )
         _check_sampling(self)
         if self.sample_period is None:
-            raise ArgumentError("PythonController.sample_period", "PythonController.sample_period must be a "
-                                                                  "number of s")
+            raise ArgumentError(
+                "PythonController.sample_period",
+                "PythonController.sample_period must be a number of s",
+            )
 
 
 def controller_of(gains: Any) -> Controller:
@@ -294,5 +393,7 @@ def controller_of(gains: Any) -> Controller:
 def controller_by_name(name: str) -> Controller:
     """The registry entry of a built-in controller's name."""
     if not isinstance(name, str) or name not in CONTROLLERS:
-        raise ArgumentError("controller", f"unknown controller {name!r}; allowed: {', '.join(CONTROLLERS)}")
+        raise ArgumentError(
+            "controller", f"unknown controller {name!r}; allowed: {', '.join(CONTROLLERS)}"
+        )
     return CONTROLLERS[name]

@@ -1,6 +1,7 @@
 """The machine's exact linearization, compiled: the chain rule on the complex-step derivatives
 of the model's terms (``model.derivatives``) through the actuator model of derivation §7-8.
 ``analysis.linearization`` turns its matrices into a ``LinearSystem``."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -33,7 +34,14 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
     _, _, J, jdot_xd, M, c, G = value
     _, dl, dJ, djdot_xd, dM, dc, dG = slope
     dx, dxd = np.zeros(6), np.zeros(6)
-    ld, cur, u, dld, di, rhs = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
+    ld, cur, u, dld, di, rhs = (
+        np.empty(6),
+        np.empty(6),
+        np.empty(6),
+        np.empty(6),
+        np.empty(6),
+        np.empty(6),
+    )
     friction, friction_slope = act.F_c > 0.0 or act.F_s > 0.0, np.zeros(6)
     Mt, work = np.empty((6, 6)), np.empty((6, 6))
     dynamic = electrical == Electrical.DYNAMIC
@@ -66,7 +74,7 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
         for i in range(6):
             s += J[i, k] * u[i]
         rhs[k] = s
-    ok = solve_into(Mt, work, rhs, A, 6, 0)        # Xdd, parked in A's first column for now
+    ok = solve_into(Mt, work, rhs, A, 6, 0)  # Xdd, parked in A's first column for now
     for k in range(6):
         xdd[k] = A[6 + k, 0]
         A[6 + k, 0] = 0.0
@@ -109,12 +117,12 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
         scale = force_per_current if dynamic else force_per_current / R
         for k in range(6):
             rhs[k] = J[m, k] * scale
-        if dynamic:                      # d/d i_m, then d/d V_m
+        if dynamic:  # d/d i_m, then d/d V_m
             ok &= solve_into(Mt, work, rhs, A, 6, 12 + m)
             A[12 + m, 12 + m] = -R / L
             B[12 + m, m] = 1.0 / L
             C[6 + m, 12 + m] = 1.0
-        else:                            # d/d V_m through i = (V - K_b w_m)/R
+        else:  # d/d V_m through i = (V - K_b w_m)/R
             ok &= solve_into(Mt, work, rhs, B, 6, m)
             D[6 + m, m] = 1.0 / R
     return ok

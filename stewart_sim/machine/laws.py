@@ -18,6 +18,7 @@ Controller memory (``memory``, persistent over a run): [0:6] the last sensed pos
 the last reference pose, where the next forward kinematics starts; a user's memory follows
 (USER_MEMORY).
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -26,13 +27,36 @@ import numpy as np
 
 from ..core.codes import Status
 from ..core.compiled import njit
-from ..model.mechanics import (Data, coriolis_matrix_into, forward_kinematics_into, jacobian_dot_into, jacobian_into,
-                               machine_terms, new_data, solve_linear)
+from ..model.mechanics import (
+    Data,
+    coriolis_matrix_into,
+    forward_kinematics_into,
+    jacobian_dot_into,
+    jacobian_into,
+    machine_terms,
+    new_data,
+    solve_linear,
+)
 from .actuators import friction_force
 
-__all__ = ["REFERENCE_WIDTH", "LENGTHS", "RATES", "ACCELERATIONS", "SENSED_POSE", "REFERENCE_POSE", "USER_MEMORY",
-           "FEEDBACK", "ControlData", "new_control_data", "sense", "task_reference", "motor_voltage",
-           "computed_torque", "passivity_based", "feedforward_pd"]
+__all__ = [
+    "REFERENCE_WIDTH",
+    "LENGTHS",
+    "RATES",
+    "ACCELERATIONS",
+    "SENSED_POSE",
+    "REFERENCE_POSE",
+    "USER_MEMORY",
+    "FEEDBACK",
+    "ControlData",
+    "new_control_data",
+    "sense",
+    "task_reference",
+    "motor_voltage",
+    "computed_torque",
+    "passivity_based",
+    "feedforward_pd",
+]
 
 REFERENCE_WIDTH = 18
 """A tracking row: reference leg lengths (m), rates (m/s) and accelerations (m/s^2)."""
@@ -48,26 +72,39 @@ FEEDBACK = ("encoders", "true")
 
 class ControlData(NamedTuple):
     """The arrays a law writes, allocated once per run."""
-    terms: Data     # the model's terms at the sensed state
-    scratch: Data   # forward kinematics and the reference's Jacobians
-    x: np.ndarray        # (6,) sensed pose
-    xd: np.ndarray       # (6,) sensed rate
-    x_ref: np.ndarray    # (6,) reference pose, rate, acceleration
+
+    terms: Data  # the model's terms at the sensed state
+    scratch: Data  # forward kinematics and the reference's Jacobians
+    x: np.ndarray  # (6,) sensed pose
+    xd: np.ndarray  # (6,) sensed rate
+    x_ref: np.ndarray  # (6,) reference pose, rate, acceleration
     xd_ref: np.ndarray
     xdd_ref: np.ndarray
-    a: np.ndarray        # (6,) commanded task acceleration
-    v: np.ndarray        # (6,) scratch vectors
+    a: np.ndarray  # (6,) commanded task acceleration
+    v: np.ndarray  # (6,) scratch vectors
     w: np.ndarray
-    force: np.ndarray    # (6,) leg forces asked for
-    A: np.ndarray        # (6, 6) scratch matrices
+    force: np.ndarray  # (6,) leg forces asked for
+    A: np.ndarray  # (6, 6) scratch matrices
     B: np.ndarray
 
 
 @njit()
 def new_control_data():
-    return ControlData(new_data(), new_data(), np.empty(6), np.empty(6), np.empty(6), np.empty(6),
-                            np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty((6, 6)),
-                            np.empty((6, 6)))
+    return ControlData(
+        new_data(),
+        new_data(),
+        np.empty(6),
+        np.empty(6),
+        np.empty(6),
+        np.empty(6),
+        np.empty(6),
+        np.empty(6),
+        np.empty(6),
+        np.empty(6),
+        np.empty(6),
+        np.empty((6, 6)),
+        np.empty((6, 6)),
+    )
 
 
 @njit()
@@ -121,7 +158,13 @@ def sense(model, kinematic, y_x, y_xd, lengths, rates, true_state, memory, cdata
 def task_reference(kinematic, row, memory, cdata):
     """The reference pose, rate and acceleration from the leg-space row by forward kinematics
     and the exact Jacobian: Xd = J^-1 ld, Xdd = J^-1 (ldd - Jdot Xd)."""
-    scratch, x_ref, xd_ref, xdd_ref, v = cdata.scratch, cdata.x_ref, cdata.xd_ref, cdata.xdd_ref, cdata.v
+    scratch, x_ref, xd_ref, xdd_ref, v = (
+        cdata.scratch,
+        cdata.x_ref,
+        cdata.xd_ref,
+        cdata.xdd_ref,
+        cdata.v,
+    )
     x_ref[:] = memory[REFERENCE_POSE]
     if forward_kinematics_into(kinematic, row[LENGTHS], x_ref, scratch, v) != Status.OK:
         return Status.CONTROL_FK
@@ -173,10 +216,10 @@ def computed_torque(model, act, gains, cdata, voltage):
         v[k] += terms.c[k] + terms.G[k]
     if not _solve_transposed(J, v, cdata.force, cdata.A):
         return Status.CONTROL_SINGULAR
-    _mat_vec(J, a, w, False)                       # leg accelerations J a + Jdot Xd
+    _mat_vec(J, a, w, False)  # leg accelerations J a + Jdot Xd
     for i in range(6):
         w[i] += terms.jdot_xd[i]
-    _mat_vec(J, xd, v, False)                      # leg rates
+    _mat_vec(J, xd, v, False)  # leg rates
     motor_voltage(act, cdata.force, w, v, v, v_max, voltage)
     return Status.OK
 
@@ -188,7 +231,7 @@ def passivity_based(model, act, gains, cdata, voltage):
     added along the same reference (derivation §14); gains = [lam 1/s, kd 1/s, voltage_limit V, true_state]."""
     lam, kd, v_max = gains[0], gains[1], gains[2]
     x, xd, a, v, w = cdata.x, cdata.xd, cdata.a, cdata.v, cdata.w
-    terms, xd_r = cdata.terms, cdata.xd_ref          # xd_ref becomes Xd_r, a becomes Xdd_r + kd s
+    terms, xd_r = cdata.terms, cdata.xd_ref  # xd_ref becomes Xd_r, a becomes Xdd_r + kd s
     machine_terms(model, x, xd, terms)
     J, M = terms.J, terms.M
     for k in range(6):
@@ -196,18 +239,18 @@ def passivity_based(model, act, gains, cdata, voltage):
         a[k] = cdata.xdd_ref[k] + lam * ed
         xd_r[k] = cdata.xd_ref[k] + lam * e
     coriolis_matrix_into(model, x, xd, cdata.scratch.q, cdata.B)
-    _mat_vec(cdata.B, xd_r, w, False)               # V_m Xd_r
+    _mat_vec(cdata.B, xd_r, w, False)  # V_m Xd_r
     for k in range(6):
         w[k] += terms.G[k]
         v[k] = a[k] + kd * (xd_r[k] - xd[k])
-    _mat_vec(M, v, w, True)                       # + M (Xdd_r + kd s)
+    _mat_vec(M, v, w, True)  # + M (Xdd_r + kd s)
     if not _solve_transposed(J, w, cdata.force, cdata.A):
         return Status.CONTROL_SINGULAR
     jacobian_dot_into(model, x, xd, cdata.scratch.q, cdata.B)
-    _mat_vec(J, a, w, False)                      # J Xdd_r + Jdot Xd_r
+    _mat_vec(J, a, w, False)  # J Xdd_r + Jdot Xd_r
     _mat_vec(cdata.B, xd_r, w, True)
-    _mat_vec(J, xd_r, v, False)                   # J Xd_r
-    _mat_vec(J, xd, a, False)                     # the measured leg rates, for the back-emf
+    _mat_vec(J, xd_r, v, False)  # J Xd_r
+    _mat_vec(J, xd, a, False)  # the measured leg rates, for the back-emf
     motor_voltage(act, cdata.force, w, v, a, v_max, voltage)
     return Status.OK
 

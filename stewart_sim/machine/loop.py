@@ -19,6 +19,7 @@ the controller sets the voltage from input row k at t = k dt, held over the step
 hold); the state is evaluated and, if k is a multiple of record_every, recorded; then it is
 integrated over [k dt, (k + 1) dt], unless k is the last input row + 1.
 """
+
 from __future__ import annotations
 
 import math
@@ -32,12 +33,38 @@ from ..model.mechanics import CompiledModel, Data, cholesky_solve, machine_terms
 from . import laws
 from .actuators import Actuator, friction_force
 
-__all__ = ["X", "XD", "CURRENT", "LENGTH_INTEGRATED", "RATE_INTEGRATED", "STATE_SIZE", "LENGTH_FROM_POSE",
-           "RECORD_SIZE", "PlantLimits", "CompiledMachine", "MachineData", "RunSettings", "CONDITION_EVERY",
-           "new_machine_data", "end_stop_forces", "scaled_condition", "state_check", "static_current",
-           "machine_derivative", "derivative_at", "rk4_finish", "leg_loop_voltage", "builtin_voltage",
-           "model_based_voltage", "evaluate_and_record", "new_stages", "run", "run_model_based", "user_sample",
-           "run_custom"]
+__all__ = [
+    "X",
+    "XD",
+    "CURRENT",
+    "LENGTH_INTEGRATED",
+    "RATE_INTEGRATED",
+    "STATE_SIZE",
+    "LENGTH_FROM_POSE",
+    "RECORD_SIZE",
+    "PlantLimits",
+    "CompiledMachine",
+    "MachineData",
+    "RunSettings",
+    "CONDITION_EVERY",
+    "new_machine_data",
+    "end_stop_forces",
+    "scaled_condition",
+    "state_check",
+    "static_current",
+    "machine_derivative",
+    "derivative_at",
+    "rk4_finish",
+    "leg_loop_voltage",
+    "builtin_voltage",
+    "model_based_voltage",
+    "evaluate_and_record",
+    "new_stages",
+    "run",
+    "run_model_based",
+    "user_sample",
+    "run_custom",
+]
 
 X, XD, CURRENT = slice(0, 6), slice(6, 12), slice(12, 18)
 LENGTH_INTEGRATED, RATE_INTEGRATED = slice(18, 24), slice(24, 30)
@@ -49,16 +76,17 @@ RECORD_SIZE = 36
 
 class PlantLimits(NamedTuple):
     """Where a run of the plant must stop, or push back (derivation §7, end stops)."""
-    min_length: np.ndarray    # (6,) m, the legs' end stops
-    max_length: np.ndarray    # (6,) m
-    stiffness: float          # N/m of an end stop
-    damping: float            # N s/m of an end stop, while it is pressed
-    end_stops: int            # EndStopMode: SPRING, the stops push back; ERROR, reaching one stops the run
-    overrun: float            # m past a stop at which even a spring stop stops the run
-    check_alpha: bool         # the paper's map is singular at cos(alpha) = 0 too
-    gimbal_cos: float         # the run stops where |cos beta| (|cos alpha|) falls below this
-    length_scale: float       # m, the angular columns of J are divided by it
-    max_condition: float      # the run stops where the scaled J's condition number exceeds this
+
+    min_length: np.ndarray  # (6,) m, the legs' end stops
+    max_length: np.ndarray  # (6,) m
+    stiffness: float  # N/m of an end stop
+    damping: float  # N s/m of an end stop, while it is pressed
+    end_stops: int  # EndStopMode: SPRING, the stops push back; ERROR, reaching one stops the run
+    overrun: float  # m past a stop at which even a spring stop stops the run
+    check_alpha: bool  # the paper's map is singular at cos(alpha) = 0 too
+    gimbal_cos: float  # the run stops where |cos beta| (|cos alpha|) falls below this
+    length_scale: float  # m, the angular columns of J are divided by it
+    max_condition: float  # the run stops where the scaled J's condition number exceeds this
 
 
 CONDITION_EVERY = 64
@@ -67,28 +95,33 @@ CONDITION_EVERY = 64
 
 class CompiledMachine(NamedTuple):
     """The plant's constants as compiled code takes them (``Machine.compiled``)."""
+
     model: CompiledModel
-    electrical: int          # core.codes.Electrical
+    electrical: int  # core.codes.Electrical
     actuator: Actuator
     limits: PlantLimits
-    kinematic: CompiledModel  # the model's constants with the exact Jacobian dl/dX, for forward kinematics
+    kinematic: (
+        CompiledModel  # the model's constants with the exact Jacobian dl/dX, for forward kinematics
+    )
 
 
 class MachineData(NamedTuple):
     """The scratch arrays of one evaluation of the machine."""
-    terms: Data           # the model's terms at the evaluated state
-    ld: np.ndarray        # (6,) leg rates J Xd
-    current: np.ndarray   # (6,) motor currents
+
+    terms: Data  # the model's terms at the evaluated state
+    ld: np.ndarray  # (6,) leg rates J Xd
+    current: np.ndarray  # (6,) motor currents
     stop_force: np.ndarray  # (6,) N along each leg from its end stops, plus its friction (if any)
-    work: np.ndarray      # (6, 6) scratch of the conditioning check
+    work: np.ndarray  # (6, 6) scratch of the conditioning check
 
 
 class RunSettings(NamedTuple):
     """The constants of one run."""
-    dt: float             # s
-    n_steps: int          # steps of the run (the records end with step n_steps)
-    record_every: int     # steps between records
-    sample_every: int     # steps between the controller's samples
+
+    dt: float  # s
+    n_steps: int  # steps of the run (the records end with step n_steps)
+    record_every: int  # steps between records
+    sample_every: int  # steps between the controller's samples
     voltage_limit: float  # V: steps with a voltage at or beyond it are counted as saturated
 
 
@@ -101,7 +134,13 @@ def new_machine_data():
 def end_stop_forces(limits, length, rate, force):
     """The force of each leg's end stop (N, along the leg): a spring and damper while the leg
     is past a stop (its encoder length, which is the screw's travel), pushing only, zero else."""
-    low, high, k, c, mode = limits.min_length, limits.max_length, limits.stiffness, limits.damping, limits.end_stops
+    low, high, k, c, mode = (
+        limits.min_length,
+        limits.max_length,
+        limits.stiffness,
+        limits.damping,
+        limits.end_stops,
+    )
     for i in range(6):
         f = 0.0
         if mode == EndStopMode.SPRING:
@@ -126,7 +165,7 @@ def scaled_condition(J, length_scale, work):
                 sb = J[i, b] / length_scale if b >= 3 else J[i, b]
                 s += sa * sb
             work[a, b] = s
-    for sweep in range(30):
+    for _ in range(30):
         off = 0.0
         for a in range(6):
             for b in range(a + 1, 6):
@@ -162,7 +201,12 @@ def scaled_condition(J, length_scale, work):
 def state_check(machine, settings, y, data, step, events, voltage):
     """After step k's evaluation: why the run must stop (Status.OK if not), and the events counted."""
     limits = machine.limits
-    low, high, overrun, v_max = limits.min_length, limits.max_length, limits.overrun, settings.voltage_limit
+    low, high, overrun, v_max = (
+        limits.min_length,
+        limits.max_length,
+        limits.overrun,
+        settings.voltage_limit,
+    )
     length = y[LENGTH_INTEGRATED]
     for i in range(6):
         if length[i] > high[i] or length[i] < low[i]:
@@ -175,10 +219,15 @@ def state_check(machine, settings, y, data, step, events, voltage):
                 return Status.END_STOP
         if abs(voltage[i]) >= v_max:
             events[EventRow.SATURATED, i] += 1
-    if abs(math.cos(y[4])) < limits.gimbal_cos or (limits.check_alpha and abs(math.cos(y[3])) < limits.gimbal_cos):
+    if abs(math.cos(y[4])) < limits.gimbal_cos or (
+        limits.check_alpha and abs(math.cos(y[3])) < limits.gimbal_cos
+    ):
         return Status.GIMBAL
     if step % CONDITION_EVERY == 0:
-        if not scaled_condition(data.terms.J, limits.length_scale, data.work) <= limits.max_condition:
+        if (
+            not scaled_condition(data.terms.J, limits.length_scale, data.work)
+            <= limits.max_condition
+        ):
             return Status.SINGULAR
     return Status.OK
 
@@ -213,7 +262,9 @@ def machine_derivative(machine, y, voltage, data, dy):
     if electrical == Electrical.DYNAMIC:
         for i in range(6):
             current[i] = current_state[i]
-            current_rate[i] = (voltage[i] - act.R * current_state[i] - back_emf_per_rate * ld[i]) / act.L
+            current_rate[i] = (
+                voltage[i] - act.R * current_state[i] - back_emf_per_rate * ld[i]
+            ) / act.L
     else:
         static_current(act, voltage, ld, current)
         current_rate[:] = 0.0
@@ -225,8 +276,9 @@ def machine_derivative(machine, y, voltage, data, dy):
     for k in range(6):
         s = -c[k] - G[k]
         for i in range(6):
-            s += J[i, k] * (act.K_t * current[i] / act.K_a - mass * jdot_xd[i] - damping * ld[i]
-                            + stop_force[i])
+            s += J[i, k] * (
+                act.K_t * current[i] / act.K_a - mass * jdot_xd[i] - damping * ld[i] + stop_force[i]
+            )
         xdd[k] = s
         for j in range(k, 6):
             s = 0.0
@@ -304,11 +356,21 @@ def model_based_voltage(machine, law, row, y, gains, memory, cdata, voltage):
     status = laws.task_reference(kinematic, row, memory, cdata)
     if status == Status.OK:
         if law == ControlLaw.FEEDFORWARD_PD:
-            status = laws.feedforward_pd(model, act, gains, row, y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], cdata,
-                                         voltage)
+            status = laws.feedforward_pd(
+                model, act, gains, row, y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], cdata, voltage
+            )
         else:
-            status = laws.sense(model, kinematic, y[X], y[XD], y[LENGTH_INTEGRATED], y[RATE_INTEGRATED],
-                                gains[3] != 0.0, memory, cdata)
+            status = laws.sense(
+                model,
+                kinematic,
+                y[X],
+                y[XD],
+                y[LENGTH_INTEGRATED],
+                y[RATE_INTEGRATED],
+                gains[3] != 0.0,
+                memory,
+                cdata,
+            )
             if status == Status.OK:
                 if law == ControlLaw.COMPUTED_TORQUE:
                     status = laws.computed_torque(model, act, gains, cdata, voltage)
@@ -342,17 +404,24 @@ def new_stages(n):
 @njit()
 def _step(machine, settings, y, voltage, step, data, stages, record, volt_record, events):
     """Evaluate, record, check and (unless k = n_steps) integrate step k: the reason to stop."""
-    if not evaluate_and_record(machine, settings, y, voltage, step, data, stages[0], record, volt_record):
+    if not evaluate_and_record(
+        machine, settings, y, voltage, step, data, stages[0], record, volt_record
+    ):
         return Status.NOT_SPD
     reason = state_check(machine, settings, y, data, step, events, voltage)
-    if reason == Status.OK and step < settings.n_steps and not rk4_finish(machine, y, voltage, settings.dt, data,
-                                                                         stages):
+    if (
+        reason == Status.OK
+        and step < settings.n_steps
+        and not rk4_finish(machine, y, voltage, settings.dt, data, stages)
+    ):
         reason = Status.NOT_FINITE
     return reason
 
 
 @njit(nogil=True)
-def run(machine, law, settings, y, rows, gains, step0, memory, voltage, record, volt_record, events):
+def run(
+    machine, law, settings, y, rows, gains, step0, memory, voltage, record, volt_record, events
+):
     """Advance y in place through the steps step0 .. step0 + len(rows) - 1 (the caller goes
     chunk by chunk; rows[j] is the input row of step step0 + j; the last chunk ends with step
     n_steps, whose row repeats the last input), under the open loop or the leg loop, sampled
@@ -365,14 +434,18 @@ def run(machine, law, settings, y, rows, gains, step0, memory, voltage, record, 
         step = step0 + j
         if step % settings.sample_every == 0:
             builtin_voltage(law, step * settings.dt, rows[j], y, gains, voltage)
-        reason = _step(machine, settings, y, voltage, step, data, stages, record, volt_record, events)
+        reason = _step(
+            machine, settings, y, voltage, step, data, stages, record, volt_record, events
+        )
         if reason != Status.OK:
             return step, reason
     return -1, Status.OK
 
 
 @njit(nogil=True)
-def run_model_based(machine, law, settings, y, rows, gains, step0, memory, voltage, record, volt_record, events):
+def run_model_based(
+    machine, law, settings, y, rows, gains, step0, memory, voltage, record, volt_record, events
+):
     """``run`` under a model-based controller (model_based_voltage), its state in ``memory``."""
     data = new_machine_data()
     cdata = laws.new_control_data()
@@ -383,7 +456,9 @@ def run_model_based(machine, law, settings, y, rows, gains, step0, memory, volta
             reason = model_based_voltage(machine, law, rows[j], y, gains, memory, cdata, voltage)
             if reason != Status.OK:
                 return step, reason
-        reason = _step(machine, settings, y, voltage, step, data, stages, record, volt_record, events)
+        reason = _step(
+            machine, settings, y, voltage, step, data, stages, record, volt_record, events
+        )
         if reason != Status.OK:
             return step, reason
     return -1, Status.OK
@@ -393,8 +468,17 @@ def run_model_based(machine, law, settings, y, rows, gains, step0, memory, volta
 def user_sample(machine, y, true_state, memory, cdata):
     """What a user's controller is given at a sample: the sensed pose and rate (cdata.x, cdata.xd)
     and the model's terms there (cdata.terms); Status.OK, CONTROL_FK or CONTROL_SINGULAR."""
-    status = laws.sense(machine.model, machine.kinematic, y[X], y[XD], y[LENGTH_INTEGRATED], y[RATE_INTEGRATED],
-                        true_state, memory, cdata)
+    status = laws.sense(
+        machine.model,
+        machine.kinematic,
+        y[X],
+        y[XD],
+        y[LENGTH_INTEGRATED],
+        y[RATE_INTEGRATED],
+        true_state,
+        memory,
+        cdata,
+    )
     if status != Status.OK:
         return status
     machine_terms(machine.model, cdata.x, cdata.xd, cdata.terms)
@@ -402,8 +486,21 @@ def user_sample(machine, y, true_state, memory, cdata):
 
 
 @njit(cache=False, nogil=True)
-def run_custom(machine, controller, settings, y, rows, gains, step0, memory, voltage, record, volt_record, events,
-               true_state):
+def run_custom(
+    machine,
+    controller,
+    settings,
+    y,
+    rows,
+    gains,
+    step0,
+    memory,
+    voltage,
+    record,
+    volt_record,
+    events,
+    true_state,
+):
     """``run`` with a user's compiled controller(t, row, l, ld, x, xd, terms, gains, memory,
     voltage) (controllers.UserController), given the sensed state and the model's terms there.
 
@@ -411,16 +508,28 @@ def run_custom(machine, controller, settings, y, rows, gains, step0, memory, vol
     data = new_machine_data()
     cdata = laws.new_control_data()
     stages = new_stages(y.shape[0])
-    mine = memory[laws.USER_MEMORY:]
+    mine = memory[laws.USER_MEMORY :]
     for j in range(rows.shape[0]):
         step = step0 + j
         if step % settings.sample_every == 0:
             reason = user_sample(machine, y, true_state, memory, cdata)
             if reason != Status.OK:
                 return step, reason
-            controller(step * settings.dt, rows[j], y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], cdata.x, cdata.xd,
-                       cdata.terms, gains, mine, voltage)
-        reason = _step(machine, settings, y, voltage, step, data, stages, record, volt_record, events)
+            controller(
+                step * settings.dt,
+                rows[j],
+                y[LENGTH_INTEGRATED],
+                y[RATE_INTEGRATED],
+                cdata.x,
+                cdata.xd,
+                cdata.terms,
+                gains,
+                mine,
+                voltage,
+            )
+        reason = _step(
+            machine, settings, y, voltage, step, data, stages, record, volt_record, events
+        )
         if reason != Status.OK:
             return step, reason
     return -1, Status.OK

@@ -6,6 +6,7 @@ singularities, gimbal lock).  What a run needs besides the plant is given to the
 follows a reference through a controller (``controllers``); both take where they start
 (``Start``) and how they run and record (``RunOptions``), and return a ``SimulationResult``.
 """
+
 from __future__ import annotations
 
 import math
@@ -13,30 +14,62 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal, NamedTuple, Union
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 
-from ..core.checks import choice, count, finite_result, pose_text, positive_step, real_number, rows, vector
+from ..core.checks import (
+    choice,
+    count,
+    finite_result,
+    pose_text,
+    positive_step,
+    real_number,
+    rows,
+    vector,
+)
 from ..core.codes import ControlLaw, EndStopMode, EventRow, Status
 from ..core.errors import ArgumentError, NonFiniteError, SimulationError
 from ..model.model import GIMBAL_COS_LIMIT, SINGULARITY_LIMIT, Model
 from . import laws, loop, references
 from .actuators import ELECTRICAL, RK4_STABILITY_LIMIT, Actuator, electrical_code
-from .controllers import (CONTROLLERS, Controller, Gains, LegLoop, PythonController, UserController, controller_of,
-                          sample_steps)
+from .controllers import (
+    CONTROLLERS,
+    Controller,
+    Gains,
+    LegLoop,
+    PythonController,
+    UserController,
+    controller_of,
+    sample_steps,
+)
 from .progress import progress_bar
 
-__all__ = ["Machine", "SimulationResult", "SimulationError", "Start", "RunOptions", "ELECTRICAL", "INTEGRATORS",
-           "END_STOPS", "MAX_STEPS", "MAX_RECORD_BYTES", "CHUNK_STEPS", "OVERRUN_M", "Electrical", "EndStops",
-           "Method", "ControllerArgument"]
+__all__ = [
+    "Machine",
+    "SimulationResult",
+    "SimulationError",
+    "Start",
+    "RunOptions",
+    "ELECTRICAL",
+    "INTEGRATORS",
+    "END_STOPS",
+    "MAX_STEPS",
+    "MAX_RECORD_BYTES",
+    "CHUNK_STEPS",
+    "OVERRUN_M",
+    "Electrical",
+    "EndStops",
+    "Method",
+    "ControllerArgument",
+]
 
 Electrical = Literal["dynamic", "static"]
 EndStops = Literal["spring", "error"]
 Method = Literal["RK4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA"]
-ControllerArgument = Union[None, str, Gains, UserController, PythonController]
+ControllerArgument = None | str | Gains | UserController | PythonController
 
 CHUNK_STEPS = 20000
 """Steps per compiled call: inputs are evaluated, the progress bar and Ctrl-C act between chunks."""
@@ -66,6 +99,7 @@ diverging run that would grind for hours)."""
 class Start:
     """Where a run starts: the pose ``x`` (m, rad; default the home pose), its rate ``xd``
     (m/s, rad/s; default rest) and the motor currents ``current`` (A; default 0)."""
+
     x: ArrayLike | None = None
     xd: ArrayLike | None = None
     current: ArrayLike | None = None
@@ -91,6 +125,7 @@ class RunOptions:
         A path prefix: the records stream into ``<prefix>.records.npy`` (the state rows) and
         ``<prefix>.voltages.npy`` as the run goes, and the result's arrays are views of them.
     """
+
     record_every: int = 1
     progress: bool | str | None = None
     method: Method = "RK4"
@@ -102,19 +137,27 @@ class RunOptions:
         count(self.record_every, "RunOptions.record_every", minimum=1)
         choice("RunOptions.method", self.method, INTEGRATORS)
         if self.progress is not None and not isinstance(self.progress, (bool, str)):
-            raise ArgumentError("RunOptions.progress", f"RunOptions.progress must be None, True, False or a label, "
-                                                       f"got {self.progress!r}")
+            raise ArgumentError(
+                "RunOptions.progress",
+                f"RunOptions.progress must be None, True, False or a label, got {self.progress!r}",
+            )
         if self.method != "RK4":
             rtol = real_number("RunOptions.rtol", self.rtol)
             atol = real_number("RunOptions.atol", self.atol)
             if not (MIN_RTOL <= rtol <= 1.0 and MIN_ATOL <= atol < math.inf):
-                raise ArgumentError("RunOptions.rtol", f"rtol must be in [{MIN_RTOL:g}, 1] and atol a finite number "
-                                                       f">= {MIN_ATOL:g}, got rtol = {self.rtol!r}, "
-                                                       f"atol = {self.atol!r}")
-        if self.records_to is not None and (not isinstance(self.records_to, (str, os.PathLike))
-                                            or not str(self.records_to)):
-            raise ArgumentError("RunOptions.records_to", f"RunOptions.records_to must be a non-empty path prefix, "
-                                                         f"got {self.records_to!r}")
+                raise ArgumentError(
+                    "RunOptions.rtol",
+                    f"rtol must be in [{MIN_RTOL:g}, 1] and atol a finite number "
+                    f">= {MIN_ATOL:g}, got rtol = {self.rtol!r}, "
+                    f"atol = {self.atol!r}",
+                )
+        if self.records_to is not None and (
+            not isinstance(self.records_to, (str, os.PathLike)) or not str(self.records_to)
+        ):
+            raise ArgumentError(
+                "RunOptions.records_to",
+                f"RunOptions.records_to must be a non-empty path prefix, got {self.records_to!r}",
+            )
 
 
 @dataclass
@@ -123,6 +166,7 @@ class SimulationResult:
     rad), xd, current (A), voltage (V), leg lengths (m) from X by inverse kinematics, and the same
     integrated from ldd = J Xdd + Jdot Xd.  ``events``: what happened on the way (end stops,
     voltage saturation, reference clipping)."""
+
     t: np.ndarray
     x: np.ndarray
     xd: np.ndarray
@@ -157,7 +201,9 @@ class Machine:
         For a bad option, or Params whose actuator has no inertia or no stable step.
     """
 
-    def __init__(self, model: Model, electrical: Electrical = "dynamic", end_stops: EndStops = "spring"):
+    def __init__(
+        self, model: Model, electrical: Electrical = "dynamic", end_stops: EndStops = "spring"
+    ):
         if not isinstance(model, Model):
             raise ArgumentError("model", f"model must be a Model, got {type(model).__name__}")
         self.model = model
@@ -168,23 +214,42 @@ class Machine:
         p = self.model.params
         self.actuator = Actuator.from_params(p)
         if not self.actuator.reflected_mass > 0:
-            raise ArgumentError("Params.motor_inertia", "Params.motor_inertia and Params.screw_inertia are both 0: the "
-                                "actuator needs inertia (the end stops and the static electrical model divide by it)")
+            raise ArgumentError(
+                "Params.motor_inertia",
+                "Params.motor_inertia and Params.screw_inertia are both 0: the "
+                "actuator needs inertia (the end stops and the static electrical model divide by "
+                "it)",
+            )
         home = self.model.leg_lengths(p.home_pose)
         self.leg_limits = (home - p.leg_travel, home + p.leg_travel)
         """(min, max) leg lengths, m: the end stops."""
         if not (math.isfinite(self.max_step) and self.max_step > 0):
-            raise ArgumentError("Params", "Params: the actuator's poles (inertia, damping, electrical constants) are "
-                                          f"out of the range of floats: no RK4 step is stable "
-                                          f"(max_step = {self.max_step!r})")
+            raise ArgumentError(
+                "Params",
+                "Params: the actuator's poles (inertia, damping, electrical constants) are "
+                f"out of the range of floats: no RK4 step is stable "
+                f"(max_step = {self.max_step!r})",
+            )
         if not self.leg_limits[0].min() > 0:
-            raise ArgumentError("Params.leg_travel", f"Params.leg_travel = {p.leg_travel:g} m is longer than a leg "
-                                                     "at home")
+            raise ArgumentError(
+                "Params.leg_travel",
+                f"Params.leg_travel = {p.leg_travel:g} m is longer than a leg at home",
+            )
         limits = loop.PlantLimits(
-            self.leg_limits[0], self.leg_limits[1], p.end_stop_stiffness, p.end_stop_damping, END_STOPS[end_stops],
-            OVERRUN_M, self.model.angular_velocity == "paper", GIMBAL_COS_LIMIT, self.model.characteristic_length,
-            SINGULARITY_LIMIT)
-        self.compiled = loop.CompiledMachine(self.model.compiled, code, self.actuator, limits, self.model.kinematic)
+            self.leg_limits[0],
+            self.leg_limits[1],
+            p.end_stop_stiffness,
+            p.end_stop_damping,
+            END_STOPS[end_stops],
+            OVERRUN_M,
+            self.model.angular_velocity == "paper",
+            GIMBAL_COS_LIMIT,
+            self.model.characteristic_length,
+            SINGULARITY_LIMIT,
+        )
+        self.compiled = loop.CompiledMachine(
+            self.model.compiled, code, self.actuator, limits, self.model.kinematic
+        )
         """The plant's constants as compiled code takes them (loop.CompiledMachine)."""
 
     def __repr__(self) -> str:
@@ -198,7 +263,9 @@ class Machine:
         p, m = self.model.params, self.actuator.reflected_mass
         with np.errstate(all="ignore"):
             try:
-                stop_pole = max(abs(r) for r in np.roots([m, p.end_stop_damping, p.end_stop_stiffness]))
+                stop_pole = max(
+                    abs(r) for r in np.roots([m, p.end_stop_damping, p.end_stop_stiffness])
+                )
                 step = min(self.actuator.max_step(self.electrical), RK4_STABILITY_LIMIT / stop_pole)
             except (ZeroDivisionError, OverflowError, ValueError, np.linalg.LinAlgError):
                 return math.nan
@@ -210,7 +277,9 @@ class Machine:
         if not isinstance(start, Start):
             raise ArgumentError("start", f"start must be a Start, got {type(start).__name__}")
         model = self.model
-        x0 = model.params.home_pose if start.x is None else model.check_pose(start.x, name="Start.x")
+        x0 = (
+            model.params.home_pose if start.x is None else model.check_pose(start.x, name="Start.x")
+        )
         xd0 = np.zeros(6) if start.xd is None else vector("Start.xd", start.xd)
         current0 = np.zeros(6) if start.current is None else vector("Start.current", start.current)
         y = np.empty(loop.STATE_SIZE)
@@ -224,40 +293,61 @@ class Machine:
         y = vector("y", y, loop.STATE_SIZE)
         dy, ok = loop.derivative_at(self.compiled, y, vector("voltage", voltage))
         if not ok:
-            raise NonFiniteError("y", f"the task-space mass matrix is not positive definite at x = {y[loop.X]}")
+            raise NonFiniteError(
+                "y", f"the task-space mass matrix is not positive definite at x = {y[loop.X]}"
+            )
         return finite_result("Machine.derivative", y[loop.X], dy)
 
     def check_step(self, dt: float) -> float:
         """dt, or ArgumentError("dt") unless 0 < dt <= the RK4 stability limit of the electrical option."""
         dt = positive_step(dt)
         if dt > self.max_step:
-            raise ArgumentError("dt", f"dt = {dt:g} s is above the RK4 stability limit of {self.max_step:.3g} s for "
-                                      f"electrical={self.electrical!r}" + self._step_hint())
+            raise ArgumentError(
+                "dt",
+                f"dt = {dt:g} s is above the RK4 stability limit of {self.max_step:.3g} s for "
+                f"electrical={self.electrical!r}" + self._step_hint(),
+            )
         return dt
 
     def _step_hint(self) -> str:
         """What sets max_step, for check_step's message."""
         act = self.actuator
-        if act.friction_pole != 0 and RK4_STABILITY_LIMIT / abs(act.friction_pole) <= 2 * self.max_step:
+        if (
+            act.friction_pole != 0
+            and RK4_STABILITY_LIMIT / abs(act.friction_pole) <= 2 * self.max_step
+        ):
             p = self.model.params
-            return (f" (the friction's slope at rest, (coulomb_friction + stribeck_friction)/"
-                    f"friction_smoothing_velocity = {act.friction_slope:.3g} N s/m on the {act.reflected_mass:.3g} kg "
-                    f"reflected mass, is a pole at {act.friction_pole:.3g} 1/s: use a smaller step or a larger "
-                    f"Params.friction_smoothing_velocity than {p.friction_smoothing_velocity:g} m/s)")
-        return " (use a smaller step or electrical='static')" if self.electrical == "dynamic" else ""
+            return (
+                f" (the friction's slope at rest, (coulomb_friction + stribeck_friction)/"
+                f"friction_smoothing_velocity = {act.friction_slope:.3g} N s/m on the "
+                f"{act.reflected_mass:.3g} kg "
+                f"reflected mass, is a pole at {act.friction_pole:.3g} 1/s: use a smaller step or "
+                "a larger "
+                f"Params.friction_smoothing_velocity than {p.friction_smoothing_velocity:g} m/s)"
+            )
+        return (
+            " (use a smaller step or electrical='static')" if self.electrical == "dynamic" else ""
+        )
 
     def encoder_poses(self, result: SimulationResult) -> np.ndarray:
         """The poses the encoders report: forward kinematics of ``result.leg_lengths_integrated``
         (from the first recorded pose), what a real controller knows of the platform."""
         if not isinstance(result, SimulationResult) or len(result.t) == 0:
-            raise ArgumentError("result", f"result must be a SimulationResult with records, got "
-                                          f"{type(result).__name__}")
+            raise ArgumentError(
+                "result",
+                f"result must be a SimulationResult with records, got {type(result).__name__}",
+            )
         return self.model.forward_kinematics(result.leg_lengths_integrated, x0=result.x[0])
 
     # -- runs -------------------------------------------------------------------------
-    def simulate(self, voltages: ArrayLike | Callable[[np.ndarray], ArrayLike], dt: float,
-                 n_steps: int | None = None, start: Start | None = None,
-                 options: RunOptions | None = None) -> SimulationResult:
+    def simulate(
+        self,
+        voltages: ArrayLike | Callable[[np.ndarray], ArrayLike],
+        dt: float,
+        n_steps: int | None = None,
+        start: Start | None = None,
+        options: RunOptions | None = None,
+    ) -> SimulationResult:
         """Run open loop under motor voltages, each held over one step of ``dt`` seconds.
 
         Parameters
@@ -289,8 +379,15 @@ class Machine:
         control = _Control(CONTROLLERS["open-loop"].loop, ControlLaw.OPEN_LOOP, None, np.zeros(0))
         return self._run(control, inputs, n_steps, dt, self.initial_state(start), _options(options))
 
-    def track(self, reference: Any, dt: float, controller: ControllerArgument = None, n_steps: int | None = None,
-              start: Start | None = None, options: RunOptions | None = None) -> SimulationResult:
+    def track(
+        self,
+        reference: Any,
+        dt: float,
+        controller: ControllerArgument = None,
+        n_steps: int | None = None,
+        start: Start | None = None,
+        options: RunOptions | None = None,
+    ) -> SimulationResult:
         """Follow a reference through a controller.
 
         Parameters
@@ -330,21 +427,35 @@ class Machine:
             if n_steps is None and end is not None:
                 n_steps = max(1, int(round(end / positive_step(dt))))
             if n_steps is None:
-                raise ArgumentError("n_steps", "n_steps must be given for a trajectory that does not end "
-                                               "(end_time None)")
-            width = laws.REFERENCE_WIDTH if control.law is None else control.width   # users get it all
+                raise ArgumentError(
+                    "n_steps",
+                    "n_steps must be given for a trajectory that does not end (end_time None)",
+                )
+            width = (
+                laws.REFERENCE_WIDTH if control.law is None else control.width
+            )  # users get it all
 
             def reference(t: np.ndarray) -> np.ndarray:
                 return references.reference_rows(self.model, trajectory, t, width)
-        inputs, n_steps = _inputs("reference", reference, n_steps, dt, widths=(6, laws.REFERENCE_WIDTH))
+
+        inputs, n_steps = _inputs(
+            "reference", reference, n_steps, dt, widths=(6, laws.REFERENCE_WIDTH)
+        )
         width = _rows_at(inputs, np.array([0]), dt).shape[1]
         if width < control.width:
-            raise ArgumentError("reference", f"the controller {control.name!r} needs reference rows [l, ld, ldd] "
-                                             f"({control.width} columns): give a trajectory (stewart_sim.motion), "
-                                             "not leg lengths alone")
-        result = self._run(control, inputs, n_steps, dt, self.initial_state(start), options, tracking=True)
+            raise ArgumentError(
+                "reference",
+                f"the controller {control.name!r} needs reference rows [l, ld, ldd] "
+                f"({control.width} columns): give a trajectory (stewart_sim.motion), "
+                "not leg lengths alone",
+            )
+        result = self._run(
+            control, inputs, n_steps, dt, self.initial_state(start), options, tracking=True
+        )
         if trajectory is not None:
-            result.events["reference_clipped"] = references.reference_clipping(self.model, trajectory, dt, n_steps)
+            result.events["reference_clipped"] = references.reference_clipping(
+                self.model, trajectory, dt, n_steps
+            )
         return result
 
     def record_steps(self, n_steps: int, record_every: int) -> np.ndarray:
@@ -354,8 +465,16 @@ class Machine:
         steps = np.arange(0, n_steps + 1, record_every)
         return steps if steps[-1] == n_steps else np.r_[steps, n_steps]
 
-    def _run(self, control: _Control, inputs: Any, n_steps: int, dt: float, y: np.ndarray, options: RunOptions,
-             tracking: bool = False) -> SimulationResult:
+    def _run(
+        self,
+        control: _Control,
+        inputs: Any,
+        n_steps: int,
+        dt: float,
+        y: np.ndarray,
+        options: RunOptions,
+        tracking: bool = False,
+    ) -> SimulationResult:
         """Integrate from y under ``control`` and record."""
         method = options.method
         dt = self.check_step(dt) if method == "RK4" else positive_step(dt)
@@ -364,9 +483,12 @@ class Machine:
         steps = self.record_steps(n_steps, record_every)
         size = len(steps) * (loop.RECORD_SIZE + 6) * 8
         if size > MAX_RECORD_BYTES and options.records_to is None:
-            raise ArgumentError("record_every", f"{len(steps):.3g} records would take {size / 1024**3:.3g} GiB (limit "
-                                                f"{MAX_RECORD_BYTES / 1024**3:g} GiB): record less often "
-                                                "(record_every), or stream them to disk (records_to)")
+            raise ArgumentError(
+                "record_every",
+                f"{len(steps):.3g} records would take {size / 1024**3:.3g} GiB (limit "
+                f"{MAX_RECORD_BYTES / 1024**3:g} GiB): record less often "
+                "(record_every), or stream them to disk (records_to)",
+            )
         record, volt_record = _record_arrays(len(steps), options.records_to)
         events = np.zeros((3, 6), dtype=np.int64)
         events[EventRow.FIRST_CONTACT] = -1
@@ -374,90 +496,186 @@ class Machine:
         memory = np.zeros(laws.USER_MEMORY + control.n_memory)
         memory[laws.SENSED_POSE] = memory[laws.REFERENCE_POSE] = y[loop.X]
         run = _RunState(settings, memory, np.zeros(6), record, volt_record, events)
-        integrate = self._solve_ivp if method != "RK4" else \
-            self._rk4_python if isinstance(control.function, PythonController) else self._rk4
+        integrate = (
+            self._solve_ivp
+            if method != "RK4"
+            else self._rk4_python
+            if isinstance(control.function, PythonController)
+            else self._rk4
+        )
         try:
             integrate(control, run, inputs, y, options)
         except _Stopped as stop:
             kept = steps <= stop.step if stop.recorded else steps < stop.step
             result = self._result(steps[kept], run, inputs, tracking, kept)
             raise SimulationError(
-                f"the simulation stopped at step {stop.step} (t = {stop.step * dt:.6g} s): {stop.why}; "
-                f"x = {pose_text(y[loop.X])}", result, stop.status, stop.step) from None
+                f"the simulation stopped at step {stop.step} (t = {stop.step * dt:.6g} s): "
+                f"{stop.why}; "
+                f"x = {pose_text(y[loop.X])}",
+                result,
+                stop.status,
+                stop.step,
+            ) from None
         return self._result(steps, run, inputs, tracking)
 
-    def _result(self, steps: np.ndarray, run: _RunState, inputs: Any, tracking: bool,
-                kept: np.ndarray | None = None) -> SimulationResult:
+    def _result(
+        self,
+        steps: np.ndarray,
+        run: _RunState,
+        inputs: Any,
+        tracking: bool,
+        kept: np.ndarray | None = None,
+    ) -> SimulationResult:
         record, volt_record = run.record, run.volt_record
         if kept is not None:
             record, volt_record = record[kept], volt_record[kept]
-        keep = (lambda a: a) if isinstance(record, np.memmap) else np.copy     # views of streamed records
+        keep = (
+            (lambda a: a) if isinstance(record, np.memmap) else np.copy
+        )  # views of streamed records
         dt, n_steps = run.settings.dt, run.settings.n_steps
         result = SimulationResult(
-            t=steps * dt, x=keep(record[:, loop.X]), xd=keep(record[:, loop.XD]),
-            current=keep(record[:, loop.CURRENT]), voltage=volt_record,
+            t=steps * dt,
+            x=keep(record[:, loop.X]),
+            xd=keep(record[:, loop.XD]),
+            current=keep(record[:, loop.CURRENT]),
+            voltage=volt_record,
             leg_lengths=keep(record[:, loop.LENGTH_FROM_POSE]),
             leg_lengths_integrated=keep(record[:, loop.LENGTH_INTEGRATED]),
-            events=_events(run.events, steps, dt))
+            events=_events(run.events, steps, dt),
+        )
         if tracking:
-            result.reference = _rows_at(inputs, np.minimum(steps, n_steps - 1), dt)[:, :6]    # the lengths
+            result.reference = _rows_at(inputs, np.minimum(steps, n_steps - 1), dt)[
+                :, :6
+            ]  # the lengths
         return result
 
-    def _rk4(self, control: _Control, run: _RunState, inputs: Any, y: np.ndarray, options: RunOptions) -> None:
+    def _rk4(
+        self, control: _Control, run: _RunState, inputs: Any, y: np.ndarray, options: RunOptions
+    ) -> None:
         """The compiled loop, chunk by chunk: input rows evaluated per chunk."""
         settings = run.settings
         n_steps, dt = settings.n_steps, settings.dt
-        bar = progress_bar(n_steps, options.progress, f"{self!r}, {control.name}",
-                           show_by_default=n_steps > 5 * CHUNK_STEPS)
+        bar = progress_bar(
+            n_steps,
+            options.progress,
+            f"{self!r}, {control.name}",
+            show_by_default=n_steps > 5 * CHUNK_STEPS,
+        )
         try:
             for step0 in range(0, n_steps + 1, CHUNK_STEPS):
                 chunk = np.arange(step0, min(step0 + CHUNK_STEPS, n_steps + 1))
                 rows_ = _rows_at(inputs, np.minimum(chunk, n_steps - 1), dt)
                 if control.function is None:
-                    failed, reason = control.loop(self.compiled, control.law, settings, y, rows_, control.gains, step0,
-                                                  run.memory, run.voltage, run.record, run.volt_record, run.events)
+                    failed, reason = control.loop(
+                        self.compiled,
+                        control.law,
+                        settings,
+                        y,
+                        rows_,
+                        control.gains,
+                        step0,
+                        run.memory,
+                        run.voltage,
+                        run.record,
+                        run.volt_record,
+                        run.events,
+                    )
                 else:
-                    failed, reason = loop.run_custom(self.compiled, control.function, settings, y, rows_,
-                                                     control.gains, step0, run.memory, run.voltage, run.record,
-                                                     run.volt_record, run.events, control.true_state)
+                    failed, reason = loop.run_custom(
+                        self.compiled,
+                        control.function,
+                        settings,
+                        y,
+                        rows_,
+                        control.gains,
+                        step0,
+                        run.memory,
+                        run.voltage,
+                        run.record,
+                        run.volt_record,
+                        run.events,
+                        control.true_state,
+                    )
                 if failed >= 0:
-                    raise _Stopped(failed, self._why(reason, y), Status(reason), reason not in CONTROL_FAILURES)
+                    raise _Stopped(
+                        failed, self._why(reason, y), Status(reason), reason not in CONTROL_FAILURES
+                    )
                 if bar is not None:
                     bar.update(min(chunk[-1] + 1, n_steps) - step0)
         finally:
             if bar is not None:
                 bar.close()
 
-    def _rk4_python(self, control: _Control, run: _RunState, inputs: Any, y: np.ndarray,
-                    options: RunOptions) -> None:
+    def _rk4_python(
+        self, control: _Control, run: _RunState, inputs: Any, y: np.ndarray, options: RunOptions
+    ) -> None:
         """The compiled loop between the samples of a Python controller, which Python calls at each."""
         settings = run.settings
         n_steps, dt, every = settings.n_steps, settings.dt, settings.sample_every
         cdata = laws.new_control_data()
         for step0 in range(0, n_steps + 1, every):
             steps = np.arange(step0, min(step0 + every, n_steps + 1))
-            self._python_voltage(control, run, step0, dt, _rows_at(inputs, np.array([min(step0, n_steps - 1)]), dt)[0],
-                                 y, cdata)
-            failed, reason = loop.run(self.compiled, ControlLaw.OPEN_LOOP, settings._replace(sample_every=1), y,
-                                      np.tile(run.voltage, (len(steps), 1)), control.gains, step0, run.memory,
-                                      run.voltage, run.record, run.volt_record, run.events)
+            self._python_voltage(
+                control,
+                run,
+                step0,
+                dt,
+                _rows_at(inputs, np.array([min(step0, n_steps - 1)]), dt)[0],
+                y,
+                cdata,
+            )
+            failed, reason = loop.run(
+                self.compiled,
+                ControlLaw.OPEN_LOOP,
+                settings._replace(sample_every=1),
+                y,
+                np.tile(run.voltage, (len(steps), 1)),
+                control.gains,
+                step0,
+                run.memory,
+                run.voltage,
+                run.record,
+                run.volt_record,
+                run.events,
+            )
             if failed >= 0:
                 raise _Stopped(failed, self._why(reason, y), Status(reason))
 
-    def _python_voltage(self, control: _Control, run: _RunState, step: int, dt: float, row: np.ndarray,
-                        y: np.ndarray, cdata: Any) -> None:
+    def _python_voltage(
+        self,
+        control: _Control,
+        run: _RunState,
+        step: int,
+        dt: float,
+        row: np.ndarray,
+        y: np.ndarray,
+        cdata: Any,
+    ) -> None:
         """Call a PythonController at a sample: its voltages into run.voltage, checked."""
         reason = loop.user_sample(self.compiled, y, control.true_state, run.memory, cdata)
         if reason != Status.OK:
             raise _Stopped(step, Status(reason).message, Status(reason), recorded=False)
         t = step * dt
         t_terms = cdata.terms
-        terms = {"J": t_terms.J.copy(), "M": t_terms.M.copy(), "jdot_xd": t_terms.jdot_xd.copy(),
-                 "c": t_terms.c.copy(), "G": t_terms.G.copy(), "l": t_terms.l.copy()}
-        mine = run.memory[laws.USER_MEMORY:]
-        voltage = control.function.function(t, row.copy(), y[loop.LENGTH_INTEGRATED].copy(),
-                                            y[loop.RATE_INTEGRATED].copy(), cdata.x.copy(), cdata.xd.copy(), terms,
-                                            mine)
+        terms = {
+            "J": t_terms.J.copy(),
+            "M": t_terms.M.copy(),
+            "jdot_xd": t_terms.jdot_xd.copy(),
+            "c": t_terms.c.copy(),
+            "G": t_terms.G.copy(),
+            "l": t_terms.l.copy(),
+        }
+        mine = run.memory[laws.USER_MEMORY :]
+        voltage = control.function.function(
+            t,
+            row.copy(),
+            y[loop.LENGTH_INTEGRATED].copy(),
+            y[loop.RATE_INTEGRATED].copy(),
+            cdata.x.copy(),
+            cdata.xd.copy(),
+            terms,
+            mine,
+        )
         run.voltage[:] = vector(f"the voltages of {control.name} at t = {t:g} s", voltage)
 
     def _why(self, reason: int, y: np.ndarray) -> str:
@@ -465,12 +683,17 @@ class Machine:
             low, high = self.leg_limits
             length = y[loop.LENGTH_INTEGRATED]
             legs = [i + 1 for i in range(6) if not low[i] <= length[i] <= high[i]]
-            what = "stopped the run (end_stops='error')" if self.end_stops == "error" else \
-                f"is {1e3 * OVERRUN_M:g} mm past it: the stop cannot hold the load"
+            what = (
+                "stopped the run (end_stops='error')"
+                if self.end_stops == "error"
+                else f"is {1e3 * OVERRUN_M:g} mm past it: the stop cannot hold the load"
+            )
             return f"leg {', '.join(map(str, legs))} reached its end stop and {what}"
         return Status(reason).message
 
-    def _solve_ivp(self, control: _Control, run: _RunState, inputs: Any, y: np.ndarray, options: RunOptions) -> None:
+    def _solve_ivp(
+        self, control: _Control, run: _RunState, inputs: Any, y: np.ndarray, options: RunOptions
+    ) -> None:
         """The same steps as the compiled loop, each integrated by scipy's solve_ivp."""
         data = loop.new_machine_data()
         cdata = laws.new_control_data()
@@ -487,17 +710,29 @@ class Machine:
                     loop.builtin_voltage(control.law, step * dt, row, y, control.gains, voltage)
                     reason = Status.OK
                 elif control.function is None:
-                    reason = loop.model_based_voltage(compiled, control.law, row, y, control.gains, run.memory, cdata,
-                                                      voltage)
+                    reason = loop.model_based_voltage(
+                        compiled, control.law, row, y, control.gains, run.memory, cdata, voltage
+                    )
                 else:
                     reason = loop.user_sample(compiled, y, control.true_state, run.memory, cdata)
                     if reason == Status.OK:
-                        control.function(step * dt, row, y[loop.LENGTH_INTEGRATED], y[loop.RATE_INTEGRATED], cdata.x,
-                                         cdata.xd, cdata.terms, control.gains, run.memory[laws.USER_MEMORY:], voltage)
+                        control.function(
+                            step * dt,
+                            row,
+                            y[loop.LENGTH_INTEGRATED],
+                            y[loop.RATE_INTEGRATED],
+                            cdata.x,
+                            cdata.xd,
+                            cdata.terms,
+                            control.gains,
+                            run.memory[laws.USER_MEMORY :],
+                            voltage,
+                        )
                 if reason != Status.OK:
                     raise _Stopped(step, Status(reason).message, Status(reason), recorded=False)
-            if not loop.evaluate_and_record(compiled, settings, y, voltage, step, data, k1, run.record,
-                                            run.volt_record):
+            if not loop.evaluate_and_record(
+                compiled, settings, y, voltage, step, data, k1, run.record, run.volt_record
+            ):
                 raise _Stopped(step, Status.NOT_SPD.message, Status.NOT_SPD)
             reason = loop.state_check(compiled, settings, y, data, step, run.events, voltage)
             if reason != Status.OK:
@@ -507,16 +742,32 @@ class Machine:
             held = voltage.copy()
             evaluations = [0]
 
-            def rate(t: float, z: np.ndarray, step: int = step, held: np.ndarray = held,
-                     evaluations: list[int] = evaluations) -> np.ndarray:
+            def rate(
+                t: float,
+                z: np.ndarray,
+                step: int = step,
+                held: np.ndarray = held,
+                evaluations: list[int] = evaluations,
+            ) -> np.ndarray:
                 evaluations[0] += 1
                 if evaluations[0] > MAX_EVALUATIONS_PER_STEP:
-                    raise _Stopped(step, f"solve_ivp took more than {MAX_EVALUATIONS_PER_STEP} evaluations in "
-                                         f"one step of {dt:g} s (stiff or diverging: use RK4, a stiff method or "
-                                         "looser tolerances)", Status.NOT_FINITE)
+                    raise _Stopped(
+                        step,
+                        f"solve_ivp took more than {MAX_EVALUATIONS_PER_STEP} evaluations in "
+                        f"one step of {dt:g} s (stiff or diverging: use RK4, a stiff method or "
+                        "looser tolerances)",
+                        Status.NOT_FINITE,
+                    )
                 return self.derivative(z, held)
-            sol = solve_ivp(rate, (step * dt, (step + 1) * dt), y, method=options.method, rtol=options.rtol,
-                            atol=options.atol)
+
+            sol = solve_ivp(
+                rate,
+                (step * dt, (step + 1) * dt),
+                y,
+                method=options.method,
+                rtol=options.rtol,
+                atol=options.atol,
+            )
             if not sol.success:
                 raise _Stopped(step, f"solve_ivp failed: {sol.message}", Status.NOT_FINITE)
             y[:] = sol.y[:, -1]
@@ -526,6 +777,7 @@ class _Control(NamedTuple):
     """A run's controller: a built-in's compiled loop and law code, or a user's function; its
     gains, how often it runs (s; None: every step), the reference columns it reads, what it
     senses, its memory, and its voltage limit (V, for the saturation count)."""
+
     loop: Any
     law: ControlLaw | None
     function: Any
@@ -548,32 +800,70 @@ def _control(controller: ControllerArgument) -> _Control:
         controller = LegLoop()
     elif isinstance(controller, str):
         if controller not in CONTROLLERS or controller == "open-loop":
-            raise ArgumentError("controller", f"unknown controller {controller!r} for track; allowed: "
-                                              f"{', '.join(c for c in CONTROLLERS if c != 'open-loop')}, a gains "
-                                              "object, a controllers.UserController or a controllers.PythonController")
+            raise ArgumentError(
+                "controller",
+                f"unknown controller {controller!r} for track; allowed: "
+                f"{', '.join(c for c in CONTROLLERS if c != 'open-loop')}, a gains "
+                "object, a controllers.UserController or a controllers.PythonController",
+            )
         gains_type = CONTROLLERS[controller].gains
         assert gains_type is not None
         controller = gains_type()
     if isinstance(controller, UserController):
-        return _Control(None, None, controller.function, np.array(controller.gains), controller.sample_period, 6,
-                        controller.name, controller.feedback, controller.n_memory, controller.voltage_limit)
+        return _Control(
+            None,
+            None,
+            controller.function,
+            np.array(controller.gains),
+            controller.sample_period,
+            6,
+            controller.name,
+            controller.feedback,
+            controller.n_memory,
+            controller.voltage_limit,
+        )
     if isinstance(controller, PythonController):
-        return _Control(None, None, controller, np.zeros(0), controller.sample_period, 6, controller.name,
-                        controller.feedback, controller.n_memory, controller.voltage_limit)
+        return _Control(
+            None,
+            None,
+            controller,
+            np.zeros(0),
+            controller.sample_period,
+            6,
+            controller.name,
+            controller.feedback,
+            controller.n_memory,
+            controller.voltage_limit,
+        )
     try:
         entry: Controller = controller_of(controller)
     except ArgumentError:
-        raise ArgumentError("controller", "controller must be None, a built-in controller's name or gains object, a "
-                                          "controllers.UserController or a controllers.PythonController") from None
-    return _Control(entry.loop, entry.law, None, controller.vector(), controller.sample_period, entry.reference_width,
-                    entry.name, controller.feedback, 0, controller.voltage_limit)
+        raise ArgumentError(
+            "controller",
+            "controller must be None, a built-in controller's name or gains object, a "
+            "controllers.UserController or a controllers.PythonController",
+        ) from None
+    return _Control(
+        entry.loop,
+        entry.law,
+        None,
+        controller.vector(),
+        controller.sample_period,
+        entry.reference_width,
+        entry.name,
+        controller.feedback,
+        0,
+        controller.voltage_limit,
+    )
 
 
 def _options(options: RunOptions | None) -> RunOptions:
     if options is None:
         return RunOptions()
     if not isinstance(options, RunOptions):
-        raise ArgumentError("options", f"options must be a RunOptions, got {type(options).__name__}")
+        raise ArgumentError(
+            "options", f"options must be a RunOptions, got {type(options).__name__}"
+        )
     return options
 
 
@@ -582,17 +872,26 @@ def _events(events: np.ndarray, steps: np.ndarray, dt: float) -> dict[str, Any]:
     steps}} for the legs where it happened (legs numbered 1-6)."""
     n = int(steps[-1]) + 1 if len(steps) else 1
     return {
-        "end_stop": {i + 1: {"first_t_s": float(events[EventRow.FIRST_CONTACT, i] * dt),
-                             "steps": int(events[EventRow.IN_CONTACT, i])}
-                     for i in range(6) if events[EventRow.IN_CONTACT, i] > 0},
-        "voltage_saturated": {i + 1: float(events[EventRow.SATURATED, i] / n)
-                              for i in range(6) if events[EventRow.SATURATED, i] > 0},
+        "end_stop": {
+            i + 1: {
+                "first_t_s": float(events[EventRow.FIRST_CONTACT, i] * dt),
+                "steps": int(events[EventRow.IN_CONTACT, i]),
+            }
+            for i in range(6)
+            if events[EventRow.IN_CONTACT, i] > 0
+        },
+        "voltage_saturated": {
+            i + 1: float(events[EventRow.SATURATED, i] / n)
+            for i in range(6)
+            if events[EventRow.SATURATED, i] > 0
+        },
     }
 
 
 class _RunState(NamedTuple):
     """What persists over a run's chunks: its settings, the controller's memory and its held
     voltages, the records and the events."""
+
     settings: loop.RunSettings
     memory: np.ndarray
     voltage: np.ndarray
@@ -608,12 +907,20 @@ def _record_arrays(n_records: int, records_to: Any) -> tuple[np.ndarray, np.ndar
     prefix = Path(records_to)
     try:
         prefix.parent.mkdir(parents=True, exist_ok=True)
-        return (np.lib.format.open_memmap(prefix.with_name(prefix.name + ".records.npy"), mode="w+",
-                                          shape=(n_records, loop.RECORD_SIZE)),
-                np.lib.format.open_memmap(prefix.with_name(prefix.name + ".voltages.npy"), mode="w+",
-                                          shape=(n_records, 6)))
+        return (
+            np.lib.format.open_memmap(
+                prefix.with_name(prefix.name + ".records.npy"),
+                mode="w+",
+                shape=(n_records, loop.RECORD_SIZE),
+            ),
+            np.lib.format.open_memmap(
+                prefix.with_name(prefix.name + ".voltages.npy"), mode="w+", shape=(n_records, 6)
+            ),
+        )
     except OSError as e:
-        raise ArgumentError("records_to", f"records_to: cannot write {prefix}: {e.strerror or e}") from None
+        raise ArgumentError(
+            "records_to", f"records_to: cannot write {prefix}: {e.strerror or e}"
+        ) from None
 
 
 class _Stopped(Exception):
@@ -625,11 +932,15 @@ class _Stopped(Exception):
         self.step, self.why, self.status, self.recorded = step, why, status, recorded
 
 
-def _inputs(name: str, value: Any, n_steps: int | None, dt: float, widths: tuple[int, ...] = (6,)) -> tuple[Any, int]:
+def _inputs(
+    name: str, value: Any, n_steps: int | None, dt: float, widths: tuple[int, ...] = (6,)
+) -> tuple[Any, int]:
     """(array (n_steps, width) or function of t, n_steps), checked; width one of ``widths``."""
     if callable(value):
         n_steps = count(n_steps, "n_steps", minimum=1, maximum=MAX_STEPS)
-        _rows_at(value, np.array([0, n_steps - 1]), positive_step(dt), widths)   # its output is checked
+        _rows_at(
+            value, np.array([0, n_steps - 1]), positive_step(dt), widths
+        )  # its output is checked
         return value, n_steps
     value = _checked_rows(name, value, widths)
     if n_steps is not None and count(n_steps, "n_steps", minimum=1) != len(value):
@@ -639,16 +950,21 @@ def _inputs(name: str, value: Any, n_steps: int | None, dt: float, widths: tuple
 
 def _checked_rows(name: str, value: Any, widths: tuple[int, ...]) -> np.ndarray:
     """``value`` as finite rows of one of the widths (checks.rows)."""
-    width = np.shape(value)[-1] if np.ndim(value) == 2 and np.shape(value)[-1] in widths else widths[0]
+    width = (
+        np.shape(value)[-1] if np.ndim(value) == 2 and np.shape(value)[-1] in widths else widths[0]
+    )
     return rows(name, value, width)
 
 
-def _rows_at(inputs: Any, steps: np.ndarray, dt: float,
-             widths: tuple[int, ...] = (6, laws.REFERENCE_WIDTH)) -> np.ndarray:
+def _rows_at(
+    inputs: Any, steps: np.ndarray, dt: float, widths: tuple[int, ...] = (6, laws.REFERENCE_WIDTH)
+) -> np.ndarray:
     """The input rows of the given steps: rows of the array, or the function at t = step dt."""
     if callable(inputs):
         out = _checked_rows("the input function's value", inputs(steps * dt), widths)
         if len(out) != len(steps):
-            raise ArgumentError("inputs", f"the input function returned {len(out)} rows for {len(steps)} times")
+            raise ArgumentError(
+                "inputs", f"the input function returned {len(out)} rows for {len(steps)} times"
+            )
         return out
     return inputs[steps]

@@ -1,5 +1,6 @@
 """Progress bars of long runs: tqdm's auto mode (a widget in a notebook, a bar on a terminal),
 or a line per update where the output is neither (a log file, a pipe)."""
+
 from __future__ import annotations
 
 import sys
@@ -10,7 +11,7 @@ from typing import Any, Protocol
 from tqdm import TqdmWarning
 
 with warnings.catch_warnings():
-    warnings.simplefilter("ignore", TqdmWarning)          # no ipywidgets: tqdm.auto falls back to text
+    warnings.simplefilter("ignore", TqdmWarning)  # no ipywidgets: tqdm.auto falls back to text
     from tqdm.auto import tqdm
 
 __all__ = ["Progress", "progress_bar", "interactive"]
@@ -24,7 +25,7 @@ class Progress(Protocol):
 def _isatty(stream: Any) -> bool:
     try:
         return bool(stream.isatty())
-    except (AttributeError, ValueError):        # no isatty, or a closed stream
+    except (AttributeError, ValueError):  # no isatty, or a closed stream
         return False
 
 
@@ -33,7 +34,7 @@ def _in_notebook() -> bool:
     ipython = sys.modules.get("IPython")
     try:
         return ipython is not None and "IPKernelApp" in ipython.get_ipython().config
-    except Exception:                           # no running IPython (get_ipython() is None)
+    except Exception:  # no running IPython (get_ipython() is None)
         return False
 
 
@@ -42,8 +43,13 @@ def interactive() -> bool:
     return _in_notebook() or _isatty(sys.stderr)
 
 
-def progress_bar(total: int, progress: bool | str | None, label: str | None = None, unit: str = "step",
-                 show_by_default: bool = False) -> Progress | None:
+def progress_bar(
+    total: int,
+    progress: bool | str | None,
+    label: str | None = None,
+    unit: str = "step",
+    show_by_default: bool = False,
+) -> Progress | None:
     """A progress bar over ``total`` units.
 
     ``progress``: None shows one if ``show_by_default`` and the output is interactive; True
@@ -73,8 +79,13 @@ class _ProgressLines:
         if n <= 0:
             return
         self.done += n
-        print(f"{self.label}: {self.done}/{self.total} {self.unit}s ({100 * self.done / self.total:.0f} %), "
-              f"{time.perf_counter() - self.start:.1f} s", file=sys.stderr, flush=True)
+        print(
+            f"{self.label}: {self.done}/{self.total} {self.unit}s "
+            f"({100 * self.done / self.total:.0f} %), "
+            f"{time.perf_counter() - self.start:.1f} s",
+            file=sys.stderr,
+            flush=True,
+        )
 
     def close(self) -> None:
         pass

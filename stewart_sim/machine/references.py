@@ -8,6 +8,7 @@ model-based controllers read the rows [l, ld, ldd] (control_laws.REFERENCE_WIDTH
 ld = J Xd and ldd = J Xdd + Jdot Xd (J = dl/dX exact), and turn them into a task-space reference
 by forward kinematics.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -60,7 +61,9 @@ def saturate(model: Model, rows: np.ndarray) -> np.ndarray:
     return rows
 
 
-def reference_rows(model: Model, trajectory: Any, t: np.ndarray, width: int = REFERENCE_WIDTH) -> np.ndarray:
+def reference_rows(
+    model: Model, trajectory: Any, t: np.ndarray, width: int = REFERENCE_WIDTH
+) -> np.ndarray:
     """(len(t), width) saturated reference rows of a trajectory at times t: width 6 gives the
     lengths, REFERENCE_WIDTH the lengths, rates and accelerations.  ``trajectory``: a pose
     trajectory (``evaluate(t, order)``) or a leg-length one (``evaluate_lengths(t, order)``)."""
@@ -74,19 +77,30 @@ def reference_rows(model: Model, trajectory: Any, t: np.ndarray, width: int = RE
         x, xd, xdd = trajectory.evaluate(t, 2)
         x = model.check_pose(x, rows=True)
         rows = np.empty((len(t), REFERENCE_WIDTH))
-        leg_space_along(model.kinematic, x, np.ascontiguousarray(xd, dtype=float),
-                        np.ascontiguousarray(xdd, dtype=float), rows)
+        leg_space_along(
+            model.kinematic,
+            x,
+            np.ascontiguousarray(xd, dtype=float),
+            np.ascontiguousarray(xdd, dtype=float),
+            rows,
+        )
         if not np.isfinite(rows).all():
-            raise ArgumentError("reference", "the trajectory's reference rows are not finite (a pose out of reach?)")
+            raise ArgumentError(
+                "reference", "the trajectory's reference rows are not finite (a pose out of reach?)"
+            )
     return saturate(model, rows)
 
 
 def is_trajectory(value: Any) -> bool:
     """A pose trajectory or a leg-length trajectory (stewart_sim.trajectories)."""
-    return callable(getattr(value, "evaluate", None)) or callable(getattr(value, "evaluate_lengths", None))
+    return callable(getattr(value, "evaluate", None)) or callable(
+        getattr(value, "evaluate_lengths", None)
+    )
 
 
-def reference_clipping(model: Model, trajectory: Any, dt: float, n_steps: int, chunk: int = 20000) -> dict[int, float]:
+def reference_clipping(
+    model: Model, trajectory: Any, dt: float, n_steps: int, chunk: int = 20000
+) -> dict[int, float]:
     """{leg: fraction of the steps} where the trajectory's reference leg length was clipped to
     the stroke, for the legs where it was (legs numbered 1-6); evaluated chunk by chunk."""
     p = model.params

@@ -6,6 +6,7 @@ f(z + i h v) = f(z) + i h f'(z) v + O(h^2) and no difference is taken, so the de
 exact to rounding.  ``model_linearization`` applies the chain rule in compiled code:
     dXdd = M^-1 (dJ^T F - d(V_m Xd) - dG - dM Xdd).
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -16,8 +17,15 @@ from ..core.compiled import njit
 from .kernels import dispatch
 from .mechanics import POSE_SIZE, Data, cholesky_solve, machine_terms, new_data
 
-__all__ = ["COMPLEX_STEP", "ComplexData", "new_complex_data", "terms_derivative", "unit_direction",
-           "solve_into", "model_linearization"]
+__all__ = [
+    "COMPLEX_STEP",
+    "ComplexData",
+    "new_complex_data",
+    "terms_derivative",
+    "unit_direction",
+    "solve_into",
+    "model_linearization",
+]
 
 COMPLEX_STEP = 1e-30
 """h of the complex step: f(z + i h v) = f(z) + i h f'(z) v + O(h^2), and no difference is
@@ -26,6 +34,7 @@ taken, so the derivative is exact to rounding for any h this small."""
 
 class ComplexData(NamedTuple):
     """The complex arrays of ``terms_derivative``: the terms, and the perturbed rate."""
+
     terms: Data
     xd: np.ndarray
 
@@ -33,8 +42,18 @@ class ComplexData(NamedTuple):
 @njit()
 def new_complex_data():
     c = np.complex128
-    return ComplexData(Data(np.empty(POSE_SIZE, c), np.empty(6, c), np.empty((6, 6), c), np.empty(6, c),
-                            np.empty((6, 6), c), np.empty(6, c), np.empty(6, c)), np.empty(6, c))
+    return ComplexData(
+        Data(
+            np.empty(POSE_SIZE, c),
+            np.empty(6, c),
+            np.empty((6, 6), c),
+            np.empty(6, c),
+            np.empty((6, 6), c),
+            np.empty(6, c),
+            np.empty(6, c),
+        ),
+        np.empty(6, c),
+    )
 
 
 @njit()
@@ -113,7 +132,7 @@ def model_linearization(model, x, xd, forces, A, B):
         for i in range(6):
             s += J[i, k] * forces[i]
         rhs[k] = s
-    ok = solve_into(M, work, rhs, A, 6, 0)        # Xdd, parked in A's first column for now
+    ok = solve_into(M, work, rhs, A, 6, 0)  # Xdd, parked in A's first column for now
     for k in range(6):
         xdd[k] = A[6 + k, 0]
     A[:, :] = 0.0
@@ -134,5 +153,3 @@ def model_linearization(model, x, xd, forces, A, B):
             rhs[k] = J[m, k]
         ok &= solve_into(M, work, rhs, B, 6, m)
     return ok
-
-

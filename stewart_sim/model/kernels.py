@@ -7,6 +7,7 @@ which says to run ``make derive``.  Only then are the kernel modules imported, i
 ``core.compiled.caching_here()`` so that numba never loads machine code of other sources.
 A comment-only edit of derive/ does not block (see derive/fingerprint.py).  No sympy here.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -18,27 +19,47 @@ from ..core.errors import StaleGeneratedCode
 from ..derive.fingerprint import content_hash, derivation_hash
 from ..generated import manifest
 
-__all__ = ["verify", "dispatch", "kinematics", "FORMS", "JACOBIAN_VARIANTS", "ANGULAR_VELOCITY_MAPS",
-           "POSE_COORDINATES", "PLATFORM_PARAMETERS", "LEG_PARAMETERS", "form_index", "FIX"]
+__all__ = [
+    "verify",
+    "dispatch",
+    "kinematics",
+    "FORMS",
+    "JACOBIAN_VARIANTS",
+    "ANGULAR_VELOCITY_MAPS",
+    "POSE_COORDINATES",
+    "PLATFORM_PARAMETERS",
+    "LEG_PARAMETERS",
+    "form_index",
+    "FIX",
+]
 
 FIX = "run `make derive` (or `stewart-sim derive`); never edit generated/ by hand"
 
 
-def verify(folder: Path | str, files: dict[str, str], derived_from: str, expected_hash: str) -> None:
+def verify(
+    folder: Path | str, files: dict[str, str], derived_from: str, expected_hash: str
+) -> None:
     """Raise StaleGeneratedCode unless ``folder`` holds exactly ``files`` ({name: SHA-256})
     and ``derived_from`` (the manifest's derivation hash) is ``expected_hash``."""
     present = {p.name for p in Path(folder).glob("*.py")} - {"manifest.py"}
-    edited = sorted(n for n in files if n in present
-                    and content_hash((Path(folder) / n).read_bytes()) != files[n])
-    problems = [f"{', '.join(edited)} edited since it was derived" if edited else "",
-                f"{', '.join(sorted(set(files) - present))} missing" if set(files) - present else "",
-                f"{', '.join(sorted(present - set(files)))} not derived" if present - set(files) else "",
-                f"derived from other derive/ sources (hash {derived_from}, now {expected_hash})"
-                if derived_from != expected_hash else ""]
+    edited = sorted(
+        n
+        for n in files
+        if n in present and content_hash((Path(folder) / n).read_bytes()) != files[n]
+    )
+    problems = [
+        f"{', '.join(edited)} edited since it was derived" if edited else "",
+        f"{', '.join(sorted(set(files) - present))} missing" if set(files) - present else "",
+        f"{', '.join(sorted(present - set(files)))} not derived" if present - set(files) else "",
+        f"derived from other derive/ sources (hash {derived_from}, now {expected_hash})"
+        if derived_from != expected_hash
+        else "",
+    ]
     problems = [p for p in problems if p]
     if problems:
-        raise StaleGeneratedCode(f"generated code in {folder} is not what derive/ produces: "
-                                 f"{'; '.join(problems)}: {FIX}")
+        raise StaleGeneratedCode(
+            f"generated code in {folder} is not what derive/ produces: {'; '.join(problems)}: {FIX}"
+        )
 
 
 verify(Path(generated.__file__).parent, manifest.FILES, manifest.DERIVATION_HASH, derivation_hash())
@@ -56,5 +77,9 @@ LEG_PARAMETERS: tuple[str, ...] = kinematics.LEG_PARAMETERS
 
 def form_index(jacobian: str, angular_velocity: str) -> int:
     """Index of a model form in the generated dispatch (compiled code only sees this)."""
-    return FORMS.index((choice("jacobian", jacobian, JACOBIAN_VARIANTS),
-                        choice("angular_velocity", angular_velocity, ANGULAR_VELOCITY_MAPS)))
+    return FORMS.index(
+        (
+            choice("jacobian", jacobian, JACOBIAN_VARIANTS),
+            choice("angular_velocity", angular_velocity, ANGULAR_VELOCITY_MAPS),
+        )
+    )

@@ -5,6 +5,7 @@ need only five moments of them, which the generated kernels take at run time, so
 model uses the same generated code.  Adding a leg model means a function here that returns
 its point masses, an entry in ``LEG_MODELS``, and tests.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -15,6 +16,7 @@ __all__ = ["PointMass", "LegParameters", "LEG_MODELS", "MOMENTS", "massless", "l
 
 class LegParameters(Protocol):
     """What a leg model reads of the Params: the two parts' masses (kg) and lengths (m)."""
+
     lower_leg_mass: float
     upper_leg_mass: float
     lower_leg_length: float
@@ -22,9 +24,9 @@ class LegParameters(Protocol):
 
 
 class PointMass(NamedTuple):
-    mass: float   # kg
-    a: float      # m, distance from B_i at zero leg length
-    c: float      # 1, how much of the leg length adds to that distance
+    mass: float  # kg
+    a: float  # m, distance from B_i at zero leg length
+    c: float  # 1, how much of the leg length adds to that distance
 
 
 def massless(p: LegParameters) -> tuple[PointMass, ...]:
@@ -37,17 +39,25 @@ def lumped(p: LegParameters) -> tuple[PointMass, ...]:
     total = p.lower_leg_mass + p.upper_leg_mass
     if total == 0:
         return ()
-    ihat = (p.lower_leg_mass * p.lower_leg_length - p.upper_leg_mass * p.upper_leg_length) / (2 * total)
+    ihat = (p.lower_leg_mass * p.lower_leg_length - p.upper_leg_mass * p.upper_leg_length) / (
+        2 * total
+    )
     return (PointMass(total, ihat, p.upper_leg_mass / total),)
 
 
 def two_mass(p: LegParameters) -> tuple[PointMass, ...]:
     """The two parts apart: m1 at l1/2 from B_i, m2 at l - l2/2 (sliding with the platform)."""
-    return (PointMass(p.lower_leg_mass, p.lower_leg_length / 2, 0.0),
-            PointMass(p.upper_leg_mass, -p.upper_leg_length / 2, 1.0))
+    return (
+        PointMass(p.lower_leg_mass, p.lower_leg_length / 2, 0.0),
+        PointMass(p.upper_leg_mass, -p.upper_leg_length / 2, 1.0),
+    )
 
 
-LEG_MODELS: dict[str, Callable[[LegParameters], tuple[PointMass, ...]]] = {"massless": massless, "lumped": lumped, "two_mass": two_mass}
+LEG_MODELS: dict[str, Callable[[LegParameters], tuple[PointMass, ...]]] = {
+    "massless": massless,
+    "lumped": lumped,
+    "two_mass": two_mass,
+}
 """The leg models by name: a function of Params that returns the point masses."""
 
 

@@ -8,6 +8,7 @@ output touches those records, not every signature.  Each function
 unpacks a record once, at its top: every access to an array in a record costs a reference
 count, which, repeated in the inner loops, cost 30 % of a step.
 """
+
 from __future__ import annotations
 
 import math
@@ -19,41 +20,75 @@ from ..core.codes import Status
 from ..core.compiled import njit
 from .kernels import POSE_COORDINATES, dispatch, kinematics
 
-__all__ = ["POSE_SIZE", "CompiledModel", "Data", "new_data", "mechanical_terms", "machine_terms",
-           "leg_lengths_along", "jacobian_into", "jacobian_dot_into", "coriolis_matrix_into", "potential_energy",
-           "cholesky_solve", "forward_dynamics_into", "all_finite", "in_reach", "terms_at", "jacobian_at",
-           "jacobian_dot_at", "coriolis_matrix_at", "potential_energy_at", "forward_dynamics_at", "rk4_mechanical",
-           "solve_linear", "FK_MAX_ITERATIONS", "FK_TOLERANCE_M", "FK_TOLERANCE", "FK_MAX_STEP", "forward_kinematics_into",
-           "forward_kinematics_along"]
+__all__ = [
+    "POSE_SIZE",
+    "CompiledModel",
+    "Data",
+    "new_data",
+    "mechanical_terms",
+    "machine_terms",
+    "leg_lengths_along",
+    "jacobian_into",
+    "jacobian_dot_into",
+    "coriolis_matrix_into",
+    "potential_energy",
+    "cholesky_solve",
+    "forward_dynamics_into",
+    "all_finite",
+    "in_reach",
+    "terms_at",
+    "jacobian_at",
+    "jacobian_dot_at",
+    "coriolis_matrix_at",
+    "potential_energy_at",
+    "forward_dynamics_at",
+    "rk4_mechanical",
+    "solve_linear",
+    "FK_MAX_ITERATIONS",
+    "FK_TOLERANCE_M",
+    "FK_TOLERANCE",
+    "FK_MAX_STEP",
+    "forward_kinematics_into",
+    "forward_kinematics_along",
+]
 
 POSE_SIZE = len(POSE_COORDINATES)
 
 
 class CompiledModel(NamedTuple):
     """The constants of one model as compiled code takes them (Pinocchio's ``Model``)."""
-    form: int                    # index of (jacobian, angular_velocity) in the generated FORMS
-    base_joints: np.ndarray      # (6, 3) B_i in {B}, m
+
+    form: int  # index of (jacobian, angular_velocity) in the generated FORMS
+    base_joints: np.ndarray  # (6, 3) B_i in {B}, m
     platform_joints: np.ndarray  # (6, 3) GT_i in {T}, m
-    platform: np.ndarray         # generated PLATFORM_PARAMETERS
-    leg: np.ndarray              # generated LEG_PARAMETERS (the leg model's moments)
+    platform: np.ndarray  # generated PLATFORM_PARAMETERS
+    leg: np.ndarray  # generated LEG_PARAMETERS (the leg model's moments)
 
 
 class Data(NamedTuple):
     """The arrays the kernels write (Pinocchio's ``Data``): the pose vector and the model's
     terms at one state."""
-    q: np.ndarray        # (POSE_SIZE,) pose coordinates
-    l: np.ndarray        # (6,) leg lengths
-    J: np.ndarray        # (6, 6) Jacobian
+
+    q: np.ndarray  # (POSE_SIZE,) pose coordinates
+    l: np.ndarray  # (6,) leg lengths
+    J: np.ndarray  # (6, 6) Jacobian
     jdot_xd: np.ndarray  # (6,) Jdot Xd
-    M: np.ndarray        # (6, 6) mass matrix
-    c: np.ndarray        # (6,) V_m Xd
-    G: np.ndarray        # (6,) gravity
+    M: np.ndarray  # (6, 6) mass matrix
+    c: np.ndarray  # (6,) V_m Xd
+    G: np.ndarray  # (6,) gravity
 
 
 @njit()
 def new_data():
-    return Data(np.empty(POSE_SIZE), np.empty(6), np.empty((6, 6)), np.empty(6), np.empty((6, 6)),
-                     np.empty(6), np.empty(6))
+    return Data(
+        np.empty(POSE_SIZE),
+        np.empty(6),
+        np.empty((6, 6)),
+        np.empty(6),
+        np.empty((6, 6)),
+        np.empty(6),
+        np.empty(6),
+    )
 
 
 @njit()
@@ -92,7 +127,14 @@ def leg_lengths_along(model, xs, out):
 @njit()
 def jacobian_into(model, x, data):
     """l and J at x, into the data."""
-    form, b, gt, q, l, J = model.form, model.base_joints, model.platform_joints, data.q, data.l, data.J
+    form, b, gt, q, l, J = (
+        model.form,
+        model.base_joints,
+        model.platform_joints,
+        data.q,
+        data.l,
+        data.J,
+    )
     kinematics.pose_coordinates(x, q)
     for i in range(6):
         dispatch.leg_jacobian(form, q, b, gt, i, l, J)
@@ -275,7 +317,9 @@ def rk4_mechanical(model, x0, xd0, forces, dt, n_steps, gimbal_cos, check_alpha,
             y[n] += dt / 6.0 * (k1[n] + 2.0 * k2[n] + 2.0 * k3[n] + k4[n])
             finite &= math.isfinite(y[n])
         out[step + 1] = y
-        locked = abs(math.cos(y[4])) < gimbal_cos or (check_alpha and abs(math.cos(y[3])) < gimbal_cos)
+        locked = abs(math.cos(y[4])) < gimbal_cos or (
+            check_alpha and abs(math.cos(y[3])) < gimbal_cos
+        )
         if not (ok and finite) or locked:
             return step
     return -1
@@ -341,7 +385,7 @@ def forward_kinematics_into(kinematic, lengths, x, data, dx):
         longest = max(longest, abs(lengths[i]))
     tolerance = max(FK_TOLERANCE_M, FK_TOLERANCE * longest)
     scale = max(1.0, longest)
-    for iteration in range(FK_MAX_ITERATIONS):
+    for _ in range(FK_MAX_ITERATIONS):
         jacobian_into(kinematic, x, data)
         worst = 0.0
         for i in range(6):

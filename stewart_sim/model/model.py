@@ -1,4 +1,5 @@
 """The mechanical model of the platform and its legs: the public ``Model`` class."""
+
 from __future__ import annotations
 
 import math
@@ -7,7 +8,16 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..core.checks import choice, count, finite, finite_result, pose_text, positive_step, real_array, vector
+from ..core.checks import (
+    choice,
+    count,
+    finite,
+    finite_result,
+    pose_text,
+    positive_step,
+    real_array,
+    vector,
+)
 from ..core.codes import Status
 from ..core.errors import ArgumentError, NonFiniteError
 from . import derivatives, mechanics
@@ -15,7 +25,15 @@ from .kernels import form_index
 from .legs import LEG_MODELS
 from .params import Params
 
-__all__ = ["Model", "GIMBAL_COS_LIMIT", "MAX_STATES", "SINGULARITY_LIMIT", "Jacobian", "AngularVelocity", "Legs"]
+__all__ = [
+    "Model",
+    "GIMBAL_COS_LIMIT",
+    "MAX_STATES",
+    "SINGULARITY_LIMIT",
+    "Jacobian",
+    "AngularVelocity",
+    "Legs",
+]
 
 Jacobian = Literal["A", "B"]
 AngularVelocity = Literal["exact", "paper"]
@@ -60,8 +78,14 @@ class Model:
     dl/dX (variant A, exact map), for forward kinematics.
     """
 
-    def __init__(self, jacobian: Jacobian = "A", angular_velocity: AngularVelocity = "exact",
-                 legs: Legs = "lumped", *, params: Params):
+    def __init__(
+        self,
+        jacobian: Jacobian = "A",
+        angular_velocity: AngularVelocity = "exact",
+        legs: Legs = "lumped",
+        *,
+        params: Params,
+    ):
         choice("legs", legs, LEG_MODELS)
         if not isinstance(params, Params):
             raise ArgumentError("params", f"params must be a Params, got {type(params).__name__}")
@@ -71,16 +95,23 @@ class Model:
         self.legs = legs
         self.params = params
         self.compiled = mechanics.CompiledModel(
-            form, np.ascontiguousarray(params.base_joints), np.ascontiguousarray(params.platform_joints),
-            params.platform_vector(), params.leg_vector(legs))
+            form,
+            np.ascontiguousarray(params.base_joints),
+            np.ascontiguousarray(params.platform_joints),
+            params.platform_vector(),
+            params.leg_vector(legs),
+        )
         self.kinematic = self.compiled._replace(form=form_index("A", "exact"))
         self._base_top = float(np.max(params.base_joints[:, 2]))
         self.characteristic_length = float(np.mean(np.linalg.norm(params.platform_joints, axis=1)))
         """L, m: the mean distance of the platform joints from the platform's centre."""
 
     def __repr__(self) -> str:
-        return (f"Model(jacobian={self.jacobian_variant!r}, angular_velocity={self.angular_velocity!r}, "
-                f"legs={self.legs!r})")
+        return (
+            f"Model(jacobian={self.jacobian_variant!r}, "
+            f"angular_velocity={self.angular_velocity!r}, "
+            f"legs={self.legs!r})"
+        )
 
     # -- checks -----------------------------------------------------------------------
     def check_pose(self, x: ArrayLike, rows: bool = False, name: str = "x") -> np.ndarray:
@@ -89,7 +120,9 @@ class Model:
         angular-velocity map.  ArgumentError naming ``name`` otherwise."""
         x = real_array(name, x)
         if x.shape[-1:] != (6,) or x.ndim != (2 if rows else 1) or x.size == 0:
-            raise ArgumentError(name, f"{name} must have shape {'(n >= 1, 6)' if rows else '(6,)'}, got {x.shape}")
+            raise ArgumentError(
+                name, f"{name} must have shape {'(n >= 1, 6)' if rows else '(6,)'}, got {x.shape}"
+            )
         if not finite(x):
             raise ArgumentError(name, f"{name} must be finite")
         if rows:
@@ -98,17 +131,28 @@ class Model:
         else:
             cos_alpha, cos_beta, height = abs(math.cos(x[3])), abs(math.cos(x[4])), x[2]
         if cos_beta < GIMBAL_COS_LIMIT:
-            raise ArgumentError(name, f"{name}: beta within {math.degrees(math.asin(GIMBAL_COS_LIMIT)):.2f} deg of "
-                                      "+-pi/2 rad is the gimbal lock of the Euler angles (cos beta = 0)")
+            raise ArgumentError(
+                name,
+                f"{name}: beta within {math.degrees(math.asin(GIMBAL_COS_LIMIT)):.2f} deg of "
+                "+-pi/2 rad is the gimbal lock of the Euler angles (cos beta = 0)",
+            )
         if self.angular_velocity == "paper" and cos_alpha < GIMBAL_COS_LIMIT:
-            raise ArgumentError(name, f"{name}: alpha within 0.57 deg of +-pi/2 rad is where the paper's "
-                                      "angular-velocity map is singular")
+            raise ArgumentError(
+                name,
+                f"{name}: alpha within 0.57 deg of +-pi/2 rad is where the paper's "
+                "angular-velocity map is singular",
+            )
         if not height > self._base_top:
-            raise ArgumentError(name, f"{name}: the platform centre (Pz = {height:g} m) must be above the base "
-                                      f"joints (z = {self._base_top:g} m)")
+            raise ArgumentError(
+                name,
+                f"{name}: the platform centre (Pz = {height:g} m) must be above the base "
+                f"joints (z = {self._base_top:g} m)",
+            )
         return x
 
-    def terms(self, x: ArrayLike, xd: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def terms(
+        self, x: ArrayLike, xd: ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(J, M, V_m xd, G) at (x, xd), checked: the legs in reach and every term finite."""
         x = self.check_pose(x)
         l, J, M, c, G, reach, all_finite = mechanics.terms_at(self.compiled, x, vector("xd", xd))
@@ -127,8 +171,11 @@ class Model:
         """ArgumentError naming x if the scaled Jacobian's condition number exceeds SINGULARITY_LIMIT."""
         condition = self._scaled_condition(J)
         if not condition <= SINGULARITY_LIMIT:
-            raise ArgumentError("x", f"x = {pose_text(x)} is too near a singularity: the scaled Jacobian's "
-                                     f"condition number is {condition:.3g} (limit {SINGULARITY_LIMIT:g})")
+            raise ArgumentError(
+                "x",
+                f"x = {pose_text(x)} is too near a singularity: the scaled Jacobian's "
+                f"condition number is {condition:.3g} (limit {SINGULARITY_LIMIT:g})",
+            )
 
     # -- kinematics -------------------------------------------------------------------
     def leg_lengths(self, x: ArrayLike) -> np.ndarray:
@@ -151,7 +198,9 @@ class Model:
     def jacobian_dot(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
         """dJ/dt along xd, (6, 6)."""
         x = self.check_pose(x)
-        return finite_result("jacobian_dot", x, mechanics.jacobian_dot_at(self.compiled, x, vector("xd", xd)))
+        return finite_result(
+            "jacobian_dot", x, mechanics.jacobian_dot_at(self.compiled, x, vector("xd", xd))
+        )
 
     def forward_kinematics(self, leg_lengths: ArrayLike, x0: ArrayLike | None = None) -> np.ndarray:
         """The pose X with the given leg lengths.
@@ -185,7 +234,9 @@ class Model:
         lengths = real_array("leg_lengths", leg_lengths)
         rows = lengths.ndim == 2
         if lengths.shape[-1:] != (6,) or lengths.ndim not in (1, 2) or lengths.size == 0:
-            raise ArgumentError("leg_lengths", f"leg_lengths must have shape (6,) or (n, 6), got {lengths.shape}")
+            raise ArgumentError(
+                "leg_lengths", f"leg_lengths must have shape (6,) or (n, 6), got {lengths.shape}"
+            )
         if not (finite(lengths) and lengths.min() > 0):
             raise ArgumentError("leg_lengths", "leg_lengths must be positive and finite")
         start = self.params.home_pose if x0 is None else self.check_pose(x0, name="x0")
@@ -195,15 +246,23 @@ class Model:
         failed = mechanics.forward_kinematics_along(self.kinematic, lengths, start, out, status)
         if failed >= 0:
             where = f"row {failed} " if rows else ""
-            why = "the Jacobian is singular" if status[failed] == Status.SINGULAR else \
-                f"Newton did not converge in {mechanics.FK_MAX_ITERATIONS} iterations"
-            raise ArgumentError("leg_lengths", f"leg_lengths {where}{lengths[failed]} m are out of reach from "
-                                               f"x = {pose_text(start if failed == 0 else out[failed - 1])}: {why}")
+            why = (
+                "the Jacobian is singular"
+                if status[failed] == Status.SINGULAR
+                else f"Newton did not converge in {mechanics.FK_MAX_ITERATIONS} iterations"
+            )
+            raise ArgumentError(
+                "leg_lengths",
+                f"leg_lengths {where}{lengths[failed]} m are out of reach from "
+                f"x = {pose_text(start if failed == 0 else out[failed - 1])}: {why}",
+            )
         try:
             self.check_pose(out, rows=True)
         except ArgumentError as e:
-            raise ArgumentError("leg_lengths", f"forward kinematics of leg_lengths reached a pose the model "
-                                               f"refuses: {e}") from None
+            raise ArgumentError(
+                "leg_lengths",
+                f"forward kinematics of leg_lengths reached a pose the model refuses: {e}",
+            ) from None
         return out if rows else out[0]
 
     def conditioning(self, x: ArrayLike) -> float:
@@ -220,7 +279,9 @@ class Model:
         x = self.check_pose(x)
         condition = self._scaled_condition(self.jacobian(x))
         if not math.isfinite(condition):
-            raise NonFiniteError("x", f"x = {pose_text(x)} is a singularity: the scaled Jacobian is rank deficient")
+            raise NonFiniteError(
+                "x", f"x = {pose_text(x)} is a singularity: the scaled Jacobian is rank deficient"
+            )
         return condition
 
     def _scaled_condition(self, J: np.ndarray) -> float:
@@ -237,7 +298,9 @@ class Model:
     def coriolis_matrix(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
         """V_m (6, 6) in Christoffel form: Mdot - 2 V_m is skew-symmetric."""
         x = self.check_pose(x)
-        return finite_result("coriolis_matrix", x, mechanics.coriolis_matrix_at(self.compiled, x, vector("xd", xd)))
+        return finite_result(
+            "coriolis_matrix", x, mechanics.coriolis_matrix_at(self.compiled, x, vector("xd", xd))
+        )
 
     def coriolis_vector(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
         """V_m xd (6,), from its own kernel."""
@@ -251,9 +314,13 @@ class Model:
         """xdd (6,) solving M xdd + V_m xd + G = J^T F (platform and legs, no motors); F the six
         leg forces (N, positive extends)."""
         x = self.check_pose(x)
-        xdd, ok = mechanics.forward_dynamics_at(self.compiled, x, vector("xd", xd), vector("forces", forces))
+        xdd, ok = mechanics.forward_dynamics_at(
+            self.compiled, x, vector("xd", xd), vector("forces", forces)
+        )
         if not ok:
-            raise NonFiniteError("x", f"the mass matrix is not positive definite at x = {pose_text(x)}")
+            raise NonFiniteError(
+                "x", f"the mass matrix is not positive definite at x = {pose_text(x)}"
+            )
         return finite_result("forward_dynamics", x, xdd)
 
     def inverse_dynamics(self, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike) -> np.ndarray:
@@ -265,7 +332,9 @@ class Model:
         self.check_conditioning(x, J)
         return finite_result("inverse_dynamics", x, np.linalg.solve(J.T, M @ xdd + c + G))
 
-    def linearize(self, x: ArrayLike, xd: ArrayLike, forces: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    def linearize(
+        self, x: ArrayLike, xd: ArrayLike, forces: ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray]:
         """(A, B) of d[X, Xd]/dt = f(X, Xd, F) about (x, xd, forces): A = df/ds (12x12, 1/s and
         1/s^2 by entry), B = df/dF (12x6) = [0; M^-1 J^T].  Exact to rounding: complex-step
         derivatives of the terms through the kernels and the chain rule, compiled
@@ -273,11 +342,13 @@ class Model:
         ``inverse_dynamics``."""
         x = self.check_pose(x)
         xd, forces = vector("xd", xd), vector("forces", forces)
-        J = self.terms(x, xd)[0]                  # legs in reach, terms finite, else an error naming x
+        J = self.terms(x, xd)[0]  # legs in reach, terms finite, else an error naming x
         self.check_conditioning(x, J)
         A, B = np.empty((12, 12)), np.empty((12, 6))
         if not derivatives.model_linearization(self.compiled, x, xd, forces, A, B):
-            raise NonFiniteError("x", f"the mass matrix is not positive definite at x = {pose_text(x)}")
+            raise NonFiniteError(
+                "x", f"the mass matrix is not positive definite at x = {pose_text(x)}"
+            )
         return finite_result("linearize", x, A, B)
 
     def energy(self, x: ArrayLike, xd: ArrayLike) -> tuple[float, float]:
@@ -285,10 +356,13 @@ class Model:
         x = self.check_pose(x)
         M = self.terms(x, xd)[1]
         xd = np.asarray(xd, dtype=float)
-        return finite_result("energy", x, 0.5 * xd @ M @ xd, mechanics.potential_energy_at(self.compiled, x))
+        return finite_result(
+            "energy", x, 0.5 * xd @ M @ xd, mechanics.potential_energy_at(self.compiled, x)
+        )
 
-    def rk4(self, x0: ArrayLike, xd0: ArrayLike, forces: ArrayLike, dt: float,
-            n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    def rk4(
+        self, x0: ArrayLike, xd0: ArrayLike, forces: ArrayLike, dt: float, n_steps: int
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Fixed-step RK4 under constant leg forces: (xs, xds), each (n_steps + 1, 6)."""
         x0 = self.check_pose(x0, name="x0")
         xd0 = vector("xd0", xd0)
@@ -296,11 +370,23 @@ class Model:
         dt = positive_step(dt)
         n_steps = count(n_steps, "n_steps", maximum=MAX_STATES)
         out = np.empty((n_steps + 1, 12))
-        failed = mechanics.rk4_mechanical(self.compiled, x0, xd0, forces, dt, n_steps, GIMBAL_COS_LIMIT,
-                                          self.angular_velocity == "paper", out)
+        failed = mechanics.rk4_mechanical(
+            self.compiled,
+            x0,
+            xd0,
+            forces,
+            dt,
+            n_steps,
+            GIMBAL_COS_LIMIT,
+            self.angular_velocity == "paper",
+            out,
+        )
         if failed >= 0:
-            raise NonFiniteError("x0", f"RK4 stopped at step {failed} (t = {(failed + 1) * dt:.6g} s, "
-                                       f"x = {pose_text(out[failed + 1, :6])}): the state is not finite, M is not "
-                                       "positive definite, or the pose reached the gimbal lock "
-                                       f"(|cos beta| < {GIMBAL_COS_LIMIT:g})")
+            raise NonFiniteError(
+                "x0",
+                f"RK4 stopped at step {failed} (t = {(failed + 1) * dt:.6g} s, "
+                f"x = {pose_text(out[failed + 1, :6])}): the state is not finite, M is not "
+                "positive definite, or the pose reached the gimbal lock "
+                f"(|cos beta| < {GIMBAL_COS_LIMIT:g})",
+            )
         return out[:, :6].copy(), out[:, 6:].copy()

@@ -4,6 +4,7 @@ Every number of the model is a field here, with its unit; changing one never nee
 re-derivation.  The paper's machine is a preset (``stewart_sim.presets.paper.params()``), and
 ``Params.circular`` builds the usual circular layout from radii and angles.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -46,13 +47,15 @@ class Params:
     Frozen: change a value with ``dataclasses.replace(p, platform_mass=1.5)``.  Validated on
     construction: a bad value is an ``ArgumentError`` whose ``argument`` is ``"Params.<field>"``.
     """
+
     base_joints: np.ndarray = _number("m", "joints", "(6, 3) B_i in {B}, row i = joint i+1")
     platform_joints: np.ndarray = _number("m", "joints", "(6, 3) GT_i in {T}, row i = joint i+1")
     home_height: float = _number("m", "positive", "Pz of the home pose")
     stroke: float = _number("m", "positive", "reference leg lengths limited to +-stroke about home")
     platform_mass: float = _number("kg", "positive", "m_up")
-    platform_inertia: np.ndarray = _number("kg m^2", "inertia", "(3,) principal inertia I_mf about the centre of "
-                                                                "mass")
+    platform_inertia: np.ndarray = _number(
+        "kg m^2", "inertia", "(3,) principal inertia I_mf about the centre of mass"
+    )
     lower_leg_mass: float = _number("kg", "nonnegative", "m1, fixed to the base joint")
     upper_leg_mass: float = _number("kg", "nonnegative", "m2, sliding, joined to the platform")
     lower_leg_length: float = _number("m", "positive", "l1")
@@ -68,23 +71,46 @@ class Params:
     motor_damping: float = _number("N m s/rad", "nonnegative", "b_m")
     screw_damping: float = _number("N m s/rad", "nonnegative", "b_s")
     screw_lead: float = _number("m", "positive", "p, travel per screw revolution")
-    leg_travel: float = _number("m", "positive", "end stops of every leg at +-leg_travel about its home length")
-    end_stop_stiffness: float = _number("N/m", "positive", "spring of an end stop (ours, not the paper's)",
-                                        default=1e7)
-    end_stop_damping: float = _number("N s/m", "nonnegative", "damper of an end stop while pressed (ours)",
-                                      default=5e4)
-    joint_angle_limit: float = _number("rad", "angle", "largest angle of a leg from the normal of its base joint "
-                                       "and from that of its platform joint (the passive joints); pi: none",
-                                       default=math.pi)
-    coulomb_friction: float = _number("N", "nonnegative", "F_c, the ball screw's and motor's dry friction along each "
-                                      "leg, opposing its rate (ours, not the paper's; derivation §7)", default=0.0)
-    stribeck_friction: float = _number("N", "nonnegative", "F_s, the breakaway force at rest beyond F_c, fading as "
-                                       "exp(-(v/stribeck_velocity)^2) (ours)", default=0.0)
-    stribeck_velocity: float = _number("m/s", "positive", "v_s, the leg rate over which the Stribeck force fades",
-                                       default=1e-3)
-    friction_smoothing_velocity: float = _number("m/s", "positive", "v_eps of the friction's regularized sign "
-                                                 "tanh(v/v_eps); its slope (F_c + F_s)/v_eps bounds the RK4 step",
-                                                 default=1e-4)
+    leg_travel: float = _number(
+        "m", "positive", "end stops of every leg at +-leg_travel about its home length"
+    )
+    end_stop_stiffness: float = _number(
+        "N/m", "positive", "spring of an end stop (ours, not the paper's)", default=1e7
+    )
+    end_stop_damping: float = _number(
+        "N s/m", "nonnegative", "damper of an end stop while pressed (ours)", default=5e4
+    )
+    joint_angle_limit: float = _number(
+        "rad",
+        "angle",
+        "largest angle of a leg from the normal of its base joint "
+        "and from that of its platform joint (the passive joints); pi: none",
+        default=math.pi,
+    )
+    coulomb_friction: float = _number(
+        "N",
+        "nonnegative",
+        "F_c, the ball screw's and motor's dry friction along each "
+        "leg, opposing its rate (ours, not the paper's; derivation §7)",
+        default=0.0,
+    )
+    stribeck_friction: float = _number(
+        "N",
+        "nonnegative",
+        "F_s, the breakaway force at rest beyond F_c, fading as "
+        "exp(-(v/stribeck_velocity)^2) (ours)",
+        default=0.0,
+    )
+    stribeck_velocity: float = _number(
+        "m/s", "positive", "v_s, the leg rate over which the Stribeck force fades", default=1e-3
+    )
+    friction_smoothing_velocity: float = _number(
+        "m/s",
+        "positive",
+        "v_eps of the friction's regularized sign "
+        "tanh(v/v_eps); its slope (F_c + F_s)/v_eps bounds the RK4 step",
+        default=1e-4,
+    )
 
     @classmethod
     def required_fields(cls) -> tuple[str, ...]:
@@ -92,9 +118,18 @@ class Params:
         return tuple(f.name for f in dataclasses.fields(cls) if f.default is dataclasses.MISSING)
 
     @classmethod
-    def circular(cls, base_radius: float, platform_radius: float, base_separation_deg: float,
-                 platform_separation_deg: float, home_height: float, platform_mass: float,
-                 platform_inertia: Any, like: Params | None = None, **fields: Any) -> Params:
+    def circular(
+        cls,
+        base_radius: float,
+        platform_radius: float,
+        base_separation_deg: float,
+        platform_separation_deg: float,
+        home_height: float,
+        platform_mass: float,
+        platform_inertia: Any,
+        like: Params | None = None,
+        **fields: Any,
+    ) -> Params:
         """A platform of the usual circular layout (``geometry.circular_layout``).
 
         Parameters
@@ -126,30 +161,55 @@ class Params:
             Naming the argument or field: a bad value, or fields missing without ``like``.
         """
         values = {}
-        for name, value in (("base_radius", base_radius), ("platform_radius", platform_radius),
-                            ("base_separation_deg", base_separation_deg),
-                            ("platform_separation_deg", platform_separation_deg)):
+        for name, value in (
+            ("base_radius", base_radius),
+            ("platform_radius", platform_radius),
+            ("base_separation_deg", base_separation_deg),
+            ("platform_separation_deg", platform_separation_deg),
+        ):
             argument = f"Params.circular.{name}"
             values[name] = real_number(argument, value)
-            if not (math.isfinite(values[name]) and values[name] >= 0) or (values[name] == 0 and "radius" in name):
-                raise ArgumentError(argument, f"Params.circular: {name} must be a positive finite number, "
-                                              f"got {value!r}")
+            if not (math.isfinite(values[name]) and values[name] >= 0) or (
+                values[name] == 0 and "radius" in name
+            ):
+                raise ArgumentError(
+                    argument,
+                    f"Params.circular: {name} must be a positive finite number, got {value!r}",
+                )
         for name in ("base_separation_deg", "platform_separation_deg"):
             if not values[name] < 120:
-                raise ArgumentError(f"Params.circular.{name}", f"Params.circular: {name} must be under 120 deg "
-                                                               f"(the pairs would overlap), got {values[name]!r}")
-        base, platform = circular_layout(values["base_radius"], values["platform_radius"],
-                                         values["base_separation_deg"], values["platform_separation_deg"])
-        given = dict(base_joints=base, platform_joints=platform, home_height=home_height,
-                     platform_mass=platform_mass, platform_inertia=platform_inertia, **fields)
+                raise ArgumentError(
+                    f"Params.circular.{name}",
+                    f"Params.circular: {name} must be under 120 deg "
+                    f"(the pairs would overlap), got {values[name]!r}",
+                )
+        base, platform = circular_layout(
+            values["base_radius"],
+            values["platform_radius"],
+            values["base_separation_deg"],
+            values["platform_separation_deg"],
+        )
+        given = dict(
+            base_joints=base,
+            platform_joints=platform,
+            home_height=home_height,
+            platform_mass=platform_mass,
+            platform_inertia=platform_inertia,
+            **fields,
+        )
         if like is not None:
             if not isinstance(like, Params):
-                raise ArgumentError("Params.circular.like", f"like must be a Params, got {type(like).__name__}")
+                raise ArgumentError(
+                    "Params.circular.like", f"like must be a Params, got {type(like).__name__}"
+                )
             return dataclasses.replace(like, **given)
         missing = [name for name in cls.required_fields() if name not in given]
         if missing:
-            raise ArgumentError(f"Params.{missing[0]}", f"Params.circular: {', '.join(missing)} missing: give "
-                                "them, or like=<a Params to take them from> (e.g. presets.paper.params())")
+            raise ArgumentError(
+                f"Params.{missing[0]}",
+                f"Params.circular: {', '.join(missing)} missing: give "
+                "them, or like=<a Params to take them from> (e.g. presets.paper.params())",
+            )
         return cls(**given)
 
     def __post_init__(self) -> None:
@@ -206,10 +266,15 @@ def _checked_field(f: dataclasses.Field, value: Any) -> Any:
     if not np.all(np.isfinite(arr)):
         raise ArgumentError(name, f"{name} must be finite, got {value!r}")
     if np.any(np.abs(arr) > LARGEST_MAGNITUDE):
-        raise ArgumentError(name, f"{name} = {value!r} {unit} is beyond {LARGEST_MAGNITUDE:g} in SI units "
-                                  "(a value in the wrong unit?)")
+        raise ArgumentError(
+            name,
+            f"{name} = {value!r} {unit} is beyond {LARGEST_MAGNITUDE:g} in SI units "
+            "(a value in the wrong unit?)",
+        )
     if check in ("positive", "inertia") and np.any(arr < SMALLEST_POSITIVE):
-        raise ArgumentError(name, f"{name} must be positive, at least {SMALLEST_POSITIVE:g} {unit}, got {value!r}")
+        raise ArgumentError(
+            name, f"{name} must be positive, at least {SMALLEST_POSITIVE:g} {unit}, got {value!r}"
+        )
     if check == "nonnegative" and np.any(arr < 0):
         raise ArgumentError(name, f"{name} must not be negative ({unit}), got {value!r}")
     if check == "angle" and not 0 < arr <= math.pi:
@@ -218,9 +283,12 @@ def _checked_field(f: dataclasses.Field, value: Any) -> Any:
         for k in range(3):
             others = arr.sum() - arr[k]
             if arr[k] > others * (1 + 1e-12):
-                raise ArgumentError(name, f"{name} = {arr.tolist()} kg m^2 is not a rigid body's: the principal "
-                                          f"inertia {'xyz'[k]} ({arr[k]:g}) exceeds the sum of the other two "
-                                          f"({others:g})")
+                raise ArgumentError(
+                    name,
+                    f"{name} = {arr.tolist()} kg m^2 is not a rigid body's: the principal "
+                    f"inertia {'xyz'[k]} ({arr[k]:g}) exceeds the sum of the other two "
+                    f"({others:g})",
+                )
     if check == "joints":
         _check_joints(name, arr)
     if shape:
@@ -236,8 +304,11 @@ def _check_joints(name: str, arr: np.ndarray) -> None:
         raise ArgumentError(name, f"{name}: joints {i + 1} and {j + 1} coincide")
     spread = np.linalg.svd(arr - arr.mean(axis=0), compute_uv=False)
     if spread[1] < 1e-6 * spread[0]:
-        raise ArgumentError(name, f"{name}: the six joints lie on one line (the platform could turn about it "
-                                  "freely: every pose is singular)")
+        raise ArgumentError(
+            name,
+            f"{name}: the six joints lie on one line (the platform could turn about it "
+            "freely: every pose is singular)",
+        )
 
 
 def _check_leg_parts(p: Params) -> None:
@@ -246,5 +317,8 @@ def _check_leg_parts(p: Params) -> None:
     for name in ("lower_leg_length", "upper_leg_length"):
         value = getattr(p, name)
         if shortest > 0 and value > shortest:
-            raise ArgumentError(f"Params.{name}", f"Params.{name} = {value:g} m is longer than the shortest leg "
-                                f"({shortest:.6g} m: the home lengths less leg_travel): the part would not fit")
+            raise ArgumentError(
+                f"Params.{name}",
+                f"Params.{name} = {value:g} m is longer than the shortest leg "
+                f"({shortest:.6g} m: the home lengths less leg_travel): the part would not fit",
+            )

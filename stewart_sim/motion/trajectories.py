@@ -18,11 +18,11 @@ piecewise polynomial (the quintic splines of waypoints and samples), not differe
 
 Reading them from files is ``stewart_sim.io.readers``' job, and from TOML tables the app's.
 """
+
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
 
 import numpy as np
 from scipy.interpolate import make_interp_spline
@@ -30,9 +30,23 @@ from scipy.interpolate import make_interp_spline
 from ..core.checks import count, positive_step, real_array, real_number, rows, vector
 from ..core.errors import ArgumentError
 
-__all__ = ["COORDINATES", "MAX_ORDER", "Trajectory", "Term", "SumOfSines", "MinimumJerk", "RestToRestSpline",
-           "Waypoints", "PoseSamples", "LegLengthSamples", "sample_times", "derivative_order", "increasing_times",
-           "finite_seconds", "nonempty_string"]
+__all__ = [
+    "COORDINATES",
+    "MAX_ORDER",
+    "Trajectory",
+    "Term",
+    "SumOfSines",
+    "MinimumJerk",
+    "RestToRestSpline",
+    "Waypoints",
+    "PoseSamples",
+    "LegLengthSamples",
+    "sample_times",
+    "derivative_order",
+    "increasing_times",
+    "finite_seconds",
+    "nonempty_string",
+]
 
 COORDINATES = ("x", "y", "z", "alpha", "beta", "gamma")
 """Pose coordinates by name, in the order of X."""
@@ -44,7 +58,9 @@ def sample_times(name, t) -> np.ndarray:
     """``t`` as a 1-D float array of finite times (s)."""
     arr = real_array(name, t)
     if arr.ndim != 1:
-        raise ArgumentError(name, f"{name} must be a 1-D array of times in s, got shape {arr.shape}")
+        raise ArgumentError(
+            name, f"{name} must be a 1-D array of times in s, got shape {arr.shape}"
+        )
     if not np.isfinite(arr).all():
         raise ArgumentError(name, f"{name} must be finite")
     return arr
@@ -66,8 +82,11 @@ def increasing_times(name, t) -> np.ndarray:
     steps = np.diff(arr)
     if np.any(steps <= 0):
         k = int(np.argmax(steps <= 0))
-        raise ArgumentError(name, f"{name} must be strictly increasing: {name}[{k + 1}] = {arr[k + 1]:g} s "
-                         f"after {name}[{k}] = {arr[k]:g} s")
+        raise ArgumentError(
+            name,
+            f"{name} must be strictly increasing: {name}[{k + 1}] = {arr[k + 1]:g} s "
+            f"after {name}[{k}] = {arr[k]:g} s",
+        )
     return arr
 
 
@@ -96,6 +115,7 @@ class Trajectory:
     """Base of the pose trajectories: ``evaluate`` checks its arguments and calls ``_evaluate``;
     subclasses give ``name``, ``duration`` (the time in s after which they are at rest, None
     if never) and ``_evaluate(t, order)`` (t checked, 1-D; order 0..3)."""
+
     name: str
 
     def evaluate(self, t, order=2) -> tuple:
@@ -126,19 +146,27 @@ _SIN_DERIVATIVES = ((1, "sin"), (1, "cos"), (-1, "sin"), (-1, "cos"))
 class Term:
     """amplitude * f(harmonic * w t) added to one pose coordinate: amplitude in mm for x, y, z
     and in degrees for alpha, beta, gamma (the paper's units)."""
+
     coordinate: str
     amplitude: float
-    function: str     # "sin" or "cos"
-    harmonic: int     # >= 1
+    function: str  # "sin" or "cos"
+    harmonic: int  # >= 1
 
     def __post_init__(self):
         if self.coordinate not in COORDINATES:
-            raise ArgumentError("Term.coordinate", f"Term.coordinate {self.coordinate!r} is not one of {', '.join(COORDINATES)}")
+            raise ArgumentError(
+                "Term.coordinate",
+                f"Term.coordinate {self.coordinate!r} is not one of {', '.join(COORDINATES)}",
+            )
         if self.function not in ("sin", "cos"):
-            raise ArgumentError("Term.function", f"Term.function must be 'sin' or 'cos', got {self.function!r}")
+            raise ArgumentError(
+                "Term.function", f"Term.function must be 'sin' or 'cos', got {self.function!r}"
+            )
         amplitude = real_number("Term.amplitude", self.amplitude)
         if not math.isfinite(amplitude):
-            raise ArgumentError("Term.amplitude", f"Term.amplitude must be finite, got {self.amplitude!r}")
+            raise ArgumentError(
+                "Term.amplitude", f"Term.amplitude must be finite, got {self.amplitude!r}"
+            )
         count(self.harmonic, "Term.harmonic", minimum=1)
 
     @property
@@ -152,6 +180,7 @@ class SumOfSines(Trajectory):
     """X(t) = offset + sum over the terms of scale * amplitude * f(harmonic * omega * t): the
     paper's [67]-[69].  offset (6,) is a pose in SI (m, rad); the terms' amplitudes are in mm
     and degrees (``Term``); omega in rad/s.  Periodic: never at rest (duration None)."""
+
     name: str
     terms: tuple
     omega: float = math.pi
@@ -162,10 +191,15 @@ class SumOfSines(Trajectory):
         terms = tuple(self.terms)
         for k, term in enumerate(terms):
             if not isinstance(term, Term):
-                raise ArgumentError(f"SumOfSines.terms[{k}]", f"SumOfSines.terms[{k}] must be a Term, got {term!r}")
+                raise ArgumentError(
+                    f"SumOfSines.terms[{k}]", f"SumOfSines.terms[{k}] must be a Term, got {term!r}"
+                )
         omega = real_number("SumOfSines.omega", self.omega)
         if not (math.isfinite(omega) and omega > 0):
-            raise ArgumentError("SumOfSines.omega", f"SumOfSines.omega must be a positive number of rad/s, got {self.omega!r}")
+            raise ArgumentError(
+                "SumOfSines.omega",
+                f"SumOfSines.omega must be a positive number of rad/s, got {self.omega!r}",
+            )
         object.__setattr__(self, "terms", terms)
         object.__setattr__(self, "omega", omega)
         object.__setattr__(self, "offset", tuple(vector("SumOfSines.offset", self.offset).tolist()))
@@ -180,21 +214,25 @@ class SumOfSines(Trajectory):
         out += [np.zeros((len(t), 6)) for _ in range(order)]
         for term in self.terms:
             k = COORDINATES.index(term.coordinate)
-            rate = term.harmonic * self.omega                  # rad/s of this term
+            rate = term.harmonic * self.omega  # rad/s of this term
             shift = 0 if term.function == "sin" else 1
             derivatives = [_SIN_DERIVATIVES[(m + shift) % 4] for m in range(order + 1)]
             waves = {f: getattr(np, f)(rate * t) for f in {f for _, f in derivatives}}
-            amplitude = term.scale * term.amplitude            # m or rad
+            amplitude = term.scale * term.amplitude  # m or rad
             for m, (sign, f) in enumerate(derivatives):
-                out[m][:, k] += (amplitude if m == 0 else sign * amplitude * rate ** m) * waves[f]
+                out[m][:, k] += (amplitude if m == 0 else sign * amplitude * rate**m) * waves[f]
         return tuple(out)
 
 
 # -- minimum jerk ------------------------------------------------------------------------
-_QUINTIC = np.array([[0.0, 0.0, 0.0, 10.0, -15.0, 6.0],
-                     [0.0, 0.0, 30.0, -60.0, 30.0, 0.0],
-                     [0.0, 60.0, -180.0, 120.0, 0.0, 0.0],
-                     [60.0, -360.0, 360.0, 0.0, 0.0, 0.0]])
+_QUINTIC = np.array(
+    [
+        [0.0, 0.0, 0.0, 10.0, -15.0, 6.0],
+        [0.0, 0.0, 30.0, -60.0, 30.0, 0.0],
+        [0.0, 60.0, -180.0, 120.0, 0.0, 0.0],
+        [60.0, -360.0, 360.0, 0.0, 0.0, 0.0],
+    ]
+)
 """s(u) = 10 u^3 - 15 u^4 + 6 u^5 and its first three derivatives, coefficients of u^0..u^5."""
 
 
@@ -207,6 +245,7 @@ class MinimumJerk(Trajectory):
     Here ``duration`` is the length of the motion; it is at rest after ``end_time`` =
     t0 + duration.  The jerk steps from 0 to 60 (end - start) / duration^3 at t0 and at the end
     (a quintic cannot also start with zero jerk)."""
+
     start: tuple
     end: tuple
     duration: float
@@ -233,7 +272,7 @@ class MinimumJerk(Trajectory):
         powers = uc[:, None] ** np.arange(6)
         out = []
         for m in range(order + 1):
-            s = powers @ _QUINTIC[m] / self.duration ** m
+            s = powers @ _QUINTIC[m] / self.duration**m
             if m:
                 s = np.where(moving, s, 0.0)
             out.append((start if m == 0 else 0.0) + s[:, None] * (end - start))
@@ -246,21 +285,26 @@ class RestToRestSpline:
     """The interpolating quintic spline (scipy B-spline, k = 5) through values (n, m) at the
     strictly increasing times (n,) s, with zero first and second derivatives at both ends;
     C^4 inside, held at the end values outside [times[0], times[-1]] (there the jerk steps to 0)."""
+
     times: np.ndarray
     values: np.ndarray
 
     def __post_init__(self):
         zero = np.zeros(self.values.shape[1])
         ends = [(1, zero), (2, zero)]
-        object.__setattr__(self, "_spline", make_interp_spline(self.times, self.values, k=5, bc_type=(ends, ends)))
+        object.__setattr__(
+            self, "_spline", make_interp_spline(self.times, self.values, k=5, bc_type=(ends, ends))
+        )
 
     def evaluate(self, t, order) -> tuple:
         """(value, d/dt, d2/dt2, d3/dt3)[:order + 1] at the checked times t (n,), each (n, m)."""
         t0, t1 = self.times[0], self.times[-1]
         inside = ((t >= t0) & (t <= t1))[:, None]
         tc = np.clip(t, t0, t1)
-        return tuple(self._spline(tc, nu=m) if m == 0 else np.where(inside, self._spline(tc, nu=m), 0.0)
-                     for m in range(order + 1))
+        return tuple(
+            self._spline(tc, nu=m) if m == 0 else np.where(inside, self._spline(tc, nu=m), 0.0)
+            for m in range(order + 1)
+        )
 
 
 class _SplineTrajectory(Trajectory):
@@ -282,10 +326,15 @@ def _spline_of(trajectory, what, times, values, positive=False):
     times = increasing_times(f"{cls}.times", times)
     values = rows(f"{cls}.{what}", values)
     if len(values) != len(times):
-        raise ArgumentError(f"{cls}.{what}", f"{cls}.{what} has {len(values)} rows, {cls}.times has {len(times)} times")
+        raise ArgumentError(
+            f"{cls}.{what}",
+            f"{cls}.{what} has {len(values)} rows, {cls}.times has {len(times)} times",
+        )
     if positive and np.any(values <= 0):
-        raise ArgumentError(f"{cls}.{what}", f"{cls}.{what} must be positive (leg lengths in m), got a "
-                                              f"minimum of {values.min():g}")
+        raise ArgumentError(
+            f"{cls}.{what}",
+            f"{cls}.{what} must be positive (leg lengths in m), got a minimum of {values.min():g}",
+        )
     times, values = _frozen_array(times), _frozen_array(values)
     object.__setattr__(trajectory, "times", times)
     object.__setattr__(trajectory, what, values)
@@ -297,6 +346,7 @@ class Waypoints(_SplineTrajectory):
     """Poses (n >= 2, 6) m, rad at strictly increasing times (n,) s, joined by a quintic spline
     that starts and ends at rest (``RestToRestSpline``) and passes through every waypoint;
     held at the first and last waypoints outside [times[0], times[-1]]."""
+
     times: np.ndarray
     waypoints: np.ndarray
     name: str = "waypoints"
@@ -309,6 +359,7 @@ class Waypoints(_SplineTrajectory):
 class PoseSamples(_SplineTrajectory):
     """Sampled poses (n >= 2, 6) m, rad at strictly increasing times (n,) s (measured or
     planned), interpolated by the quintic spline of ``Waypoints`` (at rest at both ends)."""
+
     times: np.ndarray
     samples: np.ndarray
     name: str = "pose samples"
@@ -317,12 +368,12 @@ class PoseSamples(_SplineTrajectory):
         _spline_of(self, "samples", self.times, self.samples)
 
 
-
 @dataclasses.dataclass(frozen=True, eq=False)
 class LegLengthSamples:
     """Sampled absolute leg lengths (n >= 2, 6) m at strictly increasing times (n,) s,
     interpolated by the quintic spline of ``Waypoints``; not a pose trajectory: a reference
     for the legs themselves (``evaluate_lengths``)."""
+
     times: np.ndarray
     lengths: np.ndarray
     name: str = "leg-length samples"
@@ -343,4 +394,3 @@ class LegLengthSamples:
     def evaluate_lengths(self, t, order=2) -> tuple:
         """(l, ld, ldd, lddd)[:order + 1] at the times t (n,) s, each (n, 6): m, m/s, m/s^2, m/s^3."""
         return self._spline.evaluate(sample_times("t", t), derivative_order(order))
-

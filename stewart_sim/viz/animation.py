@@ -24,6 +24,7 @@ thick; the piston from T_i back towards B_i, of the upper leg's length ``Params.
 (clipped to the leg), thinner, and lengthened to meet the cylinder where the leg is longer than
 the two together, so that a leg is always drawn whole, from B_i to T_i.
 """
+
 from __future__ import annotations
 
 import math
@@ -33,7 +34,6 @@ import uuid
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from matplotlib import animation as mpl_animation
@@ -52,8 +52,19 @@ from ..model.model import Model
 from ..model.params import Params
 from ..presets import paper
 
-__all__ = ["SUFFIXES", "MAX_FRAMES", "AnimationParts", "frame_times", "frame_poses", "platform_joints",
-           "leg_segments", "StewartAnimation", "animate", "save", "animate_file"]
+__all__ = [
+    "SUFFIXES",
+    "MAX_FRAMES",
+    "AnimationParts",
+    "frame_times",
+    "frame_poses",
+    "platform_joints",
+    "leg_segments",
+    "StewartAnimation",
+    "animate",
+    "save",
+    "animate_file",
+]
 
 SUFFIXES = (".gif", ".mp4", ".html")
 """The animation files ``animate`` and ``animate_file`` write, by the output's suffix."""
@@ -78,6 +89,7 @@ class AnimationParts:
     x, y, z), the ``trail`` of the platform centre (Line3D or None), the time ``cursor`` (Line2D
     or None), the ``clock`` text; ``simulation``: the name of the simulation shown (None for a
     SimulationResult); ``fps`` and ``dpi``: those ``animate`` was given."""
+
     figure: object
     times: np.ndarray
     poses: np.ndarray
@@ -98,38 +110,59 @@ class AnimationParts:
 # -- the records ------------------------------------------------------------------------
 def _simulations(series) -> list:
     """The simulation names of a ``readers.read_series_npz`` dict (those with poses), in order."""
-    return [k[:-len("/x")] for k in series if k.endswith("/x")]
+    return [k[: -len("/x")] for k in series if k.endswith("/x")]
 
 
 def _records(result, simulation=None):
     """(t (n,), x (n, 6), leg lengths (n, 6) or None, simulation name or None) of ``result``."""
     if isinstance(result, SimulationResult):
         if simulation is not None:
-            raise ArgumentError("simulation", f"simulation={simulation!r} is for a series dict; a SimulationResult "
-                                "is one simulation")
+            raise ArgumentError(
+                "simulation",
+                f"simulation={simulation!r} is for a series dict; a SimulationResult "
+                "is one simulation",
+            )
         t, x, lengths, name = result.t, result.x, result.leg_lengths, None
     elif isinstance(result, dict):
-        if "x" in result:                      # one simulation's fields
-            t, x, lengths, name = result.get("t"), result["x"], result.get("leg_lengths"), simulation
-        else:                                  # the dict of readers.read_series_npz
+        if "x" in result:  # one simulation's fields
+            t, x, lengths, name = (
+                result.get("t"),
+                result["x"],
+                result.get("leg_lengths"),
+                simulation,
+            )
+        else:  # the dict of readers.read_series_npz
             names = _simulations(result)
             if not names:
-                raise ArgumentError("result", "result: the series holds no simulation (no '<simulation>/x' poses)")
+                raise ArgumentError(
+                    "result", "result: the series holds no simulation (no '<simulation>/x' poses)"
+                )
             if simulation is None:
                 simulation = names[0]
             if simulation not in names:
-                raise ArgumentError("simulation", f"simulation {simulation!r} is not in the series; it holds "
-                                    f"{', '.join(names)}")
-            t, x, lengths, name = (result.get("t"), result[f"{simulation}/x"],
-                                   result.get(f"{simulation}/leg_lengths"), simulation)
+                raise ArgumentError(
+                    "simulation",
+                    f"simulation {simulation!r} is not in the series; it holds {', '.join(names)}",
+                )
+            t, x, lengths, name = (
+                result.get("t"),
+                result[f"{simulation}/x"],
+                result.get(f"{simulation}/leg_lengths"),
+                simulation,
+            )
         if t is None:
             raise ArgumentError("result", "result: the dict has no 't' (record times, s)")
     else:
-        raise ArgumentError("result", "result must be a SimulationResult or a dict of series (io.readers.read_series_npz, or "
-                         f"{{'t', 'x'[, 'leg_lengths']}}), got {type(result).__name__}")
+        raise ArgumentError(
+            "result",
+            "result must be a SimulationResult or a dict of series (io.readers.read_series_npz, or "
+            f"{{'t', 'x'[, 'leg_lengths']}}), got {type(result).__name__}",
+        )
     t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
     if t.ndim != 1 or len(t) == 0 or x.shape != (len(t), 6):
-        raise ArgumentError("result", f"result: t must be (n >= 1,) and x (n, 6), got {t.shape} and {x.shape}")
+        raise ArgumentError(
+            "result", f"result: t must be (n >= 1,) and x (n, 6), got {t.shape} and {x.shape}"
+        )
     if not (np.isfinite(t).all() and np.isfinite(x).all()):
         raise ArgumentError("result", "result: the record times and poses must be finite")
     if np.any(np.diff(t) <= 0):
@@ -137,12 +170,16 @@ def _records(result, simulation=None):
     if lengths is not None:
         lengths = np.asarray(lengths, dtype=float)
         if lengths.shape != x.shape:
-            raise ArgumentError("result", f"result: leg_lengths must be (n, 6) like x, got {lengths.shape}")
+            raise ArgumentError(
+                "result", f"result: leg_lengths must be (n, 6) like x, got {lengths.shape}"
+            )
     return t, x, lengths, name
 
 
 def _positive(name, value, what):
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (int, float, np.integer, np.floating)
+    ):
         raise ArgumentError(name, f"{name} must be a positive number ({what}), got {value!r}")
     if not (math.isfinite(value) and value > 0):
         raise ArgumentError(name, f"{name} must be a positive number ({what}), got {value!r}")
@@ -152,26 +189,38 @@ def _positive(name, value, what):
 def _suffix(path):
     suffix = Path(path).suffix.lower()
     if suffix not in SUFFIXES:
-        raise ArgumentError("out", f"out: unknown animation format {Path(path).suffix or '(no suffix)'!r} of "
-                            f"{str(path)!r}; allowed: {', '.join(SUFFIXES)}")
+        raise ArgumentError(
+            "out",
+            f"out: unknown animation format {Path(path).suffix or '(no suffix)'!r} of "
+            f"{str(path)!r}; allowed: {', '.join(SUFFIXES)}",
+        )
     if suffix == ".mp4":
         if not mpl_animation.writers.is_available("ffmpeg"):
-            raise ArgumentError("out", f"out: {str(path)!r}: writing .mp4 needs ffmpeg, which matplotlib does not "
-                                "find on this machine (install it, or set rcParams['animation.ffmpeg_path']); "
-                                "write a .gif (pillow) or an .html (plays in a browser or Jupyter) instead")
+            raise ArgumentError(
+                "out",
+                f"out: {str(path)!r}: writing .mp4 needs ffmpeg, which matplotlib does not "
+                "find on this machine (install it, or set rcParams['animation.ffmpeg_path']); "
+                "write a .gif (pillow) or an .html (plays in a browser or Jupyter) instead",
+            )
     return suffix
 
 
 def frame_times(t, fps=30, speed=1.0) -> np.ndarray:
     """The frame times (s): t[0] + k speed/fps, k = 0 .. floor((t[-1] - t[0]) fps/speed)."""
-    fps, speed = _positive("fps", fps, "frames per second"), _positive("speed", speed, "simulated s per played s")
+    fps, speed = (
+        _positive("fps", fps, "frames per second"),
+        _positive("speed", speed, "simulated s per played s"),
+    )
     t = np.asarray(t, dtype=float)
     step = speed / fps
     span = (t[-1] - t[0]) / step
     n = int(math.floor(span * (1 + 1e-12))) + 1
     if n > MAX_FRAMES:
-        raise ArgumentError("fps", f"fps = {fps:g} at speed = {speed:g} makes {n} frames of the {t[-1] - t[0]:g} s "
-                            f"run, more than {MAX_FRAMES}: lower fps or raise speed")
+        raise ArgumentError(
+            "fps",
+            f"fps = {fps:g} at speed = {speed:g} makes {n} frames of the {t[-1] - t[0]:g} s "
+            f"run, more than {MAX_FRAMES}: lower fps or raise speed",
+        )
     return np.minimum(t[0] + step * np.arange(n), t[-1])
 
 
@@ -216,7 +265,9 @@ class StewartAnimation(FuncAnimation):
             return super().to_jshtml(fps, embed_frames, default_mode)
         if getattr(self, "_stewart_html", None) is None:
             with tempfile.TemporaryDirectory() as folder:
-                path = save(self, Path(folder) / "animation.html", fps or self.parts.fps, self.parts.dpi)
+                path = save(
+                    self, Path(folder) / "animation.html", fps or self.parts.fps, self.parts.dpi
+                )
                 self._stewart_html = path.read_text(encoding="utf-8")
         return self._stewart_html
 
@@ -225,12 +276,26 @@ def _model_of(model):
     if isinstance(model, Params):
         return Model(params=model)
     if not isinstance(model, Model):
-        raise ArgumentError("model", f"model must be a Model (or Params), got {type(model).__name__}")
+        raise ArgumentError(
+            "model", f"model must be a Model (or Params), got {type(model).__name__}"
+        )
     return model
 
 
-def animate(result, model, path=None, fps=30, speed=1.0, trail=True, lengths=True, *, simulation=None, dpi=100,
-            figsize=None, title=None):
+def animate(
+    result,
+    model,
+    path=None,
+    fps=30,
+    speed=1.0,
+    trail=True,
+    lengths=True,
+    *,
+    simulation=None,
+    dpi=100,
+    figsize=None,
+    title=None,
+):
     """A 3-D animation of a run, written to ``path`` if given, returned as a matplotlib
     FuncAnimation (``anim.parts``: the frames and artists, ``AnimationParts``).
 
@@ -249,38 +314,49 @@ def animate(result, model, path=None, fps=30, speed=1.0, trail=True, lengths=Tru
     """
     t, x, recorded, name = _records(result, simulation)
     model = _model_of(model)
-    fps, speed = _positive("fps", fps, "frames per second"), _positive("speed", speed, "simulated s per played s")
+    fps, speed = (
+        _positive("fps", fps, "frames per second"),
+        _positive("speed", speed, "simulated s per played s"),
+    )
     suffix = _suffix(path) if path is not None else None
     dpi = _positive("dpi", dpi, "dots per inch")
     p = model.params
     times = frame_times(t, fps, speed)
     poses = frame_poses(t, x, times)
     n = len(times)
-    R = _rotations(poses)                                                          # (n, 3, 3)
+    R = _rotations(poses)  # (n, 3, 3)
     centres = poses[:, :3]
-    tops = centres[:, None, :] + p.platform_joints @ R.transpose(0, 2, 1)          # (n, 6, 3)
+    tops = centres[:, None, :] + p.platform_joints @ R.transpose(0, 2, 1)  # (n, 6, 3)
     axis_length = 0.6 * model.characteristic_length
 
     fig = Figure(figsize=figsize or ((11.0, 5.5) if lengths else (6.5, 6.0)), dpi=dpi)
     FigureCanvasAgg(fig)
     if lengths:
-        grid = fig.add_gridspec(1, 2, width_ratios=(1.25, 1.0), left=0.02, right=0.97, bottom=0.11, top=0.9,
-                                wspace=0.12)
+        grid = fig.add_gridspec(
+            1, 2, width_ratios=(1.25, 1.0), left=0.02, right=0.97, bottom=0.11, top=0.9, wspace=0.12
+        )
         ax = fig.add_subplot(grid[0, 0], projection="3d")
         side = fig.add_subplot(grid[0, 1])
     else:
         ax = fig.add_subplot(1, 1, 1, projection="3d")
         side = None
-    fig.suptitle(title if title is not None else (f"{name}" if name else "Stewart platform"), fontsize=11)
+    fig.suptitle(
+        title if title is not None else (f"{name}" if name else "Stewart platform"), fontsize=11
+    )
 
     # fixed limits over the whole run, equal scales on the three axes
-    points = np.concatenate([p.base_joints, tops.reshape(-1, 3),
-                             (centres[:, None, :] + axis_length * R.transpose(0, 2, 1)).reshape(-1, 3)])
+    points = np.concatenate(
+        [
+            p.base_joints,
+            tops.reshape(-1, 3),
+            (centres[:, None, :] + axis_length * R.transpose(0, 2, 1)).reshape(-1, 3),
+        ]
+    )
     low, high = points.min(axis=0), points.max(axis=0)
     pad = 0.05 * (high - low).max()
     low, high = low - pad, high + pad
     span = np.maximum(high - low, 1e-3 * (high - low).max())
-    for setter, a, b in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), low, low + span):
+    for setter, a, b in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), low, low + span, strict=True):
         setter(a, b)
     ax.set_box_aspect(span)
     ax.set_xlabel("x (m)", fontsize=8)
@@ -291,16 +367,28 @@ def animate(result, model, path=None, fps=30, speed=1.0, trail=True, lengths=Tru
     base = np.asarray(p.base_joints)
     ring = np.r_[base, base[:1]]
     ax.plot(*ring.T, color="black", linewidth=1.5, label="base")
-    ax.add_collection3d(Poly3DCollection([base], facecolor="tab:gray", alpha=0.25, edgecolor="none"))
+    ax.add_collection3d(
+        Poly3DCollection([base], facecolor="tab:gray", alpha=0.25, edgecolor="none")
+    )
     ax.scatter(*base.T, color="black", s=12)
     platform_fill = Poly3DCollection([tops[0]], facecolor="tab:blue", alpha=0.25, edgecolor="none")
     ax.add_collection3d(platform_fill)
-    platform, = ax.plot(*np.r_[tops[0], tops[0][:1]].T, color="tab:blue", linewidth=1.5, label="platform")
-    cylinders = [ax.plot([], [], [], label=f"cylinder {i + 1}", **CYLINDER_STYLE)[0] for i in range(6)]
+    (platform,) = ax.plot(
+        *np.r_[tops[0], tops[0][:1]].T, color="tab:blue", linewidth=1.5, label="platform"
+    )
+    cylinders = [
+        ax.plot([], [], [], label=f"cylinder {i + 1}", **CYLINDER_STYLE)[0] for i in range(6)
+    ]
     pistons = [ax.plot([], [], [], label=f"piston {i + 1}", **PISTON_STYLE)[0] for i in range(6)]
-    frame_axes = [ax.plot([], [], [], color=c, linewidth=2.0, label=f"platform {a}")[0]
-                  for c, a in zip(AXIS_COLORS, "xyz")]
-    trail_line = ax.plot([], [], [], color="tab:purple", linewidth=1.0, alpha=0.8, label="trail")[0] if trail else None
+    frame_axes = [
+        ax.plot([], [], [], color=c, linewidth=2.0, label=f"platform {a}")[0]
+        for c, a in zip(AXIS_COLORS, "xyz", strict=True)
+    ]
+    trail_line = (
+        ax.plot([], [], [], color="tab:purple", linewidth=1.0, alpha=0.8, label="trail")[0]
+        if trail
+        else None
+    )
     clock = ax.text2D(0.02, 0.95, "", transform=ax.transAxes, fontsize=9)
 
     cursor = None
@@ -308,7 +396,13 @@ def animate(result, model, path=None, fps=30, speed=1.0, trail=True, lengths=Tru
         home = model.leg_lengths(p.home_pose)
         shown = recorded if recorded is not None else model.leg_lengths(x)
         for i in range(6):
-            side.plot(t, 1e3 * (shown[:, i] - home[i]), color=LEG_COLORS[i], linewidth=1.0, label=f"leg {i + 1}")
+            side.plot(
+                t,
+                1e3 * (shown[:, i] - home[i]),
+                color=LEG_COLORS[i],
+                linewidth=1.0,
+                label=f"leg {i + 1}",
+            )
         cursor = side.axvline(times[0], color="black", linewidth=1.0)
         side.set_xlabel("t (s)")
         side.set_ylabel("l - l_home (mm)")
@@ -330,18 +424,49 @@ def animate(result, model, path=None, fps=30, speed=1.0, trail=True, lengths=Tru
             end = pose[:3] + axis_length * R[k][:, a]
             line.set_data_3d(*np.stack([pose[:3], end]).T)
         if trail_line is not None:
-            trail_line.set_data_3d(*centres[:k + 1].T)
+            trail_line.set_data_3d(*centres[: k + 1].T)
         if cursor is not None:
             cursor.set_xdata([times[k], times[k]])
         clock.set_text(f"t = {times[k]:.3f} s")
-        return [*cylinders, *pistons, platform, platform_fill, *frame_axes, clock,
-                *([trail_line] if trail_line is not None else []), *([cursor] if cursor is not None else [])]
+        return [
+            *cylinders,
+            *pistons,
+            platform,
+            platform_fill,
+            *frame_axes,
+            clock,
+            *([trail_line] if trail_line is not None else []),
+            *([cursor] if cursor is not None else []),
+        ]
 
     draw(0)
-    anim = StewartAnimation(fig, draw, frames=n, init_func=lambda: draw(0), interval=1000.0 / fps, blit=False,
-                         repeat=True, cache_frame_data=False)
-    anim.parts = AnimationParts(fig, times, poses, draw, cylinders, pistons, platform, platform_fill, frame_axes,
-                                trail_line, cursor, clock, name, fps, dpi)
+    anim = StewartAnimation(
+        fig,
+        draw,
+        frames=n,
+        init_func=lambda: draw(0),
+        interval=1000.0 / fps,
+        blit=False,
+        repeat=True,
+        cache_frame_data=False,
+    )
+    anim.parts = AnimationParts(
+        fig,
+        times,
+        poses,
+        draw,
+        cylinders,
+        pistons,
+        platform,
+        platform_fill,
+        frame_axes,
+        trail_line,
+        cursor,
+        clock,
+        name,
+        fps,
+        dpi,
+    )
     if path is not None:
         save(anim, path, fps, dpi=dpi, suffix=suffix)
     return anim
@@ -361,12 +486,22 @@ class _Frames:
 
     def moving(self):
         parts = self.parts
-        return [*parts.cylinders, *parts.pistons, parts.platform, parts.platform_fill, *parts.frame_axes,
-                parts.clock, *(a for a in (parts.trail, parts.cursor) if a is not None)]
+        return [
+            *parts.cylinders,
+            *parts.pistons,
+            parts.platform,
+            parts.platform_fill,
+            *parts.frame_axes,
+            parts.clock,
+            *(a for a in (parts.trail, parts.cursor) if a is not None),
+        ]
 
     def __enter__(self):
-        self._saved = (self.figure.dpi, self.figure.get_size_inches().copy(),
-                       [(a, a.get_animated()) for a in self.moving()])
+        self._saved = (
+            self.figure.dpi,
+            self.figure.get_size_inches().copy(),
+            [(a, a.get_animated()) for a in self.moving()],
+        )
         self.figure.dpi = self.dpi
         for a in self.moving():
             a.set_animated(True)
@@ -377,7 +512,7 @@ class _Frames:
         for a, flag in animated:
             a.set_animated(flag)
         self.figure.dpi = dpi
-        self.figure.set_size_inches(size)          # FFMpegWriter may have evened the pixel sizes
+        self.figure.set_size_inches(size)  # FFMpegWriter may have evened the pixel sizes
         self._key = self._background = None
 
     def get_size_inches(self):
@@ -440,7 +575,7 @@ def save(anim, path, fps=30, dpi=100, suffix=None):
                 parts.draw(k)
                 writer.grab_frame()
         os.replace(tmp, path)
-        anim._draw_was_started = True              # drawn: no "deleted without rendering" warning
+        anim._draw_was_started = True  # drawn: no "deleted without rendering" warning
     finally:
         if tmp.exists():
             tmp.unlink()
@@ -449,33 +584,53 @@ def save(anim, path, fps=30, dpi=100, suffix=None):
 
 
 # -- from a results file ----------------------------------------------------------------
-def animate_file(npz_path, simulation=None, out=None, fps=30, speed=1.0, trail=True, lengths=True, dpi=100) -> Path:
+def animate_file(
+    npz_path, simulation=None, out=None, fps=30, speed=1.0, trail=True, lengths=True, dpi=100
+) -> Path:
     """Read a run's NPZ (``writers.write_npz``, with its parameters) and write its animation
     (``animate``) to ``out``: .gif, .mp4 or .html; default ``<npz stem>.gif`` beside the NPZ
     (``<stem>.<simulation>.gif`` when the file holds several simulations).  ``simulation``: the
     one shown, default the first in the file.  Returns the path written.  Bad arguments are
     ``checks.ArgumentError`` naming them ("fps", "speed", "out", "simulation")."""
     npz_path = Path(npz_path)
-    fps, speed = _positive("fps", fps, "frames per second"), _positive("speed", speed, "simulated s per played s")
+    fps, speed = (
+        _positive("fps", fps, "frames per second"),
+        _positive("speed", speed, "simulated s per played s"),
+    )
     if not npz_path.is_file():
         raise ArgumentError("npz_path", f"{str(npz_path)!r} is not a file")
     try:
         series = read_series_npz(npz_path)
     except (OSError, ValueError, zipfile.BadZipFile) as e:
-        raise ArgumentError("npz_path", f"{str(npz_path)!r} is not a readable NPZ of a run: {e}") from None
+        raise ArgumentError(
+            "npz_path", f"{str(npz_path)!r} is not a readable NPZ of a run: {e}"
+        ) from None
     names = _simulations(series)
     if not names:
         raise ArgumentError("npz_path", f"{npz_path}: the NPZ holds no simulation")
     if simulation is not None and simulation not in names:
-        raise ArgumentError("simulation", f"simulation {simulation!r} is not in {npz_path.name}; it holds "
-                            f"{', '.join(names)}")
+        raise ArgumentError(
+            "simulation",
+            f"simulation {simulation!r} is not in {npz_path.name}; it holds {', '.join(names)}",
+        )
     chosen = simulation or names[0]
     if out is None:
-        out = npz_path.with_name(f"{npz_path.stem}.gif" if len(names) == 1 else
-                                 f"{npz_path.stem}.{chosen}.gif")
+        out = npz_path.with_name(
+            f"{npz_path.stem}.gif" if len(names) == 1 else f"{npz_path.stem}.{chosen}.gif"
+        )
     _suffix(out)
     model = Model(params=read_params(npz_path, experiment_default=paper.params()))
-    anim = animate(series, model, out, fps=fps, speed=speed, trail=trail, lengths=lengths, simulation=chosen, dpi=dpi,
-                   title=f"{npz_path.stem}: {chosen}")
+    anim = animate(
+        series,
+        model,
+        out,
+        fps=fps,
+        speed=speed,
+        trail=trail,
+        lengths=lengths,
+        simulation=chosen,
+        dpi=dpi,
+        title=f"{npz_path.stem}: {chosen}",
+    )
     del anim
     return Path(out)

@@ -1,6 +1,7 @@
 """The figures of the analyses' results, each returned as a matplotlib Figure (Agg canvas, no
 display needed), and ``figure_of(result)``, which finds the one of a result by its type
 (``FIGURES``; a new analysis adds its entry).  SI results are drawn in mm and degrees."""
+
 from __future__ import annotations
 
 import json
@@ -17,13 +18,28 @@ from ..analysis.linearization import FrequencyResponse, LinearizationResults
 from ..analysis.metrics import METRICS
 from ..analysis.poses import PosesFromLengths
 from ..analysis.sizing import SizingReport
-from ..analysis.workspace import COORDINATES, ConditioningMap, ConstantOrientationWorkspace, OrientationWorkspace
+from ..analysis.workspace import (
+    COORDINATES,
+    ConditioningMap,
+    ConstantOrientationWorkspace,
+    OrientationWorkspace,
+)
 from ..model.model import Model
 from .plots import lines_figure
 
-__all__ = ["bode_figure", "linearization_figure", "sizing_figure", "constant_orientation_figure",
-           "orientation_figure", "conditioning_figure", "identification_figure", "poses_figure", "sweep_figure", "FIGURES",
-           "figure_of"]
+__all__ = [
+    "bode_figure",
+    "linearization_figure",
+    "sizing_figure",
+    "constant_orientation_figure",
+    "orientation_figure",
+    "conditioning_figure",
+    "identification_figure",
+    "poses_figure",
+    "sweep_figure",
+    "FIGURES",
+    "figure_of",
+]
 
 
 def _figure(figsize: tuple[float, float], layout: str | None = "constrained") -> Figure:
@@ -44,7 +60,9 @@ def bode_figure(response: FrequencyResponse, title: str = "frequency response") 
     magnitude, phase = response.magnitude_db, response.phase_deg
     for o, i in response.pairs():
         label = f"{response.output_names[o]} / {response.input_names[i]}"
-        style: dict[str, Any] = dict(linewidth=1.2) if o == i else dict(linewidth=1.6, linestyle="--", color="black")
+        style: dict[str, Any] = (
+            dict(linewidth=1.2) if o == i else dict(linewidth=1.6, linestyle="--", color="black")
+        )
         magnitude_ax.semilogx(response.frequencies_hz, magnitude[:, o, i], label=label, **style)
         phase_ax.semilogx(response.frequencies_hz, phase[:, o, i], **style)
     units = _unit_of(response.output_names[0]) + "/" + _unit_of(response.input_names[0])
@@ -63,7 +81,9 @@ def linearization_figure(results: LinearizationResults) -> Figure | None:
     if results.response is None:
         return None
     title = ", ".join(str(v) for v in results.system.description.values())
-    return bode_figure(results.response, f"frequency response: {title}" if title else "frequency response")
+    return bode_figure(
+        results.response, f"frequency response: {title}" if title else "frequency response"
+    )
 
 
 def sizing_figure(report: SizingReport) -> Figure:
@@ -72,15 +92,21 @@ def sizing_figure(report: SizingReport) -> Figure:
     r = report.result
     fig = _figure((13, 11))
     axes = fig.subplots(4, 2, width_ratios=(2.2, 1))
-    panels = (("force", "force (N)", r.force), ("voltage", "voltage (V)", r.voltage),
-              ("current", "current (A)", r.current), ("speed", "motor speed (rad/s)", r.motor_speed))
+    panels = (
+        ("force", "force (N)", r.force),
+        ("voltage", "voltage (V)", r.voltage),
+        ("current", "current (A)", r.current),
+        ("speed", "motor speed (rad/s)", r.motor_speed),
+    )
     legs = np.arange(1, 7)
-    for (name, label, values), (ax, bar) in zip(panels, axes):
+    for (name, label, values), (ax, bar) in zip(panels, axes, strict=True):
         for i in range(6):
             ax.plot(r.t, values[:, i], linewidth=1.0, label=f"leg {i + 1}")
         if name == "voltage" and math.isfinite(report.voltage_limit):
             for sign in (1, -1):
-                ax.axhline(sign * report.voltage_limit, color="black", linestyle="--", linewidth=1.0)
+                ax.axhline(
+                    sign * report.voltage_limit, color="black", linestyle="--", linewidth=1.0
+                )
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
         bar.bar(legs - 0.2, report.peak[name], width=0.4, label="peak |.|")
@@ -96,16 +122,29 @@ def sizing_figure(report: SizingReport) -> Figure:
     return fig
 
 
-def _slices_figure(title: str, axes: tuple[np.ndarray, ...], labels: tuple[str, ...], mask: np.ndarray) -> Figure:
+def _slices_figure(
+    title: str, axes: tuple[np.ndarray, ...], labels: tuple[str, ...], mask: np.ndarray
+) -> Figure:
     """Three slices of ``mask`` (n0, n1, n2) through the cell nearest the centroid of its true
     cells, on the grid ``axes`` (in the figure's units), and a 3-D view of its boundary cells."""
     fig = _figure((11, 9))
     ax = fig.subplots(2, 2).ravel()
-    centre = [int(round(np.mean(np.nonzero(mask)[k]))) if mask.any() else len(axes[k]) // 2 for k in range(3)]
-    for panel, (u, v) in zip(ax[:3], ((0, 1), (0, 2), (1, 2))):
+    centre = [
+        int(round(np.mean(np.nonzero(mask)[k]))) if mask.any() else len(axes[k]) // 2
+        for k in range(3)
+    ]
+    for panel, (u, v) in zip(ax[:3], ((0, 1), (0, 2), (1, 2)), strict=True):
         w = 3 - u - v
         section = np.take(mask, centre[w], axis=w)
-        panel.pcolormesh(axes[u], axes[v], section.T.astype(float), cmap="Blues", vmin=0, vmax=1.3, shading="nearest")
+        panel.pcolormesh(
+            axes[u],
+            axes[v],
+            section.T.astype(float),
+            cmap="Blues",
+            vmin=0,
+            vmax=1.3,
+            shading="nearest",
+        )
         panel.set_xlabel(labels[u])
         panel.set_ylabel(labels[v])
         panel.set_title(f"{labels[w].split(' ')[0]} = {axes[w][centre[w]]:.4g}", fontsize=10)
@@ -118,7 +157,14 @@ def _slices_figure(title: str, axes: tuple[np.ndarray, ...], labels: tuple[str, 
             interior &= np.roll(mask, step, axis=k)
     i, j, k = np.nonzero(mask & ~interior)
     keep = slice(None, None, max(1, len(i) // 4000))
-    view.scatter(axes[0][i[keep]], axes[1][j[keep]], axes[2][k[keep]], s=1, c=axes[2][k[keep]], cmap="viridis")
+    view.scatter(
+        axes[0][i[keep]],
+        axes[1][j[keep]],
+        axes[2][k[keep]],
+        s=1,
+        c=axes[2][k[keep]],
+        cmap="viridis",
+    )
     view.set_xlabel(labels[0])
     view.set_ylabel(labels[1])
     view.set_zlabel(labels[2])
@@ -130,18 +176,30 @@ def _slices_figure(title: str, axes: tuple[np.ndarray, ...], labels: tuple[str, 
 def constant_orientation_figure(ws: ConstantOrientationWorkspace) -> Figure:
     """xy, xz and yz slices through the centre of the reachable points, and a 3-D view of its
     boundary (mm)."""
-    title = "constant-orientation workspace at (alpha, beta, gamma) = (" + ", ".join(
-        f"{math.degrees(a):.3g}" for a in ws.orientation) + f") deg: {ws.volume * 1e6:.5g} cm^3"
-    return _slices_figure(title, (ws.x * 1e3, ws.y * 1e3, ws.z * 1e3), ("x (mm)", "y (mm)", "z (mm)"), ws.reachable)
+    title = (
+        "constant-orientation workspace at (alpha, beta, gamma) = ("
+        + ", ".join(f"{math.degrees(a):.3g}" for a in ws.orientation)
+        + f") deg: {ws.volume * 1e6:.5g} cm^3"
+    )
+    return _slices_figure(
+        title, (ws.x * 1e3, ws.y * 1e3, ws.z * 1e3), ("x (mm)", "y (mm)", "z (mm)"), ws.reachable
+    )
 
 
 def orientation_figure(ws: OrientationWorkspace) -> Figure:
     """alpha-beta, alpha-gamma and beta-gamma slices through the centre of the reachable
     orientations, and a 3-D view of the boundary (deg)."""
-    title = ("orientation workspace at P = (" + ", ".join(f"{1e3 * v:.4g}" for v in ws.position)
-             + f") mm: {ws.volume:.4g} rad^3")
-    return _slices_figure(title, tuple(np.degrees(a) for a in (ws.alpha, ws.beta, ws.gamma)),
-                          ("alpha (deg)", "beta (deg)", "gamma (deg)"), ws.reachable)
+    title = (
+        "orientation workspace at P = ("
+        + ", ".join(f"{1e3 * v:.4g}" for v in ws.position)
+        + f") mm: {ws.volume:.4g} rad^3"
+    )
+    return _slices_figure(
+        title,
+        tuple(np.degrees(a) for a in (ws.alpha, ws.beta, ws.gamma)),
+        ("alpha (deg)", "beta (deg)", "gamma (deg)"),
+        ws.reachable,
+    )
 
 
 def conditioning_figure(cm: ConditioningMap) -> Figure:
@@ -159,18 +217,28 @@ def conditioning_figure(cm: ConditioningMap) -> Figure:
         ax.contour(u, v, cm.reachable.T.astype(float), levels=[0.5], colors="red", linewidths=1.5)
     ax.set_xlabel(labels[0])
     ax.set_ylabel(labels[1])
-    ax.set_title(f"conditioning, {cm.plane} plane through {np.array2string(cm.center, precision=4)}"
-                 "\n(red: reach boundary)", fontsize=10)
+    ax.set_title(
+        f"conditioning, {cm.plane} plane through {np.array2string(cm.center, precision=4)}"
+        "\n(red: reach boundary)",
+        fontsize=10,
+    )
     return fig
 
 
 def identification_figure(ident: Identification) -> Figure:
     """Six panels: the measured, fitted and initial encoder lengths about home."""
     home_lengths = Model(params=ident.params).leg_lengths(ident.params.home_pose)
-    return lines_figure(f"identification of {', '.join(ident.names)}: encoder RMS {1e6 * ident.initial_rms_m:.3g} um "
-                        f"-> {1e6 * ident.residual_rms_m:.3g} um", home_lengths,
-                        {"measured": (ident.t, ident.measured), "fitted": (ident.t, ident.fitted_lengths),
-                         "initial": (ident.t, ident.initial_lengths)})
+    return lines_figure(
+        f"identification of {', '.join(ident.names)}: encoder RMS {1e6 * ident.initial_rms_m:.3g} "
+        "um "
+        f"-> {1e6 * ident.residual_rms_m:.3g} um",
+        home_lengths,
+        {
+            "measured": (ident.t, ident.measured),
+            "fitted": (ident.t, ident.fitted_lengths),
+            "initial": (ident.t, ident.initial_lengths),
+        },
+    )
 
 
 def poses_figure(result: PosesFromLengths, title: str = "poses by forward kinematics") -> Figure:
@@ -233,12 +301,19 @@ def sweep_figure(plan: Any, rows: list[dict[str, Any]]) -> Figure:
         fig = Figure(figsize=(4 * n_cols, 3 * n_rows), layout="constrained")
         FigureCanvasAgg(fig)
         axes = np.atleast_1d(fig.subplots(n_rows, n_cols)).ravel()
-        for ax, key in zip(axes, metrics):
+        for ax, key in zip(axes, metrics, strict=False):
             values = [row[key] for row in rows if row[key] is not None]
-            ax.hist(values, bins=max(5, min(50, int(math.sqrt(len(values))) + 1)), color="tab:blue", alpha=0.8)
-            ax.set_xlabel(f"{key.removesuffix('_' + units[key]) if units[key] else key} ({units[key]})")
+            ax.hist(
+                values,
+                bins=max(5, min(50, int(math.sqrt(len(values))) + 1)),
+                color="tab:blue",
+                alpha=0.8,
+            )
+            ax.set_xlabel(
+                f"{key.removesuffix('_' + units[key]) if units[key] else key} ({units[key]})"
+            )
             ax.set_ylabel("runs")
-        for ax in axes[len(metrics):]:
+        for ax in axes[len(metrics) :]:
             ax.set_visible(False)
     else:
         names = plan.names
@@ -248,7 +323,11 @@ def sweep_figure(plan: Any, rows: list[dict[str, Any]]) -> Figure:
         for j, name in enumerate(names):
             levels = plan.product[name]
             numeric = all(type(v) in (int, float) for v in levels)
-            position = (lambda v: v) if numeric else (lambda v, keys=[_label(x) for x in levels]: keys.index(_label(v)))
+            keys = [_label(x) for x in levels]
+
+            def position(v: Any, numeric: bool = numeric, keys: list[str] = keys) -> Any:
+                return v if numeric else keys.index(_label(v))
+
             for i, key in enumerate(metrics):
                 ax = axes[i, j]
                 others = [k for k in names if k != name]
@@ -257,21 +336,38 @@ def sweep_figure(plan: Any, rows: list[dict[str, Any]]) -> Figure:
                     if row[key] is not None:
                         label = ", ".join(f"{k.split('.')[-1]} = {_label(row[k])}" for k in others)
                         groups.setdefault(label, []).append((position(row[name]), row[key]))
-                if 0 < len(groups) <= 8:          # a line per combination of the other values
+                if 0 < len(groups) <= 8:  # a line per combination of the other values
                     for label, points in groups.items():
-                        ax.plot(*zip(*sorted(points)), "o-", markersize=4, linewidth=1, label=label or None)
+                        ax.plot(
+                            *zip(*sorted(points), strict=True),
+                            "o-",
+                            markersize=4,
+                            linewidth=1,
+                            label=label or None,
+                        )
                     if i == 0 and others:
                         ax.legend(fontsize=6)
-                elif groups:                      # many: the runs as points, their mean as a line
+                elif groups:  # many: the runs as points, their mean as a line
                     points = [p for g in groups.values() for p in g]
-                    ax.plot(*zip(*points), "o", color="tab:blue", alpha=0.4, markersize=3)
+                    ax.plot(
+                        *zip(*points, strict=True), "o", color="tab:blue", alpha=0.4, markersize=3
+                    )
                     means = {}
                     for x, y in points:
                         means.setdefault(x, []).append(y)
                     xs = sorted(means)
-                    ax.plot(xs, [np.mean(means[x]) for x in xs], "-", color="black", linewidth=1, label="mean")
+                    ax.plot(
+                        xs,
+                        [np.mean(means[x]) for x in xs],
+                        "-",
+                        color="black",
+                        linewidth=1,
+                        label="mean",
+                    )
                 if not numeric:
-                    ax.set_xticks(range(len(levels)), [_label(v) for v in levels], rotation=20, fontsize=7)
+                    ax.set_xticks(
+                        range(len(levels)), [_label(v) for v in levels], rotation=20, fontsize=7
+                    )
                 ax.set_ylabel(f"{key}")
                 if i == len(metrics) - 1:
                     ax.set_xlabel(name)

@@ -13,6 +13,7 @@ Every simulation has its own colour AND line style AND marker (``simulation_styl
 simulations that lie on top of each other (Sim-A and Sim-B follow the same encoder lengths)
 stay distinguishable, in print and in grey scale.
 """
+
 from __future__ import annotations
 
 import math
@@ -30,9 +31,26 @@ from ..core.errors import ArgumentError
 from ..io.files import RunFolder, atomic_open
 from ..io.series import RunSeries
 
-__all__ = ["FIGURE_FORMATS", "DEFAULT_DPI", "DPI_RANGE", "simulation_style", "lines_figure", "leg_errors",
-           "leg_figure", "pose_figure", "voltage_figure", "current_figure", "check_formats", "check_dpi",
-           "save_figure", "save_png", "FIGURE_KINDS", "check_kinds", "figure_names", "write_figures"]
+__all__ = [
+    "FIGURE_FORMATS",
+    "DEFAULT_DPI",
+    "DPI_RANGE",
+    "simulation_style",
+    "lines_figure",
+    "leg_errors",
+    "leg_figure",
+    "pose_figure",
+    "voltage_figure",
+    "current_figure",
+    "check_formats",
+    "check_dpi",
+    "save_figure",
+    "save_png",
+    "FIGURE_KINDS",
+    "check_kinds",
+    "figure_names",
+    "write_figures",
+]
 
 FIGURE_FORMATS = ("png", "pdf", "svg")
 """The figure formats: PNG (raster, at ``dpi``), PDF and SVG (vector: dpi is ignored)."""
@@ -43,12 +61,29 @@ DPI_RANGE = (10, 600)
 
 STYLES = {
     "reference": dict(color="black", linestyle="--", linewidth=1.2),
-    "measured": dict(color="tab:gray", linestyle="-", linewidth=0.8, marker="o", markersize=3,
-                     markevery=(0.0, 0.05), fillstyle="none"),
+    "measured": dict(
+        color="tab:gray",
+        linestyle="-",
+        linewidth=0.8,
+        marker="o",
+        markersize=3,
+        markevery=(0.0, 0.05),
+        fillstyle="none",
+    ),
 }
 """Styles of the series that are not simulations."""
-SIMULATION_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple",
-                     "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "darkblue")
+SIMULATION_COLORS = (
+    "tab:blue",
+    "tab:orange",
+    "tab:green",
+    "tab:red",
+    "tab:purple",
+    "tab:brown",
+    "tab:pink",
+    "tab:olive",
+    "tab:cyan",
+    "darkblue",
+)
 SIMULATION_LINESTYLES = ("-", "-.", ":", (0, (5, 1.5, 1, 1.5, 1, 1.5)), (0, (1, 1)))
 SIMULATION_MARKERS = ("o", "^", "s", "D", "v", "P", "X", "*", "<", ">")
 """The simulations' colours, line styles (never the reference's dash) and markers, in turn."""
@@ -59,10 +94,14 @@ def simulation_style(k) -> dict:
     (colour, line style) pairs are distinct for the first 50.  The first is drawn wide and light
     so that a second one on top of it shows; the markers of each are offset along the line."""
     n_colors, n_styles = len(SIMULATION_COLORS), len(SIMULATION_LINESTYLES)
-    style = dict(color=SIMULATION_COLORS[k % n_colors],
-                 linestyle=SIMULATION_LINESTYLES[(k + k // n_colors) % n_styles],
-                 marker=SIMULATION_MARKERS[k % len(SIMULATION_MARKERS)], markersize=4,
-                 markevery=(0.02 + 0.023 * (k % 4), 0.1), linewidth=1.2)
+    style = dict(
+        color=SIMULATION_COLORS[k % n_colors],
+        linestyle=SIMULATION_LINESTYLES[(k + k // n_colors) % n_styles],
+        marker=SIMULATION_MARKERS[k % len(SIMULATION_MARKERS)],
+        markersize=4,
+        markevery=(0.02 + 0.023 * (k % 4), 0.1),
+        linewidth=1.2,
+    )
     if k == 0:
         style.update(linewidth=2.4, alpha=0.55, markersize=5)
     return style
@@ -70,7 +109,9 @@ def simulation_style(k) -> dict:
 
 def _styles(labels):
     simulations = [label for label in labels if label not in STYLES]
-    return {label: STYLES.get(label) or simulation_style(simulations.index(label)) for label in labels}
+    return {
+        label: STYLES.get(label) or simulation_style(simulations.index(label)) for label in labels
+    }
 
 
 def _figure(figsize):
@@ -87,7 +128,9 @@ def _finish(fig, axes, title, legend_ax):
         ax.set_xlabel("$t$ (s)")
     handles, labels = legend_ax.get_legend_handles_labels()
     if handles:
-        fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 6), fontsize=9)
+        fig.legend(
+            handles, labels, loc="outside lower center", ncols=min(len(labels), 6), fontsize=9
+        )
     fig.suptitle(title)
     return fig
 
@@ -122,16 +165,24 @@ def lines_figure(title, home, lines, errors=None):
     for i, ax in enumerate(error_axes):
         ax.axhline(0.0, color="black", linewidth=0.6)
         for label, (t, error) in errors.items():
-            ax.plot(t, 1e3 * np.asarray(error)[:, i], label=f"{label} $-$ reference", **styles[label])
+            ax.plot(
+                t, 1e3 * np.asarray(error)[:, i], label=f"{label} $-$ reference", **styles[label]
+            )
         ax.set_ylabel(f"$l_{i + 1} - l_{{{i + 1},\\mathrm{{ref}}}}$ (mm)", fontsize=9)
-    axes = [a for pair in zip(length_axes, error_axes) for a in pair] if error_axes else length_axes
+    axes = (
+        [a for pair in zip(length_axes, error_axes, strict=True) for a in pair]
+        if error_axes
+        else length_axes
+    )
     bottom = error_axes[-2:] if error_axes else length_axes[-2:]
     return _finish(fig, [a for a in axes if a not in bottom] + bottom, title, length_axes[0])
 
 
 def _series_lines(series):
     lines = {"reference": (series.t, series.reference)} if series.reference is not None else {}
-    lines.update({name: (series.t, getattr(r, series.lengths)) for name, r in series.results.items()})
+    lines.update(
+        {name: (series.t, getattr(r, series.lengths)) for name, r in series.results.items()}
+    )
     lines.update(series.measured)
     return lines
 
@@ -141,7 +192,10 @@ def leg_errors(series) -> dict:
     if series.reference is None:
         return {}
     reference = np.asarray(series.reference)
-    return {name: (series.t, np.asarray(getattr(r, series.lengths)) - reference) for name, r in series.results.items()}
+    return {
+        name: (series.t, np.asarray(getattr(r, series.lengths)) - reference)
+        for name, r in series.results.items()
+    }
 
 
 def leg_figure(series, home=None, lines=None):
@@ -153,10 +207,19 @@ def leg_figure(series, home=None, lines=None):
     older form, without error panels (``lines_figure``)."""
     if isinstance(series, str):
         return lines_figure(series, home, lines)
-    return lines_figure(series.title, series.home, _series_lines(series), leg_errors(series) or None)
+    return lines_figure(
+        series.title, series.home, _series_lines(series), leg_errors(series) or None
+    )
 
 
-POSE_LABELS = ("$x$ (mm)", "$y$ (mm)", "$z$ (mm)", "$\\alpha$ (deg)", "$\\beta$ (deg)", "$\\gamma$ (deg)")
+POSE_LABELS = (
+    "$x$ (mm)",
+    "$y$ (mm)",
+    "$z$ (mm)",
+    "$\\alpha$ (deg)",
+    "$\\beta$ (deg)",
+    "$\\gamma$ (deg)",
+)
 POSE_SCALES = (1e3, 1e3, 1e3, 180 / math.pi, 180 / math.pi, 180 / math.pi)
 """The pose components' labels and scales from SI (m, rad) to the figure's units (mm, deg)."""
 
@@ -168,7 +231,12 @@ def _six_panels(series, field, labels, scales, title, order):
     flat = [axes[row, col] for row, col in order]
     for i, ax in enumerate(flat):
         for name, result in series.results.items():
-            ax.plot(series.t, scales[i] * np.asarray(getattr(result, field))[:, i], label=name, **styles[name])
+            ax.plot(
+                series.t,
+                scales[i] * np.asarray(getattr(result, field))[:, i],
+                label=name,
+                **styles[name],
+            )
         ax.set_ylabel(labels[i])
     return _finish(fig, list(axes.ravel()), f"{series.title}: {title}", flat[0])
 
@@ -185,14 +253,26 @@ _LEG_ORDER = [(i // 2, i % 2) for i in range(6)]
 
 def voltage_figure(series):
     """Each leg's motor voltage $V_i$ (V) of each simulation against t (legs 1-6, 3 rows x 2)."""
-    return _six_panels(series, "voltage", [f"$V_{i}$ (V)" for i in range(1, 7)], (1.0,) * 6,
-                       "motor voltages", _LEG_ORDER)
+    return _six_panels(
+        series,
+        "voltage",
+        [f"$V_{i}$ (V)" for i in range(1, 7)],
+        (1.0,) * 6,
+        "motor voltages",
+        _LEG_ORDER,
+    )
 
 
 def current_figure(series):
     """Each leg's motor current $I_i$ (A) of each simulation against t (legs 1-6, 3 rows x 2)."""
-    return _six_panels(series, "current", [f"$I_{i}$ (A)" for i in range(1, 7)], (1.0,) * 6,
-                       "motor currents", _LEG_ORDER)
+    return _six_panels(
+        series,
+        "current",
+        [f"$I_{i}$ (A)" for i in range(1, 7)],
+        (1.0,) * 6,
+        "motor currents",
+        _LEG_ORDER,
+    )
 
 
 def check_formats(formats, argument="formats") -> tuple:
@@ -203,16 +283,23 @@ def check_formats(formats, argument="formats") -> tuple:
     try:
         formats = list(formats)
     except TypeError:
-        raise ArgumentError(argument, f"{argument} must be names of figure formats "
-                                      f"({', '.join(FIGURE_FORMATS)}), got {formats!r}") from None
+        raise ArgumentError(
+            argument,
+            f"{argument} must be names of figure formats "
+            f"({', '.join(FIGURE_FORMATS)}), got {formats!r}",
+        ) from None
     if not formats:
-        raise ArgumentError(argument, f"{argument} must name at least one of {', '.join(FIGURE_FORMATS)}")
+        raise ArgumentError(
+            argument, f"{argument} must name at least one of {', '.join(FIGURE_FORMATS)}"
+        )
     checked = []
     for fmt in formats:
         name = fmt.lower().lstrip(".") if isinstance(fmt, str) else fmt
         if name not in FIGURE_FORMATS:
-            raise ArgumentError(argument, f"{argument}: unknown figure format {fmt!r}; allowed: "
-                                          f"{', '.join(FIGURE_FORMATS)}")
+            raise ArgumentError(
+                argument,
+                f"{argument}: unknown figure format {fmt!r}; allowed: {', '.join(FIGURE_FORMATS)}",
+            )
         checked.append(name)
     return tuple(dict.fromkeys(checked))
 
@@ -221,8 +308,16 @@ def check_dpi(dpi, argument="dpi") -> float:
     """``dpi`` as a float in DPI_RANGE; ArgumentError naming ``argument`` otherwise (booleans,
     strings, NaN and inf included)."""
     low, high = DPI_RANGE
-    if isinstance(dpi, bool) or not isinstance(dpi, Real) or not math.isfinite(dpi) or not low <= dpi <= high:
-        raise ArgumentError(argument, f"{argument} must be a number of dots per inch in [{low}, {high}], got {dpi!r}")
+    if (
+        isinstance(dpi, bool)
+        or not isinstance(dpi, Real)
+        or not math.isfinite(dpi)
+        or not low <= dpi <= high
+    ):
+        raise ArgumentError(
+            argument,
+            f"{argument} must be a number of dots per inch in [{low}, {high}], got {dpi!r}",
+        )
     return float(dpi)
 
 
@@ -246,8 +341,12 @@ def save_png(fig, path, dpi=120):
         fig.savefig(f, format="png", dpi=dpi)
 
 
-FIGURE_KINDS = {"legs": ("", leg_figure), "pose": ("_pose", pose_figure),
-                "voltage": ("_voltage", voltage_figure), "current": ("_current", current_figure)}
+FIGURE_KINDS = {
+    "legs": ("", leg_figure),
+    "pose": ("_pose", pose_figure),
+    "voltage": ("_voltage", voltage_figure),
+    "current": ("_current", current_figure),
+}
 """The figures of a run: kind -> (suffix of the file's stem, the function of a RunSeries that
 draws it).  The leg figure keeps the run's stem (<stem>.png)."""
 
@@ -259,18 +358,29 @@ def check_kinds(kinds: Any, argument: str = "kinds") -> tuple[str, ...]:
     kinds = tuple(dict.fromkeys(kinds))
     for kind in kinds:
         if kind not in FIGURE_KINDS:
-            raise ArgumentError(argument, f"{argument}: unknown figure {kind!r}; allowed: {', '.join(FIGURE_KINDS)}")
+            raise ArgumentError(
+                argument, f"{argument}: unknown figure {kind!r}; allowed: {', '.join(FIGURE_KINDS)}"
+            )
     return kinds
 
 
 def figure_names(stem: str, formats: Any = ("png",), kinds: Any = tuple(FIGURE_KINDS)) -> list[str]:
     """The file names ``write_figures`` writes: <stem><suffix>.<format>, kind by kind."""
-    return [f"{stem}{FIGURE_KINDS[kind][0]}.{fmt}" for kind in check_kinds(kinds)
-            for fmt in check_formats(formats)]
+    return [
+        f"{stem}{FIGURE_KINDS[kind][0]}.{fmt}"
+        for kind in check_kinds(kinds)
+        for fmt in check_formats(formats)
+    ]
 
 
-def write_figures(folder: RunFolder | str | os.PathLike[str], stem: str, series: RunSeries, formats: Any = ("png",),
-                  dpi: float = DEFAULT_DPI, kinds: Any = tuple(FIGURE_KINDS)) -> list[Path]:
+def write_figures(
+    folder: RunFolder | str | os.PathLike[str],
+    stem: str,
+    series: RunSeries,
+    formats: Any = ("png",),
+    dpi: float = DEFAULT_DPI,
+    kinds: Any = tuple(FIGURE_KINDS),
+) -> list[Path]:
     """Write each figure of ``kinds`` in each of ``formats`` (FIGURE_FORMATS) into ``folder``
     (an io.files.RunFolder, or a folder path): <stem>.<format> the leg figure, <stem>_pose,
     <stem>_voltage, <stem>_current the others; PNG at ``dpi`` (vector formats ignore it).  Each
@@ -285,6 +395,7 @@ def write_figures(folder: RunFolder | str | os.PathLike[str], stem: str, series:
 
         def path_of(name: str) -> Path:
             return Path(folder) / name
+
     written = []
     for kind in kinds:
         suffix, draw = FIGURE_KINDS[kind]

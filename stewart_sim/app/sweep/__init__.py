@@ -38,6 +38,7 @@ The package's rooms: ``plan`` (the definition), ``runs`` (one run's row), ``part
 partial file and the folder's lock), ``execute`` (local threads or Dask); this module runs a
 sweep and writes its files; its figure is ``viz.figures.sweep_figure``.
 """
+
 from __future__ import annotations
 
 import time
@@ -45,27 +46,39 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ...analysis.metrics import METRICS
 from ...core.checks import count
 from ...core.errors import ArgumentError
 from ...io.files import RunFolder, atomic_open, parameters_record, write_json
+from ...machine.progress import progress_bar
 from ...viz.figures import sweep_figure
 from ...viz.plots import save_png
 from .execute import distributed_module, run_dask, run_local
 from .partial import PartialFile, cell, exclusive, line
 from .plan import SweepPlan, columns, plan_sweep, run_config_of
 
-__all__ = ["SweepOutcome", "run_sweep", "sweep_csv_text", "sweep_summary", "plan_sweep", "SweepPlan"]
+__all__ = [
+    "SweepOutcome",
+    "run_sweep",
+    "sweep_csv_text",
+    "sweep_summary",
+    "plan_sweep",
+    "SweepPlan",
+]
 
 
 @dataclass
 class SweepOutcome:
     plan: SweepPlan
-    rows: list[dict[str, Any]]   # run index -> {"run", dotted names..., "status", METRICS...} (None: empty cell)
-    written: list[Path]     # paths of sweep.csv, sweep.json, sweep.png
-    computed: int           # runs computed by this call
-    reused: int             # rows taken from the partial file of an interrupted call
-    elapsed_s: float        # wall time of the runs of this call
+    rows: list[
+        dict[str, Any]
+    ]  # run index -> {"run", dotted names..., "status", METRICS...} (None: empty cell)
+    written: list[Path]  # paths of sweep.csv, sweep.json, sweep.png
+    computed: int  # runs computed by this call
+    reused: int  # rows taken from the partial file of an interrupted call
+    elapsed_s: float  # wall time of the runs of this call
     settings: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -77,8 +90,15 @@ class SweepOutcome:
         return self.computed / self.elapsed_s if self.computed and self.elapsed_s > 0 else None
 
 
-def run_sweep(path: Any, out: Any = None, scheduler: Any = None, workers: int | None = None,
-              chunk_size: int | None = None, progress: bool | None = None, log: Any = None) -> SweepOutcome:
+def run_sweep(
+    path: Any,
+    out: Any = None,
+    scheduler: Any = None,
+    workers: int | None = None,
+    chunk_size: int | None = None,
+    progress: bool | None = None,
+    log: Any = None,
+) -> SweepOutcome:
     """Run the sweep of the TOML file ``path`` and write DIR/sweep.csv, sweep.json, sweep.png.
 
     ``out``: DIR (default the file's [output] dir, else "results").  ``scheduler``: None for
@@ -87,7 +107,7 @@ def run_sweep(path: Any, out: Any = None, scheduler: Any = None, workers: int | 
     ``chunk_size`` runs per task (default max(1, runs // (4 * workers)), ``workers`` default
     the cluster's threads).  The table is the same either way, to the bit.  An interrupted
     sweep keeps its rows in DIR/sweep.partial.csv and the next call resumes from them.
-    ``progress``: a tqdm bar that counts runs.  ``log``: a function of one line."""
+    ``progress``: a bar that counts runs.  ``log``: a function of one line."""
     log = log or (lambda line: None)
     if workers is not None:
         try:
@@ -99,11 +119,16 @@ def run_sweep(path: Any, out: Any = None, scheduler: Any = None, workers: int | 
             chunk_size = count(chunk_size, "chunk_size", minimum=1)
         except ValueError as e:
             raise ArgumentError("chunk_size", str(e)) from None
-    if scheduler is not None:                          # a clear error before any work
+    if scheduler is not None:  # a clear error before any work
         distributed = distributed_module()
-        if not (isinstance(scheduler, distributed.Client) or (isinstance(scheduler, str) and scheduler)):
-            raise ArgumentError("scheduler", f"must be a scheduler address such as tcp://host:8786 or a "
-                                             f"distributed.Client, got {scheduler!r}")
+        if not (
+            isinstance(scheduler, distributed.Client) or (isinstance(scheduler, str) and scheduler)
+        ):
+            raise ArgumentError(
+                "scheduler",
+                f"must be a scheduler address such as tcp://host:8786 or a "
+                f"distributed.Client, got {scheduler!r}",
+            )
     t0 = time.perf_counter()
     plan = plan_sweep(path)
     checked_s = time.perf_counter() - t0
@@ -124,16 +149,16 @@ def run_sweep(path: Any, out: Any = None, scheduler: Any = None, workers: int | 
             log(f"resuming: {len(done)} of {n_runs} runs already in {partial.path}")
         reused = len(done)
         jobs = [(index, plan.values[index]) for index in range(n_runs) if index not in done]
-        bar = None
-        if progress:
-            from tqdm import tqdm
-            bar = tqdm(total=n_runs, initial=reused, unit="run", leave=False)
+        bar = progress_bar(n_runs, progress or False, "sweep", unit="run")
+        if bar is not None and reused:
+            bar.update(reused)
         rows = dict(done)
 
         def on_row(row):
             rows[row.index] = row
             if bar is not None:
                 bar.update(1)
+
         partial.on_row = on_row
         settings = {"scheduler": None, "workers": None, "chunk_size": None, "tasks": None}
         start = time.perf_counter()
@@ -142,7 +167,9 @@ def run_sweep(path: Any, out: Any = None, scheduler: Any = None, workers: int | 
             if jobs and scheduler is None:
                 settings["workers"] = run_local(plan, jobs, partial, workers)
             elif jobs:
-                w, size, tasks, address = run_dask(plan, jobs, partial, scheduler, workers, chunk_size)
+                w, size, tasks, address = run_dask(
+                    plan, jobs, partial, scheduler, workers, chunk_size
+                )
                 settings.update(scheduler=address, workers=w, chunk_size=size, tasks=tasks)
         finally:
             partial.close()
@@ -168,8 +195,16 @@ def sweep_csv_text(outcome: SweepOutcome) -> str:
     """sweep.csv: the header (``columns``), then a row per run by run index."""
     names = outcome.plan.names
     return line(columns(names)) + "".join(
-        line([str(row["run"]), *(cell(row[k]) for k in names), row["status"], *(cell(row[k]) for k in METRICS)])
-        for row in outcome.rows)
+        line(
+            [
+                str(row["run"]),
+                *(cell(row[k]) for k in names),
+                row["status"],
+                *(cell(row[k]) for k in METRICS),
+            ]
+        )
+        for row in outcome.rows
+    )
 
 
 def _write(outcome: SweepOutcome, out: Path, checked_s: float) -> list[Path]:
@@ -180,16 +215,38 @@ def _write(outcome: SweepOutcome, out: Path, checked_s: float) -> list[Path]:
             f.write(sweep_csv_text(outcome))
         base = run_config_of(plan.path, plan.data, 0, plan.values[0])
         record = parameters_record(
-            base.machine.model.params, command="sweep", config=str(plan.path), kind=plan.kind,
-            definition=plan.definition(), tables=plan.data, digest=plan.digest, runs=len(plan.values), names=plan.names,
-            model=base.model, dt_s=base.dt, duration_s=base.n_steps * base.dt, record_every=base.record_every,
+            base.machine.model.params,
+            command="sweep",
+            config=str(plan.path),
+            kind=plan.kind,
+            definition=plan.definition(),
+            tables=plan.data,
+            digest=plan.digest,
+            runs=len(plan.values),
+            names=plan.names,
+            model=base.model,
+            dt_s=base.dt,
+            duration_s=base.n_steps * base.dt,
+            record_every=base.record_every,
             columns={k: {"unit": u, "doc": d} for k, (u, d) in METRICS.items()},
-            execution={**outcome.settings, "computed": outcome.computed, "reused": outcome.reused,
-                       "failed": outcome.failed, "elapsed_s": outcome.elapsed_s, "checked_s": checked_s,
-                       "runs_per_s": outcome.runs_per_s},
-            sampling=("sample i: numpy default_rng(SeedSequence(seed, spawn_key=(i,))), names in sorted order; "
-                      "run index = point of the product * samples + sample") if plan.random else None,
-            params_note="the parameters of run 0; each run's swept values are in sweep.csv")
+            execution={
+                **outcome.settings,
+                "computed": outcome.computed,
+                "reused": outcome.reused,
+                "failed": outcome.failed,
+                "elapsed_s": outcome.elapsed_s,
+                "checked_s": checked_s,
+                "runs_per_s": outcome.runs_per_s,
+            },
+            sampling=(
+                "sample i: numpy default_rng(SeedSequence(seed, spawn_key=(i,))), names in sorted "
+                "order; "
+                "run index = point of the product * samples + sample"
+            )
+            if plan.random
+            else None,
+            params_note="the parameters of run 0; each run's swept values are in sweep.csv",
+        )
         write_json(folder.path("sweep.json"), record)
         if plan.plot:
             save_png(sweep_figure(plan, outcome.rows), folder.path("sweep.png"))
@@ -204,13 +261,20 @@ def sweep_summary(outcome: SweepOutcome) -> str:
     """Lines for the terminal: the runs, the throughput, each metric's range, the files."""
     rows = outcome.rows
     rate = outcome.runs_per_s
-    lines = [f"{outcome.plan.path.name}: {outcome.plan.kind} sweep over {', '.join(outcome.plan.names)}: "
-             f"{len(rows)} runs ({outcome.computed} computed, {outcome.reused} resumed, {outcome.failed} failed)"
-             + (f" in {outcome.elapsed_s:.1f} s, {rate:.2f} runs/s" if rate else "")]
+    lines = [
+        f"{outcome.plan.path.name}: {outcome.plan.kind} sweep over "
+        f"{', '.join(outcome.plan.names)}: "
+        f"{len(rows)} runs ({outcome.computed} computed, {outcome.reused} resumed, "
+        f"{outcome.failed} failed)"
+        + (f" in {outcome.elapsed_s:.1f} s, {rate:.2f} runs/s" if rate else "")
+    ]
     for key in (*SUMMARIZED, "end_stop_legs"):
         values = [row[key] for row in rows if row[key] is not None]
         if values:
-            lines.append(f"  {key:<16} min {min(values):12.6g}  mean {np.mean(values):12.6g}  max {max(values):12.6g}")
+            lines.append(
+                f"  {key:<16} min {min(values):12.6g}  mean {np.mean(values):12.6g}  max "
+                f"{max(values):12.6g}"
+            )
     for row in rows:
         if row["status"] != "ok":
             lines.append(f"  run {row['run']}: {row['status']}")

@@ -1,5 +1,6 @@
 """Where a sweep's runs execute: the local cores (threads, ``machine.batch.run_many``) or a Dask
 distributed cluster (chunks of runs per task); Ctrl-C stops starting new runs."""
+
 from __future__ import annotations
 
 import inspect
@@ -21,14 +22,17 @@ __all__ = ["run_local", "run_dask", "workers_for_local", "distributed_module", "
 @contextmanager
 def _stop_on_interrupt(stop: threading.Event) -> Iterator[None]:
     """Ctrl-C sets ``stop`` (the runs not started are then skipped) before KeyboardInterrupt."""
-    if threading.current_thread() is not threading.main_thread() or \
-            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+    if (
+        threading.current_thread() is not threading.main_thread()
+        or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+    ):
         yield
         return
 
     def handler(number, frame):
         stop.set()
         signal.default_int_handler(number, frame)
+
     signal.signal(signal.SIGINT, handler)
     try:
         yield
@@ -36,8 +40,12 @@ def _stop_on_interrupt(stop: threading.Event) -> Iterator[None]:
         signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
-def run_local(plan: SweepPlan, jobs: list[tuple[int, dict[str, Any]]], partial: PartialFile,
-              workers: int | None) -> int:
+def run_local(
+    plan: SweepPlan,
+    jobs: list[tuple[int, dict[str, Any]]],
+    partial: PartialFile,
+    workers: int | None,
+) -> int:
     """Run the jobs on local threads (batch.run_many); returns the threads used.  Ctrl-C skips
     the runs not started."""
     stop = threading.Event()
@@ -53,6 +61,7 @@ def run_local(plan: SweepPlan, jobs: list[tuple[int, dict[str, Any]]], partial: 
             raise
         partial.append(row)
         return row
+
     calls = [lambda index=index, values=values: call(index, values) for index, values in jobs]
     with _stop_on_interrupt(stop):
         run_many(calls, workers=workers, errors="raise")
@@ -68,8 +77,10 @@ def distributed_module() -> Any:
     try:
         import distributed  # optional dependency: the "sweep" extra
     except ImportError:
-        raise ImportError('a sweep on a Dask cluster needs dask.distributed: pip install "stewart-sim[sweep]" '
-                          '(or pip install "dask[distributed]")') from None
+        raise ImportError(
+            'a sweep on a Dask cluster needs dask.distributed: pip install "stewart-sim[sweep]" '
+            '(or pip install "dask[distributed]")'
+        ) from None
     return distributed
 
 
@@ -79,27 +90,45 @@ def client_of(scheduler: Any) -> tuple[Any, bool]:
     if isinstance(scheduler, distributed.Client):
         return scheduler, False
     if not isinstance(scheduler, str) or not scheduler:
-        raise ArgumentError("scheduler", f"must be a scheduler address such as tcp://host:8786 or a "
-                                         f"distributed.Client, got {scheduler!r}")
+        raise ArgumentError(
+            "scheduler",
+            f"must be a scheduler address such as tcp://host:8786 or a "
+            f"distributed.Client, got {scheduler!r}",
+        )
     try:
         return distributed.Client(scheduler, timeout="20s"), True
     except (OSError, TimeoutError, ValueError) as e:
-        raise ArgumentError("scheduler", f"cannot connect to the Dask scheduler {scheduler}: {e}") from None
+        raise ArgumentError(
+            "scheduler", f"cannot connect to the Dask scheduler {scheduler}: {e}"
+        ) from None
 
 
-def run_dask(plan: SweepPlan, jobs: list[tuple[int, dict[str, Any]]], partial: PartialFile, scheduler: Any,
-             workers: int | None, chunk_size: int | None) -> tuple[int, int, int, Any]:
+def run_dask(
+    plan: SweepPlan,
+    jobs: list[tuple[int, dict[str, Any]]],
+    partial: PartialFile,
+    scheduler: Any,
+    workers: int | None,
+    chunk_size: int | None,
+) -> tuple[int, int, int, Any]:
     """Run the jobs on a Dask cluster in chunks; (workers, chunk size, tasks, scheduler address)."""
     distributed = distributed_module()
     client, own = client_of(scheduler)
     try:
         if workers is None:
-            info = client.scheduler_info(n_workers=-1) if _takes_n_workers(client) else client.scheduler_info()
+            info = (
+                client.scheduler_info(n_workers=-1)
+                if _takes_n_workers(client)
+                else client.scheduler_info()
+            )
             workers = max(1, sum(w.get("nthreads", 1) for w in info.get("workers", {}).values()))
         if chunk_size is None:
             chunk_size = max(1, len(jobs) // (4 * workers))
-        chunks = [jobs[k:k + chunk_size] for k in range(0, len(jobs), chunk_size)]
-        futures = [client.submit(run_chunk, str(plan.path), plan.data, chunk, pure=False) for chunk in chunks]
+        chunks = [jobs[k : k + chunk_size] for k in range(0, len(jobs), chunk_size)]
+        futures = [
+            client.submit(run_chunk, str(plan.path), plan.data, chunk, pure=False)
+            for chunk in chunks
+        ]
         try:
             for _, rows in distributed.as_completed(futures, with_results=True):
                 for row in rows:
@@ -107,7 +136,11 @@ def run_dask(plan: SweepPlan, jobs: list[tuple[int, dict[str, Any]]], partial: P
         except BaseException:
             client.cancel(futures)
             raise
-        address = getattr(client.scheduler, "address", None) if not isinstance(scheduler, str) else scheduler
+        address = (
+            getattr(client.scheduler, "address", None)
+            if not isinstance(scheduler, str)
+            else scheduler
+        )
         return workers, chunk_size, len(chunks), address
     finally:
         if own:

@@ -1,6 +1,7 @@
 """sweep.partial.csv: the rows of the runs that ended, appended and fsynced as they end, so
 that an interrupted sweep resumes with the missing runs only; and the lock that lets one sweep
 at a time write into a folder."""
+
 from __future__ import annotations
 
 import csv
@@ -12,6 +13,11 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: folders are not locked
+    fcntl = None  # type: ignore[assignment]
 
 from ...analysis.metrics import METRICS
 from ...core.errors import ArgumentError
@@ -69,13 +75,16 @@ class PartialFile:
         except (OSError, UnicodeDecodeError):
             self.discarded = True
             return {}
-        if len(lines) < 2 or lines[0].split()[3:5] != [self.plan.digest, str(len(self.plan.values))]:
+        if len(lines) < 2 or lines[0].split()[3:5] != [
+            self.plan.digest,
+            str(len(self.plan.values)),
+        ]:
             self.discarded = True
             return {}
         done = {}
         names, n = self.plan.names, len(self.plan.values)
         for line in lines[2:]:
-            if not line.endswith("\n"):                  # cut off by the interruption
+            if not line.endswith("\n"):  # cut off by the interruption
                 continue
             try:
                 cells = next(csv.reader([line]))
@@ -83,7 +92,10 @@ class PartialFile:
                     continue
                 index = int(cells[0])
                 status = cells[1 + len(names)]
-                metrics = {k: _parse_metric(c) for k, c in zip(METRICS, cells[2 + len(names):])}
+                metrics = {
+                    k: _parse_metric(c)
+                    for k, c in zip(METRICS, cells[2 + len(names) :], strict=True)
+                }
             except (ValueError, StopIteration):
                 continue
             if 0 <= index < n and status:
@@ -93,8 +105,10 @@ class PartialFile:
     def start(self, done):
         """Rewrite the file with the rows ``done`` (dropping a cut-off line), ready to append."""
         with atomic_open(self.path) as f:
-            f.write(f"# stewart-sim sweep {self.plan.digest} {len(self.plan.values)} (a partial sweep: "
-                    f"{self.plan.path.name}; rows in the order the runs ended)\n")
+            f.write(
+                f"# stewart-sim sweep {self.plan.digest} {len(self.plan.values)} (a partial sweep: "
+                f"{self.plan.path.name}; rows in the order the runs ended)\n"
+            )
             f.write(line(self.header))
             for index in sorted(done):
                 f.write(self.format(done[index]))
@@ -102,8 +116,14 @@ class PartialFile:
 
     def format(self, row) -> str:
         values = self.plan.values[row.index]
-        return line([str(row.index), *(cell(values[k]) for k in self.plan.names), row.status,
-                      *(cell(row.metrics[k]) for k in METRICS)])
+        return line(
+            [
+                str(row.index),
+                *(cell(values[k]) for k in self.plan.names),
+                row.status,
+                *(cell(row.metrics[k]) for k in METRICS),
+            ]
+        )
 
     def append(self, row):
         line = self.format(row)
@@ -123,9 +143,7 @@ class PartialFile:
 @contextmanager
 def exclusive(out: Any) -> Iterator[None]:
     """Only one sweep at a time writes into ``out`` (fcntl; no lock where it is missing)."""
-    try:
-        import fcntl
-    except ImportError:
+    if fcntl is None:  # not POSIX: no lock
         yield
         return
     with open(Path(out) / ".stewart-sim-sweep.lock", "a") as f:

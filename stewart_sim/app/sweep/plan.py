@@ -1,6 +1,7 @@
 """The definition of a sweep: the [sweep] table of a ``simulate`` TOML file read and checked,
 the values of every run (a Cartesian product and/or reproducible Monte Carlo samples), and the
 hash of the definition that decides whether a partial file's rows may be reused."""
+
 from __future__ import annotations
 
 import copy
@@ -15,10 +16,21 @@ from typing import Any
 import numpy as np
 
 from ...analysis.metrics import METRICS
-from ..config import Config, ConfigError, Section, config_from_data, read_toml
+from ..config import ConfigError, Section, config_from_data, read_toml
 
-__all__ = ["SWEPT_SECTIONS", "DISTRIBUTIONS", "MAX_RUNS", "FORMAT", "PARTIAL_NAME", "columns", "SweepPlan",
-           "sample_values", "substitute", "plan_sweep", "run_config_of"]
+__all__ = [
+    "SWEPT_SECTIONS",
+    "DISTRIBUTIONS",
+    "MAX_RUNS",
+    "FORMAT",
+    "PARTIAL_NAME",
+    "columns",
+    "SweepPlan",
+    "sample_values",
+    "substitute",
+    "plan_sweep",
+    "run_config_of",
+]
 
 SWEPT_SECTIONS = ("model", "params", "trajectory", "input", "controller", "run")
 """The tables whose keys a sweep may vary."""
@@ -30,6 +42,7 @@ FORMAT = 1
 """Version of the partial file and of the row format; part of the sweep's hash."""
 PARTIAL_NAME = "sweep.partial.csv"
 
+
 def columns(names: list[str]) -> list[str]:
     """The header of sweep.csv: run, the swept dotted names, status, the METRICS."""
     return ["run", *names, "status", *METRICS]
@@ -39,16 +52,17 @@ def columns(names: list[str]) -> list[str]:
 @dataclass
 class SweepPlan:
     """A checked sweep: the run tables, the swept names and the values of every run."""
+
     path: Path
-    data: dict              # the file's run tables, without [sweep] and [output]
-    product: dict           # dotted name -> list of values (file order)
-    random: dict            # dotted name -> {"distribution": ..., parameters} (file order)
+    data: dict  # the file's run tables, without [sweep] and [output]
+    product: dict  # dotted name -> list of values (file order)
+    random: dict  # dotted name -> {"distribution": ..., parameters} (file order)
     seed: int | None
-    samples: int            # Monte Carlo samples per point of the product (1 without [sweep.random])
-    values: list            # run index -> {dotted name: value}
-    digest: str             # hash of the definition: rows of another definition are never reused
-    out: Path               # [output] dir, else "results"
-    plot: bool              # [output] plot
+    samples: int  # Monte Carlo samples per point of the product (1 without [sweep.random])
+    values: list  # run index -> {dotted name: value}
+    digest: str  # hash of the definition: rows of another definition are never reused
+    out: Path  # [output] dir, else "results"
+    plot: bool  # [output] plot
 
     @property
     def names(self) -> list:
@@ -56,27 +70,44 @@ class SweepPlan:
 
     @property
     def kind(self) -> str:
-        return {(True, False): "product", (False, True): "monte-carlo", (True, True): "product x monte-carlo"}[
-            (bool(self.product), bool(self.random))]
+        return {
+            (True, False): "product",
+            (False, True): "monte-carlo",
+            (True, True): "product x monte-carlo",
+        }[(bool(self.product), bool(self.random))]
 
     def definition(self) -> dict:
-        return {"product": self.product, "random": ({"seed": self.seed, "samples": self.samples, **self.random}
-                                                    if self.random else {})}
+        return {
+            "product": self.product,
+            "random": (
+                {"seed": self.seed, "samples": self.samples, **self.random} if self.random else {}
+            ),
+        }
 
 
 def _toml_type(value):
-    return {bool: "boolean", int: "integer", float: "float", str: "string", list: "array", dict: "table"}.get(
-        type(value), type(value).__name__)
+    return {
+        bool: "boolean",
+        int: "integer",
+        float: "float",
+        str: "string",
+        list: "array",
+        dict: "table",
+    }.get(type(value), type(value).__name__)
 
 
 def _check_name(path, where, name):
     parts = name.split(".")
     if len(parts) < 2 or not all(parts):
-        raise ConfigError(f'{path}: {where}."{name}" must be a dotted name section.key of the run file '
-                          f'(e.g. "params.platform_mass")')
+        raise ConfigError(
+            f'{path}: {where}."{name}" must be a dotted name section.key of the run file '
+            f'(e.g. "params.platform_mass")'
+        )
     if parts[0] not in SWEPT_SECTIONS:
-        raise ConfigError(f'{path}: {where}."{name}": {parts[0]} is not a table a sweep may vary '
-                          f"(allowed: {', '.join(SWEPT_SECTIONS)})")
+        raise ConfigError(
+            f'{path}: {where}."{name}": {parts[0]} is not a table a sweep may vary '
+            f"(allowed: {', '.join(SWEPT_SECTIONS)})"
+        )
 
 
 def _flatten(table, prefix="", leaf=lambda value: type(value) is not dict):
@@ -95,23 +126,35 @@ def _distribution(path, name, table):
     where = f'{path}: sweep.random."{name}"'
     kind = table.get("distribution")
     if kind not in DISTRIBUTIONS:
-        raise ConfigError(f"{where}.distribution must be one of {', '.join(map(repr, DISTRIBUTIONS))}, got {kind!r}")
+        raise ConfigError(
+            f"{where}.distribution must be one of {', '.join(map(repr, DISTRIBUTIONS))}, got "
+            f"{kind!r}"
+        )
     keys = DISTRIBUTIONS[kind]
     for key in table:
         if key != "distribution" and key not in keys:
-            raise ConfigError(f"{where}.{key} is not a parameter of distribution = {kind!r} (allowed: {', '.join(keys)})")
+            raise ConfigError(
+                f"{where}.{key} is not a parameter of distribution = {kind!r} (allowed: "
+                f"{', '.join(keys)})"
+            )
     values = {}
     for key in keys:
         if key not in table:
-            raise ConfigError(f"{where}.{key} is missing: distribution = {kind!r} needs {', '.join(keys)}")
+            raise ConfigError(
+                f"{where}.{key} is missing: distribution = {kind!r} needs {', '.join(keys)}"
+            )
         value = table[key]
         if type(value) not in (int, float) or not math.isfinite(value):
-            raise ConfigError(f"{where}.{key} must be a finite number, got {_toml_type(value)} {value!r}")
+            raise ConfigError(
+                f"{where}.{key} must be a finite number, got {_toml_type(value)} {value!r}"
+            )
         values[key] = float(value)
     if kind == "normal" and not values["std"] >= 0:
         raise ConfigError(f"{where}.std must be >= 0, got {values['std']!r}")
     if kind == "uniform" and not values["low"] < values["high"]:
-        raise ConfigError(f"{where}.low must be < high, got low = {values['low']!r}, high = {values['high']!r}")
+        raise ConfigError(
+            f"{where}.low must be < high, got low = {values['low']!r}, high = {values['high']!r}"
+        )
     return {"distribution": kind, **values}
 
 
@@ -144,9 +187,13 @@ def substitute(data, values) -> dict:
 
 
 def _digest(data, product, random, seed, samples) -> str:
-    record = {"format": FORMAT, "tables": data, "product": [[k, v] for k, v in product.items()],
-              "random": {"seed": seed, "samples": samples, "distributions": random}, "columns": columns(
-                  [*product, *random])}
+    record = {
+        "format": FORMAT,
+        "tables": data,
+        "product": [[k, v] for k, v in product.items()],
+        "random": {"seed": seed, "samples": samples, "distributions": random},
+        "columns": columns([*product, *random]),
+    }
     text = json.dumps(record, sort_keys=True, default=str, allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
@@ -158,13 +205,17 @@ def plan_sweep(path, data=None) -> SweepPlan:
     path = Path(path)
     data = read_toml(path) if data is None else data
     if "sweep" not in data:
-        raise ConfigError(f"{path}: a sweep needs a [sweep] table (dotted names of the run file's keys = arrays "
-                          "of values, and/or [sweep.random]); see examples/sweep.toml")
+        raise ConfigError(
+            f"{path}: a sweep needs a [sweep] table (dotted names of the run file's keys = arrays "
+            "of values, and/or [sweep.random]); see examples/sweep.toml"
+        )
     table = data["sweep"]
     if type(table) is not dict:
         raise ConfigError(f"{path}: sweep must be a table ([sweep]), got {_toml_type(table)}")
     if type(data.get("output", {})) is not dict:
-        raise ConfigError(f"{path}: output must be a table ([output]), got {_toml_type(data['output'])}")
+        raise ConfigError(
+            f"{path}: output must be a table ([output]), got {_toml_type(data['output'])}"
+        )
     o = Section(path, "output", data.get("output", {}), ("dir", "csv", "npz", "plot"))
     out_dir, plot = o.get("dir", "string", None), o.get("plot", "boolean", True)
     run_data = {k: v for k, v in data.items() if k not in ("sweep", "output")}
@@ -175,48 +226,83 @@ def plan_sweep(path, data=None) -> SweepPlan:
         if name in product:
             raise ConfigError(f'{path}: sweep."{name}" is given twice')
         if type(values) is not list or not values:
-            raise ConfigError(f'{path}: sweep."{name}" must be a non-empty array of values, got '
-                              f"{_toml_type(values)} {values!r}")
+            raise ConfigError(
+                f'{path}: sweep."{name}" must be a non-empty array of values, got '
+                f"{_toml_type(values)} {values!r}"
+            )
         product[name] = values
 
     random, seed, samples = {}, None, 1
     if "random" in table:
         rtable = table["random"]
         if type(rtable) is not dict:
-            raise ConfigError(f"{path}: sweep.random must be a table ([sweep.random]), got {_toml_type(rtable)}")
+            raise ConfigError(
+                f"{path}: sweep.random must be a table ([sweep.random]), got {_toml_type(rtable)}"
+            )
         for key in ("seed", "samples"):
             if key not in rtable:
-                raise ConfigError(f"{path}: sweep.random.{key} is missing: Monte Carlo needs an integer seed "
-                                  "(reproducible samples) and the number of samples")
+                raise ConfigError(
+                    f"{path}: sweep.random.{key} is missing: Monte Carlo needs an integer seed "
+                    "(reproducible samples) and the number of samples"
+                )
             value = rtable[key]
             if type(value) is not int or value < (0 if key == "seed" else 1):
-                raise ConfigError(f"{path}: sweep.random.{key} must be an integer >= {0 if key == 'seed' else 1}, "
-                                  f"got {_toml_type(value)} {value!r}")
+                raise ConfigError(
+                    f"{path}: sweep.random.{key} must be an integer >= "
+                    f"{0 if key == 'seed' else 1}, "
+                    f"got {_toml_type(value)} {value!r}"
+                )
         seed, samples = rtable["seed"], rtable["samples"]
-        leaf = lambda value: type(value) is not dict or "distribution" in value
-        for name, dist in _flatten({k: v for k, v in rtable.items() if k not in ("seed", "samples")}, leaf=leaf):
+
+        def leaf(value: Any) -> bool:
+            return type(value) is not dict or "distribution" in value
+
+        for name, dist in _flatten(
+            {k: v for k, v in rtable.items() if k not in ("seed", "samples")}, leaf=leaf
+        ):
             _check_name(path, "sweep.random", name)
             if type(dist) is not dict:
-                raise ConfigError(f'{path}: sweep.random."{name}" must be a distribution table, e.g. '
-                                  f'{{distribution = "normal", mean = 1.0, std = 0.1}}, got {_toml_type(dist)} {dist!r}')
+                raise ConfigError(
+                    f'{path}: sweep.random."{name}" must be a distribution table, e.g. '
+                    f'{{distribution = "normal", mean = 1.0, std = 0.1}}, got {_toml_type(dist)} '
+                    f"{dist!r}"
+                )
             if name in product or name in random:
-                raise ConfigError(f'{path}: sweep.random."{name}" is swept twice (in [sweep] or [sweep.random])')
+                raise ConfigError(
+                    f'{path}: sweep.random."{name}" is swept twice (in [sweep] or [sweep.random])'
+                )
             random[name] = _distribution(path, name, dist)
         if not random:
-            raise ConfigError(f"{path}: sweep.random has no distribution: give one per dotted name, e.g. "
-                              '"params.platform_mass" = {distribution = "normal", mean = 1.1324, std = 0.05}')
+            raise ConfigError(
+                f"{path}: sweep.random has no distribution: give one per dotted name, e.g. "
+                '"params.platform_mass" = {distribution = "normal", mean = 1.1324, std = 0.05}'
+            )
     if not product and not random:
-        raise ConfigError(f"{path}: [sweep] varies nothing: give dotted names = arrays, and/or [sweep.random]")
+        raise ConfigError(
+            f"{path}: [sweep] varies nothing: give dotted names = arrays, and/or [sweep.random]"
+        )
     n_runs = math.prod(len(v) for v in product.values()) * samples
     if n_runs > MAX_RUNS:
         raise ConfigError(f"{path}: the sweep has {n_runs:.3g} runs, more than {MAX_RUNS:.0e}")
 
     drawn = [sample_values(random, seed, s) for s in range(samples)] if random else [{}]
-    values = [{**dict(zip(product, point)), **sample}
-              for point in itertools.product(*product.values()) for sample in drawn]
-    plan = SweepPlan(path, run_data, product, random, seed, samples, values,
-                     _digest(run_data, product, random, seed, samples),
-                     Path("results") if out_dir is None else path.resolve().parent / out_dir, plot)
+    values = [
+        {**dict(zip(product, point, strict=True)), **sample}
+        for point in itertools.product(*product.values())
+        for sample in drawn
+    ]
+    plan = SweepPlan(
+        path,
+        run_data,
+        product,
+        random,
+        seed,
+        samples,
+        values,
+        _digest(run_data, product, random, seed, samples),
+        Path("results") if out_dir is None else path.resolve().parent / out_dir,
+        plot,
+    )
     for index in range(len(values)):
         run_config_of(plan.path, plan.data, index, values[index])
     return plan

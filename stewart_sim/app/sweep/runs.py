@@ -1,5 +1,6 @@
 """One run of a sweep, without files: its row of metrics (``analysis.metrics.run_metrics``), or
 the message of the SimulationError that stopped it; ``run_chunk`` is one Dask task."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -15,6 +16,7 @@ __all__ = ["RunRow", "run_one", "run_chunk"]
 
 class RunRow(NamedTuple):
     """What a run gives: its index, "ok" or why it stopped, and the METRICS (None: not applicable)."""
+
     index: int
     status: str
     metrics: dict[str, Any]
@@ -29,16 +31,24 @@ def run_one(path: Path, data: dict[str, Any], index: int, values: dict[str, Any]
     options = RunOptions(record_every=config.record_every, progress=False)
     try:
         if tracking:
-            result = machine.track(config.trajectory, config.dt, config.controller, n_steps, options=options)
+            result = machine.track(
+                config.trajectory, config.dt, config.controller, n_steps, options=options
+            )
         else:
             voltages = inp["voltages"]
-            result = machine.simulate(voltages if callable(voltages) else voltages[:n_steps], config.dt, n_steps,
-                                      options=options)
+            result = machine.simulate(
+                voltages if callable(voltages) else voltages[:n_steps],
+                config.dt,
+                n_steps,
+                options=options,
+            )
     except SimulationError as e:
         return RunRow(index, " ".join(str(e).split()) or "SimulationError", dict.fromkeys(METRICS))
     return RunRow(index, "ok", run_metrics(machine, result, tracking))
 
 
-def run_chunk(path: Any, data: dict[str, Any], jobs: list[tuple[int, dict[str, Any]]]) -> list[RunRow]:
+def run_chunk(
+    path: Any, data: dict[str, Any], jobs: list[tuple[int, dict[str, Any]]]
+) -> list[RunRow]:
     """[run_one(path, data, index, values) for (index, values) in jobs]: one Dask task."""
     return [run_one(path, data, index, values) for index, values in jobs]
