@@ -294,6 +294,11 @@ class LinearizationResults:
             )
         return out
 
+    @property
+    def params(self) -> Params | None:
+        """The Params of the machine, for the records."""
+        return self.system.params
+
     def summary(self) -> dict[str, Any]:
         """The JSON-ready record: what was linearized, the operating point, names and modes."""
         s = self.system

@@ -92,7 +92,7 @@ class ReachLimits:
     def limits_joints(self) -> bool:
         return self.joint_angle < math.pi
 
-    def summary(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "leg_min_m": self.leg_min.tolist(),
             "leg_max_m": self.leg_max.tolist(),

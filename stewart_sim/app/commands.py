@@ -163,7 +163,7 @@ def run_workspace(config: Config, out: Any = None) -> AnalysisOutcome:
             f"conditioning over the {result.plane} plane: {values.min():.4g} to {values.max():.4g} "
             f"on {int(result.reachable.sum())} reachable poses of {result.reachable.size}"
         ]
-    return _save(config, out, "workspace", result, config.path.stem, summary, kind=kind)
+    return _save(config, out, "workspace", result, config.path.stem, summary)
 
 
 def run_sizing(config: Config, out: Any = None) -> AnalysisOutcome:

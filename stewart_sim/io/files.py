@@ -166,6 +166,7 @@ class RunFolder:
             raise ArgumentError("out", f"cannot write into {self.out}: {e.strerror or e}") from None
         self.names: list[str] = []
         self.partial: Path | None = None
+        self.committed = False
 
     def path(self, name: str) -> Path:
         """Where to write the run's file ``name`` (a plain file name; in the staging folder)."""
@@ -200,6 +201,7 @@ class RunFolder:
                 )
                 f.write("\n")
             shutil.rmtree(self.staging, ignore_errors=True)
+            self.committed = True  # before a held Ctrl-C is delivered, as the block ends
         return [self.out / name for name in self.names]
 
     def _stale_files(self) -> list[Path]:
@@ -252,8 +254,11 @@ class RunFolder:
         if kind is None:
             try:
                 self.commit()
-            except BaseException as e:  # nothing moved half-way stays: keep it as a partial run
-                self.partial = self.abandon(f"committing the files failed: {type(e).__name__}: {e}")
+            except BaseException as e:  # a failed commit keeps what was staged as a partial run
+                if not self.committed:
+                    self.partial = self.abandon(
+                        f"committing the files failed: {type(e).__name__}: {e}"
+                    )
                 raise
         else:
             self.partial = self.abandon(
