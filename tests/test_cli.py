@@ -1,11 +1,13 @@
 """The command line (stewart-sim), its result files and its TOML checks.
 
 Runs use electrical = "static" and dt = 5e-4 s (an experiment in well under a second);
-the example TOML runs as written (dynamic, dt = 2e-5 s, about 2 s).
+the example TOML runs as written (dynamic, dt = 2e-5 s, about 2 s).  Drawing a run's four
+figures costs several times its simulation (test_figures draws and checks each): the leg figure
+is drawn for real in the files of ``experiment_1`` (the PNG checked there); the tests of other
+options record what they ask viz.plots.write_figures to draw instead (``figures_requested``).
 """
 import csv
 import json
-import subprocess
 import sys
 from pathlib import Path
 
@@ -13,27 +15,68 @@ import numpy as np
 import pytest
 
 import stewart_sim
-from stewart_sim import cli, files, paper, readers, writers
-from stewart_sim.metrics import format_cost_table
-from stewart_sim.paper import SIMULATIONS
+from stewart_sim.analysis.metrics import format_cost_table
+from stewart_sim.app import cli, runs
+from stewart_sim.io import files, readers
+from stewart_sim.io import series as io_series
+from stewart_sim.presets import paper
+from stewart_sim.presets.paper import SIMULATIONS
+from stewart_sim.viz.plots import figure_names
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "simulate.toml"
 FAST = ["--electrical", "static", "--dt", "5e-4"]
 STROKE_MARGIN_M = 0.025 + 0.002
 
 
+@pytest.fixture
+def figures_requested(monkeypatch):
+    """viz.plots.write_figures of the runs (app.runs) replaced by a recorder: [(stem, series,
+    formats)] of each call; nothing is drawn."""
+    calls = []
+
+    def record(folder, stem, series, formats=("png",), dpi=None, kinds=None):
+        calls.append((stem, series, tuple(formats)))
+        return []
+    monkeypatch.setattr(runs, "write_figures", record)
+    return calls
+
+
 @pytest.fixture(scope="module")
 def experiment_1(tmp_path_factory):
+    """`experiments 1`, its leg figure (experiment_1.png) drawn for real; the pose, voltage and
+    current figures (plots.write_figures' own tests draw each) are files of their names."""
     out = tmp_path_factory.mktemp("exp1")
-    assert cli.main(["experiments", "1", *FAST, "--out", str(out)]) == 0
+    draw = runs.write_figures
+
+    def legs_drawn(folder, stem, series, formats=("png",), dpi=150, kinds=None):
+        written = draw(folder, stem, series, formats, dpi, kinds=("legs",))
+        others = [folder.path(name) for name in figure_names(stem, formats, ("pose", "voltage", "current"))]
+        for path in others:
+            path.write_bytes(b"not drawn here")
+        return written + others
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(runs, "write_figures", legs_drawn)
+        assert cli.main(["experiments", "1", *FAST, "--out", str(out)]) == 0
     return out
 
 
-def test_help_as_subprocess():
-    done = subprocess.run([sys.executable, "-m", "stewart_sim.cli", "--help"], capture_output=True, text=True)
-    assert done.returncode == 0
+@pytest.mark.parametrize("module", ["stewart_sim", "stewart_sim.app.cli"])
+def test_help_of_python_m(monkeypatch, capsys, module):
+    """`python -m stewart_sim --help` and `python -m stewart_sim.app.cli --help`, run as __main__
+    by runpy as -m does, in this process (test_reliability's concurrent run imports the command
+    line in a fresh interpreter)."""
+    import runpy
+    import warnings
+    monkeypatch.setattr(sys, "argv", [module, "--help"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)     # runpy: stewart_sim.app.cli is already imported
+        with pytest.raises(SystemExit) as done:
+            runpy.run_module(module, run_name="__main__", alter_sys=True)
+    assert done.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: stewart-sim")
     for command in ("experiments", "simulate", "derive", "check-generated"):
-        assert command in done.stdout
+        assert command in out
 
 
 def test_no_command_is_usage_error(capsys):
@@ -68,7 +111,8 @@ def test_example_config_is_shipped(capsys, tmp_path):
 
 
 def test_experiment_files(experiment_1):
-    for name in ("experiment_1.csv", "experiment_1.npz", "experiment_1.png", "cost.csv", "params.json"):
+    for name in ("experiment_1.csv", "experiment_1.npz", "experiment_1.png", "cost.csv", "params.json",
+                 "tracking.csv", "events.json", *figure_names("experiment_1")):
         assert (experiment_1 / name).stat().st_size > 0, name
     assert (experiment_1 / "experiment_1.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not list(experiment_1.glob(".*.tmp"))
@@ -127,7 +171,7 @@ def test_csv_and_npz_carry_the_same_fields(experiment_1):
         np.testing.assert_allclose(from_csv[key], values, rtol=1e-9, atol=1e-12, err_msg=key)
 
 
-def test_measured_file(experiment_1, tmp_path, capsys):
+def test_measured_file(experiment_1, tmp_path, capsys, figures_requested):
     with np.load(experiment_1 / "experiment_1.npz") as data:
         t, reference = data["t"], data["reference"]
     measured = tmp_path / "measured.csv"
@@ -140,12 +184,19 @@ def test_measured_file(experiment_1, tmp_path, capsys):
         costs = {r["comparison"]: float(r["E_mm"]) for r in csv.DictReader(f)}
     assert len(costs) == 5
     assert costs["Sim-A vs measured"] == pytest.approx(costs["Sim-A vs reference"], abs=1e-5)
+    [(stem, series, formats)] = figures_requested          # the figure of the run shows the measured lengths
+    assert stem == "experiment_1" and formats == ("png",)
+    measured_t, measured_lengths = series.measured["measured"]
+    np.testing.assert_allclose(measured_t, t, rtol=1e-12)
+    np.testing.assert_allclose(measured_lengths, reference, atol=1e-12)
 
 
-def test_lengths_from_pose(tmp_path, capsys):
+def test_lengths_from_pose(tmp_path, capsys, figures_requested):
     assert cli.main(["experiments", "1", *FAST, "--lengths", "pose", "--out", str(tmp_path)]) == 0
     assert "leg lengths pose" in capsys.readouterr().out
     assert json.loads((tmp_path / "params.json").read_text())["lengths_compared"] == "leg_lengths"
+    [(_, series, _)] = figures_requested                  # and the figures show those lengths
+    assert series.lengths == "leg_lengths"
 
 
 @pytest.mark.parametrize("text, message", [
@@ -169,13 +220,18 @@ def test_bad_measured_file_is_exit_2(tmp_path, capsys):
     assert "bad_measured.csv" in capsys.readouterr().err
 
 
-def test_example_toml(tmp_path, capsys):
+def test_example_toml(tmp_path, capsys, figures_requested):
+    """The example runs as written, to its end; its figures ([output] plot = true) are asked for
+    (drawn for real by the same write_figures in ``experiment_1``)."""
     assert cli.main(["simulate", str(EXAMPLE), "--out", str(tmp_path)]) == 0
     assert "vs reference" in capsys.readouterr().out
-    for suffix in (".csv", ".npz", ".png", ".params.json"):
+    for suffix in (".csv", ".npz", ".params.json"):
         assert (tmp_path / f"simulate{suffix}").is_file(), suffix
+    [(stem, series, formats)] = figures_requested
+    assert stem == "simulate" and formats == ("png",) and list(series.results) == ["Sim-B"]
     with np.load(tmp_path / "simulate.npz") as data:
         assert np.all(np.isfinite(data["Sim-B/leg_lengths_integrated"]))
+        assert data["t"][-1] == pytest.approx(2.0)
 
 
 def test_toml_voltage_file(tmp_path):
@@ -231,7 +287,7 @@ def test_missing_toml(tmp_path, capsys):
     assert "none.toml" in capsys.readouterr().err
 
 
-def test_simulation_failure_is_exit_1(tmp_path, capsys):
+def test_simulation_failure_is_exit_1(tmp_path, capsys, figures_requested):
     path = _write(tmp_path, '[model]\nelectrical = "static"\n[input]\nkind = "voltage"\n'
                             'voltage = [1e6, -1e6, 1e6, -1e6, 1e6, -1e6]\n[run]\ndt = 5e-4\nduration = 0.5\n')
     assert cli.main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 1
@@ -264,8 +320,8 @@ def test_npz_write_failure_leaves_no_file(tmp_path, monkeypatch):
     def failing_savez(f, **arrays):
         f.write(b"PK partial zip")
         raise Boom("disk full")
-    monkeypatch.setattr(writers.np, "savez", failing_savez)
+    monkeypatch.setattr(io_series.np, "savez", failing_savez)
     target = tmp_path / "series.npz"
     with pytest.raises(Boom):
-        writers.write_npz(target, writers.Series(np.zeros(3), {}, None, "", np.zeros(6)))
+        io_series.write_npz(target, io_series.RunSeries(np.zeros(3), {}, None, "", np.zeros(6)))
     assert not target.exists() and list(tmp_path.iterdir()) == []

@@ -1,34 +1,43 @@
 """Nothing silent: each failure a hostile user found, reproduced, gives a finite right answer or
 a clear error (a ValueError or FloatingPointError naming the culprit; exit 2 or 1 with one line
-on the command line).  Static electrical model and 0.5 ms steps unless a case needs otherwise."""
+on the command line).  Static electrical model and 0.5 ms steps unless a case needs otherwise.
+
+The output-folder tests check which files a run leaves, not what its figures look like: their
+runs write stand-in files under the figures' own names (``stand_in_figures``) instead of
+drawing them (test_cli draws and checks a run's figures)."""
 import dataclasses
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
 import textwrap
 import time
 import tracemalloc
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from stewart_sim import Machine, Model, Params, cli
-from stewart_sim.controllers import LegLoop
-from stewart_sim.machine import SimulationError
-from stewart_sim.metrics import cost
-from stewart_sim.readers import read_measured_csv
+from stewart_sim import Machine, Model, RunOptions, Start
+from stewart_sim.analysis.metrics import cost
+from stewart_sim.app import cli, runs
+from stewart_sim.core.errors import SimulationError
+from stewart_sim.io import files
+from stewart_sim.io.readers import read_measured_csv
+from stewart_sim.machine import machine as machine_module
+from stewart_sim.machine.controllers import LegLoop
+from stewart_sim.presets import paper
+from stewart_sim.viz import plots
 
-P = Params.paper()
+P = paper.params()
 HOME = P.home_pose
 DT = 5e-4
 
 
 @pytest.fixture(scope="module")
 def model():
-    return Model("A", "exact", "lumped", P)
+    return Model("A", "exact", "lumped", params=P)
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +70,7 @@ def test_zero_length_leg_is_refused(model, machine, call):
     calls = {"jacobian": lambda: model.jacobian(x), "mass_matrix": lambda: model.mass_matrix(x),
              "gravity": lambda: model.gravity(x), "energy": lambda: model.energy(x, np.zeros(6)),
              "inverse_dynamics": lambda: model.inverse_dynamics(x, np.zeros(6), np.zeros(6)),
-             "leg_lengths": lambda: model.leg_lengths(x), "initial_state": lambda: machine.initial_state(x)}
+             "leg_lengths": lambda: model.leg_lengths(x), "initial_state": lambda: machine.initial_state(Start(x=x))}
     with pytest.raises(ValueError, match="out of reach"):
         calls[call]()
 
@@ -116,7 +125,8 @@ def test_conditioning_does_not_depend_on_units(model):
                              leg_travel=k * P.leg_travel)
     x = HOME + np.r_[0.01, -0.005, 0.01, 0.1, -0.05, 0.2]
     x_mm = np.r_[k * x[:3], x[3:]]
-    assert Model("A", "exact", "lumped", mm).conditioning(x_mm) == pytest.approx(model.conditioning(x), rel=1e-9)
+    assert Model("A", "exact", "lumped", params=mm).conditioning(x_mm) == pytest.approx(model.conditioning(x),
+                                                                                         rel=1e-9)
     assert model.conditioning(HOME) == pytest.approx(3.849, abs=1e-3)
 
 
@@ -134,14 +144,19 @@ def test_platform_below_the_base_is_refused(model):
         model.jacobian(x)
 
 
+# 0.2 m of travel: a leg may shorten to 67 mm, and Params wants the cylinder and the piston
+# (massless legs here: their lengths do not enter the dynamics) no longer than that
+LONG_TRAVEL = dataclasses.replace(P, leg_travel=0.2, lower_leg_length=0.05, upper_leg_length=0.05)
+
+
 def test_simulation_stops_at_a_singularity(machine):
     """A simulation that reaches a singular pose stops with the time and the pose."""
-    m = Machine(Model("A", "exact", "massless", dataclasses.replace(P, leg_travel=0.2)), electrical="static")
+    m = Machine(Model("A", "exact", "massless", params=LONG_TRAVEL), electrical="static")
     x0 = HOME.copy()
     x0[5] = np.radians(89.99)
     assert m.model.conditioning(x0) > 1e3
     with pytest.raises(SimulationError, match=r"t = 0 s\): the pose reached a singularity.*x = \[") as info:
-        m.simulate(np.zeros((400, 6)), DT, x0=x0)
+        m.simulate(np.zeros((400, 6)), DT, start=Start(x=x0))
     assert len(info.value.result.t) == 1
 
 
@@ -160,13 +175,13 @@ def test_rk4_stops_at_the_gimbal_lock(model):
 
 
 def test_machine_stops_at_the_gimbal_lock():
-    m = Machine(Model("A", "exact", "massless", dataclasses.replace(P, leg_travel=0.2)), electrical="static")
+    m = Machine(Model("A", "exact", "massless", params=LONG_TRAVEL), electrical="static")
     x0 = HOME.copy()
     x0[4] = np.radians(88.0)
     xd0 = np.zeros(6)
     xd0[4] = 3.0
     with pytest.raises(SimulationError, match="gimbal"):
-        m.simulate(np.zeros((400, 6)), DT, x0=x0, xd0=xd0)
+        m.simulate(np.zeros((400, 6)), DT, start=Start(x=x0, xd=xd0))
 
 
 # -- 1. legs leave their stroke ---------------------------------------------------------------
@@ -180,7 +195,7 @@ def test_end_stops_hold_the_legs(machine):
     assert res.leg_lengths_integrated.max() > high.min() - 1e-3        # they did reach the stops
     stops = res.events["end_stop"]
     assert set(stops) == set(range(1, 7)) and all(0 < s["first_t_s"] < 2.0 for s in stops.values())
-    assert res.events["voltage_saturated"] == {}                         # 24 V < the 60 V limit
+    assert res.events["voltage_saturated"] == {}                         # open loop: no limit clips it
 
 
 def test_end_stops_as_errors(model):
@@ -201,19 +216,19 @@ def test_heavy_platform_reports_saturation():
     fraction of the steps each leg spent at the limit, and the command line says it (measured
     here, static at 0.5 ms with the start transient: leg 1 12.7 % with 20 kg, 11.6 % with the
     paper's 1.13 kg platform)."""
-    from stewart_sim.runs import run_experiment
+    from stewart_sim.app.runs import run_experiment
     heavy = dataclasses.replace(P, platform_mass=20.0)
     run = run_experiment(3, dt=DT, electrical="static", params=heavy, simulations={"exact": ("A", "exact")})
     saturated = run.results["exact"].events["voltage_saturated"]
     assert set(saturated) == set(range(1, 7)) and max(saturated.values()) > 0.05
-    from stewart_sim.runs import events_summary
+    from stewart_sim.app.runs import events_summary
     [line] = events_summary("Exp. 3", run.results["exact"].events)
     assert "voltage at the limit for leg 1" in line
     assert run.results["exact"].events["reference_clipped"] == {}
 
 
 def test_clipped_references_are_reported():
-    from stewart_sim.runs import run_experiment
+    from stewart_sim.app.runs import run_experiment
     short = dataclasses.replace(P, stroke=0.005)
     run = run_experiment(1, dt=DT, electrical="static", params=short, simulations={"exact": ("A", "exact")})
     clipped = run.results["exact"].events["reference_clipped"]
@@ -236,9 +251,11 @@ def test_non_real_inputs_are_refused(model, bad):
 
 
 @pytest.mark.parametrize("leg_loop", [{"kp": 1}, 40000.0])
-def test_leg_loop_must_be_a_leg_loop(model, leg_loop):
-    with pytest.raises(ValueError, match="LegLoop"):
-        Machine(model, leg_loop=leg_loop)
+def test_leg_loop_must_be_a_leg_loop(machine, leg_loop):
+    """The leg loop's gains are a LegLoop (the controller of track); anything else is refused by name."""
+    home = machine.model.leg_lengths(HOME)
+    with pytest.raises(ValueError, match="controller must be None, a built-in controller's name or gains object"):
+        machine.track(np.tile(home, (2, 1)), DT, controller=leg_loop)
     with pytest.raises(ValueError, match="kp"):
         LegLoop(kp="1")
 
@@ -260,8 +277,8 @@ def test_measured_file_in_metres_is_warned(tmp_path):
 
 def test_zero_actuator_inertia_is_refused():
     """Zero motor and screw inertia with static electrics raised ZeroDivisionError."""
-    p = dataclasses.replace(P, motor_inertia=0.0, screw_inertia=0.0)
     with pytest.raises(ValueError, match="inertia"):
+        p = dataclasses.replace(P, motor_inertia=0.0, screw_inertia=0.0)
         Machine(Model(params=p), electrical="static")
 
 
@@ -271,22 +288,26 @@ def test_too_many_steps_refused_before_allocating(machine):
         machine.simulate(lambda t: np.zeros((len(t), 6)), DT, n_steps=10**12)
 
 
-def test_memory_follows_the_records(machine):
-    """Inputs as a function of time are evaluated chunk by chunk: 10x the steps at the same
-    number of records allocates under 0.5 MB more (peak measured by tracemalloc, which traces
-    numpy's allocations; a chunk of input rows and its temporaries take about 2.5 MB either way,
-    where an (n_steps, 6) input alone was 19 MB for the longer run)."""
+def test_memory_follows_the_records(machine, monkeypatch):
+    """Inputs as a function of time are evaluated chunk by chunk (machine.CHUNK_STEPS steps, here
+    2000 so that 10 chunks take few steps): 10x the steps at the same number of records
+    allocates under 0.5 MB more (peak measured by tracemalloc, which traces numpy's allocations),
+    where an (n_steps, 6) input alone would add 1.7 MB."""
     volts = lambda t: np.tile([1.0, -1.0, 0.5, 0.0, 2.0, -2.0], (len(t), 1))    # noqa: E731
-    machine.simulate(volts, 1e-4, n_steps=100, record_every=10)
+    machine.simulate(volts, 1e-4, n_steps=100, options=RunOptions(record_every=10))
+    chunk = 2000
+    monkeypatch.setattr(machine_module, "CHUNK_STEPS", chunk)
 
     def peak(n_steps, record_every):
+        options = RunOptions(record_every=record_every, progress=False)
         tracemalloc.start()
-        machine.simulate(volts, 1e-4, n_steps=n_steps, record_every=record_every)
+        machine.simulate(volts, 1e-4, n_steps=n_steps, options=options)
         _, top = tracemalloc.get_traced_memory()
         tracemalloc.stop()
         return top
 
-    small, large = peak(40000, 200), peak(400000, 2000)
+    small, large = peak(2 * chunk, 20), peak(20 * chunk, 200)          # 201 records each
+    assert (20 - 2) * chunk * 6 * 8 > 3 * 5e5          # what an input of every step would add, against the bound
     assert large - small < 5e5, (small, large)
 
 
@@ -294,8 +315,8 @@ def test_records_stream_to_disk(machine, tmp_path):
     """With records_to the records go into .npy files as the run goes; the result's arrays are
     views of them, equal to an in-memory run's."""
     volts = np.tile([1.0, -1.0, 0.5, 0.0, 2.0, -2.0], (300, 1))
-    in_memory = machine.simulate(volts, DT, record_every=7)
-    streamed = machine.simulate(volts, DT, record_every=7, records_to=tmp_path / "long" / "run")
+    in_memory = machine.simulate(volts, DT, options=RunOptions(record_every=7))
+    streamed = machine.simulate(volts, DT, options=RunOptions(record_every=7, records_to=tmp_path / "long" / "run"))
     assert isinstance(streamed.x.base, np.memmap) or isinstance(streamed.x, np.memmap)
     for name, series in in_memory.arrays().items():
         np.testing.assert_array_equal(getattr(streamed, name), series, err_msg=name)
@@ -344,7 +365,8 @@ def test_unwritable_cache_falls_back_with_a_warning(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("")
     env = dict(os.environ, STEWART_SIM_CACHE_DIR=str(blocker / "cache"))
-    code = "from stewart_sim import Model; m = Model(); print(m.leg_lengths(m.params.home_pose)[0])"
+    code = ("from stewart_sim import Model, presets; m = Model(params=presets.paper.params()); "
+            "print(m.leg_lengths(m.params.home_pose)[0])")
     done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     assert "not writable" in done.stderr and float(done.stdout) == pytest.approx(0.26718, abs=1e-5)
@@ -352,15 +374,34 @@ def test_unwritable_cache_falls_back_with_a_warning(tmp_path):
 
 # -- 2. output folders that mix runs -------------------------------------------------------------
 FAST = ["--electrical", "static", "--dt", "5e-4"]
+MANIFEST = files.RunFolder.MANIFEST
+
+
+def stand_in_figures(folder, stem, series, formats=("png",), dpi=None, kinds=tuple(plots.FIGURE_KINDS)):
+    """viz.plots.write_figures without drawing: a small file under each figure's own name
+    (plots.figure_names), so that a run's set of files is the one it writes with its figures."""
+    paths = [folder.path(name) for name in plots.figure_names(stem, formats, kinds)]
+    for path in paths:
+        path.write_bytes(b"stand-in figure " + stem.encode())
+    return paths
+
+
+@pytest.fixture
+def no_drawing(monkeypatch):
+    monkeypatch.setattr(runs, "write_figures", stand_in_figures)
 
 
 def _set_of(folder):
     """The files of the run in place, as its manifest lists them, and that manifest's run id."""
-    manifest = json.loads((folder / "stewart-sim-run.json").read_text())
+    manifest = json.loads((folder / MANIFEST).read_text())
     return set(manifest["files"]), manifest["run_id"]
 
 
-def test_failed_simulate_keeps_the_older_set_and_its_own_records(tmp_path, capsys):
+def _contents(folder):
+    return {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
+
+
+def test_failed_simulate_keeps_the_older_set_and_its_own_records(tmp_path, capsys, no_drawing):
     """A failed simulate left its params.json beside an older run's CSV and NPZ, and kept
     nothing of what it computed."""
     good = tmp_path / "run.toml"
@@ -368,10 +409,11 @@ def test_failed_simulate_keeps_the_older_set_and_its_own_records(tmp_path, capsy
                     '[run]\ndt = 5e-4\nduration = 0.05\n')
     out = tmp_path / "out"
     assert cli.main(["simulate", str(good), "--out", str(out)]) == 0
-    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    before = _contents(out)
+    assert "run.png" in before
     good.write_text(good.read_text().replace("voltage = [1, 1, 1, 1, 1, 1]", "voltage = [1e9, 1e9, 1e9, 1e9, 1e9, 1e9]"))
     assert cli.main(["simulate", str(good), "--out", str(out)]) == 1
-    after = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    after = _contents(out)
     assert after == before
     [partial] = [p for p in out.iterdir() if p.name.startswith("partial-")]
     assert {"run.params.json", "run.csv", "run.npz", "PARTIAL.txt"} <= {p.name for p in partial.iterdir()}
@@ -380,111 +422,267 @@ def test_failed_simulate_keeps_the_older_set_and_its_own_records(tmp_path, capsy
     assert "end stop" in (partial / "PARTIAL.txt").read_text()
 
 
-def test_a_smaller_run_removes_the_files_of_the_bigger_one(tmp_path):
+@pytest.fixture(scope="module")
+def old_set(tmp_path_factory):
+    """A folder holding the complete set of `experiments 1 2 3 --omega 3` (stand-in figures),
+    copied by each test that needs an older run in place (copy2 keeps the sizes and mtimes the
+    manifest's stamps record)."""
+    folder = tmp_path_factory.mktemp("old") / "out"
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(runs, "write_figures", stand_in_figures)
+        assert cli.main(["experiments", "1", "2", "3", *FAST, "--omega", "3", "--out", str(folder)]) == 0
+    return folder
+
+
+def _copy_of(old_set, tmp_path):
     out = tmp_path / "out"
-    assert cli.main(["experiments", "1", "2", *FAST, "--out", str(out)]) == 0
-    assert (out / "experiment_2.csv").exists()
+    shutil.copytree(old_set, out)
+    return out
+
+
+def test_a_smaller_run_removes_the_files_of_the_bigger_one(old_set, tmp_path, no_drawing):
+    out = _copy_of(old_set, tmp_path)
+    assert (out / "experiment_2.csv").exists() and (out / "experiment_3_pose.png").exists()
     assert cli.main(["experiments", "1", *FAST, "--out", str(out)]) == 0
-    files, _ = _set_of(out)
-    assert not (out / "experiment_2.csv").exists() and "experiment_2.csv" not in files
-    assert {p.name for p in out.iterdir() if p.is_file() and not p.name.startswith(".")} == files | {
-        "stewart-sim-run.json"}
-
-
-INTERRUPTED = textwrap.dedent("""
-    import sys
-    from stewart_sim import cli
-    sys.exit(cli.main(["experiments", "1", "2", "3", "--electrical", "static", "--dt", "2e-5",
-                       "--omega", sys.argv[2], "--out", sys.argv[1]]))
-""")
-
-
-def _start(out, omega):
-    return subprocess.Popen([sys.executable, "-c", INTERRUPTED, str(out), str(omega)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    files_, _ = _set_of(out)
+    for n in (2, 3):
+        assert not (out / f"experiment_{n}.csv").exists() and f"experiment_{n}.csv" not in files_
+    assert {p.name for p in out.iterdir() if p.is_file() and not p.name.startswith(".")} == files_ | {MANIFEST}
 
 
 def _omega_of_every_file(out):
     """The omega of params.json and of every experiment's NPZ in the folder's set."""
-    files, _ = _set_of(out)
+    files_, _ = _set_of(out)
     omegas = {json.loads((out / "params.json").read_text())["omega_rad_s"]}
-    for name in files:
+    for name in files_:
         if name.endswith(".npz"):
             with np.load(out / name) as data:
                 omegas.add(float(data["omega"]))
-    return files, omegas
+    return files_, omegas
 
 
-@pytest.mark.parametrize("delay", [0.1, 2.0, 4.0])
-def test_sigint_mid_run_leaves_one_consistent_set(tmp_path, delay):
+def _no_staging(out):
+    return not [p for p in out.iterdir() if p.name.startswith(".staging-")]
+
+
+@pytest.mark.parametrize("when", ["experiment 1 (", "experiment 2 ("])
+def test_sigint_mid_run_leaves_one_consistent_set(old_set, tmp_path, monkeypatch, no_drawing, when):
     """A SIGINT in the middle of `experiments` left experiments 1-2 of the new run beside 3 and
-    cost.csv of the old.  Interrupted at several points after the run starts (each experiment
-    takes about 2 s here), the folder holds the old set whole, and the new run's files are kept
-    under partial-<run id>."""
-    out = tmp_path / "out"
-    assert cli.main(["experiments", "1", "2", "3", *FAST, "--omega", "3", "--out", str(out)]) == 0
+    cost.csv of the old.  A real SIGINT, sent to this process as an experiment starts (the first:
+    only the new params.json staged; the second: experiment 1's files staged too): exit 130, the
+    folder holds the old set whole, and the new run's files are kept under partial-<run id>."""
+    out = _copy_of(old_set, tmp_path)
     old_files, old_omegas = _omega_of_every_file(out)
-    proc = _start(out, 2.5)
-    assert "experiment 1 (" in proc.stderr.readline()         # the run has started
-    time.sleep(delay)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=600)
-    files, omegas = _omega_of_every_file(out)
-    if proc.returncode == 0:                 # it finished before the signal: the new set, whole
-        assert omegas == {2.5}
-    else:
-        assert proc.returncode == 130, err
-        assert files == old_files and omegas == old_omegas == {3.0}
-        [partial] = [p for p in out.iterdir() if p.name.startswith("partial-")]
-        assert "KeyboardInterrupt" in (partial / "PARTIAL.txt").read_text()
-        assert (partial / "params.json").is_file()
-    assert not [p for p in out.iterdir() if p.name.startswith(".staging-")]
+    old_bytes = _contents(out)
+    log = cli._log
+
+    def interrupt_at(line):
+        log(line)
+        if line.startswith(when):
+            os.kill(os.getpid(), signal.SIGINT)
+    monkeypatch.setattr(cli, "_log", interrupt_at)
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert cli.main(["experiments", "1", "2", "3", *FAST, "--omega", "2.5", "--out", str(out)]) == 130
+    files_, omegas = _omega_of_every_file(out)
+    assert files_ == old_files and omegas == old_omegas == {3.0} and _contents(out) == old_bytes
+    [partial] = [p for p in out.iterdir() if p.name.startswith("partial-")]
+    assert "KeyboardInterrupt" in (partial / "PARTIAL.txt").read_text()
+    staged = {p.name for p in partial.iterdir()}
+    assert "params.json" in staged and ("experiment_1.npz" in staged) == (when == "experiment 2 (")
+    assert _no_staging(out)
 
 
-def test_two_concurrent_runs_leave_one_consistent_set(tmp_path):
+def test_sigint_during_the_commit_waits_for_the_new_set(old_set, tmp_path, monkeypatch, no_drawing):
+    """A SIGINT while the files move into place (sent as the commit starts) is held until they
+    are all there: exit 130, the new set whole and the old run's other files gone (experiment 1
+    replacing experiments 1-3), nothing staged, no partial folder."""
+    out = _copy_of(old_set, tmp_path)
+    stale_files = files.RunFolder._stale_files
+
+    def interrupted(self):
+        os.kill(os.getpid(), signal.SIGINT)
+        return stale_files(self)
+    monkeypatch.setattr(files.RunFolder, "_stale_files", interrupted)
+    assert cli.main(["experiments", "1", *FAST, "--omega", "2.5", "--out", str(out)]) == 130
+    files_, omegas = _omega_of_every_file(out)
+    assert omegas == {2.5} and "experiment_1.npz" in files_ and not any("experiment_2" in f for f in files_)
+    assert {p.name for p in out.iterdir() if not p.name.startswith(".")} == files_ | {MANIFEST}
+    assert _no_staging(out)
+
+
+SCRIPT = textwrap.dedent("""
+    import sys, time
+    from pathlib import Path
+    from stewart_sim.app import cli, runs
+    from stewart_sim.io import files
+    from stewart_sim.viz import plots
+
+    def stand_in_figures(folder, stem, series, formats=("png",), dpi=None, kinds=tuple(plots.FIGURE_KINDS)):
+        paths = [folder.path(name) for name in plots.figure_names(stem, formats, kinds)]
+        for path in paths:
+            path.write_bytes(b"stand-in figure " + stem.encode())
+        return paths
+    runs.write_figures = stand_in_figures
+    out, omega, sync = sys.argv[1:4]
+    commit = files.RunFolder.commit
+
+    def together(self):                    # wait (up to 2 min) for the other run to be ready too
+        Path(sync, f"ready-{omega}").touch()
+        deadline = time.monotonic() + 120
+        while len(list(Path(sync).glob("ready-*"))) < 2 and time.monotonic() < deadline:
+            time.sleep(0.005)
+        return commit(self)
+    files.RunFolder.commit = together
+    sys.exit(cli.main(["experiments", "1", "2", "--electrical", "static", "--dt", "5e-4",
+                       "--omega", omega, "--out", out]))
+""")
+
+
+def test_two_concurrent_runs_leave_one_consistent_set(tmp_path, monkeypatch, no_drawing):
     """Two runs into one folder at once used to interleave: the folder holds the complete set of
-    one of them."""
-    out = tmp_path / "out"
-    procs = [_start(out, omega) for omega in (2.0, 2.5)]
-    for proc in procs:
+    one of them.  One run in a process of its own, one in this process; each is held, once it has
+    staged every file, until the other has too, and then both commit at the same moment."""
+    out, sync = tmp_path / "out", tmp_path / "sync"
+    sync.mkdir()
+    proc = subprocess.Popen([sys.executable, "-c", SCRIPT, str(out), "2.0", str(sync)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    commit = files.RunFolder.commit
+
+    def together(self):
+        (sync / "ready-2.5").touch()
+        deadline = time.monotonic() + 120
+        while len(list(sync.glob("ready-*"))) < 2 and time.monotonic() < deadline:
+            time.sleep(0.005)
+        return commit(self)
+    monkeypatch.setattr(files.RunFolder, "commit", together)
+    try:
+        here = cli.main(["experiments", "1", "2", *FAST, "--omega", "2.5", "--out", str(out)])
         _, err = proc.communicate(timeout=600)
-        assert proc.returncode == 0, err
-    files, omegas = _omega_of_every_file(out)
+    finally:
+        proc.kill()
+    assert here == 0 and proc.returncode == 0, err
+    assert len(list(sync.glob("ready-*"))) == 2
+    files_, omegas = _omega_of_every_file(out)
     assert len(omegas) == 1 and omegas <= {2.0, 2.5}
     assert {"params.json", "cost.csv", "tracking.csv", "events.json"} | {
-        f"experiment_{n}{s}" for n in (1, 2, 3)
-        for s in (".csv", ".npz", ".png", "_pose.png", "_voltage.png", "_current.png")} == files
+        f"experiment_{n}{s}" for n in (1, 2)
+        for s in (".csv", ".npz", ".png", "_pose.png", "_voltage.png", "_current.png")} == files_
+    assert {p.name for p in out.iterdir() if not p.name.startswith(".")} == files_ | {MANIFEST}
+
+
+# -- 2. a previous run's manifest, edited or stale, removes nothing but that run's own files --------
+TINY = ('[model]\nelectrical = "static"\n[input]\nkind = "voltage"\nvoltage = [1, 1, 1, 1, 1, 1]\n'
+        '[run]\ndt = 5e-4\nduration = 0.005\n[output]\nplot = false\n')
+
+
+def _tiny_run(tmp_path, out, stem="run"):
+    """`simulate` of a 10-step open-loop run into ``out`` (stem.csv, .npz, .params.json,
+    .events.json); its exit code."""
+    path = tmp_path / f"{stem}.toml"
+    path.write_text(TINY)
+    return cli.main(["simulate", str(path), "--out", str(out)])
+
+
+def _edit_manifest(out, edit):
+    manifest = json.loads((out / MANIFEST).read_text())
+    edit(manifest)
+    (out / MANIFEST).write_text(json.dumps(manifest))
+
+
+def _stamp(path):
+    info = os.stat(path)
+    return [info.st_size, info.st_mtime_ns]
+
+
+def test_an_edited_manifest_cannot_remove_files_outside_the_folder(tmp_path):
+    """A manifest listing "../victim.txt" and an absolute path, with stamps that match them, made
+    the next run delete them: only plain names in the folder are a previous run's files."""
+    out = tmp_path / "out"
+    assert _tiny_run(tmp_path, out) == 0
+    victim = tmp_path / "victim.txt"
+    victim.write_text("not a run's file\n")
+    elsewhere = tmp_path / "elsewhere" / "absolute.txt"
+    elsewhere.parent.mkdir()
+    elsewhere.write_text("nor this one\n")
+
+    def add_victims(manifest):
+        for name, path in (("../victim.txt", victim), (str(elsewhere), elsewhere)):
+            manifest["files"].append(name)
+            manifest["stamps"][name] = _stamp(path)
+    _edit_manifest(out, add_victims)
+    assert _tiny_run(tmp_path, out, "other") == 0
+    assert victim.read_text() == "not a run's file\n" and elsewhere.read_text() == "nor this one\n"
+    assert not (out / "run.csv").exists() and (out / "other.csv").exists()      # the run's own files did go
+    assert _no_staging(out)
+
+
+@pytest.mark.parametrize("text", ['{"files": 5}', '{"files": ["run.csv"], "stamps": [1, 2]}', "[1, 2, 3]",
+                                  '{"run_id": "x"', ""])
+def test_a_malformed_manifest_is_ignored(tmp_path, text):
+    """A manifest that is not the one a run writes (a number for the files, a list for the stamps,
+    not an object, not JSON, empty) is no list of files to remove: the run completes (exit 0),
+    leaves nothing staged and writes a manifest of its own."""
+    out = tmp_path / "out"
+    assert _tiny_run(tmp_path, out) == 0
+    (out / MANIFEST).write_text(text)
+    assert _tiny_run(tmp_path, out, "other") == 0
+    assert _no_staging(out) and (out / "run.csv").exists()          # no manifest: nothing known to remove
+    files_, _ = _set_of(out)
+    assert "other.csv" in files_ and all((out / name).is_file() for name in files_)
+
+
+def test_a_file_the_user_replaced_is_not_removed(tmp_path):
+    """The manifest stamps each file with its size and mtime; a previous run's file replaced by
+    the user (the same name, other content: another size, or the same size written later) is the
+    user's: the next run removes the previous run's other files, not those."""
+    out = tmp_path / "out"
+    assert _tiny_run(tmp_path, out) == 0
+    manifest = json.loads((out / MANIFEST).read_text())
+    assert manifest["stamps"] == {name: _stamp(out / name) for name in manifest["files"]}
+    (out / "run.csv").write_text("t_s,my own notes\n0,kept\n")
+    npz = out / "run.npz"
+    size, mtime_ns = _stamp(npz)
+    npz.write_bytes(b"u" * size)                                  # the same size, written a second later
+    os.utime(npz, ns=(mtime_ns + 10**9, mtime_ns + 10**9))
+    assert _tiny_run(tmp_path, out, "other") == 0
+    assert (out / "run.csv").read_text() == "t_s,my own notes\n0,kept\n" and npz.read_bytes() == b"u" * size
+    assert not (out / "run.params.json").exists() and not (out / "run.events.json").exists()
+    files_, _ = _set_of(out)
+    assert "run.csv" not in files_ and "other.csv" in files_
 
 
 @pytest.mark.parametrize("rtol, atol", [(5e-324, 1e-12), (0.0, 1e-12), (1e-6, 0.0), (np.nan, 1e-12), (2.0, 1e-12)])
 def test_solve_ivp_tolerances_are_checked(machine, rtol, atol):
     """A relative tolerance below double precision made LSODA grind for minutes on 2 GB."""
     with pytest.raises(ValueError, match="rtol"):
-        machine.simulate(np.zeros((2, 6)), DT, method="LSODA", rtol=rtol, atol=atol)
+        machine.simulate(np.zeros((2, 6)), DT, options=RunOptions(method="LSODA", rtol=rtol, atol=atol))
 
 
-def test_solve_ivp_never_grinds():
+def test_solve_ivp_never_grinds(machine, monkeypatch):
     """Steps under a nanosecond and absolute tolerances under 1e-15 are refused; a run that
     would take more than MAX_EVALUATIONS_PER_STEP evaluations in one step (1e200 V) stops with
-    the step and why (it used to grind for hours)."""
-    from stewart_sim.machine import MAX_EVALUATIONS_PER_STEP, SimulationError
-    machine = Machine(Model(), electrical="static")
+    the step and why (it used to grind for hours).  The guard is checked with its limit set to
+    500 evaluations (the default 100000 takes as many Python calls of the derivative)."""
+    assert machine_module.MAX_EVALUATIONS_PER_STEP == 100000
     with pytest.raises(ValueError, match="dt must be a number of seconds >= 1e-09"):
-        machine.simulate(np.ones((3, 6)), 5e-324, method="LSODA")
+        machine.simulate(np.ones((3, 6)), 5e-324, options=RunOptions(method="LSODA"))
     with pytest.raises(ValueError, match="atol a finite number >= 1e-15"):
-        machine.simulate(np.ones((3, 6)), 1e-4, method="LSODA", atol=1e-300)
-    with pytest.raises(SimulationError, match=f"more than {MAX_EVALUATIONS_PER_STEP} evaluations in one step"):
+        machine.simulate(np.ones((3, 6)), 1e-4, options=RunOptions(method="LSODA", atol=1e-300))
+    monkeypatch.setattr(machine_module, "MAX_EVALUATIONS_PER_STEP", 500)
+    with pytest.raises(SimulationError, match="more than 500 evaluations in one step") as info:
         with np.errstate(all="ignore"):
-            machine.simulate(np.full((3, 6), 1e200), 1e-4, method="RK45")
+            machine.simulate(np.full((3, 6), 1e200), 1e-4, options=RunOptions(method="RK45"))
+    assert info.value.step == 0 and len(info.value.result.t) == 1
 
 
 def test_read_only_inputs_are_copied_not_compiled_apart():
     """A read-only pose is copied where it enters, so compiled code sees the one array type it
     was compiled (and cached) for; an empty batch of poses is refused by name."""
-    from stewart_sim.checks import real_array
-    x = Model().params.home_pose
+    from stewart_sim.core.checks import real_array
+    model = Model(params=P)
+    x = np.array(model.params.home_pose)
     x.setflags(write=False)
     assert real_array("x", x).flags.writeable
-    np.testing.assert_array_equal(Model().leg_lengths(x), Model().leg_lengths(x.copy()))
+    np.testing.assert_array_equal(model.leg_lengths(x), model.leg_lengths(x.copy()))
     with pytest.raises(ValueError, match=r"x must have shape \(n >= 1, 6\)"):
-        Model().leg_lengths(np.zeros((0, 6)))
+        model.leg_lengths(np.zeros((0, 6)))

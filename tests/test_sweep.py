@@ -1,9 +1,12 @@
-"""Sweeps and Monte Carlo (stewart_sim.sweep): each row equals the run built by hand from its
-values, local threads and a Dask cluster give the same table to the bit, an interrupted sweep
-resumes with only its missing runs, samples are reproducible, bad definitions are refused by key.
+"""Sweeps and Monte Carlo (stewart_sim.app.sweep): each row equals the run built by hand from
+its values, local threads and a Dask cluster give the same table to the bit, an interrupted
+sweep resumes with only its missing runs, samples are reproducible, bad definitions are refused
+by key.
 
-The paper's machine, electrical "static", dt 5e-4 s, 0.6 s runs (past runs.TRANSIENT_S, so
-that the tracking error after the transient is tested too)."""
+The paper's machine, electrical "static", dt 5e-4 s, 0.6 s runs (past metrics.TRANSIENT_S, so
+that the tracking error after the transient is tested too).  The sweep figure (sweep.png) is
+drawn where a test checks it; the other sweeps say [output] plot = false (not part of the
+sweep's definition: the same digest, the same sweep.csv)."""
 import dataclasses
 import math
 import sys
@@ -11,14 +14,19 @@ import sys
 import numpy as np
 import pytest
 
-from stewart_sim import Machine, Model, Params, runs, sweep
-from stewart_sim.checks import ArgumentError
-from stewart_sim.config import ConfigError
-from stewart_sim.controllers import LegLoop
-from stewart_sim.metrics import cost
+from stewart_sim import Machine, Model, RunOptions
+from stewart_sim.analysis.metrics import METRICS, TRANSIENT_S, cost
+from stewart_sim.app import runs, sweep
+from stewart_sim.app.config import default_record_every
+from stewart_sim.app.sweep import execute
+from stewart_sim.app.sweep.plan import PARTIAL_NAME
+from stewart_sim.core.errors import ArgumentError, ConfigError
+from stewart_sim.machine.controllers import LegLoop
+from stewart_sim.presets import paper
 
 DT, DURATION = 5e-4, 0.6
-N_STEPS, RECORD_EVERY = 1200, 2          # runs.default_record_every(5e-4) = 2
+N_STEPS, RECORD_EVERY = 1200, 2
+assert default_record_every(DT) == RECORD_EVERY
 BASE = f"""
 [model]
 electrical = "static"
@@ -53,6 +61,7 @@ samples = 6
 "params.platform_mass" = {distribution = "normal", mean = 1.1324, std = 0.05}
 "params.motor_resistance" = {distribution = "uniform", low = 0.6, high = 0.8}
 """
+NO_PLOT = "\n[output]\nplot = false\n"
 TRACKED = ["E_mm", "rms_error_mm", "max_error_mm", "peak_voltage_V", "peak_current_A", "peak_thrust_N",
            *(f"final_l{i}_mm" for i in range(1, 7))]
 
@@ -65,9 +74,9 @@ def _file(tmp_path, text, name="sweep.toml"):
 
 @pytest.fixture(scope="module")
 def product(tmp_path_factory):
-    """The 2 x 2 product sweep run locally: (file, outcome, sweep.csv text)."""
+    """The 2 x 2 product sweep run locally (no figure): (file, outcome, sweep.csv text)."""
     tmp = tmp_path_factory.mktemp("product")
-    path = _file(tmp, BASE + PRODUCT)
+    path = _file(tmp, BASE + PRODUCT + NO_PLOT)
     outcome = sweep.run_sweep(path, out=tmp / "local", workers=2)
     return path, outcome, (tmp / "local" / "sweep.csv").read_text()
 
@@ -80,7 +89,7 @@ def _by_hand(machine, result, tracking):
     m["peak_thrust_N"] = machine.actuator.K_t / machine.actuator.K_a * m["peak_current_A"]
     m.update({f"final_l{i + 1}_mm": 1e3 * (lengths[-1, i] - home[i]) for i in range(6)})
     if tracking:
-        keep = result.t >= runs.TRANSIENT_S
+        keep = result.t >= TRANSIENT_S
         error = (lengths - result.reference)[keep]
         m.update(E_mm=cost(lengths, result.reference), rms_error_mm=1e3 * np.sqrt(np.mean(error**2)),
                  max_error_mm=1e3 * np.abs(error).max())
@@ -93,11 +102,11 @@ def test_product_rows_equal_runs_built_by_hand(product):
     expected = [(1.0, 2e4), (1.0, 4e4), (1.5, 2e4), (1.5, 4e4)]       # itertools.product order
     assert [(r["params.platform_mass"], r["controller.kp"]) for r in outcome.rows] == expected
     assert [r["run"] for r in outcome.rows] == [0, 1, 2, 3]
-    for row, (mass, kp) in zip(outcome.rows, expected):
-        model = Model("A", "exact", "lumped", dataclasses.replace(Params.paper(), platform_mass=mass))
-        machine = Machine(model, "static", LegLoop(kp=kp))
+    for row, (mass, kp) in zip(outcome.rows, expected, strict=True):
+        model = Model("A", "exact", "lumped", params=dataclasses.replace(paper.params(), platform_mass=mass))
+        machine = Machine(model, "static")
         result = machine.track(runs.experiment_trajectory(model, 2, math.pi), DT, controller=LegLoop(kp=kp),
-                               n_steps=N_STEPS, record_every=RECORD_EVERY)
+                               n_steps=N_STEPS, options=RunOptions(record_every=RECORD_EVERY))
         hand = _by_hand(machine, result, tracking=True)
         assert row["status"] == "ok" and row["end_stop_legs"] == 0
         for key in TRACKED:                       # the same computation: equal to rounding, 1e-12 relative
@@ -108,8 +117,8 @@ def test_product_rows_equal_runs_built_by_hand(product):
     assert lines[0].split(",")[:4] == ["run", "params.platform_mass", "controller.kp", "status"]
     assert len(lines) == 5 and [line.split(",")[0] for line in lines[1:]] == ["0", "1", "2", "3"]
     out = outcome.written[0].parent
-    assert {p.name for p in outcome.written} == {"sweep.csv", "sweep.json", "sweep.png"}
-    assert not (out / sweep.PARTIAL_NAME).exists()
+    assert {p.name for p in outcome.written} == {"sweep.csv", "sweep.json"}        # plot = false: no sweep.png
+    assert not (out / PARTIAL_NAME).exists()
 
 
 def test_dask_cluster_gives_the_same_table(product, tmp_path):
@@ -125,16 +134,16 @@ def test_dask_cluster_gives_the_same_table(product, tmp_path):
 
 
 def test_monte_carlo_is_reproducible_and_equals_simulate_by_hand(tmp_path):
-    path = _file(tmp_path, VOLTAGE + "[sweep]\n" + RANDOM)
+    path = _file(tmp_path, VOLTAGE + NO_PLOT + "[sweep]\n" + RANDOM)
     outcome = sweep.run_sweep(path, out=tmp_path / "a", workers=2)
     assert outcome.plan.kind == "monte-carlo" and len(outcome.rows) == 6 and outcome.failed == 0
     for i, row in enumerate(outcome.rows):          # sample i from its own stream, names in sorted order
         rng = np.random.default_rng(np.random.SeedSequence(2012, spawn_key=(i,)))
         resistance, mass = rng.uniform(0.6, 0.8), rng.normal(1.1324, 0.05)
         assert (row["params.platform_mass"], row["params.motor_resistance"]) == (mass, resistance)
-        params = dataclasses.replace(Params.paper(), platform_mass=mass, motor_resistance=resistance)
+        params = dataclasses.replace(paper.params(), platform_mass=mass, motor_resistance=resistance)
         machine = Machine(Model(params=params), "static")
-        result = machine.simulate(np.full((400, 6), 2.0), DT, record_every=RECORD_EVERY)
+        result = machine.simulate(np.full((400, 6), 2.0), DT, options=RunOptions(record_every=RECORD_EVERY))
         hand = _by_hand(machine, result, tracking=False)
         for key in hand:
             assert row[key] == pytest.approx(hand[key], rel=1e-12, abs=1e-12), key
@@ -145,10 +154,11 @@ def test_monte_carlo_is_reproducible_and_equals_simulate_by_hand(tmp_path):
     assert (tmp_path / "a" / "sweep.csv").read_text() == (tmp_path / "b" / "sweep.csv").read_text()
     assert again.rows == outcome.rows
     # sample i does not depend on how many are drawn; another seed draws others
-    fewer = sweep.plan_sweep(_file(tmp_path, VOLTAGE + "[sweep]\n" + RANDOM.replace("samples = 6", "samples = 3"),
-                                   "fewer.toml"))
+    fewer = sweep.plan_sweep(_file(tmp_path, VOLTAGE + NO_PLOT + "[sweep]\n" +
+                                   RANDOM.replace("samples = 6", "samples = 3"), "fewer.toml"))
     assert fewer.values == outcome.plan.values[:3] and fewer.digest != outcome.plan.digest
-    other = sweep.plan_sweep(_file(tmp_path, VOLTAGE + "[sweep]\n" + RANDOM.replace("2012", "7"), "other.toml"))
+    other = sweep.plan_sweep(_file(tmp_path, VOLTAGE + NO_PLOT + "[sweep]\n" + RANDOM.replace("2012", "7"),
+                                   "other.toml"))
     assert other.values[0] != outcome.plan.values[0]
 
 
@@ -163,14 +173,15 @@ def test_product_with_monte_carlo_and_failed_runs(tmp_path):
     assert rows[0]["params.platform_mass"] == rows[2]["params.platform_mass"] != rows[1]["params.platform_mass"]
     assert all(r["status"] == "ok" for r in rows[:2])
     for r in rows[2:]:
-        assert "end stop" in r["status"] and all(r[k] is None for k in sweep.METRICS)
-    assert (tmp_path / "out" / "sweep.png").stat().st_size > 0
+        assert "end stop" in r["status"] and all(r[k] is None for k in METRICS)
+    assert {p.name for p in outcome.written} == {"sweep.csv", "sweep.json", "sweep.png"}
+    assert (tmp_path / "out" / "sweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_an_interrupted_sweep_resumes_with_only_the_missing_runs(product, tmp_path, monkeypatch):
     path, _, reference = product
     out = tmp_path / "out"
-    real = sweep.run_one
+    real = execute.run_one                  # what the local threads call (sweep.runs.run_one)
     calls = []
 
     def interrupted(*args):
@@ -178,10 +189,10 @@ def test_an_interrupted_sweep_resumes_with_only_the_missing_runs(product, tmp_pa
         if len(calls) > 2:
             raise KeyboardInterrupt
         return real(*args)
-    monkeypatch.setattr(sweep, "run_one", interrupted)
+    monkeypatch.setattr(execute, "run_one", interrupted)
     with pytest.raises(KeyboardInterrupt):
         sweep.run_sweep(path, out=out, workers=2)
-    partial = out / sweep.PARTIAL_NAME
+    partial = out / PARTIAL_NAME
     kept = partial.read_text().splitlines()[2:]
     assert len(kept) == 2 and not (out / "sweep.csv").exists()
     done = {int(line.split(",")[0]) for line in kept}
@@ -189,7 +200,7 @@ def test_an_interrupted_sweep_resumes_with_only_the_missing_runs(product, tmp_pa
         f.write("3,1.5,40000.0,ok,1.0")
 
     ran = []
-    monkeypatch.setattr(sweep, "run_one", lambda *args: ran.append(args[2]) or real(*args))
+    monkeypatch.setattr(execute, "run_one", lambda *args: ran.append(args[2]) or real(*args))
     outcome = sweep.run_sweep(path, out=out, workers=2)
     assert sorted(ran) == sorted(set(range(4)) - done) and outcome.reused == 2 and outcome.computed == 2
     assert (out / "sweep.csv").read_text() == reference and not partial.exists()
@@ -197,11 +208,11 @@ def test_an_interrupted_sweep_resumes_with_only_the_missing_runs(product, tmp_pa
     # a changed definition does not reuse the rows of the old one
     with pytest.raises(KeyboardInterrupt):
         calls.clear()
-        monkeypatch.setattr(sweep, "run_one", interrupted)
+        monkeypatch.setattr(execute, "run_one", interrupted)
         sweep.run_sweep(path, out=out, workers=1)
-    changed = _file(tmp_path, BASE.replace("number = 2", "number = 1") + PRODUCT, "changed.toml")
+    changed = _file(tmp_path, BASE.replace("number = 2", "number = 1") + PRODUCT + NO_PLOT, "changed.toml")
     ran.clear()
-    monkeypatch.setattr(sweep, "run_one", lambda *args: ran.append(args[2]) or real(*args))
+    monkeypatch.setattr(execute, "run_one", lambda *args: ran.append(args[2]) or real(*args))
     outcome = sweep.run_sweep(changed, out=out, workers=2)
     assert sorted(ran) == [0, 1, 2, 3] and outcome.reused == 0
 

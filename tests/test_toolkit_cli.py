@@ -1,6 +1,11 @@
 """The toolkit from the command line and the TOML: your own platform under every command, the
 analyses' files checked against independent computations, experiments with model-based
-controllers, and TOML errors that name the file and the key."""
+controllers, and TOML errors that name the file and the key.
+
+Figures cost more than the runs they show: they are drawn for real where a test checks the
+figure file (workspace, identify, the animation); elsewhere the figure writers of the
+app are replaced by recorders (``figures_requested``, ``pngs_requested``) that keep what they
+were asked to draw, and the test checks that."""
 import csv
 import json
 from pathlib import Path
@@ -8,10 +13,37 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from stewart_sim import Model, Params, cli, workspace
-from stewart_sim.config import ConfigError, load_config
+from stewart_sim import Model, Params
+from stewart_sim.analysis import workspace
+from stewart_sim.analysis.linearization import linearize_machine
+from stewart_sim.app import cli, commands, runs
+from stewart_sim.app.config import load_config
+from stewart_sim.core.errors import ConfigError
+from stewart_sim.presets import paper
 
 FAST = ["--electrical", "static", "--dt", "5e-4"]
+
+
+@pytest.fixture
+def figures_requested(monkeypatch):
+    """The run figures of simulate and experiments (viz.plots.write_figures, as app.runs calls
+    it) recorded, not drawn: [(stem, series, formats)]."""
+    calls = []
+
+    def record(folder, stem, series, formats=("png",), dpi=None, kinds=None):
+        calls.append((stem, series, tuple(formats)))
+        return []
+    monkeypatch.setattr(runs, "write_figures", record)
+    return calls
+
+
+@pytest.fixture
+def pngs_requested(monkeypatch):
+    """The analysis commands' figures (viz.plots.save_png, as app.commands calls it) recorded,
+    not rendered: [(figure, file name)]."""
+    calls = []
+    monkeypatch.setattr(commands, "save_png", lambda fig, path, dpi=120: calls.append((fig, Path(path).name)))
+    return calls
 
 
 @pytest.fixture(scope="module")
@@ -29,13 +61,13 @@ def _rows(path):
 def test_own_platform_from_the_toml_is_the_circular_layout(examples):
     config = load_config(examples / "my_platform.toml")
     p = config.machine.model.params
-    expected = Params.circular(0.5, 0.3, 20.0, 30.0, 0.6, 20.0, [0.45, 0.45, 0.9], lower_leg_length=0.5,
-                               upper_leg_length=0.2, stroke=0.05, leg_travel=0.05)
+    expected = Params.circular(0.5, 0.3, 20.0, 30.0, 0.6, 20.0, [0.45, 0.45, 0.9], like=paper.params(),
+                               lower_leg_length=0.5, upper_leg_length=0.2, stroke=0.05, leg_travel=0.05)
     assert p == expected
     assert config.controller.sample_period == 1e-3 and config.trajectory.end_time == pytest.approx(1.1)
 
 
-def test_simulate_own_platform_tracks_its_trajectory(examples, tmp_path):
+def test_simulate_own_platform_tracks_its_trajectory(examples, tmp_path, figures_requested):
     assert cli.main(["simulate", str(examples / "my_platform.toml"), "--out", str(tmp_path)]) == 0
     rows = _rows(tmp_path / "my_platform.csv")
     run = "exact-computed-torque"
@@ -46,45 +78,50 @@ def test_simulate_own_platform_tracks_its_trajectory(examples, tmp_path):
     assert moved > 30.0 and error < 0.05          # a 40 mm move tracked within 50 um (measured 3 um)
     record = json.loads((tmp_path / "my_platform.params.json").read_text())
     assert record["controller"]["kind"] == "computed-torque"
+    assert [(stem, list(series.results)) for stem, series, _ in figures_requested] == [("my_platform", [run])]
 
 
 def test_workspace_command_writes_the_volume_of_the_api(examples, tmp_path):
     assert cli.main(["workspace", str(examples / "my_platform.toml"), "--out", str(tmp_path)]) == 0
-    record = json.loads((tmp_path / "my_platform.json").read_text())["workspace"]
+    record = json.loads((tmp_path / "my_platform.json").read_text())          # flat: the summary's keys on top
     direct = workspace.constant_orientation(load_config(examples / "my_platform.toml").machine.model)
     assert record["volume_m3"] == direct.volume and record["volume_error_m3"] < 0.005 * direct.volume
+    assert record["command"] == "workspace" and "kind" in record and "workspace" not in record
     assert (tmp_path / "my_platform.png").stat().st_size > 1000 and (tmp_path / "my_platform.csv").exists()
 
 
-def test_size_command_table_and_voltage_replay(examples, tmp_path):
+def test_size_command_table_and_voltage_replay(examples, tmp_path, pngs_requested):
     assert cli.main(["size", str(examples / "my_platform.toml"), "--out", str(tmp_path)]) == 0
     table = _rows(tmp_path / "my_platform_sizing.csv")
     assert len(table) == 6
     series = np.genfromtxt(tmp_path / "my_platform.csv", delimiter=",", names=True)
     assert len(series) == 1101          # 1.1 s at 1 ms, both ends
-    for name in ("my_platform.json", "my_platform.png"):
-        assert (tmp_path / name).exists()
+    assert (tmp_path / "my_platform.json").exists()
+    [(figure, name)] = pngs_requested                     # its figure (not rendered here: identify's is)
+    assert name == "my_platform.png" and len(figure.axes) > 0
 
 
-def test_linearize_command_modes_and_matrices(examples, tmp_path):
+def test_linearize_command_modes_and_matrices(examples, tmp_path, pngs_requested):
     assert cli.main(["linearize", str(examples / "my_platform.toml"), "--out", str(tmp_path)]) == 0
     A = np.genfromtxt(tmp_path / "my_platform_A.csv", delimiter=",", skip_header=1)[:, 1:]
     config = load_config(examples / "my_platform.toml")
-    assert np.allclose(A, config.machine.linearize().A, rtol=1e-12, atol=0)
+    assert np.allclose(A, linearize_machine(config.machine).A, rtol=1e-12, atol=0)
     modes = _rows(tmp_path / "my_platform_modes.csv")
     assert len(modes) >= 6 and (tmp_path / "my_platform_bode.csv").exists()
+    assert [name for _, name in pngs_requested] == ["my_platform.png"]
 
 
-def test_forward_kinematics_command_inverts_the_file(examples, tmp_path):
+def test_forward_kinematics_command_inverts_the_file(examples, tmp_path, pngs_requested):
     assert cli.main(["forward-kinematics", str(examples / "forward_kinematics.toml"), "--out", str(tmp_path)]) == 0
     data = np.genfromtxt(tmp_path / "forward_kinematics_poses.csv", delimiter=",", names=True)
     poses = np.column_stack([data[name] for name in data.dtype.names[1:]])
     lengths = np.genfromtxt(examples / "leg_lengths.csv", delimiter=",", skip_header=1)[:, 1:] * 1e-3
     # independent: inverse kinematics of the written poses gives the file's lengths (written to 12 digits)
-    assert np.abs(Model().leg_lengths(poses) - lengths).max() < 1e-9
+    assert np.abs(Model(params=paper.params()).leg_lengths(poses) - lengths).max() < 1e-9
+    assert [name for _, name in pngs_requested] == ["forward_kinematics_poses.png"]
 
 
-def test_analysis_commands_of_one_file_keep_each_others_files(examples, tmp_path):
+def test_analysis_commands_of_one_file_keep_each_others_files(examples, tmp_path, pngs_requested):
     """Without --out each analysis writes into <[output] dir>/<command>."""
     config_path = tmp_path / "mine.toml"
     config_path.write_text((examples / "my_platform.toml").read_text().replace(
@@ -95,7 +132,7 @@ def test_analysis_commands_of_one_file_keep_each_others_files(examples, tmp_path
     assert (tmp_path / "out" / "linearize" / "mine_A.csv").exists()
 
 
-def test_experiments_with_model_based_controllers(tmp_path):
+def test_experiments_with_model_based_controllers(tmp_path, figures_requested):
     plain, both = tmp_path / "plain", tmp_path / "both"
     assert cli.main(["experiments", "2", *FAST, "--out", str(plain)]) == 0
     assert cli.main(["experiments", "2", *FAST, "--controller", "computed-torque", "--out", str(both)]) == 0
@@ -107,6 +144,8 @@ def test_experiments_with_model_based_controllers(tmp_path):
     assert tracking["Sim-A-computed-torque"] < tracking["Sim-A"] / 10
     header = (both / "experiment_2.csv").read_text().splitlines()[0].split(",")
     assert "reference_l1_mm" in header and "Sim-A-computed-torque_l1_integrated_mm" in header
+    [_, (stem, series, _)] = figures_requested             # the figures show the controller's runs too
+    assert stem == "experiment_2" and "Sim-A-computed-torque" in series.results
 
 
 @pytest.mark.parametrize("edit, key", [
@@ -135,12 +174,11 @@ def test_toml_errors_name_the_file_and_the_key(tmp_path, edit, key):
     command = "workspace" if "workspace" in edit else "linearize" if "linearize" in edit else "simulate"
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
         config = load_config(path)
-        from stewart_sim import analyses
-        {"workspace": analyses.run_workspace, "linearize": analyses.run_linearize}[command](config, tmp_path / "o")
+        {"workspace": commands.run_workspace, "linearize": commands.run_linearize}[command](config, tmp_path / "o")
     assert cli.main([command, str(path), "--out", str(tmp_path / "out")]) == 2
 
 
-def test_sizing_needs_a_pose_trajectory(examples, tmp_path):
+def test_sizing_needs_a_pose_trajectory(examples, tmp_path, pngs_requested):
     """Sizing reads [trajectory], else the experiment of [input]; leg lengths alone are refused."""
     path = tmp_path / "size.toml"
     path.write_text(f'[sizing]\ndt = 1e-3\n[trajectory]\nkind = "lengths"\nfile = "{examples / "leg_lengths.csv"}"\n')
@@ -161,12 +199,14 @@ def test_example_config_prints_and_refuses_unknown_names(capsys):
     assert "my_platform" in capsys.readouterr().err
 
 
-def test_readme_example_for_own_platform_runs():
-    """The README's Python example for a user's own platform, as written there."""
+def test_readme_has_the_example_for_own_platform():
+    """The README's Python example for a user's own platform is there (test_readme runs every
+    ```python block of the README as written, this one included)."""
     readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
-    start = readme.index("```python\n# your own platform")
+    section = readme.index("## Your own platform")
+    start = readme.index("```python\n", section)
     code = readme[start + len("```python\n"):readme.index("```", start + 10)]
-    exec(compile(code, "README.md", "exec"), {})
+    assert start < readme.index("\n## ", section + 1) and "Params.circular(" in code and "machine.track(" in code
 
 
 def test_identify_command_recovers_a_damping_from_a_record(tmp_path):
@@ -174,12 +214,13 @@ def test_identify_command_recovers_a_damping_from_a_record(tmp_path):
     replayed open loop, rows every 1 ms, no noise) gives it back from the paper's value."""
     import dataclasses
 
-    from stewart_sim import Machine, paper
-    true = dataclasses.replace(Params.paper(), screw_damping=1.2 * Params.paper().screw_damping)
+    from stewart_sim import Machine, RunOptions
+    true = dataclasses.replace(paper.params(), screw_damping=1.2 * paper.params().screw_damping)
     machine = Machine(Model(params=true), electrical="static")
-    run = machine.track(paper.EXPERIMENTS[1], 1e-4, n_steps=3000, record_every=10)
+    options = RunOptions(record_every=10)
+    run = machine.track(paper.experiment(1), 1e-4, n_steps=3000, options=options)
     replay = machine.simulate(lambda t: run.voltage[np.minimum((t / 1e-3 + 1e-9).astype(int), len(run.t) - 1)],
-                              1e-4, n_steps=3000, record_every=10)
+                              1e-4, n_steps=3000, options=options)
     columns = ["t_s", *(f"voltage{i}_V" for i in range(1, 7)), *(f"l{i}_mm" for i in range(1, 7))]
     path = tmp_path / "record.csv"
     np.savetxt(path, np.column_stack([replay.t, run.voltage, 1e3 * replay.leg_lengths_integrated]), delimiter=",",
@@ -190,20 +231,30 @@ def test_identify_command_recovers_a_damping_from_a_record(tmp_path):
                      "--out", str(tmp_path / "fit")]) == 0
     found = json.loads((tmp_path / "fit" / "identified.json").read_text())
     assert found["screw_damping"]["value"] == pytest.approx(true.screw_damping, rel=1e-3)
+    assert found["command"] == "identify" and found["record"] == str(path)
+    lengths = _rows(tmp_path / "fit" / "identified_lengths.csv")
+    assert len(lengths) == len(replay.t) and float(lengths[-1]["t_s"]) == pytest.approx(replay.t[-1])
+    assert (tmp_path / "fit" / "identified.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert cli.main(["identify", str(path), "--fit", "no_such_field", "--out", str(tmp_path / "bad")]) == 2
 
 
-def test_sweep_command_writes_one_row_per_run(tmp_path):
+SWEEP = ('[model]\nelectrical = "static"\n[input]\nkind = "experiment"\nnumber = 1\n[run]\ndt = 5e-4\n'
+         'duration = 0.6\n[output]\nplot = false\n'
+         '[sweep]\n"params.platform_mass" = [1.0, 2.0]\n"controller.kp" = [20000.0, 40000.0]\n')
+
+
+def test_sweep_command_writes_one_row_per_run(tmp_path, capsys):
     path = tmp_path / "sweep.toml"
-    path.write_text('[model]\nelectrical = "static"\n[input]\nkind = "experiment"\nnumber = 1\n[run]\ndt = 5e-4\n'
-                    'duration = 0.6\n[sweep]\n"params.platform_mass" = [1.0, 2.0]\n"controller.kp" = [20000.0, 40000.0]\n')
+    path.write_text(SWEEP)
     assert cli.main(["sweep", str(path), "--out", str(tmp_path / "out")]) == 0
     rows = _rows(tmp_path / "out" / "sweep.csv")
     assert [(float(r["params.platform_mass"]), float(r["controller.kp"])) for r in rows] == \
         [(1.0, 20000.0), (1.0, 40000.0), (2.0, 20000.0), (2.0, 40000.0)]
     assert all(r["status"] == "ok" for r in rows)
+    assert "4 runs (4 computed, 0 resumed, 0 failed)" in capsys.readouterr().out
     path.write_text(path.read_text().replace("[1.0, 2.0]", "[-1.0]"))
     assert cli.main(["sweep", str(path), "--out", str(tmp_path / "bad")]) == 2
+    assert not (tmp_path / "bad" / "sweep.csv").exists()
 
 
 def test_export_command_writes_a_mujoco_model_of_the_file(examples, tmp_path):
@@ -216,14 +267,16 @@ def test_export_command_writes_a_mujoco_model_of_the_file(examples, tmp_path):
     assert cli.main(["export", "urdf", "--out", str(out)]) == 2
 
 
-def test_animate_command_writes_a_gif_of_an_experiment(tmp_path):
+def test_animate_command_writes_a_gif_of_an_experiment(tmp_path, figures_requested):
+    """The experiment's NPZ animated at 1.5 frames per second (few frames: each is a 3-D figure
+    drawn; the experiment's own figures are not drawn)."""
     from PIL import Image
     assert cli.main(["experiments", "1", *FAST, "--out", str(tmp_path)]) == 0
     out = tmp_path / "exp1.gif"
-    assert cli.main(["animate", str(tmp_path / "experiment_1.npz"), "--out", str(out), "--fps", "5",
+    assert cli.main(["animate", str(tmp_path / "experiment_1.npz"), "--out", str(out), "--fps", "1.5",
                      "--simulation", "Sim-A"]) == 0
     with Image.open(out) as gif:
-        assert gif.n_frames == 11                 # 2 s at 5 frames per second, both ends
+        assert gif.n_frames == 4                  # 2 s at 1.5 frames per second, both ends: floor(3) + 1
     assert cli.main(["animate", str(tmp_path / "experiment_1.npz"), "--out", str(tmp_path / "x.avi")]) == 2
     assert cli.main(["animate", str(tmp_path / "experiment_1.npz"), "--simulation", "nope",
                      "--out", str(tmp_path / "y.gif")]) == 2
@@ -231,10 +284,10 @@ def test_animate_command_writes_a_gif_of_an_experiment(tmp_path):
 
 def test_export_and_encoder_poses_refuse_what_they_cannot_use():
     from stewart_sim import Machine
-    from stewart_sim.export import export_mjcf
+    from stewart_sim.io.mjcf import export_mjcf
     with pytest.raises(ValueError, match="model must be a Model"):
         export_mjcf("paper")
-    machine = Machine(Model(), electrical="static")
+    machine = Machine(Model(params=paper.params()), electrical="static")
     for bad in (None, {"x": np.zeros((3, 6))}):
         with pytest.raises(ValueError, match="result must be a SimulationResult"):
             machine.encoder_poses(bad)
