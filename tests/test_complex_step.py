@@ -1,26 +1,27 @@
-"""The complex-step derivatives of the model's terms (mechanics.terms_derivative, derivation
-§13) against central differences of the real kernels, for every model form."""
+"""The complex-step derivatives of the model's terms (model.derivatives.terms_derivative,
+derivation §13) against central differences of the real kernels, for every model form."""
 import numpy as np
 import pytest
 
-from stewart_sim import Model, mechanics
+from stewart_sim.model import derivatives, mechanics
 from support import ALL_MODELS, directional_derivative, model_id, random_states
 
 
 def terms(model, x, xd):
-    ws = mechanics.new_workspace()
-    mechanics.machine_terms(model.data, x, xd, ws)
-    return np.concatenate([ws.l, ws.J.ravel(), ws.jdot_xd, ws.M.ravel(), ws.c, ws.G])
+    data = mechanics.new_data()
+    mechanics.machine_terms(model.compiled, x, xd, data)
+    return np.concatenate([data.l, data.J.ravel(), data.jdot_xd, data.M.ravel(), data.c, data.G])
 
 
 @pytest.mark.parametrize("key", ALL_MODELS, ids=model_id)
-def test_terms_derivative_matches_central_differences(key):
-    model = Model(*key)
+def test_terms_derivative_matches_central_differences(models, key):
+    model = models[key]
     rng = np.random.default_rng(3)
     for x, xd in random_states(11, model.params.home_pose, 3):
         dx, dxd = rng.normal(size=6) * [0.01, 0.01, 0.01, 0.1, 0.1, 0.1], rng.normal(size=6)
-        value, slope = mechanics.new_workspace(), mechanics.new_workspace()
-        mechanics.terms_derivative(model.data, x, xd, dx, dxd, mechanics.new_complex_workspace(), value, slope)
+        value, slope = mechanics.new_data(), mechanics.new_data()
+        derivatives.terms_derivative(model.compiled, x, xd, dx, dxd, derivatives.new_complex_data(),
+                                     value, slope)
         exact = np.concatenate([slope.l, slope.J.ravel(), slope.jdot_xd, slope.M.ravel(), slope.c, slope.G])
         values = np.concatenate([value.l, value.J.ravel(), value.jdot_xd, value.M.ravel(), value.c, value.G])
         np.testing.assert_array_equal(values, terms(model, x, xd))   # the real parts are the terms, bit for bit

@@ -3,8 +3,8 @@ d(K + P)/dt = F . ldot under constant leg forces, and the forces that hold the p
 import numpy as np
 import pytest
 
+from stewart_sim.model.legs import LEG_MODELS
 from support import ALL_MODELS, model_id, random_pose, random_rate
-from stewart_sim.legs import LEG_MODELS
 
 DT = 1e-3
 FREE_FALL_STEPS = 200

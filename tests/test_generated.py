@@ -1,33 +1,99 @@
-"""The generated code is what the derivation says: byte for byte, and numerically."""
+"""The generated code is what the derivation says: byte for byte, and numerically.
+
+The derivation takes about a minute of sympy, so it runs once here, in this process: the
+byte-for-byte check derives every file; the kernel check below reuses its symbolic quantities
+(``cached_quantities``).  That the output does not depend on the hash seed is checked by a
+second, smaller derivation in a subprocess under a fixed PYTHONHASHSEED other than this
+process's (this one's is random unless PYTHONHASHSEED is set), started first so that it runs
+on the other core while this process derives.
+"""
+import json
 import os
 import subprocess
 import sys
 from pathlib import Path
 
+import mpmath
 import numpy as np
 import pytest
 import sympy as sp
 
-from stewart_sim import Model, Params
-from stewart_sim.derive import kernels, lagrange
-from stewart_sim.derive.symbols import B, GT, LEG_PARAMETERS, PLATFORM_PARAMETERS, X, Xd
-from stewart_sim.generated_code import dispatch, kinematics
-from stewart_sim.sampling import random_states
+from stewart_sim import Model
+from stewart_sim.derive import kernels, lagrange, modules
+from stewart_sim.derive import kinematics as derive_kinematics
+from stewart_sim.derive.__main__ import compare, unified_diff
+from stewart_sim.derive.symbols import GT, LEG_PARAMETERS, PLATFORM_PARAMETERS, B, X, Xd
+from stewart_sim.model.kernels import dispatch, kinematics
+from stewart_sim.model.sampling import random_states
+from stewart_sim.presets import paper
 
 ROOT = Path(__file__).resolve().parent.parent
 
+OTHER_SEED = "4242" if os.environ.get("PYTHONHASHSEED") == "0" else "0"
+"""The subprocess's hash seed: never this process's."""
+SEED_CHECK = """
+import json, sys
+from pathlib import Path
+from stewart_sim.derive import kernels, modules
+from stewart_sim.derive.emit import render_module
 
-def test_generated_matches_fresh_derivation_under_two_hash_seeds():
-    """`python -m stewart_sim.derive --check` passes under two PYTHONHASHSEEDs (run side by side): the
-    checked-in files are what a fresh derivation writes, whatever the hash order."""
-    runs = []
-    for seed in ("0", "4242"):
-        env = dict(os.environ, PYTHONHASHSEED=seed)
-        runs.append(subprocess.Popen([sys.executable, "-m", "stewart_sim.derive", "--check"], cwd=ROOT, env=env,
-                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
-    for seed, proc in zip(("0", "4242"), runs):
-        out, _ = proc.communicate(timeout=600)
-        assert proc.returncode == 0, f"PYTHONHASHSEED={seed}: {out}"
+legs = {kernels.leg_module(j, w) for j, w in kernels.FORMS}
+kernels.leg_kernels = lambda jacobian, angular_velocity: ()    # the leg modules: not derived here
+files = {"__init__.py": modules.init_module()}
+for name, (title, kernel_list, constants) in modules.kernel_modules().items():
+    if name not in legs:
+        files[name + ".py"] = render_module(title, kernel_list, constants)[0]
+folder = Path(sys.argv[1])
+differ = [n for n, text in files.items() if (folder / n).read_text(encoding="utf-8") != text]
+print(json.dumps({"derived": sorted(files), "differ": differ}))
+"""
+"""Derives the modules that need no leg: kinematics, both platforms and the package's __init__
+(symbols, energies, Lagrange's equations, CSE, the printer, the layout constants and the module
+headers: every stage of the derivation), and compares them with generated/ byte for byte."""
+
+
+_QUANTITIES = {}
+_ORIGINAL = {"leg": kernels.leg_quantities, "platform": kernels.platform_quantities}
+
+
+def cached_quantities(kind, *form):
+    """kernels.leg_quantities(jacobian, angular_velocity) or platform_quantities(angular_velocity),
+    computed once per form in this process (the derivation's and the kernel check's alike)."""
+    key = (kind, derive_kinematics.leg_form(*form) if kind == "leg" else form)
+    if key not in _QUANTITIES:
+        _QUANTITIES[key] = _ORIGINAL[kind](*form)
+    return _QUANTITIES[key]
+
+
+def test_generated_matches_fresh_derivation_under_two_hash_seeds(monkeypatch):
+    """A fresh derivation of every file, in this process, is the checked-in generated/ byte for
+    byte (no missing, extra or differing file); and under PYTHONHASHSEED=OTHER_SEED (not this
+    process's seed) the modules of SEED_CHECK come out byte for byte as checked in.  The
+    subprocess is started first and runs beside this process's derivation (one test, so that
+    pytest-xdist keeps both on one worker)."""
+    env = dict(os.environ, PYTHONHASHSEED=OTHER_SEED)
+    other = subprocess.Popen([sys.executable, "-c", SEED_CHECK, str(ROOT / "generated")], cwd=ROOT,
+                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        monkeypatch.setattr(kernels, "leg_quantities",
+                            lambda j, w: cached_quantities("leg", j, w))
+        monkeypatch.setattr(kernels, "platform_quantities",
+                            lambda w: cached_quantities("platform", w))
+        files, _ = modules.derive_all()
+        assert set(files) >= {"manifest.py", "dispatch.py", "kinematics.py"}
+        differ = compare(files, ROOT / "generated")
+        assert differ == [], "".join(unified_diff(files, ROOT / "generated", n) for n in differ)
+        out, err = other.communicate(timeout=600)
+    finally:
+        if other.poll() is None:
+            other.kill()
+            other.communicate()
+    assert other.returncode == 0, err
+    report = json.loads(out.strip().splitlines()[-1])
+    assert report["derived"] == ["__init__.py", "kinematics.py", "platform_exact.py",
+                                 "platform_paper.py"]
+    assert report["differ"] == [], \
+        f"PYTHONHASHSEED={OTHER_SEED}: {report['differ']} differ from generated/"
 
 
 def parameters_by_name(p):
@@ -45,7 +111,7 @@ def parameters_by_name(p):
 def test_runtime_parameter_vectors_follow_the_generated_names():
     """Params.platform_vector and leg_vector put each value where the generated kernels read
     the symbol of that name (1e-15 relative): a swap of S1 and S2 fails here."""
-    p = Params.paper()
+    p = paper.params()
     expected = {str(s): v for s, v in parameters_by_name(p).items()}
     assert kinematics.PLATFORM_PARAMETERS == tuple(map(str, PLATFORM_PARAMETERS))
     assert kinematics.LEG_PARAMETERS == tuple(map(str, LEG_PARAMETERS))
@@ -55,24 +121,78 @@ def test_runtime_parameter_vectors_follow_the_generated_names():
                                rtol=1e-15)
 
 
+def christoffel_coriolis_matrix(M, values, digits=40, step="1e-15"):
+    """The literal Christoffel sum of derivation §6 (``lagrange.coriolis_matrix``) over the
+    symbolic M at the state in ``values``: V[k, j] = sum_i 1/2 (dM[k,j]/dX_i + dM[k,i]/dX_j -
+    dM[i,j]/dX_k) Xd_i, with each dM/dX_i by a central difference of M in ``digits``-digit
+    arithmetic (M lambdified for mpmath).  M is smooth with derivatives of order 1 here:
+    truncation ~step^2 = 1e-30 and rounding ~10^-digits / step = 1e-25 relative, far below the
+    1e-12 of the check (the symbolic sum and its evaluation take 30 s a form; this 1 s).
+    Returns V and M at the state (float arrays)."""
+    symbols = list(values)
+    f = sp.lambdify([symbols], M, modules="mpmath", cse=True)
+    with mpmath.workdps(digits):
+        at = {s: mpmath.mpf(str(v)) for s, v in values.items()}
+        h = mpmath.mpf(step)
+
+        def M_at(offset):
+            return mpmath.matrix(f([at[s] + offset.get(s, 0) for s in symbols]))
+
+        dM = [(M_at({xi: h}) - M_at({xi: -h})) / (2 * h) for xi in X]
+        V = [[sum((dM[i][k, j] + dM[j][k, i] - dM[k][i, j]) * at[Xd[i]] for i in range(6)) / 2
+              for j in range(6)] for k in range(6)]
+        return np.array(V, dtype=float), np.array(M_at({}).tolist(), dtype=float)
+
+
+def test_christoffel_helper_is_lagrange_coriolis_matrix():
+    """christoffel_coriolis_matrix is lagrange.coriolis_matrix (the symbolic sum) evaluated,
+    on a small M(X, parameters) with every kind of term: equal to double rounding (1e-15)."""
+    a, b = sp.symbols("a b", positive=True)
+    px, al, be, ga = X[0], X[3], X[4], X[5]
+
+    def entry(k, j):
+        if k > j:
+            return 0
+        return a * sp.cos(X[k] * X[j] + be) + b * (px + ga) ** 2 * sp.sin(al) ** (k + j % 2)
+
+    M = sp.Matrix(6, 6, entry)
+    M = M + M.T
+    values = (dict(zip(X, [0.01, -0.02, 0.25, 0.1, -0.15, 0.2], strict=True))
+              | dict(zip(Xd, [0.3, -0.1, 0.2, 0.5, -0.4, 0.1], strict=True)) | {a: 1.3, b: 0.7})
+    values = {k: sp.Float(v, 40) for k, v in values.items()}
+    exact = np.array(lagrange.coriolis_matrix(M).xreplace(values).evalf(40).tolist(), dtype=float)
+    got, M_there = christoffel_coriolis_matrix(M, values)
+    assert np.abs(got - exact).max() <= 1e-15 * np.abs(exact).max()
+    assert np.abs(exact).max() > 0.1
+    np.testing.assert_allclose(M_there, np.array(M.xreplace(values).evalf(40).tolist(), dtype=float),
+                               rtol=1e-15)
+
+
 @pytest.mark.parametrize("jacobian,angular_velocity", [("A", "paper"), ("B", "paper"), ("B", "exact")])
 def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
     """One leg's J, Jdot, M, V_m xd, V_m, G and the platform's M, V_m xd, G, evaluated by sympy
     (xreplace + evalf, 30 digits) from the unsimplified expressions, equal the generated
-    kernels summed the same way (1e-12 relative), at a random state."""
-    params = Params.paper()
-    model = Model(jacobian, angular_velocity, "two_mass", params)
+    kernels summed the same way (1e-12 relative), at a random state.  The leg's V_m is also
+    compared with the literal Christoffel sum over its symbolic M (christoffel_coriolis_matrix)."""
+    params = paper.params()
+    model = Model(jacobian, angular_velocity, "two_mass", params=params)
     [(x, xd)] = random_states(11, params.home_pose, 1)
     leg = 2
     values = dict(zip(X, x)) | dict(zip(Xd, xd)) | dict(zip(B, params.base_joints[leg])) \
         | dict(zip(GT, params.platform_joints[leg])) | parameters_by_name(params)
     values = {k: sp.Float(float(v), 30) for k, v in values.items()}
 
-    def evaluate(expr):
-        return np.array(sp.Matrix(expr).xreplace(values).evalf(30).tolist(), dtype=float)
+    evaluated = {}
 
-    sym_leg = kernels.leg_quantities(jacobian, angular_velocity)
-    sym_platform = kernels.platform_quantities(angular_velocity)
+    def evaluate(expr):
+        """expr (a sympy matrix or expression) at the state, 30 digits, as floats (each once)."""
+        if id(expr) not in evaluated:
+            exact = sp.Matrix(expr).xreplace(values).evalf(30)
+            evaluated[id(expr)] = np.array(exact.tolist(), dtype=float)
+        return evaluated[id(expr)]
+
+    sym_leg = cached_quantities("leg", jacobian, angular_velocity)
+    sym_platform = cached_quantities("platform", angular_velocity)
 
     # the generated kernels for that one leg and for the platform, into zeroed arrays
     q = np.empty(9)
@@ -80,16 +200,21 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
     l, J, jd = np.empty(6), np.zeros((6, 6)), np.empty(6)
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     b, gt = np.ascontiguousarray(params.base_joints), np.ascontiguousarray(params.platform_joints)
-    dispatch.leg_machine_terms(model.data.form, q, xd, b, gt, params.platform_vector(),
+    dispatch.leg_machine_terms(model.compiled.form, q, xd, b, gt, params.platform_vector(),
                                params.leg_vector("two_mass"), leg, l, J, jd, M, c, G)
     M2, c2, G2 = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
-    dispatch.leg_terms(model.data.form, q, xd, b, gt, params.platform_vector(), params.leg_vector("two_mass"),
-                       leg, l, J, M2, c2, G2)
+    dispatch.leg_terms(model.compiled.form, q, xd, b, gt, params.platform_vector(),
+                       params.leg_vector("two_mass"), leg, l, J, M2, c2, G2)
     V = np.zeros((6, 6))
-    dispatch.leg_coriolis_matrix(model.data.form, q, xd, b, gt, params.leg_vector("two_mass"), leg, V)
+    dispatch.leg_coriolis_matrix(model.compiled.form, q, xd, b, gt, params.leg_vector("two_mass"),
+                                 leg, V)
     Mp, cp, Gp = np.empty((6, 6)), np.empty(6), np.empty(6)
-    dispatch.platform_terms(model.data.form, q, xd, params.platform_vector(), Mp, cp, Gp)
+    dispatch.platform_terms(model.compiled.form, q, xd, params.platform_vector(), Mp, cp, Gp)
     Jdot_row = model.jacobian_dot(x, xd)[leg]
+    V_christoffel, M_lambdified = christoffel_coriolis_matrix(sym_leg["M"], values)
+    # the lambdified M of the Christoffel sum is the symbolic M (to double rounding)
+    np.testing.assert_allclose(M_lambdified, evaluate(sym_leg["M"]), rtol=1e-15,
+                               atol=1e-15 * np.abs(M_lambdified).max())
 
     checks = {
         "l": (l[leg], float(sp.N(sym_leg["l"].xreplace(values), 30))),
@@ -104,7 +229,7 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
         "G_leg": (G, evaluate(sym_leg["G"]).ravel()),
         # the kernel uses 1/2 (Mdot + dp/dX - dp/dX^T) through the top joint; this is the
         # literal Christoffel sum of derivation §6 over the symbolic M
-        "V_leg (Christoffel)": (V, evaluate(lagrange.coriolis_matrix(sym_leg["M"]))),
+        "V_leg (Christoffel)": (V, V_christoffel),
         "M_platform": (Mp, evaluate(sym_platform["M"])),
         "c_platform": (cp, evaluate(sym_platform["c"]).ravel()),
         "G_platform": (Gp, evaluate(sym_platform["G"]).ravel()),

@@ -9,9 +9,10 @@ from pathlib import Path
 
 import pytest
 
+from stewart_sim.core.errors import StaleGeneratedCode
 from stewart_sim.derive.fingerprint import derivation_hash, source_without_comments
 from stewart_sim.generated import manifest
-from stewart_sim.generated_code import StaleGeneratedCode, verify
+from stewart_sim.model.kernels import verify
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -69,8 +70,11 @@ def test_comment_only_edits_of_derive_do_not_count():
 
 def test_edit_refused_even_with_warm_numba_cache(tmp_path):
     """An installed layout (stewart_sim with generated/ and derive/ inside) runs once to fill
-    numba's cache, then a number in generated/kinematics.py is edited by hand: the next run
-    refuses before any kernel runs and says to run `make derive`."""
+    numba's cache (its own, empty folder: this test is about that cache), then a number in
+    generated/kinematics.py is edited by hand: the next run refuses before any kernel runs and
+    says to run `make derive`.  To keep the fresh compile small, the run calls the two kernels of
+    generated/kinematics.py that a leg length needs, through stewart_sim.model.kernels (the
+    module that checks generated/ and that every model imports) rather than a whole Model."""
     package = tmp_path / "site" / "stewart_sim"
     ignore = shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc")
     shutil.copytree(ROOT / "stewart_sim", package, ignore=ignore)
@@ -78,10 +82,13 @@ def test_edit_refused_even_with_warm_numba_cache(tmp_path):
         shutil.copytree(ROOT / folder, package / folder, ignore=ignore)
     env = dict(os.environ, PYTHONPATH=str(tmp_path / "site"), STEWART_SIM_CACHE_DIR=str(tmp_path / "cache"))
     script = textwrap.dedent("""
+        import numpy as np
         import stewart_sim
-        from stewart_sim import Model
-        m = Model()
-        print(stewart_sim.__file__, m.leg_lengths(m.params.home_pose)[0])
+        from stewart_sim.model.kernels import kinematics
+        q, l, joints = np.empty(9), np.empty(6), np.zeros((6, 3))
+        kinematics.pose_coordinates(np.array([0.0, 0.0, 0.25, 0.0, 0.0, 0.0]), q)
+        kinematics.leg_length(q, joints, joints, 0, l)
+        print(stewart_sim.__file__, l[0])
     """)
 
     def run():
@@ -91,6 +98,8 @@ def test_edit_refused_even_with_warm_numba_cache(tmp_path):
     first = run()
     assert first.returncode == 0, first.stderr
     assert first.stdout.startswith(str(package)) and list((tmp_path / "cache").rglob("*.nbc"))
+    # the kernels ran: |P - B| with B = GT = 0
+    assert float(first.stdout.split()[-1]) == pytest.approx(0.25, rel=1e-15)
     kinematics = package / "generated" / "kinematics.py"
     text = kinematics.read_text()
     assert "l[i] = (np.sqrt(" in text

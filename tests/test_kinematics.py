@@ -3,7 +3,7 @@ paper's map E_paper separates variants A and B."""
 import numpy as np
 import pytest
 
-from stewart_sim.legs import LEG_MODELS
+from stewart_sim.model.legs import LEG_MODELS
 from support import FORMS, central_difference, directional_derivative, random_states, rel_err
 
 # Finite-difference steps.  l(X) is smooth with derivatives of order 1 (m/m, m/rad): a central

@@ -28,7 +28,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from stewart_sim import Model, Params, sampling
+from stewart_sim import Model
+from stewart_sim.model import sampling
+from stewart_sim.presets import paper
 
 FORMS_EXACT = (("A", "exact"), ("B", "exact"))
 LEGS = ("massless", "lumped", "two_mass")
@@ -121,9 +123,12 @@ def lifted(p):
 
 
 def unusual_params():
-    """Leg masses and lengths unlike the paper's, so that no coincidence can pass."""
-    p = Params.paper()
-    heavy = dict(lower_leg_mass=0.9, upper_leg_mass=0.05, lower_leg_length=0.3, upper_leg_length=0.12)
+    """Leg masses and lengths unlike the paper's, so that no coincidence can pass.  Each part
+    fits in the shortest leg (Params refuses a lower or upper part longer than home length less
+    leg_travel: 0.242 m here, about 0.223 m with the lifted base)."""
+    p = paper.params()
+    heavy = dict(lower_leg_mass=0.9, upper_leg_mass=0.05, lower_leg_length=0.2,
+                 upper_leg_length=0.12)
     return {
         "heavy-lower": dataclasses.replace(p, **heavy),
         "no-lower": dataclasses.replace(p, lower_leg_mass=0.0, upper_leg_mass=0.31,
@@ -136,7 +141,7 @@ def unusual_params():
     }
 
 
-PARAMS = {"paper": Params.paper(), **unusual_params()}
+PARAMS = {"paper": paper.params(), **unusual_params()}
 _MODELS = {}
 
 

@@ -1,5 +1,5 @@
-"""Validation: Params (named-field ValueErrors, frozen), Model options and inputs, gimbal lock,
-no sympy at run time, and the stale-generated-code guard."""
+"""Validation: Params (ArgumentErrors naming the field, frozen), Model options and inputs,
+gimbal lock, and no sympy at run time."""
 import dataclasses
 import subprocess
 import sys
@@ -7,7 +7,9 @@ import sys
 import numpy as np
 import pytest
 
-from stewart_sim import Model, Params
+from stewart_sim import ArgumentError, Model, Params
+from stewart_sim.model.params import LARGEST_MAGNITUDE, SMALLEST_POSITIVE
+from stewart_sim.presets import paper
 
 
 @pytest.fixture(scope="module")
@@ -16,9 +18,10 @@ def model(params):
 
 
 def _replace_raises(p, field, value):
-    with pytest.raises(ValueError) as info:
+    with pytest.raises(ArgumentError) as info:
         dataclasses.replace(p, **{field: value})
     assert field in str(info.value), f"message does not name {field}: {info.value}"
+    assert info.value.argument == f"Params.{field}"
     return str(info.value)
 
 
@@ -72,6 +75,52 @@ def test_non_numeric_rejected(params):
     _replace_raises(params, "platform_mass", "heavy")
 
 
+@pytest.mark.parametrize("inertia", [(0.001, 0.001, 0.005), (0.0025, 0.008, 0.005)])
+def test_inertia_of_no_rigid_body_rejected(params, inertia):
+    """A principal inertia above the sum of the other two is no rigid body's."""
+    assert "rigid body" in _replace_raises(params, "platform_inertia", np.array(inertia))
+
+
+def test_flat_plate_inertia_accepted(params):
+    """The limit itself (I_z = I_x + I_y, a flat plate: the paper's platform) is a rigid body's."""
+    plate = dataclasses.replace(params, platform_inertia=np.array([0.001, 0.004, 0.005]))
+    assert plate.platform_inertia[2] == 0.005
+
+
+@pytest.mark.parametrize("field,value", [
+    ("platform_mass", 10 * LARGEST_MAGNITUDE), ("motor_damping", -10 * LARGEST_MAGNITUDE),
+    ("end_stop_stiffness", 2 * LARGEST_MAGNITUDE),
+    ("platform_inertia", np.array([1, 1, 1]) * 2 * LARGEST_MAGNITUDE),
+])
+def test_magnitudes_beyond_the_largest_rejected(params, field, value):
+    _replace_raises(params, field, value)
+
+
+@pytest.mark.parametrize("field", ["platform_mass", "screw_lead", "motor_resistance"])
+def test_positive_fields_below_the_smallest_rejected(params, field):
+    _replace_raises(params, field, SMALLEST_POSITIVE / 2)
+    small = 2 * SMALLEST_POSITIVE
+    assert getattr(dataclasses.replace(params, **{field: small}), field) == small
+
+
+@pytest.mark.parametrize("field", ["lower_leg_length", "upper_leg_length"])
+def test_leg_part_longer_than_the_shortest_leg_rejected(params, field):
+    """Each part of a leg fits in the leg at its shortest, home length - leg_travel."""
+    shortest = params.home_leg_lengths().min() - params.leg_travel
+    assert "shortest leg" in _replace_raises(params, field, shortest * 1.001)
+    fits = shortest * 0.999
+    assert getattr(dataclasses.replace(params, **{field: fits}), field) == fits
+
+
+def test_required_fields_are_those_without_default(params):
+    required = Params.required_fields()
+    assert "platform_mass" in required and "end_stop_stiffness" not in required
+    with pytest.raises(TypeError):
+        Params(**{f: getattr(params, f) for f in required[1:]})
+    # the paper's Params keeps every default
+    assert Params(**{f: getattr(params, f) for f in required}) == params
+
+
 def test_replace_works(params):
     q = dataclasses.replace(params, platform_mass=1.5)
     assert q.platform_mass == 1.5
@@ -105,8 +154,9 @@ def test_params_arrays_read_only(params):
     ("legs", "three_mass", ["massless", "lumped", "two_mass"]),
 ])
 def test_unknown_model_option(params, option, value, allowed):
-    with pytest.raises(ValueError) as info:
+    with pytest.raises(ArgumentError) as info:
         Model(**{option: value}, params=params)
+    assert info.value.argument == option
     msg = str(info.value)
     assert value in msg
     for a in allowed:
@@ -114,8 +164,11 @@ def test_unknown_model_option(params, option, value, allowed):
 
 
 def test_params_must_be_params():
-    with pytest.raises(ValueError):
+    with pytest.raises(ArgumentError) as info:
         Model(params={"platform_mass": 1.0})
+    assert info.value.argument == "params"
+    with pytest.raises(TypeError, match="params"):     # no default machine: params is required
+        Model()
 
 
 def _methods(model, x, xd):
@@ -150,13 +203,13 @@ def test_wrong_pose_shape(params, model, name, bad):
         # leg_lengths also takes many poses, one per row
         assert model.leg_lengths(bad + params.home_pose).shape == (2, 6)
         return
-    with pytest.raises(ValueError):
+    with pytest.raises(ArgumentError):
         _methods(model, None, None)[name](bad, np.zeros(6))
 
 
 @pytest.mark.parametrize("name", VELOCITY_METHODS)
 def test_wrong_velocity_shape(params, model, name):
-    with pytest.raises(ValueError):
+    with pytest.raises(ArgumentError):
         _methods(model, None, None)[name](params.home_pose, np.zeros(5))
 
 
@@ -166,7 +219,7 @@ def test_wrong_third_argument_shape(params, model, third):
     call = {"forward_dynamics": lambda: model.forward_dynamics(x0, z, np.zeros(3)),
             "inverse_dynamics": lambda: model.inverse_dynamics(x0, z, np.zeros(3)),
             "rk4": lambda: model.rk4(x0, z, np.zeros(3), 1e-3, 2)}[third]
-    with pytest.raises(ValueError):
+    with pytest.raises(ArgumentError):
         call()
 
 
@@ -174,13 +227,13 @@ def test_wrong_third_argument_shape(params, model, third):
 def test_non_finite_pose_rejected(params, model, name):
     x = params.home_pose.copy()
     x[0] = np.nan
-    with pytest.raises(ValueError):
+    with pytest.raises(ArgumentError):
         _methods(model, None, None)[name](x, np.zeros(6))
 
 
 @pytest.mark.parametrize("dt,n", [(0.0, 2), (-1e-3, 2), (np.nan, 2), (1e-3, -1)])
 def test_rk4_bad_step(params, model, dt, n):
-    with pytest.raises(ValueError):
+    with pytest.raises(ArgumentError):
         model.rk4(params.home_pose, np.zeros(6), np.zeros(6), dt, n)
 
 
@@ -189,7 +242,7 @@ def test_rk4_bad_step(params, model, dt, n):
 def test_gimbal_lock_rejected(params, model, name, beta):
     x = params.home_pose.copy()
     x[4] = beta
-    with pytest.raises(ValueError) as info:
+    with pytest.raises(ArgumentError) as info:
         _methods(model, None, None)[name](x, np.zeros(6))
     assert "gimbal" in str(info.value)
 
@@ -198,31 +251,29 @@ def test_paper_map_singular_alpha_rejected(params):
     """E_paper is singular at cos(alpha) = 0 (derivation §5): refused for the paper map only."""
     x = params.home_pose.copy()
     x[3] = np.pi / 2
-    with pytest.raises(ValueError):
+    with pytest.raises(ArgumentError, match="paper's angular-velocity map is singular"):
         Model("B", "paper", "massless", params=params).mass_matrix(x)
+    Model("B", "exact", "massless", params=params).mass_matrix(x)   # the exact map: regular there
 
 
-def test_import_does_not_load_sympy():
-    code = "import sys, stewart_sim; print('sympy' in sys.modules)"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)
-    assert out.stdout.strip() == "False", out.stdout + out.stderr
-
-
-def test_model_does_not_load_sympy():
-    """Building and evaluating a Model (hash check included) needs no sympy either."""
-    code = ("import sys, numpy as np; from stewart_sim import Model; m = Model();"
-            "m.leg_lengths(m.params.home_pose); print('sympy' in sys.modules)")
+def test_import_and_model_do_not_load_sympy():
+    """Neither ``import stewart_sim`` nor building and evaluating a Model (hash check included)
+    loads sympy: one fresh interpreter (the shared numba cache) checks after each."""
+    code = ("import sys, stewart_sim; print('sympy' in sys.modules); "
+            "from stewart_sim import Model; from stewart_sim.presets import paper; "
+            "m = Model(params=paper.params()); m.leg_lengths(m.params.home_pose); "
+            "print('sympy' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300)
-    assert out.stdout.strip().splitlines()[-1] == "False", out.stdout + out.stderr
+    assert out.stdout.split()[-2:] == ["False", "False"], out.stdout + out.stderr
 
 
 def test_params_equality_and_hash():
-    p, q = Params.paper(), Params.paper()
+    p, q = paper.params(), paper.params()
     assert p == q
     assert p != dataclasses.replace(q, platform_mass=1.5)
     assert hash(p) == hash(q)
 
 
 def test_boolean_is_not_a_number():
-    with pytest.raises(ValueError, match="platform_mass"):
-        dataclasses.replace(Params.paper(), platform_mass=True)
+    with pytest.raises(ArgumentError, match="platform_mass"):
+        dataclasses.replace(paper.params(), platform_mass=True)

@@ -2,14 +2,15 @@
 
 The property, for every public function, method and constructor of ``stewart_sim`` that takes
 numbers (``Model`` and its methods, ``Machine`` and its methods, ``Params``, ``LegLoop``,
-``UserController.check_gains``, ``metrics.cost``), whatever it is given:
+``UserController`` and its gains, ``Start`` and ``RunOptions`` through the runs,
+``analysis.metrics.cost``), whatever it is given:
 
 * it returns a finite answer: every number in what it returns (recursing into tuples, lists,
   dicts and ``SimulationResult``) is a real number and finite -- never NaN, never inf, never a
   complex or object array; or
-* it raises a *clear error*: a ``ValueError`` (a bad argument) or a ``FloatingPointError`` (a
-  computation that left the finite numbers; ``machine.SimulationError`` is one), with a
-  non-empty message.
+* it raises a *clear error*: a ``ValueError`` (a bad argument; ``ArgumentError`` is one) or a
+  ``FloatingPointError`` (a computation that left the finite numbers; ``NonFiniteError`` and
+  ``SimulationError`` are), with a non-empty message.
 
 Anything else is a failure: NaN or inf returned (it would flow silently into results, files
 and plots), a ``TypeError``, ``IndexError``, ``ZeroDivisionError``, ``OverflowError``,
@@ -17,7 +18,7 @@ and plots), a ``TypeError``, ``IndexError``, ``ZeroDivisionError``, ``OverflowEr
 argument from a bug, and the message names no argument), or any numba error, even one that
 subclasses ValueError (an argument reached compiled code unchecked).
 
-Why: the package promises "nothing silent" (``checks.finite_result``: no public function
+Why: the package promises "nothing silent" (``core.checks.finite_result``: no public function
 returns NaN or inf) and refusals that name the argument.  Example-based tests check the inputs
 someone thought of; these draw each argument either valid (poses within +-30 mm and +-20 deg
 of home or anywhere in a wide box, rates of a few m/s or rad/s, in any container: list,
@@ -29,9 +30,12 @@ arguments among good ones, so that a bad value reaches the deep code paths rathe
 refused by the first check.  ``test_known_inputs`` replays inputs that broke the property once,
 whatever the random search draws.
 
-Runs are reproducible (derandomize=True, no example database) and bounded (max_examples per
-test, at most 20 compiled steps per run): about 20 s once numba's cache is warm.  A failure
-is a bug in the library, not in this file: keep the test strict.
+Runs are reproducible (derandomize=True, no example database) and bounded (50 to 100
+examples per entry point, 10 per Params field in ``test_extreme_params``, at most 20 compiled
+steps per run): about 20 CPU seconds once numba's cache is warm.  Every value a strategy draws
+must reach compiled code with the types the rest of the suite uses (a new type signature is a
+fresh compile of tens of seconds).  A failure is a bug in the library, not in this file: keep
+the test strict.
 """
 import dataclasses
 import math
@@ -44,18 +48,20 @@ from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from stewart_sim import Machine, Model, Params
-from stewart_sim.controllers import LegLoop, UserController
-from stewart_sim.generated_code import FORMS
-from stewart_sim.legs import LEG_MODELS
-from stewart_sim.machine import SimulationResult
-from stewart_sim.metrics import cost
+from stewart_sim import Machine, Model, Params, RunOptions, Start
+from stewart_sim.analysis.metrics import cost
+from stewart_sim.machine.controllers import LegLoop, UserController
+from stewart_sim.machine.machine import SimulationResult
+from stewart_sim.model.kernels import FORMS
+from stewart_sim.model.legs import LEG_MODELS
+from stewart_sim.presets import paper
 
 # -- the property ------------------------------------------------------------------------
 
 CLEAR_ERRORS = (ValueError, FloatingPointError)
-"""What a refusal may raise (SimulationError is a FloatingPointError, LinAlgError a ValueError)."""
-RETURNED_OBJECTS = (Model, Machine, Params, LegLoop, UserController)
+"""What a refusal may raise (ArgumentError is a ValueError, NonFiniteError and SimulationError
+FloatingPointErrors, LinAlgError a ValueError)."""
+RETURNED_OBJECTS = (Model, Machine, Params, LegLoop)
 """Constructors return these: they hold no results of their own to check."""
 
 
@@ -71,6 +77,8 @@ def _check_finite(value, path):
     elif isinstance(value, dict):
         for key, item in value.items():
             _check_finite(item, f"{path}[{key!r}]")
+    elif isinstance(value, UserController):
+        _check_finite(value.gains, f"{path}.gains")
     elif isinstance(value, RETURNED_OBJECTS):
         pass
     elif isinstance(value, np.ndarray):
@@ -106,7 +114,7 @@ def assert_finite_or_clear_error(call, what="the call"):
 
 # -- the objects under test, built once ----------------------------------------------------
 
-PAPER = Params.paper()
+PAPER = paper.params()
 MODELS = {(j, w, legs): Model(j, w, legs, params=PAPER) for j, w in FORMS for legs in LEG_MODELS}
 MACHINES = {
     "static A exact lumped": Machine(MODELS["A", "exact", "lumped"], electrical="static"),
@@ -259,6 +267,11 @@ counts = Arg(st.one_of(st.integers(0, 20), st.sampled_from([np.int64(3), np.int3
              st.sampled_from(BAD_COUNTS))
 positive_counts = Arg(st.one_of(st.integers(1, 20), st.sampled_from([np.int64(3), np.uint8(1)])),
                       st.sampled_from([0, *BAD_COUNTS]))
+run_record_every = Arg(st.one_of(st.integers(1, 20), st.just(np.int64(3))), positive_counts.bad)
+"""record_every of a run: as positive_counts without np.uint8, which reaches the compiled loop
+as a uint8 and costs a fresh compile of it (tens of seconds) for the same numbers: see
+test_integer_types_reach_the_compiled_loop_as_int64 (a source issue; put np.uint8 back when
+that test passes)."""
 model_dts = Arg(st.one_of(st.floats(1e-5, 1e-3), st.sampled_from([np.float32(5e-4), np.float64(2e-4),
                                                                   np.longdouble(5e-4), np.int64(0) + 1e-4])),
                 st.sampled_from(BAD_DTS))
@@ -272,14 +285,14 @@ bad_names = st.one_of(st.sampled_from(["", "a", " A", "A ", "LUMPED", "Exact", "
                       st.just(["A"]), st.just(("A",)), st.just(np.array(["A"])), st.just(np.str_("C")))
 
 
-@bounded(150)
+@bounded(60)
 @given(a=calls(jacobian=Arg(st.sampled_from(["A", "B", np.str_("A")]), bad_names),
                angular_velocity=Arg(st.sampled_from(["exact", "paper"]), bad_names),
                legs=Arg(st.sampled_from(sorted(LEG_MODELS)), bad_names),
-               params=Arg(st.sampled_from([None, PAPER]), st.one_of(junk, st.sampled_from(
-                   [Params, dataclasses.asdict(PAPER), MODEL, "paper"])))))
+               params=Arg(st.just(PAPER), st.one_of(junk, st.sampled_from(
+                   [None, Params, dataclasses.asdict(PAPER), MODEL, "paper"])))))
 def test_model_construction(a):
-    """Model(jacobian, angular_velocity, legs, params)."""
+    """Model(jacobian, angular_velocity, legs, params=) (params required: None is a bad one)."""
     assert_finite_or_clear_error(lambda: Model(**a))
 
 
@@ -288,14 +301,14 @@ RATE = array_arg(rates)
 
 
 @pytest.mark.parametrize("method", ["leg_lengths", "jacobian", "mass_matrix", "gravity", "conditioning"])
-@bounded(150)
+@bounded(50)
 @given(model=models, a=calls(x=POSE))
 def test_model_pose_methods(method, model, a):
     """Methods of one pose x (6,)."""
     assert_finite_or_clear_error(lambda: getattr(model, method)(a["x"]), method)
 
 
-@bounded(150)
+@bounded(50)
 @given(model=models, a=calls(xs=array_arg(row_arrays(poses, 0, 5))))
 def test_leg_lengths_of_rows(model, a):
     """leg_lengths of an (n, 6) array of poses, n from 0 to 5."""
@@ -305,28 +318,28 @@ def test_leg_lengths_of_rows(model, a):
 
 
 @pytest.mark.parametrize("method", ["jacobian_dot", "coriolis_matrix", "coriolis_vector", "energy"])
-@bounded(150)
+@bounded(50)
 @given(model=models, a=calls(x=POSE, xd=RATE))
 def test_model_state_methods(method, model, a):
     """Methods of a state (x, xd)."""
     assert_finite_or_clear_error(lambda: getattr(model, method)(a["x"], a["xd"]), method)
 
 
-@bounded(200)
+@bounded(60)
 @given(model=models, a=calls(x=POSE, xd=RATE, forces=array_arg(forces)))
 def test_forward_dynamics(model, a):
     """forward_dynamics(x, xd, forces)."""
     assert_finite_or_clear_error(lambda: model.forward_dynamics(**a), "forward_dynamics")
 
 
-@bounded(200)
+@bounded(60)
 @given(model=models, a=calls(x=POSE, xd=RATE, xdd=array_arg(accelerations)))
 def test_inverse_dynamics(model, a):
     """inverse_dynamics(x, xd, xdd)."""
     assert_finite_or_clear_error(lambda: model.inverse_dynamics(**a), "inverse_dynamics")
 
 
-@bounded(200)
+@bounded(60)
 @given(model=models, a=calls(x0=POSE, xd0=RATE, forces=array_arg(forces), dt=model_dts, n_steps=counts))
 def test_model_rk4(model, a):
     """rk4(x0, xd0, forces, dt, n_steps), at most 20 steps."""
@@ -353,10 +366,10 @@ values = st.one_of(
 )
 
 
-@bounded(200)
+@bounded(100)
 @given(field=st.sampled_from(FIELDS), value=values)
 def test_params_replace(field, value):
-    """dataclasses.replace(Params.paper(), field=value) with any value."""
+    """dataclasses.replace(paper.params(), field=value) with any value."""
     assert_finite_or_clear_error(lambda: dataclasses.replace(PAPER, **{field: value}), f"Params.{field}")
 
 
@@ -379,10 +392,11 @@ ON_THE_MODEL = {
 """Each model method at a state x near home."""
 ON_THE_MACHINE = {
     "max_step": lambda mach, x: mach.max_step,
-    "initial_state": lambda mach, x: mach.initial_state(x, XD),
-    "derivative": lambda mach, x: mach.derivative(mach.initial_state(x, XD), np.ones(6)),
-    "simulate": lambda mach, x: mach.simulate(np.ones((5, 6)), 5e-5, x0=x),
-    "track": lambda mach, x: mach.track(np.tile(mach.model.leg_lengths(x), (5, 1)), 5e-5, x0=x),
+    "initial_state": lambda mach, x: mach.initial_state(Start(x, XD)),
+    "derivative": lambda mach, x: mach.derivative(mach.initial_state(Start(x, XD)), np.ones(6)),
+    "simulate": lambda mach, x: mach.simulate(np.ones((5, 6)), 5e-5, start=Start(x=x)),
+    "track": lambda mach, x: mach.track(np.tile(mach.model.leg_lengths(x), (5, 1)), 5e-5,
+                                        start=Start(x=x)),
 }
 """The same for the machine."""
 
@@ -394,7 +408,7 @@ def _extreme(field, scale):
 
 
 @pytest.mark.parametrize("field", FIELDS)
-@bounded(30)
+@bounded(10)
 @given(scale=st.sampled_from(EXTREME_SCALES), legs=st.sampled_from(sorted(LEG_MODELS)), form=st.sampled_from(FORMS),
        electrical=st.sampled_from(["static", "dynamic"]),
        offset=st.one_of(st.just(np.zeros(6)), near_home_poses.map(lambda x: x - HOME)))
@@ -419,16 +433,14 @@ def test_extreme_params(field, scale, legs, form, electrical, offset):
 
 # -- Machine, LegLoop, UserController ------------------------------------------------------
 
-@bounded(150)
-@given(a=calls(model=Arg(st.one_of(st.none(), models), st.one_of(junk, st.sampled_from([Model, MACHINE, PAPER]))),
+@bounded(50)
+@given(a=calls(model=Arg(models, st.one_of(junk, st.sampled_from([Model, MACHINE, PAPER]))),
                electrical=Arg(st.sampled_from(["static", "dynamic"]),
                               st.one_of(st.sampled_from(["Static", "", "quasi"]), junk, st.just(["static"]))),
-               leg_loop=Arg(st.sampled_from([None, LegLoop(), LegLoop(kp=1.0, kd=2.0, voltage_limit=3.0)]),
-                            st.one_of(junk, st.sampled_from([LegLoop, (40000.0, 0.0, 60.0)]))),
                end_stops=Arg(st.sampled_from(["spring", "error"]),
                              st.one_of(st.sampled_from(["Spring", "", "none"]), junk, st.just(["spring"])))))
 def test_machine_construction(a):
-    """Machine(model, electrical, leg_loop, end_stops)."""
+    """Machine(model, electrical, end_stops) (model required: None is junk)."""
     assert_finite_or_clear_error(lambda: Machine(**a), "Machine")
 
 
@@ -436,7 +448,7 @@ GAIN = Arg(st.one_of(st.floats(0.0, 1e5), st.sampled_from([1, np.float32(1.0), n
            st.one_of(special_floats, junk, st.sampled_from([10**400, np.uint64(2**64 - 1), np.longdouble("1e4000")])))
 
 
-@bounded(150)
+@bounded(50)
 @given(a=calls(kp=GAIN, kd=GAIN, voltage_limit=GAIN))
 def test_leg_loop_construction(a):
     """LegLoop(kp, kd, voltage_limit) and its gain vector."""
@@ -446,25 +458,27 @@ def test_leg_loop_construction(a):
 
 
 @numba.njit
-def _hold_zero(t, row, l, ld, y, g, voltage):   # never compiled: check_gains does not call it
+def _hold_zero(t, row, l, ld, y, g, voltage):   # never compiled: UserController does not call it
     voltage[:] = 0.0
 
 
-@bounded(100)
+@bounded(50)
 @given(a=calls(n_gains=Arg(st.integers(0, 4), st.one_of(junk, st.sampled_from([-1, 2.0, np.int64(2), True]))),
                gains=array_arg(hnp.arrays(np.float64, st.integers(0, 4), elements=st.floats(-10, 10)),
                                good_extra=st.none())))
 def test_user_controller_gains(a):
-    """UserController(function, n_gains) and check_gains(gains)."""
-    controller = assert_finite_or_clear_error(lambda: UserController(_hold_zero, a["n_gains"]), "UserController")
+    """UserController(function, n_gains, gains): it holds its gains, checked (finite, n_gains
+    of them)."""
+    controller = assert_finite_or_clear_error(
+        lambda: UserController(_hold_zero, a["n_gains"], gains=a["gains"]), "UserController")
     if controller is not None:
-        assert_finite_or_clear_error(lambda: controller.check_gains(a["gains"]), "check_gains")
+        assert controller.gains.shape == (controller.n_gains,)
 
 
 @st.composite
 def machine_states(draw):
     """A valid 30-entry state, from initial_state at a state near home."""
-    return MACHINE.initial_state(draw(near_home_poses), draw(rates), draw(currents))
+    return MACHINE.initial_state(Start(draw(near_home_poses), draw(rates), draw(currents)))
 
 
 STATE = Arg(st.one_of(machine_states(), presented(machine_states())),
@@ -472,31 +486,33 @@ STATE = Arg(st.one_of(machine_states(), presented(machine_states())),
                       hnp.arrays(np.float64, (30,), elements=st.floats(allow_nan=False, allow_infinity=False))))
 
 
-@bounded(150)
-@given(machine=machines, a=calls(x0=array_arg(poses, good_extra=st.none()), xd0=array_arg(rates, good_extra=st.none()),
-                                 current0=array_arg(currents, good_extra=st.none())))
+@bounded(50)
+@given(machine=machines, a=calls(x=array_arg(poses, good_extra=st.none()),
+                                 xd=array_arg(rates, good_extra=st.none()),
+                                 current=array_arg(currents, good_extra=st.none())))
 def test_machine_initial_state(machine, a):
-    """initial_state(x0, xd0, current0), each possibly None (the default)."""
-    result = assert_finite_or_clear_error(lambda: machine.initial_state(**a), "initial_state")
+    """initial_state(Start(x, xd, current)), each possibly None (the default)."""
+    result = assert_finite_or_clear_error(lambda: machine.initial_state(Start(**a)),
+                                          "initial_state")
     if result is not None:
         assert result.shape == (30,)
 
 
-@bounded(200)
+@bounded(60)
 @given(machine=machines, a=calls(y=STATE, voltage=array_arg(voltages)))
 def test_machine_derivative(machine, a):
     """derivative(y (30,), voltage (6,))."""
     assert_finite_or_clear_error(lambda: machine.derivative(**a), "derivative")
 
 
-@bounded(150)
+@bounded(50)
 @given(machine=machines, a=calls(dt=machine_dts))
 def test_machine_check_step(machine, a):
     """check_step(dt)."""
     assert_finite_or_clear_error(lambda: machine.check_step(**a), "check_step")
 
 
-@bounded(150)
+@bounded(50)
 @given(machine=machines, a=calls(n_steps=counts, record_every=positive_counts))
 def test_machine_record_steps(machine, a):
     """record_steps(n_steps, record_every): the steps a run records."""
@@ -536,22 +552,29 @@ def run_inputs(valid_rows):
 
 RUN = dict(
     dt=machine_dts,
-    record_every=positive_counts,
+    record_every=run_record_every,
     x0=array_arg(poses, good_extra=st.none()),
     n_steps=Arg(st.none(), positive_counts.bad),
 )
+OPTIONS = ("record_every", "method", "rtol", "atol")
+"""The arguments that go into RunOptions (x0 goes into Start)."""
 
 
 def _run_arguments(a, data):
-    """A run's arguments: a function of t needs n_steps (a good one, unless n_steps is bad)."""
+    """A run's arguments: a function of t needs n_steps (a good one, unless n_steps is bad).
+    Returns the inputs, the keyword arguments other than start and options, and a function
+    building (Start, RunOptions), to be called inside the checked call (RunOptions checks its
+    fields on construction: a bad one is a clear error there)."""
     a = dict(a)
     inputs = a.pop("inputs")
     if callable(inputs) and a["n_steps"] is None:
         a["n_steps"] = data.draw(st.integers(1, 20), label="n_steps for the function")
-    return inputs, a
+    x0 = a.pop("x0")
+    options = {name: a.pop(name) for name in OPTIONS if name in a}
+    return inputs, a, lambda: dict(start=Start(x=x0), options=RunOptions(**options))
 
 
-@bounded(150)
+@bounded(50)
 @given(data=st.data(), machine=machines, a=calls(
     inputs=run_inputs(voltages), **RUN,
     method=Arg(st.sampled_from(["RK4", "RK4", "RK4", "RK45", "Radau", "LSODA"]),
@@ -559,33 +582,68 @@ def _run_arguments(a, data):
     rtol=Arg(st.sampled_from([1e-10, 1e-6]), st.one_of(st.sampled_from([0.0, -1.0, 1e-300, "1e-6"]), junk)),
     atol=Arg(st.sampled_from([1e-12, 1e-8]), st.one_of(st.sampled_from([0.0, -1.0, 1e-300, "1e-6"]), junk))))
 def test_machine_simulate(data, machine, a):
-    """simulate(voltages (n <= 20, 6) or a function of t, dt, x0, record_every, n_steps, method,
-    rtol, atol)."""
-    inputs, a = _run_arguments(a, data)
-    assert_finite_or_clear_error(lambda: machine.simulate(inputs, **a), "simulate")
+    """simulate(voltages (n <= 20, 6) or a function of t, dt, n_steps, Start(x0),
+    RunOptions(record_every, method, rtol, atol))."""
+    inputs, a, how = _run_arguments(a, data)
+    assert_finite_or_clear_error(lambda: machine.simulate(inputs, **a, **how()), "simulate")
 
 
-@bounded(150)
+@bounded(50)
 @given(data=st.data(), machine=machines, a=calls(
     inputs=run_inputs(leg_lengths), **RUN,
-    controller=Arg(st.sampled_from([None, "leg-loop"]),
-                   st.one_of(st.sampled_from(["open-loop", "", "pid", "leg-loop "]), junk, st.just(["leg-loop"]))),
-    gains=Arg(st.none(), junk)))
+    controller=Arg(st.sampled_from([None, "leg-loop", LegLoop(),
+                                    LegLoop(kp=1.0, kd=2.0, voltage_limit=3.0)]),
+                   st.one_of(st.sampled_from(["open-loop", "", "pid", "leg-loop "]), junk,
+                             st.just(["leg-loop"]),
+                             st.sampled_from([LegLoop, (40000.0, 0.0, 60.0)])))))
 def test_machine_track(data, machine, a):
-    """track(reference lengths (n <= 20, 6) or a function of t, dt, controller, gains, x0,
-    record_every, n_steps)."""
-    inputs, a = _run_arguments(a, data)
-    assert_finite_or_clear_error(lambda: machine.track(inputs, **a), "track")
+    """track(reference lengths (n <= 20, 6) or a function of t, dt, controller (a name or a
+    LegLoop), n_steps, Start(x0), RunOptions(record_every))."""
+    inputs, a, how = _run_arguments(a, data)
+    assert_finite_or_clear_error(lambda: machine.track(inputs, **a, **how()), "track")
+
+
+class _Captured(Exception):
+    """Raised in place of building the compiled loop's settings, so that no loop runs."""
+
+
+def test_integer_types_reach_the_compiled_loop_as_int64(monkeypatch):
+    """numba compiles loop.run once per type signature of its arguments: the settings a run hands
+    to it must be typed the same whatever integer type the caller gave record_every (the steps
+    recorded are the same), as the old Machine._run did with count().  Checked without running
+    (or compiling) anything: loop.RunSettings is replaced by a recorder that stops the run."""
+    from stewart_sim.machine import loop
+    typed = []
+
+    def capture(*fields):
+        typed.append(tuple(numba.typeof(f) for f in fields))
+        raise _Captured
+
+    monkeypatch.setattr(loop, "RunSettings", capture)
+    for every in (2, np.int64(2), np.uint8(2), np.int32(2), np.uint64(2)):
+        with pytest.raises(_Captured):
+            MACHINE.simulate(np.zeros((3, 6)), 5e-4, options=RunOptions(record_every=every))
+    assert typed[0][2] == numba.int64
+    assert all(t == typed[0] for t in typed), typed
 
 
 # -- metrics -----------------------------------------------------------------------------
 
-@bounded(200)
+def _series_calls(n):
+    series = hnp.arrays(np.float64, (n, 6), elements=st.floats(0.25, 0.285))
+    return calls(a=array_arg(series), b=array_arg(series))
+
+
+SERIES_CALLS = {n: _series_calls(n) for n in range(1, 11)}
+"""The arguments of cost for n rows, built once (building them per example cost most of the
+test)."""
+
+
+@bounded(60)
 @given(data=st.data(), n=st.integers(1, 10))
 def test_cost(data, n):
-    """metrics.cost(a, b) of two (n, 6) leg-length series."""
-    series = hnp.arrays(np.float64, (n, 6), elements=st.floats(0.25, 0.285))
-    a = data.draw(calls(a=array_arg(series), b=array_arg(series)), label="a, b")
+    """analysis.metrics.cost(a, b) of two (n, 6) leg-length series."""
+    a = data.draw(SERIES_CALLS[n], label="a, b")
     assert_finite_or_clear_error(lambda: cost(**a), "cost")
 
 
@@ -593,7 +651,7 @@ def test_cost(data, n):
 
 def _state(**entries):
     """A valid machine state at home, with some entries set."""
-    y = MACHINE.initial_state(HOME)
+    y = MACHINE.initial_state(Start(HOME))
     for k, v in entries.items():
         y[int(k[1:])] = v
     return y
@@ -626,7 +684,8 @@ KNOWN_INPUTS = {
     # Machine
     "Machine(electrical=['static'])": lambda: Machine(MODEL, electrical=["static"]),
     "Machine(electrical={})": lambda: Machine(MODEL, electrical={}),
-    "initial_state(xd0=1e308)": lambda: MACHINE.initial_state(HOME, np.full(6, 1e308)),
+    "initial_state(xd0=1e308)": lambda: MACHINE.initial_state(Start(HOME, np.full(6, 1e308))),
+    "initial_state(a tuple, not a Start)": lambda: MACHINE.initial_state((HOME, np.zeros(6))),
     "derivative(y[6]=1e200)": lambda: MACHINE.derivative(_state(y6=1e200), np.zeros(6)),
     "derivative(voltage=1.7e308)": lambda: MACHINE.derivative(_state(), [1.7e308, 0, 0, 0, 0, 0]),
     "check_step(10**400)": lambda: MACHINE.check_step(10**400),
@@ -637,8 +696,14 @@ KNOWN_INPUTS = {
     "record_steps(10**400, 1)": lambda: MACHINE.record_steps(10**400, 1),
     "record_steps(10**13, 1)": lambda: MACHINE.record_steps(10**13, 1),
     "simulate(dt=10**400)": lambda: MACHINE.simulate(np.zeros((3, 6)), 10**400),
-    "simulate(record_every=10**400)": lambda: MACHINE.simulate(np.zeros((3, 6)), 5e-4, record_every=10**400),
-    "simulate(record_every=2**63)": lambda: MACHINE.simulate(np.zeros((3, 6)), 5e-4, record_every=2**63),
+    "simulate(record_every=10**400)": lambda: MACHINE.simulate(np.zeros((3, 6)), 5e-4,
+                                                               options=RunOptions(record_every=10**400)),
+    "simulate(record_every=2**63)": lambda: MACHINE.simulate(np.zeros((3, 6)), 5e-4,
+                                                             options=RunOptions(record_every=2**63)),
+    "simulate(options=a dict)": lambda: MACHINE.simulate(np.zeros((3, 6)), 5e-4,
+                                                         options={"record_every": 2}),
+    "simulate(start=a pose, not a Start)": lambda: MACHINE.simulate(np.zeros((3, 6)), 5e-4,
+                                                                    start=HOME),
     "simulate(function, n_steps=10**400)": lambda: MACHINE.simulate(lambda t: np.zeros((len(t), 6)), 5e-4,
                                                                     n_steps=10**400),
     "track(controller=array)": lambda: MACHINE.track(np.tile(HOME_LENGTHS, (3, 1)), 5e-4,

@@ -104,6 +104,14 @@ class Start:
     xd: ArrayLike | None = None
     current: ArrayLike | None = None
 
+    def __post_init__(self) -> None:
+        for name in ("x", "xd", "current"):
+            value = getattr(self, name)
+            if value is not None:
+                checked = vector(f"Start.{name}", value)
+                checked.setflags(write=False)
+                object.__setattr__(self, name, checked)
+
 
 @dataclass(frozen=True)
 class RunOptions:
@@ -134,7 +142,9 @@ class RunOptions:
     records_to: str | os.PathLike[str] | None = None
 
     def __post_init__(self) -> None:
-        count(self.record_every, "RunOptions.record_every", minimum=1)
+        object.__setattr__(
+            self, "record_every", count(self.record_every, "RunOptions.record_every", minimum=1)
+        )
         choice("RunOptions.method", self.method, INTEGRATORS)
         if self.progress is not None and not isinstance(self.progress, (bool, str)):
             raise ArgumentError(
