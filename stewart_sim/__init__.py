@@ -66,8 +66,8 @@ _EXPORTS = {
     "reachable": "analysis.workspace",
     "inverse_dynamics": "analysis.sizing",
     "sizing_report": "analysis.sizing",
-    "identify": "analysis.identify",
-    "MeasuredRecord": "analysis.identify",
+    "identify": "analysis.identification",
+    "MeasuredRecord": "analysis.identification",
     "cost": "analysis.metrics",
     "poses_from_lengths": "analysis.poses",
     # the errors

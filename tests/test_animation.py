@@ -1,37 +1,38 @@
-"""The 3-D animation of a run (stewart_sim.animation): frames, the legs' drawn lengths, the
-GIF, HTML and MP4 outputs, and the NPZ round trip."""
+"""The 3-D animation of a run (stewart_sim.viz.animation): frames, the legs' drawn lengths, the
+GIF, HTML and MP4 outputs, and the NPZ round trip (io.series.write_series, io.readers.read_params)."""
 import json
 
 import numpy as np
 import pytest
 from PIL import Image
 
-from stewart_sim import animation, runs, writers
-from stewart_sim.checks import ArgumentError
-from stewart_sim.files import RunFolder
-from stewart_sim.machine import Machine
-from stewart_sim.model import Model
-from stewart_sim.params import Params
-from stewart_sim.readers import read_series_npz
+from stewart_sim import ArgumentError, Machine, Model, RunOptions
+from stewart_sim.app import runs
+from stewart_sim.io.files import RunFolder
+from stewart_sim.io.readers import read_params, read_series_npz
+from stewart_sim.io.series import RunSeries, params_metadata, write_series
+from stewart_sim.presets import paper
+from stewart_sim.viz import animation
 
 DT = 5e-4
 N_STEPS = 200            # 0.1 s, a record per ms
-FPS, SPEED = 10, 0.125   # a frame per 12.5 ms of the run: 9 frames
-N_FRAMES = 9
+FPS, SPEED = 10, 0.25    # a frame per 25 ms of the run: 5 frames (was 9: each frame drawn costs ~0.1 s)
+N_FRAMES = 5
 pytestmark = pytest.mark.filterwarnings("ignore:Animation was deleted without rendering")
 DPI = 40
 
 
 @pytest.fixture(scope="module")
 def model():
-    return Model(params=Params.paper())
+    return Model(params=paper.params())
 
 
 @pytest.fixture(scope="module")
 def result(model):
     """A short run of the paper's experiment 3 (it turns and moves the platform)."""
     trajectory = runs.experiment_trajectory(model, 3, 2 * np.pi)
-    return Machine(model, electrical="static").track(trajectory, DT, record_every=2, n_steps=N_STEPS)
+    return Machine(model, electrical="static").track(trajectory, DT, n_steps=N_STEPS,
+                                                     options=RunOptions(record_every=2, progress=False))
 
 
 @pytest.fixture(scope="module")
@@ -173,17 +174,17 @@ def test_bad_arguments_are_named(result, model, tmp_path, kwargs, argument):
 
 
 def test_npz_round_trip(result, model, tmp_path):
-    """A run's NPZ (writers.write_series into a RunFolder) carries its parameters;
-    animate_file animates it, one simulation or another."""
+    """A run's NPZ (io.series.write_series into a RunFolder) carries its parameters
+    (io.readers.read_params reads them back); animate_file animates it, one simulation or another."""
     home = model.leg_lengths(model.params.home_pose)
-    series = writers.Series(result.t, {"exact": result, "copy": result}, result.reference, "test", home,
-                            metadata=dict(dt=DT, home=home, **writers.params_metadata(model.params)))
+    series = RunSeries(result.t, {"exact": result, "copy": result}, result.reference, "test", home,
+                       metadata=dict(dt=DT, home=home, **params_metadata(model.params)))
     with RunFolder(tmp_path / "out") as folder:
-        writers.write_series(folder, "run", series, formats=("npz",))
+        write_series(folder, "run", series, formats=("npz",))
     npz = tmp_path / "out" / "run.npz"
     with np.load(npz) as data:
         assert json.loads(str(data["params"]))["lower_leg_length"] == model.params.lower_leg_length
-    assert animation.read_params(npz) == model.params
+    assert read_params(npz) == model.params
     assert sorted(read_series_npz(npz)) == sorted(series.arrays())        # the series keys are unchanged
     written = animation.animate_file(npz, fps=FPS, speed=SPEED, dpi=DPI)
     assert written == tmp_path / "out" / "run.exact.gif"

@@ -1,15 +1,21 @@
-"""The MuJoCo export (stewart_sim.export): the MJCF loads, weighs what our machine weighs, holds
-still under our static holding forces, sags without them, and its platform accelerations agree
-with Model.forward_dynamics."""
-import math
+"""The MuJoCo export (stewart_sim.io.mjcf): the MJCF (an element tree) is well-formed, loads,
+weighs what our machine weighs, holds still under our static holding forces, sags without them,
+and its platform accelerations agree with Model.forward_dynamics; masses and inertias outside
+MuJoCo's range (MJCF_LIMITS) are refused by name."""
+import dataclasses
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-from stewart_sim import export                      # noqa: E402
-from stewart_sim.model import Model                  # noqa: E402
+from stewart_sim import ArgumentError  # noqa: E402
+from stewart_sim.io import mjcf as export  # noqa: E402
+from stewart_sim.model import Model  # noqa: E402
+from stewart_sim.presets import paper  # noqa: E402
+
+P = paper.params()
 
 LEGS = ("two_mass", "lumped", "massless")
 ACCELERATION_TOLERANCE = {"two_mass": 2e-3, "massless": 5e-3, "lumped": 3e-2}
@@ -24,7 +30,7 @@ CHAIN_TOLERANCE = 1e-4
 
 @pytest.fixture(scope="module", params=LEGS)
 def machine(request):
-    model = Model("A", "exact", request.param)
+    model = Model("A", "exact", request.param, params=P)
     mj_model = mujoco.MjModel.from_xml_string(export.export_mjcf(model))
     return model, mj_model
 
@@ -67,17 +73,22 @@ def test_home_state_closes_the_chains(machine):
     assert np.abs(data.efc_pos[:data.ne]).max() < 1e-12
 
 
-def _simulate(model, mj_model, ctrl, seconds=0.5):
+def _simulate(model, mj_model, ctrl, seconds=0.5, watch=True):
+    """Step the MJCF model for ``seconds`` under constant ctrl; with ``watch``, the largest drift
+    of the platform centre from home and the largest gap between a piston tip and its T_i over
+    the steps (the sites looked up once by name, their positions read from site_xpos)."""
     data = mujoco.MjData(mj_model)
     mujoco.mj_resetDataKeyframe(mj_model, data, 0)
     data.ctrl[:] = ctrl
     home = model.params.home_pose[:3]
+    tips = [mj_model.site(f"leg{i}_tip").id for i in range(1, 7)]
+    joints = [mj_model.site(f"platform_T{i}").id for i in range(1, 7)]
     drift = gap = 0.0
     for _ in range(int(round(seconds / mj_model.opt.timestep))):
         mujoco.mj_step(mj_model, data)
-        drift = max(drift, np.linalg.norm(data.qpos[:3] - home))
-        gap = max(gap, max(np.linalg.norm(data.site(f"leg{i}_tip").xpos - data.site(f"platform_T{i}").xpos)
-                           for i in range(1, 7)))
+        if watch:
+            drift = max(drift, np.linalg.norm(data.qpos[:3] - home))
+            gap = max(gap, np.linalg.norm(data.site_xpos[tips] - data.site_xpos[joints], axis=1).max())
     return data, drift, gap
 
 
@@ -89,7 +100,7 @@ def test_holds_under_static_forces_and_sags_without(machine):
     assert np.allclose(data.ctrl, hold)
     _, drift, gap = _simulate(model, mj_model, hold)
     assert drift < 1e-3 and gap < CHAIN_TOLERANCE
-    data, _, _ = _simulate(model, mj_model, np.zeros(6))
+    data, _, _ = _simulate(model, mj_model, np.zeros(6), watch=False)
     assert data.qpos[2] < model.params.home_pose[2] - 1e-3
 
 
@@ -125,7 +136,7 @@ def test_accelerations_agree_with_forward_dynamics(machine):
 def test_state_conversion_matches_mujoco_kinematics():
     """qvel of set_state is the derivative of its qpos: integrate qpos by MuJoCo over a short step
     and compare with set_state at the pose reached by our rates."""
-    model = Model("A", "exact", "two_mass")
+    model = Model("A", "exact", "two_mass", params=P)
     mj_model = mujoco.MjModel.from_xml_string(export.export_mjcf(model))
     data = mujoco.MjData(mj_model)
     x = model.params.home_pose + np.array([0.01, -0.005, 0.01, 0.05, -0.04, 0.08])
@@ -136,3 +147,70 @@ def test_state_conversion_matches_mujoco_kinematics():
     mujoco.mj_integratePos(mj_model, qpos, data.qvel, h)
     export.set_state(mj_model, data, model, x + h * xd, xd)
     assert np.abs(qpos - data.qpos).max() < 1e-10
+
+
+def test_mjcf_is_a_well_formed_element_tree():
+    """The text parses back as XML: one <mujoco> root with the platform, six cylinders each with
+    its piston, six closures and six motors, and the keyframe's ctrl the static holding forces
+    (written with repr, so they read back bit for bit)."""
+    model = Model("A", "exact", "two_mass", params=P)
+    root = ET.fromstring(export.export_mjcf(model))
+    assert root.tag == "mujoco" and root.get("model") == "stewart_platform"
+    world = root.find("worldbody")
+    assert [b.get("name") for b in world.findall("body")] == ["platform", "base"] + \
+        [f"leg{i}_cylinder" for i in range(1, 7)]
+    for i in range(1, 7):
+        assert world.find(f"body[@name='leg{i}_cylinder']/body[@name='leg{i}_piston']") is not None
+    assert len(root.findall("equality/connect")) == 6 and len(root.findall("actuator/motor")) == 6
+    ctrl = np.array(root.find("keyframe/key").get("ctrl").split(), dtype=float)
+    np.testing.assert_array_equal(ctrl, model.inverse_dynamics(P.home_pose, np.zeros(6), np.zeros(6)))
+    inertial = world.find("body[@name='platform']/inertial")
+    assert float(inertial.get("mass")) == P.platform_mass
+    np.testing.assert_array_equal(np.array(inertial.get("diaginertia").split(), dtype=float), P.platform_inertia)
+
+
+@pytest.mark.parametrize("field, value", [
+    ("platform_mass", 2.0 * export.MJCF_LIMITS[1]),
+    ("platform_inertia", np.full(3, 2.0 * export.MJCF_LIMITS[1])),
+])
+def test_masses_and_inertias_outside_mujocos_range_are_refused_by_name(tmp_path, field, value):
+    """Params allows them (up to 1e12), MuJoCo does not (MJCF_LIMITS): export_mjcf refuses with an
+    ArgumentError naming the field, and writes no file.  (Below: Params' own 1e-12 is above
+    MuJoCo's 1e-15 for the platform; the leg bodies derived from it are the next test's.)"""
+    model = Model("A", "exact", "two_mass", params=dataclasses.replace(P, **{field: value}))
+    path = tmp_path / "refused.xml"
+    with pytest.raises(ArgumentError, match=f"Params.{field}") as error:
+        export.export_mjcf(model, path)
+    assert error.value.argument == f"Params.{field}"
+    assert not path.exists()
+
+
+def test_non_rigid_inertia_is_refused_before_export():
+    """An inertia no rigid body has (one principal inertia above the sum of the other two), which
+    MuJoCo's compiler would refuse too, is refused by Params already, naming the field."""
+    with pytest.raises(ArgumentError, match="Params.platform_inertia") as error:
+        dataclasses.replace(P, platform_inertia=np.array([1e-3, 1e-3, 5e-3]))
+    assert error.value.argument == "Params.platform_inertia"
+
+
+def test_masses_at_the_ends_of_the_range_load():
+    """A platform of MJCF_LIMITS[1] kg and inertia (the largest accepted) exports and loads."""
+    high = export.MJCF_LIMITS[1]
+    model = Model("A", "exact", "two_mass", params=dataclasses.replace(P, platform_mass=high,
+                                                                      platform_inertia=np.full(3, high)))
+    mj_model = mujoco.MjModel.from_xml_string(export.export_mjcf(model))
+    assert mj_model.body("platform").mass[0] == high
+
+
+@pytest.mark.parametrize("legs, fields", [("massless", {"platform_mass": 1e-7}),
+                                          ("two_mass", {"lower_leg_mass": 1e-12})])
+def test_leg_bodies_below_mujocos_range_are_refused_or_load(legs, fields):
+    """Params that Params and the MJCF_LIMITS check of the platform accept: either export_mjcf
+    refuses them naming a Params field, or MuJoCo loads what it writes."""
+    model = Model("A", "exact", legs, params=dataclasses.replace(P, **fields))
+    try:
+        xml = export.export_mjcf(model)
+    except ArgumentError as e:
+        assert e.argument.startswith("Params.")
+        return
+    mujoco.MjModel.from_xml_string(xml)

@@ -1,16 +1,17 @@
-"""The figures of a run (plots, writers.write_figures): each a returned Figure with its axes and
-mathematical labels, every simulation present and distinguishable, the error panels' data, PNG
-at the requested dpi, PDF and SVG, the checks of formats and dpi, the TOML keys and the run's
-plumbing (run_experiments, run_config)."""
+"""The figures of a run (stewart_sim.viz.plots, plots.write_figures): each a returned Figure
+with its axes and mathematical labels, every simulation present and distinguishable, the error
+panels' data, PNG at the requested dpi, PDF and SVG, the checks of formats and dpi, the TOML
+keys and the run's plumbing (app.runs.run_experiments, run_config)."""
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
 from PIL import Image
 
-from stewart_sim import plots, runs, writers
-from stewart_sim.checks import ArgumentError
-from stewart_sim.config import ConfigError, config_from_data
-from stewart_sim.machine import SimulationResult
+from stewart_sim import ArgumentError, ConfigError, SimulationResult
+from stewart_sim.app import runs
+from stewart_sim.app.config import config_from_data, load_config
+from stewart_sim.io.series import SERIES_WRITERS, RunSeries
+from stewart_sim.viz import plots
 
 N = 201
 T = np.linspace(0.0, 2.0, N)
@@ -29,8 +30,8 @@ def _result(k):
 def series():
     reference = HOME + 0.01 * np.sin(np.outer(T, np.arange(1, 7)))
     measured = {"measured": (T[::4], reference[::4] + 2e-4)}
-    return writers.Series(T, {name: _result(k) for k, name in enumerate(NAMES)}, reference,
-                          "test run", HOME, measured=measured)
+    return RunSeries(T, {name: _result(k) for k, name in enumerate(NAMES)}, reference,
+                     "test run", HOME, measured=measured)
 
 
 def _lines(ax):
@@ -94,7 +95,7 @@ def test_leg_figure_follows_the_lengths_field_and_without_reference(series):
 
 
 def test_leg_figure_older_form_still_works():
-    """identify.save draws leg_figure(title, home, {label: (t, lengths)})."""
+    """leg_figure(title, home, {label: (t, lengths)}) is lines_figure (the identification's figure)."""
     lines = {"measured": (T, HOME + 0 * T[:, None]), "fitted": (T, np.tile(HOME + 1e-3, (N, 1)))}
     fig = plots.leg_figure("old", HOME, lines)
     assert len(fig.axes) == 6 and set(_lines(fig.axes[0])) == {"measured", "fitted"}
@@ -128,35 +129,47 @@ def test_simulation_styles_are_distinct():
     assert all(s["linestyle"] != "--" for s in styles)       # the reference's
 
 
-@pytest.mark.parametrize("dpi, kinds", [(60, tuple(writers.FIGURE_KINDS)), (300, ("legs",))])
-def test_png_at_the_requested_dpi(series, tmp_path, dpi, kinds):
-    written = writers.write_figures(tmp_path, "run", series, formats=("png",), dpi=dpi, kinds=kinds)
-    assert [p.name for p in written] == ["run.png", "run_pose.png", "run_voltage.png", "run_current.png"][:len(kinds)]
-    for path, draw in zip(written, (plots.leg_figure, plots.pose_figure, plots.voltage_figure, plots.current_figure)):
-        width, height = draw(series).get_size_inches()
+@pytest.mark.parametrize("dpi, kinds, names", [
+    (60, ("pose",), ["run_pose.png"]),
+    (300, ("voltage",), ["run_voltage.png"]),
+])
+def test_png_at_the_requested_dpi(series, tmp_path, dpi, kinds, names):
+    """Each PNG is its figure's size in inches times the dpi.  (Was every kind at 60 dpi and the leg
+    figure at 300: five figures saved, each 1-3 s; every kind, in kind order, at a requested dpi
+    is checked by test_run_experiments_writes_the_figures, whose run writes them all.)"""
+    written = plots.write_figures(tmp_path, "run", series, formats=("png",), dpi=dpi, kinds=kinds)
+    assert [p.name for p in written] == names
+    for path, kind in zip(written, kinds, strict=True):
+        width, height = plots.FIGURE_KINDS[kind][1](series).get_size_inches()
         with Image.open(path) as image:
             assert image.format == "PNG"
             assert image.size == (round(width * dpi), round(height * dpi)), path.name
 
 
 def test_default_png_dpi_is_150(series, tmp_path):
-    writers.write_figures(tmp_path, "run", series, kinds=("legs",))
-    with Image.open(tmp_path / "run.png") as image:
-        assert image.size == (1500, 1650)
-    writers.write_png(tmp_path / "old.png", series)        # the SERIES_WRITERS entry
-    with Image.open(tmp_path / "old.png") as image:
-        assert image.size == (1500, 1650)
+    """The voltage figure (10 x 8 in, the cheapest to draw) at the default dpi."""
+    plots.write_figures(tmp_path, "run", series, kinds=("voltage",))
+    with Image.open(tmp_path / "run_voltage.png") as image:
+        assert image.size == (1500, 1200)
+    assert set(SERIES_WRITERS) == {"csv", "npz"}           # figures are viz.plots', no more a series writer
 
 
 def test_pdf_and_svg(series, tmp_path):
-    written = writers.write_figures(tmp_path, "run", series, formats=("pdf", "svg", "png"), dpi=40)
-    assert [p.name for p in written][:3] == ["run.pdf", "run.svg", "run.png"] and len(written) == 12
+    """One kind as PDF and SVG, in the order asked, each a file of its format; the vector files
+    are the same bytes again at another dpi.  (Was every kind in PDF, SVG and PNG: 14 figures
+    saved, 24 s, each save 1-3 s whatever the format.  Every kind, in kind order, as PNG and PDF:
+    test_run_experiments_writes_the_figures; the leg figure as SVG: test_run_config_...;
+    figure_names gives the order of several kinds in several formats, as written.)"""
+    written = plots.write_figures(tmp_path, "run", series, formats=("pdf", "svg"), dpi=40, kinds=("voltage",))
+    assert [p.name for p in written] == ["run_voltage.pdf", "run_voltage.svg"]
+    assert plots.figure_names("run", ("pdf", "svg", "png"), ("pose", "voltage")) == [
+        "run_pose.pdf", "run_pose.svg", "run_pose.png", "run_voltage.pdf", "run_voltage.svg", "run_voltage.png"]
     for path in written:
         data = path.read_bytes()
         assert len(data) > 1000 and data.startswith(MAGIC[path.suffix[1:]]), path.name
-    assert b"<svg" in (tmp_path / "run_pose.svg").read_bytes()[:2000]
+    assert b"<svg" in (tmp_path / "run_voltage.svg").read_bytes()[:2000]
     again = tmp_path / "again"
-    writers.write_figures(again, "run", series, formats=("pdf", "svg"), kinds=("voltage",), dpi=72)
+    plots.write_figures(again, "run", series, formats=("pdf", "svg"), kinds=("voltage",), dpi=72)
     for fmt in ("pdf", "svg"):     # no dates inside, and dpi does not matter to vector formats
         assert (again / f"run_voltage.{fmt}").read_bytes() == (tmp_path / f"run_voltage.{fmt}").read_bytes()
 
@@ -175,7 +188,7 @@ def test_pdf_and_svg(series, tmp_path):
 ])
 def test_bad_format_dpi_kind_refused(series, tmp_path, kwargs, argument):
     with pytest.raises(ArgumentError) as info:
-        writers.write_figures(tmp_path / "out", "run", series, **kwargs)
+        plots.write_figures(tmp_path / "out", "run", series, **kwargs)
     assert info.value.argument == argument and argument in str(info.value)
     assert not (tmp_path / "out").exists() or not list((tmp_path / "out").iterdir())
 
@@ -221,14 +234,19 @@ FAST = dict(electrical="static", dt=5e-4)
 
 
 def test_run_experiments_writes_the_figures(tmp_path):
+    """Every figure in both formats, in kind order; each PNG at 50 dpi (the leg figure, with its
+    error panels, 10 x 11 in; the others 10 x 8 in)."""
     outcome = runs.run_experiments([1], out=tmp_path, figure_formats=("png", "pdf"), dpi=50, **FAST)
     names = {p.name for p in outcome.written}
-    for stem in ("experiment_1", "experiment_1_pose", "experiment_1_voltage", "experiment_1_current"):
+    stems = ("experiment_1", "experiment_1_pose", "experiment_1_voltage", "experiment_1_current")
+    for stem, size in zip(stems, ((500, 550), (500, 400), (500, 400), (500, 400)), strict=True):
         assert {f"{stem}.png", f"{stem}.pdf"} <= names, stem
         assert (tmp_path / f"{stem}.pdf").read_bytes().startswith(MAGIC["pdf"])
+        with Image.open(tmp_path / f"{stem}.png") as image:
+            assert image.format == "PNG" and image.size == size, stem
+    figures = [p.name for p in outcome.written if p.suffix in (".png", ".pdf")]
+    assert figures == plots.figure_names("experiment_1", ("png", "pdf"))
     assert not any(name.endswith(".svg") for name in names)
-    with Image.open(tmp_path / "experiment_1.png") as image:
-        assert image.size == (500, 550)
 
 
 @pytest.mark.parametrize("kwargs, argument", [(dict(figure_formats=("tiff",)), "figure_format"),
@@ -241,15 +259,20 @@ def test_run_experiments_refuses_bad_figure_options_before_running(tmp_path, kwa
 
 
 def test_run_config_takes_the_toml_figure_keys(tmp_path):
+    """[output] figure_formats replaces the default PNG (every figure as SVG, no PNG); the
+    figure_formats argument replaces the file's, and the file's dpi holds when the argument gives
+    none.  (Was ["svg", "png"] in the file, then PDF by argument: 12 figures saved; now 8.)"""
     path = tmp_path / "hold.toml"
     path.write_text('[model]\nelectrical = "static"\n[input]\nkind = "voltage"\nvoltage = [1, 1, 1, 1, 1, 1]\n'
-                    '[run]\ndt = 5e-4\nduration = 0.05\n[output]\ndir = "out"\nfigure_formats = ["svg", "png"]\n'
+                    '[run]\ndt = 5e-4\nduration = 0.05\n[output]\ndir = "out"\nfigure_formats = ["svg"]\n'
                     'dpi = 40\n')
-    from stewart_sim.config import load_config
     outcome = runs.run_config(load_config(path))
     names = {p.name for p in outcome.written}
-    assert {"hold.svg", "hold.png", "hold_pose.svg", "hold_current.png"} <= names
-    with Image.open(tmp_path / "out" / "hold.png") as image:     # no reference: six panels, 10 x 8 in
+    assert {"hold.svg", "hold_pose.svg", "hold_voltage.svg", "hold_current.svg"} <= names
+    assert not any(name.endswith(".png") for name in names)
+    assert (tmp_path / "out" / "hold.svg").read_bytes().startswith(MAGIC["svg"])
+    outcome = runs.run_config(load_config(path), out=tmp_path / "other", figure_formats=("png",))
+    assert {p.suffix for p in outcome.written if "voltage" in p.name} == {".png"}
+    assert not any(p.suffix == ".svg" for p in outcome.written)
+    with Image.open(tmp_path / "other" / "hold.png") as image:     # no reference: six panels, 10 x 8 in
         assert image.size == (400, 320)
-    outcome = runs.run_config(load_config(path), out=tmp_path / "other", figure_formats=("pdf",), dpi=100)
-    assert {p.suffix for p in outcome.written if "voltage" in p.name} == {".pdf"}

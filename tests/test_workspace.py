@@ -1,6 +1,7 @@
-"""Workspaces and conditioning maps (stewart_sim.workspace) against independent computations:
-Monte Carlo with model.leg_lengths and joint angles from scipy's rotations, finer grids,
-symmetry, and Model.conditioning."""
+"""Workspaces and conditioning maps (stewart_sim.analysis.workspace) against independent
+computations: Monte Carlo with model.leg_lengths and joint angles from scipy's rotations, finer
+grids, symmetry, and Model.conditioning; their tables and summaries (io.results.write_result)
+and figures (viz.figures)."""
 import dataclasses
 import json
 import math
@@ -9,8 +10,18 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from stewart_sim import Model, files
-from stewart_sim import workspace as ws
+from stewart_sim import ArgumentError, Model
+from stewart_sim.analysis import workspace as ws
+from stewart_sim.io.files import RunFolder
+from stewart_sim.io.results import write_result
+from stewart_sim.model.geometry import rotation_matrices
+from stewart_sim.viz.figures import (
+    conditioning_figure,
+    constant_orientation_figure,
+    figure_of,
+    orientation_figure,
+)
+from stewart_sim.viz.plots import save_png
 
 N_MC = 200_000
 
@@ -33,7 +44,10 @@ def zero(model):
 
 def independent_reachable(model, poses):
     """Leg lengths by model.leg_lengths; joint angles from scipy's extrinsic xyz rotation
-    (R = Rz Ry Rx) and the joint coordinates; Pz above the base joints."""
+    (R = Rz Ry Rx) and the joint coordinates; Pz above the base joints.  The joint angles are
+    computed only for the poses whose legs are in range (the others are out already), and one
+    rotation serves all when every pose has the same orientation (scipy's from_euler costs ~10 us
+    a pose)."""
     p = model.params
     home = model.leg_lengths(p.home_pose)
     ok = poses[:, 2] > p.base_joints[:, 2].max()
@@ -41,15 +55,20 @@ def independent_reachable(model, poses):
     x = poses[ok]
     lengths = model.leg_lengths(x)
     good = ((lengths >= home - p.leg_travel) & (lengths <= home + p.leg_travel)).all(axis=1)
-    if p.joint_angle_limit < math.pi:
-        R = Rotation.from_euler("xyz", x[:, 3:]).as_matrix()
-        top = x[:, None, :3] + np.einsum("nij,kj->nki", R, p.platform_joints)
+    if p.joint_angle_limit < math.pi and good.any():
+        x = x[good]
+        angles = x[:, 3:]
+        if (angles == angles[0]).all():
+            R = np.broadcast_to(Rotation.from_euler("xyz", angles[0]).as_matrix(), (len(x), 3, 3))
+        else:
+            R = Rotation.from_euler("xyz", angles).as_matrix()
+        top = x[:, None, :3] + (R @ p.platform_joints.T).transpose(0, 2, 1)       # (n, 6, 3)
         legs = top - p.base_joints
         unit = legs / np.linalg.norm(legs, axis=-1, keepdims=True)
         base = np.degrees(np.arccos(np.clip(unit[..., 2], -1, 1)))
-        platform = np.degrees(np.arccos(np.clip(np.einsum("nki,ni->nk", unit, R[:, :, 2]), -1, 1)))
+        platform = np.degrees(np.arccos(np.clip((unit * R[:, None, :, 2]).sum(axis=-1), -1, 1)))
         limit = math.degrees(p.joint_angle_limit)
-        good &= (base <= limit).all(axis=1) & (platform <= limit).all(axis=1)
+        good[good] = (base <= limit).all(axis=1) & (platform <= limit).all(axis=1)
     out[np.flatnonzero(ok)] = good
     return out
 
@@ -78,7 +97,7 @@ def orientations_at(position):
 
 def test_rotation_matches_scipy():
     angles = np.random.default_rng(0).uniform(-1.2, 1.2, (50, 3))
-    assert np.allclose(ws.rotation_matrices(angles), Rotation.from_euler("xyz", angles).as_matrix(), atol=1e-14)
+    assert np.allclose(rotation_matrices(angles), Rotation.from_euler("xyz", angles).as_matrix(), atol=1e-14)
 
 
 @pytest.mark.parametrize("orientation", [(0.0, 0.0, 0.0), (0.05, -0.08, 0.3)])
@@ -90,9 +109,12 @@ def test_volume_agrees_with_monte_carlo(model, orientation):
 
 
 def test_error_estimate_bounds_a_finer_grid(model, zero):
-    fine = ws.constant_orientation(model, resolution=160, bounds=zero.bounds)
-    assert abs(zero.volume - fine.volume) <= zero.volume_error
-    assert fine.volume_error < zero.volume_error
+    """The error estimate of a coarse grid (10) bounds its difference from a grid 4 times finer
+    (``zero``, 40, whose own estimate is under a tenth of the coarse one's), and the finer grid's
+    estimate is the smaller.  (Was 40 against 160, 10 s: the same ratio of the grids.)"""
+    coarse = ws.constant_orientation(model, resolution=10, bounds=zero.bounds)
+    assert abs(coarse.volume - zero.volume) <= coarse.volume_error
+    assert zero.volume_error < coarse.volume_error
 
 
 def test_reported_points_are_reachable_and_the_others_not(model, zero):
@@ -167,18 +189,49 @@ def test_conditioning_map_equals_model_conditioning(model):
                 assert abs(result.condition[i, j] - expected) <= 1e-12 * expected
 
 
-def test_save_writes_csv_json_png(model, zero, tmp_path):
+def test_write_result_writes_csv_json_png(model, zero, tmp_path):
     cmap = ws.conditioning_map(model, resolution=11)
-    with files.RunFolder(tmp_path) as folder:
-        ws.save(zero, folder, "position")
-        ws.save(cmap, folder, "map")
-    record = json.loads((tmp_path / "position.json").read_text())["workspace"]
+    with RunFolder(tmp_path) as folder:
+        for result, stem in ((zero, "position"), (cmap, "map")):
+            write_result(result, folder, stem)
+            save_png(figure_of(result), folder.path(f"{stem}.png"))
+    record = json.loads((tmp_path / "position.json").read_text())
     assert record["volume_m3"] == zero.volume and record["method"] == zero.method
     points = np.loadtxt(tmp_path / "position.csv", delimiter=",", skiprows=1)
     assert np.allclose(points, zero.points, rtol=1e-15, atol=0)
     assert (tmp_path / "position.png").read_bytes()[:4] == b"\x89PNG"
     grid = np.genfromtxt(tmp_path / "map.csv", delimiter=",", skip_header=1)
     assert np.array_equal(np.isnan(grid[:, 3]), grid[:, 2] == 0)
+
+
+def test_tables_and_figures(model, zero):
+    """What write_result writes, without the summary: the points table is the reachable points
+    (bit for bit), the conditioning table NaN exactly where unreachable; the figures draw the
+    three slices, the 3-D boundary (and a colour bar for the map)."""
+    header, rows = zero.tables()[""]
+    assert header == ("x_m", "y_m", "z_m")
+    np.testing.assert_array_equal(np.array(rows), zero.points)
+    cmap = ws.conditioning_map(model, resolution=11)
+    header, rows = cmap.tables()[""]
+    assert header == ("x_m", "y_m", "reachable", "condition")
+    grid = np.array(rows, dtype=float)
+    assert grid.shape == (121, 4) and np.array_equal(np.isnan(grid[:, 3]), grid[:, 2] == 0)
+    assert 0 < grid[:, 2].sum() < 121
+    fig = constant_orientation_figure(zero)
+    assert len(fig.axes) == 4 and fig.axes[3].name == "3d"
+    assert len(conditioning_figure(cmap).axes) == 2                  # the map and its colour bar
+    small = ws.orientation(model, resolution=6, bounds=[[-0.3, 0.3], [-0.3, 0.3], [-0.3, 0.3]])
+    assert len(orientation_figure(small).axes) == 4
+    assert len(figure_of(small).axes) == 4 and figure_of("not a result") is None
+
+
+def test_write_result_refuses_what_is_not_a_result(tmp_path):
+    folder = RunFolder(tmp_path)
+    with pytest.raises(ArgumentError, match="result"):
+        write_result("volume", folder, "x")
+    with pytest.raises(ArgumentError, match="folder"):
+        write_result("volume", None, "x")
+    folder.abandon("test")
 
 
 @pytest.mark.parametrize("call, argument", [
@@ -193,8 +246,7 @@ def test_save_writes_csv_json_png(model, zero, tmp_path):
     (lambda m: ws.conditioning_map(m, plane="xw"), "plane"),
     (lambda m: ws.conditioning_map(m, plane="alpha-beta", extent=1.6), "extent"),
     (lambda m: ws.conditioning_map(m, center=np.zeros(5)), "center"),
-    (lambda m: ws.save("volume", None, "x"), "result"),
 ])
 def test_bad_inputs_name_the_argument(model, call, argument):
-    with pytest.raises(ValueError, match=argument):
+    with pytest.raises(ArgumentError, match=argument):
         call(model)

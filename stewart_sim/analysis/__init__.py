@@ -2,7 +2,7 @@
 no figures, no TOML): linearization, workspaces, sizing, identification, metrics, poses from
 leg lengths.  A result with ``tables()`` and ``summary()`` is written by ``io.results``."""
 
-from .identify import Identification, MeasuredRecord, identify
+from .identification import Identification, MeasuredRecord, identify
 from .linearization import (
     LinearSystem,
     analyse,

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from ..analysis import linearization, sizing, workspace
-from ..analysis.identify import fit_names, identify
+from ..analysis.identification import fit_names, identify
 from ..analysis.poses import poses_from_lengths
 from ..core.errors import ArgumentError, ConfigError
 from ..io.files import RunFolder

@@ -213,17 +213,25 @@ def _distribute(model, l0):
     }
 
 
-MJCF_LIMITS = (1e-10, 1e10)
-"""The range of positive masses and inertias (SI) MuJoCo's compiler accepts (mjMINVAL, mjMAXVAL):
-a model outside it is refused here, naming the field, rather than written and refused by MuJoCo."""
+MJCF_LIMITS = (1e-15, 1e10)
+"""The masses and inertias (SI) of moving bodies the export writes: MuJoCo's compiler refuses a
+moving body lighter than mjMINVAL = 1e-15, and above 1e10 (mjMAXVAL) its solver's tolerances
+are meaningless.  A model outside is refused here, naming the field, rather than written and
+refused (or simulated badly) by MuJoCo."""
 
 
-def _inertial(parent: ET.Element, masses: list[tuple[float, float]]) -> None:
-    """<inertial> of point masses [(m, z)] on a body's z axis, plus m r^2 isotropic."""
+def _inertia_of(masses: list[tuple[float, float]]) -> tuple[float, float, float, float]:
+    """(centre z, mass, inertia across, inertia along) of point masses [(m, z)] on a body's z
+    axis, plus m r^2 isotropic (r = LEG_GYRATION_RADIUS)."""
     total = sum(m for m, _ in masses)
     centre = sum(m * z for m, z in masses) / total
     across = sum(m * (z - centre) ** 2 for m, z in masses) + total * LEG_GYRATION_RADIUS**2
-    along = total * LEG_GYRATION_RADIUS**2
+    return centre, total, across, total * LEG_GYRATION_RADIUS**2
+
+
+def _inertial(parent: ET.Element, masses: list[tuple[float, float]]) -> None:
+    """<inertial> of point masses [(m, z)] on a body's z axis (``_inertia_of``)."""
+    centre, total, across, along = _inertia_of(masses)
     ET.SubElement(
         parent,
         "inertial",
@@ -242,20 +250,35 @@ def _v(values: Any) -> str:
 
 
 def _check_exportable(model: Model) -> None:
-    """ArgumentError naming the field if MuJoCo would refuse the model's masses or inertias."""
+    """ArgumentError naming the field if MuJoCo would refuse, or lose precision on, a moving
+    body's mass or inertia: the platform's, and each leg body's (MJCF_LIMITS)."""
     low, high = MJCF_LIMITS
     p = model.params
-    for name, values in (
-        ("platform_mass", [p.platform_mass]),
-        ("platform_inertia", list(p.platform_inertia)),
-    ):
+
+    def check(name: str, body: str, values: list[float]) -> None:
         for v in values:
             if not low <= v <= high:
                 raise ArgumentError(
                     f"Params.{name}",
-                    f"Params.{name} = {v:g} is outside the range MuJoCo accepts "
-                    f"({low:g} to {high:g} in SI units): not exported",
+                    f"Params.{name}: the {body} body's mass or inertia "
+                    f"{v:g} (SI) is outside the range MuJoCo takes ({low:g} to "
+                    f"{high:g}): not exported",
                 )
+
+    check("platform_mass", "platform", [p.platform_mass])
+    check("platform_inertia", "platform", list(p.platform_inertia))
+    empty = model.legs == "massless"
+    for _, l0 in _home_frames(model):
+        bodies = _distribute(model, l0)
+        parts = [
+            ("cylinder", bodies["cylinder"], "lower_leg_mass"),
+            ("piston", bodies["piston"], "upper_leg_mass"),
+        ]
+        parts += [("sliding mass", [(m, 0.0)], "upper_leg_mass") for m, _, _ in bodies["sliders"]]
+        for body, masses, name in parts:
+            check(
+                "platform_mass" if empty else name, f"leg's {body}", list(_inertia_of(masses)[1:])
+            )
 
 
 # -- MJCF ---------------------------------------------------------------------------------

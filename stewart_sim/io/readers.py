@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.identify import MeasuredRecord
+from ..analysis.identification import MeasuredRecord
 from ..core.errors import ArgumentError
 from ..machine.fields import REFERENCE, SERIES_FIELDS, TIME_COLUMN
 from ..model.params import Params

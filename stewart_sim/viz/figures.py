@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from ..analysis.identify import Identification
+from ..analysis.identification import Identification
 from ..analysis.linearization import FrequencyResponse, LinearizationResults
 from ..analysis.metrics import METRICS
 from ..analysis.poses import PosesFromLengths

@@ -706,7 +706,7 @@ def _statistics(J, r, names, nuisance=None, n_nuisance=0):
         notes.append(
             f"{', '.join(dead)} does not move the encoder lengths of this record: not identifiable"
         )
-    v = np.linalg.svd(Js[:, live])[2][-1] if live.any() else np.zeros(0)
+    v = np.linalg.svd(Js[:, live], full_matrices=False)[2][-1] if live.any() else np.zeros(0)
     live_names = [names[k] for k in range(p) if live[k]]
     involved = [live_names[k] for k in np.argsort(-np.abs(v)) if abs(v[k]) > 0.1]
     if condition > CONDITION_LIMIT and involved:
