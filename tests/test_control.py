@@ -9,22 +9,34 @@ import numba
 import numpy as np
 import pytest
 
-from stewart_sim import Model
-from stewart_sim.actuators import Actuator
-from stewart_sim.controllers import (CONTROLLERS, ComputedTorque, FeedforwardPD, PassivityBased, PythonController,
-                                     UserController)
-from stewart_sim.machine import Machine, SimulationError
-from stewart_sim.paper import EXPERIMENTS
-from stewart_sim.references import reference_rows
-from stewart_sim.trajectories import MinimumJerk
+from stewart_sim import ArgumentError, Model, SimulationError
+from stewart_sim.machine import Machine, RunOptions
+from stewart_sim.machine.actuators import Actuator
+from stewart_sim.machine.controllers import (
+    CONTROLLERS,
+    ComputedTorque,
+    FeedforwardPD,
+    PassivityBased,
+    PythonController,
+    UserController,
+)
+from stewart_sim.machine.references import reference_rows
+from stewart_sim.motion.trajectories import MinimumJerk
+from stewart_sim.presets import paper
+from stewart_sim.presets.paper import EXPERIMENTS
 
 DT = 1e-4
 
 
+def records_every(n):
+    """RunOptions recording every n-th step."""
+    return RunOptions(record_every=n)
+
+
 @pytest.fixture(scope="module")
-def exact():
+def exact(params):
     """Model("A", "exact"): its Jacobian is the exact dl/dX, the one the controllers use."""
-    return Machine(Model("A", "exact"), electrical="static")
+    return Machine(Model("A", "exact", params=params), electrical="static")
 
 
 def home_of(machine):
@@ -96,31 +108,34 @@ def numpy_law(model, law, gains, feedback):
 @pytest.mark.parametrize("law, gains_type", [("computed-torque", ComputedTorque), ("passivity", PassivityBased)])
 def test_compiled_laws_equal_a_numpy_reimplementation(exact, law, gains_type, feedback):
     """The compiled ComputedTorque / PassivityBased runs equal the same laws written in numpy
-    (numpy_law) and run as PythonControllers with the same sample period and feedback: 0.3 s of
-    a small MinimumJerk move (static, dt 1e-4, 1 ms samples).  Measured: poses within 1.7e-16 m,
-    voltages within 2e-13 V (all four cases); the sensed state and the terms handed to a
-    PythonController equal ours to 3e-15 (relative).  Tolerances 1e-12 m and 1e-9 V; halving
-    kp's square root (w = 100 rad/s) moves the poses by far more (asserted > 1e-7 m)."""
+    (numpy_law) and run as PythonControllers with the same sample period and feedback: the first
+    0.12 s of a small MinimumJerk move (static, dt 1e-4, 1 ms samples): from rest through its
+    acceleration to its peak speed at mid-move, where the voltages peak (36.7 V, as over the
+    whole move, which ends at 0.22 s; running on to rest, 0.3 s, took 2.5x as long to check no more).  Measured: poses
+    within 3.3e-16 m, voltages within 7e-12 V (all four cases); the sensed state and the terms
+    handed to a PythonController equal ours to 6e-16 (relative); the integrated lengths track
+    the reference within 1e-5 m (the last record compared with the previous step's row).
+    Tolerances 1e-12 m and 1e-9 V; halving kp's square root (w = 100 rad/s) moves the poses by
+    far more (2.9e-5 m; asserted > 1e-7 m)."""
     model = exact.model
     gains = gains_type(feedback=feedback)
-    n_steps = 3000
+    n_steps = 1200
     trajectory = small_move(exact)
-    compiled = exact.track(trajectory, DT, controller=gains, n_steps=n_steps, record_every=10)
+    compiled = exact.track(trajectory, DT, gains, n_steps, options=records_every(10))
     function, state = numpy_law(model, law, gains, feedback)
     # the same rows as an array, so that both runs read the very same reference
     rows = reference_rows(model, trajectory, np.arange(n_steps) * DT)
-    mine = exact.track(rows, DT, controller=PythonController(function, sample_period=gains.sample_period,
-                                                              feedback=feedback), record_every=10)
+    mine = exact.track(rows, DT, PythonController(function, sample_period=gains.sample_period, feedback=feedback),
+                       options=records_every(10))
     assert state["samples"] == n_steps // 10 + 1
     assert state["sense_error"] < 1e-10 and state["terms_error"] < 1e-10, state
     assert np.array_equal(compiled.t, mine.t)
     assert np.abs(compiled.x - mine.x).max() < 1e-12
     assert np.abs(compiled.voltage - mine.voltage).max() < 1e-9
     assert np.abs(compiled.voltage).max() < gains.voltage_limit        # the clip is not what makes them agree
-    assert np.abs(compiled.leg_lengths_integrated - compiled.reference).max() < 2e-5   # it tracks (1.5e-6, 5.7e-6)
+    assert np.abs(compiled.leg_lengths_integrated - compiled.reference).max() < 2e-5   # it tracks (9.7e-6, 7.8e-6)
     if law == "computed-torque" and feedback == "encoders":
-        slower = exact.track(trajectory, DT, controller=ComputedTorque(kp=1e4, kd=200.0), n_steps=n_steps,
-                             record_every=10)
+        slower = exact.track(trajectory, DT, ComputedTorque(kp=1e4, kd=200.0), n_steps, options=records_every(10))
         assert np.abs(slower.x - compiled.x).max() > 1e-7
 
 
@@ -129,9 +144,11 @@ def test_computed_torque_tracks_experiment_2_far_better_than_the_leg_loop():
     """Exp. 2, Model("A", "paper"), static, dt 1e-4, 1 s: RMS of (integrated leg lengths -
     reference) over t >= 0.5 s.  Measured: leg loop 6.78e-4 m, computed torque 4.52e-7 m (1500x
     smaller; asserted 10x, and each within a factor ~2-10 of its measured value).  Static at 1e-4
-    behaves: at 1e-5 the computed-torque run agrees to 8.9e-14 m (asserted 1e-10), the leg loop's
-    RMS to 1e-8 m (6.78136e-4; dynamic at 1e-5: 6.78135e-4 and 4.66e-7)."""
-    mach = Machine(Model("A", "paper"), electrical="static")
+    behaves: at 1e-5 the computed-torque run agrees to 8.9e-14 m (asserted 1e-10; checked over
+    the first 0.2 s, which hold the largest difference, made at the jump of the reference at
+    t = 0: the same 8.9e-14 m over 1 s, 5x the time), the leg loop's RMS to 1e-8 m (6.78136e-4;
+    dynamic at 1e-5: 6.78135e-4 and 4.66e-7)."""
+    mach = Machine(Model("A", "paper", params=paper.params()), electrical="static")
     n_steps = 10000
     leg_loop = mach.track(EXPERIMENTS[2], DT, n_steps=n_steps)
     computed = mach.track(EXPERIMENTS[2], DT, controller="computed-torque", n_steps=n_steps)
@@ -140,9 +157,10 @@ def test_computed_torque_tracks_experiment_2_far_better_than_the_leg_loop():
     assert rms_computed * 10 < rms_loop
     assert 4e-4 < rms_loop < 1e-3
     assert rms_computed < 5e-6
-    fine = mach.track(EXPERIMENTS[2], DT / 10, controller="computed-torque", n_steps=10 * n_steps, record_every=10)
-    np.testing.assert_allclose(fine.t, computed.t, rtol=0, atol=1e-12)
-    assert np.abs(fine.leg_lengths_integrated - computed.leg_lengths_integrated).max() < 1e-10
+    n_fine = 2000                                                     # 0.2 s
+    fine = mach.track(EXPERIMENTS[2], DT / 10, "computed-torque", 10 * n_fine, options=records_every(10))
+    np.testing.assert_allclose(fine.t, computed.t[:n_fine + 1], rtol=0, atol=1e-12)
+    assert np.abs(fine.leg_lengths_integrated - computed.leg_lengths_integrated[:n_fine + 1]).max() < 1e-10
 
 
 # -- 3. sampling -----------------------------------------------------------------------------
@@ -177,21 +195,68 @@ def test_samples_are_held_zero_order(exact):
 
 
 # -- 4. user controllers: memory and terms ------------------------------------------------------
-@numba.njit
-def _counting(t, row, l, ld, x, xd, terms, gains, memory, voltage):
-    """Counts its calls in memory[0]; writes 0 V but 1e-6 V times the count on leg 1."""
-    memory[0] += 1.0
-    voltage[:] = 0.0
-    voltage[0] = 1e-6 * memory[0]
+LEG_LOOP, COUNTING, HOLDING = 0.0, 1.0, 2.0
+"""The laws of ``user_law``, its gains[0]."""
 
 
 @numba.njit
-def _holding(t, row, l, ld, x, xd, terms, gains, memory, voltage):
-    """The static holding voltage from the terms: F = J^-T G, i = K_a/K_t F, V = R i;
-    gains = [K_a, K_t, R]."""
-    force = np.linalg.solve(terms.J.T, terms.G)
+def _solve_transposed(J, b, out):
+    """out = J^-T b (6x6): Gaussian elimination with partial pivoting of J^T out = b, in plain
+    loops (numba's np.linalg.solve, or array methods, add seconds to the compile of the user loop)."""
+    a = np.empty((6, 6))
     for i in range(6):
-        voltage[i] = gains[2] * gains[0] / gains[1] * force[i]
+        out[i] = b[i]
+        for j in range(6):
+            a[i, j] = J[j, i]
+    for k in range(6):
+        p = k
+        for i in range(k + 1, 6):
+            if abs(a[i, k]) > abs(a[p, k]):
+                p = i
+        if p != k:
+            for j in range(6):
+                swap = a[k, j]
+                a[k, j] = a[p, j]
+                a[p, j] = swap
+            swap = out[k]
+            out[k] = out[p]
+            out[p] = swap
+        for i in range(k + 1, 6):
+            f = a[i, k] / a[k, k]
+            for j in range(k, 6):
+                a[i, j] -= f * a[k, j]
+            out[i] -= f * out[k]
+    for k in range(5, -1, -1):
+        s = out[k]
+        for j in range(k + 1, 6):
+            s -= a[k, j] * out[j]
+        out[k] = s / a[k, k]
+
+
+@numba.njit
+def user_law(t, row, l, ld, x, xd, terms, gains, memory, voltage):
+    """The user controllers of these tests (and of tests/test_machine.py) as one numba function,
+    the law chosen by gains[0]: every new function compiles the machine's user loop again (it
+    cannot be cached: 6 s to 10 s of CPU each), so the tests share one.
+      LEG_LOOP, gains [0, kp, kd, V_max]: the default leg loop written again,
+          V = clip(kp (l_ref - l) - kd ldot, +-V_max), the same operations as the built-in's;
+      COUNTING, gains [1]: counts its calls in memory[0]; writes 0 V but 1e-6 V times the count
+          on leg 1;
+      HOLDING, gains [2, K_a, K_t, R]: the static holding voltage from the terms: F = J^-T G,
+          i = K_a/K_t F, V = R i."""
+    law = gains[0]
+    if law == LEG_LOOP:
+        for i in range(6):
+            voltage[i] = min(max(gains[1] * (row[i] - l[i]) - gains[2] * ld[i], -gains[3]), gains[3])
+    elif law == COUNTING:
+        memory[0] += 1.0
+        for i in range(6):
+            voltage[i] = 0.0
+        voltage[0] = 1e-6 * memory[0]
+    else:
+        _solve_transposed(terms.J, terms.G, voltage)              # the force F, then V = R K_a/K_t F
+        for i in range(6):
+            voltage[i] = gains[3] * gains[1] / gains[2] * voltage[i]
 
 
 def test_user_controller_memory_persists_and_starts_at_zero(exact):
@@ -200,7 +265,7 @@ def test_user_controller_memory_persists_and_starts_at_zero(exact):
     a second run starts counting from zero again.  A PythonController's memory persists too."""
     n_steps = 1003
     hold = np.tile(exact.model.leg_lengths(home_of(exact)), (n_steps, 1))
-    counting = UserController(_counting, n_gains=0, n_memory=1, sample_period=5 * DT)
+    counting = UserController(user_law, n_gains=1, gains=[COUNTING], n_memory=1, sample_period=5 * DT)
     for _ in range(2):
         result = exact.track(hold, DT, controller=counting)
         steps = np.arange(n_steps + 1)
@@ -223,8 +288,8 @@ def test_user_controller_terms_hold_the_platform_at_home(exact):
     act = Actuator.from_params(exact.model.params)
     home = home_of(exact)
     hold = np.tile(exact.model.leg_lengths(home), (2000, 1))
-    result = exact.track(hold, DT, controller=UserController(_holding, n_gains=3, feedback="true"),
-                         gains=[act.K_a, act.K_t, act.R], record_every=10)
+    holding = UserController(user_law, n_gains=4, gains=[HOLDING, act.K_a, act.K_t, act.R], feedback="true")
+    result = exact.track(hold, DT, holding, options=records_every(10))
     assert np.abs(result.x - home).max() < 1e-12
     assert np.abs(result.xd).max() < 1e-12
     expected = act.R * act.K_a / act.K_t * np.linalg.solve(exact.model.jacobian(home).T, exact.model.gravity(home))
@@ -238,8 +303,8 @@ def test_true_and_encoder_feedback_agree_on_the_exact_model(exact):
     both track (RMS over t >= 0.3 s 6.6e-7 m each; asserted 5e-6), their poses differ by 6.9e-13 m,
     and the encoder poses (Machine.encoder_poses) equal the true pose to 7.0e-13 m (asserted
     1e-9): with the exact Jacobian the integrated lengths are the leg lengths of the pose."""
-    runs = {feedback: exact.track(EXPERIMENTS[2], DT, controller=ComputedTorque(feedback=feedback), n_steps=5000,
-                                  record_every=10)
+    runs = {feedback: exact.track(EXPERIMENTS[2], DT, ComputedTorque(feedback=feedback), 5000,
+                                  options=records_every(10))
             for feedback in ("encoders", "true")}
     for result in runs.values():
         assert rms_after(result, 0.3) < 5e-6
@@ -253,17 +318,17 @@ def test_model_based_controllers_refuse_lengths_alone(exact):
     lengths = np.tile(exact.model.leg_lengths(home_of(exact)), (20, 1))
     for name in ("computed-torque", "passivity", "feedforward-pd"):
         assert CONTROLLERS[name].reference_width == 18
-        with pytest.raises(ValueError, match=r"needs reference rows \[l, ld, ldd\].*trajectory"):
+        with pytest.raises(ArgumentError, match=r"needs reference rows \[l, ld, ldd\].*trajectory"):
             exact.track(lengths, DT, controller=name)
 
 
 def test_sample_period_must_be_whole_steps(exact):
     trajectory = small_move(exact, duration=0.01, t0=0.0)
-    with pytest.raises(ValueError, match="sample_period = 0.00025 s must be a whole number of steps of dt"):
+    with pytest.raises(ArgumentError, match="sample_period = 0.00025 s must be a whole number of steps of dt"):
         exact.track(trajectory, DT, controller=ComputedTorque(sample_period=2.5e-4))
-    with pytest.raises(ValueError, match="whole number of steps"):
+    with pytest.raises(ArgumentError, match="whole number of steps"):
         exact.track(trajectory, DT, controller=PythonController(lambda *a: np.zeros(6), sample_period=1.5e-4))
-    with pytest.raises(ValueError, match="PythonController.sample_period"):
+    with pytest.raises(ArgumentError, match="PythonController.sample_period"):
         PythonController(lambda *a: np.zeros(6), sample_period=None)
 
 
@@ -273,21 +338,21 @@ def test_sample_period_must_be_whole_steps(exact):
                                                (ComputedTorque, "sample_period")])
 @pytest.mark.parametrize("value", [-1.0, np.nan, np.inf, True, "1"])
 def test_bad_gains_are_refused_naming_the_field(gains_type, field, value):
-    with pytest.raises(ValueError, match=rf"{gains_type.__name__}\.{field} must be"):
+    with pytest.raises(ArgumentError, match=rf"{gains_type.__name__}\.{field} must be"):
         gains_type(**{field: value})
 
 
 def test_bad_feedback_and_gains_with_a_builtin_are_refused(exact):
     for gains_type in (ComputedTorque, PassivityBased):
-        with pytest.raises(ValueError, match=rf"{gains_type.__name__}\.feedback must be one of encoders, true"):
+        with pytest.raises(ArgumentError, match=rf"{gains_type.__name__}\.feedback must be one of encoders, true"):
             gains_type(feedback="x")
-    with pytest.raises(ValueError, match="PythonController.feedback"):
+    with pytest.raises(ArgumentError, match="PythonController.feedback"):
         PythonController(lambda *a: np.zeros(6), feedback="x")
-    with pytest.raises(ValueError, match="UserController.feedback"):
-        UserController(_counting, n_gains=0, feedback="x")
+    with pytest.raises(ArgumentError, match="UserController.feedback"):
+        UserController(user_law, n_gains=1, gains=[COUNTING], feedback="x")
     trajectory = small_move(exact, duration=0.01, t0=0.0)
-    for controller in ("computed-torque", ComputedTorque()):
-        with pytest.raises(ValueError, match="gains are for a UserController.*'computed-torque'"):
+    for controller in ("computed-torque", ComputedTorque()):     # a built-in's gains are its gains object:
+        with pytest.raises(TypeError, match="gains"):              # track takes no other gains
             exact.track(trajectory, DT, controller=controller, gains=[1.0, 2.0, 3.0])
 
 
@@ -295,14 +360,14 @@ def test_bad_python_controller_output_is_refused_naming_it(exact):
     rows = reference_rows(exact.model, small_move(exact, duration=0.01, t0=0.0), np.arange(20) * DT)
     for output, why in ((np.zeros(5), r"must have shape \(6,\)"), (np.full(6, np.nan), "must be finite"),
                         (None, "must be real numbers")):
-        with pytest.raises(ValueError, match=rf"the voltages of mine at t = 0 s {why}"):
+        with pytest.raises(ArgumentError, match=rf"the voltages of mine at t = 0 s {why}"):
             exact.track(rows, DT, controller=PythonController(lambda *a, out=output: out, name="mine"))
 
 
 def test_unreachable_references(exact):
     """Leg-length rows out of reach (10 mm legs) stop the run at step 0 with a SimulationError
     naming the controller's forward kinematics; a pose trajectory below the base is refused
-    (ValueError naming Pz); one 0.5 m up is saturated to the stroke (references.saturate), not
+    (ArgumentError naming Pz); one 0.5 m up is saturated to the stroke (references.saturate), not
     refused: every leg's reference ends at home + 25 mm, which computed torque reaches."""
     home = home_of(exact)
     rows = np.zeros((20, 18))
@@ -312,10 +377,10 @@ def test_unreachable_references(exact):
         exact.track(rows, DT, controller="computed-torque")
     assert len(info.value.result.t) == 0          # the controller failed before step 0 was recorded
     below = MinimumJerk(tuple(home), tuple(home + [0.0, 0.0, -0.3, 0.0, 0.0, 0.0]), 0.01)
-    with pytest.raises(ValueError, match=r"platform centre \(Pz = .*must be above the base joints"):
+    with pytest.raises(ArgumentError, match=r"platform centre \(Pz = .*must be above the base joints"):
         exact.track(below, DT, controller="computed-torque")
     up = MinimumJerk(tuple(home), tuple(home + [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]), 0.1)
-    result = exact.track(up, DT, controller="computed-torque", n_steps=3000, record_every=100)
+    result = exact.track(up, DT, "computed-torque", 3000, options=records_every(100))
     top = exact.model.leg_lengths(home) + exact.model.params.stroke
     np.testing.assert_allclose(result.reference[-1], top, rtol=0, atol=1e-15)
     assert set(result.events["reference_clipped"]) == {1, 2, 3, 4, 5, 6}     # and says so
@@ -337,7 +402,7 @@ def test_a_trajectory_gives_user_controllers_reference_rows(exact):
 def test_track_reports_a_clipped_reference(exact):
     home = home_of(exact)
     up = MinimumJerk(tuple(home), tuple(home + [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]), 0.1)
-    result = exact.track(up, DT, controller="computed-torque", n_steps=1000, record_every=100)
+    result = exact.track(up, DT, "computed-torque", 1000, options=records_every(100))
     assert result.events.get("reference_clipped")
 
 

@@ -3,14 +3,14 @@ for speed (the dynamic model at 10 us is exercised by the benchmarks and the CLI
 import numpy as np
 import pytest
 
-from stewart_sim import Params
-from stewart_sim.metrics import cost, cost_table, format_cost_table
-from stewart_sim.paper import COMPARED, EXPERIMENTS
-from stewart_sim.runs import run_experiment
+from stewart_sim import ArgumentError, LegLoop
+from stewart_sim.analysis.metrics import cost, cost_table, format_cost_table
+from stewart_sim.app.runs import run_experiment
+from stewart_sim.presets import paper
+from stewart_sim.presets.paper import COMPARED, EXPERIMENTS
 
 DT = 5e-4
-P = Params.paper()
-EXACT = {"A": ("A", "exact"), "B": ("B", "exact")}
+P = paper.params()
 
 
 @pytest.fixture(scope="module")
@@ -19,10 +19,12 @@ def paper_runs():
 
 
 @pytest.mark.parametrize("number", sorted(EXPERIMENTS))
-def test_exact_map_makes_sim_a_and_sim_b_one_model(number):
-    """With the exact map the two Jacobians give the same run to rounding (1e-12 m, 1e-12 rad)."""
-    run = run_experiment(number, dt=DT, electrical="static", simulations=EXACT)
-    a, b = run.results["A"], run.results["B"]
+def test_exact_map_makes_sim_a_and_sim_b_one_model(paper_runs, number):
+    """With the exact map the two Jacobians give the same run to rounding (1e-12 m, 1e-12 rad):
+    variant B against the paper runs' "exact" (variant A with the exact map)."""
+    a = paper_runs[number].results["exact"]
+    b = run_experiment(number, dt=DT, electrical="static", simulations={"B": ("B", "exact")}).results["B"]
+    assert paper.SIMULATIONS["exact"] == ("A", "exact") and np.array_equal(a.t, b.t)
     assert np.abs(a.leg_lengths_integrated - b.leg_lengths_integrated).max() < 1e-12
     assert np.abs(a.x - b.x).max() < 1e-12
 
@@ -68,7 +70,7 @@ def test_legs_track_their_references(paper_runs):
     for run in paper_runs.values():
         res = run.results["Sim-A"]
         assert cost(res.leg_lengths_integrated, run.reference) < 6.0
-        assert np.mean(np.abs(res.voltage) >= 0.999 * 60.0) < 0.1
+        assert np.mean(np.abs(res.voltage) >= 0.999 * LegLoop().voltage_limit) < 0.1     # 60 V
 
 
 def test_cost_function():
@@ -78,9 +80,9 @@ def test_cost_function():
     b[0, 0] += 2e-3
     assert cost(a, a) == 0.0
     assert cost(a, b) == pytest.approx((4 * 6 * 1.0 + 2.0) / 4)   # 6 legs x 1 mm, plus 2 mm once
-    with pytest.raises(ValueError, match="shape"):
+    with pytest.raises(ArgumentError, match="shape"):
         cost(a, b[:3])
-    with pytest.raises(ValueError, match="shape"):
+    with pytest.raises(ArgumentError, match="shape"):
         cost(a[:0], b[:0])           # no samples: an error, not nan
 
 
@@ -105,7 +107,7 @@ def test_cost_table_of_any_simulations(paper_runs):
 
 
 def test_unknown_experiment_and_bad_omega():
-    with pytest.raises(ValueError, match="1, 2, 3"):
+    with pytest.raises(ArgumentError, match="1, 2, 3"):
         run_experiment(4)
-    with pytest.raises(ValueError, match="omega"):
+    with pytest.raises(ArgumentError, match="omega"):
         run_experiment(1, omega=-1.0)

@@ -1,4 +1,4 @@
-"""Batched inverse dynamics of the machine and actuator sizing (stewart_sim.sizing), against
+"""Batched inverse dynamics of the machine and actuator sizing (stewart_sim.analysis.sizing), against
 independent computations: Model.inverse_dynamics per sample, a Newton-Euler model, central
 differences in time, and, the main check, an open-loop replay of the computed voltages
 through Machine.simulate that must reproduce the trajectory."""
@@ -9,10 +9,15 @@ import math
 
 import numpy as np
 import pytest
-
-from stewart_sim import Machine, Model, files, sizing
-from support import rel_err
 from test_newton_euler import lagrange_to_body, newton_euler, rotation
+
+from stewart_sim import ArgumentError, LegLoop, Machine, Model, RunOptions, Start
+from stewart_sim.analysis import sizing
+from stewart_sim.io import files
+from stewart_sim.io.results import write_result
+from stewart_sim.viz.figures import figure_of
+from stewart_sim.viz.plots import save_png
+from support import rel_err
 
 DURATION = 2.0
 
@@ -157,27 +162,46 @@ def test_voltage_is_the_motor_equation(params, machine, static_machine):
 # -- the replay: computed voltages, open loop, reproduce the trajectory ------------------------
 REPLAY = {"dynamic": 1e-5, "static": 1e-4}
 """The step of each electrical option's replay, s."""
+REPLAY_DURATION = {"dynamic": 0.25, "static": DURATION}
+"""How long each replay runs, s: the static one over the whole 2 s (20000 steps); the dynamic one
+(25000 steps of 10 us, 8x the static's) over its first 0.25 s, which hold its largest errors: the
+sines' 1.42e-11 rad and 1.63e-12 m are reached there, and their maximum over 2 s is the same (the
+quintic's 3.9e-13 rad, 87 % of its 4.5e-13 over 2 s, far below the sines')."""
 REPLAY_TOLERANCE = {"dynamic": (2e-10, 2e-11), "static": (2e-8, 2e-9)}
-"""(pose m and rad, leg lengths m) over 2 s.  Measured (worst of the two trajectories, the sines):
-dynamic at 1e-5 s 1.4e-11 rad and 1.9e-12 m, static at 1e-4 s 1.4e-9 rad and 1.9e-10 m; both
-fall 4x per halving of dt (the midpoint hold is second order).  About 10x margin."""
+"""(pose m and rad, leg lengths m) over REPLAY_DURATION.  Measured (worst of the two trajectories,
+the sines): dynamic at 1e-5 s 1.4e-11 rad and 1.9e-12 m (over 2 s; 1.6e-12 m over 0.25 s), static
+at 1e-4 s 1.4e-9 rad and 1.9e-10 m; both fall 4x per halving of dt (the midpoint hold is second
+order).  About 10x margin."""
+
+
+def replay_voltages(machine, trajectory, dt):
+    """The input function of an open-loop replay: the voltages of the inverse dynamics at the
+    middle of each step (t + dt/2: the machine holds a step's voltage over it).  Machine.simulate
+    evaluates it chunk by chunk, and its last chunk repeats the time of step n_steps - 1 for the
+    final step n_steps, which inverse_dynamics_of refuses (its times must increase): each distinct
+    time is evaluated once."""
+    def voltages(t):
+        times, index = np.unique(t, return_inverse=True)
+        return sizing.inverse_dynamics_of(machine, trajectory, times + dt / 2).voltage[index]
+    return voltages
 
 
 @pytest.mark.parametrize("electrical", REPLAY)
 @pytest.mark.parametrize("trajectory", [quintic, sines], ids=["quintic", "sines"])
 def test_replay_reproduces_the_trajectory(params, electrical, trajectory):
     """Drive Machine.simulate open loop with the voltages of the inverse dynamics, evaluated at
-    the middle of each step (t + dt/2: the machine holds a step's voltage over it), from the
-    trajectory's own initial pose, rate and current: over 2 s the simulated pose and leg lengths
-    (from the pose and integrated) stay within REPLAY_TOLERANCE of the trajectory."""
+    the middle of each step (replay_voltages), from the trajectory's own initial pose, rate and
+    current: over REPLAY_DURATION the simulated pose and leg lengths (from the pose and
+    integrated) stay within REPLAY_TOLERANCE of the trajectory."""
     dt = REPLAY[electrical]
     machine = Machine(Model("A", "exact", params=params), electrical=electrical)
     traj = trajectory(params)
     start = sizing.inverse_dynamics_of(machine, traj, np.zeros(1))
-    n_steps = int(round(DURATION / dt))
-    res = machine.simulate(lambda t: sizing.inverse_dynamics_of(machine, traj, t + dt / 2).voltage, dt,
-                           x0=start.x[0], xd0=start.xd[0], current0=start.current[0], n_steps=n_steps,
-                           record_every=int(round(0.01 / dt)))
+    n_steps = int(round(REPLAY_DURATION[electrical] / dt))
+    res = machine.simulate(replay_voltages(machine, traj, dt), dt, n_steps,
+                           Start(start.x[0], start.xd[0], start.current[0]),
+                           RunOptions(record_every=int(round(0.01 / dt))))
+    assert res.t[-1] == pytest.approx(REPLAY_DURATION[electrical])
     x_ref = traj.evaluate(res.t)[0]
     pose_tolerance, length_tolerance = REPLAY_TOLERANCE[electrical]
     assert np.abs(res.x - x_ref).max() < pose_tolerance
@@ -188,11 +212,13 @@ def test_replay_reproduces_the_trajectory(params, electrical, trajectory):
 def test_replay_needs_the_inductance_term(params, machine, static_machine):
     """The L di/dt term matters: the "static" voltages (no L di/dt) replayed on the dynamic
     machine miss the sines trajectory's leg lengths by more than 1000x the dynamic replay's
-    tolerance within 0.2 s (measured 6.8e-7 m against 1.9e-12 m with the term)."""
+    tolerance within 0.05 s (measured 1.6e-7 m, 8x that, against 1.9e-12 m with the term; it ran
+    0.2 s, 4x as long, to miss by 6.8e-7 m)."""
     dt, traj = REPLAY["dynamic"], sines(params)
     start = sizing.inverse_dynamics_of(machine, traj, np.zeros(1))
-    volts = sizing.inverse_dynamics_of(static_machine, traj, (np.arange(20000) + 0.5) * dt).voltage
-    res = machine.simulate(volts, dt, x0=start.x[0], xd0=start.xd[0], current0=start.current[0], record_every=100)
+    volts = sizing.inverse_dynamics_of(static_machine, traj, (np.arange(5000) + 0.5) * dt).voltage
+    res = machine.simulate(volts, dt, start=Start(start.x[0], start.xd[0], start.current[0]),
+                           options=RunOptions(record_every=100))
     miss = np.abs(res.leg_lengths - machine.model.leg_lengths(traj.evaluate(res.t)[0])).max()
     assert miss > 1000 * REPLAY_TOLERANCE["dynamic"][1]
 
@@ -201,7 +227,8 @@ def test_replay_needs_the_inductance_term(params, machine, static_machine):
 def test_report_peaks_rms_and_duty_against_numpy(params, machine):
     """Peak = max |.|, RMS = sqrt(time average of the square by numpy's trapezoid rule), duty =
     numpy's trapezoid time average of |V| > limit, copper loss mean = R i_rms^2 (1e-12 relative);
-    a limit below every |V| gives duty 1, one above the peak 0; the default is the leg loop's."""
+    a limit below every |V| gives duty 1, one above the peak 0; without a limit (the default) the
+    voltage is not checked: the limit is inf, the duty 0, every leg passes and the report says so."""
     t = np.sort(np.r_[np.linspace(0.0, DURATION, 301), np.random.default_rng(1).uniform(0, DURATION, 50)])
     r = sizing.inverse_dynamics_of(machine, sines(params), t)
     limit = float(np.median(np.abs(r.voltage)))
@@ -219,7 +246,9 @@ def test_report_peaks_rms_and_duty_against_numpy(params, machine):
     assert 0 < report.duty.min() and report.duty.max() < 1
     assert np.all(sizing.sizing_report(r, 0.5 * np.abs(r.voltage).min()).duty == pytest.approx(1.0, abs=1e-12))
     assert np.all(sizing.sizing_report(r, 2 * np.abs(r.voltage).max()).duty == 0.0)
-    assert sizing.sizing_report(r).voltage_limit == machine.leg_loop.voltage_limit
+    unchecked = sizing.sizing_report(r)
+    assert unchecked.voltage_limit == math.inf and np.all(unchecked.duty == 0.0) and np.all(unchecked.voltage_ok)
+    assert "not checked" in unchecked.checks["voltage"] and unchecked.summary()["limits"]["voltage_limit_V"] is None
     rows = report.table()
     assert [row["leg"] for row in rows] == list(range(1, 7))
     assert rows[2]["voltage_peak_V"] == report.peak["voltage"][2]
@@ -276,15 +305,15 @@ def test_inputs_are_checked_and_named(params, machine):
         ((t, x - [0, 0, 1, 0, 0, 0], z, z, z), "x: the platform centre"),
     ]
     for args, message in cases:
-        with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        with pytest.raises(ArgumentError, match=message.replace("(", r"\(").replace(")", r"\)")):
             sizing.inverse_dynamics(machine, *args)
-    with pytest.raises(ValueError, match="machine must be a Machine"):
+    with pytest.raises(ArgumentError, match="machine must be a Machine"):
         sizing.inverse_dynamics(machine.model, t, x, z, z, z)
-    with pytest.raises(ValueError, match="trajectory must have a method evaluate"):
+    with pytest.raises(ArgumentError, match="trajectory must have a method evaluate"):
         sizing.inverse_dynamics_of(machine, object(), t)
     result = sizing.inverse_dynamics(machine, t, x, z, z, z)
     for bad in (0.0, -1.0, math.inf, True, "60"):
-        with pytest.raises(ValueError, match="voltage_limit"):
+        with pytest.raises(ArgumentError, match="voltage_limit"):
             sizing.sizing_report(result, bad)
 
 
@@ -294,17 +323,23 @@ def test_singular_sample_names_its_time(params, machine):
     x = np.tile(params.home_pose, (3, 1))
     x[2, 5] = math.pi / 2
     z = np.zeros((3, 6))
-    with pytest.raises(ValueError, match=r"at t = 1 s \(sample 2\).*singular"):
+    with pytest.raises(ArgumentError, match=r"at t = 1 s \(sample 2\).*singular"):
         sizing.inverse_dynamics(machine, t, x, z, z, z)
 
 
 def test_save_writes_the_four_files(params, machine, tmp_path):
-    """<stem>.csv holds the series (t and F read back to 1e-9 relative), <stem>_sizing.csv the
-    table, <stem>.json the table, limits and checks, <stem>.png the figure."""
+    """io.results.write_result writes <stem>.csv, the series (t and F read back to 1e-9 relative),
+    <stem>_sizing.csv the table, <stem>.json the table, limits (the 60 V given) and checks;
+    viz.figures.figure_of (sizing_figure) draws the figure, <stem>.png by viz.plots.save_png."""
     t = np.linspace(0.0, DURATION, 51)
-    report = sizing.sizing_report(sizing.inverse_dynamics_of(machine, quintic(params), t))
+    limit = LegLoop().voltage_limit                                   # 60 V
+    report = sizing.sizing_report(sizing.inverse_dynamics_of(machine, quintic(params), t), limit)
+    figure = figure_of(report)                                       # the report's figure: sizing_figure's
+    assert figure.get_suptitle().startswith("actuator sizing") and len(figure.axes) == 8
     with files.RunFolder(tmp_path) as folder:
-        sizing.save(report, folder, "move")
+        written = write_result(report, folder, "move")
+        save_png(figure, folder.path("move.png"), dpi=30)            # small: its drawing, not its size, is tested
+    assert written == ["move.csv", "move_sizing.csv", "move.json"]
     data = np.genfromtxt(tmp_path / "move.csv", delimiter=",", names=True)
     np.testing.assert_allclose(data["t_s"], t, rtol=1e-9)
     np.testing.assert_allclose(data["F3_N"], report.result.force[:, 2], rtol=1e-9)
@@ -313,8 +348,8 @@ def test_save_writes_the_four_files(params, machine, tmp_path):
     assert len(table) == 6 and float(table[0]["force_peak_N"]) == pytest.approx(report.peak["force"][0], rel=1e-12)
     record = json.loads((tmp_path / "move.json").read_text())
     assert record["table"] == report.table()
-    assert record["limits"]["voltage_limit_V"] == report.voltage_limit
+    assert record["limits"]["voltage_limit_V"] == report.voltage_limit == 60.0
     assert set(record["checked"]) >= {"voltage", "stroke", "joints"} and record["passed"]["stroke"]
     assert (tmp_path / "move.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    with pytest.raises(ValueError, match="folder must be a files.RunFolder"):
-        sizing.save(report, tmp_path, "move")
+    with pytest.raises(ArgumentError, match="folder must be an io.files.RunFolder"):
+        write_result(report, tmp_path, "move")

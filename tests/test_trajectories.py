@@ -2,15 +2,24 @@
 rest, the paper's [67]-[69] written out again, pose and leg-length files, TOML tables."""
 import dataclasses
 import math
+import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from stewart_sim.paper import DEFAULT_OMEGA, EXPERIMENTS, HOME_HEIGHT_M
-from stewart_sim.readers import read_pose_csv
-from stewart_sim.trajectories import (LegLengthSamples, MinimumJerk, PoseSamples, SumOfSines, Term, Waypoints,
-                                      trajectory_from_table)
+from stewart_sim import ArgumentError
+from stewart_sim.app.trajectory_table import trajectory_from_table
+from stewart_sim.io.readers import read_leg_length_samples, read_pose_csv, read_pose_samples
+from stewart_sim.motion.trajectories import (
+    LegLengthSamples,
+    MinimumJerk,
+    PoseSamples,
+    SumOfSines,
+    Term,
+    Waypoints,
+)
+from stewart_sim.presets.paper import DEFAULT_OMEGA, EXPERIMENTS, HOME_HEIGHT_M
 
 HOME = np.array([0.0, 0.0, HOME_HEIGHT_M, 0.0, 0.0, 0.0])
 RNG = np.random.default_rng(20240611)
@@ -179,16 +188,16 @@ def test_paper_experiments_are_equations_67_to_69(number):
 
 @pytest.mark.parametrize("order", [-1, 4, 1.0, True, "2", None])
 def test_bad_order_refused(order):
-    with pytest.raises(ValueError, match="order"):
+    with pytest.raises(ArgumentError, match="order"):
         EXPERIMENTS[1].evaluate([0.0, 1.0], order)
-    with pytest.raises(ValueError, match="order"):
+    with pytest.raises(ArgumentError, match="order"):
         TRAJECTORIES["leg-length-samples"].evaluate_lengths([0.0, 1.0], order)
 
 
 @pytest.mark.parametrize("t", [0.5, [[0.0, 1.0]], [0.0, np.nan], [0.0, np.inf], ["a"], [1j]])
 @pytest.mark.parametrize("kind", TRAJECTORIES)
 def test_bad_times_refused(kind, t):
-    with pytest.raises(ValueError, match="t must"):
+    with pytest.raises(ArgumentError, match="t must"):
         evaluate(TRAJECTORIES[kind], t, 1)
 
 
@@ -215,7 +224,7 @@ def test_bad_times_refused(kind, t):
     (lambda: Term("z", 1.0, "tan", 1), "Term.function"),
 ])
 def test_bad_construction_refused(build, message):
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ArgumentError, match=message):
         build()
 
 
@@ -227,7 +236,8 @@ def write_csv(path, header, data):
 
 def test_pose_file_round_trip_and_units(tmp_path):
     """A pose file written by numpy in m and rad reads back exactly; the same poses in mm and
-    degrees read back to 1e-15 m and rad; PoseSamples.from_csv interpolates them (1e-12)."""
+    degrees read back to 1e-15 m and rad; io.readers.read_pose_samples interpolates them (1e-12),
+    named after the file (or as asked)."""
     data = np.column_stack([SAMPLE_TIMES, SAMPLE_POSES])
     si = write_csv(tmp_path / "si.csv", ["t_s", "x_m", "y_m", "z_m", "alpha_rad", "beta_rad", "gamma_rad"], data)
     t, poses = read_pose_csv(si)
@@ -237,8 +247,9 @@ def test_pose_file_round_trip_and_units(tmp_path):
     mm = write_csv(tmp_path / "mm.csv", ["t_s", "x_mm", "y_mm", "z_mm", "alpha_deg", "beta_deg", "gamma_deg"], mixed)
     t, poses = read_pose_csv(mm)
     np.testing.assert_allclose(poses, SAMPLE_POSES, rtol=0, atol=1e-15)
-    samples = PoseSamples.from_csv(mm)
-    assert samples.name == "mm"
+    samples = read_pose_samples(mm)
+    assert isinstance(samples, PoseSamples) and samples.name == "mm"
+    assert read_pose_samples(mm, name="moves").name == "moves"
     assert np.abs(samples.poses(SAMPLE_TIMES) - SAMPLE_POSES).max() <= 1e-12
 
 
@@ -251,17 +262,17 @@ def test_pose_file_round_trip_and_units(tmp_path):
 ])
 def test_pose_file_header_without_units_refused(tmp_path, header, column):
     path = write_csv(tmp_path / "bad.csv", header, np.column_stack([SAMPLE_TIMES, SAMPLE_POSES]))
-    with pytest.raises(ValueError, match=f"bad.csv: row 1, {column}"):
+    with pytest.raises(ArgumentError, match=f"bad.csv: row 1, {column}"):
         read_pose_csv(path)
 
 
 def test_pose_file_rows_checked(tmp_path):
     header = "t_s,x_m,y_m,z_m,alpha_rad,beta_rad,gamma_rad\n"
     (tmp_path / "back.csv").write_text(header + "0,0,0,0.25,0,0,0\n1,0,0,0.25,0,0,0\n0.5,0,0,0.25,0,0,0\n")
-    with pytest.raises(ValueError, match="back.csv: time is not strictly increasing at row 4"):
+    with pytest.raises(ArgumentError, match="back.csv: time is not strictly increasing at row 4"):
         read_pose_csv(tmp_path / "back.csv")
     (tmp_path / "short.csv").write_text(header + "0,0,0,0.25,0,0\n")
-    with pytest.raises(ValueError, match="short.csv: row 2 has 6 columns"):
+    with pytest.raises(ArgumentError, match="short.csv: row 2 has 6 columns"):
         read_pose_csv(tmp_path / "short.csv")
 
 
@@ -269,7 +280,8 @@ def test_leg_length_file(tmp_path):
     """The measured format (t s, lengths mm) read into LegLengthSamples in m, interpolated (1e-12)."""
     path = write_csv(tmp_path / "legs.csv", ["t", *(f"l{i}_mm" for i in range(1, 7))],
                      np.column_stack([SAMPLE_TIMES, 1e3 * SAMPLE_LENGTHS]))
-    legs = LegLengthSamples.from_csv(path)
+    legs = read_leg_length_samples(path)
+    assert isinstance(legs, LegLengthSamples) and legs.name == "legs"
     assert legs.duration == SAMPLE_TIMES[-1]
     assert np.abs(legs.evaluate_lengths(SAMPLE_TIMES, 0)[0] - SAMPLE_LENGTHS).max() <= 1e-12
 
@@ -350,11 +362,13 @@ SINES = {"kind": "sum-of-sines", "terms": [{"coordinate": "z", "amplitude": 1.0}
     ({"kind": "lengths"}, "trajectory.file is missing"),
 ])
 def test_bad_tables_refused_naming_the_key(table, message):
-    with pytest.raises(ValueError, match=message):
+    """The message names the key, and so does the error's ``argument`` (the dotted key)."""
+    with pytest.raises(ArgumentError, match=message) as info:
         trajectory_from_table(table, Path("/nonexistent"), HOME)
+    assert info.value.argument == re.match(r"trajectory[\w.\[\]]*", message.replace("\\", "")).group()
 
 
 def test_bad_file_contents_named_as_the_key(tmp_path):
     (tmp_path / "p.csv").write_text("t_s,x,y_m,z_m,alpha_rad,beta_rad,gamma_rad\n0,0,0,0.25,0,0,0\n")
-    with pytest.raises(ValueError, match="trajectory.file: .*p.csv: row 1, column 2 'x'"):
+    with pytest.raises(ArgumentError, match="trajectory.file: .*p.csv: row 1, column 2 'x'"):
         trajectory_from_table({"kind": "poses", "file": "p.csv"}, tmp_path, HOME)

@@ -95,7 +95,9 @@ def run_many(
     if errors == "raise":
         for k, result in enumerate(results):
             if isinstance(result, SimulationError):
-                raise SimulationError(f"run {k}: {result}", result.result) from result
+                raise SimulationError(
+                    f"run {k}: {result}", result.result, result.status, result.step
+                ) from result
     return results
 
 

@@ -81,7 +81,9 @@ class PlantLimits(NamedTuple):
     max_length: np.ndarray  # (6,) m
     stiffness: float  # N/m of an end stop
     damping: float  # N s/m of an end stop, while it is pressed
-    end_stops: int  # EndStopMode: SPRING, the stops push back; ERROR, reaching one stops the run
+    end_stops: (
+        int  # int(EndStopMode): SPRING, the stops push back; ERROR, reaching one stops the run
+    )
     overrun: float  # m past a stop at which even a spring stop stops the run
     check_alpha: bool  # the paper's map is singular at cos(alpha) = 0 too
     gimbal_cos: float  # the run stops where |cos beta| (|cos alpha|) falls below this

@@ -250,7 +250,7 @@ class Machine:
             self.leg_limits[1],
             p.end_stop_stiffness,
             p.end_stop_damping,
-            END_STOPS[end_stops],
+            int(END_STOPS[end_stops]),
             OVERRUN_M,
             self.model.angular_velocity == "paper",
             GIMBAL_COS_LIMIT,
@@ -258,7 +258,7 @@ class Machine:
             SINGULARITY_LIMIT,
         )
         self.compiled = loop.CompiledMachine(
-            self.model.compiled, code, self.actuator, limits, self.model.kinematic
+            self.model.compiled, int(code), self.actuator, limits, self.model.kinematic
         )
         """The plant's constants as compiled code takes them (loop.CompiledMachine)."""
 
@@ -969,12 +969,15 @@ def _checked_rows(name: str, value: Any, widths: tuple[int, ...]) -> np.ndarray:
 def _rows_at(
     inputs: Any, steps: np.ndarray, dt: float, widths: tuple[int, ...] = (6, laws.REFERENCE_WIDTH)
 ) -> np.ndarray:
-    """The input rows of the given steps: rows of the array, or the function at t = step dt."""
+    """The input rows of the given steps: rows of the array, or the function at t = step dt,
+    called once for each distinct step, in increasing order (the last step of a run repeats
+    the last row: its time is not given twice)."""
     if callable(inputs):
-        out = _checked_rows("the input function's value", inputs(steps * dt), widths)
-        if len(out) != len(steps):
+        distinct, where = np.unique(steps, return_inverse=True)
+        out = _checked_rows("the input function's value", inputs(distinct * dt), widths)
+        if len(out) != len(distinct):
             raise ArgumentError(
-                "inputs", f"the input function returned {len(out)} rows for {len(steps)} times"
+                "inputs", f"the input function returned {len(out)} rows for {len(distinct)} times"
             )
-        return out
+        return out if len(distinct) == len(steps) else out[where]
     return inputs[steps]
