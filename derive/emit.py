@@ -160,19 +160,45 @@ def imports_of(source):
             *(("import numpy as np",) if "np." in source else ()))
 
 
-def render_dispatch(title, kernels_by_form, imports, constants, config=CONFIG):
-    """A module of kernels that take a form index first and call that form's kernel.
+def render_dispatch(title, kernels_by_form, imports, constants, forms, config=CONFIG):
+    """A module of kernels that take a form first and call that form's kernel.
 
     ``kernels_by_form``: {kernel name: [(module, kernel) for each form index]}; the kernels of
-    one name have the same arguments in every form.
+    one name have the same arguments in every form; ``forms``: the forms, in index order.
+
+    Each form has its own IntEnum class (``Form<k>``) whose one member is its token
+    (``FORM_TOKENS[k]``); compiled code receives the token, so the form is part of a compiled
+    function's type: numba compiles, and caches, one specialization per form, and each
+    specialization contains that form's kernels only (the dispatch is an ``overload`` resolved
+    while typing).  From Python the dispatch takes the token or the index.
     """
-    lines = module_header(title, ("import numba", "", imports))
+    lines = module_header(title, ("from enum import IntEnum", "", "from numba.core import types",
+                                  "from numba.core.errors import TypingError", "from numba.extending import overload",
+                                  "", imports))
     lines += [constant(name, value, config.line_width) for name, value in constants.items()]
+    for k, form in enumerate(forms):
+        lines += ["", "", f"class Form{k}(IntEnum):", f'    """The token of form {k}: {form}."""', "", f"    TOKEN = {k}"]
+    tokens = ", ".join(f"Form{k}.TOKEN" for k in range(len(forms)))
+    lines += ["", "", f"FORM_TOKENS = ({tokens})",
+              '"""The token of each form, in the order of FORMS: the value of CompiledModel.form."""',
+              f"FORM_CLASSES = ({', '.join(f'Form{k}' for k in range(len(forms)))})",
+              "", "",
+              "def form_index_of(form):",
+              '    """The index of a form from its numba type (while compiling the dispatch\'s overloads)."""',
+              "    if isinstance(form, types.IntEnumMember) and form.instance_class in FORM_CLASSES:",
+              "        return FORM_CLASSES.index(form.instance_class)",
+              '    raise TypingError(f"a model form must be one of FORM_TOKENS, got {form}")']
     for name, per_form in kernels_by_form.items():
         first = per_form[0][1]
         args = ", ".join(a.name for a in first.args)
-        lines += ["", "", config.decorator, f"def {name}(form, {args}):", "    " + docstring(first)]
+        lines += ["", "", f"def {name}(form, {args}):", "    " + docstring(first)]
         for k, (module, _) in enumerate(per_form):
             keyword = "if" if k == 0 else "elif"
-            lines += [f"    {keyword} form == {k}:", f"        {module}.{name}({args})"]
+            lines += [f"    {keyword} int(form) == {k}:", f"        {module}.{name}({args})"]
+        lines += ["", "", f"@overload({name})", f"def _{name}(form, {args}):", "    index = form_index_of(form)"]
+        for k, (module, _) in enumerate(per_form):
+            keyword = "if" if k == 0 else "elif"
+            lines += [f"    {keyword} index == {k}:", "", f"        def impl(form, {args}):",
+                      f"            {module}.{name}({args})", ""]
+        lines += ["    return impl"]
     return "\n".join(lines) + "\n"

@@ -58,8 +58,8 @@ def dispatch_module():
                 by_name.setdefault(kernel.name, []).append((module, kernel))
     names = tuple(sorted(modules))
     return render_dispatch(
-        "The kernels of the model form given by its index in FORMS; the model options by name.",
-        by_name, "from . import " + ", ".join(names), {**vocabulary(), "MODULES": names})
+        "The kernels of the model form given by its token (FORM_TOKENS); the model options by name.",
+        by_name, "from . import " + ", ".join(names), {**vocabulary(), "MODULES": names}, kernels.FORMS)
 
 
 def init_module():

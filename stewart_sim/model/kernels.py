@@ -11,6 +11,7 @@ A comment-only edit of derive/ does not block (see derive/fingerprint.py).  No s
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from .. import generated
 from ..core.checks import choice
@@ -30,6 +31,8 @@ __all__ = [
     "PLATFORM_PARAMETERS",
     "LEG_PARAMETERS",
     "form_index",
+    "form_token",
+    "FORM_TOKENS",
     "FIX",
 ]
 
@@ -68,6 +71,9 @@ with caching_here():
     from ..generated import dispatch, kinematics  # noqa: E402  (only after the check)
 
 FORMS: tuple[tuple[str, str], ...] = dispatch.FORMS
+FORM_TOKENS = dispatch.FORM_TOKENS
+"""The token of each form (an IntEnum member of the form's own class): what compiled code takes,
+so that it is compiled, and cached, once per form with that form's kernels only."""
 JACOBIAN_VARIANTS: dict[str, dict] = dispatch.JACOBIAN_VARIANTS
 ANGULAR_VELOCITY_MAPS: dict[str, str] = dispatch.ANGULAR_VELOCITY_MAPS
 POSE_COORDINATES: tuple[str, ...] = kinematics.POSE_COORDINATES
@@ -83,3 +89,8 @@ def form_index(jacobian: str, angular_velocity: str) -> int:
             choice("angular_velocity", angular_velocity, ANGULAR_VELOCITY_MAPS),
         )
     )
+
+
+def form_token(jacobian: str, angular_velocity: str) -> Any:
+    """The token of a model form (``FORM_TOKENS``), as ``CompiledModel.form`` holds it."""
+    return FORM_TOKENS[form_index(jacobian, angular_velocity)]

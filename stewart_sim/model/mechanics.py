@@ -12,7 +12,7 @@ count, which, repeated in the inner loops, cost 30 % of a step.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -58,7 +58,7 @@ POSE_SIZE = len(POSE_COORDINATES)
 class CompiledModel(NamedTuple):
     """The constants of one model as compiled code takes them (Pinocchio's ``Model``)."""
 
-    form: int  # index of (jacobian, angular_velocity) in the generated FORMS
+    form: Any  # the token of (jacobian, angular_velocity): kernels.FORM_TOKENS
     base_joints: np.ndarray  # (6, 3) B_i in {B}, m
     platform_joints: np.ndarray  # (6, 3) GT_i in {T}, m
     platform: np.ndarray  # generated PLATFORM_PARAMETERS

@@ -21,7 +21,7 @@ from ..core.checks import (
 from ..core.codes import Status
 from ..core.errors import ArgumentError, NonFiniteError
 from . import derivatives, mechanics
-from .kernels import form_index
+from .kernels import form_token
 from .legs import LEG_MODELS
 from .params import Params
 
@@ -89,7 +89,7 @@ class Model:
         choice("legs", legs, LEG_MODELS)
         if not isinstance(params, Params):
             raise ArgumentError("params", f"params must be a Params, got {type(params).__name__}")
-        form = form_index(jacobian, angular_velocity)
+        form = form_token(jacobian, angular_velocity)
         self.jacobian_variant = jacobian
         self.angular_velocity = angular_velocity
         self.legs = legs
@@ -101,7 +101,7 @@ class Model:
             params.platform_vector(),
             params.leg_vector(legs),
         )
-        self.kinematic = self.compiled._replace(form=form_index("A", "exact"))
+        self.kinematic = self.compiled._replace(form=form_token("A", "exact"))
         self._base_top = float(np.max(params.base_joints[:, 2]))
         self.characteristic_length = float(np.mean(np.linalg.norm(params.platform_joints, axis=1)))
         """L, m: the mean distance of the platform joints from the platform's centre."""
