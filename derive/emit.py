@@ -166,35 +166,41 @@ def render_dispatch(title, kernels_by_form, imports, constants, forms, config=CO
     ``kernels_by_form``: {kernel name: [(module, kernel) for each form index]}; the kernels of
     one name have the same arguments in every form; ``forms``: the forms, in index order.
 
-    Each form has its own IntEnum class (``Form<k>``) whose one member is its token
+    Each form has its own class (``Form<k>``, an empty NamedTuple) whose instance is its token
     (``FORM_TOKENS[k]``); compiled code receives the token, so the form is part of a compiled
-    function's type: numba compiles, and caches, one specialization per form, and each
-    specialization contains that form's kernels only (the dispatch is an ``overload`` resolved
-    while typing).  From Python the dispatch takes the token or the index.
+    function's type: numba compiles, and caches, one specialization per form, each with that
+    form's kernels only (the dispatch is an ``overload`` resolved while typing).  An empty
+    NamedTuple keeps numba's fast typing of the arguments (an IntEnum member would not).  From
+    Python the dispatch takes the token or the index.
     """
-    lines = module_header(title, ("from enum import IntEnum", "", "from numba.core import types",
+    lines = module_header(title, ("from typing import NamedTuple", "", "from numba.core import types",
                                   "from numba.core.errors import TypingError", "from numba.extending import overload",
                                   "", imports))
     lines += [constant(name, value, config.line_width) for name, value in constants.items()]
     for k, form in enumerate(forms):
-        lines += ["", "", f"class Form{k}(IntEnum):", f'    """The token of form {k}: {form}."""', "", f"    TOKEN = {k}"]
-    tokens = ", ".join(f"Form{k}.TOKEN" for k in range(len(forms)))
-    lines += ["", "", f"FORM_TOKENS = ({tokens})",
-              '"""The token of each form, in the order of FORMS: the value of CompiledModel.form."""',
-              f"FORM_CLASSES = ({', '.join(f'Form{k}' for k in range(len(forms)))})",
+        lines += ["", "", f"class Form{k}(NamedTuple):", f'    """The token of form {k}, {form}: its class is the form."""']
+    classes = ", ".join(f"Form{k}" for k in range(len(forms)))
+    lines += ["", "", f"FORM_CLASSES = ({classes})",
+              "FORM_TOKENS = tuple(form() for form in FORM_CLASSES)",
+              '"""The token of each form, in the order of FORMS: the value of CompiledModel.form.  Tokens',
+              "are empty tuples: tell them apart by their class (``index_of``), never by ==.\"\"\"",
+              "", "",
+              "def index_of(form):",
+              '    """The index of a form given by its index or its token (from Python)."""',
+              "    return form if isinstance(form, int) else FORM_CLASSES.index(type(form))",
               "", "",
               "def form_index_of(form):",
               '    """The index of a form from its numba type (while compiling the dispatch\'s overloads)."""',
-              "    if isinstance(form, types.IntEnumMember) and form.instance_class in FORM_CLASSES:",
+              "    if isinstance(form, types.BaseNamedTuple) and form.instance_class in FORM_CLASSES:",
               "        return FORM_CLASSES.index(form.instance_class)",
               '    raise TypingError(f"a model form must be one of FORM_TOKENS, got {form}")']
     for name, per_form in kernels_by_form.items():
         first = per_form[0][1]
         args = ", ".join(a.name for a in first.args)
-        lines += ["", "", f"def {name}(form, {args}):", "    " + docstring(first)]
+        lines += ["", "", f"def {name}(form, {args}):", "    " + docstring(first), "    index = index_of(form)"]
         for k, (module, _) in enumerate(per_form):
             keyword = "if" if k == 0 else "elif"
-            lines += [f"    {keyword} int(form) == {k}:", f"        {module}.{name}({args})"]
+            lines += [f"    {keyword} index == {k}:", f"        {module}.{name}({args})"]
         lines += ["", "", f"@overload({name})", f"def _{name}(form, {args}):", "    index = form_index_of(form)"]
         for k, (module, _) in enumerate(per_form):
             keyword = "if" if k == 0 else "elif"

@@ -72,7 +72,7 @@ with caching_here():
 
 FORMS: tuple[tuple[str, str], ...] = dispatch.FORMS
 FORM_TOKENS = dispatch.FORM_TOKENS
-"""The token of each form (an IntEnum member of the form's own class): what compiled code takes,
+"""The token of each form (an empty NamedTuple of the form's own class): what compiled code takes,
 so that it is compiled, and cached, once per form with that form's kernels only."""
 JACOBIAN_VARIANTS: dict[str, dict] = dispatch.JACOBIAN_VARIANTS
 ANGULAR_VELOCITY_MAPS: dict[str, str] = dispatch.ANGULAR_VELOCITY_MAPS
