@@ -110,11 +110,12 @@ def test_targets_and_written_arguments_are_typed():
 
 
 def test_dispatch_calls_each_forms_module():
-    """The dispatch kernel calls, for form k, the k-th module's kernel with the same arguments."""
+    """The dispatch kernel calls, for form k, the k-th module's kernel with the same arguments:
+    from Python with the index or the token, and from compiled code with the token, each form
+    compiled apart (its own specialization, containing that form's kernel only)."""
     kernel = Kernel("f", "Doc.", (INPUT, OUT))
     source = emit.render_dispatch("Toy dispatch.", {"f": [("m0", kernel), ("m1", kernel)]},
-                                  "from toy import m0, m1", {"FORMS": ("x", "y")},
-                                  emit.EmitConfig(jit_options=(("cache", False),)))
+                                  "from toy import m0, m1", {"FORMS": ("x", "y")}, ("x", "y"))
     assert "DERIVATION_HASH" in source and "FORMS = ('x', 'y')" in source
     body = source.split("from toy import m0, m1", 1)[1]
 
@@ -128,8 +129,25 @@ def test_dispatch_calls_each_forms_module():
 
     m0, m1 = types.ModuleType("m0"), types.ModuleType("m1")
     m0.f, m1.f = first, second
-    namespace = {"numba": numba, "m0": m0, "m1": m1}
+    namespace = {"m0": m0, "m1": m1}
+    exec("from typing import NamedTuple\nfrom numba.core import types\nfrom numba.core.errors import TypingError\n"
+         "from numba.extending import overload", namespace)              # the module's own imports
+    assert all(line in source for line in ("from typing import NamedTuple", "from numba.extending import overload"))
     exec(compile(body, "<dispatch>", "exec"), namespace)
-    out = np.zeros(1)
-    namespace["f"](1, np.zeros(2), out)
-    assert out[0] == 2.0
+    tokens = namespace["FORM_TOKENS"]
+    assert [type(t).__name__ for t in tokens] == ["Form0", "Form1"]
+    for form, expected in ((0, 1.0), (1, 2.0), (tokens[0], 1.0), (tokens[1], 2.0)):
+        out = np.zeros(1)
+        namespace["f"](form, np.zeros(2), out)
+        assert out[0] == expected
+    f = namespace["f"]
+
+    @numba.njit
+    def call(form, v, out):
+        f(form, v, out)
+
+    for token, expected in zip(tokens, (1.0, 2.0), strict=True):
+        out = np.zeros(1)
+        call(token, np.zeros(2), out)
+        assert out[0] == expected
+    assert len(call.signatures) == 2                     # one specialization per form

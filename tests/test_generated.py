@@ -263,9 +263,9 @@ def test_check_exits_non_zero_and_shows_the_diff(tmp_path, monkeypatch, capsys):
     for name, text in fresh.items():
         (tmp_path / name).write_text(text)
     assert cli.main(["--check", "--out", str(tmp_path)]) == 0
-    (tmp_path / "dispatch.py").write_text(fresh["dispatch.py"].replace("form == 1", "form == 9", 1))
+    (tmp_path / "dispatch.py").write_text(fresh["dispatch.py"].replace("index == 1:", "index == 9:", 1))
     assert cli.main(["--check", "--out", str(tmp_path)]) == 1
     err = capsys.readouterr().err
     assert "dispatch.py" in err and "make derive" in err
-    assert "-    elif form == 9:" in err and "+    elif form == 1:" in err and "@@" in err
+    assert "-    elif index == 9:" in err and "+    elif index == 1:" in err and "@@" in err
     assert cli.main(["--check", "--out", str(tmp_path / "missing")]) == 2
