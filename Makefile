@@ -20,7 +20,7 @@ lint:
 	lint-imports
 
 docs:
-	$(PYTHON) -m sphinx -W --keep-going -q -b html docs/api docs/_build/html
+	$(PYTHON) -m sphinx -E -W --keep-going -q -b html docs/api docs/_build/html
 
 # the test suite on every core (pytest-xdist), the generated-code check included
 test:

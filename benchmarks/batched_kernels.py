@@ -23,14 +23,15 @@ against the batched kernels with fastmath off (as the product compiles) and on, 
 B = 1, 4, 8, 16, 64, on one core, and how much of the batched kernels' arithmetic LLVM put in
 vector registers.  Run with ``python -m benchmarks.batched_kernels``.
 """
+
 import os
 
-os.environ.setdefault("NUMBA_NUM_THREADS", "1")   # one core; the kernels are serial anyway
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")  # one core; the kernels are serial anyway
 
 import re  # noqa: E402
 import time  # noqa: E402
 from collections import Counter  # noqa: E402
-from functools import lru_cache  # noqa: E402
+from functools import cache  # noqa: E402
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
@@ -39,22 +40,24 @@ from benchmarks.timing import best  # noqa: E402
 
 FORM = ("A", "exact")
 BATCHES = (1, 4, 8, 16, 64)
-PER_SIMULATION = ("q", "xd", "l", "J", "M", "c", "G")   # arrays that get the batch index
+PER_SIMULATION = ("q", "xd", "l", "J", "M", "c", "G")  # arrays that get the batch index
 
 
 # -- the prototype emitter ----------------------------------------------------------------
-@lru_cache(maxsize=None)
+@cache
 def leg_terms_kernel(jacobian=FORM[0], angular_velocity=FORM[1]):
     """derive.kernels' leg_terms of one form (the sympy derivation, cached in this process)."""
     from stewart_sim.derive import kernels
+
     return kernels.leg_kernels(jacobian, angular_velocity)[0]
 
 
-@lru_cache(maxsize=None)
+@cache
 def _cse(kernel):
     """The CSE of derive.emit.render_kernel, step for step: sources, substitutions, the same
     sympy.cse call with the same temporaries (so the arithmetic is the product's)."""
     import sympy as sp
+
     sources, substitutions = {}, {}
     for arg in kernel.inputs:
         sources.update({s: (arg, k) for k, s in enumerate(arg.symbols)})
@@ -75,8 +78,8 @@ def _element(array, index, layout, lanes=8):
 
     inner: ``M[a, b, k]``; lanes: chunk ``ch`` of W simulations, every
     row at a literal offset (so that LLVM sees constant distances between the accesses of one
-    array): ``t[ch, (6a + b) W + k]``, ``s[ch, r W + k]``, ``J[i, ch, j W + k]``, ``l[i, ch, k]`` (the leg
-    first, so that its offset is the same for the whole loop).
+    array): ``t[ch, (6a + b) W + k]``, ``s[ch, r W + k]``, ``J[i, ch, j W + k]``,
+    ``l[i, ch, k]`` (the leg first, so that its offset is the same for the whole loop).
     """
     index = list(index)
     if array not in PER_SIMULATION:
@@ -87,11 +90,13 @@ def _element(array, index, layout, lanes=8):
     if array in STATE_ROWS:
         return f"s[ch, {(STATE_ROWS[array] + int(index[0])) * W} + k]"
     if array in TERM_ROWS:
-        row = TERM_ROWS[array] + (6 * int(index[0]) + int(index[1]) if array == "M" else int(index[0]))
+        row = TERM_ROWS[array] + (
+            6 * int(index[0]) + int(index[1]) if array == "M" else int(index[0])
+        )
         return f"t[ch, {row * W} + k]"
-    if array == "J":                                        # J[i, j], i the leg argument
+    if array == "J":  # J[i, j], i the leg argument
         return f"J[{index[0]}, ch, {int(index[1]) * W} + k]"
-    return f"l[{index[0]}, ch, k]"                          # l[i]
+    return f"l[{index[0]}, ch, k]"  # l[i]
 
 
 def arguments(kernel, layout):
@@ -108,11 +113,15 @@ def batched_source(kernel, name, layout="inner", fastmath=False, lanes=8):
     the batch index last) or ``for ch in range(chunks): for k in range(W)`` (lanes:
     ``name(s, b, gt, platform, leg, i, l, J, t)``, see ``_element``)."""
     import sympy as sp
+
     from stewart_sim.derive.emit import CONFIG, KernelPrinter, wrap
+
     sources, replacements, reduced = _cse(kernel)
     temps = sp.numbered_symbols("u")
     printer = KernelPrinter({"fully_qualified_modules": True})
-    used = set().union(*(e.free_symbols for _, e in replacements), *(e.free_symbols for e in reduced))
+    used = set().union(
+        *(e.free_symbols for _, e in replacements), *(e.free_symbols for e in reduced)
+    )
 
     def element(array, index):
         return _element(array, [str(i) for i in index], layout, lanes)
@@ -120,10 +129,18 @@ def batched_source(kernel, name, layout="inner", fastmath=False, lanes=8):
     def read(arg, k):
         return element(arg.name, [k] if arg.row is None else [arg.row.name, k])
 
-    shared = [f"{s} = {read(a, k)}" for s, (a, k) in sources.items() if s in used and a.name not in PER_SIMULATION]
-    body = [f"{s} = {read(a, k)}" for s, (a, k) in sources.items() if s in used and a.name in PER_SIMULATION]
+    shared = [
+        f"{s} = {read(a, k)}"
+        for s, (a, k) in sources.items()
+        if s in used and a.name not in PER_SIMULATION
+    ]
+    body = [
+        f"{s} = {read(a, k)}"
+        for s, (a, k) in sources.items()
+        if s in used and a.name in PER_SIMULATION
+    ]
     body += [f"{s} = {printer.doprint(e)}" for s, e in replacements]
-    for out, e in zip(kernel.outputs, reduced):
+    for out, e in zip(kernel.outputs, reduced, strict=True):
         value = printer.doprint(e)
         if len(out.targets) > 1 and not (e.is_Symbol or e.is_Number):
             tmp = next(temps)
@@ -132,10 +149,15 @@ def batched_source(kernel, name, layout="inner", fastmath=False, lanes=8):
         for t in out.targets:
             index = [i.name if hasattr(i, "name") else i for i in t.index]
             body.append(f"{element(t.array.name, index)} {out.op} {value}")
-    options = ", ".join(f'{k}="{v}"' if isinstance(v, str) else f"{k}={v}"
-                        for k, v in CONFIG.jit_options if k != "cache")
-    lines = [f"@numba.njit({options}, fastmath={fastmath})",
-             f"def {name}({', '.join(arguments(kernel, layout))}):"]
+    options = ", ".join(
+        f'{k}="{v}"' if isinstance(v, str) else f"{k}={v}"
+        for k, v in CONFIG.jit_options
+        if k != "cache"
+    )
+    lines = [
+        f"@numba.njit({options}, fastmath={fastmath})",
+        f"def {name}({', '.join(arguments(kernel, layout))}):",
+    ]
     lines += ["    " + line for line in shared]
     if layout == "lanes":
         lines += ["    for ch in range(s.shape[0]):", f"        for k in range({lanes}):"]
@@ -148,10 +170,12 @@ def batched_source(kernel, name, layout="inner", fastmath=False, lanes=8):
     return "\n".join(lines) + "\n"
 
 
-@lru_cache(maxsize=None)
+@cache
 def batched_leg_terms(layout="inner", fastmath=False, lanes=8):
     """The compiled batched leg_terms (exec of batched_source; not cached on disk)."""
-    name = f"leg_terms_{layout}{lanes if layout == 'lanes' else ''}{'_fastmath' if fastmath else ''}"
+    name = (
+        f"leg_terms_{layout}{lanes if layout == 'lanes' else ''}{'_fastmath' if fastmath else ''}"
+    )
     namespace = {"numba": numba, "np": np}
     source = batched_source(leg_terms_kernel(), name, layout, fastmath, lanes)
     exec(compile(source, f"<{name}>", "exec"), namespace)
@@ -159,48 +183,52 @@ def batched_leg_terms(layout="inner", fastmath=False, lanes=8):
 
 
 # -- compiled loops -------------------------------------------------------------------------
-@lru_cache(maxsize=None)
+@cache
 def _loops():
     """The scalar batch and the timing loops (compiled on first use, not cached on disk)."""
-    from stewart_sim.generated_code import dispatch
-    from stewart_sim.generated import legs_A          # the module of FORM's leg kernels
+    from stewart_sim.generated import legs_A  # the module of FORM's leg kernels
+    from stewart_sim.model.kernels import dispatch
 
     @numba.njit(error_model="numpy")
-    def scalar_batch(form, q, xd, b, gt, platform, leg, i, l, J, M, c, G):
+    def scalar_batch(form, q, xd, b, gt, platform, leg, i, lengths, J, M, c, G):
         """The generated scalar kernel over B states in the (B, ...) layout: a batch today."""
         for k in range(q.shape[0]):
-            dispatch.leg_terms(form, q[k], xd[k], b, gt, platform, leg, i, l[k], J[k], M[k], c[k], G[k])
+            dispatch.leg_terms(
+                form, q[k], xd[k], b, gt, platform, leg, i, lengths[k], J[k], M[k], c[k], G[k]
+            )
 
     # Each loop cycles through R batches of states (q[r]) so that nothing is hoisted out of it.
     @numba.njit(error_model="numpy")
-    def time_scalar(n, form, q, xd, b, gt, platform, leg, l, J, M, c, G):
+    def time_scalar(n, form, q, xd, b, gt, platform, leg, lengths, J, M, c, G):
         for it in range(n):
             r = it % q.shape[0]
-            scalar_batch(form, q[r], xd[r], b, gt, platform, leg, 0, l, J, M, c, G)
+            scalar_batch(form, q[r], xd[r], b, gt, platform, leg, 0, lengths, J, M, c, G)
         return M[0, 0, 0] + c[0, 0] + G[0, 2]
 
     @numba.njit(error_model="numpy")
-    def time_scalar_direct(n, form, q, xd, b, gt, platform, leg, l, J, M, c, G):
+    def time_scalar_direct(n, form, q, xd, b, gt, platform, leg, lengths, J, M, c, G):
         """The same with the form's module called directly (no dispatch over the forms)."""
         for it in range(n):
             r = it % q.shape[0]
             for k in range(q.shape[1]):
-                legs_A.leg_terms(q[r, k], xd[r, k], b, gt, platform, leg, 0, l[k], J[k], M[k], c[k], G[k])
+                legs_A.leg_terms(
+                    q[r, k], xd[r, k], b, gt, platform, leg, 0, lengths[k], J[k], M[k], c[k], G[k]
+                )
         return M[0, 0, 0] + c[0, 0] + G[0, 2]
 
     @numba.njit(error_model="numpy")
-    def time_inner(kernel, n, q, xd, b, gt, platform, leg, l, J, M, c, G):
+    def time_inner(kernel, n, q, xd, b, gt, platform, leg, lengths, J, M, c, G):
         for it in range(n):
             r = it % q.shape[0]
-            kernel(q[r], xd[r], b, gt, platform, leg, 0, l, J, M, c, G)
+            kernel(q[r], xd[r], b, gt, platform, leg, 0, lengths, J, M, c, G)
         return M[0, 0, 0] + c[0, 0] + G[2, 0]
 
     @numba.njit(error_model="numpy")
-    def time_lanes(kernel, n, s, b, gt, platform, leg, l, J, t):
+    def time_lanes(kernel, n, s, b, gt, platform, leg, lengths, J, t):
         for it in range(n):
             r = it % s.shape[0]
-            kernel(s[r], b, gt, platform, leg, 0, l, J, t)
-        return t[0, 0] + l[0, 0, 0]
+            kernel(s[r], b, gt, platform, leg, 0, lengths, J, t)
+        return t[0, 0] + lengths[0, 0, 0]
 
     return scalar_batch, time_scalar, time_scalar_direct, time_inner, time_lanes
 
@@ -216,39 +244,44 @@ def _unlanes(a, W):
     return a.reshape(chunks, nW // W, W).transpose(0, 2, 1).reshape(chunks * W, nW // W)
 
 
-def pack(layout, W, q, xd, l, J, M, c, G):
+def pack(layout, W, q, xd, lengths, J, M, c, G):
     """The per-simulation arguments of a batched kernel from (B, ...) arrays (copies)."""
     if layout == "lanes":
         B = q.shape[0]
-        return (_lanes(np.hstack([q, xd]), W), np.stack([_lanes(l[:, [i]], W) for i in range(6)]),
-                np.stack([_lanes(J[:, i], W) for i in range(6)]), _lanes(np.hstack([M.reshape(B, 36), c, G]), W))
-    return tuple(np.ascontiguousarray(np.moveaxis(a, 0, -1)) for a in (q, xd, l, J, M, c, G))
+        return (
+            _lanes(np.hstack([q, xd]), W),
+            np.stack([_lanes(lengths[:, [i]], W) for i in range(6)]),
+            np.stack([_lanes(J[:, i], W) for i in range(6)]),
+            _lanes(np.hstack([M.reshape(B, 36), c, G]), W),
+        )
+    return tuple(np.ascontiguousarray(np.moveaxis(a, 0, -1)) for a in (q, xd, lengths, J, M, c, G))
 
 
 def unpack(layout, W, args):
     """(l, J, M, c, G) as (B, ...) arrays from a batched kernel's per-simulation arguments."""
     if layout == "lanes":
-        _, l, J, t = args
-        l = np.hstack([_unlanes(a, W) for a in l])
+        _, lengths, J, t = args
+        lengths = np.hstack([_unlanes(a, W) for a in lengths])
         J = np.stack([_unlanes(a, W) for a in J], axis=1)
         t = _unlanes(t, W)
-        return l, J, t[:, :36].reshape(-1, 6, 6), t[:, 36:42], t[:, 42:]
+        return lengths, J, t[:, :36].reshape(-1, 6, 6), t[:, 36:42], t[:, 42:]
     return tuple(np.moveaxis(a, -1, 0) for a in args[2:])
 
 
 def call(kernel, layout, per_simulation, model, i):
     _, b, gt, platform, leg = model
     if layout == "lanes":
-        s, l, J, t = per_simulation
-        return kernel(s, b, gt, platform, leg, i, l, J, t)
-    q, xd, l, J, M, c, G = per_simulation
-    return kernel(q, xd, b, gt, platform, leg, i, l, J, M, c, G)
+        s, lengths, J, t = per_simulation
+        return kernel(s, b, gt, platform, leg, i, lengths, J, t)
+    q, xd, lengths, J, M, c, G = per_simulation
+    return kernel(q, xd, b, gt, platform, leg, i, lengths, J, M, c, G)
 
 
 def states(model, B, seed=0):
     """B states: q (B, 9) and xd (B, 6), the benchmarks' random states."""
     from benchmarks import loops
-    from stewart_sim.sampling import random_state_arrays
+    from stewart_sim.model.sampling import random_state_arrays
+
     xs, xds = random_state_arrays(seed, model.params.home_pose, B)
     return loops.pose_rows(xs), xds
 
@@ -257,20 +290,27 @@ def check(model, kernel, layout, W=8, B=40, rtol=1e-13):
     """Largest relative difference (per output, to its largest element) between the batched
     kernel and the scalar one: every leg, random states, random accumulators in M, c, G."""
     scalar_batch = _loops()[0]
-    form, b, gt, platform, leg = model.data
+    form, b, gt, platform, leg = model.compiled
     q, xd = states(model, B, seed=1)
     rng = np.random.default_rng(2)
     worst = 0.0
     for i in range(6):
-        ref = [np.zeros((B, 6)), np.zeros((B, 6, 6)), rng.normal(size=(B, 6, 6)), rng.normal(size=(B, 6)),
-               rng.normal(size=(B, 6))]
+        ref = [
+            np.zeros((B, 6)),
+            np.zeros((B, 6, 6)),
+            rng.normal(size=(B, 6, 6)),
+            rng.normal(size=(B, 6)),
+            rng.normal(size=(B, 6)),
+        ]
         args = pack(layout, W, q, xd, *ref)
         scalar_batch(form, q, xd, b, gt, platform, leg, i, *ref)
-        call(kernel, layout, args, model.data, i)
-        for r, o in zip(ref, unpack(layout, W, args)):
+        call(kernel, layout, args, model.compiled, i)
+        for r, o in zip(ref, unpack(layout, W, args), strict=True):
             assert o.shape == r.shape
             worst = max(worst, np.abs(o - r).max() / np.abs(r).max())
-    assert worst <= rtol, f"batched {layout} kernel differs from the scalar one by {worst:.1e} (relative)"
+    assert worst <= rtol, (
+        f"batched {layout} kernel differs from the scalar one by {worst:.1e} (relative)"
+    )
     return worst
 
 
@@ -285,17 +325,27 @@ def vector_arithmetic(dispatcher):
     kinds = Counter()
     for op, operands in re.findall(r"^\s+(v?\w+)\s+([^\n]*)", asm, re.M):
         if ARITHMETIC.match(op):
-            kinds["scalar" if op.endswith("sd") else next(r for r in ("zmm", "ymm", "xmm") if r in operands)] += 1
+            kinds[
+                "scalar"
+                if op.endswith("sd")
+                else next(r for r in ("zmm", "ymm", "xmm") if r in operands)
+            ] += 1
     return kinds
 
 
 def per_simulation_ns(model, kernel, layout, B, W=None, evaluations=200_000, R=8):
     """Best time of one leg for one simulation, ns: n batches of B over R batches of states."""
     _, time_scalar, time_scalar_direct, time_inner, time_lanes = _loops()
-    form, b, gt, platform, leg = model.data
+    form, b, gt, platform, leg = model.compiled
     n = max(1, evaluations // B)
     batches = [states(model, B, seed=10 + r) for r in range(R)]
-    zeros = (np.zeros((B, 6)), np.zeros((B, 6, 6)), np.zeros((B, 6, 6)), np.zeros((B, 6)), np.zeros((B, 6)))
+    zeros = (
+        np.zeros((B, 6)),
+        np.zeros((B, 6, 6)),
+        np.zeros((B, 6, 6)),
+        np.zeros((B, 6)),
+        np.zeros((B, 6)),
+    )
     if layout in ("scalar", "direct"):
         q, xd = np.stack([q for q, _ in batches]), np.stack([xd for _, xd in batches])
         loop = time_scalar if layout == "scalar" else time_scalar_direct
@@ -314,15 +364,22 @@ def per_simulation_ns(model, kernel, layout, B, W=None, evaluations=200_000, R=8
 
 def variants():
     """(label, layout, lanes W, fastmath) of the batched kernels measured."""
-    return [(f"{layout}{W or ''}{' fastmath' if fm else ''}", layout, W, fm)
-            for layout, W in (("inner", None), ("lanes", 8), ("lanes", 16)) for fm in (False, True)]
+    return [
+        (f"{layout}{W or ''}{' fastmath' if fm else ''}", layout, W, fm)
+        for layout, W in (("inner", None), ("lanes", 8), ("lanes", 16))
+        for fm in (False, True)
+    ]
 
 
 def run(batches=BATCHES):
     from stewart_sim import Model
-    model = Model(*FORM, "lumped")
-    print(f"\n== batched leg_terms (batch innermost) against the scalar kernel, {model!r}, one core, "
-          f"ns per simulation per leg (best of 5)")
+    from stewart_sim.presets import paper
+
+    model = Model(*FORM, "lumped", params=paper.params())
+    print(
+        f"\n== batched leg_terms (batch innermost) against the scalar kernel, {model!r}, one core, "
+        f"ns per simulation per leg (best of 5)"
+    )
     t0 = time.perf_counter()
     leg_terms_kernel()
     print(f"derivation of the leg kernels: {time.perf_counter() - t0:.1f} s")
@@ -333,24 +390,28 @@ def run(batches=BATCHES):
         error = check(model, kernel, layout, W or 8, B=2 * (W or 8))
         kinds = vector_arithmetic(kernel)
         kernels[label] = (kernel, layout, W)
-        print(f"{label:>16}: compiled in {time.perf_counter() - t0:4.1f} s; largest difference to the scalar "
-              f"kernel {error:.1e} (relative); arithmetic instructions: "
-              + ", ".join(f"{n} {kind}" for kind, n in sorted(kinds.items())))
+        print(
+            f"{label:>16}: compiled in {time.perf_counter() - t0:4.1f} s; largest difference to "
+            f"the scalar kernel {error:.1e} (relative); arithmetic instructions: "
+            + ", ".join(f"{n} {kind}" for kind, n in sorted(kinds.items()))
+        )
     print(f"{'B':>4} {'dispatch':>8} {'legs_A':>8}" + "".join(f" {label:>16}" for label in kernels))
     for B in batches:
         dispatched = per_simulation_ns(model, None, "scalar", B)
         scalar = per_simulation_ns(model, None, "direct", B)
         line = f"{B:>4} {dispatched:8.1f} {scalar:8.1f}"
-        for label, (kernel, layout, W) in kernels.items():
+        for kernel, layout, W in kernels.values():
             if W is not None and B % W:
                 line += f" {'-':>16}"
                 continue
             t = per_simulation_ns(model, kernel, layout, B, W)
             line += f" {t:8.1f} ({scalar / t:4.2f}x)"
         print(line, flush=True)
-    print("dispatch: generated dispatch.leg_terms over the B states (the product's call); legs_A: "
-          "legs_A.leg_terms called directly;\n(ratio) = legs_A / batched, > 1: the batched kernel is faster; "
-          "'-': B is not a multiple of the lanes W")
+    print(
+        "dispatch: generated dispatch.leg_terms over the B states (the product's call); legs_A: "
+        "legs_A.leg_terms called directly;\n(ratio) = legs_A / batched, > 1: the batched kernel "
+        "is faster; '-': B is not a multiple of the lanes W"
+    )
 
 
 if __name__ == "__main__":

@@ -3,14 +3,18 @@
 Each loop cycles through arrays of states (rows of x, xd; q = pose_coordinates(x)): with one
 constant state the compiler may hoist the kernel's arithmetic out of the loop and time only
 its stores.  Every loop returns a sum of outputs so that nothing is dead code.  They cache
-through ``stewart_sim.compiled_cache``, so a change of the runtime recompiles them (numba's
-own cache would keep machine code that inlined the old runtime).
+through ``stewart_sim.core.compiled``, so a change of the runtime recompiles them (numba's
+own cache would keep machine code that inlined the old runtime).  ``m`` is a model's
+``mechanics.CompiledModel`` (``Model.compiled``), ``machine`` a ``loop.CompiledMachine``
+(``Machine.compiled``).
 """
+
 import numpy as np
 
-from stewart_sim import machine_core, mechanics
-from stewart_sim.compiled_cache import njit
-from stewart_sim.generated_code import dispatch, kinematics
+from stewart_sim.core.compiled import njit
+from stewart_sim.machine import loop
+from stewart_sim.model import mechanics
+from stewart_sim.model.kernels import dispatch, kinematics
 
 
 @njit(cache=True, error_model="python")
@@ -25,11 +29,11 @@ def pose_rows(xs):
 @njit(cache=True, error_model="python")
 def time_leg_terms(m, n, qs, xds):
     form, b, gt, platform, leg = m
-    l, J = np.empty(6), np.empty((6, 6))
+    lengths, J = np.empty(6), np.empty((6, 6))
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     for it in range(n):
         k = it % qs.shape[0]
-        dispatch.leg_terms(form, qs[k], xds[k], b, gt, platform, leg, 0, l, J, M, c, G)
+        dispatch.leg_terms(form, qs[k], xds[k], b, gt, platform, leg, 0, lengths, J, M, c, G)
     return M[0, 0] + c[0] + G[2]
 
 
@@ -49,12 +53,14 @@ def time_platform_terms(m, n, qs, xds):
 def time_leg_fused_jdot(m, n, qs, xds):
     """One leg's J, M, c, G and Jdot Xd in one kernel (one CSE pass)."""
     form, b, gt, platform, leg = m
-    l, J, jd = np.empty(6), np.empty((6, 6)), np.empty(6)
+    lengths, J, jd = np.empty(6), np.empty((6, 6)), np.empty(6)
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     s = 0.0
     for it in range(n):
         k = it % qs.shape[0]
-        dispatch.leg_machine_terms(form, qs[k], xds[k], b, gt, platform, leg, 0, l, J, jd, M, c, G)
+        dispatch.leg_machine_terms(
+            form, qs[k], xds[k], b, gt, platform, leg, 0, lengths, J, jd, M, c, G
+        )
         s += jd[0]
     return s + M[0, 0]
 
@@ -63,12 +69,12 @@ def time_leg_fused_jdot(m, n, qs, xds):
 def time_leg_split_jdot(m, n, qs, xds):
     """The same from two kernels: leg_terms, then the Jdot row times Xd."""
     form, b, gt, platform, leg = m
-    l, J, Jd = np.empty(6), np.empty((6, 6)), np.empty((6, 6))
+    lengths, J, Jd = np.empty(6), np.empty((6, 6)), np.empty((6, 6))
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     s = 0.0
     for it in range(n):
         k = it % qs.shape[0]
-        dispatch.leg_terms(form, qs[k], xds[k], b, gt, platform, leg, 0, l, J, M, c, G)
+        dispatch.leg_terms(form, qs[k], xds[k], b, gt, platform, leg, 0, lengths, J, M, c, G)
         dispatch.leg_jacobian_dot(form, qs[k], xds[k], b, gt, 0, Jd)
         for m in range(6):
             s += Jd[0, m] * xds[k, m]
@@ -88,11 +94,11 @@ def time_coriolis_matrix(m, n, xs, xds):
 
 @njit(cache=True, error_model="python")
 def time_forward_dynamics(m, n, xs, xds, forces):
-    ws, xdd = mechanics.new_workspace(), np.empty(6)
+    data, xdd = mechanics.new_data(), np.empty(6)
     s = 0.0
     for it in range(n):
         k = it % xs.shape[0]
-        mechanics.forward_dynamics_into(m, xs[k], xds[k], forces, ws, xdd)
+        mechanics.forward_dynamics_into(m, xs[k], xds[k], forces, data, xdd)
         s += xdd[2]
     return s
 
@@ -100,22 +106,22 @@ def time_forward_dynamics(m, n, xs, xds, forces):
 @njit(cache=True, error_model="python")
 def time_mass_coriolis_gravity(m, n, xs, xds):
     """M, V_m (matrix) and G of platform and legs, n times."""
-    ws, V = mechanics.new_workspace(), np.empty((6, 6))
+    data, V = mechanics.new_data(), np.empty((6, 6))
     s = 0.0
     for it in range(n):
         k = it % xs.shape[0]
-        mechanics.mechanical_terms(m, xs[k], xds[k], ws)
-        mechanics.coriolis_matrix_into(m, xs[k], xds[k], ws.q, V)
-        s += ws.M[0, 0] + V[0, 0] + ws.G[2]
+        mechanics.mechanical_terms(m, xs[k], xds[k], data)
+        mechanics.coriolis_matrix_into(m, xs[k], xds[k], data.q, V)
+        s += data.M[0, 0] + V[0, 0] + data.G[2]
     return s
 
 
 @njit(cache=True, error_model="python")
 def time_machine_derivative(machine, n, ys, voltage):
-    ws = machine_core.new_machine_workspace()
+    data = loop.new_machine_data()
     dy = np.empty(ys.shape[1])
     s = 0.0
     for it in range(n):
-        machine_core.machine_derivative(machine, ys[it % ys.shape[0]], voltage, ws, dy)
+        loop.machine_derivative(machine, ys[it % ys.shape[0]], voltage, data, dy)
         s += dy[8]
     return s

@@ -1,9 +1,11 @@
 """How every benchmark times: the best of several repeats (shared, noisy machines)."""
+
 import time
 
 
 def best(fn, repeat=5, number=1):
-    """Best wall time of one call of fn, seconds: the least over ``repeat`` runs of ``number`` calls."""
+    """Best wall time of one call of fn, seconds: the least over ``repeat`` runs of ``number``
+    calls."""
     return best_with_result(fn, repeat, number)[0]
 
 

@@ -1,7 +1,8 @@
-"""Stewart platform dynamics: compiled kernels from the symbolic derivation (derive/).
+"""Stewart platform dynamics: compiled kernels from the symbolic derivation (derive/)::
 
     from stewart_sim import Machine, Model, presets
-    model = Model(jacobian="A", angular_velocity="exact", legs="lumped", params=presets.paper.params())
+    model = Model(jacobian="A", angular_velocity="exact", legs="lumped",
+                  params=presets.paper.params())
     machine = Machine(model, electrical="dynamic")    # with the motors and ball screws
     result = machine.track(presets.paper.experiment(2), 1e-5)
 
@@ -83,6 +84,7 @@ __all__ = ["__version__", *_EXPORTS, *_SUBPACKAGES]
 
 
 def __getattr__(name: str) -> Any:
+    """The public name ``name``, imported on first use (then cached in the module)."""
     if name in _EXPORTS:
         value = getattr(import_module(f".{_EXPORTS[name]}", __name__), name)
     elif name in _SUBPACKAGES:
@@ -94,4 +96,5 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
+    """The public names (``__all__``), sorted."""
     return sorted(__all__)

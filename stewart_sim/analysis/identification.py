@@ -7,19 +7,20 @@ first encoder lengths, and the named scalar ``Params`` fields are fitted with
 (``leg_lengths_integrated``) meet the measured ones at the record's rows; with measured
 currents, the currents too (weighted, see ``identify``).  The fit is in log-parameters
 theta = log(value / initial), so a fitted value is always > 0; its Jacobian is finite
-differences of the simulation in theta, each column a run of ``batch.simulate_many`` (on all
-cores).
+differences of the simulation in theta, each column a run in the thread pool of
+``batch.run_many`` (on all cores).  For example::
 
     from stewart_sim import Machine, Model, identify, presets
     from stewart_sim.io.readers import read_record_csv
     record = read_record_csv("robot.csv")
     result = identify(Machine(Model(params=presets.paper.params()), electrical="static"), record,
                       ["screw_damping", "screw_inertia", "torque_constant"])
-    print("\\n".join(result.summary()))
+    print("\\n".join(result.summary_lines()))
 
-What a record of encoder lengths can tell apart (the paper's machine; see ``identify``):
-with the static electrical model R and K_t act only through K_t/R, so they cannot both be fitted
-without the currents; b_s and b_m (and J_s and J_m) act only through b_s + n^2 b_m (J_s + n^2 J_m).
+What a record of encoder lengths can tell apart (the paper's machine; see ``identify``): with
+the static electrical model R and K_t act only through K_t/R, so they cannot both be fitted
+without the currents; b_s and b_m (and J_s and J_m) act only through b_s + n^2 b_m
+(J_s + n^2 J_m).
 """
 
 from __future__ import annotations
@@ -27,8 +28,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -71,10 +73,21 @@ UNIFORM_ROWS = 1e-6
 
 @dataclass
 class MeasuredRecord:
-    """A measured record in SI units: t (n,) s, strictly increasing; the six motor voltages
-    (n, 6) V, row k held from t[k] until t[k + 1]; the six absolute encoder leg lengths (n, 6) m
-    at t; the six motor currents (n, 6) A at t, or None.  ``source``: where it came from
-    (``io.readers.read_record_csv`` reads one from a CSV)."""
+    """A measured record in SI units (``io.readers.read_record_csv`` reads one from a CSV).
+
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (n,)
+        The times, s, strictly increasing (``identify`` needs them uniformly spaced).
+    voltages : numpy.ndarray, shape (n, 6)
+        The six motor voltages, V; row k held from t[k] until t[k + 1].
+    lengths : numpy.ndarray, shape (n, 6)
+        The six absolute encoder leg lengths at t, m.
+    currents : numpy.ndarray, shape (n, 6), optional
+        The six motor currents at t, A, or None.
+    source : str, optional
+        Where it came from.
+    """
 
     t: np.ndarray
     voltages: np.ndarray
@@ -85,16 +98,44 @@ class MeasuredRecord:
 
 @dataclass
 class Identification:
-    """The result of ``identify``.  ``names``: the fitted fields; ``values``, ``std`` (one
-    standard deviation, from the Jacobian at the solution and the residual variance; inf for a
-    parameter the record does not determine at all) and ``initial`` in SI units;
-    ``correlation`` (p, p); ``residual_rms_m``: RMS of the fitted minus measured encoder lengths
-    (rows after the first); ``initial_rms_m`` the same at the initial values; ``t``, ``measured``,
-    ``initial_lengths`` and ``fitted_lengths`` (n, 6) m; ``condition``: the condition number of
-    the Jacobian with unit columns; ``warnings``: what is not identifiable; ``settings``: dt, the
-    weights and the options of the fit; ``params``: the machine's Params with the fitted values."""
+    """The result of ``identify``.
 
-    names: list
+    Parameters
+    ----------
+    names : list of str
+        The p fitted fields.
+    values, initial : numpy.ndarray, shape (p,)
+        The fitted and the initial values, SI units.
+    std : numpy.ndarray, shape (p,)
+        One standard deviation of each value (SI), from the Jacobian at the solution and the
+        residual variance; inf for a parameter the record does not determine at all.
+    correlation : numpy.ndarray, shape (p, p)
+        The correlations of the fitted parameters.
+    residual_rms_m : float
+        RMS of the fitted minus measured encoder lengths (rows after the first), m.
+    initial_rms_m : float
+        The same at the initial values, m.
+    t : numpy.ndarray, shape (n,)
+        The record's times, s.
+    measured, initial_lengths, fitted_lengths : numpy.ndarray, shape (n, 6)
+        The measured encoder lengths and the simulated ones at the initial and the fitted
+        values, m.
+    condition : float
+        The condition number of the Jacobian with unit columns (inf if singular).
+    params : Params
+        The machine's Params with the fitted values.
+    warnings : list of str, optional
+        What is not identifiable.
+    settings : dict, optional
+        dt, the weights and the options of the fit.
+    current_rms_a : float, optional
+        RMS of the fitted minus measured currents, A (None where the currents were not used).
+    start_offset_m : numpy.ndarray, shape (6,), optional
+        The fitted offsets of the starting leg lengths from the first measured row, m (zeros
+        without ``fit_start``).
+    """
+
+    names: list[str]
     values: np.ndarray
     std: np.ndarray
     initial: np.ndarray
@@ -107,17 +148,40 @@ class Identification:
     fitted_lengths: np.ndarray
     condition: float
     params: Params
-    warnings: list = field(default_factory=list)
-    settings: dict = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
+    settings: dict[str, Any] = field(default_factory=dict)
     current_rms_a: float | None = None
     start_offset_m: np.ndarray | None = None
 
     def value(self, name: str) -> float:
+        """The fitted value of one field.
+
+        Parameters
+        ----------
+        name : str
+            One of ``names``.
+
+        Returns
+        -------
+        float
+            Its fitted value, SI units.
+
+        Raises
+        ------
+        ValueError
+            If ``name`` was not fitted.
+        """
         return float(self.values[self.names.index(name)])
 
     def tables(self) -> dict[str, tuple[tuple[str, ...], Any]]:
-        """{"_lengths": (header, rows)}: per row of the record, the measured, fitted and initial
-        encoder lengths (mm)."""
+        """The table of the result, as ``io.results`` writes it.
+
+        Returns
+        -------
+        dict
+            ``{"_lengths": (header, rows)}``: per row of the record, the measured, fitted and
+            initial encoder lengths (mm).
+        """
         header = (
             "t_s",
             *(f"measured_l{i}_mm" for i in range(1, 7)),
@@ -130,8 +194,15 @@ class Identification:
         return {"_lengths": (header, [[f"{v:.12g}" for v in row] for row in rows_])}
 
     def summary(self) -> dict[str, Any]:
-        """The JSON-ready record: each value with its std (null where the record does not
-        determine it: no finite std exists), the correlations, residuals, warnings and settings."""
+        """The JSON-ready record.
+
+        Returns
+        -------
+        dict
+            Each value with its std (null where the record does not determine it: no finite std
+            exists), initial value and unit, the correlations, residuals, condition number,
+            warnings and settings.
+        """
         units = self.params.units()
         record: dict[str, Any] = {
             name: {
@@ -190,13 +261,36 @@ class Identification:
         return lines
 
 
-def fittable_fields() -> tuple:
-    """The Params fields ``identify`` can fit: the scalar (float) ones."""
+def fittable_fields() -> tuple[str, ...]:
+    """The Params fields ``identify`` can fit: the scalar (float) ones.
+
+    Returns
+    -------
+    tuple of str
+        Their names, in the order of Params.
+    """
     return tuple(f.name for f in dataclasses.fields(Params) if f.type in (float, "float"))
 
 
-def fit_names(fit: Any) -> list[str]:
-    """The fitted fields: a list of scalar Params field names, or "a,b"; ArgumentError("fit") otherwise."""
+def fit_names(fit: str | Sequence[str]) -> list[str]:
+    """The fitted fields, checked.
+
+    Parameters
+    ----------
+    fit : str or list or tuple of str
+        Scalar Params field names, or one string "a,b" of them.
+
+    Returns
+    -------
+    list of str
+        The names.
+
+    Raises
+    ------
+    ArgumentError
+        (Naming "fit") if the list is empty, a name is not a scalar Params field, or a name is
+        given twice.
+    """
     if isinstance(fit, str):
         fit = [name.strip() for name in fit.split(",")]
     if not isinstance(fit, (list, tuple)) or not fit:
@@ -218,8 +312,10 @@ def fit_names(fit: Any) -> list[str]:
     return list(fit)
 
 
-def _checked_record(record):
-    """(t, voltages, lengths, currents or None, row spacing s) of a Record, checked."""
+def _checked_record(
+    record: MeasuredRecord,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None, float]:
+    """(t, voltages, lengths, currents or None, row spacing s) of a MeasuredRecord, checked."""
     if not isinstance(record, MeasuredRecord):
         raise ArgumentError(
             "record", f"record must be a MeasuredRecord, got {type(record).__name__}"
@@ -253,7 +349,7 @@ def _checked_record(record):
     return t, voltages, lengths, currents, h
 
 
-def _step(machine, h, dt):
+def _step(machine: Machine, h: float, dt: float | None) -> tuple[float, int]:
     """(dt, steps per row): dt must divide the row spacing h; default the largest stable divisor."""
     if dt is None:
         k = max(1, math.ceil(h / machine.max_step - 1e-9))
@@ -267,7 +363,7 @@ def _step(machine, h, dt):
     return h / k, k
 
 
-def _machine_like(machine, params):
+def _machine_like(machine: Machine, params: Params) -> Machine:
     """A Machine with the options of ``machine`` and these Params."""
     m = machine.model
     model = Model(
@@ -276,10 +372,10 @@ def _machine_like(machine, params):
     return Machine(model, electrical=machine.electrical, end_stops=machine.end_stops)
 
 
-def _start_values(params, names, initial):
+def _start_values(params: Params, names: list[str], initial: dict[str, float] | None) -> np.ndarray:
     """The initial values (SI) of the fitted fields: the machine's, overridden by ``initial``."""
     initial = {} if initial is None else initial
-    if not isinstance(initial, dict):
+    if not isinstance(initial, dict):  # the public API is typed, the check is for callers
         raise ArgumentError(
             "initial", f"initial must be a dict {{field: value}}, got {type(initial).__name__}"
         )
@@ -298,15 +394,19 @@ def _start_values(params, names, initial):
                 "(the fit is in log(value/initial))",
             )
         values[k] = v
+    changes: dict[str, Any] = dict(zip(names, values, strict=True))
     try:
-        dataclasses.replace(params, **dict(zip(names, values, strict=True)))
+        dataclasses.replace(params, **changes)
     except ValueError as e:
         raise ArgumentError("initial", f"initial: {e}") from None
     return values
 
 
-def _log_bounds(names, start, bounds):
-    """(lower, upper) of theta = log(value/start) from the bounds in SI (default start/10, 10 start)."""
+def _log_bounds(
+    names: list[str], start: np.ndarray, bounds: dict[str, tuple[float, float]] | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) of theta = log(value/start) from the bounds in SI (default start/10 to
+    10 start)."""
     bounds = {} if bounds is None else bounds
     if not isinstance(bounds, dict):
         raise ArgumentError(
@@ -340,55 +440,101 @@ def _log_bounds(names, start, bounds):
     return lower, upper
 
 
-def _noise_free_scale(values):
+def _noise_free_scale(values: np.ndarray) -> float:
     """A positive scale of a measured block: its spread over the record (std), else its size."""
     spread = float(np.std(values - values[0]))
     return spread if spread > 0 else max(float(np.abs(values).max()), 1.0)
 
 
 def identify(
-    machine,
-    record,
-    fit,
-    dt=None,
-    initial=None,
-    bounds=None,
-    use_currents=True,
-    current_weight=None,
-    fit_start=True,
-    difference="forward",
-    relative_step=None,
-    max_iterations=30,
-    workers=None,
+    machine: Machine,
+    record: MeasuredRecord,
+    fit: str | Sequence[str],
+    dt: float | None = None,
+    initial: dict[str, float] | None = None,
+    bounds: dict[str, tuple[float, float]] | None = None,
+    use_currents: bool = True,
+    current_weight: float | None = None,
+    fit_start: bool = True,
+    difference: Literal["forward", "central"] = "forward",
+    relative_step: float | None = None,
+    max_iterations: int = 30,
+    workers: int | None = None,
 ) -> Identification:
-    """Fit the Params fields ``fit`` (a list of scalar field names, or "a,b") of ``machine`` to a
-    measured ``record`` (readers.Record, uniformly spaced rows).
+    """Fit scalar Params fields of ``machine`` to a measured record.
 
     The voltages are replayed open loop (row k held from t[k] to t[k + 1]) from rest at
-    ``model.forward_kinematics(record.lengths[0])``, with steps ``dt`` that divide the row
-    spacing (default: the row spacing if ``machine.check_step`` allows it, else its largest
-    divisor that it allows); a trial whose step is unstable or whose run stops is a rejected step
-    of the fit.  Residuals: simulated minus measured encoder lengths (m) at rows 1..n-1 and, if
-    the record has currents and ``use_currents``, the currents (A) times ``current_weight`` (m/A;
-    default: a first fit weighted by the spread of each block, then refitted with the ratio of the
-    two blocks' residual RMS, so that both are weighted by their noise).
+    ``model.forward_kinematics(record.lengths[0])``; a trial whose step is unstable or whose
+    run stops is a rejected step of the fit.  Residuals: simulated minus measured encoder
+    lengths (m) at rows 1..n-1 and, if the record has currents and ``use_currents``, the
+    currents (A) times ``current_weight``.  The fit is in theta = log(value/initial), so values
+    stay positive.
 
-    ``fit_start``: also fit the six starting leg lengths (offsets from the first measured row,
-    nuisance parameters in um, within +-START_BOUND_M): the first row's encoder noise would
-    otherwise offset the whole replay, the legs being integrators of their voltages, and bias
-    the parameters.  Their values are ``Identification.start_offset_m``; the stds and
-    correlations of the named parameters account for them.
+    Parameters
+    ----------
+    machine : Machine
+        The machine whose Params are fitted (its options are kept).
+    record : MeasuredRecord
+        The measured record: at least 3 uniformly spaced rows.
+    fit : str or list or tuple of str
+        The Params fields to fit: scalar field names, or "a,b" (``fit_names``).
+    dt : float, optional
+        The simulation step, s: it must divide the row spacing; default the largest step that
+        divides it and that ``machine.check_step`` allows (the row spacing itself if allowed).
+    initial : dict of str to float, optional
+        {field: value} to start from, SI (default the machine's values).
+    bounds : dict of str to (float, float), optional
+        {field: (low, high)} in SI (default initial/10 to 10 initial, an angle at most pi; low
+        may be 0).
+    use_currents : bool, optional
+        Fit the currents too where the record has them (default True).
+    current_weight : float, optional
+        The weight of the current residuals, m/A; default: a first fit weighted by the spread
+        of each block, then refitted with the ratio of the two blocks' residual RMS, so that
+        both are weighted by their noise.
+    fit_start : bool, optional
+        Also fit the six starting leg lengths (default True): offsets from the first measured
+        row, nuisance parameters in um, within +-START_BOUND_M.  The first row's encoder noise
+        would otherwise offset the whole replay, the legs being integrators of their voltages,
+        and bias the parameters.  Their values are ``Identification.start_offset_m``; the stds
+        and correlations of the named parameters account for them.
+    difference : {"forward", "central"}, optional
+        The finite differences of the Jacobian (``DIFFERENCES``), run in parallel by
+        ``batch.run_many`` on ``workers`` threads.
+    relative_step : float, optional
+        Their step in theta, 1e-10 to 0.1 (default ``DEFAULT_RELATIVE_STEP[difference]``).
+    max_iterations : int, optional
+        The most evaluations of the residuals by the optimizer (``least_squares``'s
+        ``max_nfev``), per pass; default 30.
+    workers : int, optional
+        Threads of the runs (default the cores this process may use).
 
-    ``initial``: {field: value} to start from (default the machine's); ``bounds``: {field: (low,
-    high)} in SI (default initial/10 to 10 initial; low may be 0); the fit is in theta =
-    log(value/initial), so values stay positive.  ``difference``: "forward" or "central"
-    (``DIFFERENCES``) finite differences of step ``relative_step`` in theta, run in parallel by
-    ``batch.simulate_many`` on ``workers`` threads.  ``max_iterations``: Jacobian evaluations.
+    Returns
+    -------
+    Identification
+        The fitted values with their standard deviations and correlations, the residuals, the
+        warnings and the settings of the fit.
 
+    Raises
+    ------
+    ArgumentError
+        For bad arguments, a record whose first row is out of reach, or a record whose
+        simulation with the initial values stops.
+    SimulationError
+        If the simulation fails next to the solution (a Jacobian column cannot be formed).
+
+    Warns
+    -----
+    UserWarning
+        (Also kept in ``Identification.warnings``) naming the parameters that the record does
+        not identify: a Jacobian whose unit-column condition number exceeds CONDITION_LIMIT, a
+        correlation above CORRELATION_LIMIT, a parameter that does not move the lengths, or a
+        value that ended at a bound.
+
+    Notes
+    -----
     The standard deviations are sqrt(diag(s^2 (J^T J)^-1)) with s^2 = SSR/(N - p), in theta,
-    times the value (the delta method); a warning (in the result and by ``warnings.warn``)
-    names the parameters that the record does not identify: a Jacobian whose unit-column
-    condition number exceeds CONDITION_LIMIT, or a correlation above CORRELATION_LIMIT.
+    times the value (the delta method).
     """
     if not isinstance(machine, Machine):
         raise ArgumentError("machine", f"machine must be a Machine, got {type(machine).__name__}")
@@ -435,7 +581,8 @@ def identify(
     lower = np.r_[lower, np.full(n_start, -START_BOUND_M / START_UNIT_M)]
     upper = np.r_[upper, np.full(n_start, START_BOUND_M / START_UNIT_M)]
 
-    def start_pose(z):
+    def start_pose(z: np.ndarray) -> np.ndarray | None:
+        """The starting pose of the trial z (its start offsets), or None out of reach."""
         if not n_start or not np.any(z[p:]):
             return x0
         try:
@@ -446,13 +593,15 @@ def identify(
     n_rows = len(t)
     n_steps = (n_rows - 1) * per_row
 
-    def voltage_of(times):
+    def voltage_of(times: np.ndarray) -> np.ndarray:
+        """The voltages (k, 6) at ``times``: each row held until the next."""
         row = np.minimum(np.rint(times / dt).astype(np.int64) // per_row, n_rows - 1)
         return voltages[row]
 
     evaluations = [0]
 
-    def machine_at(theta):
+    def machine_at(theta: np.ndarray) -> Machine | None:
+        """The machine of the trial theta, or None where its Params are refused."""
         values = start * np.exp(theta[:p])
         try:
             return _machine_like(
@@ -461,7 +610,7 @@ def identify(
         except ValueError:
             return None
 
-    def run_all(thetas):
+    def run_all(thetas: list[np.ndarray]) -> list[tuple[np.ndarray, np.ndarray] | None]:
         """[(lengths, currents) or None] of the trial points (None: the run failed)."""
         machines = [machine_at(th) for th in thetas]
         poses = [start_pose(th) for th in thetas]
@@ -469,11 +618,12 @@ def identify(
             m is not None and x is not None and dt <= m.max_step
             for m, x in zip(machines, poses, strict=True)
         ]
-        out = [None] * len(thetas)
-        groups = {}  # runs of one starting pose go to simulate_many together
+        out: list[tuple[np.ndarray, np.ndarray] | None] = [None] * len(thetas)
+        groups: dict[bytes, list[int]] = {}  # runs of one starting pose go together
         for k, good in enumerate(ok):
-            if good:
-                groups.setdefault(poses[k].tobytes(), []).append(k)
+            pose = poses[k]
+            if good and pose is not None:
+                groups.setdefault(pose.tobytes(), []).append(k)
         options = RunOptions(record_every=per_row, progress=False)
         calls = [
             lambda m=machines[k], x=poses[k]: m.simulate(
@@ -495,9 +645,10 @@ def identify(
                 )
         return out
 
-    cache = {}
+    cache: dict[bytes, tuple[np.ndarray, np.ndarray] | None] = {}
 
-    def simulated(theta):
+    def simulated(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """The trial theta's (lengths, currents), or None: ``run_all``, cached by theta."""
         key = theta.tobytes()
         if key not in cache:
             if len(cache) > 64:
@@ -507,20 +658,23 @@ def identify(
 
     weight = [current_weight]
 
-    def residual_of(sim):
+    def residual_of(sim: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+        """The residuals of a run: lengths (m) and, if used, weighted currents."""
         lengths, current = sim
         r = (lengths[1:] - measured[1:]).ravel()
-        if with_currents:
+        if with_currents and currents is not None:
             r = np.concatenate([r, weight[0] * (current[1:] - currents[1:]).ravel()])
         return r
 
     n_residuals = 6 * (n_rows - 1) * (2 if with_currents else 1)
 
-    def fun(theta):
+    def fun(theta: np.ndarray) -> np.ndarray:
+        """The residuals at theta (NaN where the run fails: a rejected step)."""
         sim = simulated(np.asarray(theta, dtype=float))
         return np.full(n_residuals, np.nan) if sim is None else residual_of(sim)
 
-    def jac(theta, *args):
+    def jac(theta: np.ndarray, *args: Any) -> np.ndarray:
+        """The Jacobian of ``fun`` at theta, by finite differences run together."""
         theta = np.asarray(theta, dtype=float)
         r0 = fun(theta)
         q = len(theta)
@@ -565,7 +719,7 @@ def identify(
             "record's voltages, dt and the machine)",
         )
     initial_lengths = first[0]
-    if with_currents and weight[0] is None:
+    if with_currents and currents is not None and weight[0] is None:
         weight[0] = _noise_free_scale(measured) / _noise_free_scale(
             currents
         )  # first pass: by the spread
@@ -585,9 +739,17 @@ def identify(
         ftol=1e-12,
         gtol=1e-12,
     )
+
+    def solved(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``simulated`` at a point the optimizer accepted (so its run succeeded)."""
+        sim = simulated(theta)
+        if sim is None:
+            raise SimulationError("identify: the simulation at the solution fails", None)
+        return sim
+
     passes = 1
-    if estimated:
-        sim = simulated(solution.x)
+    if estimated and currents is not None:
+        sim = solved(solution.x)
         length_rms = float(np.sqrt(np.mean((sim[0][1:] - measured[1:]) ** 2)))
         current_rms = float(np.sqrt(np.mean((sim[1][1:] - currents[1:]) ** 2)))
         if length_rms > 0 and current_rms > 0:
@@ -606,7 +768,10 @@ def identify(
             )
             passes = 2
     theta = solution.x
-    sim = simulated(theta)
+    sim = solved(theta)
+    x_start = start_pose(theta)
+    if x_start is None:  # not reached: the run at theta started from this pose
+        raise SimulationError("identify: the starting pose of the solution is out of reach", None)
     r = residual_of(sim)
     J = jac(theta)
     values = start * np.exp(theta[:p])
@@ -629,7 +794,7 @@ def identify(
         "jacobian": machine.model.jacobian_variant,
         "angular_velocity": machine.model.angular_velocity,
         "legs": machine.model.legs,
-        "x0": start_pose(theta).tolist(),
+        "x0": x_start.tolist(),
         "fit_start": fit_start,
         "currents_used": with_currents,
         "current_weight_m_per_a": weight[0] if with_currents else None,
@@ -665,13 +830,19 @@ def identify(
         warnings=notes,
         settings=settings,
         current_rms_a=float(np.sqrt(np.mean((fitted_current[1:] - currents[1:]) ** 2)))
-        if with_currents
+        if with_currents and currents is not None
         else None,
         start_offset_m=START_UNIT_M * theta[p:] if n_start else np.zeros(6),
     )
 
 
-def _statistics(J, r, names, nuisance=None, n_nuisance=0):
+def _statistics(
+    J: np.ndarray,
+    r: np.ndarray,
+    names: list[str],
+    nuisance: np.ndarray | None = None,
+    n_nuisance: int = 0,
+) -> tuple[np.ndarray, np.ndarray, float, list[str]]:
     """(std in theta, correlation, condition number of J with unit columns, warnings) of the
     named parameters, the nuisance columns (the starting offsets) projected out."""
     n, p = J.shape

@@ -17,10 +17,12 @@ result; files and figures are ``stewart_sim.io`` and ``stewart_sim.viz``.  SI un
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..core.checks import finite, finite_result, pose_text, real_array, vector
 from ..core.errors import ArgumentError, NonFiniteError
@@ -48,8 +50,8 @@ __all__ = [
 ]
 
 ZERO_EIGENVALUE = 1e-9
-"""Eigenvalues with |lambda| at most this times the largest |lambda| of A (and at least the
-smallest normal number) are reported as integrator modes (``Mode.kind`` "integrator")."""
+"""Eigenvalues with ``|lambda|`` at most this times the largest ``|lambda|`` of A (and at least
+the smallest normal number) are reported as integrator modes (``Mode.kind`` "integrator")."""
 DEFAULT_FREQUENCIES_HZ = np.logspace(-1, 4, 251)
 """0.1 Hz to 10 kHz, 50 points a decade: below the slowest mechanical pole (~13 Hz) to above
 the electrical one (~4.3 kHz).  Read-only."""
@@ -59,7 +61,9 @@ CONTROL_EXTRA = 'pip install "stewart-sim[control]" (python-control)'
 
 
 def _python_control() -> Any:
-    """The python-control package (optional: the ``control`` extra); ImportError naming the extra."""
+    """The python-control package (optional: the ``control`` extra).
+
+    ImportError naming the extra where it is not installed."""
     try:
         import control  # optional dependency: the "control" extra
     except ImportError:
@@ -71,9 +75,23 @@ def _python_control() -> Any:
 
 @dataclass(frozen=True)
 class OperatingPoint:
-    """A state of the machine and its input: pose x (m, rad), rates xd (m/s, rad/s), motor
-    currents (A), voltages (V), the leg forces F (N) the actuators exert there, and the
-    acceleration xdd (m/s^2, rad/s^2) of that state (zero at a trim)."""
+    """A state of the machine and its input, with the leg forces and the acceleration there.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (6,)
+        The pose (m, rad).
+    xd : numpy.ndarray, shape (6,)
+        The rates (m/s, rad/s).
+    current : numpy.ndarray, shape (6,)
+        The motor currents (A).
+    voltage : numpy.ndarray, shape (6,)
+        The motor voltages (V).
+    forces : numpy.ndarray, shape (6,)
+        The leg forces F (N) the actuators exert there.
+    xdd : numpy.ndarray, shape (6,)
+        The acceleration of that state (m/s^2, rad/s^2; zero at a trim).
+    """
 
     x: np.ndarray
     xd: np.ndarray
@@ -83,6 +101,13 @@ class OperatingPoint:
     xdd: np.ndarray
 
     def to_dict(self) -> dict[str, list[float]]:
+        """The JSON-ready record.
+
+        Returns
+        -------
+        dict of str to list of float
+            ``x``, ``xd``, ``current``, ``voltage``, ``forces`` and ``xdd`` as lists (SI units).
+        """
         return {
             name: getattr(self, name).tolist()
             for name in ("x", "xd", "current", "voltage", "forces", "xdd")
@@ -91,8 +116,36 @@ class OperatingPoint:
 
 @dataclass(frozen=True)
 class LinearSystem:
-    """ds/dt = A s + B u, y = C s + D u about ``operating_point`` (deviations from it): states,
-    inputs and outputs in the order of their names (which carry the units)."""
+    """ds/dt = A s + B u, y = C s + D u about ``operating_point`` (deviations from it).
+
+    States, inputs and outputs are in the order of their names (which carry the units).
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        The state matrix (n states).
+    B : array_like, shape (n, m)
+        The input matrix (m inputs).
+    C : array_like, shape (p, n)
+        The output matrix (p outputs).
+    D : array_like, shape (p, m)
+        The feedthrough matrix.
+    state_names, input_names, output_names : tuple of str
+        The names of the n states, the m inputs and the p outputs, with their units (e.g.
+        ``"l1_m"``, ``"voltage1_V"``).
+    operating_point : OperatingPoint
+        The state and input the deviations are taken from.
+    description : dict of str to str, optional
+        What was linearized (model, electrical option), for the records.
+    params : Params, optional
+        The Params of the machine, for the records.
+
+    Raises
+    ------
+    ArgumentError
+        If a matrix is not real and finite, its shape does not match the names, or
+        ``operating_point`` is not an OperatingPoint.
+    """
 
     A: np.ndarray
     B: np.ndarray
@@ -133,8 +186,19 @@ class LinearSystem:
             )
 
     def to_control(self) -> Any:
-        """The system as a python-control ``StateSpace`` (the ``control`` extra), its states,
-        inputs and outputs named as here, so that ``sys["l1_m", "voltage1_V"]`` selects a pair."""
+        """The system as a python-control ``StateSpace`` (the ``control`` extra).
+
+        Returns
+        -------
+        control.StateSpace
+            Its states, inputs and outputs named as here, so that ``sys["l1_m", "voltage1_V"]``
+            selects a pair; named after the description (or "stewart machine").
+
+        Raises
+        ------
+        ImportError
+            If python-control is not installed (the message names the extra).
+        """
         control = _python_control()
         return control.ss(
             self.A,
@@ -150,19 +214,44 @@ class LinearSystem:
 
 @dataclass(frozen=True)
 class Mode:
-    """One eigenvalue of A: ``frequency_hz`` = |lambda|/2 pi, ``damping_ratio`` = -Re(lambda)/|lambda|
-    (1 for a stable real pole, -1 for an unstable one), ``shape`` the eigenvector (complex, over
-    the states, scaled so that its largest entry is 1).  ``kind``: "oscillatory" (a complex pair,
-    reported once, with Im(lambda) > 0), "real", or "integrator" (|lambda| below ZERO_EIGENVALUE
-    of the largest: frequency 0, damping ratio 0, the computed eigenvalue kept)."""
+    """One eigenvalue of A, as a frequency, a damping ratio and a shape.
+
+    Parameters
+    ----------
+    frequency_hz : float
+        ``|lambda|/2 pi`` (Hz; the undamped natural frequency of a pair).
+    damping_ratio : float
+        ``-Re(lambda)/|lambda|`` (1 for a stable real pole, -1 for an unstable one).
+    eigenvalue : complex
+        lambda (1/s), as computed.
+    shape : numpy.ndarray, shape (n,), complex
+        The eigenvector over the states, scaled so that its largest entry is 1.
+    kind : {"oscillatory", "real", "integrator"}
+        "oscillatory": a complex pair, reported once, with Im(lambda) > 0; "real"; or
+        "integrator": ``|lambda|`` below ZERO_EIGENVALUE of the largest (frequency 0, damping
+        ratio 0, the computed eigenvalue kept).
+    """
 
     frequency_hz: float
     damping_ratio: float
     eigenvalue: complex
     shape: np.ndarray
-    kind: str
+    kind: Literal["oscillatory", "real", "integrator"]
 
     def to_dict(self, state_names: tuple[str, ...]) -> dict[str, Any]:
+        """The JSON-ready record.
+
+        Parameters
+        ----------
+        state_names : tuple of str
+            The names of the system's states, one per entry of ``shape``.
+
+        Returns
+        -------
+        dict
+            ``frequency_hz``, ``damping_ratio``, ``eigenvalue`` as [real, imag], ``kind`` and
+            ``shape`` as {state name: [real, imag]}.
+        """
         return {
             "frequency_hz": self.frequency_hz,
             "damping_ratio": self.damping_ratio,
@@ -177,8 +266,20 @@ class Mode:
 
 @dataclass(frozen=True)
 class FrequencyResponse:
-    """response[f, o, i]: complex gain from input i to output o at frequencies_hz[f] (output
-    units per input unit, e.g. m/V)."""
+    """The complex gains of a system from its inputs to its outputs at some frequencies.
+
+    Parameters
+    ----------
+    frequencies_hz : numpy.ndarray, shape (nf,)
+        The frequencies (Hz).
+    response : numpy.ndarray, shape (nf, p, m), complex
+        ``response[f, o, i]``: the complex gain from input i to output o at
+        ``frequencies_hz[f]`` (output units per input unit, e.g. m/V).
+    input_names : tuple of str
+        The m inputs' names.
+    output_names : tuple of str
+        The p outputs' names.
+    """
 
     frequencies_hz: np.ndarray
     response: np.ndarray
@@ -187,34 +288,55 @@ class FrequencyResponse:
 
     @property
     def magnitude_db(self) -> np.ndarray:
-        """20 log10 |response| (dB of the output unit per input unit); -inf where it is 0."""
+        """``20 log10 |response|``, shape (nf, p, m): dB of the output unit per input unit.
+
+        -inf where the gain is 0."""
         with np.errstate(divide="ignore"):
             return 20.0 * np.log10(np.abs(self.response))
 
     @property
     def phase_deg(self) -> np.ndarray:
-        """Phase in degrees, unwrapped along the frequencies."""
+        """The phase (deg), shape (nf, p, m), unwrapped along the frequencies."""
         return np.degrees(np.unwrap(np.angle(self.response), axis=0))
 
     def pairs(self) -> list[tuple[int, int]]:
-        """The (output, input) index pairs a figure shows: the diagonal (output k from input k)
-        and the off-diagonal pair of the largest gain at the lowest frequency."""
+        """The (output, input) index pairs a figure shows.
+
+        Returns
+        -------
+        list of (int, int)
+            The diagonal (output k from input k) and the off-diagonal pair of the largest gain at
+            the lowest frequency (where there is a nonzero one).
+        """
         n = min(len(self.input_names), len(self.output_names))
         pairs = [(k, k) for k in range(n)]
         gain = np.abs(self.response[0]).copy()
         for k in range(n):
             gain[k, k] = -1.0
         if gain.max() > 0:
-            pairs.append(tuple(int(v) for v in np.unravel_index(np.argmax(gain), gain.shape)))  # type: ignore[misc]
+            o, i = np.unravel_index(np.argmax(gain), gain.shape)
+            pairs.append((int(o), int(i)))
         return pairs
 
 
 @dataclass(frozen=True)
 class Margins:
-    """The classical margins of one loop (python-control's ``stability_margins``): gain margin
-    (ratio; inf where the phase never crosses -180 deg) at ``phase_crossover_hz``, phase margin
-    (deg) at ``gain_crossover_hz``, stability margin (the least distance of the loop's Nyquist
-    curve from -1) at ``stability_crossover_hz``; crossovers NaN where there is none."""
+    """The classical margins of one loop (python-control's ``stability_margins``).
+
+    Parameters
+    ----------
+    gain_margin : float
+        The gain margin (a ratio; inf where the phase never crosses -180 deg), at
+        ``phase_crossover_hz``.
+    phase_margin_deg : float
+        The phase margin (deg), at ``gain_crossover_hz``.
+    stability_margin : float
+        The least distance of the loop's Nyquist curve from -1, at ``stability_crossover_hz``.
+    phase_crossover_hz, gain_crossover_hz, stability_crossover_hz : float
+        The crossover frequencies (Hz); NaN where there is none.
+    input_name, output_name : str
+        The loop's input and output.
+    """
 
     gain_margin: float
     phase_margin_deg: float
@@ -226,6 +348,7 @@ class Margins:
     output_name: str
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON-ready record: every field, None for a value that is not finite."""
         return {
             k: (v if not isinstance(v, float) or math.isfinite(v) else None)
             for k, v in vars(self).items()
@@ -234,15 +357,32 @@ class Margins:
 
 @dataclass(frozen=True)
 class LinearizationResults:
-    """A linear system with its modes and frequency response (None without python-control)."""
+    """A linear system with its modes and frequency response (``analyse``).
+
+    Parameters
+    ----------
+    system : LinearSystem
+        The linearized machine.
+    modes : list of Mode
+        Its modes, slowest first (``modes``).
+    response : FrequencyResponse or None
+        Every voltage to every leg length; None without python-control.
+    """
 
     system: LinearSystem
     modes: list[Mode]
     response: FrequencyResponse | None
 
     def tables(self) -> dict[str, tuple[tuple[str, ...], list[list[Any]]]]:
-        """{suffix: (header, rows)}: the matrices (names of the rows in the first column), the
-        modes and, where computed, the Bode data (dB and degrees of every output/input pair)."""
+        """The tables of the results, as ``io.results`` writes them.
+
+        Returns
+        -------
+        dict of str to (tuple of str, list of list)
+            {suffix: (header, rows)}: ``_A``, ``_B``, ``_C``, ``_D`` the matrices (names of the
+            rows in the first column), ``_modes`` the modes and, where computed, ``_bode`` the
+            Bode data (dB and degrees of every output/input pair).
+        """
         s = self.system
         names = {
             "A": (s.state_names, s.state_names),
@@ -300,7 +440,14 @@ class LinearizationResults:
         return self.system.params
 
     def summary(self) -> dict[str, Any]:
-        """The JSON-ready record: what was linearized, the operating point, names and modes."""
+        """The JSON-ready record: what was linearized, the operating point, names and modes.
+
+        Returns
+        -------
+        dict
+            ``description``, ``operating_point``, ``state_names``, ``input_names``,
+            ``output_names``, ``modes`` and ``frequency_response`` ("computed", or why not).
+        """
         s = self.system
         return {
             "description": s.description,
@@ -317,6 +464,7 @@ class LinearizationResults:
 
 # -- public functions ------------------------------------------------------------------------
 def _check_machine(machine: Any) -> Machine:
+    """``machine``, checked to be a Machine (ArgumentError otherwise)."""
     if not isinstance(machine, Machine):
         raise ArgumentError("machine", f"machine must be a Machine, got {type(machine).__name__}")
     return machine
@@ -337,10 +485,29 @@ def _check_in_stops(machine: Machine, x: np.ndarray) -> np.ndarray:
     return lengths
 
 
-def static_hold(machine: Machine, x: Any = None) -> OperatingPoint:
-    """The trim at rest at pose ``x`` (default home): leg forces F = J^-T G (N), currents
-    i = (K_a/K_t) F (A), voltages V = R i (V); xd = xdd = 0.  The legs must be inside their end
-    stops and the pose away from singularities (Model.inverse_dynamics refuses them)."""
+def static_hold(machine: Machine, x: ArrayLike | None = None) -> OperatingPoint:
+    """The trim at rest at a pose: the forces, currents and voltages that hold it.
+
+    Parameters
+    ----------
+    machine : Machine
+        The machine.
+    x : array_like, shape (6,), optional
+        The pose (m, rad); default home.
+
+    Returns
+    -------
+    OperatingPoint
+        Leg forces F = J^-T G (N), currents i = (K_a/K_t) F (A), voltages V = R i (V);
+        xd = xdd = 0.
+
+    Raises
+    ------
+    ArgumentError
+        If ``machine`` is not a Machine, ``x`` is not a valid pose, a leg is not strictly
+        inside its end stops, or the pose is near a singularity (Model.inverse_dynamics refuses
+        it).
+    """
     machine = _check_machine(machine)
     model = machine.model
     x = model.params.home_pose if x is None else model.check_pose(x)
@@ -359,7 +526,11 @@ def static_hold(machine: Machine, x: Any = None) -> OperatingPoint:
 
 
 def linearize_machine(
-    machine: Machine, x: Any = None, xd: Any = None, current: Any = None, voltage: Any = None
+    machine: Machine,
+    x: ArrayLike | None = None,
+    xd: ArrayLike | None = None,
+    current: ArrayLike | None = None,
+    voltage: ArrayLike | None = None,
 ) -> LinearSystem:
     """The machine (platform, legs, ball screws, DC motors; derivation §8) linearized about a
     state, with the six motor voltages (V) as inputs.
@@ -367,12 +538,13 @@ def linearize_machine(
     Parameters
     ----------
     machine : Machine
-    x, xd : array_like (6,), optional
-        The state (default home, at rest).
-    current : array_like (6,), optional
+        The machine.
+    x, xd : array_like, shape (6,), optional
+        The state: pose (m, rad) and rates (m/s, rad/s); default home, at rest.
+    current : array_like, shape (6,), optional
         The motor currents (A; "dynamic" only): default the ones at which di/dt = 0,
         i = (V - K_b w_m)/R.
-    voltage : array_like (6,), optional
+    voltage : array_like, shape (6,), optional
         The voltages (V): default the static hold at x (``static_hold``).
 
     Returns
@@ -386,7 +558,10 @@ def linearize_machine(
     Raises
     ------
     ArgumentError
-        For bad input, a leg on its end stop, or a pose near a singularity.
+        For bad input, a leg on its end stop, a pose near a singularity, or a current given
+        with the "static" electrical option.
+    NonFiniteError
+        If the task-space mass matrix is not positive definite at x, or a result is not finite.
 
     Notes
     -----
@@ -410,16 +585,15 @@ def linearize_machine(
     J = model.terms(x, xd)[0]  # reach and finite terms, else an error naming x
     model.check_conditioning(x, J)
     act = machine.actuator
-    if current is None:
-        current = (voltage - act.K_b * act.motor_speed_per_leg_speed * (J @ xd)) / act.R
-    else:
-        current = vector("current", current)
+    i0: np.ndarray = (
+        (voltage - act.K_b * act.motor_speed_per_leg_speed * (J @ xd)) / act.R
+        if current is None
+        else vector("current", current)
+    )
     n = 18 if dynamic else 12
     A, B, C, D = np.empty((n, n)), np.empty((n, 6)), np.empty((12, n)), np.empty((12, 6))
     xdd, forces = np.empty(6), np.empty(6)
-    if not machine_linearization(
-        machine.compiled, x, xd, current, voltage, A, B, C, D, xdd, forces
-    ):
+    if not machine_linearization(machine.compiled, x, xd, i0, voltage, A, B, C, D, xdd, forces):
         raise NonFiniteError(
             "x", f"the task-space mass matrix is not positive definite at x = {pose_text(x)}"
         )
@@ -428,7 +602,7 @@ def linearize_machine(
     point = OperatingPoint(
         x=x.copy(),
         xd=xd.copy(),
-        current=current.copy(),
+        current=i0.copy(),
         voltage=voltage.copy(),
         forces=forces,
         xdd=xdd,
@@ -452,21 +626,38 @@ def linearize_machine(
 
 
 def _check_system(system: Any) -> LinearSystem:
+    """``system``, checked to be a LinearSystem (ArgumentError otherwise)."""
     if not isinstance(system, LinearSystem):
         raise ArgumentError("system", f"system must be a LinearSystem, got {type(system).__name__}")
     return system
 
 
 def modes(system: LinearSystem) -> list[Mode]:
-    """The modes of ``system`` from the eigenvalues of A, slowest first (see ``Mode``): a
-    complex pair is one mode, frequency |lambda|/2 pi (the undamped natural frequency) and
-    damping ratio -Re(lambda)/|lambda|; a real pole has damping 1 (stable) or -1 (unstable) and
-    frequency |lambda|/2 pi; an eigenvalue within ZERO_EIGENVALUE of zero (relative to the
-    largest) is an integrator or rigid-body mode: kind "integrator", frequency 0, damping 0."""
+    """The modes of ``system`` from the eigenvalues of A, slowest first (see ``Mode``).
+
+    Parameters
+    ----------
+    system : LinearSystem
+        The system.
+
+    Returns
+    -------
+    list of Mode
+        Sorted by ``|lambda|``.  A complex pair is one mode, frequency ``|lambda|/2 pi`` (the
+        undamped natural frequency) and damping ratio ``-Re(lambda)/|lambda|``; a real pole has
+        damping 1 (stable) or -1 (unstable) and frequency ``|lambda|/2 pi``; an eigenvalue within
+        ZERO_EIGENVALUE of zero (relative to the largest) is an integrator or rigid-body mode:
+        kind "integrator", frequency 0, damping 0.
+
+    Raises
+    ------
+    ArgumentError
+        If ``system`` is not a LinearSystem.
+    """
     system = _check_system(system)
     values, vectors = np.linalg.eig(system.A)
     zero = max(ZERO_EIGENVALUE * np.abs(values).max(), np.finfo(float).tiny)
-    out = []
+    out: list[Mode] = []
     for k in np.argsort(np.abs(values), kind="stable"):
         lam = complex(values[k])
         if lam.imag < 0 and abs(lam.imag) > zero:
@@ -476,13 +667,13 @@ def modes(system: LinearSystem) -> list[Mode]:
         if size <= zero:
             out.append(Mode(0.0, 0.0, lam, shape, "integrator"))
         else:
-            kind = "oscillatory" if abs(lam.imag) > zero else "real"
+            kind: Literal["oscillatory", "real"] = "oscillatory" if abs(lam.imag) > zero else "real"
             out.append(Mode(size / (2 * math.pi), -lam.real / size, lam, shape, kind))
     return out
 
 
 def _select(names: tuple[str, ...], chosen: Any, what: str) -> list[int]:
-    """Indices of ``chosen`` (names or indices) among ``names``."""
+    """Indices of ``chosen`` (names or indices; None for all) among ``names``, checked."""
     if chosen is None:
         return list(range(len(names)))
     if isinstance(chosen, (str, int, np.integer)):
@@ -503,7 +694,7 @@ def _select(names: tuple[str, ...], chosen: Any, what: str) -> list[int]:
     return out
 
 
-def _check_frequencies(frequencies_hz: Any) -> np.ndarray:
+def _check_frequencies(frequencies_hz: ArrayLike) -> np.ndarray:
     """``frequencies_hz`` as a 1-D float array of positive finite frequencies (Hz), checked."""
     f = real_array("frequencies_hz", frequencies_hz)
     if f.ndim != 1 or f.size < 1:
@@ -518,15 +709,42 @@ def _check_frequencies(frequencies_hz: Any) -> np.ndarray:
 
 def frequency_response(
     system: LinearSystem,
-    frequencies_hz: Any = DEFAULT_FREQUENCIES_HZ,
-    inputs: Any = None,
-    outputs: Any = LENGTH_NAMES,
+    frequencies_hz: ArrayLike = DEFAULT_FREQUENCIES_HZ,
+    inputs: str | int | Sequence[str | int] | None = None,
+    outputs: str | int | Sequence[str | int] | None = LENGTH_NAMES,
 ) -> FrequencyResponse:
-    """C (jwI - A)^-1 B + D at w = 2 pi f for each of ``frequencies_hz`` (Hz), from the chosen
-    ``inputs`` to the chosen ``outputs`` (names or indices of the system's; default every
-    voltage to every leg length, m/V), by python-control (``LinearSystem.to_control``), which
-    solves at each frequency directly (no transfer-function polynomials, which would lose the
-    stiff system's accuracy).  Needs the ``control`` extra."""
+    """C (jwI - A)^-1 B + D at w = 2 pi f, from the chosen inputs to the chosen outputs.
+
+    By python-control (``LinearSystem.to_control``), which solves at each frequency directly
+    (no transfer-function polynomials, which would lose the stiff system's accuracy).  Needs the
+    ``control`` extra.
+
+    Parameters
+    ----------
+    system : LinearSystem
+        The system.
+    frequencies_hz : array_like, shape (nf,), optional
+        Positive finite frequencies f (Hz); default DEFAULT_FREQUENCIES_HZ.
+    inputs : str, int or sequence of them, optional
+        Names or indices of the system's inputs; default (None) every input (the voltages).
+    outputs : str, int or sequence of them, optional
+        Names or indices of the system's outputs; default every leg length (m/V from the
+        voltages).  None for every output.
+
+    Returns
+    -------
+    FrequencyResponse
+        The gains, shape (nf, outputs, inputs).
+
+    Raises
+    ------
+    ArgumentError
+        For a system that is not a LinearSystem, bad frequencies, or an unknown input or output.
+    NonFiniteError
+        If the response is not finite (a pole on the imaginary axis).
+    ImportError
+        If python-control is not installed.
+    """
     system = _check_system(system)
     f = _check_frequencies(frequencies_hz)
     cols = _select(system.input_names, inputs, "inputs")
@@ -549,9 +767,30 @@ def frequency_response(
 
 
 def margins(system: LinearSystem, input: str | int = 0, output: str | int = 0) -> Margins:
-    """The gain, phase and stability margins of the loop from ``input`` to ``output`` (a name or
-    an index of the system's), by python-control's ``stability_margins``; the system is the
-    loop gain (e.g. a controller in series with the plant).  Needs the ``control`` extra."""
+    """The gain, phase and stability margins of the loop from ``input`` to ``output``.
+
+    By python-control's ``stability_margins``; the system is the loop gain (e.g. a controller
+    in series with the plant).  Needs the ``control`` extra.
+
+    Parameters
+    ----------
+    system : LinearSystem
+        The loop gain.
+    input, output : str or int, optional
+        A name or an index of the system's inputs and outputs (default the first of each).
+
+    Returns
+    -------
+    Margins
+        The margins and their crossover frequencies (Hz).
+
+    Raises
+    ------
+    ArgumentError
+        For a system that is not a LinearSystem, or an unknown input or output.
+    ImportError
+        If python-control is not installed.
+    """
     system = _check_system(system)
     control = _python_control()
     i = _select(system.input_names, input, "input")[0]
@@ -559,6 +798,7 @@ def margins(system: LinearSystem, input: str | int = 0, output: str | int = 0) -
     gm, pm, sm, wpc, wgc, wms = control.stability_margins(system.to_control()[o, i])
 
     def hz(w: Any) -> float:
+        """A crossover w (rad/s) in Hz; NaN where there is none (None or not finite)."""
         return float(w) / (2 * math.pi) if w is not None and math.isfinite(w) else math.nan
 
     return Margins(
@@ -574,10 +814,28 @@ def margins(system: LinearSystem, input: str | int = 0, output: str | int = 0) -
 
 
 def analyse(
-    system: LinearSystem, frequencies_hz: Any = DEFAULT_FREQUENCIES_HZ
+    system: LinearSystem, frequencies_hz: ArrayLike = DEFAULT_FREQUENCIES_HZ
 ) -> LinearizationResults:
-    """``system`` with its modes and its frequency response (every voltage to every leg length;
-    None, said in the summary, where python-control is not installed)."""
+    """``system`` with its modes and its frequency response.
+
+    Parameters
+    ----------
+    system : LinearSystem
+        The system.
+    frequencies_hz : array_like, shape (nf,), optional
+        The frequencies of the response (Hz); default DEFAULT_FREQUENCIES_HZ.
+
+    Returns
+    -------
+    LinearizationResults
+        The modes, and the response from every voltage to every leg length (None, said in the
+        summary, where python-control is not installed).
+
+    Raises
+    ------
+    ArgumentError
+        If ``system`` is not a LinearSystem or the frequencies are bad.
+    """
     system = _check_system(system)
     try:
         response: FrequencyResponse | None = frequency_response(system, frequencies_hz)

@@ -4,10 +4,12 @@ metrics of a run (tracking errors, peaks, final lengths)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from itertools import combinations
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..core.checks import real_array
 from ..core.errors import ArgumentError, NonFiniteError
@@ -28,8 +30,26 @@ TRANSIENT_S = 0.5
 """Tracking errors are measured from this time on, past the start transient (s)."""
 
 
-def cost(a: Any, b: Any) -> float:
-    """E = 1/N sum_k sum_i |e_i(k)| [70], e the difference of two leg-length series (m), in mm."""
+def cost(a: ArrayLike, b: ArrayLike) -> float:
+    """The cost E [70] between two leg-length series.
+
+    Parameters
+    ----------
+    a, b : array_like, shape (N, 6)
+        Two leg-length series, m (N >= 1 samples).
+
+    Returns
+    -------
+    float
+        ``E = 1/N sum_k sum_i |e_i(k)|`` [70], e = a - b, in mm.
+
+    Raises
+    ------
+    ArgumentError
+        If the series differ in shape, are not (N >= 1, 6), or are not finite.
+    NonFiniteError
+        If the cost overflows (the series are not leg lengths in metres).
+    """
     a, b = real_array("a", a), real_array("b", b)
     if a.shape != b.shape:
         raise ArgumentError("b", f"leg-length series differ in shape: {a.shape} and {b.shape}")
@@ -47,17 +67,33 @@ def cost(a: Any, b: Any) -> float:
 
 
 def cost_table(
-    runs: Any,
+    runs: Iterable[Any],
     lengths: str = "leg_lengths_integrated",
     measured: dict[int, Any] | None = None,
-    simulations: Any = None,
+    simulations: Sequence[str] | None = None,
 ) -> list[tuple[int, str, float]]:
-    """Rows (experiment, comparison, E in mm) for each run (an object with number, t, reference
-    and results {name: SimulationResult}): each simulation against the reference, each pair of
-    simulations against each other, and each against measured lengths ({experiment: (t s,
-    lengths m)}, compared where the records overlap them).  ``simulations``: the names to
-    compare (default every simulation of the run), in order."""
-    rows = []
+    """The costs E [70] of a set of runs: against the reference, each other and measurements.
+
+    Parameters
+    ----------
+    runs : iterable
+        Objects with ``number``, ``t`` (n,) s, ``reference`` (n, 6) m and ``results`` {name:
+        SimulationResult} (e.g. ``app.runs.ExperimentRun``).
+    lengths : str, optional
+        The SimulationResult field compared (default "leg_lengths_integrated").
+    measured : dict of int to (numpy.ndarray, numpy.ndarray), optional
+        Measured lengths {experiment: (t s, lengths m (k, 6))}, interpolated onto the run's
+        times and compared where the records overlap them.
+    simulations : sequence of str, optional
+        The names to compare (default every simulation of the run), in order.
+
+    Returns
+    -------
+    list of (int, str, float)
+        Rows (experiment, comparison, E in mm): each simulation against the reference, each
+        pair of simulations against each other, and each against the measured lengths.
+    """
+    rows: list[tuple[int, str, float]] = []
     for run in runs:
         names = list(run.results) if simulations is None else list(simulations)
         series = {name: getattr(run.results[name], lengths) for name in names}
@@ -86,9 +122,25 @@ def format_cost_table(
     title: str = "Cost E [70] in mm",
     reference_columns: dict[str, dict[int, float]] | None = None,
 ) -> str:
-    """The costs as a text table: a row per experiment, a column per comparison (in the order
-    they first appear), then ``reference_columns`` ({header: {experiment: E}}, e.g. the paper's
-    Table 5)."""
+    """The costs as a text table.
+
+    Parameters
+    ----------
+    rows : list of (int, str, float)
+        (experiment, comparison, E in mm), as ``cost_table`` gives them.
+    names : dict of int to str, optional
+        The experiments' row labels (default the numbers).
+    title : str, optional
+        The first line.
+    reference_columns : dict of str to dict of int to float, optional
+        Further columns {header: {experiment: E}}, e.g. the paper's Table 5.
+
+    Returns
+    -------
+    str
+        A row per experiment, a column per comparison (in the order they first appear), then
+        the reference columns; "-" where a value is missing.
+    """
     values = {(n, c): e for n, c, e in rows}
     experiments = list(dict.fromkeys(n for n, _, _ in rows))
     columns = list(dict.fromkeys(c for _, c, _ in rows))
@@ -104,7 +156,8 @@ def format_cost_table(
         )
     widths = [max([len(h)] + [len(r[k]) for r in body]) for k, h in enumerate(headers)]
 
-    def line(cells):
+    def line(cells: list[str]) -> str:
+        """One row: the first cell left-aligned, the others right-aligned."""
         return "  ".join(
             c.ljust(w) if k == 0 else c.rjust(w)
             for k, (c, w) in enumerate(zip(cells, widths, strict=True))
@@ -115,10 +168,26 @@ def format_cost_table(
 
 
 def tracking_rows(
-    runs: Any, lengths: str = "leg_lengths_integrated", after: float = TRANSIENT_S
+    runs: Iterable[Any], lengths: str = "leg_lengths_integrated", after: float = TRANSIENT_S
 ) -> list[tuple[int, str, float, float]]:
-    """Rows (experiment, run, RMS mm, max mm) of each run's leg-length error against the
-    reference over t >= ``after`` (past the start transient), all legs together."""
+    """The leg-length tracking errors of a set of runs.
+
+    Parameters
+    ----------
+    runs : iterable
+        Objects with ``number``, ``t``, ``reference`` and ``results`` (as for ``cost_table``).
+    lengths : str, optional
+        The SimulationResult field compared (default "leg_lengths_integrated").
+    after : float, optional
+        The errors are taken over t >= ``after`` (s), past the start transient (default
+        TRANSIENT_S).
+
+    Returns
+    -------
+    list of (int, str, float, float)
+        Rows (experiment, run, RMS mm, max mm) of each run's leg-length error against the
+        reference, all legs together.
+    """
     rows = []
     for run in runs:
         keep = run.t >= after
@@ -136,7 +205,18 @@ def tracking_rows(
 
 
 def tracking_table(rows: list[tuple[int, str, float, float]]) -> str:
-    """The tracking errors as text: a row per experiment and run."""
+    """The tracking errors as text: a row per experiment and run.
+
+    Parameters
+    ----------
+    rows : list of (int, str, float, float)
+        As ``tracking_rows`` gives them.
+
+    Returns
+    -------
+    str
+        The table, titled for t >= TRANSIENT_S.
+    """
     lines = [
         f"Leg-length tracking error against the reference for t >= {TRANSIENT_S:g} s (mm)",
         f"{'experiment':<10}  {'run':<28}  {'RMS':>8}  {'max':>8}",
@@ -148,7 +228,8 @@ def tracking_table(rows: list[tuple[int, str, float, float]]) -> str:
 METRICS = {
     "E_mm": (
         "mm",
-        "cost E [70] of the integrated leg lengths against the (clipped) reference, tracking inputs",
+        "cost E [70] of the integrated leg lengths against the (clipped) reference, tracking "
+        "inputs",
     ),
     "rms_error_mm": (
         "mm",
@@ -176,16 +257,41 @@ tracking errors for voltage inputs, the tracking errors for runs shorter than TR
 def run_metrics(
     machine: Machine, result: SimulationResult, tracking: bool
 ) -> dict[str, float | int | None]:
-    """The METRICS of one SimulationResult (``tracking``: it has a reference to compare)."""
+    """The METRICS of one SimulationResult.
+
+    Parameters
+    ----------
+    machine : Machine
+        The machine that ran it.
+    result : SimulationResult
+        The run.
+    tracking : bool
+        Whether it has a reference to compare (a tracking run, not voltage inputs).
+
+    Returns
+    -------
+    dict of str to float, int or None
+        Every key of METRICS, None where a metric does not apply.
+
+    Raises
+    ------
+    ArgumentError
+        If ``tracking`` is true but the result has no reference.
+    NonFiniteError
+        If a metric is not finite.
+    """
     model = machine.model
     home = model.leg_lengths(model.params.home_pose)
     lengths = result.leg_lengths_integrated
     metrics: dict[str, float | int | None] = dict.fromkeys(METRICS)
     if tracking:
-        metrics["E_mm"] = cost(lengths, result.reference)
+        reference = result.reference
+        if reference is None:
+            raise ArgumentError("result", "result has no reference to compare (tracking=True)")
+        metrics["E_mm"] = cost(lengths, reference)
         keep = result.t >= TRANSIENT_S
         if keep.any():
-            error = (lengths - result.reference)[keep]
+            error = (lengths - reference)[keep]
             metrics["rms_error_mm"] = 1e3 * float(np.sqrt(np.mean(error**2)))
             metrics["max_error_mm"] = 1e3 * float(np.abs(error).max())
     metrics["peak_voltage_V"] = float(np.abs(result.voltage).max())

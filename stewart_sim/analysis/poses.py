@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..core.checks import real_array, rows
 from ..core.errors import ArgumentError
@@ -16,12 +17,26 @@ from ..model.params import Params
 __all__ = ["PosesFromLengths", "poses_from_lengths"]
 
 METHOD = "Newton's method with the exact dl/dX, each row from the last"
+"""How the poses are found, for the records."""
 
 
 @dataclass
 class PosesFromLengths:
-    """Poses (n, 6) m, rad at the times t (n,) s of the leg lengths (n, 6) m, with the largest
-    leg-length residual |l(X) - lengths| (m) and the model's Params."""
+    """Poses at the times of measured leg lengths (``poses_from_lengths``).
+
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (n,)
+        The times, s.
+    lengths : numpy.ndarray, shape (n, 6)
+        The leg lengths, m.
+    poses : numpy.ndarray, shape (n, 6)
+        The poses, m and rad.
+    residual_m : float
+        The largest leg-length residual ``|l(X) - lengths|``, m.
+    params : Params
+        The model's Params.
+    """
 
     t: np.ndarray
     lengths: np.ndarray
@@ -30,7 +45,13 @@ class PosesFromLengths:
     params: Params
 
     def tables(self) -> dict[str, tuple[tuple[str, ...], Any]]:
-        """{"": (header, rows)}: t_s and the pose columns."""
+        """The table of the result, as ``io.results`` writes it.
+
+        Returns
+        -------
+        dict
+            ``{"": (header, rows)}``: t_s and the pose columns.
+        """
         return {
             "": (
                 (TIME_COLUMN, *POSE_NAMES),
@@ -39,12 +60,36 @@ class PosesFromLengths:
         }
 
     def summary(self) -> dict[str, Any]:
+        """The JSON-ready record: the number of samples, the residual (m) and the method."""
         return {"samples": len(self.t), "residual_m": self.residual_m, "method": METHOD}
 
 
-def poses_from_lengths(model: Model, t: Any, lengths: Any, x0: Any = None) -> PosesFromLengths:
-    """The poses of ``model`` with the leg lengths ``lengths`` (n, 6) m at times ``t`` (n,) s, by
-    ``Model.forward_kinematics`` from ``x0`` (default home), each row from the last."""
+def poses_from_lengths(
+    model: Model, t: ArrayLike, lengths: ArrayLike, x0: ArrayLike | None = None
+) -> PosesFromLengths:
+    """The poses of ``model`` with the given leg lengths, by ``Model.forward_kinematics``.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    t : array_like, shape (n,)
+        The times, s.
+    lengths : array_like, shape (n, 6)
+        The leg lengths, m.
+    x0 : array_like, shape (6,), optional
+        The pose the first row starts from (default home); each row starts from the last.
+
+    Returns
+    -------
+    PosesFromLengths
+        The poses and the largest leg-length residual.
+
+    Raises
+    ------
+    ArgumentError
+        For bad arguments, or lengths out of reach (forward kinematics does not converge).
+    """
     if not isinstance(model, Model):
         raise ArgumentError("model", f"model must be a Model, got {type(model).__name__}")
     lengths = rows("lengths", lengths)

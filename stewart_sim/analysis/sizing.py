@@ -21,16 +21,16 @@ The time derivatives of M, V_m Xd, G, J and Jdot Xd along the motion come from
 End stops are not modelled here (a trajectory that leaves the stroke is flagged by the report).
 
 ``sizing_report`` summarises the series per leg (peaks, RMS, the voltage duty, the stroke and
-joint-angle margins); its ``tables()`` and ``summary()`` are what ``io.results`` writes.  Time averages (RMS, duty,
-mean copper loss) are taken by the trapezoid rule over t, so uneven samples are weighted by the
-time they stand for; a single sample is its own average.
+joint-angle margins); its ``tables()`` and ``summary()`` are what ``io.results`` writes.  Time
+averages (RMS, duty, mean copper loss) are taken by the trapezoid rule over t, so uneven samples
+are weighted by the time they stand for; a single sample is its own average.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -45,6 +45,7 @@ from ..machine.loop import scaled_condition
 from ..machine.machine import Machine
 from ..model.derivatives import new_complex_data, terms_derivative
 from ..model.mechanics import in_reach, new_data, solve_linear
+from ..model.params import Params
 
 __all__ = [
     "InverseDynamics",
@@ -76,9 +77,22 @@ class InverseDynamicsArrays(NamedTuple):
 
 @njit()
 def inverse_dynamics_along(machine, x, xd, xdd, xddd, out):
-    """Fill ``out`` (InverseDynamicsArrays of (n, 6) arrays) sample by sample; allocation-free in
-    the loop.  Returns (-1, Status.OK), or the sample and the reason (Status.OUT_OF_REACH,
-    SINGULAR, NOT_FINITE)."""
+    """Fill ``out`` sample by sample (compiled; allocation-free in the loop).
+
+    Parameters
+    ----------
+    machine : the compiled machine record (``Machine.compiled``)
+    x, xd, xdd, xddd : numpy.ndarray, shape (n, 6)
+        The trajectory: pose (m, rad) and its first three rates.
+    out : InverseDynamicsArrays
+        The (n, 6) arrays to fill.
+
+    Returns
+    -------
+    (int, int)
+        (-1, Status.OK), or the sample and the reason (Status.OUT_OF_REACH, SINGULAR,
+        NOT_FINITE).
+    """
     model, electrical, act, limits = (
         machine.model,
         machine.electrical,
@@ -177,11 +191,27 @@ def inverse_dynamics_along(machine, x, xd, xdd, xddd, out):
 class InverseDynamics:
     """The machine's inverse dynamics along a trajectory: (n,) times, (n, 6) per sample and leg.
 
-    ``t`` s; ``x``, ``xd``, ``xdd``, ``xddd`` the trajectory (m, rad and their rates); ``force``
-    N along each leg (positive pushes the platform away from the base) and ``force_rate`` N/s;
-    ``length`` m, ``rate`` m/s, ``acceleration`` m/s^2, ``jerk`` m/s^3; ``current`` A and
-    ``current_rate`` A/s; ``voltage`` V (no L di/dt term for electrical "static");
-    ``base_angle``, ``platform_angle`` rad (the passive joints); ``machine`` the Machine used.
+    Parameters
+    ----------
+    machine : Machine
+        The Machine used.
+    t : numpy.ndarray, shape (n,)
+        The times, s.
+    x, xd, xdd, xddd : numpy.ndarray, shape (n, 6)
+        The trajectory (m, rad and their rates).
+    force : numpy.ndarray, shape (n, 6)
+        N along each leg (positive pushes the platform away from the base).
+    force_rate : numpy.ndarray, shape (n, 6)
+        dF/dt, N/s.
+    length, rate, acceleration, jerk : numpy.ndarray, shape (n, 6)
+        The legs' lengths (m), rates (m/s), accelerations (m/s^2) and jerks (m/s^3).
+    current, current_rate : numpy.ndarray, shape (n, 6)
+        The motor currents (A) and their rates (A/s).
+    voltage : numpy.ndarray, shape (n, 6)
+        The motor voltages, V (no L di/dt term for electrical "static").
+    base_angle, platform_angle : numpy.ndarray, shape (n, 6)
+        The passive joints' angles, rad: of each leg from the base normal +z and from the
+        platform normal R e_z.
     """
 
     machine: Machine
@@ -203,24 +233,26 @@ class InverseDynamics:
     platform_angle: np.ndarray
 
     @property
-    def electrical(self) -> str:
+    def electrical(self) -> Literal["dynamic", "static"]:
+        """The machine's electrical option, "dynamic" or "static"."""
         return self.machine.electrical
 
     @property
     def torque(self) -> np.ndarray:
-        """Motor torque K_t i, N m."""
+        """Motor torque K_t i, N m, shape (n, 6)."""
         return self.machine.actuator.K_t * self.current
 
     @property
     def motor_speed(self) -> np.ndarray:
-        """w_m = (2 pi n / p) ld, rad/s."""
+        """The motor speed w_m = (2 pi n / p) ld, rad/s, shape (n, 6)."""
         return self.machine.actuator.motor_speed_per_leg_speed * self.rate
 
     @property
     def friction(self) -> np.ndarray:
-        """F_f(ld), N along each leg: the friction of the screw and motor at the leg's rate
-        (derivation §7; negative against a positive rate, 0 without friction), which the motor
-        overcomes besides F."""
+        """F_f(ld), N along each leg, shape (n, 6): the friction of the screw and motor.
+
+        At the leg's rate (derivation §7; negative against a positive rate, 0 without friction),
+        which the motor overcomes besides F."""
         act = self.machine.actuator
         if not act.has_friction:
             return np.zeros_like(self.rate)
@@ -230,21 +262,24 @@ class InverseDynamics:
 
     @property
     def mechanical_power(self) -> np.ndarray:
-        """F ld, W: the power each leg delivers to the platform (negative: it absorbs)."""
+        """F ld, W, shape (n, 6): the power each leg delivers to the platform (negative: it
+        absorbs)."""
         return self.force * self.rate
 
     @property
     def electrical_power(self) -> np.ndarray:
-        """V i, W: the power each motor draws from its supply (negative: it regenerates)."""
+        """V i, W, shape (n, 6): the power each motor draws from its supply (negative: it
+        regenerates)."""
         return self.voltage * self.current
 
     @property
     def copper_loss(self) -> np.ndarray:
-        """R i^2, W."""
+        """The copper loss R i^2, W, shape (n, 6)."""
         return self.machine.actuator.R * self.current**2
 
 
-def _times(t) -> np.ndarray:
+def _times(t: ArrayLike) -> np.ndarray:
+    """``t`` as a finite, strictly increasing float array (n,), n >= 1 (ArgumentError else)."""
     t = real_array("t", t)
     if t.ndim != 1 or t.size < 1:
         raise ArgumentError("t", f"t must have shape (n,) with n >= 1, got {t.shape}")
@@ -261,17 +296,35 @@ def _times(t) -> np.ndarray:
 def inverse_dynamics(
     machine: Machine, t: ArrayLike, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike, xddd: ArrayLike
 ) -> InverseDynamics:
-    """Leg forces, motor currents and voltages along a trajectory given as arrays: ``t`` (n,) s,
-    strictly increasing, and ``x`` (m, rad), ``xd``, ``xdd``, ``xddd`` (their rates), each (n, 6).
+    """Leg forces, motor currents and voltages along a trajectory given as arrays.
 
-    ValueError naming the argument for bad input, and naming the time of the first sample
-    where a leg is out of reach, J is singular (the limit of ``Model.inverse_dynamics``) or a
-    result is not finite.
+    Parameters
+    ----------
+    machine : Machine
+        The machine.
+    t : array_like, shape (n,)
+        The times, s, strictly increasing.
+    x : array_like, shape (n, 6)
+        The poses, m and rad.
+    xd, xdd, xddd : array_like, shape (n, 6)
+        Their rates: velocity, acceleration and jerk.
+
+    Returns
+    -------
+    InverseDynamics
+        Forces, currents, voltages and the legs' motion at every sample.
+
+    Raises
+    ------
+    ArgumentError
+        (A ValueError) naming the argument for bad input, and naming the time of the first
+        sample where a leg is out of reach, J is singular (the limit of
+        ``Model.inverse_dynamics``) or a result is not finite.
     """
     if not isinstance(machine, Machine):
         raise ArgumentError("machine", f"machine must be a Machine, got {type(machine).__name__}")
     t = _times(t)
-    arrays = {}
+    arrays: dict[str, np.ndarray] = {}
     for name, value in (("x", x), ("xd", xd), ("xdd", xdd), ("xddd", xddd)):
         arr = rows(name, value)
         if arr.shape[0] != t.size:
@@ -296,9 +349,29 @@ def inverse_dynamics(
     return InverseDynamics(machine, t, **arrays, **out._asdict())
 
 
-def inverse_dynamics_of(machine: Machine, trajectory, t: ArrayLike) -> InverseDynamics:
-    """``inverse_dynamics`` at the times ``t`` (n,) s of any ``trajectory`` whose
-    ``evaluate(t, order=3)`` returns (X, Xd, Xdd, Xddd), each (n, 6)."""
+def inverse_dynamics_of(machine: Machine, trajectory: Any, t: ArrayLike) -> InverseDynamics:
+    """``inverse_dynamics`` at some times of any trajectory.
+
+    Parameters
+    ----------
+    machine : Machine
+        The machine.
+    trajectory : object
+        Anything whose ``evaluate(t, order=3)`` returns (X, Xd, Xdd, Xddd), each (n, 6) (a
+        ``motion`` trajectory).
+    t : array_like, shape (n,)
+        The times, s, strictly increasing.
+
+    Returns
+    -------
+    InverseDynamics
+        As ``inverse_dynamics``.
+
+    Raises
+    ------
+    ArgumentError
+        For bad times, a trajectory without such an ``evaluate``, or as ``inverse_dynamics``.
+    """
     t = _times(t)
     evaluate = getattr(trajectory, "evaluate", None)
     if not callable(evaluate):
@@ -324,13 +397,24 @@ QUANTITIES = {
     "mechanical_power": ("mechanical_power", "W"),
     "electrical_power": ("electrical_power", "W"),
 }
-"""What the report gives the peak (max |.|) and RMS of, per leg: name -> (InverseDynamics
+"""What the report gives the peak (``max |.|``) and RMS of, per leg: name -> (InverseDynamics
 attribute, unit)."""
 
 
-def time_weights(t) -> np.ndarray:
-    """Trapezoid weights w (n,) with sum(w f) = integral of f over [t0, tn] (piecewise linear f),
-    divided by tn - t0: a time average.  One sample: weight 1."""
+def time_weights(t: ArrayLike) -> np.ndarray:
+    """Trapezoid weights for a time average over the samples.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        The times, s, increasing.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        w with sum(w f) = the integral of f over [t0, tn] (piecewise linear f) divided by
+        tn - t0: a time average.  One sample: weight 1.
+    """
     t = np.asarray(t, dtype=float)
     if t.size == 1:
         return np.ones(1)
@@ -343,15 +427,37 @@ def time_weights(t) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class SizingReport:
-    """Per leg (arrays (6,)): ``peak[name]`` = max |.| and ``rms[name]`` (time RMS) of each of
-    ``QUANTITIES``; ``copper_loss_mean`` W; ``duty`` = fraction of the time |V| exceeds
-    ``voltage_limit`` V; ``stroke_margin`` m (smallest distance to an end stop, negative past
-    it); ``base_angle_max``, ``platform_angle_max`` rad against ``joint_angle_limit`` rad."""
+    """The sizing of the actuators along a trajectory, per leg (``sizing_report``).
+
+    Parameters
+    ----------
+    result : InverseDynamics
+        The series summarised.
+    voltage_limit : float
+        The supply's limit, V (inf: not checked).
+    peak, rms : dict of str to numpy.ndarray, shape (6,)
+        ``peak[name]`` = ``max |.|`` and ``rms[name]`` (time RMS) of each of ``QUANTITIES``, in
+        its unit.
+    copper_loss_mean : numpy.ndarray, shape (6,)
+        The time-mean copper loss R i^2, W.
+    duty : numpy.ndarray, shape (6,)
+        The fraction of the time ``|V|`` exceeds ``voltage_limit``.
+    stroke_margin : numpy.ndarray, shape (6,)
+        The smallest distance to an end stop, m (negative past it).
+    base_angle_max, platform_angle_max : numpy.ndarray, shape (6,)
+        The largest passive-joint angles, rad, against ``joint_angle_limit``.
+    joint_angle_limit : float
+        Params.joint_angle_limit, rad.
+    leg_travel : float
+        Params.leg_travel, m.
+    checks : dict of str to str, optional
+        What was checked, in words (for the records).
+    """
 
     result: InverseDynamics
     voltage_limit: float
-    peak: dict
-    rms: dict
+    peak: dict[str, np.ndarray]
+    rms: dict[str, np.ndarray]
     copper_loss_mean: np.ndarray
     duty: np.ndarray
     stroke_margin: np.ndarray
@@ -359,28 +465,35 @@ class SizingReport:
     platform_angle_max: np.ndarray
     joint_angle_limit: float
     leg_travel: float
-    checks: dict = field(default_factory=dict)
+    checks: dict[str, str] = field(default_factory=dict)
 
     @property
     def stroke_ok(self) -> np.ndarray:
-        """(6,) bool: the leg stays within home +- leg_travel at every sample."""
+        """Bool (6,): the leg stays within home +- leg_travel at every sample."""
         return self.stroke_margin >= 0
 
     @property
     def joints_ok(self) -> np.ndarray:
-        """(6,) bool: both passive joints of the leg stay within joint_angle_limit."""
+        """Bool (6,): both passive joints of the leg stay within joint_angle_limit."""
         return np.maximum(self.base_angle_max, self.platform_angle_max) <= self.joint_angle_limit
 
     @property
     def voltage_ok(self) -> np.ndarray:
-        """(6,) bool: |V| never exceeds the voltage limit."""
+        """Bool (6,): ``|V|`` never exceeds the voltage limit."""
         return self.peak["voltage"] <= self.voltage_limit
 
-    def table(self) -> list:
-        """One dict per leg: peaks and RMS (SI units in the keys), duty, margins and flags."""
+    def table(self) -> list[dict[str, Any]]:
+        """The per-leg table.
+
+        Returns
+        -------
+        list of dict
+            One dict per leg: peaks and RMS (SI units in the keys), duty, margins (the stroke's
+            in mm, the joints' in deg) and flags.
+        """
         out = []
         for i in range(6):
-            row = {"leg": i + 1}
+            row: dict[str, Any] = {"leg": i + 1}
             for name, (_, unit) in QUANTITIES.items():
                 suffix = unit.replace(" ", "").replace("/", "_per_")
                 row[f"{name}_peak_{suffix}"] = float(self.peak[name][i])
@@ -413,7 +526,8 @@ class SizingReport:
         ]
         lines = [f"{'':>28}" + "".join(f"{f'leg {i + 1}':>10}" for i in range(6))]
 
-        def line(label, values, fmt="{:10.4g}"):
+        def line(label: str, values: Any, fmt: str = "{:10.4g}") -> None:
+            """Append a row: the label, then each value formatted by ``fmt``."""
             lines.append(f"{label:>28}" + "".join(fmt.format(v) for v in values))
 
         for name, unit, scale in labels:
@@ -426,6 +540,7 @@ class SizingReport:
         line("platform joint max (deg)", np.degrees(self.platform_angle_max))
 
         def ok(flags: np.ndarray) -> list[str]:
+            """ "ok" or "FAILS" for each flag."""
             return ["ok" if f else "FAILS" for f in flags]
 
         line("voltage", ok(self.voltage_ok), "{:>10}")
@@ -436,11 +551,18 @@ class SizingReport:
         return "\n".join(lines)
 
     def __str__(self) -> str:
+        """The table as printable text (``text``)."""
         return self.text()
 
     def tables(self) -> dict[str, tuple[tuple[str, ...], list[list[Any]]]]:
-        """{suffix: (header, rows)}: "" the series (one row per sample, units in the headers),
-        "_sizing" the per-leg table."""
+        """The tables of the report, as ``io.results`` writes them.
+
+        Returns
+        -------
+        dict of str to (tuple of str, list of list)
+            {suffix: (header, rows)}: "" the series (one row per sample, units in the headers,
+            ``series_columns``), "_sizing" the per-leg table (``table``).
+        """
         columns = series_columns(self.result)
         series = [[f"{v:.10g}" for v in row] for row in np.column_stack(list(columns.values()))]
         table = self.table()
@@ -450,7 +572,8 @@ class SizingReport:
         }
 
     def summary(self) -> dict[str, Any]:
-        """The JSON-ready record: the machine, the samples, the limits, what was checked and passed, the table."""
+        """The JSON-ready record: the machine, the samples, the limits, what was checked and
+        passed, the table."""
         machine, r = self.result.machine, self.result
         return {
             "model": repr(machine.model),
@@ -476,7 +599,7 @@ class SizingReport:
         }
 
     @property
-    def params(self) -> Any:
+    def params(self) -> Params:
         """The Params of the machine, for the records."""
         return self.result.machine.model.params
 
@@ -487,9 +610,22 @@ def sizing_report(result: InverseDynamics, voltage_limit: float | None = None) -
     Parameters
     ----------
     result : InverseDynamics
+        The series to summarise.
     voltage_limit : float, optional
         The supply's limit, V (e.g. the controller's ``voltage_limit``); None: not checked
         (the report says so; the duty is then 0).
+
+    Returns
+    -------
+    SizingReport
+        Peaks and RMS of ``QUANTITIES``, the mean copper loss, the voltage duty, the stroke and
+        joint-angle margins, per leg; time averages by the trapezoid rule (``time_weights``).
+
+    Raises
+    ------
+    ArgumentError
+        If ``result`` is not an InverseDynamics or ``voltage_limit`` is not a positive finite
+        number.
     """
     if not isinstance(result, InverseDynamics):
         raise ArgumentError(
@@ -506,7 +642,8 @@ def sizing_report(result: InverseDynamics, voltage_limit: float | None = None) -
                 f"voltage_limit must be a positive finite number of volts, got {voltage_limit!r}",
             )
     w = time_weights(result.t)
-    peak, rms = {}, {}
+    peak: dict[str, np.ndarray] = {}
+    rms: dict[str, np.ndarray] = {}
     for name, (attribute, _) in QUANTITIES.items():
         values = getattr(result, attribute)
         peak[name] = np.abs(values).max(axis=0)
@@ -566,11 +703,24 @@ SERIES_COLUMNS = (
     ("base_angle", "base_joint_angle{i}_rad", 1.0),
     ("platform_angle", "platform_joint_angle{i}_rad", 1.0),
 )
-"""The per-leg columns of the series table: (InverseDynamics attribute, header with {i} the leg, scale)."""
+"""The per-leg columns of the series table: (InverseDynamics attribute, header with {i} the
+leg, scale)."""
 
 
 def series_columns(result: InverseDynamics) -> dict[str, np.ndarray]:
-    """{header: (n,) values} of the time series, in the units of the headers."""
+    """The time series of ``result`` as columns.
+
+    Parameters
+    ----------
+    result : InverseDynamics
+        The series.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray, shape (n,)
+        {header: values}, in the units of the headers: t_s, the pose, then ``SERIES_COLUMNS``
+        per leg.
+    """
     columns = {"t_s": result.t}
     columns.update(zip(POSE_NAMES, result.x.T, strict=True))
     for attribute, header, scale in SERIES_COLUMNS:

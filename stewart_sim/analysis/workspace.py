@@ -8,7 +8,7 @@ R e_z; pi: no limit), and the platform centre is above the base joints (Pz > max
 
 - ``constant_orientation``: the positions of the platform centre reachable at a fixed
   orientation.  Along a vertical line each constraint holds on a union of z-intervals whose
-  ends are roots of quadratics (a leg's shell l_min <= |P - c_i| <= l_max about
+  ends are roots of quadratics (a leg's shell ``l_min <= |P - c_i| <= l_max`` about
   c_i = B_i - R GT_i, and each joint's cone about c_i), so the reachable length of every
   column is exact; the volume (m^3) is the midpoint rule over (x, y), its error estimated by
   halving the grid.
@@ -25,16 +25,19 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..core.checks import count, real_array, real_number, vector
 from ..core.errors import ArgumentError, NonFiniteError
 from ..model import mechanics
 from ..model.geometry import rotation_matrices
 from ..model.model import GIMBAL_COS_LIMIT, Model
+from ..model.params import Params
 
 __all__ = [
     "ReachLimits",
@@ -48,14 +51,15 @@ __all__ = [
     "ConditioningMap",
     "conditioning_map",
     "PLANES",
+    "Plane",
     "BETA_LIMIT",
     "COORDINATES",
     "UNITS",
 ]
 
 BETA_LIMIT = math.radians(89.0)
-"""|beta| at most this (rad) in the orientation workspace and the conditioning maps: the model
-refuses poses within 0.57 deg of the gimbal lock (``model.GIMBAL_COS_LIMIT``)."""
+"""``|beta|`` at most this (rad) in the orientation workspace and the conditioning maps: the
+model refuses poses within 0.57 deg of the gimbal lock (``model.GIMBAL_COS_LIMIT``)."""
 SCAN_RESOLUTION = 49
 """Columns (or angles) per axis of the coarse scan that finds the bounds when none are given
 (odd: the middle of the scanned box, zero orientation, is a scanned point).  A reachable region
@@ -71,17 +75,33 @@ PLANES = {
     "beta-gamma": (4, 5),
 }
 """The planes of ``conditioning_map``: name -> the two pose coordinates it varies."""
+Plane = Literal["xy", "xz", "yz", "alpha-beta", "alpha-gamma", "beta-gamma"]
+"""The names of ``PLANES``."""
 SHIFTS = np.random.default_rng(20240601).uniform(-0.5, 0.5, (8, 2))
 SHIFTS3 = np.random.default_rng(20240602).uniform(-0.5, 0.5, (8, 3))
 """The fixed random shifts (in cells) of the grids whose volumes are averaged."""
 COORDINATES = ("x", "y", "z", "alpha", "beta", "gamma")
+"""The names of the pose's six coordinates, in order."""
 UNITS = ("m", "m", "m", "rad", "rad", "rad")
+"""The units of the pose's six coordinates."""
 
 
 # -- limits and reachability -------------------------------------------------------------
 @dataclass(frozen=True)
 class ReachLimits:
-    """The limits that make a pose reachable (SI units)."""
+    """The limits that make a pose reachable (SI units).
+
+    Parameters
+    ----------
+    leg_min : numpy.ndarray, shape (6,)
+        The shortest leg lengths (m): home length - leg_travel.
+    leg_max : numpy.ndarray, shape (6,)
+        The longest leg lengths (m): home length + leg_travel.
+    joint_angle : float
+        The largest angle (rad) of a leg from either joint's normal (pi: no limit).
+    floor : float
+        The platform centre must be above this (m): the base joints' highest z.
+    """
 
     leg_min: np.ndarray  # (6,) m, home length - leg_travel
     leg_max: np.ndarray  # (6,) m, home length + leg_travel
@@ -90,9 +110,12 @@ class ReachLimits:
 
     @property
     def limits_joints(self) -> bool:
+        """Whether the joint angles are limited (``joint_angle`` below pi)."""
         return self.joint_angle < math.pi
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON-ready record: ``leg_min_m``, ``leg_max_m``, ``joint_angle_limit_rad`` and
+        ``platform_centre_above_m``."""
         return {
             "leg_min_m": self.leg_min.tolist(),
             "leg_max_m": self.leg_max.tolist(),
@@ -102,8 +125,24 @@ class ReachLimits:
 
 
 def limits(model: Model) -> ReachLimits:
-    """The limits of ``model``'s params: leg lengths home +- leg_travel, joint_angle_limit,
-    the base joints' highest z."""
+    """The limits of ``model``'s params that make a pose reachable.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+
+    Returns
+    -------
+    ReachLimits
+        Leg lengths home +- leg_travel (m), ``joint_angle_limit`` (rad), the base joints'
+        highest z (m).
+
+    Raises
+    ------
+    ArgumentError
+        If ``model`` is not a Model.
+    """
     _check_model(model)
     p = model.params
     home = model.leg_lengths(p.home_pose)
@@ -115,9 +154,27 @@ def limits(model: Model) -> ReachLimits:
     )
 
 
-def joint_angles(model: Model, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(base, platform) (n, 6) rad: the angle of each leg (B_i to the platform joint) from +z of
-    the base, and from the platform's normal R e_z, at poses (n, 6)."""
+def joint_angles(model: Model, poses: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """The angles of the legs at their base and platform joints.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    poses : array_like, shape (n, 6)
+        The poses (m, rad).
+
+    Returns
+    -------
+    base, platform : numpy.ndarray, shape (n, 6)
+        The angle (rad) of each leg (B_i to the platform joint) from +z of the base, and from
+        the platform's normal R e_z.
+
+    Raises
+    ------
+    ArgumentError
+        If ``model`` is not a Model or ``poses`` is not a finite (n, 6) array.
+    """
     _check_model(model)
     poses = _poses(poses)
     p = model.params
@@ -132,9 +189,30 @@ def joint_angles(model: Model, poses: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return base, platform
 
 
-def reachable(model: Model, poses: np.ndarray, limits_: ReachLimits | None = None) -> np.ndarray:
-    """bool (n,): which poses (n, 6) are reachable (module docstring).  Poses at or below the
-    floor, or within 1 deg of the gimbal lock, are not (the model refuses them)."""
+def reachable(model: Model, poses: ArrayLike, limits_: ReachLimits | None = None) -> np.ndarray:
+    """Which poses are reachable (see the module docstring).
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    poses : array_like, shape (n, 6)
+        The poses (m, rad).
+    limits_ : ReachLimits, optional
+        The limits; default ``limits(model)``.
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (n,)
+        True where the pose is reachable.  Poses at or below the floor, or within 0.57 deg of
+        the gimbal lock (``|cos beta|`` below ``model.GIMBAL_COS_LIMIT``; with the paper's
+        angular-velocity map, also ``|cos alpha|``), are not (the model refuses them).
+
+    Raises
+    ------
+    ArgumentError
+        If ``model`` is not a Model or ``poses`` is not a finite (n, 6) array.
+    """
     _check_model(model)
     poses = _poses(poses)
     lim = limits(model) if limits_ is None else limits_
@@ -147,7 +225,7 @@ def reachable(model: Model, poses: np.ndarray, limits_: ReachLimits | None = Non
         x = poses[k]
         lengths = np.empty((len(k), 6))
         mechanics.leg_lengths_along(model.compiled, x, lengths)
-        good = ((lengths >= lim.leg_min) & (lengths <= lim.leg_max)).all(axis=1)
+        good = np.asarray(((lengths >= lim.leg_min) & (lengths <= lim.leg_max)).all(axis=1))
         if lim.limits_joints and good.any():
             base, platform = joint_angles(model, x[good])
             good[good] = ((base <= lim.joint_angle) & (platform <= lim.joint_angle)).all(axis=1)
@@ -158,12 +236,34 @@ def reachable(model: Model, poses: np.ndarray, limits_: ReachLimits | None = Non
 # -- constant orientation -----------------------------------------------------------------
 @dataclass(frozen=True)
 class ConstantOrientationWorkspace:
-    """Positions of the platform centre reachable at ``orientation`` (rad).
+    """Positions of the platform centre reachable at ``orientation`` (``constant_orientation``).
 
-    ``volume``, ``volume_error`` m^3; ``bounds`` (3, 2) m, the box the volume is taken in;
-    ``x``, ``y``, ``z`` (n,) m, the centres of the grid's cells; ``reachable`` (n, n, n) bool,
-    indexed [x, y, z]; ``points`` (m, 3) m, its reachable points; ``column_length`` (n, n) m,
-    the exact reachable length of each column (x_i, y_j) of the grid.
+    Parameters
+    ----------
+    orientation : numpy.ndarray, shape (3,)
+        The fixed orientation (alpha, beta, gamma), rad.
+    volume, volume_error : float
+        The reachable volume and its error estimate, m^3.
+    method : str
+        How the volume and its error were computed, in words.
+    bounds : numpy.ndarray, shape (3, 2)
+        The box the volume is taken in, [[x_min, x_max], [y_min, y_max], [z_min, z_max]] m.
+    resolution : int
+        n, the cells per axis of the grid of ``reachable``.
+    x, y, z : numpy.ndarray, shape (n,)
+        The centres of the grid's cells, m.
+    reachable : numpy.ndarray of bool, shape (n, n, n)
+        Which centres are reachable, indexed [x, y, z].
+    column_length : numpy.ndarray, shape (n, n)
+        The exact reachable length (m) of each column (x_i, y_j) of the grid.
+    limits : ReachLimits
+        The limits that make a pose reachable.
+    columns_per_second : float
+        The speed of the column lengths (columns/s).
+    seconds : float
+        The time the whole computation took (s).
+    params : Params
+        The Params of the model.
     """
 
     orientation: np.ndarray
@@ -180,23 +280,41 @@ class ConstantOrientationWorkspace:
     limits: ReachLimits
     columns_per_second: float
     seconds: float
-    params: Any  # the Params of the model
+    params: Params
     _problem: _Columns
 
     @property
     def points(self) -> np.ndarray:
+        """The reachable points of the grid, shape (m, 3), m."""
         i, j, k = np.nonzero(self.reachable)
         return np.column_stack([self.x[i], self.y[j], self.z[k]])
 
     def intervals(self, x: float, y: float) -> np.ndarray:
-        """The reachable z-intervals (k, 2) m of the vertical line through (x, y) m, within
-        ``bounds``, exact to rounding."""
+        """The reachable z-intervals of the vertical line through (x, y), exact to rounding.
+
+        Parameters
+        ----------
+        x, y : float
+            The line's position, m.
+
+        Returns
+        -------
+        numpy.ndarray, shape (k, 2)
+            The intervals [z_low, z_high] (m), within ``bounds``, lowest first.
+
+        Raises
+        ------
+        ArgumentError
+            If x or y is not a finite number.
+        """
         x, y = real_number("x", x), real_number("y", y)
         if not (math.isfinite(x) and math.isfinite(y)):
             raise ArgumentError("x", f"x and y must be finite, got {x}, {y}")
         return self._problem.intervals(np.array([x]), np.array([y]))[0]
 
     def summary(self) -> dict[str, Any]:
+        """The JSON-ready record: volume, error, method, bounds, resolution, limits, speed and the
+        number of reachable points."""
         return {
             "kind": "constant_orientation",
             "orientation_rad": self.orientation.tolist(),
@@ -212,20 +330,54 @@ class ConstantOrientationWorkspace:
         }
 
     def tables(self) -> dict[str, tuple[tuple[str, ...], Any]]:
-        """{"": (header, rows)}: the reachable points."""
+        """The table of the result, as ``io.results`` writes it.
+
+        Returns
+        -------
+        dict
+            ``{"": (header, rows)}``: the reachable points (x_m, y_m, z_m).
+        """
         return {"": (("x_m", "y_m", "z_m"), self.points.tolist())}
 
 
 def constant_orientation(
-    model: Model, orientation=(0.0, 0.0, 0.0), resolution: int = 80, bounds=None
+    model: Model,
+    orientation: ArrayLike = (0.0, 0.0, 0.0),
+    resolution: int = 80,
+    bounds: ArrayLike | None = None,
 ) -> ConstantOrientationWorkspace:
-    """The positions of the platform centre reachable at ``orientation`` (alpha, beta, gamma)
-    rad, within ``bounds`` ((3, 2) m, [[x_min, x_max], [y_min, y_max], [z_min, z_max]]; by
-    default a box found by a coarse scan that holds every reachable column).
+    """The positions of the platform centre reachable at a fixed orientation.
 
+    Parameters
+    ----------
+    model : Model
+        The model.
+    orientation : array_like, shape (3,), optional
+        (alpha, beta, gamma), rad; ``|beta|`` at most BETA_LIMIT.  Default zero.
+    resolution : int, optional
+        Cells per axis, 2 to 2000 (default 80).
+    bounds : array_like, shape (3, 2), optional
+        The box, [[x_min, x_max], [y_min, y_max], [z_min, z_max]] m; by default a box found by
+        a coarse scan (SCAN_RESOLUTION columns per axis) that holds every reachable column.
+
+    Returns
+    -------
+    ConstantOrientationWorkspace
+        The volume, its error, and the grid of ``reachable`` points (``resolution`` cells per
+        axis).
+
+    Raises
+    ------
+    ArgumentError
+        For bad arguments, or where no position is reachable at ``orientation``.
+
+    Notes
+    -----
     The volume is the midpoint rule over a 2 ``resolution`` x 2 ``resolution`` grid of exact
-    column lengths, its error the change from the ``resolution`` x ``resolution`` grid; the
-    grid of ``reachable`` points has ``resolution`` cells per axis."""
+    column lengths, averaged over fixed random shifts of that grid (SHIFTS, each an unbiased
+    estimate); its error is the larger of 3 standard errors of that mean and its change from
+    the unshifted ``resolution`` x ``resolution`` grid (halving).
+    """
     t0 = time.perf_counter()
     _check_model(model)
     orientation = _angles("orientation", orientation)
@@ -233,24 +385,25 @@ def constant_orientation(
     lim = limits(model)
     if bounds is not None:
         box = _bounds(bounds, "m")
-        problem = _Columns(model, orientation, lim, tuple(box[2]))
+        problem = _Columns(model, orientation, lim, (box[2, 0], box[2, 1]))
     else:
         problem = _Columns(model, orientation, lim, (0.0, 0.0))
-        box = problem.box()
-        if box is None:
+        balls = problem.box()
+        if balls is None:
             raise ArgumentError(
                 "orientation",
                 f"orientation {orientation.tolist()} rad: no position is reachable (the leg "
                 "length limits' balls do not meet above the base)",
             )
-        problem.z_range = tuple(box[2])
-        box = _scanned_box(problem, box)
-        if box is None:
+        problem.z_range = (balls[2, 0], balls[2, 1])
+        scanned = _scanned_box(problem, balls)
+        if scanned is None:
             raise ArgumentError(
                 "orientation",
                 f"orientation {orientation.tolist()} rad: no position is reachable "
                 f"(a {SCAN_RESOLUTION} x {SCAN_RESOLUTION} scan found no reachable column)",
             )
+        box = scanned
     xs, ys = _centres(box[0], resolution), _centres(box[1], resolution)
     column_length = _column_lengths(problem, xs, ys)
     coarse = column_length.sum() * (xs[1] - xs[0]) * (ys[1] - ys[0])
@@ -297,13 +450,13 @@ def constant_orientation(
     )
 
 
-def _column_lengths(problem, x, y):
+def _column_lengths(problem: _Columns, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """The exact reachable lengths (len(x), len(y)) m of the columns on the grid x by y."""
     X, Y = np.meshgrid(x, y, indexing="ij")
     return problem.lengths(X.ravel(), Y.ravel()).reshape(len(x), len(y))
 
 
-def _shifted_volume(problem, box, n, shift):
+def _shifted_volume(problem: _Columns, box: np.ndarray, n: int, shift: np.ndarray) -> float:
     """The midpoint rule over (x, y) of the column lengths with the n x n grid of ``box``
     moved by ``shift`` (2,) cells, points outside the box counting zero: an unbiased estimate
     of the volume when the shift is uniform in [-1/2, 1/2)^2."""
@@ -314,10 +467,10 @@ def _shifted_volume(problem, box, n, shift):
         c = lo + (np.arange(-1, n + 1) + 0.5 + shift[axis]) * h
         axes.append((c[(c >= lo) & (c < hi)], h))
     (x, hx), (y, hy) = axes
-    return _column_lengths(problem, x, y).sum() * hx * hy
+    return float(_column_lengths(problem, x, y).sum() * hx * hy)
 
 
-def _scanned_box(problem, box):
+def _scanned_box(problem: _Columns, box: np.ndarray) -> np.ndarray | None:
     """The part of ``box`` (3, 2) that holds the reachable columns of a coarse scan, widened by
     two scan cells in x and y (clipped to ``box``), and the z-range of their intervals widened
     by 2 %; None if the scan finds none."""
@@ -345,7 +498,13 @@ def _scanned_box(problem, box):
 class _Columns:
     """The exact reachable length of vertical lines at one orientation."""
 
-    def __init__(self, model, orientation, lim, z_range):
+    def __init__(
+        self,
+        model: Model,
+        orientation: np.ndarray,
+        lim: ReachLimits,
+        z_range: tuple[float, float],
+    ) -> None:
         self.model, self.orientation, self.lim = model, orientation, lim
         p = model.params
         R = rotation_matrices(orientation[None])[0]
@@ -353,15 +512,15 @@ class _Columns:
         self.normal = R[:, 2]  # platform normal R e_z
         self.z_range = z_range
 
-    def box(self):
-        """The box of the intersection of the six balls |P - c_i| <= l_max (3, 2) m, z above
+    def box(self) -> np.ndarray | None:
+        """The box (3, 2) m of the intersection of the six balls ``|P - c_i| <= l_max``, z above
         the floor; None if empty."""
         c, r = self.centres, self.lim.leg_max
         lo, hi = (c - r[:, None]).max(axis=0), (c + r[:, None]).min(axis=0)
         lo[2] = max(lo[2], self.lim.floor)
         return np.column_stack([lo, hi]) if np.all(lo < hi) else None
 
-    def _segments(self, x, y):
+    def _segments(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """For columns (x, y) (n,) m: the sorted ends of their pieces (n, K) m, and which pieces
         are reachable (n, K - 1).  The ends are every root of every constraint along the line,
         so each constraint holds on a whole piece or nowhere in it: its middle decides."""
@@ -377,7 +536,7 @@ class _Columns:
             hi = np.minimum((cz + outer).min(axis=1), z1)
         live = lo < hi
         lo, hi = np.where(live, lo, z0), np.where(live, hi, z0)
-        ends = [cz - inner, cz + inner, cz - outer, cz + outer]
+        roots = [cz - inner, cz + inner, cz - outer, cz + outer]
         if lim.limits_joints:
             k = math.cos(lim.joint_angle)
             for m in (
@@ -385,11 +544,11 @@ class _Columns:
                 self.normal,
             ):  # the base and platform joints' cones
                 a = dx * m[0] + dy * m[1]
-                ends += [
+                roots += [
                     cz + t
                     for t in _quadratic_roots(m[2] ** 2 - k * k, a * m[2], a * a - k * k * rho2)
                 ]
-        ends = np.concatenate([lo[:, None], hi[:, None]] + ends, axis=1)
+        ends = np.concatenate([lo[:, None], hi[:, None]] + roots, axis=1)
         ends = np.sort(
             np.clip(np.where(np.isnan(ends), lo[:, None], ends), lo[:, None], hi[:, None]), axis=1
         )
@@ -403,7 +562,7 @@ class _Columns:
             inside[i, j] = reachable(self.model, poses, self.lim)
         return ends, inside
 
-    def lengths(self, x, y):
+    def lengths(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """The reachable length (n,) m of each column (x, y) (n,) m."""
         out = np.empty(len(x))
         step = max(1, CHUNK // 64)
@@ -412,12 +571,12 @@ class _Columns:
             out[s : s + step] = (np.diff(ends, axis=1) * inside).sum(axis=1)
         return out
 
-    def intervals(self, x, y):
+    def intervals(self, x: np.ndarray, y: np.ndarray) -> list[np.ndarray]:
         """The reachable z-intervals of each column: a list of (k, 2) arrays, m."""
         ends, inside = self._segments(x, y)
         result = []
         for e, ok in zip(ends, inside, strict=True):
-            runs = []
+            runs: list[list[float]] = []
             for j in np.flatnonzero(ok):
                 if runs and runs[-1][1] == e[j]:
                     runs[-1][1] = e[j + 1]
@@ -427,7 +586,9 @@ class _Columns:
         return result
 
 
-def _quadratic_roots(A, B, C):
+def _quadratic_roots(
+    A: np.ndarray | float, B: np.ndarray, C: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """The real roots (two arrays, NaN where none) of A t^2 + 2 B t + C = 0, stable also for
     A = 0 (one root)."""
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -442,11 +603,32 @@ def _quadratic_roots(A, B, C):
 # -- orientation --------------------------------------------------------------------------
 @dataclass(frozen=True)
 class OrientationWorkspace:
-    """Orientations (alpha, beta, gamma) reachable with the platform centre at ``position`` (m).
+    """Orientations (alpha, beta, gamma) reachable with the platform centre at ``position``.
 
-    ``volume``, ``volume_error`` rad^3 of the Euler-angle set; ``bounds`` (3, 2) rad, the box
-    it is taken in; ``alpha``, ``beta``, ``gamma`` (n,) rad, the centres of the grid's cells;
-    ``reachable`` (n, n, n) bool indexed [alpha, beta, gamma]; ``points`` (m, 3) rad.
+    Parameters
+    ----------
+    position : numpy.ndarray, shape (3,)
+        The platform centre, m.
+    volume, volume_error : float
+        The reachable volume and its error estimate, rad^3 of the Euler-angle set.
+    method : str
+        How the volume and its error were computed, in words.
+    bounds : numpy.ndarray, shape (3, 2)
+        The box the volume is taken in, rad.
+    resolution : int
+        n, the cells per axis of the grid.
+    alpha, beta, gamma : numpy.ndarray, shape (n,)
+        The centres of the grid's cells, rad.
+    reachable : numpy.ndarray of bool, shape (n, n, n)
+        Which centres are reachable, indexed [alpha, beta, gamma].
+    limits : ReachLimits
+        The limits that make a pose reachable.
+    poses_per_second : float
+        The speed of the grids' poses (poses/s).
+    seconds : float
+        The time the whole computation took (s).
+    params : Params
+        The Params of the model.
     """
 
     position: np.ndarray
@@ -462,14 +644,17 @@ class OrientationWorkspace:
     limits: ReachLimits
     poses_per_second: float
     seconds: float
-    params: Any  # the Params of the model
+    params: Params
 
     @property
     def points(self) -> np.ndarray:
+        """The reachable orientations of the grid, shape (m, 3), rad."""
         i, j, k = np.nonzero(self.reachable)
         return np.column_stack([self.alpha[i], self.beta[j], self.gamma[k]])
 
     def summary(self) -> dict[str, Any]:
+        """The JSON-ready record: volume, error, method, bounds, resolution, limits, speed and the
+        number of reachable points."""
         return {
             "kind": "orientation",
             "position_m": self.position.tolist(),
@@ -485,7 +670,14 @@ class OrientationWorkspace:
         }
 
     def tables(self) -> dict[str, tuple[tuple[str, ...], Any]]:
-        """{"": (header, rows)}: the reachable orientations."""
+        """The table of the result, as ``io.results`` writes it.
+
+        Returns
+        -------
+        dict
+            ``{"": (header, rows)}``: the reachable orientations (alpha_rad, beta_rad,
+            gamma_rad).
+        """
         return {"": (("alpha_rad", "beta_rad", "gamma_rad"), self.points.tolist())}
 
 
@@ -496,14 +688,44 @@ ORIENTATION_SCAN_BOX = np.array(
 
 
 def orientation(
-    model: Model, position=None, resolution: int = 40, bounds=None
+    model: Model,
+    position: ArrayLike | None = None,
+    resolution: int = 40,
+    bounds: ArrayLike | None = None,
 ) -> OrientationWorkspace:
-    """The orientations (alpha, beta, gamma) rad reachable at ``position`` (3,) m (default:
-    home), within ``bounds`` ((3, 2) rad, |beta| <= 89 deg; by default the part of
-    ``ORIENTATION_SCAN_BOX`` that a coarse scan finds reachable, widened by two scan cells).
+    """The orientations (alpha, beta, gamma) reachable at a fixed position.
 
-    The volume counts the reachable centres of a ``resolution``^3 grid, averaged over fixed
-    random shifts of the grid; ``reachable`` is the unshifted grid."""
+    Parameters
+    ----------
+    model : Model
+        The model.
+    position : array_like, shape (3,), optional
+        The platform centre, m; default home.
+    resolution : int, optional
+        Cells per axis, 2 to 400 (default 40).
+    bounds : array_like, shape (3, 2), optional
+        The box, rad, ``|beta| <= 89 deg`` (BETA_LIMIT); by default the part of
+        ``ORIENTATION_SCAN_BOX`` that a coarse scan (SCAN_RESOLUTION per axis) finds reachable,
+        widened by two scan cells.
+
+    Returns
+    -------
+    OrientationWorkspace
+        The volume (rad^3), its error, and the unshifted grid of ``reachable`` orientations.
+
+    Raises
+    ------
+    ArgumentError
+        For bad arguments, a position not above the base joints, or where no orientation is
+        reachable.
+
+    Notes
+    -----
+    The volume counts the reachable centres of a grid of ``resolution**3`` cells times the cell's volume,
+    averaged over fixed random shifts of the grid (SHIFTS3, each an unbiased estimate); its
+    error is the larger of 3 standard errors of that mean and its change from the unshifted
+    grid.
+    """
     t0 = time.perf_counter()
     _check_model(model)
     position = (
@@ -545,15 +767,15 @@ def orientation(
     axes = [_centres(box[k], resolution) for k in range(3)]
     mask = _reachable_grid(model, position, axes, lim)
     cell = np.prod((box[:, 1] - box[:, 0]) / resolution)
-    shifted = []
+    counts = []
     for shift in SHIFTS3:
         h = (box[:, 1] - box[:, 0]) / resolution
         grid = [
             box[k, 0] + (np.arange(-1, resolution + 1) + 0.5 + shift[k]) * h[k] for k in range(3)
         ]
         grid = [g[(g >= box[k, 0]) & (g < box[k, 1])] for k, g in enumerate(grid)]
-        shifted.append(_reachable_grid(model, position, grid, lim).sum() * cell)
-    shifted = np.array(shifted)
+        counts.append(_reachable_grid(model, position, grid, lim).sum() * cell)
+    shifted = np.array(counts)
     volume = shifted.mean()
     standard_error = shifted.std(ddof=1) / math.sqrt(len(shifted))
     poses = resolution**3 * (1 + len(SHIFTS3))
@@ -574,7 +796,9 @@ def orientation(
         method,
         box,
         resolution,
-        *axes,
+        axes[0],
+        axes[1],
+        axes[2],
         mask,
         lim,
         poses / (time.perf_counter() - t1),
@@ -583,8 +807,11 @@ def orientation(
     )
 
 
-def _reachable_grid(model, position, axes, lim):
-    """reachable at every orientation of the grid axes[0] x axes[1] x axes[2] rad, at ``position``."""
+def _reachable_grid(
+    model: Model, position: np.ndarray, axes: Sequence[np.ndarray], lim: ReachLimits
+) -> np.ndarray:
+    """``reachable`` at every orientation of the grid axes[0] x axes[1] x axes[2] rad, at
+    ``position``."""
     shape = tuple(len(a) for a in axes)
     poses = np.empty(shape + (6,))
     poses[..., :3] = position
@@ -593,14 +820,16 @@ def _reachable_grid(model, position, axes, lim):
 
 
 # -- helpers --------------------------------------------------------------------------------
-def _check_model(model):
+def _check_model(model: Any) -> None:
+    """ArgumentError unless ``model`` is a Model."""
     if not isinstance(model, Model):
         raise ArgumentError(
             "model", f"model must be a stewart_sim.Model, got {type(model).__name__}"
         )
 
 
-def _poses(poses):
+def _poses(poses: ArrayLike) -> np.ndarray:
+    """``poses`` as a float array (n, 6), checked to be finite."""
     x = real_array("poses", poses)
     if x.ndim != 2 or x.shape[1] != 6:
         raise ArgumentError("poses", f"poses must have shape (n, 6), got {x.shape}")
@@ -609,7 +838,8 @@ def _poses(poses):
     return x
 
 
-def _angles(name, value):
+def _angles(name: str, value: ArrayLike) -> np.ndarray:
+    """``value`` as three Euler angles (3,) rad, ``|beta|`` at most BETA_LIMIT."""
     angles = vector(name, value, 3)
     if abs(angles[1]) > BETA_LIMIT:
         raise ArgumentError(
@@ -621,7 +851,8 @@ def _angles(name, value):
     return angles
 
 
-def _bounds(bounds, unit, name="bounds"):
+def _bounds(bounds: ArrayLike, unit: str, name: str = "bounds") -> np.ndarray:
+    """``bounds`` as a finite (3, 2) array of [min, max] rows with min < max (``unit``)."""
     box = real_array(name, bounds)
     if box.shape != (3, 2):
         raise ArgumentError(
@@ -637,7 +868,7 @@ def _bounds(bounds, unit, name="bounds"):
     return box
 
 
-def _centres(interval, n):
+def _centres(interval: Sequence[float] | np.ndarray, n: int) -> np.ndarray:
     """The centres of n equal cells of [lo, hi]."""
     lo, hi = interval
     return lo + (np.arange(n) + 0.5) * ((hi - lo) / n)
@@ -646,18 +877,42 @@ def _centres(interval, n):
 # -- conditioning map -----------------------------------------------------------------------
 @dataclass(frozen=True)
 class ConditioningMap:
-    """``Model.conditioning`` over a plane of poses.
+    """``Model.conditioning`` over a plane of poses (``conditioning_map``).
 
-    ``u``, ``v`` (n,) the plane's two coordinates (m or rad, ``axes`` names them);
-    ``condition`` (n, n) indexed [u, v]: the scaled condition number where ``reachable``, NaN
-    (the mask) where not; inf where the scaled Jacobian is singular to working precision.
+    Parameters
+    ----------
+    plane : str
+        The plane, a key of ``PLANES``.
+    center : numpy.ndarray, shape (6,)
+        The pose at the middle of the map (m, rad).
+    extent : numpy.ndarray, shape (2,)
+        The half-widths of the map along its two coordinates (m or rad).
+    resolution : int
+        n, the points per axis.
+    axes : tuple of (int, int)
+        The indices of the plane's two pose coordinates (``PLANES[plane]``).
+    u, v : numpy.ndarray, shape (n,)
+        The plane's two coordinates (m or rad, ``axes`` names them).
+    reachable : numpy.ndarray of bool, shape (n, n)
+        Which poses are reachable, indexed [u, v].
+    condition : numpy.ndarray, shape (n, n)
+        Indexed [u, v]: the scaled condition number where ``reachable``, NaN (the mask) where
+        not; inf where the scaled Jacobian is singular to working precision.
+    limits : ReachLimits
+        The limits that make a pose reachable.
+    poses_per_second : float
+        The speed of the map (poses/s).
+    seconds : float
+        The time the map took (s).
+    params : Params
+        The Params of the model.
     """
 
     plane: str
     center: np.ndarray
     extent: np.ndarray
     resolution: int
-    axes: tuple
+    axes: tuple[int, int]
     u: np.ndarray
     v: np.ndarray
     reachable: np.ndarray
@@ -665,13 +920,16 @@ class ConditioningMap:
     limits: ReachLimits
     poses_per_second: float
     seconds: float
-    params: Any  # the Params of the model
+    params: Params
 
     def poses(self) -> np.ndarray:
-        """The poses (n, n, 6) of the grid."""
+        """The poses of the grid, shape (n, n, 6) indexed [u, v] (m, rad)."""
         return _plane_poses(self.center, self.axes, self.u, self.v)
 
     def summary(self) -> dict[str, Any]:
+        """The JSON-ready record: plane, centre, extent, resolution, limits, the number of
+        reachable poses, the least and largest finite condition number (None where there is
+        none) and speed."""
         values = self.condition[self.reachable & np.isfinite(self.condition)]
         return {
             "kind": "conditioning_map",
@@ -688,7 +946,14 @@ class ConditioningMap:
         }
 
     def tables(self) -> dict[str, tuple[tuple[str, ...], Any]]:
-        """{"": (header, rows)}: the grid, reachability and condition number of every pose."""
+        """The table of the result, as ``io.results`` writes it.
+
+        Returns
+        -------
+        dict
+            ``{"": (header, rows)}``: the plane's two coordinates, reachability (1.0 or 0.0) and
+            condition number of every pose of the grid.
+        """
         U, V = np.meshgrid(self.u, self.v, indexing="ij")
         names = [f"{COORDINATES[k]}_{UNITS[k]}" for k in self.axes]
         return {
@@ -707,12 +972,38 @@ class ConditioningMap:
 
 
 def conditioning_map(
-    model: Model, plane: str = "xy", center=None, extent=None, resolution: int = 101
+    model: Model,
+    plane: Plane = "xy",
+    center: ArrayLike | None = None,
+    extent: ArrayLike | None = None,
+    resolution: int = 101,
 ) -> ConditioningMap:
-    """``Model.conditioning`` on a ``resolution`` x ``resolution`` grid of poses: ``center``
-    (6,) (default home) with the two coordinates of ``plane`` (a key of ``PLANES``) varied by
-    +-``extent`` (a number or (2,), m for positions, rad for angles; default 2 leg_travel, or
-    0.5 rad).  Unreachable poses are masked (NaN, ``reachable`` False)."""
+    """``Model.conditioning`` on a ``resolution`` x ``resolution`` grid of poses in a plane.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    plane : {"xy", "xz", "yz", "alpha-beta", "alpha-gamma", "beta-gamma"}, optional
+        The two coordinates varied (a key of ``PLANES``); default "xy".
+    center : array_like, shape (6,), optional
+        The pose at the middle (m, rad); default home.
+    extent : float or array_like, shape (2,), optional
+        The two coordinates are varied by +-``extent`` (m for positions, rad for angles);
+        default 2 leg_travel for a position, 0.5 rad for an angle.
+    resolution : int, optional
+        Points per axis, 2 to 2000 (default 101).
+
+    Returns
+    -------
+    ConditioningMap
+        The map; unreachable poses are masked (NaN, ``reachable`` False).
+
+    Raises
+    ------
+    ArgumentError
+        For bad arguments, or a map whose ``|beta|`` would exceed BETA_LIMIT.
+    """
     t0 = time.perf_counter()
     _check_model(model)
     if not isinstance(plane, str) or plane not in PLANES:
@@ -721,15 +1012,17 @@ def conditioning_map(
     center = model.params.home_pose.copy() if center is None else vector("center", center, 6)
     if extent is None:
         extent = [2 * model.params.leg_travel if k < 3 else 0.5 for k in axes]
-    extent = real_array("extent", extent)
-    extent = np.broadcast_to(extent, (2,)).copy() if extent.shape in ((), (1,), (2,)) else None
-    if extent is None or not (np.isfinite(extent).all() and (extent > 0).all()):
+    given = real_array("extent", extent)
+    half: np.ndarray | None = (
+        np.broadcast_to(given, (2,)).copy() if given.shape in ((), (1,), (2,)) else None
+    )
+    if half is None or not (np.isfinite(half).all() and (half > 0).all()):
         raise ArgumentError(
             "extent", "extent must be a positive number or two positive numbers (m or rad)"
         )
     resolution = count(resolution, "resolution", minimum=2, maximum=2000)
-    for k, e in zip(axes, extent, strict=True):
-        if k == 4 and abs(center[4]) + e > BETA_LIMIT:
+    for axis, e in zip(axes, half, strict=True):
+        if axis == 4 and abs(center[4]) + e > BETA_LIMIT:
             raise ArgumentError(
                 "extent",
                 f"extent: beta would reach {abs(center[4]) + e:.4g} rad, beyond {BETA_LIMIT:.4g} "
@@ -741,8 +1034,8 @@ def conditioning_map(
             "center", f"center: |beta| must be at most {BETA_LIMIT:.4g} rad (89 deg)"
         )
     lim = limits(model)
-    u = np.linspace(center[axes[0]] - extent[0], center[axes[0]] + extent[0], resolution)
-    v = np.linspace(center[axes[1]] - extent[1], center[axes[1]] + extent[1], resolution)
+    u = np.linspace(center[axes[0]] - half[0], center[axes[0]] + half[0], resolution)
+    v = np.linspace(center[axes[1]] - half[1], center[axes[1]] + half[1], resolution)
     poses = _plane_poses(center, axes, u, v).reshape(-1, 6)
     ok = reachable(model, poses, lim)
     condition = np.full(len(poses), np.nan)
@@ -756,7 +1049,7 @@ def conditioning_map(
     return ConditioningMap(
         plane,
         center,
-        extent,
+        half,
         resolution,
         axes,
         u,
@@ -770,7 +1063,10 @@ def conditioning_map(
     )
 
 
-def _plane_poses(center, axes, u, v):
+def _plane_poses(
+    center: np.ndarray, axes: tuple[int, int], u: np.ndarray, v: np.ndarray
+) -> np.ndarray:
+    """The poses (len(u), len(v), 6): ``center`` with coordinates ``axes`` set to u by v."""
     poses = np.empty((len(u), len(v), 6))
     poses[:] = center
     poses[..., axes[0]], poses[..., axes[1]] = np.meshgrid(u, v, indexing="ij")

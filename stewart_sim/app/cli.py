@@ -1,14 +1,19 @@
 """stewart-sim: the paper's experiments, TOML-described runs, and the derivation.
 
+Usage::
+
     stewart-sim experiments [1|2|3|all ...] [--out DIR] [--omega W] [--dt S] [--electrical E]
-                            [--legs L] [--measured N=FILE ...] [--record-every K] [--controller C ...]
+                            [--legs L] [--measured N=FILE ...] [--record-every K]
+                            [--controller C ...]
     stewart-sim simulate CONFIG.toml [--out DIR]
     stewart-sim workspace|size|linearize|forward-kinematics CONFIG.toml [--out DIR]
     stewart-sim identify RECORD.csv --fit NAME[,NAME...] [--config RUN.toml] [--out DIR]
-    stewart-sim animate RESULT.npz [--out FILE.gif|.mp4|.html] [--fps N] [--speed X] [--simulation NAME]
+    stewart-sim animate RESULT.npz [--out FILE.gif|.mp4|.html] [--fps N] [--speed X]
+                        [--simulation NAME]
     stewart-sim export mjcf [--config RUN.toml] --out FILE.xml
     stewart-sim sweep CONFIG.toml [--scheduler ADDRESS] [--workers N] [--chunk-size N] [--out DIR]
-    stewart-sim example-config [NAME] [--copy DIR]   # print an example TOML (examples/), or copy them all
+    stewart-sim example-config [NAME] [--copy DIR]   # print an example TOML (examples/), or
+                                                     # copy them all
     stewart-sim derive [...]            # python -m stewart_sim.derive [...]
     stewart-sim check-generated [...]   # python -m stewart_sim.derive --check [...]
 
@@ -25,6 +30,7 @@ import math
 import subprocess
 import sys
 import warnings
+from collections.abc import Callable, Iterable
 from importlib import resources
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -54,23 +60,28 @@ except PackageNotFoundError:  # a source tree that is not installed
     __version__ = "0+unknown"
 
 PASSTHROUGH = {"derive": [], "check-generated": ["--check"]}
+"""The commands run as ``python -m stewart_sim.derive``, with the arguments they add."""
 EXPERIMENT_NUMBERS = ("1", "2", "3")
+"""The experiments the ``experiments`` command takes (besides "all")."""
 
 
 class UsageError(StewartError):
     """Bad input from the user: reported as one line on stderr, exit code 2."""
 
 
-def _log(line):
+def _log(line: str) -> None:
+    """Print a line on stderr."""
     print(line, file=sys.stderr, flush=True)
 
 
-def _wrote(paths):
+def _wrote(paths: Iterable[Any]) -> None:
+    """Say on stderr which files were written."""
     _log("wrote " + ", ".join(str(p) for p in paths))
 
 
 # -- argument types ---------------------------------------------------------------------
-def _experiment_argument(text):
+def _experiment_argument(text: str) -> str:
+    """An argparse type: an experiment number or "all"."""
     if text != "all" and text not in EXPERIMENT_NUMBERS:
         raise argparse.ArgumentTypeError(
             f"unknown experiment {text!r}; choose from {', '.join(EXPERIMENT_NUMBERS)} or all"
@@ -78,7 +89,8 @@ def _experiment_argument(text):
     return text
 
 
-def _measured_argument(text):
+def _measured_argument(text: str) -> tuple[int, Path]:
+    """An argparse type: N=FILE, the measured lengths of experiment N."""
     number, sep, path = text.partition("=")
     if not sep or not path or number.strip() not in EXPERIMENT_NUMBERS:
         raise argparse.ArgumentTypeError(
@@ -87,7 +99,8 @@ def _measured_argument(text):
     return int(number), Path(path)
 
 
-def _omega_argument(text):
+def _omega_argument(text: str) -> float:
+    """An argparse type: a positive number of rad/s, or "pi"."""
     try:
         value = math.pi if text.strip().lower() == "pi" else float(text)
     except ValueError:
@@ -99,10 +112,11 @@ def _omega_argument(text):
     return value
 
 
-def _positive(kind, noun):
+def _positive(kind: type[int] | type[float], noun: str) -> Callable[[str], Any]:
     """An argparse type: a positive finite ``kind`` (int or float)."""
 
-    def parse(text):
+    def parse(text: str) -> Any:
+        """``text`` as a positive finite ``kind``; ArgumentTypeError otherwise."""
         try:
             value = kind(text)
         except ValueError:
@@ -120,10 +134,11 @@ _positive_float = _positive(float, "number")
 
 # -- commands ---------------------------------------------------------------------------
 def command_experiments(args: argparse.Namespace) -> int:
+    """``stewart-sim experiments``: run, print the tables, say what was written; exit code."""
     numbers = sorted(
         {int(n) for w in args.which for n in (EXPERIMENT_NUMBERS if w == "all" else [w])}
     )
-    measured = {}
+    measured: dict[int, tuple[Any, Any]] = {}
     for n, path in args.measured:
         try:
             t, lengths = read_measured_csv(path)
@@ -167,6 +182,7 @@ def command_experiments(args: argparse.Namespace) -> int:
 
 
 def command_simulate(args: argparse.Namespace) -> int:
+    """``stewart-sim simulate``: run a TOML file, print its cost and final lengths; exit code."""
     try:
         config = load_config(args.config)
     except ConfigError as e:
@@ -193,14 +209,18 @@ def command_simulate(args: argparse.Namespace) -> int:
 
 ANALYSES = {
     "workspace": "reachable positions or orientations, or a conditioning map ([workspace])",
-    "size": "inverse dynamics of [trajectory] through the actuators, and a sizing report ([sizing])",
+    "size": (
+        "inverse dynamics of [trajectory] through the actuators, and a sizing report ([sizing])"
+    ),
     "linearize": "the machine linearized at a static hold: modes and Bode plots ([linearize])",
     "forward-kinematics": "poses from a file of leg lengths ([forward_kinematics])",
 }
-"""Analysis commands (app.commands.COMMANDS) and what each does (for --help without importing them)."""
+"""Analysis commands (app.commands.COMMANDS) and what each does (for --help without importing
+them)."""
 
 
 def command_analysis(args: argparse.Namespace) -> int:
+    """An analysis command of ``COMMANDS``: run it, print its summary; exit code."""
     try:
         config = load_config(args.config)
         outcome = COMMANDS[args.command][0](config, args.out)
@@ -215,7 +235,8 @@ def command_analysis(args: argparse.Namespace) -> int:
 
 
 def _examples() -> dict[str, Any]:
-    """{name: file} of the shipped example files (TOML run files, the CSV they read, the notebook)."""
+    """{name: file} of the shipped example files (TOML run files, the CSV they read, the
+    notebook)."""
     folder = resources.files("stewart_sim.examples")
     return {
         f.name: f
@@ -225,6 +246,7 @@ def _examples() -> dict[str, Any]:
 
 
 def command_identify(args: argparse.Namespace) -> int:
+    """``stewart-sim identify``: fit, print the summary; exit code."""
     try:
         outcome = run_identify(args.record, args.fit, config_path=args.config, out=args.out)
     except (ConfigError, ArgumentError, OSError) as e:
@@ -236,6 +258,7 @@ def command_identify(args: argparse.Namespace) -> int:
 
 
 def command_sweep(args: argparse.Namespace) -> int:
+    """``stewart-sim sweep``: run the sweep, print its summary; exit code."""
     try:
         outcome = run_sweep(
             args.config,
@@ -253,6 +276,7 @@ def command_sweep(args: argparse.Namespace) -> int:
 
 
 def command_animate(args: argparse.Namespace) -> int:
+    """``stewart-sim animate``: write the animation of a run's NPZ; exit code."""
     try:
         path = animate_file(
             args.result, simulation=args.simulation, out=args.out, fps=args.fps, speed=args.speed
@@ -268,6 +292,7 @@ def command_animate(args: argparse.Namespace) -> int:
 
 
 def command_export(args: argparse.Namespace) -> int:
+    """``stewart-sim export mjcf``: write the machine's MJCF; exit code."""
     try:
         model = (
             load_config(args.config).machine.model
@@ -293,6 +318,7 @@ def command_export(args: argparse.Namespace) -> int:
 
 
 def command_example_config(args: argparse.Namespace) -> int:
+    """``stewart-sim example-config``: print an example TOML, or copy them all; exit code."""
     examples = _examples()
     if args.copy is not None:
         folder = Path(args.copy)
@@ -321,7 +347,9 @@ def run_derive(command: str, rest: list[str]) -> int:
     )
 
 
-def _figure_arguments(parser: argparse.ArgumentParser, formats: Any, dpi: Any) -> None:
+def _figure_arguments(
+    parser: argparse.ArgumentParser, formats: tuple[str, ...] | None, dpi: int | None
+) -> None:
     """--figure-format and --dpi, with the given defaults (None: the TOML's)."""
     parser.add_argument(
         "--figure-format",
@@ -340,6 +368,14 @@ def _figure_arguments(parser: argparse.ArgumentParser, formats: Any, dpi: Any) -
 
 # -- main -------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
+    """The parser of the stewart-sim command.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Its sub-commands (each with ``run``, the function of the parsed arguments that runs it
+        and returns the exit code), ``--version`` and ``--traceback``.
+    """
     model_based = ("computed-torque", "passivity", "feedforward-pd")
 
     parser = argparse.ArgumentParser(
@@ -577,7 +613,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The stewart-sim command; returns the exit code."""
+    """The stewart-sim command.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit code: 0 success, 2 bad input (one line on stderr), 1 failure while running,
+        130 interrupted; derive and check-generated: that of ``python -m stewart_sim.derive``.
+    """
     argv = sys.argv[1:] if argv is None else list(argv)
     first = next((k for k, a in enumerate(argv) if not a.startswith("-")), None)
     if first is not None and argv[first] in PASSTHROUGH:
@@ -593,6 +641,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str]) -> int:
+    """Parse the arguments and run the command; its exit code, errors reported on stderr."""
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -5,7 +5,8 @@ Each reads the machine of the file ([model], [params]) and its own section (conf
 runs the analysis (``stewart_sim.analysis``: a result object), and writes the result's tables
 and summary (``io.results``) and its figure (``viz.figures``) into the output folder (default
 <[output] dir>/<command>), all together or not at all (io.files.RunFolder).  It returns an
-``AnalysisOutcome``.  A bad value of the section is a ConfigError naming the file and the key.
+``AnalysisOutcome``.  A bad value of the section is a ConfigError naming the file and the
+key::
 
     from stewart_sim.app import commands, config
     outcome = commands.run_workspace(config.load_config("examples/my_platform.toml"), out="ws")
@@ -15,6 +16,7 @@ and summary (``io.results``) and its figure (``viz.figures``) into the output fo
 from __future__ import annotations
 
 import math
+import os
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -33,7 +35,7 @@ from ..io.results import write_result
 from ..machine.machine import Machine
 from ..model.model import Model
 from ..presets import paper
-from ..viz.figures import figure_of, poses_figure
+from ..viz.figures import figure_of, identification_figure, poses_figure
 from ..viz.plots import save_png
 from .config import ANALYSIS_KEYS, Config, Section, load_config
 
@@ -51,6 +53,18 @@ __all__ = [
 
 @dataclass
 class AnalysisOutcome:
+    """What an analysis command ran and wrote.
+
+    Parameters
+    ----------
+    result : object
+        The analysis' result object (``stewart_sim.analysis``).
+    summary : list of str
+        Lines to print.
+    written : list of pathlib.Path
+        The files written.
+    """
+
     result: Any  # the analysis' result object
     summary: list[str]  # lines to print
     written: list[Path]  # paths
@@ -88,7 +102,7 @@ def _checked(section: Section, call: Callable[[], Any]) -> Any:
 
 def _save(
     config: Config,
-    out: Any,
+    out: str | os.PathLike[str] | None,
     command: str,
     result: Any,
     stem: str,
@@ -107,13 +121,33 @@ def _save(
 
 
 WORKSPACE_KINDS = ("constant-orientation", "orientation", "conditioning")
+"""The kinds of [workspace], by the analysis each runs."""
 
 
-def run_workspace(config: Config, out: Any = None) -> AnalysisOutcome:
-    """[workspace] kind = "constant-orientation" (orientation = [alpha, beta, gamma] rad,
-    resolution), "orientation" (position = [x, y, z] m, resolution) or "conditioning" (plane,
-    center = pose, extent, resolution): workspace.constant_orientation / orientation /
-    conditioning_map, saved as <stem>.csv/.json/.png."""
+def run_workspace(config: Config, out: str | os.PathLike[str] | None = None) -> AnalysisOutcome:
+    """The [workspace] of a run file, saved as <stem>.csv/.json/.png.
+
+    kind = "constant-orientation" (orientation = [alpha, beta, gamma] rad, resolution),
+    "orientation" (position = [x, y, z] m, resolution) or "conditioning" (plane, center = pose,
+    extent, resolution): workspace.constant_orientation / orientation / conditioning_map.
+
+    Parameters
+    ----------
+    config : Config
+        The run file: its machine and its section.
+    out : str or os.PathLike, optional
+        The folder (default <[output] dir>/workspace).
+
+    Returns
+    -------
+    AnalysisOutcome
+        The result, the lines to print and the files written.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file and the key of a bad value of the section.
+    """
     s = _section(config, "workspace")
     kind = s.get("kind", "string", "constant-orientation", WORKSPACE_KINDS)
     allowed = {
@@ -166,11 +200,31 @@ def run_workspace(config: Config, out: Any = None) -> AnalysisOutcome:
     return _save(config, out, "workspace", result, config.path.stem, summary)
 
 
-def run_sizing(config: Config, out: Any = None) -> AnalysisOutcome:
-    """[sizing] dt (s between samples, default 1e-3), duration (s, default the trajectory's end,
-    else 2 s), voltage_limit (V, default the controller's): the inverse dynamics of [trajectory]
-    through the actuators (sizing.inverse_dynamics_of) and its sizing report, saved as
-    <stem>.csv (the series), <stem>_sizing.csv (the table), .json and .png."""
+def run_sizing(config: Config, out: str | os.PathLike[str] | None = None) -> AnalysisOutcome:
+    """The [sizing] of a run file: the actuators along [trajectory].
+
+    dt (s between samples, default 1e-3), duration (s, default the trajectory's end, else 2 s),
+    voltage_limit (V, default the controller's): the inverse dynamics of [trajectory] through
+    the actuators (sizing.inverse_dynamics_of) and its sizing report, saved as <stem>.csv (the
+    series), <stem>_sizing.csv (the table), .json and .png.
+
+    Parameters
+    ----------
+    config : Config
+        The run file: its machine, its [trajectory] and its section.
+    out : str or os.PathLike, optional
+        The folder (default <[output] dir>/size).
+
+    Returns
+    -------
+    AnalysisOutcome
+        The report, its text and the files written.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file and the key of a bad value, or if there is no pose trajectory.
+    """
     s = _section(config, "sizing")
     if config.trajectory is None or not hasattr(config.trajectory, "evaluate"):
         raise ConfigError(
@@ -198,11 +252,31 @@ def run_sizing(config: Config, out: Any = None) -> AnalysisOutcome:
     return _save(config, out, "size", report, config.path.stem, [report.text()])
 
 
-def run_linearize(config: Config, out: Any = None) -> AnalysisOutcome:
-    """[linearize] pose (default home), f_min_hz, f_max_hz, n_frequencies (default 0.1 Hz to 10
-    kHz, 251): the machine linearized at the static hold of that pose, its modes and (with
-    python-control) its frequency response from voltages to leg lengths, saved as
-    <stem>_A.csv ... <stem>_modes.csv, <stem>_bode.csv, .json and .png."""
+def run_linearize(config: Config, out: str | os.PathLike[str] | None = None) -> AnalysisOutcome:
+    """The [linearize] of a run file: the machine linearized at a static hold.
+
+    pose (default home), f_min_hz, f_max_hz, n_frequencies (default 0.1 Hz to 10 kHz, 251): the
+    machine linearized at the static hold of that pose, its modes and (with python-control) its
+    frequency response from voltages to leg lengths, saved as <stem>_A.csv ...
+    <stem>_modes.csv, <stem>_bode.csv, .json and .png.
+
+    Parameters
+    ----------
+    config : Config
+        The run file: its machine and its section.
+    out : str or os.PathLike, optional
+        The folder (default <[output] dir>/linearize).
+
+    Returns
+    -------
+    AnalysisOutcome
+        The results, the modes as lines and the files written.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file and the key of a bad value of the section.
+    """
     s = _section(config, "linearize")
     machine = config.machine
     pose = _vector(s, "pose", 6, machine.model.params.home_pose)
@@ -228,10 +302,33 @@ def run_linearize(config: Config, out: Any = None) -> AnalysisOutcome:
     return _save(config, out, "linearize", results, config.path.stem, summary)
 
 
-def run_forward_kinematics(config: Config, out: Any = None) -> AnalysisOutcome:
-    """[forward_kinematics] file (leg lengths: a measured file, io.readers.read_measured_csv), x0
-    (the pose the first solve starts from, default home): the poses by Model.forward_kinematics,
-    saved as <stem>_poses.csv (t_s and the pose columns), <stem>_poses.json and .png."""
+def run_forward_kinematics(
+    config: Config, out: str | os.PathLike[str] | None = None
+) -> AnalysisOutcome:
+    """The [forward_kinematics] of a run file: the poses of a file of leg lengths.
+
+    file (leg lengths: a measured file, io.readers.read_measured_csv), x0 (the pose the first
+    solve starts from, default home): the poses by Model.forward_kinematics, saved as
+    <stem>_poses.csv (t_s and the pose columns), <stem>_poses.json and .png.
+
+    Parameters
+    ----------
+    config : Config
+        The run file: its machine and its section.
+    out : str or os.PathLike, optional
+        The folder (default <[output] dir>/forward-kinematics).
+
+    Returns
+    -------
+    AnalysisOutcome
+        The poses, the residual as a line and the files written.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file and the key: no file, a file that cannot be read, or poses that
+        cannot be found.
+    """
     s = _section(config, "forward_kinematics")
     if "file" not in s.table:
         raise s.error("file", "is missing: a CSV of leg lengths (t s, six legs in mm)")
@@ -267,13 +364,44 @@ def run_forward_kinematics(config: Config, out: Any = None) -> AnalysisOutcome:
 
 
 def run_identify(
-    record_path: Any, fit: Any, config_path: Any = None, out: Any = None, **options: Any
+    record_path: str | os.PathLike[str],
+    fit: str | list[str] | tuple[str, ...],
+    config_path: str | os.PathLike[str] | None = None,
+    out: str | os.PathLike[str] | None = None,
+    **options: Any,
 ) -> AnalysisOutcome:
     """The command ``stewart-sim identify RECORD.csv --fit NAME[,NAME...] [--config RUN.toml]
-    [--out DIR]``: the machine of the TOML file (default the paper's machine), the record
-    (io.readers.read_record_csv), ``analysis.identify`` with ``options``, saved into ``out``
-    (default <[output] dir of the file, else results>/identify) as identified.json,
-    identified_lengths.csv and identified.png.  Errors: ConfigError or ArgumentError naming the input."""
+    [--out DIR]``.
+
+    The machine of the TOML file (default the paper's machine), the record
+    (io.readers.read_record_csv), ``analysis.identify``, saved as identified.json,
+    identified_lengths.csv and identified.png.
+
+    Parameters
+    ----------
+    record_path : str or os.PathLike
+        The measured record (CSV).
+    fit : str or list of str
+        The Params fields to fit ("a,b" or names).
+    config_path : str or os.PathLike, optional
+        The TOML run file of the machine (default the paper's machine).
+    out : str or os.PathLike, optional
+        The folder (default <[output] dir of the file, else results>/identify).
+    **options
+        Further arguments of ``analysis.identify``.
+
+    Returns
+    -------
+    AnalysisOutcome
+        The identification, its summary lines and the files written.
+
+    Raises
+    ------
+    ConfigError
+        For a bad run file.
+    ArgumentError
+        Naming the input: a record that cannot be read, bad fit names or options.
+    """
     if config_path is not None:
         config = load_config(config_path)
         machine, default_out = config.machine, config.out / "identify"
@@ -293,11 +421,13 @@ def run_identify(
     folder = RunFolder(default_out if out is None else out)
     with folder:
         write_result(result, folder, "identified", command="identify", record=str(path))
-        save_png(figure_of(result), folder.path("identified.png"))
+        save_png(identification_figure(result), folder.path("identified.png"))
     return AnalysisOutcome(result, result.summary_lines(), [folder.final(n) for n in folder.names])
 
 
-COMMANDS: dict[str, tuple[Callable[[Config, Any], AnalysisOutcome], str]] = {
+COMMANDS: dict[
+    str, tuple[Callable[[Config, str | os.PathLike[str] | None], AnalysisOutcome], str]
+] = {
     "workspace": (
         run_workspace,
         "reachable positions or orientations, or a conditioning map ([workspace])",

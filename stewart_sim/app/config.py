@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import sys
+from collections.abc import Collection
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, TypedDict
 
 import numpy as np
 
@@ -28,17 +30,18 @@ from ..io.readers import read_voltage_csv
 from ..io.series import SERIES_WRITERS
 from ..machine.actuators import ELECTRICAL
 from ..machine.controllers import CONTROLLERS, sample_steps
-from ..machine.machine import MAX_STEPS, Machine
-from ..model.kernels import ANGULAR_VELOCITY_MAPS, JACOBIAN_VARIANTS
-from ..model.legs import LEG_MODELS
+from ..machine.machine import MAX_STEPS, Electrical, Machine
+from ..model.kernels import ANGULAR_VELOCITY_MAPS, JACOBIAN_VARIANTS, AngularVelocity, Jacobian
+from ..model.legs import LEG_MODELS, Legs
 from ..model.model import Model
 from ..model.params import Params
 from ..presets import paper
-from ..viz.plots import DEFAULT_DPI, FIGURE_FORMATS, check_dpi, check_formats
+from ..viz.plots import DEFAULT_DPI, FIGURE_FORMATS, FigureFormat, check_dpi, check_formats
 from .trajectory_table import trajectory_from_table
 
 __all__ = [
     "Config",
+    "ModelOptions",
     "ConfigError",
     "Section",
     "load_config",
@@ -55,22 +58,48 @@ __all__ = [
 
 
 OUTPUT_KEYS = {**{fmt: fmt for fmt in SERIES_WRITERS}, "plot": "png"}
-"""[output] keys: one per data format of a run's series (io.series.SERIES_WRITERS), and "plot"
-for the figures (viz.plots.write_figures).
-Besides them (FIGURE_KEYS), ``figure_formats``, an array of plots.FIGURE_FORMATS (default
-["png"]), and ``dpi``, of the PNGs (default plots.DEFAULT_DPI)."""
+"""The [output] keys that switch a run's files on or off (key -> the file's format).
+
+One per data format of a run's series (io.series.SERIES_WRITERS), and "plot" for the figures
+(viz.plots.write_figures).  Besides them (FIGURE_KEYS), ``figure_formats``, an array of
+plots.FIGURE_FORMATS (default ["png"]), and ``dpi``, of the PNGs (default plots.DEFAULT_DPI)."""
 FIGURE_KEYS = ("figure_formats", "dpi")
+"""The [output] keys of the figures' formats and resolution."""
 
 
 def default_record_every(dt: float) -> int:
-    """Steps per record for about one record per millisecond."""
+    """Steps per record for about one record per millisecond.
+
+    Parameters
+    ----------
+    dt : float
+        The step, s.
+
+    Returns
+    -------
+    int
+        ``max(1, round(1e-3 / dt))``.
+    """
     return max(1, int(round(1e-3 / dt)))
 
 
 def toml_key(error: ArgumentError, section: str) -> str:
-    """The dotted TOML key of an object's ArgumentError: ``Params.<field>`` (and
-    ``Params.circular.<name>``) is ``params.<field>``; ``<Gains>.<field>`` is
-    ``<section>.<field>``; a key already dotted as the file's (``trajectory.duration``) stays."""
+    """The dotted TOML key of an object's ArgumentError.
+
+    Parameters
+    ----------
+    error : ArgumentError
+        The error of the object a table built.
+    section : str
+        The table's name.
+
+    Returns
+    -------
+    str
+        ``Params.<field>`` (and ``Params.circular.<name>``) is ``params.<field>``;
+        ``<Gains>.<field>`` is ``<section>.<field>``; a key already dotted as the file's
+        (``trajectory.duration``) stays.
+    """
     argument = error.argument
     if argument.startswith("Params."):
         return "params." + argument.rsplit(".", 1)[-1]
@@ -87,6 +116,7 @@ ANALYSIS_KEYS = {
 }
 """The keys of each analysis section; their values are checked by the analysis (runs)."""
 SECTIONS = ("model", "params", "trajectory", "input", "controller", "run", "output", *ANALYSIS_KEYS)
+"""The tables of a run file."""
 LAYOUT_KEYS = ("base_radius", "platform_radius", "base_separation_deg", "platform_separation_deg")
 """[params] keys of Params.circular, the usual circular layout (with home_height, platform_mass
 and platform_inertia, default the paper's, and any other field)."""
@@ -100,40 +130,118 @@ _TOML_TYPES = {
 }
 
 
-def _toml_type(value):
+def _toml_type(value: Any) -> str:
+    """The TOML name of a value's type, for messages."""
     return _TOML_TYPES.get(type(value), type(value).__name__)
 
 
 class Section:
-    """One table of the TOML file, checked key by key; errors name the file and the key."""
+    """One table of the TOML file, checked key by key; errors name the file and the key.
 
-    def __init__(self, path: Path, name: str, table: dict[str, Any], allowed: Any, note: str = ""):
+    Parameters
+    ----------
+    path : pathlib.Path
+        The TOML file.
+    name : str
+        The table's name (its dotted keys are ``<name>.<key>``).
+    table : dict
+        The table, as ``read_toml`` gives it.
+    allowed : collection of str
+        The keys the table may have.
+    note : str, optional
+        Added to the message of an unknown key (e.g. " for kind = 'voltage'").
+
+    Raises
+    ------
+    ConfigError
+        Naming the first key that is not allowed.
+    """
+
+    def __init__(
+        self,
+        path: Path,
+        name: str,
+        table: dict[str, Any],
+        allowed: Collection[str],
+        note: str = "",
+    ) -> None:
         self.path, self.name, self.table = path, name, table
         for key in table:
             if key not in allowed:
                 raise self.error(key, f"is not a known key{note} (allowed: {', '.join(allowed)})")
 
     def error(self, key: str, message: str) -> ConfigError:
+        """A ConfigError "<file>: <name>.<key> <message>" naming the key.
+
+        Parameters
+        ----------
+        key : str
+            The key of this table.
+        message : str
+            What is wrong with it.
+
+        Returns
+        -------
+        ConfigError
+            The error (to raise).
+        """
         return ConfigError(
             f"{self.path}: {self.name}.{key} {message}", self.path, f"{self.name}.{key}"
         )
 
     def refused(self, error: ArgumentError) -> ConfigError:
-        """A ConfigError naming the TOML key of an object's ArgumentError (``toml_key``)."""
+        """A ConfigError naming the TOML key of an object's ArgumentError (``toml_key``).
+
+        Parameters
+        ----------
+        error : ArgumentError
+            The error of the object this table built.
+
+        Returns
+        -------
+        ConfigError
+            The error (to raise).
+        """
         key = toml_key(error, self.name)
         return ConfigError(f"{self.path}: {key}: {error}", self.path, key)
 
     def get(
         self,
         key: str,
-        kind: str,
+        kind: Literal["number", "integer", "string", "boolean"],
         default: Any,
-        choices: Any = None,
+        choices: Collection[Any] | None = None,
         positive: bool = False,
         unit: str = "",
     ) -> Any:
-        """The value of ``key`` (``default`` if absent) checked to be a ``kind`` ("number",
-        "integer", "string", "boolean"), one of ``choices``, and > 0 if ``positive``."""
+        """The value of ``key``, checked.
+
+        Parameters
+        ----------
+        key : str
+            The key.
+        kind : {"number", "integer", "string", "boolean"}
+            Its TOML type ("number": an integer or a float, returned as a finite float).
+        default : object
+            The value if the key is absent (not checked).
+        choices : collection, optional
+            The values allowed.
+        positive : bool, optional
+            Whether the value must be > 0.
+        unit : str, optional
+            The unit, for the message of a value that is not positive.
+
+        Returns
+        -------
+        object
+            The value (``default`` if absent).
+
+        Raises
+        ------
+        ConfigError
+            Naming the key, for a value of another type, not finite, not one of ``choices``, or
+            not positive.
+        """
         if key not in self.table:
             return default
         value = self.table[key]
@@ -159,7 +267,8 @@ class Section:
         return value
 
 
-def _is_number_array(value):
+def _is_number_array(value: Any) -> bool:
+    """Whether ``value`` is a number or a non-empty (nested) array of numbers."""
     if type(value) is list:
         return len(value) > 0 and all(_is_number_array(v) for v in value)
     return type(value) in (int, float)
@@ -210,12 +319,54 @@ def _params(path: Path, table: dict[str, Any]) -> Params:
     return params
 
 
+class ModelOptions(TypedDict):
+    """The [model] options of a run file (a plain dict)."""
+
+    jacobian: Jacobian
+    angular_velocity: AngularVelocity
+    legs: Legs
+    electrical: Electrical
+
+
 @dataclasses.dataclass
 class Config:
-    """A run described by a TOML file (see examples/simulate.toml); paths are absolute."""
+    """A run described by a TOML file (see examples/simulate.toml); paths are absolute.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The TOML file.
+    model : ModelOptions
+        ``jacobian``, ``angular_velocity``, ``legs``, ``electrical``.
+    machine : Machine
+        The model with these options and params.
+    input : dict
+        ``kind``, and ``number`` and ``omega`` (experiment), or ``voltage`` or ``file`` and
+        ``voltages`` (voltage: an array (n_steps, 6) V, or a function of t).
+    dt : float
+        The step, s.
+    n_steps : int
+        Steps of dt.
+    record_every : int
+        Steps per record.
+    out : pathlib.Path
+        The output folder.
+    outputs : dict of str to bool
+        Which files are written: series format (csv, npz) or "png" (the figures) -> bool.
+    trajectory : Trajectory or LegLengthSamples, optional
+        The tracked motion (kind experiment or trajectory), else None.
+    controller : LegLoop, ComputedTorque, PassivityBased or FeedforwardPD, optional
+        Its controller's gains.
+    analyses : dict of str to Section, optional
+        Analysis section -> its keys ([workspace], [sizing], ...).
+    figure_formats : tuple of str, optional
+        The figures' formats (viz.plots.FIGURE_FORMATS), if ``outputs["png"]``.
+    dpi : float, optional
+        Of the PNG figures.
+    """
 
     path: Path
-    model: dict[str, str]  # jacobian, angular_velocity, legs, electrical
+    model: ModelOptions  # jacobian, angular_velocity, legs, electrical
     machine: Machine  # the model with these options and params
     input: dict[
         str, Any
@@ -230,14 +381,30 @@ class Config:
     analyses: dict[str, Section] = dataclasses.field(
         default_factory=dict
     )  # section -> its analysis keys
-    figure_formats: tuple[str, ...] = (
+    figure_formats: tuple[FigureFormat, ...] = (
         "png",
     )  # the figures' formats (viz.plots.FIGURE_FORMATS), if outputs["png"]
     dpi: float = DEFAULT_DPI  # of the PNG figures
 
 
-def read_toml(path: Any) -> dict[str, Any]:
-    """The tables of a TOML file; ConfigError naming the file if it cannot be read or parsed."""
+def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """The tables of a TOML file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+
+    Returns
+    -------
+    dict
+        Its tables, as ``tomllib`` gives them.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file if it cannot be read or parsed.
+    """
     path = Path(path)
     try:
         with open(path, "rb") as f:
@@ -248,15 +415,51 @@ def read_toml(path: Any) -> dict[str, Any]:
         raise ConfigError(f"{path}: not valid TOML: {' '.join(str(e).split())}", path) from None
 
 
-def load_config(path: Any) -> Config:
-    """Read and check a TOML run description; ConfigError naming the file and the key."""
+def load_config(path: str | os.PathLike[str]) -> Config:
+    """Read and check a TOML run description.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The TOML file.
+
+    Returns
+    -------
+    Config
+        The run.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file and the key.
+    """
     return config_from_data(read_toml(path), path)
 
 
-def config_from_data(data: dict[str, Any], path: Any, sections: Any = SECTIONS) -> Config:
-    """Check and build the Config of TOML tables ``data`` (as ``read_toml`` gives them) read
-    from ``path`` (relative file names are relative to its folder); ``sections``: the tables
-    allowed."""
+def config_from_data(
+    data: dict[str, Any], path: str | os.PathLike[str], sections: Collection[str] = SECTIONS
+) -> Config:
+    """Check and build the Config of TOML tables.
+
+    Parameters
+    ----------
+    data : dict
+        The tables, as ``read_toml`` gives them.
+    path : str or os.PathLike
+        The file they were read from (relative file names are relative to its folder).
+    sections : collection of str, optional
+        The tables allowed (default SECTIONS).
+
+    Returns
+    -------
+    Config
+        The run.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file and the key of a bad value.
+    """
     path = Path(path)
     for key, value in data.items():
         if key not in sections:
@@ -272,7 +475,7 @@ def config_from_data(data: dict[str, Any], path: Any, sections: Any = SECTIONS) 
     m = Section(
         path, "model", data.get("model", {}), ("jacobian", "angular_velocity", "legs", "electrical")
     )
-    model = {
+    model: ModelOptions = {
         "jacobian": m.get("jacobian", "string", "A", tuple(JACOBIAN_VARIANTS)),
         "angular_velocity": m.get(
             "angular_velocity", "string", "exact", tuple(ANGULAR_VELOCITY_MAPS)
@@ -292,7 +495,7 @@ def config_from_data(data: dict[str, Any], path: Any, sections: Any = SECTIONS) 
         "trajectory": ("kind",),
     }[kind]
     i = Section(path, "input", table, allowed, note=f" for kind = {kind!r}")
-    inputs = {"kind": kind}
+    inputs: dict[str, Any] = {"kind": kind}
     if kind == "experiment":
         inputs["number"] = i.get("number", "integer", 1, tuple(paper.EXPERIMENTS))
         inputs["omega"] = i.get("omega", "number", paper.DEFAULT_OMEGA, positive=True, unit="rad/s")
@@ -402,7 +605,7 @@ def config_from_data(data: dict[str, Any], path: Any, sections: Any = SECTIONS) 
     )
 
 
-def _figure_options(section: Section) -> tuple[tuple[str, ...], float]:
+def _figure_options(section: Section) -> tuple[tuple[FigureFormat, ...], float]:
     """[output] figure_formats (an array of format names) and dpi (a number), checked by plots."""
     formats = section.table.get("figure_formats", ["png"])
     if type(formats) is not list or not all(type(f) is str for f in formats):
@@ -412,7 +615,7 @@ def _figure_options(section: Section) -> tuple[tuple[str, ...], float]:
             f"got {_toml_type(formats)} {formats!r}",
         )
     try:
-        formats = check_formats(formats, "figure_formats")
+        checked = check_formats(formats, "figure_formats")
     except ArgumentError as e:
         raise section.error(
             "figure_formats", str(e).removeprefix("figure_formats").lstrip(": ")
@@ -422,11 +625,12 @@ def _figure_options(section: Section) -> tuple[tuple[str, ...], float]:
         dpi = check_dpi(dpi)
     except ArgumentError as e:
         raise section.error("dpi", str(e).removeprefix("dpi ")) from None
-    return formats, dpi
+    return checked, dpi
 
 
 INPUT_KINDS = ("experiment", "voltage", "trajectory")
-"""[input] kinds: track one of the paper's experiments, open-loop voltages, or track [trajectory]."""
+"""The kinds of [input], to track one of the paper's experiments, open-loop voltages, or to
+track [trajectory]."""
 _GAIN_KEYS = tuple(
     dict.fromkeys(
         f.name

@@ -1,5 +1,5 @@
 """Running the paper's experiments and TOML-described simulations, with their files: the
-Python API behind ``stewart-sim experiments`` and ``stewart-sim simulate``.
+Python API behind ``stewart-sim experiments`` and ``stewart-sim simulate``::
 
     from stewart_sim.app import runs
     outcome = runs.run_experiments([1, 2, 3], out="results")     # files, runs and the cost rows
@@ -9,11 +9,13 @@ Python API behind ``stewart-sim experiments`` and ``stewart-sim simulate``.
 from __future__ import annotations
 
 import math
+import os
 import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, cast
 
 import numpy as np
 
@@ -23,11 +25,22 @@ from ..core.errors import ArgumentError, SimulationError
 from ..io.files import RunFolder, parameters_record, write_json
 from ..io.series import RunSeries, params_metadata, write_cost_csv, write_series, write_tracking_csv
 from ..machine import references
-from ..machine.controllers import CONTROLLERS, LegLoop, controller_of
-from ..machine.machine import MAX_STEPS, Machine, RunOptions, SimulationResult
+from ..machine.controllers import CONTROLLERS, Gains, LegLoop, controller_of
+from ..machine.machine import (
+    MAX_STEPS,
+    ControllerArgument,
+    Electrical,
+    Machine,
+    RunOptions,
+    SimulationResult,
+)
+from ..model.kernels import AngularVelocity, Jacobian
+from ..model.legs import Legs
 from ..model.model import Model
+from ..model.params import Params
+from ..motion.trajectories import SumOfSines
 from ..presets import paper
-from ..viz.plots import DEFAULT_DPI, check_dpi, check_formats, write_figures
+from ..viz.plots import DEFAULT_DPI, FigureFormat, check_dpi, check_formats, write_figures
 from .config import Config, default_record_every
 
 __all__ = [
@@ -48,23 +61,71 @@ __all__ = [
 ]
 
 LENGTH_SOURCES = {"integrated": "leg_lengths_integrated", "pose": "leg_lengths"}
-"""Leg lengths to compare and plot: integrated from ldd = J Xdd + Jdot Xd [66] (the paper's
-Figure 9, and what the leg loop feeds back), or from the pose X by [6]."""
+"""The leg lengths to compare and plot, by the name of the ``--lengths`` option.
+
+Integrated from ldd = J Xdd + Jdot Xd [66] (the paper's Figure 9, and what the leg loop feeds
+back), or from the pose X by [6]."""
 
 
-def experiment_trajectory(model: Model, number: int, omega: float) -> Any:
-    """The paper's trajectory ``number`` at w = omega about the model's own home pose."""
+def experiment_trajectory(model: Model, number: int, omega: float) -> SumOfSines:
+    """The paper's trajectory ``number`` at w = omega about the model's own home pose.
+
+    Parameters
+    ----------
+    model : Model
+        The model (its home pose).
+    number : {1, 2, 3}
+        The experiment.
+    omega : float
+        w, rad/s.
+
+    Returns
+    -------
+    SumOfSines
+        The trajectory.
+    """
     return paper.experiment(number, omega, model.params.home_pose)
 
 
 def reference_lengths(model: Model, number: int, t: np.ndarray, omega: float) -> np.ndarray:
-    """Leg lengths of the paper's trajectory ``number`` by inverse kinematics [6], saturated to
-    +-stroke about the home lengths (Figure 10; references.reference_rows)."""
+    """The reference leg lengths of one of the paper's experiments.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    number : {1, 2, 3}
+        The experiment.
+    t : numpy.ndarray, shape (n,)
+        The times, s.
+    omega : float
+        w, rad/s.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, 6)
+        The leg lengths (m) of the trajectory by inverse kinematics [6], saturated to +-stroke
+        about the home lengths (Figure 10; references.reference_rows).
+    """
     return references.reference_rows(model, experiment_trajectory(model, number, omega), t, width=6)
 
 
-def events_summary(label, events) -> list:
-    """Lines that say what happened on the way (``SimulationResult.events``), if anything."""
+def events_summary(label: str, events: dict[str, Any]) -> list[str]:
+    """Lines that say what happened on the way, if anything.
+
+    Parameters
+    ----------
+    label : str
+        What the lines begin with (the run's name).
+    events : dict
+        ``SimulationResult.events``.
+
+    Returns
+    -------
+    list of str
+        A line each for end stops, voltage saturation and reference clipping, where they
+        happened.
+    """
     lines = []
     if events.get("end_stop"):
         legs = ", ".join(
@@ -85,8 +146,19 @@ def events_summary(label, events) -> list:
     return lines
 
 
-def simulation_name(model) -> str:
-    """The paper's name of a model form (Sim-A, Sim-B, exact), else jacobian-map."""
+def simulation_name(model: Model) -> str:
+    """The paper's name of a model form.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+
+    Returns
+    -------
+    str
+        Sim-A, Sim-B or exact (``paper.SIMULATIONS``), else "<jacobian>-<map>".
+    """
     names = {v: k for k, v in paper.SIMULATIONS.items()}
     return names.get(
         (model.jacobian_variant, model.angular_velocity),
@@ -96,16 +168,45 @@ def simulation_name(model) -> str:
 
 @dataclass
 class ExperimentRun:
+    """One of the paper's experiments, run by every simulation (``run_experiment``).
+
+    Parameters
+    ----------
+    number : int
+        The experiment.
+    omega : float
+        w, rad/s.
+    t : numpy.ndarray, shape (n,)
+        The record times, s.
+    reference : numpy.ndarray, shape (n, 6)
+        The saturated reference leg lengths, m.
+    results : dict of str to SimulationResult
+        Run name (``run_name``) -> its result.
+    """
+
     number: int
     omega: float
     t: np.ndarray
     reference: np.ndarray
-    results: dict  # simulation name -> SimulationResult
+    results: dict[str, SimulationResult]  # simulation name -> SimulationResult
 
 
-def run_name(simulation, controller=None) -> str:
-    """The name of a run in files and tables: the simulation's, then the controller's if it is
-    not the default leg loop (e.g. Sim-A-computed-torque)."""
+def run_name(simulation: str, controller: str | None = None) -> str:
+    """The name of a run in files and tables.
+
+    Parameters
+    ----------
+    simulation : str
+        The simulation's name.
+    controller : str, optional
+        The controller's name.
+
+    Returns
+    -------
+    str
+        The simulation's name, then the controller's if it is not the default leg loop (e.g.
+        Sim-A-computed-torque).
+    """
     return simulation if controller in (None, "leg-loop") else f"{simulation}-{controller}"
 
 
@@ -113,18 +214,54 @@ def run_experiment(
     number: int,
     omega: float = paper.DEFAULT_OMEGA,
     dt: float = 1e-5,
-    electrical: str = "dynamic",
+    electrical: Electrical = "dynamic",
     record_every: int | None = None,
-    params: Any = None,
-    legs: str = "lumped",
-    simulations: dict[str, tuple[str, str]] = paper.SIMULATIONS,
-    progress: Any = None,
-    controllers: Any = ("leg-loop",),
+    params: Params | None = None,
+    legs: Legs = "lumped",
+    simulations: Mapping[str, tuple[str, str]] = paper.SIMULATIONS,
+    progress: bool | str | None = None,
+    controllers: Iterable[ControllerArgument] = ("leg-loop",),
 ) -> ExperimentRun:
-    """Run one of the paper's experiments for each simulation {name: (jacobian, map)} and each
-    controller (names of controllers.CONTROLLERS, or gains objects), all tracking the same
-    saturated reference; results by ``run_name``; records about every 1 ms by default;
-    ``params`` default the paper's."""
+    """Run one of the paper's experiments for each simulation and each controller.
+
+    All track the same saturated reference.
+
+    Parameters
+    ----------
+    number : {1, 2, 3}
+        The experiment.
+    omega : float, optional
+        w, rad/s (default pi).
+    dt : float, optional
+        The RK4 step, s (default 1e-5).
+    electrical : {"dynamic", "static"}, optional
+        The electrical option.
+    record_every : int, optional
+        Steps per record (default about every 1 ms).
+    params : Params, optional
+        Default the paper's.
+    legs : {"massless", "lumped", "two_mass"}, optional
+        The leg model (default "lumped").
+    simulations : dict of str to (str, str), optional
+        {name: (jacobian, map)} (default ``paper.SIMULATIONS``).
+    progress : bool, str or None, optional
+        The runs' progress bars (``RunOptions.progress``).
+    controllers : iterable, optional
+        Names of controllers.CONTROLLERS, or gains objects (default the leg loop).
+
+    Returns
+    -------
+    ExperimentRun
+        The results by ``run_name``.
+
+    Raises
+    ------
+    ArgumentError
+        For an unknown experiment or a bad omega or dt.
+    SimulationError
+        If a run stops; its ``run`` attribute is the ExperimentRun of the results so far (the
+        stopped one's partial records included).
+    """
     if number not in paper.EXPERIMENTS:
         raise ArgumentError(
             "number",
@@ -141,7 +278,9 @@ def run_experiment(
     )
     results: dict[str, SimulationResult] = {}
     for simulation, (jacobian, angular_velocity) in simulations.items():
-        model = Model(jacobian, angular_velocity, legs, params=params)
+        model = Model(
+            cast(Jacobian, jacobian), cast(AngularVelocity, angular_velocity), legs, params=params
+        )  # the names are checked by Model
         trajectory = experiment_trajectory(
             model, number, omega
         )  # every form has the same leg lengths [6]
@@ -151,15 +290,16 @@ def run_experiment(
             try:
                 results[name] = machine.track(trajectory, dt, controller, n_steps, options=options)
             except SimulationError as e:
-                e.run = ExperimentRun(
+                e.run = ExperimentRun(  # type: ignore[attr-defined]  # dynamic: the partial run
                     number,
                     omega,
                     e.result.t,
-                    e.result.reference,  # type: ignore[attr-defined]
+                    e.result.reference,
                     {**results, name: e.result},
                 )
                 raise
     first = next(iter(results.values()))
+    assert first.reference is not None  # a tracking run records its reference
     return ExperimentRun(number, omega, first.t, first.reference, results)
 
 
@@ -174,36 +314,93 @@ def _controller_name(controller: Any) -> str | None:
 
 @dataclass
 class ExperimentsOutcome:
-    runs: list
-    rows: list  # cost_table rows
-    written: list  # paths
-    settings: dict = field(default_factory=dict)
-    tracking: list = field(default_factory=list)  # tracking_rows
+    """What ``run_experiments`` ran and wrote.
+
+    Parameters
+    ----------
+    runs : list of ExperimentRun
+        The experiments run, in order.
+    rows : list of (int, str, float)
+        The cost_table rows (experiment, comparison, E in mm).
+    written : list of pathlib.Path
+        The files written.
+    settings : dict, optional
+        The run's settings (as params.json records them), with the events.
+    tracking : list of (int, str, float, float), optional
+        The tracking_rows (experiment, run, RMS mm, max mm).
+    """
+
+    runs: list[ExperimentRun]
+    rows: list[tuple[int, str, float]]  # cost_table rows
+    written: list[Path]  # paths
+    settings: dict[str, Any] = field(default_factory=dict)
+    tracking: list[tuple[int, str, float, float]] = field(default_factory=list)  # tracking_rows
 
 
 def run_experiments(
-    numbers: Any,
-    out: Any = "results",
+    numbers: Sequence[int],
+    out: str | os.PathLike[str] = "results",
     omega: float = paper.DEFAULT_OMEGA,
     dt: float = 1e-5,
-    electrical: str = "dynamic",
-    legs: str = "lumped",
-    measured: dict[int, Any] | None = None,
-    lengths: str = "integrated",
+    electrical: Electrical = "dynamic",
+    legs: Legs = "lumped",
+    measured: dict[int, tuple[np.ndarray, np.ndarray]] | None = None,
+    lengths: Literal["integrated", "pose"] = "integrated",
     record_every: int | None = None,
-    controllers: Any = (),
-    log: Any = None,
-    figure_formats: Any = ("png",),
+    controllers: Iterable[str] = (),
+    log: Callable[[str], None] | None = None,
+    figure_formats: FigureFormat | Iterable[FigureFormat] = ("png",),
     dpi: float = DEFAULT_DPI,
 ) -> ExperimentsOutcome:
-    """Run the paper's experiments ``numbers`` and write, into ``out``, per experiment
-    experiment_N.csv/.npz, its figures (viz.plots.write_figures: experiment_N.<format> the leg
-    lengths, experiment_N_pose, _voltage, _current, in each of ``figure_formats``, PNG at
-    ``dpi``), and cost.csv, tracking.csv, events.json and params.json.
-    ``measured``: {experiment: (t s, lengths m)}.  ``controllers``: names of controllers run
-    besides the default leg loop (each simulation once per controller; the cost table and
-    tracking.csv gain their rows).  ``log``: a function of one line, told of each experiment's
-    progress."""
+    """Run the paper's experiments and write their files together into a folder.
+
+    Per experiment experiment_N.csv/.npz and its figures (viz.plots.write_figures:
+    experiment_N.<format> the leg lengths, experiment_N_pose, _voltage, _current), and
+    cost.csv, tracking.csv, events.json and params.json.
+
+    Parameters
+    ----------
+    numbers : sequence of int
+        The experiments (1, 2, 3).
+    out : str or os.PathLike, optional
+        The folder (default "results").
+    omega : float, optional
+        w, rad/s (default pi).
+    dt : float, optional
+        The RK4 step, s (default 1e-5).
+    electrical : {"dynamic", "static"}, optional
+        The electrical option.
+    legs : {"massless", "lumped", "two_mass"}, optional
+        The leg model.
+    measured : dict of int to (numpy.ndarray, numpy.ndarray), optional
+        {experiment: (t s, lengths m)}.
+    lengths : {"integrated", "pose"}, optional
+        The leg lengths compared and plotted (``LENGTH_SOURCES``).
+    record_every : int, optional
+        Steps per record (default about every 1 ms).
+    controllers : iterable of str, optional
+        Names of controllers run besides the default leg loop (each simulation once per
+        controller; the cost table and tracking.csv gain their rows).
+    log : callable, optional
+        A function of one line, told of each experiment's progress.
+    figure_formats : str or iterable of str, optional
+        The figures' formats (default "png").
+    dpi : float, optional
+        Of the PNGs.
+
+    Returns
+    -------
+    ExperimentsOutcome
+        The runs, the cost and tracking rows, the files and the settings.
+
+    Raises
+    ------
+    ArgumentError
+        For a bad argument (an unknown controller, a dt too large or making too many steps, a
+        bad format or dpi, a folder that cannot be written).
+    SimulationError
+        If a run stops; what was computed is kept in the folder's partial-<run id>.
+    """
     log = log or (lambda line: None)
     figure_formats = check_formats(figure_formats, "figure_format")
     dpi = check_dpi(dpi)
@@ -228,7 +425,7 @@ def run_experiments(
     home = model.leg_lengths(params.home_pose)
     measured = measured or {}
     folder = RunFolder(out)
-    gains = {c: CONTROLLERS[c].gains() for c in controllers}  # type: ignore[misc]
+    gains = {c: _default_gains(c) for c in controllers}
     settings: dict[str, Any] = dict(
         command="experiments",
         experiments=list(numbers),
@@ -290,12 +487,12 @@ def run_experiments(
                     controllers=controllers,
                 )
             except SimulationError as e:  # keep what was computed, in the partial folder
-                write(e.run)  # type: ignore[attr-defined]
+                write(e.run)  # type: ignore[attr-defined]  # dynamic: set by run_experiment
                 raise
             write(run)
             log(f"experiment {n}: done in {time.perf_counter() - start:.1f} s")
             runs.append(run)
-        rows = []
+        rows: list[tuple[int, str, float]] = []
         for controller in controllers:
             rows += cost_table(
                 runs,
@@ -316,8 +513,26 @@ def run_experiments(
     )
 
 
+def _default_gains(name: str) -> Gains:
+    """The default gains of the controller ``name`` (one of CONTROLLERS with gains)."""
+    gains = CONTROLLERS[name].gains
+    assert gains is not None  # run_experiments checked the name
+    return gains()
+
+
 def experiments_table(outcome: ExperimentsOutcome) -> str:
-    """The cost table of ``run_experiments`` laid out like the paper's Table 5."""
+    """The cost table of ``run_experiments`` laid out like the paper's Table 5.
+
+    Parameters
+    ----------
+    outcome : ExperimentsOutcome
+        What ``run_experiments`` gave.
+
+    Returns
+    -------
+    str
+        The table, with the paper's values beside ours.
+    """
     s = outcome.settings
     return format_cost_table(
         outcome.rows,
@@ -332,6 +547,24 @@ def experiments_table(outcome: ExperimentsOutcome) -> str:
 
 @dataclass
 class SimulationOutcome:
+    """What ``run_config`` ran and wrote.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run.
+    name : str
+        Its name (``run_name``).
+    written : list of pathlib.Path
+        The files written.
+    elapsed_s : float
+        The wall time of the run, s.
+    cost_mm : float or None
+        E against the reference (tracking runs), mm.
+    final_lengths_mm : numpy.ndarray, shape (6,)
+        The integrated leg lengths about home at the end, mm.
+    """
+
     result: SimulationResult
     name: str
     written: list[Path]
@@ -341,11 +574,40 @@ class SimulationOutcome:
 
 
 def run_config(
-    config: Config, out: Any = None, figure_formats: Any = None, dpi: Any = None
+    config: Config,
+    out: str | os.PathLike[str] | None = None,
+    figure_formats: FigureFormat | Iterable[FigureFormat] | None = None,
+    dpi: float | None = None,
 ) -> SimulationOutcome:
-    """Run the simulation a ``config.Config`` describes; write its series, figures and parameters
-    into ``out`` (default the config's output folder).  ``figure_formats`` and ``dpi``: those of
-    the figures (viz.plots.write_figures), default the config's ([output] figure_formats, dpi)."""
+    """Run the simulation a ``config.Config`` describes and write its files together.
+
+    Its series, figures and parameters (<stem>.csv/.npz, the figures, <stem>.params.json,
+    <stem>.events.json).
+
+    Parameters
+    ----------
+    config : Config
+        The run.
+    out : str or os.PathLike, optional
+        The folder (default the config's output folder).
+    figure_formats : str or iterable of str, optional
+        The figures' formats (viz.plots.write_figures), default the config's ([output]
+        figure_formats).
+    dpi : float, optional
+        Of the PNGs, default the config's ([output] dpi).
+
+    Returns
+    -------
+    SimulationOutcome
+        The result, its name, the files, the time and the cost.
+
+    Raises
+    ------
+    ArgumentError
+        For a bad format or dpi, or a folder that cannot be written.
+    SimulationError
+        If the run stops; what was computed is kept in the folder's partial-<run id>.
+    """
     figure_formats = check_formats(
         config.figure_formats if figure_formats is None else figure_formats, "figure_format"
     )
@@ -447,6 +709,6 @@ def run_config(
         name,
         written,
         elapsed,
-        cost(lengths, result.reference) if tracking else None,
+        cost(lengths, result.reference) if tracking and result.reference is not None else None,
         1e3 * (lengths[-1] - home),
     )

@@ -9,6 +9,8 @@ import math
 from pathlib import Path
 from typing import Any
 
+from numpy.typing import ArrayLike
+
 from ..core.checks import count, positive_step, real_number, rows, vector
 from ..core.errors import ArgumentError
 from ..io.readers import read_leg_length_samples, read_pose_samples
@@ -47,14 +49,15 @@ TABLE_REQUIRED = {
 }
 """The keys a [trajectory] table of each kind must have."""
 TERM_KEYS = ("coordinate", "amplitude", "function", "harmonic")
+"""The keys of a term of a "sum-of-sines" table."""
 
 
 def trajectory_from_table(
-    table: dict[str, Any], base: Path, home: Any
+    table: dict[str, Any], base: Path, home: ArrayLike
 ) -> Trajectory | LegLengthSamples:
-    """The trajectory a TOML table (a plain dict) describes; ``base`` is the folder that file
-    names are relative to, ``home`` (6,) the home pose (m, rad).  ValueError("trajectory.<key>
-    ...") names the key it refuses.  The table, by ``kind`` (poses SI: m and rad; times s):
+    """The trajectory a TOML [trajectory] table (a plain dict) describes.
+
+    The table, by ``kind`` (poses SI: m and rad; times s)::
 
         kind = "experiment"      number = 1 | 2 | 3, omega = rad/s (default pi): the paper's
                                  [67]-[69] about home
@@ -66,12 +69,32 @@ def trajectory_from_table(
                                  t0 = s (default 0)
         kind = "waypoints"       times = [s, ...] (strictly increasing, >= 2),
                                  poses = [[6 numbers], ...] (one per time)
-        kind = "poses"           file = "poses.csv": a pose file (``io.readers.read_pose_csv``:
+        kind = "poses"           file = "poses.csv": a pose file (io.readers.read_pose_csv:
                                  t_s, then x, y, z in _m or _mm, angles in _rad or _deg)
-        kind = "lengths"         file = "legs.csv": a measured file (``io.readers.read_measured_csv``:
-                                 t s, six absolute leg lengths mm); gives a ``LegLengthSamples``
+        kind = "lengths"         file = "legs.csv": a measured file
+                                 (io.readers.read_measured_csv: t s, six absolute leg
+                                 lengths mm); gives a LegLengthSamples
 
     and ``name`` = "..." for every kind but experiment.
+
+    Parameters
+    ----------
+    table : dict
+        The table.
+    base : pathlib.Path
+        The folder that file names are relative to.
+    home : array_like, shape (6,)
+        The home pose (m, rad).
+
+    Returns
+    -------
+    Trajectory or LegLengthSamples
+        The motion.
+
+    Raises
+    ------
+    ArgumentError
+        (A ValueError) whose ``argument`` is the key it refuses ("trajectory.<key>").
     """
     if not isinstance(table, dict):
         raise ArgumentError("trajectory", f"trajectory must be a table, got {type(table).__name__}")
@@ -157,6 +180,7 @@ def trajectory_from_table(
 
 
 def _omega(value: Any) -> float:
+    """``value`` as a positive finite rad/s; ArgumentError naming "trajectory.omega"."""
     omega = real_number("trajectory.omega", value)
     if not (math.isfinite(omega) and omega > 0):
         raise ArgumentError(
@@ -167,7 +191,7 @@ def _omega(value: Any) -> float:
 
 
 def _term(name: str, table: Any) -> Term:
-    """A Term from its TOML table; ValueError naming ``name``.key."""
+    """A Term from its TOML table; ArgumentError naming ``name``.key."""
     if not isinstance(table, dict):
         raise ArgumentError(
             name,

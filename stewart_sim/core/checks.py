@@ -28,15 +28,47 @@ __all__ = [
 
 
 def finite(arr: np.ndarray) -> bool:
-    """All entries finite (fast for the small arrays of single calls)."""
+    """Whether every entry of an array is finite (fast for the small arrays of single calls).
+
+    Parameters
+    ----------
+    arr : numpy.ndarray
+        Any shape; up to 36 entries are tested one by one in Python, more by numpy.
+
+    Returns
+    -------
+    bool
+        True if no entry is NaN or infinite.
+    """
     if arr.size <= 36:
         return all(map(math.isfinite, arr.ravel().tolist()))
     return bool(np.isfinite(arr).all())
 
 
 def real_array(name: str, value: Any) -> np.ndarray:
-    """``value`` as a contiguous float array, refusing what is not real numbers: strings,
-    booleans, complex numbers, objects (which numpy would otherwise convert or reject late)."""
+    """``value`` as a contiguous float array, refusing what is not real numbers.
+
+    Strings, booleans, complex numbers and objects are refused here (numpy would otherwise
+    convert them or reject them late).
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the error.
+    value : array_like
+        Integers or floats, any shape (a 0-d value stays 0-d).
+
+    Returns
+    -------
+    numpy.ndarray
+        A float array of the same shape, C-contiguous; a copy if ``value`` was a read-only float
+        array (numba compiles, and caches, read-only arrays apart: 17 s for nothing).
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``name``: a string, a ragged list, or values that are not integers or floats.
+    """
     if isinstance(value, (str, bytes)):
         raise ArgumentError(name, f"{name} must be real numbers, got the string {value!r}")
     try:
@@ -52,7 +84,24 @@ def real_array(name: str, value: Any) -> np.ndarray:
 
 
 def real_number(name: str, value: Any) -> float:
-    """``value`` as a float: a real number (not a bool or string) that a float can hold."""
+    """``value`` as a float: a real number (not a bool or string) that a float can hold.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the error.
+    value : int or float
+        A Python or numpy integer or float (not necessarily finite).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``name``: a bool, a string or another type, or an integer too large for a float.
+    """
     if isinstance(value, (bool, np.bool_)) or not isinstance(
         value, (int, float, np.integer, np.floating)
     ):
@@ -64,12 +113,32 @@ def real_number(name: str, value: Any) -> float:
 
 
 def _short(value: Any) -> str:
+    """``repr(value)``, shortened past 40 characters (for huge integers in messages)."""
     text = repr(value)
     return text if len(text) <= 40 else f"{text[:20]}...({len(text)} digits)"
 
 
 def positive_number(name: str, value: Any, unit: str = "") -> float:
-    """``value`` as a finite float > 0."""
+    """``value`` as a finite float > 0.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the error.
+    value : int or float
+        The number.
+    unit : str, optional
+        Its unit, for the error message.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``name``: not a real number, not finite, or not positive.
+    """
     v = real_number(name, value)
     if not (math.isfinite(v) and v > 0):
         raise ArgumentError(
@@ -81,7 +150,26 @@ def positive_number(name: str, value: Any, unit: str = "") -> float:
 
 
 def nonnegative_number(name: str, value: Any, unit: str = "") -> float:
-    """``value`` as a finite float >= 0."""
+    """``value`` as a finite float >= 0.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the error.
+    value : int or float
+        The number.
+    unit : str, optional
+        Its unit, for the error message.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``name``: not a real number, not finite, or negative.
+    """
     v = real_number(name, value)
     if not (math.isfinite(v) and v >= 0):
         raise ArgumentError(
@@ -91,7 +179,26 @@ def nonnegative_number(name: str, value: Any, unit: str = "") -> float:
 
 
 def vector(name: str, value: Any, n: int = 6) -> np.ndarray:
-    """``value`` as a contiguous float array of shape (n,), finite."""
+    """``value`` as a contiguous float array of shape (n,), finite.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the error.
+    value : array_like, shape (n,)
+        Real numbers.
+    n : int, optional
+        The length required (default 6).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``name``: not real numbers (``real_array``), another shape, or not finite.
+    """
     arr = real_array(name, value)
     if arr.shape != (n,):
         raise ArgumentError(name, f"{name} must have shape ({n},), got {arr.shape}")
@@ -101,7 +208,27 @@ def vector(name: str, value: Any, n: int = 6) -> np.ndarray:
 
 
 def rows(name: str, value: Any, n: int = 6) -> np.ndarray:
-    """``value`` as a contiguous float array of shape (n_rows >= 1, n), finite."""
+    """``value`` as a contiguous float array of shape (n_rows >= 1, n), finite.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the error.
+    value : array_like, shape (n_rows, n)
+        Real numbers, at least one row.
+    n : int, optional
+        The columns required (default 6).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_rows, n)
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``name``: not real numbers (``real_array``), another shape, no rows, or not
+        finite.
+    """
     arr = real_array(name, value)
     if arr.ndim != 2 or arr.shape[1] != n or arr.shape[0] < 1:
         raise ArgumentError(name, f"{name} must have shape (n_steps, {n}), got {arr.shape}")
@@ -111,13 +238,42 @@ def rows(name: str, value: Any, n: int = 6) -> np.ndarray:
 
 
 def pose_text(x: Any) -> str:
-    """A pose (or any array) on one line, for messages."""
+    """A pose (or any array) on one line, for messages.
+
+    Parameters
+    ----------
+    x : array_like
+        Any array; printed with 6 digits.
+
+    Returns
+    -------
+    str
+    """
     return np.array2string(np.asarray(x), precision=6, max_line_width=10**6)
 
 
 def finite_result(what: str, x: Any, *values: Any) -> Any:
-    """NonFiniteError (naming ``x``) unless every value is finite: no public function returns
-    NaN or inf.  Returns the values (one value alone)."""
+    """The values, if every one is finite: no public function returns NaN or inf.
+
+    Parameters
+    ----------
+    what : str
+        What the values are (``"jacobian"``), for the error message.
+    x : array_like
+        The pose they were computed at, for the error message.
+    *values : array_like
+        The results to check.
+
+    Returns
+    -------
+    Any
+        ``values[0]`` if one value was given, else the tuple ``values``.
+
+    Raises
+    ------
+    NonFiniteError
+        With ``argument`` ``"x"``, if any entry of any value is NaN or infinite.
+    """
     for v in values:
         if not finite(np.asarray(v)):
             raise NonFiniteError(
@@ -129,12 +285,30 @@ def finite_result(what: str, x: Any, *values: Any) -> Any:
 
 
 MIN_STEP_S = 1e-9
-"""Shorter steps than a nanosecond are refused: the machine's fastest pole is 37 us, and an
-adaptive solver handed 5e-324 s grinds forever."""
+"""Shorter steps than a nanosecond are refused (the machine's fastest pole is 37 us, and an
+adaptive solver handed 5e-324 s grinds forever)."""
 
 
 def positive_step(dt: Any, name: str = "dt") -> float:
-    """``dt`` as a finite number of seconds, at least MIN_STEP_S."""
+    """``dt`` as a finite number of seconds, at least ``MIN_STEP_S``.
+
+    Parameters
+    ----------
+    dt : float
+        The step, s.
+    name : str, optional
+        The argument's name, for the error (default ``"dt"``).
+
+    Returns
+    -------
+    float
+        The step, s.
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``name``: not a real number, not finite, or under ``MIN_STEP_S``.
+    """
     value = real_number(name, dt)
     if not (math.isfinite(value) and value >= MIN_STEP_S):
         raise ArgumentError(
@@ -144,8 +318,28 @@ def positive_step(dt: Any, name: str = "dt") -> float:
 
 
 def count(value: Any, name: str, minimum: int = 0, maximum: int | None = None) -> int:
-    """``value`` as a whole number >= minimum (an integer, not a float, bool or string), and at
-    most ``maximum`` if given."""
+    """``value`` as a whole number >= ``minimum``, and at most ``maximum`` if given.
+
+    Parameters
+    ----------
+    value : int
+        A Python or numpy integer (not a float, bool or string).
+    name : str
+        The argument's name, for the error.
+    minimum : int, optional
+        The smallest value allowed (default 0).
+    maximum : int, optional
+        The largest value allowed (default: no limit).
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``name``: not an integer, or out of [minimum, maximum].
+    """
     if (
         isinstance(value, (bool, np.bool_))
         or not isinstance(value, (int, np.integer))
@@ -160,8 +354,27 @@ def count(value: Any, name: str, minimum: int = 0, maximum: int | None = None) -
 
 
 def choice(name: str, value: Any, allowed: Any) -> str:
-    """``value`` if it is one of ``allowed`` (a registry or sequence of names), else an
-    ArgumentError that names the argument and lists the names."""
+    """``value``, if it is one of the names ``allowed``.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the error.
+    value : str
+        The name given.
+    allowed : collection of str
+        A registry (a dict keyed by name) or a sequence of names.
+
+    Returns
+    -------
+    str
+        ``value``.
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``name`` and listing the allowed names, if ``value`` is not a string among them.
+    """
     if not isinstance(value, str) or value not in allowed:
         raise ArgumentError(name, f"unknown {name} {value!r}; allowed: {', '.join(allowed)}")
     return value

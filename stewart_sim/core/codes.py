@@ -16,16 +16,16 @@ __all__ = ["Status", "EndStopMode", "Electrical", "ControlLaw", "EventRow", "MES
 class Status(IntEnum):
     """Why compiled code stopped; ``OK`` if it did not."""
 
-    OK = 0
-    NOT_FINITE = 1  # the state or a result is not finite
-    NOT_SPD = 2  # a mass matrix is not positive definite
-    GIMBAL = 3  # the pose reached the gimbal lock of the Euler angles
-    SINGULAR = 4  # the scaled Jacobian's condition number is above the limit, or J is singular
-    END_STOP = 5  # a leg reached its end stop (error mode), or overran a spring stop
-    CONTROL_FK = 6  # the controller's forward kinematics did not converge
-    CONTROL_SINGULAR = 7  # the controller met a singular Jacobian
-    OUT_OF_REACH = 8  # a leg of zero or non-finite length
-    FK_NOT_CONVERGED = 9  # forward kinematics did not converge
+    OK = 0  #: no error
+    NOT_FINITE = 1  #: the state or a result is not finite
+    NOT_SPD = 2  #: a mass matrix is not positive definite
+    GIMBAL = 3  #: the pose reached the gimbal lock of the Euler angles
+    SINGULAR = 4  #: the scaled Jacobian's condition number is above the limit, or J is singular
+    END_STOP = 5  #: a leg reached its end stop (error mode), or overran a spring stop
+    CONTROL_FK = 6  #: the controller's forward kinematics did not converge
+    CONTROL_SINGULAR = 7  #: the controller met a singular Jacobian
+    OUT_OF_REACH = 8  #: a leg of zero or non-finite length
+    FK_NOT_CONVERGED = 9  #: forward kinematics did not converge
 
     @property
     def message(self) -> str:
@@ -53,31 +53,31 @@ MESSAGES = {
 class EndStopMode(IntEnum):
     """What a leg's end stop does: push back (a spring and damper), or stop the run."""
 
-    SPRING = 0
-    ERROR = 1
+    SPRING = 0  #: the stop pushes back, a stiff spring and damper (``Params.end_stop_*``)
+    ERROR = 1  #: reaching the stop stops the run
 
 
 class Electrical(IntEnum):
     """The electrical model of the motors: the current a state, or the inductance neglected."""
 
-    DYNAMIC = 0
-    STATIC = 1
+    DYNAMIC = 0  #: the motor current is a state, L di/dt = V - R i - K_b w_m
+    STATIC = 1  #: the inductance is neglected, i = (V - K_b w_m)/R
 
 
 class ControlLaw(IntEnum):
     """The built-in controllers' laws, as the compiled loops select them."""
 
-    OPEN_LOOP = 0
-    LEG_LOOP = 1
-    COMPUTED_TORQUE = 2
-    PASSIVITY_BASED = 3
-    FEEDFORWARD_PD = 4
+    OPEN_LOOP = 0  #: the input rows are the six voltages
+    LEG_LOOP = 1  #: the per-leg position loop (controllers.LegLoop)
+    COMPUTED_TORQUE = 2  #: computed torque in task space (controllers.ComputedTorque)
+    PASSIVITY_BASED = 3  #: Slotine and Li's law (controllers.PassivityBased)
+    FEEDFORWARD_PD = 4  #: inverse-dynamics feed-forward plus a per-leg PD (FeedforwardPD)
 
 
 class EventRow(IntEnum):
     """Rows of a run's events array (3, 6): steps a leg's stop was pressed, the first such step
     (-1: never), steps its voltage was at or beyond the voltage limit."""
 
-    IN_CONTACT = 0
-    FIRST_CONTACT = 1
-    SATURATED = 2
+    IN_CONTACT = 0  #: the steps at which the leg's end stop was pressed
+    FIRST_CONTACT = 1  #: the first such step (-1 if never)
+    SATURATED = 2  #: the steps at which its voltage was at or beyond the voltage limit

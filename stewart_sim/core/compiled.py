@@ -36,7 +36,14 @@ _PACKAGE = Path(__file__).resolve().parent.parent
 
 
 def cache_root() -> Path:
-    """The folder that holds the keyed cache folders."""
+    """The folder that holds the keyed cache folders.
+
+    Returns
+    -------
+    pathlib.Path
+        ``stewart-sim`` under ``$STEWART_SIM_CACHE_DIR``, else ``$NUMBA_CACHE_DIR``, else
+        ``$XDG_CACHE_HOME`` or ``~/.cache`` (not created here).
+    """
     for variable in ("STEWART_SIM_CACHE_DIR", "NUMBA_CACHE_DIR"):
         if os.environ.get(variable):
             return Path(os.environ[variable]) / "stewart-sim"
@@ -57,7 +64,14 @@ def compiled_sources() -> list[Path]:
 
 
 def code_key() -> str:
-    """Hash of the generated manifest and of every runtime module that holds compiled code."""
+    """Hash of the generated manifest and of every runtime module that holds compiled code.
+
+    Returns
+    -------
+    str
+        The first 16 hexadecimal digits of the SHA-256 of generated/manifest.py and of each
+        module of ``compiled_sources()`` (its path in the package and its bytes).
+    """
     digest = hashlib.sha256((Path(generated.__file__).parent / "manifest.py").read_bytes())
     for path in compiled_sources():
         digest.update(path.relative_to(_PACKAGE).as_posix().encode() + path.read_bytes())
@@ -65,6 +79,7 @@ def code_key() -> str:
 
 
 def _writable(folder: Path) -> bool:
+    """Whether ``folder`` can be created (if missing) and a file written in it."""
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=folder):
@@ -120,7 +135,22 @@ def _private_temporary_folder() -> Path:
 
 @cache
 def cache_folder() -> Path:
-    """The cache folder of this code; a private temporary one (with a warning) if none is writable."""
+    """The cache folder of this code; a private temporary one (with a warning) if none is writable.
+
+    Computed once per process.  Prints ``COMPILE_NOTICE`` on stderr (once per process) when the
+    folder holds no compiled kernels yet.
+
+    Returns
+    -------
+    pathlib.Path
+        ``cache_root() / code_key()``, created; else this key's folder in the user's private
+        temporary cache folder; else a new folder made by ``tempfile.mkdtemp``.
+
+    Warns
+    -----
+    UserWarning
+        When ``cache_root() / code_key()`` is not writable and a temporary folder is used.
+    """
     folder = cache_root() / code_key()
     if _writable(folder):
         _notice_compiling(folder)
@@ -139,7 +169,14 @@ def cache_folder() -> Path:
 
 @contextlib.contextmanager
 def caching_here() -> Iterator[None]:
-    """numba functions decorated inside this block cache into ``cache_folder()``."""
+    """A context in which numba functions decorated cache into ``cache_folder()``.
+
+    Sets ``numba.config.CACHE_DIR`` for the block and restores it after.
+
+    Yields
+    ------
+    None
+    """
     previous = numba.config.CACHE_DIR
     numba.config.CACHE_DIR = str(cache_folder())
     try:
@@ -149,7 +186,20 @@ def caching_here() -> Iterator[None]:
 
 
 def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
-    """``numba.njit(cache=True, error_model="numpy", **options)``, caching into ``cache_folder()``."""
+    """``numba.njit(cache=True, error_model="numpy", **options)``, caching into ``cache_folder()``.
+
+    Parameters
+    ----------
+    **options
+        numba.njit's options; they override ``cache`` and ``error_model`` (e.g.
+        ``cache=False`` for a function that takes another function, ``nogil=True``).
+
+    Returns
+    -------
+    Callable
+        The decorator: it compiles its function inside ``caching_here()`` and returns numba's
+        dispatcher.
+    """
     options = {"cache": True, "error_model": "numpy", **options}
 
     def decorate(function: Callable[..., Any]) -> Any:

@@ -37,7 +37,7 @@ class ArgumentError(StewartError, ValueError):
         What is wrong with it, naming it.
     """
 
-    def __init__(self, argument: str, message: str):
+    def __init__(self, argument: str, message: str) -> None:
         super().__init__(message)
         self.argument = argument
 
@@ -49,18 +49,35 @@ class ArgumentError(StewartError, ValueError):
 
 class NonFiniteError(StewartError, FloatingPointError):
     """A result that would not be finite (a pose out of reach, rates that overflow): refused
-    rather than returned.  ``argument`` names the input that led there (e.g. ``"x"``)."""
+    rather than returned.
 
-    def __init__(self, argument: str, message: str):
+    Parameters
+    ----------
+    argument : str
+        The input that led there (e.g. ``"x"``); kept as ``argument``.
+    message : str
+        What is not finite, and where.
+    """
+
+    def __init__(self, argument: str, message: str) -> None:
         super().__init__(message)
         self.argument = argument
 
 
 class ConfigError(StewartError, ValueError):
-    """A TOML run description that cannot be run: the message names the file and the key;
-    ``path`` is the file and ``key`` the dotted key (``"params.platform_mass"``), where known."""
+    """A TOML run description that cannot be run; the message names the file and the key.
 
-    def __init__(self, message: str, path: Any = None, key: str | None = None):
+    Parameters
+    ----------
+    message : str
+        What is wrong, naming the file and the key.
+    path : str or path-like, optional
+        The file, where known; kept as ``path``.
+    key : str, optional
+        The dotted key (``"params.platform_mass"``), where known; kept as ``key``.
+    """
+
+    def __init__(self, message: str, path: Any = None, key: str | None = None) -> None:
         super().__init__(message)
         self.path = path
         self.key = key
@@ -69,13 +86,21 @@ class ConfigError(StewartError, ValueError):
 class SimulationError(StewartError, FloatingPointError):
     """A run that stopped: the message names the time, the pose and why.
 
-    ``result`` holds the records up to there (a ``SimulationResult``, or None where nothing was
-    recorded); ``status`` is the ``core.status.Status`` of the stop, where the compiled loop
-    gave one, and ``step`` the step at which it stopped."""
+    Parameters
+    ----------
+    message : str
+        When (step and time), where (the pose) and why the run stopped.
+    result : SimulationResult, optional
+        The records up to there (None where nothing was recorded); kept as ``result``.
+    status : core.codes.Status, optional
+        The reason of the stop, where the compiled loop gave one; kept as ``status``.
+    step : int, optional
+        The step at which it stopped; kept as ``step``.
+    """
 
     def __init__(
         self, message: str, result: Any = None, status: Any = None, step: int | None = None
-    ):
+    ) -> None:
         super().__init__(message)
         self.result = result
         self.status = status

@@ -22,7 +22,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, Literal
 
 try:
     import fcntl
@@ -44,16 +44,29 @@ __all__ = [
 
 
 @contextmanager
-def atomic_open(path: str | os.PathLike[str], mode: str = "w") -> Iterator[IO[Any]]:
-    """Open a temporary file beside ``path`` for writing ("w" text or "wb" binary); on a clean
-    exit it replaces ``path``, on an exception it is removed and ``path`` is left untouched."""
+def atomic_open(path: str | os.PathLike[str], mode: Literal["w", "wb"] = "w") -> Iterator[IO[Any]]:
+    """Open a temporary file beside ``path`` for writing; it replaces ``path`` on a clean exit.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write (its folders are made).
+    mode : {"w", "wb"}, optional
+        "w" text (UTF-8, newlines as written) or "wb" binary.
+
+    Yields
+    ------
+    IO
+        The temporary file.  On a clean exit it is flushed, synced, given the usual mode (0666
+        less the umask) and moved over ``path``; on an exception it is removed and ``path`` is
+        left untouched.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    text: dict[str, Any] = {} if "b" in mode else {"newline": "", "encoding": "utf-8"}
     try:
-        with os.fdopen(
-            fd, mode, **({} if "b" in mode else {"newline": "", "encoding": "utf-8"})
-        ) as f:
+        with os.fdopen(fd, mode, **text) as f:
             yield f
             f.flush()
             os.fsync(f.fileno())
@@ -66,6 +79,7 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w") -> Iterator[IO[An
 
 
 def _umask() -> int:
+    """The process's umask (read by setting it and setting it back)."""
     mask = os.umask(0)
     os.umask(mask)
     return mask
@@ -73,8 +87,20 @@ def _umask() -> int:
 
 # -- parameters -------------------------------------------------------------------------
 def json_ready(value: Any) -> Any:
-    """``value`` as plain JSON data: arrays as lists, dataclasses and dicts as objects, paths as
-    text, and non-finite floats as None (JSON has no NaN or infinity)."""
+    """``value`` as plain JSON data.
+
+    Parameters
+    ----------
+    value : object
+        Any value.
+
+    Returns
+    -------
+    object
+        Arrays and numpy scalars as lists and numbers, dataclasses and dicts as objects (keys as
+        text), tuples as lists, paths as text, and non-finite floats as None (JSON has no NaN or
+        infinity); anything else as it is.
+    """
     if isinstance(value, np.ndarray):
         return json_ready(value.tolist())
     if isinstance(value, np.generic):
@@ -93,7 +119,14 @@ def json_ready(value: Any) -> Any:
 
 
 def code_version() -> dict[str, str]:
-    """The package version and, in a git checkout, the commit (with "-dirty" if it has changes)."""
+    """The package version and, in a git checkout, the commit.
+
+    Returns
+    -------
+    dict of str to str
+        ``stewart_sim``: the version ("0+unknown" in a source tree that is not installed); in a
+        git checkout, ``git_commit``: the commit, with "-dirty" if tracked files have changes.
+    """
     try:
         record = {"stewart_sim": version("stewart-sim")}
     except PackageNotFoundError:  # a source tree that is not installed
@@ -120,8 +153,21 @@ def code_version() -> dict[str, str]:
 
 
 def parameters_record(params: Any, **settings: Any) -> dict[str, Any]:
-    """{"version": code_version(), "params": {field: {"value", "unit", "doc"}} of every Params
-    field, **settings}, JSON-ready."""
+    """The record of the parameters and of the code that ran, JSON-ready.
+
+    Parameters
+    ----------
+    params : Params
+        The parameters (any dataclass whose fields have "unit" and "doc" metadata).
+    **settings
+        Further entries of the record.
+
+    Returns
+    -------
+    dict
+        ``{"version": code_version(), "params": {field: {"value", "unit", "doc"}}`` of every
+        field, then the settings.
+    """
     fields = {
         f.name: {
             "value": json_ready(getattr(params, f.name)),
@@ -134,8 +180,16 @@ def parameters_record(params: Any, **settings: Any) -> dict[str, Any]:
 
 
 def write_json(path: str | os.PathLike[str], record: Any) -> None:
-    """Write ``record`` as JSON (indented), atomically; non-finite numbers become null (JSON has
-    none), never the non-standard NaN or Infinity."""
+    """Write ``record`` as JSON (indented), atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    record : object
+        Anything ``json_ready`` makes JSON: non-finite numbers become null (JSON has none),
+        never the non-standard NaN or Infinity.
+    """
     with atomic_open(path, "w") as f:
         json.dump(json_ready(record), f, indent=2, allow_nan=False)
         f.write("\n")
@@ -150,11 +204,23 @@ class RunFolder:
     in place, which it then replaces), and removes the staging folder.  ``abandon(reason)``
     leaves the older set untouched and keeps what was computed in ``out/partial-<run id>``
     with a PARTIAL.txt that says why.  As a context manager it commits on success and
-    abandons on an exception (re-raised)."""
+    abandons on an exception (re-raised).
+
+    Parameters
+    ----------
+    out : str or os.PathLike
+        The run's folder (made if missing).
+
+    Raises
+    ------
+    ArgumentError
+        If ``out`` is a file or cannot be written into.
+    """
 
     MANIFEST = "stewart-sim-run.json"
+    """The manifest of the run in place: its id, its files and their size and modification time."""
 
-    def __init__(self, out: str | os.PathLike[str]):
+    def __init__(self, out: str | os.PathLike[str]) -> None:
         self.out = Path(out)
         if self.out.exists() and not self.out.is_dir():
             raise ArgumentError("out", f"{self.out} is a file, not a folder")
@@ -169,7 +235,23 @@ class RunFolder:
         self.committed = False
 
     def path(self, name: str) -> Path:
-        """Where to write the run's file ``name`` (a plain file name; in the staging folder)."""
+        """Where to write the run's file ``name``, in the staging folder.
+
+        Parameters
+        ----------
+        name : str
+            A plain file name, without folders.
+
+        Returns
+        -------
+        pathlib.Path
+            The path in the staging folder; the name is added to the run's files.
+
+        Raises
+        ------
+        ArgumentError
+            If ``name`` is not a plain file name.
+        """
         if not _plain_name(name):
             raise ArgumentError(
                 "name", f"a run's file must be a plain file name without folders, got {name!r}"
@@ -179,13 +261,32 @@ class RunFolder:
         return self.staging / name
 
     def final(self, name: str) -> Path:
-        """Where ``name`` will be once committed."""
+        """Where ``name`` will be once committed.
+
+        Parameters
+        ----------
+        name : str
+            A file name of the run.
+
+        Returns
+        -------
+        pathlib.Path
+            ``out / name``.
+        """
         return self.out / name
 
     def commit(self) -> list[Path]:
-        """Move the run's files into place together; returns their final paths.  A file of the
-        previous run is removed only if the manifest lists it as a plain name in this folder and
-        it is still the file that run wrote (its size and modification time as recorded)."""
+        """Move the run's files into place together, under a lock, with Ctrl-C held off.
+
+        A file of the previous run is removed only if the manifest lists it as a plain name in
+        this folder and it is still the file that run wrote (its size and modification time as
+        recorded).
+
+        Returns
+        -------
+        list of pathlib.Path
+            The final paths of the run's files.
+        """
         with _lock(self.out / ".stewart-sim.lock"), _signals_held():
             for stale in self._stale_files():
                 stale.unlink()
@@ -205,12 +306,13 @@ class RunFolder:
         return [self.out / name for name in self.names]
 
     def _stale_files(self) -> list[Path]:
-        """The previous run's files that this one does not write again and that are still its own."""
+        """The previous run's files that this one does not write again and that are still its
+        own."""
         previous = self._manifest()
         files, stamps = previous.get("files"), previous.get("stamps")
         if not isinstance(files, list) or not isinstance(stamps, dict):
             return []
-        stale = []
+        stale: list[Path] = []
         for name in files:
             if not (isinstance(name, str) and _plain_name(name)) or name in self.names:
                 continue
@@ -224,8 +326,21 @@ class RunFolder:
         return stale
 
     def abandon(self, reason: str) -> Path | None:
-        """Keep what was written under ``out/partial-<run id>`` with the reason; the run in
-        place is left as it was."""
+        """Keep what was written under ``out/partial-<run id>`` with the reason.
+
+        The run in place is left as it was.
+
+        Parameters
+        ----------
+        reason : str
+            Why the run did not complete (written to PARTIAL.txt).
+
+        Returns
+        -------
+        pathlib.Path or None
+            The partial folder, or None if it could not be made (the staging folder is then
+            removed).
+        """
         partial = self.out / f"partial-{self.run_id}"
         try:
             os.replace(self.staging, partial)
@@ -241,6 +356,7 @@ class RunFolder:
         return partial
 
     def _manifest(self) -> dict[str, Any]:
+        """The manifest of the run in place ({} where there is none or it is unreadable)."""
         try:
             manifest = json.loads((self.out / self.MANIFEST).read_text(encoding="utf-8"))
         except (OSError, ValueError):
@@ -248,9 +364,12 @@ class RunFolder:
         return manifest if isinstance(manifest, dict) else {}
 
     def __enter__(self) -> RunFolder:
+        """The folder itself."""
         return self
 
-    def __exit__(self, kind: Any, error: Any, traceback: Any) -> bool:
+    def __exit__(self, kind: Any, error: Any, traceback: Any) -> Literal[False]:
+        """Commit on success (a failed commit is abandoned, then re-raised), abandon on an
+        exception; the exception is never swallowed."""
         if kind is None:
             try:
                 self.commit()
@@ -299,7 +418,7 @@ def _signals_held() -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    received = []
+    received: list[int] = []
     previous = {
         s: signal.signal(s, lambda number, frame: received.append(number))
         for s in (signal.SIGINT, signal.SIGTERM)

@@ -32,13 +32,16 @@ World frame = our base frame {B} (z up), gravity ``-Params.g`` along z.
   and c = 1 always have S2 = Q1, the lumped one S2 = c Q1.) The coupling acts on the spatial
   tendon, not on the piston's slide: through the light piston it would be far softer (below).
 - Empty bodies. MuJoCo needs a positive mass on every moving body.
+
   - "lumped": ``SLIDER_SHARE`` = 1 % of the sliding mass is moved onto the cylinder ((1 - c) of
     it) and the piston (c of it), both at the point's home place. That keeps the leg's total
     mass and its first moments Q0, Q1 exactly (its centre of mass at home and its weight at
-    every pose), and adds 1 % x c (1 - c) M_l (1e-3 kg) to the sliding inertia S2 (derivation §11).
+    every pose), and adds 1 % x c (1 - c) M_l (1e-3 kg) to the sliding inertia S2
+    (derivation §11).
   - "massless": each cylinder and piston weighs ``EMPTY_BODY_MASS_RATIO`` = 1e-5 x
     platform_mass (1.1e-5 kg for the paper's platform), the cylinder's at l/2, the piston's at
     the tip; the machine then weighs 12 x that more than ours (1.4e-4 kg, 1.2e-4 relative).
+
   Why not tinier: MuJoCo's equality constraints are soft, each with a compliance R of 1e-4
   (its stiffest impedance, 0.9999) times its row's inverse inertia at qpos0, and the piston's
   inverse mass dominates that of the connect: the chains' gap under load grows as 1/mass
@@ -90,6 +93,7 @@ import xml.etree.ElementTree as ET
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..core.errors import ArgumentError
 from ..model.geometry import angular_velocity_map, rotation
@@ -112,9 +116,11 @@ __all__ = [
 ]
 
 EMPTY_BODY_MASS_RATIO = 1e-5
-"""Mass of a leg body that a leg model with no sliding mass ("massless") leaves empty, per platform mass."""
+"""Mass of a leg body that a leg model with no sliding mass ("massless") leaves empty, per
+platform mass."""
 SLIDER_SHARE = 1e-2
-"""Fraction of a sliding point mass (0 < c < 1: "lumped") moved onto an empty cylinder and piston."""
+"""Fraction of a sliding point mass (0 < c < 1: "lumped") moved onto an empty cylinder and
+piston."""
 LEG_GYRATION_RADIUS = 1e-3
 """m: the isotropic radius of gyration added to every leg body's inertia (MuJoCo needs it > 0)."""
 TIMESTEP = 2e-4
@@ -126,10 +132,11 @@ EQUALITY_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 
 
 # -- rotations ----------------------------------------------------------------------------
-def _quaternion(x):
+def _quaternion(x: np.ndarray) -> np.ndarray:
     """MuJoCo's (w, x, y, z) of R = Rz Ry Rx: q = qz qy qx."""
 
-    def product(p, q):
+    def product(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """The Hamilton product p q."""
         w1, x1, y1, z1 = p
         w2, x2, y2, z2 = q
         return np.array(
@@ -148,7 +155,7 @@ def _quaternion(x):
     return product(qz, product(qy, qx))
 
 
-def _home_frames(model):
+def _home_frames(model: Model) -> list[tuple[np.ndarray, float]]:
     """Per leg (R0 (3, 3): columns x, y, z of the cylinder frame, z along the leg at home; l0)."""
     p = model.params
     home = p.home_pose
@@ -167,19 +174,32 @@ def _home_frames(model):
 
 
 # -- the leg's bodies ---------------------------------------------------------------------
-def leg_bodies(model) -> dict:
-    """How the leg model's point masses sit on each leg's bodies.
+def leg_bodies(model: Model) -> dict[str, Any]:
+    """How the leg model's point masses sit on each leg's bodies (of leg 1).
 
-    {"cylinder": [(mass, z)], "piston": [(mass, z)], "sliders": [(mass, a, c)], "home_length": l0}
-    with z along the leg from the body's frame (B_i for the cylinder, the tip for the piston)
-    and a slider's mass at a + c l from B_i.  For leg 1 (legs differ only by their home
-    length l0, which ``export_mjcf`` takes per leg)."""
+    Parameters
+    ----------
+    model : Model
+        The model (its params and leg model).
+
+    Returns
+    -------
+    dict
+        ``{"cylinder": [(mass, z)], "piston": [(mass, z)], "sliders": [(mass, a, c)],
+        "home_length": l0}`` (kg, m) with z along the leg from the body's frame (B_i for the
+        cylinder, the tip for the piston) and a slider's mass at a + c l from B_i; the empty
+        bodies filled as the module docstring says.  For leg 1: legs differ only by their home
+        length l0, which ``export_mjcf`` takes per leg.
+    """
     return _distribute(model, _home_frames(model)[0][1])
 
 
-def _distribute(model, l0):
+def _distribute(model: Model, l0: float) -> dict[str, Any]:
+    """``leg_bodies`` for a leg of home length l0 (m)."""
     p = model.params
-    cylinder, piston, sliders = [], [], []
+    cylinder: list[tuple[float, float]] = []
+    piston: list[tuple[float, float]] = []
+    sliders: list[list[float]] = []
     for m in p.leg_point_masses(model.legs):
         if m.mass == 0:
             continue
@@ -242,10 +262,12 @@ def _inertial(parent: ET.Element, masses: list[tuple[float, float]]) -> None:
 
 
 def _n(value: float) -> str:
+    """A number as MJCF text (its repr: exact)."""
     return repr(float(value))
 
 
 def _v(values: Any) -> str:
+    """Numbers as MJCF text, separated by spaces."""
     return " ".join(_n(v) for v in values)
 
 
@@ -283,13 +305,25 @@ def _check_exportable(model: Model) -> None:
 
 # -- MJCF ---------------------------------------------------------------------------------
 def export_mjcf(model: Model, path: str | os.PathLike[str] | None = None) -> str:
-    """The MuJoCo MJCF of ``model``'s machine (module docstring), as an XML string built as an
-    element tree; written to ``path`` if given (atomically).
+    """The MuJoCo MJCF of ``model``'s machine (see the module docstring).
+
+    Parameters
+    ----------
+    model : Model
+        The model: its params and leg model.
+    path : str or os.PathLike, optional
+        Where to write the MJCF too (atomically).
+
+    Returns
+    -------
+    str
+        The MJCF, an XML string built as an element tree.
 
     Raises
     ------
     ArgumentError
-        If ``model`` is not a Model, or MuJoCo would refuse its masses or inertias (``MJCF_LIMITS``).
+        If ``model`` is not a Model, or MuJoCo would refuse its masses or inertias
+        (``MJCF_LIMITS``).
     """
     if not isinstance(model, Model):
         raise ArgumentError("model", f"model must be a Model, got {type(model).__name__}")
@@ -298,7 +332,7 @@ def export_mjcf(model: Model, path: str | os.PathLike[str] | None = None) -> str
     home = p.home_pose
     hold = model.inverse_dynamics(home, np.zeros(6), np.zeros(6))
     frames = _home_frames(model)
-    hidden = {"contype": "0", "conaffinity": "0"}
+    hidden: dict[str, Any] = {"contype": "0", "conaffinity": "0"}
     platform_radius = float(np.max(np.linalg.norm(p.platform_joints[:, :2], axis=1)))
     base_radius = float(np.max(np.linalg.norm(p.base_joints[:, :2], axis=1)))
 
@@ -358,7 +392,10 @@ def export_mjcf(model: Model, path: str | os.PathLike[str] | None = None) -> str
         ET.SubElement(base, "site", name=f"base_B{i}", pos=_v(b), size="0.004")
 
     solref, solimp = _v(EQUALITY_SOLREF), _v(EQUALITY_SOLIMP)
-    closures, couplings, lengths, travels = [], [], [], []
+    closures: list[dict[str, Any]] = []
+    couplings: list[dict[str, Any]] = []
+    lengths: list[tuple[str, str, str]] = []
+    travels: list[tuple[str, str]] = []
     for i, (b, (R0, l0)) in enumerate(zip(p.base_joints, frames, strict=True), 1):
         bodies = _distribute(model, l0)
         cylinder = ET.SubElement(
@@ -446,14 +483,39 @@ def export_mjcf(model: Model, path: str | os.PathLike[str] | None = None) -> str
     return xml
 
 
-def _leg_dofs(model):
+def _leg_dofs(model: Model) -> int:
+    """The legs' degrees of freedom: two hinges and a slide per leg, and each slider's slide."""
     frames = _home_frames(model)
     return sum(3 + len(_distribute(model, l0)["sliders"]) for _, l0 in frames)
 
 
 # -- states -------------------------------------------------------------------------------
-def mujoco_state(model, x, xd) -> dict:
-    """{joint name: (qpos, qvel)} of the exported model at our pose x and rates xd (module docstring)."""
+def mujoco_state(
+    model: Model, x: ArrayLike, xd: ArrayLike
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The exported model's joint state at our pose and rates (see the module docstring).
+
+    Parameters
+    ----------
+    model : Model
+        The model exported.
+    x : array_like, shape (6,)
+        Our pose, m and rad.
+    xd : array_like, shape (6,)
+        Its rates, m/s and rad/s.
+
+    Returns
+    -------
+    dict of str to (numpy.ndarray, numpy.ndarray)
+        {joint name: (qpos, qvel)}: the free joint's position and quaternion (7,) and its
+        velocity (6,: dP/dt in the world, then the angular velocity in the platform frame),
+        each hinge and slide (1,).
+
+    Raises
+    ------
+    ArgumentError
+        If ``x`` is not a valid pose in reach (``Model.leg_lengths`` checks it).
+    """
     p = model.params
     x = np.asarray(x, dtype=float)
     xd = np.asarray(xd, dtype=float)
@@ -485,17 +547,43 @@ def mujoco_state(model, x, xd) -> dict:
     return state
 
 
-def set_state(mj_model, mj_data, model, x, xd):
-    """Write ``mujoco_state(model, x, xd)`` into ``mj_data`` (qpos, qvel; by joint name)."""
+def set_state(mj_model: Any, mj_data: Any, model: Model, x: ArrayLike, xd: ArrayLike) -> None:
+    """Write ``mujoco_state(model, x, xd)`` into ``mj_data`` (qpos, qvel; by joint name).
+
+    Parameters
+    ----------
+    mj_model : mujoco.MjModel
+        The MuJoCo model compiled from ``export_mjcf(model)``.
+    mj_data : mujoco.MjData
+        Its data, written in place.
+    model : Model
+        The model exported.
+    x, xd : array_like, shape (6,)
+        Our pose (m, rad) and its rates (m/s, rad/s).
+    """
     for name, (q, qd) in mujoco_state(model, x, xd).items():
         joint = mj_model.joint(name)
         mj_data.qpos[joint.qposadr[0] : joint.qposadr[0] + len(q)] = q
         mj_data.qvel[joint.dofadr[0] : joint.dofadr[0] + len(qd)] = qd
 
 
-def euler_accelerations(x, xd, free_qacc) -> np.ndarray:
-    """Our Xdd from the free joint's qacc (6,) = [d2P/dt2 in {B}, d(omega_T)/dt in {T}] at (x, xd):
-    domega/dt = R d(omega_T)/dt, and d2Theta/dt2 = E^-1 (domega/dt - dE/dt dTheta/dt)."""
+def euler_accelerations(x: ArrayLike, xd: ArrayLike, free_qacc: ArrayLike) -> np.ndarray:
+    """Our Xdd from the free joint's qacc.
+
+    domega/dt = R d(omega_T)/dt, and d2Theta/dt2 = E^-1 (domega/dt - dE/dt dTheta/dt).
+
+    Parameters
+    ----------
+    x, xd : array_like, shape (6,)
+        Our pose (m, rad) and its rates (m/s, rad/s).
+    free_qacc : array_like, shape (6,)
+        The free joint's qacc: [d2P/dt2 in {B}, d(omega_T)/dt in {T}].
+
+    Returns
+    -------
+    numpy.ndarray, shape (6,)
+        Xdd: m/s^2 and rad/s^2.
+    """
     x = np.asarray(x, dtype=float)
     xd = np.asarray(xd, dtype=float)
     free_qacc = np.asarray(free_qacc, dtype=float)

@@ -10,7 +10,6 @@ import math
 import os
 import warnings
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -40,11 +39,12 @@ __all__ = [
 ]
 
 Path_ = str | os.PathLike[str]
+"""A file path: text or path-like."""
 
 
 # -- input files ------------------------------------------------------------------------
 def _read_numeric_csv(path: Path_, n_columns: int, what: str) -> np.ndarray:
-    """(rows, n_columns) floats of a CSV with one header row; ValueError naming the file."""
+    """(rows, n_columns) floats of a CSV with one header row; ArgumentError naming the file."""
     path = Path(path)
     with open(path, newline="", encoding="utf-8") as f:
         lines = [r for r in csv.reader(f) if r and any(c.strip() for c in r)]
@@ -74,6 +74,7 @@ def _read_numeric_csv(path: Path_, n_columns: int, what: str) -> np.ndarray:
 
 
 def _numeric(row: list[str]) -> bool:
+    """Whether every cell of ``row`` is a number."""
     try:
         [float(c) for c in row]
         return True
@@ -86,8 +87,32 @@ PLAUSIBLE_LEG_MM = (10.0, 10000.0)
 
 
 def read_measured_csv(path: Path_) -> tuple[np.ndarray, np.ndarray]:
-    """Measured leg lengths: a header row, then rows of time (s) and the six leg lengths (mm,
-    absolute, not about home), time strictly increasing.  Returns (t s (n,), lengths m (n, 6))."""
+    """Read measured leg lengths from a CSV.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A CSV: a header row, then rows of time (s) and the six leg lengths (mm, absolute, not
+        about home), time strictly increasing.
+
+    Returns
+    -------
+    t : numpy.ndarray, shape (n,)
+        The times, s.
+    lengths : numpy.ndarray, shape (n, 6)
+        The leg lengths, m.
+
+    Raises
+    ------
+    ArgumentError
+        Naming the file (and the row) for a missing header, a wrong number of columns, a cell
+        that is not a finite number, or time that is not strictly increasing.
+
+    Warns
+    -----
+    UserWarning
+        If the lengths are outside ``PLAUSIBLE_LEG_MM`` (most likely in another unit).
+    """
     data = _read_numeric_csv(path, 7, "a measured file (time in s, six legs in mm)")
     t = _increasing_time(path, data[:, 0])
     lengths_mm = data[:, 1:]
@@ -130,11 +155,30 @@ def _header(path: Path_) -> list[str]:
 
 
 def read_pose_csv(path: Path_) -> tuple[np.ndarray, np.ndarray]:
-    """Poses: a header row, then rows of time and the pose X = [Px, Py, Pz, alpha, beta, gamma],
-    time strictly increasing.  The header gives each column's unit by its suffix: ``_s`` for
-    time, ``_m`` or ``_mm`` for the translations, ``_rad`` or ``_deg`` for the angles, e.g.
-    ``t_s,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg``; a column without a unit is refused.
-    Returns (t s (n,), poses m and rad (n, 6))."""
+    """Read poses from a CSV.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A CSV: a header row, then rows of time and the pose X = [Px, Py, Pz, alpha, beta,
+        gamma], time strictly increasing.  The header gives each column's unit by its suffix:
+        ``_s`` for time, ``_m`` or ``_mm`` for the translations, ``_rad`` or ``_deg`` for the
+        angles, e.g. ``t_s,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg``; a column without a
+        unit is refused.
+
+    Returns
+    -------
+    t : numpy.ndarray, shape (n,)
+        The times, s.
+    poses : numpy.ndarray, shape (n, 6)
+        The poses, m and rad.
+
+    Raises
+    ------
+    ArgumentError
+        Naming the file (and the row or column) for a bad header or unit, a bad cell, or time
+        that is not strictly increasing.
+    """
     path = Path(path)
     data = _read_numeric_csv(path, 7, "a pose file (time in s, then x, y, z, alpha, beta, gamma)")
     scale = np.empty(7)
@@ -154,18 +198,61 @@ def read_pose_csv(path: Path_) -> tuple[np.ndarray, np.ndarray]:
 
 
 def read_voltage_csv(path: Path_) -> np.ndarray:
-    """Motor voltages: a header row, then one row per time step of six voltages (V)."""
+    """Read motor voltages from a CSV.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A CSV: a header row, then one row per time step of six voltages (V).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, 6)
+        The voltages, V.
+
+    Raises
+    ------
+    ArgumentError
+        Naming the file (and the row) for a missing header or a bad row.
+    """
     return _read_numeric_csv(path, 6, "a voltage file (six voltages in V per step)")
 
 
 def read_series_npz(path: Path_) -> dict[str, np.ndarray]:
-    """The series of an NPZ written by ``writers.write_npz``: {t, reference, <sim>/<field>}, SI."""
+    """Read the series of an NPZ written by ``io.series.write_npz``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The NPZ.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        {t, reference, <simulation>/<field>}, SI units (the metadata left out).
+    """
     with np.load(path) as data:
         return {k: data[k] for k in data.files if k in ("t", "reference") or "/" in k}
 
 
 def read_series_csv(path: Path_) -> dict[str, np.ndarray]:
-    """The series of a CSV written by ``writers.write_csv``, in the NPZ's keys and SI units."""
+    """Read the series of a CSV written by ``io.series.write_csv``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        The series in the NPZ's keys (``read_series_npz``) and SI units.
+
+    Raises
+    ------
+    ArgumentError
+        If the file has columns that are not series fields.
+    """
     path = Path(path)
     with open(path, newline="", encoding="utf-8") as f:
         header = next(csv.reader(f))
@@ -196,14 +283,37 @@ RECORD_TIME_COLUMN = "t_s"
 RECORD_VOLTAGE_COLUMNS = tuple(f"voltage{i}_V" for i in range(1, 7))
 RECORD_LENGTH_COLUMNS = tuple(f"l{i}_mm" for i in range(1, 7))
 RECORD_CURRENT_COLUMNS = tuple(f"current{i}_A" for i in range(1, 7))
-"""The header of a measured record (``read_record_csv``), in any order; the currents are optional."""
+"""The header of a measured record (``read_record_csv``), in any order; the currents are
+optional."""
 
 
 def read_record_csv(path: Path_) -> MeasuredRecord:
-    """A measured record: a header row naming the columns (any order) ``t_s``,
-    ``voltage1_V``..``voltage6_V``, ``l1_mm``..``l6_mm`` (absolute encoder lengths) and
-    optionally ``current1_A``..``current6_A`` (all six or none), then one row per sample, time
-    strictly increasing.  ValueError naming the file, the line and the column of a bad cell."""
+    """Read a measured record (for ``analysis.identify``) from a CSV.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A CSV: a header row naming the columns (any order) ``t_s``,
+        ``voltage1_V``..``voltage6_V``, ``l1_mm``..``l6_mm`` (absolute encoder lengths) and
+        optionally ``current1_A``..``current6_A`` (all six or none), then one row per sample
+        (at least two), time strictly increasing.
+
+    Returns
+    -------
+    MeasuredRecord
+        In SI units (lengths in m), its source the path.
+
+    Raises
+    ------
+    ArgumentError
+        (A ValueError) naming the file, the line and the column of a bad header or cell, time
+        that is not strictly increasing, or a length that is not positive.
+
+    Warns
+    -----
+    UserWarning
+        If the lengths are outside ``PLAUSIBLE_LEG_MM`` (most likely in another unit).
+    """
     path = Path(path)
     with open(path, newline="", encoding="utf-8") as f:
         reader = csv.reader(f)
@@ -280,12 +390,12 @@ def read_record_csv(path: Path_) -> MeasuredRecord:
         )
     lengths_mm = np.column_stack([column[c] for c in RECORD_LENGTH_COLUMNS])
     if lengths_mm.min() <= 0:
-        r, i = np.unravel_index(np.argmin(lengths_mm), lengths_mm.shape)
+        bad, leg = (int(v) for v in np.unravel_index(np.argmin(lengths_mm), lengths_mm.shape))
+        name = RECORD_LENGTH_COLUMNS[leg]
         raise ArgumentError(
             "path",
-            f"{path}: line {lines[r + 1][0]}, column {header.index(RECORD_LENGTH_COLUMNS[i]) + 1} "
-            f"({RECORD_LENGTH_COLUMNS[i]}): a leg length must be positive, got "
-            f"{lengths_mm[r, i]:g} mm",
+            f"{path}: line {lines[bad + 1][0]}, column {header.index(name) + 1} "
+            f"({name}): a leg length must be positive, got {lengths_mm[bad, leg]:g} mm",
         )
     if lengths_mm.min() < PLAUSIBLE_LEG_MM[0] or lengths_mm.max() > PLAUSIBLE_LEG_MM[1]:
         warnings.warn(
@@ -306,28 +416,85 @@ def read_record_csv(path: Path_) -> MeasuredRecord:
 
 
 def read_pose_samples(path: Path_, name: str | None = None) -> PoseSamples:
-    """A ``PoseSamples`` trajectory from a pose CSV (``read_pose_csv``), named after the file."""
+    """Read a ``PoseSamples`` trajectory from a pose CSV (``read_pose_csv``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The pose CSV.
+    name : str, optional
+        The trajectory's name (default the file's stem).
+
+    Returns
+    -------
+    PoseSamples
+        The trajectory through the poses.
+
+    Raises
+    ------
+    ArgumentError
+        As ``read_pose_csv``, or as ``PoseSamples`` for samples it refuses.
+    """
     t, poses = read_pose_csv(path)
     return PoseSamples(t, poses, Path(path).stem if name is None else name)
 
 
 def read_leg_length_samples(path: Path_, name: str | None = None) -> LegLengthSamples:
-    """A ``LegLengthSamples`` reference from a measured file (``read_measured_csv``: t s, six
-    absolute leg lengths mm), named after the file."""
+    """Read a ``LegLengthSamples`` reference from a measured file (``read_measured_csv``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV: t s, six absolute leg lengths mm.
+    name : str, optional
+        The reference's name (default the file's stem).
+
+    Returns
+    -------
+    LegLengthSamples
+        The reference through the lengths (m).
+
+    Raises
+    ------
+    ArgumentError
+        As ``read_measured_csv``, or as ``LegLengthSamples`` for samples it refuses.
+    """
     t, lengths = read_measured_csv(path)
     return LegLengthSamples(t, lengths, Path(path).stem if name is None else name)
 
 
 PARAMS_KEY = "params"
-"""The NPZ entry of the run's parameters (``io.series.params_metadata``): JSON of every Params field."""
+"""The NPZ entry of the run's parameters (``io.series.params_metadata``): JSON of every Params
+field."""
 
 
-def read_params(npz_path: Path_, experiment_default: Any = None) -> Params:
-    """The Params a NPZ of ``io.series.write_npz`` records (its "params" entry).
+def read_params(npz_path: Path_, experiment_default: Params | None = None) -> Params:
+    """Read the Params a NPZ of ``io.series.write_npz`` records (its "params" entry).
 
-    An experiment's NPZ written before the entry existed gets ``experiment_default`` (the
-    paper's parameters, which the experiments use), with a warning; any other NPZ without the
-    entry, or with one that is not a Params record, is an ArgumentError naming the file."""
+    Parameters
+    ----------
+    npz_path : str or os.PathLike
+        The NPZ.
+    experiment_default : Params, optional
+        What an experiment's NPZ written before the entry existed gets (the paper's parameters,
+        which the experiments use), with a warning.
+
+    Returns
+    -------
+    Params
+        The run's parameters.
+
+    Raises
+    ------
+    ArgumentError
+        Naming the file: an NPZ without the entry (other than such an experiment's), or with
+        one that is not a Params record (not JSON, unknown or missing fields, invalid values).
+
+    Warns
+    -----
+    UserWarning
+        When ``experiment_default`` is used.
+    """
     with np.load(npz_path) as data:
         if PARAMS_KEY in data.files:
             text = str(data[PARAMS_KEY])

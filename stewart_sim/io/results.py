@@ -10,6 +10,8 @@ gives the two methods.
 from __future__ import annotations
 
 import csv
+import os
+from collections.abc import Iterable
 from typing import Any, Protocol
 
 from ..core.errors import ArgumentError
@@ -19,16 +21,36 @@ __all__ = ["Result", "write_table", "write_result"]
 
 
 class Result(Protocol):
-    """What ``write_result`` writes."""
+    """What ``write_result`` writes: a result with ``tables()``, ``summary()`` and ``params``."""
 
-    params: Any
+    @property
+    def params(self) -> Any:
+        """The Params of the result, for the record (None where there are none)."""
+        ...
 
-    def tables(self) -> dict[str, tuple[tuple[str, ...], Any]]: ...
-    def summary(self) -> dict[str, Any]: ...
+    def tables(self) -> dict[str, tuple[tuple[str, ...], Any]]:
+        """{suffix: (header, rows)}: each table, written as ``<stem><suffix>.csv``."""
+        ...
+
+    def summary(self) -> dict[str, Any]:
+        """The JSON-ready record, written in ``<stem>.json``."""
+        ...
 
 
-def write_table(path: Any, header: tuple[str, ...], rows: Any) -> None:
-    """A CSV with one header row, atomically."""
+def write_table(
+    path: str | os.PathLike[str], header: tuple[str, ...], rows: Iterable[Iterable[Any]]
+) -> None:
+    """Write a CSV with one header row, atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    header : tuple of str
+        The header row.
+    rows : iterable of iterables
+        The rows, as ``csv.writer`` writes them.
+    """
     with atomic_open(path, "w") as f:
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(header)
@@ -36,8 +58,31 @@ def write_table(path: Any, header: tuple[str, ...], rows: Any) -> None:
 
 
 def write_result(result: Result, folder: RunFolder, stem: str, **settings: Any) -> list[str]:
-    """Write ``result``'s tables and summary into ``folder`` (a RunFolder, committed by its
-    caller) as ``<stem><suffix>.csv`` and ``<stem>.json`` (with ``settings``); the names written."""
+    """Write ``result``'s tables and summary into ``folder``.
+
+    Parameters
+    ----------
+    result : Result
+        The result: ``tables()``, ``summary()`` and ``params``.
+    folder : RunFolder
+        The run's folder (committed by the caller).
+    stem : str
+        A plain file name, without folders, not starting with ".".
+    **settings
+        The caller's settings, recorded in the JSON before the summary.
+
+    Returns
+    -------
+    list of str
+        The names written: ``<stem><suffix>.csv`` for each table, then ``<stem>.json`` (the
+        parameters record with the settings and the summary).
+
+    Raises
+    ------
+    ArgumentError
+        If ``folder`` is not a RunFolder, ``stem`` is not a plain name, or ``result`` has no
+        ``tables()`` and ``summary()``.
+    """
     if not isinstance(folder, RunFolder):
         raise ArgumentError(
             "folder", f"folder must be an io.files.RunFolder, got {type(folder).__name__}"

@@ -18,7 +18,7 @@ import csv
 import dataclasses
 import json
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -42,7 +42,28 @@ __all__ = [
 
 @dataclass
 class RunSeries:
-    """One run's series, as every writer (and every figure of a run) takes them."""
+    """One run's series, as every writer (and every figure of a run) takes them.
+
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (n,)
+        The record times, s.
+    results : dict of str to SimulationResult
+        Simulation name -> its result.
+    reference : numpy.ndarray, shape (n, 6), or None
+        The reference leg lengths, m (a tracking run), or None.
+    title : str
+        The figures' title.
+    home : numpy.ndarray, shape (6,)
+        The home leg lengths, m.
+    lengths : str, optional
+        The leg lengths a figure shows (a SimulationResult field; default
+        "leg_lengths_integrated").
+    measured : dict, optional
+        Label -> (t (m,) s, lengths (m, 6) m): measured lengths, for the figures only.
+    metadata : dict, optional
+        Scalars or arrays stored in the NPZ beside the series.
+    """
 
     t: np.ndarray  # (n,) s
     results: dict[str, Any]  # simulation name -> SimulationResult
@@ -58,7 +79,14 @@ class RunSeries:
     )  # scalars or arrays stored in the NPZ beside the series
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """{key: SI array}: t, reference, <simulation>/<field>."""
+        """The series as arrays in SI units, as the NPZ holds them.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            {key: array}: ``t``, ``reference`` (where there is one), ``<simulation>/<field>``
+            for every field of ``SERIES_FIELDS``.
+        """
         arrays = {"t": np.asarray(self.t)}
         if self.reference is not None:
             arrays["reference"] = np.asarray(self.reference)
@@ -69,7 +97,19 @@ class RunSeries:
 
 
 def csv_columns(series: RunSeries) -> dict[str, np.ndarray]:
-    """{column header: (n,) values} of the series' fields, in the CSV's units."""
+    """The series' fields as the CSV's columns.
+
+    Parameters
+    ----------
+    series : RunSeries
+        The run's series.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray, shape (n,)
+        {column header: values} in the CSV's units: t_s, the reference, then
+        ``<simulation>_<column>`` for every field of ``SERIES_FIELDS``.
+    """
     columns = {TIME_COLUMN: np.asarray(series.t)}
     if series.reference is not None:
         columns.update(
@@ -85,7 +125,15 @@ def csv_columns(series: RunSeries) -> dict[str, np.ndarray]:
 
 
 def write_csv(path: str | os.PathLike[str], series: RunSeries) -> None:
-    """CSV of ``csv_columns``: a header row, then one row per record."""
+    """Write the CSV of ``csv_columns``, atomically: a header row, then one row per record.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    series : RunSeries
+        The run's series.
+    """
     columns = csv_columns(series)
     with atomic_open(path, "w") as f:
         np.savetxt(
@@ -99,9 +147,20 @@ def write_csv(path: str | os.PathLike[str], series: RunSeries) -> None:
 
 
 def params_metadata(params: Any) -> dict[str, str]:
-    """{"params": JSON text of {field: value} of every Params field (SI; arrays as nested
-    lists)}: the run's geometry and parameters in its NPZ, about 2 kB, read back without pickle
-    (a 0-d unicode array; ``Params(**json.loads(str(npz["params"])))``, exact: floats by repr)."""
+    """The run's geometry and parameters as NPZ metadata, about 2 kB.
+
+    Parameters
+    ----------
+    params : Params
+        The parameters.
+
+    Returns
+    -------
+    dict of str to str
+        ``{"params": JSON text of {field: value}}`` of every Params field (SI; arrays as nested
+        lists), read back without pickle (a 0-d unicode array;
+        ``Params(**json.loads(str(npz["params"])))``, exact: floats by repr).
+    """
     values = {
         f.name: np.asarray(getattr(params, f.name)).tolist() for f in dataclasses.fields(params)
     }
@@ -109,10 +168,18 @@ def params_metadata(params: Any) -> dict[str, str]:
 
 
 def write_npz(path: str | os.PathLike[str], series: RunSeries) -> None:
-    """NPZ of ``RunSeries.arrays`` (SI units) plus the metadata, each under its own key (the keys
-    without "/": the run's ``dt``, ``home`` leg lengths, ``experiment``, ``omega``, and
-    ``params``, the JSON of the run's Params, ``params_metadata``)."""
-    arrays = series.arrays()
+    """Write the NPZ of ``RunSeries.arrays`` (SI units) plus the metadata, atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    series : RunSeries
+        The run's series.  Each metadata entry is under its own key (the keys without "/": the
+        run's ``dt``, ``home`` leg lengths, ``experiment``, ``omega``, and ``params``, the JSON
+        of the run's Params, ``params_metadata``).
+    """
+    arrays: dict[str, Any] = series.arrays()
     arrays.update({k: np.asarray(v) for k, v in series.metadata.items()})
     with atomic_open(path, "wb") as f:
         np.savez(f, **arrays)
@@ -126,15 +193,43 @@ SERIES_WRITERS: dict[str, Callable[[str | os.PathLike[str], RunSeries], None]] =
 
 
 def write_series(
-    folder: RunFolder, stem: str, series: RunSeries, formats: Any = tuple(SERIES_WRITERS)
+    folder: RunFolder,
+    stem: str,
+    series: RunSeries,
+    formats: Iterable[str] = tuple(SERIES_WRITERS),
 ) -> None:
-    """Write ``<stem>.<format>`` for each data format of ``formats`` into ``folder``."""
+    """Write ``<stem>.<format>`` for each data format of ``formats`` into ``folder``.
+
+    Parameters
+    ----------
+    folder : RunFolder
+        The run's folder (committed by the caller).
+    stem : str
+        The files' name without the suffix.
+    series : RunSeries
+        The run's series.
+    formats : iterable of str, optional
+        Keys of ``SERIES_WRITERS`` (default all: "csv", "npz").
+
+    Raises
+    ------
+    KeyError
+        For a format that is not in ``SERIES_WRITERS``.
+    """
     for fmt in formats:
         SERIES_WRITERS[fmt](folder.path(f"{stem}.{fmt}"), series)
 
 
 def write_cost_csv(path: str | os.PathLike[str], rows: list[tuple[int, str, float]]) -> None:
-    """CSV with columns experiment, comparison, E_mm: the rows of ``analysis.metrics.cost_table``."""
+    """Write a CSV with columns experiment, comparison, E_mm, atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    rows : list of (int, str, float)
+        The rows of ``analysis.metrics.cost_table`` (E in mm).
+    """
     with atomic_open(path, "w") as f:
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(("experiment", "comparison", "E_mm"))
@@ -144,7 +239,15 @@ def write_cost_csv(path: str | os.PathLike[str], rows: list[tuple[int, str, floa
 def write_tracking_csv(
     path: str | os.PathLike[str], rows: list[tuple[int, str, float, float]]
 ) -> None:
-    """CSV with columns experiment, run, rms_mm, max_mm: the rows of ``analysis.metrics.tracking_rows``."""
+    """Write a CSV with columns experiment, run, rms_error_mm, max_error_mm, atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    rows : list of (int, str, float, float)
+        The rows of ``analysis.metrics.tracking_rows`` (mm).
+    """
     with atomic_open(path, "w") as f:
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(("experiment", "run", "rms_error_mm", "max_error_mm"))

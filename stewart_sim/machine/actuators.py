@@ -1,9 +1,10 @@
-"""DC motor and ball screw of each leg (derivation §7, [52]-[58]), their friction, and the electrical options."""
+"""DC motor and ball screw of each leg (derivation §7, [52]-[58]), their friction, and the
+electrical options."""
 
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
 from ..core.checks import choice
 from ..core.codes import Electrical
@@ -20,8 +21,10 @@ __all__ = [
     "friction_slope_at",
 ]
 
+_ElectricalName = Literal["dynamic", "static"]  # the keys of ELECTRICAL (machine.Electrical)
+
 RK4_STABILITY_LIMIT = 2.785
-"""|lambda dt| at which RK4's stability region ends on the negative real axis."""
+"""``|lambda dt|`` at which RK4's stability region ends on the negative real axis."""
 
 ELECTRICAL = {
     "dynamic": (
@@ -30,18 +33,62 @@ ELECTRICAL = {
     ),
     "static": (Electrical.STATIC, "the inductance is neglected: i = (V - K_b w_m) / R"),
 }
-"""The electrical options by name: (the code compiled code takes, what it means)."""
+"""The electrical options by name, each (the code compiled code takes, what it means)."""
 
 
-def electrical_code(name: str) -> Electrical:
-    """The code of an electrical option, as compiled code takes it."""
+def electrical_code(name: _ElectricalName) -> Electrical:
+    """The code of an electrical option, as compiled code takes it.
+
+    Parameters
+    ----------
+    name : {"dynamic", "static"}
+        The option (``ELECTRICAL``).
+
+    Returns
+    -------
+    core.codes.Electrical
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``electrical``, for an unknown option.
+    """
     return ELECTRICAL[choice("electrical", name, ELECTRICAL)][0]
 
 
 class Actuator(NamedTuple):
     """The constants of [53]-[58] for one leg, computed from Params (all legs are alike).
 
-    A NamedTuple of floats, so that compiled code takes it as it is (machine_core)."""
+    A NamedTuple of floats, so that compiled code takes it as it is (``loop``); build it with
+    ``from_params``.
+
+    Parameters
+    ----------
+    M_a : float
+        2 pi/(n p) (J_s + n^2 J_m), kg m [53].
+    N_a : float
+        2 pi/(n p) (b_s + n^2 b_m), kg m/s [54].
+    K_a : float
+        p / (2 pi n), m [55].
+    K_t : float
+        The torque constant, N m/A [56].
+    R : float
+        The motor's resistance, ohm [57].
+    L : float
+        Its inductance, H.
+    K_b : float
+        Its back-emf constant, V s/rad.
+    motor_speed_per_leg_speed : float
+        2 pi n / p, rad/m: w_m = (2 pi n / p) ldot [58].
+    F_c : float
+        The Coulomb (dry) friction along the leg, N (ours; ``friction_force``).
+    F_s : float
+        The Stribeck breakaway force at rest, beyond F_c, N.
+    v_s : float
+        The Stribeck velocity, m/s.
+    v_eps : float
+        The smoothing velocity of the regularized sign tanh(v / v_eps), m/s.
+    """
 
     M_a: float  # kg m  : 2 pi/(n p) (J_s + n^2 J_m)   [53]
     N_a: float  # kg m/s: 2 pi/(n p) (b_s + n^2 b_m)   [54]
@@ -58,6 +105,23 @@ class Actuator(NamedTuple):
 
     @classmethod
     def from_params(cls, p: Params) -> Actuator:
+        """The actuator of the machine described by ``p``.
+
+        Parameters
+        ----------
+        p : Params
+            Its motor, screw and friction fields are read.
+
+        Returns
+        -------
+        Actuator
+
+        Raises
+        ------
+        ArgumentError
+            Naming ``"Params.gear_ratio"``, if the constants are out of the range of floats
+            (or K_a or the motor speed per leg speed is not positive).
+        """
         n, lead = p.gear_ratio, p.screw_lead
         try:
             actuator = cls(
@@ -91,12 +155,12 @@ class Actuator(NamedTuple):
 
     @property
     def reflected_mass(self) -> float:
-        """M_a / K_a, kg: motor and screw inertia seen at the leg."""
+        """The motor and screw inertia seen at the leg, M_a / K_a, kg."""
         return self.M_a / self.K_a
 
     @property
     def reflected_damping(self) -> float:
-        """N_a / K_a, N s/m."""
+        """The motor and screw damping seen at the leg, N_a / K_a, N s/m."""
         return self.N_a / self.K_a
 
     @property
@@ -106,7 +170,7 @@ class Actuator(NamedTuple):
 
     @property
     def electrical_pole(self) -> float:
-        """-R/L, 1/s."""
+        """The pole of the motor current, -R/L, 1/s."""
         return -self.R / self.L
 
     @property
@@ -121,25 +185,43 @@ class Actuator(NamedTuple):
 
     @property
     def friction_slope(self) -> float:
-        """-dF_f/dv at v = 0, N s/m: (F_c + F_s)/v_eps, the steepest (dissipative) slope of the
+        """-dF_f/dv at v = 0, N s/m, = (F_c + F_s)/v_eps, the steepest (dissipative) slope of the
         regularized friction, a viscous damping near rest."""
         return (self.F_c + self.F_s) / self.v_eps
 
     @property
     def friction_pole(self) -> float:
-        """-(F_c + F_s)/(v_eps M_a/K_a), 1/s: the friction's slope at rest on the reflected mass
+        """-(F_c + F_s)/(v_eps M_a/K_a), 1/s, the friction's slope at rest on the reflected mass
         (0 without friction)."""
         return -self.friction_slope / self.reflected_mass if self.has_friction else 0.0
 
-    def fastest_pole(self, electrical: str) -> float:
+    def fastest_pole(self, electrical: _ElectricalName) -> float:
         """The pole, 1/s, that bounds the RK4 step of the electrical option (derivation §7).
 
         Without friction: "dynamic" the electrical pole -R/L, "static" the unloaded leg's
         mechanical pole.  With friction, the unloaded leg at rest, its friction linearized
         (slope s = (F_c + F_s)/v_eps): "static", -(N_a/K_a + back-emf damping + s)/(M_a/K_a);
-        "dynamic", the eigenvalue of largest modulus of the leg's 2x2 system in (ldot, i),
+        "dynamic", the eigenvalue of largest modulus of the leg's 2x2 system in (ldot, i)::
+
             m ldd = (K_t/K_a) i - (N_a/K_a + s) ld,   L di/dt = -R i - K_b (2 pi n/p) ld,
-        or -R/L if that is larger (complex eigenvalues count by their modulus)."""
+
+        or -R/L if that is larger (complex eigenvalues count by their modulus).
+
+        Parameters
+        ----------
+        electrical : {"dynamic", "static"}
+            The electrical option (``ELECTRICAL``).
+
+        Returns
+        -------
+        float
+            The pole, 1/s (negative; for complex eigenvalues, minus their modulus).
+
+        Raises
+        ------
+        ArgumentError
+            Naming ``electrical``, for an unknown option.
+        """
         dynamic = electrical_code(electrical) == Electrical.DYNAMIC
         if not self.has_friction:
             return self.electrical_pole if dynamic else self.mechanical_pole
@@ -153,28 +235,76 @@ class Actuator(NamedTuple):
         size = half + math.sqrt(disc) if disc >= 0 else math.sqrt(det)
         return -max(size, b)
 
-    def max_step(self, electrical: str) -> float:
-        """Largest RK4 step, s, that is stable for the fastest pole of the electrical option
-        (``fastest_pole``: with friction, its slope at rest included)."""
+    def max_step(self, electrical: _ElectricalName) -> float:
+        """The largest RK4 step that is stable for the fastest pole of the electrical option.
+
+        Parameters
+        ----------
+        electrical : {"dynamic", "static"}
+            The electrical option (``ELECTRICAL``).
+
+        Returns
+        -------
+        float
+            ``RK4_STABILITY_LIMIT / |fastest_pole|``, s (with friction, its slope at rest
+            included).
+
+        Raises
+        ------
+        ArgumentError
+            Naming ``electrical``, for an unknown option.
+        """
         return RK4_STABILITY_LIMIT / abs(self.fastest_pole(electrical))
 
 
 @njit()
 def friction_force(act, v):
-    """The friction force on a leg moving at v = ldot (m/s), N along the leg (derivation §7):
+    """The friction force on a leg moving at v = ldot (derivation §7)::
+
         F_f(v) = -(F_c + F_s exp(-(v/v_s)^2)) tanh(v/v_eps),
+
     a regularized sign: smooth, so that fixed-step RK4 keeps its order through v = 0, and
     linear near rest with the slope -(F_c + F_s)/v_eps, a viscous damping that bounds the step
-    (``Actuator.fastest_pole``).  Callers skip it when F_c = F_s = 0 (``act.F_c > 0 or act.F_s > 0``)."""
+    (``Actuator.fastest_pole``).  Callers skip it when F_c = F_s = 0
+    (``act.F_c > 0 or act.F_s > 0``).
+
+    Parameters
+    ----------
+    act : Actuator
+        F_c, F_s, v_s and v_eps are read.
+    v : float
+        The leg's rate, m/s.
+
+    Returns
+    -------
+    float
+        F_f, N along the leg (opposing v).
+    """
     r = v / act.v_s
     return -(act.F_c + act.F_s * math.exp(-r * r)) * math.tanh(v / act.v_eps)
 
 
 @njit()
 def friction_slope_at(act, v):
-    """dF_f/dv (N s/m) at v = ldot (m/s), of ``friction_force``:
-        -(F_c + F_s e) (1 - tanh^2(v/v_eps))/v_eps + 2 F_s (v/v_s^2) e tanh(v/v_eps),  e = exp(-(v/v_s)^2);
-    the second term (the Stribeck force fading with speed) is 0 where e underflows."""
+    """dF_f/dv at v = ldot, of ``friction_force``::
+
+        -(F_c + F_s e) (1 - tanh^2(v/v_eps))/v_eps + 2 F_s (v/v_s^2) e tanh(v/v_eps),
+        e = exp(-(v/v_s)^2);
+
+    the second term (the Stribeck force fading with speed) is 0 where e underflows.
+
+    Parameters
+    ----------
+    act : Actuator
+        F_c, F_s, v_s and v_eps are read.
+    v : float
+        The leg's rate, m/s.
+
+    Returns
+    -------
+    float
+        dF_f/dv, N s/m.
+    """
     r = v / act.v_s
     e = math.exp(-r * r)
     t = math.tanh(v / act.v_eps)

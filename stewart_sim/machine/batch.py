@@ -2,8 +2,8 @@
 
 Each run is the very call ``Machine.simulate`` (or ``track``) would make, so each result equals
 the one-by-one result to the bit; the runs go to a pool of threads, and the compiled loops
-release the GIL (machine_core), so that the threads run on all cores.  The machines may differ
-in every Params field and option.
+release the GIL (``loop``), so that the threads run on all cores.  The machines may differ
+in every Params field and option::
 
     from stewart_sim import Machine, Model, simulate_many
     results = simulate_many([Machine(Model(params=p)) for p in variants], voltages, 1e-5)
@@ -24,40 +24,58 @@ from .progress import progress_bar
 __all__ = ["ERRORS", "simulate_many", "track_many", "run_many", "workers_for"]
 
 ERRORS = ("raise", "keep")
-"""What a run that stops does: raise its SimulationError (after the other runs finish), or keep
+"""What a run that stops does, "raise" its SimulationError (after the other runs finish) or "keep"
 it in the results list in the run's place."""
 
 
 def _jobs(
     machines: Machine | Sequence[Machine], inputs: Any, what: str
 ) -> list[tuple[Machine, Any]]:
-    """[(machine, input)]: one machine for every input, or one input for every machine, or as many of each."""
-    many_machines = isinstance(machines, (list, tuple))
+    """[(machine, input)]: one machine for every input, one input for every machine, or as
+    many of each (a list or tuple is many; anything else one)."""
     many_inputs = isinstance(inputs, (list, tuple))
-    machines = list(machines) if many_machines else [machines]
+    machine_list: list[Any] = list(machines) if isinstance(machines, (list, tuple)) else [machines]
     inputs = list(inputs) if many_inputs else [inputs]
-    if not machines or not inputs:
+    if not machine_list or not inputs:
         raise ArgumentError("machines", f"machines and {what} must not be empty")
-    for k, machine in enumerate(machines):
+    for k, machine in enumerate(machine_list):
         if not isinstance(machine, Machine):
             raise ArgumentError(
                 f"machines[{k}]", f"machines[{k}] must be a Machine, got {type(machine).__name__}"
             )
-    if len(machines) == 1:
-        machines = machines * len(inputs)
+    if len(machine_list) == 1:
+        machine_list = machine_list * len(inputs)
     if len(inputs) == 1:
-        inputs = inputs * len(machines)
-    if len(machines) != len(inputs):
+        inputs = inputs * len(machine_list)
+    if len(machine_list) != len(inputs):
         raise ArgumentError(
             what,
-            f"{len(machines)} machines for {len(inputs)} {what}: give one of them, or as many "
-            "of each",
+            f"{len(machine_list)} machines for {len(inputs)} {what}: give one of them, or as "
+            "many of each",
         )
-    return list(zip(machines, inputs, strict=True))
+    return list(zip(machine_list, inputs, strict=True))
 
 
 def workers_for(workers: int | None, n_runs: int) -> int:
-    """Threads to use: ``workers`` (a whole number >= 1), else the cores this process may use."""
+    """The threads to use for a batch.
+
+    Parameters
+    ----------
+    workers : int or None
+        A whole number >= 1, or None: the cores this process may use.
+    n_runs : int
+        The runs; never more threads than runs.
+
+    Returns
+    -------
+    int
+        At least 1.
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``workers``, if it is not an integer >= 1.
+    """
     if workers is None:
         cores = (
             len(os.sched_getaffinity(0))
@@ -74,8 +92,36 @@ def run_many(
     errors: Literal["raise", "keep"] = "raise",
     progress: bool | str | None = None,
 ) -> list[Any]:
-    """The results of calls (functions of no argument) in the pool, in their order; a call's
-    SimulationError is kept in its place, then raised (errors="raise") after all have run."""
+    """The results of calls in a pool of threads, in the calls' order.
+
+    A call's SimulationError is kept in its place, then raised (``errors="raise"``) after all
+    have run.
+
+    Parameters
+    ----------
+    calls : sequence of callable
+        Functions of no argument.
+    workers : int, optional
+        Threads (``workers_for``; default every core this process may use).
+    errors : {"raise", "keep"}
+        What a call that raises SimulationError does (``ERRORS``).
+    progress : bool or str, optional
+        A bar that counts runs (False or None: none).
+
+    Returns
+    -------
+    list
+        The calls' results; with ``errors="keep"``, a SimulationError in place of each run
+        that stopped.
+
+    Raises
+    ------
+    ArgumentError
+        For an unknown ``errors`` or a bad ``workers``.
+    core.errors.SimulationError
+        With ``errors="raise"``, the first (in order) run that stopped: its message prefixed
+        with ``"run <k>: "``, its result, status and step kept.
+    """
     if errors not in ERRORS:
         raise ArgumentError("errors", f"errors must be one of {', '.join(ERRORS)}, got {errors!r}")
     results: list[Any] = [None] * len(calls)
@@ -129,9 +175,10 @@ def simulate_many(
     Parameters
     ----------
     machines : Machine or list of Machine
+        The machines (a list or tuple; one machine is shared by all runs).
     inputs : voltage input or list of them
-        An (n_steps, 6) array or a function of t (see ``Machine.simulate``); one machine or one
-        input is shared by all runs.
+        An array of shape (n, 6) or a function of t (see ``Machine.simulate``); one input is
+        shared by all runs.
     dt, n_steps, start, options
         As in ``Machine.simulate`` (shared).
     workers : int, optional
@@ -141,6 +188,19 @@ def simulate_many(
         the results in the run's place.
     progress : bool or str, optional
         A bar that counts runs.
+
+    Returns
+    -------
+    list of SimulationResult or core.errors.SimulationError
+        One per run, in order (a SimulationError only with ``errors="keep"``).
+
+    Raises
+    ------
+    ArgumentError
+        For bad input, naming it (no machines or inputs, a machine that is not a Machine,
+        numbers of machines and inputs that do not match, bad options).
+    core.errors.SimulationError
+        With ``errors="raise"``, for the first run that stopped (``run_many``).
     """
     jobs = _jobs(machines, inputs, "inputs")
     quiet = _quiet(options)
@@ -160,9 +220,41 @@ def track_many(
     errors: Literal["raise", "keep"] = "raise",
     progress: bool | str | None = None,
 ) -> list[SimulationResult | SimulationError]:
-    """``[machine.track(reference, dt, controller, n_steps, start, options)]`` for each pair
-    (references: trajectories, lengths or rows; see ``Machine.track``), as ``simulate_many``.
-    ``controller`` is shared; a list gives one per run."""
+    """``[machine.track(reference, dt, controller, n_steps, start, options)]`` for each pair,
+    as ``simulate_many``.
+
+    Parameters
+    ----------
+    machines : Machine or list of Machine
+        The machines (a list or tuple; one machine is shared by all runs).
+    references : trajectory, array_like or callable, or a list of them
+        Trajectories, lengths or rows (see ``Machine.track``); one is shared by all runs.
+    dt : float
+        The step, s.
+    controller : controller or list of them, optional
+        As in ``Machine.track``, shared; a list gives one per run.
+    n_steps, start, options
+        As in ``Machine.track`` (shared).
+    workers : int, optional
+        Threads (default every core this process may use).
+    errors : {"raise", "keep"}
+        As in ``simulate_many``.
+    progress : bool or str, optional
+        A bar that counts runs.
+
+    Returns
+    -------
+    list of SimulationResult or core.errors.SimulationError
+        One per run, in order (a SimulationError only with ``errors="keep"``).
+
+    Raises
+    ------
+    ArgumentError
+        For bad input, naming it (as ``simulate_many``; a list of controllers of another
+        length than the runs).
+    core.errors.SimulationError
+        With ``errors="raise"``, for the first run that stopped (``run_many``).
+    """
     jobs = _jobs(machines, references, "references")
     controllers = controller if isinstance(controller, list) else [controller] * len(jobs)
     if len(controllers) != len(jobs):

@@ -50,6 +50,7 @@ __all__ = [
 ]
 
 Feedback = Literal["encoders", "true"]
+"""What a model-based controller feeds back (``laws.FEEDBACK``)."""
 
 
 def _check_numbers(obj: Any, names: tuple[str, ...]) -> None:
@@ -66,6 +67,8 @@ def _check_numbers(obj: Any, names: tuple[str, ...]) -> None:
 
 
 def _check_sampling(obj: Any) -> None:
+    """The sample_period (None, or a positive finite number of s) and feedback of a
+    controller's dataclass; errors name the field."""
     cls = type(obj).__name__
     period = obj.sample_period
     if period is not None and not (
@@ -83,7 +86,26 @@ def _check_sampling(obj: Any) -> None:
 
 
 def sample_steps(period: float | None, dt: float) -> int:
-    """Steps of dt per controller sample: period / dt, which must be a whole number (None: 1)."""
+    """The steps of dt per controller sample: period / dt, which must be a whole number.
+
+    Parameters
+    ----------
+    period : float or None
+        The controller's sample period, s; None: every step.
+    dt : float
+        The step, s.
+
+    Returns
+    -------
+    int
+        round(period / dt), at least 1 (1 for None).
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``sample_period``, unless the period is a whole number >= 1 of steps (to 1e-9
+        relative).
+    """
     if period is None:
         return 1
     steps = round(period / dt)
@@ -108,6 +130,26 @@ class LegLoop:
     loop saturates only while it catches the jump of the reference at t = 0 (Exp. 2 and 3,
     under 0.1 s) and, in Exp. 3 after that, legs 1 and 2 for 7.6 % and 5.7 % of the time (the
     others never; measured at 10 us, reported per run in ``SimulationResult.events``).
+
+    Parameters
+    ----------
+    kp : float, optional
+        V/m (default 40000, i.e. 40 V/mm).
+    kd : float, optional
+        V s/m (default 0).
+    voltage_limit : float, optional
+        V (default 60); finite and positive.
+
+    Raises
+    ------
+    ArgumentError
+        Naming the field, for a gain that is not a finite non-negative number or a voltage
+        limit of 0.
+
+    Notes
+    -----
+    It runs at every step (``sample_period`` None) on the encoder lengths (``feedback``
+    "encoders"): class attributes, not fields.
     """
 
     kp: float = 40000.0  # V/m
@@ -121,11 +163,23 @@ class LegLoop:
         _check_numbers(self, ("kp", "kd", "voltage_limit"))
 
     def vector(self) -> np.ndarray:
-        """The gains as the compiled loop reads them: kp, kd, voltage_limit."""
+        """The gains as the compiled loop reads them.
+
+        Returns
+        -------
+        numpy.ndarray, shape (3,)
+            [kp, kd, voltage_limit].
+        """
         return np.array([self.kp, self.kd, self.voltage_limit], dtype=float)
 
     def to_dict(self) -> dict[str, Any]:
-        """The gains with their units, for params.json."""
+        """The gains with their units, for params.json.
+
+        Returns
+        -------
+        dict of str to Any
+            {name with its unit: value}.
+        """
         return {
             "kp_V_per_m": self.kp,
             "kd_V_s_per_m": self.kd,
@@ -140,8 +194,28 @@ class ComputedTorque:
 
     kp = w^2 and kd = 2 w (critical damping) with w = 200 rad/s by default, the same gains for
     every coordinate (1/s^2, 1/s: the law is an acceleration, so metres and radians share them).
-    Sampled every ``sample_period`` s (zero-order hold); ``feedback`` "encoders" (the pose by
-    forward kinematics of the encoder lengths) or "true" (the simulation's state)."""
+    Sampled every ``sample_period`` s (zero-order hold).
+
+    Parameters
+    ----------
+    kp : float, optional
+        1/s^2 (default 4e4).
+    kd : float, optional
+        1/s (default 400).
+    sample_period : float, optional
+        s (default 1e-3): a whole number of the run's steps.
+    feedback : {"encoders", "true"}
+        "encoders" (the pose by forward kinematics of the encoder lengths) or "true" (the
+        simulation's state).
+    voltage_limit : float, optional
+        V (default 60); finite and positive.
+
+    Raises
+    ------
+    ArgumentError
+        Naming the field, for a gain that is not a finite non-negative number, a voltage limit
+        of 0, a sample period that is not a positive number, or an unknown feedback.
+    """
 
     kp: float = 4e4  # 1/s^2
     kd: float = 400.0  # 1/s
@@ -154,10 +228,23 @@ class ComputedTorque:
         _check_sampling(self)
 
     def vector(self) -> np.ndarray:
-        """kp, kd, voltage_limit, and 1 for the true state (laws.computed_torque)."""
+        """The gains as the compiled law reads them (``laws.computed_torque``).
+
+        Returns
+        -------
+        numpy.ndarray, shape (4,)
+            [kp, kd, voltage_limit, 1.0 for the true state else 0.0].
+        """
         return np.array([self.kp, self.kd, self.voltage_limit, float(self.feedback == "true")])
 
     def to_dict(self) -> dict[str, Any]:
+        """The gains with their units, for params.json.
+
+        Returns
+        -------
+        dict of str to Any
+            {name with its unit: value}.
+        """
         return {
             "kp_per_s2": self.kp,
             "kd_per_s": self.kd,
@@ -171,7 +258,26 @@ class ComputedTorque:
 class PassivityBased:
     """Slotine and Li's passivity-based law (derivation §14), which rests on the skew-symmetry
     of Mdot - 2 V_m: Xd_r = Xd_ref + lam e, s = Xd_r - Xd,
-    F = J^-T (M Xdd_r + V_m Xd_r + G + kd M s).  Sampled and sensed like ComputedTorque."""
+    F = J^-T (M Xdd_r + V_m Xd_r + G + kd M s).  Sampled and sensed like ComputedTorque.
+
+    Parameters
+    ----------
+    lam : float, optional
+        1/s (default 200).
+    kd : float, optional
+        1/s (default 200).
+    sample_period : float, optional
+        s (default 1e-3): a whole number of the run's steps.
+    feedback : {"encoders", "true"}
+        As in ``ComputedTorque``.
+    voltage_limit : float, optional
+        V (default 60); finite and positive.
+
+    Raises
+    ------
+    ArgumentError
+        Naming the field, as for ``ComputedTorque``.
+    """
 
     lam: float = 200.0  # 1/s
     kd: float = 200.0  # 1/s
@@ -184,9 +290,23 @@ class PassivityBased:
         _check_sampling(self)
 
     def vector(self) -> np.ndarray:
+        """The gains as the compiled law reads them (``laws.passivity_based``).
+
+        Returns
+        -------
+        numpy.ndarray, shape (4,)
+            [lam, kd, voltage_limit, 1.0 for the true state else 0.0].
+        """
         return np.array([self.lam, self.kd, self.voltage_limit, float(self.feedback == "true")])
 
     def to_dict(self) -> dict[str, Any]:
+        """The gains with their units, for params.json.
+
+        Returns
+        -------
+        dict of str to Any
+            {name with its unit: value}.
+        """
         return {
             "lambda_per_s": self.lam,
             "kd_per_s": self.kd,
@@ -199,7 +319,28 @@ class PassivityBased:
 @dataclass(frozen=True)
 class FeedforwardPD:
     """The voltages of the reference's inverse dynamics through the actuator model, plus a
-    per-leg PD on the encoder lengths: V = V_ff + kp (l_ref - l) + kd (ld_ref - ld), clipped."""
+    per-leg PD on the encoder lengths: V = V_ff + kp (l_ref - l) + kd (ld_ref - ld), clipped.
+
+    Parameters
+    ----------
+    kp : float, optional
+        V/m (default 40000).
+    kd : float, optional
+        V s/m (default 0).
+    sample_period : float, optional
+        s (default 1e-3): a whole number of the run's steps.
+    voltage_limit : float, optional
+        V (default 60); finite and positive.
+
+    Raises
+    ------
+    ArgumentError
+        Naming the field, as for ``ComputedTorque``.
+
+    Notes
+    -----
+    ``feedback`` is "encoders", a class attribute: the PD acts on the encoder lengths.
+    """
 
     kp: float = 40000.0  # V/m
     kd: float = 0.0  # V s/m
@@ -212,9 +353,23 @@ class FeedforwardPD:
         _check_sampling(self)
 
     def vector(self) -> np.ndarray:
+        """The gains as the compiled law reads them (``laws.feedforward_pd``).
+
+        Returns
+        -------
+        numpy.ndarray, shape (3,)
+            [kp, kd, voltage_limit].
+        """
         return np.array([self.kp, self.kd, self.voltage_limit])
 
     def to_dict(self) -> dict[str, Any]:
+        """The gains with their units, for params.json.
+
+        Returns
+        -------
+        dict of str to Any
+            {name with its unit: value}.
+        """
         return {
             "kp_V_per_m": self.kp,
             "kd_V_s_per_m": self.kd,
@@ -229,13 +384,30 @@ Gains = LegLoop | ComputedTorque | PassivityBased | FeedforwardPD
 
 @dataclass(frozen=True)
 class Controller:
-    """A built-in controller's registry entry: what its input rows are, the type of its gains
-    (None for the open loop), its law's code and the compiled loop that runs it."""
+    """A built-in controller's registry entry (``CONTROLLERS``).
+
+    Parameters
+    ----------
+    name : str
+        Its name, the key in ``CONTROLLERS``.
+    doc : str
+        What it does.
+    input : str
+        What its input rows are.
+    gains : type or None
+        The type of its gains (LegLoop, ...; None for the open loop).
+    law : ControlLaw
+        Its law's code.
+    loop : callable
+        The compiled loop that runs it (``loop.run`` or ``loop.run_model_based``).
+    reference_width : int, optional
+        The columns of its input rows: 6, or ``REFERENCE_WIDTH`` ([l, ld, ldd]).
+    """
 
     name: str
     doc: str
     input: str
-    gains: type | None
+    gains: type[Gains] | None
     law: ControlLaw
     loop: Callable[..., Any] = field(repr=False)
     reference_width: int = 6  # columns of its input rows: 6, or REFERENCE_WIDTH ([l, ld, ldd])
@@ -292,19 +464,46 @@ CONTROLLERS: dict[str, Controller] = {
 
 @dataclass(frozen=True)
 class UserController:
-    """A user's numba-compiled controller, its gains and what it reads, for ``Machine.track``:
+    """A user's numba-compiled controller, its gains and what it reads, for ``Machine.track``::
 
         function(t, row, l, ld, x, xd, terms, gains, memory, voltage)
 
-    at each sample (every ``sample_period`` s; None: every step): the time (s), the input row
-    (6 reference lengths, or REFERENCE_WIDTH columns [l, ld, ldd] for a trajectory), the encoder
-    lengths and rates, the sensed pose and rate (``feedback``: forward kinematics of the
-    encoders, or the true state), the model's terms there (a mechanics.Data: J, M,
-    jdot_xd, c = V_m Xd, G, l), its ``n_gains`` gains, its own ``n_memory`` entries of memory
-    that persist over the run (zero at the start), and the six voltages to write (held until
-    the next sample).  It may read those entries and nothing else: ``gains`` must have exactly
-    ``n_gains`` finite numbers.  ``voltage_limit`` (V) only counts the steps at or beyond it
-    as saturated (the function clips its own voltages)."""
+    is called at each sample (every ``sample_period`` s; None: every step) with the time (s),
+    the input row (6 reference lengths, or REFERENCE_WIDTH columns [l, ld, ldd] for a
+    trajectory), the encoder lengths and rates, the sensed pose and rate (``feedback``: forward
+    kinematics of the encoders, or the true state), the model's terms there (a mechanics.Data:
+    J, M, jdot_xd, c = V_m Xd, G, l), its ``n_gains`` gains, its own ``n_memory`` entries of
+    memory that persist over the run (zero at the start), and the six voltages to write (held
+    until the next sample).  It may read those entries and nothing else: ``gains`` must have
+    exactly ``n_gains`` finite numbers.  ``voltage_limit`` (V) only counts the steps at or
+    beyond it as saturated (the function clips its own voltages).
+
+    Parameters
+    ----------
+    function : numba function
+        A ``numba.njit`` function (it has ``py_func``); it goes through an uncached loop
+        (``loop.run_custom``).
+    n_gains : int
+        How many gains it reads, >= 0.
+    gains : array_like, shape (n_gains,), optional
+        Its gains, finite (None or empty for none); stored as a read-only float array.
+    n_memory : int, optional
+        Its entries of memory, >= 0 (default 0).
+    sample_period : float, optional
+        s; None (the default): every step.
+    feedback : {"encoders", "true"}
+        What ``x`` and ``xd`` are.
+    name : str, optional
+        Its name, in messages and progress bars.
+    voltage_limit : float, optional
+        V (default inf: nothing counts as saturated).
+
+    Raises
+    ------
+    ArgumentError
+        Naming the field: a function that is not a numba function, counts that are not whole
+        numbers >= 0, gains of another shape or not finite, a bad sample period or feedback.
+    """
 
     function: Any
     n_gains: int
@@ -347,11 +546,35 @@ class UserController:
 
 @dataclass(frozen=True)
 class PythonController:
-    """A plain Python controller, the slower path: ``function(t, row, l, ld, x, xd, terms,
-    memory) -> six voltages``, called from Python at each sample (every ``sample_period`` s)
-    with copies of the arrays (``terms`` a dict of J, M, jdot_xd, c, G, l) and its ``memory``
-    (``n_memory`` floats, persistent); between samples the compiled loop holds the voltages.
-    About 30 us of Python per sample: a 1 kHz controller costs 0.03 s per simulated second."""
+    """A plain Python controller, the slower path.
+
+    ``function(t, row, l, ld, x, xd, terms, memory) -> six voltages``, called from Python at
+    each sample (every ``sample_period`` s) with copies of the arrays (``terms`` a dict of J, M,
+    jdot_xd, c, G, l) and its ``memory`` (``n_memory`` floats, persistent); between samples the
+    compiled loop holds the voltages.  About 30 us of Python per sample: a 1 kHz controller
+    costs 0.03 s per simulated second.
+
+    Parameters
+    ----------
+    function : callable
+        The controller; its result must be six finite voltages, V.
+    n_memory : int, optional
+        Its entries of memory, >= 0 (default 0).
+    sample_period : float, optional
+        s (default 1e-3; not None): a whole number of the run's steps.
+    feedback : {"encoders", "true"}
+        What ``x`` and ``xd`` are.
+    name : str, optional
+        Its name, in messages.
+    voltage_limit : float, optional
+        V: steps at or beyond it count as saturated (default inf).
+
+    Raises
+    ------
+    ArgumentError
+        Naming the field: a function that is not callable, a count that is not a whole
+        number >= 0, a sample period that is not a positive number, or a bad feedback.
+    """
 
     function: Callable[..., Any]
     n_memory: int = 0
@@ -383,7 +606,22 @@ class PythonController:
 
 
 def controller_of(gains: Any) -> Controller:
-    """The registry entry of a gains object (LegLoop, ComputedTorque, ...)."""
+    """The registry entry of a gains object.
+
+    Parameters
+    ----------
+    gains : Gains
+        A LegLoop, ComputedTorque, PassivityBased or FeedforwardPD (its exact type).
+
+    Returns
+    -------
+    Controller
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``controller``, for anything else.
+    """
     for entry in CONTROLLERS.values():
         if entry.gains is not None and type(gains) is entry.gains:
             return entry
@@ -391,7 +629,22 @@ def controller_of(gains: Any) -> Controller:
 
 
 def controller_by_name(name: str) -> Controller:
-    """The registry entry of a built-in controller's name."""
+    """The registry entry of a built-in controller's name.
+
+    Parameters
+    ----------
+    name : str
+        A key of ``CONTROLLERS``.
+
+    Returns
+    -------
+    Controller
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``controller``, for an unknown name.
+    """
     if not isinstance(name, str) or name not in CONTROLLERS:
         raise ArgumentError(
             "controller", f"unknown controller {name!r}; allowed: {', '.join(CONTROLLERS)}"

@@ -17,18 +17,52 @@ __all__ = ["machine_linearization"]
 
 @njit()
 def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, forces):
-    """A, B, C, D of the machine (derivation §8, end stops not pressed) at (x, xd, current) under
-    ``voltage``, into the given arrays (zeroed here); also Xdd and the leg forces F (N) there.
+    """The linearization A, B, C, D of the machine (derivation §8, end stops not pressed).
 
-    States [X, Xd] and, with the dynamic electrical option, the six currents (A is 18x18, else
-    12x12); inputs the six voltages; outputs the six leg lengths l(X) and the six currents.
-    With the static option ``current`` is not read: i = (V - K_b w_m)/R.  The derivative of
+    At (x, xd, current) under ``voltage``, into the given arrays (zeroed here); also Xdd and
+    the leg forces F there.  States [X, Xd] and, with the dynamic electrical option, the six
+    currents (A is 18x18, else 12x12); inputs the six voltages; outputs the six leg lengths
+    l(X) and the six currents.  With the static option ``current`` is not read:
+    i = (V - K_b w_m)/R.  The derivative of::
+
         (M + m_a J^T J) Xdd = J^T u - V_m Xd - G,  u = k_f i - m_a Jdot Xd - n_a J Xd + F_f(J Xd)
-    (m_a = M_a/K_a, n_a = N_a/K_a, k_f = K_t/K_a, F_f the legs' friction, actuators.friction_force)
-    along a direction d is
+
+    (m_a = M_a/K_a, n_a = N_a/K_a, k_f = K_t/K_a, F_f the legs' friction,
+    ``actuators.friction_force``) along a direction d is::
+
         dXdd = Mt^-1 (dJ^T u + J^T du - d(V_m Xd) - dG - (dM + m_a (dJ^T J + J^T dJ)) Xdd),
-    du = k_f di - m_a d(Jdot Xd) - n_a d(J Xd) + F_f'(J Xd) d(J Xd).
-    False if the task-space mass matrix is not positive definite."""
+        du = k_f di - m_a d(Jdot Xd) - n_a d(J Xd) + F_f'(J Xd) d(J Xd).
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants (``Machine.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad.
+    xd : numpy.ndarray, shape (6,)
+        Its rate, m/s and rad/s.
+    current : numpy.ndarray, shape (6,)
+        The motor currents, A (not read with the static option).
+    voltage : numpy.ndarray, shape (6,)
+        The motor voltages, V.
+    A : numpy.ndarray, shape (n, n)
+        Written: the state matrix; n = 18 (dynamic) or 12 (static).
+    B : numpy.ndarray, shape (n, 6)
+        Written: d(state rate)/dV.
+    C : numpy.ndarray, shape (12, n)
+        Written: d[l, i]/d(state).
+    D : numpy.ndarray, shape (12, 6)
+        Written: d[l, i]/dV (nonzero only with the static option: di/dV = 1/R).
+    xdd : numpy.ndarray, shape (6,)
+        Written: Xdd, m/s^2 and rad/s^2.
+    forces : numpy.ndarray, shape (6,)
+        Written: the leg forces F, N: u - m_a J Xdd.
+
+    Returns
+    -------
+    bool
+        False if the task-space mass matrix Mt = M + m_a J^T J is not positive definite.
+    """
     model, electrical, act = machine.model, machine.electrical, machine.actuator
     complex_data, value, slope = new_complex_data(), new_data(), new_data()
     _, _, J, jdot_xd, M, c, G = value

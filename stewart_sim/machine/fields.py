@@ -21,19 +21,38 @@ __all__ = [
 ]
 
 LEG_NUMBERS = range(1, 7)
+"""The legs as numbered in names and messages, 1 to 6."""
 
 
 @dataclass(frozen=True)
 class SeriesField:
-    """How one (n, 6) field appears as columns: a column name per component (its unit the
-    suffix), and the scale from SI to the column's unit."""
+    """How one (n, 6) field appears as columns.
+
+    Parameters
+    ----------
+    columns : tuple of str
+        A column name per component, its unit the suffix (``"l1_mm"``).
+    scale : float, optional
+        The factor from SI to the column's unit (1e3 for mm; default 1).
+    """
 
     columns: tuple[str, ...]
     scale: float = 1.0
 
 
 def per_leg(pattern: str) -> tuple[str, ...]:
-    """The six names of ``pattern`` with {i} the leg number 1-6."""
+    """The six names of a pattern, one per leg.
+
+    Parameters
+    ----------
+    pattern : str
+        A format string with ``{i}`` for the leg number (``"l{i}_mm"``).
+
+    Returns
+    -------
+    tuple of str
+        The names of legs 1 to 6.
+    """
     return tuple(pattern.format(i=i) for i in LEG_NUMBERS)
 
 
@@ -49,12 +68,20 @@ SERIES_FIELDS = {
 }
 """The fields of each simulation (SimulationResult), in the order of a run's CSV columns."""
 REFERENCE = SeriesField(per_leg("reference_l{i}_mm"), 1e3)
+"""The reference leg lengths of a tracking run (SimulationResult.reference), in mm."""
 TIME_COLUMN = "t_s"
+"""The name of the time column, s."""
 
+# Names of states, inputs and outputs with their units (as the columns of a run's CSV):
 POSE_NAMES = SERIES_FIELDS["x"].columns
+"""The pose coordinates, x_m ... gamma_rad."""
 RATE_NAMES = SERIES_FIELDS["xd"].columns
+"""The pose rates, vx_m_s ... gamma_rate_rad_s."""
 CURRENT_NAMES = SERIES_FIELDS["current"].columns
+"""The motor currents, current1_A ... current6_A."""
 VOLTAGE_NAMES = SERIES_FIELDS["voltage"].columns
+"""The motor voltages, voltage1_V ... voltage6_V."""
 LENGTH_NAMES = per_leg("l{i}_m")
+"""The leg lengths in m, l1_m ... l6_m."""
 FORCE_NAMES = per_leg("force{i}_N")
-"""Names of states, inputs and outputs with their units (as the columns of a run's CSV)."""
+"""The leg forces, force1_N ... force6_N."""

@@ -59,19 +59,54 @@ __all__ = [
 ]
 
 REFERENCE_WIDTH = 18
-"""A tracking row: reference leg lengths (m), rates (m/s) and accelerations (m/s^2)."""
+"""The width of a tracking row, the reference leg lengths (m), rates (m/s) and accelerations
+(m/s^2)."""
 LENGTHS, RATES, ACCELERATIONS = slice(0, 6), slice(6, 12), slice(12, 18)
+"""The columns of a tracking row, l (m), ld (m/s) and ldd (m/s^2)."""
 SENSED_POSE, REFERENCE_POSE = slice(0, 6), slice(6, 12)
+"""The slots of the controller memory, the last sensed pose and the last reference pose."""
 USER_MEMORY = 12
-"""memory[USER_MEMORY:] is a user controller's own."""
+"""``memory[USER_MEMORY:]`` is a user controller's own."""
 FEEDBACK = ("encoders", "true")
-"""What a model-based controller feeds back: forward kinematics of the encoder lengths, or the true state."""
+"""What a model-based controller feeds back, forward kinematics of the encoder lengths or the
+true state."""
 # A law returns a core.codes.Status: OK (its voltages are written), CONTROL_FK (the forward
-# kinematics of the sensed or reference lengths did not converge) or CONTROL_SINGULAR (J was singular).
+# kinematics of the sensed or reference lengths did not converge) or CONTROL_SINGULAR (J was
+# singular).
 
 
 class ControlData(NamedTuple):
-    """The arrays a law writes, allocated once per run."""
+    """The arrays a law writes, allocated once per run (``new_control_data``).
+
+    Parameters
+    ----------
+    terms : Data
+        The model's terms at the sensed state.
+    scratch : Data
+        Forward kinematics and the reference's Jacobians.
+    x : numpy.ndarray, shape (6,)
+        The sensed pose, m and rad.
+    xd : numpy.ndarray, shape (6,)
+        The sensed rate, m/s and rad/s.
+    x_ref : numpy.ndarray, shape (6,)
+        The reference pose.
+    xd_ref : numpy.ndarray, shape (6,)
+        The reference rate.
+    xdd_ref : numpy.ndarray, shape (6,)
+        The reference acceleration.
+    a : numpy.ndarray, shape (6,)
+        The commanded task acceleration.
+    v : numpy.ndarray, shape (6,)
+        Scratch.
+    w : numpy.ndarray, shape (6,)
+        Scratch.
+    force : numpy.ndarray, shape (6,)
+        The leg forces asked for, N.
+    A : numpy.ndarray, shape (6, 6)
+        Scratch.
+    B : numpy.ndarray, shape (6, 6)
+        Scratch.
+    """
 
     terms: Data  # the model's terms at the sensed state
     scratch: Data  # forward kinematics and the reference's Jacobians
@@ -90,6 +125,12 @@ class ControlData(NamedTuple):
 
 @njit()
 def new_control_data():
+    """A new ``ControlData`` of uninitialized arrays.
+
+    Returns
+    -------
+    ControlData
+    """
     return ControlData(
         new_data(),
         new_data(),
@@ -135,10 +176,41 @@ def _mat_vec(A, v, out, add):
 
 @njit()
 def sense(model, kinematic, y_x, y_xd, lengths, rates, true_state, memory, cdata):
-    """The sensed pose and rate into cdata.x, cdata.xd: the true (y_x, y_xd), or forward kinematics
-    of the encoder lengths (from the last sensed pose) and its rate, (dl/dX)^-1 of the encoder
-    rates (the exact Jacobian: with the paper's J_B the encoder lengths are not a function of
-    the pose, and the pose forward kinematics gives moves as the exact one says)."""
+    """The sensed pose and rate, into ``cdata.x`` and ``cdata.xd``.
+
+    The true state (y_x, y_xd), or forward kinematics of the encoder lengths (from the last
+    sensed pose) and its rate, (dl/dX)^-1 of the encoder rates (the exact Jacobian: with the
+    paper's J_B the encoder lengths are not a function of the pose, and the pose forward
+    kinematics gives moves as the exact one says).
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (not read here; the signature is the laws').
+    kinematic : CompiledModel
+        The constants with the exact Jacobian (``Model.kinematic``).
+    y_x : numpy.ndarray, shape (6,)
+        The true pose, m and rad.
+    y_xd : numpy.ndarray, shape (6,)
+        The true rate, m/s and rad/s.
+    lengths : numpy.ndarray, shape (6,)
+        The encoder lengths, m.
+    rates : numpy.ndarray, shape (6,)
+        The encoder rates, m/s.
+    true_state : bool
+        Sense the true state instead of the encoders.
+    memory : numpy.ndarray
+        The controller memory: ``memory[SENSED_POSE]`` is where forward kinematics starts,
+        and is updated.
+    cdata : ControlData
+        The law's arrays (``new_control_data``).
+
+    Returns
+    -------
+    Status
+        ``Status.OK``, ``CONTROL_FK`` (forward kinematics did not converge) or
+        ``CONTROL_SINGULAR``.
+    """
     x, xd, scratch = cdata.x, cdata.xd, cdata.scratch
     if true_state:
         x[:] = y_x
@@ -156,8 +228,28 @@ def sense(model, kinematic, y_x, y_xd, lengths, rates, true_state, memory, cdata
 
 @njit()
 def task_reference(kinematic, row, memory, cdata):
-    """The reference pose, rate and acceleration from the leg-space row by forward kinematics
-    and the exact Jacobian: Xd = J^-1 ld, Xdd = J^-1 (ldd - Jdot Xd)."""
+    """The task-space reference, into ``cdata.x_ref``, ``xd_ref`` and ``xdd_ref``.
+
+    From the leg-space row by forward kinematics and the exact Jacobian: Xd = J^-1 ld,
+    Xdd = J^-1 (ldd - Jdot Xd).
+
+    Parameters
+    ----------
+    kinematic : CompiledModel
+        The constants with the exact Jacobian (``Model.kinematic``).
+    row : numpy.ndarray, shape (REFERENCE_WIDTH,)
+        The reference [l, ld, ldd], m, m/s, m/s^2.
+    memory : numpy.ndarray
+        The controller memory: ``memory[REFERENCE_POSE]`` is where forward kinematics starts,
+        and is updated.
+    cdata : ControlData
+        The law's arrays (``new_control_data``).
+
+    Returns
+    -------
+    Status
+        ``Status.OK``, ``CONTROL_FK`` or ``CONTROL_SINGULAR``.
+    """
     scratch, x_ref, xd_ref, xdd_ref, v = (
         cdata.scratch,
         cdata.x_ref,
@@ -185,9 +277,29 @@ def task_reference(kinematic, row, memory, cdata):
 
 @njit()
 def motor_voltage(act, force, ldd, ld_force, ld_emf, v_max, voltage):
-    """V = R i + K_b w_m(ld_emf), clipped to +-v_max, for the current with
-    K_t i / K_a = F + (M_a/K_a) ldd + (N_a/K_a) ld_force - F_f(ld_force) (derivation §7): the
-    friction is fed forward at the same rate as the viscous damping."""
+    """The voltages that drive the leg forces, through the actuator model (derivation §7).
+
+    V = R i + K_b w_m(ld_emf), clipped to +-v_max, for the current with
+    K_t i / K_a = F + (M_a/K_a) ldd + (N_a/K_a) ld_force - F_f(ld_force): the friction is fed
+    forward at the same rate as the viscous damping; the inductance is left out.
+
+    Parameters
+    ----------
+    act : Actuator
+        The actuator's constants.
+    force : numpy.ndarray, shape (6,)
+        F, the leg forces asked for, N.
+    ldd : numpy.ndarray, shape (6,)
+        The leg accelerations, m/s^2.
+    ld_force : numpy.ndarray, shape (6,)
+        The leg rates of the damping and the friction, m/s.
+    ld_emf : numpy.ndarray, shape (6,)
+        The leg rates of the back-emf, m/s.
+    v_max : float
+        The voltage limit, V (inf: none).
+    voltage : numpy.ndarray, shape (6,)
+        Written: the voltages, V.
+    """
     mass, damping = act.M_a / act.K_a, act.N_a / act.K_a
     emf = act.K_b * act.motor_speed_per_leg_speed
     friction = act.F_c > 0.0 or act.F_s > 0.0
@@ -202,8 +314,30 @@ def motor_voltage(act, force, ldd, ld_force, ld_emf, v_max, voltage):
 
 @njit()
 def computed_torque(model, act, gains, cdata, voltage):
-    """F = J^-T (M (Xdd_ref + kd e_d + kp e) + V_m Xd + G) at the sensed state, e = X_ref - X;
-    gains = [kp 1/s^2, kd 1/s, voltage_limit V, true_state]."""
+    """Computed torque: F = J^-T (M (Xdd_ref + kd e_d + kp e) + V_m Xd + G), e = X_ref - X.
+
+    At the sensed state (``sense``), the reference from ``task_reference``; through the
+    actuator model (``motor_voltage``) at the leg accelerations J a + Jdot Xd and the sensed leg
+    rates J Xd.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants.
+    act : Actuator
+        The actuator's constants.
+    gains : numpy.ndarray, shape (4,)
+        [kp 1/s^2, kd 1/s, voltage_limit V, true_state] (``ComputedTorque.vector``).
+    cdata : ControlData
+        The law's arrays (``new_control_data``).
+    voltage : numpy.ndarray, shape (6,)
+        Written: the voltages, V.
+
+    Returns
+    -------
+    Status
+        ``Status.OK``, or ``CONTROL_SINGULAR`` if J is singular.
+    """
     kp, kd, v_max = gains[0], gains[1], gains[2]
     x, xd, a, v, w = cdata.x, cdata.xd, cdata.a, cdata.v, cdata.w
     terms = cdata.terms
@@ -226,9 +360,31 @@ def computed_torque(model, act, gains, cdata, voltage):
 
 @njit()
 def passivity_based(model, act, gains, cdata, voltage):
-    """Slotine and Li: Xd_r = Xd_ref + lam e, s = Xd_r - Xd,
-    F = J^-T (M Xdd_r + V_m Xd_r + G + kd M s), with the actuator's inertia and damping
-    added along the same reference (derivation §14); gains = [lam 1/s, kd 1/s, voltage_limit V, true_state]."""
+    """Slotine and Li: F = J^-T (M Xdd_r + V_m Xd_r + G + kd M s), Xd_r = Xd_ref + lam e,
+    s = Xd_r - Xd.
+
+    With the actuator's inertia and damping added along the same reference (derivation §14):
+    the leg accelerations J Xdd_r + Jdot Xd_r and rates J Xd_r, the back-emf at the measured
+    leg rates J Xd.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants.
+    act : Actuator
+        The actuator's constants.
+    gains : numpy.ndarray, shape (4,)
+        [lam 1/s, kd 1/s, voltage_limit V, true_state] (``PassivityBased.vector``).
+    cdata : ControlData
+        The law's arrays (``new_control_data``).
+    voltage : numpy.ndarray, shape (6,)
+        Written: the voltages, V.
+
+    Returns
+    -------
+    Status
+        ``Status.OK``, or ``CONTROL_SINGULAR`` if J is singular.
+    """
     lam, kd, v_max = gains[0], gains[1], gains[2]
     x, xd, a, v, w = cdata.x, cdata.xd, cdata.a, cdata.v, cdata.w
     terms, xd_r = cdata.terms, cdata.xd_ref  # xd_ref becomes Xd_r, a becomes Xdd_r + kd s
@@ -257,8 +413,35 @@ def passivity_based(model, act, gains, cdata, voltage):
 
 @njit()
 def feedforward_pd(model, act, gains, row, lengths, rates, cdata, voltage):
-    """V = V_ff + kp (l_ref - l) + kd (ld_ref - ld), V_ff the inverse dynamics of the reference
-    (X_ref, Xd_ref, Xdd_ref) through the actuator model; gains = [kp V/m, kd V s/m, voltage_limit V]."""
+    """V = V_ff + kp (l_ref - l) + kd (ld_ref - ld), clipped to the voltage limit.
+
+    V_ff is the inverse dynamics of the reference (X_ref, Xd_ref, Xdd_ref) through the actuator
+    model, at the reference's leg rates and accelerations (not clipped).
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants.
+    act : Actuator
+        The actuator's constants.
+    gains : numpy.ndarray, shape (3,)
+        [kp V/m, kd V s/m, voltage_limit V] (``FeedforwardPD.vector``).
+    row : numpy.ndarray, shape (REFERENCE_WIDTH,)
+        The reference [l, ld, ldd], m, m/s, m/s^2.
+    lengths : numpy.ndarray, shape (6,)
+        The encoder lengths, m.
+    rates : numpy.ndarray, shape (6,)
+        The encoder rates, m/s.
+    cdata : ControlData
+        The law's arrays (``new_control_data``).
+    voltage : numpy.ndarray, shape (6,)
+        Written: the voltages, V.
+
+    Returns
+    -------
+    Status
+        ``Status.OK``, or ``CONTROL_SINGULAR`` if J at the reference is singular.
+    """
     kp, kd, v_max = gains[0], gains[1], gains[2]
     terms, v = cdata.terms, cdata.v
     machine_terms(model, cdata.x_ref, cdata.xd_ref, terms)

@@ -67,15 +67,44 @@ __all__ = [
 ]
 
 X, XD, CURRENT = slice(0, 6), slice(6, 12), slice(12, 18)
+"""The slots of the state, the pose X (m, rad), its rate (m/s, rad/s) and the motor currents
+(A)."""
 LENGTH_INTEGRATED, RATE_INTEGRATED = slice(18, 24), slice(24, 30)
+"""The slots of the leg lengths (m) and rates (m/s) integrated from ldd = J Xdd + Jdot Xd."""
 STATE_SIZE = 30
+"""The length of the state y."""
 LENGTH_FROM_POSE = slice(30, 36)
 """A record row is the state (its current slots holding the current), then l from X."""
 RECORD_SIZE = 36
+"""The length of a record row."""
 
 
 class PlantLimits(NamedTuple):
-    """Where a run of the plant must stop, or push back (derivation §7, end stops)."""
+    """Where a run of the plant must stop, or push back (derivation §7, end stops).
+
+    Parameters
+    ----------
+    min_length : numpy.ndarray, shape (6,)
+        The legs' lower end stops, m.
+    max_length : numpy.ndarray, shape (6,)
+        Their upper end stops, m.
+    stiffness : float
+        The spring of an end stop, N/m.
+    damping : float
+        The damper of an end stop while it is pressed, N s/m.
+    end_stops : int
+        ``int(EndStopMode)``: SPRING, the stops push back; ERROR, reaching one stops the run.
+    overrun : float
+        How far past a stop even a spring stop stops the run, m.
+    check_alpha : bool
+        The paper's map is singular at cos(alpha) = 0 too.
+    gimbal_cos : float
+        The run stops where ``|cos beta|`` (``|cos alpha|``) falls below this.
+    length_scale : float
+        m: the angular columns of J are divided by it (``Model.characteristic_length``).
+    max_condition : float
+        The run stops where the scaled J's condition number exceeds this.
+    """
 
     min_length: np.ndarray  # (6,) m, the legs' end stops
     max_length: np.ndarray  # (6,) m
@@ -96,7 +125,22 @@ CONDITION_EVERY = 64
 
 
 class CompiledMachine(NamedTuple):
-    """The plant's constants as compiled code takes them (``Machine.compiled``)."""
+    """The plant's constants as compiled code takes them (``Machine.compiled``).
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    electrical : int
+        ``int(core.codes.Electrical)``.
+    actuator : Actuator
+        The actuator's constants.
+    limits : PlantLimits
+        The plant's limits.
+    kinematic : CompiledModel
+        The model's constants with the exact Jacobian dl/dX, for forward kinematics
+        (``Model.kinematic``).
+    """
 
     model: CompiledModel
     electrical: int  # core.codes.Electrical
@@ -108,7 +152,21 @@ class CompiledMachine(NamedTuple):
 
 
 class MachineData(NamedTuple):
-    """The scratch arrays of one evaluation of the machine."""
+    """The scratch arrays of one evaluation of the machine (``new_machine_data``).
+
+    Parameters
+    ----------
+    terms : Data
+        The model's terms at the evaluated state.
+    ld : numpy.ndarray, shape (6,)
+        The leg rates J Xd, m/s.
+    current : numpy.ndarray, shape (6,)
+        The motor currents, A.
+    stop_force : numpy.ndarray, shape (6,)
+        N along each leg from its end stops, plus its friction (if any).
+    work : numpy.ndarray, shape (6, 6)
+        Scratch of the conditioning check.
+    """
 
     terms: Data  # the model's terms at the evaluated state
     ld: np.ndarray  # (6,) leg rates J Xd
@@ -118,7 +176,21 @@ class MachineData(NamedTuple):
 
 
 class RunSettings(NamedTuple):
-    """The constants of one run."""
+    """The constants of one run.
+
+    Parameters
+    ----------
+    dt : float
+        The step, s.
+    n_steps : int
+        The steps of the run (the records end with step n_steps).
+    record_every : int
+        Steps between records.
+    sample_every : int
+        Steps between the controller's samples.
+    voltage_limit : float
+        V: steps with a voltage at or beyond it are counted as saturated.
+    """
 
     dt: float  # s
     n_steps: int  # steps of the run (the records end with step n_steps)
@@ -129,13 +201,33 @@ class RunSettings(NamedTuple):
 
 @njit()
 def new_machine_data():
+    """A new ``MachineData`` of uninitialized arrays.
+
+    Returns
+    -------
+    MachineData
+    """
     return MachineData(new_data(), np.empty(6), np.empty(6), np.empty(6), np.empty((6, 6)))
 
 
 @njit()
 def end_stop_forces(limits, length, rate, force):
-    """The force of each leg's end stop (N, along the leg): a spring and damper while the leg
-    is past a stop (its encoder length, which is the screw's travel), pushing only, zero else."""
+    """The force of each leg's end stop, along the leg.
+
+    A spring and damper while the leg is past a stop (its encoder length, which is the screw's
+    travel), pushing only; zero else, and always zero with ``EndStopMode.ERROR``.
+
+    Parameters
+    ----------
+    limits : PlantLimits
+        The stops and their spring and damper.
+    length : numpy.ndarray, shape (6,)
+        The encoder lengths, m.
+    rate : numpy.ndarray, shape (6,)
+        The encoder rates, m/s.
+    force : numpy.ndarray, shape (6,)
+        Written: the forces, N (positive extends).
+    """
     low, high, k, c, mode = (
         limits.min_length,
         limits.max_length,
@@ -157,8 +249,25 @@ def end_stop_forces(limits, length, rate, force):
 
 @njit()
 def scaled_condition(J, length_scale, work):
-    """Condition number of J with its angular columns divided by length_scale: the square root
-    of the eigenvalue ratio of Js^T Js, by cyclic Jacobi rotations in ``work`` (6x6)."""
+    """The condition number of J with its angular columns divided by ``length_scale``.
+
+    The square root of the eigenvalue ratio of Js^T Js, by cyclic Jacobi rotations (at most 30
+    sweeps) in ``work``.
+
+    Parameters
+    ----------
+    J : numpy.ndarray, shape (6, 6)
+        The Jacobian.
+    length_scale : float
+        m (``Model.characteristic_length``).
+    work : numpy.ndarray, shape (6, 6)
+        Scratch.
+
+    Returns
+    -------
+    float
+        The condition number; inf if Js^T Js has an eigenvalue <= 0.
+    """
     for a in range(6):
         for b in range(6):
             s = 0.0
@@ -201,7 +310,34 @@ def scaled_condition(J, length_scale, work):
 
 @njit()
 def state_check(machine, settings, y, data, step, events, voltage):
-    """After step k's evaluation: why the run must stop (Status.OK if not), and the events counted."""
+    """After step k's evaluation: why the run must stop, and the events counted.
+
+    Checks the end stops (``EndStopMode.ERROR``: any leg past a stop; SPRING: a leg
+    ``overrun`` past it), the gimbal lock, and, every ``CONDITION_EVERY`` steps, the scaled
+    Jacobian's conditioning; counts the steps in contact and saturated.
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants (``Machine.compiled``).
+    settings : RunSettings
+        The run's constants (its voltage limit).
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state.
+    data : MachineData
+        The evaluation at y (its J is read).
+    step : int
+        The step k.
+    events : numpy.ndarray of int64, shape (3, 6)
+        Counted: the events (``core.codes.EventRow``).
+    voltage : numpy.ndarray, shape (6,)
+        The voltages of the step, V.
+
+    Returns
+    -------
+    Status
+        ``Status.OK``, ``END_STOP``, ``GIMBAL`` or ``SINGULAR``.
+    """
     limits = machine.limits
     low, high, overrun, v_max = (
         limits.min_length,
@@ -236,18 +372,52 @@ def state_check(machine, settings, y, data, step, events, voltage):
 
 @njit()
 def static_current(act, voltage, ld, current):
-    """i = (V - K_b w_m) / R with w_m = (2 pi n / p) ldot: the inductance neglected."""
+    """The currents with the inductance neglected: i = (V - K_b w_m) / R, w_m = (2 pi n / p)
+    ldot.
+
+    Parameters
+    ----------
+    act : Actuator
+        The actuator's constants.
+    voltage : numpy.ndarray, shape (6,)
+        V.
+    ld : numpy.ndarray, shape (6,)
+        The leg rates, m/s.
+    current : numpy.ndarray, shape (6,)
+        Written: the currents, A.
+    """
     for i in range(6):
         current[i] = (voltage[i] - act.K_b * act.motor_speed_per_leg_speed * ld[i]) / act.R
 
 
 @njit()
 def machine_derivative(machine, y, voltage, data, dy):
-    """dy = f(y, V), the SPD task-space form of derivation §8:
-    (M + J^T (M_a/K_a) J) Xdd = J^T (K_t i/K_a - (M_a/K_a) Jdot Xd - (N_a/K_a) J Xd + F_stop + F_f) - V_m Xd - G,
-    F_stop the end stops' forces, F_f the friction of each leg at its rate J Xd (actuators.friction_force,
-    skipped when F_c = F_s = 0).  Also leaves l (from X), ldot, the current and F_stop + F_f in data.  False if
-    the matrix is not SPD."""
+    """dy = f(y, V), the SPD task-space form of derivation §8::
+
+        (M + J^T (M_a/K_a) J) Xdd
+            = J^T (K_t i/K_a - (M_a/K_a) Jdot Xd - (N_a/K_a) J Xd + F_stop + F_f) - V_m Xd - G,
+
+    F_stop the end stops' forces (at the integrated leg lengths and rates), F_f the friction of
+    each leg at its rate J Xd (``actuators.friction_force``, skipped when F_c = F_s = 0).
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants (``Machine.compiled``).
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state.
+    voltage : numpy.ndarray, shape (6,)
+        The motor voltages, V.
+    data : MachineData
+        Written: the terms (l from X), ldot, the current and F_stop + F_f; M is overwritten.
+    dy : numpy.ndarray, shape (STATE_SIZE,)
+        Written: dy/dt (the current's rate 0 with the static option).
+
+    Returns
+    -------
+    bool
+        False if the matrix is not SPD.
+    """
     electrical, act, limits = machine.electrical, machine.actuator, machine.limits
     terms, ld, current, stop_force, _ = data
     _, _, J, jdot_xd, M, c, G = terms
@@ -302,7 +472,24 @@ def machine_derivative(machine, y, voltage, data, dy):
 
 @njit()
 def derivative_at(machine, y, voltage):
-    """(dy, ok) of machine_derivative, for calls from Python."""
+    """``machine_derivative``, for calls from Python.
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants (``Machine.compiled``).
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state.
+    voltage : numpy.ndarray, shape (6,)
+        The motor voltages, V.
+
+    Returns
+    -------
+    dy : numpy.ndarray, shape (STATE_SIZE,)
+        dy/dt.
+    ok : bool
+        False if the task-space mass matrix is not SPD.
+    """
     dy = np.empty(y.shape[0])
     ok = machine_derivative(machine, y, voltage, new_machine_data(), dy)
     return dy, ok
@@ -310,8 +497,28 @@ def derivative_at(machine, y, voltage):
 
 @njit()
 def rk4_finish(machine, y, voltage, dt, data, stages):
-    """Complete an RK4 step of y in place, given k1 = f(y) in stages[0]; the voltage is held
-    over the step.  False on failure."""
+    """Complete an RK4 step of y in place, given k1 = f(y) in ``stages[0]``.
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants (``Machine.compiled``).
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state; advanced by one step.
+    voltage : numpy.ndarray, shape (6,)
+        The voltages, V, held over the step.
+    dt : float
+        The step, s.
+    data : MachineData
+        Scratch.
+    stages : tuple of numpy.ndarray
+        (k1, k2, k3, k4, tmp) (``new_stages``); k1 is read, the others written.
+
+    Returns
+    -------
+    bool
+        False if a matrix was not SPD or the new state is not finite.
+    """
     k1, k2, k3, k4, tmp = stages
     n = y.shape[0]
     for m in range(n):
@@ -332,8 +539,26 @@ def rk4_finish(machine, y, voltage, dt, data, stages):
 
 @njit()
 def leg_loop_voltage(t, reference, l, ld, y, gains, voltage):
-    """The default per-leg position loop (derivation §9): V = clip(Kp (l_ref - l) - Kd ldot, +-V_max),
-    gains = [kp, kd, voltage_limit] (controllers.LegLoop)."""
+    """The default per-leg position loop (derivation §9): V = clip(kp (l_ref - l) - kd ldot,
+    +-V_max).
+
+    Parameters
+    ----------
+    t : float
+        The time, s (not read).
+    reference : numpy.ndarray, shape (6,)
+        The reference lengths, m.
+    l : numpy.ndarray, shape (6,)
+        The encoder lengths, m.
+    ld : numpy.ndarray, shape (6,)
+        The encoder rates, m/s.
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state (not read).
+    gains : numpy.ndarray, shape (3,)
+        [kp V/m, kd V s/m, voltage_limit V] (``controllers.LegLoop``).
+    voltage : numpy.ndarray, shape (6,)
+        Written: the voltages, V.
+    """
     kp, kd, v_max = gains[0], gains[1], gains[2]
     for i in range(6):
         v = kp * (reference[i] - l[i]) - kd * ld[i]
@@ -342,7 +567,24 @@ def leg_loop_voltage(t, reference, l, ld, y, gains, voltage):
 
 @njit()
 def builtin_voltage(law, t, row, y, gains, voltage):
-    """The voltage of the open loop or the leg loop (ControlLaw.OPEN_LOOP, LEG_LOOP)."""
+    """The voltage of the open loop or the leg loop (``ControlLaw.OPEN_LOOP``, ``LEG_LOOP``).
+
+    Parameters
+    ----------
+    law : ControlLaw
+        OPEN_LOOP (the row is the voltages) or LEG_LOOP (the row is the reference lengths);
+        any other law writes nothing.
+    t : float
+        The time, s.
+    row : numpy.ndarray, shape (6,)
+        The input row.
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state (its encoder lengths and rates are read).
+    gains : numpy.ndarray
+        The leg loop's gains.
+    voltage : numpy.ndarray, shape (6,)
+        Written: the voltages, V.
+    """
     if law == ControlLaw.OPEN_LOOP:
         voltage[:] = row
     elif law == ControlLaw.LEG_LOOP:
@@ -351,9 +593,34 @@ def builtin_voltage(law, t, row, y, gains, voltage):
 
 @njit()
 def model_based_voltage(machine, law, row, y, gains, memory, cdata, voltage):
-    """Write the voltage of a model-based controller (laws) at a sample; returns Status.OK, or
-    CONTROL_FK / CONTROL_SINGULAR where the law cannot act.  Compiled apart from ``run``, so
-    that runs without these laws do not compile them."""
+    """Write the voltage of a model-based controller (``laws``) at a sample.
+
+    Compiled apart from ``run``, so that runs without these laws do not compile them.
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants (``Machine.compiled``).
+    law : ControlLaw
+        COMPUTED_TORQUE, PASSIVITY_BASED or FEEDFORWARD_PD.
+    row : numpy.ndarray, shape (REFERENCE_WIDTH,)
+        The reference [l, ld, ldd].
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state.
+    gains : numpy.ndarray
+        The law's gains (its ``vector()``; ``gains[3]`` != 0: sense the true state).
+    memory : numpy.ndarray
+        The controller memory (``laws``).
+    cdata : ControlData
+        The law's arrays.
+    voltage : numpy.ndarray, shape (6,)
+        Written: the voltages, V (where the law could act).
+
+    Returns
+    -------
+    Status
+        ``Status.OK``, or ``CONTROL_FK`` / ``CONTROL_SINGULAR`` where the law cannot act.
+    """
     model, kinematic, act = machine.model, machine.kinematic, machine.actuator
     status = laws.task_reference(kinematic, row, memory, cdata)
     if status == Status.OK:
@@ -383,9 +650,38 @@ def model_based_voltage(machine, law, row, y, gains, memory, cdata, voltage):
 
 @njit()
 def evaluate_and_record(machine, settings, y, voltage, step, data, k1, record, volt_record):
-    """k1 = f(y) at step k; record the state (if k is a multiple of record_every, or the last
-    step) into row k // record_every (the last row for the last step), with its current, its
-    leg lengths from X and its voltage."""
+    """k1 = f(y) at step k, and the record of the state if k is a recorded step.
+
+    A step k is recorded if it is a multiple of ``record_every`` or the last step, into row
+    k // record_every (the last row for the last step), with its current, its leg lengths from
+    X and its voltage.
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants (``Machine.compiled``).
+    settings : RunSettings
+        The run's constants.
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state.
+    voltage : numpy.ndarray, shape (6,)
+        The voltages of the step, V.
+    step : int
+        The step k.
+    data : MachineData
+        Written: the evaluation at y.
+    k1 : numpy.ndarray, shape (STATE_SIZE,)
+        Written: f(y).
+    record : numpy.ndarray, shape (n_records, RECORD_SIZE)
+        Written: the state rows.
+    volt_record : numpy.ndarray, shape (n_records, 6)
+        Written: the voltages.
+
+    Returns
+    -------
+    bool
+        False if the task-space mass matrix is not SPD.
+    """
     ok = machine_derivative(machine, y, voltage, data, k1)
     record_every = settings.record_every
     if step % record_every == 0 or step == settings.n_steps:
@@ -399,7 +695,18 @@ def evaluate_and_record(machine, settings, y, voltage, step, data, k1, record, v
 
 @njit()
 def new_stages(n):
-    """RK4's k1..k4 and its intermediate state."""
+    """RK4's k1..k4 and its intermediate state.
+
+    Parameters
+    ----------
+    n : int
+        The state's length.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (k1, k2, k3, k4, tmp), each of shape (n,), uninitialized.
+    """
     return np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
 
 
@@ -424,12 +731,47 @@ def _step(machine, settings, y, voltage, step, data, stages, record, volt_record
 def run(
     machine, law, settings, y, rows, gains, step0, memory, voltage, record, volt_record, events
 ):
-    """Advance y in place through the steps step0 .. step0 + len(rows) - 1 (the caller goes
-    chunk by chunk; rows[j] is the input row of step step0 + j; the last chunk ends with step
-    n_steps, whose row repeats the last input), under the open loop or the leg loop, sampled
-    every sample_every steps (the voltage held in between, in ``voltage``; see the module's
-    docstring for a step).  ``memory`` is unused (the signature is ``run_model_based``'s).
-    Returns (step, reason): (-1, Status.OK), or where and why it stopped."""
+    """Advance y in place through the steps step0 .. step0 + len(rows) - 1, under the open loop
+    or the leg loop.
+
+    The caller goes chunk by chunk; the last chunk ends with step n_steps, whose row repeats
+    the last input.  The controller is sampled every ``sample_every`` steps (the voltage held in
+    between, in ``voltage``; see the module's docstring for a step).  Releases the GIL.
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants (``Machine.compiled``).
+    law : ControlLaw
+        The law, as the loop selects it.
+    settings : RunSettings
+        The run's constants.
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state at step ``step0``; advanced in place.
+    rows : numpy.ndarray, shape (k, width)
+        ``rows[j]`` is the input row of step step0 + j.
+    gains : numpy.ndarray
+        The controller's gains (its ``vector()``).
+    step0 : int
+        The first step of this chunk.
+    memory : numpy.ndarray
+        Unused (the signature is ``run_model_based``'s).
+    voltage : numpy.ndarray, shape (6,)
+        The held voltages, persistent over the run's chunks.
+    record : numpy.ndarray, shape (n_records, RECORD_SIZE)
+        Written: the records (``evaluate_and_record``).
+    volt_record : numpy.ndarray, shape (n_records, 6)
+        Written: the recorded voltages.
+    events : numpy.ndarray of int64, shape (3, 6)
+        Counted: the run's events (``core.codes.EventRow``).
+
+    Returns
+    -------
+    step : int
+        -1, or the step at which the run stopped.
+    reason : Status
+        ``Status.OK``, or why it stopped.
+    """
     data = new_machine_data()
     stages = new_stages(y.shape[0])
     for j in range(rows.shape[0]):
@@ -448,7 +790,42 @@ def run(
 def run_model_based(
     machine, law, settings, y, rows, gains, step0, memory, voltage, record, volt_record, events
 ):
-    """``run`` under a model-based controller (model_based_voltage), its state in ``memory``."""
+    """``run`` under a model-based controller (``model_based_voltage``), its state in ``memory``.
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants (``Machine.compiled``).
+    law : ControlLaw
+        The law, as the loop selects it.
+    settings : RunSettings
+        The run's constants.
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state at step ``step0``; advanced in place.
+    rows : numpy.ndarray, shape (k, width)
+        ``rows[j]`` is the input row of step step0 + j.
+    gains : numpy.ndarray
+        The controller's gains (its ``vector()``).
+    step0 : int
+        The first step of this chunk.
+    memory : numpy.ndarray
+        The controller memory (``laws``), persistent over the run's chunks.
+    voltage : numpy.ndarray, shape (6,)
+        The held voltages, persistent over the run's chunks.
+    record : numpy.ndarray, shape (n_records, RECORD_SIZE)
+        Written: the records (``evaluate_and_record``).
+    volt_record : numpy.ndarray, shape (n_records, 6)
+        Written: the recorded voltages.
+    events : numpy.ndarray of int64, shape (3, 6)
+        Counted: the run's events (``core.codes.EventRow``).
+
+    Returns
+    -------
+    step : int
+        -1, or the step at which the run stopped.
+    reason : Status
+        ``Status.OK``, or why it stopped.
+    """
     data = new_machine_data()
     cdata = laws.new_control_data()
     stages = new_stages(y.shape[0])
@@ -468,8 +845,27 @@ def run_model_based(
 
 @njit()
 def user_sample(machine, y, true_state, memory, cdata):
-    """What a user's controller is given at a sample: the sensed pose and rate (cdata.x, cdata.xd)
-    and the model's terms there (cdata.terms); Status.OK, CONTROL_FK or CONTROL_SINGULAR."""
+    """What a user's controller is given at a sample: the sensed state and the model's terms.
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants (``Machine.compiled``).
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state.
+    true_state : bool
+        Sense the true state instead of the encoders (``laws.sense``).
+    memory : numpy.ndarray
+        The controller memory.
+    cdata : ControlData
+        Written: the sensed pose and rate (``cdata.x``, ``cdata.xd``) and the model's terms
+        there (``cdata.terms``).
+
+    Returns
+    -------
+    Status
+        ``Status.OK``, ``CONTROL_FK`` or ``CONTROL_SINGULAR``.
+    """
     status = laws.sense(
         machine.model,
         machine.kinematic,
@@ -503,10 +899,50 @@ def run_custom(
     events,
     true_state,
 ):
-    """``run`` with a user's compiled controller(t, row, l, ld, x, xd, terms, gains, memory,
-    voltage) (controllers.UserController), given the sensed state and the model's terms there.
+    """``run`` with a user's compiled controller (``controllers.UserController``).
 
-    Not cached: numba cannot cache a function that takes another as an argument."""
+    At each sample it is called as ``controller(t, row, l, ld, x, xd, terms, gains, memory,
+    voltage)``, given the sensed state and the model's terms there (``user_sample``).
+
+    Not cached: numba cannot cache a function that takes another as an argument.
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants (``Machine.compiled``).
+    controller : numba function
+        The user's function.
+    settings : RunSettings
+        The run's constants.
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state at step ``step0``; advanced in place.
+    rows : numpy.ndarray, shape (k, width)
+        ``rows[j]`` is the input row of step step0 + j.
+    gains : numpy.ndarray
+        The user's gains (``UserController.gains``).
+    step0 : int
+        The first step of this chunk.
+    memory : numpy.ndarray
+        The controller memory; the user's entries, ``memory[laws.USER_MEMORY:]``, are given
+        to the function.
+    voltage : numpy.ndarray, shape (6,)
+        The held voltages, persistent over the run's chunks.
+    record : numpy.ndarray, shape (n_records, RECORD_SIZE)
+        Written: the records (``evaluate_and_record``).
+    volt_record : numpy.ndarray, shape (n_records, 6)
+        Written: the recorded voltages.
+    events : numpy.ndarray of int64, shape (3, 6)
+        Counted: the run's events (``core.codes.EventRow``).
+    true_state : bool
+        Sense the true state instead of the encoders.
+
+    Returns
+    -------
+    step : int
+        -1, or the step at which the run stopped.
+    reason : Status
+        ``Status.OK``, or why it stopped.
+    """
     data = new_machine_data()
     cdata = laws.new_control_data()
     stages = new_stages(y.shape[0])

@@ -1,4 +1,5 @@
-"""The whole machine: platform, legs, ball screws and DC motors driven by voltages (derivation §7-8).
+"""The whole machine: platform, legs, ball screws and DC motors driven by voltages (derivation
+§7-8).
 
 ``Machine`` is the plant: the model, the actuators and the plant's limits (end stops,
 singularities, gimbal lock).  What a run needs besides the plant is given to the run:
@@ -70,24 +71,28 @@ Electrical = Literal["dynamic", "static"]
 EndStops = Literal["spring", "error"]
 Method = Literal["RK4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA"]
 ControllerArgument = None | str | Gains | UserController | PythonController
+"""What ``Machine.track`` takes as its controller, None (the leg loop), a built-in's name, its
+gains object, a UserController or a PythonController."""
 
 CHUNK_STEPS = 20000
-"""Steps per compiled call: inputs are evaluated, the progress bar and Ctrl-C act between chunks."""
+"""Steps per compiled call (inputs are evaluated, the progress bar and Ctrl-C act between
+chunks)."""
 END_STOPS = {"spring": EndStopMode.SPRING, "error": EndStopMode.ERROR}
-"""What a leg's end stop does: push back (a stiff spring and damper, Params.end_stop_*), or
+"""What a leg's end stop does, push back (a stiff spring and damper, ``Params.end_stop_*``) or
 stop the run with an error naming the leg and the time."""
 MAX_STEPS = 10**9
-"""Runs of more steps are refused (a step takes about 10 us: 10^9 steps are about 3 hours)."""
+"""Runs of more steps are refused (a step takes about 10 us, so 10^9 steps are about 3 hours)."""
 MAX_RECORD_BYTES = 2 * 1024**3
 """Runs whose records would take more memory than this are refused before allocating."""
 OVERRUN_M = 0.005
-"""A leg this far past its end stop means the stop cannot hold the load: the run stops."""
+"""A leg this far past its end stop (m) means the stop cannot hold the load, and the run stops."""
 CONTROL_FAILURES = (Status.CONTROL_FK, Status.CONTROL_SINGULAR)
 """Reasons to stop found by the controller, before the step is recorded."""
 INTEGRATORS = ("RK4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
-"""RK4: the compiled fixed-step loop; the others: scipy's solve_ivp, one call per step."""
+"""The integrators, "RK4" the compiled fixed-step loop, the others scipy's solve_ivp, one call
+per step."""
 MIN_RTOL = 1e-13
-"""Tighter relative tolerances than this are below double precision: solve_ivp would grind."""
+"""Tighter relative tolerances than this are below double precision (solve_ivp would grind)."""
 MIN_ATOL = 1e-15
 """Smaller absolute tolerances than this ask for more than double precision of a state near 0."""
 MAX_EVALUATIONS_PER_STEP = 100000
@@ -97,8 +102,24 @@ diverging run that would grind for hours)."""
 
 @dataclass(frozen=True)
 class Start:
-    """Where a run starts: the pose ``x`` (m, rad; default the home pose), its rate ``xd``
-    (m/s, rad/s; default rest) and the motor currents ``current`` (A; default 0)."""
+    """Where a run starts.
+
+    Parameters
+    ----------
+    x : array_like, shape (6,), optional
+        The pose, m and rad (default the home pose).
+    xd : array_like, shape (6,), optional
+        Its rate, m/s and rad/s (default rest).
+    current : array_like, shape (6,), optional
+        The motor currents, A (default 0).
+
+    Raises
+    ------
+    ArgumentError
+        Naming the field (``"Start.x"``, ...), for a value that is not 6 finite numbers.
+        Given values are stored as read-only float arrays; the pose is checked against the
+        model when the run starts.
+    """
 
     x: ArrayLike | None = None
     xd: ArrayLike | None = None
@@ -122,16 +143,24 @@ class RunOptions:
     record_every : int
         Steps between records (the last step is always recorded).
     progress : bool, str or None
-        A progress bar: None shows one for long runs on a terminal or in a notebook, True
-        always, a string always with that label, False never.
+        A progress bar: None (the default) shows one for long runs on a terminal or in a
+        notebook, True always, a string always with that label, False never.
     method : {"RK4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA"}
         "RK4": the compiled fixed-step loop; the others scipy's solve_ivp over each step, to
         ``rtol`` and ``atol`` (for checking the fixed-step results, and stiff runs with few steps).
     rtol, atol : float
-        solve_ivp's tolerances (not used by RK4).
-    records_to : str or path, optional
+        solve_ivp's tolerances (not used by RK4): rtol in [``MIN_RTOL``, 1], atol finite and
+        at least ``MIN_ATOL``.
+    records_to : str or os.PathLike, optional
         A path prefix: the records stream into ``<prefix>.records.npy`` (the state rows) and
         ``<prefix>.voltages.npy`` as the run goes, and the result's arrays are views of them.
+
+    Raises
+    ------
+    ArgumentError
+        Naming the field (``"RunOptions.method"``, ...): a ``record_every`` that is not an
+        integer >= 1, an unknown method, a bad progress, tolerances out of range (checked for
+        the solve_ivp methods only), or an empty ``records_to``.
     """
 
     record_every: int = 1
@@ -172,10 +201,32 @@ class RunOptions:
 
 @dataclass
 class SimulationResult:
-    """One row per record (every record_every steps, and always the final state): t (s), x (m,
-    rad), xd, current (A), voltage (V), leg lengths (m) from X by inverse kinematics, and the same
-    integrated from ldd = J Xdd + Jdot Xd.  ``events``: what happened on the way (end stops,
-    voltage saturation, reference clipping)."""
+    """The records of a run: one row per record (every record_every steps, and always the final
+    state).
+
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (n,)
+        The times, s.
+    x : numpy.ndarray, shape (n, 6)
+        The poses, m and rad.
+    xd : numpy.ndarray, shape (n, 6)
+        Their rates, m/s and rad/s.
+    current : numpy.ndarray, shape (n, 6)
+        The motor currents, A.
+    voltage : numpy.ndarray, shape (n, 6)
+        The motor voltages, V.
+    leg_lengths : numpy.ndarray, shape (n, 6)
+        The leg lengths from X by inverse kinematics, m.
+    leg_lengths_integrated : numpy.ndarray, shape (n, 6)
+        The same integrated from ldd = J Xdd + Jdot Xd (what the encoders measure), m.
+    reference : numpy.ndarray, shape (n, 6), optional
+        The reference leg lengths of a tracking run, m (None for open loop).
+    events : dict, optional
+        What happened on the way: ``"end_stop"`` {leg: {"first_t_s", "steps"}},
+        ``"voltage_saturated"`` {leg: fraction of the steps}, and for a tracked trajectory
+        ``"reference_clipped"`` {leg: fraction of the steps} (legs numbered 1-6).
+    """
 
     t: np.ndarray
     x: np.ndarray
@@ -188,6 +239,13 @@ class SimulationResult:
     events: dict[str, Any] = field(default_factory=dict)
 
     def arrays(self) -> dict[str, np.ndarray]:
+        """The record arrays by field name.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            Every field but ``events`` (and ``reference`` where it is None).
+        """
         return {k: v for k, v in vars(self).items() if v is not None and k != "events"}
 
 
@@ -208,12 +266,19 @@ class Machine:
     Raises
     ------
     ArgumentError
-        For a bad option, or Params whose actuator has no inertia or no stable step.
+        For a ``model`` that is not a Model, a bad option, or Params whose actuator has no
+        inertia, no stable step or constants out of the range of floats, or whose
+        ``leg_travel`` is longer than a leg at home.
+
+    Notes
+    -----
+    Keeps ``model``, ``electrical``, ``end_stops``, the ``actuator`` (``Actuator``), the end
+    stops ``leg_limits`` and ``compiled``, the plant's constants as compiled code takes them.
     """
 
     def __init__(
         self, model: Model, electrical: Electrical = "dynamic", end_stops: EndStops = "spring"
-    ):
+    ) -> None:
         if not isinstance(model, Model):
             raise ArgumentError("model", f"model must be a Model, got {type(model).__name__}")
         self.model = model
@@ -232,7 +297,7 @@ class Machine:
             )
         home = self.model.leg_lengths(p.home_pose)
         self.leg_limits = (home - p.leg_travel, home + p.leg_travel)
-        """(min, max) leg lengths, m: the end stops."""
+        """The end stops, (min, max) leg lengths, m, each of shape (6,)."""
         if not (math.isfinite(self.max_step) and self.max_step > 0):
             raise ArgumentError(
                 "Params",
@@ -267,9 +332,10 @@ class Machine:
 
     @property
     def max_step(self) -> float:
-        """Largest stable RK4 step (s): the electrical option's fastest pole (with friction, its
-        slope at rest (F_c + F_s)/v_eps as a damping on the reflected actuator mass included:
-        ``Actuator.fastest_pole``), and an end stop's (its spring and damper on that mass)."""
+        """Largest stable RK4 step (s), set by the electrical option's fastest pole (with
+        friction, its slope at rest (F_c + F_s)/v_eps as a damping on the reflected actuator mass
+        included: ``Actuator.fastest_pole``), and an end stop's (its spring and damper on that
+        mass).  NaN if those poles are out of the range of floats."""
         p, m = self.model.params, self.actuator.reflected_mass
         with np.errstate(all="ignore"):
             try:
@@ -282,7 +348,24 @@ class Machine:
         return float(step)
 
     def initial_state(self, start: Start | None = None) -> np.ndarray:
-        """The 30-entry state of ``start``: X, Xd, currents, integrated leg lengths and rates."""
+        """The state a run starts from.
+
+        Parameters
+        ----------
+        start : Start, optional
+            Where it starts (default at rest at home, no current).
+
+        Returns
+        -------
+        numpy.ndarray, shape (30,)
+            X, Xd, the currents, and the integrated leg lengths (those of X) and rates (J Xd)
+            (``loop.STATE_SIZE``, in the slots of ``loop``).
+
+        Raises
+        ------
+        ArgumentError
+            For a ``start`` that is not a Start, or a pose the model refuses (``"Start.x"``).
+        """
         start = Start() if start is None else start
         if not isinstance(start, Start):
             raise ArgumentError("start", f"start must be a Start, got {type(start).__name__}")
@@ -299,7 +382,27 @@ class Machine:
         return y
 
     def derivative(self, y: ArrayLike, voltage: ArrayLike) -> np.ndarray:
-        """dy/dt of the 30-entry state under the six voltages."""
+        """dy/dt of the state under the six voltages.
+
+        Parameters
+        ----------
+        y : array_like, shape (30,)
+            The state (``loop.STATE_SIZE``).
+        voltage : array_like, shape (6,)
+            The motor voltages, V.
+
+        Returns
+        -------
+        numpy.ndarray, shape (30,)
+            dy/dt.
+
+        Raises
+        ------
+        ArgumentError
+            Naming ``y`` or ``voltage``, for values of another shape or not finite.
+        NonFiniteError
+            If the task-space mass matrix is not positive definite, or dy/dt is not finite.
+        """
         y = vector("y", y, loop.STATE_SIZE)
         dy, ok = loop.derivative_at(self.compiled, y, vector("voltage", voltage))
         if not ok:
@@ -309,7 +412,24 @@ class Machine:
         return finite_result("Machine.derivative", y[loop.X], dy)
 
     def check_step(self, dt: float) -> float:
-        """dt, or ArgumentError("dt") unless 0 < dt <= the RK4 stability limit of the electrical option."""
+        """``dt``, checked against the RK4 stability limit.
+
+        Parameters
+        ----------
+        dt : float
+            The step, s.
+
+        Returns
+        -------
+        float
+            ``dt``.
+
+        Raises
+        ------
+        ArgumentError
+            Naming ``dt``, unless ``checks.MIN_STEP_S`` <= dt <= ``max_step`` (the message
+            says what sets the limit).
+        """
         dt = positive_step(dt)
         if dt > self.max_step:
             raise ArgumentError(
@@ -340,8 +460,25 @@ class Machine:
         )
 
     def encoder_poses(self, result: SimulationResult) -> np.ndarray:
-        """The poses the encoders report: forward kinematics of ``result.leg_lengths_integrated``
-        (from the first recorded pose), what a real controller knows of the platform."""
+        """The poses the encoders report: what a real controller knows of the platform.
+
+        Parameters
+        ----------
+        result : SimulationResult
+            A run's records (at least one).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, 6)
+            Forward kinematics of ``result.leg_lengths_integrated``, from the first recorded
+            pose; m and rad.
+
+        Raises
+        ------
+        ArgumentError
+            For a ``result`` that is not a SimulationResult with records, or lengths that
+            forward kinematics cannot solve.
+        """
         if not isinstance(result, SimulationResult) or len(result.t) == 0:
             raise ArgumentError(
                 "result",
@@ -362,9 +499,10 @@ class Machine:
 
         Parameters
         ----------
-        voltages : array_like (n_steps, 6), or callable
-            Volts per step; or a function of the step times t (m,) returning (m, 6) volts,
-            evaluated chunk by chunk (then give ``n_steps``), so no (n_steps, 6) array is needed.
+        voltages : array_like or callable
+            Volts per step, shape (n_steps, 6); or a function of the step times t (m,)
+            returning (m, 6) volts, evaluated chunk by chunk (then give ``n_steps``), so no
+            (n_steps, 6) array is needed.
         dt : float
             The step, s (at most ``max_step`` for RK4).
         n_steps : int, optional
@@ -398,7 +536,7 @@ class Machine:
         start: Start | None = None,
         options: RunOptions | None = None,
     ) -> SimulationResult:
-        """Follow a reference through a controller.
+        """Follow a reference through a controller, from ``start``.
 
         Parameters
         ----------
@@ -469,7 +607,25 @@ class Machine:
         return result
 
     def record_steps(self, n_steps: int, record_every: int) -> np.ndarray:
-        """The steps a run records: every record_every-th, and always the last."""
+        """The steps a run records: every record_every-th, and always the last.
+
+        Parameters
+        ----------
+        n_steps : int
+            The run's steps, 1 to ``MAX_STEPS``.
+        record_every : int
+            Steps between records, >= 1 (at most n_steps counts).
+
+        Returns
+        -------
+        numpy.ndarray of int
+            0, record_every, 2 record_every, ..., and n_steps.
+
+        Raises
+        ------
+        ArgumentError
+            Naming ``n_steps`` or ``record_every``.
+        """
         n_steps = count(n_steps, "n_steps", minimum=1, maximum=MAX_STEPS)
         record_every = min(count(record_every, "record_every", minimum=1), n_steps)
         steps = np.arange(0, n_steps + 1, record_every)
@@ -536,6 +692,7 @@ class Machine:
         tracking: bool,
         kept: np.ndarray | None = None,
     ) -> SimulationResult:
+        """The SimulationResult of the recorded ``steps`` (``kept``: the rows recorded)."""
         record, volt_record = run.record, run.volt_record
         if kept is not None:
             record, volt_record = record[kept], volt_record[kept]
@@ -619,7 +776,7 @@ class Machine:
     def _rk4_python(
         self, control: _Control, run: _RunState, inputs: Any, y: np.ndarray, options: RunOptions
     ) -> None:
-        """The compiled loop between the samples of a Python controller, which Python calls at each."""
+        """The compiled loop between the samples of a Python controller, which Python calls."""
         settings = run.settings
         n_steps, dt, every = settings.n_steps, settings.dt, settings.sample_every
         cdata = laws.new_control_data()
@@ -689,6 +846,7 @@ class Machine:
         run.voltage[:] = vector(f"the voltages of {control.name} at t = {t:g} s", voltage)
 
     def _why(self, reason: int, y: np.ndarray) -> str:
+        """Why a run stopped, for its error: the legs at their end stops, or the Status's."""
         if reason == Status.END_STOP:
             low, high = self.leg_limits
             length = y[loop.LENGTH_INTEGRATED]
@@ -801,6 +959,7 @@ class _Control(NamedTuple):
 
     @property
     def true_state(self) -> bool:
+        """Whether it senses the true state (``feedback == "true"``)."""
         return self.feedback == "true"
 
 
@@ -868,6 +1027,7 @@ def _control(controller: ControllerArgument) -> _Control:
 
 
 def _options(options: RunOptions | None) -> RunOptions:
+    """``options``, checked (None: the defaults)."""
     if options is None:
         return RunOptions()
     if not isinstance(options, RunOptions):
@@ -937,7 +1097,7 @@ class _Stopped(Exception):
     """A run stopped at ``step``: ``recorded`` if that step's state was recorded before (not so
     when its controller could not act)."""
 
-    def __init__(self, step: int, why: str, status: Status, recorded: bool = True):
+    def __init__(self, step: int, why: str, status: Status, recorded: bool = True) -> None:
         super().__init__(why)
         self.step, self.why, self.status, self.recorded = step, why, status, recorded
 

@@ -18,11 +18,19 @@ __all__ = ["Progress", "progress_bar", "interactive"]
 
 
 class Progress(Protocol):
-    def update(self, n: int) -> Any: ...
-    def close(self) -> Any: ...
+    """What ``progress_bar`` returns: a tqdm bar, or a line per update (``update``, ``close``)."""
+
+    def update(self, n: int) -> Any:
+        """Count ``n`` more units done."""
+        ...
+
+    def close(self) -> Any:
+        """End the bar."""
+        ...
 
 
 def _isatty(stream: Any) -> bool:
+    """Whether the stream is a terminal (False if it cannot tell)."""
     try:
         return bool(stream.isatty())
     except (AttributeError, ValueError):  # no isatty, or a closed stream
@@ -39,7 +47,12 @@ def _in_notebook() -> bool:
 
 
 def interactive() -> bool:
-    """Whether a bar can be shown: a notebook, or stderr a terminal."""
+    """Whether a bar can be shown: a notebook, or stderr a terminal.
+
+    Returns
+    -------
+    bool
+    """
     return _in_notebook() or _isatty(sys.stderr)
 
 
@@ -52,10 +65,28 @@ def progress_bar(
 ) -> Progress | None:
     """A progress bar over ``total`` units.
 
-    ``progress``: None shows one if ``show_by_default`` and the output is interactive; True
-    always shows one; a string always shows one, labelled with it (else ``label`` labels it);
-    False none.  When stderr is neither a terminal nor a notebook, a requested bar is a line per
-    update."""
+    When stderr is neither a terminal nor a notebook, a requested bar is a line per update.
+
+    Parameters
+    ----------
+    total : int
+        The units to do.
+    progress : bool, str or None
+        None shows one if ``show_by_default`` and the output is interactive; True always shows
+        one; a string always shows one, labelled with it (else ``label`` labels it); False
+        none.
+    label : str, optional
+        The bar's label.
+    unit : str, optional
+        The unit counted (default ``"step"``).
+    show_by_default : bool, optional
+        Whether ``progress=None`` shows a bar (on interactive output).
+
+    Returns
+    -------
+    Progress or None
+        The bar (tqdm's, or lines on stderr), or None if none is shown.
+    """
     if isinstance(progress, str):
         label, progress = progress, True
     shown = interactive()
@@ -71,11 +102,12 @@ def progress_bar(
 class _ProgressLines:
     """A progress "bar" for output that is not a terminal: one line per update on stderr."""
 
-    def __init__(self, total: int, label: str | None, unit: str):
+    def __init__(self, total: int, label: str | None, unit: str) -> None:
         self.total, self.done, self.label, self.unit = total, 0, label or "simulation", unit
         self.start = time.perf_counter()
 
     def update(self, n: int) -> None:
+        """Count ``n`` more units and print a line (nothing for n <= 0)."""
         if n <= 0:
             return
         self.done += n
@@ -88,4 +120,5 @@ class _ProgressLines:
         )
 
     def close(self) -> None:
+        """Nothing to close."""
         pass

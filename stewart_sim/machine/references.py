@@ -4,7 +4,7 @@ accelerations) from a trajectory, saturated to the stroke (derivation §9, §14)
 Every controller tracks the same saturated reference: the leg lengths of the trajectory by
 inverse kinematics [6], each clipped to +-``Params.stroke`` about its home length; where a leg
 is clipped its rate and acceleration are zero.  The leg loop reads the lengths; the
-model-based controllers read the rows [l, ld, ldd] (control_laws.REFERENCE_WIDTH), with
+model-based controllers read the rows [l, ld, ldd] (laws.REFERENCE_WIDTH), with
 ld = J Xd and ldd = J Xdd + Jdot Xd (J = dl/dX exact), and turn them into a task-space reference
 by forward kinematics.
 """
@@ -27,8 +27,24 @@ __all__ = ["leg_space_along", "saturate", "reference_rows", "is_trajectory", "re
 
 @njit()
 def leg_space_along(kinematic, x, xd, xdd, out):
-    """out[k] = [l, J Xd, J Xdd + Jdot Xd] at the k-th pose, rate and acceleration (the lengths
-    from the same kernel as Model.leg_lengths, so that they agree to the bit)."""
+    """The leg-space rows of poses, rates and accelerations.
+
+    ``out[k]`` = [l, J Xd, J Xdd + Jdot Xd] at the k-th pose, rate and acceleration (the
+    lengths from the same kernel as ``Model.leg_lengths``, so that they agree to the bit).
+
+    Parameters
+    ----------
+    kinematic : CompiledModel
+        The model's constants with the exact Jacobian (``Model.kinematic``).
+    x : numpy.ndarray, shape (n, 6)
+        Poses, m and rad.
+    xd : numpy.ndarray, shape (n, 6)
+        Their rates, m/s and rad/s.
+    xdd : numpy.ndarray, shape (n, 6)
+        Their accelerations, m/s^2 and rad/s^2.
+    out : numpy.ndarray, shape (n, REFERENCE_WIDTH)
+        Written: l (m), ld (m/s), ldd (m/s^2).
+    """
     data = new_data()
     q = np.empty(POSE_SIZE)
     Jd = np.empty((6, 6))
@@ -48,8 +64,22 @@ def leg_space_along(kinematic, x, xd, xdd, out):
 
 
 def saturate(model: Model, rows: np.ndarray) -> np.ndarray:
-    """Clip the lengths of rows ((m, 6) or (m, 18)) to +-stroke about home, in place; the rate and
-    acceleration of a clipped leg become zero.  Returns rows."""
+    """Clip the reference lengths to +-stroke about home, in place.
+
+    The rate and acceleration of a clipped leg become zero.
+
+    Parameters
+    ----------
+    model : Model
+        Its ``params.stroke`` and home leg lengths are read.
+    rows : numpy.ndarray, shape (m, 6) or (m, REFERENCE_WIDTH)
+        Reference lengths, m (and rates, accelerations); overwritten.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``rows``.
+    """
     p = model.params
     home = model.leg_lengths(p.home_pose)
     lengths = rows[:, :6]
@@ -64,9 +94,32 @@ def saturate(model: Model, rows: np.ndarray) -> np.ndarray:
 def reference_rows(
     model: Model, trajectory: Any, t: np.ndarray, width: int = REFERENCE_WIDTH
 ) -> np.ndarray:
-    """(len(t), width) saturated reference rows of a trajectory at times t: width 6 gives the
-    lengths, REFERENCE_WIDTH the lengths, rates and accelerations.  ``trajectory``: a pose
-    trajectory (``evaluate(t, order)``) or a leg-length one (``evaluate_lengths(t, order)``)."""
+    """The saturated reference rows of a trajectory at the given times.
+
+    Parameters
+    ----------
+    model : Model
+        The model whose inverse kinematics [6] gives the lengths.
+    trajectory : trajectory
+        A pose trajectory (``evaluate(t, order)``) or a leg-length one
+        (``evaluate_lengths(t, order)``), as in ``stewart_sim.motion``.
+    t : numpy.ndarray, shape (n,)
+        Times, s.
+    width : int, optional
+        6: the lengths; ``REFERENCE_WIDTH`` (the default): the lengths, rates and
+        accelerations.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, width)
+        The rows, saturated to the stroke (``saturate``): m, m/s, m/s^2.
+
+    Raises
+    ------
+    ArgumentError
+        For times the trajectory refuses (naming ``t``), poses the model refuses (naming
+        ``x``), or rows that are not finite (naming ``reference``).
+    """
     t = np.asarray(t, dtype=float)
     if hasattr(trajectory, "evaluate_lengths"):
         parts = trajectory.evaluate_lengths(t, 0 if width == 6 else 2)
@@ -92,7 +145,18 @@ def reference_rows(
 
 
 def is_trajectory(value: Any) -> bool:
-    """A pose trajectory or a leg-length trajectory (stewart_sim.trajectories)."""
+    """Whether ``value`` is a pose trajectory or a leg-length trajectory (``stewart_sim.motion``).
+
+    Parameters
+    ----------
+    value : Any
+        Anything.
+
+    Returns
+    -------
+    bool
+        True if it has a callable ``evaluate`` or ``evaluate_lengths``.
+    """
     return callable(getattr(value, "evaluate", None)) or callable(
         getattr(value, "evaluate_lengths", None)
     )
@@ -101,8 +165,26 @@ def is_trajectory(value: Any) -> bool:
 def reference_clipping(
     model: Model, trajectory: Any, dt: float, n_steps: int, chunk: int = 20000
 ) -> dict[int, float]:
-    """{leg: fraction of the steps} where the trajectory's reference leg length was clipped to
-    the stroke, for the legs where it was (legs numbered 1-6); evaluated chunk by chunk."""
+    """How often the trajectory's reference leg lengths were clipped to the stroke.
+
+    Parameters
+    ----------
+    model : Model
+        The model whose inverse kinematics gives the lengths.
+    trajectory : trajectory
+        A pose or leg-length trajectory.
+    dt : float
+        The step, s.
+    n_steps : int
+        The steps 0 .. n_steps - 1 are evaluated.
+    chunk : int, optional
+        Steps evaluated at a time.
+
+    Returns
+    -------
+    dict of int to float
+        {leg: fraction of the steps} for the legs that were clipped (legs numbered 1-6).
+    """
     p = model.params
     home = model.leg_lengths(p.home_pose)
     clipped = np.zeros(6, dtype=np.int64)

@@ -3,7 +3,8 @@
 
 ``terms_derivative`` evaluates the generated kernels once with complex inputs, x + i h dx:
 f(z + i h v) = f(z) + i h f'(z) v + O(h^2) and no difference is taken, so the derivative is
-exact to rounding.  ``model_linearization`` applies the chain rule in compiled code:
+exact to rounding.  ``model_linearization`` applies the chain rule in compiled code::
+
     dXdd = M^-1 (dJ^T F - d(V_m Xd) - dG - dM Xdd).
 """
 
@@ -28,12 +29,20 @@ __all__ = [
 ]
 
 COMPLEX_STEP = 1e-30
-"""h of the complex step: f(z + i h v) = f(z) + i h f'(z) v + O(h^2), and no difference is
+"""h of the complex step, f(z + i h v) = f(z) + i h f'(z) v + O(h^2), and no difference is
 taken, so the derivative is exact to rounding for any h this small."""
 
 
 class ComplexData(NamedTuple):
-    """The complex arrays of ``terms_derivative``: the terms, and the perturbed rate."""
+    """The complex arrays of ``terms_derivative``: the terms, and the perturbed rate.
+
+    Parameters
+    ----------
+    terms : Data
+        The terms at the complex state (complex128 arrays).
+    xd : numpy.ndarray of complex128, shape (6,)
+        The rate xd + i h dxd.
+    """
 
     terms: Data
     xd: np.ndarray
@@ -41,6 +50,12 @@ class ComplexData(NamedTuple):
 
 @njit()
 def new_complex_data():
+    """A new ``ComplexData`` of uninitialized complex128 arrays.
+
+    Returns
+    -------
+    ComplexData
+    """
     c = np.complex128
     return ComplexData(
         Data(
@@ -58,11 +73,32 @@ def new_complex_data():
 
 @njit()
 def terms_derivative(model, x, xd, dx, dxd, complex_data, value, slope):
-    """The machine's terms (machine_terms) at (x, xd) into ``value``, and their derivative along
-    the direction (dx, dxd) into ``slope``: d/ds of l, J, Jdot Xd, M, V_m Xd and G at
-    (x + s dx, xd + s dxd), s = 0.  The generated kernels are evaluated once with complex inputs
-    (x + i h dx), so the derivative is analytic, not a difference; ``value`` comes from the real
-    kernels (complex square roots and divisions round differently).  ``slope.q`` holds dq."""
+    """The machine's terms at (x, xd), and their derivative along a direction.
+
+    The derivative is d/ds of l, J, Jdot Xd, M, V_m Xd and G at (x + s dx, xd + s dxd),
+    s = 0.  The generated kernels are evaluated once with complex inputs (x + i h dx, h =
+    ``COMPLEX_STEP``), so the derivative is analytic, not a difference; ``value`` comes from
+    the real kernels (complex square roots and divisions round differently).
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad.
+    xd : numpy.ndarray, shape (6,)
+        Its rate, m/s and rad/s.
+    dx : numpy.ndarray, shape (6,)
+        The direction's pose part.
+    dxd : numpy.ndarray, shape (6,)
+        The direction's rate part.
+    complex_data : ComplexData
+        Scratch (``new_complex_data``).
+    value : Data
+        Written: the terms (``mechanics.machine_terms``) at (x, xd).
+    slope : Data
+        Written: their derivatives along (dx, dxd); ``slope.q`` holds dq.
+    """
     form, b, gt, platform, leg = model
     (q, l, J, jdot_xd, M, c, G), xdc = complex_data
     machine_terms(model, x, xd, value)
@@ -90,13 +126,24 @@ def terms_derivative(model, x, xd, dx, dxd, complex_data, value, slope):
 
 @njit()
 def _slope(z, slope):
+    """slope = Im(z) / COMPLEX_STEP, entry by entry (z 1-D)."""
     for k in range(z.shape[0]):
         slope[k] = z[k].imag / COMPLEX_STEP
 
 
 @njit()
 def unit_direction(n, dx, dxd):
-    """(dx, dxd) = the n-th unit vector of the 12 states [X, Xd]."""
+    """(dx, dxd) = the n-th unit vector of the 12 states [X, Xd].
+
+    Parameters
+    ----------
+    n : int
+        The state, 0 to 11 (0-5 the pose, 6-11 the rate).
+    dx : numpy.ndarray, shape (6,)
+        Written: the pose part.
+    dxd : numpy.ndarray, shape (6,)
+        Written: the rate part.
+    """
     for k in range(6):
         dx[k] = 0.0
         dxd[k] = 0.0
@@ -108,7 +155,28 @@ def unit_direction(n, dx, dxd):
 
 @njit()
 def solve_into(matrix, work, rhs, out, row, column):
-    """out[row:row + 6, column] = matrix^-1 rhs (matrix SPD, 6x6; ``work`` and ``rhs`` are overwritten)."""
+    """``out[row:row + 6, column]`` = matrix^-1 rhs, by Cholesky factorization.
+
+    Parameters
+    ----------
+    matrix : numpy.ndarray, shape (6, 6)
+        Symmetric positive definite; not written.
+    work : numpy.ndarray, shape (6, 6)
+        Scratch: overwritten by the factor.
+    rhs : numpy.ndarray, shape (6,)
+        The right-hand side; overwritten by the solution.
+    out : numpy.ndarray, 2-D
+        Written: six entries of one column.
+    row : int
+        The first row written.
+    column : int
+        The column written.
+
+    Returns
+    -------
+    bool
+        False if ``matrix`` is not positive definite.
+    """
     for a in range(6):
         for b in range(6):
             work[a, b] = matrix[a, b]
@@ -120,8 +188,28 @@ def solve_into(matrix, work, rhs, out, row, column):
 
 @njit()
 def model_linearization(model, x, xd, forces, A, B):
-    """A (12x12) and B (12x6) of the mechanical model at (x, xd) under leg forces F (N), into A
-    and B.  False if M is not positive definite."""
+    """The linearization of the mechanical model d[X, Xd]/dt = f(X, Xd, F) at (x, xd, F).
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad.
+    xd : numpy.ndarray, shape (6,)
+        Its rate, m/s and rad/s.
+    forces : numpy.ndarray, shape (6,)
+        F, the leg forces, N.
+    A : numpy.ndarray, shape (12, 12)
+        Written: df/d[X, Xd].
+    B : numpy.ndarray, shape (12, 6)
+        Written: df/dF = [0; M^-1 J^T].
+
+    Returns
+    -------
+    bool
+        False if M is not positive definite.
+    """
     complex_data, value, slope = new_complex_data(), new_data(), new_data()
     _, _, J, _, M, c, G = value
     _, _, dJ, _, dM, dc, dG = slope

@@ -5,9 +5,10 @@ the rotation R = Rz(gamma) Ry(beta) Rx(alpha) [3] and the exact angular-velocity
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = [
     "base_joint_angles_deg",
@@ -21,13 +22,37 @@ __all__ = [
 
 
 def base_joint_angles_deg(separation_deg: float) -> np.ndarray:
-    """B_i at 120 deg * floor((i-1)/2) -/+ theta_b/2 (minus for odd i), i = 1..6."""
+    """The angles of the base joints: B_i at 120 deg floor((i-1)/2) -/+ theta_b/2 (minus for
+    odd i), i = 1..6 [1].
+
+    Parameters
+    ----------
+    separation_deg : float
+        theta_b, the angle between the two joints of a pair, degrees.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6,)
+        The angles of B1..B6, degrees.
+    """
     i = np.arange(6)
     return 120.0 * (i // 2) + np.where(i % 2 == 0, -1.0, 1.0) * separation_deg / 2
 
 
 def platform_joint_angles_deg(separation_deg: float) -> np.ndarray:
-    """T_i at 120 deg * floor((i-1)/2) + (-60 + theta_p/2 for odd i, 60 - theta_p/2 for even i)."""
+    """The angles of the platform joints: T_i at 120 deg floor((i-1)/2) + (-60 + theta_p/2 for
+    odd i, 60 - theta_p/2 for even i) [2].
+
+    Parameters
+    ----------
+    separation_deg : float
+        theta_p, the angle between the two joints of a pair, degrees.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6,)
+        The angles of T1..T6, degrees.
+    """
     i = np.arange(6)
     return 120.0 * (i // 2) + np.where(
         i % 2 == 0, -60.0 + separation_deg / 2, 60.0 - separation_deg / 2
@@ -35,7 +60,20 @@ def platform_joint_angles_deg(separation_deg: float) -> np.ndarray:
 
 
 def joints_on_circle(radius_m: float, angles_deg: np.ndarray) -> np.ndarray:
-    """(6, 3) points at the given angles on a circle of the given radius in the z = 0 plane."""
+    """Points at the given angles on a circle about the origin in the z = 0 plane.
+
+    Parameters
+    ----------
+    radius_m : float
+        The circle's radius, m.
+    angles_deg : numpy.ndarray, shape (6,)
+        The angles from the x axis, degrees.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6, 3)
+        The points, m.
+    """
     a = np.radians(angles_deg)
     return np.column_stack([radius_m * np.cos(a), radius_m * np.sin(a), np.zeros(6)])
 
@@ -46,11 +84,31 @@ def circular_layout(
     base_separation_deg: float,
     platform_separation_deg: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(base joints, platform joints), each (6, 3) in its own frame, of the usual circular layout:
-    leg i joins B_i to T_i; the base joints pair up (B1, B2), (B3, B4), (B5, B6) about 0, 120 and
-    240 deg, theta_b apart; the platform joints pair up (T2, T3), (T4, T5), (T6, T1) about 60, 180
-    and 300 deg, theta_p apart; so legs 1 and 2 leave the base pair at 0 deg for the two platform
-    pairs beside it."""
+    """The joints of the usual circular layout, each set in its own frame.
+
+    Leg i joins B_i to T_i; the base joints pair up (B1, B2), (B3, B4), (B5, B6) about 0, 120
+    and 240 deg, theta_b apart; the platform joints pair up (T2, T3), (T4, T5), (T6, T1) about
+    60, 180 and 300 deg, theta_p apart; so legs 1 and 2 leave the base pair at 0 deg for the two
+    platform pairs beside it.
+
+    Parameters
+    ----------
+    base_radius_m : float
+        The radius of the base joints' circle, m.
+    platform_radius_m : float
+        The radius of the platform joints' circle, m.
+    base_separation_deg : float
+        theta_b, degrees.
+    platform_separation_deg : float
+        theta_p, degrees.
+
+    Returns
+    -------
+    base_joints : numpy.ndarray, shape (6, 3)
+        B_i in {B}, m (z = 0).
+    platform_joints : numpy.ndarray, shape (6, 3)
+        GT_i in {T}, m (z = 0).
+    """
     return (
         joints_on_circle(base_radius_m, base_joint_angles_deg(base_separation_deg)),
         joints_on_circle(platform_radius_m, platform_joint_angles_deg(platform_separation_deg)),
@@ -58,7 +116,18 @@ def circular_layout(
 
 
 def rotation_matrices(angles: np.ndarray) -> np.ndarray:
-    """R = Rz(gamma) Ry(beta) Rx(alpha) (n, 3, 3) of Euler angles (n, 3) rad [3]."""
+    """The rotations R = Rz(gamma) Ry(beta) Rx(alpha) of Euler angles [3].
+
+    Parameters
+    ----------
+    angles : numpy.ndarray, shape (n, 3)
+        Rows (alpha, beta, gamma), rad.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, 3, 3)
+        R of each row, which maps {T} to {B}: T_i = P + R GT_i.
+    """
     a, b, g = (angles[:, k] for k in range(3))
     ca, sa, cb, sb, cg, sg = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(g), np.sin(g)
     return np.stack(
@@ -71,14 +140,44 @@ def rotation_matrices(angles: np.ndarray) -> np.ndarray:
     )
 
 
-def rotation(x: Any) -> np.ndarray:
-    """R (3, 3) of one pose x = [P, alpha, beta, gamma] (m, rad)."""
+def rotation(x: ArrayLike) -> np.ndarray:
+    """The rotation R = Rz(gamma) Ry(beta) Rx(alpha) of one pose [3].
+
+    Parameters
+    ----------
+    x : array_like, shape (6,)
+        The pose [P, alpha, beta, gamma], m and rad.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3)
+        R.
+    """
     return rotation_matrices(np.asarray(x, dtype=float)[None, 3:6])[0]
 
 
-def angular_velocity_map(x: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(E, dE/dbeta, dE/dgamma) at pose x: the platform's angular velocity in {B} is
-    omega = E dTheta/dt, the exact map of R = Rz Ry Rx (derivation §1)."""
+def angular_velocity_map(
+    x: np.ndarray | Sequence[float],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The exact angular-velocity map E of R = Rz Ry Rx at a pose, and its derivatives.
+
+    The platform's angular velocity in {B} is omega = E dTheta/dt (derivation §1); E depends
+    on beta and gamma only.
+
+    Parameters
+    ----------
+    x : array_like, shape (6,)
+        The pose, m and rad.
+
+    Returns
+    -------
+    E : numpy.ndarray, shape (3, 3)
+        The map.
+    dE_dbeta : numpy.ndarray, shape (3, 3)
+        dE/dbeta, 1/rad.
+    dE_dgamma : numpy.ndarray, shape (3, 3)
+        dE/dgamma, 1/rad.
+    """
     b, g = float(x[4]), float(x[5])
     cb, sb, cg, sg = math.cos(b), math.sin(b), math.cos(g), math.sin(g)
     E = np.array([[cb * cg, -sg, 0], [cb * sg, cg, 0], [-sb, 0, 1]])

@@ -11,7 +11,7 @@ A comment-only edit of derive/ does not block (see derive/fingerprint.py).  No s
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from .. import generated
 from ..core.checks import choice
@@ -34,16 +34,41 @@ __all__ = [
     "form_token",
     "FORM_TOKENS",
     "FIX",
+    "Jacobian",
+    "AngularVelocity",
 ]
 
+Jacobian = Literal["A", "B"]
+"""The names of the Jacobian variants (the keys of ``JACOBIAN_VARIANTS``)."""
+AngularVelocity = Literal["exact", "paper"]
+"""The names of the angular-velocity maps (the keys of ``ANGULAR_VELOCITY_MAPS``)."""
+
 FIX = "run `make derive` (or `stewart-sim derive`); never edit generated/ by hand"
+"""What to do about stale generated code (the end of every ``StaleGeneratedCode`` message)."""
 
 
 def verify(
     folder: Path | str, files: dict[str, str], derived_from: str, expected_hash: str
 ) -> None:
-    """Raise StaleGeneratedCode unless ``folder`` holds exactly ``files`` ({name: SHA-256})
-    and ``derived_from`` (the manifest's derivation hash) is ``expected_hash``."""
+    """Check generated code against its manifest and the manifest against derive/.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        The folder of the generated modules (its ``*.py`` files other than manifest.py).
+    files : dict of str to str
+        {file name: SHA-256 of its content} (``manifest.FILES``).
+    derived_from : str
+        The derivation hash the manifest records (``manifest.DERIVATION_HASH``).
+    expected_hash : str
+        The derivation hash of the current derive/ sources.
+
+    Raises
+    ------
+    StaleGeneratedCode
+        Unless ``folder`` holds exactly ``files``, each with its hash, and ``derived_from`` is
+        ``expected_hash``; the message lists every problem and says to run ``make derive``.
+    """
     present = {p.name for p in Path(folder).glob("*.py")} - {"manifest.py"}
     edited = sorted(
         n
@@ -71,18 +96,43 @@ with caching_here():
     from ..generated import dispatch, kinematics  # noqa: E402  (only after the check)
 
 FORMS: tuple[tuple[str, str], ...] = dispatch.FORMS
+"""The model forms (jacobian, angular_velocity) in the order of the generated dispatch."""
 FORM_TOKENS = dispatch.FORM_TOKENS
-"""The token of each form (an empty NamedTuple of the form's own class): what compiled code takes,
+"""The token of each form (an empty NamedTuple of the form's own class), what compiled code takes,
 so that it is compiled, and cached, once per form with that form's kernels only."""
 JACOBIAN_VARIANTS: dict[str, dict] = dispatch.JACOBIAN_VARIANTS
+"""The Jacobian variants by name ("A", "B"), each {"doc", "uses_angular_velocity_map"}."""
 ANGULAR_VELOCITY_MAPS: dict[str, str] = dispatch.ANGULAR_VELOCITY_MAPS
+"""The angular-velocity maps by name ("exact", "paper"), and what each is."""
 POSE_COORDINATES: tuple[str, ...] = kinematics.POSE_COORDINATES
+"""The names of the pose vector q that the generated kernels read (position, then the sine and
+cosine of each Euler angle)."""
 PLATFORM_PARAMETERS: tuple[str, ...] = kinematics.PLATFORM_PARAMETERS
+"""The names of the platform parameters the generated kernels take (``Params.platform_vector``)."""
 LEG_PARAMETERS: tuple[str, ...] = kinematics.LEG_PARAMETERS
+"""The names of the leg moments the generated kernels take (``Params.leg_vector``)."""
 
 
-def form_index(jacobian: str, angular_velocity: str) -> int:
-    """Index of a model form in the generated dispatch (compiled code only sees this)."""
+def form_index(jacobian: Jacobian, angular_velocity: AngularVelocity) -> int:
+    """Index of a model form in the generated dispatch (``FORMS``).
+
+    Parameters
+    ----------
+    jacobian : {"A", "B"}
+        The Jacobian variant (``JACOBIAN_VARIANTS``).
+    angular_velocity : {"exact", "paper"}
+        The angular-velocity map (``ANGULAR_VELOCITY_MAPS``).
+
+    Returns
+    -------
+    int
+        The form's index in ``FORMS`` and ``FORM_TOKENS``.
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``jacobian`` or ``angular_velocity``, for an unknown name.
+    """
     return FORMS.index(
         (
             choice("jacobian", jacobian, JACOBIAN_VARIANTS),
@@ -91,6 +141,24 @@ def form_index(jacobian: str, angular_velocity: str) -> int:
     )
 
 
-def form_token(jacobian: str, angular_velocity: str) -> Any:
-    """The token of a model form (``FORM_TOKENS``), as ``CompiledModel.form`` holds it."""
+def form_token(jacobian: Jacobian, angular_velocity: AngularVelocity) -> Any:
+    """The token of a model form (``FORM_TOKENS``), as ``CompiledModel.form`` holds it.
+
+    Parameters
+    ----------
+    jacobian : {"A", "B"}
+        The Jacobian variant.
+    angular_velocity : {"exact", "paper"}
+        The angular-velocity map.
+
+    Returns
+    -------
+    NamedTuple
+        The form's token: an empty NamedTuple of the form's own class.
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``jacobian`` or ``angular_velocity``, for an unknown name.
+    """
     return FORM_TOKENS[form_index(jacobian, angular_velocity)]

@@ -53,10 +53,25 @@ __all__ = [
 ]
 
 POSE_SIZE = len(POSE_COORDINATES)
+"""The length of the pose vector q the generated kernels read (9, P then sin/cos of each angle)."""
 
 
 class CompiledModel(NamedTuple):
-    """The constants of one model as compiled code takes them (Pinocchio's ``Model``)."""
+    """The constants of one model as compiled code takes them (Pinocchio's ``Model``).
+
+    Parameters
+    ----------
+    form : NamedTuple
+        The token of (jacobian, angular_velocity): ``kernels.FORM_TOKENS``.
+    base_joints : numpy.ndarray, shape (6, 3)
+        B_i in {B}, m.
+    platform_joints : numpy.ndarray, shape (6, 3)
+        GT_i in {T}, m.
+    platform : numpy.ndarray
+        The generated ``PLATFORM_PARAMETERS`` (``Params.platform_vector``).
+    leg : numpy.ndarray
+        The generated ``LEG_PARAMETERS``: the leg model's moments (``Params.leg_vector``).
+    """
 
     form: Any  # the token of (jacobian, angular_velocity): kernels.FORM_TOKENS
     base_joints: np.ndarray  # (6, 3) B_i in {B}, m
@@ -67,7 +82,25 @@ class CompiledModel(NamedTuple):
 
 class Data(NamedTuple):
     """The arrays the kernels write (Pinocchio's ``Data``): the pose vector and the model's
-    terms at one state."""
+    terms at one state.
+
+    Parameters
+    ----------
+    q : numpy.ndarray, shape (POSE_SIZE,)
+        The pose coordinates (``kernels.POSE_COORDINATES``).
+    l : numpy.ndarray, shape (6,)
+        The leg lengths, m.
+    J : numpy.ndarray, shape (6, 6)
+        The Jacobian, l_dot = J Xd.
+    jdot_xd : numpy.ndarray, shape (6,)
+        Jdot Xd, m/s^2.
+    M : numpy.ndarray, shape (6, 6)
+        The mass matrix.
+    c : numpy.ndarray, shape (6,)
+        V_m Xd.
+    G : numpy.ndarray, shape (6,)
+        Gravity.
+    """
 
     q: np.ndarray  # (POSE_SIZE,) pose coordinates
     l: np.ndarray  # (6,) leg lengths
@@ -80,6 +113,12 @@ class Data(NamedTuple):
 
 @njit()
 def new_data():
+    """A new ``Data`` of uninitialized arrays (float64).
+
+    Returns
+    -------
+    Data
+    """
     return Data(
         np.empty(POSE_SIZE),
         np.empty(6),
@@ -93,7 +132,19 @@ def new_data():
 
 @njit()
 def mechanical_terms(model, x, xd, data):
-    """M, V_m Xd (c), G, J and l at (x, xd): platform plus the six legs."""
+    """M, V_m Xd (c), G, J and l at (x, xd), platform plus the six legs, into ``data``.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad.
+    xd : numpy.ndarray, shape (6,)
+        Its rate, m/s and rad/s.
+    data : Data
+        Written: q, l, J, M, c and G (not jdot_xd).
+    """
     form, b, gt, platform, leg = model
     q, l, J, _, M, c, G = data
     kinematics.pose_coordinates(x, q)
@@ -104,7 +155,19 @@ def mechanical_terms(model, x, xd, data):
 
 @njit()
 def machine_terms(model, x, xd, data):
-    """mechanical_terms and Jdot Xd, for the actuators."""
+    """``mechanical_terms`` and Jdot Xd, for the actuators, into ``data``.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad; complex in ``derivatives.terms_derivative``.
+    xd : numpy.ndarray, shape (6,)
+        Its rate, m/s and rad/s.
+    data : Data
+        Written: every array (q, l, J, jdot_xd, M, c, G).
+    """
     form, b, gt, platform, leg = model
     q, l, J, jdot_xd, M, c, G = data
     kinematics.pose_coordinates(x, q)
@@ -115,7 +178,17 @@ def machine_terms(model, x, xd, data):
 
 @njit()
 def leg_lengths_along(model, xs, out):
-    """out[k] = the six leg lengths at pose xs[k] [6]."""
+    """``out[k]`` = the six leg lengths at pose ``xs[k]`` [6].
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    xs : numpy.ndarray, shape (n, 6)
+        Poses, m and rad.
+    out : numpy.ndarray, shape (n, 6)
+        Written: the lengths, m.
+    """
     b, gt = model.base_joints, model.platform_joints
     q = np.empty(POSE_SIZE)
     for k in range(xs.shape[0]):
@@ -126,7 +199,17 @@ def leg_lengths_along(model, xs, out):
 
 @njit()
 def jacobian_into(model, x, data):
-    """l and J at x, into the data."""
+    """l and J at x, into ``data``.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad.
+    data : Data
+        Written: q, l and J (of the model's Jacobian variant).
+    """
     form, b, gt, q, l, J = (
         model.form,
         model.base_joints,
@@ -142,7 +225,21 @@ def jacobian_into(model, x, data):
 
 @njit()
 def jacobian_dot_into(model, x, xd, q, Jd):
-    """dJ/dt along xd at x."""
+    """dJ/dt along xd at x, into ``Jd``.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad.
+    xd : numpy.ndarray, shape (6,)
+        Its rate, m/s and rad/s.
+    q : numpy.ndarray, shape (POSE_SIZE,)
+        Scratch: the pose coordinates.
+    Jd : numpy.ndarray, shape (6, 6)
+        Written: Jdot.
+    """
     form, b, gt = model.form, model.base_joints, model.platform_joints
     kinematics.pose_coordinates(x, q)
     for i in range(6):
@@ -151,7 +248,21 @@ def jacobian_dot_into(model, x, xd, q, Jd):
 
 @njit()
 def coriolis_matrix_into(model, x, xd, q, V):
-    """V_m (Christoffel form) of the platform and the six legs."""
+    """V_m (Christoffel form) of the platform and the six legs, into ``V``.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad.
+    xd : numpy.ndarray, shape (6,)
+        Its rate, m/s and rad/s.
+    q : numpy.ndarray, shape (POSE_SIZE,)
+        Scratch: the pose coordinates.
+    V : numpy.ndarray, shape (6, 6)
+        Written: V_m.
+    """
     form, b, gt, platform, leg = model
     kinematics.pose_coordinates(x, q)
     dispatch.platform_coriolis_matrix(form, q, xd, platform, V)
@@ -161,7 +272,24 @@ def coriolis_matrix_into(model, x, xd, q, V):
 
 @njit()
 def potential_energy(model, x, q, P):
-    """Potential energy of the platform and the six legs into P[0]."""
+    """Potential energy of the platform and the six legs, into ``P[0]``.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad.
+    q : numpy.ndarray, shape (POSE_SIZE,)
+        Scratch: the pose coordinates.
+    P : numpy.ndarray, shape (1,)
+        Written: the energy in ``P[0]``.
+
+    Returns
+    -------
+    float
+        The energy, J, referred to Pz = 0 and the base joints.
+    """
     _, b, gt, platform, leg = model
     kinematics.pose_coordinates(x, q)
     kinematics.platform_potential_energy(q, platform, P)
@@ -172,8 +300,22 @@ def potential_energy(model, x, q, P):
 
 @njit()
 def cholesky_solve(A, y):
-    """Solve A z = y for symmetric positive definite A (6x6); A and y are overwritten
-    (A by its Cholesky factor, y by z).  Returns False if A is not positive definite."""
+    """Solve A z = y for symmetric positive definite A, by Cholesky factorization.
+
+    Parameters
+    ----------
+    A : numpy.ndarray, shape (n, n)
+        Symmetric positive definite (its lower triangle is read); overwritten by its Cholesky
+        factor (lower triangle).
+    y : numpy.ndarray, shape (n,)
+        The right-hand side; overwritten by z.
+
+    Returns
+    -------
+    bool
+        False if A is not positive definite (a pivot not > 0; A and y then partly
+        overwritten).
+    """
     n = A.shape[0]
     for j in range(n):
         s = A[j, j]
@@ -203,7 +345,28 @@ def cholesky_solve(A, y):
 
 @njit()
 def forward_dynamics_into(model, x, xd, forces, data, xdd):
-    """xdd solving M xdd + V_m xd + G = J^T F; False if M is not positive definite."""
+    """xdd solving M xdd + V_m xd + G = J^T F, into ``xdd``.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad.
+    xd : numpy.ndarray, shape (6,)
+        Its rate, m/s and rad/s.
+    forces : numpy.ndarray, shape (6,)
+        F, the leg forces, N.
+    data : Data
+        Written: the terms (``mechanical_terms``); M is overwritten by its Cholesky factor.
+    xdd : numpy.ndarray, shape (6,)
+        Written: the acceleration, m/s^2 and rad/s^2.
+
+    Returns
+    -------
+    bool
+        False if M is not positive definite.
+    """
     mechanical_terms(model, x, xd, data)
     J, M, c, G = data.J, data.M, data.c, data.G
     for k in range(6):
@@ -217,6 +380,17 @@ def forward_dynamics_into(model, x, xd, forces, data, xdd):
 # -- value-returning forms, for calls from Python: one compiled call, only the results boxed --
 @njit()
 def all_finite(a):
+    """Whether every entry of the array ``a`` is finite.
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        Any shape.
+
+    Returns
+    -------
+    bool
+    """
     for v in a.ravel():
         if not math.isfinite(v):
             return False
@@ -225,7 +399,17 @@ def all_finite(a):
 
 @njit()
 def in_reach(l):
-    """Every leg length positive and finite."""
+    """Whether every leg length is positive and finite (the pose in reach).
+
+    Parameters
+    ----------
+    l : numpy.ndarray, shape (6,)
+        The leg lengths, m.
+
+    Returns
+    -------
+    bool
+    """
     for v in l:
         if not (math.isfinite(v) and v > 0.0):
             return False
@@ -234,7 +418,34 @@ def in_reach(l):
 
 @njit()
 def terms_at(model, x, xd):
-    """(l, J, M, c, G, legs in reach, all finite) at (x, xd)."""
+    """The model's terms at (x, xd), for calls from Python.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad.
+    xd : numpy.ndarray, shape (6,)
+        Its rate, m/s and rad/s.
+
+    Returns
+    -------
+    l : numpy.ndarray, shape (6,)
+        The leg lengths, m.
+    J : numpy.ndarray, shape (6, 6)
+        The Jacobian.
+    M : numpy.ndarray, shape (6, 6)
+        The mass matrix.
+    c : numpy.ndarray, shape (6,)
+        V_m xd.
+    G : numpy.ndarray, shape (6,)
+        Gravity.
+    reach : bool
+        Every leg length positive and finite (``in_reach``).
+    finite : bool
+        J, M, c and G finite.
+    """
     data = new_data()
     mechanical_terms(model, x, xd, data)
     finite = all_finite(data.J) and all_finite(data.M) and all_finite(data.c) and all_finite(data.G)
@@ -243,7 +454,22 @@ def terms_at(model, x, xd):
 
 @njit()
 def jacobian_at(model, x):
-    """(l, J) at x."""
+    """The leg lengths and the Jacobian at x, for calls from Python.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad.
+
+    Returns
+    -------
+    l : numpy.ndarray, shape (6,)
+        The leg lengths, m.
+    J : numpy.ndarray, shape (6, 6)
+        The Jacobian (of the model's variant).
+    """
     data = new_data()
     jacobian_into(model, x, data)
     return data.l, data.J
@@ -251,6 +477,22 @@ def jacobian_at(model, x):
 
 @njit()
 def jacobian_dot_at(model, x, xd):
+    """dJ/dt along xd at x, for calls from Python.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad.
+    xd : numpy.ndarray, shape (6,)
+        Its rate, m/s and rad/s.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6, 6)
+        Jdot.
+    """
     Jd = np.empty((6, 6))
     jacobian_dot_into(model, x, xd, np.empty(POSE_SIZE), Jd)
     return Jd
@@ -258,6 +500,22 @@ def jacobian_dot_at(model, x, xd):
 
 @njit()
 def coriolis_matrix_at(model, x, xd):
+    """V_m (Christoffel form) at (x, xd), for calls from Python.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad.
+    xd : numpy.ndarray, shape (6,)
+        Its rate, m/s and rad/s.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6, 6)
+        V_m.
+    """
     V = np.empty((6, 6))
     coriolis_matrix_into(model, x, xd, np.empty(POSE_SIZE), V)
     return V
@@ -265,12 +523,45 @@ def coriolis_matrix_at(model, x, xd):
 
 @njit()
 def potential_energy_at(model, x):
+    """The potential energy at x, for calls from Python.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad.
+
+    Returns
+    -------
+    float
+        The energy, J, referred to Pz = 0 and the base joints.
+    """
     return potential_energy(model, x, np.empty(POSE_SIZE), np.zeros(1))
 
 
 @njit()
 def forward_dynamics_at(model, x, xd, forces):
-    """(xdd, ok): ok is False if M is not positive definite."""
+    """The acceleration solving M xdd + V_m xd + G = J^T F, for calls from Python.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad.
+    xd : numpy.ndarray, shape (6,)
+        Its rate, m/s and rad/s.
+    forces : numpy.ndarray, shape (6,)
+        F, the leg forces, N.
+
+    Returns
+    -------
+    xdd : numpy.ndarray, shape (6,)
+        The acceleration, m/s^2 and rad/s^2.
+    ok : bool
+        False if M is not positive definite.
+    """
     xdd = np.empty(6)
     ok = forward_dynamics_into(model, x, xd, forces, new_data(), xdd)
     return xdd, ok
@@ -278,6 +569,7 @@ def forward_dynamics_at(model, x, xd, forces):
 
 @njit()
 def _mechanical_derivative(model, y, forces, data, dy):
+    """dy = d[X, Xd]/dt under the leg forces; False if M is not positive definite."""
     ok = forward_dynamics_into(model, y[:6], y[6:], forces, data, dy[6:])
     dy[:6] = y[6:]
     return ok
@@ -287,9 +579,34 @@ def _mechanical_derivative(model, y, forces, data, dy):
 def rk4_mechanical(model, x0, xd0, forces, dt, n_steps, gimbal_cos, check_alpha, out):
     """Fixed-step RK4 of the platform and legs under constant leg forces.
 
-    Writes out[k] = [x, xd] after k steps (out has n_steps + 1 rows).  Returns -1, or the
-    step at which the state became non-finite, M stopped being positive definite, or the pose
-    came within gimbal_cos of the gimbal lock (|cos beta|, and |cos alpha| if check_alpha).
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x0 : numpy.ndarray, shape (6,)
+        The start pose, m and rad.
+    xd0 : numpy.ndarray, shape (6,)
+        Its rate, m/s and rad/s.
+    forces : numpy.ndarray, shape (6,)
+        The leg forces, N, held over the run.
+    dt : float
+        The step, s.
+    n_steps : int
+        The steps.
+    gimbal_cos : float
+        The run stops where ``|cos beta|`` (and ``|cos alpha|`` if ``check_alpha``) falls
+        below this (``model.GIMBAL_COS_LIMIT``).
+    check_alpha : bool
+        Whether alpha's gimbal lock counts too (the paper's angular-velocity map).
+    out : numpy.ndarray, shape (n_steps + 1, 12)
+        Written: ``out[k]`` = [x, xd] after k steps (up to the step that failed, included).
+
+    Returns
+    -------
+    int
+        -1, or the step at which the state became non-finite, M stopped being positive
+        definite, or the pose came within ``gimbal_cos`` of the gimbal lock (its state is
+        ``out[step + 1]``).
     """
     data = new_data()
     y = np.empty(12)
@@ -327,8 +644,21 @@ def rk4_mechanical(model, x0, xd0, forces, dt, n_steps, gimbal_cos, check_alpha,
 
 @njit()
 def solve_linear(A, y):
-    """Solve A z = y (6x6, general) by Gaussian elimination with partial pivoting; A and y are
-    overwritten (y by z).  Returns False if A is singular to working precision."""
+    """Solve A z = y (general A) by Gaussian elimination with partial pivoting.
+
+    Parameters
+    ----------
+    A : numpy.ndarray, shape (n, n)
+        The matrix; overwritten (by its upper-triangular factor).
+    y : numpy.ndarray, shape (n,)
+        The right-hand side; overwritten by z.
+
+    Returns
+    -------
+    bool
+        False if A is singular to working precision: zero or not finite, or a pivot not above
+        1e-14 times its largest entry.
+    """
     n = A.shape[0]
     scale = 0.0
     for i in range(n):
@@ -362,23 +692,48 @@ def solve_linear(A, y):
 
 # -- forward kinematics: Newton's method on l(X) = lengths with the exact Jacobian -----------
 FK_MAX_ITERATIONS = 40
+"""Newton iterations of forward kinematics before it gives up (``Status.FK_NOT_CONVERGED``)."""
 FK_TOLERANCE_M = 1e-14
+"""The absolute tolerance of forward kinematics on every leg length, m (see ``FK_TOLERANCE``)."""
 FK_TOLERANCE = 3e-14
 """Newton stops when every leg length is within max(FK_TOLERANCE_M, FK_TOLERANCE times the
 longest target length) of its target: about 50 ulp of a 0.3 m leg, and relative for large
 machines (at 150 m the spacing of floats is 2.8e-14 m, so an absolute 1e-14 m is never met)."""
 FK_MAX_STEP = (0.05, 0.05, 0.05, 0.2, 0.2, 0.2)
-"""Largest Newton step per iteration (m, rad) for a machine of unit size (scaled by the
-longest target length where it is longer than 1 m): far from the solution a full step can jump
-into another assembly mode or through the base."""
+"""Largest Newton step per iteration (m, rad) for a machine of unit size (the three
+translations scaled by the longest target length where it is longer than 1 m; the angles not):
+far from the solution a full step can jump into another assembly mode or through the base."""
 
 
 @njit()
 def forward_kinematics_into(kinematic, lengths, x, data, dx):
-    """Solve l(x) = lengths for the pose x in place (x holds the start), by Newton's method
-    with the exact Jacobian dl/dX (``kinematic`` has the form of variant A with the exact map;
-    the leg lengths do not depend on the form).  Returns Status.OK, Status.FK_NOT_CONVERGED or
-    Status.SINGULAR."""
+    """Solve l(x) = lengths for the pose x in place, by Newton's method with the exact
+    Jacobian dl/dX.
+
+    Each step is shrunk so that no coordinate moves more than ``FK_MAX_STEP``; converged when
+    every leg is within max(``FK_TOLERANCE_M``, ``FK_TOLERANCE`` times the longest length) of
+    its target.
+
+    Parameters
+    ----------
+    kinematic : CompiledModel
+        The model's constants with the form of variant A and the exact map
+        (``Model.kinematic``; the leg lengths do not depend on the form).
+    lengths : numpy.ndarray, shape (6,)
+        The target leg lengths, m.
+    x : numpy.ndarray, shape (6,)
+        The start pose (m, rad); overwritten by the solution (or the last iterate).
+    data : Data
+        Scratch (q, l, J).
+    dx : numpy.ndarray, shape (6,)
+        Scratch: the Newton step.
+
+    Returns
+    -------
+    Status
+        ``Status.OK``, ``Status.FK_NOT_CONVERGED`` (after ``FK_MAX_ITERATIONS``) or
+        ``Status.SINGULAR`` (a singular Jacobian, or a residual that is not finite).
+    """
     J, l = data.J, data.l
     longest = 0.0
     for i in range(6):
@@ -406,8 +761,27 @@ def forward_kinematics_into(kinematic, lengths, x, data, dx):
 
 @njit()
 def forward_kinematics_along(kinematic, lengths, x0, out, status):
-    """out[k] = the pose with leg lengths lengths[k], Newton started from out[k - 1] (x0 for
-    k = 0); status[k] = its Status.  Stops at the first failure; returns its row, or -1."""
+    """Forward kinematics of rows of leg lengths, each started from the previous solution.
+
+    Parameters
+    ----------
+    kinematic : CompiledModel
+        As in ``forward_kinematics_into`` (``Model.kinematic``).
+    lengths : numpy.ndarray, shape (n, 6)
+        The target leg lengths, m.
+    x0 : numpy.ndarray, shape (6,)
+        Where the first row's Newton starts (m, rad); not written.
+    out : numpy.ndarray, shape (n, 6)
+        Written: ``out[k]`` = the pose with leg lengths ``lengths[k]``, Newton started from
+        ``out[k - 1]`` (``x0`` for k = 0); up to the first failure, included.
+    status : numpy.ndarray of int64, shape (n,)
+        Written: ``status[k]`` = the Status of row k (up to the first failure).
+
+    Returns
+    -------
+    int
+        The row of the first failure (where it stopped), or -1.
+    """
     data = new_data()
     x = x0.copy()
     dx = np.empty(6)

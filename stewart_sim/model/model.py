@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -21,8 +20,8 @@ from ..core.checks import (
 from ..core.codes import Status
 from ..core.errors import ArgumentError, NonFiniteError
 from . import derivatives, mechanics
-from .kernels import form_token
-from .legs import LEG_MODELS
+from .kernels import AngularVelocity, Jacobian, form_token
+from .legs import LEG_MODELS, Legs
 from .params import Params
 
 __all__ = [
@@ -35,16 +34,15 @@ __all__ = [
     "Legs",
 ]
 
-Jacobian = Literal["A", "B"]
-AngularVelocity = Literal["exact", "paper"]
-Legs = Literal["massless", "lumped", "two_mass"]
+# Jacobian ("A", "B"), AngularVelocity ("exact", "paper") and Legs ("massless", "lumped",
+# "two_mass") are the Literal types of the options, defined where the options are (kernels, legs).
 
 GIMBAL_COS_LIMIT = 0.01
-"""Poses with |cos beta| (and, with the paper's map, |cos alpha|) below this are refused, and a
-simulation that reaches one stops: within 0.57 deg of the gimbal lock the Euler-angle rates
-blow up (derivation §1)."""
+"""Poses with ``|cos beta|`` (and, with the paper's map, ``|cos alpha|``) below this are refused,
+and a simulation that reaches one stops: within 0.57 deg of the gimbal lock the Euler-angle
+rates blow up (derivation §1)."""
 MAX_STATES = 10**7
-"""Model.rk4 returns every state: at most this many steps (1 GB)."""
+"""Model.rk4 returns every state, so at most this many steps (1 GB)."""
 SINGULARITY_LIMIT = 1e3
 """Largest condition number of the scaled Jacobian (``Model.conditioning``) that analysis calls
 and simulations accept: the paper's platform has 3.8 at home and at most 4.04 along the three
@@ -73,9 +71,12 @@ class Model:
 
     Notes
     -----
-    SI units and radians throughout.  ``compiled`` is the model's constants as compiled code
-    takes them (``mechanics.CompiledModel``); ``kinematic`` the same with the exact Jacobian
-    dl/dX (variant A, exact map), for forward kinematics.
+    SI units and radians throughout; a pose is X = [Px, Py, Pz, alpha, beta, gamma] (m, rad),
+    shape (6,), and its rate Xd the time derivative (m/s and Euler-angle rates, rad/s).
+    The options are kept as ``jacobian_variant``, ``angular_velocity`` and ``legs``, the
+    parameters as ``params``.  ``compiled`` is the model's constants as compiled code takes
+    them (``mechanics.CompiledModel``); ``kinematic`` the same with the exact Jacobian dl/dX
+    (variant A, exact map), for forward kinematics.
     """
 
     def __init__(
@@ -85,7 +86,7 @@ class Model:
         legs: Legs = "lumped",
         *,
         params: Params,
-    ):
+    ) -> None:
         choice("legs", legs, LEG_MODELS)
         if not isinstance(params, Params):
             raise ArgumentError("params", f"params must be a Params, got {type(params).__name__}")
@@ -104,7 +105,7 @@ class Model:
         self.kinematic = self.compiled._replace(form=form_token("A", "exact"))
         self._base_top = float(np.max(params.base_joints[:, 2]))
         self.characteristic_length = float(np.mean(np.linalg.norm(params.platform_joints, axis=1)))
-        """L, m: the mean distance of the platform joints from the platform's centre."""
+        """L, m, the mean distance of the platform joints from the platform's centre."""
 
     def __repr__(self) -> str:
         return (
@@ -115,9 +116,29 @@ class Model:
 
     # -- checks -----------------------------------------------------------------------
     def check_pose(self, x: ArrayLike, rows: bool = False, name: str = "x") -> np.ndarray:
-        """``x`` as a float array of shape (6,) (or (n, 6) with ``rows``), checked: finite, the
-        platform centre above the base joints, and away from the singularities of the
-        angular-velocity map.  ArgumentError naming ``name`` otherwise."""
+        """``x`` as a float array of poses, checked.
+
+        Parameters
+        ----------
+        x : array_like, shape (6,), or (n, 6) with ``rows``
+            Poses, m and rad.
+        rows : bool, optional
+            Whether ``x`` holds n >= 1 poses as rows (default one pose).
+        name : str, optional
+            The argument's name, for the error (default ``"x"``).
+
+        Returns
+        -------
+        numpy.ndarray, shape (6,) or (n, 6)
+            ``x`` as floats.
+
+        Raises
+        ------
+        ArgumentError
+            Naming ``name``: another shape, not finite, ``|cos beta|`` (and with the paper's
+            map ``|cos alpha|``) below ``GIMBAL_COS_LIMIT`` (the singularities of the
+            angular-velocity map), or the platform centre not above the base joints.
+        """
         x = real_array(name, x)
         if x.shape[-1:] != (6,) or x.ndim != (2 if rows else 1) or x.size == 0:
             raise ArgumentError(
@@ -153,7 +174,34 @@ class Model:
     def terms(
         self, x: ArrayLike, xd: ArrayLike
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(J, M, V_m xd, G) at (x, xd), checked: the legs in reach and every term finite."""
+        """The model's terms at (x, xd), checked: the legs in reach and every term finite.
+
+        Parameters
+        ----------
+        x : array_like, shape (6,)
+            The pose, m and rad (``check_pose``).
+        xd : array_like, shape (6,)
+            Its rate, m/s and rad/s.
+
+        Returns
+        -------
+        J : numpy.ndarray, shape (6, 6)
+            The Jacobian, l_dot = J @ xd (of the model's variant).
+        M : numpy.ndarray, shape (6, 6)
+            The mass matrix, platform and legs.
+        c : numpy.ndarray, shape (6,)
+            V_m xd, the Coriolis and centrifugal terms.
+        G : numpy.ndarray, shape (6,)
+            Gravity.
+
+        Raises
+        ------
+        ArgumentError
+            For a pose ``check_pose`` refuses, an ``xd`` that is not 6 finite numbers, or a
+            leg of zero or non-finite length (out of reach).
+        NonFiniteError
+            If a term is not finite.
+        """
         x = self.check_pose(x)
         l, J, M, c, G, reach, all_finite = mechanics.terms_at(self.compiled, x, vector("xd", xd))
         if not reach:
@@ -163,12 +211,26 @@ class Model:
         return J, M, c, G
 
     def _check_legs(self, x: np.ndarray, l: np.ndarray) -> None:
-        """ArgumentError naming x unless every leg length is positive and finite (a pose in reach)."""
+        """ArgumentError naming x unless every leg length is positive and finite (in reach)."""
         if not (finite(l) and l.min() > 0):
             raise ArgumentError("x", f"x = {pose_text(x)} is out of reach: leg lengths {l}")
 
     def check_conditioning(self, x: np.ndarray, J: np.ndarray) -> None:
-        """ArgumentError naming x if the scaled Jacobian's condition number exceeds SINGULARITY_LIMIT."""
+        """Refuse a pose too near a singularity.
+
+        Parameters
+        ----------
+        x : numpy.ndarray, shape (6,)
+            The pose, for the message.
+        J : numpy.ndarray, shape (6, 6)
+            The Jacobian at x.
+
+        Raises
+        ------
+        ArgumentError
+            Naming ``x``, if the scaled Jacobian's condition number (``conditioning``)
+            exceeds ``SINGULARITY_LIMIT`` or is not finite.
+        """
         condition = self._scaled_condition(J)
         if not condition <= SINGULARITY_LIMIT:
             raise ArgumentError(
@@ -179,7 +241,23 @@ class Model:
 
     # -- kinematics -------------------------------------------------------------------
     def leg_lengths(self, x: ArrayLike) -> np.ndarray:
-        """l_i = |P + R GT_i - B_i| [6]: (6,) for one pose, (n, 6) for poses x of shape (n, 6)."""
+        """The leg lengths ``l_i = |P + R GT_i - B_i|`` [6].
+
+        Parameters
+        ----------
+        x : array_like, shape (6,) or (n, 6)
+            One pose, or poses as rows, m and rad.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6,) or (n, 6)
+            The six lengths of each pose, m.
+
+        Raises
+        ------
+        ArgumentError
+            For a pose ``check_pose`` refuses, or one with a leg of zero or non-finite length.
+        """
         rows = np.ndim(x) == 2
         xs = self.check_pose(x, rows=rows).reshape(-1, 6)
         out = np.empty((len(xs), 6))
@@ -189,14 +267,52 @@ class Model:
         return out if rows else out[0]
 
     def jacobian(self, x: ArrayLike) -> np.ndarray:
-        """J (6, 6) with l_dot = J @ xd."""
+        """The Jacobian J of the model's variant, with l_dot = J @ xd.
+
+        Parameters
+        ----------
+        x : array_like, shape (6,)
+            The pose, m and rad.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6, 6)
+            J: m/m in its first three columns, m/rad in the last three.
+
+        Raises
+        ------
+        ArgumentError
+            For a pose ``check_pose`` refuses, or one out of reach.
+        NonFiniteError
+            If J is not finite.
+        """
         x = self.check_pose(x)
         l, J = mechanics.jacobian_at(self.compiled, x)
         self._check_legs(x, l)
         return finite_result("jacobian", x, J)
 
     def jacobian_dot(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
-        """dJ/dt along xd, (6, 6)."""
+        """dJ/dt along xd.
+
+        Parameters
+        ----------
+        x : array_like, shape (6,)
+            The pose, m and rad.
+        xd : array_like, shape (6,)
+            Its rate, m/s and rad/s.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6, 6)
+            Jdot, so that l_ddot = J @ xdd + Jdot @ xd.
+
+        Raises
+        ------
+        ArgumentError
+            For a pose ``check_pose`` refuses, or an ``xd`` that is not 6 finite numbers.
+        NonFiniteError
+            If Jdot is not finite.
+        """
         x = self.check_pose(x)
         return finite_result(
             "jacobian_dot", x, mechanics.jacobian_dot_at(self.compiled, x, vector("xd", xd))
@@ -221,8 +337,10 @@ class Model:
         Raises
         ------
         ArgumentError
-            If Newton's method does not converge (lengths out of reach from there), or the
-            pose reached is below the base or at the gimbal lock.
+            Naming ``leg_lengths``: another shape, lengths that are not positive and finite,
+            Newton's method not converging or meeting a singular Jacobian (lengths out of reach
+            from there), or a pose reached that ``check_pose`` refuses (below the base, at the
+            gimbal lock); naming ``x0`` for a start pose ``check_pose`` refuses.
 
         Notes
         -----
@@ -266,13 +384,27 @@ class Model:
         return out if rows else out[0]
 
     def conditioning(self, x: ArrayLike) -> float:
-        """Distance to a singularity that does not depend on units: the condition number of J
-        with its angular columns divided by ``characteristic_length`` (m/rad), so that every
-        column maps a velocity to leg rates in the same unit.  1 is isotropic; analysis calls
-        and simulations refuse more than ``SINGULARITY_LIMIT``.
+        """Distance to a singularity that does not depend on units.
+
+        The condition number of J with its angular columns divided by
+        ``characteristic_length`` (m/rad), so that every column maps a velocity to leg rates in
+        the same unit.  1 is isotropic; analysis calls and simulations refuse more than
+        ``SINGULARITY_LIMIT``.
+
+        Parameters
+        ----------
+        x : array_like, shape (6,)
+            The pose, m and rad.
+
+        Returns
+        -------
+        float
+            The condition number (ratio of the largest to the smallest singular value), >= 1.
 
         Raises
         ------
+        ArgumentError
+            For a pose ``check_pose`` refuses, or one out of reach.
         NonFiniteError
             Where the scaled Jacobian is rank deficient (an exact singularity).
         """
@@ -285,6 +417,7 @@ class Model:
         return condition
 
     def _scaled_condition(self, J: np.ndarray) -> float:
+        """The condition number of J, angular columns divided by L (inf if rank deficient)."""
         scaled = J * np.r_[1.0, 1.0, 1.0, np.full(3, 1.0 / self.characteristic_length)]
         sv = np.linalg.svd(scaled, compute_uv=False)
         with np.errstate(all="ignore"):
@@ -292,27 +425,125 @@ class Model:
 
     # -- dynamics ---------------------------------------------------------------------
     def mass_matrix(self, x: ArrayLike) -> np.ndarray:
-        """M (6, 6), symmetric positive definite."""
+        """The mass matrix M of platform and legs, symmetric positive definite.
+
+        Parameters
+        ----------
+        x : array_like, shape (6,)
+            The pose, m and rad.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6, 6)
+            M: kg, kg m and kg m^2 by entry.
+
+        Raises
+        ------
+        ArgumentError
+            For a pose ``check_pose`` refuses, or one out of reach.
+        NonFiniteError
+            If a term is not finite.
+        """
         return self.terms(x, np.zeros(6))[1]
 
     def coriolis_matrix(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
-        """V_m (6, 6) in Christoffel form: Mdot - 2 V_m is skew-symmetric."""
+        """The Coriolis matrix V_m in Christoffel form: Mdot - 2 V_m is skew-symmetric.
+
+        Parameters
+        ----------
+        x : array_like, shape (6,)
+            The pose, m and rad.
+        xd : array_like, shape (6,)
+            Its rate, m/s and rad/s.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6, 6)
+            V_m, with V_m @ xd the Coriolis and centrifugal terms.
+
+        Raises
+        ------
+        ArgumentError
+            For a pose ``check_pose`` refuses, or an ``xd`` that is not 6 finite numbers.
+        NonFiniteError
+            If V_m is not finite.
+        """
         x = self.check_pose(x)
         return finite_result(
             "coriolis_matrix", x, mechanics.coriolis_matrix_at(self.compiled, x, vector("xd", xd))
         )
 
     def coriolis_vector(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
-        """V_m xd (6,), from its own kernel."""
+        """V_m xd, from its own kernel (not the product of ``coriolis_matrix``).
+
+        Parameters
+        ----------
+        x : array_like, shape (6,)
+            The pose, m and rad.
+        xd : array_like, shape (6,)
+            Its rate, m/s and rad/s.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6,)
+            V_m xd: N in the first three entries, N m in the last three (as M xdd).
+
+        Raises
+        ------
+        ArgumentError
+            As ``terms``.
+        NonFiniteError
+            If a term is not finite.
+        """
         return self.terms(x, xd)[2]
 
     def gravity(self, x: ArrayLike) -> np.ndarray:
-        """G (6,)."""
+        """The gravity term G.
+
+        Parameters
+        ----------
+        x : array_like, shape (6,)
+            The pose, m and rad.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6,)
+            G: N in the first three entries, N m in the last three (as M xdd).
+
+        Raises
+        ------
+        ArgumentError
+            For a pose ``check_pose`` refuses, or one out of reach.
+        NonFiniteError
+            If a term is not finite.
+        """
         return self.terms(x, np.zeros(6))[3]
 
     def forward_dynamics(self, x: ArrayLike, xd: ArrayLike, forces: ArrayLike) -> np.ndarray:
-        """xdd (6,) solving M xdd + V_m xd + G = J^T F (platform and legs, no motors); F the six
-        leg forces (N, positive extends)."""
+        """The acceleration solving M xdd + V_m xd + G = J^T F (platform and legs, no motors).
+
+        Parameters
+        ----------
+        x : array_like, shape (6,)
+            The pose, m and rad.
+        xd : array_like, shape (6,)
+            Its rate, m/s and rad/s.
+        forces : array_like, shape (6,)
+            F, the six leg forces, N (positive extends).
+
+        Returns
+        -------
+        numpy.ndarray, shape (6,)
+            xdd, m/s^2 and rad/s^2.
+
+        Raises
+        ------
+        ArgumentError
+            For a pose ``check_pose`` refuses, or an ``xd`` or ``forces`` that is not 6 finite
+            numbers.
+        NonFiniteError
+            If M is not positive definite, or xdd is not finite.
+        """
         x = self.check_pose(x)
         xdd, ok = mechanics.forward_dynamics_at(
             self.compiled, x, vector("xd", xd), vector("forces", forces)
@@ -324,8 +555,30 @@ class Model:
         return finite_result("forward_dynamics", x, xdd)
 
     def inverse_dynamics(self, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike) -> np.ndarray:
-        """Leg forces F (6,) N with J^T F = M xdd + V_m xd + G; refused near a singularity
-        (``SINGULARITY_LIMIT``)."""
+        """The leg forces F with J^T F = M xdd + V_m xd + G.
+
+        Parameters
+        ----------
+        x : array_like, shape (6,)
+            The pose, m and rad.
+        xd : array_like, shape (6,)
+            Its rate, m/s and rad/s.
+        xdd : array_like, shape (6,)
+            Its acceleration, m/s^2 and rad/s^2.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6,)
+            F, N (positive extends).
+
+        Raises
+        ------
+        ArgumentError
+            For bad input (as ``terms``; ``xdd`` not 6 finite numbers), or a pose near a
+            singularity (``check_conditioning``: ``SINGULARITY_LIMIT``).
+        NonFiniteError
+            If a term or F is not finite.
+        """
         xdd = vector("xdd", xdd)
         x = self.check_pose(x)
         J, M, c, G = self.terms(x, xd)
@@ -335,11 +588,36 @@ class Model:
     def linearize(
         self, x: ArrayLike, xd: ArrayLike, forces: ArrayLike
     ) -> tuple[np.ndarray, np.ndarray]:
-        """(A, B) of d[X, Xd]/dt = f(X, Xd, F) about (x, xd, forces): A = df/ds (12x12, 1/s and
-        1/s^2 by entry), B = df/dF (12x6) = [0; M^-1 J^T].  Exact to rounding: complex-step
-        derivatives of the terms through the kernels and the chain rule, compiled
-        (``derivatives.model_linearization``).  Refused near a singularity, like
-        ``inverse_dynamics``."""
+        """The linearization of d[X, Xd]/dt = f(X, Xd, F) about (x, xd, forces).
+
+        Exact to rounding: complex-step derivatives of the terms through the kernels and the
+        chain rule, compiled (``derivatives.model_linearization``).  Refused near a
+        singularity, like ``inverse_dynamics``.
+
+        Parameters
+        ----------
+        x : array_like, shape (6,)
+            The pose, m and rad.
+        xd : array_like, shape (6,)
+            Its rate, m/s and rad/s.
+        forces : array_like, shape (6,)
+            The leg forces F, N.
+
+        Returns
+        -------
+        A : numpy.ndarray, shape (12, 12)
+            df/ds with s = [X, Xd] (1/s and 1/s^2 by entry).
+        B : numpy.ndarray, shape (12, 6)
+            df/dF = [0; M^-1 J^T].
+
+        Raises
+        ------
+        ArgumentError
+            For bad input (as ``terms``), or a pose near a singularity
+            (``SINGULARITY_LIMIT``).
+        NonFiniteError
+            If M is not positive definite, or A or B is not finite.
+        """
         x = self.check_pose(x)
         xd, forces = vector("xd", xd), vector("forces", forces)
         J = self.terms(x, xd)[0]  # legs in reach, terms finite, else an error naming x
@@ -352,7 +630,29 @@ class Model:
         return finite_result("linearize", x, A, B)
 
     def energy(self, x: ArrayLike, xd: ArrayLike) -> tuple[float, float]:
-        """(kinetic, potential) in joules; potential referred to Pz = 0 and the base joints."""
+        """The mechanical energy of platform and legs.
+
+        Parameters
+        ----------
+        x : array_like, shape (6,)
+            The pose, m and rad.
+        xd : array_like, shape (6,)
+            Its rate, m/s and rad/s.
+
+        Returns
+        -------
+        kinetic : float
+            xd M xd / 2, J.
+        potential : float
+            J, referred to Pz = 0 and the base joints.
+
+        Raises
+        ------
+        ArgumentError
+            As ``terms``.
+        NonFiniteError
+            If a term or an energy is not finite.
+        """
         x = self.check_pose(x)
         M = self.terms(x, xd)[1]
         xd = np.asarray(xd, dtype=float)
@@ -363,7 +663,37 @@ class Model:
     def rk4(
         self, x0: ArrayLike, xd0: ArrayLike, forces: ArrayLike, dt: float, n_steps: int
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Fixed-step RK4 under constant leg forces: (xs, xds), each (n_steps + 1, 6)."""
+        """Fixed-step RK4 of platform and legs under constant leg forces (compiled).
+
+        Parameters
+        ----------
+        x0 : array_like, shape (6,)
+            The start pose, m and rad.
+        xd0 : array_like, shape (6,)
+            Its rate, m/s and rad/s.
+        forces : array_like, shape (6,)
+            The leg forces F, N, held over the run.
+        dt : float
+            The step, s (at least ``checks.MIN_STEP_S``).
+        n_steps : int
+            The steps, at most ``MAX_STATES``.
+
+        Returns
+        -------
+        xs : numpy.ndarray, shape (n_steps + 1, 6)
+            The poses, the start included, m and rad.
+        xds : numpy.ndarray, shape (n_steps + 1, 6)
+            Their rates, m/s and rad/s.
+
+        Raises
+        ------
+        ArgumentError
+            For bad input, naming it.
+        NonFiniteError
+            Naming ``x0``, if a step's state is not finite, M is not positive definite, or the
+            pose reaches the gimbal lock (``|cos beta|``, and with the paper's map
+            ``|cos alpha|``, below ``GIMBAL_COS_LIMIT``).
+        """
         x0 = self.check_pose(x0, name="x0")
         xd0 = vector("xd0", xd0)
         forces = vector("forces", forces)

@@ -18,7 +18,7 @@ from ..core.checks import choice, real_array, real_number
 from ..core.errors import ArgumentError
 from .geometry import circular_layout
 from .kernels import LEG_PARAMETERS, PLATFORM_PARAMETERS
-from .legs import LEG_MODELS, MOMENTS, PointMass
+from .legs import LEG_MODELS, MOMENTS, Legs, PointMass
 
 __all__ = ["Params", "LARGEST_MAGNITUDE", "SMALLEST_POSITIVE"]
 
@@ -33,10 +33,11 @@ _PLATFORM_VALUES = {
 LARGEST_MAGNITUDE = 1e12
 """No field may exceed this in SI units (a 1e12 kg platform or a 1e12 m leg is a typing error)."""
 SMALLEST_POSITIVE = 1e-12
-"""A positive field below this (in SI units) is refused: the model would divide by it."""
+"""A positive field below this (in SI units) is refused (the model would divide by it)."""
 
 
 def _number(unit: str, check: str = "finite", doc: str = "", **default: Any) -> Any:
+    """A dataclass field with its unit, its check (``_checked_field``) and its meaning."""
     return field(metadata={"unit": unit, "check": check, "doc": doc}, **default)
 
 
@@ -46,6 +47,88 @@ class Params:
 
     Frozen: change a value with ``dataclasses.replace(p, platform_mass=1.5)``.  Validated on
     construction: a bad value is an ``ArgumentError`` whose ``argument`` is ``"Params.<field>"``.
+    Arrays are stored as read-only float arrays, numbers as floats.  Two Params are equal (and
+    hash alike) when every field has the same bytes.
+
+    Parameters
+    ----------
+    base_joints : array_like, shape (6, 3)
+        B_i in {B}, m; row i = joint i+1.  Six distinct points, not on one line.
+    platform_joints : array_like, shape (6, 3)
+        GT_i in {T}, m; row i = joint i+1.  Six distinct points, not on one line.
+    home_height : float
+        Pz of the home pose, m.
+    stroke : float
+        Reference leg lengths are limited to +-stroke about home, m.
+    platform_mass : float
+        m_up, kg.
+    platform_inertia : array_like, shape (3,)
+        The principal inertia I_mf about the centre of mass, kg m^2; each at most the sum of
+        the other two (a rigid body's).
+    lower_leg_mass : float
+        m1, fixed to the base joint, kg (>= 0).
+    upper_leg_mass : float
+        m2, sliding, joined to the platform, kg (>= 0).
+    lower_leg_length : float
+        l1, m; at most the shortest leg (home length - leg_travel).
+    upper_leg_length : float
+        l2, m; at most the shortest leg.
+    g : float
+        Gravity along -z, m/s^2 (>= 0).
+    motor_resistance : float
+        R, ohm.
+    motor_inductance : float
+        L, H.
+    back_emf_constant : float
+        K_b, V s/rad.
+    torque_constant : float
+        K_t, N m/A.
+    gear_ratio : float
+        n, rad/rad.
+    motor_inertia : float
+        J_m, kg m^2 (>= 0).
+    screw_inertia : float
+        J_s, kg m^2 (>= 0).
+    motor_damping : float
+        b_m, N m s/rad (>= 0).
+    screw_damping : float
+        b_s, N m s/rad (>= 0).
+    screw_lead : float
+        p, the travel per screw revolution, m.
+    leg_travel : float
+        The end stops of every leg, at +-leg_travel about its home length, m.
+    end_stop_stiffness : float, optional
+        The spring of an end stop, N/m (ours, not the paper's; default 1e7).
+    end_stop_damping : float, optional
+        The damper of an end stop while pressed, N s/m (ours; default 5e4, >= 0).
+    joint_angle_limit : float, optional
+        The largest angle of a leg from the normal of its base joint and from that of its
+        platform joint (the passive joints), rad, in (0, pi]; pi (the default): none.
+    coulomb_friction : float, optional
+        F_c, the ball screw's and motor's dry friction along each leg, opposing its rate, N
+        (ours, not the paper's; derivation §7; default 0, >= 0).
+    stribeck_friction : float, optional
+        F_s, the breakaway force at rest beyond F_c, fading as exp(-(v/stribeck_velocity)^2), N
+        (ours; default 0, >= 0).
+    stribeck_velocity : float, optional
+        v_s, the leg rate over which the Stribeck force fades, m/s (default 1e-3).
+    friction_smoothing_velocity : float, optional
+        v_eps of the friction's regularized sign tanh(v/v_eps), m/s (default 1e-4); its slope
+        (F_c + F_s)/v_eps bounds the RK4 step.
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``"Params.<field>"``: a value that is not a real number or array of the field's
+        shape, not finite, beyond ``LARGEST_MAGNITUDE``, below ``SMALLEST_POSITIVE`` where it
+        must be positive, negative where it must not be, an angle out of (0, pi], inertia that
+        is not a rigid body's, joints that coincide or lie on one line, or a leg part longer
+        than the shortest leg.
+
+    Notes
+    -----
+    Fields without a default must be given (``required_fields``); those called "positive"
+    above without a bound must be at least ``SMALLEST_POSITIVE``.
     """
 
     base_joints: np.ndarray = _number("m", "joints", "(6, 3) B_i in {B}, row i = joint i+1")
@@ -114,7 +197,13 @@ class Params:
 
     @classmethod
     def required_fields(cls) -> tuple[str, ...]:
-        """The fields without a default, which every Params must be given."""
+        """The fields without a default, which every Params must be given.
+
+        Returns
+        -------
+        tuple of str
+            Their names, in the order of the fields.
+        """
         return tuple(f.name for f in dataclasses.fields(cls) if f.default is dataclasses.MISSING)
 
     @classmethod
@@ -154,11 +243,16 @@ class Params:
         Returns
         -------
         Params
+            The joints of ``geometry.circular_layout``, the given fields, and the others of
+            ``like``.
 
         Raises
         ------
         ArgumentError
-            Naming the argument or field: a bad value, or fields missing without ``like``.
+            Naming the argument (``"Params.circular.<name>"``) or field (``"Params.<field>"``):
+            a radius that is not a positive finite number, a separation that is negative or not
+            under 120 deg, a ``like`` that is not a Params, a bad field value, or fields missing
+            without ``like``.
         """
         values = {}
         for name, value in (
@@ -218,6 +312,7 @@ class Params:
         _check_leg_parts(self)
 
     def _key(self) -> tuple[bytes, ...]:
+        """The bytes of every field, for equality and hashing."""
         return tuple(np.asarray(getattr(self, f.name)).tobytes() for f in dataclasses.fields(self))
 
     def __eq__(self, other: object) -> bool:
@@ -228,28 +323,80 @@ class Params:
 
     @property
     def home_pose(self) -> np.ndarray:
-        """X0 = [0, 0, home_height, 0, 0, 0]."""
+        """X0 = [0, 0, home_height, 0, 0, 0] (m, rad), shape (6,), a new array each time."""
         return np.array([0.0, 0.0, self.home_height, 0.0, 0.0, 0.0])
 
     def home_leg_lengths(self) -> np.ndarray:
-        """(6,) m: the leg lengths |P0 + GT_i - B_i| at the home pose (no rotation)."""
+        """The leg lengths at the home pose (no rotation): ``|P0 + GT_i - B_i|``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6,)
+            The six lengths, m.
+        """
         return np.linalg.norm(self.home_pose[:3] + self.platform_joints - self.base_joints, axis=1)
 
     def platform_vector(self) -> np.ndarray:
-        """The platform parameters in the order of the generated PLATFORM_PARAMETERS, by name."""
+        """The platform parameters in the order of the generated ``PLATFORM_PARAMETERS``.
+
+        Returns
+        -------
+        numpy.ndarray
+            Each parameter by its name (m_up kg, I_x, I_y, I_z kg m^2, g m/s^2), as the
+            generated platform kernels take them.
+        """
         return np.array([_PLATFORM_VALUES[name](self) for name in PLATFORM_PARAMETERS])
 
-    def leg_point_masses(self, legs: str) -> tuple[PointMass, ...]:
-        """The point masses (mass kg, a m, c) of a leg model, at a + c l from B_i (derivation §11)."""
+    def leg_point_masses(self, legs: Legs) -> tuple[PointMass, ...]:
+        """The point masses of a leg model, each at a + c l from B_i (derivation §11).
+
+        Parameters
+        ----------
+        legs : {"massless", "lumped", "two_mass"}
+            The leg model (``legs.LEG_MODELS``).
+
+        Returns
+        -------
+        tuple of PointMass
+            (mass kg, a m, c) of each point mass.
+
+        Raises
+        ------
+        ArgumentError
+            For an unknown leg model.
+        """
         return LEG_MODELS[choice("legs", legs, LEG_MODELS)](self)
 
-    def leg_vector(self, legs: str) -> np.ndarray:
-        """The leg moments in the order of the generated LEG_PARAMETERS, by name."""
+    def leg_vector(self, legs: Legs) -> np.ndarray:
+        """The leg model's moments in the order of the generated ``LEG_PARAMETERS``.
+
+        Parameters
+        ----------
+        legs : {"massless", "lumped", "two_mass"}
+            The leg model (``legs.LEG_MODELS``).
+
+        Returns
+        -------
+        numpy.ndarray
+            Each moment by its name (``legs.MOMENTS``: S0 kg m^2, S1 kg m, S2 kg, Q0 kg m,
+            Q1 kg), as the generated leg kernels take them.
+
+        Raises
+        ------
+        ArgumentError
+            For an unknown leg model.
+        """
         masses = self.leg_point_masses(legs)
         return np.array([MOMENTS[name](masses) for name in LEG_PARAMETERS], dtype=float)
 
     def units(self) -> dict[str, str]:
-        """{field: unit} of every parameter."""
+        """The unit of every field.
+
+        Returns
+        -------
+        dict of str to str
+            {field: unit}, e.g. ``{"platform_mass": "kg", ...}``.
+        """
         return {f.name: f.metadata["unit"] for f in dataclasses.fields(self)}
 
 
@@ -298,6 +445,7 @@ def _checked_field(f: dataclasses.Field, value: Any) -> Any:
 
 
 def _check_joints(name: str, arr: np.ndarray) -> None:
+    """ArgumentError(name) if two of the six joints coincide or all lie on one line."""
     gaps = np.linalg.norm(arr[:, None, :] - arr[None, :, :], axis=-1) + np.eye(6)
     if np.min(gaps) < 1e-6:
         i, j = np.unravel_index(np.argmin(gaps), gaps.shape)

@@ -1,6 +1,6 @@
 """Platform trajectories X(t) with exact derivatives: pose, rate, acceleration and jerk.
 
-Every trajectory is a frozen dataclass with
+Every trajectory is a frozen dataclass with::
 
     evaluate(t, order=2) -> (X, Xd, Xdd, Xddd)[:order + 1]   # each (n, 6): m, rad and their rates
     poses(t)             -> X (n, 6)
@@ -9,6 +9,7 @@ Every trajectory is a frozen dataclass with
 X = [Px, Py, Pz, alpha, beta, gamma] (m, rad), Xd its time derivative (Euler-angle rates), and so
 on.  The derivatives are exact: analytic (sums of sines, the minimum-jerk quintic) or of the
 piecewise polynomial (the quintic splines of waypoints and samples), not differences.
+The trajectories::
 
     SumOfSines        offset + sums of A sin/cos(k w t), the paper's [67]-[69]; periodic
     MinimumJerk       rest-to-rest quintic from one pose to another
@@ -23,8 +24,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import make_interp_spline
 
 from ..core.checks import count, positive_step, real_array, real_number, rows, vector
@@ -51,11 +54,31 @@ __all__ = [
 COORDINATES = ("x", "y", "z", "alpha", "beta", "gamma")
 """Pose coordinates by name, in the order of X."""
 MAX_ORDER = 3
-"""The highest derivative a trajectory gives: the jerk."""
+"""The highest derivative a trajectory gives, the jerk."""
+
+if TYPE_CHECKING:
+    from scipy.interpolate import BSpline
 
 
-def sample_times(name, t) -> np.ndarray:
-    """``t`` as a 1-D float array of finite times (s)."""
+def sample_times(name: str, t: ArrayLike) -> np.ndarray:
+    """``t`` as a 1-D float array of finite times.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the error.
+    t : array_like, shape (n,)
+        Times, s (any order; n may be 0).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``name``: not real numbers, not 1-D, or not finite.
+    """
     arr = real_array(name, t)
     if arr.ndim != 1:
         raise ArgumentError(
@@ -66,16 +89,49 @@ def sample_times(name, t) -> np.ndarray:
     return arr
 
 
-def derivative_order(order) -> int:
-    """``order`` as an integer 0..3 (pose, rate, acceleration, jerk)."""
+def derivative_order(order: int) -> int:
+    """``order`` as an integer 0..3 (pose, rate, acceleration, jerk).
+
+    Parameters
+    ----------
+    order : int
+        The highest derivative asked for.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``order``: not an integer, or not in 0..``MAX_ORDER``.
+    """
     order = count(order, "order")
     if order > MAX_ORDER:
         raise ArgumentError("order", f"order must be 0 (pose) to {MAX_ORDER} (jerk), got {order}")
     return order
 
 
-def increasing_times(name, t) -> np.ndarray:
-    """``t`` as at least two finite times (s), strictly increasing."""
+def increasing_times(name: str, t: ArrayLike) -> np.ndarray:
+    """``t`` as at least two finite times, strictly increasing.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the error.
+    t : array_like, shape (n,)
+        Times, s, n >= 2.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``name``: not 1-D finite times (``sample_times``), fewer than two, or not
+        strictly increasing (the message gives the first pair out of order).
+    """
     arr = sample_times(name, t)
     if arr.size < 2:
         raise ArgumentError(name, f"{name} needs at least 2 times, got {arr.size}")
@@ -90,50 +146,130 @@ def increasing_times(name, t) -> np.ndarray:
     return arr
 
 
-def finite_seconds(name, value) -> float:
-    """``value`` as a finite number of seconds."""
+def finite_seconds(name: str, value: float) -> float:
+    """``value`` as a finite number of seconds.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the error.
+    value : float
+        A time, s (any sign).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``name``: not a real number, or not finite.
+    """
     value = real_number(name, value)
     if not math.isfinite(value):
         raise ArgumentError(name, f"{name} must be a finite number of seconds, got {value!r}")
     return value
 
 
-def nonempty_string(name, value) -> str:
-    """``value``, refused unless a non-empty string."""
+def nonempty_string(name: str, value: str) -> str:
+    """``value``, refused unless a non-empty string.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the error.
+    value : str
+        The string.
+
+    Returns
+    -------
+    str
+        ``value``.
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``name``: not a string, or empty.
+    """
     if not isinstance(value, str) or not value:
         raise ArgumentError(name, f"{name} must be a non-empty string, got {value!r}")
     return value
 
 
-def _frozen_array(arr) -> np.ndarray:
+def _frozen_array(arr: ArrayLike) -> np.ndarray:
+    """A read-only float copy of ``arr``."""
     arr = np.array(arr, dtype=float)
     arr.flags.writeable = False
     return arr
 
 
 class Trajectory:
-    """Base of the pose trajectories: ``evaluate`` checks its arguments and calls ``_evaluate``;
-    subclasses give ``name``, ``duration`` (the time in s after which they are at rest, None
-    if never) and ``_evaluate(t, order)`` (t checked, 1-D; order 0..3)."""
+    """Base of the pose trajectories.
+
+    ``evaluate`` checks its arguments and calls ``_evaluate``; subclasses give ``name``,
+    ``duration`` (the time in s after which they are at rest, None if never) and
+    ``_evaluate(t, order)`` (t checked, 1-D; order 0..3).
+    """
 
     name: str
 
-    def evaluate(self, t, order=2) -> tuple:
-        """(X, Xd, Xdd, Xddd)[:order + 1] at the times t (n,) s, each (n, 6): pose (m, rad),
-        rate (m/s, rad/s), acceleration (m/s^2, rad/s^2), jerk (m/s^3, rad/s^3)."""
+    if TYPE_CHECKING:
+
+        @property
+        def duration(self) -> float | None:
+            """The time (s) after which it is at rest, None if never (given by subclasses)."""
+
+    def evaluate(self, t: ArrayLike, order: int = 2) -> tuple[np.ndarray, ...]:
+        """The pose and its derivatives up to ``order`` at the given times.
+
+        Parameters
+        ----------
+        t : array_like, shape (n,)
+            Times, s (finite, any order).
+        order : int, optional
+            The highest derivative, 0 (pose) to 3 (jerk); default 2.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            (X, Xd, Xdd, Xddd)[:order + 1], each of shape (n, 6): pose (m, rad), rate (m/s,
+            rad/s), acceleration (m/s^2, rad/s^2), jerk (m/s^3, rad/s^3).
+
+        Raises
+        ------
+        ArgumentError
+            Naming ``t`` or ``order``.
+        """
         return self._evaluate(sample_times("t", t), derivative_order(order))
 
-    def poses(self, t) -> np.ndarray:
-        """(n, 6) poses X(t), m and rad."""
+    def poses(self, t: ArrayLike) -> np.ndarray:
+        """The poses X(t).
+
+        Parameters
+        ----------
+        t : array_like, shape (n,)
+            Times, s.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, 6)
+            The poses, m and rad.
+
+        Raises
+        ------
+        ArgumentError
+            Naming ``t``.
+        """
         return self.evaluate(t, 0)[0]
 
     @property
-    def end_time(self):
-        """The time (s) after which it is at rest, None if never: ``duration`` (but t0 +
-        duration for ``MinimumJerk``, whose ``duration`` is the length of its motion)."""
+    def end_time(self) -> float | None:
+        """The time (s) after which it is at rest, None if never, which is ``duration`` (but
+        t0 + duration for ``MinimumJerk``, whose ``duration`` is the length of its motion)."""
         return self.duration
 
-    def _evaluate(self, t, order):
+    def _evaluate(self, t: np.ndarray, order: int) -> tuple[np.ndarray, ...]:
+        """(X, Xd, ...)[:order + 1] at the checked times t (given by subclasses)."""
         raise NotImplementedError
 
 
@@ -144,15 +280,32 @@ _SIN_DERIVATIVES = ((1, "sin"), (1, "cos"), (-1, "sin"), (-1, "cos"))
 
 @dataclasses.dataclass(frozen=True)
 class Term:
-    """amplitude * f(harmonic * w t) added to one pose coordinate: amplitude in mm for x, y, z
-    and in degrees for alpha, beta, gamma (the paper's units)."""
+    """amplitude f(harmonic w t) added to one pose coordinate, in the paper's units.
 
-    coordinate: str
+    Parameters
+    ----------
+    coordinate : {"x", "y", "z", "alpha", "beta", "gamma"}
+        The pose coordinate (``COORDINATES``).
+    amplitude : float
+        In mm for x, y, z and in degrees for alpha, beta, gamma (``scale`` converts to SI).
+    function : {"sin", "cos"}
+        f, the sine or the cosine.
+    harmonic : int
+        The multiple of the trajectory's w, >= 1.
+
+    Raises
+    ------
+    ArgumentError
+        Naming the field (``"Term.coordinate"``, ...): an unknown coordinate or function, an
+        amplitude that is not a finite number, or a harmonic that is not an integer >= 1.
+    """
+
+    coordinate: Literal["x", "y", "z", "alpha", "beta", "gamma"]
     amplitude: float
-    function: str  # "sin" or "cos"
+    function: Literal["sin", "cos"]
     harmonic: int  # >= 1
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.coordinate not in COORDINATES:
             raise ArgumentError(
                 "Term.coordinate",
@@ -171,22 +324,43 @@ class Term:
 
     @property
     def scale(self) -> float:
-        """SI units per unit of the amplitude: 1e-3 m/mm or pi/180 rad/deg."""
+        """SI units per unit of the amplitude, 1e-3 m/mm or pi/180 rad/deg."""
         return 1e-3 if COORDINATES.index(self.coordinate) < 3 else math.pi / 180.0
 
 
 @dataclasses.dataclass(frozen=True)
 class SumOfSines(Trajectory):
-    """X(t) = offset + sum over the terms of scale * amplitude * f(harmonic * omega * t): the
-    paper's [67]-[69].  offset (6,) is a pose in SI (m, rad); the terms' amplitudes are in mm
-    and degrees (``Term``); omega in rad/s.  Periodic: never at rest (duration None)."""
+    """X(t) = offset + the sum over the terms of scale amplitude f(harmonic omega t): the
+    paper's [67]-[69].
+
+    Periodic: never at rest (``duration`` None).
+
+    Parameters
+    ----------
+    name : str
+        Its name (non-empty).
+    terms : tuple of Term
+        The terms, their amplitudes in mm and degrees (``Term``); stored as a tuple.
+    omega : float, optional
+        w, rad/s (> 0; default pi).
+    offset : array_like, shape (6,), optional
+        The pose the terms are added to, SI (m, rad); default zeros.  Stored as a tuple of
+        floats.
+
+    Raises
+    ------
+    ArgumentError
+        Naming the field (``"SumOfSines.omega"``, ...): an empty name, a term that is not a
+        Term, an omega that is not a positive finite number, or an offset that is not 6
+        finite numbers.
+    """
 
     name: str
-    terms: tuple
+    terms: tuple[Term, ...]
     omega: float = math.pi
-    offset: tuple = (0.0,) * 6
+    offset: ArrayLike = (0.0,) * 6
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         nonempty_string("SumOfSines.name", self.name)
         terms = tuple(self.terms)
         for k, term in enumerate(terms):
@@ -205,11 +379,12 @@ class SumOfSines(Trajectory):
         object.__setattr__(self, "offset", tuple(vector("SumOfSines.offset", self.offset).tolist()))
 
     @property
-    def duration(self):
-        """None: periodic, never at rest."""
+    def duration(self) -> None:
+        """None (periodic, never at rest)."""
         return None
 
-    def _evaluate(self, t, order):
+    def _evaluate(self, t: np.ndarray, order: int) -> tuple[np.ndarray, ...]:
+        """The sums of the terms' derivatives, analytic."""
         out = [np.tile(np.asarray(self.offset, dtype=float), (len(t), 1))]
         out += [np.zeros((len(t), 6)) for _ in range(order)]
         for term in self.terms:
@@ -238,21 +413,42 @@ _QUINTIC = np.array(
 
 @dataclasses.dataclass(frozen=True)
 class MinimumJerk(Trajectory):
-    """The rest-to-rest minimum-jerk motion: X = start + (end - start) s((t - t0) / duration),
-    s(u) = 10 u^3 - 15 u^4 + 6 u^5, zero rate and acceleration at both ends; held at start
-    before t0 and at end after t0 + duration.  Poses in m and rad, t0 and duration in s.
+    """The rest-to-rest minimum-jerk motion from one pose to another.
+
+    X = start + (end - start) s((t - t0) / duration), s(u) = 10 u^3 - 15 u^4 + 6 u^5, zero
+    rate and acceleration at both ends; held at start before t0 and at end after t0 +
+    duration.
 
     Here ``duration`` is the length of the motion; it is at rest after ``end_time`` =
     t0 + duration.  The jerk steps from 0 to 60 (end - start) / duration^3 at t0 and at the end
-    (a quintic cannot also start with zero jerk)."""
+    (a quintic cannot also start with zero jerk).
 
-    start: tuple
-    end: tuple
+    Parameters
+    ----------
+    start : array_like, shape (6,)
+        The pose before and at t0, m and rad; stored as a tuple of floats.
+    end : array_like, shape (6,)
+        The pose at and after t0 + duration, m and rad; stored as a tuple of floats.
+    duration : float
+        The length of the motion, s (at least ``checks.MIN_STEP_S``).
+    t0 : float, optional
+        When it starts, s (default 0).
+    name : str, optional
+        Its name (non-empty).
+
+    Raises
+    ------
+    ArgumentError
+        Naming the field (``"MinimumJerk.start"``, ...).
+    """
+
+    start: ArrayLike
+    end: ArrayLike
     duration: float
     t0: float = 0.0
     name: str = "minimum-jerk"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         nonempty_string("MinimumJerk.name", self.name)
         object.__setattr__(self, "start", tuple(vector("MinimumJerk.start", self.start).tolist()))
         object.__setattr__(self, "end", tuple(vector("MinimumJerk.end", self.end).tolist()))
@@ -261,10 +457,11 @@ class MinimumJerk(Trajectory):
 
     @property
     def end_time(self) -> float:
-        """The time (s) after which it is at end, at rest: t0 + duration."""
+        """The time (s) after which it is at end, at rest, t0 + duration."""
         return self.t0 + self.duration
 
-    def _evaluate(self, t, order):
+    def _evaluate(self, t: np.ndarray, order: int) -> tuple[np.ndarray, ...]:
+        """The quintic and its derivatives (zero outside the motion), analytic."""
         start, end = np.asarray(self.start), np.asarray(self.end)
         u = (t - self.t0) / self.duration
         moving = (u >= 0.0) & (u <= 1.0)
@@ -282,22 +479,50 @@ class MinimumJerk(Trajectory):
 # -- rest-to-rest quintic splines ---------------------------------------------------------
 @dataclasses.dataclass(frozen=True, eq=False)
 class RestToRestSpline:
-    """The interpolating quintic spline (scipy B-spline, k = 5) through values (n, m) at the
-    strictly increasing times (n,) s, with zero first and second derivatives at both ends;
-    C^4 inside, held at the end values outside [times[0], times[-1]] (there the jerk steps to 0)."""
+    """The interpolating quintic spline that starts and ends at rest.
+
+    A scipy B-spline (k = 5) through the values at the times, with zero first and second
+    derivatives at both ends; C^4 inside, held at the end values outside
+    [times[0], times[-1]] (there the jerk steps to 0).
+
+    Parameters
+    ----------
+    times : numpy.ndarray, shape (n,)
+        Strictly increasing times, s (not checked here: ``_spline_of`` checks them).
+    values : numpy.ndarray, shape (n, m)
+        The values at those times.
+    """
 
     times: np.ndarray
     values: np.ndarray
+    if TYPE_CHECKING:  # set in __post_init__; a property here, so that it is not a field
 
-    def __post_init__(self):
+        @property
+        def _spline(self) -> BSpline: ...
+
+    def __post_init__(self) -> None:
         zero = np.zeros(self.values.shape[1])
         ends = [(1, zero), (2, zero)]
         object.__setattr__(
             self, "_spline", make_interp_spline(self.times, self.values, k=5, bc_type=(ends, ends))
         )
 
-    def evaluate(self, t, order) -> tuple:
-        """(value, d/dt, d2/dt2, d3/dt3)[:order + 1] at the checked times t (n,), each (n, m)."""
+    def evaluate(self, t: np.ndarray, order: int) -> tuple[np.ndarray, ...]:
+        """The spline and its derivatives up to ``order`` at the given times.
+
+        Parameters
+        ----------
+        t : numpy.ndarray, shape (k,)
+            Times, s, already checked (``sample_times``).
+        order : int
+            The highest derivative, 0 to 3, already checked.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            (value, d/dt, d2/dt2, d3/dt3)[:order + 1], each of shape (k, m); the derivatives
+            are zero outside [times[0], times[-1]].
+        """
         t0, t1 = self.times[0], self.times[-1]
         inside = ((t >= t0) & (t <= t1))[:, None]
         tc = np.clip(t, t0, t1)
@@ -310,16 +535,22 @@ class RestToRestSpline:
 class _SplineTrajectory(Trajectory):
     """A pose trajectory given by a ``RestToRestSpline`` in ``self._spline``."""
 
+    if TYPE_CHECKING:
+        _spline: RestToRestSpline  # set by _spline_of
+
     @property
     def duration(self) -> float:
-        """The time (s) after which it is at rest: the last time."""
+        """The time (s) after which it is at rest, the last time."""
         return float(self._spline.times[-1])
 
-    def _evaluate(self, t, order):
+    def _evaluate(self, t: np.ndarray, order: int) -> tuple[np.ndarray, ...]:
+        """The spline's values and derivatives."""
         return self._spline.evaluate(t, order)
 
 
-def _spline_of(trajectory, what, times, values, positive=False):
+def _spline_of(
+    trajectory: Any, what: str, times: ArrayLike, values: ArrayLike, positive: bool = False
+) -> None:
     """Check and freeze (times, values) of ``trajectory`` and give it its spline."""
     cls = type(trajectory).__name__
     nonempty_string(f"{cls}.name", trajectory.name)
@@ -343,47 +574,98 @@ def _spline_of(trajectory, what, times, values, positive=False):
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Waypoints(_SplineTrajectory):
-    """Poses (n >= 2, 6) m, rad at strictly increasing times (n,) s, joined by a quintic spline
-    that starts and ends at rest (``RestToRestSpline``) and passes through every waypoint;
-    held at the first and last waypoints outside [times[0], times[-1]]."""
+    """Poses joined by a quintic spline that starts and ends at rest.
+
+    The spline (``RestToRestSpline``) passes through every waypoint; held at the first and last
+    waypoints outside [times[0], times[-1]].
+
+    Parameters
+    ----------
+    times : numpy.ndarray, shape (n,)
+        Strictly increasing times, s, n >= 2; stored as a read-only float array.
+    waypoints : numpy.ndarray, shape (n, 6)
+        The poses at those times, m and rad; stored as a read-only float array.
+    name : str, optional
+        Its name (non-empty).
+
+    Raises
+    ------
+    ArgumentError
+        Naming the field (``"Waypoints.times"``, ...): times not strictly increasing or fewer
+        than two, waypoints not finite rows of 6, or a number of rows other than of times.
+    """
 
     times: np.ndarray
     waypoints: np.ndarray
     name: str = "waypoints"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         _spline_of(self, "waypoints", self.times, self.waypoints)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class PoseSamples(_SplineTrajectory):
-    """Sampled poses (n >= 2, 6) m, rad at strictly increasing times (n,) s (measured or
-    planned), interpolated by the quintic spline of ``Waypoints`` (at rest at both ends)."""
+    """Sampled poses (measured or planned), interpolated by the quintic spline of ``Waypoints``
+    (at rest at both ends).
+
+    Parameters
+    ----------
+    times : numpy.ndarray, shape (n,)
+        Strictly increasing times, s, n >= 2; stored as a read-only float array.
+    samples : numpy.ndarray, shape (n, 6)
+        The poses at those times, m and rad; stored as a read-only float array.
+    name : str, optional
+        Its name (non-empty).
+
+    Raises
+    ------
+    ArgumentError
+        Naming the field, as for ``Waypoints``.
+    """
 
     times: np.ndarray
     samples: np.ndarray
     name: str = "pose samples"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         _spline_of(self, "samples", self.times, self.samples)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class LegLengthSamples:
-    """Sampled absolute leg lengths (n >= 2, 6) m at strictly increasing times (n,) s,
-    interpolated by the quintic spline of ``Waypoints``; not a pose trajectory: a reference
-    for the legs themselves (``evaluate_lengths``)."""
+    """Sampled absolute leg lengths, interpolated by the quintic spline of ``Waypoints``.
+
+    Not a pose trajectory: a reference for the legs themselves (``evaluate_lengths``).
+
+    Parameters
+    ----------
+    times : numpy.ndarray, shape (n,)
+        Strictly increasing times, s, n >= 2; stored as a read-only float array.
+    lengths : numpy.ndarray, shape (n, 6)
+        The six leg lengths at those times, m (positive); stored as a read-only float array.
+    name : str, optional
+        Its name (non-empty).
+
+    Raises
+    ------
+    ArgumentError
+        Naming the field, as for ``Waypoints``, or lengths that are not positive.
+    """
 
     times: np.ndarray
     lengths: np.ndarray
     name: str = "leg-length samples"
+    if TYPE_CHECKING:  # set by _spline_of; a property here, so that it is not a field
 
-    def __post_init__(self):
+        @property
+        def _spline(self) -> RestToRestSpline: ...
+
+    def __post_init__(self) -> None:
         _spline_of(self, "lengths", self.times, self.lengths, positive=True)
 
     @property
     def duration(self) -> float:
-        """The time (s) after which the legs are at rest: the last time."""
+        """The time (s) after which the legs are at rest, the last time."""
         return float(self.times[-1])
 
     @property
@@ -391,6 +673,24 @@ class LegLengthSamples:
         """The same as ``duration``, as for the pose trajectories."""
         return self.duration
 
-    def evaluate_lengths(self, t, order=2) -> tuple:
-        """(l, ld, ldd, lddd)[:order + 1] at the times t (n,) s, each (n, 6): m, m/s, m/s^2, m/s^3."""
+    def evaluate_lengths(self, t: ArrayLike, order: int = 2) -> tuple[np.ndarray, ...]:
+        """The leg lengths and their derivatives up to ``order`` at the given times.
+
+        Parameters
+        ----------
+        t : array_like, shape (n,)
+            Times, s (finite, any order).
+        order : int, optional
+            The highest derivative, 0 to 3; default 2.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            (l, ld, ldd, lddd)[:order + 1], each of shape (n, 6): m, m/s, m/s^2, m/s^3.
+
+        Raises
+        ------
+        ArgumentError
+            Naming ``t`` or ``order``.
+        """
         return self._spline.evaluate(sample_times("t", t), derivative_order(order))

@@ -13,6 +13,7 @@ import dataclasses
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..core.errors import ArgumentError
 from ..model.geometry import circular_layout
@@ -74,6 +75,7 @@ TABLE1_PLATFORM_JOINTS_M = np.array(
         [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
     ]
 ).T
+"""Table 1 as printed, the platform joints GT_i (6, 3), m, row i = joint i+1 (for checking)."""
 TABLE2_BASE_JOINTS_M = np.array(
     [
         [0.1451, 0.1451, -0.0544, -0.0906, -0.0906, -0.0544],
@@ -81,6 +83,7 @@ TABLE2_BASE_JOINTS_M = np.array(
         [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
     ]
 ).T
+"""Table 2 as printed, the base joints B_i (6, 3), m, row i = joint i+1 (for checking)."""
 
 # Table 5: cost E [70] in mm, simulation against the robot: {experiment: {simulation: E}}.
 TABLE5_COST_MM = {
@@ -88,10 +91,23 @@ TABLE5_COST_MM = {
     2: {"Sim-A": 4.5389, "Sim-B": 4.5877},
     3: {"Sim-A": 3.6470, "Sim-B": 3.3697},
 }
+"""Table 5, the cost E [70] in mm of each simulation against the robot, as
+{experiment: {simulation: E}}."""
 
 
 def params() -> Params:
-    """Params of Tables 1-4: joints from the diameters and angles (derivation §2)."""
+    """The paper's machine: Params of Tables 1-4, the joints from the diameters and angles
+    (derivation §2).
+
+    Table 3 calls the first two numbers radii; they are diameters (derivation §2, §12).  The
+    back-emf constant is converted from V/rpm to V s/rad (derivation §7), and the legs' end
+    stops are at +-``STROKE_M`` about home.  The fields that are ours (end stops, joint angle
+    limit, friction) keep their defaults.
+
+    Returns
+    -------
+    Params
+    """
     base, platform = circular_layout(
         BASE_DIAMETER_M / 2,
         PLATFORM_DIAMETER_M / 2,
@@ -126,10 +142,11 @@ def params() -> Params:
 
 # -- the experiments (Section 4, [67]-[69]) ------------------------------------------------
 DEFAULT_OMEGA = math.pi
-"""w in rad/s: the printed w = 1 lost a pi (derivation §9)."""
+"""w in rad/s (the printed w = 1 lost a pi, derivation §9)."""
 OMEGA_NOTE = (
     "omega in rad/s; default pi, the reading of derivation §9 (the paper prints 1, a pi lost)"
 )
+"""The note on w, for reports and command-line help."""
 DURATION_S = 2.0
 """Every experiment starts at rest at home and lasts 2 s."""
 
@@ -170,15 +187,35 @@ EXPERIMENTS = {
         offset=HOME_POSE,
     ),
 }
-"""The trajectories of the experiments about the home pose: Term amplitudes in mm and degrees
+"""The trajectories of the experiments about the home pose, Term amplitudes in mm and degrees
 (derivation §9); ``dataclasses.replace(EXPERIMENTS[n], omega=w)`` for another w."""
 
 
 def experiment(
-    number: int, omega: float = DEFAULT_OMEGA, home: np.ndarray | None = None
+    number: int, omega: float = DEFAULT_OMEGA, home: ArrayLike | None = None
 ) -> SumOfSines:
-    """The paper's trajectory ``number`` (1, 2 or 3) at w = ``omega`` rad/s about the pose
-    ``home`` (default the paper's home pose, HOME_POSE)."""
+    """One of the paper's experiments, at a given w and about a given pose.
+
+    Parameters
+    ----------
+    number : {1, 2, 3}
+        The experiment ([67], [68], [69]).
+    omega : float, optional
+        w, rad/s (default ``DEFAULT_OMEGA``, pi).
+    home : array_like, shape (6,), optional
+        The pose the terms are added to, m and rad (default the paper's home pose,
+        ``HOME_POSE``).
+
+    Returns
+    -------
+    SumOfSines
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``number`` for an unknown experiment; naming the SumOfSines field for a bad
+        ``omega`` or ``home``.
+    """
     if number not in EXPERIMENTS:
         raise ArgumentError(
             "number", f"unknown experiment {number!r}; allowed: {', '.join(map(str, EXPERIMENTS))}"
@@ -195,13 +232,19 @@ SIMULATIONS = {
     "Sim-B": ("B", "paper"),
     "exact": ("A", "exact"),  # with the exact map, variants A and B are one model
 }
-"""The simulations of each experiment: name -> (jacobian, angular_velocity)."""
+"""The simulations of each experiment, name -> (jacobian, angular_velocity)."""
 COMPARED = ("Sim-A", "Sim-B")
 """The simulations whose costs the paper's Table 5 gives."""
 
 
 def table5_columns() -> dict[str, dict[int, float]]:
-    """{column header: {experiment: E mm}} of the paper's Table 5, for ``format_cost_table``."""
+    """The paper's Table 5 as columns, for ``format_cost_table``.
+
+    Returns
+    -------
+    dict of str to dict of int to float
+        {column header: {experiment: E mm}}, one column per simulation of ``COMPARED``.
+    """
     return {
         f"paper T5: {name} vs robot": {n: costs[name] for n, costs in TABLE5_COST_MM.items()}
         for name in COMPARED

@@ -1,6 +1,6 @@
 """A 3-D animation of a run: the base, the platform and its body axes, and the six legs, each
 drawn as a cylinder and a piston, moving with the recorded poses; a trail of the platform
-centre, and the leg lengths against time beside it with a moving time cursor.
+centre, and the leg lengths against time beside it with a moving time cursor::
 
     from stewart_sim.viz import animation
     anim = animation.animate(result, model, "run.gif")       # a SimulationResult and its Model
@@ -16,7 +16,7 @@ Frames: one each ``speed / fps`` seconds of simulated time, from the first recor
 in T / speed seconds.  The pose of a frame is the linear interpolation of the recorded poses X =
 [P, alpha, beta, gamma] at the frame's time (the Euler angles too: between records a few
 milliseconds apart this is far below what a figure shows); the legs are drawn at that pose, so a
-leg's drawn length is exactly the model's leg length |P + R GT_i - B_i| of the frame's pose.
+leg's drawn length is exactly the model's leg length ``|P + R GT_i - B_i|`` of the frame's pose.
 
 A leg is drawn as two segments on the line from its base joint B_i to its platform joint T_i:
 the cylinder from B_i, of the lower leg's length ``Params.lower_leg_length`` (clipped to the leg),
@@ -32,16 +32,25 @@ import os
 import tempfile
 import uuid
 import zipfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 from matplotlib import animation as mpl_animation
 from matplotlib import rc_context
-from matplotlib.animation import FFMpegWriter, FuncAnimation, HTMLWriter, PillowWriter
+from matplotlib.animation import (
+    FFMpegWriter,
+    FuncAnimation,
+    HTMLWriter,
+    MovieWriter,
+    PillowWriter,
+)
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+from numpy.typing import ArrayLike
 from PIL import Image
 
 from ..core.errors import ArgumentError
@@ -72,49 +81,80 @@ MAX_FRAMES = 100000
 """Animations of more frames than this are refused (lower fps or raise speed)."""
 HTML_EMBED_LIMIT_MB = 500.0
 """matplotlib's limit of an HTML animation's size (its default, 20 MB, would drop frames)."""
-CYLINDER_STYLE = dict(color="dimgray", linewidth=7.0, solid_capstyle="butt")
-PISTON_STYLE = dict(color="tab:orange", linewidth=3.0, solid_capstyle="butt")
+CYLINDER_STYLE: dict[str, Any] = dict(color="dimgray", linewidth=7.0, solid_capstyle="butt")
+PISTON_STYLE: dict[str, Any] = dict(color="tab:orange", linewidth=3.0, solid_capstyle="butt")
+"""The styles of a leg's cylinder and piston."""
 AXIS_COLORS = ("tab:red", "tab:green", "tab:blue")
+"""The colours of the platform's body axes x, y, z."""
 LEG_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+"""The colours of legs 1-6 in the side panel."""
 
 
 @dataclass
 class AnimationParts:
     """What ``animate`` drew, attached to the returned animation as ``anim.parts``.
 
-    ``times`` (n,) s and ``poses`` (n, 6) m, rad: each frame's time and interpolated pose;
-    ``draw(k)``: set every artist to frame k (what the animation calls); the artists: the
-    ``cylinders`` and ``pistons`` (six Line3D each, leg i in row i), the ``platform`` polygon
-    (Line3D, closed) and its fill (``platform_fill``), the body ``frame_axes`` (three Line3D:
-    x, y, z), the ``trail`` of the platform centre (Line3D or None), the time ``cursor`` (Line2D
-    or None), the ``clock`` text; ``simulation``: the name of the simulation shown (None for a
-    SimulationResult); ``fps`` and ``dpi``: those ``animate`` was given."""
+    Parameters
+    ----------
+    figure : matplotlib.figure.Figure
+        The figure.
+    times : numpy.ndarray, shape (n,)
+        Each frame's time, s.
+    poses : numpy.ndarray, shape (n, 6)
+        Each frame's interpolated pose, m and rad.
+    draw : callable
+        ``draw(k)``: set every artist to frame k (what the animation calls); returns the
+        artists.
+    cylinders, pistons : list of Line3D
+        Six each, leg i in row i.
+    platform : Line3D
+        The platform polygon (closed).
+    platform_fill : Poly3DCollection
+        Its fill.
+    frame_axes : list of Line3D
+        The platform's body axes x, y, z.
+    trail : Line3D or None
+        The trail of the platform centre.
+    cursor : Line2D or None
+        The time cursor of the side panel.
+    clock : Text
+        The time text.
+    simulation : str or None
+        The name of the simulation shown (None for a SimulationResult).
+    fps, dpi : float, optional
+        Those ``animate`` was given.
+    """
 
-    figure: object
+    figure: Figure
     times: np.ndarray
     poses: np.ndarray
-    draw: object
-    cylinders: list
-    pistons: list
-    platform: object
-    platform_fill: object
-    frame_axes: list
-    trail: object
-    cursor: object
-    clock: object
+    draw: Callable[[int], list[Any]]
+    cylinders: list[Any]
+    pistons: list[Any]
+    platform: Any
+    platform_fill: Any
+    frame_axes: list[Any]
+    trail: Any
+    cursor: Any
+    clock: Any
     simulation: str | None
     fps: float = 30.0
     dpi: float = 100.0
 
 
 # -- the records ------------------------------------------------------------------------
-def _simulations(series) -> list:
+def _simulations(series: dict[str, Any]) -> list[str]:
     """The simulation names of a ``readers.read_series_npz`` dict (those with poses), in order."""
     return [k[: -len("/x")] for k in series if k.endswith("/x")]
 
 
-def _records(result, simulation=None):
+def _records(
+    result: SimulationResult | dict[str, Any], simulation: str | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, str | None]:
     """(t (n,), x (n, 6), leg lengths (n, 6) or None, simulation name or None) of ``result``."""
+    t: Any
+    x: Any
+    lengths: Any
     if isinstance(result, SimulationResult):
         if simulation is not None:
             raise ArgumentError(
@@ -152,31 +192,34 @@ def _records(result, simulation=None):
             )
         if t is None:
             raise ArgumentError("result", "result: the dict has no 't' (record times, s)")
-    else:
+    else:  # the public API is typed, the check is for callers
         raise ArgumentError(
             "result",
             "result must be a SimulationResult or a dict of series (io.readers.read_series_npz, or "
             f"{{'t', 'x'[, 'leg_lengths']}}), got {type(result).__name__}",
         )
-    t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
-    if t.ndim != 1 or len(t) == 0 or x.shape != (len(t), 6):
+    times, poses = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
+    if times.ndim != 1 or len(times) == 0 or poses.shape != (len(times), 6):
         raise ArgumentError(
-            "result", f"result: t must be (n >= 1,) and x (n, 6), got {t.shape} and {x.shape}"
+            "result",
+            f"result: t must be (n >= 1,) and x (n, 6), got {times.shape} and {poses.shape}",
         )
-    if not (np.isfinite(t).all() and np.isfinite(x).all()):
+    if not (np.isfinite(times).all() and np.isfinite(poses).all()):
         raise ArgumentError("result", "result: the record times and poses must be finite")
-    if np.any(np.diff(t) <= 0):
+    if np.any(np.diff(times) <= 0):
         raise ArgumentError("result", "result: the record times must be strictly increasing")
+    recorded = None
     if lengths is not None:
-        lengths = np.asarray(lengths, dtype=float)
-        if lengths.shape != x.shape:
+        recorded = np.asarray(lengths, dtype=float)
+        if recorded.shape != poses.shape:
             raise ArgumentError(
-                "result", f"result: leg_lengths must be (n, 6) like x, got {lengths.shape}"
+                "result", f"result: leg_lengths must be (n, 6) like x, got {recorded.shape}"
             )
-    return t, x, lengths, name
+    return times, poses, recorded, name
 
 
-def _positive(name, value, what):
+def _positive(name: str, value: Any, what: str) -> float:
+    """``value`` as a positive finite float (not a bool); ArgumentError naming ``name``."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(
         value, (int, float, np.integer, np.floating)
     ):
@@ -186,7 +229,8 @@ def _positive(name, value, what):
     return float(value)
 
 
-def _suffix(path):
+def _suffix(path: str | os.PathLike[str]) -> str:
+    """The animation format of ``path`` by its suffix (SUFFIXES), checked (.mp4: ffmpeg)."""
     suffix = Path(path).suffix.lower()
     if suffix not in SUFFIXES:
         raise ArgumentError(
@@ -205,8 +249,30 @@ def _suffix(path):
     return suffix
 
 
-def frame_times(t, fps=30, speed=1.0) -> np.ndarray:
-    """The frame times (s): t[0] + k speed/fps, k = 0 .. floor((t[-1] - t[0]) fps/speed)."""
+def frame_times(t: ArrayLike, fps: float = 30, speed: float = 1.0) -> np.ndarray:
+    """The frame times of an animation of records at times t.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        The record times, s, increasing.
+    fps : float, optional
+        Frames per second of the animation (default 30).
+    speed : float, optional
+        Simulated seconds per played second (default 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        t[0] + k speed/fps, k = 0 .. floor((t[-1] - t[0]) fps/speed), s (the last at most
+        t[-1]).
+
+    Raises
+    ------
+    ArgumentError
+        If fps or speed is not a positive number, or the animation would have more than
+        MAX_FRAMES frames.
+    """
     fps, speed = (
         _positive("fps", fps, "frames per second"),
         _positive("speed", speed, "simulated s per played s"),
@@ -224,24 +290,67 @@ def frame_times(t, fps=30, speed=1.0) -> np.ndarray:
     return np.minimum(t[0] + step * np.arange(n), t[-1])
 
 
-def frame_poses(t, x, times) -> np.ndarray:
-    """The poses (len(times), 6) at ``times``: linear interpolation of the records (t, x)."""
-    return np.column_stack([np.interp(times, t, x[:, k]) for k in range(6)])
+def frame_poses(t: ArrayLike, x: np.ndarray, times: ArrayLike) -> np.ndarray:
+    """The poses at ``times``: the linear interpolation of the records (t, x).
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        The record times, s, increasing.
+    x : numpy.ndarray, shape (n, 6)
+        The recorded poses, m and rad.
+    times : array_like, shape (k,)
+        The frame times, s.
+
+    Returns
+    -------
+    numpy.ndarray, shape (k, 6)
+        The poses (each component interpolated, the Euler angles too).
+    """
+    at, records = np.asarray(times, dtype=float), np.asarray(t, dtype=float)
+    return np.column_stack([np.interp(at, records, x[:, k]) for k in range(6)])
 
 
-def _rotations(poses):
+def _rotations(poses: ArrayLike) -> np.ndarray:
+    """R (n, 3, 3) of poses (n, 6) or of one pose (6,) (then n = 1)."""
     return rotation_matrices(np.asarray(poses, dtype=float).reshape(-1, 6)[:, 3:])
 
 
-def platform_joints(params, pose) -> np.ndarray:
-    """T_i = P + R GT_i (6, 3) in {B} at one pose (the same rotation as the model's)."""
+def platform_joints(params: Params, pose: ArrayLike) -> np.ndarray:
+    """The platform joints T_i = P + R GT_i in {B} at one pose (the model's rotation).
+
+    Parameters
+    ----------
+    params : Params
+        The geometry.
+    pose : array_like, shape (6,)
+        The pose, m and rad.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6, 3)
+        T_i, m.
+    """
     R = _rotations(pose)[0]
-    return np.asarray(pose[:3]) + params.platform_joints @ R.T
+    return np.asarray(pose, dtype=float)[:3] + params.platform_joints @ R.T
 
 
-def leg_segments(params, pose) -> tuple:
-    """(cylinders, pistons), each (6, 2, 3): the ends of the segments drawn for each leg at
-    ``pose`` (module docstring): the cylinder from B_i, the piston from T_i back along the leg."""
+def leg_segments(params: Params, pose: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """The segments drawn for each leg at a pose (see the module docstring).
+
+    Parameters
+    ----------
+    params : Params
+        The geometry and the legs' part lengths.
+    pose : array_like, shape (6,)
+        The pose, m and rad.
+
+    Returns
+    -------
+    cylinders, pistons : numpy.ndarray, shape (6, 2, 3)
+        The ends of each leg's segments, m: the cylinder from B_i, the piston from T_i back
+        along the leg.
+    """
     base = np.asarray(params.base_joints)
     top = platform_joints(params, pose)
     legs = top - base
@@ -256,23 +365,51 @@ def leg_segments(params, pose) -> tuple:
 
 # -- the animation ----------------------------------------------------------------------
 class StewartAnimation(FuncAnimation):
-    """The FuncAnimation ``animate`` returns: its ``to_jshtml`` (what a notebook shows) writes
-    through ``save``, which draws only each frame's moving artists, several times faster than
-    matplotlib's; ``parts``: the frames and artists (``AnimationParts``)."""
+    """The FuncAnimation ``animate`` returns.
 
-    def to_jshtml(self, fps=None, embed_frames=True, default_mode=None):
+    Its ``to_jshtml`` (what a notebook shows) writes through ``save``, which draws only each
+    frame's moving artists, several times faster than matplotlib's; ``parts``: the frames and
+    artists (``AnimationParts``).  Made as a FuncAnimation is (``animate`` makes it).
+    """
+
+    parts: AnimationParts
+    """The frames and artists of ``animate``."""
+    _stewart_html: str | None
+    _draw_was_started: bool
+
+    def to_jshtml(
+        self, fps: int | None = None, embed_frames: bool = True, default_mode: str | None = None
+    ) -> str:
+        """The animation as HTML with embedded frames (what a notebook shows), made once.
+
+        Parameters
+        ----------
+        fps : float, optional
+            Frames per second (default those ``animate`` was given).
+        embed_frames : bool, optional
+            Embed the frames (default True); False goes to matplotlib's ``to_jshtml``.
+        default_mode : str, optional
+            None or "loop" (the default); any other mode goes to matplotlib's ``to_jshtml``.
+
+        Returns
+        -------
+        str
+            The HTML, cached for the next call.
+        """
         if not embed_frames or default_mode not in (None, "loop") or not hasattr(self, "parts"):
             return super().to_jshtml(fps, embed_frames, default_mode)
-        if getattr(self, "_stewart_html", None) is None:
+        html = getattr(self, "_stewart_html", None)
+        if html is None:
             with tempfile.TemporaryDirectory() as folder:
                 path = save(
                     self, Path(folder) / "animation.html", fps or self.parts.fps, self.parts.dpi
                 )
-                self._stewart_html = path.read_text(encoding="utf-8")
-        return self._stewart_html
+                html = self._stewart_html = path.read_text(encoding="utf-8")
+        return html
 
 
-def _model_of(model):
+def _model_of(model: Model | Params) -> Model:
+    """``model``, or a Model of Params; ArgumentError otherwise."""
     if isinstance(model, Params):
         return Model(params=model)
     if not isinstance(model, Model):
@@ -283,34 +420,63 @@ def _model_of(model):
 
 
 def animate(
-    result,
-    model,
-    path=None,
-    fps=30,
-    speed=1.0,
-    trail=True,
-    lengths=True,
+    result: SimulationResult | dict[str, Any],
+    model: Model | Params,
+    path: str | os.PathLike[str] | None = None,
+    fps: float = 30,
+    speed: float = 1.0,
+    trail: bool = True,
+    lengths: bool = True,
     *,
-    simulation=None,
-    dpi=100,
-    figsize=None,
-    title=None,
-):
-    """A 3-D animation of a run, written to ``path`` if given, returned as a matplotlib
-    FuncAnimation (``anim.parts``: the frames and artists, ``AnimationParts``).
+    simulation: str | None = None,
+    dpi: float = 100,
+    figsize: tuple[float, float] | None = None,
+    title: str | None = None,
+) -> StewartAnimation:
+    """A 3-D animation of a run, written to ``path`` if given.
 
-    ``result``: a ``SimulationResult``; or the dict of ``readers.read_series_npz`` (then
-    ``simulation`` names the simulation shown, default the first in the file); or a dict
-    {"t": (n,) s, "x": (n, 6) poses[, "leg_lengths": (n, 6) m]} of one simulation.  ``model``:
-    the Model (or Params) of the run, for the geometry (its joints and leg parts).
-    ``fps``: frames per second of the animation; ``speed``: simulated seconds per played second
-    (frames every speed/fps s of simulated time, poses interpolated linearly; module docstring).
-    ``trail``: draw the path of the platform centre so far; ``lengths``: a side panel of the
-    six leg lengths about home (mm) against time, with a cursor at the frame's time (the records'
-    ``leg_lengths``, from the poses; computed from the poses if the dict has none).
-    ``path``: .gif (pillow), .mp4 (needs ffmpeg: ValueError otherwise) or .html
-    (``to_jshtml``: plays in a browser or Jupyter), written atomically.  ``dpi``, ``figsize``:
-    of the frames; ``title``: above the figure (default the simulation's name).
+    Parameters
+    ----------
+    result : SimulationResult or dict
+        A ``SimulationResult``; or the dict of ``io.readers.read_series_npz`` (then
+        ``simulation`` names the simulation shown, default the first in the file); or a dict
+        {"t": (n,) s, "x": (n, 6) poses[, "leg_lengths": (n, 6) m]} of one simulation.
+    model : Model or Params
+        The Model (or Params) of the run, for the geometry (its joints and leg parts).
+    path : str or os.PathLike, optional
+        .gif (pillow), .mp4 (needs ffmpeg: ArgumentError otherwise) or .html (``to_jshtml``:
+        plays in a browser or Jupyter), written atomically.
+    fps : float, optional
+        Frames per second of the animation (default 30).
+    speed : float, optional
+        Simulated seconds per played second (default 1): frames every speed/fps s of
+        simulated time, poses interpolated linearly (module docstring).
+    trail : bool, optional
+        Draw the path of the platform centre so far (default True).
+    lengths : bool, optional
+        A side panel of the six leg lengths about home (mm) against time, with a cursor at the
+        frame's time (default True; the records' ``leg_lengths``, from the poses; computed
+        from the poses if the dict has none).
+    simulation : str, optional
+        The simulation shown, for a dict of series (keyword only).
+    dpi : float, optional
+        Of the frames (default 100; keyword only).
+    figsize : (float, float), optional
+        Of the frames, inches (keyword only).
+    title : str, optional
+        Above the figure (default the simulation's name; keyword only).
+
+    Returns
+    -------
+    StewartAnimation
+        A matplotlib FuncAnimation; ``anim.parts``: the frames and artists
+        (``AnimationParts``).
+
+    Raises
+    ------
+    ArgumentError
+        For bad records, a bad number, an unknown simulation or output format, or .mp4 without
+        ffmpeg.
     """
     t, x, recorded, name = _records(result, simulation)
     model = _model_of(model)
@@ -411,7 +577,8 @@ def animate(
         side.legend(fontsize=7, loc="upper right", ncols=3)
         side.set_title("leg lengths (from the poses)", fontsize=9)
 
-    def draw(k):
+    def draw(k: int) -> list[Any]:
+        """Set every moving artist to frame k; the artists."""
         pose = poses[k]
         top = tops[k]
         cyl, pis = leg_segments(p, pose)
@@ -479,12 +646,14 @@ class _Frames:
     frame draws only the artists that move.  Within ``with``: the moving artists are animated
     (left out of a full draw) and the figure at ``dpi``."""
 
-    def __init__(self, parts, dpi):
+    def __init__(self, parts: AnimationParts, dpi: float) -> None:
         self.parts, self.dpi = parts, dpi
         self.figure = parts.figure
-        self._key = self._background = None
+        self._key: tuple[tuple[float, ...], float] | None = None
+        self._background: Any = None
 
-    def moving(self):
+    def moving(self) -> list[Any]:
+        """The artists that move from frame to frame."""
         parts = self.parts
         return [
             *parts.cylinders,
@@ -496,7 +665,8 @@ class _Frames:
             *(a for a in (parts.trail, parts.cursor) if a is not None),
         ]
 
-    def __enter__(self):
+    def __enter__(self) -> _Frames:
+        """Animate the moving artists, the figure at ``dpi``."""
         self._saved = (
             self.figure.dpi,
             self.figure.get_size_inches().copy(),
@@ -507,7 +677,8 @@ class _Frames:
             a.set_animated(True)
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
+        """Restore the artists, the figure's dpi and size."""
         dpi, size, animated = self._saved
         for a, flag in animated:
             a.set_animated(flag)
@@ -515,16 +686,18 @@ class _Frames:
         self.figure.set_size_inches(size)  # FFMpegWriter may have evened the pixel sizes
         self._key = self._background = None
 
-    def get_size_inches(self):
+    def get_size_inches(self) -> np.ndarray:
+        """The figure's size, inches."""
         return self.figure.get_size_inches()
 
-    def set_size_inches(self, w, h=None, forward=True):
-        """What FFMpegWriter calls for h264's even pixel sizes: the figure's (then a new background)."""
+    def set_size_inches(self, w: Any, h: float | None = None, forward: bool = True) -> None:
+        """What FFMpegWriter calls for h264's even pixel sizes: the figure's (then a new
+        background)."""
         self.figure.set_size_inches(w, h, forward=forward)
 
-    def render(self):
+    def render(self) -> np.ndarray:
         """The current frame, RGBA (h, w, 4) uint8."""
-        canvas = self.figure.canvas
+        canvas = cast(FigureCanvasAgg, self.figure.canvas)  # attached by ``animate``
         key = (tuple(self.figure.get_size_inches()), self.figure.dpi)
         if key != self._key:
             canvas.draw()
@@ -536,7 +709,10 @@ class _Frames:
             artist.axes.draw_artist(artist)
         return np.asarray(canvas.buffer_rgba())
 
-    def savefig(self, fname, format=None, dpi=None, **kwargs):
+    def savefig(
+        self, fname: Any, format: str | None = None, dpi: float | None = None, **kwargs: Any
+    ) -> None:
+        """Write the current frame as the writers ask: raw "rgba" bytes or a "png"."""
         if dpi is not None and dpi != self.figure.dpi:
             raise ValueError(f"frames are drawn at dpi = {self.figure.dpi}, not {dpi}")
         rgba = self.render()
@@ -548,13 +724,44 @@ class _Frames:
             raise ValueError(f"frames as {format!r}: only 'rgba' and 'png'")
 
 
-def save(anim, path, fps=30, dpi=100, suffix=None):
-    """Write ``anim`` (of ``animate``) to ``path`` by its suffix (``SUFFIXES``), atomically:
-    .gif with matplotlib's PillowWriter, .mp4 with its FFMpegWriter (ValueError naming "out"
-    where matplotlib finds no ffmpeg), .html with its HTMLWriter, frames embedded (what
-    ``to_jshtml`` writes; up to ``HTML_EMBED_LIMIT_MB``).  The still parts are drawn once and
-    each frame draws only what moves (``_Frames``), several times faster than
-    ``anim.save``, with the same pixels.  Returns the path."""
+def save(
+    anim: StewartAnimation,
+    path: str | os.PathLike[str],
+    fps: float = 30,
+    dpi: float = 100,
+    suffix: str | None = None,
+) -> Path:
+    """Write an animation of ``animate`` to ``path`` by its suffix (``SUFFIXES``), atomically.
+
+    .gif with matplotlib's PillowWriter, .mp4 with its FFMpegWriter, .html with its HTMLWriter,
+    frames embedded (what ``to_jshtml`` writes; up to ``HTML_EMBED_LIMIT_MB``).  The still parts
+    are drawn once and each frame draws only what moves (``_Frames``), several times faster
+    than ``anim.save``, with the same pixels.
+
+    Parameters
+    ----------
+    anim : StewartAnimation
+        The animation (its ``parts``).
+    path : str or os.PathLike
+        The file (its folders are made).
+    fps : float, optional
+        Frames per second (default 30).
+    dpi : float, optional
+        Dots per inch of the frames (default 100).
+    suffix : str, optional
+        The format, one of SUFFIXES (default the path's, checked).
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    ArgumentError
+        For an unknown format, .mp4 where matplotlib finds no ffmpeg (naming "out"), or fps or
+        dpi not positive.
+    """
     path = Path(path)
     suffix = suffix or _suffix(path)
     fps = _positive("fps", fps, "frames per second")
@@ -562,15 +769,19 @@ def save(anim, path, fps=30, dpi=100, suffix=None):
     parts = anim.parts
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.{uuid.uuid4().hex[:8]}.tmp{suffix}")
+    rate = cast(int, fps)  # matplotlib's stubs say int; its writers take any positive number
+    writer: PillowWriter | MovieWriter | HTMLWriter
     if suffix == ".gif":
-        writer = PillowWriter(fps=fps)
+        writer = PillowWriter(fps=rate)
     elif suffix == ".mp4":
-        writer = FFMpegWriter(fps=fps)
+        writer = FFMpegWriter(fps=rate)
     else:
         with rc_context({"animation.embed_limit": HTML_EMBED_LIMIT_MB}):
-            writer = HTMLWriter(fps=fps, embed_frames=True, default_mode="loop")
+            writer = HTMLWriter(fps=rate, embed_frames=True, default_mode="loop")
+    frames = _Frames(parts, dpi)
+    stand_in: Any = frames  # the writers see the figure through _Frames (duck-typed)
     try:
-        with _Frames(parts, dpi) as frames, writer.saving(frames, tmp, dpi):
+        with frames, writer.saving(stand_in, tmp, dpi):
             for k in range(len(parts.times)):
                 parts.draw(k)
                 writer.grab_frame()
@@ -585,13 +796,40 @@ def save(anim, path, fps=30, dpi=100, suffix=None):
 
 # -- from a results file ----------------------------------------------------------------
 def animate_file(
-    npz_path, simulation=None, out=None, fps=30, speed=1.0, trail=True, lengths=True, dpi=100
+    npz_path: str | os.PathLike[str],
+    simulation: str | None = None,
+    out: str | os.PathLike[str] | None = None,
+    fps: float = 30,
+    speed: float = 1.0,
+    trail: bool = True,
+    lengths: bool = True,
+    dpi: float = 100,
 ) -> Path:
-    """Read a run's NPZ (``writers.write_npz``, with its parameters) and write its animation
-    (``animate``) to ``out``: .gif, .mp4 or .html; default ``<npz stem>.gif`` beside the NPZ
-    (``<stem>.<simulation>.gif`` when the file holds several simulations).  ``simulation``: the
-    one shown, default the first in the file.  Returns the path written.  Bad arguments are
-    ``checks.ArgumentError`` naming them ("fps", "speed", "out", "simulation")."""
+    """Read a run's NPZ and write its animation (``animate``).
+
+    Parameters
+    ----------
+    npz_path : str or os.PathLike
+        The NPZ of ``io.series.write_npz``, with its parameters (an experiment's NPZ without
+        them gets the paper's, with a warning).
+    simulation : str, optional
+        The simulation shown, default the first in the file.
+    out : str or os.PathLike, optional
+        .gif, .mp4 or .html; default ``<npz stem>.gif`` beside the NPZ
+        (``<stem>.<simulation>.gif`` when the file holds several simulations).
+    fps, speed, trail, lengths, dpi
+        As ``animate``.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    ArgumentError
+        Naming the bad argument ("npz_path", "fps", "speed", "out", "simulation").
+    """
     npz_path = Path(npz_path)
     fps, speed = (
         _positive("fps", fps, "frames per second"),

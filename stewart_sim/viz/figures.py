@@ -7,7 +7,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -42,19 +42,37 @@ __all__ = [
 ]
 
 
-def _figure(figsize: tuple[float, float], layout: str | None = "constrained") -> Figure:
+def _figure(
+    figsize: tuple[float, float],
+    layout: Literal["constrained", "compressed", "tight"] | None = "constrained",
+) -> Figure:
+    """A Figure on an Agg canvas (no display needed)."""
     fig = Figure(figsize=figsize, layout=layout)
     FigureCanvasAgg(fig)
     return fig
 
 
 def _unit_of(name: str) -> str:
+    """The unit of a name with its unit as suffix ("l1_m" -> "m"; "1" without one)."""
     return name.split("_", 1)[1] if "_" in name else "1"
 
 
 def bode_figure(response: FrequencyResponse, title: str = "frequency response") -> Figure:
-    """Bode plots (magnitude in dB, phase in degrees, against Hz on a log axis) of
-    ``response.pairs()``: the diagonal, and the largest off-diagonal pair dashed."""
+    """Bode plots of a frequency response: magnitude (dB) and phase (deg) against Hz.
+
+    Parameters
+    ----------
+    response : FrequencyResponse
+        The response.
+    title : str, optional
+        The figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two axes (magnitude, phase) on a log frequency axis, of ``response.pairs()``: the
+        diagonal, and the largest off-diagonal pair dashed.
+    """
     fig = _figure((9, 7))
     magnitude_ax, phase_ax = fig.subplots(2, 1, sharex=True)
     magnitude, phase = response.magnitude_db, response.phase_deg
@@ -77,7 +95,18 @@ def bode_figure(response: FrequencyResponse, title: str = "frequency response") 
 
 
 def linearization_figure(results: LinearizationResults) -> Figure | None:
-    """The Bode plots of a linearization (None without a frequency response)."""
+    """The Bode plots of a linearization (``bode_figure``).
+
+    Parameters
+    ----------
+    results : LinearizationResults
+        The linearization.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or None
+        None without a frequency response (python-control not installed).
+    """
     if results.response is None:
         return None
     title = ", ".join(str(v) for v in results.system.description.values())
@@ -87,8 +116,19 @@ def linearization_figure(results: LinearizationResults) -> Figure | None:
 
 
 def sizing_figure(report: SizingReport) -> Figure:
-    """Per-leg force, voltage (with the limit), current and motor speed against time, and bars
-    of their peak and RMS per leg."""
+    """The figure of an actuator sizing.
+
+    Parameters
+    ----------
+    report : SizingReport
+        The report.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Per-leg force, voltage (with the limit), current and motor speed against time, and bars
+        of their peak and RMS per leg.
+    """
     r = report.result
     fig = _figure((13, 11))
     axes = fig.subplots(4, 2, width_ratios=(2.2, 1))
@@ -155,14 +195,14 @@ def _slices_figure(
     for k in range(3):
         for step in (1, -1):
             interior &= np.roll(mask, step, axis=k)
-    i, j, k = np.nonzero(mask & ~interior)
-    keep = slice(None, None, max(1, len(i) // 4000))
+    bi, bj, bk = np.nonzero(mask & ~interior)
+    keep = slice(None, None, max(1, len(bi) // 4000))
     view.scatter(
-        axes[0][i[keep]],
-        axes[1][j[keep]],
-        axes[2][k[keep]],
+        axes[0][bi[keep]],
+        axes[1][bj[keep]],
+        axes[2][bk[keep]],
         s=1,
-        c=axes[2][k[keep]],
+        c=axes[2][bk[keep]],
         cmap="viridis",
     )
     view.set_xlabel(labels[0])
@@ -174,8 +214,19 @@ def _slices_figure(
 
 
 def constant_orientation_figure(ws: ConstantOrientationWorkspace) -> Figure:
-    """xy, xz and yz slices through the centre of the reachable points, and a 3-D view of its
-    boundary (mm)."""
+    """The figure of a constant-orientation workspace.
+
+    Parameters
+    ----------
+    ws : ConstantOrientationWorkspace
+        The workspace.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        xy, xz and yz slices through the centre of the reachable points, and a 3-D view of its
+        boundary (mm).
+    """
     title = (
         "constant-orientation workspace at (alpha, beta, gamma) = ("
         + ", ".join(f"{math.degrees(a):.3g}" for a in ws.orientation)
@@ -187,8 +238,19 @@ def constant_orientation_figure(ws: ConstantOrientationWorkspace) -> Figure:
 
 
 def orientation_figure(ws: OrientationWorkspace) -> Figure:
-    """alpha-beta, alpha-gamma and beta-gamma slices through the centre of the reachable
-    orientations, and a 3-D view of the boundary (deg)."""
+    """The figure of an orientation workspace.
+
+    Parameters
+    ----------
+    ws : OrientationWorkspace
+        The workspace.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        alpha-beta, alpha-gamma and beta-gamma slices through the centre of the reachable
+        orientations, and a 3-D view of the boundary (deg).
+    """
     title = (
         "orientation workspace at P = ("
         + ", ".join(f"{1e3 * v:.4g}" for v in ws.position)
@@ -203,7 +265,18 @@ def orientation_figure(ws: OrientationWorkspace) -> Figure:
 
 
 def conditioning_figure(cm: ConditioningMap) -> Figure:
-    """Filled contours of the condition number with the reach boundary (mm or deg)."""
+    """The figure of a conditioning map.
+
+    Parameters
+    ----------
+    cm : ConditioningMap
+        The map.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Filled contours of the condition number with the reach boundary in red (mm or deg).
+    """
     scale = [1e3 if k < 3 else 180 / math.pi for k in cm.axes]
     labels = [f"{COORDINATES[k]} ({'mm' if k < 3 else 'deg'})" for k in cm.axes]
     fig = _figure((7, 6))
@@ -226,7 +299,19 @@ def conditioning_figure(cm: ConditioningMap) -> Figure:
 
 
 def identification_figure(ident: Identification) -> Figure:
-    """Six panels: the measured, fitted and initial encoder lengths about home."""
+    """The figure of an identification.
+
+    Parameters
+    ----------
+    ident : Identification
+        The result of ``identify``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Six panels (``plots.lines_figure``): the measured, fitted and initial encoder lengths
+        about home.
+    """
     home_lengths = Model(params=ident.params).leg_lengths(ident.params.home_pose)
     return lines_figure(
         f"identification of {', '.join(ident.names)}: encoder RMS {1e6 * ident.initial_rms_m:.3g} "
@@ -242,7 +327,20 @@ def identification_figure(ident: Identification) -> Figure:
 
 
 def poses_figure(result: PosesFromLengths, title: str = "poses by forward kinematics") -> Figure:
-    """The poses against time: x, y, z (mm) above, alpha, beta, gamma (deg) below."""
+    """The figure of poses from leg lengths.
+
+    Parameters
+    ----------
+    result : PosesFromLengths
+        The poses.
+    title : str, optional
+        The figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The poses against time: x, y, z (mm) above, alpha, beta, gamma (deg) below.
+    """
     fig = _figure((9, 5.5), layout=None)
     top, bottom = fig.subplots(2, 1, sharex=True)
     for k, name in enumerate(("x", "y", "z")):
@@ -277,14 +375,28 @@ def _label(value: Any) -> str:
 
 
 def _plotted(rows: list[dict[str, Any]]) -> list[str]:
+    """The metrics of SWEEP_PLOTTED that some row has."""
     return [k for k in SWEEP_PLOTTED if any(row[k] is not None for row in rows)]
 
 
 def sweep_figure(plan: Any, rows: list[dict[str, Any]]) -> Figure:
-    """The figure of a sweep (``app.sweep``: its plan, with ``path``, ``kind``, ``names``,
-    ``product`` and ``random``, and its rows by run index): Monte Carlo, a histogram per metric;
-    product, each metric against each swept value (each run a point, the mean over the other
-    names a line)."""
+    """The figure of a sweep.
+
+    Parameters
+    ----------
+    plan : app.sweep.plan.SweepPlan
+        The sweep's plan: its ``path``, ``kind``, ``names``, ``product`` and ``random``.
+    rows : list of dict
+        Its rows by run index: ``status`` and the metrics (None where missing) by name, and the
+        swept values.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Monte Carlo: a histogram per metric; product: each metric against each swept value
+        (each run a point, the mean over the other names a line); a note where no run
+        completed.
+    """
     metrics = _plotted(rows)
     ok = sum(row["status"] == "ok" for row in rows)
     title = f"{plan.path.name}: {plan.kind} sweep, {len(rows)} runs ({len(rows) - ok} failed)"
@@ -326,12 +438,13 @@ def sweep_figure(plan: Any, rows: list[dict[str, Any]]) -> Figure:
             keys = [_label(x) for x in levels]
 
             def position(v: Any, numeric: bool = numeric, keys: list[str] = keys) -> Any:
+                """Where a swept value goes on the x axis: itself, or its level's index."""
                 return v if numeric else keys.index(_label(v))
 
             for i, key in enumerate(metrics):
                 ax = axes[i, j]
                 others = [k for k in names if k != name]
-                groups = {}
+                groups: dict[str, list[tuple[Any, Any]]] = {}
                 for row in rows:
                     if row[key] is not None:
                         label = ", ".join(f"{k.split('.')[-1]} = {_label(row[k])}" for k in others)
@@ -352,7 +465,7 @@ def sweep_figure(plan: Any, rows: list[dict[str, Any]]) -> Figure:
                     ax.plot(
                         *zip(*points, strict=True), "o", color="tab:blue", alpha=0.4, markersize=3
                     )
-                    means = {}
+                    means: dict[Any, list[Any]] = {}
                     for x, y in points:
                         means.setdefault(x, []).append(y)
                     xs = sorted(means)
@@ -388,6 +501,17 @@ FIGURES: dict[type, Callable[[Any], Figure | None]] = {
 
 
 def figure_of(result: Any) -> Figure | None:
-    """The figure of an analysis' result (``FIGURES``), or None where it has none."""
+    """The figure of an analysis' result, found by its type in ``FIGURES``.
+
+    Parameters
+    ----------
+    result : object
+        A result of ``stewart_sim.analysis``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or None
+        Its figure, or None where it has none.
+    """
     draw = FIGURES.get(type(result))
     return None if draw is None else draw(result)

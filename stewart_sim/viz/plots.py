@@ -18,14 +18,17 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from numbers import Real
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, cast
 
 import numpy as np
 from matplotlib import rc_context
+from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from numpy.typing import ArrayLike
 
 from ..core.errors import ArgumentError
 from ..io.files import RunFolder, atomic_open
@@ -33,6 +36,8 @@ from ..io.series import RunSeries
 
 __all__ = [
     "FIGURE_FORMATS",
+    "FigureFormat",
+    "FigureKind",
     "DEFAULT_DPI",
     "DPI_RANGE",
     "simulation_style",
@@ -54,6 +59,12 @@ __all__ = [
 
 FIGURE_FORMATS = ("png", "pdf", "svg")
 """The figure formats: PNG (raster, at ``dpi``), PDF and SVG (vector: dpi is ignored)."""
+FigureFormat = Literal["png", "pdf", "svg"]
+"""The names of FIGURE_FORMATS."""
+FigureKind = Literal["legs", "pose", "voltage", "current"]
+"""The names of FIGURE_KINDS."""
+Lines = Mapping[str, tuple[ArrayLike, ArrayLike]]
+"""Series of a leg figure: {label: (t s (n,), values m (n, 6))}."""
 DEFAULT_DPI = 150
 """Dots per inch of a PNG unless told."""
 DPI_RANGE = (10, 600)
@@ -89,12 +100,25 @@ SIMULATION_MARKERS = ("o", "^", "s", "D", "v", "P", "X", "*", "<", ">")
 """The simulations' colours, line styles (never the reference's dash) and markers, in turn."""
 
 
-def simulation_style(k) -> dict:
-    """The style of the k-th simulation (0-based): its own colour, line style and marker; the
-    (colour, line style) pairs are distinct for the first 50.  The first is drawn wide and light
-    so that a second one on top of it shows; the markers of each are offset along the line."""
+def simulation_style(k: int) -> dict[str, Any]:
+    """The style of the k-th simulation: its own colour, line style and marker.
+
+    The (colour, line style) pairs are distinct for the first 50.  The first is drawn wide and
+    light so that a second one on top of it shows; the markers of each are offset along the
+    line.
+
+    Parameters
+    ----------
+    k : int
+        The simulation's index, 0-based.
+
+    Returns
+    -------
+    dict
+        Keyword arguments of ``Axes.plot``.
+    """
     n_colors, n_styles = len(SIMULATION_COLORS), len(SIMULATION_LINESTYLES)
-    style = dict(
+    style: dict[str, Any] = dict(
         color=SIMULATION_COLORS[k % n_colors],
         linestyle=SIMULATION_LINESTYLES[(k + k // n_colors) % n_styles],
         marker=SIMULATION_MARKERS[k % len(SIMULATION_MARKERS)],
@@ -107,20 +131,23 @@ def simulation_style(k) -> dict:
     return style
 
 
-def _styles(labels):
+def _styles(labels: list[str]) -> dict[str, dict[str, Any]]:
+    """The style of each label: STYLES for the reference and the measured series, else the
+    simulations' in turn."""
     simulations = [label for label in labels if label not in STYLES]
     return {
         label: STYLES.get(label) or simulation_style(simulations.index(label)) for label in labels
     }
 
 
-def _figure(figsize):
+def _figure(figsize: tuple[float, float]) -> Figure:
+    """A constrained-layout Figure on an Agg canvas."""
     fig = Figure(figsize=figsize, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
 
-def _finish(fig, axes, title, legend_ax):
+def _finish(fig: Figure, axes: list[Axes], title: str, legend_ax: Axes) -> Figure:
     """Grids, t on the bottom row (the last two axes), one legend for the figure under it."""
     for ax in axes:
         ax.grid(True, alpha=0.3)
@@ -135,17 +162,33 @@ def _finish(fig, axes, title, legend_ax):
     return fig
 
 
-def lines_figure(title, home, lines, errors=None):
-    """The leg figure of ``lines`` {label: (t s (n,), leg lengths m (n, 6))} about ``home`` (6,) m;
-    with ``errors`` {label: (t s, error m (n, 6))}, a panel of them under each leg (12 axes:
-    for leg i, ``axes[2 * i]`` the lengths and ``axes[2 * i + 1]`` the errors, in that order in
-    ``fig.axes``), else 6 axes."""
+def lines_figure(title: str, home: ArrayLike, lines: Lines, errors: Lines | None = None) -> Figure:
+    """The leg figure of some series of leg lengths, each leg's length about its home length.
+
+    Parameters
+    ----------
+    title : str
+        The figure's title.
+    home : array_like, shape (6,)
+        The home leg lengths, m.
+    lines : dict of str to (array_like, array_like)
+        {label: (t s (n,), leg lengths m (n, 6))}, drawn in mm about ``home``.
+    errors : dict of str to (array_like, array_like), optional
+        {label: (t s, error m (n, 6))}: a panel of them under each leg.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        12 axes with ``errors`` (for leg i, ``axes[2 * i]`` the lengths and ``axes[2 * i + 1]``
+        the errors, in that order in ``fig.axes``), else 6 axes.
+    """
     home = np.asarray(home, dtype=float)
     fig = _figure((10, 11) if errors else (10, 8))
     styles = _styles(list(lines) + [label for label in (errors or {}) if label not in lines])
+    length_axes: list[Axes] = []
+    error_axes: list[Axes] = []
     if errors:
         grid = fig.add_gridspec(6, 2, height_ratios=(3, 1.3) * 3)
-        length_axes, error_axes = [], []
         for i in range(6):
             row, col = 2 * (i // 2), i % 2
             ax = fig.add_subplot(grid[row, col], sharex=length_axes[0] if length_axes else None)
@@ -156,7 +199,6 @@ def lines_figure(title, home, lines, errors=None):
             error_axes.append(err)
     else:
         length_axes = list(fig.subplots(3, 2, sharex=True).ravel())
-        error_axes = []
     for i, ax in enumerate(length_axes):
         for label, (t, lengths) in lines.items():
             ax.plot(t, 1e3 * (np.asarray(lengths)[:, i] - home[i]), label=label, **styles[label])
@@ -164,7 +206,7 @@ def lines_figure(title, home, lines, errors=None):
         ax.set_ylabel(f"$l_{i + 1} - l_{{{i + 1},0}}$ (mm)")
     for i, ax in enumerate(error_axes):
         ax.axhline(0.0, color="black", linewidth=0.6)
-        for label, (t, error) in errors.items():
+        for label, (t, error) in (errors or {}).items():
             ax.plot(
                 t, 1e3 * np.asarray(error)[:, i], label=f"{label} $-$ reference", **styles[label]
             )
@@ -178,8 +220,11 @@ def lines_figure(title, home, lines, errors=None):
     return _finish(fig, [a for a in axes if a not in bottom] + bottom, title, length_axes[0])
 
 
-def _series_lines(series):
-    lines = {"reference": (series.t, series.reference)} if series.reference is not None else {}
+def _series_lines(series: RunSeries) -> dict[str, tuple[Any, Any]]:
+    """The series of a run's leg figure: the reference, the simulations, the measured."""
+    lines: dict[str, tuple[Any, Any]] = (
+        {"reference": (series.t, series.reference)} if series.reference is not None else {}
+    )
     lines.update(
         {name: (series.t, getattr(r, series.lengths)) for name, r in series.results.items()}
     )
@@ -187,8 +232,19 @@ def _series_lines(series):
     return lines
 
 
-def leg_errors(series) -> dict:
-    """{simulation: (t s, its leg lengths minus the reference, m (n, 6))}; empty without a reference."""
+def leg_errors(series: RunSeries) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Each simulation's leg lengths minus the reference.
+
+    Parameters
+    ----------
+    series : RunSeries
+        The run's series (its ``lengths`` field is compared).
+
+    Returns
+    -------
+    dict of str to (numpy.ndarray, numpy.ndarray)
+        {simulation: (t s (n,), error m (n, 6))}; empty without a reference.
+    """
     if series.reference is None:
         return {}
     reference = np.asarray(series.reference)
@@ -198,14 +254,38 @@ def leg_errors(series) -> dict:
     }
 
 
-def leg_figure(series, home=None, lines=None):
-    """The leg-length figure of a ``writers.Series``: for each leg, its length about home (mm)
-    of the reference (dashed), of every simulation (the exact model's too when the run has it)
-    and of the measured series, with, when the run has a reference, a panel under it of each
-    simulation minus the reference (mm).  12 axes with a reference (lengths then error, leg by
-    leg), else 6.  ``leg_figure(title, home, lines)`` (lines {label: (t, lengths m)}) is the
-    older form, without error panels (``lines_figure``)."""
+def leg_figure(
+    series: RunSeries | str, home: ArrayLike | None = None, lines: Lines | None = None
+) -> Figure:
+    """The leg-length figure of a run.
+
+    For each leg, its length about home (mm) of the reference (dashed), of every simulation
+    (the exact model's too when the run has it) and of the measured series, with, when the run
+    has a reference, a panel under it of each simulation minus the reference (mm).
+
+    Parameters
+    ----------
+    series : RunSeries or str
+        The run's series; or, in the older form ``leg_figure(title, home, lines)``, the title
+        (``lines_figure``, without error panels).
+    home : array_like, shape (6,), optional
+        The older form only: the home leg lengths, m.
+    lines : dict of str to (array_like, array_like), optional
+        The older form only: {label: (t, lengths m)}.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        12 axes with a reference (lengths then error, leg by leg), else 6.
+
+    Raises
+    ------
+    ArgumentError
+        In the older form, if ``home`` or ``lines`` is missing.
+    """
     if isinstance(series, str):
+        if home is None or lines is None:
+            raise ArgumentError("lines", "leg_figure(title, home, lines) needs home and lines")
         return lines_figure(series, home, lines)
     return lines_figure(
         series.title, series.home, _series_lines(series), leg_errors(series) or None
@@ -224,7 +304,16 @@ POSE_SCALES = (1e3, 1e3, 1e3, 180 / math.pi, 180 / math.pi, 180 / math.pi)
 """The pose components' labels and scales from SI (m, rad) to the figure's units (mm, deg)."""
 
 
-def _six_panels(series, field, labels, scales, title, order):
+def _six_panels(
+    series: RunSeries,
+    field: str,
+    labels: Sequence[str],
+    scales: Sequence[float],
+    title: str,
+    order: Sequence[tuple[int, int]],
+) -> Figure:
+    """Six panels (3 rows x 2) of a field (n, 6) of each simulation against t, component i in
+    the panel ``order[i]``, scaled by ``scales[i]``."""
     fig = _figure((10, 8))
     axes = fig.subplots(3, 2, sharex=True)
     styles = _styles(list(series.results))
@@ -241,18 +330,41 @@ def _six_panels(series, field, labels, scales, title, order):
     return _finish(fig, list(axes.ravel()), f"{series.title}: {title}", flat[0])
 
 
-def pose_figure(series):
-    """The platform's pose of each simulation against t: x, y, z (mm, left column) and alpha,
-    beta, gamma (deg, right column); ``fig.axes`` in the order x, alpha, y, beta, z, gamma."""
+def pose_figure(series: RunSeries) -> Figure:
+    """The platform's pose of each simulation against t.
+
+    Parameters
+    ----------
+    series : RunSeries
+        The run's series.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        x, y, z (mm, left column) and alpha, beta, gamma (deg, right column); ``fig.axes`` in
+        the order x, alpha, y, beta, z, gamma.
+    """
     order = [(0, 0), (1, 0), (2, 0), (0, 1), (1, 1), (2, 1)]
     return _six_panels(series, "x", POSE_LABELS, POSE_SCALES, "platform pose", order)
 
 
 _LEG_ORDER = [(i // 2, i % 2) for i in range(6)]
+"""The panels of legs 1-6: 3 rows x 2, row by row."""
 
 
-def voltage_figure(series):
-    """Each leg's motor voltage $V_i$ (V) of each simulation against t (legs 1-6, 3 rows x 2)."""
+def voltage_figure(series: RunSeries) -> Figure:
+    """Each leg's motor voltage V_i (V) of each simulation against t.
+
+    Parameters
+    ----------
+    series : RunSeries
+        The run's series.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Legs 1-6 in 3 rows x 2.
+    """
     return _six_panels(
         series,
         "voltage",
@@ -263,8 +375,19 @@ def voltage_figure(series):
     )
 
 
-def current_figure(series):
-    """Each leg's motor current $I_i$ (A) of each simulation against t (legs 1-6, 3 rows x 2)."""
+def current_figure(series: RunSeries) -> Figure:
+    """Each leg's motor current I_i (A) of each simulation against t.
+
+    Parameters
+    ----------
+    series : RunSeries
+        The run's series.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Legs 1-6 in 3 rows x 2.
+    """
     return _six_panels(
         series,
         "current",
@@ -275,9 +398,26 @@ def current_figure(series):
     )
 
 
-def check_formats(formats, argument="formats") -> tuple:
-    """``formats`` (a name or names of FIGURE_FORMATS, any case) as a tuple of distinct lower-case
-    names; ArgumentError naming ``argument`` otherwise."""
+def check_formats(formats: Any, argument: str = "formats") -> tuple[FigureFormat, ...]:
+    """Figure formats, checked.
+
+    Parameters
+    ----------
+    formats : str or iterable of str
+        A name or names of FIGURE_FORMATS, any case, with or without a leading ".".
+    argument : str, optional
+        The argument an error names.
+
+    Returns
+    -------
+    tuple of str
+        The distinct lower-case names, in order.
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``argument``, for no names, or a name that is not a figure format.
+    """
     if isinstance(formats, str):
         formats = (formats,)
     try:
@@ -301,18 +441,36 @@ def check_formats(formats, argument="formats") -> tuple:
                 f"{argument}: unknown figure format {fmt!r}; allowed: {', '.join(FIGURE_FORMATS)}",
             )
         checked.append(name)
-    return tuple(dict.fromkeys(checked))
+    return cast(tuple[FigureFormat, ...], tuple(dict.fromkeys(checked)))
 
 
-def check_dpi(dpi, argument="dpi") -> float:
-    """``dpi`` as a float in DPI_RANGE; ArgumentError naming ``argument`` otherwise (booleans,
-    strings, NaN and inf included)."""
+def check_dpi(dpi: Any, argument: str = "dpi") -> float:
+    """Dots per inch, checked.
+
+    Parameters
+    ----------
+    dpi : float
+        A real number in DPI_RANGE.
+    argument : str, optional
+        The argument an error names.
+
+    Returns
+    -------
+    float
+        ``dpi``.
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``argument``, for what is not a number in DPI_RANGE (booleans, strings, NaN and
+        inf included).
+    """
     low, high = DPI_RANGE
     if (
         isinstance(dpi, bool)
         or not isinstance(dpi, Real)
         or not math.isfinite(dpi)
-        or not low <= dpi <= high
+        or not low <= float(dpi) <= high
     ):
         raise ArgumentError(
             argument,
@@ -326,22 +484,54 @@ _METADATA = {"png": None, "pdf": {"CreationDate": None}, "svg": {"Date": None}}
 writes the same bytes."""
 
 
-def save_figure(fig, path, format=None, dpi=DEFAULT_DPI):
-    """Write the figure to ``path`` atomically as ``format`` (default the path's suffix): PNG at
-    ``dpi`` (its pixels are the figure's size in inches times dpi), PDF or SVG (dpi ignored)."""
+def save_figure(
+    fig: Figure,
+    path: str | os.PathLike[str],
+    format: FigureFormat | None = None,
+    dpi: float = DEFAULT_DPI,
+) -> None:
+    """Write the figure to ``path`` atomically, with no dates (the same figure, the same bytes).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or os.PathLike
+        The file.
+    format : {"png", "pdf", "svg"}, optional
+        The format (any case; default the path's suffix): PNG at ``dpi`` (its pixels are the
+        figure's size in inches times dpi), PDF or SVG (dpi ignored).
+    dpi : float, optional
+        Dots per inch of a PNG, in DPI_RANGE (default DEFAULT_DPI).
+
+    Raises
+    ------
+    ArgumentError
+        For an unknown format (naming "format") or a dpi out of DPI_RANGE.
+    """
     fmt = check_formats(format if format is not None else str(path).rsplit(".", 1)[-1], "format")[0]
     dpi = check_dpi(dpi)
     with atomic_open(path, "wb") as f, rc_context({"svg.hashsalt": "stewart-sim"}):
         fig.savefig(f, format=fmt, dpi=dpi if fmt == "png" else 72, metadata=_METADATA[fmt])
 
 
-def save_png(fig, path, dpi=120):
-    """Write the figure to ``path`` as PNG, atomically (the analyses' figures)."""
+def save_png(fig: Figure, path: str | os.PathLike[str], dpi: float = 120) -> None:
+    """Write the figure to ``path`` as PNG, atomically (the analyses' figures).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or os.PathLike
+        The file.
+    dpi : float, optional
+        Dots per inch (default 120; not checked).
+    """
     with atomic_open(path, "wb") as f:
         fig.savefig(f, format="png", dpi=dpi)
 
 
-FIGURE_KINDS = {
+FIGURE_KINDS: dict[str, tuple[str, Callable[[RunSeries], Figure]]] = {
     "legs": ("", leg_figure),
     "pose": ("_pose", pose_figure),
     "voltage": ("_voltage", voltage_figure),
@@ -349,10 +539,30 @@ FIGURE_KINDS = {
 }
 """The figures of a run: kind -> (suffix of the file's stem, the function of a RunSeries that
 draws it).  The leg figure keeps the run's stem (<stem>.png)."""
+_ALL_KINDS = cast(tuple[FigureKind, ...], tuple(FIGURE_KINDS))
+"""Every figure kind, in order (the default of ``write_figures``)."""
 
 
-def check_kinds(kinds: Any, argument: str = "kinds") -> tuple[str, ...]:
-    """``kinds`` (names of FIGURE_KINDS) as a tuple; ArgumentError naming ``argument`` otherwise."""
+def check_kinds(kinds: Any, argument: str = "kinds") -> tuple[FigureKind, ...]:
+    """Figure kinds, checked.
+
+    Parameters
+    ----------
+    kinds : str or iterable of str
+        A name or names of FIGURE_KINDS.
+    argument : str, optional
+        The argument an error names.
+
+    Returns
+    -------
+    tuple of str
+        The distinct names, in order.
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``argument``, for a name that is not a figure kind.
+    """
     if isinstance(kinds, str):
         kinds = (kinds,)
     kinds = tuple(dict.fromkeys(kinds))
@@ -361,11 +571,35 @@ def check_kinds(kinds: Any, argument: str = "kinds") -> tuple[str, ...]:
             raise ArgumentError(
                 argument, f"{argument}: unknown figure {kind!r}; allowed: {', '.join(FIGURE_KINDS)}"
             )
-    return kinds
+    return cast(tuple[FigureKind, ...], kinds)
 
 
-def figure_names(stem: str, formats: Any = ("png",), kinds: Any = tuple(FIGURE_KINDS)) -> list[str]:
-    """The file names ``write_figures`` writes: <stem><suffix>.<format>, kind by kind."""
+def figure_names(
+    stem: str,
+    formats: FigureFormat | Iterable[FigureFormat] = ("png",),
+    kinds: FigureKind | Iterable[FigureKind] = _ALL_KINDS,
+) -> list[str]:
+    """The file names ``write_figures`` writes.
+
+    Parameters
+    ----------
+    stem : str
+        The run's stem.
+    formats : str or iterable of str, optional
+        Names of FIGURE_FORMATS (any case; default "png").
+    kinds : str or iterable of str, optional
+        Names of FIGURE_KINDS (default all).
+
+    Returns
+    -------
+    list of str
+        ``<stem><suffix>.<format>``, kind by kind.
+
+    Raises
+    ------
+    ArgumentError
+        For an unknown format or kind.
+    """
     return [
         f"{stem}{FIGURE_KINDS[kind][0]}.{fmt}"
         for kind in check_kinds(kinds)
@@ -377,30 +611,56 @@ def write_figures(
     folder: RunFolder | str | os.PathLike[str],
     stem: str,
     series: RunSeries,
-    formats: Any = ("png",),
+    formats: FigureFormat | Iterable[FigureFormat] = ("png",),
     dpi: float = DEFAULT_DPI,
-    kinds: Any = tuple(FIGURE_KINDS),
+    kinds: FigureKind | Iterable[FigureKind] = _ALL_KINDS,
 ) -> list[Path]:
-    """Write each figure of ``kinds`` in each of ``formats`` (FIGURE_FORMATS) into ``folder``
-    (an io.files.RunFolder, or a folder path): <stem>.<format> the leg figure, <stem>_pose,
-    <stem>_voltage, <stem>_current the others; PNG at ``dpi`` (vector formats ignore it).  Each
-    figure is drawn once for all formats.  Returns the paths written."""
-    formats = check_formats(formats)
+    """Write the figures of a run; each figure is drawn once for all formats.
+
+    Parameters
+    ----------
+    folder : RunFolder or str or os.PathLike
+        An ``io.files.RunFolder``, or a folder path (made if missing).
+    stem : str
+        The run's stem: ``<stem>.<format>`` the leg figure, ``<stem>_pose``,
+        ``<stem>_voltage``, ``<stem>_current`` the others.
+    series : RunSeries
+        The run's series.
+    formats : str or iterable of str, optional
+        Names of FIGURE_FORMATS (any case; default "png").
+    dpi : float, optional
+        Dots per inch of a PNG (vector formats ignore it), in DPI_RANGE.
+    kinds : str or iterable of str, optional
+        Names of FIGURE_KINDS (default all).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The paths written.
+
+    Raises
+    ------
+    ArgumentError
+        For an unknown format or kind, or a dpi out of DPI_RANGE.
+    """
+    checked_formats = check_formats(formats)
     dpi = check_dpi(dpi)
-    kinds = check_kinds(kinds)
+    checked_kinds = check_kinds(kinds)
+    path_of: Callable[[str], Path]
     if isinstance(folder, RunFolder):
         path_of = folder.path
     else:
         Path(folder).mkdir(parents=True, exist_ok=True)
 
         def path_of(name: str) -> Path:
+            """The path of ``name`` in the folder."""
             return Path(folder) / name
 
     written = []
-    for kind in kinds:
+    for kind in checked_kinds:
         suffix, draw = FIGURE_KINDS[kind]
         fig = draw(series)
-        for fmt in formats:
+        for fmt in checked_formats:
             path = path_of(f"{stem}{suffix}.{fmt}")
             save_figure(fig, path, fmt, dpi)
             written.append(path)

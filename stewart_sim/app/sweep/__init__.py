@@ -27,7 +27,8 @@ value is refused naming its run index and key.  A run is ``machine.track`` (trac
 ``machine.simulate`` (voltages) as in ``runs.run_config``, without files; its metrics are one
 row of ``sweep.csv`` (``plan.columns``).  Rows are appended to ``sweep.partial.csv`` as runs end; a
 later call with the same definition skips the runs already there, and when every run is done
-sweep.csv, sweep.json and sweep.png appear together (files.RunFolder) and the partial file goes.
+sweep.csv, sweep.json and sweep.png appear together (files.RunFolder) and the partial file
+goes::
 
     from stewart_sim.app import sweep
     outcome = sweep.run_sweep("examples/sweep.toml", out="sweep_results")            # local threads
@@ -41,7 +42,9 @@ sweep and writes its files; its figure is ``viz.figures.sweep_figure``.
 
 from __future__ import annotations
 
+import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -58,6 +61,7 @@ from ...viz.plots import save_png
 from .execute import distributed_module, run_dask, run_local
 from .partial import PartialFile, cell, exclusive, line
 from .plan import SweepPlan, columns, plan_sweep, run_config_of
+from .runs import RunRow
 
 __all__ = [
     "SweepOutcome",
@@ -71,6 +75,27 @@ __all__ = [
 
 @dataclass
 class SweepOutcome:
+    """What ``run_sweep`` ran and wrote.
+
+    Parameters
+    ----------
+    plan : SweepPlan
+        The sweep's definition.
+    rows : list of dict
+        By run index: {"run", the dotted names..., "status", the METRICS...} (None: an empty
+        cell).
+    written : list of pathlib.Path
+        The paths of sweep.csv, sweep.json, sweep.png.
+    computed : int
+        The runs computed by this call.
+    reused : int
+        The rows taken from the partial file of an interrupted call.
+    elapsed_s : float
+        The wall time of the runs of this call, s.
+    settings : dict, optional
+        How the runs were executed: scheduler, workers, chunk_size, tasks.
+    """
+
     plan: SweepPlan
     rows: list[
         dict[str, Any]
@@ -83,31 +108,61 @@ class SweepOutcome:
 
     @property
     def failed(self) -> int:
+        """The number of runs whose status is not "ok"."""
         return sum(row["status"] != "ok" for row in self.rows)
 
     @property
     def runs_per_s(self) -> float | None:
+        """The runs computed per second of wall time (None where none were computed)."""
         return self.computed / self.elapsed_s if self.computed and self.elapsed_s > 0 else None
 
 
 def run_sweep(
-    path: Any,
-    out: Any = None,
+    path: str | os.PathLike[str],
+    out: str | os.PathLike[str] | None = None,
     scheduler: Any = None,
     workers: int | None = None,
     chunk_size: int | None = None,
     progress: bool | None = None,
-    log: Any = None,
+    log: Callable[[str], None] | None = None,
 ) -> SweepOutcome:
-    """Run the sweep of the TOML file ``path`` and write DIR/sweep.csv, sweep.json, sweep.png.
+    """Run the sweep of a TOML file and write DIR/sweep.csv, sweep.json, sweep.png.
 
-    ``out``: DIR (default the file's [output] dir, else "results").  ``scheduler``: None for
-    the local cores (threads, batch.run_many; ``workers`` threads, default every core), or a
-    Dask scheduler address "tcp://host:port" or a ``distributed.Client``: chunks of
-    ``chunk_size`` runs per task (default max(1, runs // (4 * workers)), ``workers`` default
-    the cluster's threads).  The table is the same either way, to the bit.  An interrupted
-    sweep keeps its rows in DIR/sweep.partial.csv and the next call resumes from them.
-    ``progress``: a bar that counts runs.  ``log``: a function of one line."""
+    The table is the same on the local cores and on Dask, to the bit.  An interrupted sweep
+    keeps its rows in DIR/sweep.partial.csv and the next call resumes from them.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The TOML file: a ``simulate`` file with a [sweep] table.
+    out : str or os.PathLike, optional
+        DIR (default the file's [output] dir, else "results").
+    scheduler : str or distributed.Client, optional
+        None for the local cores (threads, batch.run_many), or a Dask scheduler address
+        "tcp://host:port" or a ``distributed.Client``: chunks of ``chunk_size`` runs per task.
+    workers : int, optional
+        Local threads (default every core); on Dask, default the cluster's threads.
+    chunk_size : int, optional
+        Runs per Dask task (default max(1, runs // (4 * workers))).
+    progress : bool, optional
+        A bar that counts runs.
+    log : callable, optional
+        A function of one line.
+
+    Returns
+    -------
+    SweepOutcome
+        The rows, the files and how the runs went.
+
+    Raises
+    ------
+    ConfigError
+        For a bad sweep definition or run (naming the run index and the key).
+    ArgumentError
+        For bad workers, chunk_size, scheduler or out, or another sweep writing into DIR.
+    ImportError
+        With a scheduler, if dask.distributed is not installed.
+    """
     log = log or (lambda line: None)
     if workers is not None:
         try:
@@ -154,13 +209,19 @@ def run_sweep(
             bar.update(reused)
         rows = dict(done)
 
-        def on_row(row):
+        def on_row(row: RunRow) -> None:
+            """Keep a finished run's row and count it on the bar."""
             rows[row.index] = row
             if bar is not None:
                 bar.update(1)
 
         partial.on_row = on_row
-        settings = {"scheduler": None, "workers": None, "chunk_size": None, "tasks": None}
+        settings: dict[str, Any] = {
+            "scheduler": None,
+            "workers": None,
+            "chunk_size": None,
+            "tasks": None,
+        }
         start = time.perf_counter()
         try:
             partial.start(done)
@@ -187,12 +248,24 @@ def run_sweep(
     return outcome
 
 
-def _row_dict(plan: SweepPlan, row: Any) -> dict[str, Any]:
+def _row_dict(plan: SweepPlan, row: RunRow) -> dict[str, Any]:
+    """A run's row as a dict: run, its swept values, status, the metrics."""
     return {"run": row.index, **plan.values[row.index], "status": row.status, **row.metrics}
 
 
 def sweep_csv_text(outcome: SweepOutcome) -> str:
-    """sweep.csv: the header (``columns``), then a row per run by run index."""
+    """The text of sweep.csv.
+
+    Parameters
+    ----------
+    outcome : SweepOutcome
+        The sweep.
+
+    Returns
+    -------
+    str
+        The header (``columns``), then a row per run by run index.
+    """
     names = outcome.plan.names
     return line(columns(names)) + "".join(
         line(
@@ -208,6 +281,8 @@ def sweep_csv_text(outcome: SweepOutcome) -> str:
 
 
 def _write(outcome: SweepOutcome, out: Path, checked_s: float) -> list[Path]:
+    """Write sweep.csv, sweep.json (the record of run 0's parameters and the definition) and
+    sweep.png together; their final paths."""
     plan = outcome.plan
     folder = RunFolder(out)
     with folder:
@@ -258,7 +333,18 @@ SUMMARIZED = ("E_mm", "rms_error_mm", "peak_voltage_V", "peak_current_A", "peak_
 
 
 def sweep_summary(outcome: SweepOutcome) -> str:
-    """Lines for the terminal: the runs, the throughput, each metric's range, the files."""
+    """Lines for the terminal.
+
+    Parameters
+    ----------
+    outcome : SweepOutcome
+        The sweep.
+
+    Returns
+    -------
+    str
+        The runs, the throughput, each metric's range, the first failure, the files.
+    """
     rows = outcome.rows
     rate = outcome.runs_per_s
     lines = [

@@ -14,7 +14,7 @@ from ...core.errors import ArgumentError
 from ...machine.batch import run_many, workers_for
 from .partial import PartialFile
 from .plan import SweepPlan
-from .runs import run_chunk, run_one
+from .runs import RunRow, run_chunk, run_one
 
 __all__ = ["run_local", "run_dask", "workers_for_local", "distributed_module", "client_of"]
 
@@ -29,7 +29,8 @@ def _stop_on_interrupt(stop: threading.Event) -> Iterator[None]:
         yield
         return
 
-    def handler(number, frame):
+    def handler(number: int, frame: Any) -> None:
+        """Set ``stop``, then raise KeyboardInterrupt."""
         stop.set()
         signal.default_int_handler(number, frame)
 
@@ -46,12 +47,34 @@ def run_local(
     partial: PartialFile,
     workers: int | None,
 ) -> int:
-    """Run the jobs on local threads (batch.run_many); returns the threads used.  Ctrl-C skips
-    the runs not started."""
+    """Run the jobs on local threads (batch.run_many); Ctrl-C skips the runs not started.
+
+    Parameters
+    ----------
+    plan : SweepPlan
+        The sweep.
+    jobs : list of (int, dict)
+        (run index, values) of the runs to do.
+    partial : PartialFile
+        Where each finished run's row is appended.
+    workers : int or None
+        Threads (default every core).
+
+    Returns
+    -------
+    int
+        The threads used.
+
+    Raises
+    ------
+    KeyboardInterrupt
+        On Ctrl-C, once the runs started have ended.
+    """
     stop = threading.Event()
     path, data = plan.path, plan.data
 
-    def call(index, values):
+    def call(index: int, values: dict[str, Any]) -> RunRow | None:
+        """Run one job and append its row (None: skipped after a stop)."""
         if stop.is_set():
             return None
         try:
@@ -69,11 +92,36 @@ def run_local(
 
 
 def workers_for_local(workers: int | None, n_runs: int) -> int:
+    """The threads a local sweep of ``n_runs`` uses (``batch.workers_for``, at least one run).
+
+    Parameters
+    ----------
+    workers : int or None
+        The threads asked for (default every core).
+    n_runs : int
+        The runs.
+
+    Returns
+    -------
+    int
+        The threads.
+    """
     return workers_for(workers, max(1, n_runs))
 
 
 def distributed_module() -> Any:
-    """dask.distributed (optional: the ``sweep`` extra); ImportError naming the extra."""
+    """The dask.distributed module (optional: the ``sweep`` extra).
+
+    Returns
+    -------
+    module
+        ``distributed``.
+
+    Raises
+    ------
+    ImportError
+        Naming the extra, where it is not installed.
+    """
     try:
         import distributed  # optional dependency: the "sweep" extra
     except ImportError:
@@ -85,7 +133,25 @@ def distributed_module() -> Any:
 
 
 def client_of(scheduler: Any) -> tuple[Any, bool]:
-    """(client, whether we opened it) for a scheduler address or a distributed.Client."""
+    """The Dask client of a scheduler.
+
+    Parameters
+    ----------
+    scheduler : str or distributed.Client
+        A scheduler address ("tcp://host:port") or a client.
+
+    Returns
+    -------
+    (distributed.Client, bool)
+        The client, and whether we opened it (then we close it).
+
+    Raises
+    ------
+    ArgumentError
+        Naming "scheduler", for what is neither, or an address we cannot connect to.
+    ImportError
+        If dask.distributed is not installed.
+    """
     distributed = distributed_module()
     if isinstance(scheduler, distributed.Client):
         return scheduler, False
@@ -111,7 +177,35 @@ def run_dask(
     workers: int | None,
     chunk_size: int | None,
 ) -> tuple[int, int, int, Any]:
-    """Run the jobs on a Dask cluster in chunks; (workers, chunk size, tasks, scheduler address)."""
+    """Run the jobs on a Dask cluster in chunks (``runs.run_chunk`` per task).
+
+    Parameters
+    ----------
+    plan : SweepPlan
+        The sweep.
+    jobs : list of (int, dict)
+        (run index, values) of the runs to do.
+    partial : PartialFile
+        Where each finished run's row is appended.
+    scheduler : str or distributed.Client
+        The cluster (``client_of``).
+    workers : int or None
+        For the chunk size (default the cluster's threads).
+    chunk_size : int or None
+        Runs per task (default max(1, runs // (4 * workers))).
+
+    Returns
+    -------
+    (int, int, int, str or None)
+        Workers, chunk size, tasks, the scheduler's address.
+
+    Raises
+    ------
+    ArgumentError
+        For a bad scheduler.
+    ImportError
+        If dask.distributed is not installed.
+    """
     distributed = distributed_module()
     client, own = client_of(scheduler)
     try:
@@ -148,6 +242,7 @@ def run_dask(
 
 
 def _takes_n_workers(client: Any) -> bool:
+    """Whether the client's ``scheduler_info`` takes ``n_workers`` (newer distributed)."""
     try:
         return "n_workers" in inspect.signature(client.scheduler_info).parameters
     except (TypeError, ValueError):

@@ -9,7 +9,7 @@ import io
 import json
 import os
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -29,6 +29,19 @@ __all__ = ["cell", "line", "PartialFile", "exclusive"]
 
 
 def cell(value: Any) -> str:
+    """A value as a CSV cell.
+
+    Parameters
+    ----------
+    value : object
+        A swept value or a metric.
+
+    Returns
+    -------
+    str
+        "" for None, true/false for booleans, the repr of a float (exact), the text of an int
+        or a string, else JSON.
+    """
     if value is None:
         return ""
     if type(value) is bool:
@@ -41,23 +54,46 @@ def cell(value: Any) -> str:
 
 
 def _parse_metric(text: str) -> Any:
+    """A metric's cell back: None, an int (written as one) or a float."""
     if text == "":
         return None
     value = float(text)
     return int(value) if value.is_integer() and "." not in text and "e" not in text else value
 
 
-def line(cells: Any) -> str:
+def line(cells: Iterable[Any]) -> str:
+    """One CSV line.
+
+    Parameters
+    ----------
+    cells : iterable
+        The cells.
+
+    Returns
+    -------
+    str
+        The line, as ``csv.writer`` writes it, ending in "\\n".
+    """
     buffer = io.StringIO()
     csv.writer(buffer, lineterminator="\n").writerow(cells)
     return buffer.getvalue()
 
 
 class PartialFile:
-    """sweep.partial.csv: a "# stewart-sim sweep <digest> <runs>" line, the header, then a row
-    per finished run in the order they end; rows of another digest are not read."""
+    """sweep.partial.csv: the rows of the runs that ended.
 
-    def __init__(self, out: Any, plan: SweepPlan):
+    A "# stewart-sim sweep <digest> <runs>" line, the header, then a row per finished run in
+    the order they end; rows of another digest are not read.
+
+    Parameters
+    ----------
+    out : str or os.PathLike
+        The sweep's folder.
+    plan : SweepPlan
+        The sweep.
+    """
+
+    def __init__(self, out: str | os.PathLike[str], plan: SweepPlan) -> None:
         self.path = Path(out) / PARTIAL_NAME
         self.plan = plan
         self.header = columns(plan.names)
@@ -66,8 +102,15 @@ class PartialFile:
         self.file: Any = None
         self.discarded = False
 
-    def read(self) -> dict:
-        """{index: RunRow} of the rows already there for this definition."""
+    def read(self) -> dict[int, RunRow]:
+        """The rows already there for this definition.
+
+        Returns
+        -------
+        dict of int to RunRow
+            {index: row}; empty (and ``discarded`` set) where the file is of another
+            definition or unreadable.  Cut-off or malformed lines are skipped.
+        """
         try:
             lines = self.path.read_text(encoding="utf-8").splitlines(keepends=True)
         except FileNotFoundError:
@@ -81,7 +124,7 @@ class PartialFile:
         ]:
             self.discarded = True
             return {}
-        done = {}
+        done: dict[int, RunRow] = {}
         names, n = self.plan.names, len(self.plan.values)
         for line in lines[2:]:
             if not line.endswith("\n"):  # cut off by the interruption
@@ -102,8 +145,14 @@ class PartialFile:
                 done[index] = RunRow(index, status, metrics)
         return done
 
-    def start(self, done):
-        """Rewrite the file with the rows ``done`` (dropping a cut-off line), ready to append."""
+    def start(self, done: dict[int, RunRow]) -> None:
+        """Rewrite the file with the rows ``done`` (dropping a cut-off line), ready to append.
+
+        Parameters
+        ----------
+        done : dict of int to RunRow
+            The rows to keep (``read``).
+        """
         with atomic_open(self.path) as f:
             f.write(
                 f"# stewart-sim sweep {self.plan.digest} {len(self.plan.values)} (a partial sweep: "
@@ -114,7 +163,19 @@ class PartialFile:
                 f.write(self.format(done[index]))
         self.file = open(self.path, "a", encoding="utf-8", newline="")
 
-    def format(self, row) -> str:
+    def format(self, row: RunRow) -> str:
+        """The CSV line of a run's row.
+
+        Parameters
+        ----------
+        row : RunRow
+            The row.
+
+        Returns
+        -------
+        str
+            run, its swept values, status, the METRICS.
+        """
         values = self.plan.values[row.index]
         return line(
             [
@@ -125,7 +186,14 @@ class PartialFile:
             ]
         )
 
-    def append(self, row):
+    def append(self, row: RunRow) -> None:
+        """Append a finished run's row (fsynced; thread-safe), then tell ``on_row``.
+
+        Parameters
+        ----------
+        row : RunRow
+            The row.
+        """
         line = self.format(row)
         with self.lock:
             self.file.write(line)
@@ -134,15 +202,32 @@ class PartialFile:
             if self.on_row is not None:
                 self.on_row(row)
 
-    def close(self):
+    def close(self) -> None:
+        """Close the file (if open)."""
         if getattr(self, "file", None) is not None:
             self.file.close()
             self.file = None
 
 
 @contextmanager
-def exclusive(out: Any) -> Iterator[None]:
-    """Only one sweep at a time writes into ``out`` (fcntl; no lock where it is missing)."""
+def exclusive(out: str | os.PathLike[str]) -> Iterator[None]:
+    """Only one sweep at a time writes into ``out`` (fcntl; no lock where it is missing).
+
+    Parameters
+    ----------
+    out : str or os.PathLike
+        The sweep's folder (its .stewart-sim-sweep.lock is the lock).
+
+    Yields
+    ------
+    None
+        While the folder is locked.
+
+    Raises
+    ------
+    ArgumentError
+        Naming "out" if another sweep holds the lock.
+    """
     if fcntl is None:  # not POSIX: no lock
         yield
         return

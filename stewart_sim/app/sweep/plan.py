@@ -9,6 +9,8 @@ import hashlib
 import itertools
 import json
 import math
+import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -16,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ...analysis.metrics import METRICS
-from ..config import ConfigError, Section, config_from_data, read_toml
+from ..config import Config, ConfigError, Section, config_from_data, read_toml
 
 __all__ = [
     "SWEPT_SECTIONS",
@@ -41,42 +43,87 @@ MAX_RUNS = 1_000_000
 FORMAT = 1
 """Version of the partial file and of the row format; part of the sweep's hash."""
 PARTIAL_NAME = "sweep.partial.csv"
+"""The file of the rows of an unfinished sweep (``partial.PartialFile``)."""
 
 
 def columns(names: list[str]) -> list[str]:
-    """The header of sweep.csv: run, the swept dotted names, status, the METRICS."""
+    """The header of sweep.csv.
+
+    Parameters
+    ----------
+    names : list of str
+        The swept dotted names.
+
+    Returns
+    -------
+    list of str
+        run, the swept dotted names, status, the METRICS.
+    """
     return ["run", *names, "status", *METRICS]
 
 
 # -- the definition ---------------------------------------------------------------------
 @dataclass
 class SweepPlan:
-    """A checked sweep: the run tables, the swept names and the values of every run."""
+    """A checked sweep: the run tables, the swept names and the values of every run.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The TOML file.
+    data : dict
+        The file's run tables, without [sweep] and [output].
+    product : dict of str to list
+        Dotted name -> its values (file order).
+    random : dict of str to dict
+        Dotted name -> {"distribution": ..., parameters} (file order).
+    seed : int or None
+        The Monte Carlo seed (None without [sweep.random]).
+    samples : int
+        Monte Carlo samples per point of the product (1 without [sweep.random]).
+    values : list of dict
+        Run index -> {dotted name: value}.
+    digest : str
+        The hash of the definition: rows of another definition are never reused.
+    out : pathlib.Path
+        [output] dir, else "results".
+    plot : bool
+        [output] plot: whether sweep.png is drawn.
+    """
 
     path: Path
-    data: dict  # the file's run tables, without [sweep] and [output]
-    product: dict  # dotted name -> list of values (file order)
-    random: dict  # dotted name -> {"distribution": ..., parameters} (file order)
+    data: dict[str, Any]  # the file's run tables, without [sweep] and [output]
+    product: dict[str, list[Any]]  # dotted name -> list of values (file order)
+    random: dict[str, dict[str, Any]]  # dotted name -> {"distribution": ..., parameters}
     seed: int | None
     samples: int  # Monte Carlo samples per point of the product (1 without [sweep.random])
-    values: list  # run index -> {dotted name: value}
+    values: list[dict[str, Any]]  # run index -> {dotted name: value}
     digest: str  # hash of the definition: rows of another definition are never reused
     out: Path  # [output] dir, else "results"
     plot: bool  # [output] plot
 
     @property
-    def names(self) -> list:
+    def names(self) -> list[str]:
+        """The swept dotted names: the product's, then the random ones."""
         return [*self.product, *self.random]
 
     @property
     def kind(self) -> str:
+        """ "product", "monte-carlo" or "product x monte-carlo"."""
         return {
             (True, False): "product",
             (False, True): "monte-carlo",
             (True, True): "product x monte-carlo",
         }[(bool(self.product), bool(self.random))]
 
-    def definition(self) -> dict:
+    def definition(self) -> dict[str, Any]:
+        """The sweep's definition, for the record.
+
+        Returns
+        -------
+        dict
+            {"product": ..., "random": {"seed", "samples", the distributions} or {}}.
+        """
         return {
             "product": self.product,
             "random": (
@@ -85,7 +132,8 @@ class SweepPlan:
         }
 
 
-def _toml_type(value):
+def _toml_type(value: Any) -> str:
+    """The TOML name of a value's type, for messages."""
     return {
         bool: "boolean",
         int: "integer",
@@ -96,7 +144,8 @@ def _toml_type(value):
     }.get(type(value), type(value).__name__)
 
 
-def _check_name(path, where, name):
+def _check_name(path: Path, where: str, name: str) -> None:
+    """ConfigError unless ``name`` is a dotted name of a table a sweep may vary."""
     parts = name.split(".")
     if len(parts) < 2 or not all(parts):
         raise ConfigError(
@@ -110,9 +159,14 @@ def _check_name(path, where, name):
         )
 
 
-def _flatten(table, prefix="", leaf=lambda value: type(value) is not dict):
-    """[(dotted name, value)] of a table whose keys may be quoted dotted names or nested tables."""
-    items = []
+def _flatten(
+    table: dict[str, Any],
+    prefix: str = "",
+    leaf: Callable[[Any], bool] = lambda value: type(value) is not dict,
+) -> list[tuple[str, Any]]:
+    """[(dotted name, value)] of a table whose keys may be quoted dotted names or nested
+    tables."""
+    items: list[tuple[str, Any]] = []
     for key, value in table.items():
         name = f"{prefix}{key}"
         if leaf(value):
@@ -122,7 +176,8 @@ def _flatten(table, prefix="", leaf=lambda value: type(value) is not dict):
     return items
 
 
-def _distribution(path, name, table):
+def _distribution(path: Path, name: str, table: dict[str, Any]) -> dict[str, Any]:
+    """A [sweep.random] distribution table, checked: {"distribution": kind, parameters}."""
     where = f'{path}: sweep.random."{name}"'
     kind = table.get("distribution")
     if kind not in DISTRIBUTIONS:
@@ -158,9 +213,28 @@ def _distribution(path, name, table):
     return {"distribution": kind, **values}
 
 
-def sample_values(random, seed, index) -> dict:
-    """Monte Carlo sample ``index``: {dotted name: value} drawn from ``random`` {name:
-    distribution}; depends on the seed, the index and the distributions only."""
+def sample_values(
+    random: dict[str, dict[str, Any]], seed: int | None, index: int
+) -> dict[str, float]:
+    """Monte Carlo sample ``index``; it depends on the seed, the index and the distributions
+    only.
+
+    Parameters
+    ----------
+    random : dict of str to dict
+        {dotted name: distribution} (``SweepPlan.random``).
+    seed : int
+        The seed.
+    index : int
+        The sample.
+
+    Returns
+    -------
+    dict of str to float
+        {dotted name: value}, in the order of ``random``; drawn by
+        ``numpy.random.default_rng(SeedSequence(seed, spawn_key=(index,)))``, the names in
+        sorted order.
+    """
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(index,)))
     drawn = {}
     for name in sorted(random):
@@ -172,8 +246,26 @@ def sample_values(random, seed, index) -> dict:
     return {name: drawn[name] for name in random}
 
 
-def substitute(data, values) -> dict:
-    """A deep copy of the TOML tables ``data`` with each dotted name of ``values`` set."""
+def substitute(data: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
+    """A deep copy of TOML tables with each dotted name of ``values`` set.
+
+    Parameters
+    ----------
+    data : dict
+        The TOML tables (not changed).
+    values : dict
+        {dotted name: value}.
+
+    Returns
+    -------
+    dict
+        The copy, with the tables of the names made where missing.
+
+    Raises
+    ------
+    ConfigError
+        If a name's part is a value, not a table, of the run file.
+    """
     data = copy.deepcopy(data)
     for name, value in values.items():
         parts = name.split(".")
@@ -186,7 +278,14 @@ def substitute(data, values) -> dict:
     return data
 
 
-def _digest(data, product, random, seed, samples) -> str:
+def _digest(
+    data: dict[str, Any],
+    product: dict[str, list[Any]],
+    random: dict[str, dict[str, Any]],
+    seed: int | None,
+    samples: int,
+) -> str:
+    """The hash of a sweep's definition (its tables, names, values, seed and columns)."""
     record = {
         "format": FORMAT,
         "tables": data,
@@ -198,10 +297,26 @@ def _digest(data, product, random, seed, samples) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
-def plan_sweep(path, data=None) -> SweepPlan:
-    """Read and check the sweep of the TOML file ``path`` (its tables ``data`` if already read):
-    the names, the values of every run, and every run's Config; ConfigError naming the file,
-    the key and, for a bad value, the run index."""
+def plan_sweep(path: str | os.PathLike[str], data: dict[str, Any] | None = None) -> SweepPlan:
+    """Read and check the sweep of a TOML file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The TOML file.
+    data : dict, optional
+        Its tables, if already read.
+
+    Returns
+    -------
+    SweepPlan
+        The names, the values of every run (every run's Config checked).
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, the key and, for a bad value, the run index.
+    """
     path = Path(path)
     data = read_toml(path) if data is None else data
     if "sweep" not in data:
@@ -220,7 +335,7 @@ def plan_sweep(path, data=None) -> SweepPlan:
     out_dir, plot = o.get("dir", "string", None), o.get("plot", "boolean", True)
     run_data = {k: v for k, v in data.items() if k not in ("sweep", "output")}
 
-    product = {}
+    product: dict[str, list[Any]] = {}
     for name, values in _flatten({k: v for k, v in table.items() if k != "random"}):
         _check_name(path, "sweep", name)
         if name in product:
@@ -232,7 +347,9 @@ def plan_sweep(path, data=None) -> SweepPlan:
             )
         product[name] = values
 
-    random, seed, samples = {}, None, 1
+    random: dict[str, dict[str, Any]] = {}
+    seed: int | None = None
+    samples = 1
     if "random" in table:
         rtable = table["random"]
         if type(rtable) is not dict:
@@ -255,6 +372,7 @@ def plan_sweep(path, data=None) -> SweepPlan:
         seed, samples = rtable["seed"], rtable["samples"]
 
         def leaf(value: Any) -> bool:
+            """A distribution table, or a value, ends a dotted name."""
             return type(value) is not dict or "distribution" in value
 
         for name, dist in _flatten(
@@ -308,9 +426,32 @@ def plan_sweep(path, data=None) -> SweepPlan:
     return plan
 
 
-def run_config_of(path, data, index, values):
-    """The Config of run ``index``: ``data`` with ``values`` substituted, checked as ``simulate``
-    checks a file; ConfigError naming the run index, its values and the key."""
+def run_config_of(
+    path: str | os.PathLike[str], data: dict[str, Any], index: int, values: dict[str, Any]
+) -> Config:
+    """The Config of one run of a sweep, checked as ``simulate`` checks a file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The TOML file.
+    data : dict
+        Its run tables.
+    index : int
+        The run index.
+    values : dict
+        The run's {dotted name: value}, substituted into ``data``.
+
+    Returns
+    -------
+    Config
+        The run.
+
+    Raises
+    ------
+    ConfigError
+        Naming the run index, its values and the key.
+    """
     try:
         return config_from_data(substitute(data, values), path)
     except ConfigError as e:

@@ -3,7 +3,7 @@ the message of the SimulationError that stopped it; ``run_chunk`` is one Dask ta
 
 from __future__ import annotations
 
-from pathlib import Path
+import os
 from typing import Any, NamedTuple
 
 from ...analysis.metrics import METRICS, run_metrics
@@ -15,16 +15,49 @@ __all__ = ["RunRow", "run_one", "run_chunk"]
 
 
 class RunRow(NamedTuple):
-    """What a run gives: its index, "ok" or why it stopped, and the METRICS (None: not applicable)."""
+    """What a run gives: its index, "ok" or why it stopped, and the METRICS.
 
-    index: int
+    Parameters
+    ----------
+    index : int
+        The run index.
+    status : str
+        "ok", or the message of the SimulationError that stopped it.
+    metrics : dict
+        The METRICS (None: not applicable, or the run stopped).
+    """
+
+    index: int  # type: ignore[assignment]  # NamedTuple makes the field shadow tuple.index
     status: str
     metrics: dict[str, Any]
 
 
-def run_one(path: Path, data: dict[str, Any], index: int, values: dict[str, Any]) -> RunRow:
-    """Run ``index`` of a sweep (run tables ``data`` of the file ``path``, its ``values``) as
-    runs.run_config runs a file, without files; a SimulationError is its row's status."""
+def run_one(
+    path: str | os.PathLike[str], data: dict[str, Any], index: int, values: dict[str, Any]
+) -> RunRow:
+    """Run one run of a sweep, as runs.run_config runs a file, without files.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The sweep's TOML file.
+    data : dict
+        Its run tables.
+    index : int
+        The run index.
+    values : dict
+        The run's {dotted name: value}.
+
+    Returns
+    -------
+    RunRow
+        Its metrics; a SimulationError is its row's status.
+
+    Raises
+    ------
+    ConfigError
+        If the run's tables are refused (``plan.run_config_of``).
+    """
     config = run_config_of(path, data, index, values)
     machine, inp, n_steps = config.machine, config.input, config.n_steps
     tracking = config.trajectory is not None
@@ -48,7 +81,22 @@ def run_one(path: Path, data: dict[str, Any], index: int, values: dict[str, Any]
 
 
 def run_chunk(
-    path: Any, data: dict[str, Any], jobs: list[tuple[int, dict[str, Any]]]
+    path: str | os.PathLike[str], data: dict[str, Any], jobs: list[tuple[int, dict[str, Any]]]
 ) -> list[RunRow]:
-    """[run_one(path, data, index, values) for (index, values) in jobs]: one Dask task."""
+    """One Dask task: ``run_one`` of each job.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The sweep's TOML file.
+    data : dict
+        Its run tables.
+    jobs : list of (int, dict)
+        (run index, values) of each run.
+
+    Returns
+    -------
+    list of RunRow
+        ``[run_one(path, data, index, values) for (index, values) in jobs]``.
+    """
     return [run_one(path, data, index, values) for index, values in jobs]
