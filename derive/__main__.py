@@ -1,5 +1,6 @@
 """python -m stewart_sim.derive [--out DIR] [--check]: write generated/, or compare it with a
 fresh derivation (a unified diff of what differs)."""
+
 import argparse
 import difflib
 import os
@@ -26,8 +27,11 @@ def write(files, out):
 
 def compare(files, target):
     """Names of the files that differ between a fresh derivation and ``target``."""
-    differ = [n for n, text in files.items()
-              if not (target / n).is_file() or (target / n).read_text(encoding="utf-8") != text]
+    differ = [
+        n
+        for n, text in files.items()
+        if not (target / n).is_file() or (target / n).read_text(encoding="utf-8") != text
+    ]
     extra = sorted(p.name for p in target.glob("*.py") if p.name not in files)
     return differ + extra
 
@@ -37,7 +41,9 @@ def unified_diff(files, target, name, limit=DIFF_LINES):
     path = target / name
     old = path.read_text(encoding="utf-8").splitlines(keepends=True) if path.is_file() else []
     new = files.get(name, "").splitlines(keepends=True)
-    lines = list(difflib.unified_diff(old, new, f"{path} (checked in)", f"{name} (fresh derivation)"))
+    lines = list(
+        difflib.unified_diff(old, new, f"{path} (checked in)", f"{name} (fresh derivation)")
+    )
     more = len(lines) - limit
     return "".join(lines[:limit]) + (f"... ({more} more diff lines)\n" if more > 0 else "")
 
@@ -50,19 +56,30 @@ def _writable(folder):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m stewart_sim.derive", description=__doc__)
-    parser.add_argument("--out", type=Path, default=GENERATED, help="folder to write (default generated/)")
-    parser.add_argument("--check", action="store_true",
-                        help="derive into memory and compare byte for byte with --out")
+    parser.add_argument(
+        "--out", type=Path, default=GENERATED, help="folder to write (default generated/)"
+    )
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="derive into memory and compare byte for byte with --out",
+    )
     args = parser.parse_args(argv)
     try:
         import sympy
     except ImportError:
-        print("derive: sympy is not installed; the derivation needs it: "
-              "pip install 'stewart-sim[derive]'", file=sys.stderr)
+        print(
+            "derive: sympy is not installed; the derivation needs it: "
+            "pip install 'stewart-sim[derive]'",
+            file=sys.stderr,
+        )
         return 2
     if sympy.__version__ != SYMPY_VERSION:
-        print(f"derive: sympy {sympy.__version__} is installed, the derivation is pinned to "
-              f"{SYMPY_VERSION}: pip install 'stewart-sim[derive]'", file=sys.stderr)
+        print(
+            f"derive: sympy {sympy.__version__} is installed, the derivation is pinned to "
+            f"{SYMPY_VERSION}: pip install 'stewart-sim[derive]'",
+            file=sys.stderr,
+        )
         return 2
     if args.check and not args.out.is_dir():
         print(f"derive: --out {args.out} is not a folder", file=sys.stderr)
@@ -80,9 +97,12 @@ def main(argv=None):
         if differ:
             for name in differ:
                 sys.stderr.write(unified_diff(files, args.out, name))
-            print(f"generated code differs from a fresh derivation: {', '.join(differ)}\n"
-                  "fix: run `make derive` (python -m stewart_sim.derive) and commit generated/; "
-                  "never edit generated/ by hand", file=sys.stderr)
+            print(
+                f"generated code differs from a fresh derivation: {', '.join(differ)}\n"
+                "fix: run `make derive` (python -m stewart_sim.derive) and commit generated/; "
+                "never edit generated/ by hand",
+                file=sys.stderr,
+            )
             return 1
         print(f"{args.out} matches a fresh derivation ({len(files)} files, {elapsed:.1f} s)")
         return 0

@@ -1,8 +1,9 @@
 """Kinetic and potential energies of the platform and of one leg (derivation §5)."""
+
 import sympy as sp
 
 from .kinematics import rotation, top_joint
-from .symbols import GT, I_x, I_y, I_z, Q0, Q1, S0, S1, S2, Xd, g, m_up, pz
+from .symbols import GT, Q0, Q1, S0, S1, S2, I_x, I_y, I_z, Xd, g, m_up, pz
 
 THETA_D = Xd[3:, :]
 P_D = Xd[:3, :]

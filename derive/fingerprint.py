@@ -11,6 +11,7 @@ The runtime imports this module without sympy to refuse stale or edited generate
 - ``content_hash(data)``: the SHA-256 of one generated file's bytes, listed for every file in
   the generated manifest, so a hand edit of generated/ is caught before any kernel runs.
 """
+
 import hashlib
 import io
 import tokenize
@@ -33,7 +34,8 @@ def source_without_comments(text: str) -> bytes:
 
 
 def derivation_hash() -> str:
-    """SHA-256 (first 16 hex digits) of the derive/ sources without comments, and the sympy version."""
+    """SHA-256 (first 16 hex digits) of the derive/ sources without comments, and the sympy
+    version."""
     digest = hashlib.sha256(SYMPY_VERSION.encode())
     for path in sorted(_HERE.glob("*.py")):
         digest.update(path.name.encode())

@@ -8,13 +8,14 @@ runtime parameters.
 Every function works on one leg (joint positions ``b[i]``, ``gt[i]``) or on the platform;
 the runtime sums the six legs.
 """
+
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
 from . import energy, kinematics, lagrange
-from .symbols import B, GT, LEG_PARAMETERS, P, PLATFORM_PARAMETERS, SIN_COS, X, Xd
+from .symbols import GT, LEG_PARAMETERS, PLATFORM_PARAMETERS, SIN_COS, B, P, X, Xd
 
 JACOBIANS = tuple(kinematics.JACOBIAN_VARIANTS)
 ANGULAR_VELOCITY_MAPS = tuple(kinematics.ANGULAR_VELOCITY_MAPS)
@@ -44,6 +45,7 @@ class Argument:
     at row ``row`` (the leg index argument); ``substitutions`` are expressions that the
     elements stand for (q holds sin and cos of the angles).  An output array has no symbols.
     """
+
     name: str
     shape: str
     layout: str
@@ -66,6 +68,7 @@ class Argument:
 @dataclass(frozen=True)
 class Target:
     """One element of an output array: the array and its index (integers or an Argument)."""
+
     array: Argument
     index: tuple
 
@@ -77,6 +80,7 @@ class Target:
 @dataclass(frozen=True)
 class Output:
     """``expr`` stored (op "=") or added (op "+=") to every target."""
+
     targets: tuple
     expr: object
     op: str
@@ -85,18 +89,30 @@ class Output:
 LEG = Argument("i", "int", "the leg, 0 to 5")
 POSE = Argument("x", "(6,)", "pose X = [Px, Py, Pz, alpha, beta, gamma] (m, rad)", tuple(X))
 POSE_VECTOR = Argument(
-    "q", "(9,)", "pose coordinates [Px, Py, Pz, sin alpha, cos alpha, sin beta, cos beta, "
-    "sin gamma, cos gamma] (pose_coordinates)", POSE_COORDINATES,
-    substitutions=tuple(SIN_COS.items()))
+    "q",
+    "(9,)",
+    "pose coordinates [Px, Py, Pz, sin alpha, cos alpha, sin beta, cos beta, "
+    "sin gamma, cos gamma] (pose_coordinates)",
+    POSE_COORDINATES,
+    substitutions=tuple(SIN_COS.items()),
+)
 RATE = Argument("xd", "(6,)", "Xd = [Pdot, alphadot, betadot, gammadot] (m/s, rad/s)", tuple(Xd))
 BASE_JOINTS = Argument("b", "(6, 3)", "base joints B_i in {B} (m), row i", tuple(B), row=LEG)
-PLATFORM_JOINTS = Argument("gt", "(6, 3)", "platform joints GT_i in {T} (m), row i", tuple(GT), row=LEG)
-PLATFORM = Argument("platform", f"({len(PLATFORM_PARAMETERS)},)",
-                    "[" + ", ".join(map(str, PLATFORM_PARAMETERS)) + "] (PLATFORM_PARAMETERS)",
-                    PLATFORM_PARAMETERS)
-LEG_MOMENTS = Argument("leg", f"({len(LEG_PARAMETERS)},)",
-                       "[" + ", ".join(map(str, LEG_PARAMETERS)) + "] leg point-mass moments "
-                       "(LEG_PARAMETERS)", LEG_PARAMETERS)
+PLATFORM_JOINTS = Argument(
+    "gt", "(6, 3)", "platform joints GT_i in {T} (m), row i", tuple(GT), row=LEG
+)
+PLATFORM = Argument(
+    "platform",
+    f"({len(PLATFORM_PARAMETERS)},)",
+    "[" + ", ".join(map(str, PLATFORM_PARAMETERS)) + "] (PLATFORM_PARAMETERS)",
+    PLATFORM_PARAMETERS,
+)
+LEG_MOMENTS = Argument(
+    "leg",
+    f"({len(LEG_PARAMETERS)},)",
+    "[" + ", ".join(map(str, LEG_PARAMETERS)) + "] leg point-mass moments (LEG_PARAMETERS)",
+    LEG_PARAMETERS,
+)
 POSE_OUT = Argument("q", "(9,)", "pose coordinates (layout POSE_COORDINATES)")
 LENGTHS = Argument("l", "(6,)", "leg lengths (m)")
 JACOBIAN = Argument("J", "(6, 6)", "J, row i = leg i, ldot = J Xd")
@@ -112,6 +128,7 @@ POTENTIAL = Argument("P", "(1,)", "potential energy (J) in P[0]")
 @dataclass(eq=False)
 class Kernel:
     """One generated function: ``name(*args)`` writes ``outputs`` into the caller's arrays."""
+
     name: str
     doc: str
     args: tuple
@@ -163,12 +180,19 @@ def leg_quantities(jacobian, angular_velocity):
     J = kinematics.leg_jacobian_row(u, D)
     T = kinematics.top_joint(GT)
     K = energy.leg_kinetic_energy(B, D)
-    through_T = lagrange.PointEnergy(lambda t, v: energy.leg_kinetic_energy_of_top_joint(B, t, v), T, D)
+    through_T = lagrange.PointEnergy(
+        lambda t, v: energy.leg_kinetic_energy_of_top_joint(B, t, v), T, D
+    )
     G = lagrange.gravity_through_velocity_map(
-        lambda t: energy.leg_potential_energy_of_top_joint(B, t), T, D)
+        lambda t: energy.leg_potential_energy_of_top_joint(B, t), T, D
+    )
     return {
-        "l": kinematics.leg_length(B, GT), "J": J, "Jdot": lagrange.time_derivative(J),
-        "K": K, "M": lagrange.mass_matrix(K), "G": G,
+        "l": kinematics.leg_length(B, GT),
+        "J": J,
+        "Jdot": lagrange.time_derivative(J),
+        "K": K,
+        "M": lagrange.mass_matrix(K),
+        "G": G,
         "c": lagrange.coriolis_vector_through_point(through_T),
         "V": lagrange.coriolis_matrix_through_point(through_T),
     }
@@ -179,18 +203,23 @@ def platform_quantities(angular_velocity):
     E = kinematics.ANGULAR_VELOCITY_MAPS[angular_velocity]()
     K = energy.platform_kinetic_energy(E)
     M = lagrange.mass_matrix(K)
-    return {"M": M, "c": lagrange.coriolis_vector(K), "V": lagrange.coriolis_matrix(M),
-            "G": lagrange.gravity(energy.platform_potential_energy())}
+    return {
+        "M": M,
+        "c": lagrange.coriolis_vector(K),
+        "V": lagrange.coriolis_matrix(M),
+        "G": lagrange.gravity(energy.platform_potential_energy()),
+    }
 
 
-@lru_cache(maxsize=None)
+@cache
 def platform_kernels(angular_velocity):
     """The platform's functions; they depend on the angular-velocity map only."""
     platform = platform_quantities(angular_velocity)
     terms = Kernel(
         "platform_terms",
         "Platform's M, V_m Xd and G: writes M (6x6), c (6), G (6).",
-        (POSE_VECTOR, RATE, PLATFORM, MASS, CORIOLIS, GRAVITY))
+        (POSE_VECTOR, RATE, PLATFORM, MASS, CORIOLIS, GRAVITY),
+    )
     terms.set_symmetric(MASS, platform["M"])
     terms.set_vector(CORIOLIS, platform["c"])
     terms.set_vector(GRAVITY, platform["G"])
@@ -198,7 +227,8 @@ def platform_kernels(angular_velocity):
     coriolis = Kernel(
         "platform_coriolis_matrix",
         "Platform's V_m (Christoffel form): writes V (6x6).",
-        (POSE_VECTOR, RATE, PLATFORM, CORIOLIS_MATRIX))
+        (POSE_VECTOR, RATE, PLATFORM, CORIOLIS_MATRIX),
+    )
     coriolis.set_matrix(CORIOLIS_MATRIX, platform["V"])
     return (terms, coriolis)
 
@@ -208,19 +238,46 @@ def leg_kernels(jacobian, angular_velocity):
     return _leg_kernels(*kinematics.leg_form(jacobian, angular_velocity))
 
 
-@lru_cache(maxsize=None)
+@cache
 def _leg_kernels(jacobian, angular_velocity):
     leg = leg_quantities(jacobian, angular_velocity)
     terms = Kernel(
         "leg_terms",
         "Leg i: writes l[i], J[i, :]; adds its M, V_m Xd, G to M, c, G.",
-        (POSE_VECTOR, RATE, BASE_JOINTS, PLATFORM_JOINTS, PLATFORM, LEG_MOMENTS, LEG, LENGTHS, JACOBIAN, MASS,
-         CORIOLIS, GRAVITY))
+        (
+            POSE_VECTOR,
+            RATE,
+            BASE_JOINTS,
+            PLATFORM_JOINTS,
+            PLATFORM,
+            LEG_MOMENTS,
+            LEG,
+            LENGTHS,
+            JACOBIAN,
+            MASS,
+            CORIOLIS,
+            GRAVITY,
+        ),
+    )
     machine_terms = Kernel(
         "leg_machine_terms",
         "leg_terms and jdot_xd[i] = (Jdot Xd)_i, for the actuators (one CSE pass for all).",
-        (POSE_VECTOR, RATE, BASE_JOINTS, PLATFORM_JOINTS, PLATFORM, LEG_MOMENTS, LEG, LENGTHS, JACOBIAN, JDOT_XD,
-         MASS, CORIOLIS, GRAVITY))
+        (
+            POSE_VECTOR,
+            RATE,
+            BASE_JOINTS,
+            PLATFORM_JOINTS,
+            PLATFORM,
+            LEG_MOMENTS,
+            LEG,
+            LENGTHS,
+            JACOBIAN,
+            JDOT_XD,
+            MASS,
+            CORIOLIS,
+            GRAVITY,
+        ),
+    )
     for kernel in (terms, machine_terms):
         kernel.set(LENGTHS[LEG], leg["l"])
         kernel.set_row(JACOBIAN, LEG, leg["J"])
@@ -232,41 +289,57 @@ def _leg_kernels(jacobian, angular_velocity):
     coriolis = Kernel(
         "leg_coriolis_matrix",
         "Leg i's V_m (Christoffel form): adds it to V (6x6).",
-        (POSE_VECTOR, RATE, BASE_JOINTS, PLATFORM_JOINTS, LEG_MOMENTS, LEG, CORIOLIS_MATRIX))
+        (POSE_VECTOR, RATE, BASE_JOINTS, PLATFORM_JOINTS, LEG_MOMENTS, LEG, CORIOLIS_MATRIX),
+    )
     coriolis.set_matrix(CORIOLIS_MATRIX, leg["V"], "+=")
 
     jacobian = Kernel(
         "leg_jacobian",
         "Leg i's length and row of J: writes l[i], J[i, :].",
-        (POSE_VECTOR, BASE_JOINTS, PLATFORM_JOINTS, LEG, LENGTHS, JACOBIAN))
+        (POSE_VECTOR, BASE_JOINTS, PLATFORM_JOINTS, LEG, LENGTHS, JACOBIAN),
+    )
     jacobian.set(LENGTHS[LEG], leg["l"])
     jacobian.set_row(JACOBIAN, LEG, leg["J"])
 
     jacobian_dot = Kernel(
         "leg_jacobian_dot",
         "Leg i's row of dJ/dt along Xd: writes Jd[i, :].",
-        (POSE_VECTOR, RATE, BASE_JOINTS, PLATFORM_JOINTS, LEG, JACOBIAN_DOT))
+        (POSE_VECTOR, RATE, BASE_JOINTS, PLATFORM_JOINTS, LEG, JACOBIAN_DOT),
+    )
     jacobian_dot.set_row(JACOBIAN_DOT, LEG, leg["Jdot"])
     return (terms, machine_terms, coriolis, jacobian, jacobian_dot)
 
 
 def kinematics_kernels():
     """Functions shared by every form: the pose vector, leg lengths, potential energy."""
-    pose = Kernel("pose_coordinates", "q = [Px, Py, Pz, sin/cos of alpha, beta, gamma] from x.",
-                  (POSE, POSE_OUT))
+    pose = Kernel(
+        "pose_coordinates",
+        "q = [Px, Py, Pz, sin/cos of alpha, beta, gamma] from x.",
+        (POSE, POSE_OUT),
+    )
     values = list(P) + [f(a) for a in X[3:] for f in (sp.sin, sp.cos)]
     pose.set_vector(POSE_OUT, values)
 
-    length = Kernel("leg_length", "Leg i's length: writes l[i] [6].", (POSE_VECTOR, BASE_JOINTS, PLATFORM_JOINTS, LEG, LENGTHS))
+    length = Kernel(
+        "leg_length",
+        "Leg i's length: writes l[i] [6].",
+        (POSE_VECTOR, BASE_JOINTS, PLATFORM_JOINTS, LEG, LENGTHS),
+    )
     length.set(LENGTHS[LEG], kinematics.leg_length(B, GT))
 
     platform_potential = Kernel(
-        "platform_potential_energy", "Potential energy of the platform: writes P[0] [31].",
-        (POSE_VECTOR, PLATFORM, POTENTIAL))
+        "platform_potential_energy",
+        "Potential energy of the platform: writes P[0] [31].",
+        (POSE_VECTOR, PLATFORM, POTENTIAL),
+    )
     platform_potential.set(POTENTIAL[0], energy.platform_potential_energy())
 
     leg_potential = Kernel(
-        "leg_potential_energy", "Potential energy of leg i: adds it to P[0] [38].",
-        (POSE_VECTOR, BASE_JOINTS, PLATFORM_JOINTS, PLATFORM, LEG_MOMENTS, LEG, POTENTIAL))
-    leg_potential.set(POTENTIAL[0], energy.leg_potential_energy_of_top_joint(B, kinematics.top_joint(GT)), "+=")
+        "leg_potential_energy",
+        "Potential energy of leg i: adds it to P[0] [38].",
+        (POSE_VECTOR, BASE_JOINTS, PLATFORM_JOINTS, PLATFORM, LEG_MOMENTS, LEG, POTENTIAL),
+    )
+    leg_potential.set(
+        POTENTIAL[0], energy.leg_potential_energy_of_top_joint(B, kinematics.top_joint(GT)), "+="
+    )
     return [pose, length, platform_potential, leg_potential]

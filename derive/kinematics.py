@@ -1,6 +1,7 @@
 """Rotation, angular-velocity maps, legs and Jacobians (derivation §1, §3, §4)."""
+
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import sympy as sp
 
@@ -24,21 +25,25 @@ def rotation():
 def angular_velocity_map_exact():
     """E with w = E Thetadot in {B}, the exact map for R = Rz Ry Rx (derivation §1)."""
     _, b, c = ANGLES
-    return sp.Matrix([
-        [sp.cos(b) * sp.cos(c), -sp.sin(c), 0],
-        [sp.cos(b) * sp.sin(c), sp.cos(c), 0],
-        [-sp.sin(b), 0, 1],
-    ])
+    return sp.Matrix(
+        [
+            [sp.cos(b) * sp.cos(c), -sp.sin(c), 0],
+            [sp.cos(b) * sp.sin(c), sp.cos(c), 0],
+            [-sp.sin(b), 0, 1],
+        ]
+    )
 
 
 def angular_velocity_map_paper():
     """E_paper, the paper's [19]/[23] with its signs restored (derivation §4, §12)."""
     a, b, _ = ANGLES
-    return sp.Matrix([
-        [sp.cos(b), 0, 0],
-        [0, 1, -sp.sin(a)],
-        [-sp.sin(b), 0, sp.cos(a)],
-    ])
+    return sp.Matrix(
+        [
+            [sp.cos(b), 0, 0],
+            [0, 1, -sp.sin(a)],
+            [-sp.sin(b), 0, sp.cos(a)],
+        ]
+    )
 
 
 ANGULAR_VELOCITY_MAPS = {
@@ -84,6 +89,7 @@ def velocity_map_paper(angular_velocity_map, gt):
 @dataclass(frozen=True)
 class JacobianVariant:
     """How a Jacobian variant forms the velocity of a top joint, V_i = D_i Xd (derivation §4)."""
+
     name: str
     doc: str
     uses_angular_velocity_map: bool
@@ -91,10 +97,18 @@ class JacobianVariant:
 
 
 JACOBIAN_VARIANTS = {
-    "A": JacobianVariant("A", "exact derivative of the leg lengths, J_A = dl/dX [8]-[15]", False,
-                         velocity_map_exact_derivative),
-    "B": JacobianVariant("B", "the paper's J_B = J_IB J_IIB through the angular-velocity map [16]-[23]",
-                         True, velocity_map_paper),
+    "A": JacobianVariant(
+        "A",
+        "exact derivative of the leg lengths, J_A = dl/dX [8]-[15]",
+        False,
+        velocity_map_exact_derivative,
+    ),
+    "B": JacobianVariant(
+        "B",
+        "the paper's J_B = J_IB J_IIB through the angular-velocity map [16]-[23]",
+        True,
+        velocity_map_paper,
+    ),
 }
 """The Jacobian variants: adding one means a function above and an entry here."""
 

@@ -1,4 +1,5 @@
 """Lagrange's equations: M, V_m (Christoffel form) and G (derivation §6, [40]-[51])."""
+
 import sympy as sp
 
 from .symbols import X, Xd
@@ -13,7 +14,7 @@ def time_derivative(expr):
     """d/dt of an expression in X along Xd: sum_i d(expr)/dX_i Xd_i."""
     if isinstance(expr, sp.MatrixBase):
         return expr.applyfunc(time_derivative)
-    return sum(sp.diff(expr, xi) * vi for xi, vi in zip(X, Xd))
+    return sum(sp.diff(expr, xi) * vi for xi, vi in zip(X, Xd, strict=True))
 
 
 def coriolis_matrix(M):
@@ -24,8 +25,11 @@ def coriolis_matrix(M):
     """
     n = len(X)
     dM = [M.diff(xi) for xi in X]
-    return sp.Matrix(n, n, lambda k, j: sum(
-        (dM[i][k, j] + dM[j][k, i] - dM[k][i, j]) * Xd[i] for i in range(n)) / 2)
+    return sp.Matrix(
+        n,
+        n,
+        lambda k, j: sum((dM[i][k, j] + dM[j][k, i] - dM[k][i, j]) * Xd[i] for i in range(n)) / 2,
+    )
 
 
 def coriolis_vector(kinetic_energy):
@@ -53,8 +57,10 @@ class PointEnergy:
         self.dt_dX = point.jacobian(X)
         self.t_dot = self.dt_dX * Xd
         self.D_dot = time_derivative(velocity_map)
-        self.N = (velocity_map * Xd).jacobian(X)      # d(D Xd)/dX at constant Xd
-        self._state = dict(zip(self.t, point)) | dict(zip(self.v, velocity_map * Xd))
+        self.N = (velocity_map * Xd).jacobian(X)  # d(D Xd)/dX at constant Xd
+        self._state = dict(zip(self.t, point, strict=True)) | dict(
+            zip(self.v, velocity_map * Xd, strict=True)
+        )
 
     def at_state(self, expr):
         return expr.xreplace(self._state)
@@ -68,8 +74,12 @@ def coriolis_vector_through_point(energy):
     N = Ddot, so the first and last terms cancel.
     """
     e = energy
-    c = (e.D_dot.T * e.k_v + e.D.T * (e.k_vv * (e.D_dot * Xd) + e.k_vt * e.t_dot)
-         - e.dt_dX.T * e.k_t - e.N.T * e.k_v)
+    c = (
+        e.D_dot.T * e.k_v
+        + e.D.T * (e.k_vv * (e.D_dot * Xd) + e.k_vt * e.t_dot)
+        - e.dt_dX.T * e.k_t
+        - e.N.T * e.k_v
+    )
     return e.at_state(c)
 
 
@@ -84,10 +94,11 @@ def coriolis_matrix_through_point(energy):
     """
     e = energy
     W = e.k_vv
-    W_dot = sum((W.diff(tm) * td for tm, td in zip(e.t, e.t_dot)), sp.zeros(3, 3))
+    W_dot = sum((W.diff(tm) * td for tm, td in zip(e.t, e.t_dot, strict=True)), sp.zeros(3, 3))
     M_dot = e.D_dot.T * W * e.D + e.D.T * W * e.D_dot + e.D.T * W_dot * e.D
-    dp_dX = (sp.Matrix.hstack(*[e.D.diff(xj).T * e.k_v for xj in X])
-             + e.D.T * (e.k_vt * e.dt_dX + W * e.N))
+    dp_dX = sp.Matrix.hstack(*[e.D.diff(xj).T * e.k_v for xj in X]) + e.D.T * (
+        e.k_vt * e.dt_dX + W * e.N
+    )
     return e.at_state((M_dot + dp_dX - dp_dX.T) / 2)
 
 
@@ -104,4 +115,4 @@ def gravity_through_velocity_map(potential_of_point, point, velocity_map):
     """
     t = sp.Matrix(sp.symbols("t_x t_y t_z", real=True))
     force_on_point = sp.Matrix([sp.diff(potential_of_point(t), ti) for ti in t])
-    return (velocity_map.T * force_on_point).xreplace(dict(zip(t, point)))
+    return (velocity_map.T * force_on_point).xreplace(dict(zip(t, point, strict=True)))

@@ -1,5 +1,6 @@
 """What generated/ holds: the kernel modules of every form, the dispatch over forms, the
 package's ``__init__`` and the manifest of content hashes (the forms: derivation §4)."""
+
 from . import kernels
 from .emit import constant, module_header, render_dispatch, render_module
 from .fingerprint import SYMPY_VERSION, content_hash
@@ -20,28 +21,42 @@ def _layout():
 def kernel_modules():
     """{module name: (title, kernels, constants)} of every module of kernels."""
     layout = _layout()
-    modules = {"kinematics": ("Kinematics and potential energy shared by every model form.",
-                              kernels.kinematics_kernels(), layout)}
+    modules = {
+        "kinematics": (
+            "Kinematics and potential energy shared by every model form.",
+            kernels.kinematics_kernels(),
+            layout,
+        )
+    }
     for w in ANGULAR_VELOCITY_MAPS:
         modules[kernels.platform_module(w)] = (
             f"The platform's terms with the {w!r} angular-velocity map.",
-            kernels.platform_kernels(w), {"ANGULAR_VELOCITY": w, **layout})
+            kernels.platform_kernels(w),
+            {"ANGULAR_VELOCITY": w, **layout},
+        )
     for j, w in kernels.FORMS:
         name = kernels.leg_module(j, w)
         if name not in modules:
             j, w = leg_form(j, w)
             modules[name] = (
-                f"One leg's terms, Jacobian variant {j}" + (f", angular-velocity map {w!r}." if w else "."),
-                kernels.leg_kernels(j, w), {"JACOBIAN": j, "ANGULAR_VELOCITY": w, **layout})
+                f"One leg's terms, Jacobian variant {j}"
+                + (f", angular-velocity map {w!r}." if w else "."),
+                kernels.leg_kernels(j, w),
+                {"JACOBIAN": j, "ANGULAR_VELOCITY": w, **layout},
+            )
     return modules
 
 
 def vocabulary():
     """The model options by name, with what each means: exported in dispatch.py."""
     return {
-        "JACOBIAN_VARIANTS": {name: {"doc": v.doc, "uses_angular_velocity_map": v.uses_angular_velocity_map}
-                              for name, v in JACOBIAN_VARIANTS.items()},
-        "ANGULAR_VELOCITY_MAPS": {name: f.__doc__.split("\n")[0] for name, f in ANGULAR_VELOCITY_MAPS.items()},
+        "JACOBIAN_VARIANTS": {
+            name: {"doc": v.doc, "uses_angular_velocity_map": v.uses_angular_velocity_map}
+            for name, v in JACOBIAN_VARIANTS.items()
+        },
+        "ANGULAR_VELOCITY_MAPS": {
+            name: f.__doc__.split("\n")[0] for name, f in ANGULAR_VELOCITY_MAPS.items()
+        },
         "FORMS": kernels.FORMS,
     }
 
@@ -51,34 +66,54 @@ def dispatch_module():
     modules = {}
     by_name = {}
     for j, w in kernels.FORMS:
-        for module, kernel_list in ((kernels.platform_module(w), kernels.platform_kernels(w)),
-                                    (kernels.leg_module(j, w), kernels.leg_kernels(j, w))):
+        for module, kernel_list in (
+            (kernels.platform_module(w), kernels.platform_kernels(w)),
+            (kernels.leg_module(j, w), kernels.leg_kernels(j, w)),
+        ):
             modules[module] = None
             for kernel in kernel_list:
                 by_name.setdefault(kernel.name, []).append((module, kernel))
     names = tuple(sorted(modules))
     return render_dispatch(
-        "The kernels of the model form given by its token (FORM_TOKENS); the model options by name.",
-        by_name, "from . import " + ", ".join(names), {**vocabulary(), "MODULES": names}, kernels.FORMS)
+        "The kernels of the model form given by its token (FORM_TOKENS); the model options by"
+        " name.",
+        by_name,
+        "from . import " + ", ".join(names),
+        {**vocabulary(), "MODULES": names},
+        kernels.FORMS,
+    )
 
 
 def init_module():
-    return "\n".join(module_header(
-        "Generated numba kernels of the Stewart platform (see derive/).\n\n"
-        "kinematics: pose vector, leg lengths, potential energy (every form);\n"
-        "platform_<map>: the platform's M, V_m, G for one angular-velocity map;\n"
-        "legs_<variant>[_<map>]: one leg's J, Jdot, M, V_m, G for one Jacobian variant;\n"
-        "dispatch: those kernels, selected by the index of a model form;\n"
-        "manifest: the content hash of every file, checked by the runtime before any kernel runs.",
-        imports=())) + "\n"
+    return (
+        "\n".join(
+            module_header(
+                "Generated numba kernels of the Stewart platform (see derive/).\n\n"
+                "kinematics: pose vector, leg lengths, potential energy (every form);\n"
+                "platform_<map>: the platform's M, V_m, G for one angular-velocity map;\n"
+                "legs_<variant>[_<map>]: one leg's J, Jdot, M, V_m, G for one Jacobian variant;\n"
+                "dispatch: those kernels, selected by the index of a model form;\n"
+                "manifest: the content hash of every file, checked by the runtime before any "
+                "kernel runs.",
+                imports=(),
+            )
+        )
+        + "\n"
+    )
 
 
 def manifest_module(files):
     """The SHA-256 of every other generated file, and the versions they come from."""
-    lines = module_header("Content hashes of the generated files: the runtime refuses any file that "
-                          "differs.", imports=())
-    lines += [f'SYMPY_VERSION = "{SYMPY_VERSION}"',
-              constant("FILES", {name: content_hash(text.encode()) for name, text in sorted(files.items())})]
+    lines = module_header(
+        "Content hashes of the generated files: the runtime refuses any file that differs.",
+        imports=(),
+    )
+    lines += [
+        f'SYMPY_VERSION = "{SYMPY_VERSION}"',
+        constant(
+            "FILES", {name: content_hash(text.encode()) for name, text in sorted(files.items())}
+        ),
+    ]
     return "\n".join(lines) + "\n"
 
 

@@ -3,6 +3,7 @@
 Every number of the paper's tables enters as one of these symbols, so the generated
 functions take it as an argument and changing it needs no re-derivation.
 """
+
 import sympy as sp
 
 # Pose X = [Px, Py, Pz, alpha, beta, gamma] and its rate Xd (Euler-angle rates), derivation §1.
@@ -28,7 +29,10 @@ LEG_PARAMETERS = (S0, S1, S2, Q0, Q1)
 
 # The generated code evaluates sin and cos of the angles once per pose, not per leg.
 SIN_COS = {
-    sp.sin(alpha): sp.Symbol("sa", real=True), sp.cos(alpha): sp.Symbol("ca", real=True),
-    sp.sin(beta): sp.Symbol("sb", real=True), sp.cos(beta): sp.Symbol("cb", real=True),
-    sp.sin(gamma): sp.Symbol("sg", real=True), sp.cos(gamma): sp.Symbol("cg", real=True),
+    sp.sin(alpha): sp.Symbol("sa", real=True),
+    sp.cos(alpha): sp.Symbol("ca", real=True),
+    sp.sin(beta): sp.Symbol("sb", real=True),
+    sp.cos(beta): sp.Symbol("cb", real=True),
+    sp.sin(gamma): sp.Symbol("sg", real=True),
+    sp.cos(gamma): sp.Symbol("cg", real=True),
 }

@@ -2,7 +2,6 @@ import pytest
 
 from stewart_sim import Model
 from stewart_sim.presets import paper
-
 from support import ALL_MODELS
 
 

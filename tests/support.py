@@ -3,6 +3,7 @@
 Random states come from ``stewart_sim.model.sampling`` (poses within +-20 mm and +-10 deg of home,
 rates within +-0.05 m/s and +-0.5 rad/s, uniform, seeded).
 """
+
 import numpy as np
 
 from stewart_sim.model.kernels import FORMS

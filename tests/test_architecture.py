@@ -2,6 +2,7 @@
 (import-linter: layers, no cycles, nothing below the app imports files or figures, no sympy in
 the runtime), imports inside functions only for optional dependencies (and saying so), every
 public module with ``__all__``, and one error family."""
+
 import ast
 import importlib
 import inspect
@@ -17,7 +18,16 @@ from stewart_sim.core import errors
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "stewart_sim"
-OPTIONAL = {"control", "distributed", "dask", "mujoco", "matplotlib", "mpl_toolkits", "IPython", "fcntl"}
+OPTIONAL = {
+    "control",
+    "distributed",
+    "dask",
+    "mujoco",
+    "matplotlib",
+    "mpl_toolkits",
+    "IPython",
+    "fcntl",
+}
 """The only modules a function may import: optional dependencies (extras) and platform modules."""
 
 
@@ -37,9 +47,17 @@ def test_import_contracts_hold():
     only the layers below it, no module imports its siblings in a circle (imports inside
     functions counted), nothing below the app imports app, io, viz or matplotlib, the runtime
     never imports sympy."""
-    code = "import sys; from importlinter.cli import lint_imports_command; sys.exit(lint_imports_command())"
-    done = subprocess.run([sys.executable, "-c", code, "--no-cache"], cwd=ROOT, capture_output=True, text=True,
-                          timeout=300)
+    code = (
+        "import sys; from importlinter.cli import lint_imports_command; "
+        "sys.exit(lint_imports_command())"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code, "--no-cache"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-2000:]
     assert "0 broken" in done.stdout
 
@@ -48,7 +66,7 @@ def test_imports_inside_functions_are_optional_dependencies_that_say_so():
     """An import inside a function is only of an optional dependency (OPTIONAL), and its line
     says so with a comment ("optional")."""
     found = []
-    for name, path in _modules():
+    for _name, path in _modules():
         lines = path.read_text(encoding="utf-8").split("\n")
         for node in ast.walk(ast.parse("\n".join(lines))):
             if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
@@ -63,7 +81,10 @@ def test_imports_inside_functions_are_optional_dependencies_that_say_so():
                 line = lines[sub.lineno - 1]
                 if not roots <= OPTIONAL or "optional" not in line:
                     found.append(f"{path.relative_to(ROOT)}:{sub.lineno}: {line.strip()}")
-    assert not found, "imports inside functions that are not optional dependencies saying so:\n" + "\n".join(found)
+    assert not found, (
+        "imports inside functions that are not optional dependencies saying so:\n"
+        + "\n".join(found)
+    )
 
 
 def test_every_public_module_has_all():
@@ -72,11 +93,12 @@ def test_every_public_module_has_all():
     missing, wrong = [], []
     for name, path in _modules():
         if name.endswith("__main__") or name == "stewart_sim":
-            continue                                   # the top level's lazy names: checked below
+            continue  # the top level's lazy names: checked below
         module = importlib.import_module(name)
         exported = getattr(module, "__all__", None)
-        hands_on = path.name == "__init__.py" and any(not k.startswith("_") and not inspect.ismodule(v)
-                                                      for k, v in vars(module).items())
+        hands_on = path.name == "__init__.py" and any(
+            not k.startswith("_") and not inspect.ismodule(v) for k, v in vars(module).items()
+        )
         if exported is None and (path.name != "__init__.py" or hands_on):
             missing.append(name)
         wrong += [f"{name}.{item}" for item in exported or () if not hasattr(module, item)]
@@ -90,32 +112,63 @@ def test_the_top_level_surface_resolves():
     points, the errors, the layers)."""
     for name in stewart_sim.__all__:
         assert getattr(stewart_sim, name) is not None, name
-    for name in ("Model", "Params", "Machine", "SimulationResult", "Start", "RunOptions", "simulate_many",
-                 "track_many", "LegLoop", "ComputedTorque", "UserController", "SumOfSines", "linearize_machine",
-                 "constant_orientation", "sizing_report", "identify", "StewartError", "SimulationError"):
+    for name in (
+        "Model",
+        "Params",
+        "Machine",
+        "SimulationResult",
+        "Start",
+        "RunOptions",
+        "simulate_many",
+        "track_many",
+        "LegLoop",
+        "ComputedTorque",
+        "UserController",
+        "SumOfSines",
+        "linearize_machine",
+        "constant_orientation",
+        "sizing_report",
+        "identify",
+        "StewartError",
+        "SimulationError",
+    ):
         assert name in stewart_sim.__all__, name
 
 
 def test_one_error_family():
     """Every error class the runtime defines derives from StewartError and keeps its standard
     base; ArgumentError carries the argument."""
-    for cls, standard in ((errors.ArgumentError, ValueError), (errors.ConfigError, ValueError),
-                          (errors.SimulationError, FloatingPointError), (errors.NonFiniteError, FloatingPointError),
-                          (errors.StaleGeneratedCode, RuntimeError)):
+    for cls, standard in (
+        (errors.ArgumentError, ValueError),
+        (errors.ConfigError, ValueError),
+        (errors.SimulationError, FloatingPointError),
+        (errors.NonFiniteError, FloatingPointError),
+        (errors.StaleGeneratedCode, RuntimeError),
+    ):
         assert issubclass(cls, errors.StewartError) and issubclass(cls, standard), cls
     assert errors.ArgumentError("Params.platform_mass", "m").field == "platform_mass"
     defined = []
     for name, _ in _modules():
         module = importlib.import_module(name)
         for _, obj in inspect.getmembers(module, inspect.isclass):
-            if issubclass(obj, BaseException) and obj.__module__ == module.__name__ and not obj.__name__.startswith("_"):
+            if (
+                issubclass(obj, BaseException)
+                and obj.__module__ == module.__name__
+                and not obj.__name__.startswith("_")
+            ):
                 defined.append(obj)
     outside = [c.__qualname__ for c in defined if not issubclass(c, errors.StewartError)]
     assert not outside, f"public exception classes outside the StewartError family: {outside}"
 
 
-@pytest.mark.parametrize("module", [m.name for m in pkgutil.iter_modules(stewart_sim.__path__) if m.ispkg
-                                    and m.name not in ("derive", "generated", "examples")])
+@pytest.mark.parametrize(
+    "module",
+    [
+        m.name
+        for m in pkgutil.iter_modules(stewart_sim.__path__)
+        if m.ispkg and m.name not in ("derive", "generated", "examples")
+    ],
+)
 def test_each_layer_is_a_folder_with_a_docstring(module):
     """Each layer is a subpackage whose __init__ says what it holds."""
     package = importlib.import_module(f"stewart_sim.{module}")

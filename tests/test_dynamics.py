@@ -1,6 +1,7 @@
 """Lagrange's equations (derivation §6) for every form (A/B x exact/paper) and leg model:
 M symmetric positive definite, Mdot - 2 V_m skew-symmetric, V_m Xd from the energy,
 G = dP/dX where it must be, and inverse dynamics undoing forward dynamics."""
+
 import numpy as np
 import pytest
 
@@ -48,12 +49,20 @@ def energy_coriolis(m, x, xd, e=1e-2, h=1e-5, hx=1e-6):
     eye = np.eye(6)
 
     def momentum(xx):
-        return np.array([(kinetic(m, xx, xd + e * eye[k]) - kinetic(m, xx, xd - e * eye[k])) / (2 * e)
-                         for k in range(6)])
+        return np.array(
+            [
+                (kinetic(m, xx, xd + e * eye[k]) - kinetic(m, xx, xd - e * eye[k])) / (2 * e)
+                for k in range(6)
+            ]
+        )
 
     dpdt = (momentum(x + h * xd) - momentum(x - h * xd)) / (2 * h)
-    dKdx = np.array([(kinetic(m, x + hx * eye[k], xd) - kinetic(m, x - hx * eye[k], xd)) / (2 * hx)
-                     for k in range(6)])
+    dKdx = np.array(
+        [
+            (kinetic(m, x + hx * eye[k], xd) - kinetic(m, x - hx * eye[k], xd)) / (2 * hx)
+            for k in range(6)
+        ]
+    )
     return dpdt - dKdx
 
 
@@ -82,11 +91,15 @@ def test_kinetic_energy_is_half_xd_M_xd(models, states, key):
 def test_mdot_minus_2_coriolis_is_skew(models, states, key):
     m = models[key]
     for x, xd in states:
-        Mdot = (m.mass_matrix(x + MDOT_STEP * xd) - m.mass_matrix(x - MDOT_STEP * xd)) / (2 * MDOT_STEP)
+        Mdot = (m.mass_matrix(x + MDOT_STEP * xd) - m.mass_matrix(x - MDOT_STEP * xd)) / (
+            2 * MDOT_STEP
+        )
         V = m.coriolis_matrix(x, xd)
         S = Mdot - 2 * V
         tol = SKEW_RTOL * np.max(np.abs(m.mass_matrix(x))) * np.max(np.abs(xd))
-        assert np.max(np.abs(S + S.T)) < tol, f"|S + S^T| = {np.max(np.abs(S + S.T)):.3g}, tolerance {tol:.3g}"
+        assert np.max(np.abs(S + S.T)) < tol, (
+            f"|S + S^T| = {np.max(np.abs(S + S.T)):.3g}, tolerance {tol:.3g}"
+        )
         # Not trivially so: V_m itself is far from zero and not skew.
         assert np.max(np.abs(V)) > 1e3 * tol
 
@@ -106,7 +119,9 @@ def test_coriolis_vector_from_energy(models, states, key):
         c = m.coriolis_vector(x, xd)
         c_fd = energy_coriolis(m, x, xd)
         err = rel_err(c, c_fd)
-        assert err < ENERGY_CORIOLIS_RTOL, f"|c - c_FD| / |c_FD| = {err:.3g} (tolerance {ENERGY_CORIOLIS_RTOL})"
+        assert err < ENERGY_CORIOLIS_RTOL, (
+            f"|c - c_FD| / |c_FD| = {err:.3g} (tolerance {ENERGY_CORIOLIS_RTOL})"
+        )
 
 
 def test_coriolis_is_quadratic_in_velocity(models, states):
@@ -114,11 +129,17 @@ def test_coriolis_is_quadratic_in_velocity(models, states):
     for key in [("A", "exact", "lumped"), ("B", "paper", "two_mass")]:
         m = models[key]
         for x, xd in states[:3]:
-            np.testing.assert_allclose(m.coriolis_vector(x, -3.0 * xd), 9.0 * m.coriolis_vector(x, xd),
-                                       rtol=1e-12, atol=1e-12 * np.max(np.abs(m.coriolis_vector(x, xd))))
+            np.testing.assert_allclose(
+                m.coriolis_vector(x, -3.0 * xd),
+                9.0 * m.coriolis_vector(x, xd),
+                rtol=1e-12,
+                atol=1e-12 * np.max(np.abs(m.coriolis_vector(x, xd))),
+            )
 
 
-GRADIENT_FORMS = [k for k in ALL_MODELS if k[:2] in (("A", "exact"), ("A", "paper"), ("B", "exact"))]
+GRADIENT_FORMS = [
+    k for k in ALL_MODELS if k[:2] in (("A", "exact"), ("A", "paper"), ("B", "exact"))
+]
 
 
 @pytest.mark.parametrize("key", GRADIENT_FORMS, ids=model_id)
@@ -126,23 +147,40 @@ def test_gravity_is_gradient_of_potential(models, states, key):
     m = models[key]
     eye = np.eye(6)
     for x, _ in states:
-        grad = np.array([(potential(m, x + GRADIENT_STEP * eye[k]) - potential(m, x - GRADIENT_STEP * eye[k]))
-                         / (2 * GRADIENT_STEP) for k in range(6)])
+        grad = np.array(
+            [
+                (
+                    potential(m, x + GRADIENT_STEP * eye[k])
+                    - potential(m, x - GRADIENT_STEP * eye[k])
+                )
+                / (2 * GRADIENT_STEP)
+                for k in range(6)
+            ]
+        )
         err = rel_err(m.gravity(x), grad)
         assert err < GRADIENT_RTOL, f"|G - dP/dX| / |dP/dX| = {err:.3g} (tolerance {GRADIENT_RTOL})"
 
 
 @pytest.mark.parametrize("legs", ["lumped", "two_mass"])
 def test_gravity_B_paper_is_not_gradient(models, states, legs):
-    """derivation §5: in variant B with E_paper the leg gravity terms are formed with the map, which is not
+    """derivation §5: in variant B with E_paper the leg gravity terms are formed with the map,
+    which is not
     the derivative of any position, so G is not dP/dX.  Assert the angular rows of G differ from
     the gradient by more than 1e-3 of their size at some random pose (A's G is within 1e-7)."""
     m = models[("B", "paper", legs)]
     eye = np.eye(6)
     worst = 0.0
     for x, _ in states:
-        grad = np.array([(potential(m, x + GRADIENT_STEP * eye[k]) - potential(m, x - GRADIENT_STEP * eye[k]))
-                         / (2 * GRADIENT_STEP) for k in range(6)])
+        grad = np.array(
+            [
+                (
+                    potential(m, x + GRADIENT_STEP * eye[k])
+                    - potential(m, x - GRADIENT_STEP * eye[k])
+                )
+                / (2 * GRADIENT_STEP)
+                for k in range(6)
+            ]
+        )
         worst = max(worst, rel_err(m.gravity(x)[3:], grad[3:]))
     assert worst > 1e-3
 
@@ -160,7 +198,8 @@ def test_inverse_dynamics_recovers_forces(models, states, key):
 
 @pytest.mark.parametrize("key", ALL_MODELS, ids=model_id)
 def test_forward_dynamics_satisfies_equation_of_motion(models, states, key):
-    """M xdd + V_m xd + G = J^T F with xdd from forward_dynamics (1e-10 relative to |J^T F| + |G|)."""
+    """M xdd + V_m xd + G = J^T F with xdd from forward_dynamics (1e-10 relative to |J^T F| +
+    |G|)."""
     m = models[key]
     rng = np.random.default_rng(12)
     for x, xd in states:

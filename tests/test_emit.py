@@ -1,5 +1,6 @@
 """The printer and emitter on toy kernels: a change there is caught here in seconds, not by the
 one-minute re-derivation of test_generated."""
+
 import math
 import types
 
@@ -15,8 +16,13 @@ a, b, c = sp.symbols("a b c", real=True)
 ROW = Argument("i", "int", "the row")
 INPUT = Argument("v", "(2,)", "toy input [a, b]", (a, b))
 PER_ROW = Argument("w", "(3, 1)", "toy per-row input [c]", (c,), row=ROW)
-ANGLE = Argument("s", "(2,)", "[sin a, cos a]", (sp.Symbol("sa"), sp.Symbol("ca")),
-                 substitutions=((sp.sin(a), sp.Symbol("sa")), (sp.cos(a), sp.Symbol("ca"))))
+ANGLE = Argument(
+    "s",
+    "(2,)",
+    "[sin a, cos a]",
+    (sp.Symbol("sa"), sp.Symbol("ca")),
+    substitutions=((sp.sin(a), sp.Symbol("sa")), (sp.cos(a), sp.Symbol("ca"))),
+)
 OUT = Argument("out", "(3,)", "toy output")
 SYM = Argument("S", "(2, 2)", "toy symmetric output")
 
@@ -25,11 +31,21 @@ def printed(expr):
     return emit.KernelPrinter({"fully_qualified_modules": True}).doprint(expr)
 
 
-@pytest.mark.parametrize("expr, text", [
-    (a**2, "(a*a)"), (a**4, "(a*a*a*a)"), (a**7, "(a**7)"), (1 / a, "(1.0/(a))"), (a**-2, "(1.0/(a*a))"),
-    (sp.sqrt(a), "np.sqrt(a)"), (a**sp.Rational(-1, 2), "(1.0/np.sqrt(a))"),
-    (a**sp.Rational(3, 2), "(np.sqrt(a)**3)"), (sp.Rational(1, 4) * a, "(0.25)*a"), (sp.Integer(3) + a, "a + 3.0"),
-])
+@pytest.mark.parametrize(
+    "expr, text",
+    [
+        (a**2, "(a*a)"),
+        (a**4, "(a*a*a*a)"),
+        (a**7, "(a**7)"),
+        (1 / a, "(1.0/(a))"),
+        (a**-2, "(1.0/(a*a))"),
+        (sp.sqrt(a), "np.sqrt(a)"),
+        (a ** sp.Rational(-1, 2), "(1.0/np.sqrt(a))"),
+        (a ** sp.Rational(3, 2), "(np.sqrt(a)**3)"),
+        (sp.Rational(1, 4) * a, "(0.25)*a"),
+        (sp.Integer(3) + a, "a + 3.0"),
+    ],
+)
 def test_printer(expr, text):
     assert printed(expr) == text
 
@@ -39,7 +55,10 @@ def test_wrap_keeps_width_and_parentheses():
     lines = emit.wrap(line, "    ", width=60)
     assert len(lines) > 1 and all(len(x) <= 60 for x in lines)
     assert lines[0].startswith("    t1 = (") and lines[-1].endswith(")")
-    assert "".join(x.strip() for x in lines).replace(" ", "") == line.replace("t1 = ", "t1=(").replace(" ", "") + ")"
+    assert (
+        "".join(x.strip() for x in lines).replace(" ", "")
+        == line.replace("t1 = ", "t1=(").replace(" ", "") + ")"
+    )
     assert emit.wrap("x = 1", "    ") == ["    x = 1"]
 
 
@@ -80,14 +99,21 @@ def test_toy_kernel_compiles_and_computes():
     w = np.array([[0.5], [2.0], [-1.0]])
     out, S = np.array([10.0, 20.0, 30.0]), np.zeros((2, 2))
     toy(np.array([va, vb]), w, np.array([math.sin(va), math.cos(va)]), 1, out, S)
-    np.testing.assert_allclose(out, [va * vb + math.sin(va) ** 2, 20.0 + 2.0 * math.cos(va), 30.0], rtol=1e-15)
+    np.testing.assert_allclose(
+        out, [va * vb + math.sin(va) ** 2, 20.0 + 2.0 * math.cos(va), 30.0], rtol=1e-15
+    )
     np.testing.assert_allclose(S, [[va, vb * 2.0], [vb * 2.0, va + 2.0]], rtol=1e-15)
 
 
 def test_docstring_lists_every_argument():
     source, _ = emit.render_kernel(toy_kernel())
-    for line in ("v: (2,), in; toy input [a, b]", "w: (3, 1), in; toy per-row input [c]", "i: int, in; the row",
-                 "out: (3,), written; toy output", "S: (2, 2), written; toy symmetric output"):
+    for line in (
+        "v: (2,), in; toy input [a, b]",
+        "w: (3, 1), in; toy per-row input [c]",
+        "i: int, in; the row",
+        "out: (3,), written; toy output",
+        "S: (2, 2), written; toy symmetric output",
+    ):
         assert line in source, line
 
 
@@ -104,7 +130,9 @@ def test_unknown_symbol_names_the_kernel():
 
 def test_targets_and_written_arguments_are_typed():
     k = toy_kernel()
-    assert str(OUT[ROW]) == "out[i]" and str(SYM[0, 1]) == "S[0, 1]" and isinstance(SYM[1, 0], Target)
+    assert (
+        str(OUT[ROW]) == "out[i]" and str(SYM[0, 1]) == "S[0, 1]" and isinstance(SYM[1, 0], Target)
+    )
     assert k.written == {OUT: "=", SYM: "="} and k.inputs == (INPUT, PER_ROW, ANGLE, ROW)
     assert PER_ROW.element(0) == "w[i, 0]" and INPUT.sources() == {a: "v[0]", b: "v[1]"}
 
@@ -114,8 +142,13 @@ def test_dispatch_calls_each_forms_module():
     from Python with the index or the token, and from compiled code with the token, each form
     compiled apart (its own specialization, containing that form's kernel only)."""
     kernel = Kernel("f", "Doc.", (INPUT, OUT))
-    source = emit.render_dispatch("Toy dispatch.", {"f": [("m0", kernel), ("m1", kernel)]},
-                                  "from toy import m0, m1", {"FORMS": ("x", "y")}, ("x", "y"))
+    source = emit.render_dispatch(
+        "Toy dispatch.",
+        {"f": [("m0", kernel), ("m1", kernel)]},
+        "from toy import m0, m1",
+        {"FORMS": ("x", "y")},
+        ("x", "y"),
+    )
     assert "DERIVATION_HASH" in source and "FORMS = ('x', 'y')" in source
     body = source.split("from toy import m0, m1", 1)[1]
 
@@ -130,9 +163,16 @@ def test_dispatch_calls_each_forms_module():
     m0, m1 = types.ModuleType("m0"), types.ModuleType("m1")
     m0.f, m1.f = first, second
     namespace = {"m0": m0, "m1": m1}
-    exec("from typing import NamedTuple\nfrom numba.core import types\nfrom numba.core.errors import TypingError\n"
-         "from numba.extending import overload", namespace)              # the module's own imports
-    assert all(line in source for line in ("from typing import NamedTuple", "from numba.extending import overload"))
+    exec(
+        "from typing import NamedTuple\nfrom numba.core import types\nfrom numba.core.errors "
+        "import TypingError\n"
+        "from numba.extending import overload",
+        namespace,
+    )  # the module's own imports
+    assert all(
+        line in source
+        for line in ("from typing import NamedTuple", "from numba.extending import overload")
+    )
     exec(compile(body, "<dispatch>", "exec"), namespace)
     tokens = namespace["FORM_TOKENS"]
     assert [type(t).__name__ for t in tokens] == ["Form0", "Form1"]
@@ -150,4 +190,4 @@ def test_dispatch_calls_each_forms_module():
         out = np.zeros(1)
         call(token, np.zeros(2), out)
         assert out[0] == expected
-    assert len(call.signatures) == 2                     # one specialization per form
+    assert len(call.signatures) == 2  # one specialization per form

@@ -1,5 +1,6 @@
 """Energy along RK4 trajectories (derivation §5-6): conservation with F = 0, the power balance
 d(K + P)/dt = F . ldot under constant leg forces, and the forces that hold the platform at home."""
+
 import numpy as np
 import pytest
 
@@ -22,7 +23,9 @@ SIMPSON_RTOL = 1e-8
 HOLD_ATOL = 1e-9
 
 CONSERVATIVE_FORMS = [k for k in ALL_MODELS if k[:2] in (("A", "exact"), ("A", "paper"))]
-EXACT_JACOBIAN_FORMS = [k for k in ALL_MODELS if k[:2] in (("A", "exact"), ("A", "paper"), ("B", "exact"))]
+EXACT_JACOBIAN_FORMS = [
+    k for k in ALL_MODELS if k[:2] in (("A", "exact"), ("A", "paper"), ("B", "exact"))
+]
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +42,7 @@ def holding_forces(m, x):
 
 
 def energies(m, xs, xds):
-    KP = np.array([m.energy(x, xd) for x, xd in zip(xs, xds)])
+    KP = np.array([m.energy(x, xd) for x, xd in zip(xs, xds, strict=True)])
     return KP[:, 0], KP[:, 0] + KP[:, 1]
 
 
@@ -61,7 +64,8 @@ def test_energy_conserved_without_forces(models, start, key, moving):
 
 @pytest.mark.parametrize("legs", ["lumped", "two_mass"])
 def test_energy_not_conserved_B_paper(models, start, legs):
-    """derivation §5: with E_paper, variant B's leg gravity is not a gradient, so K + P drifts: more than
+    """derivation §5: with E_paper, variant B's leg gravity is not a gradient, so K + P drifts:
+    more than
     10x the conservation tolerance over the same free-fall run."""
     m = models[("B", "paper", legs)]
     x0, xd0 = start
@@ -85,7 +89,7 @@ def forced_runs(params, models, start):
         F = holding_forces(m, params.home_pose) + FORCE_OFFSET_N
         xs, xds = m.rk4(x0, xd0, F, DT, POWER_STEPS)
         K, E = energies(m, xs, xds)
-        power = np.array([F @ (m.jacobian(x) @ xd) for x, xd in zip(xs, xds)])
+        power = np.array([F @ (m.jacobian(x) @ xd) for x, xd in zip(xs, xds, strict=True)])
         runs[key] = dict(F=F, xs=xs, xds=xds, K=K, E=E, power=power)
     return runs
 
@@ -96,11 +100,15 @@ def test_power_balance_under_constant_forces(forced_runs, key):
     E, power = r["E"], r["power"]
     dE = (E[2:] - E[:-2]) / (2 * DT)
     err = np.max(np.abs(dE - power[1:-1]))
-    assert np.max(np.abs(power)) > 0.1          # the forces do real work (W)
+    assert np.max(np.abs(power)) > 0.1  # the forces do real work (W)
     power_dd = (power[2:] - 2 * power[1:-1] + power[:-2]) / DT**2
-    tol = POWER_TRUNCATION_SAFETY * DT**2 / 6 * np.max(np.abs(power_dd)) + 1e-9 * np.max(np.abs(power))
-    assert err < tol, f"{err:.3g} W, tolerance {tol:.3g} W (max power {np.max(np.abs(power)):.3g} W)"
-    assert tol < 1e-4 * np.max(np.abs(power))   # and the tolerance itself is small
+    tol = POWER_TRUNCATION_SAFETY * DT**2 / 6 * np.max(np.abs(power_dd)) + 1e-9 * np.max(
+        np.abs(power)
+    )
+    assert err < tol, (
+        f"{err:.3g} W, tolerance {tol:.3g} W (max power {np.max(np.abs(power)):.3g} W)"
+    )
+    assert tol < 1e-4 * np.max(np.abs(power))  # and the tolerance itself is small
     simpson = (power[2:] + 4 * power[1:-1] + power[:-2]) / 6
     err = np.max(np.abs(dE - simpson))
     assert err < SIMPSON_RTOL * np.max(np.abs(power)), f"Simpson: {err:.3g} W"

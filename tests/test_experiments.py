@@ -1,5 +1,6 @@
 """The paper's experiments (derivation §9) on the whole machine; static electrical, 0.5 ms steps
 for speed (the dynamic model at 10 us is exercised by the benchmarks and the CLI run)."""
+
 import numpy as np
 import pytest
 
@@ -23,7 +24,9 @@ def test_exact_map_makes_sim_a_and_sim_b_one_model(paper_runs, number):
     """With the exact map the two Jacobians give the same run to rounding (1e-12 m, 1e-12 rad):
     variant B against the paper runs' "exact" (variant A with the exact map)."""
     a = paper_runs[number].results["exact"]
-    b = run_experiment(number, dt=DT, electrical="static", simulations={"B": ("B", "exact")}).results["B"]
+    b = run_experiment(
+        number, dt=DT, electrical="static", simulations={"B": ("B", "exact")}
+    ).results["B"]
     assert paper.SIMULATIONS["exact"] == ("A", "exact") and np.array_equal(a.t, b.t)
     assert np.abs(a.leg_lengths_integrated - b.leg_lengths_integrated).max() < 1e-12
     assert np.abs(a.x - b.x).max() < 1e-12
@@ -70,7 +73,7 @@ def test_legs_track_their_references(paper_runs):
     for run in paper_runs.values():
         res = run.results["Sim-A"]
         assert cost(res.leg_lengths_integrated, run.reference) < 6.0
-        assert np.mean(np.abs(res.voltage) >= 0.999 * LegLoop().voltage_limit) < 0.1     # 60 V
+        assert np.mean(np.abs(res.voltage) >= 0.999 * LegLoop().voltage_limit) < 0.1  # 60 V
 
 
 def test_cost_function():
@@ -79,17 +82,20 @@ def test_cost_function():
     b = a + 1e-3
     b[0, 0] += 2e-3
     assert cost(a, a) == 0.0
-    assert cost(a, b) == pytest.approx((4 * 6 * 1.0 + 2.0) / 4)   # 6 legs x 1 mm, plus 2 mm once
+    assert cost(a, b) == pytest.approx((4 * 6 * 1.0 + 2.0) / 4)  # 6 legs x 1 mm, plus 2 mm once
     with pytest.raises(ArgumentError, match="shape"):
         cost(a, b[:3])
     with pytest.raises(ArgumentError, match="shape"):
-        cost(a[:0], b[:0])           # no samples: an error, not nan
+        cost(a[:0], b[:0])  # no samples: an error, not nan
 
 
 def test_cost_table_rows(paper_runs):
     rows = cost_table(paper_runs.values(), simulations=COMPARED)
     assert [(n, c) for n, c, _ in rows[:3]] == [
-        (1, "Sim-A vs reference"), (1, "Sim-B vs reference"), (1, "Sim-A vs Sim-B")]
+        (1, "Sim-A vs reference"),
+        (1, "Sim-B vs reference"),
+        (1, "Sim-A vs Sim-B"),
+    ]
     assert len(rows) == 9 and all(e >= 0 for *_, e in rows)
 
 
@@ -100,8 +106,9 @@ def test_cost_table_of_any_simulations(paper_runs):
     assert len(rows) == 3 * (3 + 3)
     run = paper_runs[3]
     values = {c: e for n, c, e in rows if n == 3}
-    assert values["Sim-B vs exact"] == cost(run.results["Sim-B"].leg_lengths_integrated,
-                                            run.results["exact"].leg_lengths_integrated)
+    assert values["Sim-B vs exact"] == cost(
+        run.results["Sim-B"].leg_lengths_integrated, run.results["exact"].leg_lengths_integrated
+    )
     table = format_cost_table(rows, reference_columns={"other": {3: 1.25}})
     assert "exact vs reference" in table and "Sim-A vs exact" in table and "1.2500" in table
 

@@ -2,6 +2,7 @@
 weighs what our machine weighs, holds still under our static holding forces, sags without them,
 and its platform accelerations agree with Model.forward_dynamics; masses and inertias outside
 MuJoCo's range (MJCF_LIMITS) are refused by name."""
+
 import dataclasses
 import xml.etree.ElementTree as ET
 
@@ -25,7 +26,8 @@ at home and three random states: measured 6.0e-4 / 4.9e-5 (two_mass: the soft co
 coupling and the 1 % of its mass on the cylinder and piston; up to 1.4e-2 at other states)."""
 CHAIN_TOLERANCE = 1e-4
 """m: largest gap between a piston tip and its T_i while holding; measured 7e-9 m (two_mass), 4e-7 m
-(lumped), 6e-5 m (massless: the soft connect's compliance grows as 1/mass of the 1.1e-5 kg piston)."""
+(lumped), 6e-5 m (massless: the soft connect's compliance grows as 1/mass of the 1.1e-5 kg
+piston)."""
 
 
 @pytest.fixture(scope="module", params=LEGS)
@@ -46,18 +48,24 @@ def test_file_loads_and_names(tmp_path, machine):
     xml = export.export_mjcf(model, path)
     assert path.read_text(encoding="utf-8") == xml
     mj_model = mujoco.MjModel.from_xml_path(str(path))
-    for name in ("base", "platform", *[f"leg{i}_{part}" for i in range(1, 7) for part in ("cylinder", "piston")]):
+    for name in (
+        "base",
+        "platform",
+        *[f"leg{i}_{part}" for i in range(1, 7) for part in ("cylinder", "piston")],
+    ):
         mj_model.body(name)
     for i in range(1, 7):
         assert mj_model.actuator(f"leg{i}_motor").trnid[0] == mj_model.joint(f"leg{i}_slide").id
-    assert [mj_model.actuator(i).name for i in range(mj_model.nu)] == [f"leg{i}_motor" for i in range(1, 7)]
+    assert [mj_model.actuator(i).name for i in range(mj_model.nu)] == [
+        f"leg{i}_motor" for i in range(1, 7)
+    ]
     assert mj_model.nkey == 1 and mj_model.opt.gravity[2] == -model.params.g
 
 
 def test_total_mass(machine):
     model, mj_model = machine
     extra = 0.0
-    if model.legs == "massless":                    # 12 leg bodies of EMPTY_BODY_MASS_RATIO * platform mass
+    if model.legs == "massless":  # 12 leg bodies of EMPTY_BODY_MASS_RATIO * platform mass
         extra = 12 * export.EMPTY_BODY_MASS_RATIO * model.params.platform_mass
     assert abs(mj_model.body_subtreemass[0] - (_ours_total_mass(model) + extra)) < 1e-9
 
@@ -68,9 +76,11 @@ def test_home_state_closes_the_chains(machine):
     mujoco.mj_resetDataKeyframe(mj_model, data, 0)
     qpos = data.qpos.copy()
     export.set_state(mj_model, data, model, model.params.home_pose, np.zeros(6))
-    assert np.allclose(data.qpos, qpos, atol=1e-12) and np.allclose(data.qpos, mj_model.qpos0, atol=1e-12)
+    assert np.allclose(data.qpos, qpos, atol=1e-12) and np.allclose(
+        data.qpos, mj_model.qpos0, atol=1e-12
+    )
     mujoco.mj_forward(mj_model, data)
-    assert np.abs(data.efc_pos[:data.ne]).max() < 1e-12
+    assert np.abs(data.efc_pos[: data.ne]).max() < 1e-12
 
 
 def _simulate(model, mj_model, ctrl, seconds=0.5, watch=True):
@@ -88,7 +98,9 @@ def _simulate(model, mj_model, ctrl, seconds=0.5, watch=True):
         mujoco.mj_step(mj_model, data)
         if watch:
             drift = max(drift, np.linalg.norm(data.qpos[:3] - home))
-            gap = max(gap, np.linalg.norm(data.site_xpos[tips] - data.site_xpos[joints], axis=1).max())
+            gap = max(
+                gap, np.linalg.norm(data.site_xpos[tips] - data.site_xpos[joints], axis=1).max()
+            )
     return data, drift, gap
 
 
@@ -110,8 +122,11 @@ def _states(model, n=4, seed=1):
     hold = model.inverse_dynamics(home, np.zeros(6), np.zeros(6))
     yield home, np.zeros(6), hold + rng.uniform(-2, 2, 6)
     for _ in range(n - 1):
-        yield (home + np.r_[rng.uniform(-0.02, 0.02, 3), rng.uniform(-0.1, 0.1, 3)],
-               np.r_[rng.uniform(-0.1, 0.1, 3), rng.uniform(-0.5, 0.5, 3)], hold + rng.uniform(-2, 2, 6))
+        yield (
+            home + np.r_[rng.uniform(-0.02, 0.02, 3), rng.uniform(-0.1, 0.1, 3)],
+            np.r_[rng.uniform(-0.1, 0.1, 3), rng.uniform(-0.5, 0.5, 3)],
+            hold + rng.uniform(-2, 2, 6),
+        )
 
 
 def test_accelerations_agree_with_forward_dynamics(machine):
@@ -123,12 +138,17 @@ def test_accelerations_agree_with_forward_dynamics(machine):
         export.set_state(mj_model, data, model, x, xd)
         data.ctrl[:] = forces
         mujoco.mj_forward(mj_model, data)
-        assert np.abs(data.efc_pos[:data.ne]).max() < 1e-12     # the state closes every chain ...
-        assert np.abs(data.efc_vel[:data.ne]).max() < 1e-12     # ... and moves along them
+        assert np.abs(data.efc_pos[: data.ne]).max() < 1e-12  # the state closes every chain ...
+        assert np.abs(data.efc_vel[: data.ne]).max() < 1e-12  # ... and moves along them
         ours = model.forward_dynamics(x, xd, forces)
         theirs = export.euler_accelerations(x, xd, data.qacc[:6])
-        worst = np.maximum(worst, [np.linalg.norm(theirs[:3] - ours[:3]) / np.linalg.norm(ours[:3]),
-                                   np.linalg.norm(theirs[3:] - ours[3:]) / np.linalg.norm(ours[3:])])
+        worst = np.maximum(
+            worst,
+            [
+                np.linalg.norm(theirs[:3] - ours[:3]) / np.linalg.norm(ours[:3]),
+                np.linalg.norm(theirs[3:] - ours[3:]) / np.linalg.norm(ours[3:]),
+            ],
+        )
     print(model.legs, "relative acceleration error (linear, angular):", worst)
     assert worst.max() < ACCELERATION_TOLERANCE[model.legs]
 
@@ -157,22 +177,30 @@ def test_mjcf_is_a_well_formed_element_tree():
     root = ET.fromstring(export.export_mjcf(model))
     assert root.tag == "mujoco" and root.get("model") == "stewart_platform"
     world = root.find("worldbody")
-    assert [b.get("name") for b in world.findall("body")] == ["platform", "base"] + \
-        [f"leg{i}_cylinder" for i in range(1, 7)]
+    assert [b.get("name") for b in world.findall("body")] == ["platform", "base"] + [
+        f"leg{i}_cylinder" for i in range(1, 7)
+    ]
     for i in range(1, 7):
         assert world.find(f"body[@name='leg{i}_cylinder']/body[@name='leg{i}_piston']") is not None
     assert len(root.findall("equality/connect")) == 6 and len(root.findall("actuator/motor")) == 6
     ctrl = np.array(root.find("keyframe/key").get("ctrl").split(), dtype=float)
-    np.testing.assert_array_equal(ctrl, model.inverse_dynamics(P.home_pose, np.zeros(6), np.zeros(6)))
+    np.testing.assert_array_equal(
+        ctrl, model.inverse_dynamics(P.home_pose, np.zeros(6), np.zeros(6))
+    )
     inertial = world.find("body[@name='platform']/inertial")
     assert float(inertial.get("mass")) == P.platform_mass
-    np.testing.assert_array_equal(np.array(inertial.get("diaginertia").split(), dtype=float), P.platform_inertia)
+    np.testing.assert_array_equal(
+        np.array(inertial.get("diaginertia").split(), dtype=float), P.platform_inertia
+    )
 
 
-@pytest.mark.parametrize("field, value", [
-    ("platform_mass", 2.0 * export.MJCF_LIMITS[1]),
-    ("platform_inertia", np.full(3, 2.0 * export.MJCF_LIMITS[1])),
-])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("platform_mass", 2.0 * export.MJCF_LIMITS[1]),
+        ("platform_inertia", np.full(3, 2.0 * export.MJCF_LIMITS[1])),
+    ],
+)
 def test_masses_and_inertias_outside_mujocos_range_are_refused_by_name(tmp_path, field, value):
     """Params allows them (up to 1e12), MuJoCo does not (MJCF_LIMITS): export_mjcf refuses with an
     ArgumentError naming the field, and writes no file.  (Below: Params' own 1e-12 is above
@@ -196,14 +224,19 @@ def test_non_rigid_inertia_is_refused_before_export():
 def test_masses_at_the_ends_of_the_range_load():
     """A platform of MJCF_LIMITS[1] kg and inertia (the largest accepted) exports and loads."""
     high = export.MJCF_LIMITS[1]
-    model = Model("A", "exact", "two_mass", params=dataclasses.replace(P, platform_mass=high,
-                                                                      platform_inertia=np.full(3, high)))
+    model = Model(
+        "A",
+        "exact",
+        "two_mass",
+        params=dataclasses.replace(P, platform_mass=high, platform_inertia=np.full(3, high)),
+    )
     mj_model = mujoco.MjModel.from_xml_string(export.export_mjcf(model))
     assert mj_model.body("platform").mass[0] == high
 
 
-@pytest.mark.parametrize("legs, fields", [("massless", {"platform_mass": 1e-7}),
-                                          ("two_mass", {"lower_leg_mass": 1e-12})])
+@pytest.mark.parametrize(
+    "legs, fields", [("massless", {"platform_mass": 1e-7}), ("two_mass", {"lower_leg_mass": 1e-12})]
+)
 def test_leg_bodies_below_mujocos_range_are_refused_or_load(legs, fields):
     """Params that Params and the MJCF_LIMITS check of the platform accept: either export_mjcf
     refuses them naming a Params field, or MuJoCo loads what it writes."""

@@ -7,6 +7,7 @@ second, smaller derivation in a subprocess under a fixed PYTHONHASHSEED other th
 process's (this one's is random unless PYTHONHASHSEED is set), started first so that it runs
 on the other core while this process derives.
 """
+
 import json
 import os
 import subprocess
@@ -72,13 +73,19 @@ def test_generated_matches_fresh_derivation_under_two_hash_seeds(monkeypatch):
     subprocess is started first and runs beside this process's derivation (one test, so that
     pytest-xdist keeps both on one worker)."""
     env = dict(os.environ, PYTHONHASHSEED=OTHER_SEED)
-    other = subprocess.Popen([sys.executable, "-c", SEED_CHECK, str(ROOT / "generated")], cwd=ROOT,
-                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    other = subprocess.Popen(
+        [sys.executable, "-c", SEED_CHECK, str(ROOT / "generated")],
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
-        monkeypatch.setattr(kernels, "leg_quantities",
-                            lambda j, w: cached_quantities("leg", j, w))
-        monkeypatch.setattr(kernels, "platform_quantities",
-                            lambda w: cached_quantities("platform", w))
+        monkeypatch.setattr(kernels, "leg_quantities", lambda j, w: cached_quantities("leg", j, w))
+        monkeypatch.setattr(
+            kernels, "platform_quantities", lambda w: cached_quantities("platform", w)
+        )
         files, _ = modules.derive_all()
         assert set(files) >= {"manifest.py", "dispatch.py", "kinematics.py"}
         differ = compare(files, ROOT / "generated")
@@ -90,10 +97,15 @@ def test_generated_matches_fresh_derivation_under_two_hash_seeds(monkeypatch):
             other.communicate()
     assert other.returncode == 0, err
     report = json.loads(out.strip().splitlines()[-1])
-    assert report["derived"] == ["__init__.py", "kinematics.py", "platform_exact.py",
-                                 "platform_paper.py"]
-    assert report["differ"] == [], \
+    assert report["derived"] == [
+        "__init__.py",
+        "kinematics.py",
+        "platform_exact.py",
+        "platform_paper.py",
+    ]
+    assert report["differ"] == [], (
         f"PYTHONHASHSEED={OTHER_SEED}: {report['differ']} differ from generated/"
+    )
 
 
 def parameters_by_name(p):
@@ -101,10 +113,18 @@ def parameters_by_name(p):
     here from their definitions (m1 at l1/2 from B_i, m2 at l - l2/2; derivation §11), not
     from the runtime's vectors, so that a runtime vector in the wrong order cannot pass."""
     m1, m2, l1, l2 = p.lower_leg_mass, p.upper_leg_mass, p.lower_leg_length, p.upper_leg_length
-    by_name = {"m_up": p.platform_mass, "I_x": p.platform_inertia[0], "I_y": p.platform_inertia[1],
-               "I_z": p.platform_inertia[2], "g": p.g,
-               "S0": m1 * (l1 / 2) ** 2 + m2 * (l2 / 2) ** 2, "S1": -m2 * l2 / 2, "S2": m2,
-               "Q0": m1 * l1 / 2 - m2 * l2 / 2, "Q1": m2}
+    by_name = {
+        "m_up": p.platform_mass,
+        "I_x": p.platform_inertia[0],
+        "I_y": p.platform_inertia[1],
+        "I_z": p.platform_inertia[2],
+        "g": p.g,
+        "S0": m1 * (l1 / 2) ** 2 + m2 * (l2 / 2) ** 2,
+        "S1": -m2 * l2 / 2,
+        "S2": m2,
+        "Q0": m1 * l1 / 2 - m2 * l2 / 2,
+        "Q1": m2,
+    }
     return {s: by_name[str(s)] for s in (*PLATFORM_PARAMETERS, *LEG_PARAMETERS)}
 
 
@@ -115,10 +135,12 @@ def test_runtime_parameter_vectors_follow_the_generated_names():
     expected = {str(s): v for s, v in parameters_by_name(p).items()}
     assert kinematics.PLATFORM_PARAMETERS == tuple(map(str, PLATFORM_PARAMETERS))
     assert kinematics.LEG_PARAMETERS == tuple(map(str, LEG_PARAMETERS))
-    np.testing.assert_allclose(p.platform_vector(), [expected[n] for n in kinematics.PLATFORM_PARAMETERS],
-                               rtol=1e-15)
-    np.testing.assert_allclose(p.leg_vector("two_mass"), [expected[n] for n in kinematics.LEG_PARAMETERS],
-                               rtol=1e-15)
+    np.testing.assert_allclose(
+        p.platform_vector(), [expected[n] for n in kinematics.PLATFORM_PARAMETERS], rtol=1e-15
+    )
+    np.testing.assert_allclose(
+        p.leg_vector("two_mass"), [expected[n] for n in kinematics.LEG_PARAMETERS], rtol=1e-15
+    )
 
 
 def christoffel_coriolis_matrix(M, values, digits=40, step="1e-15"):
@@ -139,8 +161,13 @@ def christoffel_coriolis_matrix(M, values, digits=40, step="1e-15"):
             return mpmath.matrix(f([at[s] + offset.get(s, 0) for s in symbols]))
 
         dM = [(M_at({xi: h}) - M_at({xi: -h})) / (2 * h) for xi in X]
-        V = [[sum((dM[i][k, j] + dM[j][k, i] - dM[k][i, j]) * at[Xd[i]] for i in range(6)) / 2
-              for j in range(6)] for k in range(6)]
+        V = [
+            [
+                sum((dM[i][k, j] + dM[j][k, i] - dM[k][i, j]) * at[Xd[i]] for i in range(6)) / 2
+                for j in range(6)
+            ]
+            for k in range(6)
+        ]
         return np.array(V, dtype=float), np.array(M_at({}).tolist(), dtype=float)
 
 
@@ -157,18 +184,24 @@ def test_christoffel_helper_is_lagrange_coriolis_matrix():
 
     M = sp.Matrix(6, 6, entry)
     M = M + M.T
-    values = (dict(zip(X, [0.01, -0.02, 0.25, 0.1, -0.15, 0.2], strict=True))
-              | dict(zip(Xd, [0.3, -0.1, 0.2, 0.5, -0.4, 0.1], strict=True)) | {a: 1.3, b: 0.7})
+    values = (
+        dict(zip(X, [0.01, -0.02, 0.25, 0.1, -0.15, 0.2], strict=True))
+        | dict(zip(Xd, [0.3, -0.1, 0.2, 0.5, -0.4, 0.1], strict=True))
+        | {a: 1.3, b: 0.7}
+    )
     values = {k: sp.Float(v, 40) for k, v in values.items()}
     exact = np.array(lagrange.coriolis_matrix(M).xreplace(values).evalf(40).tolist(), dtype=float)
     got, M_there = christoffel_coriolis_matrix(M, values)
     assert np.abs(got - exact).max() <= 1e-15 * np.abs(exact).max()
     assert np.abs(exact).max() > 0.1
-    np.testing.assert_allclose(M_there, np.array(M.xreplace(values).evalf(40).tolist(), dtype=float),
-                               rtol=1e-15)
+    np.testing.assert_allclose(
+        M_there, np.array(M.xreplace(values).evalf(40).tolist(), dtype=float), rtol=1e-15
+    )
 
 
-@pytest.mark.parametrize("jacobian,angular_velocity", [("A", "paper"), ("B", "paper"), ("B", "exact")])
+@pytest.mark.parametrize(
+    "jacobian,angular_velocity", [("A", "paper"), ("B", "paper"), ("B", "exact")]
+)
 def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
     """One leg's J, Jdot, M, V_m xd, V_m, G and the platform's M, V_m xd, G, evaluated by sympy
     (xreplace + evalf, 30 digits) from the unsimplified expressions, equal the generated
@@ -178,8 +211,13 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
     model = Model(jacobian, angular_velocity, "two_mass", params=params)
     [(x, xd)] = random_states(11, params.home_pose, 1)
     leg = 2
-    values = dict(zip(X, x)) | dict(zip(Xd, xd)) | dict(zip(B, params.base_joints[leg])) \
-        | dict(zip(GT, params.platform_joints[leg])) | parameters_by_name(params)
+    values = (
+        dict(zip(X, x, strict=True))
+        | dict(zip(Xd, xd, strict=True))
+        | dict(zip(B, params.base_joints[leg], strict=True))
+        | dict(zip(GT, params.platform_joints[leg], strict=True))
+        | parameters_by_name(params)
+    )
     values = {k: sp.Float(float(v), 30) for k, v in values.items()}
 
     evaluated = {}
@@ -200,21 +238,50 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
     l, J, jd = np.empty(6), np.zeros((6, 6)), np.empty(6)
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     b, gt = np.ascontiguousarray(params.base_joints), np.ascontiguousarray(params.platform_joints)
-    dispatch.leg_machine_terms(model.compiled.form, q, xd, b, gt, params.platform_vector(),
-                               params.leg_vector("two_mass"), leg, l, J, jd, M, c, G)
+    dispatch.leg_machine_terms(
+        model.compiled.form,
+        q,
+        xd,
+        b,
+        gt,
+        params.platform_vector(),
+        params.leg_vector("two_mass"),
+        leg,
+        l,
+        J,
+        jd,
+        M,
+        c,
+        G,
+    )
     M2, c2, G2 = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
-    dispatch.leg_terms(model.compiled.form, q, xd, b, gt, params.platform_vector(),
-                       params.leg_vector("two_mass"), leg, l, J, M2, c2, G2)
+    dispatch.leg_terms(
+        model.compiled.form,
+        q,
+        xd,
+        b,
+        gt,
+        params.platform_vector(),
+        params.leg_vector("two_mass"),
+        leg,
+        l,
+        J,
+        M2,
+        c2,
+        G2,
+    )
     V = np.zeros((6, 6))
-    dispatch.leg_coriolis_matrix(model.compiled.form, q, xd, b, gt, params.leg_vector("two_mass"),
-                                 leg, V)
+    dispatch.leg_coriolis_matrix(
+        model.compiled.form, q, xd, b, gt, params.leg_vector("two_mass"), leg, V
+    )
     Mp, cp, Gp = np.empty((6, 6)), np.empty(6), np.empty(6)
     dispatch.platform_terms(model.compiled.form, q, xd, params.platform_vector(), Mp, cp, Gp)
     Jdot_row = model.jacobian_dot(x, xd)[leg]
     V_christoffel, M_lambdified = christoffel_coriolis_matrix(sym_leg["M"], values)
     # the lambdified M of the Christoffel sum is the symbolic M (to double rounding)
-    np.testing.assert_allclose(M_lambdified, evaluate(sym_leg["M"]), rtol=1e-15,
-                               atol=1e-15 * np.abs(M_lambdified).max())
+    np.testing.assert_allclose(
+        M_lambdified, evaluate(sym_leg["M"]), rtol=1e-15, atol=1e-15 * np.abs(M_lambdified).max()
+    )
 
     checks = {
         "l": (l[leg], float(sp.N(sym_leg["l"].xreplace(values), 30))),
@@ -242,6 +309,7 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
 def test_check_lists_the_files_that_differ(tmp_path):
     """The comparison behind `make check-generated` names a changed, a missing and an extra file."""
     from stewart_sim.derive.__main__ import compare
+
     fresh = {p.name: p.read_text() for p in (ROOT / "generated").glob("*.py")}
     for name, text in fresh.items():
         (tmp_path / name).write_text(text)
@@ -258,12 +326,15 @@ def test_check_exits_non_zero_and_shows_the_diff(tmp_path, monkeypatch, capsys):
     checked-in files to keep this fast."""
     import stewart_sim.derive.__main__ as cli
     import stewart_sim.derive.modules as modules
+
     fresh = {p.name: p.read_text() for p in (ROOT / "generated").glob("*.py")}
     monkeypatch.setattr(modules, "derive_all", lambda: (fresh, {}))
     for name, text in fresh.items():
         (tmp_path / name).write_text(text)
     assert cli.main(["--check", "--out", str(tmp_path)]) == 0
-    (tmp_path / "dispatch.py").write_text(fresh["dispatch.py"].replace("index == 1:", "index == 9:", 1))
+    (tmp_path / "dispatch.py").write_text(
+        fresh["dispatch.py"].replace("index == 1:", "index == 9:", 1)
+    )
     assert cli.main(["--check", "--out", str(tmp_path)]) == 1
     err = capsys.readouterr().err
     assert "dispatch.py" in err and "make derive" in err

@@ -1,5 +1,6 @@
 """The runtime refuses generated code that is not what derive/ produces (derivation §12 of
 the docs lists the choice): by content, before any kernel runs, whatever numba has cached."""
+
 import os
 import shutil
 import subprocess
@@ -30,7 +31,9 @@ def _verify(folder):
 
 def test_checked_in_files_pass():
     _verify(ROOT / "generated")
-    assert set(manifest.FILES) == {p.name for p in (ROOT / "generated").glob("*.py")} - {"manifest.py"}
+    assert set(manifest.FILES) == {p.name for p in (ROOT / "generated").glob("*.py")} - {
+        "manifest.py"
+    }
 
 
 def test_hand_edited_number_is_refused(generated_copy):
@@ -48,7 +51,9 @@ def test_missing_and_extra_files_are_refused(generated_copy):
     (generated_copy / "legs_C.py").write_text("")
     with pytest.raises(StaleGeneratedCode) as info:
         _verify(generated_copy)
-    assert "platform_paper.py missing" in str(info.value) and "legs_C.py not derived" in str(info.value)
+    assert "platform_paper.py missing" in str(info.value) and "legs_C.py not derived" in str(
+        info.value
+    )
 
 
 def test_other_derive_sources_are_refused(generated_copy):
@@ -63,7 +68,9 @@ def test_comment_only_edits_of_derive_do_not_count():
     code = 'def f(x):\n    """Doc."""\n    return x + len("#1")\n'
     same = '# a comment\ndef f(x):  # why\n\n    """Doc."""   \n    return x + len("#1")  # more\n'
     assert source_without_comments(code) == source_without_comments(same)
-    assert source_without_comments(code) != source_without_comments(code.replace("Doc.", "Other doc."))
+    assert source_without_comments(code) != source_without_comments(
+        code.replace("Doc.", "Other doc.")
+    )
     assert source_without_comments(code) != source_without_comments(code.replace('"#1"', '"#2"'))
     assert source_without_comments(code) != source_without_comments(code.replace("x +", "x -"))
 
@@ -80,7 +87,9 @@ def test_edit_refused_even_with_warm_numba_cache(tmp_path):
     shutil.copytree(ROOT / "stewart_sim", package, ignore=ignore)
     for folder in ("generated", "derive", "examples"):
         shutil.copytree(ROOT / folder, package / folder, ignore=ignore)
-    env = dict(os.environ, PYTHONPATH=str(tmp_path / "site"), STEWART_SIM_CACHE_DIR=str(tmp_path / "cache"))
+    env = dict(
+        os.environ, PYTHONPATH=str(tmp_path / "site"), STEWART_SIM_CACHE_DIR=str(tmp_path / "cache")
+    )
     script = textwrap.dedent("""
         import numpy as np
         import stewart_sim
@@ -92,8 +101,14 @@ def test_edit_refused_even_with_warm_numba_cache(tmp_path):
     """)
 
     def run():
-        return subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env, capture_output=True,
-                              text=True, timeout=600)
+        return subprocess.run(
+            [sys.executable, "-c", script],
+            cwd=tmp_path,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
 
     first = run()
     assert first.returncode == 0, first.stderr
@@ -111,7 +126,8 @@ def test_edit_refused_even_with_warm_numba_cache(tmp_path):
 
 
 def _other_pythons():
-    """Other CPython 3.10+ interpreters on this machine (pyenv's or on PATH), for the check below."""
+    """Other CPython 3.10+ interpreters on this machine (pyenv's or on PATH), for the check
+    below."""
     here = f"{sys.version_info.major}.{sys.version_info.minor}"
     found = {}
     for minor in range(10, 15):
@@ -122,16 +138,31 @@ def _other_pythons():
     return found
 
 
-@pytest.mark.parametrize("version", sorted(_other_pythons()) or [pytest.param("none", marks=pytest.mark.skip(
-    reason="no other CPython 3.10+ on this machine"))])
+@pytest.mark.parametrize(
+    "version",
+    sorted(_other_pythons())
+    or [
+        pytest.param(
+            "none", marks=pytest.mark.skip(reason="no other CPython 3.10+ on this machine")
+        )
+    ],
+)
 def test_derivation_hash_is_the_same_on_other_pythons(version):
     """A wheel installed on another Python computes the derivation hash of its shipped derive/
     sources: it must be this one, or the runtime would refuse its own generated code."""
-    script = ("import importlib.util as u, sys; s = u.spec_from_file_location('fp', sys.argv[1]); "
-              "m = u.module_from_spec(s); s.loader.exec_module(m); print(m.derivation_hash())")
-    done = subprocess.run([_other_pythons()[version], "-c", script, str(ROOT / "derive" / "fingerprint.py")],
-                          capture_output=True, text=True, timeout=60)
+    script = (
+        "import importlib.util as u, sys; s = u.spec_from_file_location('fp', sys.argv[1]); "
+        "m = u.module_from_spec(s); s.loader.exec_module(m); print(m.derivation_hash())"
+    )
+    done = subprocess.run(
+        [_other_pythons()[version], "-c", script, str(ROOT / "derive" / "fingerprint.py")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     if done.returncode != 0 and "pyenv" in done.stderr:
-        pytest.skip(f"python{version} is a pyenv shim without an interpreter: {done.stderr.strip()}")
+        pytest.skip(
+            f"python{version} is a pyenv shim without an interpreter: {done.stderr.strip()}"
+        )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == derivation_hash()

@@ -1,5 +1,6 @@
 """Geometry (derivation §2): the joints of presets.paper.params() against Tables 1-2 and the home
 leg length."""
+
 import numpy as np
 import pytest
 
@@ -17,7 +18,9 @@ HOME_LENGTH_ATOL_M = 1e-5
 def test_platform_joints_reproduce_table1():
     p = paper.params()
     assert p.platform_joints.shape == (6, 3)
-    np.testing.assert_allclose(p.platform_joints, paper.TABLE1_PLATFORM_JOINTS_M, rtol=0, atol=TABLE_ATOL_M)
+    np.testing.assert_allclose(
+        p.platform_joints, paper.TABLE1_PLATFORM_JOINTS_M, rtol=0, atol=TABLE_ATOL_M
+    )
 
 
 def test_base_joints_reproduce_table2():
@@ -27,11 +30,15 @@ def test_base_joints_reproduce_table2():
 
 
 def test_joints_lie_on_circles_of_half_the_table3_values():
-    """Table 3's 'radii' are diameters (derivation §2, §12): |B_i| and |T_i| are half of them (1e-12 m)."""
+    """Table 3's 'radii' are diameters (derivation §2, §12): |B_i| and |T_i| are half of them
+    (1e-12 m)."""
     p = paper.params()
-    np.testing.assert_allclose(np.linalg.norm(p.base_joints, axis=1), paper.BASE_DIAMETER_M / 2, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(np.linalg.norm(p.platform_joints, axis=1), paper.PLATFORM_DIAMETER_M / 2,
-                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        np.linalg.norm(p.base_joints, axis=1), paper.BASE_DIAMETER_M / 2, rtol=0, atol=1e-12
+    )
+    np.testing.assert_allclose(
+        np.linalg.norm(p.platform_joints, axis=1), paper.PLATFORM_DIAMETER_M / 2, rtol=0, atol=1e-12
+    )
 
 
 def test_joint_pair_separations():

@@ -1,5 +1,6 @@
-"""Kinematics (derivation §3-4): J_A = dl/dX, Jdot = dJ/dt, J_B = J_A with the exact map, and how the
-paper's map E_paper separates variants A and B."""
+"""Kinematics (derivation §3-4): J_A = dl/dX, Jdot = dJ/dt, J_B = J_A with the exact map, and how
+the paper's map E_paper separates variants A and B."""
+
 import numpy as np
 import pytest
 
@@ -30,14 +31,22 @@ def test_jacobian_A_is_derivative_of_leg_lengths(models, states):
         J = m.jacobian(x)
         J_fd = central_difference(m.leg_lengths, x, FD_STEP)
         worst = max(worst, rel_err(J, J_fd))
-    assert worst < JACOBIAN_RTOL, f"max |J_A - dl/dX (FD)| / max|J| = {worst:.3g} (tolerance {JACOBIAN_RTOL})"
+    assert worst < JACOBIAN_RTOL, (
+        f"max |J_A - dl/dX (FD)| / max|J| = {worst:.3g} (tolerance {JACOBIAN_RTOL})"
+    )
 
 
 def test_jacobian_A_same_with_paper_map(models, states):
-    """Variant A's J is dl/dX whichever angular-velocity map is chosen (the map enters only energy)."""
+    """Variant A's J is dl/dX whichever angular-velocity map is chosen (the map enters only
+    energy)."""
     for x, _ in states[:20]:
-        assert rel_err(models[("A", "paper", "lumped")].jacobian(x),
-                       models[("A", "exact", "lumped")].jacobian(x)) < ROUNDING_RTOL
+        assert (
+            rel_err(
+                models[("A", "paper", "lumped")].jacobian(x),
+                models[("A", "exact", "lumped")].jacobian(x),
+            )
+            < ROUNDING_RTOL
+        )
 
 
 def test_leg_lengths_by_hand(params, models, states):
@@ -65,12 +74,15 @@ def test_jacobian_dot_is_time_derivative_of_jacobian(models, states, form):
         Jd = m.jacobian_dot(x, xd)
         Jd_fd = directional_derivative(m.jacobian, x, xd, FD_STEP)
         worst = max(worst, rel_err(Jd, Jd_fd))
-    assert worst < JACOBIAN_DOT_RTOL, f"max |Jdot - FD| / max|Jdot| = {worst:.3g} (tolerance {JACOBIAN_DOT_RTOL})"
+    assert worst < JACOBIAN_DOT_RTOL, (
+        f"max |Jdot - FD| / max|Jdot| = {worst:.3g} (tolerance {JACOBIAN_DOT_RTOL})"
+    )
 
 
 @pytest.mark.parametrize("legs", LEG_MODELS)
 def test_exact_map_makes_B_equal_A(models, states, legs):
-    """derivation §4: with the exact E, J_B == J_A, and then M, V_m, G of B equal those of A (1e-10 rel)."""
+    """derivation §4: with the exact E, J_B == J_A, and then M, V_m, G of B equal those of A (1e-10
+    rel)."""
     a, b = models[("A", "exact", legs)], models[("B", "exact", legs)]
     for x, xd in states[:20]:
         assert rel_err(b.jacobian(x), a.jacobian(x)) < ROUNDING_RTOL
@@ -106,7 +118,8 @@ def test_paper_map_separates_A_and_B_away_from_home(params, models, legs):
 
 
 def test_paper_J_B_is_not_derivative_of_leg_lengths(params, models):
-    """J_B with E_paper is not dl/dX away from home (that is the point of derivation §4's Reading)."""
+    """J_B with E_paper is not dl/dX away from home (that is the point of derivation §4's
+    Reading)."""
     m = models[("B", "paper", "massless")]
     x = params.home_pose + OFF_HOME_DELTA
     assert rel_err(m.jacobian(x), central_difference(m.leg_lengths, x, FD_STEP)) > CLEAR_DIFFERENCE
@@ -125,11 +138,15 @@ def test_paper_map_A_and_B_agree_at_home(params, models, legs):
         assert np.max(np.abs(m.coriolis_matrix(x0, zero))) == 0.0
         assert np.max(np.abs(m.coriolis_vector(x0, zero))) == 0.0
     forces = np.array([3.0, 4.0, 2.5, 3.5, 5.0, 3.0])  # N, arbitrary
-    assert rel_err(b.forward_dynamics(x0, zero, forces), a.forward_dynamics(x0, zero, forces)) < ROUNDING_RTOL
+    assert (
+        rel_err(b.forward_dynamics(x0, zero, forces), a.forward_dynamics(x0, zero, forces))
+        < ROUNDING_RTOL
+    )
 
 
 def test_paper_map_A_and_B_differ_at_home_in_motion(params, models):
-    """derivation §5: at home the two maps' derivatives differ, so Jdot (and V_m with leg mass) differ
+    """derivation §5: at home the two maps' derivatives differ, so Jdot (and V_m with leg mass)
+    differ
     for a nonzero velocity: a difference above 1e-4 relative."""
     x0 = params.home_pose
     xd = np.array([0.02, -0.03, 0.01, 0.4, -0.3, 0.5])

@@ -23,6 +23,7 @@ Tolerances (the model's energies are float64 kernels, good to ~1e-15 relative):
   leg energy, a few percent of K or more, by O(1) relative).
 * potential energy: no differencing, so 1e-11 of the total (+1e-13 J).
 """
+
 import dataclasses
 
 import numpy as np
@@ -35,8 +36,8 @@ from stewart_sim.presets import paper
 FORMS_EXACT = (("A", "exact"), ("B", "exact"))
 LEGS = ("massless", "lumped", "two_mass")
 N_STATES = 12
-H = 1e-6                  # s, step of the central differences in time
-K_RTOL, K_ATOL = 1e-7, 1e-13     # see the module docstring
+H = 1e-6  # s, step of the central differences in time
+K_RTOL, K_ATOL = 1e-7, 1e-13  # see the module docstring
 P_RTOL, P_ATOL = 1e-11, 1e-13
 
 # A base lifted off z = 0 by a different amount at each joint (m), so that the potential energy
@@ -46,7 +47,14 @@ BASE_LIFT_M = np.array([0.012, -0.008, 0.020, 0.003, -0.015, 0.009])
 
 # -- the independent reference ----------------------------------------------------------------
 def rotation(alpha, beta, gamma):
-    ca, sa, cb, sb, cg, sg = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta), np.cos(gamma), np.sin(gamma)
+    ca, sa, cb, sb, cg, sg = (
+        np.cos(alpha),
+        np.sin(alpha),
+        np.cos(beta),
+        np.sin(beta),
+        np.cos(gamma),
+        np.sin(gamma),
+    )
     rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
     ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
     rz = np.array([[cg, -sg, 0], [sg, cg, 0], [0, 0, 1]])
@@ -127,16 +135,26 @@ def unusual_params():
     fits in the shortest leg (Params refuses a lower or upper part longer than home length less
     leg_travel: 0.242 m here, about 0.223 m with the lifted base)."""
     p = paper.params()
-    heavy = dict(lower_leg_mass=0.9, upper_leg_mass=0.05, lower_leg_length=0.2,
-                 upper_leg_length=0.12)
+    heavy = dict(
+        lower_leg_mass=0.9, upper_leg_mass=0.05, lower_leg_length=0.2, upper_leg_length=0.12
+    )
     return {
         "heavy-lower": dataclasses.replace(p, **heavy),
-        "no-lower": dataclasses.replace(p, lower_leg_mass=0.0, upper_leg_mass=0.31,
-                                        lower_leg_length=0.17, upper_leg_length=0.08),
-        "no-upper": dataclasses.replace(p, lower_leg_mass=0.37, upper_leg_mass=0.0,
-                                        lower_leg_length=0.14, upper_leg_length=0.09),
-        "heavy-upper-lifted": lifted(dataclasses.replace(p, lower_leg_mass=0.08, upper_leg_mass=0.6,
-                                                         lower_leg_length=0.12, upper_leg_length=0.21)),
+        "no-lower": dataclasses.replace(
+            p, lower_leg_mass=0.0, upper_leg_mass=0.31, lower_leg_length=0.17, upper_leg_length=0.08
+        ),
+        "no-upper": dataclasses.replace(
+            p, lower_leg_mass=0.37, upper_leg_mass=0.0, lower_leg_length=0.14, upper_leg_length=0.09
+        ),
+        "heavy-upper-lifted": lifted(
+            dataclasses.replace(
+                p,
+                lower_leg_mass=0.08,
+                upper_leg_mass=0.6,
+                lower_leg_length=0.12,
+                upper_leg_length=0.21,
+            )
+        ),
         "heavy-lower-lifted": lifted(dataclasses.replace(p, **heavy)),
     }
 
@@ -155,7 +173,8 @@ def model(jacobian, angular_velocity, legs, params_name):
 def assert_energy(model_value, reference, scale, rtol, atol, what):
     err = abs(model_value - reference)
     assert err <= rtol * abs(scale) + atol, (
-        f"{what}: model {model_value!r}, reference {reference!r}, error {err:.3e}")
+        f"{what}: model {model_value!r}, reference {reference!r}, error {err:.3e}"
+    )
 
 
 # -- checks of the reference itself -------------------------------------------------------------
@@ -175,9 +194,13 @@ def test_reference_velocities_against_rigid_body_formula():
     p = PARAMS["paper"]
     for x, xd in random_states(2, p.home_pose, 4):
         _, b, g = x[3:]
-        E = np.array([[np.cos(b) * np.cos(g), -np.sin(g), 0],
-                      [np.cos(b) * np.sin(g), np.cos(g), 0],
-                      [-np.sin(b), 0, 1]])
+        E = np.array(
+            [
+                [np.cos(b) * np.cos(g), -np.sin(g), 0],
+                [np.cos(b) * np.sin(g), np.cos(g), 0],
+                [-np.sin(b), 0, 1],
+            ]
+        )
         w = E @ xd[3:]
         rgt = p.platform_joints @ rotation(*x[3:]).T
         v_exact = xd[:3] + np.cross(w, rgt)
@@ -213,9 +236,12 @@ def test_potential_energy_differences_with_lifted_base(form, legs, params_name):
     p = PARAMS[params_name]
     m = model(*form, legs, params_name)
     states = random_states(7, p.home_pose)
-    for (x1, _), (x2, _) in zip(states[:-1], states[1:]):
+    for (x1, _), (x2, _) in zip(states[:-1], states[1:], strict=True):
         dP = m.energy(x1, np.zeros(6))[1] - m.energy(x2, np.zeros(6))[1]
-        dP_ref = reference_energy(x1, np.zeros(6), p, legs)[1] - reference_energy(x2, np.zeros(6), p, legs)[1]
+        dP_ref = (
+            reference_energy(x1, np.zeros(6), p, legs)[1]
+            - reference_energy(x2, np.zeros(6), p, legs)[1]
+        )
         scale = abs(reference_energy(x1, np.zeros(6), p, legs)[1])
         assert_energy(dP, dP_ref, scale, P_RTOL, P_ATOL, f"P(x1) - P(x2), x1={x1}, x2={x2}")
 
@@ -228,7 +254,10 @@ def test_legs_of_A_paper_are_true_point_mass_energies(legs, params_name):
     K(legs) - K(massless) and P(legs) - P(massless) of ("A", "paper") are the true energies of the
     legs' point masses (the platform's rotational energy, from the paper's map, cancels)."""
     p = PARAMS[params_name]
-    with_legs, without = model("A", "paper", legs, params_name), model("A", "paper", "massless", params_name)
+    with_legs, without = (
+        model("A", "paper", legs, params_name),
+        model("A", "paper", "massless", params_name),
+    )
     seed = 200 + list(PARAMS).index(params_name)
     for x, xd in random_states(seed, p.home_pose):
         K1, P1 = with_legs.energy(x, xd)

@@ -1,4 +1,6 @@
-"""The whole machine: actuators (derivation §7), task-space model (derivation §8), RK4 and solve_ivp."""
+"""The whole machine: actuators (derivation §7), task-space model (derivation §8), RK4 and
+solve_ivp."""
+
 import dataclasses
 
 import numpy as np
@@ -25,7 +27,8 @@ def free_actuators_params():
 
 
 def test_unloaded_actuator_matches_closed_form():
-    """Under a constant voltage from rest, leg speed and current follow the linear ODE of derivation §7
+    """Under a constant voltage from rest, leg speed and current follow the linear ODE of
+    derivation §7
     (matrix exponential) to 1e-6 relative, reach the closed-form steady state, and the two time
     constants are L/R ~ 37 us and ~12 ms."""
     mach = Machine(Model(legs="massless", params=free_actuators_params()), electrical="dynamic")
@@ -33,12 +36,13 @@ def test_unloaded_actuator_matches_closed_form():
     volts, dt, n = 2.0, 2e-6, 5000
     res = mach.simulate(np.full((n, 6), volts), dt, options=RunOptions(record_every=500))
     w = a.motor_speed_per_leg_speed
-    # d/dt [ldot, i] = A [ldot, i] + b V  from  K_t i = M_a ldd + N_a ld,  L di/dt = V - R i - K_b w ld
+    # d/dt [ldot, i] = A [ldot, i] + b V  from  K_t i = M_a ldd + N_a ld,  L di/dt = V - R i - K_b
+    # w ld
     A = np.array([[-a.N_a / a.M_a, a.K_t / a.M_a], [-a.K_b * w / a.L, -a.R / a.L]])
     bvec = np.array([0.0, volts / a.L])
     steady = -np.linalg.solve(A, bvec)
-    ld = np.array([(mach.model.jacobian(x) @ xd)[0] for x, xd in zip(res.x, res.xd)])
-    for t, l_rate, i in zip(res.t, ld, res.current[:, 0]):
+    ld = np.array([(mach.model.jacobian(x) @ xd)[0] for x, xd in zip(res.x, res.xd, strict=True)])
+    for t, l_rate, i in zip(res.t, ld, res.current[:, 0], strict=True):
         expected = steady - expm(A * t) @ steady
         assert l_rate == pytest.approx(expected[0], rel=1e-6, abs=1e-12)
         assert i == pytest.approx(expected[1], rel=1e-6, abs=1e-12)
@@ -47,8 +51,8 @@ def test_unloaded_actuator_matches_closed_form():
     assert steady[0] == pytest.approx(ld_ss, rel=1e-12)
     assert steady[1] == pytest.approx(a.N_a * ld_ss / a.K_t, rel=1e-12)
     taus = sorted(-1.0 / np.linalg.eigvals(A).real)
-    assert taus[0] == pytest.approx(a.L / a.R, rel=0.02)      # 37 us
-    assert taus[1] == pytest.approx(12.4e-3, rel=0.05)        # derivation §7: ~12 ms
+    assert taus[0] == pytest.approx(a.L / a.R, rel=0.02)  # 37 us
+    assert taus[1] == pytest.approx(12.4e-3, rel=0.05)  # derivation §7: ~12 ms
     # all six legs alike
     assert np.allclose(res.current, res.current[:, :1], rtol=1e-9, atol=1e-12)
 
@@ -81,11 +85,11 @@ def test_spd_form_equals_papers_task_space_form(jacobian, angular_velocity):
 
 def test_step_above_stability_limit_is_refused():
     mach = Machine(PAPER, electrical="dynamic")
-    assert mach.max_step == pytest.approx(104e-6, rel=0.01)   # derivation §7: ~104 us
+    assert mach.max_step == pytest.approx(104e-6, rel=0.01)  # derivation §7: ~104 us
     with pytest.raises(ArgumentError, match="stability limit"):
         mach.simulate(np.zeros((10, 6)), 2e-4)
     static = Machine(PAPER, electrical="static")
-    static.simulate(np.zeros((10, 6)), 2e-4)                    # allowed without the inductance
+    static.simulate(np.zeros((10, 6)), 2e-4)  # allowed without the inductance
     with pytest.raises(ArgumentError, match="stability limit"):
         static.simulate(np.zeros((10, 6)), 0.05)
 
@@ -119,7 +123,7 @@ def test_rk4_converges_at_fourth_order():
     reference = final(6.25e-7)
     errors = [np.abs(final(dt) - reference).max() for dt in (2e-5, 1e-5, 5e-6)]
     ratios = [errors[0] / errors[1], errors[1] / errors[2]]
-    assert all(14 < r < 20 for r in ratios), (errors, ratios)   # measured: 18.2, 16.9
+    assert all(14 < r < 20 for r in ratios), (errors, ratios)  # measured: 18.2, 16.9
 
 
 def test_fixed_step_agrees_with_radau_on_experiment_1():
@@ -136,7 +140,9 @@ def test_fixed_step_agrees_with_radau_on_experiment_1():
     ref = reference_lengths(mach.model, 1, t, DEFAULT_OMEGA)
     rk4 = mach.track(ref, dt)
     radau = mach.track(ref, dt, options=RunOptions(method="Radau"))
-    assert np.abs(rk4.leg_lengths_integrated - rk4.leg_lengths_integrated[0]).max() > 3e-6    # the legs move
+    assert (
+        np.abs(rk4.leg_lengths_integrated - rk4.leg_lengths_integrated[0]).max() > 3e-6
+    )  # the legs move
     assert np.abs(rk4.current).max() > 0.5
     assert np.abs(rk4.leg_lengths_integrated - radau.leg_lengths_integrated).max() < 2e-11
     assert np.abs(rk4.current - radau.current).max() < 5e-8
@@ -150,12 +156,20 @@ def test_user_controller_runs_in_the_compiled_loop():
     t = np.arange(400) * dt
     ref = reference_lengths(mach.model, 3, t, DEFAULT_OMEGA)
     every = RunOptions(record_every=10)
-    builtin = mach.track(ref, dt, options=every)                    # controller None: LegLoop()
-    user = mach.track(ref, dt, UserController(user_law, n_gains=4, gains=[LEG_LOOP, *LegLoop().vector()]),
-                      options=every)
+    builtin = mach.track(ref, dt, options=every)  # controller None: LegLoop()
+    user = mach.track(
+        ref,
+        dt,
+        UserController(user_law, n_gains=4, gains=[LEG_LOOP, *LegLoop().vector()]),
+        options=every,
+    )
     assert np.array_equal(builtin.x, user.x) and np.array_equal(builtin.voltage, user.voltage)
-    weak = mach.track(ref, dt, UserController(user_law, n_gains=4, gains=[LEG_LOOP, 1000.0, 0.0, 60.0]),
-                      options=every)
+    weak = mach.track(
+        ref,
+        dt,
+        UserController(user_law, n_gains=4, gains=[LEG_LOOP, 1000.0, 0.0, 60.0]),
+        options=every,
+    )
     assert np.abs(weak.x - builtin.x).max() > 1e-4
     with pytest.raises(ArgumentError, match="numba"):
         UserController(lambda *a: None, 3)
@@ -169,19 +183,25 @@ def test_user_controller_gains_are_checked_against_what_it_reads():
     """Gains shorter (or longer) than the controller declares are refused before any compiled
     code could read past them (it used to read neighbouring memory and not move): the
     UserController holding them is refused, naming UserController.gains."""
-    for bad in ([LEG_LOOP], [LEG_LOOP, 1.0, 2.0, 3.0, 4.0], None, [LEG_LOOP, np.nan, 0.0, 60.0],
-                ["a", "b", "c", "d"]):
+    for bad in (
+        [LEG_LOOP],
+        [LEG_LOOP, 1.0, 2.0, 3.0, 4.0],
+        None,
+        [LEG_LOOP, np.nan, 0.0, 60.0],
+        ["a", "b", "c", "d"],
+    ):
         with pytest.raises(ArgumentError, match="gains") as info:
             UserController(user_law, n_gains=4, gains=bad)
         assert info.value.argument == "UserController.gains"
     with pytest.raises(ArgumentError, match="gains"):
-        UserController(user_law, n_gains=4)                     # no gains: () for 4
+        UserController(user_law, n_gains=4)  # no gains: () for 4
 
 
 def test_chunked_run_with_progress_equals_one_pass(monkeypatch):
     """The loop advanced in chunks (as for the progress bar) gives the same records bit for
     bit as one pass."""
     import stewart_sim.machine.machine as machine_module
+
     mach = Machine(PAPER, electrical="dynamic")
     volts = np.tile([1.0, 2.0, -1.0, 0.5, 0.0, 3.0], (2500, 1))
     one = mach.simulate(volts, 1e-5, options=RunOptions(record_every=7, progress=False))
@@ -189,7 +209,7 @@ def test_chunked_run_with_progress_equals_one_pass(monkeypatch):
     chunked = mach.simulate(volts, 1e-5, options=RunOptions(record_every=7, progress=True))
     for name, series in one.arrays().items():
         assert np.array_equal(series, getattr(chunked, name)), name
-    assert len(one.t) == 2500 // 7 + 2                   # every 7th step, and the final state
+    assert len(one.t) == 2500 // 7 + 2  # every 7th step, and the final state
     assert one.t[-1] == pytest.approx(2500 * 1e-5) and one.t[-2] == pytest.approx(2499 * 1e-5)
 
 

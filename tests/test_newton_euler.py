@@ -1,4 +1,5 @@
-"""An independent Newton-Euler model of the platform on massless legs (derivation §1, 3), written here
+"""An independent Newton-Euler model of the platform on massless legs (derivation §1, 3), written
+here
 in numpy, against Model.forward_dynamics with the exact angular-velocity map.
 
 Body: m a = sum F_i u_i - m g z;  I_B dw/dt + w x (I_B w) = sum (R GT_i) x (F_i u_i),
@@ -7,6 +8,7 @@ converted with dw/dt = E thetadd + Edot thetad.  Only the exact map describes a 
 with it variants A and B are the same model, so both are checked.  Tolerance: 1e-9 relative to
 the largest acceleration (linear and angular compared separately).
 """
+
 import numpy as np
 import pytest
 
@@ -16,7 +18,14 @@ NE_RTOL = 1e-9
 
 
 def rotation(alpha, beta, gamma):
-    ca, sa, cb, sb, cg, sg = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta), np.cos(gamma), np.sin(gamma)
+    ca, sa, cb, sb, cg, sg = (
+        np.cos(alpha),
+        np.sin(alpha),
+        np.cos(beta),
+        np.sin(beta),
+        np.cos(gamma),
+        np.sin(gamma),
+    )
     rx = np.array([[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]])
     ry = np.array([[cb, 0.0, sb], [0.0, 1.0, 0.0], [-sb, 0.0, cb]])
     rz = np.array([[cg, -sg, 0.0], [sg, cg, 0.0], [0.0, 0.0, 1.0]])
@@ -41,10 +50,10 @@ def newton_euler(params, x, xd, forces):
     """(a, dw/dt) of the platform's centre of mass and body under the leg forces and gravity."""
     m, inertia, g = params.platform_mass, np.asarray(params.platform_inertia), params.g
     R = rotation(*x[3:])
-    arms = params.platform_joints @ R.T                 # R GT_i, rows
-    legs = x[:3] + arms - params.base_joints            # L_i = T_i - B_i
+    arms = params.platform_joints @ R.T  # R GT_i, rows
+    legs = x[:3] + arms - params.base_joints  # L_i = T_i - B_i
     u = legs / np.linalg.norm(legs, axis=1)[:, None]
-    leg_forces = forces[:, None] * u                    # F_i u_i
+    leg_forces = forces[:, None] * u  # F_i u_i
     a = leg_forces.sum(axis=0) / m - np.array([0.0, 0.0, g])
     I_B = R @ np.diag(inertia) @ R.T
     w = euler_rate_map(x[4], x[5]) @ xd[3:]
@@ -66,7 +75,10 @@ def test_euler_rate_map_dot_by_finite_difference():
     for _ in range(10):
         beta, gamma, bd, gd = rng.uniform(-0.5, 0.5, 4)
         h = 1e-6
-        fd = (euler_rate_map(beta + h * bd, gamma + h * gd) - euler_rate_map(beta - h * bd, gamma - h * gd)) / (2 * h)
+        fd = (
+            euler_rate_map(beta + h * bd, gamma + h * gd)
+            - euler_rate_map(beta - h * bd, gamma - h * gd)
+        ) / (2 * h)
         np.testing.assert_allclose(euler_rate_map_dot(beta, gamma, bd, gd), fd, rtol=0, atol=1e-8)
 
 
@@ -88,7 +100,7 @@ def test_forward_dynamics_matches_newton_euler(params, models, jacobian):
     m = models[(jacobian, "exact", "massless")]
     rng = np.random.default_rng(99)
     for x, xd in random_states(seed=2025, home=params.home_pose, n=50):
-        forces = rng.uniform(-5.0, 12.0, 6)           # N, around the ~3.5 N holding forces
+        forces = rng.uniform(-5.0, 12.0, 6)  # N, around the ~3.5 N holding forces
         a_ne, dw_ne = newton_euler(params, x, xd, forces)
         a_l, dw_l = lagrange_to_body(x, xd, m.forward_dynamics(x, xd, forces))
         np.testing.assert_allclose(a_l, a_ne, rtol=0, atol=NE_RTOL * np.max(np.abs(a_ne)))
@@ -106,15 +118,21 @@ def test_inverse_dynamics_matches_newton_euler(params, models, jacobian):
         a, dw = lagrange_to_body(x, xd, xdd)
         # Newton-Euler is affine in F: build its matrix column by column.
         a0, dw0 = newton_euler(params, x, xd, np.zeros(6))
-        cols = [np.concatenate(newton_euler(params, x, xd, e)) - np.concatenate([a0, dw0]) for e in np.eye(6)]
+        cols = [
+            np.concatenate(newton_euler(params, x, xd, e)) - np.concatenate([a0, dw0])
+            for e in np.eye(6)
+        ]
         F = np.linalg.solve(np.column_stack(cols), np.concatenate([a - a0, dw - dw0]))
-        np.testing.assert_allclose(m.inverse_dynamics(x, xd, xdd), F, rtol=0, atol=NE_RTOL * np.max(np.abs(F)))
+        np.testing.assert_allclose(
+            m.inverse_dynamics(x, xd, xdd), F, rtol=0, atol=NE_RTOL * np.max(np.abs(F))
+        )
 
 
 @pytest.mark.parametrize("jacobian", ["A", "B"])
 def test_paper_map_is_not_rigid_body_dynamics(params, models, jacobian):
     """With E_paper the rotational energy is not that of a rigid body (derivation §5, §12): the
-    angular accelerations disagree with Newton-Euler by more than 1e-3 relative at a random state."""
+    angular accelerations disagree with Newton-Euler by more than 1e-3 relative at a random
+    state."""
     m = models[(jacobian, "paper", "massless")]
     rng = np.random.default_rng(99)
     worst = 0.0

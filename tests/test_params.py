@@ -1,5 +1,6 @@
 """Validation: Params (ArgumentErrors naming the field, frozen), Model options and inputs,
 gimbal lock, and no sympy at run time."""
+
 import dataclasses
 import subprocess
 import sys
@@ -25,12 +26,16 @@ def _replace_raises(p, field, value):
     return str(info.value)
 
 
-@pytest.mark.parametrize("field", ["platform_mass", "lower_leg_mass", "upper_leg_mass", "motor_inertia"])
+@pytest.mark.parametrize(
+    "field", ["platform_mass", "lower_leg_mass", "upper_leg_mass", "motor_inertia"]
+)
 def test_negative_mass_rejected(params, field):
     _replace_raises(params, field, -0.1)
 
 
-@pytest.mark.parametrize("field", ["platform_mass", "lower_leg_length", "home_height", "screw_lead"])
+@pytest.mark.parametrize(
+    "field", ["platform_mass", "lower_leg_length", "home_height", "screw_lead"]
+)
 def test_non_positive_positive_fields_rejected(params, field):
     _replace_raises(params, field, 0.0)
     _replace_raises(params, field, -1.0)
@@ -46,13 +51,18 @@ def test_coincident_joints_rejected(params, field):
     joints = np.array(getattr(params, field))
     joints[3] = joints[1]
     msg = _replace_raises(params, field, joints)
-    assert "2" in msg and "4" in msg   # names the joints (1-based)
+    assert "2" in msg and "4" in msg  # names the joints (1-based)
 
 
-@pytest.mark.parametrize("field,value", [
-    ("platform_mass", np.nan), ("g", np.inf), ("upper_leg_length", -np.inf),
-    ("platform_inertia", np.array([0.0025, np.nan, 0.005])),
-])
+@pytest.mark.parametrize(
+    "field,value",
+    [
+        ("platform_mass", np.nan),
+        ("g", np.inf),
+        ("upper_leg_length", -np.inf),
+        ("platform_inertia", np.array([0.0025, np.nan, 0.005])),
+    ],
+)
 def test_non_finite_rejected(params, field, value):
     _replace_raises(params, field, value)
 
@@ -63,10 +73,15 @@ def test_non_finite_joint_rejected(params):
     _replace_raises(params, "base_joints", joints)
 
 
-@pytest.mark.parametrize("field,value", [
-    ("base_joints", np.zeros((5, 3))), ("platform_joints", np.zeros((6, 2))),
-    ("platform_inertia", np.ones(4)), ("platform_mass", np.ones(2)),
-])
+@pytest.mark.parametrize(
+    "field,value",
+    [
+        ("base_joints", np.zeros((5, 3))),
+        ("platform_joints", np.zeros((6, 2))),
+        ("platform_inertia", np.ones(4)),
+        ("platform_mass", np.ones(2)),
+    ],
+)
 def test_wrong_shape_rejected(params, field, value):
     _replace_raises(params, field, value)
 
@@ -87,11 +102,15 @@ def test_flat_plate_inertia_accepted(params):
     assert plate.platform_inertia[2] == 0.005
 
 
-@pytest.mark.parametrize("field,value", [
-    ("platform_mass", 10 * LARGEST_MAGNITUDE), ("motor_damping", -10 * LARGEST_MAGNITUDE),
-    ("end_stop_stiffness", 2 * LARGEST_MAGNITUDE),
-    ("platform_inertia", np.array([1, 1, 1]) * 2 * LARGEST_MAGNITUDE),
-])
+@pytest.mark.parametrize(
+    "field,value",
+    [
+        ("platform_mass", 10 * LARGEST_MAGNITUDE),
+        ("motor_damping", -10 * LARGEST_MAGNITUDE),
+        ("end_stop_stiffness", 2 * LARGEST_MAGNITUDE),
+        ("platform_inertia", np.array([1, 1, 1]) * 2 * LARGEST_MAGNITUDE),
+    ],
+)
 def test_magnitudes_beyond_the_largest_rejected(params, field, value):
     _replace_raises(params, field, value)
 
@@ -124,12 +143,13 @@ def test_required_fields_are_those_without_default(params):
 def test_replace_works(params):
     q = dataclasses.replace(params, platform_mass=1.5)
     assert q.platform_mass == 1.5
-    assert params.platform_mass == pytest.approx(1.1324)      # the original is untouched
+    assert params.platform_mass == pytest.approx(1.1324)  # the original is untouched
     np.testing.assert_array_equal(q.base_joints, params.base_joints)
     # The replaced parameters act: the platform's translational mass grows by 1.5 - 1.1324 kg.
     x0 = params.home_pose
-    dM = Model("A", "exact", "massless", params=q).mass_matrix(x0) - Model("A", "exact", "massless",
-                                                                            params=params).mass_matrix(x0)
+    dM = Model("A", "exact", "massless", params=q).mass_matrix(x0) - Model(
+        "A", "exact", "massless", params=params
+    ).mass_matrix(x0)
     np.testing.assert_allclose(np.diag(dM)[:3], 1.5 - 1.1324, rtol=1e-12)
 
 
@@ -148,11 +168,14 @@ def test_params_arrays_read_only(params):
         params.platform_inertia[0] = 1.0
 
 
-@pytest.mark.parametrize("option,value,allowed", [
-    ("jacobian", "C", ["A", "B"]),
-    ("angular_velocity", "approx", ["exact", "paper"]),
-    ("legs", "three_mass", ["massless", "lumped", "two_mass"]),
-])
+@pytest.mark.parametrize(
+    "option,value,allowed",
+    [
+        ("jacobian", "C", ["A", "B"]),
+        ("angular_velocity", "approx", ["exact", "paper"]),
+        ("legs", "three_mass", ["massless", "lumped", "two_mass"]),
+    ],
+)
 def test_unknown_model_option(params, option, value, allowed):
     with pytest.raises(ArgumentError) as info:
         Model(**{option: value}, params=params)
@@ -167,7 +190,7 @@ def test_params_must_be_params():
     with pytest.raises(ArgumentError) as info:
         Model(params={"platform_mass": 1.0})
     assert info.value.argument == "params"
-    with pytest.raises(TypeError, match="params"):     # no default machine: params is required
+    with pytest.raises(TypeError, match="params"):  # no default machine: params is required
         Model()
 
 
@@ -189,15 +212,36 @@ def _methods(model, x, xd):
     }
 
 
-METHODS = ["leg_lengths", "jacobian", "jacobian_dot", "mass_matrix", "coriolis_matrix", "coriolis_vector",
-           "gravity", "forward_dynamics", "inverse_dynamics", "energy", "rk4"]
-VELOCITY_METHODS = ["jacobian_dot", "coriolis_matrix", "coriolis_vector", "forward_dynamics",
-                    "inverse_dynamics", "energy", "rk4"]
+METHODS = [
+    "leg_lengths",
+    "jacobian",
+    "jacobian_dot",
+    "mass_matrix",
+    "coriolis_matrix",
+    "coriolis_vector",
+    "gravity",
+    "forward_dynamics",
+    "inverse_dynamics",
+    "energy",
+    "rk4",
+]
+VELOCITY_METHODS = [
+    "jacobian_dot",
+    "coriolis_matrix",
+    "coriolis_vector",
+    "forward_dynamics",
+    "inverse_dynamics",
+    "energy",
+    "rk4",
+]
 
 
 @pytest.mark.parametrize("name", METHODS)
-@pytest.mark.parametrize("bad", [np.zeros(5), np.zeros(7), np.zeros((6, 1)), np.zeros((2, 6))],
-                         ids=["5", "7", "6x1", "2x6"])
+@pytest.mark.parametrize(
+    "bad",
+    [np.zeros(5), np.zeros(7), np.zeros((6, 1)), np.zeros((2, 6))],
+    ids=["5", "7", "6x1", "2x6"],
+)
 def test_wrong_pose_shape(params, model, name, bad):
     if name == "leg_lengths" and bad.shape == (2, 6):
         # leg_lengths also takes many poses, one per row
@@ -216,9 +260,11 @@ def test_wrong_velocity_shape(params, model, name):
 @pytest.mark.parametrize("third", ["forward_dynamics", "inverse_dynamics", "rk4"])
 def test_wrong_third_argument_shape(params, model, third):
     x0, z = params.home_pose, np.zeros(6)
-    call = {"forward_dynamics": lambda: model.forward_dynamics(x0, z, np.zeros(3)),
-            "inverse_dynamics": lambda: model.inverse_dynamics(x0, z, np.zeros(3)),
-            "rk4": lambda: model.rk4(x0, z, np.zeros(3), 1e-3, 2)}[third]
+    call = {
+        "forward_dynamics": lambda: model.forward_dynamics(x0, z, np.zeros(3)),
+        "inverse_dynamics": lambda: model.inverse_dynamics(x0, z, np.zeros(3)),
+        "rk4": lambda: model.rk4(x0, z, np.zeros(3), 1e-3, 2),
+    }[third]
     with pytest.raises(ArgumentError):
         call()
 
@@ -253,17 +299,21 @@ def test_paper_map_singular_alpha_rejected(params):
     x[3] = np.pi / 2
     with pytest.raises(ArgumentError, match="paper's angular-velocity map is singular"):
         Model("B", "paper", "massless", params=params).mass_matrix(x)
-    Model("B", "exact", "massless", params=params).mass_matrix(x)   # the exact map: regular there
+    Model("B", "exact", "massless", params=params).mass_matrix(x)  # the exact map: regular there
 
 
 def test_import_and_model_do_not_load_sympy():
     """Neither ``import stewart_sim`` nor building and evaluating a Model (hash check included)
     loads sympy: one fresh interpreter (the shared numba cache) checks after each."""
-    code = ("import sys, stewart_sim; print('sympy' in sys.modules); "
-            "from stewart_sim import Model; from stewart_sim.presets import paper; "
-            "m = Model(params=paper.params()); m.leg_lengths(m.params.home_pose); "
-            "print('sympy' in sys.modules)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300)
+    code = (
+        "import sys, stewart_sim; print('sympy' in sys.modules); "
+        "from stewart_sim import Model; from stewart_sim.presets import paper; "
+        "m = Model(params=paper.params()); m.leg_lengths(m.params.home_pose); "
+        "print('sympy' in sys.modules)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
+    )
     assert out.stdout.split()[-2:] == ["False", "False"], out.stdout + out.stderr
 
 

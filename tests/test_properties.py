@@ -37,6 +37,7 @@ must reach compiled code with the types the rest of the suite uses (a new type s
 fresh compile of tens of seconds).  A failure is a bug in the library, not in this file: keep
 the test strict.
 """
+
 import dataclasses
 import math
 from typing import NamedTuple
@@ -82,7 +83,9 @@ def _check_finite(value, path):
     elif isinstance(value, RETURNED_OBJECTS):
         pass
     elif isinstance(value, np.ndarray):
-        assert value.dtype.kind in "fiu", f"{path} is a {value.dtype} array, not real numbers: {value!r}"
+        assert value.dtype.kind in "fiu", (
+            f"{path} is a {value.dtype} array, not real numbers: {value!r}"
+        )
         assert np.isfinite(value).all(), f"{path} is not finite: {value!r}"
     elif isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
         pass
@@ -101,13 +104,17 @@ def assert_finite_or_clear_error(call, what="the call"):
         result = call()
     except CLEAR_ERRORS as error:
         if type(error).__module__.startswith("numba"):
-            raise AssertionError(f"{what}: numba error {type(error).__qualname__} escaped: {error}") from error
+            raise AssertionError(
+                f"{what}: numba error {type(error).__qualname__} escaped: {error}"
+            ) from error
         if not str(error).strip():
             raise AssertionError(f"{what}: {type(error).__name__} with an empty message") from error
         return None
-    except Exception as error:   # noqa: BLE001 (the point: any other exception is a failure)
-        raise AssertionError(f"{what}: unexpected {type(error).__module__}.{type(error).__qualname__}: "
-                             f"{str(error)[:300]}") from error
+    except Exception as error:  # noqa: BLE001 (the point: any other exception is a failure)
+        raise AssertionError(
+            f"{what}: unexpected {type(error).__module__}.{type(error).__qualname__}: "
+            f"{str(error)[:300]}"
+        ) from error
     _check_finite(result, f"{what}: the result")
     return result
 
@@ -126,10 +133,19 @@ MACHINE = MACHINES["static A exact lumped"]
 HOME = PAPER.home_pose
 HOME_LENGTHS = MODEL.leg_lengths(HOME)
 
-SETTINGS = settings(deadline=None, derandomize=True, database=None, print_blob=False,
-                    phases=(Phase.explicit, Phase.generate, Phase.shrink),   # no explain: it costs minutes
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
-                                           HealthCheck.large_base_example, HealthCheck.filter_too_much])
+SETTINGS = settings(
+    deadline=None,
+    derandomize=True,
+    database=None,
+    print_blob=False,
+    phases=(Phase.explicit, Phase.generate, Phase.shrink),  # no explain: it costs minutes
+    suppress_health_check=[
+        HealthCheck.too_slow,
+        HealthCheck.data_too_large,
+        HealthCheck.large_base_example,
+        HealthCheck.filter_too_much,
+    ],
+)
 
 
 def bounded(n):
@@ -142,10 +158,24 @@ machines = st.sampled_from(sorted(MACHINES)).map(MACHINES.__getitem__)
 # -- values ------------------------------------------------------------------------------
 
 NAN, INF = math.nan, math.inf
-FINITE_EXTREMES = (0.0, -0.0, 5e-324, -5e-324, 1e-300, -1e-300, 1e150, -1e150, 1e200, -1e200, 1.7e308, -1.7e308)
+FINITE_EXTREMES = (
+    0.0,
+    -0.0,
+    5e-324,
+    -5e-324,
+    1e-300,
+    -1e-300,
+    1e150,
+    -1e150,
+    1e200,
+    -1e200,
+    1.7e308,
+    -1.7e308,
+)
 NON_FINITE = (NAN, INF, -INF)
-special_floats = st.one_of(st.sampled_from(FINITE_EXTREMES), st.sampled_from(FINITE_EXTREMES),
-                           st.sampled_from(NON_FINITE))
+special_floats = st.one_of(
+    st.sampled_from(FINITE_EXTREMES), st.sampled_from(FINITE_EXTREMES), st.sampled_from(NON_FINITE)
+)
 SCALES = (0.0, -1.0, 1e-300, 1e150, 1e200, 1e300, -1e300)
 ANGLE = math.radians(20.0)
 
@@ -156,10 +186,14 @@ def vectors(*entries):
 
 
 def row_arrays(row, min_rows=1, max_rows=20):
-    return st.lists(row, min_size=min_rows, max_size=max_rows).map(lambda rs: np.array(rs).reshape(-1, 6))
+    return st.lists(row, min_size=min_rows, max_size=max_rows).map(
+        lambda rs: np.array(rs).reshape(-1, 6)
+    )
 
 
-near_home_poses = vectors(*[st.floats(-0.03, 0.03)] * 2, st.floats(0.22, 0.28), *[st.floats(-ANGLE, ANGLE)] * 3)
+near_home_poses = vectors(
+    *[st.floats(-0.03, 0.03)] * 2, st.floats(0.22, 0.28), *[st.floats(-ANGLE, ANGLE)] * 3
+)
 wide_poses = vectors(*[st.floats(-1.0, 1.0)] * 2, st.floats(-0.5, 1.5), *[st.floats(-7.0, 7.0)] * 3)
 """Anywhere: out of reach, below the base, at the gimbal lock, near singularities (refusals)."""
 poses = st.one_of(near_home_poses, near_home_poses, wide_poses)
@@ -210,26 +244,64 @@ def _present(arr, how):
 
 
 def presented(arrays):
-    return st.tuples(arrays, st.sampled_from(
-        ["array", "list", "tuple", "float32", "int64", "longdouble", "strided", "fortran"])).map(
-        lambda t: _present(*t))
+    return st.tuples(
+        arrays,
+        st.sampled_from(
+            ["array", "list", "tuple", "float32", "int64", "longdouble", "strided", "fortran"]
+        ),
+    ).map(lambda t: _present(*t))
 
 
-WRONG_SHAPES = [(), (0,), (1,), (5,), (7,), (6, 1), (1, 6), (2, 6), (3, 2), (6, 6), (0, 6), (2, 3, 6), (29,), (30, 1)]
+WRONG_SHAPES = [
+    (),
+    (0,),
+    (1,),
+    (5,),
+    (7,),
+    (6, 1),
+    (1, 6),
+    (2, 6),
+    (3, 2),
+    (6, 6),
+    (0, 6),
+    (2, 3, 6),
+    (29,),
+    (30, 1),
+]
 any_floats = st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True)
 junk = st.one_of(
-    st.none(), st.booleans(), st.just(np.True_), st.just(Ellipsis), st.just(object()), st.just({}),
-    st.just({"x": 1.0}), st.just({1.0, 2.0}), st.just(slice(None)), st.just(b"\x00" * 6),
+    st.none(),
+    st.booleans(),
+    st.just(np.True_),
+    st.just(Ellipsis),
+    st.just(object()),
+    st.just({}),
+    st.just({"x": 1.0}),
+    st.just({1.0, 2.0}),
+    st.just(slice(None)),
+    st.just(b"\x00" * 6),
     st.sampled_from(["", "abc", "0.25", "nan", "1e200"]),
-    st.integers(-10**6, 10**6), any_floats, st.complex_numbers(), st.just(10**400), st.just(-10**400),
-    st.just([10**400] * 6), st.just([0.0, [0.0], 0.25, 0.0, 0.0, 0.0]), st.just([[0.0] * 6, [0.0] * 5]),
+    st.integers(-(10**6), 10**6),
+    any_floats,
+    st.complex_numbers(),
+    st.just(10**400),
+    st.just(-(10**400)),
+    st.just([10**400] * 6),
+    st.just([0.0, [0.0], 0.25, 0.0, 0.0, 0.0]),
+    st.just([[0.0] * 6, [0.0] * 5]),
     st.lists(st.sampled_from(["a", "1.0", ""]), min_size=6, max_size=6),
     st.lists(st.sampled_from([0.25, None, "a", 1, [1.0]]), min_size=6, max_size=6).map(
-        lambda v: np.array(v, dtype=object)),
+        lambda v: np.array(v, dtype=object)
+    ),
     hnp.arrays(np.bool_, st.sampled_from([(6,), (2, 6), (30,)])),
-    hnp.arrays(np.complex128, st.sampled_from([(6,), (2, 6), (30,)]), elements=st.complex_numbers(max_magnitude=1)),
+    hnp.arrays(
+        np.complex128,
+        st.sampled_from([(6,), (2, 6), (30,)]),
+        elements=st.complex_numbers(max_magnitude=1),
+    ),
     hnp.arrays(np.dtype("U3"), st.sampled_from([(6,), (2, 6)])),
-    st.just(np.zeros(6, dtype="datetime64[s]")), st.just(np.zeros(6, dtype="timedelta64[s]")),
+    st.just(np.zeros(6, dtype="datetime64[s]")),
+    st.just(np.zeros(6, dtype="timedelta64[s]")),
     st.just(np.zeros(6, dtype=[("a", float)])),
     hnp.arrays(np.float64, st.sampled_from(WRONG_SHAPES), elements=any_floats),
 )
@@ -238,14 +310,22 @@ junk = st.one_of(
 
 class Arg(NamedTuple):
     """The good and the bad values of one argument."""
+
     good: st.SearchStrategy
     bad: st.SearchStrategy
 
 
 def array_arg(valid, good_extra=None, bad_extra=None):
     """An array argument: valid values in any container; bad ones spoiled, or junk."""
-    good = st.one_of(valid, valid, presented(valid), *([good_extra] if good_extra is not None else []))
-    bad = st.one_of(spoiled(valid), presented(spoiled(valid)), junk, *([bad_extra] if bad_extra is not None else []))
+    good = st.one_of(
+        valid, valid, presented(valid), *([good_extra] if good_extra is not None else [])
+    )
+    bad = st.one_of(
+        spoiled(valid),
+        presented(spoiled(valid)),
+        junk,
+        *([bad_extra] if bad_extra is not None else []),
+    )
     return Arg(good, bad)
 
 
@@ -258,39 +338,118 @@ def calls(draw, **args):
     return {name: draw(args[name].bad if name in bad else args[name].good) for name in names}
 
 
-BAD_DTS = [0, 0.0, -0.0, -5e-4, NAN, INF, -INF, 5e-324, 1e-300, 1.0, 1e200, 1.7e308, 10**400, -10**400, True, False,
-           None, "5e-4", b"1", 1 + 0j, [5e-4], (5e-4,), np.array(5e-4), np.array([5e-4]), np.bool_(True), {}, object()]
-BAD_COUNTS = [-1, -10**400, 1.5, 3.0, True, False, None, "3", [3], (3,), np.float64(3.0), np.array(3), np.array([3]),
-              np.bool_(True), 1 + 0j, NAN, INF, 10**13, 2**62, 2**63, 2**64, 10**400, {}, object()]
+BAD_DTS = [
+    0,
+    0.0,
+    -0.0,
+    -5e-4,
+    NAN,
+    INF,
+    -INF,
+    5e-324,
+    1e-300,
+    1.0,
+    1e200,
+    1.7e308,
+    10**400,
+    -(10**400),
+    True,
+    False,
+    None,
+    "5e-4",
+    b"1",
+    1 + 0j,
+    [5e-4],
+    (5e-4,),
+    np.array(5e-4),
+    np.array([5e-4]),
+    np.bool_(True),
+    {},
+    object(),
+]
+BAD_COUNTS = [
+    -1,
+    -(10**400),
+    1.5,
+    3.0,
+    True,
+    False,
+    None,
+    "3",
+    [3],
+    (3,),
+    np.float64(3.0),
+    np.array(3),
+    np.array([3]),
+    np.bool_(True),
+    1 + 0j,
+    NAN,
+    INF,
+    10**13,
+    2**62,
+    2**63,
+    2**64,
+    10**400,
+    {},
+    object(),
+]
 """Step and record counts: 10**13 and more steps can never be allocated (never a real run)."""
-counts = Arg(st.one_of(st.integers(0, 20), st.sampled_from([np.int64(3), np.int32(2), np.uint8(1)])),
-             st.sampled_from(BAD_COUNTS))
-positive_counts = Arg(st.one_of(st.integers(1, 20), st.sampled_from([np.int64(3), np.uint8(1)])),
-                      st.sampled_from([0, *BAD_COUNTS]))
+counts = Arg(
+    st.one_of(st.integers(0, 20), st.sampled_from([np.int64(3), np.int32(2), np.uint8(1)])),
+    st.sampled_from(BAD_COUNTS),
+)
+positive_counts = Arg(
+    st.one_of(st.integers(1, 20), st.sampled_from([np.int64(3), np.uint8(1)])),
+    st.sampled_from([0, *BAD_COUNTS]),
+)
 run_record_every = Arg(st.one_of(st.integers(1, 20), st.just(np.int64(3))), positive_counts.bad)
 """record_every of a run: as positive_counts without np.uint8, which reaches the compiled loop
 as a uint8 and costs a fresh compile of it (tens of seconds) for the same numbers: see
 test_integer_types_reach_the_compiled_loop_as_int64 (a source issue; put np.uint8 back when
 that test passes)."""
-model_dts = Arg(st.one_of(st.floats(1e-5, 1e-3), st.sampled_from([np.float32(5e-4), np.float64(2e-4),
-                                                                  np.longdouble(5e-4), np.int64(0) + 1e-4])),
-                st.sampled_from(BAD_DTS))
-machine_dts = Arg(st.one_of(st.floats(1e-5, 1e-4), st.sampled_from([5e-4, 1e-3, np.float32(5e-5), np.float64(2e-5)])),
-                  st.sampled_from(BAD_DTS))
+model_dts = Arg(
+    st.one_of(
+        st.floats(1e-5, 1e-3),
+        st.sampled_from(
+            [np.float32(5e-4), np.float64(2e-4), np.longdouble(5e-4), np.int64(0) + 1e-4]
+        ),
+    ),
+    st.sampled_from(BAD_DTS),
+)
+machine_dts = Arg(
+    st.one_of(
+        st.floats(1e-5, 1e-4), st.sampled_from([5e-4, 1e-3, np.float32(5e-5), np.float64(2e-5)])
+    ),
+    st.sampled_from(BAD_DTS),
+)
 """Up to 1e-3 s: the static machines take all of them, the dynamic one refuses the larger ones."""
 
 # -- Model -------------------------------------------------------------------------------
 
-bad_names = st.one_of(st.sampled_from(["", "a", " A", "A ", "LUMPED", "Exact", "lumped\x00"]), junk,
-                      st.just(["A"]), st.just(("A",)), st.just(np.array(["A"])), st.just(np.str_("C")))
+bad_names = st.one_of(
+    st.sampled_from(["", "a", " A", "A ", "LUMPED", "Exact", "lumped\x00"]),
+    junk,
+    st.just(["A"]),
+    st.just(("A",)),
+    st.just(np.array(["A"])),
+    st.just(np.str_("C")),
+)
 
 
 @bounded(60)
-@given(a=calls(jacobian=Arg(st.sampled_from(["A", "B", np.str_("A")]), bad_names),
-               angular_velocity=Arg(st.sampled_from(["exact", "paper"]), bad_names),
-               legs=Arg(st.sampled_from(sorted(LEG_MODELS)), bad_names),
-               params=Arg(st.just(PAPER), st.one_of(junk, st.sampled_from(
-                   [None, Params, dataclasses.asdict(PAPER), MODEL, "paper"])))))
+@given(
+    a=calls(
+        jacobian=Arg(st.sampled_from(["A", "B", np.str_("A")]), bad_names),
+        angular_velocity=Arg(st.sampled_from(["exact", "paper"]), bad_names),
+        legs=Arg(st.sampled_from(sorted(LEG_MODELS)), bad_names),
+        params=Arg(
+            st.just(PAPER),
+            st.one_of(
+                junk, st.sampled_from([None, Params, dataclasses.asdict(PAPER), MODEL, "paper"])
+            ),
+        ),
+    )
+)
 def test_model_construction(a):
     """Model(jacobian, angular_velocity, legs, params=) (params required: None is a bad one)."""
     assert_finite_or_clear_error(lambda: Model(**a))
@@ -300,7 +459,9 @@ POSE = array_arg(poses)
 RATE = array_arg(rates)
 
 
-@pytest.mark.parametrize("method", ["leg_lengths", "jacobian", "mass_matrix", "gravity", "conditioning"])
+@pytest.mark.parametrize(
+    "method", ["leg_lengths", "jacobian", "mass_matrix", "gravity", "conditioning"]
+)
 @bounded(50)
 @given(model=models, a=calls(x=POSE))
 def test_model_pose_methods(method, model, a):
@@ -340,7 +501,9 @@ def test_inverse_dynamics(model, a):
 
 
 @bounded(60)
-@given(model=models, a=calls(x0=POSE, xd0=RATE, forces=array_arg(forces), dt=model_dts, n_steps=counts))
+@given(
+    model=models, a=calls(x0=POSE, xd0=RATE, forces=array_arg(forces), dt=model_dts, n_steps=counts)
+)
 def test_model_rk4(model, a):
     """rk4(x0, xd0, forces, dt, n_steps), at most 20 steps."""
     result = assert_finite_or_clear_error(lambda: model.rk4(**a), "rk4")
@@ -353,15 +516,33 @@ def test_model_rk4(model, a):
 FIELDS = [f.name for f in dataclasses.fields(Params)]
 SHAPES = {"base_joints": (6, 3), "platform_joints": (6, 3), "platform_inertia": (3,)}
 values = st.one_of(
-    special_floats, any_floats, st.integers(-10**6, 10**6), st.just(10**400), st.just(-10**400),
-    st.booleans(), st.just(np.False_), st.none(), st.sampled_from(["", "1.0", "abc"]), st.just(b"1.0"),
-    st.complex_numbers(), st.just(1 + 0j), st.just(object()), st.just({}),
-    hnp.arrays(np.float64, st.sampled_from([(), (1,), (3,), (6, 3), (3, 6), (6, 3, 1), (0,), (0, 3)]),
-               elements=any_floats),
+    special_floats,
+    any_floats,
+    st.integers(-(10**6), 10**6),
+    st.just(10**400),
+    st.just(-(10**400)),
+    st.booleans(),
+    st.just(np.False_),
+    st.none(),
+    st.sampled_from(["", "1.0", "abc"]),
+    st.just(b"1.0"),
+    st.complex_numbers(),
+    st.just(1 + 0j),
+    st.just(object()),
+    st.just({}),
+    hnp.arrays(
+        np.float64,
+        st.sampled_from([(), (1,), (3,), (6, 3), (3, 6), (6, 3, 1), (0,), (0, 3)]),
+        elements=any_floats,
+    ),
     hnp.arrays(np.float64, st.sampled_from([(3,), (6, 3)]), elements=st.floats(-1.0, 1.0)),
     hnp.arrays(np.bool_, st.sampled_from([(3,), (6, 3)])),
-    hnp.arrays(np.complex128, st.sampled_from([(3,), (6, 3)]), elements=st.complex_numbers(max_magnitude=1)),
-    st.just([1.0, 2.0, [3.0]]), st.just([10**400] * 3), st.just(["1", "2", "3"]),
+    hnp.arrays(
+        np.complex128, st.sampled_from([(3,), (6, 3)]), elements=st.complex_numbers(max_magnitude=1)
+    ),
+    st.just([1.0, 2.0, [3.0]]),
+    st.just([10**400] * 3),
+    st.just(["1", "2", "3"]),
     st.just(np.array([1.0, None, 2.0], dtype=object)),
 )
 
@@ -370,7 +551,9 @@ values = st.one_of(
 @given(field=st.sampled_from(FIELDS), value=values)
 def test_params_replace(field, value):
     """dataclasses.replace(paper.params(), field=value) with any value."""
-    assert_finite_or_clear_error(lambda: dataclasses.replace(PAPER, **{field: value}), f"Params.{field}")
+    assert_finite_or_clear_error(
+        lambda: dataclasses.replace(PAPER, **{field: value}), f"Params.{field}"
+    )
 
 
 EXTREME_SCALES = [0.0, 5e-324, 1e-300, 1e-150, 1e-30, 1e30, 1e150, 1e200, 1e300, 1.7e308]
@@ -395,8 +578,9 @@ ON_THE_MACHINE = {
     "initial_state": lambda mach, x: mach.initial_state(Start(x, XD)),
     "derivative": lambda mach, x: mach.derivative(mach.initial_state(Start(x, XD)), np.ones(6)),
     "simulate": lambda mach, x: mach.simulate(np.ones((5, 6)), 5e-5, start=Start(x=x)),
-    "track": lambda mach, x: mach.track(np.tile(mach.model.leg_lengths(x), (5, 1)), 5e-5,
-                                        start=Start(x=x)),
+    "track": lambda mach, x: mach.track(
+        np.tile(mach.model.leg_lengths(x), (5, 1)), 5e-5, start=Start(x=x)
+    ),
 }
 """The same for the machine."""
 
@@ -404,20 +588,29 @@ ON_THE_MACHINE = {
 def _extreme(field, scale):
     """The paper's value of ``field`` times ``scale`` (joints: their coordinates times it)."""
     with np.errstate(over="ignore", under="ignore"):
-        return np.asarray(getattr(PAPER, field)) * scale if field in SHAPES else getattr(PAPER, field) * scale
+        return (
+            np.asarray(getattr(PAPER, field)) * scale
+            if field in SHAPES
+            else getattr(PAPER, field) * scale
+        )
 
 
 @pytest.mark.parametrize("field", FIELDS)
 @bounded(10)
-@given(scale=st.sampled_from(EXTREME_SCALES), legs=st.sampled_from(sorted(LEG_MODELS)), form=st.sampled_from(FORMS),
-       electrical=st.sampled_from(["static", "dynamic"]),
-       offset=st.one_of(st.just(np.zeros(6)), near_home_poses.map(lambda x: x - HOME)))
+@given(
+    scale=st.sampled_from(EXTREME_SCALES),
+    legs=st.sampled_from(sorted(LEG_MODELS)),
+    form=st.sampled_from(FORMS),
+    electrical=st.sampled_from(["static", "dynamic"]),
+    offset=st.one_of(st.just(np.zeros(6)), near_home_poses.map(lambda x: x - HOME)),
+)
 def test_extreme_params(field, scale, legs, form, electrical, offset):
     """Params with one field at an extreme (but possibly valid) magnitude, and everything built on
     them: Params, Model, each model method at (or near) the home pose, Machine, and what the
     machine computes there."""
-    p = assert_finite_or_clear_error(lambda: dataclasses.replace(PAPER, **{field: _extreme(field, scale)}),
-                                     f"Params.{field}")
+    p = assert_finite_or_clear_error(
+        lambda: dataclasses.replace(PAPER, **{field: _extreme(field, scale)}), f"Params.{field}"
+    )
     if p is None:
         return
     model = assert_finite_or_clear_error(lambda: Model(*form, legs, params=p), "Model")
@@ -433,19 +626,36 @@ def test_extreme_params(field, scale, legs, form, electrical, offset):
 
 # -- Machine, LegLoop, UserController ------------------------------------------------------
 
+
 @bounded(50)
-@given(a=calls(model=Arg(models, st.one_of(junk, st.sampled_from([Model, MACHINE, PAPER]))),
-               electrical=Arg(st.sampled_from(["static", "dynamic"]),
-                              st.one_of(st.sampled_from(["Static", "", "quasi"]), junk, st.just(["static"]))),
-               end_stops=Arg(st.sampled_from(["spring", "error"]),
-                             st.one_of(st.sampled_from(["Spring", "", "none"]), junk, st.just(["spring"])))))
+@given(
+    a=calls(
+        model=Arg(models, st.one_of(junk, st.sampled_from([Model, MACHINE, PAPER]))),
+        electrical=Arg(
+            st.sampled_from(["static", "dynamic"]),
+            st.one_of(st.sampled_from(["Static", "", "quasi"]), junk, st.just(["static"])),
+        ),
+        end_stops=Arg(
+            st.sampled_from(["spring", "error"]),
+            st.one_of(st.sampled_from(["Spring", "", "none"]), junk, st.just(["spring"])),
+        ),
+    )
+)
 def test_machine_construction(a):
     """Machine(model, electrical, end_stops) (model required: None is junk)."""
     assert_finite_or_clear_error(lambda: Machine(**a), "Machine")
 
 
-GAIN = Arg(st.one_of(st.floats(0.0, 1e5), st.sampled_from([1, np.float32(1.0), np.int64(3), np.float64(60.0)])),
-           st.one_of(special_floats, junk, st.sampled_from([10**400, np.uint64(2**64 - 1), np.longdouble("1e4000")])))
+GAIN = Arg(
+    st.one_of(
+        st.floats(0.0, 1e5), st.sampled_from([1, np.float32(1.0), np.int64(3), np.float64(60.0)])
+    ),
+    st.one_of(
+        special_floats,
+        junk,
+        st.sampled_from([10**400, np.uint64(2**64 - 1), np.longdouble("1e4000")]),
+    ),
+)
 
 
 @bounded(50)
@@ -458,19 +668,28 @@ def test_leg_loop_construction(a):
 
 
 @numba.njit
-def _hold_zero(t, row, l, ld, y, g, voltage):   # never compiled: UserController does not call it
+def _hold_zero(t, row, l, ld, y, g, voltage):  # never compiled: UserController does not call it
     voltage[:] = 0.0
 
 
 @bounded(50)
-@given(a=calls(n_gains=Arg(st.integers(0, 4), st.one_of(junk, st.sampled_from([-1, 2.0, np.int64(2), True]))),
-               gains=array_arg(hnp.arrays(np.float64, st.integers(0, 4), elements=st.floats(-10, 10)),
-                               good_extra=st.none())))
+@given(
+    a=calls(
+        n_gains=Arg(
+            st.integers(0, 4), st.one_of(junk, st.sampled_from([-1, 2.0, np.int64(2), True]))
+        ),
+        gains=array_arg(
+            hnp.arrays(np.float64, st.integers(0, 4), elements=st.floats(-10, 10)),
+            good_extra=st.none(),
+        ),
+    )
+)
 def test_user_controller_gains(a):
     """UserController(function, n_gains, gains): it holds its gains, checked (finite, n_gains
     of them)."""
     controller = assert_finite_or_clear_error(
-        lambda: UserController(_hold_zero, a["n_gains"], gains=a["gains"]), "UserController")
+        lambda: UserController(_hold_zero, a["n_gains"], gains=a["gains"]), "UserController"
+    )
     if controller is not None:
         assert controller.gains.shape == (controller.n_gains,)
 
@@ -481,19 +700,31 @@ def machine_states(draw):
     return MACHINE.initial_state(Start(draw(near_home_poses), draw(rates), draw(currents)))
 
 
-STATE = Arg(st.one_of(machine_states(), presented(machine_states())),
-            st.one_of(spoiled(machine_states()), presented(spoiled(machine_states())), junk,
-                      hnp.arrays(np.float64, (30,), elements=st.floats(allow_nan=False, allow_infinity=False))))
+STATE = Arg(
+    st.one_of(machine_states(), presented(machine_states())),
+    st.one_of(
+        spoiled(machine_states()),
+        presented(spoiled(machine_states())),
+        junk,
+        hnp.arrays(np.float64, (30,), elements=st.floats(allow_nan=False, allow_infinity=False)),
+    ),
+)
 
 
 @bounded(50)
-@given(machine=machines, a=calls(x=array_arg(poses, good_extra=st.none()),
-                                 xd=array_arg(rates, good_extra=st.none()),
-                                 current=array_arg(currents, good_extra=st.none())))
+@given(
+    machine=machines,
+    a=calls(
+        x=array_arg(poses, good_extra=st.none()),
+        xd=array_arg(rates, good_extra=st.none()),
+        current=array_arg(currents, good_extra=st.none()),
+    ),
+)
 def test_machine_initial_state(machine, a):
     """initial_state(Start(x, xd, current)), each possibly None (the default)."""
-    result = assert_finite_or_clear_error(lambda: machine.initial_state(Start(**a)),
-                                          "initial_state")
+    result = assert_finite_or_clear_error(
+        lambda: machine.initial_state(Start(**a)), "initial_state"
+    )
     if result is not None:
         assert result.shape == (30,)
 
@@ -540,14 +771,17 @@ BAD_FUNCTIONS = {
 
 def _function(name):
     function = {**GOOD_FUNCTIONS, **BAD_FUNCTIONS}[name]
-    function.__qualname__ = f"input function {name!r}"   # for hypothesis' report
+    function.__qualname__ = f"input function {name!r}"  # for hypothesis' report
     return function
 
 
 def run_inputs(valid_rows):
     """The input argument of a run: (n <= 20, 6) rows or a function of t."""
-    return array_arg(row_arrays(valid_rows), good_extra=st.sampled_from(sorted(GOOD_FUNCTIONS)).map(_function),
-                     bad_extra=st.sampled_from(sorted(BAD_FUNCTIONS)).map(_function))
+    return array_arg(
+        row_arrays(valid_rows),
+        good_extra=st.sampled_from(sorted(GOOD_FUNCTIONS)).map(_function),
+        bad_extra=st.sampled_from(sorted(BAD_FUNCTIONS)).map(_function),
+    )
 
 
 RUN = dict(
@@ -575,12 +809,26 @@ def _run_arguments(a, data):
 
 
 @bounded(50)
-@given(data=st.data(), machine=machines, a=calls(
-    inputs=run_inputs(voltages), **RUN,
-    method=Arg(st.sampled_from(["RK4", "RK4", "RK4", "RK45", "Radau", "LSODA"]),
-               st.one_of(st.sampled_from(["rk4", "", "Euler", "RK4 "]), junk, st.just(["RK4"]))),
-    rtol=Arg(st.sampled_from([1e-10, 1e-6]), st.one_of(st.sampled_from([0.0, -1.0, 1e-300, "1e-6"]), junk)),
-    atol=Arg(st.sampled_from([1e-12, 1e-8]), st.one_of(st.sampled_from([0.0, -1.0, 1e-300, "1e-6"]), junk))))
+@given(
+    data=st.data(),
+    machine=machines,
+    a=calls(
+        inputs=run_inputs(voltages),
+        **RUN,
+        method=Arg(
+            st.sampled_from(["RK4", "RK4", "RK4", "RK45", "Radau", "LSODA"]),
+            st.one_of(st.sampled_from(["rk4", "", "Euler", "RK4 "]), junk, st.just(["RK4"])),
+        ),
+        rtol=Arg(
+            st.sampled_from([1e-10, 1e-6]),
+            st.one_of(st.sampled_from([0.0, -1.0, 1e-300, "1e-6"]), junk),
+        ),
+        atol=Arg(
+            st.sampled_from([1e-12, 1e-8]),
+            st.one_of(st.sampled_from([0.0, -1.0, 1e-300, "1e-6"]), junk),
+        ),
+    ),
+)
 def test_machine_simulate(data, machine, a):
     """simulate(voltages (n <= 20, 6) or a function of t, dt, n_steps, Start(x0),
     RunOptions(record_every, method, rtol, atol))."""
@@ -589,13 +837,25 @@ def test_machine_simulate(data, machine, a):
 
 
 @bounded(50)
-@given(data=st.data(), machine=machines, a=calls(
-    inputs=run_inputs(leg_lengths), **RUN,
-    controller=Arg(st.sampled_from([None, "leg-loop", LegLoop(),
-                                    LegLoop(kp=1.0, kd=2.0, voltage_limit=3.0)]),
-                   st.one_of(st.sampled_from(["open-loop", "", "pid", "leg-loop "]), junk,
-                             st.just(["leg-loop"]),
-                             st.sampled_from([LegLoop, (40000.0, 0.0, 60.0)])))))
+@given(
+    data=st.data(),
+    machine=machines,
+    a=calls(
+        inputs=run_inputs(leg_lengths),
+        **RUN,
+        controller=Arg(
+            st.sampled_from(
+                [None, "leg-loop", LegLoop(), LegLoop(kp=1.0, kd=2.0, voltage_limit=3.0)]
+            ),
+            st.one_of(
+                st.sampled_from(["open-loop", "", "pid", "leg-loop "]),
+                junk,
+                st.just(["leg-loop"]),
+                st.sampled_from([LegLoop, (40000.0, 0.0, 60.0)]),
+            ),
+        ),
+    ),
+)
 def test_machine_track(data, machine, a):
     """track(reference lengths (n <= 20, 6) or a function of t, dt, controller (a name or a
     LegLoop), n_steps, Start(x0), RunOptions(record_every))."""
@@ -613,6 +873,7 @@ def test_integer_types_reach_the_compiled_loop_as_int64(monkeypatch):
     recorded are the same), as the old Machine._run did with count().  Checked without running
     (or compiling) anything: loop.RunSettings is replaced by a recorder that stops the run."""
     from stewart_sim.machine import loop
+
     typed = []
 
     def capture(*fields):
@@ -628,6 +889,7 @@ def test_integer_types_reach_the_compiled_loop_as_int64(monkeypatch):
 
 
 # -- metrics -----------------------------------------------------------------------------
+
 
 def _series_calls(n):
     series = hnp.arrays(np.float64, (n, 6), elements=st.floats(0.25, 0.285))
@@ -649,6 +911,7 @@ def test_cost(data, n):
 
 # -- inputs that broke the property once: replayed every run --------------------------------
 
+
 def _state(**entries):
     """A valid machine state at home, with some entries set."""
     y = MACHINE.initial_state(Start(HOME))
@@ -665,17 +928,26 @@ NEAR_HOME = np.array([0.01, -0.01, 0.26, 0.1, -0.1, 0.2])
 KNOWN_INPUTS = {
     # Params and what is built on them
     "Params(platform_mass=10**400)": lambda: dataclasses.replace(PAPER, platform_mass=10**400),
-    "Params(platform_inertia=[10**400] * 3)": lambda: dataclasses.replace(PAPER, platform_inertia=[10**400] * 3),
+    "Params(platform_inertia=[10**400] * 3)": lambda: dataclasses.replace(
+        PAPER, platform_inertia=[10**400] * 3
+    ),
     "Machine(gear_ratio=1e200)": lambda: _machine(gear_ratio=1e200),
     "Machine(gear_ratio=5e-324)": lambda: _machine(gear_ratio=5e-324),
-    "Machine(screw_lead=1e-300, gear_ratio=1e-300)": lambda: _machine(screw_lead=1e-300, gear_ratio=1e-300),
+    "Machine(screw_lead=1e-300, gear_ratio=1e-300)": lambda: _machine(
+        screw_lead=1e-300, gear_ratio=1e-300
+    ),
     "Machine(motor_inertia=1.7e308).max_step": lambda: _machine(motor_inertia=1.7e308).max_step,
-    "Machine(motor_inductance=1e300, dynamic).max_step": lambda: Machine(
-        Model(params=dataclasses.replace(PAPER, motor_inductance=1e300)), electrical="dynamic").max_step,
-    "Machine(lower_leg_mass=1.7e308).derivative": lambda: _machine(lower_leg_mass=1.7e308).derivative(
-        _state(), np.ones(6)),
+    "Machine(motor_inductance=1e300, dynamic).max_step": lambda: (
+        Machine(
+            Model(params=dataclasses.replace(PAPER, motor_inductance=1e300)), electrical="dynamic"
+        ).max_step
+    ),
+    "Machine(lower_leg_mass=1.7e308).derivative": lambda: _machine(
+        lower_leg_mass=1.7e308
+    ).derivative(_state(), np.ones(6)),
     "Model(home_height=1e-300).conditioning(home)": lambda: Model(
-        params=dataclasses.replace(PAPER, home_height=1e-300)).conditioning([0, 0, 1e-300, 0, 0, 0]),
+        params=dataclasses.replace(PAPER, home_height=1e-300)
+    ).conditioning([0, 0, 1e-300, 0, 0, 0]),
     # Model
     "conditioning(Pz=2.2e-309)": lambda: MODEL.conditioning([0, 0, 2.2e-309, 0, 0, 0]),
     "conditioning(Px=1e150)": lambda: MODEL.conditioning([1e150, 0, 0.25, 0, 0, 0]),
@@ -696,18 +968,24 @@ KNOWN_INPUTS = {
     "record_steps(10**400, 1)": lambda: MACHINE.record_steps(10**400, 1),
     "record_steps(10**13, 1)": lambda: MACHINE.record_steps(10**13, 1),
     "simulate(dt=10**400)": lambda: MACHINE.simulate(np.zeros((3, 6)), 10**400),
-    "simulate(record_every=10**400)": lambda: MACHINE.simulate(np.zeros((3, 6)), 5e-4,
-                                                               options=RunOptions(record_every=10**400)),
-    "simulate(record_every=2**63)": lambda: MACHINE.simulate(np.zeros((3, 6)), 5e-4,
-                                                             options=RunOptions(record_every=2**63)),
-    "simulate(options=a dict)": lambda: MACHINE.simulate(np.zeros((3, 6)), 5e-4,
-                                                         options={"record_every": 2}),
-    "simulate(start=a pose, not a Start)": lambda: MACHINE.simulate(np.zeros((3, 6)), 5e-4,
-                                                                    start=HOME),
-    "simulate(function, n_steps=10**400)": lambda: MACHINE.simulate(lambda t: np.zeros((len(t), 6)), 5e-4,
-                                                                    n_steps=10**400),
-    "track(controller=array)": lambda: MACHINE.track(np.tile(HOME_LENGTHS, (3, 1)), 5e-4,
-                                                     controller=np.zeros(6, dtype="datetime64[s]")),
+    "simulate(record_every=10**400)": lambda: MACHINE.simulate(
+        np.zeros((3, 6)), 5e-4, options=RunOptions(record_every=10**400)
+    ),
+    "simulate(record_every=2**63)": lambda: MACHINE.simulate(
+        np.zeros((3, 6)), 5e-4, options=RunOptions(record_every=2**63)
+    ),
+    "simulate(options=a dict)": lambda: MACHINE.simulate(
+        np.zeros((3, 6)), 5e-4, options={"record_every": 2}
+    ),
+    "simulate(start=a pose, not a Start)": lambda: MACHINE.simulate(
+        np.zeros((3, 6)), 5e-4, start=HOME
+    ),
+    "simulate(function, n_steps=10**400)": lambda: MACHINE.simulate(
+        lambda t: np.zeros((len(t), 6)), 5e-4, n_steps=10**400
+    ),
+    "track(controller=array)": lambda: MACHINE.track(
+        np.tile(HOME_LENGTHS, (3, 1)), 5e-4, controller=np.zeros(6, dtype="datetime64[s]")
+    ),
     "LegLoop(kp=10**400)": lambda: LegLoop(kp=10**400),
     # metrics
     "cost(nan)": lambda: cost([[NAN] * 6], [[0.25] * 6]),
@@ -719,9 +997,13 @@ KNOWN_INPUTS = {
     "cost(complex)": lambda: cost(np.full((1, 6), 0.25 + 1j), np.full((1, 6), 0.25)),
     # these hold (kept so that they stay so)
     "leg_lengths(near home)": lambda: MODEL.leg_lengths(NEAR_HOME),
-    "forward_dynamics(xd=1e200)": lambda: MODEL.forward_dynamics(NEAR_HOME, np.full(6, 1e200), np.zeros(6)),
+    "forward_dynamics(xd=1e200)": lambda: MODEL.forward_dynamics(
+        NEAR_HOME, np.full(6, 1e200), np.zeros(6)
+    ),
     "energy(angles=1e300)": lambda: MODEL.energy([0, 0, 0.25, 1e300, 1e300, 1e300], np.ones(6)),
-    "jacobian(longdouble 1e4000)": lambda: MODEL.jacobian(np.array([np.longdouble("1e4000"), 0, 0.25, 0, 0, 0])),
+    "jacobian(longdouble 1e4000)": lambda: MODEL.jacobian(
+        np.array([np.longdouble("1e4000"), 0, 0.25, 0, 0, 0])
+    ),
     "simulate(voltage=1.7e308)": lambda: MACHINE.simulate(np.full((3, 6), 1.7e308), 5e-4),
     "rk4(n_steps=2**62)": lambda: MODEL.rk4(HOME, np.zeros(6), np.zeros(6), 1e-3, 2**62),
 }
@@ -735,20 +1017,34 @@ def test_known_inputs(name):
 
 # -- the helper itself ---------------------------------------------------------------------
 
+
 def test_the_helper_tells_failures_from_clear_errors():
     """The property's own checks: what passes and what fails."""
+
     def raising(error):
         def call():
             raise error
+
         return call
 
     assert assert_finite_or_clear_error(lambda: (np.ones(3), 1.0, {"a": [2]})) is not None
     assert assert_finite_or_clear_error(raising(ValueError("x must be finite"))) is None
     assert assert_finite_or_clear_error(raising(FloatingPointError("overflow"))) is None
-    for bad in (lambda: np.array([1.0, NAN]), lambda: (1.0, INF), lambda: np.ones(2, dtype=complex),
-                lambda: np.array([0, 1], dtype=object), lambda: {"a": -INF}, lambda: None, lambda: "1.0",
-                raising(ValueError("")), raising(TypeError("t")), raising(IndexError("i")),
-                raising(ZeroDivisionError("z")), raising(OverflowError("o")), raising(MemoryError("m")),
-                raising(numba.core.errors.NumbaValueError("n"))):
+    for bad in (
+        lambda: np.array([1.0, NAN]),
+        lambda: (1.0, INF),
+        lambda: np.ones(2, dtype=complex),
+        lambda: np.array([0, 1], dtype=object),
+        lambda: {"a": -INF},
+        lambda: None,
+        lambda: "1.0",
+        raising(ValueError("")),
+        raising(TypeError("t")),
+        raising(IndexError("i")),
+        raising(ZeroDivisionError("z")),
+        raising(OverflowError("o")),
+        raising(MemoryError("m")),
+        raising(numba.core.errors.NumbaValueError("n")),
+    ):
         with pytest.raises(AssertionError):
             assert_finite_or_clear_error(bad)

@@ -1,6 +1,7 @@
 """Every ```python block of README.md and of the user guide (docs/guide.md) runs as written: in
 order, each in a fresh namespace, in a temporary working directory (so the files a block writes
 land there).  Each block's time is printed (pytest -s shows them)."""
+
 import os
 import re
 import time
@@ -19,14 +20,19 @@ def python_blocks(text):
     blocks = []
     for match in BLOCK.finditer(text):
         indent = match.group(1)
-        lines = [line[len(indent):] if line.startswith(indent) else line
-                 for line in match.group(2).splitlines()]
+        lines = [
+            line[len(indent) :] if line.startswith(indent) else line
+            for line in match.group(2).splitlines()
+        ]
         blocks.append((text.count("\n", 0, match.start(2)) + 1, "\n".join(lines) + "\n"))
     return blocks
 
 
-BLOCKS = [(f"{path.relative_to(ROOT)}:{line}", code) for path in DOCUMENTS
-          for line, code in python_blocks(path.read_text())]
+BLOCKS = [
+    (f"{path.relative_to(ROOT)}:{line}", code)
+    for path in DOCUMENTS
+    for line, code in python_blocks(path.read_text())
+]
 
 
 def test_documents_have_python_blocks():
@@ -41,8 +47,10 @@ def test_document_block_runs(where, code, tmp_path, monkeypatch):
     namespace = {"__name__": "__readme__"}
     start = time.perf_counter()
     exec(compile(code, where, "exec"), namespace)
-    print(f"{where}: {time.perf_counter() - start:.1f} s; files written: "
-          f"{sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob('*') if p.is_file())[:10]}")
+    print(
+        f"{where}: {time.perf_counter() - start:.1f} s; files written: "
+        f"{sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob('*') if p.is_file())[:10]}"
+    )
 
 
 def test_first_run_says_it_is_compiling(tmp_path):
@@ -51,13 +59,23 @@ def test_first_run_says_it_is_compiling(tmp_path):
     folder; the next run, which loads them, says nothing."""
     import subprocess
     import sys
+
     env = dict(os.environ, STEWART_SIM_CACHE_DIR=str(tmp_path / "cache"))
-    code = ("from stewart_sim import Model, presets; m = Model(params=presets.paper.params()); "
-            "print(m.leg_lengths(m.params.home_pose)[0]); print(m.leg_lengths(m.params.home_pose + 0.01)[0])")
+    code = (
+        "from stewart_sim import Model, presets; m = Model(params=presets.paper.params()); "
+        "print(m.leg_lengths(m.params.home_pose)[0]); print(m.leg_lengths(m.params.home_pose + "
+        "0.01)[0])"
+    )
 
     def run():
-        done = subprocess.run([sys.executable, "-c", code], env=env, cwd=tmp_path, capture_output=True, text=True,
-                              timeout=600)
+        done = subprocess.run(
+            [sys.executable, "-c", code],
+            env=env,
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
         assert done.returncode == 0, done.stderr
         return done.stderr
 

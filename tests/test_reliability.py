@@ -5,6 +5,7 @@ on the command line).  Static electrical model and 0.5 ms steps unless a case ne
 The output-folder tests check which files a run leaves, not what its figures look like: their
 runs write stand-in files under the figures' own names (``stand_in_figures``) instead of
 drawing them (test_cli draws and checks a run's figures)."""
+
 import dataclasses
 import json
 import os
@@ -63,14 +64,29 @@ def test_short_state_is_refused(machine):
 
 
 # -- 1. NaN or inf returned ------------------------------------------------------------------
-@pytest.mark.parametrize("call", ["jacobian", "mass_matrix", "gravity", "energy", "inverse_dynamics",
-                                  "leg_lengths", "initial_state"])
+@pytest.mark.parametrize(
+    "call",
+    [
+        "jacobian",
+        "mass_matrix",
+        "gravity",
+        "energy",
+        "inverse_dynamics",
+        "leg_lengths",
+        "initial_state",
+    ],
+)
 def test_zero_length_leg_is_refused(model, machine, call):
     x = zero_length_leg_pose()
-    calls = {"jacobian": lambda: model.jacobian(x), "mass_matrix": lambda: model.mass_matrix(x),
-             "gravity": lambda: model.gravity(x), "energy": lambda: model.energy(x, np.zeros(6)),
-             "inverse_dynamics": lambda: model.inverse_dynamics(x, np.zeros(6), np.zeros(6)),
-             "leg_lengths": lambda: model.leg_lengths(x), "initial_state": lambda: machine.initial_state(Start(x=x))}
+    calls = {
+        "jacobian": lambda: model.jacobian(x),
+        "mass_matrix": lambda: model.mass_matrix(x),
+        "gravity": lambda: model.gravity(x),
+        "energy": lambda: model.energy(x, np.zeros(6)),
+        "inverse_dynamics": lambda: model.inverse_dynamics(x, np.zeros(6), np.zeros(6)),
+        "leg_lengths": lambda: model.leg_lengths(x),
+        "initial_state": lambda: machine.initial_state(Start(x=x)),
+    }
     with pytest.raises(ValueError, match="out of reach"):
         calls[call]()
 
@@ -80,8 +96,10 @@ def test_huge_rates_are_an_error_not_nan(model, call):
     """Rates of 1e200 gave NaN: terms quadratic in the rates overflow, which is an error."""
     xd = np.full(6, 1e200)
     with pytest.raises(FloatingPointError, match="not finite"):
-        {"forward_dynamics": lambda: model.forward_dynamics(HOME, xd, np.zeros(6)),
-         "coriolis_vector": lambda: model.coriolis_vector(HOME, xd)}[call]()
+        {
+            "forward_dynamics": lambda: model.forward_dynamics(HOME, xd, np.zeros(6)),
+            "coriolis_vector": lambda: model.coriolis_vector(HOME, xd),
+        }[call]()
 
 
 def test_huge_rates_in_linear_terms_are_finite(model):
@@ -119,14 +137,21 @@ def test_conditioning_does_not_depend_on_units(model):
     """The same platform in millimetres (every length x 1000, masses kept) has the same scaled
     condition number, to 1e-9; the paper's platform is 3.85 at home."""
     k = 1000.0
-    mm = dataclasses.replace(P, base_joints=k * P.base_joints, platform_joints=k * P.platform_joints,
-                             home_height=k * P.home_height, lower_leg_length=k * P.lower_leg_length,
-                             upper_leg_length=k * P.upper_leg_length, stroke=k * P.stroke,
-                             leg_travel=k * P.leg_travel)
+    mm = dataclasses.replace(
+        P,
+        base_joints=k * P.base_joints,
+        platform_joints=k * P.platform_joints,
+        home_height=k * P.home_height,
+        lower_leg_length=k * P.lower_leg_length,
+        upper_leg_length=k * P.upper_leg_length,
+        stroke=k * P.stroke,
+        leg_travel=k * P.leg_travel,
+    )
     x = HOME + np.r_[0.01, -0.005, 0.01, 0.1, -0.05, 0.2]
     x_mm = np.r_[k * x[:3], x[3:]]
-    assert Model("A", "exact", "lumped", params=mm).conditioning(x_mm) == pytest.approx(model.conditioning(x),
-                                                                                         rel=1e-9)
+    assert Model("A", "exact", "lumped", params=mm).conditioning(x_mm) == pytest.approx(
+        model.conditioning(x), rel=1e-9
+    )
     assert model.conditioning(HOME) == pytest.approx(3.849, abs=1e-3)
 
 
@@ -155,7 +180,9 @@ def test_simulation_stops_at_a_singularity(machine):
     x0 = HOME.copy()
     x0[5] = np.radians(89.99)
     assert m.model.conditioning(x0) > 1e3
-    with pytest.raises(SimulationError, match=r"t = 0 s\): the pose reached a singularity.*x = \[") as info:
+    with pytest.raises(
+        SimulationError, match=r"t = 0 s\): the pose reached a singularity.*x = \["
+    ) as info:
         m.simulate(np.zeros((400, 6)), DT, start=Start(x=x0))
     assert len(info.value.result.t) == 1
 
@@ -192,10 +219,10 @@ def test_end_stops_hold_the_legs(machine):
     res = machine.simulate(np.full((4000, 6), 24.0), DT)
     low, high = machine.leg_limits
     assert res.leg_lengths_integrated.max() < high.max() + 1e-3
-    assert res.leg_lengths_integrated.max() > high.min() - 1e-3        # they did reach the stops
+    assert res.leg_lengths_integrated.max() > high.min() - 1e-3  # they did reach the stops
     stops = res.events["end_stop"]
     assert set(stops) == set(range(1, 7)) and all(0 < s["first_t_s"] < 2.0 for s in stops.values())
-    assert res.events["voltage_saturated"] == {}                         # open loop: no limit clips it
+    assert res.events["voltage_saturated"] == {}  # open loop: no limit clips it
 
 
 def test_end_stops_as_errors(model):
@@ -217,11 +244,15 @@ def test_heavy_platform_reports_saturation():
     here, static at 0.5 ms with the start transient: leg 1 12.7 % with 20 kg, 11.6 % with the
     paper's 1.13 kg platform)."""
     from stewart_sim.app.runs import run_experiment
+
     heavy = dataclasses.replace(P, platform_mass=20.0)
-    run = run_experiment(3, dt=DT, electrical="static", params=heavy, simulations={"exact": ("A", "exact")})
+    run = run_experiment(
+        3, dt=DT, electrical="static", params=heavy, simulations={"exact": ("A", "exact")}
+    )
     saturated = run.results["exact"].events["voltage_saturated"]
     assert set(saturated) == set(range(1, 7)) and max(saturated.values()) > 0.05
     from stewart_sim.app.runs import events_summary
+
     [line] = events_summary("Exp. 3", run.results["exact"].events)
     assert "voltage at the limit for leg 1" in line
     assert run.results["exact"].events["reference_clipped"] == {}
@@ -229,8 +260,11 @@ def test_heavy_platform_reports_saturation():
 
 def test_clipped_references_are_reported():
     from stewart_sim.app.runs import run_experiment
+
     short = dataclasses.replace(P, stroke=0.005)
-    run = run_experiment(1, dt=DT, electrical="static", params=short, simulations={"exact": ("A", "exact")})
+    run = run_experiment(
+        1, dt=DT, electrical="static", params=short, simulations={"exact": ("A", "exact")}
+    )
     clipped = run.results["exact"].events["reference_clipped"]
     assert set(clipped) == set(range(1, 7)) and all(0.1 < f < 0.9 for f in clipped.values())
 
@@ -242,7 +276,9 @@ def test_step_counts_must_be_whole_numbers(model, n_steps):
         model.rk4(HOME, np.zeros(6), np.zeros(6), 1e-3, n_steps)
 
 
-@pytest.mark.parametrize("bad", [np.zeros(6, dtype=bool), np.zeros(6, dtype=complex), ["0"] * 6, "012345", None])
+@pytest.mark.parametrize(
+    "bad", [np.zeros(6, dtype=bool), np.zeros(6, dtype=complex), ["0"] * 6, "012345", None]
+)
 def test_non_real_inputs_are_refused(model, bad):
     with pytest.raises(ValueError):
         model.mass_matrix(bad)
@@ -252,9 +288,12 @@ def test_non_real_inputs_are_refused(model, bad):
 
 @pytest.mark.parametrize("leg_loop", [{"kp": 1}, 40000.0])
 def test_leg_loop_must_be_a_leg_loop(machine, leg_loop):
-    """The leg loop's gains are a LegLoop (the controller of track); anything else is refused by name."""
+    """The leg loop's gains are a LegLoop (the controller of track); anything else is refused by
+    name."""
     home = machine.model.leg_lengths(HOME)
-    with pytest.raises(ValueError, match="controller must be None, a built-in controller's name or gains object"):
+    with pytest.raises(
+        ValueError, match="controller must be None, a built-in controller's name or gains object"
+    ):
         machine.track(np.tile(home, (2, 1)), DT, controller=leg_loop)
     with pytest.raises(ValueError, match="kp"):
         LegLoop(kp="1")
@@ -293,7 +332,7 @@ def test_memory_follows_the_records(machine, monkeypatch):
     2000 so that 10 chunks take few steps): 10x the steps at the same number of records
     allocates under 0.5 MB more (peak measured by tracemalloc, which traces numpy's allocations),
     where an (n_steps, 6) input alone would add 1.7 MB."""
-    volts = lambda t: np.tile([1.0, -1.0, 0.5, 0.0, 2.0, -2.0], (len(t), 1))    # noqa: E731
+    volts = lambda t: np.tile([1.0, -1.0, 0.5, 0.0, 2.0, -2.0], (len(t), 1))  # noqa: E731
     machine.simulate(volts, 1e-4, n_steps=100, options=RunOptions(record_every=10))
     chunk = 2000
     monkeypatch.setattr(machine_module, "CHUNK_STEPS", chunk)
@@ -306,8 +345,10 @@ def test_memory_follows_the_records(machine, monkeypatch):
         tracemalloc.stop()
         return top
 
-    small, large = peak(2 * chunk, 20), peak(20 * chunk, 200)          # 201 records each
-    assert (20 - 2) * chunk * 6 * 8 > 3 * 5e5          # what an input of every step would add, against the bound
+    small, large = peak(2 * chunk, 20), peak(20 * chunk, 200)  # 201 records each
+    assert (
+        20 - 2
+    ) * chunk * 6 * 8 > 3 * 5e5  # what an input of every step would add, against the bound
     assert large - small < 5e5, (small, large)
 
 
@@ -316,7 +357,9 @@ def test_records_stream_to_disk(machine, tmp_path):
     views of them, equal to an in-memory run's."""
     volts = np.tile([1.0, -1.0, 0.5, 0.0, 2.0, -2.0], (300, 1))
     in_memory = machine.simulate(volts, DT, options=RunOptions(record_every=7))
-    streamed = machine.simulate(volts, DT, options=RunOptions(record_every=7, records_to=tmp_path / "long" / "run"))
+    streamed = machine.simulate(
+        volts, DT, options=RunOptions(record_every=7, records_to=tmp_path / "long" / "run")
+    )
     assert isinstance(streamed.x.base, np.memmap) or isinstance(streamed.x, np.memmap)
     for name, series in in_memory.arrays().items():
         np.testing.assert_array_equal(getattr(streamed, name), series, err_msg=name)
@@ -341,21 +384,29 @@ def test_huge_toml_runs_are_exit_2(tmp_path, capsys, run):
     path = tmp_path / "huge.toml"
     path.write_text(f'[model]\nelectrical = "static"\n[run]\n{run}\n')
     code, err = _cli_error(["simulate", str(path), "--out", str(tmp_path / "out")], capsys)
-    assert code == 2 and "run." in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert (
+        code == 2
+        and "run." in err
+        and len(err.strip().splitlines()) == 1
+        and "Traceback" not in err
+    )
 
 
 def test_out_that_is_a_file_is_exit_2(tmp_path, capsys):
     target = tmp_path / "a_file"
     target.write_text("")
-    code, err = _cli_error(["experiments", "1", "--dt", "5e-4", "--electrical", "static", "--out", str(target)],
-                           capsys)
+    code, err = _cli_error(
+        ["experiments", "1", "--dt", "5e-4", "--electrical", "static", "--out", str(target)], capsys
+    )
     assert code == 2 and "--out" in err and "is a file" in err
 
 
 def test_zero_inertia_toml_is_exit_2(tmp_path, capsys):
     path = tmp_path / "zero.toml"
-    path.write_text('[model]\nelectrical = "static"\n[params]\nmotor_inertia = 0.0\nscrew_inertia = 0.0\n'
-                    '[run]\ndt = 5e-4\n')
+    path.write_text(
+        '[model]\nelectrical = "static"\n[params]\nmotor_inertia = 0.0\nscrew_inertia = 0.0\n'
+        "[run]\ndt = 5e-4\n"
+    )
     code, err = _cli_error(["simulate", str(path)], capsys)
     assert code == 2 and "inertia" in err
 
@@ -365,9 +416,13 @@ def test_unwritable_cache_falls_back_with_a_warning(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("")
     env = dict(os.environ, STEWART_SIM_CACHE_DIR=str(blocker / "cache"))
-    code = ("from stewart_sim import Model, presets; m = Model(params=presets.paper.params()); "
-            "print(m.leg_lengths(m.params.home_pose)[0])")
-    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
+    code = (
+        "from stewart_sim import Model, presets; m = Model(params=presets.paper.params()); "
+        "print(m.leg_lengths(m.params.home_pose)[0])"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600
+    )
     assert done.returncode == 0, done.stderr
     assert "not writable" in done.stderr and float(done.stdout) == pytest.approx(0.26718, abs=1e-5)
 
@@ -377,7 +432,9 @@ FAST = ["--electrical", "static", "--dt", "5e-4"]
 MANIFEST = files.RunFolder.MANIFEST
 
 
-def stand_in_figures(folder, stem, series, formats=("png",), dpi=None, kinds=tuple(plots.FIGURE_KINDS)):
+def stand_in_figures(
+    folder, stem, series, formats=("png",), dpi=None, kinds=tuple(plots.FIGURE_KINDS)
+):
     """viz.plots.write_figures without drawing: a small file under each figure's own name
     (plots.figure_names), so that a run's set of files is the one it writes with its figures."""
     paths = [folder.path(name) for name in plots.figure_names(stem, formats, kinds)]
@@ -405,18 +462,26 @@ def test_failed_simulate_keeps_the_older_set_and_its_own_records(tmp_path, capsy
     """A failed simulate left its params.json beside an older run's CSV and NPZ, and kept
     nothing of what it computed."""
     good = tmp_path / "run.toml"
-    good.write_text('[model]\nelectrical = "static"\n[input]\nkind = "voltage"\nvoltage = [1, 1, 1, 1, 1, 1]\n'
-                    '[run]\ndt = 5e-4\nduration = 0.05\n')
+    good.write_text(
+        '[model]\nelectrical = "static"\n[input]\nkind = "voltage"\nvoltage = [1, 1, 1, 1, 1, 1]\n'
+        "[run]\ndt = 5e-4\nduration = 0.05\n"
+    )
     out = tmp_path / "out"
     assert cli.main(["simulate", str(good), "--out", str(out)]) == 0
     before = _contents(out)
     assert "run.png" in before
-    good.write_text(good.read_text().replace("voltage = [1, 1, 1, 1, 1, 1]", "voltage = [1e9, 1e9, 1e9, 1e9, 1e9, 1e9]"))
+    good.write_text(
+        good.read_text().replace(
+            "voltage = [1, 1, 1, 1, 1, 1]", "voltage = [1e9, 1e9, 1e9, 1e9, 1e9, 1e9]"
+        )
+    )
     assert cli.main(["simulate", str(good), "--out", str(out)]) == 1
     after = _contents(out)
     assert after == before
     [partial] = [p for p in out.iterdir() if p.name.startswith("partial-")]
-    assert {"run.params.json", "run.csv", "run.npz", "PARTIAL.txt"} <= {p.name for p in partial.iterdir()}
+    assert {"run.params.json", "run.csv", "run.npz", "PARTIAL.txt"} <= {
+        p.name for p in partial.iterdir()
+    }
     with np.load(partial / "run.npz") as data:
         assert len(data["t"]) >= 1
     assert "end stop" in (partial / "PARTIAL.txt").read_text()
@@ -430,7 +495,10 @@ def old_set(tmp_path_factory):
     folder = tmp_path_factory.mktemp("old") / "out"
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(runs, "write_figures", stand_in_figures)
-        assert cli.main(["experiments", "1", "2", "3", *FAST, "--omega", "3", "--out", str(folder)]) == 0
+        assert (
+            cli.main(["experiments", "1", "2", "3", *FAST, "--omega", "3", "--out", str(folder)])
+            == 0
+        )
     return folder
 
 
@@ -447,7 +515,9 @@ def test_a_smaller_run_removes_the_files_of_the_bigger_one(old_set, tmp_path, no
     files_, _ = _set_of(out)
     for n in (2, 3):
         assert not (out / f"experiment_{n}.csv").exists() and f"experiment_{n}.csv" not in files_
-    assert {p.name for p in out.iterdir() if p.is_file() and not p.name.startswith(".")} == files_ | {MANIFEST}
+    assert {
+        p.name for p in out.iterdir() if p.is_file() and not p.name.startswith(".")
+    } == files_ | {MANIFEST}
 
 
 def _omega_of_every_file(out):
@@ -480,9 +550,12 @@ def test_sigint_mid_run_leaves_one_consistent_set(old_set, tmp_path, monkeypatch
         log(line)
         if line.startswith(when):
             os.kill(os.getpid(), signal.SIGINT)
+
     monkeypatch.setattr(cli, "_log", interrupt_at)
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    assert cli.main(["experiments", "1", "2", "3", *FAST, "--omega", "2.5", "--out", str(out)]) == 130
+    assert (
+        cli.main(["experiments", "1", "2", "3", *FAST, "--omega", "2.5", "--out", str(out)]) == 130
+    )
     files_, omegas = _omega_of_every_file(out)
     assert files_ == old_files and omegas == old_omegas == {3.0} and _contents(out) == old_bytes
     [partial] = [p for p in out.iterdir() if p.name.startswith("partial-")]
@@ -502,10 +575,15 @@ def test_sigint_during_the_commit_waits_for_the_new_set(old_set, tmp_path, monke
     def interrupted(self):
         os.kill(os.getpid(), signal.SIGINT)
         return stale_files(self)
+
     monkeypatch.setattr(files.RunFolder, "_stale_files", interrupted)
     assert cli.main(["experiments", "1", *FAST, "--omega", "2.5", "--out", str(out)]) == 130
     files_, omegas = _omega_of_every_file(out)
-    assert omegas == {2.5} and "experiment_1.npz" in files_ and not any("experiment_2" in f for f in files_)
+    assert (
+        omegas == {2.5}
+        and "experiment_1.npz" in files_
+        and not any("experiment_2" in f for f in files_)
+    )
     assert {p.name for p in out.iterdir() if not p.name.startswith(".")} == files_ | {MANIFEST}
     assert _no_staging(out)
 
@@ -517,7 +595,8 @@ SCRIPT = textwrap.dedent("""
     from stewart_sim.io import files
     from stewart_sim.viz import plots
 
-    def stand_in_figures(folder, stem, series, formats=("png",), dpi=None, kinds=tuple(plots.FIGURE_KINDS)):
+    def stand_in_figures(folder, stem, series, formats=("png",), dpi=None,
+    kinds=tuple(plots.FIGURE_KINDS)):
         paths = [folder.path(name) for name in plots.figure_names(stem, formats, kinds)]
         for path in paths:
             path.write_bytes(b"stand-in figure " + stem.encode())
@@ -544,8 +623,12 @@ def test_two_concurrent_runs_leave_one_consistent_set(tmp_path, monkeypatch, no_
     staged every file, until the other has too, and then both commit at the same moment."""
     out, sync = tmp_path / "out", tmp_path / "sync"
     sync.mkdir()
-    proc = subprocess.Popen([sys.executable, "-c", SCRIPT, str(out), "2.0", str(sync)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", SCRIPT, str(out), "2.0", str(sync)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     commit = files.RunFolder.commit
 
     def together(self):
@@ -554,6 +637,7 @@ def test_two_concurrent_runs_leave_one_consistent_set(tmp_path, monkeypatch, no_
         while len(list(sync.glob("ready-*"))) < 2 and time.monotonic() < deadline:
             time.sleep(0.005)
         return commit(self)
+
     monkeypatch.setattr(files.RunFolder, "commit", together)
     try:
         here = cli.main(["experiments", "1", "2", *FAST, "--omega", "2.5", "--out", str(out)])
@@ -565,14 +649,19 @@ def test_two_concurrent_runs_leave_one_consistent_set(tmp_path, monkeypatch, no_
     files_, omegas = _omega_of_every_file(out)
     assert len(omegas) == 1 and omegas <= {2.0, 2.5}
     assert {"params.json", "cost.csv", "tracking.csv", "events.json"} | {
-        f"experiment_{n}{s}" for n in (1, 2)
-        for s in (".csv", ".npz", ".png", "_pose.png", "_voltage.png", "_current.png")} == files_
+        f"experiment_{n}{s}"
+        for n in (1, 2)
+        for s in (".csv", ".npz", ".png", "_pose.png", "_voltage.png", "_current.png")
+    } == files_
     assert {p.name for p in out.iterdir() if not p.name.startswith(".")} == files_ | {MANIFEST}
 
 
-# -- 2. a previous run's manifest, edited or stale, removes nothing but that run's own files --------
-TINY = ('[model]\nelectrical = "static"\n[input]\nkind = "voltage"\nvoltage = [1, 1, 1, 1, 1, 1]\n'
-        '[run]\ndt = 5e-4\nduration = 0.005\n[output]\nplot = false\n')
+# -- 2. a previous run's manifest, edited or stale, removes nothing but that run's own files
+# --------
+TINY = (
+    '[model]\nelectrical = "static"\n[input]\nkind = "voltage"\nvoltage = [1, 1, 1, 1, 1, 1]\n'
+    "[run]\ndt = 5e-4\nduration = 0.005\n[output]\nplot = false\n"
+)
 
 
 def _tiny_run(tmp_path, out, stem="run"):
@@ -609,15 +698,20 @@ def test_an_edited_manifest_cannot_remove_files_outside_the_folder(tmp_path):
         for name, path in (("../victim.txt", victim), (str(elsewhere), elsewhere)):
             manifest["files"].append(name)
             manifest["stamps"][name] = _stamp(path)
+
     _edit_manifest(out, add_victims)
     assert _tiny_run(tmp_path, out, "other") == 0
     assert victim.read_text() == "not a run's file\n" and elsewhere.read_text() == "nor this one\n"
-    assert not (out / "run.csv").exists() and (out / "other.csv").exists()      # the run's own files did go
+    assert (
+        not (out / "run.csv").exists() and (out / "other.csv").exists()
+    )  # the run's own files did go
     assert _no_staging(out)
 
 
-@pytest.mark.parametrize("text", ['{"files": 5}', '{"files": ["run.csv"], "stamps": [1, 2]}', "[1, 2, 3]",
-                                  '{"run_id": "x"', ""])
+@pytest.mark.parametrize(
+    "text",
+    ['{"files": 5}', '{"files": ["run.csv"], "stamps": [1, 2]}', "[1, 2, 3]", '{"run_id": "x"', ""],
+)
 def test_a_malformed_manifest_is_ignored(tmp_path, text):
     """A manifest that is not the one a run writes (a number for the files, a list for the stamps,
     not an object, not JSON, empty) is no list of files to remove: the run completes (exit 0),
@@ -626,7 +720,7 @@ def test_a_malformed_manifest_is_ignored(tmp_path, text):
     assert _tiny_run(tmp_path, out) == 0
     (out / MANIFEST).write_text(text)
     assert _tiny_run(tmp_path, out, "other") == 0
-    assert _no_staging(out) and (out / "run.csv").exists()          # no manifest: nothing known to remove
+    assert _no_staging(out) and (out / "run.csv").exists()  # no manifest: nothing known to remove
     files_, _ = _set_of(out)
     assert "other.csv" in files_ and all((out / name).is_file() for name in files_)
 
@@ -642,20 +736,26 @@ def test_a_file_the_user_replaced_is_not_removed(tmp_path):
     (out / "run.csv").write_text("t_s,my own notes\n0,kept\n")
     npz = out / "run.npz"
     size, mtime_ns = _stamp(npz)
-    npz.write_bytes(b"u" * size)                                  # the same size, written a second later
+    npz.write_bytes(b"u" * size)  # the same size, written a second later
     os.utime(npz, ns=(mtime_ns + 10**9, mtime_ns + 10**9))
     assert _tiny_run(tmp_path, out, "other") == 0
-    assert (out / "run.csv").read_text() == "t_s,my own notes\n0,kept\n" and npz.read_bytes() == b"u" * size
+    assert (
+        out / "run.csv"
+    ).read_text() == "t_s,my own notes\n0,kept\n" and npz.read_bytes() == b"u" * size
     assert not (out / "run.params.json").exists() and not (out / "run.events.json").exists()
     files_, _ = _set_of(out)
     assert "run.csv" not in files_ and "other.csv" in files_
 
 
-@pytest.mark.parametrize("rtol, atol", [(5e-324, 1e-12), (0.0, 1e-12), (1e-6, 0.0), (np.nan, 1e-12), (2.0, 1e-12)])
+@pytest.mark.parametrize(
+    "rtol, atol", [(5e-324, 1e-12), (0.0, 1e-12), (1e-6, 0.0), (np.nan, 1e-12), (2.0, 1e-12)]
+)
 def test_solve_ivp_tolerances_are_checked(machine, rtol, atol):
     """A relative tolerance below double precision made LSODA grind for minutes on 2 GB."""
     with pytest.raises(ValueError, match="rtol"):
-        machine.simulate(np.zeros((2, 6)), DT, options=RunOptions(method="LSODA", rtol=rtol, atol=atol))
+        machine.simulate(
+            np.zeros((2, 6)), DT, options=RunOptions(method="LSODA", rtol=rtol, atol=atol)
+        )
 
 
 def test_solve_ivp_never_grinds(machine, monkeypatch):
@@ -679,6 +779,7 @@ def test_read_only_inputs_are_copied_not_compiled_apart():
     """A read-only pose is copied where it enters, so compiled code sees the one array type it
     was compiled (and cached) for; an empty batch of poses is refused by name."""
     from stewart_sim.core.checks import real_array
+
     model = Model(params=P)
     x = np.array(model.params.home_pose)
     x.setflags(write=False)

@@ -1,7 +1,9 @@
-"""Batched inverse dynamics of the machine and actuator sizing (stewart_sim.analysis.sizing), against
+"""Batched inverse dynamics of the machine and actuator sizing (stewart_sim.analysis.sizing),
+against
 independent computations: Model.inverse_dynamics per sample, a Newton-Euler model, central
 differences in time, and, the main check, an open-loop replay of the computed voltages
 through Machine.simulate that must reproduce the trajectory."""
+
 import csv
 import dataclasses
 import json
@@ -32,15 +34,20 @@ class Quintic:
 
     def evaluate(self, t, order=3):
         T = self.T
-        u = np.clip(np.asarray(t, float)[:, None] / T, 0.0, 1.0)      # at rest before and after
+        u = np.clip(np.asarray(t, float)[:, None] / T, 0.0, 1.0)  # at rest before and after
         moving = (u > 0) & (u < 1)
-        s = (10 * u**3 - 15 * u**4 + 6 * u**5, moving * (30 * u**2 - 60 * u**3 + 30 * u**4) / T,
-             moving * (60 * u - 180 * u**2 + 120 * u**3) / T**2, moving * (60 - 360 * u + 360 * u**2) / T**3)
-        return (self.home + s[0] * self.delta,) + tuple(v * self.delta for v in s[1:order + 1])
+        s = (
+            10 * u**3 - 15 * u**4 + 6 * u**5,
+            moving * (30 * u**2 - 60 * u**3 + 30 * u**4) / T,
+            moving * (60 * u - 180 * u**2 + 120 * u**3) / T**2,
+            moving * (60 - 360 * u + 360 * u**2) / T**3,
+        )
+        return (self.home + s[0] * self.delta,) + tuple(v * self.delta for v in s[1 : order + 1])
 
 
 class Sines:
-    """X = home + sum_j a_j sin(w_j t + phi_j) per coordinate (a_j (6,)): starts off home with its own rate."""
+    """X = home + sum_j a_j sin(w_j t + phi_j) per coordinate (a_j (6,)): starts off home with its
+    own rate."""
 
     def __init__(self, home, terms):
         self.home, self.terms = np.asarray(home, float), terms
@@ -50,7 +57,7 @@ class Sines:
         out = [np.tile(self.home, (len(t), 1))] + [np.zeros((len(t), 6)) for _ in range(order)]
         for a, w, phi in self.terms:
             a = np.asarray(a, float)
-            for k in range(order + 1):             # d^k/dt^k sin(wt + phi) = w^k sin(wt + phi + k pi/2)
+            for k in range(order + 1):  # d^k/dt^k sin(wt + phi) = w^k sin(wt + phi + k pi/2)
                 out[k] = out[k] + a * w**k * np.sin(w * t + phi + k * math.pi / 2)
         return tuple(out)
 
@@ -63,9 +70,21 @@ def quintic(params):
 
 
 def sines(params):
-    return Sines(params.home_pose, [
-        (np.array([4, -3, 2, 0, 0, 0]) * MM + np.array([0, 0, 0, 3, 2, -4]) * DEG, math.pi, 0.3),
-        (np.array([1, 1, -1, 0, 0, 0]) * MM + np.array([0, 0, 0, -1, 1.5, 1]) * DEG, 2.5 * math.pi, 1.1)])
+    return Sines(
+        params.home_pose,
+        [
+            (
+                np.array([4, -3, 2, 0, 0, 0]) * MM + np.array([0, 0, 0, 3, 2, -4]) * DEG,
+                math.pi,
+                0.3,
+            ),
+            (
+                np.array([1, 1, -1, 0, 0, 0]) * MM + np.array([0, 0, 0, -1, 1.5, 1]) * DEG,
+                2.5 * math.pi,
+                1.1,
+            ),
+        ],
+    )
 
 
 FORMS = (("A", "exact"), ("A", "paper"), ("B", "exact"), ("B", "paper"))
@@ -131,7 +150,12 @@ def test_rates_match_central_differences_in_time(params, form):
     h = 1e-4
     at = lambda s: sizing.inverse_dynamics_of(machine, traj, s)
     r = at(t)
-    pairs = [("force_rate", "force"), ("current_rate", "current"), ("jerk", "acceleration"), ("acceleration", "rate")]
+    pairs = [
+        ("force_rate", "force"),
+        ("current_rate", "current"),
+        ("jerk", "acceleration"),
+        ("acceleration", "rate"),
+    ]
     if form[0] == "A":
         pairs.append(("rate", "length"))
     for rate, series in pairs:
@@ -149,8 +173,13 @@ def test_voltage_is_the_motor_equation(params, machine, static_machine):
     w_m = 2 * math.pi * p.gear_ratio / p.screw_lead * dyn.rate
     assert rel_err(dyn.motor_speed, w_m) < 1e-12
     back_emf = p.back_emf_constant * w_m
-    assert rel_err(dyn.voltage, p.motor_resistance * dyn.current + p.motor_inductance * dyn.current_rate
-                   + back_emf) < 1e-12
+    assert (
+        rel_err(
+            dyn.voltage,
+            p.motor_resistance * dyn.current + p.motor_inductance * dyn.current_rate + back_emf,
+        )
+        < 1e-12
+    )
     assert rel_err(sta.current, dyn.current) < 1e-14
     assert rel_err(sta.voltage, p.motor_resistance * sta.current + back_emf) < 1e-12
     assert rel_err(dyn.torque, p.torque_constant * dyn.current) < 1e-14
@@ -180,9 +209,11 @@ def replay_voltages(machine, trajectory, dt):
     evaluates it chunk by chunk, and its last chunk repeats the time of step n_steps - 1 for the
     final step n_steps, which inverse_dynamics_of refuses (its times must increase): each distinct
     time is evaluated once."""
+
     def voltages(t):
         times, index = np.unique(t, return_inverse=True)
         return sizing.inverse_dynamics_of(machine, trajectory, times + dt / 2).voltage[index]
+
     return voltages
 
 
@@ -198,15 +229,22 @@ def test_replay_reproduces_the_trajectory(params, electrical, trajectory):
     traj = trajectory(params)
     start = sizing.inverse_dynamics_of(machine, traj, np.zeros(1))
     n_steps = int(round(REPLAY_DURATION[electrical] / dt))
-    res = machine.simulate(replay_voltages(machine, traj, dt), dt, n_steps,
-                           Start(start.x[0], start.xd[0], start.current[0]),
-                           RunOptions(record_every=int(round(0.01 / dt))))
+    res = machine.simulate(
+        replay_voltages(machine, traj, dt),
+        dt,
+        n_steps,
+        Start(start.x[0], start.xd[0], start.current[0]),
+        RunOptions(record_every=int(round(0.01 / dt))),
+    )
     assert res.t[-1] == pytest.approx(REPLAY_DURATION[electrical])
     x_ref = traj.evaluate(res.t)[0]
     pose_tolerance, length_tolerance = REPLAY_TOLERANCE[electrical]
     assert np.abs(res.x - x_ref).max() < pose_tolerance
     assert np.abs(res.leg_lengths - machine.model.leg_lengths(x_ref)).max() < length_tolerance
-    assert np.abs(res.leg_lengths_integrated - machine.model.leg_lengths(x_ref)).max() < length_tolerance
+    assert (
+        np.abs(res.leg_lengths_integrated - machine.model.leg_lengths(x_ref)).max()
+        < length_tolerance
+    )
 
 
 def test_replay_needs_the_inductance_term(params, machine, static_machine):
@@ -217,8 +255,12 @@ def test_replay_needs_the_inductance_term(params, machine, static_machine):
     dt, traj = REPLAY["dynamic"], sines(params)
     start = sizing.inverse_dynamics_of(machine, traj, np.zeros(1))
     volts = sizing.inverse_dynamics_of(static_machine, traj, (np.arange(5000) + 0.5) * dt).voltage
-    res = machine.simulate(volts, dt, start=Start(start.x[0], start.xd[0], start.current[0]),
-                           options=RunOptions(record_every=100))
+    res = machine.simulate(
+        volts,
+        dt,
+        start=Start(start.x[0], start.xd[0], start.current[0]),
+        options=RunOptions(record_every=100),
+    )
     miss = np.abs(res.leg_lengths - machine.model.leg_lengths(traj.evaluate(res.t)[0])).max()
     assert miss > 1000 * REPLAY_TOLERANCE["dynamic"][1]
 
@@ -228,32 +270,57 @@ def test_report_peaks_rms_and_duty_against_numpy(params, machine):
     """Peak = max |.|, RMS = sqrt(time average of the square by numpy's trapezoid rule), duty =
     numpy's trapezoid time average of |V| > limit, copper loss mean = R i_rms^2 (1e-12 relative);
     a limit below every |V| gives duty 1, one above the peak 0; without a limit (the default) the
-    voltage is not checked: the limit is inf, the duty 0, every leg passes and the report says so."""
-    t = np.sort(np.r_[np.linspace(0.0, DURATION, 301), np.random.default_rng(1).uniform(0, DURATION, 50)])
+    voltage is not checked: the limit is inf, the duty 0, every leg passes and the report says
+    so."""
+    t = np.sort(
+        np.r_[np.linspace(0.0, DURATION, 301), np.random.default_rng(1).uniform(0, DURATION, 50)]
+    )
     r = sizing.inverse_dynamics_of(machine, sines(params), t)
     limit = float(np.median(np.abs(r.voltage)))
     report = sizing.sizing_report(r, voltage_limit=limit)
     span = t[-1] - t[0]
-    for name, series in [("force", r.force), ("torque", r.torque), ("speed", r.motor_speed),
-                         ("current", r.current), ("voltage", r.voltage), ("mechanical_power", r.mechanical_power),
-                         ("electrical_power", r.electrical_power)]:
+    for name, series in [
+        ("force", r.force),
+        ("torque", r.torque),
+        ("speed", r.motor_speed),
+        ("current", r.current),
+        ("voltage", r.voltage),
+        ("mechanical_power", r.mechanical_power),
+        ("electrical_power", r.electrical_power),
+    ]:
         np.testing.assert_allclose(report.peak[name], np.max(np.abs(series), axis=0), rtol=1e-15)
-        np.testing.assert_allclose(report.rms[name], np.sqrt(np.trapezoid(series**2, t, axis=0) / span), rtol=1e-12)
-    np.testing.assert_allclose(report.copper_loss_mean, params.motor_resistance * report.rms["current"]**2,
-                               rtol=1e-12)
+        np.testing.assert_allclose(
+            report.rms[name], np.sqrt(np.trapezoid(series**2, t, axis=0) / span), rtol=1e-12
+        )
+    np.testing.assert_allclose(
+        report.copper_loss_mean, params.motor_resistance * report.rms["current"] ** 2, rtol=1e-12
+    )
     above = (np.abs(r.voltage) > limit).astype(float)
-    np.testing.assert_allclose(report.duty, np.trapezoid(above, t, axis=0) / span, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(
+        report.duty, np.trapezoid(above, t, axis=0) / span, rtol=1e-12, atol=1e-15
+    )
     assert 0 < report.duty.min() and report.duty.max() < 1
-    assert np.all(sizing.sizing_report(r, 0.5 * np.abs(r.voltage).min()).duty == pytest.approx(1.0, abs=1e-12))
+    assert np.all(
+        sizing.sizing_report(r, 0.5 * np.abs(r.voltage).min()).duty == pytest.approx(1.0, abs=1e-12)
+    )
     assert np.all(sizing.sizing_report(r, 2 * np.abs(r.voltage).max()).duty == 0.0)
     unchecked = sizing.sizing_report(r)
-    assert unchecked.voltage_limit == math.inf and np.all(unchecked.duty == 0.0) and np.all(unchecked.voltage_ok)
-    assert "not checked" in unchecked.checks["voltage"] and unchecked.summary()["limits"]["voltage_limit_V"] is None
+    assert (
+        unchecked.voltage_limit == math.inf
+        and np.all(unchecked.duty == 0.0)
+        and np.all(unchecked.voltage_ok)
+    )
+    assert (
+        "not checked" in unchecked.checks["voltage"]
+        and unchecked.summary()["limits"]["voltage_limit_V"] is None
+    )
     rows = report.table()
     assert [row["leg"] for row in rows] == list(range(1, 7))
     assert rows[2]["voltage_peak_V"] == report.peak["voltage"][2]
     text = report.text()
-    assert "leg 6" in text and "stroke margin (mm)" in text and "FAILS" in text   # |V| above the median
+    assert (
+        "leg 6" in text and "stroke margin (mm)" in text and "FAILS" in text
+    )  # |V| above the median
 
 
 def test_stroke_flag_trips_outside_the_stroke(params, machine):
@@ -277,14 +344,18 @@ def test_joint_angles_and_their_flag(params):
     t = np.linspace(0.0, DURATION, 31)
     traj = sines(params)
     for limit, holds in ((math.pi, True), (math.radians(15.0), False)):
-        machine = Machine(Model("B", "paper", params=dataclasses.replace(params, joint_angle_limit=limit)))
+        machine = Machine(
+            Model("B", "paper", params=dataclasses.replace(params, joint_angle_limit=limit))
+        )
         r = sizing.inverse_dynamics_of(machine, traj, t)
         for k in range(len(t)):
             R = rotation(*r.x[k, 3:])
             legs = r.x[k, :3] + params.platform_joints @ R.T - params.base_joints
             u = legs / np.linalg.norm(legs, axis=1)[:, None]
             np.testing.assert_allclose(r.base_angle[k], np.arccos(u[:, 2]), rtol=0, atol=1e-12)
-            np.testing.assert_allclose(r.platform_angle[k], np.arccos(u @ R[:, 2]), rtol=0, atol=1e-12)
+            np.testing.assert_allclose(
+                r.platform_angle[k], np.arccos(u @ R[:, 2]), rtol=0, atol=1e-12
+            )
         report = sizing.sizing_report(r)
         assert np.all(report.joints_ok == holds)
         np.testing.assert_array_equal(report.base_angle_max, r.base_angle.max(axis=0))
@@ -332,20 +403,24 @@ def test_save_writes_the_four_files(params, machine, tmp_path):
     <stem>_sizing.csv the table, <stem>.json the table, limits (the 60 V given) and checks;
     viz.figures.figure_of (sizing_figure) draws the figure, <stem>.png by viz.plots.save_png."""
     t = np.linspace(0.0, DURATION, 51)
-    limit = LegLoop().voltage_limit                                   # 60 V
+    limit = LegLoop().voltage_limit  # 60 V
     report = sizing.sizing_report(sizing.inverse_dynamics_of(machine, quintic(params), t), limit)
-    figure = figure_of(report)                                       # the report's figure: sizing_figure's
+    figure = figure_of(report)  # the report's figure: sizing_figure's
     assert figure.get_suptitle().startswith("actuator sizing") and len(figure.axes) == 8
     with files.RunFolder(tmp_path) as folder:
         written = write_result(report, folder, "move")
-        save_png(figure, folder.path("move.png"), dpi=30)            # small: its drawing, not its size, is tested
+        save_png(
+            figure, folder.path("move.png"), dpi=30
+        )  # small: its drawing, not its size, is tested
     assert written == ["move.csv", "move_sizing.csv", "move.json"]
     data = np.genfromtxt(tmp_path / "move.csv", delimiter=",", names=True)
     np.testing.assert_allclose(data["t_s"], t, rtol=1e-9)
     np.testing.assert_allclose(data["F3_N"], report.result.force[:, 2], rtol=1e-9)
     with open(tmp_path / "move_sizing.csv", newline="") as f:
         table = list(csv.DictReader(f))
-    assert len(table) == 6 and float(table[0]["force_peak_N"]) == pytest.approx(report.peak["force"][0], rel=1e-12)
+    assert len(table) == 6 and float(table[0]["force_peak_N"]) == pytest.approx(
+        report.peak["force"][0], rel=1e-12
+    )
     record = json.loads((tmp_path / "move.json").read_text())
     assert record["table"] == report.table()
     assert record["limits"]["voltage_limit_V"] == report.voltage_limit == 60.0

@@ -1,5 +1,6 @@
 """Trajectories: exact derivatives against central differences, the splines' continuity and
 rest, the paper's [67]-[69] written out again, pose and leg-length files, TOML tables."""
+
 import dataclasses
 import math
 import re
@@ -32,8 +33,12 @@ SAMPLE_LENGTHS = HOME_LEGS + 0.02 * np.cos(np.outer(SAMPLE_TIMES, [1.0, 1.5, 2.0
 
 TRAJECTORIES = {
     "experiment-3": EXPERIMENTS[3],
-    "sum-of-sines": SumOfSines("mixed", (Term("x", 4.0, "cos", 3), Term("beta", 7.0, "sin", 2),
-                                         Term("beta", -2.0, "cos", 1)), omega=2.5, offset=HOME),
+    "sum-of-sines": SumOfSines(
+        "mixed",
+        (Term("x", 4.0, "cos", 3), Term("beta", 7.0, "sin", 2), Term("beta", -2.0, "cos", 1)),
+        omega=2.5,
+        offset=HOME,
+    ),
     "minimum-jerk": MinimumJerk(HOME, HOME + [0.01, -0.02, 0.015, 0.1, -0.05, 0.2], 1.3, t0=0.4),
     "waypoints": Waypoints(WAYPOINT_TIMES, WAYPOINT_POSES),
     "pose-samples": PoseSamples(SAMPLE_TIMES, SAMPLE_POSES),
@@ -91,7 +96,7 @@ def test_orders_are_prefixes(kind):
     for k in range(4):
         part = evaluate(trajectory, t, k)
         assert len(part) == k + 1 and all(p.shape == (50, 6) for p in part)
-        for p, f in zip(part, full):
+        for p, f in zip(part, full, strict=True):
             np.testing.assert_array_equal(p, f)
     if not isinstance(trajectory, LegLengthSamples):
         np.testing.assert_array_equal(trajectory.poses(t), full[0])
@@ -115,9 +120,11 @@ def test_continuous_at_the_joints_and_at_rest_at_the_ends(kind):
         near = evaluate(trajectory, [end - delta, end, end + delta], 3)
         held = evaluate(trajectory, [outside], 3)
         assert np.abs(near[0] - held[0]).max() <= 1e-12
-        for m in (1, 2):                   # at rest at the end; just beside it, Xdd ~ delta Xddd
+        for m in (1, 2):  # at rest at the end; just beside it, Xdd ~ delta Xddd
             assert np.all(np.abs(near[m][1]) <= 1e-9 * scales[m]), (end, m)
-            assert np.all(np.abs(near[m]) <= 1e-9 * scales[m] + 1.5 * delta ** (3 - m) * scales[3]), (end, m)
+            assert np.all(
+                np.abs(near[m]) <= 1e-9 * scales[m] + 1.5 * delta ** (3 - m) * scales[3]
+            ), (end, m)
         for m in (1, 2, 3):
             assert np.all(held[m] == 0.0)
     assert trajectory.end_time == b
@@ -166,11 +173,23 @@ def paper_formula(number, t, w=math.pi):
     if number == 1:
         x = [zero, zero, 10 * s(w * t) * mm, zero, zero, zero]
     elif number == 2:
-        x = [5 * s(w * t) * mm, 5 * c(w * t) * mm, 1 * s(w * t) * mm,
-             10 * c(2 * w * t) * deg, 10 * s(2 * w * t) * deg, 10 * c(2 * w * t) * deg]
+        x = [
+            5 * s(w * t) * mm,
+            5 * c(w * t) * mm,
+            1 * s(w * t) * mm,
+            10 * c(2 * w * t) * deg,
+            10 * s(2 * w * t) * deg,
+            10 * c(2 * w * t) * deg,
+        ]
     else:
-        x = [10 * s(2 * w * t) * mm, 10 * c(3 * w * t) * mm, 3 * s(w * t) * mm,
-             5 * c(4 * w * t) * deg, 5 * s(5 * w * t) * deg, 5 * c(3 * w * t) * deg]
+        x = [
+            10 * s(2 * w * t) * mm,
+            10 * c(3 * w * t) * mm,
+            3 * s(w * t) * mm,
+            5 * c(4 * w * t) * deg,
+            5 * s(5 * w * t) * deg,
+            5 * c(3 * w * t) * deg,
+        ]
     return HOME + np.column_stack(x)
 
 
@@ -201,28 +220,40 @@ def test_bad_times_refused(kind, t):
         evaluate(TRAJECTORIES[kind], t, 1)
 
 
-@pytest.mark.parametrize("build, message", [
-    (lambda: Waypoints([0.0, 1.0, 1.0], np.tile(HOME, (3, 1))), "Waypoints.times must be strictly incr"),
-    (lambda: Waypoints([0.0], [HOME]), "Waypoints.times needs at least 2"),
-    (lambda: Waypoints([0.0, np.nan], np.tile(HOME, (2, 1))), "Waypoints.times must be finite"),
-    (lambda: Waypoints([0.0, 1.0], np.tile(HOME, (3, 1))), "Waypoints.waypoints has 3 rows"),
-    (lambda: Waypoints([0.0, 1.0], np.zeros((2, 5))), r"Waypoints.waypoints must have shape"),
-    (lambda: PoseSamples([0.0, 1.0], [HOME, [np.inf] * 6]), "PoseSamples.samples must be finite"),
-    (lambda: LegLengthSamples([0.0, 1.0], [HOME_LEGS, -HOME_LEGS]), "LegLengthSamples.lengths must be positive"),
-    (lambda: MinimumJerk(HOME, HOME, 0.0), "MinimumJerk.duration"),
-    (lambda: MinimumJerk(HOME, HOME, 1.0, t0=np.nan), "MinimumJerk.t0"),
-    (lambda: MinimumJerk(HOME[:5], HOME, 1.0), "MinimumJerk.start"),
-    (lambda: SumOfSines("a", (Term("z", 1.0, "sin", 1),), omega=0.0), "SumOfSines.omega"),
-    (lambda: SumOfSines("a", ("z",)), r"SumOfSines.terms\[0\]"),
-    (lambda: SumOfSines("a", (), offset=[0.0] * 5), "SumOfSines.offset"),
-    (lambda: Term("z", np.nan, "sin", 1), "Term.amplitude"),
-    (lambda: SumOfSines(None, ()), "SumOfSines.name"),
-    (lambda: MinimumJerk(HOME, HOME, 1.0, name=""), "MinimumJerk.name"),
-    (lambda: PoseSamples([0.0, 1.0], [HOME, HOME], name=3), "PoseSamples.name"),
-    (lambda: Term("z", 1.0, "sin", 0), "Term.harmonic"),
-    (lambda: Term("w", 1.0, "sin", 1), "Term.coordinate"),
-    (lambda: Term("z", 1.0, "tan", 1), "Term.function"),
-])
+@pytest.mark.parametrize(
+    "build, message",
+    [
+        (
+            lambda: Waypoints([0.0, 1.0, 1.0], np.tile(HOME, (3, 1))),
+            "Waypoints.times must be strictly incr",
+        ),
+        (lambda: Waypoints([0.0], [HOME]), "Waypoints.times needs at least 2"),
+        (lambda: Waypoints([0.0, np.nan], np.tile(HOME, (2, 1))), "Waypoints.times must be finite"),
+        (lambda: Waypoints([0.0, 1.0], np.tile(HOME, (3, 1))), "Waypoints.waypoints has 3 rows"),
+        (lambda: Waypoints([0.0, 1.0], np.zeros((2, 5))), r"Waypoints.waypoints must have shape"),
+        (
+            lambda: PoseSamples([0.0, 1.0], [HOME, [np.inf] * 6]),
+            "PoseSamples.samples must be finite",
+        ),
+        (
+            lambda: LegLengthSamples([0.0, 1.0], [HOME_LEGS, -HOME_LEGS]),
+            "LegLengthSamples.lengths must be positive",
+        ),
+        (lambda: MinimumJerk(HOME, HOME, 0.0), "MinimumJerk.duration"),
+        (lambda: MinimumJerk(HOME, HOME, 1.0, t0=np.nan), "MinimumJerk.t0"),
+        (lambda: MinimumJerk(HOME[:5], HOME, 1.0), "MinimumJerk.start"),
+        (lambda: SumOfSines("a", (Term("z", 1.0, "sin", 1),), omega=0.0), "SumOfSines.omega"),
+        (lambda: SumOfSines("a", ("z",)), r"SumOfSines.terms\[0\]"),
+        (lambda: SumOfSines("a", (), offset=[0.0] * 5), "SumOfSines.offset"),
+        (lambda: Term("z", np.nan, "sin", 1), "Term.amplitude"),
+        (lambda: SumOfSines(None, ()), "SumOfSines.name"),
+        (lambda: MinimumJerk(HOME, HOME, 1.0, name=""), "MinimumJerk.name"),
+        (lambda: PoseSamples([0.0, 1.0], [HOME, HOME], name=3), "PoseSamples.name"),
+        (lambda: Term("z", 1.0, "sin", 0), "Term.harmonic"),
+        (lambda: Term("w", 1.0, "sin", 1), "Term.coordinate"),
+        (lambda: Term("z", 1.0, "tan", 1), "Term.function"),
+    ],
+)
 def test_bad_construction_refused(build, message):
     with pytest.raises(ArgumentError, match=message):
         build()
@@ -239,12 +270,22 @@ def test_pose_file_round_trip_and_units(tmp_path):
     degrees read back to 1e-15 m and rad; io.readers.read_pose_samples interpolates them (1e-12),
     named after the file (or as asked)."""
     data = np.column_stack([SAMPLE_TIMES, SAMPLE_POSES])
-    si = write_csv(tmp_path / "si.csv", ["t_s", "x_m", "y_m", "z_m", "alpha_rad", "beta_rad", "gamma_rad"], data)
+    si = write_csv(
+        tmp_path / "si.csv",
+        ["t_s", "x_m", "y_m", "z_m", "alpha_rad", "beta_rad", "gamma_rad"],
+        data,
+    )
     t, poses = read_pose_csv(si)
     np.testing.assert_array_equal(t, SAMPLE_TIMES)
     np.testing.assert_array_equal(poses, SAMPLE_POSES)
-    mixed = np.column_stack([SAMPLE_TIMES, 1e3 * SAMPLE_POSES[:, :3], np.degrees(SAMPLE_POSES[:, 3:])])
-    mm = write_csv(tmp_path / "mm.csv", ["t_s", "x_mm", "y_mm", "z_mm", "alpha_deg", "beta_deg", "gamma_deg"], mixed)
+    mixed = np.column_stack(
+        [SAMPLE_TIMES, 1e3 * SAMPLE_POSES[:, :3], np.degrees(SAMPLE_POSES[:, 3:])]
+    )
+    mm = write_csv(
+        tmp_path / "mm.csv",
+        ["t_s", "x_mm", "y_mm", "z_mm", "alpha_deg", "beta_deg", "gamma_deg"],
+        mixed,
+    )
     t, poses = read_pose_csv(mm)
     np.testing.assert_allclose(poses, SAMPLE_POSES, rtol=0, atol=1e-15)
     samples = read_pose_samples(mm)
@@ -253,13 +294,22 @@ def test_pose_file_round_trip_and_units(tmp_path):
     assert np.abs(samples.poses(SAMPLE_TIMES) - SAMPLE_POSES).max() <= 1e-12
 
 
-@pytest.mark.parametrize("header, column", [
-    (["t_s", "x", "y_mm", "z_mm", "alpha_deg", "beta_deg", "gamma_deg"], "column 2 'x'"),
-    (["t_s", "x_mm", "y_mm", "z_deg", "alpha_deg", "beta_deg", "gamma_deg"], "column 4 'z_deg'"),
-    (["t_s", "x_mm", "y_mm", "z_mm", "alpha_deg", "beta_mm", "gamma_deg"], "column 6 'beta_mm'"),
-    (["time", "x_mm", "y_mm", "z_mm", "alpha_deg", "beta_deg", "gamma_deg"], "column 1 'time'"),
-    (["t_ms", "x_mm", "y_mm", "z_mm", "alpha_deg", "beta_deg", "gamma_deg"], "column 1 't_ms'"),
-])
+@pytest.mark.parametrize(
+    "header, column",
+    [
+        (["t_s", "x", "y_mm", "z_mm", "alpha_deg", "beta_deg", "gamma_deg"], "column 2 'x'"),
+        (
+            ["t_s", "x_mm", "y_mm", "z_deg", "alpha_deg", "beta_deg", "gamma_deg"],
+            "column 4 'z_deg'",
+        ),
+        (
+            ["t_s", "x_mm", "y_mm", "z_mm", "alpha_deg", "beta_mm", "gamma_deg"],
+            "column 6 'beta_mm'",
+        ),
+        (["time", "x_mm", "y_mm", "z_mm", "alpha_deg", "beta_deg", "gamma_deg"], "column 1 'time'"),
+        (["t_ms", "x_mm", "y_mm", "z_mm", "alpha_deg", "beta_deg", "gamma_deg"], "column 1 't_ms'"),
+    ],
+)
 def test_pose_file_header_without_units_refused(tmp_path, header, column):
     path = write_csv(tmp_path / "bad.csv", header, np.column_stack([SAMPLE_TIMES, SAMPLE_POSES]))
     with pytest.raises(ArgumentError, match=f"bad.csv: row 1, {column}"):
@@ -268,7 +318,9 @@ def test_pose_file_header_without_units_refused(tmp_path, header, column):
 
 def test_pose_file_rows_checked(tmp_path):
     header = "t_s,x_m,y_m,z_m,alpha_rad,beta_rad,gamma_rad\n"
-    (tmp_path / "back.csv").write_text(header + "0,0,0,0.25,0,0,0\n1,0,0,0.25,0,0,0\n0.5,0,0,0.25,0,0,0\n")
+    (tmp_path / "back.csv").write_text(
+        header + "0,0,0,0.25,0,0,0\n1,0,0,0.25,0,0,0\n0.5,0,0,0.25,0,0,0\n"
+    )
     with pytest.raises(ArgumentError, match="back.csv: time is not strictly increasing at row 4"):
         read_pose_csv(tmp_path / "back.csv")
     (tmp_path / "short.csv").write_text(header + "0,0,0,0.25,0,0\n")
@@ -277,9 +329,13 @@ def test_pose_file_rows_checked(tmp_path):
 
 
 def test_leg_length_file(tmp_path):
-    """The measured format (t s, lengths mm) read into LegLengthSamples in m, interpolated (1e-12)."""
-    path = write_csv(tmp_path / "legs.csv", ["t", *(f"l{i}_mm" for i in range(1, 7))],
-                     np.column_stack([SAMPLE_TIMES, 1e3 * SAMPLE_LENGTHS]))
+    """The measured format (t s, lengths mm) read into LegLengthSamples in m, interpolated
+    (1e-12)."""
+    path = write_csv(
+        tmp_path / "legs.csv",
+        ["t", *(f"l{i}_mm" for i in range(1, 7))],
+        np.column_stack([SAMPLE_TIMES, 1e3 * SAMPLE_LENGTHS]),
+    )
     legs = read_leg_length_samples(path)
     assert isinstance(legs, LegLengthSamples) and legs.name == "legs"
     assert legs.duration == SAMPLE_TIMES[-1]
@@ -294,33 +350,73 @@ def test_tables_of_every_kind(tmp_path):
     t = np.linspace(-0.5, 3.0, 71)
 
     exp = trajectory_from_table({"kind": "experiment", "number": 2, "omega": 2.0}, tmp_path, home)
-    np.testing.assert_allclose(exp.poses(t), paper_formula(2, t, 2.0) - HOME + home, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(
+        exp.poses(t), paper_formula(2, t, 2.0) - HOME + home, rtol=0, atol=1e-15
+    )
     assert exp.name == EXPERIMENTS[2].name
 
-    sines = trajectory_from_table({"kind": "sum-of-sines", "terms": [
-        {"coordinate": "z", "amplitude": 10, "function": "sin", "harmonic": 1},
-        {"coordinate": "gamma", "amplitude": 3.0, "function": "cos", "harmonic": 2}]}, tmp_path, home)
-    expected = home + np.column_stack([0 * t, 0 * t, 0.01 * np.sin(math.pi * t), 0 * t, 0 * t,
-                                       np.radians(3.0) * np.cos(2 * math.pi * t)])
+    sines = trajectory_from_table(
+        {
+            "kind": "sum-of-sines",
+            "terms": [
+                {"coordinate": "z", "amplitude": 10, "function": "sin", "harmonic": 1},
+                {"coordinate": "gamma", "amplitude": 3.0, "function": "cos", "harmonic": 2},
+            ],
+        },
+        tmp_path,
+        home,
+    )
+    expected = home + np.column_stack(
+        [
+            0 * t,
+            0 * t,
+            0.01 * np.sin(math.pi * t),
+            0 * t,
+            0 * t,
+            np.radians(3.0) * np.cos(2 * math.pi * t),
+        ]
+    )
     np.testing.assert_allclose(sines.poses(t), expected, rtol=0, atol=1e-15)
 
     to = [0.01, 0.0, 0.26, 0.0, 0.05, 0.0]
-    mj = trajectory_from_table({"kind": "minimum-jerk", "to": to, "duration": 1.0, "t0": 0.2}, tmp_path, home)
+    mj = trajectory_from_table(
+        {"kind": "minimum-jerk", "to": to, "duration": 1.0, "t0": 0.2}, tmp_path, home
+    )
     assert mj == MinimumJerk(home, to, 1.0, 0.2)
-    assert trajectory_from_table({"kind": "minimum-jerk", "to": to, "duration": 2}, tmp_path, home).t0 == 0.0
+    assert (
+        trajectory_from_table({"kind": "minimum-jerk", "to": to, "duration": 2}, tmp_path, home).t0
+        == 0.0
+    )
 
-    way = trajectory_from_table({"kind": "waypoints", "times": WAYPOINT_TIMES.tolist(),
-                                 "poses": WAYPOINT_POSES.tolist(), "name": "tour"}, tmp_path, home)
+    way = trajectory_from_table(
+        {
+            "kind": "waypoints",
+            "times": WAYPOINT_TIMES.tolist(),
+            "poses": WAYPOINT_POSES.tolist(),
+            "name": "tour",
+        },
+        tmp_path,
+        home,
+    )
     assert way.name == "tour"
     assert np.abs(way.poses(WAYPOINT_TIMES) - WAYPOINT_POSES).max() <= 1e-12
 
-    write_csv(tmp_path / "p.csv", ["t_s", "x_m", "y_m", "z_m", "alpha_rad", "beta_rad", "gamma_rad"],
-              np.column_stack([SAMPLE_TIMES, SAMPLE_POSES]))
+    write_csv(
+        tmp_path / "p.csv",
+        ["t_s", "x_m", "y_m", "z_m", "alpha_rad", "beta_rad", "gamma_rad"],
+        np.column_stack([SAMPLE_TIMES, SAMPLE_POSES]),
+    )
     poses = trajectory_from_table({"kind": "poses", "file": "p.csv"}, tmp_path, home)
-    assert isinstance(poses, PoseSamples) and np.abs(poses.poses(SAMPLE_TIMES) - SAMPLE_POSES).max() <= 1e-12
+    assert (
+        isinstance(poses, PoseSamples)
+        and np.abs(poses.poses(SAMPLE_TIMES) - SAMPLE_POSES).max() <= 1e-12
+    )
 
-    write_csv(tmp_path / "l.csv", ["t_s", *(f"l{i}_mm" for i in range(6))],
-              np.column_stack([SAMPLE_TIMES, 1e3 * SAMPLE_LENGTHS]))
+    write_csv(
+        tmp_path / "l.csv",
+        ["t_s", *(f"l{i}_mm" for i in range(6))],
+        np.column_stack([SAMPLE_TIMES, 1e3 * SAMPLE_LENGTHS]),
+    )
     legs = trajectory_from_table({"kind": "lengths", "file": "l.csv"}, tmp_path, home)
     assert isinstance(legs, LegLengthSamples)
     assert np.abs(legs.evaluate_lengths(SAMPLE_TIMES, 0)[0] - SAMPLE_LENGTHS).max() <= 1e-12
@@ -330,45 +426,73 @@ MJ = {"kind": "minimum-jerk", "to": HOME.tolist(), "duration": 1.0}
 SINES = {"kind": "sum-of-sines", "terms": [{"coordinate": "z", "amplitude": 1.0}]}
 
 
-@pytest.mark.parametrize("table, message", [
-    ({}, "trajectory.kind is missing"),
-    ({"kind": "spiral"}, "trajectory.kind must be one of"),
-    ({"kind": ["x"]}, "trajectory.kind must be one of"),
-    ({**MJ, "speed": 1.0}, "trajectory.speed is not a key of kind = 'minimum-jerk'"),
-    ({**MJ, "number": 1}, "trajectory.number is not a key"),
-    ({"kind": "minimum-jerk", "duration": 1.0}, "trajectory.to is missing"),
-    ({**MJ, "duration": 0.0}, "trajectory.duration"),
-    ({**MJ, "duration": "1 s"}, "trajectory.duration"),
-    ({**MJ, "t0": math.inf}, "trajectory.t0"),
-    ({**MJ, "to": [0.0] * 5}, "trajectory.to"),
-    ({**MJ, "from": [0.0, "a", 0, 0, 0, 0]}, "trajectory.from"),
-    ({**MJ, "name": 3}, "trajectory.name"),
-    ({"kind": "experiment", "number": 4}, "trajectory.number must be one of 1, 2, 3"),
-    ({"kind": "experiment", "number": 1.0}, "trajectory.number"),
-    ({"kind": "experiment", "number": 1, "omega": -1.0}, "trajectory.omega"),
-    ({"kind": "experiment", "number": 1, "name": "x"}, "trajectory.name is not a key"),
-    ({**SINES, "terms": []}, "trajectory.terms must be a non-empty array"),
-    ({**SINES, "terms": [{"coordinate": "q", "amplitude": 1.0}]}, r"trajectory.terms\[0\].coordinate"),
-    ({**SINES, "terms": [{"coordinate": "z"}]}, r"trajectory.terms\[0\].amplitude is missing"),
-    ({**SINES, "terms": [{"coordinate": "z", "amplitude": 1.0, "phase": 0}]}, r"trajectory.terms\[0\].phase"),
-    ({**SINES, "terms": [{"coordinate": "z", "amplitude": 1.0, "harmonic": 0}]}, r"trajectory.terms\[0\].harmonic"),
-    ({**SINES, "terms": [{"coordinate": "z", "amplitude": 1.0, "function": "tan"}]}, r"trajectory.terms\[0\].function"),
-    ({**SINES, "offset": [0.0] * 7}, "trajectory.offset"),
-    ({"kind": "waypoints", "times": [0.0, 1.0], "poses": [HOME.tolist()]}, "trajectory.poses has 1 poses"),
-    ({"kind": "waypoints", "times": [1.0, 0.0], "poses": [HOME.tolist()] * 2}, "trajectory.times must be strictly"),
-    ({"kind": "waypoints", "times": [0.0, 1.0], "poses": [[0.0] * 6, [0.0] * 5]}, "trajectory.poses"),
-    ({"kind": "poses", "file": "missing.csv"}, "trajectory.file: cannot read"),
-    ({"kind": "poses", "file": ""}, "trajectory.file must be a non-empty string"),
-    ({"kind": "lengths"}, "trajectory.file is missing"),
-])
+@pytest.mark.parametrize(
+    "table, message",
+    [
+        ({}, "trajectory.kind is missing"),
+        ({"kind": "spiral"}, "trajectory.kind must be one of"),
+        ({"kind": ["x"]}, "trajectory.kind must be one of"),
+        ({**MJ, "speed": 1.0}, "trajectory.speed is not a key of kind = 'minimum-jerk'"),
+        ({**MJ, "number": 1}, "trajectory.number is not a key"),
+        ({"kind": "minimum-jerk", "duration": 1.0}, "trajectory.to is missing"),
+        ({**MJ, "duration": 0.0}, "trajectory.duration"),
+        ({**MJ, "duration": "1 s"}, "trajectory.duration"),
+        ({**MJ, "t0": math.inf}, "trajectory.t0"),
+        ({**MJ, "to": [0.0] * 5}, "trajectory.to"),
+        ({**MJ, "from": [0.0, "a", 0, 0, 0, 0]}, "trajectory.from"),
+        ({**MJ, "name": 3}, "trajectory.name"),
+        ({"kind": "experiment", "number": 4}, "trajectory.number must be one of 1, 2, 3"),
+        ({"kind": "experiment", "number": 1.0}, "trajectory.number"),
+        ({"kind": "experiment", "number": 1, "omega": -1.0}, "trajectory.omega"),
+        ({"kind": "experiment", "number": 1, "name": "x"}, "trajectory.name is not a key"),
+        ({**SINES, "terms": []}, "trajectory.terms must be a non-empty array"),
+        (
+            {**SINES, "terms": [{"coordinate": "q", "amplitude": 1.0}]},
+            r"trajectory.terms\[0\].coordinate",
+        ),
+        ({**SINES, "terms": [{"coordinate": "z"}]}, r"trajectory.terms\[0\].amplitude is missing"),
+        (
+            {**SINES, "terms": [{"coordinate": "z", "amplitude": 1.0, "phase": 0}]},
+            r"trajectory.terms\[0\].phase",
+        ),
+        (
+            {**SINES, "terms": [{"coordinate": "z", "amplitude": 1.0, "harmonic": 0}]},
+            r"trajectory.terms\[0\].harmonic",
+        ),
+        (
+            {**SINES, "terms": [{"coordinate": "z", "amplitude": 1.0, "function": "tan"}]},
+            r"trajectory.terms\[0\].function",
+        ),
+        ({**SINES, "offset": [0.0] * 7}, "trajectory.offset"),
+        (
+            {"kind": "waypoints", "times": [0.0, 1.0], "poses": [HOME.tolist()]},
+            "trajectory.poses has 1 poses",
+        ),
+        (
+            {"kind": "waypoints", "times": [1.0, 0.0], "poses": [HOME.tolist()] * 2},
+            "trajectory.times must be strictly",
+        ),
+        (
+            {"kind": "waypoints", "times": [0.0, 1.0], "poses": [[0.0] * 6, [0.0] * 5]},
+            "trajectory.poses",
+        ),
+        ({"kind": "poses", "file": "missing.csv"}, "trajectory.file: cannot read"),
+        ({"kind": "poses", "file": ""}, "trajectory.file must be a non-empty string"),
+        ({"kind": "lengths"}, "trajectory.file is missing"),
+    ],
+)
 def test_bad_tables_refused_naming_the_key(table, message):
     """The message names the key, and so does the error's ``argument`` (the dotted key)."""
     with pytest.raises(ArgumentError, match=message) as info:
         trajectory_from_table(table, Path("/nonexistent"), HOME)
-    assert info.value.argument == re.match(r"trajectory[\w.\[\]]*", message.replace("\\", "")).group()
+    assert (
+        info.value.argument == re.match(r"trajectory[\w.\[\]]*", message.replace("\\", "")).group()
+    )
 
 
 def test_bad_file_contents_named_as_the_key(tmp_path):
-    (tmp_path / "p.csv").write_text("t_s,x,y_m,z_m,alpha_rad,beta_rad,gamma_rad\n0,0,0,0.25,0,0,0\n")
+    (tmp_path / "p.csv").write_text(
+        "t_s,x,y_m,z_m,alpha_rad,beta_rad,gamma_rad\n0,0,0,0.25,0,0,0\n"
+    )
     with pytest.raises(ArgumentError, match="trajectory.file: .*p.csv: row 1, column 2 'x'"):
         trajectory_from_table({"kind": "poses", "file": "p.csv"}, tmp_path, HOME)

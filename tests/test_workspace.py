@@ -2,6 +2,7 @@
 computations: Monte Carlo with model.leg_lengths and joint angles from scipy's rotations, finer
 grids, symmetry, and Model.conditioning; their tables and summaries (io.results.write_result)
 and figures (viz.figures)."""
+
 import dataclasses
 import json
 import math
@@ -34,7 +35,12 @@ def model(params):
 @pytest.fixture(scope="module")
 def limited(params):
     """Passive joints limited to 30 deg (20.7 deg at home)."""
-    return Model("A", "exact", "lumped", params=dataclasses.replace(params, joint_angle_limit=math.radians(30.0)))
+    return Model(
+        "A",
+        "exact",
+        "lumped",
+        params=dataclasses.replace(params, joint_angle_limit=math.radians(30.0)),
+    )
 
 
 @pytest.fixture(scope="module")
@@ -62,7 +68,7 @@ def independent_reachable(model, poses):
             R = np.broadcast_to(Rotation.from_euler("xyz", angles[0]).as_matrix(), (len(x), 3, 3))
         else:
             R = Rotation.from_euler("xyz", angles).as_matrix()
-        top = x[:, None, :3] + (R @ p.platform_joints.T).transpose(0, 2, 1)       # (n, 6, 3)
+        top = x[:, None, :3] + (R @ p.platform_joints.T).transpose(0, 2, 1)  # (n, 6, 3)
         legs = top - p.base_joints
         unit = legs / np.linalg.norm(legs, axis=-1, keepdims=True)
         base = np.degrees(np.arccos(np.clip(unit[..., 2], -1, 1)))
@@ -86,18 +92,22 @@ def monte_carlo(model, box, poses_of, n=N_MC, seed=1):
 def positions_at(orientation):
     def poses(u):
         return np.column_stack([u, np.tile(orientation, (len(u), 1))])
+
     return poses
 
 
 def orientations_at(position):
     def poses(u):
         return np.column_stack([np.tile(position, (len(u), 1)), u])
+
     return poses
 
 
 def test_rotation_matches_scipy():
     angles = np.random.default_rng(0).uniform(-1.2, 1.2, (50, 3))
-    assert np.allclose(rotation_matrices(angles), Rotation.from_euler("xyz", angles).as_matrix(), atol=1e-14)
+    assert np.allclose(
+        rotation_matrices(angles), Rotation.from_euler("xyz", angles).as_matrix(), atol=1e-14
+    )
 
 
 @pytest.mark.parametrize("orientation", [(0.0, 0.0, 0.0), (0.05, -0.08, 0.3)])
@@ -105,7 +115,7 @@ def test_volume_agrees_with_monte_carlo(model, orientation):
     result = ws.constant_orientation(model, orientation, resolution=30)
     mc, se = monte_carlo(model, result.bounds, positions_at(np.array(orientation)))
     assert abs(result.volume - mc) <= 3 * se + result.volume_error
-    assert result.volume_error < 5e-3 * result.volume          # the 0.5 % of the brief, by its own estimate
+    assert result.volume_error < 5e-3 * result.volume  # the 0.5 % of the brief, by its own estimate
 
 
 def test_error_estimate_bounds_a_finer_grid(model, zero):
@@ -118,15 +128,17 @@ def test_error_estimate_bounds_a_finer_grid(model, zero):
 
 
 def test_reported_points_are_reachable_and_the_others_not(model, zero):
-    poses = positions_at(zero.orientation)(np.stack(np.meshgrid(zero.x, zero.y, zero.z, indexing="ij"),
-                                                    axis=-1).reshape(-1, 3))
+    poses = positions_at(zero.orientation)(
+        np.stack(np.meshgrid(zero.x, zero.y, zero.z, indexing="ij"), axis=-1).reshape(-1, 3)
+    )
     truth = independent_reachable(model, poses).reshape(zero.reachable.shape)
     assert zero.points.shape == (truth.sum(), 3) and zero.reachable.sum() > 1000
     assert np.array_equal(zero.reachable, truth)
 
 
 def test_interval_ends_are_the_boundary(model, zero):
-    """Just inside each end of each column's intervals is reachable, just outside is not (1e-7 m)."""
+    """Just inside each end of each column's intervals is reachable, just outside is not (1e-7
+    m)."""
     rng = np.random.default_rng(3)
     checked = 0
     for x, y in rng.uniform(-0.07, 0.07, (40, 2)):
@@ -144,8 +156,12 @@ def test_column_lengths_against_sampling(model, zero):
     z = np.linspace(zero.bounds[2, 0], zero.bounds[2, 1], 20001)
     dz = z[1] - z[0]
     for i, j in [(20, 20), (5, 17), (33, 9), (12, 30)]:
-        hit = independent_reachable(model, positions_at(zero.orientation)(
-            np.column_stack([np.full_like(z, zero.x[i]), np.full_like(z, zero.y[j]), z])))
+        hit = independent_reachable(
+            model,
+            positions_at(zero.orientation)(
+                np.column_stack([np.full_like(z, zero.x[i]), np.full_like(z, zero.y[j]), z])
+            ),
+        )
         assert abs(hit.sum() * dz - zero.column_length[i, j]) <= 4 * dz
 
 
@@ -159,8 +175,11 @@ def test_joint_angle_limit_shrinks_and_agrees_with_monte_carlo(limited, zero):
 def test_volume_unchanged_by_a_yaw_of_both_joint_sets(params, zero):
     """Turning the base and platform joints about z by the same angle turns the workspace."""
     turn = Rotation.from_euler("z", 0.7).as_matrix()
-    turned = dataclasses.replace(params, base_joints=params.base_joints @ turn.T,
-                                 platform_joints=params.platform_joints @ turn.T)
+    turned = dataclasses.replace(
+        params,
+        base_joints=params.base_joints @ turn.T,
+        platform_joints=params.platform_joints @ turn.T,
+    )
     result = ws.constant_orientation(Model(params=turned), resolution=40)
     assert abs(result.volume - zero.volume) <= zero.volume_error + result.volume_error
 
@@ -219,7 +238,7 @@ def test_tables_and_figures(model, zero):
     assert 0 < grid[:, 2].sum() < 121
     fig = constant_orientation_figure(zero)
     assert len(fig.axes) == 4 and fig.axes[3].name == "3d"
-    assert len(conditioning_figure(cmap).axes) == 2                  # the map and its colour bar
+    assert len(conditioning_figure(cmap).axes) == 2  # the map and its colour bar
     small = ws.orientation(model, resolution=6, bounds=[[-0.3, 0.3], [-0.3, 0.3], [-0.3, 0.3]])
     assert len(orientation_figure(small).axes) == 4
     assert len(figure_of(small).axes) == 4 and figure_of("not a result") is None
@@ -234,19 +253,22 @@ def test_write_result_refuses_what_is_not_a_result(tmp_path):
     folder.abandon("test")
 
 
-@pytest.mark.parametrize("call, argument", [
-    (lambda m: ws.constant_orientation(m, orientation=(0, 0)), "orientation"),
-    (lambda m: ws.constant_orientation(m, orientation=(0, 1.56, 0)), "orientation"),
-    (lambda m: ws.constant_orientation(m, resolution=1), "resolution"),
-    (lambda m: ws.constant_orientation(m, resolution=10.0), "resolution"),
-    (lambda m: ws.constant_orientation(m, bounds=[[0, 1], [0, 1]]), "bounds"),
-    (lambda m: ws.constant_orientation(m, bounds=[[0, 1], [1, 0], [0.2, 0.3]]), "bounds"),
-    (lambda m: ws.orientation(m, position=(0, 0, np.nan)), "position"),
-    (lambda m: ws.orientation(m, bounds=[[-1, 1], [-1.6, 1.6], [-1, 1]]), "bounds"),
-    (lambda m: ws.conditioning_map(m, plane="xw"), "plane"),
-    (lambda m: ws.conditioning_map(m, plane="alpha-beta", extent=1.6), "extent"),
-    (lambda m: ws.conditioning_map(m, center=np.zeros(5)), "center"),
-])
+@pytest.mark.parametrize(
+    "call, argument",
+    [
+        (lambda m: ws.constant_orientation(m, orientation=(0, 0)), "orientation"),
+        (lambda m: ws.constant_orientation(m, orientation=(0, 1.56, 0)), "orientation"),
+        (lambda m: ws.constant_orientation(m, resolution=1), "resolution"),
+        (lambda m: ws.constant_orientation(m, resolution=10.0), "resolution"),
+        (lambda m: ws.constant_orientation(m, bounds=[[0, 1], [0, 1]]), "bounds"),
+        (lambda m: ws.constant_orientation(m, bounds=[[0, 1], [1, 0], [0.2, 0.3]]), "bounds"),
+        (lambda m: ws.orientation(m, position=(0, 0, np.nan)), "position"),
+        (lambda m: ws.orientation(m, bounds=[[-1, 1], [-1.6, 1.6], [-1, 1]]), "bounds"),
+        (lambda m: ws.conditioning_map(m, plane="xw"), "plane"),
+        (lambda m: ws.conditioning_map(m, plane="alpha-beta", extent=1.6), "extent"),
+        (lambda m: ws.conditioning_map(m, center=np.zeros(5)), "center"),
+    ],
+)
 def test_bad_inputs_name_the_argument(model, call, argument):
     with pytest.raises(ArgumentError, match=argument):
         call(model)

@@ -721,9 +721,9 @@ def orientation(
 
     Notes
     -----
-    The volume counts the reachable centres of a grid of ``resolution**3`` cells times the cell's volume,
-    averaged over fixed random shifts of the grid (SHIFTS3, each an unbiased estimate); its
-    error is the larger of 3 standard errors of that mean and its change from the unshifted
+    The volume counts the reachable centres of a grid of ``resolution**3`` cells times the cell's
+    volume, averaged over fixed random shifts of the grid (SHIFTS3, each an unbiased estimate);
+    its error is the larger of 3 standard errors of that mean and its change from the unshifted
     grid.
     """
     t0 = time.perf_counter()
