@@ -22,8 +22,9 @@ lint:
 docs:
 	$(PYTHON) -m sphinx -E -W --keep-going -q -b html docs/api docs/_build/html
 
-# the test suite on every core (pytest-xdist), the generated-code check included
-test:
+# the gates first (seconds), then the test suite on every core (pytest-xdist), the generated-code
+# check included
+test: lint
 	$(PYTHON) -m pytest -q -n auto
 
 bench:

@@ -72,7 +72,7 @@ def test_consecutive_frames_differ(anim):
         anim.parts.draw(k)
         canvas.draw()
         images.append(np.asarray(canvas.buffer_rgba()).copy())
-    for a, b in zip(images, images[1:], strict=True):
+    for a, b in zip(images, images[1:], strict=False):
         assert np.count_nonzero(np.any(a != b, axis=-1)) > 100
 
 

@@ -152,6 +152,7 @@ def _results(form, electrical):
     )
 
 
+@pytest.mark.blas
 @pytest.mark.parametrize(
     "form, electrical", CASES, ids=lambda v: "-".join(v) if isinstance(v, tuple) else v
 )

@@ -96,7 +96,7 @@ def test_orders_are_prefixes(kind):
     for k in range(4):
         part = evaluate(trajectory, t, k)
         assert len(part) == k + 1 and all(p.shape == (50, 6) for p in part)
-        for p, f in zip(part, full, strict=True):
+        for p, f in zip(part, full, strict=False):
             np.testing.assert_array_equal(p, f)
     if not isinstance(trajectory, LegLengthSamples):
         np.testing.assert_array_equal(trajectory.poses(t), full[0])
