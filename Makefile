@@ -17,7 +17,7 @@ lint:
 	$(PYTHON) -m ruff check stewart_sim derive tests benchmarks
 	$(PYTHON) -m ruff format --check stewart_sim derive tests benchmarks
 	$(PYTHON) -m mypy
-	lint-imports
+	$(PYTHON) -c "import sys; from importlinter.cli import lint_imports_command; sys.exit(lint_imports_command())"
 
 docs:
 	$(PYTHON) -m sphinx -E -W --keep-going -q -b html docs/api docs/_build/html
