@@ -40,6 +40,7 @@ __all__ = [
     "write_json",
     "json_ready",
     "RunFolder",
+    "Terminated",
 ]
 
 
@@ -198,13 +199,15 @@ def write_json(path: str | os.PathLike[str], record: Any) -> None:
 class RunFolder:
     """The files of one run appear in ``out`` together, or not at all.
 
-    Writers write into a staging folder ``out/.staging-<run id>``.  ``commit()`` moves them into
+    Writers write into a staging folder ``out/.staging-<run id>``, made as the folder is entered
+    (or first written into), never before.  ``commit()`` moves them into
     ``out`` under a lock, with Ctrl-C held off, removes the files of the previous run that this
     one does not write again (as listed in ``out/stewart-sim-run.json``, the manifest of the run
     in place, which it then replaces), and removes the staging folder.  ``abandon(reason)``
     leaves the older set untouched and keeps what was computed in ``out/partial-<run id>``
     with a PARTIAL.txt that says why.  As a context manager it commits on success and
-    abandons on an exception (re-raised).
+    abandons on an exception (re-raised); while it is open, a SIGTERM raises ``Terminated``
+    (a KeyboardInterrupt) in the main thread, so that the run is abandoned as on Ctrl-C.
 
     Parameters
     ----------
@@ -224,15 +227,40 @@ class RunFolder:
         self.out = Path(out)
         if self.out.exists() and not self.out.is_dir():
             raise ArgumentError("out", f"{self.out} is a file, not a folder")
+        self.run_id = f"{time.strftime('%Y%m%dT%H%M%S')}-{os.getpid()}-{uuid.uuid4().hex[:6]}"
         try:
             self.out.mkdir(parents=True, exist_ok=True)
-            self.run_id = f"{time.strftime('%Y%m%dT%H%M%S')}-{os.getpid()}-{uuid.uuid4().hex[:6]}"
-            self.staging = Path(tempfile.mkdtemp(prefix=f".staging-{self.run_id}-", dir=self.out))
+            with tempfile.TemporaryFile(dir=self.out):  # can we write there? (leaves no name)
+                pass
         except OSError as e:
             raise ArgumentError("out", f"cannot write into {self.out}: {e.strerror or e}") from None
+        self._staging: Path | None = None
+        self._sigterm: Any = None  # the SIGTERM handler in place before __enter__ (if replaced)
         self.names: list[str] = []
         self.partial: Path | None = None
         self.committed = False
+
+    @property
+    def staging(self) -> Path:
+        """The staging folder ``out/.staging-<run id>-...``, made when first needed (by
+        ``__enter__``, ``path`` or ``abandon``), so that no staging folder exists before the
+        folder is entered and an interruption would leave it behind.
+
+        Raises
+        ------
+        ArgumentError
+            If it cannot be made.
+        """
+        if self._staging is None:
+            try:
+                self._staging = Path(
+                    tempfile.mkdtemp(prefix=f".staging-{self.run_id}-", dir=self.out)
+                )
+            except OSError as e:
+                raise ArgumentError(
+                    "out", f"cannot write into {self.out}: {e.strerror or e}"
+                ) from None
+        return self._staging
 
     def path(self, name: str) -> Path:
         """Where to write the run's file ``name``, in the staging folder.
@@ -350,8 +378,9 @@ class RunFolder:
                 f"that; the files in {self.out} are those of the last complete run.\n",
                 encoding="utf-8",
             )
-        except OSError:
-            shutil.rmtree(self.staging, ignore_errors=True)
+        except (OSError, ArgumentError):
+            if self._staging is not None:
+                shutil.rmtree(self._staging, ignore_errors=True)
             return None
         return partial
 
@@ -364,26 +393,75 @@ class RunFolder:
         return manifest if isinstance(manifest, dict) else {}
 
     def __enter__(self) -> RunFolder:
-        """The folder itself."""
+        """The folder itself, its staging folder made.
+
+        In the main thread, a SIGTERM (where its handler is the default, which would end the
+        process and leave the staging folder behind) raises ``Terminated`` until the block
+        ends, so that it is abandoned as a Ctrl-C is.  A Ctrl-C or SIGTERM while the staging
+        folder is being made is held until it exists, then abandons it.
+        """
+        self._catch_sigterm()
+        try:
+            with _signals_held():
+                self.staging  # noqa: B018  # made here, with signals held off
+        except BaseException as e:
+            if self._staging is not None:
+                self.partial = self.abandon(_reason(type(e), e))
+            self._release_sigterm()
+            raise
         return self
 
     def __exit__(self, kind: Any, error: Any, traceback: Any) -> Literal[False]:
         """Commit on success (a failed commit is abandoned, then re-raised), abandon on an
         exception; the exception is never swallowed."""
-        if kind is None:
-            try:
-                self.commit()
-            except BaseException as e:  # a failed commit keeps what was staged as a partial run
-                if not self.committed:
-                    self.partial = self.abandon(
-                        f"committing the files failed: {type(e).__name__}: {e}"
-                    )
-                raise
-        else:
-            self.partial = self.abandon(
-                f"{kind.__name__}: {error}" if str(error) else kind.__name__
-            )
+        try:
+            if kind is None:
+                try:
+                    self.commit()
+                except BaseException as e:  # a failed commit keeps what was staged, partial
+                    if not self.committed:
+                        with _signals_held():
+                            self.partial = self.abandon(
+                                f"committing the files failed: {_reason(type(e), e)}"
+                            )
+                    raise
+            else:
+                with _signals_held():
+                    self.partial = self.abandon(_reason(kind, error))
+        finally:
+            self._release_sigterm()
         return False
+
+    def _catch_sigterm(self) -> None:
+        """In the main thread, where SIGTERM has its default handler: make it raise
+        ``Terminated`` (``_release_sigterm`` puts the default back)."""
+        if (
+            threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+        ):
+            self._sigterm = signal.signal(signal.SIGTERM, _raise_terminated)
+
+    def _release_sigterm(self) -> None:
+        """Put back the SIGTERM handler that ``_catch_sigterm`` replaced."""
+        if self._sigterm is not None:
+            signal.signal(signal.SIGTERM, self._sigterm)
+            self._sigterm = None
+
+
+class Terminated(KeyboardInterrupt):
+    """A SIGTERM received while a ``RunFolder`` is open: raised in the main thread, so that the
+    run is abandoned (its files kept in ``partial-<run id>/``) as on Ctrl-C; a KeyboardInterrupt,
+    so that what handles Ctrl-C handles it (the command line: one line, exit 130)."""
+
+
+def _raise_terminated(number: int, frame: Any) -> None:
+    """The SIGTERM handler of an open RunFolder."""
+    raise Terminated("SIGTERM: the process was asked to end")
+
+
+def _reason(kind: type[BaseException], error: BaseException | None) -> str:
+    """Why a run did not complete: the exception's type, and its message if it has one."""
+    return f"{kind.__name__}: {error}" if error is not None and str(error) else kind.__name__
 
 
 def _plain_name(name: str) -> bool:

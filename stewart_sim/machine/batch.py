@@ -18,7 +18,14 @@ from typing import Any, Literal
 
 from ..core.checks import count
 from ..core.errors import ArgumentError, SimulationError
-from .machine import ControllerArgument, Machine, RunOptions, SimulationResult, Start
+from .machine import (
+    ControllerArgument,
+    Machine,
+    RunOptions,
+    SimulationResult,
+    Start,
+    record_files,
+)
 from .progress import progress_bar
 
 __all__ = ["ERRORS", "simulate_many", "track_many", "run_many", "workers_for"]
@@ -147,15 +154,34 @@ def run_many(
     return results
 
 
-def _quiet(options: RunOptions | None) -> RunOptions:
-    """The runs' options without their own progress bars (the batch's bar counts runs)."""
+def _quiet(options: RunOptions | None, n_runs: int) -> list[RunOptions]:
+    """Each run's options, without its own progress bar (the batch's bar counts runs), and
+    with ``records_to``, its own files: run k's prefix is ``<records_to>-<k>``.  Files of those
+    prefixes that exist are refused before any run starts (unless ``overwrite_records``)."""
     if options is None:
-        return RunOptions(progress=False)
+        return [RunOptions(progress=False)] * n_runs
     if not isinstance(options, RunOptions):
         raise ArgumentError(
             "options", f"options must be a RunOptions, got {type(options).__name__}"
         )
-    return RunOptions(**{**vars(options), "progress": False})
+    quiet = RunOptions(**{**vars(options), "progress": False})
+    if options.records_to is None:
+        return [quiet] * n_runs
+    prefix = os.fspath(options.records_to)
+    each = [RunOptions(**{**vars(quiet), "records_to": f"{prefix}-{k}"}) for k in range(n_runs)]
+    if not options.overwrite_records:
+        for k, run in enumerate(each):
+            assert run.records_to is not None
+            for path in record_files(run.records_to):
+                if os.path.lexists(path):
+                    raise ArgumentError(
+                        "records_to",
+                        f"records_to: {path} exists (run k of a batch records to "
+                        f"'<records_to>-<k>', run {k} to {prefix}-{k}); give another "
+                        "records_to, remove it, or allow it to be replaced "
+                        "(RunOptions(overwrite_records=True))",
+                    )
+    return each
 
 
 def simulate_many(
@@ -180,7 +206,9 @@ def simulate_many(
         An array of shape (n, 6) or a function of t (see ``Machine.simulate``); one input is
         shared by all runs.
     dt, n_steps, start, options
-        As in ``Machine.simulate`` (shared).
+        As in ``Machine.simulate`` (shared), except ``options.records_to``: each run has files
+        of its own, run k's of the prefix ``<records_to>-<k>``
+        (``<records_to>-<k>.records.npy`` and ``.voltages.npy``).
     workers : int, optional
         Threads (default every core this process may use).
     errors : {"raise", "keep"}
@@ -198,13 +226,17 @@ def simulate_many(
     ------
     ArgumentError
         For bad input, naming it (no machines or inputs, a machine that is not a Machine,
-        numbers of machines and inputs that do not match, bad options).
+        numbers of machines and inputs that do not match, bad options, records files that
+        exist), before any run starts.
     core.errors.SimulationError
         With ``errors="raise"``, for the first run that stopped (``run_many``).
     """
     jobs = _jobs(machines, inputs, "inputs")
-    quiet = _quiet(options)
-    calls = [lambda m=m, i=i: m.simulate(i, dt, n_steps, start, quiet) for m, i in jobs]
+    each = _quiet(options, len(jobs))
+    calls = [
+        lambda m=m, i=i, o=o: m.simulate(i, dt, n_steps, start, o)
+        for (m, i), o in zip(jobs, each, strict=True)
+    ]
     return run_many(calls, workers, errors, progress)
 
 
@@ -234,7 +266,8 @@ def track_many(
     controller : controller or list of them, optional
         As in ``Machine.track``, shared; a list gives one per run.
     n_steps, start, options
-        As in ``Machine.track`` (shared).
+        As in ``Machine.track`` (shared; with ``options.records_to``, run k's files are
+        ``<records_to>-<k>.records.npy`` and ``.voltages.npy``, as in ``simulate_many``).
     workers : int, optional
         Threads (default every core this process may use).
     errors : {"raise", "keep"}
@@ -259,9 +292,9 @@ def track_many(
     controllers = controller if isinstance(controller, list) else [controller] * len(jobs)
     if len(controllers) != len(jobs):
         raise ArgumentError("controller", f"{len(controllers)} controllers for {len(jobs)} runs")
-    quiet = _quiet(options)
+    each = _quiet(options, len(jobs))
     calls = [
-        lambda m=m, r=r, c=c: m.track(r, dt, c, n_steps, start, quiet)
-        for (m, r), c in zip(jobs, controllers, strict=True)
+        lambda m=m, r=r, c=c, o=o: m.track(r, dt, c, n_steps, start, o)
+        for (m, r), c, o in zip(jobs, controllers, each, strict=True)
     ]
     return run_many(calls, workers, errors, progress)

@@ -10,8 +10,12 @@ follows a reference through a controller (``controllers``); both take where they
 
 from __future__ import annotations
 
+import errno
 import math
 import os
+import shutil
+import struct
+import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -54,6 +58,8 @@ __all__ = [
     "SimulationError",
     "Start",
     "RunOptions",
+    "RECORD_FILES",
+    "record_files",
     "ELECTRICAL",
     "INTEGRATORS",
     "END_STOPS",
@@ -95,6 +101,9 @@ MIN_RTOL = 1e-13
 """Tighter relative tolerances than this are below double precision (solve_ivp would grind)."""
 MIN_ATOL = 1e-15
 """Smaller absolute tolerances than this ask for more than double precision of a state near 0."""
+RECORD_FILES = (".records.npy", ".voltages.npy")
+"""The suffixes of the files of ``RunOptions.records_to``: ``<prefix>.records.npy`` holds the
+state rows, ``<prefix>.voltages.npy`` the voltages."""
 MAX_EVALUATIONS_PER_STEP = 100000
 """solve_ivp is stopped when one step of dt takes more evaluations than this (a stiff or
 diverging run that would grind for hours)."""
@@ -152,15 +161,24 @@ class RunOptions:
         solve_ivp's tolerances (not used by RK4): rtol in [``MIN_RTOL``, 1], atol finite and
         at least ``MIN_ATOL``.
     records_to : str or os.PathLike, optional
-        A path prefix: the records stream into ``<prefix>.records.npy`` (the state rows) and
-        ``<prefix>.voltages.npy`` as the run goes, and the result's arrays are views of them.
+        A path prefix of file names (not a folder): the records stream into
+        ``<prefix>.records.npy`` (the state rows) and ``<prefix>.voltages.npy``
+        (``RECORD_FILES``) as the run goes, and the result's arrays are views of them.  Their
+        space is reserved before the run starts (a full disk is an ArgumentError then, naming
+        the size needed, never a crash in the middle).  A run that stops (or is interrupted)
+        leaves files cut to the rows it recorded, and its SimulationError names them and the
+        row count.  ``simulate_many`` and ``track_many`` give run k the prefix
+        ``<prefix>-<k>``.
+    overwrite_records : bool
+        Whether existing ``records_to`` files may be replaced (default False: they are refused).
 
     Raises
     ------
     ArgumentError
         Naming the field (``"RunOptions.method"``, ...): a ``record_every`` that is not an
         integer >= 1, an unknown method, a bad progress, tolerances out of range (checked for
-        the solve_ivp methods only), or an empty ``records_to``.
+        the solve_ivp methods only), a ``records_to`` that is empty or names a folder, or an
+        ``overwrite_records`` that is not a bool.
     """
 
     record_every: int = 1
@@ -169,6 +187,7 @@ class RunOptions:
     rtol: float = 1e-10
     atol: float = 1e-12
     records_to: str | os.PathLike[str] | None = None
+    overwrite_records: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(
@@ -190,12 +209,13 @@ class RunOptions:
                     f">= {MIN_ATOL:g}, got rtol = {self.rtol!r}, "
                     f"atol = {self.atol!r}",
                 )
-        if self.records_to is not None and (
-            not isinstance(self.records_to, (str, os.PathLike)) or not str(self.records_to)
-        ):
+        if self.records_to is not None:
+            _check_records_to(self.records_to)
+        if not isinstance(self.overwrite_records, (bool, np.bool_)):
             raise ArgumentError(
-                "RunOptions.records_to",
-                f"RunOptions.records_to must be a non-empty path prefix, got {self.records_to!r}",
+                "RunOptions.overwrite_records",
+                "RunOptions.overwrite_records must be True or False, got "
+                f"{self.overwrite_records!r}",
             )
 
 
@@ -655,13 +675,18 @@ class Machine:
                 f"{MAX_RECORD_BYTES / 1024**3:g} GiB): record less often "
                 "(record_every), or stream them to disk (records_to)",
             )
-        record, volt_record = _record_arrays(len(steps), options.records_to)
         events = np.zeros((3, 6), dtype=np.int64)
         events[EventRow.FIRST_CONTACT] = -1
         settings = loop.RunSettings(dt, n_steps, record_every, sample_every, control.voltage_limit)
         memory = np.zeros(laws.USER_MEMORY + control.n_memory)
         memory[laws.SENSED_POSE] = memory[laws.REFERENCE_POSE] = y[loop.X]
-        run = _RunState(settings, memory, np.zeros(6), record, volt_record, events)
+        run = _RunState(
+            settings,
+            memory,
+            np.zeros(6),
+            *_record_arrays(len(steps), options.records_to, options.overwrite_records),
+            events,
+        )  # the records (memory-mapped files with records_to) are held by ``run`` alone
         integrate = (
             self._solve_ivp
             if method != "RK4"
@@ -673,15 +698,25 @@ class Machine:
             integrate(control, run, inputs, y, options)
         except _Stopped as stop:
             kept = steps <= stop.step if stop.recorded else steps < stop.step
-            result = self._result(steps[kept], run, inputs, tracking, kept)
+            files = ""
+            if options.records_to is not None:  # cut the files to the rows recorded
+                files, held = _cut_records(run, int(kept.sum()), options.records_to)
+                files = "; " + files
+                result = self._result(steps[:held], run, inputs, tracking)
+            else:
+                result = self._result(steps[kept], run, inputs, tracking, kept)
             raise SimulationError(
                 f"the simulation stopped at step {stop.step} (t = {stop.step * dt:.6g} s): "
                 f"{stop.why}; "
-                f"x = {pose_text(y[loop.X])}",
+                f"x = {pose_text(y[loop.X])}{files}",
                 result,
                 stop.status,
                 stop.step,
             ) from None
+        except BaseException:  # interrupted, or an input function failed: cut the files too
+            if options.records_to is not None:
+                _cut_records(run, int((steps <= run.done).sum()), options.records_to)
+            raise
         return self._result(steps, run, inputs, tracking)
 
     def _result(
@@ -767,6 +802,7 @@ class Machine:
                     raise _Stopped(
                         failed, self._why(reason, y), Status(reason), reason not in CONTROL_FAILURES
                     )
+                run.done = int(chunk[-1])
                 if bar is not None:
                     bar.update(min(chunk[-1] + 1, n_steps) - step0)
         finally:
@@ -807,6 +843,7 @@ class Machine:
             )
             if failed >= 0:
                 raise _Stopped(failed, self._why(reason, y), Status(reason))
+            run.done = int(steps[-1])
 
     def _python_voltage(
         self,
@@ -902,6 +939,7 @@ class Machine:
                 compiled, settings, y, voltage, step, data, k1, run.record, run.volt_record
             ):
                 raise _Stopped(step, Status.NOT_SPD.message, Status.NOT_SPD)
+            run.done = step  # its record written
             reason = loop.state_check(compiled, settings, y, data, step, run.events, voltage)
             if reason != Status.OK:
                 raise _Stopped(step, self._why(reason, y), Status(reason))
@@ -1058,9 +1096,11 @@ def _events(events: np.ndarray, steps: np.ndarray, dt: float) -> dict[str, Any]:
     }
 
 
-class _RunState(NamedTuple):
+@dataclass
+class _RunState:
     """What persists over a run's chunks: its settings, the controller's memory and its held
-    voltages, the records and the events."""
+    voltages, the records, the events, and the last step whose record is written (``done``;
+    -1 before the first)."""
 
     settings: loop.RunSettings
     memory: np.ndarray
@@ -1068,29 +1108,212 @@ class _RunState(NamedTuple):
     record: np.ndarray
     volt_record: np.ndarray
     events: np.ndarray
+    done: int = -1
 
 
-def _record_arrays(n_records: int, records_to: Any) -> tuple[np.ndarray, np.ndarray]:
-    """(state records, voltage records): in memory, or memory-mapped .npy files at records_to."""
+def record_files(records_to: str | os.PathLike[str]) -> tuple[Path, Path]:
+    """The files of ``RunOptions.records_to``.
+
+    Parameters
+    ----------
+    records_to : str or os.PathLike
+        The path prefix.
+
+    Returns
+    -------
+    tuple of pathlib.Path
+        (``<prefix>.records.npy``, ``<prefix>.voltages.npy``): ``RECORD_FILES``.
+    """
+    prefix = Path(records_to)
+    records, voltages = (prefix.with_name(prefix.name + suffix) for suffix in RECORD_FILES)
+    return records, voltages
+
+
+def _check_records_to(records_to: Any) -> None:
+    """Refuse a ``records_to`` that is not a path prefix of file names."""
+    text = os.fspath(records_to) if isinstance(records_to, (str, os.PathLike)) else None
+    if not isinstance(text, str) or not text:
+        raise ArgumentError(
+            "RunOptions.records_to",
+            f"RunOptions.records_to must be a non-empty path prefix, got {records_to!r}",
+        )
+    seps = tuple(sep for sep in (os.sep, os.altsep) if sep)
+    if text.endswith(seps) or Path(text).name in ("", ".", ".."):
+        raise ArgumentError(
+            "RunOptions.records_to",
+            "RunOptions.records_to must be a path prefix of file names, not a folder (e.g. "
+            f"'runs/long' writes runs/long{RECORD_FILES[0]}), got {records_to!r}",
+        )
+
+
+def _size_text(n_bytes: int) -> str:
+    """A number of bytes for people: 512 B, 3.2 KiB, 1.5 GiB."""
+    size, unit = float(n_bytes), "B"
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
+        if size < 1024 or unit == "TiB":
+            break
+        size /= 1024
+    return f"{n_bytes} B" if unit == "B" else f"{size:.3g} {unit}"
+
+
+_NO_FALLOCATE = {errno.EOPNOTSUPP, errno.ENOTSUP, errno.EINVAL, errno.ENOSYS}
+"""The errors of posix_fallocate for a file system that cannot reserve space (zeros are
+written instead)."""
+_OUT_OF_SPACE = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG}
+"""The errors that say the records do not fit."""
+
+
+def _reserve(fd: int, offset: int, n_bytes: int) -> None:
+    """Give the file ``fd`` its ``n_bytes`` of data after ``offset`` on disk, so that writing
+    them through a memory map cannot fail (a full disk there is a bus error, not an
+    exception): posix_fallocate where there is one, else zeros written in blocks.  OSError
+    (ENOSPC) if they do not fit."""
+    allocate = getattr(os, "posix_fallocate", None)
+    if allocate is not None:
+        try:
+            allocate(fd, 0, offset + n_bytes)
+            return
+        except OSError as e:
+            if e.errno not in _NO_FALLOCATE:
+                raise
+    block = bytes(min(n_bytes, 1 << 20))
+    os.lseek(fd, offset, os.SEEK_SET)
+    left = n_bytes
+    while left > 0:
+        left -= os.write(fd, block[: min(left, len(block))])
+
+
+def _new_records_file(path: Path, n_records: int, width: int) -> np.ndarray:
+    """An .npy file of (n_records, width) floats at ``path``, its space reserved, memory-mapped.
+
+    It is written under a temporary name beside ``path`` and then moved there, so that a
+    mapping of an older file at ``path`` (an earlier result's arrays) stays valid."""
+    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}.tmp")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the umask applies
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.lib.format.write_array_header_1_0(
+                f, {"descr": "<f8", "fortran_order": False, "shape": (n_records, width)}
+            )
+            f.flush()
+            _reserve(f.fileno(), f.tell(), n_records * width * 8)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.lexists(tmp):
+            os.unlink(tmp)
+        raise
+    return np.lib.format.open_memmap(path, mode="r+")
+
+
+def _record_arrays(
+    n_records: int, records_to: Any, overwrite: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """(state records, voltage records): in memory, or memory-mapped .npy files at records_to
+    (``record_files``), their space reserved before the run starts."""
     if records_to is None:
         return np.empty((n_records, loop.RECORD_SIZE)), np.empty((n_records, 6))
-    prefix = Path(records_to)
+    paths = record_files(records_to)
+    widths = (loop.RECORD_SIZE, 6)
+    if not overwrite:
+        for path in paths:
+            if os.path.lexists(path):
+                raise ArgumentError(
+                    "records_to",
+                    f"records_to: {path} exists; give another records_to, remove it, or "
+                    "allow it to be replaced (RunOptions(overwrite_records=True))",
+                )
+    made: list[Path] = []
+    arrays: list[np.ndarray] = []
+    path = paths[0]
     try:
-        prefix.parent.mkdir(parents=True, exist_ok=True)
-        return (
-            np.lib.format.open_memmap(
-                prefix.with_name(prefix.name + ".records.npy"),
-                mode="w+",
-                shape=(n_records, loop.RECORD_SIZE),
-            ),
-            np.lib.format.open_memmap(
-                prefix.with_name(prefix.name + ".voltages.npy"), mode="w+", shape=(n_records, 6)
-            ),
-        )
-    except OSError as e:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        for path, width in zip(paths, widths, strict=True):
+            arrays.append(_new_records_file(path, n_records, width))
+            made.append(path)
+    except BaseException as e:
+        arrays.clear()  # the maps go before their files
+        for done in made:
+            done.unlink(missing_ok=True)
+        if not isinstance(e, OSError):
+            raise
+        if e.errno in _OUT_OF_SPACE:
+            sizes = [_size_text(n_records * width * 8) for width in widths]
+            try:
+                free = f"; {_size_text(shutil.disk_usage(path.parent).free)} free there"
+            except OSError:
+                free = ""
+            raise ArgumentError(
+                "records_to",
+                f"records_to: no room for the records at {records_to}: {n_records} records "
+                f"need {_size_text(n_records * sum(widths) * 8)} ({paths[0].name} {sizes[0]}, "
+                f"{paths[1].name} {sizes[1]}){free} ({e.strerror or e}); record less often "
+                "(record_every) or write them elsewhere",
+            ) from None
         raise ArgumentError(
-            "records_to", f"records_to: cannot write {prefix}: {e.strerror or e}"
+            "records_to", f"records_to: cannot write {path}: {e.strerror or e}"
         ) from None
+    return arrays[0], arrays[1]
+
+
+def _cut_records(run: _RunState, n_rows: int, records_to: Any) -> tuple[str, int]:
+    """Cut the records files of a run that stopped to their first ``n_rows`` rows (their
+    headers say so); ``run`` then holds maps of the cut files.  (What to say of them, the rows
+    ``run`` holds: ``n_rows``, or where the files could not be cut, what they still hold.)"""
+    paths = record_files(records_to)
+    planned = len(run.record)
+    (offset, width), (volt_offset, volt_width) = _flushed(run.record), _flushed(run.volt_record)
+    # the only references to the maps are run's (the loops' frames hold ``run`` itself): drop
+    # them before the files get shorter, so that no map reaches past their ends
+    run.record, run.volt_record = np.empty((0, width)), np.empty((0, volt_width))
+    try:
+        _cut_npy(paths[0], offset, n_rows, width)
+        _cut_npy(paths[1], volt_offset, n_rows, volt_width)
+        if n_rows:
+            run.record, run.volt_record = (
+                np.lib.format.open_memmap(path, mode="r+") for path in paths
+            )
+    except (OSError, ValueError) as e:
+        try:  # what the files hold, as they are
+            run.record, run.volt_record = (
+                np.lib.format.open_memmap(path, mode="r+")[:n_rows] for path in paths
+            )
+        except (OSError, ValueError):
+            pass
+        held = min(len(run.record), len(run.volt_record))
+        return (
+            f"records_to: {paths[0]} and {paths[1]} could not be cut to the {n_rows} rows "
+            f"recorded (of {planned} planned; {e}): the rows after those are not records"
+        ), held
+    return (
+        f"records_to: {paths[0]} and {paths[1]} hold the {n_rows} rows recorded "
+        f"(of {planned} planned)"
+    ), n_rows
+
+
+def _flushed(array: np.ndarray) -> tuple[int, int]:
+    """(offset of the data in its file, row width) of a records array, its map flushed."""
+    if isinstance(array, np.memmap):
+        array.flush()
+    return int(getattr(array, "offset", 0)), array.shape[1]
+
+
+def _cut_npy(path: Path, offset: int, n_rows: int, width: int) -> None:
+    """Make the .npy file at ``path`` (version 1.0, data at ``offset``) hold its first
+    ``n_rows`` rows: its header rewritten in place (the same length) and the file truncated."""
+    text = f"{{'descr': '<f8', 'fortran_order': False, 'shape': ({n_rows}, {width}), }}"
+    length = offset - 10  # the magic, the version and the header's length take 10 bytes
+    if len(text) + 1 > length:
+        raise ValueError(f"the header of {path} has no room for its new shape")
+    header = (
+        b"\x93NUMPY\x01\x00" + struct.pack("<H", length) + (text.ljust(length - 1) + "\n").encode()
+    )
+    with open(path, "r+b") as f:
+        if f.read(8) != header[:8]:
+            raise ValueError(f"{path} is not the .npy file this run wrote")
+        f.seek(0)
+        f.write(header)
+        f.truncate(offset + n_rows * width * 8)
+        f.flush()
 
 
 class _Stopped(Exception):
