@@ -22,10 +22,14 @@ so it depends on the seed, i and the distributions only (not on the chunks, the 
 number of samples or the order of the keys).
 
 Each run is the file's tables with its values substituted (a copy), built and checked by
-``config.config_from_data`` as ``simulate`` would; all runs are checked before any starts, a bad
-value is refused naming its run index and key.  A run is ``machine.track`` (tracking inputs) or
-``machine.simulate`` (voltages) as in ``runs.run_config``, without files; its metrics are one
-row of ``sweep.csv`` (``plan.columns``).  Rows are appended to ``sweep.partial.csv`` as runs end; a
+``config.config_from_data`` as ``simulate`` would.  Before any run starts, each distinct value of
+the product and each random name's smallest and largest draw are checked (``plan.checked_runs``:
+a few runs, not a million), and every run is checked again as it starts; a bad value is refused
+naming its run index and key.  Swept values and distributions must be finite numbers, and the
+digest covers the contents of the files the tables name (``plan.input_files``).  A run is
+``machine.track`` (tracking inputs) or ``machine.simulate`` (voltages) as in ``runs.run_config``,
+without files; its metrics are one row of ``sweep.csv`` (``plan.columns``).  Rows are appended
+to ``sweep.partial.csv`` as runs end (a row edited to hold nan or inf is computed again); a
 later call with the same definition skips the runs already there, and when every run is done
 sweep.csv, sweep.json and sweep.png appear together (files.RunFolder) and the partial file
 goes::
@@ -58,7 +62,14 @@ from ...io.files import RunFolder, atomic_open, parameters_record, write_json
 from ...machine.progress import progress_bar
 from ...viz.figures import sweep_figure
 from ...viz.plots import save_png
-from .execute import distributed_module, run_dask, run_local
+from .execute import (
+    SCHEDULER_TIMEOUT_S,
+    WORKERS_TIMEOUT_S,
+    check_timeout,
+    distributed_module,
+    run_dask,
+    run_local,
+)
 from .partial import PartialFile, cell, exclusive, line
 from .plan import SweepPlan, columns, plan_sweep, run_config_of
 from .runs import RunRow
@@ -125,6 +136,8 @@ def run_sweep(
     chunk_size: int | None = None,
     progress: bool | None = None,
     log: Callable[[str], None] | None = None,
+    scheduler_timeout: float = SCHEDULER_TIMEOUT_S,
+    workers_timeout: float = WORKERS_TIMEOUT_S,
 ) -> SweepOutcome:
     """Run the sweep of a TOML file and write DIR/sweep.csv, sweep.json, sweep.png.
 
@@ -148,6 +161,12 @@ def run_sweep(
         A bar that counts runs.
     log : callable, optional
         A function of one line.
+    scheduler_timeout : float, optional
+        With a scheduler address: how long it has to accept the connection and answer, s
+        (default 20); past it, or if it is not a Dask scheduler, ArgumentError.
+    workers_timeout : float, optional
+        With a scheduler: how long to wait for a first worker where the cluster has none, s
+        (default 300), saying so on ``log``; past it, ArgumentError.
 
     Returns
     -------
@@ -159,7 +178,8 @@ def run_sweep(
     ConfigError
         For a bad sweep definition or run (naming the run index and the key).
     ArgumentError
-        For bad workers, chunk_size, scheduler or out, or another sweep writing into DIR.
+        For bad workers, chunk_size, scheduler (no answer in time, not a Dask scheduler, no
+        worker in time), timeouts or out (not writable), or another sweep writing into DIR.
     ImportError
         With a scheduler, if dask.distributed is not installed.
     """
@@ -174,6 +194,8 @@ def run_sweep(
             chunk_size = count(chunk_size, "chunk_size", minimum=1)
         except ValueError as e:
             raise ArgumentError("chunk_size", str(e)) from None
+    scheduler_timeout = check_timeout(scheduler_timeout, "scheduler_timeout")
+    workers_timeout = check_timeout(workers_timeout, "workers_timeout")
     if scheduler is not None:  # a clear error before any work
         distributed = distributed_module()
         if not (
@@ -194,13 +216,21 @@ def run_sweep(
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise ArgumentError("out", f"cannot write into {out}: {e.strerror or e}") from None
+    if not os.access(out, os.W_OK | os.X_OK):  # a read-only folder (root may still write)
+        raise ArgumentError("out", f"cannot write into {out}: the folder is not writable")
     n_runs = len(plan.values)
     with exclusive(out):
         partial = PartialFile(out, plan)
         done = partial.read()
         if partial.discarded:
             log(f"{partial.path}: rows of another sweep definition, not reused")
-        elif done:
+        if partial.refused:
+            index, why = partial.refused[0]
+            log(
+                f"{partial.path}: {len(partial.refused)} row(s) not reused, computed again "
+                f"(run {index}: {why})"
+            )
+        if done:
             log(f"resuming: {len(done)} of {n_runs} runs already in {partial.path}")
         reused = len(done)
         jobs = [(index, plan.values[index]) for index in range(n_runs) if index not in done]
@@ -229,7 +259,15 @@ def run_sweep(
                 settings["workers"] = run_local(plan, jobs, partial, workers)
             elif jobs:
                 w, size, tasks, address = run_dask(
-                    plan, jobs, partial, scheduler, workers, chunk_size
+                    plan,
+                    jobs,
+                    partial,
+                    scheduler,
+                    workers,
+                    chunk_size,
+                    scheduler_timeout,
+                    workers_timeout,
+                    log,
                 )
                 settings.update(scheduler=address, workers=w, chunk_size=size, tasks=tasks)
         finally:

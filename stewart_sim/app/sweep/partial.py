@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import os
 import threading
 from collections.abc import Callable, Iterable, Iterator
@@ -101,6 +102,7 @@ class PartialFile:
         self.on_row: Callable[[RunRow], None] | None = None
         self.file: Any = None
         self.discarded = False
+        self.refused: list[tuple[int, str]] = []  # (run index, why) of the rows not reused
 
     def read(self) -> dict[int, RunRow]:
         """The rows already there for this definition.
@@ -109,7 +111,10 @@ class PartialFile:
         -------
         dict of int to RunRow
             {index: row}; empty (and ``discarded`` set) where the file is of another
-            definition or unreadable.  Cut-off or malformed lines are skipped.
+            definition or unreadable.  Cut-off or malformed lines are skipped; a row whose
+            swept values are not the definition's, or whose metric is not a finite number
+            (nan or inf: an edited file), is not reused (its run is computed again) and is
+            listed in ``refused`` with the reason.
         """
         try:
             lines = self.path.read_text(encoding="utf-8").splitlines(keepends=True)
@@ -141,8 +146,21 @@ class PartialFile:
                 }
             except (ValueError, StopIteration):
                 continue
-            if 0 <= index < n and status:
-                done[index] = RunRow(index, status, metrics)
+            if not (0 <= index < n and status):
+                continue
+            values = self.plan.values[index]
+            if cells[1 : 1 + len(names)] != [cell(values[k]) for k in names]:
+                self.refused.append((index, "its swept values are not the definition's"))
+                continue
+            bad = next(
+                (k for k, v in metrics.items() if v is not None and not math.isfinite(v)), None
+            )
+            if bad is not None:
+                self.refused.append(
+                    (index, f"{bad} = {metrics[bad]!r} is not a finite number (an edited file?)")
+                )
+                continue
+            done[index] = RunRow(index, status, metrics)
         return done
 
     def start(self, done: dict[int, RunRow]) -> None:
@@ -226,12 +244,16 @@ def exclusive(out: str | os.PathLike[str]) -> Iterator[None]:
     Raises
     ------
     ArgumentError
-        Naming "out" if another sweep holds the lock.
+        Naming "out" if another sweep holds the lock, or the folder is not writable.
     """
     if fcntl is None:  # not POSIX: no lock
         yield
         return
-    with open(Path(out) / ".stewart-sim-sweep.lock", "a") as f:
+    try:
+        lock = open(Path(out) / ".stewart-sim-sweep.lock", "a")
+    except OSError as e:
+        raise ArgumentError("out", f"cannot write into {out}: {e.strerror or e}") from None
+    with lock as f:
         try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:

@@ -11,7 +11,7 @@ import json
 import math
 import os
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -24,12 +24,15 @@ __all__ = [
     "SWEPT_SECTIONS",
     "DISTRIBUTIONS",
     "MAX_RUNS",
+    "NORMAL_REACH",
     "FORMAT",
     "PARTIAL_NAME",
     "columns",
     "SweepPlan",
     "sample_values",
     "substitute",
+    "checked_runs",
+    "input_files",
     "plan_sweep",
     "run_config_of",
 ]
@@ -38,6 +41,9 @@ SWEPT_SECTIONS = ("model", "params", "trajectory", "input", "controller", "run")
 """The tables whose keys a sweep may vary."""
 DISTRIBUTIONS = {"normal": ("mean", "std"), "uniform": ("low", "high")}
 """Monte Carlo distributions and their parameters (numpy Generator.normal, .uniform)."""
+NORMAL_REACH = 40.0
+"""A normal distribution's mean + NORMAL_REACH std must be a float (a draw past 40 std does not
+happen)."""
 MAX_RUNS = 1_000_000
 """Sweeps of more runs are refused before any is built."""
 FORMAT = 1
@@ -89,6 +95,8 @@ class SweepPlan:
         [output] dir, else "results".
     plot : bool
         [output] plot: whether sweep.png is drawn.
+    checked : list of int, optional
+        The runs whose Configs were checked before any run starts (``checked_runs``).
     """
 
     path: Path
@@ -101,6 +109,7 @@ class SweepPlan:
     digest: str  # hash of the definition: rows of another definition are never reused
     out: Path  # [output] dir, else "results"
     plot: bool  # [output] plot
+    checked: list[int] = field(default_factory=list)  # the runs checked before any starts
 
     @property
     def names(self) -> list[str]:
@@ -199,9 +208,9 @@ def _distribution(path: Path, name: str, table: dict[str, Any]) -> dict[str, Any
                 f"{where}.{key} is missing: distribution = {kind!r} needs {', '.join(keys)}"
             )
         value = table[key]
-        if type(value) not in (int, float) or not math.isfinite(value):
+        if type(value) not in (int, float) or not math.isfinite(_as_float(value)):
             raise ConfigError(
-                f"{where}.{key} must be a finite number, got {_toml_type(value)} {value!r}"
+                f"{where}.{key} must be a finite number, got {_toml_type(value)} {_short(value)}"
             )
         values[key] = float(value)
     if kind == "normal" and not values["std"] >= 0:
@@ -210,7 +219,44 @@ def _distribution(path: Path, name: str, table: dict[str, Any]) -> dict[str, Any
         raise ConfigError(
             f"{where}.low must be < high, got low = {values['low']!r}, high = {values['high']!r}"
         )
+    if kind == "uniform" and not math.isfinite(values["high"] - values["low"]):
+        raise ConfigError(
+            f"{where}: high - low = {values['high']!r} - {values['low']!r} overflows a float "
+            f"(at most {np.finfo(float).max:.4g})"
+        )
+    if kind == "normal" and not math.isfinite(abs(values["mean"]) + NORMAL_REACH * values["std"]):
+        raise ConfigError(
+            f"{where}: mean = {values['mean']!r}, std = {values['std']!r} draws values that "
+            f"overflow a float (|mean| + {NORMAL_REACH:g} std must be at most "
+            f"{np.finfo(float).max:.4g})"
+        )
     return {"distribution": kind, **values}
+
+
+def _as_float(value: int | float) -> float:
+    """A TOML number as a float; inf for an integer too large for one."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf
+
+
+def _short(value: Any) -> str:
+    """``repr(value)``, shortened past 40 characters (a huge integer in a message)."""
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} digits)"
+
+
+def _nonfinite(value: Any) -> Any:
+    """The first number in a (nested) value that is not a finite float (nan, inf, an integer too
+    large for a float), else None."""
+    if type(value) in (int, float):
+        return None if math.isfinite(_as_float(value)) else value
+    if type(value) is list:
+        return next((bad for v in value if (bad := _nonfinite(v)) is not None), None)
+    if type(value) is dict:
+        return next((bad for v in value.values() if (bad := _nonfinite(v)) is not None), None)
+    return None
 
 
 def sample_values(
@@ -284,16 +330,20 @@ def _digest(
     random: dict[str, dict[str, Any]],
     seed: int | None,
     samples: int,
+    files: dict[str, str] | None = None,
 ) -> str:
-    """The hash of a sweep's definition (its tables, names, values, seed and columns)."""
-    record = {
+    """The hash of a sweep's definition (its tables, names, values, seed and columns, and the
+    contents of the files it names)."""
+    record: dict[str, Any] = {
         "format": FORMAT,
         "tables": data,
         "product": [[k, v] for k, v in product.items()],
         "random": {"seed": seed, "samples": samples, "distributions": random},
         "columns": columns([*product, *random]),
     }
-    text = json.dumps(record, sort_keys=True, default=str, allow_nan=False)
+    if files:  # absent without files: the digests of the sweeps that name none are unchanged
+        record["files"] = files
+    text = json.dumps(record, sort_keys=True, default=str)  # a nan is refused by its run check
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
@@ -310,12 +360,15 @@ def plan_sweep(path: str | os.PathLike[str], data: dict[str, Any] | None = None)
     Returns
     -------
     SweepPlan
-        The names, the values of every run (every run's Config checked).
+        The names, the values of every run; the Configs of the runs of ``checked_runs``
+        checked (every run is checked again as it starts).
 
     Raises
     ------
     ConfigError
-        Naming the file, the key and, for a bad value, the run index.
+        Naming the file, the key and, for a bad value, the run index: also for a swept value
+        or a distribution's parameter that is not a finite number, or a distribution whose
+        draws overflow a float.
     """
     path = Path(path)
     data = read_toml(path) if data is None else data
@@ -345,6 +398,15 @@ def plan_sweep(path: str | os.PathLike[str], data: dict[str, Any] | None = None)
                 f'{path}: sweep."{name}" must be a non-empty array of values, got '
                 f"{_toml_type(values)} {values!r}"
             )
+        for position, value in enumerate(values):
+            bad = _nonfinite(value)
+            if bad is not None:
+                raise ConfigError(
+                    f'{path}: sweep."{name}"[{position}] = {_short(value)}: {_short(bad)} is not '
+                    "a finite number (nan, inf and integers too large for a float are refused)",
+                    path,
+                    f"sweep.{name}",
+                )
         product[name] = values
 
     random: dict[str, dict[str, Any]] = {}
@@ -401,7 +463,10 @@ def plan_sweep(path: str | os.PathLike[str], data: dict[str, Any] | None = None)
         )
     n_runs = math.prod(len(v) for v in product.values()) * samples
     if n_runs > MAX_RUNS:
-        raise ConfigError(f"{path}: the sweep has {n_runs:.3g} runs, more than {MAX_RUNS:.0e}")
+        shown = f"{n_runs:.3g}" if n_runs < 1e300 else _short(n_runs)  # a float can show it
+        raise ConfigError(
+            f"{path}: the sweep has {shown} runs, more than {MAX_RUNS:.0e}", path, "sweep"
+        )
 
     drawn = [sample_values(random, seed, s) for s in range(samples)] if random else [{}]
     values = [
@@ -417,13 +482,142 @@ def plan_sweep(path: str | os.PathLike[str], data: dict[str, Any] | None = None)
         seed,
         samples,
         values,
-        _digest(run_data, product, random, seed, samples),
+        _digest(run_data, product, random, seed, samples, input_files(path, run_data, product)),
         Path("results") if out_dir is None else path.resolve().parent / out_dir,
         plot,
     )
-    for index in range(len(values)):
+    plan.checked = checked_runs(product, random, drawn, path)
+    for index in plan.checked:
         run_config_of(plan.path, plan.data, index, values[index])
     return plan
+
+
+def _key(value: Any) -> str:
+    """A swept value's identity: its JSON text (1 and 1.0, true and 1 differ)."""
+    return json.dumps(value, sort_keys=True, default=str)
+
+
+def checked_runs(
+    product: dict[str, list[Any]],
+    random: dict[str, dict[str, Any]],
+    drawn: list[dict[str, float]],
+    path: str | os.PathLike[str] = "",
+) -> list[int]:
+    """The runs whose Configs ``plan_sweep`` checks before any run starts.
+
+    Building a run's Config takes about 10 ms, so checking each of 1e6 runs took hours; a run's
+    check depends on its values, and most refusals are of one value out of range.  So checked
+    are: run 0; for each name of the product, each of its distinct values once (the other names
+    at their first value); for each random name, the samples of its smallest and largest draw
+    (at the product's first point).  That is at most 1 + the product's values + 2 x the random
+    names, whatever the number of runs; every run is built and checked again as it starts
+    (``runs.run_one``), and a combination refused then stops the sweep with the same message.
+
+    Parameters
+    ----------
+    product : dict of str to list
+        Dotted name -> its values (``SweepPlan.product``).
+    random : dict of str to dict
+        Dotted name -> its distribution (``SweepPlan.random``).
+    drawn : list of dict
+        Sample -> {dotted name: value} (``sample_values`` of each sample; [{}] without random).
+    path : str or os.PathLike, optional
+        The TOML file, for the error.
+
+    Returns
+    -------
+    list of int
+        The run indices, ascending.
+
+    Raises
+    ------
+    ConfigError
+        Naming the key and the sample, for a draw that is not a finite number.
+    """
+    samples = len(drawn)
+    lengths = [len(v) for v in product.values()]
+    strides = [math.prod(lengths[j + 1 :]) for j in range(len(lengths))]
+    points = {0}
+    for stride, values in zip(strides, product.values(), strict=True):
+        first: dict[str, int] = {}
+        for position, value in enumerate(values):
+            first.setdefault(_key(value), position)
+        points.update(position * stride for position in first.values())
+    chosen = {point * samples for point in points}
+    for name in random:
+        draws = np.array([sample[name] for sample in drawn], dtype=float)
+        bad = np.flatnonzero(~np.isfinite(draws))
+        if bad.size:
+            raise ConfigError(
+                f'{path}: sweep.random."{name}": sample {bad[0]} is {draws[bad[0]]!r}, not a '
+                "finite number",
+                path,
+                f"sweep.random.{name}",
+            )
+        chosen.update((int(np.argmin(draws)), int(np.argmax(draws))))
+    return sorted(chosen)
+
+
+def input_files(
+    path: str | os.PathLike[str], data: dict[str, Any], product: dict[str, list[Any]]
+) -> dict[str, str]:
+    """The files a sweep's tables name, with the hash of their contents (part of its digest).
+
+    Every string of the run tables and of the product's values that names a file (relative to
+    the TOML file's folder, or absolute) counts: a voltage CSV (input.file), a trajectory table
+    (trajectory.file), whatever key names one.  A file edited between an interruption and the
+    resume changes the digest, so the rows computed from the old contents are not reused.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The TOML file.
+    data : dict
+        Its run tables.
+    product : dict of str to list
+        The product's values.
+
+    Returns
+    -------
+    dict of str to str
+        {the string as written: the SHA-256 of the file's bytes, or "unreadable"}, sorted.
+    """
+    here = Path(path).resolve().parent
+    strings: set[str] = set()
+
+    def walk(value: Any) -> None:
+        """Collect the strings of a (nested) value."""
+        if type(value) is str:
+            strings.add(value)
+        elif type(value) is list:
+            for v in value:
+                walk(v)
+        elif type(value) is dict:
+            for v in value.values():
+                walk(v)
+
+    walk(data)
+    walk(list(product.values()))
+    files: dict[str, str] = {}
+    for text in sorted(strings):
+        if not text or len(text) > 4096:
+            continue
+        try:
+            candidate = here / text
+            if not candidate.is_file():
+                continue
+        except (OSError, ValueError):  # a string that is no path (a NUL, too long)
+            continue
+        digest = hashlib.sha256()
+        try:
+            with open(candidate, "rb") as f:
+                while block := f.read(1 << 20):
+                    digest.update(block)
+        except OSError:
+            files[text] = "unreadable"
+            continue
+        files[text] = digest.hexdigest()
+    return files
 
 
 def run_config_of(
