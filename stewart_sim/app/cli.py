@@ -11,15 +11,16 @@ Usage::
     stewart-sim animate RESULT.npz [--out FILE.gif|.mp4|.html] [--fps N] [--speed X]
                         [--simulation NAME]
     stewart-sim export mjcf [--config RUN.toml] --out FILE.xml
-    stewart-sim sweep CONFIG.toml [--scheduler ADDRESS] [--workers N] [--chunk-size N] [--out DIR]
+    stewart-sim sweep CONFIG.toml [--scheduler ADDRESS [--chunk-size N]
+        [--scheduler-timeout S] [--workers-timeout S]] [--workers N] [--out DIR]
     stewart-sim example-config [NAME] [--copy DIR]   # print an example TOML (examples/), or
                                                      # copy them all
     stewart-sim derive [...]            # python -m stewart_sim.derive [...]
     stewart-sim check-generated [...]   # python -m stewart_sim.derive --check [...]
 
-Exit codes: 0 success, 2 bad input (arguments, TOML, input files; one line on stderr),
-1 failure while running (e.g. a simulation that diverges).  Units: s, m, rad, V, A; leg
-lengths in files and tables are in mm where the column or header says so.
+Exit codes: 0 success, 2 bad input (arguments, TOML, input files; one line on stderr, argparse's
+usage errors too), 1 failure while running (e.g. a simulation that diverges).  Units: s, m,
+rad, V, A; leg lengths in files and tables are in mm where the column or header says so.
 This module parses arguments, calls the app's runs and commands, and prints; nothing else.
 """
 
@@ -27,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import subprocess
 import sys
 import warnings
@@ -34,7 +36,7 @@ from collections.abc import Callable, Iterable
 from importlib import resources
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from ..analysis.metrics import tracking_table
 from ..core.errors import ArgumentError, ConfigError, StewartError
@@ -48,11 +50,11 @@ from ..presets.paper import DEFAULT_OMEGA, OMEGA_NOTE
 from ..viz.animation import animate_file
 from . import runs
 from .commands import COMMANDS, run_identify
-from .config import load_config
+from .config import load_config, read_toml, toml_key
 from .runs import LENGTH_SOURCES
-from .sweep import run_sweep, sweep_summary
+from .sweep import SCHEDULER_TIMEOUT_S, WORKERS_TIMEOUT_S, run_sweep, sweep_summary
 
-__all__ = ["main", "build_parser", "UsageError"]
+__all__ = ["main", "build_parser", "UsageError", "ArgumentParser"]
 
 try:
     __version__ = version("stewart-sim")
@@ -67,6 +69,31 @@ EXPERIMENT_NUMBERS = ("1", "2", "3")
 
 class UsageError(StewartError):
     """Bad input from the user: reported as one line on stderr, exit code 2."""
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """An argparse parser whose usage errors are one line on stderr and exit code 2.
+
+    ``stewart-sim <command>: error: <message> (see stewart-sim <command> --help)``, in place of
+    argparse's usage block and message; ``--help`` and ``--version`` are argparse's.  Its
+    sub-parsers (``add_subparsers``) are of this class too.
+    """
+
+    def error(self, message: str) -> NoReturn:
+        """Print the one-line error on stderr and exit with code 2.
+
+        Parameters
+        ----------
+        message : str
+            argparse's message.
+
+        Raises
+        ------
+        SystemExit
+            With code 2.
+        """
+        line = " ".join(message.split())
+        self.exit(2, f"{self.prog}: error: {line} (see {self.prog} --help)\n")
 
 
 def _log(line: str) -> None:
@@ -259,6 +286,16 @@ def command_identify(args: argparse.Namespace) -> int:
 
 def command_sweep(args: argparse.Namespace) -> int:
     """``stewart-sim sweep``: run the sweep, print its summary; exit code."""
+    for option, value in (
+        ("--chunk-size", args.chunk_size),
+        ("--scheduler-timeout", args.scheduler_timeout),
+        ("--workers-timeout", args.workers_timeout),
+    ):
+        if value is not None and args.scheduler is None:
+            raise UsageError(
+                f"{option} applies only with --scheduler (a Dask cluster); the local runs are "
+                "spread over --workers threads"
+            )
     try:
         outcome = run_sweep(
             args.config,
@@ -266,6 +303,12 @@ def command_sweep(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             workers=args.workers,
             chunk_size=args.chunk_size,
+            scheduler_timeout=(
+                SCHEDULER_TIMEOUT_S if args.scheduler_timeout is None else args.scheduler_timeout
+            ),
+            workers_timeout=(
+                WORKERS_TIMEOUT_S if args.workers_timeout is None else args.workers_timeout
+            ),
             progress=sys.stderr.isatty(),
             log=_log,
         )
@@ -291,21 +334,54 @@ def command_animate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _same_file(a: Path, b: Path) -> bool:
+    """Whether two paths name one file (the same resolved path, or one file by two names)."""
+    try:
+        if a.exists() and b.exists():
+            return os.path.samefile(a, b)
+    except OSError:
+        pass
+    return a.resolve() == b.resolve()
+
+
+def _named_files(config_path: Path) -> list[Path]:
+    """The files a TOML run file names (every string of a ``file`` key, in any table),
+    relative to its folder."""
+    data = read_toml(config_path)
+    here = config_path.resolve().parent
+    return [
+        here / table["file"]
+        for table in data.values()
+        if type(table) is dict and type(table.get("file")) is str
+    ]
+
+
 def command_export(args: argparse.Namespace) -> int:
     """``stewart-sim export mjcf``: write the machine's MJCF; exit code."""
+    out = Path(args.out)
+    if args.config is not None and _same_file(out, args.config):
+        raise UsageError(f"--out {out} is the --config file: it would be overwritten with MJCF")
     try:
-        model = (
-            load_config(args.config).machine.model
-            if args.config is not None
-            else Model(params=paper.params())
-        )
+        if args.config is not None:
+            model = load_config(args.config).machine.model
+            for path in _named_files(args.config):
+                if _same_file(out, path):
+                    raise UsageError(
+                        f"--out {out} is {path}, a file that --config {args.config} reads: it "
+                        "would be overwritten with MJCF"
+                    )
+        else:
+            model = Model(params=paper.params())
     except ConfigError as e:
         raise UsageError(str(e)) from None
-    out = Path(args.out)
+    if out.is_dir():
+        raise UsageError(f"--out {out} is a folder: give the file to write, e.g. {out}/stewart.xml")
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         export_mjcf(model, out)
     except ArgumentError as e:
+        if args.config is not None and e.argument.startswith("Params."):
+            raise UsageError(f"{args.config}: {toml_key(e, 'params')}: {e}") from None
         raise UsageError(str(e)) from None
     except OSError as e:
         raise UsageError(f"--out: cannot write {out}: {e.strerror or e}") from None
@@ -378,7 +454,7 @@ def build_parser() -> argparse.ArgumentParser:
     """
     model_based = ("computed-torque", "passivity", "feedforward-pd")
 
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         prog="stewart-sim",
         description=__doc__.split("\n")[0],
         epilog="Exit codes: 0 success, 2 bad input, 1 failure while running.",
@@ -533,7 +609,22 @@ def build_parser() -> argparse.ArgumentParser:
         type=_positive_int,
         default=None,
         metavar="N",
-        help="runs per Dask task (default runs / (4 x the cluster's threads))",
+        help="runs per Dask task, only with --scheduler (default runs / (4 x the cluster's "
+        "threads))",
+    )
+    w.add_argument(
+        "--scheduler-timeout",
+        type=_positive_float,
+        default=None,
+        metavar="S",
+        help=f"seconds to wait for the scheduler to answer (default {SCHEDULER_TIMEOUT_S:g})",
+    )
+    w.add_argument(
+        "--workers-timeout",
+        type=_positive_float,
+        default=None,
+        metavar="S",
+        help=f"seconds to wait for a first worker to join (default {WORKERS_TIMEOUT_S:g})",
     )
     w.set_defaults(run=command_sweep)
 
@@ -640,6 +731,14 @@ def main(argv: list[str] | None = None) -> int:
         warnings.formatwarning = previous_format
 
 
+def _commands(parser: argparse.ArgumentParser) -> list[str]:
+    """The sub-commands of the parser, in order."""
+    for action in parser._actions:  # argparse keeps its sub-parsers only there
+        if isinstance(action, argparse._SubParsersAction):
+            return list(action.choices)
+    return []
+
+
 def _main(argv: list[str]) -> int:
     """Parse the arguments and run the command; its exit code, errors reported on stderr."""
     parser = build_parser()
@@ -648,7 +747,12 @@ def _main(argv: list[str]) -> int:
     except SystemExit as e:  # --help, --version (0) or a usage error (2), already printed
         return e.code if isinstance(e.code, int) else 0 if e.code is None else 2
     if args.command is None:
-        parser.print_help(sys.stderr)
+        commands = [c for c in _commands(parser) if c not in PASSTHROUGH]
+        print(
+            f"stewart-sim: error: a command is required (one of {', '.join(commands)}; "
+            "see stewart-sim --help)",
+            file=sys.stderr,
+        )
         return 2
     try:
         return args.run(args)

@@ -75,6 +75,14 @@ def _section(config: Config, name: str) -> Section:
     return config.analyses.get(name) or Section(config.path, name, {}, ANALYSIS_KEYS[name])
 
 
+def _finite(value: float) -> bool:
+    """Whether a number is finite as a float (an integer beyond a float is not)."""
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
+
+
 def _vector(section: Section, key: str, n: int, default: Any) -> Any:
     """An array of n finite numbers at ``key`` (default if absent), as floats."""
     if key not in section.table:
@@ -83,8 +91,7 @@ def _vector(section: Section, key: str, n: int, default: Any) -> Any:
     if not (
         type(value) is list
         and len(value) == n
-        and all(type(v) in (int, float) for v in value)
-        and all(math.isfinite(v) for v in value)
+        and all(type(v) in (int, float) and _finite(v) for v in value)
     ):
         raise section.error(key, f"must be an array of {n} finite numbers, got {value!r}")
     return np.array(value, dtype=float)
@@ -415,9 +422,23 @@ def run_identify(
     except UnicodeDecodeError as e:
         raise ArgumentError("record", f"record: {path} is not UTF-8 text: {e}") from None
     names = fit_names(fit)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the warnings are in the result and its summary
-        result = identify(machine, record, names, **options)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the warnings are in the result and its summary
+            result = identify(machine, record, names, **options)
+    except ArgumentError as e:
+        if e.argument.startswith("record") and str(path) not in str(e):
+            raise ArgumentError(e.argument, f"record {path}: {e}") from None
+        if e.argument not in ("dt", "n_steps") or "dt" in options or len(record.t) < 2:
+            raise
+        # the replay step is the record's row spacing or a divisor of it: the record's cause
+        spacing = np.diff(np.asarray(record.t, dtype=float))
+        raise ArgumentError(
+            "record.t",
+            f"record {path}: its rows are {float(spacing.mean()):g} s apart over "
+            f"{float(record.t[-1] - record.t[0]):g} s, which cannot be replayed (the replay "
+            f"step divides the row spacing): {e}",
+        ) from None
     folder = RunFolder(default_out if out is None else out)
     with folder:
         write_result(result, folder, "identified", command="identify", record=str(path))

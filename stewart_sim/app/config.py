@@ -35,9 +35,10 @@ from ..model.kernels import ANGULAR_VELOCITY_MAPS, JACOBIAN_VARIANTS, AngularVel
 from ..model.legs import LEG_MODELS, Legs
 from ..model.model import Model
 from ..model.params import Params
+from ..motion.trajectories import MinimumJerk, Waypoints
 from ..presets import paper
 from ..viz.plots import DEFAULT_DPI, FIGURE_FORMATS, FigureFormat, check_dpi, check_formats
-from .trajectory_table import trajectory_from_table
+from .trajectory_table import renamed, trajectory_from_table
 
 __all__ = [
     "Config",
@@ -54,6 +55,7 @@ __all__ = [
     "OUTPUT_KEYS",
     "default_record_every",
     "toml_key",
+    "TOML_INTEGERS",
 ]
 
 
@@ -267,6 +269,56 @@ class Section:
         return value
 
 
+TOML_INTEGERS = (-(2**63), 2**63 - 1)
+"""The integers of TOML (64-bit); tomllib reads larger ones, which no key takes."""
+
+
+def _digits(value: int) -> str:
+    """An integer for a message: itself, or its first digits and its number of digits."""
+    text = str(value)
+    return text if len(text) <= 24 else f"{text[:20]}...({len(text.lstrip('-'))} digits)"
+
+
+def _outsized_integer(value: Any, key: str) -> tuple[str, int] | None:
+    """(dotted key, value) of the first integer in ``value`` (a TOML value: a table, array or
+    scalar) outside ``TOML_INTEGERS``, else None."""
+    if type(value) is int:
+        return (key, value) if not TOML_INTEGERS[0] <= value <= TOML_INTEGERS[1] else None
+    if type(value) is dict:
+        items: Any = ((f"{key}.{k}" if key else k, v) for k, v in value.items())
+    elif type(value) is list:
+        items = ((f"{key}[{k}]", v) for k, v in enumerate(value))
+    else:
+        return None
+    for inner_key, inner in items:
+        found = _outsized_integer(inner, inner_key)
+        if found is not None:
+            return found
+    return None
+
+
+def _check_integers(path: Path, data: dict[str, Any]) -> None:
+    """ConfigError naming the key of the first integer beyond TOML's 64 bits (tomllib reads
+    any integer; a float, a count or an index of such size is a typing error)."""
+    found = _outsized_integer(data, "")
+    if found is not None:
+        key, value = found
+        raise ConfigError(
+            f"{path}: {key} = {_digits(value)} is too large a number: TOML integers are 64-bit "
+            "(-2^63 to 2^63 - 1)",
+            path,
+            key,
+        )
+
+
+def _finite(value: float) -> bool:
+    """Whether a number is finite as a float (an integer beyond a float is not)."""
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
+
+
 def _is_number_array(value: Any) -> bool:
     """Whether ``value`` is a number or a non-empty (nested) array of numbers."""
     if type(value) is list:
@@ -275,13 +327,21 @@ def _is_number_array(value: Any) -> bool:
 
 
 def _params(path: Path, table: dict[str, Any]) -> Params:
-    """The paper's Params (presets.paper) with the [params] overrides, each checked by Params'
-    own validation; with the LAYOUT_KEYS, Params.circular's joints first (the other fields the
+    """The paper's Params (presets.paper) with the [params] overrides, all at once, checked by
+    Params' own validation; with the LAYOUT_KEYS, Params.circular's joints (the other fields the
     paper's).  An error names the TOML key of the field Params refuses."""
     params = paper.params()
     names = [f.name for f in dataclasses.fields(Params)]
     section = Section(path, "params", table, names + list(LAYOUT_KEYS))
     layout = {key: table[key] for key in LAYOUT_KEYS if key in table}
+    fields = {k: v for k, v in table.items() if k not in LAYOUT_KEYS}
+    for key, value in fields.items():
+        array = np.ndim(getattr(params, key)) > 0
+        if not (_is_number_array(value) if array else type(value) in (int, float)):
+            kind = "array of numbers" if array else "number"
+            raise section.error(
+                key, f"must be a{'n' if array else ''} {kind}, got {_toml_type(value)} {value!r}"
+            )
     if layout:
         missing = [key for key in LAYOUT_KEYS if key not in table]
         if missing:
@@ -294,29 +354,16 @@ def _params(path: Path, table: dict[str, Any]) -> Params:
         for key, value in layout.items():
             if type(value) not in (int, float):
                 raise section.error(key, f"must be a number, got {_toml_type(value)} {value!r}")
-        try:
-            params = Params.circular(
-                **layout,
-                home_height=table.get("home_height", params.home_height),
-                platform_mass=table.get("platform_mass", params.platform_mass),
-                platform_inertia=table.get("platform_inertia", params.platform_inertia),
-                like=params,
-            )
-        except ArgumentError as e:
-            raise section.refused(e) from None
-        table = {k: v for k, v in table.items() if k not in LAYOUT_KEYS}
-    for key, value in table.items():
-        array = np.ndim(getattr(params, key)) > 0
-        if not (_is_number_array(value) if array else type(value) in (int, float)):
-            kind = "array of numbers" if array else "number"
-            raise section.error(
-                key, f"must be a{'n' if array else ''} {kind}, got {_toml_type(value)} {value!r}"
-            )
-        try:
-            params = dataclasses.replace(params, **{key: value})
-        except ArgumentError as e:
-            raise section.refused(e) from None
-    return params
+    try:
+        if layout:
+            given = {
+                key: fields.pop(key, getattr(params, key))
+                for key in ("home_height", "platform_mass", "platform_inertia")
+            }
+            return Params.circular(**layout, **given, like=params, **fields)
+        return dataclasses.replace(params, **fields) if fields else params
+    except ArgumentError as e:
+        raise section.refused(e) from None
 
 
 class ModelOptions(TypedDict):
@@ -461,6 +508,7 @@ def config_from_data(
         Naming the file and the key of a bad value.
     """
     path = Path(path)
+    _check_integers(path, data)
     for key, value in data.items():
         if key not in sections:
             raise ConfigError(
@@ -507,7 +555,7 @@ def config_from_data(
             if not (
                 type(v) is list
                 and len(v) == 6
-                and all(type(x) in (int, float) and math.isfinite(x) for x in v)
+                and all(type(x) in (int, float) and _finite(x) for x in v)
             ):
                 raise i.error("voltage", f"must be an array of 6 finite numbers (V), got {v!r}")
             inputs["voltage"] = [float(x) for x in v]
@@ -541,6 +589,11 @@ def config_from_data(
             sample_steps(controller.sample_period, dt)
         except ArgumentError as e:
             raise c.error("sample_period", str(e)) from None
+        _check_poses_in_reach(path, trajectory, machine.model)
+        try:
+            trajectory.check_step(dt, "run.dt")  # a SumOfSines refuses aliasing
+        except ArgumentError as e:
+            raise ConfigError(f"{path}: {e}", path, "run.dt") from None
     duration = r.get("duration", "number", None, positive=True, unit="s")
     record_every = r.get("record_every", "integer", default_record_every(dt), positive=True)
     if duration is not None and duration < dt:
@@ -666,7 +719,27 @@ def _trajectory(
     try:
         return trajectory_from_table(table, here, params.home_pose)
     except ArgumentError as e:
-        raise ConfigError(f"{path}: {e}", path, toml_key(e, "trajectory")) from None
+        key = toml_key(e, "trajectory")
+        if table is not data.get("trajectory"):  # [input]'s experiment: number and omega
+            e = renamed(e, "input." + key.removeprefix("trajectory."))
+            key = e.argument
+        raise ConfigError(f"{path}: {e}", path, key) from None
+
+
+def _check_poses_in_reach(path: Path, trajectory: Any, model: Model) -> None:
+    """ConfigError naming the [trajectory] key of a pose the trajectory passes through (a
+    minimum-jerk's ends, a waypoint) whose legs cannot reach it (``Model.leg_lengths``)."""
+    if isinstance(trajectory, MinimumJerk):
+        poses = {"trajectory.from": trajectory.start, "trajectory.to": trajectory.end}
+    elif isinstance(trajectory, Waypoints):
+        poses = {f"trajectory.poses[{k}]": pose for k, pose in enumerate(trajectory.waypoints)}
+    else:
+        return
+    for key, pose in poses.items():
+        try:
+            model.leg_lengths(np.asarray(pose, dtype=float))
+        except ArgumentError as e:
+            raise ConfigError(f"{path}: {key}: {e}", path, key) from None
 
 
 def _controller(section: Section) -> Any:

@@ -28,7 +28,7 @@ from ..motion.trajectories import (
 )
 from ..presets import paper
 
-__all__ = ["TABLE_KEYS", "TABLE_REQUIRED", "TERM_KEYS", "trajectory_from_table"]
+__all__ = ["TABLE_KEYS", "TABLE_REQUIRED", "TERM_KEYS", "trajectory_from_table", "renamed"]
 
 TABLE_KEYS = {
     "experiment": ("number", "omega"),
@@ -99,6 +99,52 @@ def trajectory_from_table(
     if not isinstance(table, dict):
         raise ArgumentError("trajectory", f"trajectory must be a table, got {type(table).__name__}")
     home = vector("home", home)
+    try:
+        return _from_table(table, base, home)
+    except ArgumentError as e:  # a trajectory's own field, named as the table's key
+        owner, _, rest = e.argument.partition(".")
+        if owner not in _TABLE_KEY_OF or not rest:
+            raise
+        field = rest.split("[", 1)[0]
+        key = f"trajectory.{_TABLE_KEY_OF[owner].get(field, field)}{rest[len(field) :]}"
+        raise renamed(e, key) from None
+
+
+def renamed(error: ArgumentError, key: str) -> ArgumentError:
+    """An object's ArgumentError named as a key of the table: ``key`` in place of the object's
+    argument in the message (else before it).
+
+    Parameters
+    ----------
+    error : ArgumentError
+        The object's error (``"SumOfSines.omega"``).
+    key : str
+        The table's key (``"trajectory.omega"``).
+
+    Returns
+    -------
+    ArgumentError
+        Whose ``argument`` is ``key``.
+    """
+    message = str(error)
+    if error.argument in message:
+        message = message.replace(error.argument, key)
+    elif not message.startswith(key):
+        message = f"{key}: {message}"
+    return ArgumentError(key, message)
+
+
+_TABLE_KEY_OF = {
+    "SumOfSines": {},
+    "MinimumJerk": {"start": "from", "end": "to"},
+    "Waypoints": {"waypoints": "poses"},
+}
+"""The table's key of each field of the trajectories it builds, where they differ
+(``MinimumJerk.end`` is ``trajectory.to``; ``SumOfSines.omega`` is ``trajectory.omega``)."""
+
+
+def _from_table(table: dict[str, Any], base: Path, home: Any) -> Trajectory | LegLengthSamples:
+    """``trajectory_from_table`` of a table (a dict), its errors named by the objects."""
     if "kind" not in table:
         raise ArgumentError(
             "trajectory.kind",
@@ -222,9 +268,8 @@ def _term(name: str, table: Any) -> Term:
         raise ArgumentError(
             f"{name}.amplitude", f"{name}.amplitude must be finite (mm or deg), got {amplitude!r}"
         )
-    return Term(
-        coordinate,
-        amplitude,
-        function,
-        count(table.get("harmonic", 1), f"{name}.harmonic", minimum=1),
-    )
+    harmonic = count(table.get("harmonic", 1), f"{name}.harmonic", minimum=1)
+    try:
+        return Term(coordinate, amplitude, function, harmonic)
+    except ArgumentError as e:  # Term's own checks, named as the table's key
+        raise renamed(e, f"{name}.{e.field}" if e.argument.startswith("Term.") else name) from None

@@ -11,6 +11,8 @@ World frame = our base frame {B} (z up), gravity ``-Params.g`` along z.
 - ``platform``: a ``freejoint`` (``platform_free``, first in qpos: position, then quaternion),
   its mass ``platform_mass`` and principal inertia ``platform_inertia`` about its centre, the
   body frame being our {T} (origin at the centre of mass); sites ``platform_T{i}`` at GT_i.
+  (A moment above the sum of the other two by the round-off that Params allows, 1e-12
+  relative, is written as that sum: MuJoCo refuses any excess.)
 - ``base``: the fixed base (a visual geom only), child of the world.
 - ``leg{i}_cylinder``: at B_i, its z axis along leg i at the home pose; a universal joint at B_i
   made of two hinges, ``leg{i}_u1`` about the cylinder's x axis then ``leg{i}_u2`` about its
@@ -249,6 +251,17 @@ def _inertia_of(masses: list[tuple[float, float]]) -> tuple[float, float, float,
     return centre, total, across, total * LEG_GYRATION_RADIUS**2
 
 
+def _rigid_inertia(inertia: ArrayLike) -> np.ndarray:
+    """Principal inertia as written: a moment that exceeds the sum of the other two by no more
+    than the round-off ``Params`` allows (1e-12 relative) is set to that sum, since MuJoCo's
+    compiler refuses any excess (A + B >= C, exactly)."""
+    values = np.array(inertia, dtype=float)
+    for k in range(3):
+        others = float(values.sum() - values[k])
+        values[k] = min(values[k], others)
+    return values
+
+
 def _inertial(parent: ET.Element, masses: list[tuple[float, float]]) -> None:
     """<inertial> of point masses [(m, z)] on a body's z axis (``_inertia_of``)."""
     centre, total, across, along = _inertia_of(masses)
@@ -322,15 +335,23 @@ def export_mjcf(model: Model, path: str | os.PathLike[str] | None = None) -> str
     Raises
     ------
     ArgumentError
-        If ``model`` is not a Model, or MuJoCo would refuse its masses or inertias
-        (``MJCF_LIMITS``).
+        If ``model`` is not a Model, MuJoCo would refuse its masses or inertias
+        (``MJCF_LIMITS``), or the home pose, where the model is written, is singular
+        (``"Params.home_height"``).
     """
     if not isinstance(model, Model):
         raise ArgumentError("model", f"model must be a Model, got {type(model).__name__}")
     _check_exportable(model)
     p = model.params
     home = p.home_pose
-    hold = model.inverse_dynamics(home, np.zeros(6), np.zeros(6))
+    try:
+        hold = model.inverse_dynamics(home, np.zeros(6), np.zeros(6))
+    except ArgumentError as e:  # the model is written at home, its keyframe holding it there
+        raise ArgumentError(
+            "Params.home_height",
+            f"Params.home_height = {p.home_height:g} m: the home pose (with these joints) cannot "
+            f"be exported, its holding forces are not defined: {e}",
+        ) from None
     frames = _home_frames(model)
     hidden: dict[str, Any] = {"contype": "0", "conaffinity": "0"}
     platform_radius = float(np.max(np.linalg.norm(p.platform_joints[:, :2], axis=1)))
@@ -364,7 +385,7 @@ def export_mjcf(model: Model, path: str | os.PathLike[str] | None = None) -> str
         "inertial",
         pos="0 0 0",
         mass=_n(p.platform_mass),
-        diaginertia=_v(p.platform_inertia),
+        diaginertia=_v(_rigid_inertia(p.platform_inertia)),
     )
     ET.SubElement(
         platform,

@@ -70,7 +70,7 @@ class Params:
     upper_leg_mass : float
         m2, sliding, joined to the platform, kg (>= 0).
     lower_leg_length : float
-        l1, m; at most the shortest leg (home length - leg_travel).
+        l1, m; at most the shortest leg (home length - leg_travel, which must be positive).
     upper_leg_length : float
         l2, m; at most the shortest leg.
     g : float
@@ -122,8 +122,8 @@ class Params:
         Naming ``"Params.<field>"``: a value that is not a real number or array of the field's
         shape, not finite, beyond ``LARGEST_MAGNITUDE``, below ``SMALLEST_POSITIVE`` where it
         must be positive, negative where it must not be, an angle out of (0, pi], inertia that
-        is not a rigid body's, joints that coincide or lie on one line, or a leg part longer
-        than the shortest leg.
+        is not a rigid body's, joints that coincide or lie on one line, a leg_travel not shorter
+        than the shortest leg at home, or a leg part longer than the shortest leg.
 
     Notes
     -----
@@ -460,13 +460,23 @@ def _check_joints(name: str, arr: np.ndarray) -> None:
 
 
 def _check_leg_parts(p: Params) -> None:
-    """Each part of a leg fits in the leg at its shortest (home length - leg_travel)."""
-    shortest = float(p.home_leg_lengths().min() - p.leg_travel)
+    """Each part of a leg fits in the leg at its shortest (home length - leg_travel), which must
+    be positive."""
+    home = float(p.home_leg_lengths().min())
+    shortest = home - p.leg_travel
+    if not shortest > 0:
+        raise ArgumentError(
+            "Params.leg_travel",
+            f"Params.leg_travel = {p.leg_travel:g} m is not shorter than the shortest leg at home "
+            f"({home:.6g} m, at home_height = {p.home_height:g} m): the leg would shorten to "
+            "nothing",
+        )
     for name in ("lower_leg_length", "upper_leg_length"):
         value = getattr(p, name)
-        if shortest > 0 and value > shortest:
+        if value > shortest:
             raise ArgumentError(
                 f"Params.{name}",
                 f"Params.{name} = {value:g} m is longer than the shortest leg "
-                f"({shortest:.6g} m: the home lengths less leg_travel): the part would not fit",
+                f"({shortest:.6g} m: the home lengths at home_height = {p.home_height:g} m less "
+                f"leg_travel = {p.leg_travel:g} m): the part would not fit",
             )

@@ -81,6 +81,8 @@ __all__ = [
     "sweep_summary",
     "plan_sweep",
     "SweepPlan",
+    "SCHEDULER_TIMEOUT_S",
+    "WORKERS_TIMEOUT_S",
 ]
 
 
