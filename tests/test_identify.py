@@ -185,9 +185,10 @@ def test_bad_fit_names_and_inputs_refused(truth, machine):
 
 
 def test_default_step_is_the_largest_stable_divisor():
-    """Dynamic electrical (RK4 limit 104 us): 1 ms rows are run at 100 us; static: at 1 ms."""
+    """Dynamic electrical (RK4 limit 104 us): 1 ms rows are run at the largest divisor within a
+    quarter of it (ident.STEP_FRACTION), 1/39 ms; static: at 1 ms."""
     model = Model(params=paper.params())
-    assert ident._step(Machine(model), 1e-3, None) == (pytest.approx(1e-4), 10)
+    assert ident._step(Machine(model), 1e-3, None) == (pytest.approx(1e-3 / 39), 39)
     assert ident._step(Machine(model, electrical="static"), 1e-3, None) == (1e-3, 1)
 
 

@@ -35,10 +35,10 @@ from typing import Any, Literal
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..core.checks import count, real_number, rows
+from ..core.checks import MIN_STEP_S, count, real_number, rows
 from ..core.errors import ArgumentError, SimulationError
 from ..machine import batch
-from ..machine.machine import Machine, RunOptions, Start
+from ..machine.machine import MAX_STEPS, Machine, RunOptions, Start
 from ..model.model import Model
 from ..model.params import Params
 
@@ -50,6 +50,9 @@ __all__ = [
     "fit_names",
     "CONDITION_LIMIT",
     "CORRELATION_LIMIT",
+    "STEP_FRACTION",
+    "NOISE_RATIO_LIMIT",
+    "NOT_IN_REPLAY",
 ]
 
 CONDITION_LIMIT = 1e3
@@ -69,6 +72,25 @@ START_UNIT_M = 1e-6
 """The starting offsets are fitted in um (so that their scale is near that of theta)."""
 UNIFORM_ROWS = 1e-6
 """Rows whose spacing differs by more than this fraction of the mean spacing are refused."""
+STEP_FRACTION = 0.25
+"""The default replay step is at most this fraction of the machine's RK4 stability limit
+(``Machine.max_step``): near the limit RK4 follows the fastest pole badly (at 96 % of it, the
+dynamic machine's 37 us electrical pole, the currents miss by 25 times their noise and the fit
+is biased by 25 of its standard deviations; at 24 % the residuals are the noise's)."""
+NOISE_RATIO_LIMIT = 1.2
+"""A block of residuals (encoder lengths, currents) whose RMS is more than this times the noise
+estimated from their row-to-row differences is not white noise: a warning says that the model
+or its step does not follow the record (the limit grows for short records, 1 + 5/sqrt(n))."""
+RESIDUAL_FLOOR = {"lengths": 1e-9, "currents": 1e-6}
+"""Residual RMS (m, A) below which no noise warning is given (a noise-free synthetic record)."""
+CURRENT_RATIO_LIMIT = 30.0
+"""Measured currents whose RMS is more than this times the simulated ones' (at the initial
+values) are warned about: currents in mA, not A, are 1000 times too large."""
+NOT_IN_REPLAY = {
+    "stroke": "it clips the references of tracking runs only, and the record is replayed open loop",
+    "joint_angle_limit": "it limits the workspace analyses only, not a simulation",
+}
+"""Scalar Params fields that do not act on the open-loop replay of a record: not fittable."""
 
 
 @dataclass
@@ -235,7 +257,8 @@ class Identification:
         """Lines to print: each parameter with its std and change, the residuals, the warnings."""
         lines = [
             f"identified {len(self.names)} parameter(s) from {len(self.t)} rows "
-            f"(dt = {self.settings.get('dt_s', float('nan')):g} s, "
+            f"{self.settings.get('row_spacing_s', float('nan')):g} s apart (replayed in steps of "
+            f"dt = {self.settings.get('dt_s', float('nan')):g} s, "
             f"{self.settings.get('evaluations', 0)} "
             "simulations):"
         ]
@@ -267,9 +290,14 @@ def fittable_fields() -> tuple[str, ...]:
     Returns
     -------
     tuple of str
-        Their names, in the order of Params.
+        Their names, in the order of Params, without those that do not act on the replay
+        (``NOT_IN_REPLAY``).
     """
-    return tuple(f.name for f in dataclasses.fields(Params) if f.type in (float, "float"))
+    return tuple(
+        f.name
+        for f in dataclasses.fields(Params)
+        if f.type in (float, "float") and f.name not in NOT_IN_REPLAY
+    )
 
 
 def fit_names(fit: str | Sequence[str]) -> list[str]:
@@ -288,8 +316,8 @@ def fit_names(fit: str | Sequence[str]) -> list[str]:
     Raises
     ------
     ArgumentError
-        (Naming "fit") if the list is empty, a name is not a scalar Params field, or a name is
-        given twice.
+        (Naming "fit") if the list is empty, a name is not a scalar Params field or one that
+        does not act on the replay (``NOT_IN_REPLAY``), or a name is given twice.
     """
     if isinstance(fit, str):
         fit = [name.strip() for name in fit.split(",")]
@@ -302,7 +330,10 @@ def fit_names(fit: str | Sequence[str]) -> list[str]:
     for name in fit:
         if not isinstance(name, str) or name not in allowed:
             why = (
-                "is not a scalar Params field (arrays cannot be fitted)"
+                f"does not act on the replay of a record ({NOT_IN_REPLAY[name]}): no record "
+                "can determine it"
+                if isinstance(name, str) and name in NOT_IN_REPLAY
+                else "is not a scalar Params field (arrays cannot be fitted)"
                 if name in every
                 else "is not a Params field"
             )
@@ -349,17 +380,49 @@ def _checked_record(
     return t, voltages, lengths, currents, h
 
 
-def _step(machine: Machine, h: float, dt: float | None) -> tuple[float, int]:
-    """(dt, steps per row): dt must divide the row spacing h; default the largest stable divisor."""
+def _step(machine: Machine, h: float, dt: float | None, n_rows: int = 2) -> tuple[float, int]:
+    """(dt, steps per row): dt must divide the row spacing h; default the largest divisor of h
+    within STEP_FRACTION of the machine's RK4 limit.  A bad row spacing is named as
+    ``record.t``'s, a bad dt as ``dt``'s."""
+    limit, given = machine.max_step, dt is not None
+    if not (math.isfinite(limit) and limit > 0):
+        raise ArgumentError(
+            "machine",
+            f"machine: its RK4 step bound (max_step) is {limit!r}: its poles are out of the "
+            "range of floats, no step can replay the record",
+        )
+    if h < MIN_STEP_S:
+        raise ArgumentError(
+            "record.t",
+            f"record.t: the record's rows are {h:g} s apart, less than {MIN_STEP_S:g} s "
+            "(checks.MIN_STEP_S, the shortest step of a run)",
+        )
     if dt is None:
-        k = max(1, math.ceil(h / machine.max_step - 1e-9))
-        while h / k > machine.max_step:
+        bound = STEP_FRACTION * limit
+        k = max(1, math.ceil(h / bound - 1e-9))
+        while h / k > bound:
             k += 1
-        return machine.check_step(h / k), k
-    dt = machine.check_step(dt)
-    k = round(h / dt)
-    if k < 1 or abs(k * dt - h) > 1e-9 * h:
-        raise ArgumentError("dt", f"dt = {dt:g} s must divide the record's row spacing {h:g} s")
+        if h / k < MIN_STEP_S:
+            raise ArgumentError(
+                "record.t",
+                f"record.t: the record's row spacing {h:g} s would be replayed in steps of "
+                f"{h / k:g} s ({STEP_FRACTION:g} of the machine's RK4 limit {limit:.3g} s), "
+                f"less than {MIN_STEP_S:g} s",
+            )
+        dt = machine.check_step(h / k)
+    else:
+        dt = machine.check_step(dt)
+        k = round(h / dt)
+        if k < 1 or abs(k * dt - h) > 1e-9 * h:
+            raise ArgumentError("dt", f"dt = {dt:g} s must divide the record's row spacing {h:g} s")
+    steps = (n_rows - 1) * k
+    if steps > MAX_STEPS:
+        raise ArgumentError(
+            "dt" if given else "record.t",
+            f"{'dt' if given else 'record.t'}: the record's {n_rows} rows, {h:g} s apart, "
+            f"replayed in steps of {h / k:g} s ({k} a row) take {steps:.3g} steps, more than "
+            f"{MAX_STEPS:.0e} (machine.MAX_STEPS)",
+        )
     return h / k, k
 
 
@@ -440,6 +503,60 @@ def _log_bounds(
     return lower, upper
 
 
+def _current_unit_notes(currents: np.ndarray | None, simulated: np.ndarray) -> list[str]:
+    """A warning if the measured currents are far larger than those the machine draws on the
+    record's voltages at the initial values (currents in mA, not A)."""
+    if currents is None:
+        return []
+    measured_rms = float(np.sqrt(np.mean(currents**2)))
+    simulated_rms = float(np.sqrt(np.mean(simulated**2)))
+    if not measured_rms > CURRENT_RATIO_LIMIT * simulated_rms:
+        return []
+    return [
+        f"record.currents (RMS {measured_rms:.4g} A) are {measured_rms / simulated_rms:.3g} "
+        f"times the currents the machine draws on the record's voltages at the initial values "
+        f"(RMS {simulated_rms:.4g} A), more than {CURRENT_RATIO_LIMIT:g} times: are they in mA? "
+        "record.currents must be in A (the current residuals and weights are meaningless "
+        "otherwise)"
+    ]
+
+
+def _noise_notes(
+    blocks: list[tuple[str, str, np.ndarray]], dt: float, max_step: float
+) -> list[str]:
+    """Warnings for the blocks (word, name, residuals (n, 6)) whose RMS is more than
+    NOISE_RATIO_LIMIT (1 + 5/sqrt(n) for short records) times their noise estimated from the
+    differences of consecutive rows (sqrt(mean(diff^2) / 2): the noise itself if they are
+    white): the model or its step does not follow the record, and the stds understate the
+    errors."""
+    notes = []
+    for word, name, residuals in blocks:
+        if len(residuals) < 3:
+            continue
+        rms = float(np.sqrt(np.mean(residuals**2)))
+        noise = float(np.sqrt(np.mean(np.diff(residuals, axis=0) ** 2) / 2))
+        limit = max(NOISE_RATIO_LIMIT, 1 + 5 / math.sqrt(residuals.size))
+        if not (rms > RESIDUAL_FLOOR[name] and rms > limit * noise):
+            continue
+        unit, scale = ("um", 1e6) if name == "lengths" else ("mA", 1e3)
+        fraction = dt / max_step
+        why = (
+            f"the replay step dt = {dt:.4g} s is {100 * fraction:.0f} % of the machine's RK4 "
+            f"limit {max_step:.3g} s: give a smaller dt (the default keeps within "
+            f"{100 * STEP_FRACTION:.0f} %)"
+            if fraction > STEP_FRACTION
+            else "check the machine's options (electrical, legs, friction) and the fitted fields"
+        )
+        notes.append(
+            f"the {word} residuals (RMS {scale * rms:.4g} {unit}) are "
+            + (f"{rms / noise:.3g} times" if noise > 0 else "far above")
+            + f" the noise estimated from their row-to-row scatter ({scale * noise:.4g} {unit}; "
+            f"limit {limit:.3g} times): they are not white noise, the model does not follow the "
+            f"record, the fitted values are biased and their stds understate the errors; {why}"
+        )
+    return notes
+
+
 def _noise_free_scale(values: np.ndarray) -> float:
     """A positive scale of a measured block: its spread over the record (std), else its size."""
     spread = float(np.std(values - values[0]))
@@ -479,8 +596,10 @@ def identify(
     fit : str or list or tuple of str
         The Params fields to fit: scalar field names, or "a,b" (``fit_names``).
     dt : float, optional
-        The simulation step, s: it must divide the row spacing; default the largest step that
-        divides it and that ``machine.check_step`` allows (the row spacing itself if allowed).
+        The simulation step, s: it must divide the row spacing and pass
+        ``machine.check_step``; default the largest step that divides the row spacing within
+        ``STEP_FRACTION`` (a quarter) of the machine's RK4 limit ``machine.max_step`` (the
+        row spacing itself if within it): near the limit RK4 follows the fastest pole badly.
     initial : dict of str to float, optional
         {field: value} to start from, SI (default the machine's values).
     bounds : dict of str to (float, float), optional
@@ -518,8 +637,10 @@ def identify(
     Raises
     ------
     ArgumentError
-        For bad arguments, a record whose first row is out of reach, or a record whose
-        simulation with the initial values stops.
+        For bad arguments (a field that does not act on the replay, ``NOT_IN_REPLAY``), a
+        record whose rows are too close or too many for the replay's steps (naming
+        ``record.t``), a record whose first row is out of reach, or a record whose simulation
+        with the initial values stops.
     SimulationError
         If the simulation fails next to the solution (a Jacobian column cannot be formed).
 
@@ -529,7 +650,10 @@ def identify(
         (Also kept in ``Identification.warnings``) naming the parameters that the record does
         not identify: a Jacobian whose unit-column condition number exceeds CONDITION_LIMIT, a
         correlation above CORRELATION_LIMIT, a parameter that does not move the lengths, or a
-        value that ended at a bound.
+        value that ended at a bound; residuals that exceed the noise estimated from their
+        row-to-row scatter (``NOISE_RATIO_LIMIT``: not white, so the model or its step does
+        not follow the record and the stds understate the errors); measured currents far
+        larger than the machine draws (``CURRENT_RATIO_LIMIT``: in mA, not A).
 
     Notes
     -----
@@ -568,7 +692,7 @@ def identify(
                 "current_weight",
                 f"current_weight must be a positive number of m/A, got {current_weight!r}",
             )
-    dt, per_row = _step(machine, h, dt)
+    dt, per_row = _step(machine, h, dt, len(t))
     base = machine.model.params
     start = _start_values(base, names, initial)
     lower, upper = _log_bounds(names, start, bounds)
@@ -719,6 +843,7 @@ def identify(
             "record's voltages, dt and the machine)",
         )
     initial_lengths = first[0]
+    unit_notes = _current_unit_notes(currents, first[1]) if with_currents else []
     if with_currents and currents is not None and weight[0] is None:
         weight[0] = _noise_free_scale(measured) / _noise_free_scale(
             currents
@@ -782,6 +907,11 @@ def identify(
     at_bound = [names[k] for k in range(p) if solution.active_mask[k] != 0]
     if at_bound:
         notes.append(f"{', '.join(at_bound)} ended at a bound: the fit may want a value beyond it")
+    notes += unit_notes
+    blocks = [("encoder", "lengths", fitted_lengths[1:] - measured[1:])]
+    if with_currents and currents is not None:
+        blocks.append(("current", "currents", fitted_current[1:] - currents[1:]))
+    notes += _noise_notes(blocks, dt, machine.max_step)
     for note in notes:
         warnings.warn(f"identify: {note}", stacklevel=2)
     settings = {

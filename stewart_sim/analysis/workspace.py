@@ -53,6 +53,8 @@ __all__ = [
     "PLANES",
     "Plane",
     "BETA_LIMIT",
+    "MAX_GRID_BYTES",
+    "max_resolution",
     "COORDINATES",
     "UNITS",
 ]
@@ -66,6 +68,20 @@ SCAN_RESOLUTION = 49
 that falls between the scan's points is missed: pass bounds for such cases."""
 CHUNK = 1 << 16
 """Poses per batch of ``reachable`` (bounds the memory of the joint-angle arrays)."""
+EXTREME_POINTS = 9
+"""Columns per axis of each grid that refines the lowest and highest reachable z."""
+EXTREME_SHRINK = 4.0
+"""Each refining grid is this many times narrower than the last."""
+EXTREME_MARGIN = 0.02
+"""The default bounds' z-range is widened by this fraction of the reachable z-range."""
+GRID_BLOCK = 1 << 18
+"""Cells per block of the 3-D grids (their poses are built a block at a time: 12 MB)."""
+MAX_GRID_BYTES = 2 * 1024**3
+"""The most memory (bytes) a 3-D grid of ``constant_orientation`` or ``orientation`` may take:
+its ``reachable`` mask (a byte a cell) and its reachable points (3 floats, 24 bytes, a cell at
+most), which ``points`` and ``tables`` give.  Larger grids are refused before allocating."""
+GRID_BYTES_PER_CELL = 1 + 3 * 8
+"""Bytes a cell of a 3-D grid may take: the mask's byte and, if reachable, its point."""
 PLANES = {
     "xy": (0, 1),
     "xz": (0, 2),
@@ -335,9 +351,10 @@ class ConstantOrientationWorkspace:
         Returns
         -------
         dict
-            ``{"": (header, rows)}``: the reachable points (x_m, y_m, z_m).
+            ``{"": (header, rows)}``: the reachable points (x_m, y_m, z_m), the rows an array
+            (m, 3) (not a list of lists, which would take six times its memory).
         """
-        return {"": (("x_m", "y_m", "z_m"), self.points.tolist())}
+        return {"": (("x_m", "y_m", "z_m"), self.points)}
 
 
 def constant_orientation(
@@ -355,10 +372,12 @@ def constant_orientation(
     orientation : array_like, shape (3,), optional
         (alpha, beta, gamma), rad; ``|beta|`` at most BETA_LIMIT.  Default zero.
     resolution : int, optional
-        Cells per axis, 2 to 2000 (default 80).
+        Cells per axis, at least 2 (default 80), and at most what ``MAX_GRID_BYTES`` allows
+        (``max_resolution``, 441): the grid's resolution**3 cells are held in memory.
     bounds : array_like, shape (3, 2), optional
         The box, [[x_min, x_max], [y_min, y_max], [z_min, z_max]] m; by default a box found by
-        a coarse scan (SCAN_RESOLUTION columns per axis) that holds every reachable column.
+        a coarse scan (SCAN_RESOLUTION columns per axis) that holds every reachable column, its
+        z-range widened to hold every reachable interval of the columns the volume counts.
 
     Returns
     -------
@@ -369,7 +388,9 @@ def constant_orientation(
     Raises
     ------
     ArgumentError
-        For bad arguments, or where no position is reachable at ``orientation``.
+        For bad arguments (a resolution whose grid would take more than ``MAX_GRID_BYTES``,
+        naming the memory it would need), or where no position is reachable at
+        ``orientation``.
 
     Notes
     -----
@@ -381,7 +402,7 @@ def constant_orientation(
     t0 = time.perf_counter()
     _check_model(model)
     orientation = _angles("orientation", orientation)
-    resolution = count(resolution, "resolution", minimum=2, maximum=2000)
+    resolution = _grid_resolution(resolution, "positions")
     lim = limits(model)
     if bounds is not None:
         box = _bounds(bounds, "m")
@@ -412,11 +433,19 @@ def constant_orientation(
     standard_error = shifted.std(ddof=1) / math.sqrt(len(shifted))
     n_columns = resolution**2 + len(SHIFTS) * (2 * resolution + 2) ** 2
     seconds_columns = time.perf_counter() - t0
+    if bounds is None and problem.reached[0][0] <= problem.reached[1][0]:
+        # the scan's z-range, from 49 x 49 columns, can miss the lowest or highest reachable
+        # points between its columns (where the boundary is steep, at the footprint's edge):
+        # widen it to the extremes of every column the volume counts, refined about them
+        low, high = problem.extremes(box, (xs[1] - xs[0], ys[1] - ys[0]))
+        margin = EXTREME_MARGIN * (high - low)
+        box[2] = [
+            max(problem.z_range[0], min(box[2, 0], low - margin)),
+            min(problem.z_range[1], max(box[2, 1], high + margin)),
+        ]
+    problem.z_range = (box[2, 0], box[2, 1])  # ``intervals`` within the bounds
     zs = _centres(box[2], resolution)
-    grid = np.empty((resolution, resolution, resolution, 6))
-    grid[..., 0], grid[..., 1], grid[..., 2] = np.meshgrid(xs, ys, zs, indexing="ij")
-    grid[..., 3:] = orientation
-    mask = reachable(model, grid.reshape(-1, 6), lim).reshape((resolution,) * 3)
+    mask = _grid_mask(model, (xs, ys, zs), 0, orientation, lim)
     method = (
         "exact reachable length of each vertical line (its ends are the roots of the quadratics "
         "of the "
@@ -511,6 +540,8 @@ class _Columns:
         self.centres = p.base_joints - p.platform_joints @ R.T  # c_i = B_i - R GT_i, (6, 3)
         self.normal = R[:, 2]  # platform normal R e_z
         self.z_range = z_range
+        # the lowest and highest reachable z of the columns of ``lengths``, and their (x, y)
+        self.reached = [(math.inf, 0.0, 0.0), (-math.inf, 0.0, 0.0)]
 
     def box(self) -> np.ndarray | None:
         """The box (3, 2) m of the intersection of the six balls ``|P - c_i| <= l_max``, z above
@@ -563,13 +594,49 @@ class _Columns:
         return ends, inside
 
     def lengths(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """The reachable length (n,) m of each column (x, y) (n,) m."""
+        """The reachable length (n,) m of each column (x, y) (n,) m; ``reached`` is widened to
+        the lowest and highest reachable z of these columns."""
         out = np.empty(len(x))
         step = max(1, CHUNK // 64)
         for s in range(0, len(x), step):
-            ends, inside = self._segments(x[s : s + step], y[s : s + step])
+            xs, ys = x[s : s + step], y[s : s + step]
+            ends, inside = self._segments(xs, ys)
             out[s : s + step] = (np.diff(ends, axis=1) * inside).sum(axis=1)
+            self._reach(xs, ys, ends, inside)
         return out
+
+    def _reach(self, x: np.ndarray, y: np.ndarray, ends: np.ndarray, inside: np.ndarray) -> None:
+        """Widen ``reached`` to the reachable pieces (``_segments``' ends, inside) of the
+        columns (x, y)."""
+        if not inside.any():
+            return
+        lows = np.where(inside, ends[:, :-1], np.inf).min(axis=1)
+        highs = np.where(inside, ends[:, 1:], -np.inf).max(axis=1)
+        i, j = int(np.argmin(lows)), int(np.argmax(highs))
+        if lows[i] < self.reached[0][0]:
+            self.reached[0] = (float(lows[i]), float(x[i]), float(y[i]))
+        if highs[j] > self.reached[1][0]:
+            self.reached[1] = (float(highs[j]), float(x[j]), float(y[j]))
+
+    def extremes(self, box: np.ndarray, cell: tuple[float, float]) -> tuple[float, float]:
+        """The lowest and highest reachable z (m) of the columns in the (x, y) of ``box``:
+        those of ``reached`` (the columns of ``lengths``), refined by grids of columns about
+        them, each EXTREME_POINTS across and EXTREME_SHRINK times narrower than the last,
+        from two cells (``cell``, m) on each side to a millionth of a cell."""
+        (x_lo, x_hi), (y_lo, y_hi) = box[0], box[1]
+        offsets = np.linspace(-2.0, 2.0, EXTREME_POINTS)
+        for which in (0, 1):
+            scale = 1.0
+            while scale > 1e-6:
+                _, x0, y0 = self.reached[which]
+                X, Y = np.meshgrid(
+                    np.clip(x0 + scale * cell[0] * offsets, x_lo, x_hi),
+                    np.clip(y0 + scale * cell[1] * offsets, y_lo, y_hi),
+                    indexing="ij",
+                )
+                self._reach(X.ravel(), Y.ravel(), *self._segments(X.ravel(), Y.ravel()))
+                scale /= EXTREME_SHRINK
+        return self.reached[0][0], self.reached[1][0]
 
     def intervals(self, x: np.ndarray, y: np.ndarray) -> list[np.ndarray]:
         """The reachable z-intervals of each column: a list of (k, 2) arrays, m."""
@@ -676,9 +743,9 @@ class OrientationWorkspace:
         -------
         dict
             ``{"": (header, rows)}``: the reachable orientations (alpha_rad, beta_rad,
-            gamma_rad).
+            gamma_rad), the rows an array (m, 3).
         """
-        return {"": (("alpha_rad", "beta_rad", "gamma_rad"), self.points.tolist())}
+        return {"": (("alpha_rad", "beta_rad", "gamma_rad"), self.points)}
 
 
 ORIENTATION_SCAN_BOX = np.array(
@@ -702,7 +769,8 @@ def orientation(
     position : array_like, shape (3,), optional
         The platform centre, m; default home.
     resolution : int, optional
-        Cells per axis, 2 to 400 (default 40).
+        Cells per axis, 2 to 400 (default 40; the grid's memory, at most ``MAX_GRID_BYTES``,
+        allows 441).
     bounds : array_like, shape (3, 2), optional
         The box, rad, ``|beta| <= 89 deg`` (BETA_LIMIT); by default the part of
         ``ORIENTATION_SCAN_BOX`` that a coarse scan (SCAN_RESOLUTION per axis) finds reachable,
@@ -731,7 +799,7 @@ def orientation(
     position = (
         model.params.home_pose[:3].copy() if position is None else vector("position", position, 3)
     )
-    resolution = count(resolution, "resolution", minimum=2, maximum=400)
+    resolution = _grid_resolution(resolution, "orientations", maximum=400)
     lim = limits(model)
     if not position[2] > lim.floor:
         raise ArgumentError(
@@ -812,11 +880,70 @@ def _reachable_grid(
 ) -> np.ndarray:
     """``reachable`` at every orientation of the grid axes[0] x axes[1] x axes[2] rad, at
     ``position``."""
+    return _grid_mask(model, axes, 3, position, lim)
+
+
+def _grid_mask(
+    model: Model, axes: Sequence[np.ndarray], first: int, fixed: np.ndarray, lim: ReachLimits
+) -> np.ndarray:
+    """``reachable`` on the grid axes[0] x axes[1] x axes[2] of the pose coordinates
+    ``first``..``first + 2`` (0: the position, 3: the orientation), the other three ``fixed``;
+    the poses are built GRID_BLOCK cells at a time, so that the memory is the mask's."""
     shape = tuple(len(a) for a in axes)
-    poses = np.empty(shape + (6,))
-    poses[..., :3] = position
-    poses[..., 3], poses[..., 4], poses[..., 5] = np.meshgrid(*axes, indexing="ij")
-    return reachable(model, poses.reshape(-1, 6), lim).reshape(shape)
+    mask = np.empty(int(np.prod(shape)), dtype=bool)
+    other = slice(3, 6) if first == 0 else slice(0, 3)
+    for start in range(0, mask.size, GRID_BLOCK):
+        cells = np.arange(start, min(start + GRID_BLOCK, mask.size))
+        poses = np.empty((len(cells), 6))
+        for k, index in enumerate(np.unravel_index(cells, shape)):
+            poses[:, first + k] = axes[k][index]
+        poses[:, other] = fixed
+        mask[cells] = reachable(model, poses, lim)
+    return mask.reshape(shape)
+
+
+def _grid_resolution(resolution: Any, what: str, maximum: int | None = None) -> int:
+    """``resolution`` as cells per axis of a 3-D grid of ``what``: at least 2, at most
+    ``maximum`` if given (the orientation workspace: its time), and refused when its grid
+    would take more than MAX_GRID_BYTES."""
+    n = count(resolution, "resolution", minimum=2)
+    shown = n if n < 10**30 else "over 1e30"
+    need = n**3 * GRID_BYTES_PER_CELL
+    if need > MAX_GRID_BYTES:
+        size = f"{need / 1024**3:.3g} GiB" if need < 1024**5 else "over 1 PiB"
+        cells = f"{n}^3 = {float(n) ** 3:.3g}" if n < 10**30 else "over 1e90"
+        most = max_resolution() if maximum is None else min(maximum, max_resolution())
+        raise ArgumentError(
+            "resolution",
+            f"resolution = {shown} cells per axis: the grid of {what} ({cells} cells) would "
+            f"need {size} of memory (a byte a cell for the reachable mask and 24 bytes a "
+            f"reachable point), more than the {MAX_GRID_BYTES / 1024**3:g} GiB allowed "
+            f"(MAX_GRID_BYTES): at most resolution {most}",
+        )
+    if maximum is not None and n > maximum:
+        raise ArgumentError(
+            "resolution",
+            f"resolution = {shown} cells per axis of the grid of {what} is more than "
+            f"{maximum}: the volume tests {1 + len(SHIFTS3)} grids of resolution^3 poses "
+            f"({(1 + len(SHIFTS3)) * float(n) ** 3:.3g} here)",
+        )
+    return n
+
+
+def max_resolution() -> int:
+    """The largest resolution of a 3-D grid that ``MAX_GRID_BYTES`` allows.
+
+    Returns
+    -------
+    int
+        The largest n with n**3 GRID_BYTES_PER_CELL <= MAX_GRID_BYTES (441).
+    """
+    n = int(round((MAX_GRID_BYTES / GRID_BYTES_PER_CELL) ** (1 / 3)))
+    while n**3 * GRID_BYTES_PER_CELL > MAX_GRID_BYTES:
+        n -= 1
+    while (n + 1) ** 3 * GRID_BYTES_PER_CELL <= MAX_GRID_BYTES:
+        n += 1
+    return n
 
 
 # -- helpers --------------------------------------------------------------------------------

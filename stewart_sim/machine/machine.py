@@ -591,6 +591,9 @@ class Machine:
         options = _options(options)
         trajectory = reference if references.is_trajectory(reference) else None
         if trajectory is not None:
+            check_step = getattr(trajectory, "check_step", None)  # motion's: refuses aliasing
+            if check_step is not None:
+                check_step(dt, "dt")
             end = getattr(trajectory, "end_time", None)
             if n_steps is None and end is not None:
                 n_steps = max(1, int(round(end / positive_step(dt))))

@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.interpolate import make_interp_spline
 
-from ..core.checks import count, positive_step, real_array, real_number, rows, vector
+from ..core.checks import MIN_STEP_S, count, positive_step, real_array, real_number, rows, vector
 from ..core.errors import ArgumentError
 
 __all__ = [
@@ -47,6 +47,11 @@ __all__ = [
     "sample_times",
     "derivative_order",
     "increasing_times",
+    "spline_times",
+    "MAX_RATE",
+    "MAX_HARMONIC",
+    "MAX_SPLINE_TIME_S",
+    "MIN_RELATIVE_SPACING",
     "finite_seconds",
     "nonempty_string",
 ]
@@ -55,6 +60,18 @@ COORDINATES = ("x", "y", "z", "alpha", "beta", "gamma")
 """Pose coordinates by name, in the order of X."""
 MAX_ORDER = 3
 """The highest derivative a trajectory gives, the jerk."""
+MAX_RATE = math.pi / MIN_STEP_S
+"""The fastest term a ``SumOfSines`` may have (rad/s): the Nyquist rate pi/dt of the shortest
+step a run may take (``checks.MIN_STEP_S``, 1 ns), 3.1e9 rad/s; no run could sample a faster
+one (its samples would alias to a slower wave)."""
+MAX_HARMONIC = 2**53
+"""The largest harmonic of a ``Term``: the integers a float holds exactly."""
+MAX_SPLINE_TIME_S = 1e12
+"""The largest time (s) of a spline's times (31,700 years): beyond ~1e150 s the spline's
+collocation matrix underflows (singular); any run ends long before this."""
+MIN_RELATIVE_SPACING = 1e-9
+"""The smallest spacing of a spline's times, as a fraction of their span and of their largest
+size: closer times lose the waypoints' digits (the spline misses them by eps / this)."""
 
 if TYPE_CHECKING:
     from scipy.interpolate import BSpline
@@ -142,6 +159,62 @@ def increasing_times(name: str, t: ArrayLike) -> np.ndarray:
             name,
             f"{name} must be strictly increasing: {name}[{k + 1}] = {arr[k + 1]:g} s "
             f"after {name}[{k}] = {arr[k]:g} s",
+        )
+    return arr
+
+
+def spline_times(name: str, t: ArrayLike) -> np.ndarray:
+    """``t`` as the times of a quintic spline: ``increasing_times``, within what a spline of
+    floats resolves.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the error.
+    t : array_like, shape (n,)
+        Times, s, n >= 2.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``name``: as ``increasing_times``; a time beyond +-``MAX_SPLINE_TIME_S``; or two
+        times closer than ``checks.MIN_STEP_S`` (1 ns) or than ``MIN_RELATIVE_SPACING`` of the
+        span and of the largest time (the message names the pair and the limit).
+    """
+    arr = increasing_times(name, t)
+    largest = float(np.abs(arr).max())
+    if largest > MAX_SPLINE_TIME_S:
+        k = int(np.argmax(np.abs(arr)))
+        raise ArgumentError(
+            name,
+            f"{name}[{k}] = {float(arr[k])!r} s is beyond +-{MAX_SPLINE_TIME_S:g} s "
+            "(MAX_SPLINE_TIME_S): a spline's collocation matrix of such times is singular or "
+            "loses their digits; shift the times to start near 0",
+        )
+    steps = np.diff(arr)
+    k = int(np.argmin(steps))
+    span = float(arr[-1] - arr[0])
+    scale = max(span, largest)
+    pair = (
+        f"{name}[{k}] = {float(arr[k])!r} s and {name}[{k + 1}] = {float(arr[k + 1])!r} s are "
+        f"{steps[k]:.3g} s apart"
+    )
+    if steps[k] < MIN_STEP_S:
+        raise ArgumentError(
+            name,
+            f"{pair}, less than {MIN_STEP_S:g} s (checks.MIN_STEP_S, the shortest step of a "
+            "run): the spline's derivatives would overflow",
+        )
+    if steps[k] < MIN_RELATIVE_SPACING * scale:
+        raise ArgumentError(
+            name,
+            f"{pair}, {steps[k] / scale:.3g} of the times' span and size ({scale:g} s); the "
+            f"spline needs at least {MIN_RELATIVE_SPACING:g} of it (MIN_RELATIVE_SPACING): "
+            "closer times lose the waypoints' digits",
         )
     return arr
 
@@ -262,6 +335,29 @@ class Trajectory:
         """
         return self.evaluate(t, 0)[0]
 
+    def check_step(self, dt: float, name: str = "dt") -> float:
+        """``dt`` as the step of a run that samples this trajectory (``SumOfSines`` also
+        refuses a step beyond the Nyquist rate of its fastest term).
+
+        Parameters
+        ----------
+        dt : float
+            The step, s.
+        name : str, optional
+            The argument's name, for the error (default ``"dt"``).
+
+        Returns
+        -------
+        float
+            ``dt``.
+
+        Raises
+        ------
+        ArgumentError
+            Naming ``name``: not a step (``checks.positive_step``).
+        """
+        return positive_step(dt, name)
+
     @property
     def end_time(self) -> float | None:
         """The time (s) after which it is at rest, None if never, which is ``duration`` (but
@@ -291,13 +387,14 @@ class Term:
     function : {"sin", "cos"}
         f, the sine or the cosine.
     harmonic : int
-        The multiple of the trajectory's w, >= 1.
+        The multiple of the trajectory's w, 1 to ``MAX_HARMONIC``.
 
     Raises
     ------
     ArgumentError
         Naming the field (``"Term.coordinate"``, ...): an unknown coordinate or function, an
-        amplitude that is not a finite number, or a harmonic that is not an integer >= 1.
+        amplitude that is not a finite number, or a harmonic that is not an integer from 1 to
+        ``MAX_HARMONIC``.
     """
 
     coordinate: Literal["x", "y", "z", "alpha", "beta", "gamma"]
@@ -320,7 +417,15 @@ class Term:
             raise ArgumentError(
                 "Term.amplitude", f"Term.amplitude must be finite, got {self.amplitude!r}"
             )
-        count(self.harmonic, "Term.harmonic", minimum=1)
+        harmonic = count(self.harmonic, "Term.harmonic", minimum=1)
+        if harmonic > MAX_HARMONIC:
+            raise ArgumentError(
+                "Term.harmonic",
+                f"Term.harmonic = {harmonic if harmonic < 10**30 else 'over 1e30'} is more than "
+                f"{MAX_HARMONIC} (2^53, MAX_HARMONIC): a float cannot hold it exactly, and "
+                f"harmonic * omega would pass {MAX_RATE:.3g} rad/s (MAX_RATE) for any omega "
+                "above 3.5e-7 rad/s",
+            )
 
     @property
     def scale(self) -> float:
@@ -351,8 +456,15 @@ class SumOfSines(Trajectory):
     ------
     ArgumentError
         Naming the field (``"SumOfSines.omega"``, ...): an empty name, a term that is not a
-        Term, an omega that is not a positive finite number, or an offset that is not 6
-        finite numbers.
+        Term, an omega that is not a positive finite number, an offset that is not 6 finite
+        numbers, a term faster than ``MAX_RATE`` (harmonic * omega, rad/s), or amplitudes whose
+        value or derivatives up to the jerk (amplitude (harmonic omega)^m) overflow a float.
+
+    Warns
+    -----
+    UserWarning
+        When ``evaluate`` is given three or more evenly spaced times (a run's steps) at or
+        beyond the Nyquist rate of the fastest term (``check_step`` refuses such a step).
     """
 
     name: str
@@ -374,17 +486,93 @@ class SumOfSines(Trajectory):
                 "SumOfSines.omega",
                 f"SumOfSines.omega must be a positive number of rad/s, got {self.omega!r}",
             )
+        offset = vector("SumOfSines.offset", self.offset)
+        for k, term in enumerate(terms):
+            rate = term.harmonic * omega
+            if rate > MAX_RATE:
+                field = "SumOfSines.omega" if omega > MAX_RATE else f"SumOfSines.terms[{k}]"
+                raise ArgumentError(
+                    field,
+                    f"{field}: term {k} ({term.coordinate}, harmonic {term.harmonic}) at "
+                    f"harmonic * omega = {rate:.3g} rad/s is faster than {MAX_RATE:.3g} rad/s "
+                    f"(MAX_RATE, the Nyquist rate pi/dt of the shortest step a run takes, "
+                    f"{MIN_STEP_S:g} s): every run would sample it aliased",
+                )
+        for m in range(MAX_ORDER + 1):  # each derivative's largest size, per coordinate
+            for c, name in enumerate(COORDINATES):
+                parts = [
+                    (abs(term.scale * term.amplitude) * (term.harmonic * omega) ** m, k)
+                    for k, term in enumerate(terms)
+                    if term.coordinate == name
+                ]
+                if not math.isfinite(sum(v for v, _ in parts) + (abs(offset[c]) if m == 0 else 0)):
+                    k = max(parts)[1] if parts else 0
+                    what = ("value", "rate", "acceleration", "jerk")[m]
+                    raise ArgumentError(
+                        f"SumOfSines.terms[{k}]",
+                        f"SumOfSines.terms[{k}]: amplitude {terms[k].amplitude:g} of {name} "
+                        f"at {terms[k].harmonic * omega:.3g} rad/s overflows a float in the "
+                        f"{what} of {name} (amplitude * (harmonic * omega)^{m} must be finite for "
+                        f"every derivative up to the jerk)",
+                    )
         object.__setattr__(self, "terms", terms)
         object.__setattr__(self, "omega", omega)
-        object.__setattr__(self, "offset", tuple(vector("SumOfSines.offset", self.offset).tolist()))
+        object.__setattr__(self, "offset", tuple(offset.tolist()))
 
     @property
     def duration(self) -> None:
         """None (periodic, never at rest)."""
         return None
 
+    @property
+    def max_rate(self) -> float:
+        """The fastest term's harmonic * omega, rad/s (0 without terms)."""
+        return max((term.harmonic * self.omega for term in self.terms), default=0.0)
+
+    def check_step(self, dt: float, name: str = "dt") -> float:
+        """``dt``, refused if it samples the fastest term at or beyond its Nyquist rate.
+
+        Parameters
+        ----------
+        dt : float
+            The step of the run that samples the trajectory, s.
+        name : str, optional
+            The argument's name, for the error (default ``"dt"``).
+
+        Returns
+        -------
+        float
+            ``dt``.
+
+        Raises
+        ------
+        ArgumentError
+            Naming ``name``: not a step (``checks.positive_step``), or one with ``max_rate`` dt
+            >= pi (fewer than two samples a period of the fastest term: it would alias).
+        """
+        dt = positive_step(dt, name)
+        problem = self._aliasing(dt)
+        if problem:
+            raise ArgumentError(name, f"{name} = {dt:g} s {problem}")
+        return dt
+
+    def _aliasing(self, dt: float) -> str:
+        """Why steps of ``dt`` s alias the fastest term, or "" if they do not."""
+        rate = self.max_rate
+        if rate * dt < math.pi:
+            return ""
+        k = max(range(len(self.terms)), key=lambda j: self.terms[j].harmonic)
+        term = self.terms[k]
+        return (
+            f"samples {self.name!r}'s term {k} ({term.coordinate}, harmonic {term.harmonic}, "
+            f"{rate:.4g} rad/s) at fewer than two points a period: beyond its Nyquist rate, "
+            f"the reference aliases; the step must be below pi / {rate:.4g} = "
+            f"{math.pi / rate:.4g} s"
+        )
+
     def _evaluate(self, t: np.ndarray, order: int) -> tuple[np.ndarray, ...]:
-        """The sums of the terms' derivatives, analytic."""
+        """The sums of the terms' derivatives, analytic (a run's step is checked against the
+        fastest term by ``check_step``, which ``Machine.track`` calls)."""
         out = [np.tile(np.asarray(self.offset, dtype=float), (len(t), 1))]
         out += [np.zeros((len(t), 6)) for _ in range(order)]
         for term in self.terms:
@@ -554,7 +742,7 @@ def _spline_of(
     """Check and freeze (times, values) of ``trajectory`` and give it its spline."""
     cls = type(trajectory).__name__
     nonempty_string(f"{cls}.name", trajectory.name)
-    times = increasing_times(f"{cls}.times", times)
+    times = spline_times(f"{cls}.times", times)
     values = rows(f"{cls}.{what}", values)
     if len(values) != len(times):
         raise ArgumentError(
@@ -567,9 +755,22 @@ def _spline_of(
             f"{cls}.{what} must be positive (leg lengths in m), got a minimum of {values.min():g}",
         )
     times, values = _frozen_array(times), _frozen_array(values)
+    try:
+        spline = RestToRestSpline(times, values)
+        finite = bool(np.isfinite(spline._spline.c).all())
+    except (ValueError, np.linalg.LinAlgError) as e:  # not expected within spline_times' limits
+        raise ArgumentError(
+            f"{cls}.times", f"{cls}.times: no quintic spline through these times ({e})"
+        ) from None
+    if not finite:
+        raise ArgumentError(
+            f"{cls}.{what}",
+            f"{cls}.{what}: the spline through these values and times overflows (values of "
+            f"up to {np.abs(values).max():g} over times {np.diff(times).min():g} s apart)",
+        )
     object.__setattr__(trajectory, "times", times)
     object.__setattr__(trajectory, what, values)
-    object.__setattr__(trajectory, "_spline", RestToRestSpline(times, values))
+    object.__setattr__(trajectory, "_spline", spline)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
