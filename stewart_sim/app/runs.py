@@ -25,6 +25,7 @@ from ..core.errors import ArgumentError, SimulationError
 from ..io.files import RunFolder, parameters_record, write_json
 from ..io.series import RunSeries, params_metadata, write_cost_csv, write_series, write_tracking_csv
 from ..machine import references
+from ..machine.batch import track_many
 from ..machine.controllers import CONTROLLERS, Gains, LegLoop, controller_of
 from ..machine.machine import (
     MAX_STEPS,
@@ -245,7 +246,7 @@ def run_experiment(
     simulations : dict of str to (str, str), optional
         {name: (jacobian, map)} (default ``paper.SIMULATIONS``).
     progress : bool, str or None, optional
-        The runs' progress bars (``RunOptions.progress``).
+        A bar that counts the runs (they run at once, on every core: ``track_many``).
     controllers : iterable, optional
         Names of controllers.CONTROLLERS, or gains objects (default the leg loop).
 
@@ -276,7 +277,7 @@ def run_experiment(
         record_every=default_record_every(dt) if record_every is None else record_every,
         progress=progress,
     )
-    results: dict[str, SimulationResult] = {}
+    names, machines, trajectories, gains = [], [], [], []
     for simulation, (jacobian, angular_velocity) in simulations.items():
         model = Model(
             cast(Jacobian, jacobian), cast(AngularVelocity, angular_velocity), legs, params=params
@@ -286,18 +287,30 @@ def run_experiment(
         )  # every form has the same leg lengths [6]
         machine = Machine(model, electrical=electrical)
         for controller in controllers:
-            name = run_name(simulation, _controller_name(controller))
-            try:
-                results[name] = machine.track(trajectory, dt, controller, n_steps, options=options)
-            except SimulationError as e:
-                e.run = ExperimentRun(  # type: ignore[attr-defined]  # dynamic: the partial run
-                    number,
-                    omega,
-                    e.result.t,
-                    e.result.reference,
-                    {**results, name: e.result},
-                )
-                raise
+            names.append(run_name(simulation, _controller_name(controller)))
+            machines.append(machine)
+            trajectories.append(trajectory)
+            gains.append(controller)
+    runs = track_many(  # at once, on every core: each run's numbers are those of its own
+        machines,
+        trajectories,
+        dt,
+        gains,
+        n_steps,
+        options=options,
+        errors="keep",
+        progress=progress,
+    )
+    results = {
+        name: run.result if isinstance(run, SimulationError) else run
+        for name, run in zip(names, runs, strict=True)
+    }
+    for run in runs:
+        if isinstance(run, SimulationError):  # the first in order; the others' results kept
+            run.run = ExperimentRun(  # type: ignore[attr-defined]  # dynamic: the partial run
+                number, omega, run.result.t, run.result.reference, results
+            )
+            raise run
     first = next(iter(results.values()))
     assert first.reference is not None  # a tracking run records its reference
     return ExperimentRun(number, omega, first.t, first.reference, results)
