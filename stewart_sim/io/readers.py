@@ -9,7 +9,10 @@ import json
 import math
 import os
 import warnings
+import zipfile
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 
@@ -43,33 +46,122 @@ Path_ = str | os.PathLike[str]
 
 
 # -- input files ------------------------------------------------------------------------
-def _read_numeric_csv(path: Path_, n_columns: int, what: str) -> np.ndarray:
-    """(rows, n_columns) floats of a CSV with one header row; ArgumentError naming the file."""
-    path = Path(path)
-    with open(path, newline="", encoding="utf-8") as f:
-        lines = [r for r in csv.reader(f) if r and any(c.strip() for c in r)]
-    if len(lines) < 2:
-        raise ArgumentError("path", f"{path}: {what} needs a header row and at least one data row")
-    if _numeric(lines[0]):
-        raise ArgumentError(
-            "path",
-            f"{path}: the first row is numbers, not a header: {what} needs a header row "
-            "(its first row would otherwise be lost)",
-        )
-    data = np.empty((len(lines) - 1, n_columns))
-    for k, row in enumerate(lines[1:]):
-        if len(row) != n_columns:
-            raise ArgumentError(
-                "path", f"{path}: row {k + 2} has {len(row)} columns, {what} needs {n_columns}"
-            )
+_Problem = Callable[[str, int, int, list[str], int], ArgumentError]
+"""``problem(kind, index, line, row, column)``: the error of data row ``index`` (0-based) at
+file line ``line``; kind "width" (wrong number of cells), "number" (cell ``column`` is not a
+number) or "finite" (cell ``column`` is not finite)."""
+
+
+def _line_capacity(path: Path) -> int:
+    """The number of lines of the file (its newlines, plus one): the rows to allocate at first."""
+    count = 1
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            count += block.count(b"\n")
+    return count
+
+
+def _data_rows(
+    path: Path, reader: Iterator[list[str]], width: int, problem: _Problem
+) -> tuple[np.ndarray, np.ndarray]:
+    """The rows left in ``reader`` (a csv.reader of ``path``) as floats, blank rows skipped.
+
+    One pass, straight into a preallocated (rows, width) array (memory: the array and one
+    line number per row); the first bad row in file order is ``problem``'s error.
+
+    Returns
+    -------
+    data : numpy.ndarray, shape (rows, width)
+        The finite values.
+    lines : numpy.ndarray of int, shape (rows,)
+        The file line of each row (as ``csv.reader.line_num`` counts).
+    """
+    line_num = cast(Any, reader)  # a csv.reader: its line_num is that of the row just read
+    capacity = _line_capacity(path)
+    data = np.empty((capacity, width))
+    lines = np.empty(capacity, dtype=np.int64)
+    r = 0
+    for row in reader:
         try:
-            data[k] = [float(c) for c in row]
+            values = list(map(float, row))
         except ValueError:
+            if not any(c.strip() for c in row):
+                continue  # a blank row
+            if len(row) != width:
+                raise problem("width", r, line_num.line_num, row, -1) from None
+            column, kind = next(
+                (k, "finite" if finite is not None else "number")
+                for k, finite in enumerate(map(_finite_or_none, row))
+                if finite is not True
+            )
+            raise problem(kind, r, line_num.line_num, row, column) from None
+        if len(values) != width:
+            if not values:
+                continue  # an empty row
+            raise problem("width", r, line_num.line_num, row, -1)
+        if not math.isfinite(sum(values)):  # one test a row; a sum of finite values may overflow
+            column = next((k for k, v in enumerate(values) if not math.isfinite(v)), -1)
+            if column >= 0:
+                raise problem("finite", r, line_num.line_num, row, column)
+        if r == capacity:  # more rows than newlines (lines ended by a lone carriage return)
+            capacity *= 2
+            data = np.resize(data, (capacity, width))
+            lines = np.resize(lines, capacity)
+        data[r] = values
+        lines[r] = line_num.line_num
+        r += 1
+    if r < capacity // 2:  # do not keep a buffer twice the data (many blank lines)
+        return data[:r].copy(), lines[:r].copy()
+    return data[:r], lines[:r]
+
+
+def _finite_or_none(cell: str) -> bool | None:
+    """Whether the number ``cell`` is finite; None if it is not a number."""
+    try:
+        return math.isfinite(float(cell))
+    except ValueError:
+        return None
+
+
+def _first_row(reader: Iterator[list[str]]) -> list[str] | None:
+    """The first non-blank row of ``reader`` (None for none)."""
+    for row in reader:
+        if row and any(c.strip() for c in row):
+            return row
+    return None
+
+
+def _read_numeric_csv(path: Path_, n_columns: int, what: str) -> np.ndarray:
+    """(rows, n_columns) floats of a CSV with one header row; ArgumentError naming the file.
+
+    Rows are counted as non-blank rows (the header is row 1); read in one pass, time and memory
+    linear in the rows."""
+    path = Path(path)
+
+    def problem(kind: str, index: int, line: int, row: list[str], column: int) -> ArgumentError:
+        if kind == "width":
+            return ArgumentError(
+                "path",
+                f"{path}: row {index + 2} has {len(row)} columns, {what} needs {n_columns}",
+            )
+        adjective = "numeric" if kind == "number" else "finite"
+        return ArgumentError("path", f"{path}: row {index + 2} is not {adjective}: {','.join(row)}")
+
+    needs = f"{path}: {what} needs a header row and at least one data row"
+    with open(path, newline="", encoding="utf-8") as f:
+        reader = csv.reader(f)
+        header = _first_row(reader)
+        if header is None:
+            raise ArgumentError("path", needs)
+        if _numeric(header):
             raise ArgumentError(
-                "path", f"{path}: row {k + 2} is not numeric: {','.join(row)}"
-            ) from None
-        if not np.all(np.isfinite(data[k])):
-            raise ArgumentError("path", f"{path}: row {k + 2} is not finite: {','.join(row)}")
+                "path",
+                f"{path}: the first row is numbers, not a header: {what} needs a header row "
+                "(its first row would otherwise be lost)",
+            )
+        data = _data_rows(path, reader, n_columns, problem)[0]
+    if len(data) == 0:
+        raise ArgumentError("path", needs)
     return data
 
 
@@ -218,6 +310,83 @@ def read_voltage_csv(path: Path_) -> np.ndarray:
     return _read_numeric_csv(path, 6, "a voltage file (six voltages in V per step)")
 
 
+_NPZ_NUMBER_KINDS = "biuf"
+"""The dtype kinds of a series array in an NPZ (bool, integers, floats): what ``np.load`` may read;
+anything else (text, objects) is refused by name."""
+
+
+def _open_npz(path: Path_, argument: str) -> Any:
+    """``np.load(path)`` as an NpzFile, refused unless the file is a zip archive (never a pickle,
+    nor a lone .npy); ArgumentError naming ``argument``."""
+    try:
+        with open(path, "rb") as f:
+            magic = f.read(6)
+    except FileNotFoundError:
+        raise ArgumentError(argument, f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise ArgumentError(argument, f"{path}: a folder, not an NPZ") from None
+    except OSError as e:
+        raise ArgumentError(argument, f"{path}: cannot be read: {e.strerror or e}") from None
+    if magic.startswith(b"\x93NUMPY"):
+        raise ArgumentError(
+            argument,
+            f"{path}: a single .npy array, not an NPZ (a zip of .npy arrays, as "
+            "io.series.write_npz writes)",
+        )
+    if not magic.startswith(b"PK"):
+        raise ArgumentError(
+            argument,
+            f"{path}: not an NPZ (a zip of .npy arrays): it does not start as a zip archive "
+            f"(its first bytes are {magic!r})",
+        )
+    try:
+        return np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
+        raise ArgumentError(
+            argument, f"{path}: not a readable NPZ (zip of .npy arrays): {e}"
+        ) from None
+
+
+def _npz_array(data: Any, key: str, path: Path_, argument: str, kinds: str) -> np.ndarray:
+    """Member ``key`` of an NpzFile, its header checked before anything is allocated: a dtype
+    of ``kinds``, and a declared shape that the member's stored bytes hold (so that a header
+    declaring 1e12 rows is refused, not allocated)."""
+    member = key if key in data.zip.namelist() else f"{key}.npy"
+    try:
+        info = data.zip.getinfo(member)
+        with data.zip.open(info) as f:
+            version = np.lib.format.read_magic(f)
+            if version == (1, 0):
+                shape, fortran, dtype = np.lib.format.read_array_header_1_0(f)
+            elif version == (2, 0):
+                shape, fortran, dtype = np.lib.format.read_array_header_2_0(f)
+            else:
+                raise ValueError(f"format version {version} (a series array is 1.0 or 2.0)")
+            header_bytes = f.tell()
+    except (KeyError, OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
+        raise ArgumentError(
+            argument, f"{path}: member {member!r} is not a readable .npy array: {e}"
+        ) from None
+    if dtype.kind not in kinds or dtype.hasobject or dtype.fields is not None:
+        raise ArgumentError(
+            argument,
+            f"{path}: member {member!r} holds {dtype} values; it must hold "
+            + ("numbers" if kinds == _NPZ_NUMBER_KINDS else "text"),
+        )
+    declared = math.prod(shape) * dtype.itemsize
+    stored = info.file_size - header_bytes
+    if declared != stored:
+        raise ArgumentError(
+            argument,
+            f"{path}: member {member!r} declares shape {shape} of {dtype} ({declared:.3g} "
+            f"bytes), but holds {stored} bytes of data: a damaged or forged file",
+        )
+    try:
+        return np.asarray(data[key])
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
+        raise ArgumentError(argument, f"{path}: member {member!r} is not readable: {e}") from None
+
+
 def read_series_npz(path: Path_) -> dict[str, np.ndarray]:
     """Read the series of an NPZ written by ``io.series.write_npz``.
 
@@ -230,9 +399,29 @@ def read_series_npz(path: Path_) -> dict[str, np.ndarray]:
     -------
     dict of str to numpy.ndarray
         {t, reference, <simulation>/<field>}, SI units (the metadata left out).
+
+    Raises
+    ------
+    ArgumentError
+        Naming the file (and the member) for a file that is not an NPZ (a .npy renamed, text,
+        a pickle), a series member that is not numbers, whose header declares more data than
+        it holds (checked before anything is allocated), or whose rows are not those of "t".
     """
-    with np.load(path) as data:
-        return {k: data[k] for k in data.files if k in ("t", "reference") or "/" in k}
+    with _open_npz(path, "path") as data:
+        keys = [k for k in data.files if k in ("t", "reference") or "/" in k]
+        series = {k: _npz_array(data, k, path, "path", _NPZ_NUMBER_KINDS) for k in keys}
+    if "t" in series:
+        n = series["t"].shape
+        if len(n) != 1:
+            raise ArgumentError("path", f"{path}: member 't.npy' must be (n,) times, got {n}")
+        for key, values in series.items():
+            if values.ndim < 1 or len(values) != n[0]:
+                raise ArgumentError(
+                    "path",
+                    f"{path}: member {key + '.npy'!r} has shape {values.shape}: {n[0]} rows "
+                    "(those of 't') expected",
+                )
+    return series
 
 
 def read_series_csv(path: Path_) -> dict[str, np.ndarray]:
@@ -251,18 +440,54 @@ def read_series_csv(path: Path_) -> dict[str, np.ndarray]:
     Raises
     ------
     ArgumentError
-        If the file has columns that are not series fields.
+        Naming the file (and the line and column) for a missing or repeated column, columns
+        that are not series fields, or a cell that is not a finite number.
     """
     path = Path(path)
     with open(path, newline="", encoding="utf-8") as f:
-        header = next(csv.reader(f))
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        reader = csv.reader(f)
+        first = _first_row(reader)
+        if first is None:
+            raise ArgumentError("path", f"{path}: a series CSV needs a header row")
+        header_line, header = reader.line_num, [c.strip() for c in first]
+        for k, name in enumerate(header):
+            if header.index(name) != k:
+                raise ArgumentError(
+                    "path",
+                    f"{path}: line {header_line}, column {k + 1} {name!r} repeats column "
+                    f"{header.index(name) + 1}",
+                )
+        if TIME_COLUMN not in header:
+            raise ArgumentError(
+                "path", f"{path}: line {header_line}: the header lacks the column {TIME_COLUMN}"
+            )
+
+        def problem(kind: str, index: int, line: int, row: list[str], column: int) -> ArgumentError:
+            if kind == "width":
+                return ArgumentError(
+                    "path", f"{path}: line {line} has {len(row)} columns, the header {len(header)}"
+                )
+            what = "a number" if kind == "number" else "finite"
+            return ArgumentError(
+                "path",
+                f"{path}: line {line}, column {column + 1} ({header[column]}) is not {what}: "
+                f"{row[column]!r}",
+            )
+
+        data = _data_rows(path, reader, len(header), problem)[0]
     column = {name: data[:, k] for k, name in enumerate(header)}
-    series = {"t": column.pop(TIME_COLUMN)}
+
+    def columns(names: tuple[str, ...]) -> np.ndarray:
+        missing = [c for c in names if c not in column]
+        if missing:
+            raise ArgumentError(
+                "path", f"{path}: line {header_line}: the header lacks {', '.join(missing)}"
+            )
+        return np.column_stack([column.pop(c) for c in names])
+
+    series = {"t": column.pop(TIME_COLUMN).copy()}
     if REFERENCE.columns[0] in column:
-        series["reference"] = (
-            np.column_stack([column.pop(c) for c in REFERENCE.columns]) / REFERENCE.scale
-        )
+        series["reference"] = columns(REFERENCE.columns) / REFERENCE.scale
     names = [
         h[: -len("_" + SERIES_FIELDS["x"].columns[0])]
         for h in header
@@ -271,7 +496,7 @@ def read_series_csv(path: Path_) -> dict[str, np.ndarray]:
     for name in names:
         for key, spec in SERIES_FIELDS.items():
             series[f"{name}/{key}"] = (
-                np.column_stack([column.pop(f"{name}_{c}") for c in spec.columns]) / spec.scale
+                columns(tuple(f"{name}_{c}" for c in spec.columns)) / spec.scale
             )
     if column:
         raise ArgumentError("path", f"{path}: columns {', '.join(column)} are not series fields")
@@ -287,42 +512,8 @@ RECORD_CURRENT_COLUMNS = tuple(f"current{i}_A" for i in range(1, 7))
 optional."""
 
 
-def read_record_csv(path: Path_) -> MeasuredRecord:
-    """Read a measured record (for ``analysis.identify``) from a CSV.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        A CSV: a header row naming the columns (any order) ``t_s``,
-        ``voltage1_V``..``voltage6_V``, ``l1_mm``..``l6_mm`` (absolute encoder lengths) and
-        optionally ``current1_A``..``current6_A`` (all six or none), then one row per sample
-        (at least two), time strictly increasing.
-
-    Returns
-    -------
-    MeasuredRecord
-        In SI units (lengths in m), its source the path.
-
-    Raises
-    ------
-    ArgumentError
-        (A ValueError) naming the file, the line and the column of a bad header or cell, time
-        that is not strictly increasing, or a length that is not positive.
-
-    Warns
-    -----
-    UserWarning
-        If the lengths are outside ``PLAUSIBLE_LEG_MM`` (most likely in another unit).
-    """
-    path = Path(path)
-    with open(path, newline="", encoding="utf-8") as f:
-        reader = csv.reader(f)
-        lines = [(reader.line_num, r) for r in reader if r and any(c.strip() for c in r)]
-    if len(lines) < 3:
-        raise ArgumentError(
-            "path", f"{path}: a record needs a header row and at least two data rows"
-        )
-    header_line, header = lines[0][0], [c.strip() for c in lines[0][1]]
+def _check_record_header(path: Path, header_line: int, header: list[str]) -> None:
+    """Refuse a record header with an unknown, repeated or missing column (naming the line)."""
     known = (
         RECORD_TIME_COLUMN,
         *RECORD_VOLTAGE_COLUMNS,
@@ -359,32 +550,68 @@ def read_record_csv(path: Path_) -> MeasuredRecord:
             f"{path}: line {header_line}: the currents need all six columns; missing "
             f"{', '.join(missing)}",
         )
-    data = np.empty((len(lines) - 1, len(header)))
-    for r, (line, row) in enumerate(lines[1:]):
-        if len(row) != len(header):
-            raise ArgumentError(
-                "path", f"{path}: line {line} has {len(row)} columns, the header {len(header)}"
-            )
-        for k, cell in enumerate(row):
-            try:
-                data[r, k] = float(cell)
-            except ValueError:
-                raise ArgumentError(
-                    "path",
-                    f"{path}: line {line}, column {k + 1} ({header[k]}) is not a number: {cell!r}",
-                ) from None
-            if not math.isfinite(data[r, k]):
-                raise ArgumentError(
-                    "path",
-                    f"{path}: line {line}, column {k + 1} ({header[k]}) is not finite: {cell!r}",
+
+
+def read_record_csv(path: Path_) -> MeasuredRecord:
+    """Read a measured record (for ``analysis.identify``) from a CSV.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A CSV: a header row naming the columns (any order) ``t_s``,
+        ``voltage1_V``..``voltage6_V``, ``l1_mm``..``l6_mm`` (absolute encoder lengths) and
+        optionally ``current1_A``..``current6_A`` (all six or none), then one row per sample
+        (at least two), time strictly increasing.
+
+    Returns
+    -------
+    MeasuredRecord
+        In SI units (lengths in m), its source the path.
+
+    Raises
+    ------
+    ArgumentError
+        (A ValueError) naming the file, the line and the column of a bad header or cell, time
+        that is not strictly increasing, or a length that is not positive.
+
+    Warns
+    -----
+    UserWarning
+        If the lengths are outside ``PLAUSIBLE_LEG_MM`` (most likely in another unit).
+    """
+    path = Path(path)
+    needs = f"{path}: a record needs a header row and at least two data rows"
+    with open(path, newline="", encoding="utf-8") as f:
+        reader = csv.reader(f)
+        first = _first_row(reader)
+        if first is None:
+            raise ArgumentError("path", needs)
+        header_line, header = reader.line_num, [c.strip() for c in first]
+        _check_record_header(path, header_line, header)
+
+        def problem(kind: str, index: int, line: int, row: list[str], column: int) -> ArgumentError:
+            if kind == "width":
+                return ArgumentError(
+                    "path", f"{path}: line {line} has {len(row)} columns, the header {len(header)}"
                 )
+            what = "a number" if kind == "number" else "finite"
+            return ArgumentError(
+                "path",
+                f"{path}: line {line}, column {column + 1} ({header[column]}) is not {what}: "
+                f"{row[column]!r}",
+            )
+
+        data, lines = _data_rows(path, reader, len(header), problem)
+    if len(data) < 2:
+        raise ArgumentError("path", needs)
+    currents = [name in header for name in RECORD_CURRENT_COLUMNS]
     column = {name: data[:, k] for k, name in enumerate(header)}
     t = column[RECORD_TIME_COLUMN]
     if np.any(np.diff(t) <= 0):
         r = int(np.argmax(np.diff(t) <= 0)) + 1
         raise ArgumentError(
             "path",
-            f"{path}: line {lines[r + 1][0]}, column {header.index(RECORD_TIME_COLUMN) + 1} "
+            f"{path}: line {lines[r]}, column {header.index(RECORD_TIME_COLUMN) + 1} "
             f"({RECORD_TIME_COLUMN}): time is not strictly increasing ({t[r]:g} s after "
             f"{t[r - 1]:g} s)",
         )
@@ -394,7 +621,7 @@ def read_record_csv(path: Path_) -> MeasuredRecord:
         name = RECORD_LENGTH_COLUMNS[leg]
         raise ArgumentError(
             "path",
-            f"{path}: line {lines[bad + 1][0]}, column {header.index(name) + 1} "
+            f"{path}: line {lines[bad]}, column {header.index(name) + 1} "
             f"({name}): a leg length must be positive, got {lengths_mm[bad, leg]:g} mm",
         )
     if lengths_mm.min() < PLAUSIBLE_LEG_MM[0] or lengths_mm.max() > PLAUSIBLE_LEG_MM[1]:
@@ -468,6 +695,21 @@ PARAMS_KEY = "params"
 field."""
 
 
+class _RepeatedKey(ValueError):
+    """A key given twice in a JSON object (its message: the key)."""
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object's pairs as a dict; _RepeatedKey for a key given twice (json keeps the last
+    silently)."""
+    values: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in values:
+            raise _RepeatedKey(key)
+        values[key] = value
+    return values
+
+
 def read_params(npz_path: Path_, experiment_default: Params | None = None) -> Params:
     """Read the Params a NPZ of ``io.series.write_npz`` records (its "params" entry).
 
@@ -495,9 +737,16 @@ def read_params(npz_path: Path_, experiment_default: Params | None = None) -> Pa
     UserWarning
         When ``experiment_default`` is used.
     """
-    with np.load(npz_path) as data:
+    with _open_npz(npz_path, "npz_path") as data:
         if PARAMS_KEY in data.files:
-            text = str(data[PARAMS_KEY])
+            entry = _npz_array(data, PARAMS_KEY, npz_path, "npz_path", "U")
+            if entry.shape != ():
+                raise ArgumentError(
+                    "npz_path",
+                    f"{npz_path}: its {PARAMS_KEY!r} entry must be one JSON text (a 0-d string "
+                    f"array), got shape {entry.shape}",
+                )
+            text: str | None = str(entry)
         else:
             text = None
             experiment = "experiment" in data.files
@@ -510,19 +759,24 @@ def read_params(npz_path: Path_, experiment_default: Params | None = None) -> Pa
             )
             return experiment_default
         raise ArgumentError(
-            "path",
+            "npz_path",
             f"{npz_path}: the NPZ records no parameters (no {PARAMS_KEY!r} entry; written "
             "by an older stewart-sim): run it again",
         )
     try:
-        values = json.loads(text)
-    except ValueError as e:
+        values = json.loads(text, object_pairs_hook=_unique_keys)
+    except _RepeatedKey as e:
         raise ArgumentError(
-            "path", f"{npz_path}: its {PARAMS_KEY!r} entry is not JSON: {e}"
+            "npz_path", f"{npz_path}: its {PARAMS_KEY!r} entry gives the field {e} twice"
+        ) from None
+    except (ValueError, RecursionError) as e:
+        what = "nested too deeply" if isinstance(e, RecursionError) else str(e)
+        raise ArgumentError(
+            "npz_path", f"{npz_path}: its {PARAMS_KEY!r} entry is not JSON: {what}"
         ) from None
     if not isinstance(values, dict):
         raise ArgumentError(
-            "path",
+            "npz_path",
             f"{npz_path}: its {PARAMS_KEY!r} entry must be a JSON object of Params fields, "
             f"got {type(values).__name__}",
         )
@@ -530,18 +784,18 @@ def read_params(npz_path: Path_, experiment_default: Params | None = None) -> Pa
     unknown = sorted(set(values) - known)
     if unknown:
         raise ArgumentError(
-            "path",
+            "npz_path",
             f"{npz_path}: its {PARAMS_KEY!r} entry has fields this stewart-sim does not know "
             f"({', '.join(unknown)}): it was written by a newer version",
         )
     missing = [f for f in Params.required_fields() if f not in values]
     if missing:
         raise ArgumentError(
-            "path", f"{npz_path}: its {PARAMS_KEY!r} entry lacks {', '.join(missing)}"
+            "npz_path", f"{npz_path}: its {PARAMS_KEY!r} entry lacks {', '.join(missing)}"
         )
     try:
         return Params(**values)
     except ArgumentError as e:
         raise ArgumentError(
-            "path", f"{npz_path}: its {PARAMS_KEY!r} entry is not valid Params: {e}"
+            "npz_path", f"{npz_path}: its {PARAMS_KEY!r} entry is not valid Params: {e}"
         ) from None

@@ -27,15 +27,15 @@ the two together, so that a leg is always drawn whole, from B_i to T_i.
 
 from __future__ import annotations
 
+import io
 import math
 import os
 import tempfile
 import uuid
-import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, cast
+from typing import Any, BinaryIO, cast
 
 import numpy as np
 from matplotlib import animation as mpl_animation
@@ -45,7 +45,6 @@ from matplotlib.animation import (
     FuncAnimation,
     HTMLWriter,
     MovieWriter,
-    PillowWriter,
 )
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -64,6 +63,9 @@ from ..presets import paper
 __all__ = [
     "SUFFIXES",
     "MAX_FRAMES",
+    "FPS_RANGE",
+    "GIF_MAX_FPS",
+    "HTML_EMBED_LIMIT_MB",
     "AnimationParts",
     "frame_times",
     "frame_poses",
@@ -78,9 +80,20 @@ __all__ = [
 SUFFIXES = (".gif", ".mp4", ".html")
 """The animation files ``animate`` and ``animate_file`` write, by the output's suffix."""
 MAX_FRAMES = 100000
-"""Animations of more frames than this are refused (lower fps or raise speed)."""
+"""Animations of more frames than this are refused (lower fps or raise speed).  The frames are
+streamed to the file (.gif by ``_GifStream``, .mp4 through ffmpeg's pipe), never all held in
+memory; an .html holds them all (up to ``HTML_EMBED_LIMIT_MB``)."""
+FPS_RANGE = (0.01, 250.0)
+"""The frames per second allowed: a frame lasts at most 100 s, and at least the 4 ms that a
+browser's timer (an HTML player) ticks."""
+GIF_MAX_FPS = 50.0
+"""The fastest .gif: its frame delays count hundredths of a second, and browsers play delays
+under 0.02 s at 0.1 s (a GIF at more fps would play slower than asked)."""
 HTML_EMBED_LIMIT_MB = 500.0
-"""matplotlib's limit of an HTML animation's size (its default, 20 MB, would drop frames)."""
+"""The largest HTML animation (MB of embedded frames; matplotlib's ``animation.embed_limit``,
+whose default of 20 MB would drop the frames past it with a log line): a larger one is refused,
+naming fps, speed and dpi, never cut short.  Its frames are held in memory while it is written
+(about three times this at most)."""
 CYLINDER_STYLE: dict[str, Any] = dict(color="dimgray", linewidth=7.0, solid_capstyle="butt")
 PISTON_STYLE: dict[str, Any] = dict(color="tab:orange", linewidth=3.0, solid_capstyle="butt")
 """The styles of a leg's cylinder and piston."""
@@ -229,6 +242,49 @@ def _positive(name: str, value: Any, what: str) -> float:
     return float(value)
 
 
+def _fps(fps: Any, suffix: str | None = None) -> float:
+    """``fps`` as a float in FPS_RANGE (at most GIF_MAX_FPS for a .gif); ArgumentError naming
+    fps."""
+    fps = _positive("fps", fps, "frames per second")
+    low, high = FPS_RANGE
+    if not low <= fps <= high:
+        raise ArgumentError(
+            "fps",
+            f"fps = {fps:g} is outside {low:g} to {high:g} frames per second (FPS_RANGE: a frame "
+            "lasts at most 100 s, and no less than the 4 ms a browser's timer ticks)",
+        )
+    if suffix == ".gif" and fps > GIF_MAX_FPS:
+        raise ArgumentError(
+            "fps",
+            f"fps = {fps:g} is too fast for a .gif: its frame delays count hundredths of a "
+            "second, and browsers play delays under 0.02 s at 0.1 s; at most "
+            f"{GIF_MAX_FPS:g} fps for a .gif (or write an .mp4 or .html)",
+        )
+    return fps
+
+
+def _check_out(path: Path) -> None:
+    """Refuse an output that cannot be written, before anything is drawn: a folder, a path
+    under a file, a folder that is not writable (ArgumentError naming out)."""
+    if path.is_dir():
+        raise ArgumentError(
+            "out", f"out: {str(path)!r} is a folder; give a file ({', '.join(SUFFIXES)})"
+        )
+    folder = path.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if folder.exists() and not folder.is_dir():
+        raise ArgumentError(
+            "out",
+            f"out: cannot write {str(path)!r}: {str(folder)!r} is a file, not a folder",
+        )
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ArgumentError(
+            "out",
+            f"out: cannot write {str(path)!r}: the folder {str(folder)!r} is not writable",
+        )
+
+
 def _suffix(path: str | os.PathLike[str]) -> str:
     """The animation format of ``path`` by its suffix (SUFFIXES), checked (.mp4: ffmpeg)."""
     suffix = Path(path).suffix.lower()
@@ -270,11 +326,11 @@ def frame_times(t: ArrayLike, fps: float = 30, speed: float = 1.0) -> np.ndarray
     Raises
     ------
     ArgumentError
-        If fps or speed is not a positive number, or the animation would have more than
-        MAX_FRAMES frames.
+        If fps is not in FPS_RANGE, speed is not a positive number, or the animation would
+        have more than MAX_FRAMES frames.
     """
     fps, speed = (
-        _positive("fps", fps, "frames per second"),
+        _fps(fps),
         _positive("speed", speed, "simulated s per played s"),
     )
     t = np.asarray(t, dtype=float)
@@ -285,7 +341,7 @@ def frame_times(t: ArrayLike, fps: float = 30, speed: float = 1.0) -> np.ndarray
         raise ArgumentError(
             "fps",
             f"fps = {fps:g} at speed = {speed:g} makes {n} frames of the {t[-1] - t[0]:g} s "
-            f"run, more than {MAX_FRAMES}: lower fps or raise speed",
+            f"run, more than {MAX_FRAMES} (MAX_FRAMES): lower fps or raise speed",
         )
     return np.minimum(t[0] + step * np.arange(n), t[-1])
 
@@ -475,16 +531,20 @@ def animate(
     Raises
     ------
     ArgumentError
-        For bad records, a bad number, an unknown simulation or output format, or .mp4 without
-        ffmpeg.
+        For bad records, a bad number (fps outside FPS_RANGE, or above GIF_MAX_FPS for a
+        .gif; more than MAX_FRAMES frames), an unknown simulation or output format, .mp4
+        without ffmpeg, an output that cannot be written ("out"), or an .html past
+        HTML_EMBED_LIMIT_MB ("fps").
     """
     t, x, recorded, name = _records(result, simulation)
     model = _model_of(model)
+    suffix = _suffix(path) if path is not None else None
     fps, speed = (
-        _positive("fps", fps, "frames per second"),
+        _fps(fps, suffix),
         _positive("speed", speed, "simulated s per played s"),
     )
-    suffix = _suffix(path) if path is not None else None
+    if path is not None:
+        _check_out(Path(path))
     dpi = _positive("dpi", dpi, "dots per inch")
     p = model.params
     times = frame_times(t, fps, speed)
@@ -635,7 +695,11 @@ def animate(
         dpi,
     )
     if path is not None:
-        save(anim, path, fps, dpi=dpi, suffix=suffix)
+        try:
+            save(anim, path, fps, dpi=dpi, suffix=suffix)
+        except BaseException:
+            anim._draw_was_started = True  # refused: no "deleted without rendering" warning
+            raise
     return anim
 
 
@@ -651,6 +715,7 @@ class _Frames:
         self.figure = parts.figure
         self._key: tuple[tuple[float, ...], float] | None = None
         self._background: Any = None
+        self.png_bytes = 0  # the size of the last frame written as a PNG
 
     def moving(self) -> list[Any]:
         """The artists that move from frame to frame."""
@@ -719,9 +784,118 @@ class _Frames:
         if format == "rgba":
             fname.write(rgba.tobytes())
         elif format == "png":
+            start = fname.tell()
             Image.fromarray(rgba).save(fname, format="PNG")
+            self.png_bytes = fname.tell() - start
         else:
             raise ValueError(f"frames as {format!r}: only 'rgba' and 'png'")
+
+
+def _gif_parts(data: bytes) -> tuple[bytes, bytes, bytes, int | None]:
+    """The parts of a one-frame GIF (as PIL writes it): its logical screen descriptor, its
+    global colour table, its image (the descriptor, with its palette as a local colour table,
+    and the LZW data), and the transparent index of its graphic control (None for none); its
+    extensions left out.  ValueError for anything else."""
+    if data[:6] not in (b"GIF87a", b"GIF89a"):
+        raise ValueError("not a GIF")
+    screen = data[6:13]
+    table = data[13 : 13 + (3 << ((screen[4] & 7) + 1) if screen[4] & 0x80 else 0)]
+    pos = 13 + len(table)
+    transparent = None
+    while data[pos] == 0x21:  # an extension (PIL's comment or graphic control)
+        if data[pos + 1] == 0xF9 and data[pos + 2] == 4 and data[pos + 3] & 1:
+            transparent = data[pos + 6]
+        pos += 2
+        while data[pos]:
+            pos += data[pos] + 1
+        pos += 1
+    if data[pos] != 0x2C:
+        raise ValueError(f"no image descriptor at byte {pos} of a one-frame GIF")
+    descriptor = bytearray(data[pos : pos + 10])
+    pos += 10
+    if descriptor[9] & 0x80:  # the image has its own table
+        local = data[pos : pos + (3 << ((descriptor[9] & 7) + 1))]
+        pos += len(local)
+    elif table:
+        descriptor[9] = (descriptor[9] & 0x40) | 0x80 | (screen[4] & 7)
+        local = table
+    else:
+        raise ValueError("a GIF frame without a colour table")
+    start = pos
+    pos += 1  # the LZW minimum code size, then the data sub-blocks
+    while data[pos]:
+        pos += data[pos] + 1
+    return screen, table, bytes(descriptor) + local + data[start : pos + 1], transparent
+
+
+class _GifStream:
+    """A looping GIF written frame by frame to an open binary file, so that memory does not grow
+    with the frames (matplotlib's PillowWriter keeps them all): each frame after the first is
+    the box of pixels that changed since the previous one, quantized by PIL alone (its own
+    palette, as a local colour table), drawn over it, the pixels of the box that did not change
+    transparent (as PIL's own GIF writer does).  Frame k lasts
+    ``round(100 (k + 1) / fps) - round(100 k / fps)`` hundredths of a second: the film keeps
+    time on average."""
+
+    def __init__(self, file: BinaryIO, fps: float) -> None:
+        self.file, self.fps, self.count = file, fps, 0
+        self._previous = np.empty((0, 0, 3), dtype=np.uint8)
+
+    def add(self, rgba: np.ndarray) -> None:
+        """Append a frame, RGBA (h, w, 4) uint8 (opaque: its alpha is dropped), every frame the
+        size of the first."""
+        rgb = np.asarray(rgba)[..., :3]
+        height, width = rgb.shape[:2]
+        delta = False  # a box of changed pixels over the previous frame
+        if self.count == 0:
+            left, top, right, bottom = 0, 0, width, height
+        elif rgb.shape != self._previous.shape:
+            raise ValueError("the frames of a GIF must all have the size of the first")
+        else:
+            changed = np.any(rgb != self._previous, axis=-1)
+            rows, columns = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
+            delta = bool(rows.size)
+            if delta:
+                left, top = int(columns[0]), int(rows[0])
+                right, bottom = int(columns[-1]) + 1, int(rows[-1]) + 1
+            else:  # unchanged: one pixel, drawn again
+                left, top, right, bottom = 0, 0, 1, 1
+        box = rgb[top:bottom, left:right]
+        frame = Image.fromarray(np.ascontiguousarray(box))
+        options: dict[str, Any] = {}
+        if delta:  # the unchanged pixels of the box transparent: they compress to little
+            frame = frame.convert("P", palette=Image.Palette.ADAPTIVE, colors=255)
+            same = np.all(box == self._previous[top:bottom, left:right], axis=-1)
+            frame.paste(255, mask=Image.fromarray(same.astype(np.uint8) * 255))
+            options["transparency"] = 255
+        self._previous = rgb.copy()
+        buffer = io.BytesIO()
+        frame.save(buffer, format="GIF", **options)
+        screen, table, image, transparent = _gif_parts(buffer.getvalue())
+        if self.count == 0:
+            loop = b"\x21\xff\x0bNETSCAPE2.0\x03\x01\x00\x00\x00"  # loop forever
+            self.file.write(b"GIF89a" + screen + table + loop)
+        k = self.count
+        delay = round(100 * (k + 1) / self.fps) - round(100 * k / self.fps)
+        control = (  # disposal 1 (left in place), the delay, the transparent index if any
+            bytes([0x21, 0xF9, 4, 0x04 | (transparent is not None)])
+            + delay.to_bytes(2, "little")
+            + bytes([transparent or 0, 0])
+        )
+        offset = left.to_bytes(2, "little") + top.to_bytes(2, "little")
+        self.file.write(control + image[:1] + offset + image[5:])
+        self.count += 1
+
+    def close(self) -> None:
+        """End the file (its trailer)."""
+        self.file.write(b"\x3b")
+
+
+def _base64_length(n: int) -> int:
+    """The length of ``base64.encodebytes`` of n bytes (what HTMLWriter embeds): 4 characters
+    per 3 bytes, and a newline after every 76 characters and at the end."""
+    characters = 4 * ((n + 2) // 3)
+    return characters + (characters + 75) // 76
 
 
 def save(
@@ -733,10 +907,11 @@ def save(
 ) -> Path:
     """Write an animation of ``animate`` to ``path`` by its suffix (``SUFFIXES``), atomically.
 
-    .gif with matplotlib's PillowWriter, .mp4 with its FFMpegWriter, .html with its HTMLWriter,
-    frames embedded (what ``to_jshtml`` writes; up to ``HTML_EMBED_LIMIT_MB``).  The still parts
-    are drawn once and each frame draws only what moves (``_Frames``), several times faster
-    than ``anim.save``, with the same pixels.
+    .gif streamed frame by frame (``_GifStream``: memory does not grow with the frames), .mp4
+    with matplotlib's FFMpegWriter (streamed to ffmpeg), .html with its HTMLWriter, frames
+    embedded (what ``to_jshtml`` writes), refused past ``HTML_EMBED_LIMIT_MB`` (never cut
+    short).  The still parts are drawn once and each frame draws only what moves
+    (``_Frames``), several times faster than ``anim.save``, with the same pixels.
 
     Parameters
     ----------
@@ -745,7 +920,7 @@ def save(
     path : str or os.PathLike
         The file (its folders are made).
     fps : float, optional
-        Frames per second (default 30).
+        Frames per second (default 30; in ``FPS_RANGE``, at most ``GIF_MAX_FPS`` for a .gif).
     dpi : float, optional
         Dots per inch of the frames (default 100).
     suffix : str, optional
@@ -759,39 +934,82 @@ def save(
     Raises
     ------
     ArgumentError
-        For an unknown format, .mp4 where matplotlib finds no ffmpeg (naming "out"), or fps or
-        dpi not positive.
+        For an unknown format, .mp4 where matplotlib finds no ffmpeg, a path that cannot be
+        written (a folder, under a file, not writable, or a write that fails: naming "out");
+        fps outside its range or dpi not positive; an .html whose frames would pass
+        ``HTML_EMBED_LIMIT_MB`` (naming "fps": fewer frames, or a lower dpi).
     """
     path = Path(path)
     suffix = suffix or _suffix(path)
-    fps = _positive("fps", fps, "frames per second")
+    fps = _fps(fps, suffix)
     dpi = _positive("dpi", dpi, "dots per inch")
+    _check_out(path)
     parts = anim.parts
-    path.parent.mkdir(parents=True, exist_ok=True)
+    n = len(parts.times)
     tmp = path.with_name(f".{path.stem}.{uuid.uuid4().hex[:8]}.tmp{suffix}")
-    rate = cast(int, fps)  # matplotlib's stubs say int; its writers take any positive number
-    writer: PillowWriter | MovieWriter | HTMLWriter
-    if suffix == ".gif":
-        writer = PillowWriter(fps=rate)
-    elif suffix == ".mp4":
-        writer = FFMpegWriter(fps=rate)
-    else:
-        with rc_context({"animation.embed_limit": HTML_EMBED_LIMIT_MB}):
-            writer = HTMLWriter(fps=rate, embed_frames=True, default_mode="loop")
-    frames = _Frames(parts, dpi)
-    stand_in: Any = frames  # the writers see the figure through _Frames (duck-typed)
     try:
-        with frames, writer.saving(stand_in, tmp, dpi):
-            for k in range(len(parts.times)):
-                parts.draw(k)
-                writer.grab_frame()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        open(tmp, "xb").close()  # the writers open it again
+    except OSError as e:
+        raise ArgumentError("out", f"out: cannot write {str(path)!r}: {e.strerror or e}") from None
+    frames = _Frames(parts, dpi)
+    try:
+        if suffix == ".gif":
+            with frames, open(tmp, "wb") as f:
+                gif = _GifStream(f, fps)
+                for k in range(n):
+                    parts.draw(k)
+                    gif.add(frames.render())
+                gif.close()
+        else:
+            _write_with_matplotlib(parts, frames, tmp, suffix, fps, dpi)
         os.replace(tmp, path)
         anim._draw_was_started = True  # drawn: no "deleted without rendering" warning
+    except OSError as e:
+        raise ArgumentError(
+            "out", f"out: writing {str(path)!r} failed: {e.strerror or e}"
+        ) from None
     finally:
         if tmp.exists():
             tmp.unlink()
-    parts.draw(0)
+        parts.draw(0)
     return path
+
+
+def _write_with_matplotlib(
+    parts: AnimationParts, frames: _Frames, tmp: Path, suffix: str, fps: float, dpi: float
+) -> None:
+    """Write the frames with matplotlib's FFMpegWriter (.mp4) or HTMLWriter (.html), the .html
+    refused past HTML_EMBED_LIMIT_MB (checked after the first frame from its size, then frame by
+    frame: matplotlib's own limit, twice ours, is never reached, so no frame is dropped)."""
+    n = len(parts.times)
+    rate = cast(int, fps)  # matplotlib's stubs say int; its writers take any positive number
+    writer: MovieWriter | HTMLWriter
+    if suffix == ".mp4":
+        writer = FFMpegWriter(fps=rate)
+    else:
+        with rc_context({"animation.embed_limit": 2 * HTML_EMBED_LIMIT_MB}):
+            writer = HTMLWriter(fps=rate, embed_frames=True, default_mode="loop")
+    limit = HTML_EMBED_LIMIT_MB * 1024 * 1024  # as matplotlib counts a MB
+    embedded = 0
+    stand_in: Any = frames  # the writers see the figure through _Frames (duck-typed)
+    with frames, writer.saving(stand_in, tmp, dpi):
+        for k in range(n):
+            parts.draw(k)
+            writer.grab_frame()
+            if suffix != ".html":
+                continue
+            size = _base64_length(frames.png_bytes)
+            embedded += size
+            if embedded >= limit or (k == 0 and size * n > 1.25 * limit):
+                estimate = embedded / (k + 1) * n / 1024**2
+                raise ArgumentError(
+                    "fps",
+                    f"fps = {fps:g}, dpi = {dpi:g}: the .html of {n} frames would embed "
+                    f"about {estimate:.3g} MB of frames, past the {HTML_EMBED_LIMIT_MB:g} MB "
+                    "limit (HTML_EMBED_LIMIT_MB): lower fps or raise speed (fewer frames), "
+                    "lower dpi, or write an .mp4 or .gif (streamed, no limit but MAX_FRAMES)",
+                )
 
 
 # -- from a results file ----------------------------------------------------------------
@@ -828,21 +1046,21 @@ def animate_file(
     Raises
     ------
     ArgumentError
-        Naming the bad argument ("npz_path", "fps", "speed", "out", "simulation").
+        Naming the bad argument ("npz_path": a file that is not a run's NPZ, with a member or a
+        parameter named; "fps", "speed", "out", "simulation"), checked before anything is
+        drawn.
     """
     npz_path = Path(npz_path)
-    fps, speed = (
-        _positive("fps", fps, "frames per second"),
-        _positive("speed", speed, "simulated s per played s"),
-    )
-    if not npz_path.is_file():
-        raise ArgumentError("npz_path", f"{str(npz_path)!r} is not a file")
+    speed = _positive("speed", speed, "simulated s per played s")
+    if out is not None:
+        fps = _fps(fps, _suffix(out))
+        _check_out(Path(out))
+    else:
+        fps = _fps(fps)
     try:
         series = read_series_npz(npz_path)
-    except (OSError, ValueError, zipfile.BadZipFile) as e:
-        raise ArgumentError(
-            "npz_path", f"{str(npz_path)!r} is not a readable NPZ of a run: {e}"
-        ) from None
+    except ArgumentError as e:
+        raise ArgumentError("npz_path", str(e)) from None
     names = _simulations(series)
     if not names:
         raise ArgumentError("npz_path", f"{npz_path}: the NPZ holds no simulation")
@@ -856,8 +1074,20 @@ def animate_file(
         out = npz_path.with_name(
             f"{npz_path.stem}.gif" if len(names) == 1 else f"{npz_path.stem}.{chosen}.gif"
         )
-    _suffix(out)
-    model = Model(params=read_params(npz_path, experiment_default=paper.params()))
+        fps = _fps(fps, ".gif")
+        _check_out(Path(out))
+    params = read_params(npz_path, experiment_default=paper.params())
+    try:
+        model = Model(params=params)
+    except ArgumentError as e:
+        raise ArgumentError("npz_path", f"{npz_path}: its parameters make no model: {e}") from None
+    if "t" not in series:
+        raise ArgumentError("npz_path", f"{npz_path}: the NPZ has no 't' (record times, s)")
+    try:
+        _records(series, chosen)
+    except ArgumentError as e:
+        message = str(e).removeprefix("result: ")
+        raise ArgumentError("npz_path", f"{npz_path}: simulation {chosen!r}: {message}") from None
     anim = animate(
         series,
         model,
