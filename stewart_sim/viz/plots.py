@@ -141,24 +141,43 @@ def _styles(labels: list[str]) -> dict[str, dict[str, Any]]:
 
 
 def _figure(figsize: tuple[float, float]) -> Figure:
-    """A constrained-layout Figure on an Agg canvas."""
-    fig = Figure(figsize=figsize, layout="constrained")
+    """A Figure on an Agg canvas, laid out by ``_finish`` (fixed margins: matplotlib's
+    constrained layout took about half of the time of drawing a run's figures)."""
+    fig = Figure(figsize=figsize)
     FigureCanvasAgg(fig)
     return fig
 
 
-def _finish(fig: Figure, axes: list[Axes], title: str, legend_ax: Axes) -> Figure:
-    """Grids, t on the bottom row (the last two axes), one legend for the figure under it."""
+_MARGINS_IN = {"left": 0.85, "right": 0.15, "top": 0.6, "bottom": 0.55, "legend_row": 0.27}
+"""The fixed margins of a run's figures, inches: beside the axes, above them (the title), under
+them (the time axis), and per row of the legend under that."""
+
+
+def _finish(
+    fig: Figure, axes: list[Axes], title: str, legend_ax: Axes, hspace: float = 0.15
+) -> Figure:
+    """Grids, t on the bottom row (the last two axes), one legend for the figure under it, the
+    fixed margins (``hspace`` between rows, of the axes' mean height)."""
     for ax in axes:
         ax.grid(True, alpha=0.3)
     for ax in axes[-2:]:
         ax.set_xlabel("$t$ (s)")
     handles, labels = legend_ax.get_legend_handles_labels()
+    columns = min(len(labels), 6)
     if handles:
-        fig.legend(
-            handles, labels, loc="outside lower center", ncols=min(len(labels), 6), fontsize=9
-        )
+        fig.legend(handles, labels, loc="lower center", ncols=columns, fontsize=9)
     fig.suptitle(title)
+    width, height = fig.get_size_inches()
+    rows = -(-len(labels) // columns) if handles else 0
+    m = _MARGINS_IN
+    fig.subplots_adjust(
+        left=m["left"] / width,
+        right=1 - m["right"] / width,
+        top=1 - m["top"] / height,
+        bottom=(m["bottom"] + m["legend_row"] * rows + 0.1 * bool(rows)) / height,
+        wspace=0.25,
+        hspace=hspace,
+    )
     return fig
 
 
@@ -217,7 +236,13 @@ def lines_figure(title: str, home: ArrayLike, lines: Lines, errors: Lines | None
         else length_axes
     )
     bottom = error_axes[-2:] if error_axes else length_axes[-2:]
-    return _finish(fig, [a for a in axes if a not in bottom] + bottom, title, length_axes[0])
+    return _finish(
+        fig,
+        [a for a in axes if a not in bottom] + bottom,
+        title,
+        length_axes[0],
+        hspace=0.45 if error_axes else 0.3,  # room for the titles of the legs
+    )
 
 
 def _series_lines(series: RunSeries) -> dict[str, tuple[Any, Any]]:
