@@ -56,7 +56,8 @@ def test_document_block_runs(where, code, tmp_path, monkeypatch):
 def test_first_run_says_it_is_compiling(tmp_path):
     """The slow test of this file (a fresh numba cache: about 10 to 60 s).  "The first run
     compiles the kernels": with an empty cache folder a run says so once on stderr, naming the
-    folder; the next run, which loads them, says nothing."""
+    folder; the next run, which loads them, says nothing; a run of a path not compiled before
+    says so again, although the folder holds other kernels."""
     import subprocess
     import sys
 
@@ -80,8 +81,13 @@ def test_first_run_says_it_is_compiling(tmp_path):
         return done.stderr
 
     first = run()
-    assert first.count("stewart-sim: compiling the kernels into") == 1, first
+    assert first.count("stewart-sim: compiling the kernels of") == 1, first
     assert str(tmp_path / "cache" / "stewart-sim") in first and "later runs load them" in first
     assert list((tmp_path / "cache").rglob("*.nbi"))
     second = run()
     assert "compiling" not in second, second
+    # a path not run before, in the same (no longer empty) cache folder: it says so again
+    code = "from stewart_sim.machine import loop; loop.new_stages(3)"
+    third = run()
+    assert third.count("stewart-sim: compiling the kernels of") == 1, third
+    assert "stewart_sim.machine.loop.new_stages" in third, third

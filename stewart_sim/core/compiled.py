@@ -7,9 +7,9 @@ runtime's compiled modules: new generated code or an edited compiled module mean
 and stale machine code is never loaded.  The folder is under ``$STEWART_SIM_CACHE_DIR``, else
 ``$NUMBA_CACHE_DIR``, else the user's cache folder (``$XDG_CACHE_HOME`` or ``~/.cache``); when
 none is writable (a read-only install and home) it falls back to a private temporary folder,
-with a warning.  ``make clean-cache`` removes it.  When the folder holds no compiled kernels yet
-(the first run of this code), one line on stderr says that they are being compiled, once per
-process.
+with a warning.  ``make clean-cache`` removes it.  Whenever numba compiles a function of this
+package (one not found in the cache: new code, an emptied cache, or a path not run before), one
+line on stderr says so, once per process.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 import numba
+from numba.core import event
 
 from .. import generated
 
@@ -90,26 +91,41 @@ def _writable(folder: Path) -> bool:
 
 
 COMPILE_NOTICE = (
-    "stewart-sim: compiling the kernels into {folder} (about a minute on 2 cores; later runs "
-    "load them)"
+    "stewart-sim: compiling the kernels of {function} and what it calls into {folder} (up to "
+    "about a minute on 2 cores for a path run for the first time; later runs load them)"
 )
-"""What the first run of new code prints on stderr (once per process)."""
-_noticed = False
+"""What a process prints on stderr when numba first compiles one of this package's functions
+(once per process)."""
 
 
-def _notice_compiling(folder: Path) -> None:
-    """Say once per process that the kernels will be compiled, when ``folder`` holds none yet
-    (no numba index files: a new key, or an emptied cache)."""
-    global _noticed
-    if _noticed:
-        return
-    try:
-        empty = next(folder.rglob("*.nbi"), None) is None
-    except OSError:
-        empty = True
-    if empty:
-        _noticed = True
-        print(COMPILE_NOTICE.format(folder=folder), file=sys.stderr, flush=True)
+class _CompileNotice(event.Listener):
+    """Prints ``COMPILE_NOTICE`` when numba starts compiling a function of this package: numba
+    signals "numba:compile" only for what its cache did not hold."""
+
+    def __init__(self) -> None:
+        self.noticed = False
+
+    def on_start(self, ev: event.Event) -> None:
+        """At the start of a compile: the notice, the first time it is of this package's."""
+        if self.noticed:
+            return
+        dispatcher = ev.data.get("dispatcher") if isinstance(ev.data, dict) else None
+        function = getattr(dispatcher, "py_func", None)
+        module = getattr(function, "__module__", None) or ""
+        if module.split(".")[0] == __name__.split(".")[0]:
+            self.noticed = True
+            name = f"{module}.{getattr(function, '__qualname__', '?')}"
+            print(
+                COMPILE_NOTICE.format(function=name, folder=cache_folder()),
+                file=sys.stderr,
+                flush=True,
+            )
+
+    def on_end(self, ev: event.Event) -> None:
+        """Nothing at the end of a compile."""
+
+
+event.register("numba:compile", _CompileNotice())
 
 
 def _private_temporary_folder() -> Path:
@@ -137,8 +153,7 @@ def _private_temporary_folder() -> Path:
 def cache_folder() -> Path:
     """The cache folder of this code; a private temporary one (with a warning) if none is writable.
 
-    Computed once per process.  Prints ``COMPILE_NOTICE`` on stderr (once per process) when the
-    folder holds no compiled kernels yet.
+    Computed once per process.
 
     Returns
     -------
@@ -153,7 +168,6 @@ def cache_folder() -> Path:
     """
     folder = cache_root() / code_key()
     if _writable(folder):
-        _notice_compiling(folder)
         return folder
     fallback = _private_temporary_folder() / code_key()
     if not _writable(fallback):
@@ -163,7 +177,6 @@ def cache_folder() -> Path:
         "(set STEWART_SIM_CACHE_DIR to a writable folder to keep the cache)",
         stacklevel=2,
     )
-    _notice_compiling(fallback)
     return fallback
 
 
