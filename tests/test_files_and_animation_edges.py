@@ -238,8 +238,8 @@ def test_bad_npz_is_named(arrays, tmp_path, case, message):
         ("huge", r"error: \S+bad\.npz: member 'exact/x.npy' declares shape \(1000000000000, 6\)"),
         ("newer", r"error: \S+bad\.npz: its 'params' entry has fields .*from_the_future"),
         ("fps", "--fps: fps = 1e-09 is outside 0.01 to 250"),
-        ("out under a file", "--out: out: cannot write .*is a file, not a folder"),
-        ("out a folder", "--out: out: .* is a folder"),
+        ("out under a file", "--out: cannot write .*is a file, not a folder"),
+        ("out a folder", "--out: .* is a folder"),
     ],
 )
 def test_cli_animate_bad_input_exits_2_with_one_line(arrays, tmp_path, capsys, case, message):

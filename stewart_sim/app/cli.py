@@ -325,9 +325,14 @@ def command_animate(args: argparse.Namespace) -> int:
             args.result, simulation=args.simulation, out=args.out, fps=args.fps, speed=args.speed
         )
     except ArgumentError as e:
-        raise UsageError(
-            f"--{e.argument.replace('_', '-')}: {e}" if e.argument != "npz_path" else str(e)
-        ) from None
+        message = str(e)
+        if e.argument != "npz_path":  # the option's name, not the function's argument's
+            option = f"--{e.argument.replace('_', '-')}"
+            prefix = f"{e.argument}: "
+            message = (
+                f"{option}: {message[len(prefix) :] if message.startswith(prefix) else message}"
+            )
+        raise UsageError(message) from None
     except (ValueError, OSError) as e:
         raise UsageError(str(e)) from None
     _wrote([path])
