@@ -29,6 +29,7 @@ from ..core.codes import Status
 from ..core.compiled import njit
 from ..model.mechanics import (
     Data,
+    copy_into,
     coriolis_matrix_into,
     forward_kinematics_into,
     jacobian_dot_into,
@@ -152,7 +153,7 @@ def new_control_data():
 def _solve(A, b, out, scratch):
     """out = A^-1 b (A and b kept); False if A is singular."""
     scratch[:, :] = A
-    out[:] = b
+    copy_into(out, b)
     return solve_linear(scratch, out)
 
 
@@ -160,7 +161,7 @@ def _solve(A, b, out, scratch):
 def _solve_transposed(A, b, out, scratch):
     """out = A^-T b (A and b kept); False if A is singular."""
     scratch[:, :] = A.T
-    out[:] = b
+    copy_into(out, b)
     return solve_linear(scratch, out)
 
 
@@ -213,13 +214,13 @@ def sense(model, kinematic, y_x, y_xd, lengths, rates, true_state, memory, cdata
     """
     x, xd, scratch = cdata.x, cdata.xd, cdata.scratch
     if true_state:
-        x[:] = y_x
-        xd[:] = y_xd
+        copy_into(x, y_x)
+        copy_into(xd, y_xd)
         return Status.OK
-    x[:] = memory[SENSED_POSE]
+    copy_into(x, memory[SENSED_POSE])
     if forward_kinematics_into(kinematic, lengths, x, scratch, cdata.v) != Status.OK:
         return Status.CONTROL_FK
-    memory[SENSED_POSE] = x
+    copy_into(memory[SENSED_POSE], x)
     jacobian_into(kinematic, x, scratch)
     if not _solve(scratch.J, rates, xd, cdata.A):
         return Status.CONTROL_SINGULAR
@@ -257,10 +258,10 @@ def task_reference(kinematic, row, memory, cdata):
         cdata.xdd_ref,
         cdata.v,
     )
-    x_ref[:] = memory[REFERENCE_POSE]
+    copy_into(x_ref, memory[REFERENCE_POSE])
     if forward_kinematics_into(kinematic, row[LENGTHS], x_ref, scratch, v) != Status.OK:
         return Status.CONTROL_FK
-    memory[REFERENCE_POSE] = x_ref
+    copy_into(memory[REFERENCE_POSE], x_ref)
     jacobian_into(kinematic, x_ref, scratch)
     if not _solve(scratch.J, row[RATES], xd_ref, cdata.A):
         return Status.CONTROL_SINGULAR

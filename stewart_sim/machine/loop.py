@@ -29,7 +29,14 @@ import numpy as np
 
 from ..core.codes import ControlLaw, Electrical, EndStopMode, EventRow, Status
 from ..core.compiled import njit
-from ..model.mechanics import CompiledModel, Data, cholesky_solve, machine_terms, new_data
+from ..model.mechanics import (
+    CompiledModel,
+    Data,
+    cholesky_solve,
+    copy_into,
+    machine_terms,
+    new_data,
+)
 from . import laws
 from .actuators import Actuator, friction_force
 
@@ -459,8 +466,8 @@ def machine_derivative(machine, y, voltage, data, dy):
             M[k, j] += mass * s
             M[j, k] = M[k, j]
     ok = cholesky_solve(M, xdd)
-    dy[X] = xd
-    dy[LENGTH_INTEGRATED] = y[RATE_INTEGRATED]
+    copy_into(dy[X], xd)
+    copy_into(dy[LENGTH_INTEGRATED], y[RATE_INTEGRATED])
     rate_of_rate = dy[RATE_INTEGRATED]
     for i in range(6):
         s = jdot_xd[i]
@@ -586,7 +593,7 @@ def builtin_voltage(law, t, row, y, gains, voltage):
         Written: the voltages, V.
     """
     if law == ControlLaw.OPEN_LOOP:
-        voltage[:] = row
+        copy_into(voltage, row)
     elif law == ControlLaw.LEG_LOOP:
         leg_loop_voltage(t, row, y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], y, gains, voltage)
 
@@ -686,10 +693,10 @@ def evaluate_and_record(machine, settings, y, voltage, step, data, k1, record, v
     record_every = settings.record_every
     if step % record_every == 0 or step == settings.n_steps:
         r = step // record_every if step % record_every == 0 else record.shape[0] - 1
-        record[r, :STATE_SIZE] = y
-        record[r, CURRENT] = data.current
-        record[r, LENGTH_FROM_POSE] = data.terms.l
-        volt_record[r] = voltage
+        copy_into(record[r, :STATE_SIZE], y)
+        copy_into(record[r, CURRENT], data.current)
+        copy_into(record[r, LENGTH_FROM_POSE], data.terms.l)
+        copy_into(volt_record[r], voltage)
     return ok
 
 

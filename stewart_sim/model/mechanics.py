@@ -22,6 +22,7 @@ from .kernels import POSE_COORDINATES, dispatch, kinematics
 
 __all__ = [
     "POSE_SIZE",
+    "copy_into",
     "CompiledModel",
     "Data",
     "new_data",
@@ -109,6 +110,15 @@ class Data(NamedTuple):
     M: np.ndarray  # (6, 6) mass matrix
     c: np.ndarray  # (6,) V_m Xd
     G: np.ndarray  # (6,) gravity
+
+
+@njit()
+def copy_into(out, values):
+    """``out[k] = values[k]`` for each k of both: an array copy without the shape check of a
+    slice assignment, whose error message compiles numba's string formatting (seconds of every
+    first compile).  For arrays of the same length (the callers' are fixed)."""
+    for k in range(min(out.shape[0], values.shape[0])):
+        out[k] = values[k]
 
 
 @njit()
@@ -571,7 +581,7 @@ def forward_dynamics_at(model, x, xd, forces):
 def _mechanical_derivative(model, y, forces, data, dy):
     """dy = d[X, Xd]/dt under the leg forces; False if M is not positive definite."""
     ok = forward_dynamics_into(model, y[:6], y[6:], forces, data, dy[6:])
-    dy[:6] = y[6:]
+    copy_into(dy[:6], y[6:])
     return ok
 
 
@@ -633,7 +643,7 @@ def rk4_mechanical(model, x0, xd0, forces, dt, n_steps, gimbal_cos, check_alpha,
         for n in range(12):
             y[n] += dt / 6.0 * (k1[n] + 2.0 * k2[n] + 2.0 * k3[n] + k4[n])
             finite &= math.isfinite(y[n])
-        out[step + 1] = y
+        copy_into(out[step + 1], y)
         locked = abs(math.cos(y[4])) < gimbal_cos or (
             check_alpha and abs(math.cos(y[3])) < gimbal_cos
         )
