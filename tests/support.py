@@ -10,6 +10,16 @@ from stewart_sim.model.kernels import FORMS
 from stewart_sim.model.legs import LEG_MODELS
 from stewart_sim.model.sampling import random_pose, random_rate, random_states  # noqa: F401 (re-exported)
 
+COMPILE_NOTICE_START = "stewart-sim: compiling the kernels of "
+"""How the line starts that numba's first compile of a path prints on stderr (core.compiled)."""
+
+
+def message_lines(err):
+    """The lines of a stderr text but the compile notice, which any command says (besides its
+    own output) when it compiles a path that numba's cache does not hold yet."""
+    return [line for line in err.strip().splitlines() if not line.startswith(COMPILE_NOTICE_START)]
+
+
 ALL_MODELS = tuple((j, w, l) for j, w in FORMS for l in LEG_MODELS)
 
 

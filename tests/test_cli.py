@@ -23,6 +23,7 @@ from stewart_sim.io import series as io_series
 from stewart_sim.presets import paper
 from stewart_sim.presets.paper import SIMULATIONS
 from stewart_sim.viz.plots import figure_names
+from support import message_lines
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "simulate.toml"
 FAST = ["--electrical", "static", "--dt", "5e-4"]
@@ -338,7 +339,7 @@ def test_bad_toml(tmp_path, capsys, text, key):
     assert cli.main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert key in err and str(path) in err, err
-    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert len(message_lines(err)) == 1 and "Traceback" not in err
     assert not (tmp_path / "out").exists()
 
 
@@ -358,7 +359,7 @@ def test_simulation_failure_is_exit_1(tmp_path, capsys, figures_requested):
     assert (
         "SimulationError" in err and "end stop" in err and "t = " in err and "Traceback" not in err
     )
-    assert len(err.strip().splitlines()) == 1
+    assert len(message_lines(err)) == 1
 
 
 class Boom(RuntimeError):

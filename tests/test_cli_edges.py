@@ -21,6 +21,7 @@ from stewart_sim.io.mjcf import export_mjcf
 from stewart_sim.model.model import Model
 from stewart_sim.motion import trajectories
 from stewart_sim.presets import paper
+from support import message_lines
 
 P = paper.params()
 HUGE = "1" + "0" * 400
@@ -36,7 +37,7 @@ RECORD_HEADER = (
 def _one_line_error(capsys, *needles):
     """stderr of the last command: one line, an error, naming each needle; returned."""
     err = capsys.readouterr().err
-    lines = err.strip().splitlines()
+    lines = message_lines(err)
     assert len(lines) == 1, err
     assert "error:" in lines[0] and "Traceback" not in err, err
     for needle in needles:
@@ -87,7 +88,7 @@ def test_usage_error_one_line_from_python_m(tmp_path):
         timeout=120,
     )
     assert done.returncode == 2
-    assert done.stderr.strip().splitlines() == [
+    assert message_lines(done.stderr) == [
         "stewart-sim identify: error: the following arguments are required: --fit "
         "(see stewart-sim identify --help)"
     ]

@@ -30,6 +30,7 @@ from stewart_sim.io.readers import (
 from stewart_sim.io.series import params_metadata
 from stewart_sim.presets import paper
 from stewart_sim.viz import animation
+from support import message_lines
 
 pytestmark = pytest.mark.filterwarnings("ignore:Animation was deleted without rendering")
 HEADER = ["t_s", *RECORD_VOLTAGE_COLUMNS, *RECORD_LENGTH_COLUMNS, *RECORD_CURRENT_COLUMNS]
@@ -262,7 +263,7 @@ def test_cli_animate_bad_input_exits_2_with_one_line(arrays, tmp_path, capsys, c
         args[-1] = str(tmp_path / "folder.gif")
     assert cli.main(["animate", str(path), *args]) == 2
     err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1, err
+    assert len(message_lines(err)) == 1, err
     assert err.startswith("stewart-sim animate: error: ")
     assert len(re.findall(message, err)) == 1, err
 

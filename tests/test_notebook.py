@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from support import message_lines
+
 nbclient = pytest.importorskip(
     "nbclient",
     reason="nbclient is not installed (pip install nbclient nbformat "
@@ -83,13 +85,13 @@ def test_progress_without_a_terminal_is_a_line_per_chunk(monkeypatch, capsys):
     mach = Machine(Model(params=paper.params()), electrical="static")
     volts = np.zeros((100, 6))
     mach.simulate(volts, 5e-4, options=RunOptions(progress="my run"))
-    lines = capsys.readouterr().err.splitlines()
+    lines = message_lines(capsys.readouterr().err)
     assert len(lines) == 3 and all(
         line.startswith("my run: ") and "/100 steps" in line for line in lines
     )
     assert "(100 %)" in lines[-1]
     mach.simulate(volts, 5e-4, options=RunOptions(progress=True))
-    lines = capsys.readouterr().err.splitlines()
+    lines = message_lines(capsys.readouterr().err)
     assert len(lines) == 3 and lines[0].startswith(f"{mach!r}, open-loop: ")
     mach.simulate(volts, 5e-4)
-    assert capsys.readouterr().err == ""
+    assert message_lines(capsys.readouterr().err) == []

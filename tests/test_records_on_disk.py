@@ -22,6 +22,7 @@ from stewart_sim.io import files
 from stewart_sim.machine import batch
 from stewart_sim.machine import machine as machine_module
 from stewart_sim.presets import paper
+from support import message_lines
 
 DT = 5e-4
 VOLTS = np.tile([1.0, -1.0, 0.5, 0.0, 2.0, -2.0], (300, 1))
@@ -283,7 +284,7 @@ def test_sigint_as_the_staging_folder_appears_leaves_a_partial(tmp_path, monkeyp
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     assert cli.main(["simulate", str(toml), "--out", str(out)]) == 130
     err = capsys.readouterr().err
-    assert err.strip() == "stewart-sim simulate: interrupted", err
+    assert message_lines(err) == ["stewart-sim simulate: interrupted"], err
     assert "KeyboardInterrupt" in (_partial_of(out) / "PARTIAL.txt").read_text()
 
 

@@ -30,6 +30,7 @@ from stewart_sim.machine import machine as machine_module
 from stewart_sim.machine.controllers import LegLoop
 from stewart_sim.presets import paper
 from stewart_sim.viz import plots
+from support import message_lines
 
 P = paper.params()
 HOME = P.home_pose
@@ -376,7 +377,7 @@ def _cli_error(argv, capsys):
 def test_tiny_dt_is_exit_2(capsys):
     """`experiments 1 --dt 1e-9` ended with the kernel's out-of-memory killer."""
     code, err = _cli_error(["experiments", "1", "--dt", "1e-9", "--electrical", "static"], capsys)
-    assert code == 2 and "steps" in err and len(err.strip().splitlines()) == 1
+    assert code == 2 and "steps" in err and len(message_lines(err)) == 1
 
 
 @pytest.mark.parametrize("run", ["duration = 1e12", "dt = 1e-300"])
@@ -384,12 +385,7 @@ def test_huge_toml_runs_are_exit_2(tmp_path, capsys, run):
     path = tmp_path / "huge.toml"
     path.write_text(f'[model]\nelectrical = "static"\n[run]\n{run}\n')
     code, err = _cli_error(["simulate", str(path), "--out", str(tmp_path / "out")], capsys)
-    assert (
-        code == 2
-        and "run." in err
-        and len(err.strip().splitlines()) == 1
-        and "Traceback" not in err
-    )
+    assert code == 2 and "run." in err and len(message_lines(err)) == 1 and "Traceback" not in err
 
 
 def test_out_that_is_a_file_is_exit_2(tmp_path, capsys):

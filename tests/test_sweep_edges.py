@@ -22,6 +22,7 @@ from stewart_sim.app.sweep.partial import PartialFile
 from stewart_sim.app.sweep.plan import PARTIAL_NAME, sample_values
 from stewart_sim.app.sweep.runs import RunRow
 from stewart_sim.core.errors import ArgumentError, ConfigError
+from support import message_lines
 
 VOLTAGE = """
 [model]
@@ -133,7 +134,7 @@ def test_the_cli_says_so_in_one_line(tmp_path, capsys):
         code = main(["sweep", str(_file(tmp_path, VOLTAGE + MASSES)), "--scheduler", address])
     finally:
         server.close()
-    err = capsys.readouterr().err.strip().splitlines()
+    err = message_lines(capsys.readouterr().err)
     assert code == 2 and len(err) == 1 and "is not a Dask scheduler" in err[0], err
 
 
@@ -268,7 +269,7 @@ def test_nonfinite_or_overflowing_values_are_refused_by_key(tmp_path, capsys, ta
     with pytest.raises(ConfigError, match=match):
         sweep.plan_sweep(path)
     assert main(["sweep", str(path), "--out", str(tmp_path / "out")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    err = message_lines(capsys.readouterr().err)
     assert len(err) == 1 and str(path) in err[0], err
 
 
@@ -299,7 +300,7 @@ def test_a_read_only_out_exits_2_naming_the_folder(tmp_path, capsys):
             sweep.run_sweep(path, out=folder)
         assert e.value.argument == "out"
         assert main(["sweep", str(path), "--out", str(folder)]) == 2
-        err = capsys.readouterr().err.strip().splitlines()
+        err = message_lines(capsys.readouterr().err)
         assert len(err) == 1 and f"cannot write into {folder}" in err[0], err
     finally:
         if folder.is_relative_to(tmp_path):
