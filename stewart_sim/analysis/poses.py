@@ -16,7 +16,11 @@ from ..model.params import Params
 
 __all__ = ["PosesFromLengths", "poses_from_lengths"]
 
-METHOD = "Newton's method with the exact dl/dX, each row from the last"
+METHOD = (
+    "each row from the last: the pose connected to it along the leg lengths' path, by Newton's "
+    "method with the exact dl/dX where the Kantorovich theorem shows it stays on that path, "
+    "else by following the path in steps (Model.forward_kinematics)"
+)
 """How the poses are found, for the records."""
 
 
@@ -36,6 +40,12 @@ class PosesFromLengths:
         The largest leg-length residual ``|l(X) - lengths|``, m.
     params : Params
         The model's Params.
+    followed_rows : int
+        The rows whose pose was found by following the path of the lengths in steps (Newton's
+        method alone was not shown to stay in the assembly mode of the row before).
+    newton_jumps : int
+        Of those, the rows where Newton's method alone had reached another assembly mode (not
+        returned: the poses are the ones connected to the row before).
     """
 
     t: np.ndarray
@@ -43,6 +53,8 @@ class PosesFromLengths:
     poses: np.ndarray
     residual_m: float
     params: Params
+    followed_rows: int = 0
+    newton_jumps: int = 0
 
     def tables(self) -> dict[str, tuple[tuple[str, ...], Any]]:
         """The table of the result, as ``io.results`` writes it.
@@ -60,8 +72,15 @@ class PosesFromLengths:
         }
 
     def summary(self) -> dict[str, Any]:
-        """The JSON-ready record: the number of samples, the residual (m) and the method."""
-        return {"samples": len(self.t), "residual_m": self.residual_m, "method": METHOD}
+        """The JSON-ready record: the number of samples, the residual (m), the method, and how
+        many rows were found by following the path (and in how many Newton alone had jumped)."""
+        return {
+            "samples": len(self.t),
+            "residual_m": self.residual_m,
+            "method": METHOD,
+            "followed_rows": self.followed_rows,
+            "newton_jumps": self.newton_jumps,
+        }
 
 
 def poses_from_lengths(
@@ -83,12 +102,14 @@ def poses_from_lengths(
     Returns
     -------
     PosesFromLengths
-        The poses and the largest leg-length residual.
+        The poses (each row's the one connected to the row before: never another assembly
+        mode), the largest leg-length residual, and how many rows needed the path followed.
 
     Raises
     ------
     ArgumentError
-        For bad arguments, or lengths out of reach (forward kinematics does not converge).
+        For bad arguments, or lengths with no pose connected to the row before (out of reach,
+        or a path through a singularity: ``Model.forward_kinematics``).
     """
     if not isinstance(model, Model):
         raise ArgumentError("model", f"model must be a Model, got {type(model).__name__}")
@@ -98,6 +119,14 @@ def poses_from_lengths(
         raise ArgumentError(
             "t", f"t must have shape ({len(lengths)},) like the lengths' rows, got {t.shape}"
         )
-    poses = model.forward_kinematics(lengths, x0)
-    residual = float(np.abs(model.leg_lengths(poses) - lengths).max())
-    return PosesFromLengths(t, lengths, poses, residual, model.params)
+    report = model.forward_kinematics_report(lengths, x0)
+    residual = float(np.abs(model.leg_lengths(report.poses) - lengths).max())
+    return PosesFromLengths(
+        t,
+        lengths,
+        report.poses,
+        residual,
+        model.params,
+        int(report.followed.sum()),
+        int(report.newton_jumped.sum()),
+    )

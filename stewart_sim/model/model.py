@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -17,7 +18,6 @@ from ..core.checks import (
     real_array,
     vector,
 )
-from ..core.codes import Status
 from ..core.errors import ArgumentError, NonFiniteError
 from . import derivatives, mechanics
 from .kernels import AngularVelocity, Jacobian, form_token
@@ -26,6 +26,11 @@ from .params import Params
 
 __all__ = [
     "Model",
+    "ForwardKinematicsReport",
+    "FK_KANTOROVICH_LIMIT",
+    "FK_PATH_STEP",
+    "FK_PATH_MAX_STEPS",
+    "FK_SAME_POSE",
     "GIMBAL_COS_LIMIT",
     "MAX_STATES",
     "SINGULARITY_LIMIT",
@@ -48,6 +53,52 @@ SINGULARITY_LIMIT = 1e3
 and simulations accept: the paper's platform has 3.8 at home and at most 4.04 along the three
 experiments; 1e3 is reached near 89.9 deg of yaw, where a newton of platform load needs
 kilonewtons in a leg."""
+FK_KANTOROVICH_LIMIT = 0.5
+"""Forward kinematics keeps Newton's answer for a row where h = beta K eta is at most this at
+the row's start (Kantorovich: beta bounds ``|J^-1|``, K the Lipschitz constant of J, eta the first
+Newton step, in the dimensionless pose of ``FK_SAME_POSE``): then the lengths' whole path from
+the start's has one solution in a ball about the start, and Newton's answer is kept if it lies
+in that ball (``Model.forward_kinematics``)."""
+FK_PATH_STEP = 0.25
+"""h of each step of the path following of forward kinematics (as ``FK_KANTOROVICH_LIMIT``):
+at most 1/2 for the step to stay on the path, 1/4 so that Newton converges fast."""
+FK_PATH_MAX_STEPS = 20000
+"""The most steps of the path following of forward kinematics before it gives up (a path that
+long runs along a singularity)."""
+FK_LEG_FRACTION = 0.9
+"""The Lipschitz bound of the checks of forward kinematics holds in the ball about a pose
+where every leg is longer than this fraction of its length there (``Model._lipschitz``)."""
+FK_SAME_POSE = 1e-9
+"""Poses closer than this are the same pose for forward kinematics (``newton_jumped``), in
+the dimensionless norm of its checks: translations divided by ``Model.characteristic_length``,
+angles in rad."""
+FK_DIFFERENCE_STEP = 1e-5
+"""The step of the central differences of the leg lengths that give the Jacobian of the check
+of Newton's answers, dimensionless (times ``characteristic_length`` for translations, m)."""
+FK_FIRST_CHUNK, FK_LAST_CHUNK = 64, 65536
+"""Forward kinematics solves rows in chunks, from the first size (again after each followed
+row), doubled after each chunk kept whole, up to the last size."""
+
+
+@dataclass
+class ForwardKinematicsReport:
+    """How ``Model.forward_kinematics_report`` found each row's pose.
+
+    Parameters
+    ----------
+    poses : numpy.ndarray, shape (n, 6)
+        The poses (m, rad): each the one connected to the row's start.
+    followed : numpy.ndarray of bool, shape (n,)
+        The rows whose path was followed in steps: Newton's method from the start was not
+        certain to stay in the start's assembly mode, or did not converge.
+    newton_jumped : numpy.ndarray of bool, shape (n,)
+        The followed rows where Newton's method alone had converged to another pose: another
+        assembly mode, which was not returned.
+    """
+
+    poses: np.ndarray
+    followed: np.ndarray
+    newton_jumped: np.ndarray
 
 
 class Model:
@@ -106,6 +157,15 @@ class Model:
         self._base_top = float(np.max(params.base_joints[:, 2]))
         self.characteristic_length = float(np.mean(np.linalg.norm(params.platform_joints, axis=1)))
         """L, m, the mean distance of the platform joints from the platform's centre."""
+        self._pose_scale = np.r_[np.full(3, self.characteristic_length), np.ones(3)]
+        h = FK_DIFFERENCE_STEP * self._pose_scale
+        self._probes = np.zeros((13, 6))
+        self._probes[1::2][np.arange(6), np.arange(6)] = h
+        self._probes[2::2][np.arange(6), np.arange(6)] = -h
+        self._probe_span = 2 * h
+        p = np.linalg.norm(params.platform_joints, axis=1)
+        self._fk_gradient_bound = np.sqrt(self.characteristic_length**2 + 2 * p**2)
+        self._fk_arm_bound = 3 * p
 
     def __repr__(self) -> str:
         return (
@@ -319,14 +379,14 @@ class Model:
         )
 
     def forward_kinematics(self, leg_lengths: ArrayLike, x0: ArrayLike | None = None) -> np.ndarray:
-        """The pose X with the given leg lengths.
+        """The pose X with the given leg lengths: the one connected to the start.
 
         Parameters
         ----------
         leg_lengths : array_like, shape (6,) or (n, 6)
             Leg lengths, m.
         x0 : array_like, shape (6,), optional
-            The pose the first solve starts from (default home); each further row starts from
+            The pose the first row starts from (default home); each further row starts from
             the previous row's pose.
 
         Returns
@@ -337,17 +397,62 @@ class Model:
         Raises
         ------
         ArgumentError
-            Naming ``leg_lengths``: another shape, lengths that are not positive and finite,
-            Newton's method not converging or meeting a singular Jacobian (lengths out of reach
-            from there), or a pose reached that ``check_pose`` refuses (below the base, at the
-            gimbal lock); naming ``x0`` for a start pose ``check_pose`` refuses.
+            Naming ``leg_lengths`` (and the row): another shape, lengths that are not positive
+            and finite, no pose connected to the start (the path of the lengths from the
+            start's meets a singularity or leaves the workspace), a pose too near a
+            singularity (``SINGULARITY_LIMIT``), or one that ``check_pose`` refuses (below the
+            base, at the gimbal lock); naming ``x0`` for a start pose ``check_pose`` refuses or
+            one too near a singularity.
 
         Notes
         -----
-        Newton's method with the exact Jacobian dl/dX (compiled; the leg lengths [6] are the
-        same in every model form), its steps limited (``mechanics.FK_MAX_STEP``); converged when
-        every leg is within ``mechanics.FK_TOLERANCE_M`` (or, for legs longer than 1/3 m,
-        ``FK_TOLERANCE`` of the longest) of its length.
+        Same lengths, several poses: a platform has up to 40 assembly modes.  The pose returned
+        is the end of the path X(s) with l(X(s)) = l0 + s (l - l0), s from 0 to 1, from the
+        start X(0) = x0 of lengths l0: the assembly mode connected to the start, never another
+        one (``forward_kinematics_report`` also says which rows needed the path followed, and
+        where Newton's method alone had jumped).
+
+        Each row is first solved by the compiled Newton's method (exact Jacobian dl/dX, steps
+        limited to ``mechanics.FK_MAX_STEP``; converged when every leg is within
+        max(``mechanics.FK_TOLERANCE_M``, ``mechanics.FK_TOLERANCE`` times the longest) of its
+        length: relative, so that a large machine converges too).  Its answer is kept where
+        the Kantorovich theorem holds at the start, h = beta K eta <= ``FK_KANTOROVICH_LIMIT``
+        (beta >= ``|J^-1|``, K a Lipschitz constant of J from the geometry, eta the first Newton
+        step, in translations divided by ``characteristic_length`` and angles), and the answer
+        lies in the ball where the solution is unique: the whole path then lies in that ball,
+        so the answer is its end.  Elsewhere (a far start, a row that did not converge) the
+        path is followed in steps that each meet the theorem with h = ``FK_PATH_STEP``, so
+        that each stays on the path.  The path is refused where its scaled conditioning
+        exceeds ``SINGULARITY_LIMIT``: there assembly modes meet and cannot be told apart.
+        A row whose lengths differ little from its start's (a sampled trajectory) keeps
+        Newton's answer; a far one costs a step per ``FK_PATH_STEP / (beta K)`` of eta.
+        """
+        report = self.forward_kinematics_report(leg_lengths, x0)
+        return report.poses if np.ndim(leg_lengths) == 2 else report.poses[0]
+
+    def forward_kinematics_report(
+        self, leg_lengths: ArrayLike, x0: ArrayLike | None = None
+    ) -> ForwardKinematicsReport:
+        """Forward kinematics (``forward_kinematics``) with how each row was found.
+
+        Parameters
+        ----------
+        leg_lengths : array_like, shape (6,) or (n, 6)
+            Leg lengths, m (one row for shape (6,)).
+        x0 : array_like, shape (6,), optional
+            The pose the first row starts from (default home); each further row starts from
+            the previous row's pose.
+
+        Returns
+        -------
+        ForwardKinematicsReport
+            The poses, shape (n, 6), and per row whether the path was followed and whether
+            Newton's method alone had reached another assembly mode.
+
+        Raises
+        ------
+        ArgumentError
+            As ``forward_kinematics``.
         """
         lengths = real_array("leg_lengths", leg_lengths)
         rows = lengths.ndim == 2
@@ -359,21 +464,7 @@ class Model:
             raise ArgumentError("leg_lengths", "leg_lengths must be positive and finite")
         start = self.params.home_pose if x0 is None else self.check_pose(x0, name="x0")
         lengths = lengths.reshape(-1, 6)
-        out = np.empty((len(lengths), 6))
-        status = np.empty(len(lengths), dtype=np.int64)
-        failed = mechanics.forward_kinematics_along(self.kinematic, lengths, start, out, status)
-        if failed >= 0:
-            where = f"row {failed} " if rows else ""
-            why = (
-                "the Jacobian is singular"
-                if status[failed] == Status.SINGULAR
-                else f"Newton did not converge in {mechanics.FK_MAX_ITERATIONS} iterations"
-            )
-            raise ArgumentError(
-                "leg_lengths",
-                f"leg_lengths {where}{lengths[failed]} m are out of reach from "
-                f"x = {pose_text(start if failed == 0 else out[failed - 1])}: {why}",
-            )
+        out, followed, jumped = self._solve_lengths(lengths, start, rows)
         try:
             self.check_pose(out, rows=True)
         except ArgumentError as e:
@@ -381,7 +472,246 @@ class Model:
                 "leg_lengths",
                 f"forward kinematics of leg_lengths reached a pose the model refuses: {e}",
             ) from None
-        return out if rows else out[0]
+        return ForwardKinematicsReport(out, followed, jumped)
+
+    # -- forward kinematics: Newton's answer, checked to stay in the start's assembly mode ----
+    def _scale(self) -> np.ndarray:
+        """[L, L, L, 1, 1, 1]: a pose change divided by it is in units of the platform's size."""
+        return self._pose_scale
+
+    def _lengths_and_jacobians(self, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """l and dl/dX at each row of xs, by central differences of the compiled lengths.
+
+        dl/dX to about 1e-10 relative, which is all the check of Newton's answers needs.
+        """
+        flat = np.empty((len(xs) * 13, 6))
+        probes = (xs[:, None, :] + self._probes).reshape(-1, 6)
+        mechanics.leg_lengths_along(self.kinematic, probes, flat)
+        ls = flat.reshape(len(xs), 13, 6)
+        J = (ls[:, 1::2, :] - ls[:, 2::2, :]).transpose(0, 2, 1) / self._probe_span
+        return ls[:, 0, :], J
+
+    def _lipschitz(self, l: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """K, a Lipschitz constant of the dimensionless Jacobian, and rho, the radius of the ball
+        about the pose of leg lengths l where K holds.
+
+        With x = (P / L, angles), p_i the platform joints and v_i = P + R p_i - B_i:
+        |dv_i/dx| <= G_i = sqrt(L^2 + 2 |p_i|^2) (the angular-velocity map E has
+        E^T E = [[1, 0, -sin beta], [0, 1, 0], [-sin beta, 0, 1]], so |E| <= sqrt 2),
+        |d2 v_i| = |d2(R p_i)| <= 3 |p_i| |dx|^2 (each derivative of Rz Ry Rx by an angle is
+        a rotation times a unit cross product) and |d2 l_i| <= |dv_i|^2 / l_i + |d2 v_i|, so
+        |J(x) - J(y)| <= K |x - y| with K = sqrt(sum_i (G_i^2 / (f l_i) + 3 |p_i|)^2) while
+        every leg is longer than f l_i (f = ``FK_LEG_FRACTION``), which holds within
+        rho = min_i (1 - f) l_i / G_i.
+
+        Parameters
+        ----------
+        l : numpy.ndarray, shape (n, 6)
+            Leg lengths, m.
+
+        Returns
+        -------
+        K : numpy.ndarray, shape (n,)
+            m per unit of the dimensionless pose, squared.
+        rho : numpy.ndarray, shape (n,)
+            Dimensionless.
+        """
+        G = self._fk_gradient_bound
+        K = np.sqrt(((G**2 / (FK_LEG_FRACTION * l) + self._fk_arm_bound) ** 2).sum(axis=-1))
+        rho = ((1.0 - FK_LEG_FRACTION) * l / G).min(axis=-1)
+        return K, rho
+
+    def _check_rows(
+        self, starts: np.ndarray, targets: np.ndarray, poses: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Which rows Newton solved in the start's assembly mode, and the conditioning.
+
+        Parameters
+        ----------
+        starts : numpy.ndarray, shape (n + 1, 6)
+            The start of each row, then the last row's pose.
+        targets : numpy.ndarray, shape (n, 6)
+            The rows' lengths.
+        poses : numpy.ndarray, shape (n, 6)
+            Newton's solutions.
+
+        Returns
+        -------
+        kept : numpy.ndarray of bool, shape (n,)
+            Kantorovich holds at the start (h at most ``FK_KANTOROVICH_LIMIT``, the ball of
+            the solution within the one where K holds) and Newton's solution lies in the ball
+            where the solution is unique: it is the end of the lengths' path from the start.
+        condition : numpy.ndarray, shape (n + 1,)
+            The scaled condition number at each start (and the last pose) where it exceeds
+            ``SINGULARITY_LIMIT`` (inf if singular), else a number at most the limit.
+        """
+        scale = self._pose_scale
+        n = len(targets)
+        l_s, J = self._lengths_and_jacobians(starts)
+        Jd = J * scale  # the Jacobian of the dimensionless pose: the scaled one times L
+        try:
+            inverse = np.linalg.inv(Jd)
+            regular = np.ones(n + 1, dtype=bool)
+        except np.linalg.LinAlgError:  # some singular: one by one
+            inverse = np.zeros_like(Jd)
+            regular = np.zeros(n + 1, dtype=bool)
+            for k in range(n + 1):
+                try:
+                    inverse[k] = np.linalg.inv(Jd[k])
+                    regular[k] = True
+                except np.linalg.LinAlgError:
+                    pass
+        # Frobenius norms bound the 2-norms from above: beta >= |Jd^-1|, and the condition
+        # number, exact only where the bound exceeds the limit
+        beta = np.sqrt(np.einsum("nij,nij->n", inverse, inverse))
+        condition = np.sqrt(np.einsum("nij,nij->n", Jd, Jd)) * beta
+        condition[~regular] = math.inf
+        for i in np.flatnonzero(regular & ~(condition <= SINGULARITY_LIMIT)):
+            condition[i] = self._scaled_condition(J[i])
+        first = np.einsum("nij,nj->ni", inverse[:n], targets - l_s[:n])
+        eta = np.sqrt(np.einsum("ni,ni->n", first, first))
+        K, rho = self._lipschitz(l_s[:n])
+        beta = beta[:n]
+        # where the Frobenius bound is too coarse, the exact |Jd^-1| (1 / smallest singular value)
+        coarse = np.flatnonzero(regular[:n] & (beta * K * eta > FK_KANTOROVICH_LIMIT))
+        if len(coarse):
+            beta[coarse] = 1.0 / np.linalg.svd(Jd[coarse], compute_uv=False)[:, -1]
+        bK = beta * K
+        h = bK * eta
+        root = np.sqrt(np.maximum(1.0 - 2.0 * h, 0.0))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inner, outer = (1.0 - root) / bK, (1.0 + root) / bK  # where it is, where unique
+        moved = (poses - starts[:n]) / scale
+        moved = np.sqrt(np.einsum("ni,ni->n", moved, moved))
+        kept = (
+            regular[:n]
+            & (h <= FK_KANTOROVICH_LIMIT)
+            & (inner <= rho)
+            & (moved <= np.minimum(outer, rho))
+        )
+        return kept, condition
+
+    def _solve_lengths(
+        self, lengths: np.ndarray, start: np.ndarray, rows: bool
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The poses of rows of lengths, each from the last; which rows were followed, and in
+        which Newton alone had jumped to another assembly mode."""
+        n = len(lengths)
+        out = np.empty((n, 6))
+        followed = np.zeros(n, dtype=bool)
+        jumped = np.zeros(n, dtype=bool)
+        x = np.array(start, dtype=float)
+        pos, chunk = 0, FK_FIRST_CHUNK
+        while pos < n:
+            stop = min(n, pos + chunk)
+            part = out[pos:stop]
+            status = np.empty(stop - pos, dtype=np.int64)
+            failed = mechanics.forward_kinematics_along(
+                self.kinematic, lengths[pos:stop], x, part, status
+            )
+            solved = stop - pos if failed < 0 else failed
+            starts = np.vstack([x[None], part[:solved]])
+            kept, condition = self._check_rows(starts, lengths[pos : pos + solved], part[:solved])
+            if pos == 0 and not condition[0] <= SINGULARITY_LIMIT:
+                raise ArgumentError(
+                    "x0",
+                    f"x0 = {pose_text(x)} is too near a singularity to start forward "
+                    f"kinematics from: the scaled Jacobian's condition number is "
+                    f"{condition[0]:.3g} (limit {SINGULARITY_LIMIT:g}), where assembly modes "
+                    "meet",
+                )
+            bad = np.flatnonzero(~kept | ~(condition[1:] <= SINGULARITY_LIMIT))
+            k = int(bad[0]) if len(bad) else solved
+            if k == stop - pos:  # every row of the chunk kept
+                x = part[-1].copy()
+                pos, chunk = stop, min(2 * chunk, FK_LAST_CHUNK)
+                continue
+            row = pos + k
+            where = f"row {row} " if rows else ""
+            if k < solved and kept[k]:  # Newton's answer, in the start's mode, near a singularity
+                raise ArgumentError(
+                    "leg_lengths",
+                    f"leg_lengths {where}{lengths[row]} m give x = {pose_text(part[k])}, too "
+                    f"near a singularity: the scaled Jacobian's condition number is "
+                    f"{condition[k + 1]:.3g} (limit {SINGULARITY_LIMIT:g}), where assembly "
+                    "modes meet",
+                )
+            newton = part[k].copy() if k < solved else None
+            x = self._follow(x, lengths[row], where)
+            out[row] = x
+            followed[row] = True
+            jumped[row] = newton is not None and bool(
+                np.linalg.norm((newton - x) / self._pose_scale) > FK_SAME_POSE
+            )
+            pos, chunk = row + 1, FK_FIRST_CHUNK
+        return out, followed, jumped
+
+    def _follow(self, start: np.ndarray, target: np.ndarray, where: str) -> np.ndarray:
+        """The end of the path of the lengths from ``start``'s to ``target``, in steps.
+
+        At each point x, near the path's point at s: the step ds is the longest for which
+        Kantorovich holds at x for every lengths from s to s + ds with h = ``FK_PATH_STEP``
+        (beta from the exact Jacobian's smallest singular value, K from ``_lipschitz``, eta
+        the Newton step to the lengths at s + ds, which counts x's own residual): the path from
+        s to s + ds then lies in a ball about x where each of its lengths has one solution,
+        and one Newton step from x goes to the next point.  At s = 1 Newton converges to the
+        tolerance of the compiled one.  Refused where the path's scaled conditioning exceeds
+        ``SINGULARITY_LIMIT``, or after ``FK_PATH_MAX_STEPS`` steps.
+        """
+        scale = self._pose_scale
+        l, J = mechanics.jacobian_at(self.kinematic, start)
+        l0 = l.copy()
+        way = target - l0
+        tolerance = max(
+            mechanics.FK_TOLERANCE_M,
+            mechanics.FK_TOLERANCE * max(float(np.abs(target).max()), float(np.abs(l0).max())),
+        )
+        x, s, steps = start.copy(), 0.0, 0
+
+        def refuse(why: str) -> ArgumentError:
+            return ArgumentError(
+                "leg_lengths",
+                f"leg_lengths {where}{target} m: no pose connected to x = {pose_text(start)}: "
+                f"following the lengths from there, {why} {100 * s:.4g} % of the way, at "
+                f"x = {pose_text(x)} (out of reach, or the other side of a singularity, where "
+                "assembly modes meet)",
+            )
+
+        while s < 1.0:
+            U, sigma, Vt = np.linalg.svd(J * scale)
+            condition = float(sigma[0] / sigma[-1]) if sigma[-1] > 0 else math.inf
+            if not condition <= SINGULARITY_LIMIT:
+                raise refuse(
+                    f"the scaled Jacobian's condition number reaches {condition:.3g} (limit "
+                    f"{SINGULARITY_LIMIT:g})"
+                )
+            # (J scale)^-1 of the way per unit of s, and of the residual at x
+            along, back = ((Vt.T / sigma) @ (U.T @ np.column_stack([way, l0 + s * way - l]))).T
+            per_unit, offset = float(np.linalg.norm(along)), float(np.linalg.norm(back))
+            K, rho = self._lipschitz(l)
+            room = min(FK_PATH_STEP * float(sigma[-1]) / float(K), 0.5 * float(rho)) - offset
+            steps += 1
+            if not room > 0 or steps > FK_PATH_MAX_STEPS:
+                raise refuse(f"{FK_PATH_MAX_STEPS} steps reach only")
+            ds = min(1.0 - s, room / per_unit) if per_unit > 0 else 1.0 - s
+            s = 1.0 if ds >= 1.0 - s else s + ds
+            x = x + (back + ds * along) * scale  # one Newton step to the lengths at s
+            l, J = mechanics.jacobian_at(self.kinematic, x)
+        for _ in range(mechanics.FK_MAX_ITERATIONS):
+            residual = target - l
+            if np.abs(residual).max() <= tolerance:
+                break
+            x = x + np.linalg.solve(J * scale, residual) * scale
+            l, J = mechanics.jacobian_at(self.kinematic, x)
+        else:
+            raise refuse("Newton's method stops converging")
+        condition = self._scaled_condition(J)
+        if not condition <= SINGULARITY_LIMIT:
+            raise refuse(
+                f"the scaled Jacobian's condition number reaches {condition:.3g} (limit "
+                f"{SINGULARITY_LIMIT:g})"
+            )
+        return x
 
     def conditioning(self, x: ArrayLike) -> float:
         """Distance to a singularity that does not depend on units.
