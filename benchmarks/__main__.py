@@ -286,7 +286,18 @@ def main(argv=None):
     bench_rk4(model)
     bench_lambdify(model)
     bench_machine(params)
-    from benchmarks import batch, batched_kernels, linearization, sizing, sweep, toolkit, workspace
+    from benchmarks import (
+        batch,
+        batched_kernels,
+        linearization,
+        paths,
+        sizing,
+        sweep,
+        toolkit,
+        workspace,
+    )
+
+    paths.run()
 
     batch.run()
     sweep.run()
