@@ -157,7 +157,14 @@ def test_one_error_family():
                 and not obj.__name__.startswith("_")
             ):
                 defined.append(obj)
-    outside = [c.__qualname__ for c in defined if not issubclass(c, errors.StewartError)]
+    # Terminated (a SIGTERM in a run folder) is an interrupt, not an error: a KeyboardInterrupt,
+    # so that ``except Exception`` never swallows it
+    assert issubclass(errors.Terminated, KeyboardInterrupt)
+    outside = [
+        c.__qualname__
+        for c in defined
+        if not issubclass(c, errors.StewartError) and c is not errors.Terminated
+    ]
     assert not outside, f"public exception classes outside the StewartError family: {outside}"
 
 

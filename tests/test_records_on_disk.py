@@ -195,6 +195,7 @@ def test_overwrite_records_must_be_a_bool():
 # -- 5. signals and the run folder ---------------------------------------------------------------
 FOLDER_SCRIPT = textwrap.dedent("""
     import os, signal, sys, tempfile, time
+    from stewart_sim.core import errors
     from stewart_sim.io import files
 
     out, when = sys.argv[1:3]
@@ -214,7 +215,7 @@ FOLDER_SCRIPT = textwrap.dedent("""
             if when == "open":
                 os.kill(os.getpid(), signal.SIGTERM)
                 time.sleep(30)                 # the handler raises here
-    except files.Terminated as e:
+    except errors.Terminated as e:
         print(f"Terminated: {e}; SIGTERM handler default again: "
               f"{signal.getsignal(signal.SIGTERM) == signal.SIG_DFL}")
 """)

@@ -12,6 +12,7 @@ from __future__ import annotations
 from typing import Any
 
 __all__ = [
+    "Terminated",
     "StewartError",
     "ArgumentError",
     "NonFiniteError",
@@ -109,3 +110,11 @@ class SimulationError(StewartError, FloatingPointError):
 
 class StaleGeneratedCode(StewartError, RuntimeError):
     """The generated kernels differ from what the current derive/ sources produce."""
+
+
+class Terminated(KeyboardInterrupt):
+    """A SIGTERM received while an ``io.files.RunFolder`` is open, raised in the main thread.
+
+    The run is abandoned (its files kept in ``partial-<run id>/``) as on Ctrl-C: an interrupt,
+    not an error, so a KeyboardInterrupt (``except Exception`` never swallows it), and what
+    handles Ctrl-C handles it (the command line: one line, exit 130)."""

@@ -31,7 +31,7 @@ except ImportError:  # not POSIX: folders are not locked
 
 import numpy as np
 
-from ..core.errors import ArgumentError
+from ..core.errors import ArgumentError, Terminated
 
 __all__ = [
     "atomic_open",
@@ -40,7 +40,6 @@ __all__ = [
     "write_json",
     "json_ready",
     "RunFolder",
-    "Terminated",
 ]
 
 
@@ -446,12 +445,6 @@ class RunFolder:
         if self._sigterm is not None:
             signal.signal(signal.SIGTERM, self._sigterm)
             self._sigterm = None
-
-
-class Terminated(KeyboardInterrupt):
-    """A SIGTERM received while a ``RunFolder`` is open: raised in the main thread, so that the
-    run is abandoned (its files kept in ``partial-<run id>/``) as on Ctrl-C; a KeyboardInterrupt,
-    so that what handles Ctrl-C handles it (the command line: one line, exit 130)."""
 
 
 def _raise_terminated(number: int, frame: Any) -> None:

@@ -211,9 +211,9 @@ def probe_scheduler(address: str, timeout: float) -> dict[str, Any]:
     """
     distributed_module()
     from distributed.comm import connect  # optional dependency: the "sweep" extra
-    from distributed.comm.addressing import parse_address, parse_host_port  # the same
-    from distributed.comm.core import CommClosedError  # the same
-    from distributed.comm.registry import get_backend  # the same
+    from distributed.comm.addressing import parse_address, parse_host_port  # optional, as above
+    from distributed.comm.core import CommClosedError  # optional, as above
+    from distributed.comm.registry import get_backend  # optional, as above
 
     try:
         scheme, location = parse_address(address, strict=False)
