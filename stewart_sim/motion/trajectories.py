@@ -874,27 +874,7 @@ class LegLengthSamples:
         """The same as ``duration``, as for the pose trajectories."""
         return self.duration
 
-    def check_step(self, dt: float, name: str = "dt") -> float:
-        """``dt`` as the step of a run that samples these lengths (as ``Trajectory.check_step``).
-
-        Parameters
-        ----------
-        dt : float
-            The step, s.
-        name : str, optional
-            The argument's name, for the error (default ``"dt"``).
-
-        Returns
-        -------
-        float
-            ``dt``.
-
-        Raises
-        ------
-        ArgumentError
-            Naming ``name``: not a step (``checks.positive_step``).
-        """
-        return positive_step(dt, name)
+    check_step = Trajectory.check_step  # a step of a run that samples the lengths
 
     def evaluate_lengths(self, t: ArrayLike, order: int = 2) -> tuple[np.ndarray, ...]:
         """The leg lengths and their derivatives up to ``order`` at the given times.
