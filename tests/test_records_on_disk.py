@@ -214,7 +214,8 @@ FOLDER_SCRIPT = textwrap.dedent("""
             folder.path("a.csv").write_text("1\\n")
             if when == "open":
                 os.kill(os.getpid(), signal.SIGTERM)
-                time.sleep(30)                 # the handler raises here
+                for _ in range(600):           # the handler raises here (short sleeps: a
+                    time.sleep(0.05)           # signal the OS gives another thread is handled)
     except errors.Terminated as e:
         print(f"Terminated: {e}; SIGTERM handler default again: "
               f"{signal.getsignal(signal.SIGTERM) == signal.SIG_DFL}")
@@ -299,7 +300,8 @@ SCRIPT = textwrap.dedent("""
 
     def paused(*args, **kwargs):               # pause as the series are written
         Path(ready).touch()
-        time.sleep(60)
+        for _ in range(1200):                  # 60 s in short sleeps, as a write runs bytecode:
+            time.sleep(0.05)                   # a SIGTERM the OS gives another thread is handled
         return write_series(*args, **kwargs)
 
     runs.write_series = paused
