@@ -61,6 +61,24 @@ def _line_capacity(path: Path) -> int:
     return count
 
 
+def _header_problem(path: Path, header: list[str]) -> _Problem:
+    """The ``_Problem`` of a file with a header: a bad cell named by its line and column."""
+
+    def problem(kind: str, index: int, line: int, row: list[str], column: int) -> ArgumentError:
+        if kind == "width":
+            return ArgumentError(
+                "path", f"{path}: line {line} has {len(row)} columns, the header {len(header)}"
+            )
+        what = "a number" if kind == "number" else "finite"
+        return ArgumentError(
+            "path",
+            f"{path}: line {line}, column {column + 1} ({header[column]}) is not {what}: "
+            f"{row[column]!r}",
+        )
+
+    return problem
+
+
 def _data_rows(
     path: Path, reader: Iterator[list[str]], width: int, problem: _Problem
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -462,18 +480,7 @@ def read_series_csv(path: Path_) -> dict[str, np.ndarray]:
                 "path", f"{path}: line {header_line}: the header lacks the column {TIME_COLUMN}"
             )
 
-        def problem(kind: str, index: int, line: int, row: list[str], column: int) -> ArgumentError:
-            if kind == "width":
-                return ArgumentError(
-                    "path", f"{path}: line {line} has {len(row)} columns, the header {len(header)}"
-                )
-            what = "a number" if kind == "number" else "finite"
-            return ArgumentError(
-                "path",
-                f"{path}: line {line}, column {column + 1} ({header[column]}) is not {what}: "
-                f"{row[column]!r}",
-            )
-
+        problem = _header_problem(path, header)
         data = _data_rows(path, reader, len(header), problem)[0]
     column = {name: data[:, k] for k, name in enumerate(header)}
 
@@ -589,18 +596,7 @@ def read_record_csv(path: Path_) -> MeasuredRecord:
         header_line, header = reader.line_num, [c.strip() for c in first]
         _check_record_header(path, header_line, header)
 
-        def problem(kind: str, index: int, line: int, row: list[str], column: int) -> ArgumentError:
-            if kind == "width":
-                return ArgumentError(
-                    "path", f"{path}: line {line} has {len(row)} columns, the header {len(header)}"
-                )
-            what = "a number" if kind == "number" else "finite"
-            return ArgumentError(
-                "path",
-                f"{path}: line {line}, column {column + 1} ({header[column]}) is not {what}: "
-                f"{row[column]!r}",
-            )
-
+        problem = _header_problem(path, header)
         data, lines = _data_rows(path, reader, len(header), problem)
     if len(data) < 2:
         raise ArgumentError("path", needs)
