@@ -96,8 +96,9 @@ def docstring(kernel, indent="    ", width=CONFIG.line_width):
 
 
 @cache
-def render_kernel(kernel, config=CONFIG):
-    """Source of one kernel and its operation count after CSE."""
+def render_kernel(kernel, config=CONFIG, decorated=True):
+    """Source of one kernel and its operation count after CSE; ``decorated``: with numba.njit's
+    decorator (else a plain function, which the runtime compiles as a C callback)."""
     sources, substitutions = {}, {}
     for arg in kernel.inputs:
         sources.update(arg.sources())
@@ -124,7 +125,7 @@ def render_kernel(kernel, config=CONFIG):
             value = str(tmp)
         body += [f"{t} {out.op} {value}" for t in out.targets]
     lines = [
-        config.decorator,
+        *((config.decorator,) if decorated else ()),
         f"def {kernel.name}({', '.join(a.name for a in kernel.args)}):",
         "    " + docstring(kernel),
     ]
@@ -141,9 +142,12 @@ def constant(name, value, width=CONFIG.line_width):
 
 def _literal(value, indent, width):
     text = repr(value)
-    if len(indent) + len(text) <= width or not isinstance(value, dict):
+    if len(indent) + len(text) <= width or not isinstance(value, (dict, tuple)):
         return text
     inner = indent + "    "
+    if isinstance(value, tuple):
+        items = [f"{inner}{_literal(v, inner, width - 1)}," for v in value]
+        return "\n".join(["(", *items, indent + ")"])
     items = [
         f"{inner}{k!r}: {_literal(v, inner, width - len(repr(k)) - 2)}," for k, v in value.items()
     ]
@@ -164,109 +168,137 @@ def module_header(title, imports=("import numba",)):
     ]
 
 
-def render_module(title, kernels, constants, config=CONFIG):
-    """A whole generated module of kernels: header, constants, kernels; and the operation counts."""
-    rendered = [render_kernel(k, config) for k in kernels]
+def render_module(title, kernels, constants, config=CONFIG, decorated=True):
+    """A whole generated module of kernels: header, constants, kernels; and the operation counts.
+    ``decorated``: each kernel with numba.njit's decorator (else plain functions)."""
+    rendered = [render_kernel(k, config, decorated) for k in kernels]
     ops = {k.name: n for k, (_, n) in zip(kernels, rendered, strict=True)}
     body = "\n".join(src for src, _ in rendered)
-    header = module_header(title, imports_of(body))
+    header = module_header(title, imports_of(body, decorated))
     constants = {**constants, "OPERATION_COUNTS": ops}
     header += [constant(name, value, config.line_width) for name, value in constants.items()]
     return "\n".join(header) + "\n\n\n" + "\n\n".join(src for src, _ in rendered), ops
 
 
-def imports_of(source):
-    """The import lines a module's source needs: math and numpy only if it calls them."""
+def imports_of(source, decorated=True):
+    """The import lines a module's source needs: math and numpy only if it calls them, numba
+    only for decorated kernels."""
     return (
         *(("import math", "") if "math." in source else ()),
-        "import numba",
+        *(("import numba",) if decorated else ()),
         *(("import numpy as np",) if "np." in source else ()),
     )
 
 
+def dimensions(argument):
+    """The number of dimensions of an array argument (its shape "(6,)", "(6, 3)", ...)."""
+    return len([d for d in argument.shape.strip("()").split(",") if d.strip()])
+
+
+def argument_type(argument, value_type):
+    """numba's type of one argument: int64 for the leg index, else a C-contiguous array of
+    ``value_type`` (float64 for a model constant, whatever the values)."""
+    if argument.shape == "int":
+        return "int64"
+    ndim = dimensions(argument)
+    scalar = "float64" if argument.parameter else value_type
+    return f"{scalar}[::1]" if ndim == 1 else f"{scalar}[:, ::1]"
+
+
+def signature(kernel, value_type="float64"):
+    """numba's type of each argument of a kernel, for values of ``value_type`` (a kernel
+    returns nothing: its C callback signature is ``void(*signature)``)."""
+    return tuple(argument_type(a, value_type) for a in kernel.args)
+
+
+COMPLEX_SUFFIX = "_complex"
+"""The name of a kernel's complex-valued variant: its name and this."""
+
+
+def kernel_fields(kernels):
+    """{field of Kernels: (kernel, value type)}: every kernel, then the complex variants."""
+    fields = {k.name: (k, "float64") for k in kernels}
+    fields.update({k.name + COMPLEX_SUFFIX: (k, "complex128") for k in kernels if k.complex_step})
+    return fields
+
+
+def render_not_compiled(kernel):
+    """What a Kernels field holds until the runtime compiles that kernel: a function of the
+    same arguments that writes NaN into the first element of every array it would write, so
+    that a path which forgot to compile a kernel gets NaN, never stale numbers (the runtime
+    checks its results for NaN).  One element: a stand-in compiles in a fraction of a second."""
+    args = ", ".join(a.name for a in kernel.args)
+    lines = [
+        f"def not_compiled_{kernel.name}({args}):",
+        "    " + docstring(kernel),
+    ]
+    for a in kernel.written:
+        lines.append(f"    {a.name}[{', '.join(['0'] * dimensions(a))}] = np.nan")
+    return lines
+
+
 def render_dispatch(title, kernels_by_form, imports, constants, forms, config=CONFIG):
-    """A module of kernels that take a form first and call that form's kernel.
+    """The module that names every form's kernels: their signatures, the module of each
+    form's, the ``Kernels`` record compiled code takes, and the not-compiled stand-ins.
 
     ``kernels_by_form``: {kernel name: [(module, kernel) for each form index]}; the kernels of
     one name have the same arguments in every form; ``forms``: the forms, in index order.
 
-    Each form has its own class (``Form<k>``, an empty NamedTuple) whose instance is its token
-    (``FORM_TOKENS[k]``); compiled code receives the token, so the form is part of a compiled
-    function's type: numba compiles, and caches, one specialization per form, each with that
-    form's kernels only (the dispatch is an ``overload`` resolved while typing).  An empty
-    NamedTuple keeps numba's fast typing of the arguments (an IntEnum member would not).  From
-    Python the dispatch takes the token or the index.
+    The runtime compiles each kernel it needs, once, as a C callback (``numba.cfunc``) of
+    ``void(*SIGNATURES[field])``, from the function ``KERNELS[field][0]`` of
+    ``SOURCES[form]``'s module;
+    compiled code takes a ``Kernels`` of those callbacks and calls its fields.  Every form's
+    ``Kernels`` has the same numba type (a tuple of function types), so what calls the kernels
+    is compiled once for every form, and no caller re-compiles a kernel's code.
     """
+    first = {name: per_form[0][1] for name, per_form in kernels_by_form.items()}
+    fields = kernel_fields(first.values())
     lines = module_header(
         title,
-        (
-            "from typing import NamedTuple",
-            "",
-            "from numba.core import types",
-            "from numba.core.errors import TypingError",
-            "from numba.extending import overload",
-            "",
-            imports,
-        ),
+        ("from typing import Any, NamedTuple", "", "import numpy as np", "", imports),
     )
     lines += [constant(name, value, config.line_width) for name, value in constants.items()]
-    for k, form in enumerate(forms):
-        lines += [
-            "",
-            "",
-            f"class Form{k}(NamedTuple):",
-            f'    """The token of form {k}, {form}: its class is the form."""',
-        ]
-    classes = ", ".join(f"Form{k}" for k in range(len(forms)))
     lines += [
+        constant(
+            "KERNELS",
+            {field: (kernel.name, value) for field, (kernel, value) in fields.items()},
+            config.line_width,
+        ),
+        '"""{field of Kernels: (kernel function, value type)}: a complex variant runs the same '
+        'function\non complex values."""',
+        constant(
+            "SIGNATURES",
+            {field: signature(kernel, value) for field, (kernel, value) in fields.items()},
+            config.line_width,
+        ),
+        '"""{field of Kernels: numba\'s type of each argument}: the C callback is void(*those)."""',
+        constant(
+            "SOURCES",
+            {
+                form: {name: per_form[k][0] for name, per_form in kernels_by_form.items()}
+                for k, form in enumerate(forms)
+            },
+            config.line_width,
+        ),
+        '"""{form of FORMS: {kernel function: the module that defines it}}."""',
         "",
         "",
-        f"FORM_CLASSES = ({classes})",
-        "FORM_TOKENS = tuple(form() for form in FORM_CLASSES)",
-        '"""The token of each form, in the order of FORMS: the value of CompiledModel.form.',
-        'Tokens are empty tuples: tell them apart by their class (``index_of``), never by ==."""',
+        "class Kernels(NamedTuple):",
+        '    """One form\'s kernels, as compiled code calls them: ``model.form.leg_terms(...)``.',
         "",
+        "    Each field is a C callback of ``SIGNATURES[field]``, compiled by the runtime from",
+        "    ``SOURCES``, or ``not_compiled_<kernel>`` (NaN outputs) if nothing needed it yet.",
+        '    """',
         "",
-        "def index_of(form):",
-        '    """The index of a form given by its index or its token (from Python)."""',
-        "    return form if isinstance(form, int) else FORM_CLASSES.index(type(form))",
-        "",
-        "",
-        "def form_index_of(form):",
-        '    """The index of a form from its numba type (while compiling the dispatch\'s '
-        'overloads)."""',
-        "    if isinstance(form, types.BaseNamedTuple) and form.instance_class in FORM_CLASSES:",
-        "        return FORM_CLASSES.index(form.instance_class)",
-        '    raise TypingError(f"a model form must be one of FORM_TOKENS, got {form}")',
     ]
-    for name, per_form in kernels_by_form.items():
-        first = per_form[0][1]
-        args = ", ".join(a.name for a in first.args)
-        lines += [
-            "",
-            "",
-            f"def {name}(form, {args}):",
-            "    " + docstring(first),
-            "    index = index_of(form)",
-        ]
-        for k, (module, _) in enumerate(per_form):
-            keyword = "if" if k == 0 else "elif"
-            lines += [f"    {keyword} index == {k}:", f"        {module}.{name}({args})"]
-        lines += [
-            "",
-            "",
-            f"@overload({name})",
-            f"def _{name}(form, {args}):",
-            "    index = form_index_of(form)",
-        ]
-        for k, (module, _) in enumerate(per_form):
-            keyword = "if" if k == 0 else "elif"
-            lines += [
-                f"    {keyword} index == {k}:",
-                "",
-                f"        def impl(form, {args}):",
-                f"            {module}.{name}({args})",
-                "",
-            ]
-        lines += ["    return impl"]
+    for field, (kernel, value) in fields.items():
+        lines += [f"    {field}: Any"]
+        lines += textwrap.wrap(
+            f'"""{kernel.doc} ({value})"""',
+            config.line_width,
+            initial_indent="    ",
+            subsequent_indent="    ",
+        )
+    for kernel in first.values():
+        lines += ["", ""] + render_not_compiled(kernel)
     return "\n".join(lines) + "\n"

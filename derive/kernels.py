@@ -52,6 +52,9 @@ class Argument:
     symbols: tuple = ()
     row: "Argument | None" = None
     substitutions: tuple = ()
+    parameter: bool = False
+    """A constant of the model (joints, masses): real even where the kernel takes complex
+    values (the complex-step derivatives perturb the state only)."""
 
     def element(self, k):
         """Source text of element k (of row ``row`` for per-leg arrays)."""
@@ -97,21 +100,25 @@ POSE_VECTOR = Argument(
     substitutions=tuple(SIN_COS.items()),
 )
 RATE = Argument("xd", "(6,)", "Xd = [Pdot, alphadot, betadot, gammadot] (m/s, rad/s)", tuple(Xd))
-BASE_JOINTS = Argument("b", "(6, 3)", "base joints B_i in {B} (m), row i", tuple(B), row=LEG)
+BASE_JOINTS = Argument(
+    "b", "(6, 3)", "base joints B_i in {B} (m), row i", tuple(B), row=LEG, parameter=True
+)
 PLATFORM_JOINTS = Argument(
-    "gt", "(6, 3)", "platform joints GT_i in {T} (m), row i", tuple(GT), row=LEG
+    "gt", "(6, 3)", "platform joints GT_i in {T} (m), row i", tuple(GT), row=LEG, parameter=True
 )
 PLATFORM = Argument(
     "platform",
     f"({len(PLATFORM_PARAMETERS)},)",
     "[" + ", ".join(map(str, PLATFORM_PARAMETERS)) + "] (PLATFORM_PARAMETERS)",
     PLATFORM_PARAMETERS,
+    parameter=True,
 )
 LEG_MOMENTS = Argument(
     "leg",
     f"({len(LEG_PARAMETERS)},)",
     "[" + ", ".join(map(str, LEG_PARAMETERS)) + "] leg point-mass moments (LEG_PARAMETERS)",
     LEG_PARAMETERS,
+    parameter=True,
 )
 POSE_OUT = Argument("q", "(9,)", "pose coordinates (layout POSE_COORDINATES)")
 LENGTHS = Argument("l", "(6,)", "leg lengths (m)")
@@ -133,6 +140,8 @@ class Kernel:
     doc: str
     args: tuple
     outputs: list = field(default_factory=list)
+    complex_step: bool = False
+    """Also compiled for complex values, for the runtime's complex-step derivatives (§13)."""
 
     def set(self, target, expr, op="="):
         self.outputs.append(Output((target,), expr, op))
@@ -219,6 +228,7 @@ def platform_kernels(angular_velocity):
         "platform_terms",
         "Platform's M, V_m Xd and G: writes M (6x6), c (6), G (6).",
         (POSE_VECTOR, RATE, PLATFORM, MASS, CORIOLIS, GRAVITY),
+        complex_step=True,
     )
     terms.set_symmetric(MASS, platform["M"])
     terms.set_vector(CORIOLIS, platform["c"])
@@ -277,6 +287,7 @@ def _leg_kernels(jacobian, angular_velocity):
             CORIOLIS,
             GRAVITY,
         ),
+        complex_step=True,
     )
     for kernel in (terms, machine_terms):
         kernel.set(LENGTHS[LEG], leg["l"])

@@ -18,21 +18,31 @@ def _layout():
     }
 
 
+COMPILED_ON_DEMAND = (
+    "\n\nPlain functions: the runtime compiles each one that a path needs, once, as a C callback"
+    "\n(dispatch.SIGNATURES)."
+)
+
+
 def kernel_modules():
-    """{module name: (title, kernels, constants)} of every module of kernels."""
+    """{module name: (title, kernels, constants, decorated)} of every module of kernels: the
+    shared kinematics is numba-jitted (the runtime calls it directly); a form's kernels are
+    plain functions that the runtime compiles on demand, each once (dispatch.py)."""
     layout = _layout()
     modules = {
         "kinematics": (
             "Kinematics and potential energy shared by every model form.",
             kernels.kinematics_kernels(),
             layout,
+            True,
         )
     }
     for w in ANGULAR_VELOCITY_MAPS:
         modules[kernels.platform_module(w)] = (
-            f"The platform's terms with the {w!r} angular-velocity map.",
+            f"The platform's terms with the {w!r} angular-velocity map." + COMPILED_ON_DEMAND,
             kernels.platform_kernels(w),
             {"ANGULAR_VELOCITY": w, **layout},
+            False,
         )
     for j, w in kernels.FORMS:
         name = kernels.leg_module(j, w)
@@ -40,9 +50,11 @@ def kernel_modules():
             j, w = leg_form(j, w)
             modules[name] = (
                 f"One leg's terms, Jacobian variant {j}"
-                + (f", angular-velocity map {w!r}." if w else "."),
+                + (f", angular-velocity map {w!r}." if w else ".")
+                + COMPILED_ON_DEMAND,
                 kernels.leg_kernels(j, w),
                 {"JACOBIAN": j, "ANGULAR_VELOCITY": w, **layout},
+                False,
             )
     return modules
 
@@ -62,7 +74,7 @@ def vocabulary():
 
 
 def dispatch_module():
-    """Kernels that take a form's index (its place in FORMS) and call that form's module."""
+    """The kernels of every form by name: signatures, sources, the Kernels record."""
     modules = {}
     by_name = {}
     for j, w in kernels.FORMS:
@@ -75,8 +87,7 @@ def dispatch_module():
                 by_name.setdefault(kernel.name, []).append((module, kernel))
     names = tuple(sorted(modules))
     return render_dispatch(
-        "The kernels of the model form given by its token (FORM_TOKENS); the model options by"
-        " name.",
+        "Every model form's kernels (Kernels, SIGNATURES, SOURCES); the model options by name.",
         by_name,
         "from . import " + ", ".join(names),
         {**vocabulary(), "MODULES": names},
@@ -92,7 +103,7 @@ def init_module():
                 "kinematics: pose vector, leg lengths, potential energy (every form);\n"
                 "platform_<map>: the platform's M, V_m, G for one angular-velocity map;\n"
                 "legs_<variant>[_<map>]: one leg's J, Jdot, M, V_m, G for one Jacobian variant;\n"
-                "dispatch: those kernels, selected by the index of a model form;\n"
+                "dispatch: each form's kernels by name, their signatures, the Kernels record;\n"
                 "manifest: the content hash of every file, checked by the runtime before any "
                 "kernel runs.",
                 imports=(),
@@ -121,8 +132,10 @@ def derive_all():
     """{file name: source} of every generated file, and {module: operation counts}."""
     files = {"__init__.py": init_module()}
     counts = {}
-    for name, (title, kernel_list, constants) in kernel_modules().items():
-        files[f"{name}.py"], counts[name] = render_module(title, kernel_list, constants)
+    for name, (title, kernel_list, constants, decorated) in kernel_modules().items():
+        files[f"{name}.py"], counts[name] = render_module(
+            title, kernel_list, constants, decorated=decorated
+        )
     files["dispatch.py"] = dispatch_module()
     files[MANIFEST] = manifest_module(files)
     return files, counts

@@ -41,9 +41,9 @@ from stewart_sim.derive.emit import render_module
 legs = {kernels.leg_module(j, w) for j, w in kernels.FORMS}
 kernels.leg_kernels = lambda jacobian, angular_velocity: ()    # the leg modules: not derived here
 files = {"__init__.py": modules.init_module()}
-for name, (title, kernel_list, constants) in modules.kernel_modules().items():
+for name, (title, kernel_list, constants, decorated) in modules.kernel_modules().items():
     if name not in legs:
-        files[name + ".py"] = render_module(title, kernel_list, constants)[0]
+        files[name + ".py"] = render_module(title, kernel_list, constants, decorated=decorated)[0]
 folder = Path(sys.argv[1])
 differ = [n for n, text in files.items() if (folder / n).read_text(encoding="utf-8") != text]
 print(json.dumps({"derived": sorted(files), "differ": differ}))

@@ -29,6 +29,7 @@ from ..core.errors import ArgumentError, NonFiniteError
 from ..machine.derivatives import machine_linearization
 from ..machine.fields import CURRENT_NAMES, LENGTH_NAMES, POSE_NAMES, RATE_NAMES, VOLTAGE_NAMES
 from ..machine.machine import Machine
+from ..model import kernels
 from ..model.params import Params
 
 __all__ = [
@@ -593,7 +594,9 @@ def linearize_machine(
     n = 18 if dynamic else 12
     A, B, C, D = np.empty((n, n)), np.empty((n, 6)), np.empty((12, n)), np.empty((12, 6))
     xdd, forces = np.empty(6), np.empty(6)
-    if not machine_linearization(machine.compiled, x, xd, i0, voltage, A, B, C, D, xdd, forces):
+    if not machine_linearization(
+        machine.compiled_with(kernels.COMPLEX_TERMS), x, xd, i0, voltage, A, B, C, D, xdd, forces
+    ):
         raise NonFiniteError(
             "x", f"the task-space mass matrix is not positive definite at x = {pose_text(x)}"
         )

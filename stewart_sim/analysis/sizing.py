@@ -43,6 +43,7 @@ from ..machine.actuators import friction_force, friction_slope_at
 from ..machine.fields import POSE_NAMES
 from ..machine.loop import scaled_condition
 from ..machine.machine import Machine
+from ..model import kernels
 from ..model.derivatives import new_complex_data, terms_derivative
 from ..model.mechanics import in_reach, new_data, solve_linear
 from ..model.params import Params
@@ -338,7 +339,12 @@ def inverse_dynamics(
     n = t.size
     out = InverseDynamicsArrays(*(np.empty((n, 6)) for _ in InverseDynamicsArrays._fields))
     failed, reason = inverse_dynamics_along(
-        machine.compiled, arrays["x"], arrays["xd"], arrays["xdd"], arrays["xddd"], out
+        machine.compiled_with(kernels.COMPLEX_TERMS),
+        arrays["x"],
+        arrays["xd"],
+        arrays["xdd"],
+        arrays["xddd"],
+        out,
     )
     if failed >= 0:
         raise ArgumentError(

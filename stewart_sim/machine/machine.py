@@ -37,6 +37,7 @@ from ..core.checks import (
 )
 from ..core.codes import ControlLaw, EndStopMode, EventRow, Status
 from ..core.errors import ArgumentError, NonFiniteError, SimulationError
+from ..model import kernels
 from ..model.model import GIMBAL_COS_LIMIT, SINGULARITY_LIMIT, Model
 from . import laws, loop, references
 from .actuators import ELECTRICAL, RK4_STABILITY_LIMIT, Actuator, electrical_code
@@ -342,10 +343,51 @@ class Machine:
             self.model.characteristic_length,
             SINGULARITY_LIMIT,
         )
-        self.compiled = loop.CompiledMachine(
-            self.model.compiled, int(code), self.actuator, limits, self.model.kinematic
+        self._constants = loop.CompiledMachine(None, int(code), self.actuator, limits, None)
+
+    def compiled_with(
+        self, needs: tuple[str, ...] = (), kinematic_needs: tuple[str, ...] = ()
+    ) -> loop.CompiledMachine:
+        """The plant's constants as compiled code takes them, with the kernels it calls compiled.
+
+        Parameters
+        ----------
+        needs : tuple of str, optional
+            Kernels of the model's form beyond the plant's ``kernels.MACHINE_TERMS`` (fields of
+            the generated ``Kernels``: ``kernels.COMPLEX_TERMS`` for the linearization, ...).
+        kinematic_needs : tuple of str, optional
+            Kernels of the exact Jacobian beyond ``kernels.JACOBIAN`` (``Model.kinematic_with``).
+
+        Returns
+        -------
+        loop.CompiledMachine
+        """
+        return self._constants._replace(
+            model=self.model.compiled_with(*kernels.MACHINE_TERMS, *needs),
+            kinematic=self.model.kinematic_with(*kinematic_needs),
         )
-        """The plant's constants as compiled code takes them (loop.CompiledMachine)."""
+
+    @property
+    def compiled(self) -> loop.CompiledMachine:
+        """``compiled_with()``: the plant's constants with the plant's kernels, for the
+        open-loop and leg-loop runs and the plant's derivative."""
+        return self.compiled_with()
+
+    def _compiled_for(self, control: _Control) -> loop.CompiledMachine:
+        """``compiled_with`` the kernels that the run's controller calls too: a model-based law
+        reads its task-space reference through Jdot, the passivity-based law V_m too, and a
+        user's compiled function may call any of them."""
+        if control.function is not None and not isinstance(control.function, PythonController):
+            return self.compiled_with(
+                kernels.TERMS + kernels.CORIOLIS_MATRIX + kernels.JACOBIAN_DOT, kernels.JACOBIAN_DOT
+            )
+        if control.law == ControlLaw.PASSIVITY_BASED:
+            return self.compiled_with(
+                kernels.CORIOLIS_MATRIX + kernels.JACOBIAN_DOT, kernels.JACOBIAN_DOT
+            )
+        if control.law in (ControlLaw.COMPUTED_TORQUE, ControlLaw.FEEDFORWARD_PD):
+            return self.compiled_with((), kernels.JACOBIAN_DOT)
+        return self.compiled
 
     def __repr__(self) -> str:
         return f"Machine({self.model!r}, electrical={self.electrical!r})"
@@ -758,7 +800,7 @@ class Machine:
         self, control: _Control, run: _RunState, inputs: Any, y: np.ndarray, options: RunOptions
     ) -> None:
         """The compiled loop, chunk by chunk: input rows evaluated per chunk."""
-        settings = run.settings
+        settings, compiled = run.settings, self._compiled_for(control)
         n_steps, dt = settings.n_steps, settings.dt
         bar = progress_bar(
             n_steps,
@@ -772,7 +814,7 @@ class Machine:
                 rows_ = _rows_at(inputs, np.minimum(chunk, n_steps - 1), dt)
                 if control.function is None:
                     failed, reason = control.loop(
-                        self.compiled,
+                        compiled,
                         control.law,
                         settings,
                         y,
@@ -787,7 +829,7 @@ class Machine:
                     )
                 else:
                     failed, reason = loop.run_custom(
-                        self.compiled,
+                        compiled,
                         control.function,
                         settings,
                         y,
@@ -816,7 +858,7 @@ class Machine:
         self, control: _Control, run: _RunState, inputs: Any, y: np.ndarray, options: RunOptions
     ) -> None:
         """The compiled loop between the samples of a Python controller, which Python calls."""
-        settings = run.settings
+        settings, compiled = run.settings, self.compiled
         n_steps, dt, every = settings.n_steps, settings.dt, settings.sample_every
         cdata = laws.new_control_data()
         for step0 in range(0, n_steps + 1, every):
@@ -831,7 +873,7 @@ class Machine:
                 cdata,
             )
             failed, reason = loop.run(
-                self.compiled,
+                compiled,
                 ControlLaw.OPEN_LOOP,
                 settings._replace(sample_every=1),
                 y,
@@ -906,7 +948,7 @@ class Machine:
         data = loop.new_machine_data()
         cdata = laws.new_control_data()
         k1 = np.empty(loop.STATE_SIZE)
-        settings, voltage, compiled = run.settings, run.voltage, self.compiled
+        settings, voltage, compiled = run.settings, run.voltage, self._compiled_for(control)
         n_steps, dt = settings.n_steps, settings.dt
         for step in range(n_steps + 1):
             if step % settings.sample_every == 0:
@@ -922,7 +964,9 @@ class Machine:
                         compiled, control.law, row, y, control.gains, run.memory, cdata, voltage
                     )
                 else:
-                    reason = loop.user_sample(compiled, y, control.true_state, run.memory, cdata)
+                    reason = loop.user_sample(
+                        self.compiled, y, control.true_state, run.memory, cdata
+                    )
                     if reason == Status.OK:
                         control.function(
                             step * dt,

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..core.compiled import njit
 from ..core.errors import ArgumentError
+from ..model import kernels
 from ..model.kernels import kinematics
 from ..model.mechanics import POSE_SIZE, jacobian_dot_into, jacobian_into, new_data
 from ..model.model import Model
@@ -131,7 +132,7 @@ def reference_rows(
         x = model.check_pose(x, rows=True)
         rows = np.empty((len(t), REFERENCE_WIDTH))
         leg_space_along(
-            model.kinematic,
+            model.kinematic_with(*kernels.JACOBIAN_DOT),
             x,
             np.ascontiguousarray(xd, dtype=float),
             np.ascontiguousarray(xdd, dtype=float),

@@ -15,7 +15,6 @@ from typing import NamedTuple
 import numpy as np
 
 from ..core.compiled import njit
-from .kernels import dispatch
 from .mechanics import POSE_SIZE, Data, cholesky_solve, machine_terms, new_data
 
 __all__ = [
@@ -112,9 +111,9 @@ def terms_derivative(model, x, xd, dx, dxd, complex_data, value, slope):
         q[k] = complex(qr[k], COMPLEX_STEP * dq[k])
     for k in range(6):
         xdc[k] = complex(xd[k], COMPLEX_STEP * dxd[k])
-    dispatch.platform_terms(form, q, xdc, platform, M, c, G)
+    form.platform_terms_complex(q, xdc, platform, M, c, G)
     for i in range(6):
-        dispatch.leg_machine_terms(form, q, xdc, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+        form.leg_machine_terms_complex(q, xdc, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
     _slope(l, slope.l)
     _slope(jdot_xd, slope.jdot_xd)
     _slope(c, slope.c)

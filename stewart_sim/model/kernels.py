@@ -6,12 +6,22 @@ missing or extra file, or generated code older than derive/ raises ``StaleGenera
 which says to run ``make derive``.  Only then are the kernel modules imported, inside
 ``core.compiled.caching_here()`` so that numba never loads machine code of other sources.
 A comment-only edit of derive/ does not block (see derive/fingerprint.py).  No sympy here.
+
+A form's kernels are compiled on demand: ``form_kernels(index, needs)`` compiles each kernel
+of ``needs`` once per process (numba caches it on disk) as a C callback, and returns the
+form's ``dispatch.Kernels``, whose other fields are the generated not-compiled stand-ins (NaN
+outputs).  Compiled code takes that record and calls its fields; all forms' records have one
+numba type, so the code that calls the kernels is compiled once for every form, and it does
+not re-compile the kernels' own code (a call through a function pointer).
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any, Literal
+
+import numba
 
 from .. import generated
 from ..core.checks import choice
@@ -31,8 +41,14 @@ __all__ = [
     "PLATFORM_PARAMETERS",
     "LEG_PARAMETERS",
     "form_index",
-    "form_token",
-    "FORM_TOKENS",
+    "form_kernels",
+    "KERNEL_FIELDS",
+    "TERMS",
+    "MACHINE_TERMS",
+    "COMPLEX_TERMS",
+    "JACOBIAN",
+    "JACOBIAN_DOT",
+    "CORIOLIS_MATRIX",
     "FIX",
     "Jacobian",
     "AngularVelocity",
@@ -97,9 +113,20 @@ with caching_here():
 
 FORMS: tuple[tuple[str, str], ...] = dispatch.FORMS
 """The model forms (jacobian, angular_velocity) in the order of the generated dispatch."""
-FORM_TOKENS = dispatch.FORM_TOKENS
-"""The token of each form (an empty NamedTuple of the form's own class), what compiled code takes,
-so that it is compiled, and cached, once per form with that form's kernels only."""
+KERNEL_FIELDS: tuple[str, ...] = dispatch.Kernels._fields
+"""The fields of ``dispatch.Kernels``: each kernel, and the complex variants."""
+TERMS = ("platform_terms", "leg_terms")
+"""The kernels of the mechanical model's M, V_m Xd, G, J (``mechanics.mechanical_terms``)."""
+MACHINE_TERMS = ("platform_terms", "leg_machine_terms")
+"""Those and Jdot Xd, for the actuators (``mechanics.machine_terms``)."""
+COMPLEX_TERMS = MACHINE_TERMS + ("platform_terms_complex", "leg_machine_terms_complex")
+"""Those, real and complex, for the complex-step derivatives (``derivatives.terms_derivative``)."""
+JACOBIAN = ("leg_jacobian",)
+"""The kernel of the leg lengths and J alone (``mechanics.jacobian_into``)."""
+JACOBIAN_DOT = ("leg_jacobian_dot",)
+"""The kernel of Jdot (``mechanics.jacobian_dot_into``)."""
+CORIOLIS_MATRIX = ("platform_coriolis_matrix", "leg_coriolis_matrix")
+"""The kernels of V_m (``mechanics.coriolis_matrix_into``)."""
 JACOBIAN_VARIANTS: dict[str, dict] = dispatch.JACOBIAN_VARIANTS
 """The Jacobian variants by name ("A", "B"), each {"doc", "uses_angular_velocity_map"}."""
 ANGULAR_VELOCITY_MAPS: dict[str, str] = dispatch.ANGULAR_VELOCITY_MAPS
@@ -126,7 +153,7 @@ def form_index(jacobian: Jacobian, angular_velocity: AngularVelocity) -> int:
     Returns
     -------
     int
-        The form's index in ``FORMS`` and ``FORM_TOKENS``.
+        The form's index in ``FORMS`` (and ``dispatch.SOURCES``).
 
     Raises
     ------
@@ -141,24 +168,56 @@ def form_index(jacobian: Jacobian, angular_velocity: AngularVelocity) -> int:
     )
 
 
-def form_token(jacobian: Jacobian, angular_velocity: AngularVelocity) -> Any:
-    """The token of a model form (``FORM_TOKENS``), as ``CompiledModel.form`` holds it.
+_CALLBACKS: dict[tuple[str | None, str], Any] = {}
+"""{(module, field): its C callback}: the kernels this process has compiled (or loaded); module
+None for the not-compiled stand-ins."""
+
+
+def _callback(module: str | None, field: str) -> Any:
+    """The C callback of ``field`` from the generated ``module`` (None: its not-compiled
+    stand-in, which fills the outputs with NaN), compiled or loaded from the cache once."""
+    key = (module, field)
+    if key not in _CALLBACKS:
+        name = dispatch.KERNELS[field][0]
+        function = (
+            getattr(dispatch, f"not_compiled_{name}")
+            if module is None
+            else getattr(getattr(dispatch, module), name)
+        )
+        signature = f"void({', '.join(dispatch.SIGNATURES[field])})"
+        with caching_here():
+            _CALLBACKS[key] = numba.cfunc(signature, cache=True, error_model="numpy")(function)
+    return _CALLBACKS[key]
+
+
+def form_kernels(index: int, needs: Iterable[str] = ()) -> Any:
+    """A form's kernels as compiled code takes them, with those of ``needs`` compiled.
 
     Parameters
     ----------
-    jacobian : {"A", "B"}
-        The Jacobian variant.
-    angular_velocity : {"exact", "paper"}
-        The angular-velocity map.
+    index : int
+        The form's index in ``FORMS`` (``form_index``).
+    needs : iterable of str
+        Fields of ``dispatch.Kernels`` to compile (``TERMS``, ``MACHINE_TERMS``, ...); any
+        kernel compiled before in this process is in the record too.
 
     Returns
     -------
-    NamedTuple
-        The form's token: an empty NamedTuple of the form's own class.
+    dispatch.Kernels
+        Each field the form's C callback, or its not-compiled stand-in (NaN outputs).
 
     Raises
     ------
     ArgumentError
-        Naming ``jacobian`` or ``angular_velocity``, for an unknown name.
+        Naming ``needs``, for a field that ``dispatch.Kernels`` does not have.
     """
-    return FORM_TOKENS[form_index(jacobian, angular_velocity)]
+    sources = dispatch.SOURCES[FORMS[index]]
+    for field in needs:
+        choice("needs", field, KERNEL_FIELDS)
+        _callback(sources[dispatch.KERNELS[field][0]], field)
+    return dispatch.Kernels(
+        *(
+            _CALLBACKS.get((sources[dispatch.KERNELS[field][0]], field)) or _callback(None, field)
+            for field in KERNEL_FIELDS
+        )
+    )

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..core.codes import Status
 from ..core.compiled import njit
-from .kernels import POSE_COORDINATES, dispatch, kinematics
+from .kernels import POSE_COORDINATES, kinematics
 
 __all__ = [
     "POSE_SIZE",
@@ -158,9 +158,9 @@ def mechanical_terms(model, x, xd, data):
     form, b, gt, platform, leg = model
     q, l, J, _, M, c, G = data
     kinematics.pose_coordinates(x, q)
-    dispatch.platform_terms(form, q, xd, platform, M, c, G)
+    form.platform_terms(q, xd, platform, M, c, G)
     for i in range(6):
-        dispatch.leg_terms(form, q, xd, b, gt, platform, leg, i, l, J, M, c, G)
+        form.leg_terms(q, xd, b, gt, platform, leg, i, l, J, M, c, G)
 
 
 @njit()
@@ -181,9 +181,9 @@ def machine_terms(model, x, xd, data):
     form, b, gt, platform, leg = model
     q, l, J, jdot_xd, M, c, G = data
     kinematics.pose_coordinates(x, q)
-    dispatch.platform_terms(form, q, xd, platform, M, c, G)
+    form.platform_terms(q, xd, platform, M, c, G)
     for i in range(6):
-        dispatch.leg_machine_terms(form, q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+        form.leg_machine_terms(q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
 
 
 @njit()
@@ -230,7 +230,7 @@ def jacobian_into(model, x, data):
     )
     kinematics.pose_coordinates(x, q)
     for i in range(6):
-        dispatch.leg_jacobian(form, q, b, gt, i, l, J)
+        form.leg_jacobian(q, b, gt, i, l, J)
 
 
 @njit()
@@ -253,7 +253,7 @@ def jacobian_dot_into(model, x, xd, q, Jd):
     form, b, gt = model.form, model.base_joints, model.platform_joints
     kinematics.pose_coordinates(x, q)
     for i in range(6):
-        dispatch.leg_jacobian_dot(form, q, xd, b, gt, i, Jd)
+        form.leg_jacobian_dot(q, xd, b, gt, i, Jd)
 
 
 @njit()
@@ -275,9 +275,9 @@ def coriolis_matrix_into(model, x, xd, q, V):
     """
     form, b, gt, platform, leg = model
     kinematics.pose_coordinates(x, q)
-    dispatch.platform_coriolis_matrix(form, q, xd, platform, V)
+    form.platform_coriolis_matrix(q, xd, platform, V)
     for i in range(6):
-        dispatch.leg_coriolis_matrix(form, q, xd, b, gt, leg, i, V)
+        form.leg_coriolis_matrix(q, xd, b, gt, leg, i, V)
 
 
 @njit()

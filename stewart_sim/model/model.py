@@ -19,8 +19,8 @@ from ..core.checks import (
     vector,
 )
 from ..core.errors import ArgumentError, NonFiniteError
-from . import derivatives, mechanics
-from .kernels import AngularVelocity, Jacobian, form_token
+from . import derivatives, kernels, mechanics
+from .kernels import AngularVelocity, Jacobian, form_index
 from .legs import LEG_MODELS, Legs
 from .params import Params
 
@@ -141,19 +141,25 @@ class Model:
         choice("legs", legs, LEG_MODELS)
         if not isinstance(params, Params):
             raise ArgumentError("params", f"params must be a Params, got {type(params).__name__}")
-        form = form_token(jacobian, angular_velocity)
+        self.form_index = form_index(jacobian, angular_velocity)
+        """The model's form in ``kernels.FORMS``."""
         self.jacobian_variant = jacobian
         self.angular_velocity = angular_velocity
         self.legs = legs
         self.params = params
-        self.compiled = mechanics.CompiledModel(
-            form,
-            np.ascontiguousarray(params.base_joints),
-            np.ascontiguousarray(params.platform_joints),
-            params.platform_vector(),
-            params.leg_vector(legs),
+        self._constants = mechanics.CompiledModel(
+            None,  # the form's kernels: compiled_with
+            *(  # own writable copies: the kernels' signatures take writable C arrays
+                np.array(a, dtype=float, order="C")
+                for a in (
+                    params.base_joints,
+                    params.platform_joints,
+                    params.platform_vector(),
+                    params.leg_vector(legs),
+                )
+            ),
         )
-        self.kinematic = self.compiled._replace(form=form_token("A", "exact"))
+        self._kinematic_index = form_index("A", "exact")
         self._base_top = float(np.max(params.base_joints[:, 2]))
         self.characteristic_length = float(np.mean(np.linalg.norm(params.platform_joints, axis=1)))
         """L, m, the mean distance of the platform joints from the platform's centre."""
@@ -173,6 +179,42 @@ class Model:
             f"angular_velocity={self.angular_velocity!r}, "
             f"legs={self.legs!r})"
         )
+
+    def compiled_with(self, *needs: str) -> mechanics.CompiledModel:
+        """The model's constants as compiled code takes them, with the kernels ``needs`` of its
+        form compiled (once per process; numba caches them on disk).
+
+        Parameters
+        ----------
+        *needs : str
+            Fields of the generated ``Kernels`` (``kernels.TERMS``, ``kernels.MACHINE_TERMS``,
+            ...): what the compiled code this goes to calls.
+
+        Returns
+        -------
+        mechanics.CompiledModel
+            ``form`` is the form's ``Kernels``: the kernels of ``needs`` and any compiled
+            before; the rest are stand-ins that write NaN.
+        """
+        return self._constants._replace(form=kernels.form_kernels(self.form_index, needs))
+
+    def kinematic_with(self, *needs: str) -> mechanics.CompiledModel:
+        """``compiled_with`` for the exact Jacobian dl/dX (variant A, exact map), what forward
+        kinematics and the controllers' leg-space maps take; ``kernels.JACOBIAN`` always."""
+        return self._constants._replace(
+            form=kernels.form_kernels(self._kinematic_index, kernels.JACOBIAN + needs)
+        )
+
+    @property
+    def compiled(self) -> mechanics.CompiledModel:
+        """``compiled_with()``: the kernels compiled so far (for code that calls none of them,
+        such as the leg lengths and the potential energy, or that was given them before)."""
+        return self.compiled_with()
+
+    @property
+    def kinematic(self) -> mechanics.CompiledModel:
+        """``kinematic_with()``: the exact Jacobian's constants, for forward kinematics."""
+        return self.kinematic_with()
 
     # -- checks -----------------------------------------------------------------------
     def check_pose(self, x: ArrayLike, rows: bool = False, name: str = "x") -> np.ndarray:
@@ -263,7 +305,9 @@ class Model:
             If a term is not finite.
         """
         x = self.check_pose(x)
-        l, J, M, c, G, reach, all_finite = mechanics.terms_at(self.compiled, x, vector("xd", xd))
+        l, J, M, c, G, reach, all_finite = mechanics.terms_at(
+            self.compiled_with(*kernels.TERMS), x, vector("xd", xd)
+        )
         if not reach:
             self._check_legs(x, l)
         if not all_finite:
@@ -347,7 +391,7 @@ class Model:
             If J is not finite.
         """
         x = self.check_pose(x)
-        l, J = mechanics.jacobian_at(self.compiled, x)
+        l, J = mechanics.jacobian_at(self.compiled_with(*kernels.JACOBIAN), x)
         self._check_legs(x, l)
         return finite_result("jacobian", x, J)
 
@@ -375,7 +419,11 @@ class Model:
         """
         x = self.check_pose(x)
         return finite_result(
-            "jacobian_dot", x, mechanics.jacobian_dot_at(self.compiled, x, vector("xd", xd))
+            "jacobian_dot",
+            x,
+            mechanics.jacobian_dot_at(
+                self.compiled_with(*kernels.JACOBIAN_DOT), x, vector("xd", xd)
+            ),
         )
 
     def forward_kinematics(self, leg_lengths: ArrayLike, x0: ArrayLike | None = None) -> np.ndarray:
@@ -800,7 +848,11 @@ class Model:
         """
         x = self.check_pose(x)
         return finite_result(
-            "coriolis_matrix", x, mechanics.coriolis_matrix_at(self.compiled, x, vector("xd", xd))
+            "coriolis_matrix",
+            x,
+            mechanics.coriolis_matrix_at(
+                self.compiled_with(*kernels.CORIOLIS_MATRIX), x, vector("xd", xd)
+            ),
         )
 
     def coriolis_vector(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
@@ -876,7 +928,7 @@ class Model:
         """
         x = self.check_pose(x)
         xdd, ok = mechanics.forward_dynamics_at(
-            self.compiled, x, vector("xd", xd), vector("forces", forces)
+            self.compiled_with(*kernels.TERMS), x, vector("xd", xd), vector("forces", forces)
         )
         if not ok:
             raise NonFiniteError(
@@ -953,7 +1005,9 @@ class Model:
         J = self.terms(x, xd)[0]  # legs in reach, terms finite, else an error naming x
         self.check_conditioning(x, J)
         A, B = np.empty((12, 12)), np.empty((12, 6))
-        if not derivatives.model_linearization(self.compiled, x, xd, forces, A, B):
+        if not derivatives.model_linearization(
+            self.compiled_with(*kernels.COMPLEX_TERMS), x, xd, forces, A, B
+        ):
             raise NonFiniteError(
                 "x", f"the mass matrix is not positive definite at x = {pose_text(x)}"
             )
@@ -1031,7 +1085,7 @@ class Model:
         n_steps = count(n_steps, "n_steps", maximum=MAX_STATES)
         out = np.empty((n_steps + 1, 12))
         failed = mechanics.rk4_mechanical(
-            self.compiled,
+            self.compiled_with(*kernels.TERMS),
             x0,
             xd0,
             forces,
