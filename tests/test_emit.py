@@ -137,11 +137,15 @@ def test_targets_and_written_arguments_are_typed():
     assert PER_ROW.element(0) == "w[i, 0]" and INPUT.sources() == {a: "v[0]", b: "v[1]"}
 
 
-def test_dispatch_calls_each_forms_module():
-    """The dispatch kernel calls, for form k, the k-th module's kernel with the same arguments:
-    from Python with the index or the token, and from compiled code with the token, each form
-    compiled apart (its own specialization, containing that form's kernel only)."""
-    kernel = Kernel("f", "Doc.", (INPUT, OUT))
+def test_dispatch_names_each_forms_kernels_and_one_type_calls_them_all():
+    """The dispatch module names, for each form, the module of each kernel, and each kernel's
+    signature (a parameter is float64 whatever the values; complex variants for the complex
+    step); C callbacks compiled from two forms' modules fill a ``Kernels`` each, and one
+    compiled caller, compiled once, calls each form's kernel; the not-compiled stand-in writes
+    NaN into the first element of each output."""
+    param = Argument("p", "(1,)", "toy parameter", (c,), parameter=True)
+    kernel = Kernel("f", "Doc.", (INPUT, param, ROW, OUT), complex_step=True)
+    kernel.set(OUT[ROW], a + c)
     source = emit.render_dispatch(
         "Toy dispatch.",
         {"f": [("m0", kernel), ("m1", kernel)]},
@@ -151,43 +155,42 @@ def test_dispatch_calls_each_forms_module():
     )
     assert "DERIVATION_HASH" in source and "FORMS = ('x', 'y')" in source
     body = source.split("from toy import m0, m1", 1)[1]
-
-    @numba.njit
-    def first(v, out):
-        out[0] = 1.0
-
-    @numba.njit
-    def second(v, out):
-        out[0] = 2.0
-
-    m0, m1 = types.ModuleType("m0"), types.ModuleType("m1")
-    m0.f, m1.f = first, second
-    namespace = {"m0": m0, "m1": m1}
-    exec(
-        "from typing import NamedTuple\nfrom numba.core import types\nfrom numba.core.errors "
-        "import TypingError\n"
-        "from numba.extending import overload",
-        namespace,
-    )  # the module's own imports
-    assert all(
-        line in source
-        for line in ("from typing import NamedTuple", "from numba.extending import overload")
-    )
+    namespace: dict = {}
+    exec("from typing import Any, NamedTuple\nimport numpy as np", namespace)
     exec(compile(body, "<dispatch>", "exec"), namespace)
-    tokens = namespace["FORM_TOKENS"]
-    assert [type(t).__name__ for t in tokens] == ["Form0", "Form1"]
-    for form, expected in ((0, 1.0), (1, 2.0), (tokens[0], 1.0), (tokens[1], 2.0)):
-        out = np.zeros(1)
-        namespace["f"](form, np.zeros(2), out)
-        assert out[0] == expected
-    f = namespace["f"]
+    assert namespace["SOURCES"] == {"x": {"f": "m0"}, "y": {"f": "m1"}}
+    assert namespace["KERNELS"] == {"f": ("f", "float64"), "f_complex": ("f", "complex128")}
+    assert namespace["SIGNATURES"] == {
+        "f": ("float64[::1]", "float64[::1]", "int64", "float64[::1]"),
+        "f_complex": ("complex128[::1]", "float64[::1]", "int64", "complex128[::1]"),
+    }
+    Kernels = namespace["Kernels"]
+    assert Kernels._fields == ("f", "f_complex")
+
+    def first(v, p, i, out):
+        out[i] = v[0] + p[0]
+
+    def second(v, p, i, out):
+        out[i] = 2.0 * v[0]
+
+    def callback(function, field):
+        return numba.cfunc(f"void({', '.join(namespace['SIGNATURES'][field])})")(function)
+
+    forms = [Kernels(callback(f, "f"), callback(f, "f_complex")) for f in (first, second)]
+    stand_in = Kernels(
+        callback(namespace["not_compiled_f"], "f"),
+        callback(namespace["not_compiled_f"], "f_complex"),
+    )
 
     @numba.njit
-    def call(form, v, out):
-        f(form, v, out)
+    def call(form, v, p, out):
+        form.f(v, p, 1, out)
 
-    for token, expected in zip(tokens, (1.0, 2.0), strict=True):
-        out = np.zeros(1)
-        call(token, np.zeros(2), out)
-        assert out[0] == expected
-    assert len(call.signatures) == 2  # one specialization per form
+    for form, expected in zip(forms, (3.5, 6.0), strict=True):
+        out = np.zeros(3)
+        call(form, np.array([3.0, 0.0]), np.array([0.5]), out)
+        assert out.tolist() == [0.0, expected, 0.0]
+    assert len(call.signatures) == 1  # one compiled caller for every form
+    out = np.zeros(3)
+    call(stand_in, np.array([3.0, 0.0]), np.array([0.5]), out)
+    assert np.isnan(out[0]) and out[1:].tolist() == [0.0, 0.0]

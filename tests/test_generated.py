@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 import mpmath
+import numba
 import numpy as np
 import pytest
 import sympy as sp
@@ -24,7 +25,7 @@ from stewart_sim.derive import kernels, lagrange, modules
 from stewart_sim.derive import kinematics as derive_kinematics
 from stewart_sim.derive.__main__ import compare, unified_diff
 from stewart_sim.derive.symbols import GT, LEG_PARAMETERS, PLATFORM_PARAMETERS, B, X, Xd
-from stewart_sim.model.kernels import dispatch, kinematics
+from stewart_sim.model.kernels import KERNEL_FIELDS, kinematics
 from stewart_sim.model.sampling import random_states
 from stewart_sim.presets import paper
 
@@ -51,6 +52,17 @@ print(json.dumps({"derived": sorted(files), "differ": differ}))
 """Derives the modules that need no leg: kinematics, both platforms and the package's __init__
 (symbols, energies, Lagrange's equations, CSE, the printer, the layout constants and the module
 headers: every stage of the derivation), and compares them with generated/ byte for byte."""
+
+
+@numba.njit
+def _call(kernel, args):
+    kernel(*args)
+
+
+def call_compiled(kernel, *args):
+    """Call a kernel's C callback from compiled code (from Python a numba C callback runs its
+    Python function)."""
+    _call(kernel, args)
 
 
 _QUANTITIES = {}
@@ -237,9 +249,10 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
     kinematics.pose_coordinates(x, q)
     l, J, jd = np.empty(6), np.zeros((6, 6)), np.empty(6)
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
-    b, gt = np.ascontiguousarray(params.base_joints), np.ascontiguousarray(params.platform_joints)
-    dispatch.leg_machine_terms(
-        model.compiled.form,
+    b, gt = np.array(params.base_joints), np.array(params.platform_joints)  # writable, as the kernels take
+    form = model.compiled_with(*KERNEL_FIELDS).form
+    call_compiled(
+        form.leg_machine_terms,
         q,
         xd,
         b,
@@ -255,8 +268,8 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
         G,
     )
     M2, c2, G2 = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
-    dispatch.leg_terms(
-        model.compiled.form,
+    call_compiled(
+        form.leg_terms,
         q,
         xd,
         b,
@@ -271,11 +284,9 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
         G2,
     )
     V = np.zeros((6, 6))
-    dispatch.leg_coriolis_matrix(
-        model.compiled.form, q, xd, b, gt, params.leg_vector("two_mass"), leg, V
-    )
+    call_compiled(form.leg_coriolis_matrix, q, xd, b, gt, params.leg_vector("two_mass"), leg, V)
     Mp, cp, Gp = np.empty((6, 6)), np.empty(6), np.empty(6)
-    dispatch.platform_terms(model.compiled.form, q, xd, params.platform_vector(), Mp, cp, Gp)
+    call_compiled(form.platform_terms, q, xd, params.platform_vector(), Mp, cp, Gp)
     Jdot_row = model.jacobian_dot(x, xd)[leg]
     V_christoffel, M_lambdified = christoffel_coriolis_matrix(sym_leg["M"], values)
     # the lambdified M of the Christoffel sum is the symbolic M (to double rounding)
@@ -333,10 +344,11 @@ def test_check_exits_non_zero_and_shows_the_diff(tmp_path, monkeypatch, capsys):
         (tmp_path / name).write_text(text)
     assert cli.main(["--check", "--out", str(tmp_path)]) == 0
     (tmp_path / "dispatch.py").write_text(
-        fresh["dispatch.py"].replace("index == 1:", "index == 9:", 1)
+        fresh["dispatch.py"].replace("    'leg_terms': 'legs_A',", "    'leg_terms': 'legs_C',", 1)
     )
     assert cli.main(["--check", "--out", str(tmp_path)]) == 1
     err = capsys.readouterr().err
     assert "dispatch.py" in err and "make derive" in err
-    assert "-    elif index == 9:" in err and "+    elif index == 1:" in err and "@@" in err
+    assert "-        'leg_terms': 'legs_C'," in err and "+        'leg_terms': 'legs_A'," in err
+    assert "@@" in err
     assert cli.main(["--check", "--out", str(tmp_path / "missing")]) == 2
