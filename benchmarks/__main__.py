@@ -96,26 +96,24 @@ def random_states(model, n_states=64, seed=0):
 
 def bench_kernels(model, n=20000):
     from benchmarks import loops
-    from stewart_sim.model.kernels import dispatch
+    from stewart_sim.model.kernels import KERNEL_FIELDS
 
     section(f"per-call times, {model!r}")
-    data = model.compiled
+    data = model.compiled_with(*KERNEL_FIELDS)
     form, b, gt, platform, leg = data
     xs, xds = random_states(model)
     qs = loops.pose_rows(xs)
-    x, xd, q = xs[0], xds[0], qs[0]
+    x, xd = xs[0], xds[0]
     F = model.inverse_dynamics(x, xd, np.zeros(6))
-    lengths, J = np.empty(6), np.empty((6, 6))
-    M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     rows = [
         (
             "leg_terms (one leg)",
-            lambda: dispatch.leg_terms(form, q, xd, b, gt, platform, leg, 0, lengths, J, M, c, G),
+            lambda: loops.time_leg_terms(data, 1, qs, xds),  # from Python, one call
             lambda k: loops.time_leg_terms(data, k, qs, xds),
         ),
         (
             "platform_terms",
-            lambda: dispatch.platform_terms(form, q, xd, platform, M, c, G),
+            lambda: loops.time_platform_terms(data, 1, qs, xds),  # from Python, one call
             lambda k: loops.time_platform_terms(data, k, qs, xds),
         ),
         (
@@ -177,7 +175,10 @@ def bench_lambdify(model):
     plat_f = sp.lambdify(args, [plat_q["M"], plat_q["V"], plat_q["G"]], "numpy", cse=True)
     print(f"building the lambdified functions: {time.perf_counter() - t0:.1f} s")
     p = model.params
-    platform, leg = model.compiled.platform, model.compiled.leg
+    from stewart_sim.model.kernels import KERNEL_FIELDS
+
+    data = model.compiled_with(*KERNEL_FIELDS)
+    platform, leg = data.platform, data.leg
 
     def lambdified():
         values = plat_f(*x, *xd, *p.base_joints[0], *p.platform_joints[0], *platform, *leg)
@@ -197,8 +198,8 @@ def bench_lambdify(model):
 
     t_lamb = best(lambda: [lambdified() for _ in range(20)]) / 20
     t_python = best(lambda: [compiled() for _ in range(500)]) / 500
-    loops.time_mass_coriolis_gravity(model.compiled, 1, xs, xds)
-    t_loop = best(lambda: loops.time_mass_coriolis_gravity(model.compiled, 20000, xs, xds)) / 20000
+    loops.time_mass_coriolis_gravity(data, 1, xs, xds)
+    t_loop = best(lambda: loops.time_mass_coriolis_gravity(data, 20000, xs, xds)) / 20000
     print(f"lambdify: {t_lamb * 1e6:.0f} us per evaluation of M, V_m, G")
     print(
         f"generated kernels, three Model calls from Python: {t_python * 1e6:.1f} us "

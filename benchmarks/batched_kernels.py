@@ -18,8 +18,8 @@ writes every per-simulation array with one more index, the simulation k:
 
 The model (joints, platform, leg moments) is shared by the batch and read once, before the
 loop.  Nothing here is generated into generated/; ``run()`` prints the table: per simulation
-and per leg, the scalar kernel (``dispatch.leg_terms`` in a compiled loop over the B states)
-against the batched kernels with fastmath off (as the product compiles) and on, for
+and per leg, the scalar kernel (its C callback ``form.leg_terms`` in a compiled loop over the B
+states) against the batched kernels with fastmath off (as the product compiles) and on, for
 B = 1, 4, 8, 16, 64, on one core, and how much of the batched kernels' arithmetic LLVM put in
 vector registers.  Run with ``python -m benchmarks.batched_kernels``.
 """
@@ -37,6 +37,7 @@ import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
 from benchmarks.timing import best  # noqa: E402
+from stewart_sim.model.kernels import KERNEL_FIELDS  # noqa: E402
 
 FORM = ("A", "exact")
 BATCHES = (1, 4, 8, 16, 64)
@@ -187,15 +188,15 @@ def batched_leg_terms(layout="inner", fastmath=False, lanes=8):
 def _loops():
     """The scalar batch and the timing loops (compiled on first use, not cached on disk)."""
     from stewart_sim.generated import legs_A  # the module of FORM's leg kernels
-    from stewart_sim.model.kernels import dispatch
+
+    direct_leg_terms = numba.njit(error_model="numpy")(legs_A.leg_terms)
 
     @numba.njit(error_model="numpy")
     def scalar_batch(form, q, xd, b, gt, platform, leg, i, lengths, J, M, c, G):
-        """The generated scalar kernel over B states in the (B, ...) layout: a batch today."""
+        """The generated scalar kernel over B states in the (B, ...) layout, called as the
+        product calls it (its C callback, ``form.leg_terms``)."""
         for k in range(q.shape[0]):
-            dispatch.leg_terms(
-                form, q[k], xd[k], b, gt, platform, leg, i, lengths[k], J[k], M[k], c[k], G[k]
-            )
+            form.leg_terms(q[k], xd[k], b, gt, platform, leg, i, lengths[k], J[k], M[k], c[k], G[k])
 
     # Each loop cycles through R batches of states (q[r]) so that nothing is hoisted out of it.
     @numba.njit(error_model="numpy")
@@ -207,11 +208,11 @@ def _loops():
 
     @numba.njit(error_model="numpy")
     def time_scalar_direct(n, form, q, xd, b, gt, platform, leg, lengths, J, M, c, G):
-        """The same with the form's module called directly (no dispatch over the forms)."""
+        """The same with the form's function compiled into the loop (no C callback)."""
         for it in range(n):
             r = it % q.shape[0]
             for k in range(q.shape[1]):
-                legs_A.leg_terms(
+                direct_leg_terms(
                     q[r, k], xd[r, k], b, gt, platform, leg, 0, lengths[k], J[k], M[k], c[k], G[k]
                 )
         return M[0, 0, 0] + c[0, 0] + G[0, 2]
@@ -290,7 +291,7 @@ def check(model, kernel, layout, W=8, B=40, rtol=1e-13):
     """Largest relative difference (per output, to its largest element) between the batched
     kernel and the scalar one: every leg, random states, random accumulators in M, c, G."""
     scalar_batch = _loops()[0]
-    form, b, gt, platform, leg = model.compiled
+    form, b, gt, platform, leg = model.compiled_with(*KERNEL_FIELDS)
     q, xd = states(model, B, seed=1)
     rng = np.random.default_rng(2)
     worst = 0.0
@@ -304,7 +305,7 @@ def check(model, kernel, layout, W=8, B=40, rtol=1e-13):
         ]
         args = pack(layout, W, q, xd, *ref)
         scalar_batch(form, q, xd, b, gt, platform, leg, i, *ref)
-        call(kernel, layout, args, model.compiled, i)
+        call(kernel, layout, args, model.compiled_with(*KERNEL_FIELDS), i)
         for r, o in zip(ref, unpack(layout, W, args), strict=True):
             assert o.shape == r.shape
             worst = max(worst, np.abs(o - r).max() / np.abs(r).max())
@@ -336,7 +337,7 @@ def vector_arithmetic(dispatcher):
 def per_simulation_ns(model, kernel, layout, B, W=None, evaluations=200_000, R=8):
     """Best time of one leg for one simulation, ns: n batches of B over R batches of states."""
     _, time_scalar, time_scalar_direct, time_inner, time_lanes = _loops()
-    form, b, gt, platform, leg = model.compiled
+    form, b, gt, platform, leg = model.compiled_with(*KERNEL_FIELDS)
     n = max(1, evaluations // B)
     batches = [states(model, B, seed=10 + r) for r in range(R)]
     zeros = (
@@ -408,9 +409,9 @@ def run(batches=BATCHES):
             line += f" {t:8.1f} ({scalar / t:4.2f}x)"
         print(line, flush=True)
     print(
-        "dispatch: generated dispatch.leg_terms over the B states (the product's call); legs_A: "
-        "legs_A.leg_terms called directly;\n(ratio) = legs_A / batched, > 1: the batched kernel "
-        "is faster; '-': B is not a multiple of the lanes W"
+        "dispatch: the C callback form.leg_terms over the B states (the product's call); "
+        "legs_A: legs_A.leg_terms compiled into the loop;\n(ratio) = legs_A / batched, > 1: the "
+        "batched kernel is faster; '-': B is not a multiple of the lanes W"
     )
 
 

@@ -12,6 +12,7 @@ a frequency response at 251 frequencies (through python-control).
 import numpy as np
 
 from benchmarks.timing import best
+from stewart_sim.model.kernels import COMPLEX_TERMS
 
 
 def run():
@@ -28,7 +29,10 @@ def run():
     A, B = np.empty((12, 12)), np.empty((12, 6))
     model.linearize(x, xd, forces)
     t_call = best(lambda: model.linearize(x, xd, forces), number=200)
-    t_kernel = best(lambda: model_linearization(model.compiled, x, xd, forces, A, B), number=200)
+    t_kernel = best(
+        lambda: model_linearization(model.compiled_with(*COMPLEX_TERMS), x, xd, forces, A, B),
+        number=200,
+    )
     print(
         f"{'Model.linearize':>34}: {t_call * 1e6:8.1f} us from Python, "
         f"{t_kernel * 1e6:8.1f} us compiled kernel"

@@ -14,7 +14,7 @@ import numpy as np
 from stewart_sim.core.compiled import njit
 from stewart_sim.machine import loop
 from stewart_sim.model import mechanics
-from stewart_sim.model.kernels import dispatch, kinematics
+from stewart_sim.model.kernels import kinematics
 
 
 @njit(cache=True, error_model="python")
@@ -33,7 +33,7 @@ def time_leg_terms(m, n, qs, xds):
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     for it in range(n):
         k = it % qs.shape[0]
-        dispatch.leg_terms(form, qs[k], xds[k], b, gt, platform, leg, 0, lengths, J, M, c, G)
+        form.leg_terms(qs[k], xds[k], b, gt, platform, leg, 0, lengths, J, M, c, G)
     return M[0, 0] + c[0] + G[2]
 
 
@@ -44,7 +44,7 @@ def time_platform_terms(m, n, qs, xds):
     s = 0.0
     for it in range(n):
         k = it % qs.shape[0]
-        dispatch.platform_terms(form, qs[k], xds[k], platform, M, c, G)
+        form.platform_terms(qs[k], xds[k], platform, M, c, G)
         s += M[3, 3] + c[3]
     return s
 
@@ -58,9 +58,7 @@ def time_leg_fused_jdot(m, n, qs, xds):
     s = 0.0
     for it in range(n):
         k = it % qs.shape[0]
-        dispatch.leg_machine_terms(
-            form, qs[k], xds[k], b, gt, platform, leg, 0, lengths, J, jd, M, c, G
-        )
+        form.leg_machine_terms(qs[k], xds[k], b, gt, platform, leg, 0, lengths, J, jd, M, c, G)
         s += jd[0]
     return s + M[0, 0]
 
@@ -74,8 +72,8 @@ def time_leg_split_jdot(m, n, qs, xds):
     s = 0.0
     for it in range(n):
         k = it % qs.shape[0]
-        dispatch.leg_terms(form, qs[k], xds[k], b, gt, platform, leg, 0, lengths, J, M, c, G)
-        dispatch.leg_jacobian_dot(form, qs[k], xds[k], b, gt, 0, Jd)
+        form.leg_terms(qs[k], xds[k], b, gt, platform, leg, 0, lengths, J, M, c, G)
+        form.leg_jacobian_dot(qs[k], xds[k], b, gt, 0, Jd)
         for m in range(6):
             s += Jd[0, m] * xds[k, m]
     return s + M[0, 0]

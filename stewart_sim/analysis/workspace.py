@@ -240,7 +240,7 @@ def reachable(model: Model, poses: ArrayLike, limits_: ReachLimits | None = None
         k = index[start : start + CHUNK]
         x = poses[k]
         lengths = np.empty((len(k), 6))
-        mechanics.leg_lengths_along(model.compiled, x, lengths)
+        mechanics.leg_lengths_along(model.compiled_with(), x, lengths)
         good = np.asarray(((lengths >= lim.leg_min) & (lengths <= lim.leg_max)).all(axis=1))
         if lim.limits_joints and good.any():
             base, platform = joint_angles(model, x[good])

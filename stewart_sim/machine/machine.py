@@ -369,25 +369,23 @@ class Machine:
 
     @property
     def compiled(self) -> loop.CompiledMachine:
-        """``compiled_with()``: the plant's constants with the plant's kernels, for the
-        open-loop and leg-loop runs and the plant's derivative."""
-        return self.compiled_with()
+        """``compiled_with`` every kernel of the form, for compiled code of your own (the first
+        use compiles them all; the machine's runs ask for theirs)."""
+        return self.compiled_with(kernels.KERNEL_FIELDS, kernels.JACOBIAN_DOT)
 
     def _compiled_for(self, control: _Control) -> loop.CompiledMachine:
         """``compiled_with`` the kernels that the run's controller calls too: a model-based law
         reads its task-space reference through Jdot, the passivity-based law V_m too, and a
         user's compiled function may call any of them."""
         if control.function is not None and not isinstance(control.function, PythonController):
-            return self.compiled_with(
-                kernels.TERMS + kernels.CORIOLIS_MATRIX + kernels.JACOBIAN_DOT, kernels.JACOBIAN_DOT
-            )
+            return self.compiled
         if control.law == ControlLaw.PASSIVITY_BASED:
             return self.compiled_with(
                 kernels.CORIOLIS_MATRIX + kernels.JACOBIAN_DOT, kernels.JACOBIAN_DOT
             )
         if control.law in (ControlLaw.COMPUTED_TORQUE, ControlLaw.FEEDFORWARD_PD):
             return self.compiled_with((), kernels.JACOBIAN_DOT)
-        return self.compiled
+        return self.compiled_with()
 
     def __repr__(self) -> str:
         return f"Machine({self.model!r}, electrical={self.electrical!r})"
@@ -466,7 +464,7 @@ class Machine:
             If the task-space mass matrix is not positive definite, or dy/dt is not finite.
         """
         y = vector("y", y, loop.STATE_SIZE)
-        dy, ok = loop.derivative_at(self.compiled, y, vector("voltage", voltage))
+        dy, ok = loop.derivative_at(self.compiled_with(), y, vector("voltage", voltage))
         if not ok:
             raise NonFiniteError(
                 "y", f"the task-space mass matrix is not positive definite at x = {y[loop.X]}"
@@ -858,7 +856,7 @@ class Machine:
         self, control: _Control, run: _RunState, inputs: Any, y: np.ndarray, options: RunOptions
     ) -> None:
         """The compiled loop between the samples of a Python controller, which Python calls."""
-        settings, compiled = run.settings, self.compiled
+        settings, compiled = run.settings, self.compiled_with()
         n_steps, dt, every = settings.n_steps, settings.dt, settings.sample_every
         cdata = laws.new_control_data()
         for step0 in range(0, n_steps + 1, every):
@@ -901,7 +899,7 @@ class Machine:
         cdata: Any,
     ) -> None:
         """Call a PythonController at a sample: its voltages into run.voltage, checked."""
-        reason = loop.user_sample(self.compiled, y, control.true_state, run.memory, cdata)
+        reason = loop.user_sample(self.compiled_with(), y, control.true_state, run.memory, cdata)
         if reason != Status.OK:
             raise _Stopped(step, Status(reason).message, Status(reason), recorded=False)
         t = step * dt
@@ -965,7 +963,7 @@ class Machine:
                     )
                 else:
                     reason = loop.user_sample(
-                        self.compiled, y, control.true_state, run.memory, cdata
+                        self.compiled_with(), y, control.true_state, run.memory, cdata
                     )
                     if reason == Status.OK:
                         control.function(

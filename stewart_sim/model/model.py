@@ -207,14 +207,15 @@ class Model:
 
     @property
     def compiled(self) -> mechanics.CompiledModel:
-        """``compiled_with()``: the kernels compiled so far (for code that calls none of them,
-        such as the leg lengths and the potential energy, or that was given them before)."""
-        return self.compiled_with()
+        """``compiled_with`` every kernel of the form (``kernels.KERNEL_FIELDS``), for compiled
+        code of your own: the first use compiles them all (the library's paths ask for theirs)."""
+        return self.compiled_with(*kernels.KERNEL_FIELDS)
 
     @property
     def kinematic(self) -> mechanics.CompiledModel:
-        """``kinematic_with()``: the exact Jacobian's constants, for forward kinematics."""
-        return self.kinematic_with()
+        """``kinematic_with`` J and Jdot: the exact Jacobian's constants, for forward
+        kinematics and leg-space references in compiled code of your own."""
+        return self.kinematic_with(*kernels.JACOBIAN_DOT)
 
     # -- checks -----------------------------------------------------------------------
     def check_pose(self, x: ArrayLike, rows: bool = False, name: str = "x") -> np.ndarray:
@@ -365,7 +366,7 @@ class Model:
         rows = np.ndim(x) == 2
         xs = self.check_pose(x, rows=rows).reshape(-1, 6)
         out = np.empty((len(xs), 6))
-        mechanics.leg_lengths_along(self.compiled, xs, out)
+        mechanics.leg_lengths_along(self.compiled_with(), xs, out)
         for k in np.flatnonzero(~(np.isfinite(out).all(axis=1) & (out.min(axis=1) > 0)))[:1]:
             self._check_legs(xs[k], out[k])
         return out if rows else out[0]
@@ -534,7 +535,7 @@ class Model:
         """
         flat = np.empty((len(xs) * 13, 6))
         probes = (xs[:, None, :] + self._probes).reshape(-1, 6)
-        mechanics.leg_lengths_along(self.kinematic, probes, flat)
+        mechanics.leg_lengths_along(self.kinematic_with(), probes, flat)
         ls = flat.reshape(len(xs), 13, 6)
         J = (ls[:, 1::2, :] - ls[:, 2::2, :]).transpose(0, 2, 1) / self._probe_span
         return ls[:, 0, :], J
@@ -655,7 +656,7 @@ class Model:
             part = out[pos:stop]
             status = np.empty(stop - pos, dtype=np.int64)
             failed = mechanics.forward_kinematics_along(
-                self.kinematic, lengths[pos:stop], x, part, status
+                self.kinematic_with(), lengths[pos:stop], x, part, status
             )
             solved = stop - pos if failed < 0 else failed
             starts = np.vstack([x[None], part[:solved]])
@@ -707,7 +708,7 @@ class Model:
         ``SINGULARITY_LIMIT``, or after ``FK_PATH_MAX_STEPS`` steps.
         """
         scale = self._pose_scale
-        l, J = mechanics.jacobian_at(self.kinematic, start)
+        l, J = mechanics.jacobian_at(self.kinematic_with(), start)
         l0 = l.copy()
         way = target - l0
         tolerance = max(
@@ -744,13 +745,13 @@ class Model:
             ds = min(1.0 - s, room / per_unit) if per_unit > 0 else 1.0 - s
             s = 1.0 if ds >= 1.0 - s else s + ds
             x = x + (back + ds * along) * scale  # one Newton step to the lengths at s
-            l, J = mechanics.jacobian_at(self.kinematic, x)
+            l, J = mechanics.jacobian_at(self.kinematic_with(), x)
         for _ in range(mechanics.FK_MAX_ITERATIONS):
             residual = target - l
             if np.abs(residual).max() <= tolerance:
                 break
             x = x + np.linalg.solve(J * scale, residual) * scale
-            l, J = mechanics.jacobian_at(self.kinematic, x)
+            l, J = mechanics.jacobian_at(self.kinematic_with(), x)
         else:
             raise refuse("Newton's method stops converging")
         condition = self._scaled_condition(J)
@@ -1041,7 +1042,7 @@ class Model:
         M = self.terms(x, xd)[1]
         xd = np.asarray(xd, dtype=float)
         return finite_result(
-            "energy", x, 0.5 * xd @ M @ xd, mechanics.potential_energy_at(self.compiled, x)
+            "energy", x, 0.5 * xd @ M @ xd, mechanics.potential_energy_at(self.compiled_with(), x)
         )
 
     def rk4(
