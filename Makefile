@@ -2,8 +2,8 @@ PYTHON ?= python
 
 .PHONY: derive check-generated check lint docs test bench experiments clean-cache
 
-# numba caches into a folder keyed by the generated code and the compiled runtime modules
-# (stewart_sim/core/compiled.py), so re-deriving needs no cache clean-up.
+# numba caches each module's compiled code into a folder keyed by that module and the modules it
+# imports (stewart_sim/core/compiled.py), so re-deriving or an edit needs no cache clean-up.
 derive:
 	$(PYTHON) -m stewart_sim.derive
 

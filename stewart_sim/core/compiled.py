@@ -1,19 +1,22 @@
-"""Where numba caches the compiled kernels: a folder keyed by the code it was compiled from.
+"""Where numba caches the compiled kernels: a folder per module, keyed by the code it depends on.
 
 numba's own cache notices when a function's file changes, not when a function it calls in
-another file does.  So every compiled function of this package (and of generated/) caches into
-``cache_folder()``, a folder named after the hash of the generated manifest and of the
-runtime's compiled modules: new generated code or an edited compiled module means a new folder,
-and stale machine code is never loaded.  The folder is under ``$STEWART_SIM_CACHE_DIR``, else
-``$NUMBA_CACHE_DIR``, else the user's cache folder (``$XDG_CACHE_HOME`` or ``~/.cache``); when
-none is writable (a read-only install and home) it falls back to a private temporary folder,
-with a warning.  ``make clean-cache`` removes it.  Whenever numba compiles a function of this
-package (one not found in the cache: new code, an emptied cache, or a path not run before), one
-line on stderr says so, once per process.
+another file does.  So the compiled functions of each module of this package (and of
+generated/) cache into ``cache_folder(module)``, a folder named after the hash of that module
+and of every module of the package it imports, directly or not (``module_key``): an edited
+module means new folders for it and for what imports it, and stale machine code is never
+loaded, while the rest of the cache stays valid.  The folders are under
+``$STEWART_SIM_CACHE_DIR``, else ``$NUMBA_CACHE_DIR``, else the user's cache folder
+(``$XDG_CACHE_HOME`` or ``~/.cache``); when none is writable (a read-only install and home)
+they fall back to a private temporary folder, with a warning.  ``make clean-cache`` removes
+them.  Whenever numba compiles a function of this package (one not found in the cache: new
+code, an emptied cache, or a path not run before), one line on stderr says so, once per
+process.
 """
 
 from __future__ import annotations
 
+import ast
 import contextlib
 import hashlib
 import os
@@ -31,9 +34,19 @@ from numba.core import event
 
 from .. import generated
 
-__all__ = ["cache_root", "code_key", "cache_folder", "caching_here", "njit", "COMPILE_NOTICE"]
+__all__ = [
+    "cache_root",
+    "module_key",
+    "module_dependencies",
+    "cache_folder",
+    "caching_here",
+    "njit",
+    "COMPILE_NOTICE",
+]
 
 _PACKAGE = Path(__file__).resolve().parent.parent
+_NAME = __name__.split(".")[0]
+_GENERATED = Path(generated.__file__).resolve().parent
 
 
 def cache_root() -> Path:
@@ -52,30 +65,84 @@ def cache_root() -> Path:
     return Path(base) / "stewart-sim"
 
 
-def compiled_sources() -> list[Path]:
-    """The runtime's modules that hold compiled code (``@njit(``), and this one, sorted."""
-    found = []
-    for path in sorted(_PACKAGE.rglob("*.py")):
-        if path.parts[-2] in ("derive", "generated") and path.parent.parent == _PACKAGE:
+def _module_file(name: str) -> Path | None:
+    """The file of a module of this package (or of its generated/), None if there is none."""
+    parts = name.split(".")
+    if parts[0] != _NAME:
+        return None
+    root, rest = (_GENERATED, parts[2:]) if parts[1:2] == ["generated"] else (_PACKAGE, parts[1:])
+    base = root.joinpath(*rest)
+    for path in (base.with_suffix(".py"), base / "__init__.py"):
+        if path.is_file():
+            return path
+    return None
+
+
+def _imported(name: str, path: Path) -> set[str]:
+    """The modules of this package that module ``name`` (at ``path``) imports, anywhere in it."""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_bytes())):
+        if isinstance(node, ast.Import):
+            found.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:  # relative: level 1 is this package, 2 its parent, ...
+                parts = package.split(".")[: len(package.split(".")) - node.level + 1]
+                origin = ".".join(parts + ([node.module] if node.module else []))
+            else:
+                origin = node.module or ""
+            submodules = {f"{origin}.{a.name}" for a in node.names}
+            submodules = {n for n in submodules if _module_file(n) is not None}
+            found.update(submodules)
+            if len(submodules) < len(node.names):  # a name of the package (its __init__)
+                found.add(origin)
+    return {n for n in found if _module_file(n) is not None}
+
+
+@cache
+def module_dependencies(name: str) -> tuple[str, ...]:
+    """Module ``name`` and every module of this package it imports, directly or not, sorted.
+
+    Parameters
+    ----------
+    name : str
+        A module of this package (``stewart_sim.model.mechanics``).
+
+    Returns
+    -------
+    tuple of str
+    """
+    seen, todo = set(), [name]
+    while todo:
+        current = todo.pop()
+        path = _module_file(current)
+        if current in seen or path is None:
             continue
-        text = path.read_bytes()
-        if b"@njit(" in text or path == Path(__file__).resolve():
-            found.append(path)
-    return found
+        seen.add(current)
+        todo.extend(_imported(current, path) - seen)
+    return tuple(sorted(seen))
 
 
-def code_key() -> str:
-    """Hash of the generated manifest and of every runtime module that holds compiled code.
+@cache
+def module_key(name: str) -> str:
+    """Hash of a module and of every module of this package it depends on.
+
+    Parameters
+    ----------
+    name : str
+        A module of this package.
 
     Returns
     -------
     str
-        The first 16 hexadecimal digits of the SHA-256 of generated/manifest.py and of each
-        module of ``compiled_sources()`` (its path in the package and its bytes).
+        The first 16 hexadecimal digits of the SHA-256 of the name and bytes of each module of
+        ``module_dependencies(name)``.
     """
-    digest = hashlib.sha256((Path(generated.__file__).parent / "manifest.py").read_bytes())
-    for path in compiled_sources():
-        digest.update(path.relative_to(_PACKAGE).as_posix().encode() + path.read_bytes())
+    digest = hashlib.sha256()
+    for dependency in module_dependencies(name):
+        path = _module_file(dependency)
+        assert path is not None
+        digest.update(dependency.encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()[:16]
 
 
@@ -92,7 +159,7 @@ def _writable(folder: Path) -> bool:
 
 COMPILE_NOTICE = (
     "stewart-sim: compiling the kernels of {function} and what it calls into {folder} (up to "
-    "about a minute on 2 cores for a path run for the first time; later runs load them)"
+    "about half a minute on 2 cores for a path run for the first time; later runs load them)"
 )
 """What a process prints on stderr when numba first compiles one of this package's functions
 (once per process)."""
@@ -116,7 +183,7 @@ class _CompileNotice(event.Listener):
             self.noticed = True
             name = f"{module}.{getattr(function, '__qualname__', '?')}"
             print(
-                COMPILE_NOTICE.format(function=name, folder=cache_folder()),
+                COMPILE_NOTICE.format(function=name, folder=cache_root()),
                 file=sys.stderr,
                 flush=True,
             )
@@ -150,48 +217,63 @@ def _private_temporary_folder() -> Path:
 
 
 @cache
-def cache_folder() -> Path:
-    """The cache folder of this code; a private temporary one (with a warning) if none is writable.
+def cache_folder(module: str) -> Path:
+    """The cache folder of a module's compiled code; a private temporary one (with a warning)
+    if none is writable.
 
-    Computed once per process.
+    Parameters
+    ----------
+    module : str
+        A module of this package (its compiled functions' ``__module__``).
 
     Returns
     -------
     pathlib.Path
-        ``cache_root() / code_key()``, created; else this key's folder in the user's private
-        temporary cache folder; else a new folder made by ``tempfile.mkdtemp``.
+        ``cache_root() / module_key(module)``, created; else that key's folder in the user's
+        private temporary cache folder; else a new folder made by ``tempfile.mkdtemp``.
 
     Warns
     -----
     UserWarning
-        When ``cache_root() / code_key()`` is not writable and a temporary folder is used.
+        When ``cache_root()`` is not writable and a temporary folder is used (once).
     """
-    folder = cache_root() / code_key()
+    key = module_key(module)
+    folder = cache_root() / key
     if _writable(folder):
         return folder
-    fallback = _private_temporary_folder() / code_key()
+    fallback = _private_temporary_folder() / key
     if not _writable(fallback):
         fallback = Path(tempfile.mkdtemp(prefix="stewart-sim-cache-"))
-    warnings.warn(
-        f"numba cache: {folder} is not writable; compiling into {fallback} "
-        "(set STEWART_SIM_CACHE_DIR to a writable folder to keep the cache)",
-        stacklevel=2,
-    )
+    _warn_not_writable(folder.parent, fallback.parent)
     return fallback
 
 
+@cache
+def _warn_not_writable(folder: Path, fallback: Path) -> None:
+    warnings.warn(
+        f"numba cache: {folder} is not writable; compiling into {fallback} "
+        "(set STEWART_SIM_CACHE_DIR to a writable folder to keep the cache)",
+        stacklevel=4,
+    )
+
+
 @contextlib.contextmanager
-def caching_here() -> Iterator[None]:
-    """A context in which numba functions decorated cache into ``cache_folder()``.
+def caching_here(module: str) -> Iterator[None]:
+    """A context in which numba functions decorated cache into ``cache_folder(module)``.
 
     Sets ``numba.config.CACHE_DIR`` for the block and restores it after.
+
+    Parameters
+    ----------
+    module : str
+        The module whose compiled functions are decorated (or compiled) in the block.
 
     Yields
     ------
     None
     """
     previous = numba.config.CACHE_DIR
-    numba.config.CACHE_DIR = str(cache_folder())
+    numba.config.CACHE_DIR = str(cache_folder(module))
     try:
         yield
     finally:
@@ -199,7 +281,7 @@ def caching_here() -> Iterator[None]:
 
 
 def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
-    """``numba.njit(cache=True, error_model="numpy", **options)``, caching into ``cache_folder()``.
+    """``numba.njit(cache=True, error_model="numpy", **options)``, caching into ``cache_folder``.
 
     Parameters
     ----------
@@ -210,13 +292,13 @@ def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
     Returns
     -------
     Callable
-        The decorator: it compiles its function inside ``caching_here()`` and returns numba's
-        dispatcher.
+        The decorator: it decorates its function inside ``caching_here(its module)`` and
+        returns numba's dispatcher.
     """
     options = {"cache": True, "error_model": "numpy", **options}
 
     def decorate(function: Callable[..., Any]) -> Any:
-        with caching_here():
+        with caching_here(function.__module__):
             return numba.njit(**options)(function)
 
     return decorate

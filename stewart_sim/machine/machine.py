@@ -343,7 +343,10 @@ class Machine:
             self.model.characteristic_length,
             SINGULARITY_LIMIT,
         )
-        self._constants = loop.CompiledMachine(None, int(code), self.actuator, limits, None)
+        constants = self.model.compiled_with()  # the kernels: compiled_with
+        self._constants = loop.CompiledMachine(
+            constants, int(code), self.actuator, limits, constants
+        )
 
     def compiled_with(
         self, needs: tuple[str, ...] = (), kinematic_needs: tuple[str, ...] = ()

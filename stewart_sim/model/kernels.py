@@ -4,7 +4,7 @@ Importing this module verifies generated/ against its manifest (the SHA-256 of e
 and the manifest against the derive/ sources (their derivation hash): a hand-edited number, a
 missing or extra file, or generated code older than derive/ raises ``StaleGeneratedCode``,
 which says to run ``make derive``.  Only then are the kernel modules imported, inside
-``core.compiled.caching_here()`` so that numba never loads machine code of other sources.
+``core.compiled.caching_here`` so that numba never loads machine code of other sources.
 A comment-only edit of derive/ does not block (see derive/fingerprint.py).  No sympy here.
 
 A form's kernels are compiled on demand: ``form_kernels(index, needs)`` compiles each kernel
@@ -108,7 +108,7 @@ def verify(
 
 verify(Path(generated.__file__).parent, manifest.FILES, manifest.DERIVATION_HASH, derivation_hash())
 
-with caching_here():
+with caching_here(f"{generated.__name__}.kinematics"):
     from ..generated import dispatch, kinematics  # noqa: E402  (only after the check)
 
 FORMS: tuple[tuple[str, str], ...] = dispatch.FORMS
@@ -185,7 +185,7 @@ def _callback(module: str | None, field: str) -> Any:
             else getattr(getattr(dispatch, module), name)
         )
         signature = f"void({', '.join(dispatch.SIGNATURES[field])})"
-        with caching_here():
+        with caching_here(f"{generated.__name__}.{module or 'dispatch'}"):
             _CALLBACKS[key] = numba.cfunc(signature, cache=True, error_model="numpy")(function)
     return _CALLBACKS[key]
 
