@@ -2,7 +2,6 @@
 one-minute re-derivation of test_generated."""
 
 import math
-import types
 
 import numba
 import numpy as np

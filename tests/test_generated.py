@@ -249,7 +249,7 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
     kinematics.pose_coordinates(x, q)
     l, J, jd = np.empty(6), np.zeros((6, 6)), np.empty(6)
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
-    b, gt = np.array(params.base_joints), np.array(params.platform_joints)  # writable, as the kernels take
+    b, gt = np.array(params.base_joints), np.array(params.platform_joints)  # writable copies
     form = model.compiled_with(*KERNEL_FIELDS).form
     call_compiled(
         form.leg_machine_terms,

@@ -1,0 +1,117 @@
+"""A run compiles only the kernels it calls, and each module's compiled code is cached under a
+key of that module and of what it imports (core.compiled)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from stewart_sim.core import compiled
+from stewart_sim.model import kernels, mechanics
+from stewart_sim.presets import paper
+
+FORWARD_DYNAMICS = """
+import json
+import numpy as np
+from stewart_sim import Model
+from stewart_sim.model import kernels
+from stewart_sim.presets import paper
+model = Model("B", "paper", params=paper.params())
+model.forward_dynamics(np.array(paper.HOME_POSE), np.zeros(6), np.zeros(6))
+print(json.dumps(sorted(f"{m}.{f}" for m, f in kernels._CALLBACKS if m is not None)))
+"""
+
+
+def test_forward_dynamics_compiles_its_forms_two_kernels_only():
+    """A fresh process that runs one forward dynamics has compiled (or loaded) the platform's
+    and the legs' terms of its own form, nothing of the other forms and no other kernel."""
+    out = subprocess.run(
+        [sys.executable, "-c", FORWARD_DYNAMICS], capture_output=True, text=True, check=True
+    ).stdout
+    assert json.loads(out) == ["legs_B_paper.leg_terms", "platform_paper.platform_terms"]
+
+
+def test_a_kernel_not_compiled_gives_nan_never_numbers():
+    """A path that did not ask for a kernel gets the generated stand-in, which writes NaN: the
+    forward dynamics through it is refused (M not finite), not a stale answer."""
+    model_constants = mechanics.CompiledModel(
+        kernels.form_kernels(kernels.form_index("A", "exact"), ()),
+        *(np.array(a, dtype=float) for a in _arrays()),
+    )
+    xdd, ok = mechanics.forward_dynamics_at(
+        model_constants, np.array(paper.HOME_POSE), np.zeros(6), np.zeros(6)
+    )
+    assert not ok or not np.isfinite(xdd).all()
+
+
+def _arrays():
+    p = paper.params()
+    return p.base_joints, p.platform_joints, p.platform_vector(), p.leg_vector("lumped")
+
+
+def test_every_form_has_one_kernels_type():
+    """Every form's Kernels record has one numba type, so what calls the kernels compiles once
+    for all forms."""
+    import numba
+
+    types = {numba.typeof(kernels.form_kernels(k, ())) for k in range(len(kernels.FORMS))}
+    assert len(types) == 1
+
+
+def test_unknown_kernel_is_named():
+    import pytest
+
+    from stewart_sim.core.errors import ArgumentError
+
+    with pytest.raises(ArgumentError, match="needs"):
+        kernels.form_kernels(0, ("leg_terms_of_nothing",))
+
+
+def test_dependencies_follow_imports_only():
+    """The model's mechanics depends on the kernels and the generated code, not on the machine;
+    the machine's loop depends on the mechanics; the generated leg module on nothing."""
+    mech = compiled.module_dependencies("stewart_sim.model.mechanics")
+    assert {"stewart_sim.model.kernels", "stewart_sim.generated.kinematics"} <= set(mech)
+    assert not any(m.startswith("stewart_sim.machine") for m in mech)
+    assert "stewart_sim" not in mech  # the package's __init__ (the public API) is not imported
+    assert "stewart_sim.model.mechanics" in compiled.module_dependencies("stewart_sim.machine.loop")
+    assert compiled.module_dependencies("stewart_sim.generated.legs_A") == (
+        "stewart_sim.generated.legs_A",
+    )
+
+
+def test_an_edit_changes_the_keys_of_what_depends_on_it_only(tmp_path, monkeypatch):
+    """Three modules, a importing b: editing b changes a's and b's keys, not c's."""
+    files = {
+        "stewart_sim.a": "from . import b\n",
+        "stewart_sim.b": "X = 1\n",
+        "stewart_sim.c": "Y = 2\n",
+    }
+    for name, text in files.items():
+        (tmp_path / f"{name}.py").write_text(text)
+
+    def module_file(name: str) -> Path | None:
+        path = tmp_path / f"{name}.py"
+        return path if path.is_file() else None
+
+    monkeypatch.setattr(compiled, "_module_file", module_file)
+
+    def keys():
+        compiled.module_dependencies.cache_clear()
+        compiled.module_key.cache_clear()
+        return {name: compiled.module_key(name) for name in files}
+
+    try:
+        before = keys()
+        assert compiled.module_dependencies("stewart_sim.a") == ("stewart_sim.a", "stewart_sim.b")
+        (tmp_path / "stewart_sim.b.py").write_text("X = 3\n")
+        after = keys()
+    finally:
+        monkeypatch.undo()
+        compiled.module_dependencies.cache_clear()
+        compiled.module_key.cache_clear()
+    assert after["stewart_sim.a"] != before["stewart_sim.a"]
+    assert after["stewart_sim.b"] != before["stewart_sim.b"]
+    assert after["stewart_sim.c"] == before["stewart_sim.c"]
