@@ -293,12 +293,14 @@ def main(argv=None):
         linearization,
         paths,
         sizing,
+        step,
         sweep,
         toolkit,
         workspace,
     )
 
     paths.run()
+    step.run()
 
     batch.run()
     sweep.run()

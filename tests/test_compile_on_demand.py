@@ -2,6 +2,7 @@
 key of that module and of what it imports (core.compiled)."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -14,6 +15,7 @@ from stewart_sim.presets import paper
 
 FORWARD_DYNAMICS = """
 import json
+import os
 import numpy as np
 from stewart_sim import Model
 from stewart_sim.model import kernels
@@ -36,9 +38,11 @@ def test_forward_dynamics_compiles_its_forms_two_kernels_only():
 def test_a_kernel_not_compiled_gives_nan_never_numbers():
     """A path that did not ask for a kernel gets the generated stand-in, which writes NaN: the
     forward dynamics through it is refused (M not finite), not a stale answer."""
+    stand_ins = kernels.dispatch.Kernels(
+        *(kernels._callback(None, field) for field in kernels.KERNEL_FIELDS)
+    )  # what form_kernels puts where a kernel was not compiled
     model_constants = mechanics.CompiledModel(
-        kernels.form_kernels(kernels.form_index("A", "exact"), ()),
-        *(np.array(a, dtype=float) for a in _arrays()),
+        stand_ins, *(np.array(a, dtype=float) for a in _arrays())
     )
     xdd, ok = mechanics.forward_dynamics_at(
         model_constants, np.array(paper.HOME_POSE), np.zeros(6), np.zeros(6)
@@ -115,3 +119,40 @@ def test_an_edit_changes_the_keys_of_what_depends_on_it_only(tmp_path, monkeypat
     assert after["stewart_sim.a"] != before["stewart_sim.a"]
     assert after["stewart_sim.b"] != before["stewart_sim.b"]
     assert after["stewart_sim.c"] == before["stewart_sim.c"]
+
+
+HELPER_RUN = """
+import json
+import os
+from stewart_sim.model import kernels
+seen = []
+kernels.compile_while([(0, ("leg_jacobian",))], lambda stand_ins: seen.append(len(stand_ins)))
+compiled_here = ("legs_A", "leg_jacobian") in kernels._CALLBACKS
+kernels.form_kernels(0, ("leg_jacobian",))
+print(json.dumps({
+    "seen": seen,
+    "compiled_here": compiled_here,
+    "loaded": kernels._CALLBACKS[("legs_A", "leg_jacobian")]._cache_hits,
+}))
+"""
+
+
+def test_a_first_run_compiles_the_kernels_in_a_helper_process(tmp_path):
+    """With an empty cache, compile_while runs the work here with the stand-ins while a helper
+    process compiles the kernel into the cache, which this process then loads (a cache hit)."""
+    env = {**os.environ, "STEWART_SIM_CACHE_DIR": str(tmp_path)}
+    out = subprocess.run(
+        [sys.executable, "-c", HELPER_RUN], capture_output=True, text=True, check=True, env=env
+    ).stdout
+    assert json.loads(out) == {"seen": [1], "compiled_here": False, "loaded": 1}
+
+
+def test_work_that_fails_stops_the_helper_and_raises():
+    import pytest
+
+    def fail(stand_ins):
+        raise RuntimeError("the caller's compile failed")
+
+    with pytest.raises(RuntimeError, match="caller's compile failed"):
+        kernels.compile_while([(3, kernels.TERMS)], fail)
+    assert not kernels._IN_FLIGHT

@@ -311,7 +311,7 @@ def test_gif_memory_does_not_grow_with_the_frames(model, arrays, tmp_path, monke
 
     def counting(k):
         gc.collect()
-        alive.append(sum(isinstance(o, Image.Image) for o in gc.get_objects()))
+        alive.append(sum(issubclass(type(o), Image.Image) for o in gc.get_objects()))
         return draw(k)
 
     monkeypatch.setattr(many.parts, "draw", counting)

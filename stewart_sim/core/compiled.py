@@ -16,10 +16,10 @@ process.
 
 from __future__ import annotations
 
-import ast
 import contextlib
 import hashlib
 import os
+import re
 import stat
 import sys
 import tempfile
@@ -78,25 +78,41 @@ def _module_file(name: str) -> Path | None:
     return None
 
 
-def _imported(name: str, path: Path) -> set[str]:
-    """The modules of this package that module ``name`` (at ``path``) imports, anywhere in it."""
+_FROM_IMPORT = re.compile(
+    r"^[ \t]*from[ \t]+(\.*)([\w.]*)[ \t]+import[ \t]+(\([^)]*\)|[^\n]*)", re.M
+)
+_IMPORT = re.compile(r"^[ \t]*import[ \t]+([\w., \t]+)", re.M)
+
+
+@cache
+def _imported(name: str) -> frozenset[str]:
+    """The modules of this package that module ``name`` imports, anywhere in it (its import
+    statements, read from the source: a line in a docstring that reads as one counts too,
+    which can only add a dependency)."""
+    path = _module_file(name)
+    if path is None:
+        return frozenset()
+    text = path.read_text(encoding="utf-8")
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
     found: set[str] = set()
-    for node in ast.walk(ast.parse(path.read_bytes())):
-        if isinstance(node, ast.Import):
-            found.update(a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:  # relative: level 1 is this package, 2 its parent, ...
-                parts = package.split(".")[: len(package.split(".")) - node.level + 1]
-                origin = ".".join(parts + ([node.module] if node.module else []))
-            else:
-                origin = node.module or ""
-            submodules = {f"{origin}.{a.name}" for a in node.names}
-            submodules = {n for n in submodules if _module_file(n) is not None}
-            found.update(submodules)
-            if len(submodules) < len(node.names):  # a name of the package (its __init__)
-                found.add(origin)
-    return {n for n in found if _module_file(n) is not None}
+    for line in _IMPORT.findall(text):
+        found.update(part.split()[0] for part in line.split(",") if part.strip())
+    for dots, module, names in _FROM_IMPORT.findall(text):
+        if dots:  # relative: one dot is this package, two its parent, ...
+            parts = package.split(".")[: len(package.split(".")) - len(dots) + 1]
+            origin = ".".join(parts + ([module] if module else []))
+        else:
+            origin = module
+        imported = [
+            part.split("#")[0].split()[0]
+            for part in names.strip("()").replace("\n", ",").split(",")
+            if part.split("#")[0].strip()
+        ]
+        submodules = {f"{origin}.{n}" for n in imported if _module_file(f"{origin}.{n}")}
+        found.update(submodules)
+        if len(submodules) < len(imported):  # a name of the package (its __init__)
+            found.add(origin)
+    return frozenset(n for n in found if _module_file(n) is not None)
 
 
 @cache
@@ -115,11 +131,10 @@ def module_dependencies(name: str) -> tuple[str, ...]:
     seen, todo = set(), [name]
     while todo:
         current = todo.pop()
-        path = _module_file(current)
-        if current in seen or path is None:
+        if current in seen or _module_file(current) is None:
             continue
         seen.add(current)
-        todo.extend(_imported(current, path) - seen)
+        todo.extend(_imported(current) - seen)
     return tuple(sorted(seen))
 
 

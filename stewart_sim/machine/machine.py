@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
@@ -347,6 +348,12 @@ class Machine:
         self._constants = loop.CompiledMachine(
             constants, int(code), self.actuator, limits, constants
         )
+        kernels.prefetch(  # the plant's kernels compile on the other core meanwhile, if new
+            (
+                (self.model.form_index, kernels.MACHINE_TERMS),
+                (self.model.kinematic_form_index, kernels.JACOBIAN),
+            )
+        )
 
     def compiled_with(
         self, needs: tuple[str, ...] = (), kinematic_needs: tuple[str, ...] = ()
@@ -376,19 +383,47 @@ class Machine:
         use compiles them all; the machine's runs ask for theirs)."""
         return self.compiled_with(kernels.KERNEL_FIELDS, kernels.JACOBIAN_DOT)
 
-    def _compiled_for(self, control: _Control) -> loop.CompiledMachine:
-        """``compiled_with`` the kernels that the run's controller calls too: a model-based law
-        reads its task-space reference through Jdot, the passivity-based law V_m too, and a
-        user's compiled function may call any of them."""
+    def _needs_of(self, control: _Control) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        """The kernels (of the model's form, of the exact Jacobian) that the run's controller
+        calls beyond the plant's: a model-based law reads its task-space reference through Jdot,
+        the passivity-based law V_m too, and a user's compiled function may call any of them."""
         if control.function is not None and not isinstance(control.function, PythonController):
-            return self.compiled
+            return kernels.KERNEL_FIELDS, kernels.JACOBIAN_DOT
         if control.law == ControlLaw.PASSIVITY_BASED:
-            return self.compiled_with(
-                kernels.CORIOLIS_MATRIX + kernels.JACOBIAN_DOT, kernels.JACOBIAN_DOT
-            )
+            return kernels.CORIOLIS_MATRIX + kernels.JACOBIAN_DOT, kernels.JACOBIAN_DOT
         if control.law in (ControlLaw.COMPUTED_TORQUE, ControlLaw.FEEDFORWARD_PD):
-            return self.compiled_with((), kernels.JACOBIAN_DOT)
-        return self.compiled_with()
+            return (), kernels.JACOBIAN_DOT
+        return (), ()
+
+    def _compiled_for(self, control: _Control) -> loop.CompiledMachine:
+        """``compiled_with`` the kernels of the plant and of the run's controller."""
+        return self.compiled_with(*self._needs_of(control))
+
+    def _compiled_while(
+        self, control: _Control, loop_arguments: Callable[[loop.CompiledMachine], tuple]
+    ) -> loop.CompiledMachine:
+        """``_compiled_for(control)``; on a first run, the kernels are compiled in a helper
+        process while this one compiles the run's loop for the arguments
+        ``loop_arguments(compiled machine)`` (``kernels.compile_while``)."""
+        needs, kinematic_needs = self._needs_of(control)
+        model = self.model
+
+        def compile_loop(stand_ins: list[Any]) -> None:
+            constants = model.compiled_with()
+            stand_in = self._constants._replace(
+                model=constants._replace(form=stand_ins[0]),
+                kinematic=constants._replace(form=stand_ins[1]),
+            )
+            control.loop.compile(tuple(numba.typeof(a) for a in loop_arguments(stand_in)))
+
+        kernels.compile_while(
+            (
+                (model.form_index, kernels.MACHINE_TERMS + needs),
+                (model.kinematic_form_index, kernels.JACOBIAN + kinematic_needs),
+            ),
+            compile_loop,
+        )
+        return self.compiled_with(needs, kinematic_needs)
 
     def __repr__(self) -> str:
         return f"Machine({self.model!r}, electrical={self.electrical!r})"
@@ -801,8 +836,33 @@ class Machine:
         self, control: _Control, run: _RunState, inputs: Any, y: np.ndarray, options: RunOptions
     ) -> None:
         """The compiled loop, chunk by chunk: input rows evaluated per chunk."""
-        settings, compiled = run.settings, self._compiled_for(control)
+        settings = run.settings
         n_steps, dt = settings.n_steps, settings.dt
+
+        def loop_arguments(compiled: loop.CompiledMachine) -> tuple:
+            """Arguments of the types that each chunk passes ``control.loop`` (its input rows
+            are a C-contiguous float64 array, ``_rows_at``): what it is compiled for."""
+            rows_ = np.zeros((1, laws.REFERENCE_WIDTH))
+            return (
+                compiled,
+                control.law,
+                settings,
+                y,
+                rows_,
+                control.gains,
+                0,
+                run.memory,
+                run.voltage,
+                run.record,
+                run.volt_record,
+                run.events,
+            )
+
+        compiled = (
+            self._compiled_while(control, loop_arguments)
+            if control.function is None
+            else self._compiled_for(control)
+        )
         bar = progress_bar(
             n_steps,
             options.progress,

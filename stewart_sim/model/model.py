@@ -159,7 +159,8 @@ class Model:
                 )
             ),
         )
-        self._kinematic_index = form_index("A", "exact")
+        self.kinematic_form_index = form_index("A", "exact")
+        """The form of ``kinematic`` (variant A, exact map) in ``kernels.FORMS``."""
         self._base_top = float(np.max(params.base_joints[:, 2]))
         self.characteristic_length = float(np.mean(np.linalg.norm(params.platform_joints, axis=1)))
         """L, m, the mean distance of the platform joints from the platform's centre."""
@@ -202,7 +203,7 @@ class Model:
         """``compiled_with`` for the exact Jacobian dl/dX (variant A, exact map), what forward
         kinematics and the controllers' leg-space maps take; ``kernels.JACOBIAN`` always."""
         return self._constants._replace(
-            form=kernels.form_kernels(self._kinematic_index, kernels.JACOBIAN + needs)
+            form=kernels.form_kernels(self.kinematic_form_index, kernels.JACOBIAN + needs)
         )
 
     @property
