@@ -2,10 +2,13 @@
 
 Each path runs in a fresh process, first with an empty cache folder of its own, then again with
 the folder it filled; the times are wall seconds of the whole process (import included), as a
-user waits for them.  ``python -m benchmarks.paths [NAME ...]`` runs some of them.
+user waits for them.  Then the further paths (``FURTHER``) run once each with a copy of the
+cache that the first experiment filled: what a user waits for a path taken after the first.
+``python -m benchmarks.paths [NAME ...]`` runs some of them.
 """
 
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -97,6 +100,11 @@ def _timed(command, cache, out):
     return elapsed
 
 
+FURTHER = ("linearize", "sizing", "computed-torque")
+"""The paths timed after the first experiment (its cache copied)."""
+BASE = "experiment-1"
+
+
 def run(names=None):
     print("\n== first run of each path: cold (empty numba cache) and warm, whole process, s")
     for name in names or PATHS:
@@ -105,6 +113,17 @@ def run(names=None):
             cold = _timed(command, cache, out)
             warm = _timed(command, cache, out)
         print(f"{name:>16}: cold {cold:7.1f}  warm {warm:6.1f}   ({what})", flush=True)
+    if names:
+        return
+    print(f"== further paths, each with a copy of the cache that {BASE} filled, s")
+    with tempfile.TemporaryDirectory() as base, tempfile.TemporaryDirectory() as out:
+        _timed(PATHS[BASE][1], base, out)
+        for name in FURTHER:
+            with tempfile.TemporaryDirectory() as folder:
+                cache = os.path.join(folder, "cache")
+                shutil.copytree(base, cache)
+                first = _timed(PATHS[name][1], cache, out)
+            print(f"{name:>16}: first {first:6.1f}   ({PATHS[name][0]})", flush=True)
 
 
 if __name__ == "__main__":
