@@ -50,6 +50,7 @@ __all__ = [
     "form_kernels",
     "compile_while",
     "prefetch",
+    "loaded",
     "compile_into_cache",
     "KERNEL_FIELDS",
     "TERMS",
@@ -323,6 +324,11 @@ _HELPER = (
     "import sys; from stewart_sim.model import kernels; kernels.compile_into_cache(sys.argv[1:])"
 )
 """The helper process of ``compile_while``."""
+
+
+def loaded(index: int, needs: Iterable[str]) -> bool:
+    """Whether this process has compiled or loaded every kernel of ``needs`` of a form."""
+    return all(key in _CALLBACKS for key in _wanted([(index, needs)]))
 
 
 def form_kernels(index: int, needs: Iterable[str] = ()) -> Any:

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -206,6 +208,19 @@ class Model:
             form=kernels.form_kernels(self.kinematic_form_index, kernels.JACOBIAN + needs)
         )
 
+    def _call(self, function: Any, needs: tuple[str, ...], *args: Any) -> Any:
+        """``function(self.compiled_with(*needs), *args)``.  On the first call with kernels
+        not loaded yet, the kernels compile in a helper process while ``function`` compiles
+        here for the arguments' types (``kernels.compile_while``)."""
+        if not kernels.loaded(self.form_index, needs):
+
+            def compile_function(stand_ins: list[Any]) -> None:
+                constants = self._constants._replace(form=stand_ins[0])
+                function.compile(tuple(numba.typeof(a) for a in (constants, *args)))
+
+            kernels.compile_while([(self.form_index, needs)], compile_function)
+        return function(self.compiled_with(*needs), *args)
+
     @property
     def compiled(self) -> mechanics.CompiledModel:
         """``compiled_with`` every kernel of the form (``kernels.KERNEL_FIELDS``), for compiled
@@ -307,8 +322,8 @@ class Model:
             If a term is not finite.
         """
         x = self.check_pose(x)
-        l, J, M, c, G, reach, all_finite = mechanics.terms_at(
-            self.compiled_with(*kernels.TERMS), x, vector("xd", xd)
+        l, J, M, c, G, reach, all_finite = self._call(
+            mechanics.terms_at, kernels.TERMS, x, vector("xd", xd)
         )
         if not reach:
             self._check_legs(x, l)
@@ -393,7 +408,7 @@ class Model:
             If J is not finite.
         """
         x = self.check_pose(x)
-        l, J = mechanics.jacobian_at(self.compiled_with(*kernels.JACOBIAN), x)
+        l, J = self._call(mechanics.jacobian_at, kernels.JACOBIAN, x)
         self._check_legs(x, l)
         return finite_result("jacobian", x, J)
 
@@ -423,9 +438,7 @@ class Model:
         return finite_result(
             "jacobian_dot",
             x,
-            mechanics.jacobian_dot_at(
-                self.compiled_with(*kernels.JACOBIAN_DOT), x, vector("xd", xd)
-            ),
+            self._call(mechanics.jacobian_dot_at, kernels.JACOBIAN_DOT, x, vector("xd", xd)),
         )
 
     def forward_kinematics(self, leg_lengths: ArrayLike, x0: ArrayLike | None = None) -> np.ndarray:
@@ -852,9 +865,7 @@ class Model:
         return finite_result(
             "coriolis_matrix",
             x,
-            mechanics.coriolis_matrix_at(
-                self.compiled_with(*kernels.CORIOLIS_MATRIX), x, vector("xd", xd)
-            ),
+            self._call(mechanics.coriolis_matrix_at, kernels.CORIOLIS_MATRIX, x, vector("xd", xd)),
         )
 
     def coriolis_vector(self, x: ArrayLike, xd: ArrayLike) -> np.ndarray:
@@ -929,8 +940,12 @@ class Model:
             If M is not positive definite, or xdd is not finite.
         """
         x = self.check_pose(x)
-        xdd, ok = mechanics.forward_dynamics_at(
-            self.compiled_with(*kernels.TERMS), x, vector("xd", xd), vector("forces", forces)
+        xdd, ok = self._call(
+            mechanics.forward_dynamics_at,
+            kernels.TERMS,
+            x,
+            vector("xd", xd),
+            vector("forces", forces),
         )
         if not ok:
             raise NonFiniteError(
@@ -1007,8 +1022,8 @@ class Model:
         J = self.terms(x, xd)[0]  # legs in reach, terms finite, else an error naming x
         self.check_conditioning(x, J)
         A, B = np.empty((12, 12)), np.empty((12, 6))
-        if not derivatives.model_linearization(
-            self.compiled_with(*kernels.COMPLEX_TERMS), x, xd, forces, A, B
+        if not self._call(
+            derivatives.model_linearization, kernels.COMPLEX_TERMS, x, xd, forces, A, B
         ):
             raise NonFiniteError(
                 "x", f"the mass matrix is not positive definite at x = {pose_text(x)}"
@@ -1086,8 +1101,9 @@ class Model:
         dt = positive_step(dt)
         n_steps = count(n_steps, "n_steps", maximum=MAX_STATES)
         out = np.empty((n_steps + 1, 12))
-        failed = mechanics.rk4_mechanical(
-            self.compiled_with(*kernels.TERMS),
+        failed = self._call(
+            mechanics.rk4_mechanical,
+            kernels.TERMS,
             x0,
             xd0,
             forces,
