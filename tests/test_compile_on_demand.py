@@ -10,19 +10,18 @@ from pathlib import Path
 import numpy as np
 
 from stewart_sim.core import compiled
-from stewart_sim.model import kernels, mechanics
+from stewart_sim.model import callbacks, kernels, mechanics
 from stewart_sim.presets import paper
 
 FORWARD_DYNAMICS = """
 import json
-import os
 import numpy as np
 from stewart_sim import Model
-from stewart_sim.model import kernels
+from stewart_sim.model import callbacks
 from stewart_sim.presets import paper
 model = Model("B", "paper", params=paper.params())
 model.forward_dynamics(np.array(paper.HOME_POSE), np.zeros(6), np.zeros(6))
-print(json.dumps(sorted(f"{m}.{f}" for m, f in kernels._CALLBACKS if m is not None)))
+print(json.dumps(sorted(f"{m}.{f}" for m, f in callbacks._CALLBACKS if m is not None)))
 """
 
 
@@ -39,7 +38,7 @@ def test_a_kernel_not_compiled_gives_nan_never_numbers():
     """A path that did not ask for a kernel gets the generated stand-in, which writes NaN: the
     forward dynamics through it is refused (M not finite), not a stale answer."""
     stand_ins = kernels.dispatch.Kernels(
-        *(kernels._callback(None, field) for field in kernels.KERNEL_FIELDS)
+        *(callbacks._callback(None, field) for field in kernels.KERNEL_FIELDS)
     )  # what form_kernels puts where a kernel was not compiled
     model_constants = mechanics.CompiledModel(
         stand_ins, *(np.array(a, dtype=float) for a in _arrays())
@@ -60,7 +59,7 @@ def test_every_form_has_one_kernels_type():
     for all forms."""
     import numba
 
-    types = {numba.typeof(kernels.form_kernels(k, ())) for k in range(len(kernels.FORMS))}
+    types = {numba.typeof(callbacks.form_kernels(k, ())) for k in range(len(kernels.FORMS))}
     assert len(types) == 1
 
 
@@ -70,7 +69,7 @@ def test_unknown_kernel_is_named():
     from stewart_sim.core.errors import ArgumentError
 
     with pytest.raises(ArgumentError, match="needs"):
-        kernels.form_kernels(0, ("leg_terms_of_nothing",))
+        callbacks.form_kernels(0, ("leg_terms_of_nothing",))
 
 
 def test_dependencies_follow_imports_only():
@@ -123,16 +122,15 @@ def test_an_edit_changes_the_keys_of_what_depends_on_it_only(tmp_path, monkeypat
 
 HELPER_RUN = """
 import json
-import os
-from stewart_sim.model import kernels
+from stewart_sim.model import callbacks
 seen = []
-kernels.compile_while([(0, ("leg_jacobian",))], lambda stand_ins: seen.append(len(stand_ins)))
-compiled_here = ("legs_A", "leg_jacobian") in kernels._CALLBACKS
-kernels.form_kernels(0, ("leg_jacobian",))
+callbacks.compile_while([(0, ("leg_jacobian",))], lambda stand_ins: seen.append(len(stand_ins)))
+compiled_here = ("legs_A", "leg_jacobian") in callbacks._CALLBACKS
+callbacks.form_kernels(0, ("leg_jacobian",))
 print(json.dumps({
     "seen": seen,
     "compiled_here": compiled_here,
-    "loaded": kernels._CALLBACKS[("legs_A", "leg_jacobian")]._cache_hits,
+    "loaded": callbacks._CALLBACKS[("legs_A", "leg_jacobian")]._cache_hits,
 }))
 """
 
@@ -154,5 +152,5 @@ def test_work_that_fails_stops_the_helper_and_raises():
         raise RuntimeError("the caller's compile failed")
 
     with pytest.raises(RuntimeError, match="caller's compile failed"):
-        kernels.compile_while([(3, kernels.TERMS)], fail)
-    assert not kernels._IN_FLIGHT
+        callbacks.compile_while([(3, kernels.TERMS)], fail)
+    assert not callbacks._IN_FLIGHT

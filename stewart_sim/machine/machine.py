@@ -38,7 +38,7 @@ from ..core.checks import (
 )
 from ..core.codes import ControlLaw, EndStopMode, EventRow, Status
 from ..core.errors import ArgumentError, NonFiniteError, SimulationError
-from ..model import kernels
+from ..model import callbacks, kernels
 from ..model.model import GIMBAL_COS_LIMIT, SINGULARITY_LIMIT, Model
 from . import laws, loop, references
 from .actuators import ELECTRICAL, RK4_STABILITY_LIMIT, Actuator, electrical_code
@@ -348,7 +348,7 @@ class Machine:
         self._constants = loop.CompiledMachine(
             constants, int(code), self.actuator, limits, constants
         )
-        kernels.prefetch(  # the plant's kernels compile on the other core meanwhile, if new
+        callbacks.prefetch(  # the plant's kernels compile on the other core meanwhile, if new
             (
                 (self.model.form_index, kernels.MACHINE_TERMS),
                 (self.model.kinematic_form_index, kernels.JACOBIAN),
@@ -404,7 +404,7 @@ class Machine:
     ) -> loop.CompiledMachine:
         """``_compiled_for(control)``; on a first run, the kernels are compiled in a helper
         process while this one compiles the run's loop for the arguments
-        ``loop_arguments(compiled machine)`` (``kernels.compile_while``)."""
+        ``loop_arguments(compiled machine)`` (``callbacks.compile_while``)."""
         needs, kinematic_needs = self._needs_of(control)
         model = self.model
 
@@ -416,7 +416,7 @@ class Machine:
             )
             control.loop.compile(tuple(numba.typeof(a) for a in loop_arguments(stand_in)))
 
-        kernels.compile_while(
+        callbacks.compile_while(
             (
                 (model.form_index, kernels.MACHINE_TERMS + needs),
                 (model.kinematic_form_index, kernels.JACOBIAN + kinematic_needs),

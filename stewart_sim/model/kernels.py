@@ -7,27 +7,14 @@ which says to run ``make derive``.  Only then are the kernel modules imported, i
 ``core.compiled.caching_here`` so that numba never loads machine code of other sources.
 A comment-only edit of derive/ does not block (see derive/fingerprint.py).  No sympy here.
 
-A form's kernels are compiled on demand: ``form_kernels(index, needs)`` compiles each kernel
-of ``needs`` once per process (numba caches it on disk) as a C callback, and returns the
-form's ``dispatch.Kernels``, whose other fields are the generated not-compiled stand-ins (NaN
-outputs).  Compiled code takes that record and calls its fields; all forms' records have one
-numba type, so the code that calls the kernels is compiled once for every form, and it does
-not re-compile the kernels' own code (a call through a function pointer).
+A form's kernels are compiled on demand, by ``callbacks``; the names of what a path needs
+(``TERMS``, ``MACHINE_TERMS``, ...) are here.
 """
 
 from __future__ import annotations
 
-import atexit
-import subprocess
-import sys
-import threading
-from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Any, Literal
-
-import numba
-import numba.core.sigutils
-from numba.core.ccallback import CFunc
+from typing import Literal
 
 from .. import generated
 from ..core.checks import choice
@@ -47,11 +34,6 @@ __all__ = [
     "PLATFORM_PARAMETERS",
     "LEG_PARAMETERS",
     "form_index",
-    "form_kernels",
-    "compile_while",
-    "prefetch",
-    "loaded",
-    "compile_into_cache",
     "KERNEL_FIELDS",
     "TERMS",
     "MACHINE_TERMS",
@@ -174,194 +156,5 @@ def form_index(jacobian: Jacobian, angular_velocity: AngularVelocity) -> int:
         (
             choice("jacobian", jacobian, JACOBIAN_VARIANTS),
             choice("angular_velocity", angular_velocity, ANGULAR_VELOCITY_MAPS),
-        )
-    )
-
-
-_CALLBACKS: dict[tuple[str | None, str], Any] = {}
-"""{(module, field): its C callback}: the kernels this process has compiled (or loaded); module
-None for the not-compiled stand-ins."""
-
-
-def _unloaded(module: str | None, field: str) -> Any:
-    """numba's C callback object of ``field`` from the generated ``module`` (None: its
-    not-compiled stand-in), with caching on, neither compiled nor loaded yet."""
-    name = dispatch.KERNELS[field][0]
-    function = (
-        getattr(dispatch, f"not_compiled_{name}")
-        if module is None
-        else getattr(getattr(dispatch, module), name)
-    )
-    signature = numba.core.sigutils.normalize_signature(
-        f"void({', '.join(dispatch.SIGNATURES[field])})"
-    )
-    callback = CFunc(function, signature, locals={}, options={"error_model": "numpy"})
-    with caching_here(f"{generated.__name__}.{module or 'dispatch'}"):
-        callback.enable_caching()
-    return callback
-
-
-def _callback(module: str | None, field: str) -> Any:
-    """The C callback of ``field`` from the generated ``module`` (None: its not-compiled
-    stand-in, which writes NaN), compiled or loaded from the cache once per process."""
-    key = (module, field)
-    if key not in _CALLBACKS:
-        callback = _unloaded(module, field)
-        callback.compile()  # numba.cfunc(..., cache=True): loads it if the cache holds it
-        _CALLBACKS[key] = callback
-    return _CALLBACKS[key]
-
-
-def _in_cache(module: str, field: str) -> bool:
-    """Whether numba's cache on disk holds the callback: its index lists the key (read without
-    loading the code, which would wait for numba's compiler lock); True if that cannot be told
-    (numba's internals moved), and then ``form_kernels`` compiles here if it must."""
-    try:
-        callback = _unloaded(module, field)
-        cache = callback._cache
-        key = cache._index_key(callback._sig, callback._targetdescr.target_context.codegen())
-        return key in cache._cache_file._load_index()
-    except Exception:
-        return True
-
-
-def compile_into_cache(keys: Iterable[str]) -> None:
-    """Compile (or load) the callbacks ``module.field`` of ``keys`` into numba's cache: what
-    the helper process of ``compile_while`` runs."""
-    for key in keys:
-        module, _, field = key.partition(".")
-        _callback(module, field)
-
-
-def _wanted(requests: Iterable[tuple[int, Iterable[str]]]) -> set[tuple[str, str]]:
-    """The (module, field) keys of (form index, fields) requests."""
-    return {
-        (dispatch.SOURCES[FORMS[index]][dispatch.KERNELS[field][0]], field)
-        for index, needs in requests
-        for field in needs
-    }
-
-
-def prefetch(requests: Iterable[tuple[int, Iterable[str]]]) -> None:
-    """Start compiling, in a helper process, the kernels of ``requests`` that this process has
-    not loaded and numba's cache does not hold; return at once.
-
-    ``form_kernels`` waits for a kernel being compiled so, then loads it from the cache.  A
-    machine prefetches its plant's kernels when it is built, so that they compile on the other
-    core while this process compiles the loops.  Nothing is lost if the helper cannot start or
-    fails: ``form_kernels`` compiles what the cache still lacks here.
-
-    Parameters
-    ----------
-    requests : iterable of (int, iterable of str)
-        (form index, fields of ``dispatch.Kernels``) pairs.
-    """
-    with _IN_FLIGHT_LOCK:
-        missing = sorted(
-            key
-            for key in _wanted(requests)
-            if key not in _CALLBACKS and key not in _IN_FLIGHT and not _in_cache(*key)
-        )
-        if not missing:
-            return
-        try:
-            helper = subprocess.Popen(
-                [sys.executable, "-c", _HELPER, *(f"{m}.{f}" for m, f in missing)],
-                stdin=subprocess.DEVNULL,
-                stdout=subprocess.DEVNULL,
-                stderr=subprocess.DEVNULL,
-            )
-        except OSError:
-            return
-        _IN_FLIGHT.update(dict.fromkeys(missing, helper))
-
-
-def _wait_for(keys: Iterable[tuple[str, str]]) -> None:
-    """Wait for the helpers compiling any of ``keys`` (``prefetch``)."""
-    with _IN_FLIGHT_LOCK:
-        helpers = {_IN_FLIGHT[key] for key in keys if key in _IN_FLIGHT}
-    for helper in helpers:
-        helper.wait()
-    with _IN_FLIGHT_LOCK:
-        for key in [k for k, h in _IN_FLIGHT.items() if h.poll() is not None]:
-            del _IN_FLIGHT[key]
-
-
-@atexit.register
-def _stop_helpers() -> None:
-    """At exit, stop the helpers still compiling (numba writes a cache entry whole or not)."""
-    with _IN_FLIGHT_LOCK:
-        for helper in set(_IN_FLIGHT.values()):
-            helper.kill()
-            helper.wait()
-        _IN_FLIGHT.clear()
-
-
-def compile_while(
-    requests: Iterable[tuple[int, Iterable[str]]], work: Callable[[list[Any]], None]
-) -> None:
-    """``prefetch(requests)``, then ``work`` here with the forms' stand-in records (the same
-    numba type as the compiled ones): a caller compiles itself for that type meanwhile, on the
-    other core; then wait for the kernels.
-
-    Parameters
-    ----------
-    requests : iterable of (int, iterable of str)
-        (form index, fields of ``dispatch.Kernels``) pairs.
-    work : callable
-        Called with the list of the forms' stand-in records (``form_kernels(index, ())``).
-    """
-    requests = [(index, tuple(needs)) for index, needs in requests]
-    prefetch(requests)
-    work([form_kernels(index, ()) for index, _ in requests])
-    _wait_for(_wanted(requests))
-
-
-_IN_FLIGHT: dict[tuple[str, str], subprocess.Popen] = {}
-"""{(module, field): the helper process compiling it}: threads share helpers."""
-_IN_FLIGHT_LOCK = threading.Lock()
-_HELPER = (
-    "import sys; from stewart_sim.model import kernels; kernels.compile_into_cache(sys.argv[1:])"
-)
-"""The helper process of ``compile_while``."""
-
-
-def loaded(index: int, needs: Iterable[str]) -> bool:
-    """Whether this process has compiled or loaded every kernel of ``needs`` of a form."""
-    return all(key in _CALLBACKS for key in _wanted([(index, needs)]))
-
-
-def form_kernels(index: int, needs: Iterable[str] = ()) -> Any:
-    """A form's kernels as compiled code takes them, with those of ``needs`` compiled.
-
-    Parameters
-    ----------
-    index : int
-        The form's index in ``FORMS`` (``form_index``).
-    needs : iterable of str
-        Fields of ``dispatch.Kernels`` to compile (``TERMS``, ``MACHINE_TERMS``, ...); any
-        kernel compiled before in this process is in the record too.
-
-    Returns
-    -------
-    dispatch.Kernels
-        Each field the form's C callback, or its not-compiled stand-in (NaN outputs).
-
-    Raises
-    ------
-    ArgumentError
-        Naming ``needs``, for a field that ``dispatch.Kernels`` does not have.
-    """
-    sources = dispatch.SOURCES[FORMS[index]]
-    needs = tuple(needs)
-    for field in needs:
-        choice("needs", field, KERNEL_FIELDS)
-    _wait_for(_wanted([(index, needs)]))
-    for field in needs:
-        _callback(sources[dispatch.KERNELS[field][0]], field)
-    return dispatch.Kernels(
-        *(
-            _CALLBACKS.get((sources[dispatch.KERNELS[field][0]], field)) or _callback(None, field)
-            for field in KERNEL_FIELDS
         )
     )

@@ -64,7 +64,7 @@ class CompiledModel(NamedTuple):
     ----------
     form : NamedTuple
         The kernels of (jacobian, angular_velocity): a generated ``Kernels`` of C callbacks
-        (``kernels.form_kernels``, ``Model.compiled_with``).
+        (``callbacks.form_kernels``, ``Model.compiled_with``).
     base_joints : numpy.ndarray, shape (6, 3)
         B_i in {B}, m.
     platform_joints : numpy.ndarray, shape (6, 3)
@@ -75,7 +75,7 @@ class CompiledModel(NamedTuple):
         The generated ``LEG_PARAMETERS``: the leg model's moments (``Params.leg_vector``).
     """
 
-    form: Any  # the form's Kernels (kernels.form_kernels)
+    form: Any  # the form's Kernels (callbacks.form_kernels)
     base_joints: np.ndarray  # (6, 3) B_i in {B}, m
     platform_joints: np.ndarray  # (6, 3) GT_i in {T}, m
     platform: np.ndarray  # generated PLATFORM_PARAMETERS

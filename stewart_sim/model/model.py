@@ -21,7 +21,7 @@ from ..core.checks import (
     vector,
 )
 from ..core.errors import ArgumentError, NonFiniteError
-from . import derivatives, kernels, mechanics
+from . import callbacks, derivatives, kernels, mechanics
 from .kernels import AngularVelocity, Jacobian, form_index
 from .legs import LEG_MODELS, Legs
 from .params import Params
@@ -199,26 +199,26 @@ class Model:
             ``form`` is the form's ``Kernels``: the kernels of ``needs`` and any compiled
             before; the rest are stand-ins that write NaN.
         """
-        return self._constants._replace(form=kernels.form_kernels(self.form_index, needs))
+        return self._constants._replace(form=callbacks.form_kernels(self.form_index, needs))
 
     def kinematic_with(self, *needs: str) -> mechanics.CompiledModel:
         """``compiled_with`` for the exact Jacobian dl/dX (variant A, exact map), what forward
         kinematics and the controllers' leg-space maps take; ``kernels.JACOBIAN`` always."""
         return self._constants._replace(
-            form=kernels.form_kernels(self.kinematic_form_index, kernels.JACOBIAN + needs)
+            form=callbacks.form_kernels(self.kinematic_form_index, kernels.JACOBIAN + needs)
         )
 
     def _call(self, function: Any, needs: tuple[str, ...], *args: Any) -> Any:
         """``function(self.compiled_with(*needs), *args)``.  On the first call with kernels
         not loaded yet, the kernels compile in a helper process while ``function`` compiles
-        here for the arguments' types (``kernels.compile_while``)."""
-        if not kernels.loaded(self.form_index, needs):
+        here for the arguments' types (``callbacks.compile_while``)."""
+        if not callbacks.loaded(self.form_index, needs):
 
             def compile_function(stand_ins: list[Any]) -> None:
                 constants = self._constants._replace(form=stand_ins[0])
                 function.compile(tuple(numba.typeof(a) for a in (constants, *args)))
 
-            kernels.compile_while([(self.form_index, needs)], compile_function)
+            callbacks.compile_while([(self.form_index, needs)], compile_function)
         return function(self.compiled_with(*needs), *args)
 
     @property

@@ -1,0 +1,220 @@
+"""The generated kernels compiled on demand, as C callbacks (``numba.cfunc``).
+
+``form_kernels(index, needs)`` compiles each kernel of ``needs`` once per process (numba
+caches it on disk) and returns the form's ``dispatch.Kernels``, whose other fields are the
+generated not-compiled stand-ins (NaN outputs).  Compiled code takes that record and calls its
+fields; all forms' records have one numba type, so the code that calls the kernels is compiled
+once for every form, and it does not re-compile the kernels' own code (a call through a
+function pointer).  A first run compiles them in a helper process while this one compiles
+their caller (``prefetch``, ``compile_while``).
+"""
+
+from __future__ import annotations
+
+import atexit
+import subprocess
+import sys
+import threading
+from collections.abc import Callable, Iterable
+from typing import Any
+
+import numba
+import numba.core.sigutils
+from numba.core.ccallback import CFunc
+
+from .. import generated
+from ..core.checks import choice
+from ..core.compiled import caching_here
+from .kernels import FORMS, KERNEL_FIELDS, dispatch
+
+__all__ = ["form_kernels", "loaded", "prefetch", "compile_while", "compile_into_cache"]
+
+
+_CALLBACKS: dict[tuple[str | None, str], Any] = {}
+"""{(module, field): its C callback}: the kernels this process has compiled (or loaded); module
+None for the not-compiled stand-ins."""
+
+
+def _unloaded(module: str | None, field: str) -> Any:
+    """numba's C callback object of ``field`` from the generated ``module`` (None: its
+    not-compiled stand-in), with caching on, neither compiled nor loaded yet."""
+    name = dispatch.KERNELS[field][0]
+    function = (
+        getattr(dispatch, f"not_compiled_{name}")
+        if module is None
+        else getattr(getattr(dispatch, module), name)
+    )
+    signature = numba.core.sigutils.normalize_signature(
+        f"void({', '.join(dispatch.SIGNATURES[field])})"
+    )
+    callback = CFunc(function, signature, locals={}, options={"error_model": "numpy"})
+    with caching_here(f"{generated.__name__}.{module or 'dispatch'}"):
+        callback.enable_caching()
+    return callback
+
+
+def _callback(module: str | None, field: str) -> Any:
+    """The C callback of ``field`` from the generated ``module`` (None: its not-compiled
+    stand-in, which writes NaN), compiled or loaded from the cache once per process."""
+    key = (module, field)
+    if key not in _CALLBACKS:
+        callback = _unloaded(module, field)
+        callback.compile()  # numba.cfunc(..., cache=True): loads it if the cache holds it
+        _CALLBACKS[key] = callback
+    return _CALLBACKS[key]
+
+
+def _in_cache(module: str, field: str) -> bool:
+    """Whether numba's cache on disk holds the callback: its index lists the key (read without
+    loading the code, which would wait for numba's compiler lock); True if that cannot be told
+    (numba's internals moved), and then ``form_kernels`` compiles here if it must."""
+    try:
+        callback = _unloaded(module, field)
+        cache = callback._cache
+        key = cache._index_key(callback._sig, callback._targetdescr.target_context.codegen())
+        return key in cache._cache_file._load_index()
+    except Exception:
+        return True
+
+
+def compile_into_cache(keys: Iterable[str]) -> None:
+    """Compile (or load) the callbacks ``module.field`` of ``keys`` into numba's cache: what
+    the helper process of ``compile_while`` runs."""
+    for key in keys:
+        module, _, field = key.partition(".")
+        _callback(module, field)
+
+
+def _wanted(requests: Iterable[tuple[int, Iterable[str]]]) -> set[tuple[str, str]]:
+    """The (module, field) keys of (form index, fields) requests."""
+    return {
+        (dispatch.SOURCES[FORMS[index]][dispatch.KERNELS[field][0]], field)
+        for index, needs in requests
+        for field in needs
+    }
+
+
+def prefetch(requests: Iterable[tuple[int, Iterable[str]]]) -> None:
+    """Start compiling, in a helper process, the kernels of ``requests`` that this process has
+    not loaded and numba's cache does not hold; return at once.
+
+    ``form_kernels`` waits for a kernel being compiled so, then loads it from the cache.  A
+    machine prefetches its plant's kernels when it is built, so that they compile on the other
+    core while this process compiles the loops.  Nothing is lost if the helper cannot start or
+    fails: ``form_kernels`` compiles what the cache still lacks here.
+
+    Parameters
+    ----------
+    requests : iterable of (int, iterable of str)
+        (form index, fields of ``dispatch.Kernels``) pairs.
+    """
+    with _IN_FLIGHT_LOCK:
+        missing = sorted(
+            key
+            for key in _wanted(requests)
+            if key not in _CALLBACKS and key not in _IN_FLIGHT and not _in_cache(*key)
+        )
+        if not missing:
+            return
+        try:
+            helper = subprocess.Popen(
+                [sys.executable, "-c", _HELPER, *(f"{m}.{f}" for m, f in missing)],
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+        except OSError:
+            return
+        _IN_FLIGHT.update(dict.fromkeys(missing, helper))
+
+
+def _wait_for(keys: Iterable[tuple[str, str]]) -> None:
+    """Wait for the helpers compiling any of ``keys`` (``prefetch``)."""
+    with _IN_FLIGHT_LOCK:
+        helpers = {_IN_FLIGHT[key] for key in keys if key in _IN_FLIGHT}
+    for helper in helpers:
+        helper.wait()
+    with _IN_FLIGHT_LOCK:
+        for key in [k for k, h in _IN_FLIGHT.items() if h.poll() is not None]:
+            del _IN_FLIGHT[key]
+
+
+@atexit.register
+def _stop_helpers() -> None:
+    """At exit, stop the helpers still compiling (numba writes a cache entry whole or not)."""
+    with _IN_FLIGHT_LOCK:
+        for helper in set(_IN_FLIGHT.values()):
+            helper.kill()
+            helper.wait()
+        _IN_FLIGHT.clear()
+
+
+def compile_while(
+    requests: Iterable[tuple[int, Iterable[str]]], work: Callable[[list[Any]], None]
+) -> None:
+    """``prefetch(requests)``, then ``work`` here with the forms' stand-in records (the same
+    numba type as the compiled ones): a caller compiles itself for that type meanwhile, on the
+    other core; then wait for the kernels.
+
+    Parameters
+    ----------
+    requests : iterable of (int, iterable of str)
+        (form index, fields of ``dispatch.Kernels``) pairs.
+    work : callable
+        Called with the list of the forms' stand-in records (``form_kernels(index, ())``).
+    """
+    requests = [(index, tuple(needs)) for index, needs in requests]
+    prefetch(requests)
+    work([form_kernels(index, ()) for index, _ in requests])
+    _wait_for(_wanted(requests))
+
+
+_IN_FLIGHT: dict[tuple[str, str], subprocess.Popen] = {}
+"""{(module, field): the helper process compiling it}: threads share helpers."""
+_IN_FLIGHT_LOCK = threading.Lock()
+_HELPER = (
+    "import sys; from stewart_sim.model import callbacks; "
+    "callbacks.compile_into_cache(sys.argv[1:])"
+)
+"""The helper process of ``compile_while``."""
+
+
+def loaded(index: int, needs: Iterable[str]) -> bool:
+    """Whether this process has compiled or loaded every kernel of ``needs`` of a form."""
+    return all(key in _CALLBACKS for key in _wanted([(index, needs)]))
+
+
+def form_kernels(index: int, needs: Iterable[str] = ()) -> Any:
+    """A form's kernels as compiled code takes them, with those of ``needs`` compiled.
+
+    Parameters
+    ----------
+    index : int
+        The form's index in ``FORMS`` (``form_index``).
+    needs : iterable of str
+        Fields of ``dispatch.Kernels`` to compile (``TERMS``, ``MACHINE_TERMS``, ...); any
+        kernel compiled before in this process is in the record too.
+
+    Returns
+    -------
+    dispatch.Kernels
+        Each field the form's C callback, or its not-compiled stand-in (NaN outputs).
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``needs``, for a field that ``dispatch.Kernels`` does not have.
+    """
+    sources = dispatch.SOURCES[FORMS[index]]
+    needs = tuple(needs)
+    for field in needs:
+        choice("needs", field, KERNEL_FIELDS)
+    _wait_for(_wanted([(index, needs)]))
+    for field in needs:
+        _callback(sources[dispatch.KERNELS[field][0]], field)
+    return dispatch.Kernels(
+        *(
+            _CALLBACKS.get((sources[dispatch.KERNELS[field][0]], field)) or _callback(None, field)
+            for field in KERNEL_FIELDS
+        )
+    )
