@@ -145,12 +145,52 @@ def test_a_first_run_compiles_the_kernels_in_a_helper_process(tmp_path):
     assert json.loads(out) == {"seen": [1], "compiled_here": False, "loaded": 1}
 
 
-def test_work_that_fails_stops_the_helper_and_raises():
+def test_work_that_fails_stops_the_helper_and_raises(monkeypatch):
+    """A helper is started for kernels this process has not loaded and the cache (as told here)
+    does not hold; when the work raises, that helper is stopped and the error raised."""
     import pytest
+
+    started = []
+    popen = callbacks.subprocess.Popen
+
+    def recording(*args, **kwargs):
+        started.append(popen(*args, **kwargs))
+        return started[-1]
+
+    monkeypatch.setattr(callbacks, "_CALLBACKS", {})
+    monkeypatch.setattr(callbacks, "_in_cache", lambda module, field: False)
+    monkeypatch.setattr(callbacks.subprocess, "Popen", recording)
 
     def fail(stand_ins):
         raise RuntimeError("the caller's compile failed")
 
     with pytest.raises(RuntimeError, match="caller's compile failed"):
         callbacks.compile_while([(3, kernels.TERMS)], fail)
+    assert len(started) == 1 and started[0].returncode is not None  # stopped, not left running
     assert not callbacks._IN_FLIGHT
+
+
+def test_bad_requests_are_named():
+    """A form index out of range (or not an int) and a string of needs are refused by name."""
+    import pytest
+
+    from stewart_sim.core.errors import ArgumentError
+
+    for index in (-1, len(kernels.FORMS), 1.0, True):
+        with pytest.raises(ArgumentError, match="index"):
+            callbacks.form_kernels(index, ())
+    with pytest.raises(ArgumentError, match="needs"):
+        callbacks.prefetch([(0, "leg_terms")])
+    with pytest.raises(ArgumentError, match="needs"):
+        callbacks.compile_while([(0, ("nothing",))], lambda stand_ins: None)
+
+
+def test_python_calls_type_the_record_once():
+    """numba types a Kernels record of the expected callbacks as it would any tuple of them,
+    from the cached type (not nine function types at every call)."""
+    import numba
+    from numba.core.typing.typeof import Purpose, _TypeofContext, typeof_impl
+
+    record = callbacks.form_kernels(0, ())
+    generic = typeof_impl.dispatch(tuple)(record, _TypeofContext(Purpose.argument))
+    assert numba.typeof(record) == generic and numba.typeof(record) is callbacks._KERNELS_TYPE

@@ -20,11 +20,16 @@ from typing import Any
 
 import numba
 import numba.core.sigutils
+import numba.core.typing
+from numba.core import types
 from numba.core.ccallback import CFunc
+from numba.core.typing.typeof import typeof_impl
+from numba.experimental.function_type import WrapperAddressProtocol
 
 from .. import generated
 from ..core.checks import choice
 from ..core.compiled import caching_here
+from ..core.errors import ArgumentError
 from .kernels import FORMS, KERNEL_FIELDS, dispatch
 
 __all__ = ["form_kernels", "loaded", "prefetch", "compile_while", "compile_into_cache"]
@@ -33,6 +38,65 @@ __all__ = ["form_kernels", "loaded", "prefetch", "compile_while", "compile_into_
 _CALLBACKS: dict[tuple[str | None, str], Any] = {}
 """{(module, field): its C callback}: the kernels this process has compiled (or loaded); module
 None for the not-compiled stand-ins."""
+
+
+_SIGNATURES = {
+    field: numba.core.sigutils.normalize_signature(f"void({', '.join(dispatch.SIGNATURES[field])})")
+    for field in KERNEL_FIELDS
+}
+"""The numba signature of each field of ``dispatch.Kernels``."""
+_FUNCTION_SIGNATURES = {
+    field: numba.core.typing.signature(ret, *args) for field, (args, ret) in _SIGNATURES.items()
+}
+"""The same as the signatures of function types (what a ``CFunc``'s ``_sig`` is)."""
+_KERNELS_TYPE = types.BaseTuple.from_types(  # type: ignore[attr-defined]
+    [types.FunctionType(_FUNCTION_SIGNATURES[field]) for field in KERNEL_FIELDS],
+    dispatch.Kernels,
+)
+"""The numba type of every form's ``Kernels`` record."""
+
+
+class _Callback(WrapperAddressProtocol):
+    """A compiled kernel as a ``Kernels`` field: its C callback's address and signature, which
+    numba reads at every call from Python without comparing signatures (a ``CFunc``'s are)."""
+
+    def __init__(self, callback: CFunc) -> None:
+        self.callback = callback
+        address = callback.address
+        assert address is not None  # compiled (or loaded) by _callback
+        self.address = int(address)
+        self.sig = callback._sig  # type: ignore[attr-defined]
+
+    def __wrapper_address__(self) -> int:
+        return self.address
+
+    def signature(self) -> Any:
+        return self.sig
+
+
+_FIELDS: dict[tuple[str | None, str], _Callback] = {}
+"""{(module, field): its ``_Callback``}, beside ``_CALLBACKS``."""
+
+
+def _field(module: str | None, field: str) -> _Callback:
+    """The record field of ``_callback(module, field)``."""
+    key = (module, field)
+    if key not in _FIELDS:
+        _FIELDS[key] = _Callback(_callback(module, field))
+    return _FIELDS[key]
+
+
+@typeof_impl.register(dispatch.Kernels)
+def _typeof_kernels(record: Any, context: Any) -> Any:
+    """The numba type of a ``Kernels`` record of the expected callbacks, without typing each
+    callback at every call from Python (numba would build nine function types, about 0.9 ms a
+    call); any other record is typed as numba types a tuple."""
+    if all(
+        isinstance(f, _Callback) and f.sig == _FUNCTION_SIGNATURES[field]
+        for f, field in zip(record, KERNEL_FIELDS, strict=True)
+    ):
+        return _KERNELS_TYPE
+    return typeof_impl.dispatch(tuple)(record, context)
 
 
 def _unloaded(module: str | None, field: str) -> Any:
@@ -44,10 +108,7 @@ def _unloaded(module: str | None, field: str) -> Any:
         if module is None
         else getattr(getattr(dispatch, module), name)
     )
-    signature = numba.core.sigutils.normalize_signature(
-        f"void({', '.join(dispatch.SIGNATURES[field])})"
-    )
-    callback = CFunc(function, signature, locals={}, options={"error_model": "numpy"})
+    callback = CFunc(function, _SIGNATURES[field], locals={}, options={"error_model": "numpy"})
     with caching_here(f"{generated.__name__}.{module or 'dispatch'}"):
         callback.enable_caching()
     return callback
@@ -85,16 +146,37 @@ def compile_into_cache(keys: Iterable[str]) -> None:
         _callback(module, field)
 
 
+def _checked(index: Any, needs: Iterable[str]) -> tuple[str, ...]:
+    """``needs`` as a tuple, each a field of ``dispatch.Kernels``, for a form index in range.
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``index`` (not an int from 0 to len(FORMS) - 1) or ``needs`` (a string, or a
+        field that ``dispatch.Kernels`` does not have).
+    """
+    if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < len(FORMS):
+        raise ArgumentError(
+            "index", f"a form index must be an int from 0 to {len(FORMS) - 1}, got {index!r}"
+        )
+    if isinstance(needs, str):
+        raise ArgumentError("needs", f"needs must be field names, not one string {needs!r}")
+    needs = tuple(needs)
+    for field in needs:
+        choice("needs", field, KERNEL_FIELDS)
+    return needs
+
+
 def _wanted(requests: Iterable[tuple[int, Iterable[str]]]) -> set[tuple[str, str]]:
     """The (module, field) keys of (form index, fields) requests."""
     return {
         (dispatch.SOURCES[FORMS[index]][dispatch.KERNELS[field][0]], field)
         for index, needs in requests
-        for field in needs
+        for field in _checked(index, needs)
     }
 
 
-def prefetch(requests: Iterable[tuple[int, Iterable[str]]]) -> None:
+def prefetch(requests: Iterable[tuple[int, Iterable[str]]]) -> subprocess.Popen | None:
     """Start compiling, in a helper process, the kernels of ``requests`` that this process has
     not loaded and numba's cache does not hold; return at once.
 
@@ -107,6 +189,16 @@ def prefetch(requests: Iterable[tuple[int, Iterable[str]]]) -> None:
     ----------
     requests : iterable of (int, iterable of str)
         (form index, fields of ``dispatch.Kernels``) pairs.
+
+    Returns
+    -------
+    subprocess.Popen or None
+        The helper this call started (None: nothing to compile, or it could not start).
+
+    Raises
+    ------
+    ArgumentError
+        For a form index out of range or an unknown field (naming ``index`` or ``needs``).
     """
     with _IN_FLIGHT_LOCK:
         missing = sorted(
@@ -115,7 +207,7 @@ def prefetch(requests: Iterable[tuple[int, Iterable[str]]]) -> None:
             if key not in _CALLBACKS and key not in _IN_FLIGHT and not _in_cache(*key)
         )
         if not missing:
-            return
+            return None
         try:
             helper = subprocess.Popen(
                 [sys.executable, "-c", _HELPER, *(f"{m}.{f}" for m, f in missing)],
@@ -124,8 +216,9 @@ def prefetch(requests: Iterable[tuple[int, Iterable[str]]]) -> None:
                 stderr=subprocess.DEVNULL,
             )
         except OSError:
-            return
+            return None
         _IN_FLIGHT.update(dict.fromkeys(missing, helper))
+        return helper
 
 
 def _wait_for(keys: Iterable[tuple[str, str]]) -> None:
@@ -162,10 +255,17 @@ def compile_while(
         (form index, fields of ``dispatch.Kernels``) pairs.
     work : callable
         Called with the list of the forms' stand-in records (``form_kernels(index, ())``).
+        If it raises, the helper this call started is stopped and the error raised.
     """
-    requests = [(index, tuple(needs)) for index, needs in requests]
-    prefetch(requests)
-    work([form_kernels(index, ()) for index, _ in requests])
+    requests = [(index, _checked(index, needs)) for index, needs in requests]
+    helper = prefetch(requests)
+    try:
+        work([form_kernels(index, ()) for index, _ in requests])
+    except BaseException:
+        if helper is not None:  # a thread waiting for it compiles here instead: nothing lost
+            helper.kill()
+            _wait_for(_wanted(requests))
+        raise
     _wait_for(_wanted(requests))
 
 
@@ -205,16 +305,16 @@ def form_kernels(index: int, needs: Iterable[str] = ()) -> Any:
     ArgumentError
         Naming ``needs``, for a field that ``dispatch.Kernels`` does not have.
     """
+    needs = _checked(index, needs)
     sources = dispatch.SOURCES[FORMS[index]]
-    needs = tuple(needs)
-    for field in needs:
-        choice("needs", field, KERNEL_FIELDS)
     _wait_for(_wanted([(index, needs)]))
     for field in needs:
         _callback(sources[dispatch.KERNELS[field][0]], field)
     return dispatch.Kernels(
         *(
-            _CALLBACKS.get((sources[dispatch.KERNELS[field][0]], field)) or _callback(None, field)
+            _field(module, field)
+            if (module := sources[dispatch.KERNELS[field][0]], field) in _CALLBACKS
+            else _field(None, field)
             for field in KERNEL_FIELDS
         )
     )
