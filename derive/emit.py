@@ -14,6 +14,7 @@ from functools import cache
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
+from . import kernels
 from .fingerprint import SYMPY_VERSION, derivation_hash
 
 
@@ -86,6 +87,7 @@ def docstring(kernel, indent="    ", width=CONFIG.line_width):
     lines = [kernel.doc, ""]
     for a in kernel.args:
         role = {"=": "written", "+=": "added to"}.get(written.get(a), "in")
+        role = "scratch" if a.scratch else role
         lines += textwrap.wrap(
             f"{a.name}: {a.shape}, {role}; {a.layout}",
             width,
@@ -96,42 +98,108 @@ def docstring(kernel, indent="    ", width=CONFIG.line_width):
 
 
 @cache
-def render_kernel(kernel, config=CONFIG, decorated=True):
-    """Source of one kernel and its operation count after CSE; ``decorated``: with numba.njit's
-    decorator (else a plain function, which the runtime compiles as a C callback)."""
+def common_subexpressions(kernel):
+    """The kernel's inputs and outputs after sympy's CSE, with fixed temporary names.
+
+    Returns {symbol: (argument, element)} of the inputs, the CSE's replacements and reduced
+    outputs, the symbols the code uses and the operation count.  A legs kernel has the CSE of
+    its per-leg kernel (the same arithmetic)."""
+    if kernel.per_leg is not None:
+        return common_subexpressions(kernel.per_leg)
     sources, substitutions = {}, {}
     for arg in kernel.inputs:
-        sources.update(arg.sources())
+        sources.update({s: (arg, k) for k, s in enumerate(arg.symbols)})
         substitutions.update(dict(arg.substitutions))
     exprs = [sp.sympify(out.expr).xreplace(substitutions) for out in kernel.outputs]
     unknown = set().union(*(e.free_symbols for e in exprs)) - set(sources)
     if unknown:
         raise ValueError(f"{kernel.name}: no argument provides {sorted(map(str, unknown))}")
-    temps = sp.numbered_symbols("t")
-    replacements, reduced = sp.cse(exprs, symbols=temps, order="canonical")
-    printer = KernelPrinter({"fully_qualified_modules": True})
+    replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("t"), order="canonical")
     ops = sum(sp.count_ops(e) for _, e in replacements) + sum(sp.count_ops(e) for e in reduced)
-
     used = set().union(
         *(e.free_symbols for _, e in replacements), *(e.free_symbols for e in reduced)
     )
-    body = [f"{s} = {src}" for s, src in sources.items() if s in used]
-    body += [f"{s} = {printer.doprint(e)}" for s, e in replacements]
+    return sources, replacements, reduced, used, ops
+
+
+def _results(kernel, reduced, printer):
+    """[(output, value text, lines computing it)]: a value stored to several targets is computed
+    once, into the next free temporary."""
+    n_temps = len(common_subexpressions(kernel)[1])
+    temps = sp.numbered_symbols("t", start=n_temps)
+    results = []
     for out, e in zip(kernel.outputs, reduced, strict=True):
-        value = printer.doprint(e)
+        value, lines = printer.doprint(e), []
         if len(out.targets) > 1 and not (e.is_Symbol or e.is_Number):
-            tmp = next(temps)
-            body.append(f"{tmp} = {value}")
-            value = str(tmp)
-        body += [f"{t} {out.op} {value}" for t in out.targets]
+            tmp = str(next(temps))
+            lines, value = [f"{tmp} = {value}"], tmp
+        results.append((out, value, lines))
+    return results
+
+
+@cache
+def render_kernel(kernel, config=CONFIG, decorated=True):
+    """Source of one kernel and its operation count after CSE; ``decorated``: with numba.njit's
+    decorator (else a plain function, which the runtime compiles as a C callback)."""
+    sources, replacements, reduced, used, ops = common_subexpressions(kernel)
+    printer = KernelPrinter({"fully_qualified_modules": True})
     lines = [
         *((config.decorator,) if decorated else ()),
         f"def {kernel.name}({', '.join(a.name for a in kernel.args)}):",
         "    " + docstring(kernel),
     ]
+    if kernel.per_leg is not None:
+        return "\n".join(lines + _legs_body(kernel, config)) + "\n", ops
+    body = [f"{s} = {arg.element(k)}" for s, (arg, k) in sources.items() if s in used]
+    body += [f"{s} = {printer.doprint(e)}" for s, e in replacements]
+    for out, value, computed in _results(kernel, reduced, printer):
+        body += computed + [f"{t} {out.op} {value}" for t in out.targets]
     for line in body:
         lines += wrap(line, "    ", config.line_width)
     return "\n".join(lines) + "\n", ops
+
+
+def _legs_body(kernel, config):
+    """The body of a legs kernel (``kernels.legs_kernel``), in three loops over the legs:
+
+    1. copy each leg's inputs into its lane of a scratch row (lanes 6 and 7: leg 5's);
+    2. the per-leg kernel's code on lane i, each result into its own scratch row: every access
+       is at a literal offset from ``lanes[i]``, so that the compiler vectorizes over i;
+    3. store or add each leg's results to the outputs, leg after leg.
+    """
+    sources, replacements, reduced, used, _ = common_subexpressions(kernel)
+    printer = KernelPrinter({"fully_qualified_modules": True})
+    W, legs, scratch = kernels.LANES, kernels.LEG.name, kernels.LANE_SCRATCH.name
+    rows = {}
+
+    def lane(row):
+        return f"{scratch}[{row * W} + {legs}]" if row else f"{scratch}[{legs}]"
+
+    shared, pack, body = [], [], []
+    for s, (arg, k) in sources.items():
+        if s not in used:
+            continue
+        if arg.row is None:
+            shared.append(f"{s} = {arg.element(k)}")
+        else:
+            rows[s] = len(rows)
+            pack.append(f"{lane(rows[s])} = {arg.name}[min({legs}, 5), {k}]")
+            body.append(f"{s} = {lane(rows[s])}")
+    body += [f"{s} = {printer.doprint(e)}" for s, e in replacements]
+    store = []
+    for out, value, computed in _results(kernel, reduced, printer):
+        row = len(rows)
+        rows[out] = row
+        body += computed + [f"{lane(row)} = {value}"]
+        store += [f"{t} {out.op} {lane(row)}" for t in out.targets]
+    if len(rows) > kernels.LANE_ROWS:
+        raise ValueError(f"{kernel.name}: {len(rows)} scratch rows, more than LANE_ROWS")
+    lines = [f"    {line}" for line in shared]
+    for loop, count in ((pack, W), (body, W), (store, 6)):
+        lines.append(f"    for {legs} in range({count}):")
+        for line in loop:
+            lines += wrap(line, "        ", config.line_width)
+    return lines
 
 
 def constant(name, value, width=CONFIG.line_width):

@@ -6,7 +6,8 @@ for B, the map), so each is emitted once: ``platform_<map>`` and ``legs_<variant
 The leg model is not a form: every leg model is a set of point masses whose moments are
 runtime parameters.
 Every function works on one leg (joint positions ``b[i]``, ``gt[i]``) or on the platform;
-the runtime sums the six legs.
+the runtime sums the six legs.  A legs kernel (``legs_kernel``) is a leg's kernel for the six
+legs at once, in vector lanes.
 """
 
 from dataclasses import dataclass, field
@@ -55,6 +56,9 @@ class Argument:
     parameter: bool = False
     """A constant of the model (joints, masses): real even where the kernel takes complex
     values (the complex-step derivatives perturb the state only)."""
+    scratch: bool = False
+    """Work space the kernel writes and reads (the lanes of a legs kernel); neither an input
+    nor a result."""
 
     def element(self, k):
         """Source text of element k (of row ``row`` for per-leg arrays)."""
@@ -130,6 +134,17 @@ CORIOLIS = Argument("c", "(6,)", "Coriolis vector V_m Xd")
 GRAVITY = Argument("G", "(6,)", "gravity vector G")
 CORIOLIS_MATRIX = Argument("V", "(6, 6)", "Coriolis matrix V_m (Christoffel form)")
 POTENTIAL = Argument("P", "(1,)", "potential energy (J) in P[0]")
+LANES = 8
+"""The lanes of a legs kernel: the six legs, then two copies of the last, so that the loop over
+the legs is whole vectors (8 doubles: one AVX-512 register, two AVX2 ones)."""
+LANE_ROWS = 48
+"""Rows of a legs kernel's scratch: its per-leg inputs and its outputs, one row each."""
+LANE_SCRATCH = Argument(
+    "lanes",
+    f"({LANE_ROWS * LANES},)",
+    f"scratch: row r of leg i at [{LANES} r + i]",
+    scratch=True,
+)
 
 
 @dataclass(eq=False)
@@ -142,6 +157,9 @@ class Kernel:
     outputs: list = field(default_factory=list)
     complex_step: bool = False
     """Also compiled for complex values, for the runtime's complex-step derivatives (§13)."""
+    per_leg: "Kernel | None" = None
+    """A legs kernel: the kernel of leg i (``per_leg``) evaluated for the six legs at once, the
+    leg the innermost loop (``legs_kernel``)."""
 
     def set(self, target, expr, op="="):
         self.outputs.append(Output((target,), expr, op))
@@ -176,7 +194,16 @@ class Kernel:
 
     @property
     def inputs(self):
-        return tuple(a for a in self.args if a not in self.written)
+        return tuple(a for a in self.args if a not in self.written and not a.scratch)
+
+
+def legs_kernel(per_leg, name, doc):
+    """The kernel ``per_leg`` of leg i for the six legs at once: the same outputs, with the leg
+    as the innermost loop over ``LANES`` lanes (legs 6 and 7 repeat leg 5 and are dropped), so
+    that the compiler computes the legs side by side in vector registers.  Each leg's
+    additions to M, c, G are made leg after leg, as six calls of ``per_leg`` make them."""
+    args = tuple(a for a in per_leg.args if a is not LEG) + (LANE_SCRATCH,)
+    return Kernel(name, doc, args, per_leg.outputs, per_leg=per_leg)
 
 
 def leg_quantities(jacobian, angular_velocity):
@@ -318,7 +345,15 @@ def _leg_kernels(jacobian, angular_velocity):
         (POSE_VECTOR, RATE, BASE_JOINTS, PLATFORM_JOINTS, LEG, JACOBIAN_DOT),
     )
     jacobian_dot.set_row(JACOBIAN_DOT, LEG, leg["Jdot"])
-    return (terms, machine_terms, coriolis, jacobian, jacobian_dot)
+    legs_terms = legs_kernel(
+        terms, "legs_terms", "leg_terms of the six legs at once (the legs in vector lanes)."
+    )
+    legs_machine_terms = legs_kernel(
+        machine_terms,
+        "legs_machine_terms",
+        "leg_machine_terms of the six legs at once (the legs in vector lanes).",
+    )
+    return (terms, machine_terms, coriolis, jacobian, jacobian_dot, legs_terms, legs_machine_terms)
 
 
 def kinematics_kernels():

@@ -90,7 +90,11 @@ def dispatch_module():
         "Every model form's kernels (Kernels, SIGNATURES, SOURCES); the model options by name.",
         by_name,
         "from . import " + ", ".join(names),
-        {**vocabulary(), "MODULES": names},
+        {
+            **vocabulary(),
+            "MODULES": names,
+            "LANE_SCRATCH_SIZE": kernels.LANE_ROWS * kernels.LANES,
+        },
         kernels.FORMS,
     )
 

@@ -31,7 +31,7 @@ def test_forward_dynamics_compiles_its_forms_two_kernels_only():
     out = subprocess.run(
         [sys.executable, "-c", FORWARD_DYNAMICS], capture_output=True, text=True, check=True
     ).stdout
-    assert json.loads(out) == ["legs_B_paper.leg_terms", "platform_paper.platform_terms"]
+    assert json.loads(out) == ["legs_B_paper.legs_terms", "platform_paper.platform_terms"]
 
 
 def test_a_kernel_not_compiled_gives_nan_never_numbers():

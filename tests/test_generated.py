@@ -25,6 +25,7 @@ from stewart_sim.derive import kernels, lagrange, modules
 from stewart_sim.derive import kinematics as derive_kinematics
 from stewart_sim.derive.__main__ import compare, unified_diff
 from stewart_sim.derive.symbols import GT, LEG_PARAMETERS, PLATFORM_PARAMETERS, B, X, Xd
+from stewart_sim.model import mechanics
 from stewart_sim.model.kernels import KERNEL_FIELDS, kinematics
 from stewart_sim.model.sampling import random_states
 from stewart_sim.presets import paper
@@ -315,6 +316,54 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
     for name, (got, expected) in checks.items():
         scale = max(np.abs(expected).max(), 1e-300)
         assert np.allclose(got, expected, rtol=1e-12, atol=1e-12 * scale), name
+
+
+@numba.njit
+def _legs_three_ways(form, q, xd, b, gt, platform, leg, per_leg, machine, terms, lanes):
+    """The terms of the six legs by six calls of the per-leg kernel (into ``per_leg``), by the
+    legs machine kernel (into ``machine``) and by the legs kernel (into ``terms``): each
+    (l, J, jdot_xd, M, c, G), jdot_xd not written by the last."""
+    l, J, jd, M, c, G = per_leg
+    for i in range(6):
+        form.leg_machine_terms(q, xd, b, gt, platform, leg, i, l, J, jd, M, c, G)
+    l, J, jd, M, c, G = machine
+    form.legs_machine_terms(q, xd, b, gt, platform, leg, l, J, jd, M, c, G, lanes)
+    l, J, jd, M, c, G = terms
+    form.legs_terms(q, xd, b, gt, platform, leg, l, J, M, c, G, lanes)
+
+
+@pytest.mark.parametrize(
+    "jacobian,angular_velocity", [("A", "paper"), ("B", "paper"), ("B", "exact")]
+)
+def test_legs_kernels_equal_six_calls_of_the_leg_kernel(jacobian, angular_velocity):
+    """The legs kernels (the six legs side by side in vector lanes) write the same l, J,
+    Jdot Xd and add the same M, V_m Xd, G as the per-leg kernel called for legs 0 to 5, to
+    1e-15 relative (the arithmetic is the same, in the same order: they agree to the bit
+    where the compiler vectorizes without reassociating), at random states, onto random
+    values already in M, c, G, for a platform whose six legs all differ."""
+    params = paper.params()
+    model = Model(jacobian, angular_velocity, "two_mass", params=params)
+    form, b, gt, platform, leg = model.compiled_with(
+        "leg_machine_terms", "legs_machine_terms", "legs_terms"
+    )
+    rng = np.random.default_rng(7)
+    b = b + rng.normal(scale=0.01, size=b.shape)  # no symmetry between the legs
+    gt = gt + rng.normal(scale=0.01, size=gt.shape)
+    lanes = np.full(mechanics.LANE_SCRATCH_SIZE, np.nan)
+    names = ("l", "J", "jdot_xd", "M", "c", "G")
+    for x, xd in random_states(3, params.home_pose, 5):
+        q = np.empty(9)
+        kinematics.pose_coordinates(x, q)
+        start = (np.zeros(6), np.zeros((6, 6)), np.zeros(6)) + tuple(
+            rng.normal(size=shape) for shape in ((6, 6), (6,), (6,))
+        )
+        per_leg, machine, terms = (tuple(a.copy() for a in start) for _ in range(3))
+        _legs_three_ways(form, q, xd, b, gt, platform, leg, per_leg, machine, terms, lanes)
+        for name, want, got, got_terms in zip(names, per_leg, machine, terms, strict=True):
+            scale = np.abs(want).max()
+            assert np.all(np.isfinite(got)) and np.abs(got - want).max() <= 1e-15 * scale, name
+            if name != "jdot_xd":
+                assert np.abs(got_terms - want).max() <= 1e-15 * scale, f"{name} (legs_terms)"
 
 
 def test_check_lists_the_files_that_differ(tmp_path):

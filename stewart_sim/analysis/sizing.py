@@ -115,8 +115,8 @@ def inverse_dynamics_along(machine, x, xd, xdd, xddd, out):
     ) = out
     length_scale, max_condition = limits.length_scale, limits.max_condition
     value, slope, complex_data = new_data(), new_data(), new_complex_data()
-    q, l, J, jdot_xd, M, c, G = value
-    _, _, dJ, djdot_xd, dM, dc, dG = slope
+    q, l, J, jdot_xd, M, c, G, _ = value
+    _, _, dJ, djdot_xd, dM, dc, dG, _ = slope
     A, y, work = np.empty((6, 6)), np.empty(6), np.empty((6, 6))
     mass, damping = act.M_a / act.K_a, act.N_a / act.K_a
     amps_per_newton = act.K_a / act.K_t

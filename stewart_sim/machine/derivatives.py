@@ -65,8 +65,8 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
     """
     model, electrical, act = machine.model, machine.electrical, machine.actuator
     complex_data, value, slope = new_complex_data(), new_data(), new_data()
-    _, _, J, jdot_xd, M, c, G = value
-    _, dl, dJ, djdot_xd, dM, dc, dG = slope
+    _, _, J, jdot_xd, M, c, G, _ = value
+    _, dl, dJ, djdot_xd, dM, dc, dG, _ = slope
     dx, dxd = np.zeros(6), np.zeros(6)
     ld, cur, u, dld, di, rhs = (
         np.empty(6),

@@ -427,7 +427,7 @@ def machine_derivative(machine, y, voltage, data, dy):
     """
     electrical, act, limits = machine.electrical, machine.actuator, machine.limits
     terms, ld, current, stop_force, _ = data
-    _, _, J, jdot_xd, M, c, G = terms
+    _, _, J, jdot_xd, M, c, G, _ = terms
     machine_terms(machine.model, y[X], y[XD], terms)
     mass = act.M_a / act.K_a
     damping = act.N_a / act.K_a

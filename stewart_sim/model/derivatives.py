@@ -65,6 +65,7 @@ def new_complex_data():
             np.empty((6, 6), c),
             np.empty(6, c),
             np.empty(6, c),
+            np.empty(0, c),  # the complex terms are computed leg by leg
         ),
         np.empty(6, c),
     )
@@ -99,7 +100,7 @@ def terms_derivative(model, x, xd, dx, dxd, complex_data, value, slope):
         Written: their derivatives along (dx, dxd); ``slope.q`` holds dq.
     """
     form, b, gt, platform, leg = model
-    (q, l, J, jdot_xd, M, c, G), xdc = complex_data
+    (q, l, J, jdot_xd, M, c, G, _), xdc = complex_data
     machine_terms(model, x, xd, value)
     qr, dq = value.q, slope.q
     for k in range(3):
@@ -210,8 +211,8 @@ def model_linearization(model, x, xd, forces, A, B):
         False if M is not positive definite.
     """
     complex_data, value, slope = new_complex_data(), new_data(), new_data()
-    _, _, J, _, M, c, G = value
-    _, _, dJ, _, dM, dc, dG = slope
+    _, _, J, _, M, c, G, _ = value
+    _, _, dJ, _, dM, dc, dG, _ = slope
     dx, dxd, xdd, rhs, work = np.zeros(6), np.zeros(6), np.empty(6), np.empty(6), np.empty((6, 6))
     machine_terms(model, x, xd, value)
     for k in range(6):

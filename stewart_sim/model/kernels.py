@@ -107,9 +107,9 @@ FORMS: tuple[tuple[str, str], ...] = dispatch.FORMS
 """The model forms (jacobian, angular_velocity) in the order of the generated dispatch."""
 KERNEL_FIELDS: tuple[str, ...] = dispatch.Kernels._fields
 """The fields of ``dispatch.Kernels``: each kernel, and the complex variants."""
-TERMS = ("platform_terms", "leg_terms")
+TERMS = ("platform_terms", "legs_terms")
 """The kernels of the mechanical model's M, V_m Xd, G, J (``mechanics.mechanical_terms``)."""
-MACHINE_TERMS = ("platform_terms", "leg_machine_terms")
+MACHINE_TERMS = ("platform_terms", "legs_machine_terms")
 """Those and Jdot Xd, for the actuators (``mechanics.machine_terms``)."""
 COMPLEX_TERMS = MACHINE_TERMS + ("platform_terms_complex", "leg_machine_terms_complex")
 """Those, real and complex, for the complex-step derivatives (``derivatives.terms_derivative``)."""

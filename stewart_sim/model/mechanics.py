@@ -18,7 +18,7 @@ import numpy as np
 
 from ..core.codes import Status
 from ..core.compiled import njit
-from .kernels import POSE_COORDINATES, kinematics
+from .kernels import POSE_COORDINATES, dispatch, kinematics
 
 __all__ = [
     "POSE_SIZE",
@@ -55,6 +55,8 @@ __all__ = [
 
 POSE_SIZE = len(POSE_COORDINATES)
 """The length of the pose vector q the generated kernels read (9, P then sin/cos of each angle)."""
+LANE_SCRATCH_SIZE = dispatch.LANE_SCRATCH_SIZE
+"""The length of the scratch a legs kernel takes (the six legs side by side)."""
 
 
 class CompiledModel(NamedTuple):
@@ -102,6 +104,8 @@ class Data(NamedTuple):
         V_m Xd.
     G : numpy.ndarray, shape (6,)
         Gravity.
+    lanes : numpy.ndarray, shape (LANE_SCRATCH_SIZE,)
+        Scratch of the legs kernels (the six legs side by side, ``dispatch.LANE_SCRATCH_SIZE``).
     """
 
     q: np.ndarray  # (POSE_SIZE,) pose coordinates
@@ -111,6 +115,7 @@ class Data(NamedTuple):
     M: np.ndarray  # (6, 6) mass matrix
     c: np.ndarray  # (6,) V_m Xd
     G: np.ndarray  # (6,) gravity
+    lanes: np.ndarray  # (LANE_SCRATCH_SIZE,) the legs kernels' scratch
 
 
 @njit()
@@ -138,6 +143,7 @@ def new_data():
         np.empty((6, 6)),
         np.empty(6),
         np.empty(6),
+        np.empty(LANE_SCRATCH_SIZE),
     )
 
 
@@ -157,11 +163,10 @@ def mechanical_terms(model, x, xd, data):
         Written: q, l, J, M, c and G (not jdot_xd).
     """
     form, b, gt, platform, leg = model
-    q, l, J, _, M, c, G = data
+    q, l, J, _, M, c, G, lanes = data
     kinematics.pose_coordinates(x, q)
     form.platform_terms(q, xd, platform, M, c, G)
-    for i in range(6):
-        form.leg_terms(q, xd, b, gt, platform, leg, i, l, J, M, c, G)
+    form.legs_terms(q, xd, b, gt, platform, leg, l, J, M, c, G, lanes)
 
 
 @njit()
@@ -180,11 +185,10 @@ def machine_terms(model, x, xd, data):
         Written: every array (q, l, J, jdot_xd, M, c, G).
     """
     form, b, gt, platform, leg = model
-    q, l, J, jdot_xd, M, c, G = data
+    q, l, J, jdot_xd, M, c, G, lanes = data
     kinematics.pose_coordinates(x, q)
     form.platform_terms(q, xd, platform, M, c, G)
-    for i in range(6):
-        form.leg_machine_terms(q, xd, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+    form.legs_machine_terms(q, xd, b, gt, platform, leg, l, J, jdot_xd, M, c, G, lanes)
 
 
 @njit()
