@@ -165,7 +165,8 @@ def _legs_body(kernel, config):
     1. copy each leg's inputs into its lane of a scratch row (lanes 6 and 7: leg 5's);
     2. the per-leg kernel's code on lane i, each result into its own scratch row: every access
        is at a literal offset from ``lanes[i]``, so that the compiler vectorizes over i;
-    3. store or add each leg's results to the outputs, leg after leg.
+    3. store each leg's own results (l[i], J[i, :]); then add the legs' terms to each element
+       of M, c, G in one expression, leg after leg (one load and one store per element).
     """
     sources, replacements, reduced, used, _ = common_subexpressions(kernel)
     printer = KernelPrinter({"fully_qualified_modules": True})
@@ -186,12 +187,17 @@ def _legs_body(kernel, config):
             pack.append(f"{lane(rows[s])} = {arg.name}[min({legs}, 5), {k}]")
             body.append(f"{s} = {lane(rows[s])}")
     body += [f"{s} = {printer.doprint(e)}" for s, e in replacements]
-    store = []
+    store, add = [], []
     for out, value, computed in _results(kernel, reduced, printer):
         row = len(rows)
         rows[out] = row
         body += computed + [f"{lane(row)} = {value}"]
-        store += [f"{t} {out.op} {lane(row)}" for t in out.targets]
+        for t in out.targets:
+            if out.op == "=":  # a per-leg result: its leg's element
+                store.append(f"{t} = {lane(row)}")
+            else:  # a sum over the legs, added leg after leg: ((t + leg 0) + leg 1) + ...
+                legs_sum = " + ".join(f"{scratch}[{row * W + i}]" for i in range(6))
+                add.append(f"{t} = {t} + {legs_sum}")
     if len(rows) > kernels.LANE_ROWS:
         raise ValueError(f"{kernel.name}: {len(rows)} scratch rows, more than LANE_ROWS")
     lines = [f"    {line}" for line in shared]
@@ -199,6 +205,8 @@ def _legs_body(kernel, config):
         lines.append(f"    for {legs} in range({count}):")
         for line in loop:
             lines += wrap(line, "        ", config.line_width)
+    for line in add:
+        lines += wrap(line, "    ", config.line_width)
     return lines
 
 
