@@ -348,3 +348,28 @@ def test_run_config_takes_the_toml_figure_keys(tmp_path):
         tmp_path / "other" / "hold.png"
     ) as image:  # no reference: six panels, 10 x 8 in
         assert image.size == (400, 320)
+
+
+def test_figures_of_several_runs_drawn_by_workers_are_the_ones_drawn_here(series, tmp_path):
+    """write_figures_of draws the figures of two runs in two worker processes; the files are,
+    byte for byte, those write_figures draws in this process (same machine, same matplotlib),
+    listed run by run and kind by kind, and a RunFolder lists every one of them.  Low dpi: the
+    drawing, not the pixels, is what is compared."""
+    from stewart_sim.io.files import RunFolder
+
+    runs_ = [("first", series), ("second", series)]
+    here = [p for stem, s in runs_ for p in plots.write_figures(tmp_path / "here", stem, s, dpi=20)]
+    folder = RunFolder(tmp_path / "workers")
+    with folder:
+        by_workers = plots.write_figures_of(folder, runs_, dpi=20, workers=2)
+    assert [p.name for p in by_workers] == [p.name for p in here] == folder.names
+    assert len(here) == 8
+    for path in here:
+        assert (tmp_path / "workers" / path.name).read_bytes() == path.read_bytes(), path.name
+
+
+@pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2"])
+def test_figures_of_refuses_a_bad_workers_count(series, tmp_path, workers):
+    with pytest.raises(ArgumentError) as e:
+        plots.write_figures_of(tmp_path, [("a", series), ("b", series)], workers=workers)
+    assert e.value.argument == "workers"

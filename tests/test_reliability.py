@@ -531,12 +531,13 @@ def _no_staging(out):
     return not [p for p in out.iterdir() if p.name.startswith(".staging-")]
 
 
-@pytest.mark.parametrize("when", ["experiment 1 (", "experiment 2 ("])
+@pytest.mark.parametrize("when", ["experiments 1, 2, 3:", "written in"])
 def test_sigint_mid_run_leaves_one_consistent_set(old_set, tmp_path, monkeypatch, no_drawing, when):
     """A SIGINT in the middle of `experiments` left experiments 1-2 of the new run beside 3 and
-    cost.csv of the old.  A real SIGINT, sent to this process as an experiment starts (the first:
-    only the new params.json staged; the second: experiment 1's files staged too): exit 130, the
-    folder holds the old set whole, and the new run's files are kept under partial-<run id>."""
+    cost.csv of the old.  A real SIGINT, sent to this process as the runs start (only the new
+    params.json staged) or once the experiments' files are written (they are staged too, not
+    yet cost.csv): exit 130, the folder holds the old set whole, and the new run's files are
+    kept under partial-<run id>."""
     out = _copy_of(old_set, tmp_path)
     old_files, old_omegas = _omega_of_every_file(out)
     old_bytes = _contents(out)
@@ -557,7 +558,8 @@ def test_sigint_mid_run_leaves_one_consistent_set(old_set, tmp_path, monkeypatch
     [partial] = [p for p in out.iterdir() if p.name.startswith("partial-")]
     assert "KeyboardInterrupt" in (partial / "PARTIAL.txt").read_text()
     staged = {p.name for p in partial.iterdir()}
-    assert "params.json" in staged and ("experiment_1.npz" in staged) == (when == "experiment 2 (")
+    assert "params.json" in staged and ("experiment_1.npz" in staged) == (when == "written in")
+    assert "cost.csv" not in staged
     assert _no_staging(out)
 
 

@@ -41,7 +41,14 @@ from ..model.model import Model
 from ..model.params import Params
 from ..motion.trajectories import SumOfSines
 from ..presets import paper
-from ..viz.plots import DEFAULT_DPI, FigureFormat, check_dpi, check_formats, write_figures
+from ..viz.plots import (
+    DEFAULT_DPI,
+    FigureFormat,
+    check_dpi,
+    check_formats,
+    write_figures,
+    write_figures_of,
+)
 from .config import Config, default_record_every
 
 __all__ = [
@@ -263,57 +270,102 @@ def run_experiment(
         If a run stops; its ``run`` attribute is the ExperimentRun of the results so far (the
         stopped one's partial records included).
     """
-    if number not in paper.EXPERIMENTS:
-        raise ArgumentError(
-            "number",
-            f"unknown experiment {number!r}; allowed: {', '.join(map(str, paper.EXPERIMENTS))}",
-        )
-    if not (isinstance(omega, (int, float)) and math.isfinite(omega) and omega > 0):
-        raise ArgumentError("omega", f"omega must be a positive number of rad/s, got {omega!r}")
-    params = paper.params() if params is None else params
     dt = positive_step(dt)
-    n_steps = int(round(paper.DURATION_S / dt))
+    plan = _ExperimentPlan(number, omega, params, legs, simulations, electrical, controllers)
     options = RunOptions(
         record_every=default_record_every(dt) if record_every is None else record_every,
         progress=progress,
     )
-    names, machines, trajectories, gains = [], [], [], []
-    for simulation, (jacobian, angular_velocity) in simulations.items():
-        model = Model(
-            cast(Jacobian, jacobian), cast(AngularVelocity, angular_velocity), legs, params=params
-        )  # the names are checked by Model
-        trajectory = experiment_trajectory(
-            model, number, omega
-        )  # every form has the same leg lengths [6]
-        machine = Machine(model, electrical=electrical)
-        for controller in controllers:
-            names.append(run_name(simulation, _controller_name(controller)))
-            machines.append(machine)
-            trajectories.append(trajectory)
-            gains.append(controller)
-    runs = track_many(  # at once, on every core: each run's numbers are those of its own
-        machines,
-        trajectories,
+    (run,) = _run_plans([plan], dt, options, progress)
+    if isinstance(run, SimulationError):
+        raise run
+    return run
+
+
+@dataclass
+class _ExperimentPlan:
+    """The runs of one experiment: a machine, a trajectory and a controller per run name."""
+
+    number: int
+    omega: float
+    params: Params | None
+    legs: Legs
+    simulations: Mapping[str, tuple[str, str]]
+    electrical: Electrical
+    controllers: Iterable[ControllerArgument]
+    names: list[str] = field(default_factory=list)
+    machines: list[Machine] = field(default_factory=list)
+    trajectories: list[SumOfSines] = field(default_factory=list)
+    gains: list[ControllerArgument] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if self.number not in paper.EXPERIMENTS:
+            raise ArgumentError(
+                "number",
+                f"unknown experiment {self.number!r}; allowed: "
+                f"{', '.join(map(str, paper.EXPERIMENTS))}",
+            )
+        omega = self.omega
+        if not (isinstance(omega, (int, float)) and math.isfinite(omega) and omega > 0):
+            raise ArgumentError("omega", f"omega must be a positive number of rad/s, got {omega!r}")
+        params = paper.params() if self.params is None else self.params
+        self.controllers = list(self.controllers)
+        for simulation, (jacobian, angular_velocity) in self.simulations.items():
+            model = Model(
+                cast(Jacobian, jacobian),
+                cast(AngularVelocity, angular_velocity),
+                self.legs,
+                params=params,
+            )  # the names are checked by Model
+            trajectory = experiment_trajectory(
+                model, self.number, omega
+            )  # every form has the same leg lengths [6]
+            machine = Machine(model, electrical=self.electrical)
+            for controller in self.controllers:
+                self.names.append(run_name(simulation, _controller_name(controller)))
+                self.machines.append(machine)
+                self.trajectories.append(trajectory)
+                self.gains.append(controller)
+
+
+def _run_plans(
+    plans: Sequence[_ExperimentPlan],
+    dt: float,
+    options: RunOptions,
+    progress: bool | str | None,
+) -> list[ExperimentRun | SimulationError]:
+    """Every run of every plan at once, on every core (``track_many``): per plan its
+    ExperimentRun, or the SimulationError of its first run that stopped, whose ``run``
+    attribute is the ExperimentRun of that plan's results so far (the stopped one's partial
+    records included)."""
+    n_steps = int(round(paper.DURATION_S / dt))
+    runs = track_many(  # each run's numbers are those of its own, whatever runs beside it
+        [m for plan in plans for m in plan.machines],
+        [t for plan in plans for t in plan.trajectories],
         dt,
-        gains,
+        [g for plan in plans for g in plan.gains],
         n_steps,
         options=options,
         errors="keep",
         progress=progress,
     )
-    results = {
-        name: run.result if isinstance(run, SimulationError) else run
-        for name, run in zip(names, runs, strict=True)
-    }
-    for run in runs:
-        if isinstance(run, SimulationError):  # the first in order; the others' results kept
-            run.run = ExperimentRun(  # type: ignore[attr-defined]  # dynamic: the partial run
-                number, omega, run.result.t, run.result.reference, results
-            )
-            raise run
-    first = next(iter(results.values()))
-    assert first.reference is not None  # a tracking run records its reference
-    return ExperimentRun(number, omega, first.t, first.reference, results)
+    outcomes: list[ExperimentRun | SimulationError] = []
+    for plan in plans:
+        own, runs = runs[: len(plan.names)], runs[len(plan.names) :]
+        results = {
+            name: run.result if isinstance(run, SimulationError) else run
+            for name, run in zip(plan.names, own, strict=True)
+        }
+        first = next(iter(results.values()))
+        assert first.reference is not None  # a tracking run records its reference
+        experiment = ExperimentRun(plan.number, plan.omega, first.t, first.reference, results)
+        stopped = [run for run in own if isinstance(run, SimulationError)]
+        if stopped:  # the first in order; the others' results kept
+            stopped[0].run = experiment  # type: ignore[attr-defined]  # dynamic: the partial run
+            outcomes.append(stopped[0])
+        else:
+            outcomes.append(experiment)
+    return outcomes
 
 
 def _controller_name(controller: Any) -> str | None:
@@ -473,38 +525,36 @@ def run_experiments(
             ),
         )
 
-    def write(run: ExperimentRun) -> None:
-        series = series_of(run)
-        write_series(folder, f"experiment_{run.number}", series)
-        write_figures(folder, f"experiment_{run.number}", series, figure_formats, dpi)
+    def write(experiments: list[ExperimentRun]) -> None:
+        figures = []
+        for run in experiments:
+            series = series_of(run)
+            write_series(folder, f"experiment_{run.number}", series)
+            figures.append((f"experiment_{run.number}", series))
+        write_figures_of(folder, figures, figure_formats, dpi, draw=write_figures)
 
     runs = []
     with folder:
         write_json(folder.path("params.json"), parameters_record(params, **settings))
-        for n in numbers:
-            log(
-                f"experiment {n} ({paper.EXPERIMENTS[n].name}): {', '.join(paper.SIMULATIONS)}, dt "
-                f"= {dt:g} s, "
-                f"electrical = {electrical} ..."
-            )
-            start = time.perf_counter()
-            try:
-                run = run_experiment(
-                    n,
-                    omega=omega,
-                    dt=dt,
-                    electrical=electrical,
-                    record_every=record_every,
-                    params=params,
-                    legs=legs,
-                    controllers=controllers,
-                )
-            except SimulationError as e:  # keep what was computed, in the partial folder
-                write(e.run)  # type: ignore[attr-defined]  # dynamic: set by run_experiment
-                raise
-            write(run)
-            log(f"experiment {n}: done in {time.perf_counter() - start:.1f} s")
-            runs.append(run)
+        log(
+            f"experiments {', '.join(map(str, numbers))}: {', '.join(paper.SIMULATIONS)} each, "
+            f"dt = {dt:g} s, electrical = {electrical}, every run at once ..."
+        )
+        start = time.perf_counter()
+        plans = [
+            _ExperimentPlan(n, omega, params, legs, paper.SIMULATIONS, electrical, controllers)
+            for n in numbers
+        ]
+        outcomes = _run_plans(plans, dt, RunOptions(record_every=record_every), None)
+        log(f"simulated in {time.perf_counter() - start:.1f} s; writing the files ...")
+        stopped = [o for o in outcomes if isinstance(o, SimulationError)]
+        experiments = [o if isinstance(o, ExperimentRun) else o.run for o in outcomes]  # type: ignore[attr-defined]
+        start = time.perf_counter()
+        write(experiments)  # the partial runs too: nothing computed is lost
+        log(f"written in {time.perf_counter() - start:.1f} s")
+        if stopped:
+            raise stopped[0]
+        runs = experiments
         rows: list[tuple[int, str, float]] = []
         for controller in controllers:
             rows += cost_table(

@@ -17,8 +17,11 @@ stay distinguishable, in print and in grey scale.
 from __future__ import annotations
 
 import math
+import multiprocessing
 import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from numbers import Real
 from pathlib import Path
 from typing import Any, Literal, cast
@@ -690,3 +693,81 @@ def write_figures(
             save_figure(fig, path, fmt, dpi)
             written.append(path)
     return written
+
+
+def write_figures_of(
+    folder: RunFolder | str | os.PathLike[str],
+    runs: Sequence[tuple[str, RunSeries]],
+    formats: FigureFormat | Iterable[FigureFormat] = ("png",),
+    dpi: float = DEFAULT_DPI,
+    workers: int | None = None,
+    draw: Callable[..., list[Path]] | None = None,
+) -> list[Path]:
+    """``write_figures`` of several runs, each figure drawn by its own job in worker processes
+    (matplotlib holds the GIL, so threads would draw one at a time).
+
+    One run's figures are drawn here; with several runs, ``workers`` processes (default every
+    core this process may use) draw them, started afresh ("spawn": forking a process whose
+    compiled runs started threads is not safe).  If the workers cannot start, the figures are
+    drawn here.  The files are the same either way.
+
+    Parameters
+    ----------
+    folder : RunFolder or str or os.PathLike
+        An ``io.files.RunFolder``, or a folder path (made if missing).
+    runs : sequence of (str, RunSeries)
+        Each run's stem and series.
+    formats : str or iterable of str, optional
+        Names of FIGURE_FORMATS (any case; default "png").
+    dpi : float, optional
+        Dots per inch of a PNG, in DPI_RANGE.
+    workers : int, optional
+        Processes that draw (default every usable core; 1 draws here).
+    draw : callable, optional
+        What draws one run's figures, with ``write_figures``' arguments (default
+        ``write_figures``; any other function draws in this process).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The paths written, run by run and kind by kind.
+
+    Raises
+    ------
+    ArgumentError
+        For an unknown format, a dpi out of DPI_RANGE or a workers count below 1.
+    """
+    checked_formats = check_formats(formats)
+    dpi = check_dpi(dpi)
+    if workers is None:
+        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ArgumentError("workers", f"workers must be a whole number >= 1, got {workers!r}")
+
+    draw = write_figures if draw is None else draw
+
+    def here(into: RunFolder | str | os.PathLike[str]) -> list[Path]:
+        return [p for stem, series in runs for p in draw(into, stem, series, formats, dpi)]
+
+    jobs = [(stem, series, kind) for stem, series in runs for kind in _ALL_KINDS]
+    if len(runs) < 2 or workers < 2 or draw is not write_figures:
+        return here(folder)
+    if isinstance(folder, RunFolder):
+        target = folder.staging
+        for stem, _, kind in jobs:  # the run's files, in order
+            for name in figure_names(stem, checked_formats, kind):
+                folder.path(name)
+    else:
+        target = Path(folder)
+        target.mkdir(parents=True, exist_ok=True)
+    try:
+        with ProcessPoolExecutor(
+            min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn")
+        ) as pool:
+            futures = [
+                pool.submit(write_figures, str(target), stem, series, checked_formats, dpi, kind)
+                for stem, series, kind in jobs
+            ]
+            return [Path(p) for f in futures for p in f.result()]
+    except (OSError, BrokenProcessPool):  # no workers here: draw them in this process
+        return here(target)
