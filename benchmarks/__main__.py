@@ -136,6 +136,16 @@ def bench_kernels(model, n=20000):
             None,
             lambda k: loops.time_leg_split_jdot(data, k, qs, xds),
         ),
+        (
+            "six legs: 6 x leg_machine_terms",
+            None,
+            lambda k: loops.time_six_leg_calls(data, k, qs, xds),
+        ),
+        (
+            "six legs: legs_machine_terms (lanes)",
+            None,
+            lambda k: loops.time_legs_kernel(data, k, qs, xds),
+        ),
     ]
     for name, python_call, compiled_loop in rows:
         compiled_loop(1)

@@ -188,6 +188,7 @@ def batched_leg_terms(layout="inner", fastmath=False, lanes=8):
 def _loops():
     """The scalar batch and the timing loops (compiled on first use, not cached on disk)."""
     from stewart_sim.generated import legs_A  # the module of FORM's leg kernels
+    from stewart_sim.model.callbacks import kernels_of
 
     direct_leg_terms = numba.njit(error_model="numpy")(legs_A.leg_terms)
 
@@ -196,7 +197,9 @@ def _loops():
         """The generated scalar kernel over B states in the (B, ...) layout, called as the
         product calls it (its C callback, ``form.leg_terms``)."""
         for k in range(q.shape[0]):
-            form.leg_terms(q[k], xd[k], b, gt, platform, leg, i, lengths[k], J[k], M[k], c[k], G[k])
+            kernels_of(form).leg_terms(
+                q[k], xd[k], b, gt, platform, leg, i, lengths[k], J[k], M[k], c[k], G[k]
+            )
 
     # Each loop cycles through R batches of states (q[r]) so that nothing is hoisted out of it.
     @numba.njit(error_model="numpy")

@@ -14,6 +14,7 @@ import numpy as np
 from stewart_sim.core.compiled import njit
 from stewart_sim.machine import loop
 from stewart_sim.model import mechanics
+from stewart_sim.model.callbacks import kernels_of
 from stewart_sim.model.kernels import kinematics
 
 
@@ -28,7 +29,8 @@ def pose_rows(xs):
 
 @njit(cache=True, error_model="python")
 def time_leg_terms(m, n, qs, xds):
-    form, b, gt, platform, leg = m
+    addresses, b, gt, platform, leg = m
+    form = kernels_of(addresses)
     lengths, J = np.empty(6), np.empty((6, 6))
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     for it in range(n):
@@ -38,8 +40,36 @@ def time_leg_terms(m, n, qs, xds):
 
 
 @njit(cache=True, error_model="python")
+def time_six_leg_calls(m, n, qs, xds):
+    """The six legs' machine terms by six calls of the per-leg kernel."""
+    addresses, b, gt, platform, leg = m
+    form = kernels_of(addresses)
+    lengths, J, jd = np.empty(6), np.empty((6, 6)), np.empty(6)
+    M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
+    for it in range(n):
+        k = it % qs.shape[0]
+        for i in range(6):
+            form.leg_machine_terms(qs[k], xds[k], b, gt, platform, leg, i, lengths, J, jd, M, c, G)
+    return M[0, 0] + c[0] + G[2] + jd[5]
+
+
+@njit(cache=True, error_model="python")
+def time_legs_kernel(m, n, qs, xds):
+    """The same by one call of the legs kernel (the six legs in vector lanes)."""
+    addresses, b, gt, platform, leg = m
+    form = kernels_of(addresses)
+    lengths, J, jd = np.empty(6), np.empty((6, 6)), np.empty(6)
+    M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
+    lanes = np.empty(mechanics.LANE_SCRATCH_SIZE)
+    for it in range(n):
+        k = it % qs.shape[0]
+        form.legs_machine_terms(qs[k], xds[k], b, gt, platform, leg, lengths, J, jd, M, c, G, lanes)
+    return M[0, 0] + c[0] + G[2] + jd[5]
+
+
+@njit(cache=True, error_model="python")
 def time_platform_terms(m, n, qs, xds):
-    form, platform = m.form, m.platform
+    form, platform = kernels_of(m.form), m.platform
     M, c, G = np.empty((6, 6)), np.empty(6), np.empty(6)
     s = 0.0
     for it in range(n):
@@ -52,7 +82,8 @@ def time_platform_terms(m, n, qs, xds):
 @njit(cache=True, error_model="python")
 def time_leg_fused_jdot(m, n, qs, xds):
     """One leg's J, M, c, G and Jdot Xd in one kernel (one CSE pass)."""
-    form, b, gt, platform, leg = m
+    addresses, b, gt, platform, leg = m
+    form = kernels_of(addresses)
     lengths, J, jd = np.empty(6), np.empty((6, 6)), np.empty(6)
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     s = 0.0
@@ -66,7 +97,8 @@ def time_leg_fused_jdot(m, n, qs, xds):
 @njit(cache=True, error_model="python")
 def time_leg_split_jdot(m, n, qs, xds):
     """The same from two kernels: leg_terms, then the Jdot row times Xd."""
-    form, b, gt, platform, leg = m
+    addresses, b, gt, platform, leg = m
+    form = kernels_of(addresses)
     lengths, J, Jd = np.empty(6), np.empty((6, 6)), np.empty((6, 6))
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     s = 0.0

@@ -23,6 +23,41 @@ def message_lines(err):
 ALL_MODELS = tuple((j, w, l) for j, w in FORMS for l in LEG_MODELS)
 
 
+def kernel_record(model, *needs):
+    """The model's form's kernels as a ``dispatch.Kernels`` of numba C callbacks, those of
+    ``needs`` compiled (the others the not-compiled stand-ins), for a test that calls one kernel
+    from its own compiled code (``record.leg_terms(...)``; the runtime passes addresses)."""
+    from stewart_sim.model import callbacks, kernels
+
+    model.compiled_with(*needs)
+    sources = kernels.dispatch.SOURCES[FORMS[model.form_index]]
+    return kernels.dispatch.Kernels(
+        *(
+            callbacks._callback(
+                sources[kernels.dispatch.KERNELS[field][0]] if field in needs else None, field
+            )
+            for field in kernels.KERNEL_FIELDS
+        )
+    )
+
+
+def scaled_lengths(params, k):
+    """``params`` with every length multiplied by ``k`` (joints, home height, stroke, leg
+    segments, travel), the masses and inertias kept: the same machine in other length units."""
+    import dataclasses
+
+    return dataclasses.replace(
+        params,
+        base_joints=k * params.base_joints,
+        platform_joints=k * params.platform_joints,
+        home_height=k * params.home_height,
+        stroke=k * params.stroke,
+        lower_leg_length=k * params.lower_leg_length,
+        upper_leg_length=k * params.upper_leg_length,
+        leg_travel=k * params.leg_travel,
+    )
+
+
 def model_id(key):
     return "-".join(key)
 

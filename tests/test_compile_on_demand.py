@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from stewart_sim import Model
 from stewart_sim.core import compiled
 from stewart_sim.model import callbacks, kernels, mechanics
 from stewart_sim.presets import paper
@@ -37,9 +38,11 @@ def test_forward_dynamics_compiles_its_forms_two_kernels_only():
 def test_a_kernel_not_compiled_gives_nan_never_numbers():
     """A path that did not ask for a kernel gets the generated stand-in, which writes NaN: the
     forward dynamics through it is refused (M not finite), not a stale answer."""
-    stand_ins = kernels.dispatch.Kernels(
-        *(callbacks._callback(None, field) for field in kernels.KERNEL_FIELDS)
+    stand_ins = np.array(
+        [callbacks._callback(None, field).address for field in kernels.KERNEL_FIELDS],
+        dtype=np.int64,
     )  # what form_kernels puts where a kernel was not compiled
+    stand_ins.flags.writeable = False
     model_constants = mechanics.CompiledModel(
         stand_ins, *(np.array(a, dtype=float) for a in _arrays())
     )
@@ -55,12 +58,18 @@ def _arrays():
 
 
 def test_every_form_has_one_kernels_type():
-    """Every form's Kernels record has one numba type, so what calls the kernels compiles once
-    for all forms."""
+    """Every form's kernel addresses have one numba type, so what calls the kernels compiles
+    once for all forms; the array is read-only, one per set of compiled kernels, and
+    ``kernels_of`` refuses an array of another length."""
     import numba
+    import pytest
 
-    types = {numba.typeof(callbacks.form_kernels(k, ())) for k in range(len(kernels.FORMS))}
-    assert len(types) == 1
+    arrays = [callbacks.form_kernels(k, ()) for k in range(len(kernels.FORMS))]
+    assert {numba.typeof(a) for a in arrays} == {callbacks.ADDRESSES_TYPE}
+    assert all(a.shape == (len(kernels.KERNEL_FIELDS),) and not a.flags.writeable for a in arrays)
+    assert callbacks.form_kernels(0, ()) is arrays[0]
+    with pytest.raises(ValueError, match="kernel addresses"):
+        callbacks.kernels_of(np.zeros(3, dtype=np.int64))
 
 
 def test_unknown_kernel_is_named():
@@ -185,12 +194,13 @@ def test_bad_requests_are_named():
         callbacks.compile_while([(0, ("nothing",))], lambda stand_ins: None)
 
 
-def test_python_calls_type_the_record_once():
-    """numba types a Kernels record of the expected callbacks as it would any tuple of them,
-    from the cached type (not nine function types at every call)."""
+def test_python_calls_pass_addresses_not_function_values():
+    """A call from Python passes the form's kernels as an array of addresses: numba types the
+    model's constants as arrays only (it typed a record of function values in about 0.3 ms a
+    call); compiled code builds the record (``kernels_of``)."""
     import numba
-    from numba.core.typing.typeof import Purpose, _TypeofContext, typeof_impl
 
-    record = callbacks.form_kernels(0, ())
-    generic = typeof_impl.dispatch(tuple)(record, _TypeofContext(Purpose.argument))
-    assert numba.typeof(record) == generic and numba.typeof(record) is callbacks._KERNELS_TYPE
+    model = Model("A", "exact", params=paper.params())
+    constants = numba.typeof(model.compiled_with())
+    assert constants.types[0] == callbacks.ADDRESSES_TYPE
+    assert all(isinstance(t, numba.types.Array) for t in constants.types)

@@ -24,6 +24,7 @@ from stewart_sim.analysis.poses import poses_from_lengths
 from stewart_sim.model import mechanics
 from stewart_sim.model.model import SINGULARITY_LIMIT
 from stewart_sim.presets import paper
+from support import scaled_lengths
 
 DIETMAIER_BASE = np.array(
     [
@@ -307,17 +308,8 @@ def test_large_machine_converges_with_a_relative_tolerance():
     floats is 2.8e-14 m, above an absolute 1e-14 m): forward kinematics converges, from home
     to far poses (followed paths) and along a motion (Newton's answers kept), to a residual
     relative to the machine's size."""
-    p, k = paper.params(), 500.0
-    big = dataclasses.replace(
-        p,
-        base_joints=k * p.base_joints,
-        platform_joints=k * p.platform_joints,
-        home_height=k * p.home_height,
-        stroke=k * p.stroke,
-        lower_leg_length=k * p.lower_leg_length,
-        upper_leg_length=k * p.upper_leg_length,
-        leg_travel=k * p.leg_travel,
-    )
+    k = 500.0
+    big = scaled_lengths(paper.params(), k)
     model = Model(params=big)
     rng = np.random.default_rng(1)
     poses = big.home_pose + np.column_stack(

@@ -29,6 +29,7 @@ from stewart_sim.model import mechanics
 from stewart_sim.model.kernels import KERNEL_FIELDS, kinematics
 from stewart_sim.model.sampling import random_states
 from stewart_sim.presets import paper
+from support import kernel_record
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -251,7 +252,7 @@ def test_kernels_match_sympy_evaluation(jacobian, angular_velocity):
     l, J, jd = np.empty(6), np.zeros((6, 6)), np.empty(6)
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
     b, gt = np.array(params.base_joints), np.array(params.platform_joints)  # writable copies
-    form = model.compiled_with(*KERNEL_FIELDS).form
+    form = kernel_record(model, *KERNEL_FIELDS)
     call_compiled(
         form.leg_machine_terms,
         q,
@@ -343,9 +344,9 @@ def test_legs_kernels_equal_six_calls_of_the_leg_kernel(jacobian, angular_veloci
     values already in M, c, G, for a platform whose six legs all differ."""
     params = paper.params()
     model = Model(jacobian, angular_velocity, "two_mass", params=params)
-    form, b, gt, platform, leg = model.compiled_with(
-        "leg_machine_terms", "legs_machine_terms", "legs_terms"
-    )
+    needs = ("leg_machine_terms", "legs_machine_terms", "legs_terms")
+    _, b, gt, platform, leg = model.compiled_with(*needs)
+    form = kernel_record(model, *needs)
     rng = np.random.default_rng(7)
     b = b + rng.normal(scale=0.01, size=b.shape)  # no symmetry between the legs
     gt = gt + rng.normal(scale=0.01, size=gt.shape)

@@ -30,7 +30,7 @@ from stewart_sim.machine import machine as machine_module
 from stewart_sim.machine.controllers import LegLoop
 from stewart_sim.presets import paper
 from stewart_sim.viz import plots
-from support import message_lines
+from support import message_lines, scaled_lengths
 
 P = paper.params()
 HOME = P.home_pose
@@ -138,16 +138,7 @@ def test_conditioning_does_not_depend_on_units(model):
     """The same platform in millimetres (every length x 1000, masses kept) has the same scaled
     condition number, to 1e-9; the paper's platform is 3.85 at home."""
     k = 1000.0
-    mm = dataclasses.replace(
-        P,
-        base_joints=k * P.base_joints,
-        platform_joints=k * P.platform_joints,
-        home_height=k * P.home_height,
-        lower_leg_length=k * P.lower_leg_length,
-        upper_leg_length=k * P.upper_leg_length,
-        stroke=k * P.stroke,
-        leg_travel=k * P.leg_travel,
-    )
+    mm = scaled_lengths(P, k)
     x = HOME + np.r_[0.01, -0.005, 0.01, 0.1, -0.05, 0.2]
     x_mm = np.r_[k * x[:3], x[3:]]
     assert Model("A", "exact", "lumped", params=mm).conditioning(x_mm) == pytest.approx(

@@ -1,11 +1,13 @@
 """The generated kernels compiled on demand, as C callbacks (``numba.cfunc``).
 
 ``form_kernels(index, needs)`` compiles each kernel of ``needs`` once per process (numba
-caches it on disk) and returns the form's ``dispatch.Kernels``, whose other fields are the
-generated not-compiled stand-ins (NaN outputs).  Compiled code takes that record and calls its
-fields; all forms' records have one numba type, so the code that calls the kernels is compiled
-once for every form, and it does not re-compile the kernels' own code (a call through a
-function pointer).  A first run compiles them in a helper process while this one compiles
+caches it on disk) and returns the addresses of the form's kernels, one per field of
+``dispatch.Kernels`` (the other fields' the generated not-compiled stand-ins, NaN outputs).
+Compiled code takes that array and calls ``kernels_of(addresses).legs_terms(...)``: every
+form's array has one numba type, so the code that calls the kernels is compiled once for
+every form, it does not re-compile the kernels' own code (a call through a function pointer),
+and a call from Python passes an array of integers (numba types a record of function values
+in about 0.3 ms a call).  A first run compiles them in a helper process while this one compiles
 their caller (``prefetch``, ``compile_while``).
 """
 
@@ -21,18 +23,25 @@ from typing import Any
 import numba
 import numba.core.sigutils
 import numba.core.typing
-from numba.core import types
+import numpy as np
+from numba.core import cgutils, types
 from numba.core.ccallback import CFunc
-from numba.core.typing.typeof import typeof_impl
-from numba.experimental.function_type import WrapperAddressProtocol
+from numba.extending import intrinsic
 
 from .. import generated
 from ..core.checks import choice
-from ..core.compiled import caching_here
+from ..core.compiled import caching_here, njit
 from ..core.errors import ArgumentError
 from .kernels import FORMS, KERNEL_FIELDS, dispatch
 
-__all__ = ["form_kernels", "loaded", "prefetch", "compile_while", "compile_into_cache"]
+__all__ = [
+    "form_kernels",
+    "kernels_of",
+    "loaded",
+    "prefetch",
+    "compile_while",
+    "compile_into_cache",
+]
 
 
 _CALLBACKS: dict[tuple[str | None, str], Any] = {}
@@ -48,7 +57,7 @@ _SIGNATURES = {
 _FUNCTION_SIGNATURES = {
     field: numba.core.typing.signature(ret, *args) for field, (args, ret) in _SIGNATURES.items()
 }
-"""The same as the signatures of function types (what a ``CFunc``'s ``_sig`` is)."""
+"""The same as the signatures of function types."""
 _KERNELS_TYPE = types.BaseTuple.from_types(  # type: ignore[attr-defined]
     [types.FunctionType(_FUNCTION_SIGNATURES[field]) for field in KERNEL_FIELDS],
     dispatch.Kernels,
@@ -56,47 +65,54 @@ _KERNELS_TYPE = types.BaseTuple.from_types(  # type: ignore[attr-defined]
 """The numba type of every form's ``Kernels`` record."""
 
 
-class _Callback(WrapperAddressProtocol):
-    """A compiled kernel as a ``Kernels`` field: its C callback's address and signature, which
-    numba reads at every call from Python without comparing signatures (a ``CFunc``'s are)."""
-
-    def __init__(self, callback: CFunc) -> None:
-        self.callback = callback
-        address = callback.address
-        assert address is not None  # compiled (or loaded) by _callback
-        self.address = int(address)
-        self.sig = callback._sig  # type: ignore[attr-defined]
-
-    def __wrapper_address__(self) -> int:
-        return self.address
-
-    def signature(self) -> Any:
-        return self.sig
+ADDRESSES_TYPE = types.Array(types.int64, 1, "C", readonly=True)
+"""The numba type of ``form_kernels``' arrays (read-only: made once, shared by every caller)."""
 
 
-_FIELDS: dict[tuple[str | None, str], _Callback] = {}
-"""{(module, field): its ``_Callback``}, beside ``_CALLBACKS``."""
+@intrinsic
+def _record(typingctx: Any, addresses: Any) -> Any:
+    """The ``Kernels`` record of function values at ``addresses`` (no check of its length)."""
+    if not (isinstance(addresses, types.Array) and addresses.dtype == types.int64):
+        return None
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        array = context.make_array(signature.args[0])(context, builder, args[0])
+        pointer = context.get_value_type(types.voidptr)
+        values = []
+        for k, function_type in enumerate(_KERNELS_TYPE.types):
+            address = builder.load(builder.gep(array.data, [context.get_constant(types.intp, k)]))
+            value = cgutils.create_struct_proxy(function_type)(context, builder)
+            value.c_addr = builder.inttoptr(address, pointer)
+            value.py_addr = context.get_constant_null(types.voidptr)
+            value.jit_addr = context.get_constant_null(types.voidptr)
+            values.append(value._getvalue())
+        return context.make_tuple(builder, _KERNELS_TYPE, values)
+
+    return _KERNELS_TYPE(addresses), codegen
 
 
-def _field(module: str | None, field: str) -> _Callback:
-    """The record field of ``_callback(module, field)``."""
-    key = (module, field)
-    if key not in _FIELDS:
-        _FIELDS[key] = _Callback(_callback(module, field))
-    return _FIELDS[key]
+@njit()
+def kernels_of(addresses):
+    """The form's kernels, for compiled code: ``kernels_of(model.form).legs_terms(...)``.
+
+    Parameters
+    ----------
+    addresses : numpy.ndarray of int64, shape (len(KERNEL_FIELDS),)
+        A form's kernels (``form_kernels``; ``CompiledModel.form``).  Only such arrays: any
+        other integers would be called as code.
+
+    Returns
+    -------
+    dispatch.Kernels
+        Each field a function value of its ``SIGNATURES``.
+    """
+    if addresses.shape[0] != N_FIELDS:
+        raise ValueError("not a form's kernel addresses (callbacks.form_kernels)")
+    return _record(addresses)
 
 
-@typeof_impl.register(dispatch.Kernels)
-def _typeof_kernels(record: Any, context: Any) -> Any:
-    """The numba type of a ``Kernels`` record of the expected callbacks, without typing each
-    callback at every call from Python (numba would build nine function types, about 0.9 ms a
-    call); any other record is typed as numba types a tuple."""
-    if all(
-        isinstance(f, _Callback) and f.sig == _FUNCTION_SIGNATURES[field]
-        for f, field in zip(record, KERNEL_FIELDS, strict=True)
-    ):
-        return _KERNELS_TYPE
-    return typeof_impl.dispatch(tuple)(record, context)
+N_FIELDS = len(KERNEL_FIELDS)
+"""The length of a form's array of kernel addresses."""
 
 
 def _unloaded(module: str | None, field: str) -> Any:
@@ -245,7 +261,7 @@ def _stop_helpers() -> None:
 def compile_while(
     requests: Iterable[tuple[int, Iterable[str]]], work: Callable[[list[Any]], None]
 ) -> None:
-    """``prefetch(requests)``, then ``work`` here with the forms' stand-in records (the same
+    """``prefetch(requests)``, then ``work`` here with the forms' stand-in arrays (the same
     numba type as the compiled ones): a caller compiles itself for that type meanwhile, on the
     other core; then wait for the kernels.
 
@@ -254,7 +270,7 @@ def compile_while(
     requests : iterable of (int, iterable of str)
         (form index, fields of ``dispatch.Kernels``) pairs.
     work : callable
-        Called with the list of the forms' stand-in records (``form_kernels(index, ())``).
+        Called with the list of the forms' stand-in arrays (``form_kernels(index, ())``).
         If it raises, the helper this call started is stopped and the error raised.
     """
     requests = [(index, _checked(index, needs)) for index, needs in requests]
@@ -284,8 +300,13 @@ def loaded(index: int, needs: Iterable[str]) -> bool:
     return all(key in _CALLBACKS for key in _wanted([(index, needs)]))
 
 
-def form_kernels(index: int, needs: Iterable[str] = ()) -> Any:
-    """A form's kernels as compiled code takes them, with those of ``needs`` compiled.
+_ADDRESSES: dict[tuple[int, tuple[str, ...]], np.ndarray] = {}
+"""{(form index, the fields compiled): the form's addresses}, made once each."""
+
+
+def form_kernels(index: int, needs: Iterable[str] = ()) -> np.ndarray:
+    """A form's kernels as compiled code takes them (``kernels_of``), with those of ``needs``
+    compiled.
 
     Parameters
     ----------
@@ -297,8 +318,9 @@ def form_kernels(index: int, needs: Iterable[str] = ()) -> Any:
 
     Returns
     -------
-    dispatch.Kernels
-        Each field the form's C callback, or its not-compiled stand-in (NaN outputs).
+    numpy.ndarray of int64, shape (len(KERNEL_FIELDS),), read-only
+        Per field of ``dispatch.Kernels``, the address of the form's C callback, or of its
+        not-compiled stand-in (NaN outputs).
 
     Raises
     ------
@@ -310,11 +332,16 @@ def form_kernels(index: int, needs: Iterable[str] = ()) -> Any:
     _wait_for(_wanted([(index, needs)]))
     for field in needs:
         _callback(sources[dispatch.KERNELS[field][0]], field)
-    return dispatch.Kernels(
-        *(
-            _field(module, field)
-            if (module := sources[dispatch.KERNELS[field][0]], field) in _CALLBACKS
-            else _field(None, field)
-            for field in KERNEL_FIELDS
+    modules = [
+        module if (module := sources[dispatch.KERNELS[field][0]], field) in _CALLBACKS else None
+        for field in KERNEL_FIELDS
+    ]
+    key = (index, tuple(f for f, m in zip(KERNEL_FIELDS, modules, strict=True) if m))
+    if key not in _ADDRESSES:
+        addresses = np.array(
+            [_callback(m, f).address for f, m in zip(KERNEL_FIELDS, modules, strict=True)],
+            dtype=np.int64,
         )
-    )
+        addresses.flags.writeable = False
+        _ADDRESSES[key] = addresses
+    return _ADDRESSES[key]

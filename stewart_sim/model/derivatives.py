@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..core.compiled import njit
+from .callbacks import kernels_of
 from .mechanics import POSE_SIZE, Data, cholesky_solve, machine_terms, new_data
 
 __all__ = [
@@ -99,7 +100,8 @@ def terms_derivative(model, x, xd, dx, dxd, complex_data, value, slope):
     slope : Data
         Written: their derivatives along (dx, dxd); ``slope.q`` holds dq.
     """
-    form, b, gt, platform, leg = model
+    addresses, b, gt, platform, leg = model
+    form = kernels_of(addresses)
     (q, l, J, jdot_xd, M, c, G, _), xdc = complex_data
     machine_terms(model, x, xd, value)
     qr, dq = value.q, slope.q

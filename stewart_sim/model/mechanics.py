@@ -12,12 +12,13 @@ count, which, repeated in the inner loops, cost 30 % of a step.
 from __future__ import annotations
 
 import math
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
 from ..core.codes import Status
 from ..core.compiled import njit
+from .callbacks import kernels_of
 from .kernels import POSE_COORDINATES, dispatch, kinematics
 
 __all__ = [
@@ -64,9 +65,10 @@ class CompiledModel(NamedTuple):
 
     Parameters
     ----------
-    form : NamedTuple
-        The kernels of (jacobian, angular_velocity): a generated ``Kernels`` of C callbacks
-        (``callbacks.form_kernels``, ``Model.compiled_with``).
+    form : numpy.ndarray of int64
+        The kernels of (jacobian, angular_velocity): their addresses, one per field of the
+        generated ``Kernels`` (``callbacks.form_kernels``, ``Model.compiled_with``); compiled
+        code calls ``callbacks.kernels_of(form).legs_terms(...)``.
     base_joints : numpy.ndarray, shape (6, 3)
         B_i in {B}, m.
     platform_joints : numpy.ndarray, shape (6, 3)
@@ -77,7 +79,7 @@ class CompiledModel(NamedTuple):
         The generated ``LEG_PARAMETERS``: the leg model's moments (``Params.leg_vector``).
     """
 
-    form: Any  # the form's Kernels (callbacks.form_kernels)
+    form: np.ndarray  # the form's kernel addresses (callbacks.form_kernels)
     base_joints: np.ndarray  # (6, 3) B_i in {B}, m
     platform_joints: np.ndarray  # (6, 3) GT_i in {T}, m
     platform: np.ndarray  # generated PLATFORM_PARAMETERS
@@ -162,7 +164,8 @@ def mechanical_terms(model, x, xd, data):
     data : Data
         Written: q, l, J, M, c and G (not jdot_xd).
     """
-    form, b, gt, platform, leg = model
+    addresses, b, gt, platform, leg = model
+    form = kernels_of(addresses)
     q, l, J, _, M, c, G, lanes = data
     kinematics.pose_coordinates(x, q)
     form.platform_terms(q, xd, platform, M, c, G)
@@ -184,7 +187,8 @@ def machine_terms(model, x, xd, data):
     data : Data
         Written: every array (q, l, J, jdot_xd, M, c, G).
     """
-    form, b, gt, platform, leg = model
+    addresses, b, gt, platform, leg = model
+    form = kernels_of(addresses)
     q, l, J, jdot_xd, M, c, G, lanes = data
     kinematics.pose_coordinates(x, q)
     form.platform_terms(q, xd, platform, M, c, G)
@@ -226,7 +230,7 @@ def jacobian_into(model, x, data):
         Written: q, l and J (of the model's Jacobian variant).
     """
     form, b, gt, q, l, J = (
-        model.form,
+        kernels_of(model.form),
         model.base_joints,
         model.platform_joints,
         data.q,
@@ -255,7 +259,7 @@ def jacobian_dot_into(model, x, xd, q, Jd):
     Jd : numpy.ndarray, shape (6, 6)
         Written: Jdot.
     """
-    form, b, gt = model.form, model.base_joints, model.platform_joints
+    form, b, gt = kernels_of(model.form), model.base_joints, model.platform_joints
     kinematics.pose_coordinates(x, q)
     for i in range(6):
         form.leg_jacobian_dot(q, xd, b, gt, i, Jd)
@@ -278,7 +282,8 @@ def coriolis_matrix_into(model, x, xd, q, V):
     V : numpy.ndarray, shape (6, 6)
         Written: V_m.
     """
-    form, b, gt, platform, leg = model
+    addresses, b, gt, platform, leg = model
+    form = kernels_of(addresses)
     kinematics.pose_coordinates(x, q)
     form.platform_coriolis_matrix(q, xd, platform, V)
     for i in range(6):

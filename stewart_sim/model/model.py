@@ -150,7 +150,7 @@ class Model:
         self.legs = legs
         self.params = params
         self._constants = mechanics.CompiledModel(
-            None,  # the form's kernels: compiled_with
+            np.zeros(0, dtype=np.int64),  # the form's kernels: compiled_with
             *(  # own writable copies: the kernels' signatures take writable C arrays
                 np.array(a, dtype=float, order="C")
                 for a in (
