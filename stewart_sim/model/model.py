@@ -21,7 +21,7 @@ from ..core.checks import (
     vector,
 )
 from ..core.errors import ArgumentError, NonFiniteError
-from . import callbacks, derivatives, kernels, mechanics
+from . import callbacks, compliance, derivatives, kernels, mechanics
 from .kernels import AngularVelocity, Jacobian, form_index
 from .legs import LEG_MODELS, Legs
 from .params import Params
@@ -1029,6 +1029,59 @@ class Model:
                 "x", f"the mass matrix is not positive definite at x = {pose_text(x)}"
             )
         return finite_result("linearize", x, A, B)
+
+    def stiffness(
+        self, x: ArrayLike, leg_stiffness: ArrayLike, forces: ArrayLike | None = None
+    ) -> np.ndarray:
+        """The 6x6 stiffness of the platform on legs of stiffness k (N/m), in the model's
+        coordinates: J^T diag(k) J, plus the geometric stiffness of the leg forces F carried
+        at x when given (``compliance.stiffness``; dQ = -K dX for Q = J^T F).
+
+        Parameters
+        ----------
+        x : array_like, shape (6,)
+            The pose, m and rad.
+        leg_stiffness : float or array_like, shape (6,)
+            Each leg's axial stiffness, N/m (finite, > 0).
+        forces : array_like, shape (6,), optional
+            The leg forces at x, N.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6, 6)
+            N/m, N/rad and N m/rad by block.
+
+        Raises
+        ------
+        ArgumentError
+            For a bad pose, stiffness or forces, naming it.
+        """
+        return compliance.stiffness(self, x, leg_stiffness, forces)
+
+    def modes(self, x: ArrayLike, leg_stiffness: ArrayLike) -> compliance.Modes:
+        """The natural frequencies (Hz, ascending) and mode shapes of the platform on legs of
+        stiffness k (N/m), the actuators held still, about the pose x held against gravity
+        (``compliance.modes``: the elastic, geometric and gravity stiffness, the exact
+        linearization of the model).
+
+        Parameters
+        ----------
+        x : array_like, shape (6,)
+            The pose, m and rad.
+        leg_stiffness : float or array_like, shape (6,)
+            Each leg's axial stiffness, N/m (finite, > 0).
+
+        Returns
+        -------
+        compliance.Modes
+
+        Raises
+        ------
+        ArgumentError
+            For a bad pose or stiffness; for a stiffness that is not symmetric (the paper's
+            map) or not positive definite, naming ``x``.
+        """
+        return compliance.modes(self, x, leg_stiffness)
 
     def energy(self, x: ArrayLike, xd: ArrayLike) -> tuple[float, float]:
         """The mechanical energy of platform and legs.
