@@ -35,7 +35,7 @@ def run(steps=STEPS, rounds=ROUNDS):
         t = best(ours, repeat=rounds) / steps
         print(f"Model.rk4: {t * 1e6:.2f} us per step (mujoco is not installed: no comparison)")
         return
-    mj_model = mujoco.MjModel.from_xml_string(export_mjcf(model))
+    mj_model = mujoco.MjModel.from_xml_string(export_mjcf(model, actuators=False))
     data = mujoco.MjData(mj_model)
 
     def theirs():

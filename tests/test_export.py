@@ -32,8 +32,9 @@ piston)."""
 
 @pytest.fixture(scope="module", params=LEGS)
 def machine(request):
+    """The mechanical model and its MJCF without the actuators (ctrl = the leg forces F)."""
     model = Model("A", "exact", request.param, params=P)
-    mj_model = mujoco.MjModel.from_xml_string(export.export_mjcf(model))
+    mj_model = mujoco.MjModel.from_xml_string(export.export_mjcf(model, actuators=False))
     return model, mj_model
 
 
@@ -151,6 +152,51 @@ def test_accelerations_agree_with_forward_dynamics(machine):
         )
     print(model.legs, "relative acceleration error (linear, angular):", worst)
     assert worst.max() < ACCELERATION_TOLERANCE[model.legs]
+
+
+def test_actuators_add_the_reflected_inertia_and_damping():
+    """With the actuators (the default), MuJoCo's accelerations under ctrl = the motor forces u
+    are the machine's task-space equation of derivation §8 (friction off), to 3e-3 relative
+    (the soft constraints; measured 1.4e-3 to 2.2e-3 where the mechanical comparison gives
+    6e-4, and 7.9e-3 to 1.4e-2 without the m_a Jdot Xd term, 2.7 to 5.8 without the damping),
+    at home and three random states:
+
+        (M + m_a J^T J) Xdd = J^T (u - m_a Jdot Xd - n_a J Xd) - V_m Xd - G,
+
+    m_a = M_a/K_a (105 kg per leg, 90 times the platform) and n_a = N_a/K_a."""
+    from stewart_sim.machine.actuators import Actuator
+
+    model = Model("A", "exact", "two_mass", params=P)
+    xml = export.export_mjcf(model)
+    mj_model = mujoco.MjModel.from_xml_string(xml)
+    drive = Actuator.from_params(P)
+    m_a, n_a = drive.reflected_mass, drive.reflected_damping
+    for i in range(1, 7):
+        dof = mj_model.jnt_dofadr[mj_model.joint(f"leg{i}_slide").id]
+        assert mj_model.dof_armature[dof] == pytest.approx(m_a, rel=1e-12)
+        assert mj_model.dof_damping[dof] == pytest.approx(n_a, rel=1e-12)
+    data = mujoco.MjData(mj_model)
+    worst = 0.0
+    for x, xd, forces in _states(model):
+        u = forces * 50.0  # the motor forces move 105 kg legs as the leg forces move 1.1 kg
+        mujoco.mj_resetData(mj_model, data)
+        export.set_state(mj_model, data, model, x, xd)
+        data.ctrl[:] = u
+        mujoco.mj_forward(mj_model, data)
+        J, M, c, G = model.terms(x, xd)
+        jdot_xd = model.jacobian_dot(x, xd) @ xd
+        rhs = J.T @ (u - m_a * jdot_xd - n_a * (J @ xd)) - c - G
+        ours = np.linalg.solve(M + m_a * J.T @ J, rhs)
+        theirs = export.euler_accelerations(x, xd, data.qacc[:6])
+        for part in (slice(0, 3), slice(3, 6)):
+            error = np.linalg.norm(theirs[part] - ours[part]) / np.linalg.norm(ours[part])
+            worst = max(worst, error)
+    print("actuators: relative acceleration error", worst)
+    assert worst < 3e-3
+    assert "armature" not in export.export_mjcf(model, actuators=False)
+    with pytest.raises(ArgumentError) as e:
+        export.export_mjcf(model, actuators="yes")
+    assert e.value.argument == "actuators"
 
 
 def test_state_conversion_matches_mujoco_kinematics():

@@ -57,8 +57,13 @@ World frame = our base frame {B} (z up), gravity ``-Params.g`` along z.
   m s^2 (s ~ 0.1 m) that the point masses have about B_i it is 1e-4 of the legs' turning
   inertia.
 
-**Actuators**: ``leg{i}_motor``, a ``<motor>`` on ``leg{i}_slide`` with gear 1: ctrl is the leg
-force F_i in N along the leg, positive extending it, as in our J^T F. No control limits.
+**Actuators**: ``leg{i}_motor``, a ``<motor>`` on ``leg{i}_slide`` with gear 1, no control
+limits. With ``actuators`` (the default), each slide carries the motor's and the screw's inertia
+and damping reflected to the leg (derivation §7): ``armature`` = M_a/K_a (kg; 105 kg for the
+paper's 1.1 kg platform) and ``damping`` = N_a/K_a (N s/m), so that ctrl is the motor's force
+K_t i / K_a in N along the leg, positive extending it, as in the machine's task-space equation
+(derivation §8); the legs' friction (F_c, F_s) is left out. With ``actuators=False`` ctrl is the
+leg force F of the mechanical model, as in our J^T F (``Model.forward_dynamics``).
 
 **Initial state**: qpos0 is the home pose (the model is written at home, every hinge and slide
 at 0, so the chains close there); keyframe ``home`` is that state with ctrl = the static
@@ -98,6 +103,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..core.errors import ArgumentError
+from ..machine.actuators import Actuator
 from ..model.geometry import angular_velocity_map, rotation
 from ..model.model import Model
 from .files import atomic_open
@@ -317,7 +323,9 @@ def _check_exportable(model: Model) -> None:
 
 
 # -- MJCF ---------------------------------------------------------------------------------
-def export_mjcf(model: Model, path: str | os.PathLike[str] | None = None) -> str:
+def export_mjcf(
+    model: Model, path: str | os.PathLike[str] | None = None, actuators: bool = True
+) -> str:
     """The MuJoCo MJCF of ``model``'s machine (see the module docstring).
 
     Parameters
@@ -326,6 +334,9 @@ def export_mjcf(model: Model, path: str | os.PathLike[str] | None = None) -> str
         The model: its params and leg model.
     path : str or os.PathLike, optional
         Where to write the MJCF too (atomically).
+    actuators : bool, optional
+        Whether each leg's slide carries the reflected inertia and damping of its motor and
+        screw (default True: ctrl is then the motor's force; else the leg force F).
 
     Returns
     -------
@@ -341,7 +352,16 @@ def export_mjcf(model: Model, path: str | os.PathLike[str] | None = None) -> str
     """
     if not isinstance(model, Model):
         raise ArgumentError("model", f"model must be a Model, got {type(model).__name__}")
+    if not isinstance(actuators, bool):
+        raise ArgumentError("actuators", f"actuators must be True or False, got {actuators!r}")
     _check_exportable(model)
+    slide: dict[str, str] = {}
+    if actuators:
+        drive = Actuator.from_params(model.params)
+        slide = {
+            "armature": _n(drive.reflected_mass),
+            "damping": _n(drive.reflected_damping),
+        }
     p = model.params
     home = p.home_pose
     try:
@@ -436,7 +456,9 @@ def export_mjcf(model: Model, path: str | os.PathLike[str] | None = None) -> str
             **hidden,
         )
         piston = ET.SubElement(cylinder, "body", name=f"leg{i}_piston", pos=_v([0, 0, l0]))
-        ET.SubElement(piston, "joint", name=f"leg{i}_slide", type="slide", axis="0 0 1")
+        ET.SubElement(
+            piston, "joint", {"name": f"leg{i}_slide", "type": "slide", "axis": "0 0 1", **slide}
+        )
         _inertial(piston, bodies["piston"])
         ET.SubElement(
             piston,
