@@ -88,7 +88,7 @@ CURRENT_RATIO_LIMIT = 30.0
 values) are warned about: currents in mA, not A, are 1000 times too large."""
 NOT_IN_REPLAY = {
     "stroke": "it clips the references of tracking runs only, and the record is replayed open loop",
-    "joint_angle_limit": "it limits the workspace analyses only, not a simulation",
+    "joint_angle_limit": "a simulation reports a joint past it (events), it does not act on one",
 }
 """Scalar Params fields that do not act on the open-loop replay of a record: not fittable."""
 

@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike
 from ..core.checks import count, real_array, real_number, vector
 from ..core.errors import ArgumentError, NonFiniteError
 from ..model import mechanics
-from ..model.geometry import rotation_matrices
+from ..model.geometry import passive_joint_angles, rotation_matrices
 from ..model.model import GIMBAL_COS_LIMIT, Model
 from ..model.params import Params
 
@@ -192,17 +192,8 @@ def joint_angles(model: Model, poses: ArrayLike) -> tuple[np.ndarray, np.ndarray
         If ``model`` is not a Model or ``poses`` is not a finite (n, 6) array.
     """
     _check_model(model)
-    poses = _poses(poses)
     p = model.params
-    R = rotation_matrices(poses[:, 3:])
-    legs = (
-        poses[:, None, :3] + p.platform_joints @ R.transpose(0, 2, 1) - p.base_joints
-    )  # (n, 6, 3)
-    length = np.sqrt((legs * legs).sum(axis=-1))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        base = np.arccos(np.clip(legs[..., 2] / length, -1.0, 1.0))
-        platform = np.arccos(np.clip((legs @ R[:, :, 2:])[..., 0] / length, -1.0, 1.0))
-    return base, platform
+    return passive_joint_angles(p.base_joints, p.platform_joints, _poses(poses))
 
 
 def reachable(model: Model, poses: ArrayLike, limits_: ReachLimits | None = None) -> np.ndarray:

@@ -131,8 +131,8 @@ def events_summary(label: str, events: dict[str, Any]) -> list[str]:
     Returns
     -------
     list of str
-        A line each for end stops, voltage saturation and reference clipping, where they
-        happened.
+        A line each for end stops, voltage saturation, passive joints past their limit and
+        reference clipping, where they happened.
     """
     lines = []
     if events.get("end_stop"):
@@ -146,6 +146,13 @@ def events_summary(label: str, events: dict[str, Any]) -> list[str]:
             f"leg {leg} {100 * f:.1f} %" for leg, f in events["voltage_saturated"].items()
         )
         lines.append(f"{label}: voltage at the limit for {legs} of the steps")
+    if events.get("joint_angle"):
+        legs = ", ".join(
+            f"leg {leg} from {e['first_t_s']:.3g} s in {100 * e['records']:.1f} % of the records "
+            f"(at most {e['max_deg']:.1f} deg)"
+            for leg, e in events["joint_angle"].items()
+        )
+        lines.append(f"{label}: a passive joint past joint_angle_limit: {legs}")
     if events.get("reference_clipped"):
         legs = ", ".join(
             f"leg {leg} {100 * f:.1f} %" for leg, f in events["reference_clipped"].items()

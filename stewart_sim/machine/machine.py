@@ -39,6 +39,7 @@ from ..core.checks import (
 from ..core.codes import ControlLaw, EndStopMode, EventRow, Status
 from ..core.errors import ArgumentError, NonFiniteError, SimulationError
 from ..model import callbacks, kernels
+from ..model.geometry import passive_joint_angles
 from ..model.model import GIMBAL_COS_LIMIT, SINGULARITY_LIMIT, Model
 from . import laws, loop, references
 from .actuators import ELECTRICAL, RK4_STABILITY_LIMIT, Actuator, electrical_code
@@ -246,7 +247,9 @@ class SimulationResult:
         The reference leg lengths of a tracking run, m (None for open loop).
     events : dict, optional
         What happened on the way: ``"end_stop"`` {leg: {"first_t_s", "steps"}},
-        ``"voltage_saturated"`` {leg: fraction of the steps}, and for a tracked trajectory
+        ``"voltage_saturated"`` {leg: fraction of the steps}, ``"joint_angle"`` {leg:
+        {"first_t_s", "records", "max_deg"}} for a passive joint past
+        ``Params.joint_angle_limit`` at a record, and for a tracked trajectory
         ``"reference_clipped"`` {leg: fraction of the steps} (legs numbered 1-6).
     """
 
@@ -826,6 +829,7 @@ class Machine:
             leg_lengths_integrated=keep(record[:, loop.LENGTH_INTEGRATED]),
             events=_events(run.events, steps, dt),
         )
+        result.events["joint_angle"] = _joint_angle_events(self.model.params, result.x, result.t)
         if tracking:
             result.reference = _rows_at(inputs, np.minimum(steps, n_steps - 1), dt)[
                 :, :6
@@ -1201,6 +1205,40 @@ def _events(events: np.ndarray, steps: np.ndarray, dt: float) -> dict[str, Any]:
             for i in range(6)
             if events[EventRow.SATURATED, i] > 0
         },
+    }
+
+
+JOINT_ROWS = 65536
+"""Records per block whose passive-joint angles are computed at once (memory: a few MB)."""
+
+
+def _joint_angle_events(params: Any, x: np.ndarray, t: np.ndarray) -> dict[int, dict[str, float]]:
+    """{leg: {"first_t_s", "records", "max_deg"}} for the legs whose passive joint (at the base
+    or the platform) went past ``Params.joint_angle_limit`` at a recorded pose: the time of the
+    first such record, the fraction of the records past it, the largest angle (degrees) of the
+    two joints over the run.  Read from the records (every ``record_every`` steps): a shorter
+    excursion between two records is not seen.  Empty for no limit (pi)."""
+    limit = params.joint_angle_limit
+    if not limit < math.pi or len(t) == 0:
+        return {}
+    largest, over, first = np.zeros(6), np.zeros(6, dtype=np.int64), np.full(6, -1)
+    for start in range(0, len(t), JOINT_ROWS):
+        block = np.asarray(x[start : start + JOINT_ROWS])
+        base, platform = passive_joint_angles(params.base_joints, params.platform_joints, block)
+        angle = np.fmax(base, platform)  # (rows, 6)
+        largest = np.fmax(largest, np.nanmax(angle, axis=0, initial=0.0))
+        past = angle > limit
+        over += past.sum(axis=0)
+        for leg in np.flatnonzero((first < 0) & past.any(axis=0)):
+            first[leg] = start + int(np.argmax(past[:, leg]))
+    return {
+        leg + 1: {
+            "first_t_s": float(t[first[leg]]),
+            "records": float(over[leg] / len(t)),
+            "max_deg": math.degrees(float(largest[leg])),
+        }
+        for leg in range(6)
+        if over[leg] > 0
     }
 
 

@@ -140,6 +140,35 @@ def rotation_matrices(angles: np.ndarray) -> np.ndarray:
     )
 
 
+def passive_joint_angles(
+    base_joints: np.ndarray, platform_joints: np.ndarray, poses: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The angles of the legs at their passive joints: each leg (B_i to T_i) from +z of the
+    base, and from the platform's normal R e_z.
+
+    Parameters
+    ----------
+    base_joints : numpy.ndarray, shape (6, 3)
+        B_i in {B}, m.
+    platform_joints : numpy.ndarray, shape (6, 3)
+        GT_i in {T}, m.
+    poses : numpy.ndarray, shape (n, 6)
+        Finite poses, m and rad.
+
+    Returns
+    -------
+    base, platform : numpy.ndarray, shape (n, 6)
+        The angles, rad (NaN for a leg of zero length).
+    """
+    R = rotation_matrices(poses[:, 3:])
+    legs = poses[:, None, :3] + platform_joints @ R.transpose(0, 2, 1) - base_joints  # (n, 6, 3)
+    length = np.sqrt((legs * legs).sum(axis=-1))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        base = np.arccos(np.clip(legs[..., 2] / length, -1.0, 1.0))
+        platform = np.arccos(np.clip((legs @ R[:, :, 2:])[..., 0] / length, -1.0, 1.0))
+    return base, platform
+
+
 def rotation(x: ArrayLike) -> np.ndarray:
     """The rotation R = Rz(gamma) Ry(beta) Rx(alpha) of one pose [3].
 
