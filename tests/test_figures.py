@@ -368,6 +368,18 @@ def test_figures_of_several_runs_drawn_by_workers_are_the_ones_drawn_here(series
         assert (tmp_path / "workers" / path.name).read_bytes() == path.read_bytes(), path.name
 
 
+def test_figures_of_failed_workers_are_drawn_here(series, tmp_path, monkeypatch):
+    """Workers that exit at once (a broken interpreter, say): their figures are drawn in this
+    process, the same files as write_figures'."""
+    monkeypatch.setattr(plots, "_DRAW_WORKER", "import sys; sys.exit(3)")
+    runs_ = [("first", series), ("second", series)]
+    written = plots.write_figures_of(tmp_path / "fallback", runs_, dpi=20, workers=2)
+    here = [p for stem, s in runs_ for p in plots.write_figures(tmp_path / "here", stem, s, dpi=20)]
+    assert [p.name for p in written] == [p.name for p in here]
+    for got, want in zip(written, here, strict=True):
+        assert got.read_bytes() == want.read_bytes(), got.name
+
+
 @pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2"])
 def test_figures_of_refuses_a_bad_workers_count(series, tmp_path, workers):
     with pytest.raises(ArgumentError) as e:

@@ -17,11 +17,11 @@ stay distinguishable, in print and in grey scale.
 from __future__ import annotations
 
 import math
-import multiprocessing
 import os
+import pickle
+import subprocess
+import sys
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 from numbers import Real
 from pathlib import Path
 from typing import Any, Literal, cast
@@ -703,13 +703,14 @@ def write_figures_of(
     workers: int | None = None,
     draw: Callable[..., list[Path]] | None = None,
 ) -> list[Path]:
-    """``write_figures`` of several runs, each figure drawn by its own job in worker processes
+    """``write_figures`` of several runs, the figures shared out among worker processes
     (matplotlib holds the GIL, so threads would draw one at a time).
 
     One run's figures are drawn here; with several runs, ``workers`` processes (default every
-    core this process may use) draw them, started afresh ("spawn": forking a process whose
-    compiled runs started threads is not safe).  If the workers cannot start, the figures are
-    drawn here.  The files are the same either way.
+    core this process may use) draw them, each a fresh ``python -c`` that imports
+    ``stewart_sim`` (not the caller's script, which a multiprocessing worker would run again).
+    A worker that cannot start or fails leaves its figures to this process, which draws them
+    (and raises what failed).  The files are the same either way.
 
     Parameters
     ----------
@@ -743,31 +744,71 @@ def write_figures_of(
         workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ArgumentError("workers", f"workers must be a whole number >= 1, got {workers!r}")
-
     draw = write_figures if draw is None else draw
-
-    def here(into: RunFolder | str | os.PathLike[str]) -> list[Path]:
-        return [p for stem, series in runs for p in draw(into, stem, series, formats, dpi)]
-
-    jobs = [(stem, series, kind) for stem, series in runs for kind in _ALL_KINDS]
     if len(runs) < 2 or workers < 2 or draw is not write_figures:
-        return here(folder)
+        return [p for stem, series in runs for p in draw(folder, stem, series, formats, dpi)]
     if isinstance(folder, RunFolder):
         target = folder.staging
-        for stem, _, kind in jobs:  # the run's files, in order
-            for name in figure_names(stem, checked_formats, kind):
+        for stem, _ in runs:  # the run's files, in order
+            for name in figure_names(stem, checked_formats):
                 folder.path(name)
     else:
         target = Path(folder)
         target.mkdir(parents=True, exist_ok=True)
+    jobs = [
+        (str(target), stem, series, checked_formats, dpi, kind)
+        for stem, series in runs
+        for kind in _ALL_KINDS
+    ]
+    shares = [jobs[k :: min(workers, len(jobs))] for k in range(min(workers, len(jobs)))]
+    for share in _draw_in_workers(shares):  # what no worker drew: here
+        for job in share:
+            write_figures(*job)
+    return [target / name for stem, _ in runs for name in figure_names(stem, checked_formats)]
+
+
+_DRAW_WORKER = "import sys; from stewart_sim.viz import plots; plots._draw_jobs(sys.stdin.buffer)"
+"""A drawing worker of ``write_figures_of``: it reads its pickled jobs from standard input."""
+
+
+def _draw_jobs(stream: Any) -> None:
+    """Draw the pickled list of ``write_figures`` argument tuples read from ``stream``."""
+    for job in pickle.load(stream):
+        write_figures(*job)
+
+
+def _draw_in_workers(shares: list[list[tuple]]) -> list[list[tuple]]:
+    """Each share of jobs drawn by a worker process of its own, at once; the shares whose worker
+    could not start or failed.  Workers still running when this is interrupted are stopped."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+    started: list[tuple[subprocess.Popen, list[tuple]]] = []
+    undrawn: list[list[tuple]] = []
     try:
-        with ProcessPoolExecutor(
-            min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn")
-        ) as pool:
-            futures = [
-                pool.submit(write_figures, str(target), stem, series, checked_formats, dpi, kind)
-                for stem, series, kind in jobs
-            ]
-            return [Path(p) for f in futures for p in f.result()]
-    except (OSError, BrokenProcessPool):  # no workers here: draw them in this process
-        return here(target)
+        for share in shares:
+            try:
+                worker = subprocess.Popen(
+                    [sys.executable, "-c", _DRAW_WORKER],
+                    stdin=subprocess.PIPE,
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL,
+                    env=env,
+                )
+            except OSError:
+                undrawn.append(share)
+                continue
+            started.append((worker, share))
+            assert worker.stdin is not None
+            try:
+                with worker.stdin:
+                    worker.stdin.write(pickle.dumps(share))
+            except OSError:  # it died before reading: its share is drawn here
+                pass
+        for worker, share in started:
+            if worker.wait() != 0:
+                undrawn.append(share)
+    finally:
+        for worker, _ in started:
+            if worker.poll() is None:
+                worker.kill()
+                worker.wait()
+    return undrawn
