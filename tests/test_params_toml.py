@@ -10,7 +10,7 @@ import pytest
 
 from stewart_sim import ArgumentError
 from stewart_sim.app.config import load_config
-from stewart_sim.io.params_toml import params_toml, write_params_toml
+from stewart_sim.io.params_toml import params_toml, read_params_toml, write_params_toml
 from stewart_sim.model.params import Params
 from stewart_sim.presets import paper
 
@@ -73,3 +73,25 @@ def test_bad_input_is_named(tmp_path):
     assert e.value.argument == "path"
     assert (tmp_path / "a folder").is_dir() and not list((tmp_path / "a folder").iterdir())
     assert [p.name for p in tmp_path.iterdir()] == ["a folder"]  # no temporary file left
+
+
+def test_reading_names_what_is_wrong(tmp_path):
+    path = write_params_toml(paper.params(), tmp_path / "machine.toml")
+    text = path.read_text()
+    cases = {
+        "missing": text.replace("\nstroke = ", "\n# stroke = "),
+        "unknown": text + "rotor_mass = 1.0\n",
+        "not TOML": text + "stroke = = 1\n",
+        "no [params]": "[model]\nlegs = 'lumped'\n",
+    }
+    for why, content in cases.items():
+        bad = tmp_path / f"{why}.toml"
+        bad.write_text(content)
+        with pytest.raises(ArgumentError) as e:
+            read_params_toml(bad)
+        assert e.value.argument == "path", why
+    refused = tmp_path / "refused.toml"
+    refused.write_text(text.replace("platform_mass = 1.1324", "platform_mass = -1.0"))
+    with pytest.raises(ArgumentError) as e:
+        read_params_toml(refused)
+    assert e.value.argument == "Params.platform_mass"

@@ -3,7 +3,9 @@
 ``params_toml(params)`` writes every field, in SI units with its unit in a comment, so that a
 run file holding it (``stewart-sim simulate``, ``app.config.load_config``) reads back the same
 ``Params`` to the bit: each number is written as the shortest decimal that reads back as the
-same float (Python's ``repr``).  ``write_params_toml`` writes it into a file, atomically.
+same float (Python's ``repr``).  ``write_params_toml`` writes it into a file, atomically;
+``read_params_toml`` reads such a file's [params] table back, every field required.
+(TOML lives here, above the model: ``Params`` itself never imports files.)
 """
 
 from __future__ import annotations
@@ -11,16 +13,22 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # Python 3.10
+    import tomli as tomllib
+
 from ..core.errors import ArgumentError
 from ..model.params import Params
 from .files import atomic_open
 
-__all__ = ["params_toml", "write_params_toml"]
+__all__ = ["params_toml", "write_params_toml", "read_params_toml"]
 
 
 def _number(value: float) -> str:
@@ -96,3 +104,45 @@ def write_params_toml(params: Params, path: str | os.PathLike[str]) -> Path:
     except OSError as e:
         raise ArgumentError("path", f"cannot write {path}: {e.strerror or e}") from None
     return Path(path)
+
+
+def read_params_toml(path: str | os.PathLike[str]) -> Params:
+    """The ``Params`` of a file's [params] table that gives every field (``write_params_toml``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The TOML file.
+
+    Returns
+    -------
+    Params
+        Checked by ``Params``' own validation.
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``path`` for a file that cannot be read, is not TOML or has no [params] table,
+        or a field missing or unknown; naming ``Params.<field>`` for a value Params refuses.
+    """
+    try:
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+    except OSError as e:
+        raise ArgumentError("path", f"cannot read {path}: {e.strerror or e}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise ArgumentError("path", f"{path} is not TOML: {' '.join(str(e).split())}") from None
+    table = data.get("params")
+    if not isinstance(table, dict):
+        raise ArgumentError("path", f"{path} has no [params] table")
+    names = [f.name for f in dataclasses.fields(Params)]
+    missing = [n for n in names if n not in table]
+    unknown = sorted(set(table) - set(names))
+    if missing or unknown:
+        raise ArgumentError(
+            "path",
+            f"{path}: the [params] table must give every field of Params and no other"
+            + (f"; missing {', '.join(missing)}" if missing else "")
+            + (f"; unknown {', '.join(unknown)}" if unknown else ""),
+        )
+    return Params(**{n: table[n] for n in names})
