@@ -13,20 +13,14 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import sys
 from collections.abc import Collection
 from pathlib import Path
 from typing import Any, Literal, TypedDict
 
 import numpy as np
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # Python 3.10
-    import tomli as tomllib
-
 from ..core.errors import ArgumentError, ConfigError
-from ..io.readers import read_voltage_csv
+from ..io.readers import read_toml, read_voltage_csv
 from ..io.series import SERIES_WRITERS
 from ..machine.actuators import ELECTRICAL
 from ..machine.controllers import CONTROLLERS, sample_steps
@@ -432,34 +426,6 @@ class Config:
         "png",
     )  # the figures' formats (viz.plots.FIGURE_FORMATS), if outputs["png"]
     dpi: float = DEFAULT_DPI  # of the PNG figures
-
-
-def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """The tables of a TOML file.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The file.
-
-    Returns
-    -------
-    dict
-        Its tables, as ``tomllib`` gives them.
-
-    Raises
-    ------
-    ConfigError
-        Naming the file if it cannot be read or parsed.
-    """
-    path = Path(path)
-    try:
-        with open(path, "rb") as f:
-            return tomllib.load(f)
-    except OSError as e:
-        raise ConfigError(f"cannot read {path}: {e.strerror or e}", path) from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-        raise ConfigError(f"{path}: not valid TOML: {' '.join(str(e).split())}", path) from None
 
 
 def load_config(path: str | os.PathLike[str]) -> Config:

@@ -13,20 +13,15 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # Python 3.10
-    import tomli as tomllib
-
-from ..core.errors import ArgumentError
+from ..core.errors import ArgumentError, ConfigError
 from ..model.params import Params
 from .files import atomic_open
+from .readers import read_toml
 
 __all__ = ["params_toml", "write_params_toml", "read_params_toml"]
 
@@ -126,12 +121,9 @@ def read_params_toml(path: str | os.PathLike[str]) -> Params:
         or a field missing or unknown; naming ``Params.<field>`` for a value Params refuses.
     """
     try:
-        with open(path, "rb") as f:
-            data = tomllib.load(f)
-    except OSError as e:
-        raise ArgumentError("path", f"cannot read {path}: {e.strerror or e}") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-        raise ArgumentError("path", f"{path} is not TOML: {' '.join(str(e).split())}") from None
+        data = read_toml(path)
+    except ConfigError as e:  # unreadable, or not TOML
+        raise ArgumentError("path", str(e)) from None
     table = data.get("params")
     if not isinstance(table, dict):
         raise ArgumentError("path", f"{path} has no [params] table")

@@ -8,6 +8,7 @@ import csv
 import json
 import math
 import os
+import sys
 import warnings
 import zipfile
 from collections.abc import Callable, Iterator
@@ -16,13 +17,19 @@ from typing import Any, cast
 
 import numpy as np
 
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # Python 3.10
+    import tomli as tomllib
+
 from ..analysis.identification import MeasuredRecord
-from ..core.errors import ArgumentError
+from ..core.errors import ArgumentError, ConfigError
 from ..machine.fields import REFERENCE, SERIES_FIELDS, TIME_COLUMN
 from ..model.params import Params
 from ..motion.trajectories import LegLengthSamples, PoseSamples
 
 __all__ = [
+    "read_toml",
     "read_measured_csv",
     "read_pose_csv",
     "read_voltage_csv",
@@ -795,3 +802,31 @@ def read_params(npz_path: Path_, experiment_default: Params | None = None) -> Pa
         raise ArgumentError(
             "npz_path", f"{npz_path}: its {PARAMS_KEY!r} entry is not valid Params: {e}"
         ) from None
+
+
+def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """The tables of a TOML file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+
+    Returns
+    -------
+    dict
+        Its tables, as ``tomllib`` gives them.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file if it cannot be read or parsed.
+    """
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except OSError as e:
+        raise ConfigError(f"cannot read {path}: {e.strerror or e}", path) from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise ConfigError(f"{path}: not valid TOML: {' '.join(str(e).split())}", path) from None
