@@ -380,6 +380,13 @@ def test_figures_of_failed_workers_are_drawn_here(series, tmp_path, monkeypatch)
         assert got.read_bytes() == want.read_bytes(), got.name
 
 
+@pytest.mark.parametrize("runs_", ["first", [("a", None)], [("a",)], ("a", "b")])
+def test_figures_of_refuses_runs_that_are_not_stem_series_pairs(tmp_path, runs_):
+    with pytest.raises(ArgumentError) as e:
+        plots.write_figures_of(tmp_path, runs_)
+    assert e.value.argument == "runs"
+
+
 @pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2"])
 def test_figures_of_refuses_a_bad_workers_count(series, tmp_path, workers):
     with pytest.raises(ArgumentError) as e:

@@ -736,8 +736,20 @@ def write_figures_of(
     Raises
     ------
     ArgumentError
-        For an unknown format, a dpi out of DPI_RANGE or a workers count below 1.
+        For runs that are not (stem, RunSeries) pairs, an unknown format, a dpi out of
+        DPI_RANGE or a workers count below 1.
     """
+    runs = list(runs) if isinstance(runs, (list, tuple)) else [None]  # type: ignore[list-item]
+    for run in runs:
+        if not (
+            isinstance(run, tuple)
+            and len(run) == 2
+            and isinstance(run[0], str)
+            and isinstance(run[1], RunSeries)
+        ):
+            raise ArgumentError(
+                "runs", f"runs must be a list of (stem, RunSeries) pairs, got {run!r:.80}"
+            )
     checked_formats = check_formats(formats)
     dpi = check_dpi(dpi)
     if workers is None:
