@@ -26,8 +26,16 @@ from numpy.typing import ArrayLike
 
 from ..core.checks import finite, finite_result, pose_text, real_array, vector
 from ..core.errors import ArgumentError, NonFiniteError
-from ..machine.derivatives import machine_linearization
-from ..machine.fields import CURRENT_NAMES, LENGTH_NAMES, POSE_NAMES, RATE_NAMES, VOLTAGE_NAMES
+from ..machine.derivatives import compliant_linearization, machine_linearization
+from ..machine.fields import (
+    CURRENT_NAMES,
+    LENGTH_NAMES,
+    POSE_NAMES,
+    RATE_NAMES,
+    TRAVEL_NAMES,
+    TRAVEL_RATE_NAMES,
+    VOLTAGE_NAMES,
+)
 from ..machine.machine import Machine
 from ..model import kernels
 from ..model.params import Params
@@ -532,9 +540,11 @@ def linearize_machine(
     xd: ArrayLike | None = None,
     current: ArrayLike | None = None,
     voltage: ArrayLike | None = None,
+    travel: ArrayLike | None = None,
+    travel_rate: ArrayLike | None = None,
 ) -> LinearSystem:
-    """The machine (platform, legs, ball screws, DC motors; derivation §8) linearized about a
-    state, with the six motor voltages (V) as inputs.
+    """The machine (platform, legs, ball screws, DC motors; derivation §8, §16 with compliant
+    legs) linearized about a state, with the six motor voltages (V) as inputs.
 
     Parameters
     ----------
@@ -547,20 +557,24 @@ def linearize_machine(
         i = (V - K_b w_m)/R.
     voltage : array_like, shape (6,), optional
         The voltages (V): default the static hold at x (``static_hold``).
+    travel, travel_rate : array_like, shape (6,), optional
+        With compliant legs only: the actuators' outputs q (m) and their rates (m/s); default
+        q = l(x) + F/k with F the static hold's leg forces, and qdot = J xd.
 
     Returns
     -------
     LinearSystem
-        States X (m, rad), Xd (m/s, rad/s) and, with the "dynamic" electrical option, the six
-        motor currents (A); outputs the six leg lengths l(X) (m: the physical lengths, their
+        States X (m, rad), Xd (m/s, rad/s), with compliant legs the actuators' outputs q (m)
+        and their rates (m/s), and with the "dynamic" electrical option the six motor currents
+        (A); outputs the six leg lengths l(X) (m: the physical lengths, their
         derivative dl/dX exact, which is not J for jacobian "B") and the six currents (A; with
         "static" through a D term 1/R).  The matrices act on deviations from the operating point.
 
     Raises
     ------
     ArgumentError
-        For bad input, a leg on its end stop, a pose near a singularity, or a current given
-        with the "static" electrical option.
+        For bad input, a leg on its end stop, a pose near a singularity, a current given
+        with the "static" electrical option, or a travel given for rigid legs.
     NonFiniteError
         If the task-space mass matrix is not positive definite at x, or a result is not finite.
 
@@ -582,26 +596,46 @@ def linearize_machine(
             "current: with electrical='static' the current is not a state "
             "(i = (V - K_b w_m)/R); give the voltage only",
         )
-    voltage = static_hold(machine, x).voltage if voltage is None else vector("voltage", voltage)
+    hold = static_hold(machine, x)
+    voltage = hold.voltage if voltage is None else vector("voltage", voltage)
     J = model.terms(x, xd)[0]  # reach and finite terms, else an error naming x
     model.check_conditioning(x, J)
+    compliant = machine.compliant
+    for name, value in (("travel", travel), ("travel_rate", travel_rate)):
+        if value is not None and not compliant:
+            raise ArgumentError(
+                name,
+                f"{name}: the legs are rigid (Params.leg_stiffness = inf): the actuators' "
+                "outputs are the leg lengths, not states",
+            )
+    q = model.leg_lengths(x) + hold.forces / model.params.leg_stiffness
+    q = q if travel is None else vector("travel", travel)
+    qd = J @ xd if travel_rate is None else vector("travel_rate", travel_rate)
     act = machine.actuator
     i0: np.ndarray = (
-        (voltage - act.K_b * act.motor_speed_per_leg_speed * (J @ xd)) / act.R
+        (voltage - act.K_b * act.motor_speed_per_leg_speed * qd) / act.R
         if current is None
         else vector("current", current)
     )
-    n = 18 if dynamic else 12
+    n = (18 if dynamic else 12) + (12 if compliant else 0)
     A, B, C, D = np.empty((n, n)), np.empty((n, 6)), np.empty((12, n)), np.empty((12, 6))
     xdd, forces = np.empty(6), np.empty(6)
-    if not machine_linearization(
-        machine.compiled_with(kernels.COMPLEX_TERMS), x, xd, i0, voltage, A, B, C, D, xdd, forces
-    ):
+    compiled = machine.compiled_with(kernels.COMPLEX_TERMS)
+    if compliant:
+        ok = compliant_linearization(compiled, x, xd, q, qd, A, B, C, D, xdd, forces)
+    else:
+        ok = machine_linearization(compiled, x, xd, i0, voltage, A, B, C, D, xdd, forces)
+    if not ok:
         raise NonFiniteError(
             "x", f"the task-space mass matrix is not positive definite at x = {pose_text(x)}"
         )
     finite_result("linearize_machine", x, A, B, C, D, xdd, forces)
-    states = POSE_NAMES + RATE_NAMES + (CURRENT_NAMES if dynamic else ())
+    states = (
+        POSE_NAMES
+        + RATE_NAMES
+        + (TRAVEL_NAMES + TRAVEL_RATE_NAMES if compliant else ())
+        + (CURRENT_NAMES if dynamic else ())
+    )
     point = OperatingPoint(
         x=x.copy(),
         xd=xd.copy(),

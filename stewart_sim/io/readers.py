@@ -24,7 +24,7 @@ else:  # Python 3.10
 
 from ..analysis.identification import MeasuredRecord
 from ..core.errors import ArgumentError, ConfigError
-from ..machine.fields import REFERENCE, SERIES_FIELDS, TIME_COLUMN
+from ..machine.fields import OPTIONAL_SERIES_FIELDS, REFERENCE, SERIES_FIELDS, TIME_COLUMN
 from ..model.params import Params
 from ..motion.trajectories import LegLengthSamples, PoseSamples
 
@@ -508,7 +508,9 @@ def read_series_csv(path: Path_) -> dict[str, np.ndarray]:
         if h.endswith("_" + SERIES_FIELDS["x"].columns[0])
     ]
     for name in names:
-        for key, spec in SERIES_FIELDS.items():
+        for key, spec in {**SERIES_FIELDS, **OPTIONAL_SERIES_FIELDS}.items():
+            if key in OPTIONAL_SERIES_FIELDS and f"{name}_{spec.columns[0]}" not in column:
+                continue
             series[f"{name}/{key}"] = (
                 columns(tuple(f"{name}_{c}" for c in spec.columns)) / spec.scale
             )

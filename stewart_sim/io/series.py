@@ -24,7 +24,13 @@ from typing import Any
 
 import numpy as np
 
-from ..machine.fields import REFERENCE, SERIES_FIELDS, TIME_COLUMN
+from ..machine.fields import (
+    OPTIONAL_SERIES_FIELDS,
+    REFERENCE,
+    SERIES_FIELDS,
+    TIME_COLUMN,
+    SeriesField,
+)
 from .files import RunFolder, atomic_open
 
 __all__ = [
@@ -85,15 +91,24 @@ class RunSeries:
         -------
         dict of str to numpy.ndarray
             {key: array}: ``t``, ``reference`` (where there is one), ``<simulation>/<field>``
-            for every field of ``SERIES_FIELDS``.
+            for every field of ``SERIES_FIELDS`` (and of ``OPTIONAL_SERIES_FIELDS`` it has).
         """
         arrays = {"t": np.asarray(self.t)}
         if self.reference is not None:
             arrays["reference"] = np.asarray(self.reference)
         for name, result in self.results.items():
-            for key in SERIES_FIELDS:
+            for key in _fields_of(result):
                 arrays[f"{name}/{key}"] = np.asarray(getattr(result, key))
         return arrays
+
+
+def _fields_of(result: Any) -> dict[str, SeriesField]:
+    """The series fields of one simulation: every one of SERIES_FIELDS, then those of
+    OPTIONAL_SERIES_FIELDS that ``result`` has (not None)."""
+    optional = {
+        k: v for k, v in OPTIONAL_SERIES_FIELDS.items() if getattr(result, k, None) is not None
+    }
+    return {**SERIES_FIELDS, **optional}
 
 
 def csv_columns(series: RunSeries) -> dict[str, np.ndarray]:
@@ -108,7 +123,8 @@ def csv_columns(series: RunSeries) -> dict[str, np.ndarray]:
     -------
     dict of str to numpy.ndarray, shape (n,)
         {column header: values} in the CSV's units: t_s, the reference, then
-        ``<simulation>_<column>`` for every field of ``SERIES_FIELDS``.
+        ``<simulation>_<column>`` for every field of ``SERIES_FIELDS`` (and of
+        ``OPTIONAL_SERIES_FIELDS`` it has).
     """
     columns = {TIME_COLUMN: np.asarray(series.t)}
     if series.reference is not None:
@@ -116,7 +132,7 @@ def csv_columns(series: RunSeries) -> dict[str, np.ndarray]:
             zip(REFERENCE.columns, REFERENCE.scale * np.asarray(series.reference).T, strict=True)
         )
     for name, result in series.results.items():
-        for key, spec in SERIES_FIELDS.items():
+        for key, spec in _fields_of(result).items():
             values = spec.scale * np.asarray(getattr(result, key)).T
             columns.update(
                 (f"{name}_{suffix}", v) for suffix, v in zip(spec.columns, values, strict=True)

@@ -12,7 +12,7 @@ from ..model.derivatives import new_complex_data, solve_into, terms_derivative, 
 from ..model.mechanics import machine_terms, new_data
 from .actuators import friction_force, friction_slope_at
 
-__all__ = ["machine_linearization"]
+__all__ = ["machine_linearization", "compliant_linearization"]
 
 
 @njit()
@@ -159,4 +159,121 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
         else:  # d/d V_m through i = (V - K_b w_m)/R
             ok &= solve_into(Mt, work, rhs, B, 6, m)
             D[6 + m, m] = 1.0 / R
+    return ok
+
+
+@njit()
+def compliant_linearization(machine, x, xd, q, qd, A, B, C, D, xdd, forces):
+    """The linearization A, B, C, D of the machine with compliant legs (derivation §16, end
+    stops not pressed).
+
+    At (x, xd, q, qd), into the given arrays (zeroed here); also Xdd and the spring forces F
+    there.  The currents and voltages do not enter: the system is linear in them.  States
+    [X, Xd, q, qdot] and, with the dynamic electrical option, the six currents (A is 30x30,
+    else 24x24); inputs the six voltages; outputs the six leg lengths l(X) and the six
+    currents.  The derivative of::
+
+        F = k (q - l) + c (qdot - J Xd),   M Xdd = J^T F - V_m Xd - G,
+        m_a qddot = k_f i - n_a qdot + F_f(qdot) - F
+
+    along a direction d of (X, Xd) is dXdd = M^-1 (dJ^T F + J^T dF - d(V_m Xd) - dG - dM Xdd)
+    with dF = -k dl - c (dJ Xd + J dXd), and m_a dqddot = -dF.
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants (``Machine.compiled``), its spring finite.
+    x, xd : numpy.ndarray, shape (6,)
+        The pose (m, rad) and its rate.
+    q, qd : numpy.ndarray, shape (6,)
+        The actuators' outputs (m) and their rates (m/s).
+    A : numpy.ndarray, shape (n, n)
+        Written: the state matrix; n = 30 (dynamic) or 24 (static).
+    B : numpy.ndarray, shape (n, 6)
+        Written: d(state rate)/dV.
+    C : numpy.ndarray, shape (12, n)
+        Written: d[l, i]/d(state).
+    D : numpy.ndarray, shape (12, 6)
+        Written: d[l, i]/dV (nonzero only with the static option).
+    xdd : numpy.ndarray, shape (6,)
+        Written: Xdd.
+    forces : numpy.ndarray, shape (6,)
+        Written: the spring forces F, N.
+
+    Returns
+    -------
+    bool
+        False if M is not positive definite.
+    """
+    model, act, spring = machine.model, machine.actuator, machine.spring
+    dynamic = machine.electrical == Electrical.DYNAMIC
+    k, c_leg = spring.stiffness, spring.damping
+    complex_data, value, slope = new_complex_data(), new_data(), new_data()
+    _, lengths, J, _, M, c, G, _ = value
+    _, dl, dJ, _, dM, dc, dG, _ = slope
+    dx, dxd, rhs, df = np.zeros(6), np.zeros(6), np.empty(6), np.empty(6)
+    work = np.empty((6, 6))
+    mass, force_per_current = act.M_a / act.K_a, act.K_t / act.K_a
+    back_emf_per_rate = act.K_b * act.motor_speed_per_leg_speed
+    friction = act.F_c > 0.0 or act.F_s > 0.0
+    A[:, :] = 0.0
+    B[:, :] = 0.0
+    C[:, :] = 0.0
+    D[:, :] = 0.0
+    machine_terms(model, x, xd, value)
+    for i in range(6):
+        s = 0.0
+        for j in range(6):
+            s += J[i, j] * xd[j]
+        forces[i] = k * (q[i] - lengths[i]) + c_leg * (qd[i] - s)
+    for j in range(6):
+        s = -c[j] - G[j]
+        for i in range(6):
+            s += J[i, j] * forces[i]
+        rhs[j] = s
+    ok = solve_into(M, work, rhs, A, 6, 0)  # Xdd, parked in A's first column for now
+    for j in range(6):
+        xdd[j] = A[6 + j, 0]
+        A[6 + j, 0] = 0.0
+        A[j, 6 + j] = 1.0
+        A[12 + j, 18 + j] = 1.0
+    for n in range(12):  # along X and Xd
+        unit_direction(n, dx, dxd)
+        terms_derivative(model, x, xd, dx, dxd, complex_data, value, slope)
+        for i in range(6):
+            s = 0.0
+            for j in range(6):
+                s += dJ[i, j] * xd[j] + J[i, j] * dxd[j]
+            df[i] = -k * dl[i] - c_leg * s
+            A[18 + i, n] = -df[i] / mass
+            C[i, n] = dl[i]
+        for j in range(6):
+            s = -dc[j] - dG[j]
+            for i in range(6):
+                s += dJ[i, j] * forces[i] + J[i, j] * df[i]
+            for m in range(6):
+                s -= dM[j, m] * xdd[m]
+            rhs[j] = s
+        ok &= solve_into(M, work, rhs, A, 6, n)
+    for m in range(6):  # along q_m and qdot_m: dF = k e_m, c e_m
+        for stiffness_or_damping, column in ((k, 12 + m), (c_leg, 18 + m)):
+            for j in range(6):
+                rhs[j] = J[m, j] * stiffness_or_damping
+            ok &= solve_into(M, work, rhs, A, 6, column)
+            A[18 + m, column] = -stiffness_or_damping / mass
+        rate_slope = -act.N_a / act.K_a
+        if friction:
+            rate_slope += friction_slope_at(act, qd[m])
+        if dynamic:
+            A[18 + m, 18 + m] += rate_slope / mass
+            A[18 + m, 24 + m] = force_per_current / mass
+            A[24 + m, 18 + m] = -back_emf_per_rate / act.L
+            A[24 + m, 24 + m] = -act.R / act.L
+            B[24 + m, m] = 1.0 / act.L
+            C[6 + m, 24 + m] = 1.0
+        else:  # i = (V - K_b w_m)/R
+            A[18 + m, 18 + m] += (rate_slope - force_per_current * back_emf_per_rate / act.R) / mass
+            B[18 + m, m] = force_per_current / (act.R * mass)
+            C[6 + m, 18 + m] = -back_emf_per_rate / act.R
+            D[6 + m, m] = 1.0 / act.R
     return ok

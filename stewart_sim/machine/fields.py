@@ -8,6 +8,7 @@ from dataclasses import dataclass
 __all__ = [
     "SeriesField",
     "SERIES_FIELDS",
+    "OPTIONAL_SERIES_FIELDS",
     "REFERENCE",
     "TIME_COLUMN",
     "LEG_NUMBERS",
@@ -18,6 +19,8 @@ __all__ = [
     "VOLTAGE_NAMES",
     "LENGTH_NAMES",
     "FORCE_NAMES",
+    "TRAVEL_NAMES",
+    "TRAVEL_RATE_NAMES",
 ]
 
 LEG_NUMBERS = range(1, 7)
@@ -67,6 +70,11 @@ SERIES_FIELDS = {
     "current": SeriesField(per_leg("current{i}_A")),
 }
 """The fields of each simulation (SimulationResult), in the order of a run's CSV columns."""
+OPTIONAL_SERIES_FIELDS = {
+    "travel_rate": SeriesField(per_leg("travel{i}_rate_mm_s"), 1e3),
+}
+"""The fields a simulation has only for some machines (compliant legs: the actuators' output
+rates), after those of SERIES_FIELDS where they are not None."""
 REFERENCE = SeriesField(per_leg("reference_l{i}_mm"), 1e3)
 """The reference leg lengths of a tracking run (SimulationResult.reference), in mm."""
 TIME_COLUMN = "t_s"
@@ -85,3 +93,8 @@ LENGTH_NAMES = per_leg("l{i}_m")
 """The leg lengths in m, l1_m ... l6_m."""
 FORCE_NAMES = per_leg("force{i}_N")
 """The leg forces, force1_N ... force6_N."""
+TRAVEL_NAMES = per_leg("travel{i}_m")
+"""The actuators' outputs q of compliant legs (the screws' travel, derivation §16), travel1_m
+... travel6_m."""
+TRAVEL_RATE_NAMES = per_leg("travel{i}_rate_m_s")
+"""Their rates, travel1_rate_m_s ... travel6_rate_m_s."""

@@ -4,10 +4,12 @@ The loops release the GIL (nogil), so that runs in threads go on all cores (batc
 
 State y (STATE_SIZE = 30), in named slices: the pose X, its rate XD, the motor currents
 CURRENT, then the leg lengths and rates got by integrating ldd = J Xdd + Jdot Xd
-(LENGTH_INTEGRATED, RATE_INTEGRATED), as the paper's Figure 9 does.  Input: the six motor
-voltages.  The electrical option (actuators.ELECTRICAL) "dynamic" keeps the current as a state
-(L di/dt = V - R i - K_b w_m); "static" neglects the inductance (i = (V - K_b w_m)/R: the
-current slots of y then stay put, and records hold the current of that formula).
+(LENGTH_INTEGRATED, RATE_INTEGRATED), as the paper's Figure 9 does; with compliant legs
+(``LegSpring``) those slots hold the actuators' outputs and their rates, states of their own.
+Input: the six motor voltages.  The electrical option (actuators.ELECTRICAL) "dynamic" keeps
+the current as a state (L di/dt = V - R i - K_b w_m); "static" neglects the inductance
+(i = (V - K_b w_m)/R: the current slots of y then stay put, and records hold the current of
+that formula).
 
 The records, as in Pinocchio and MuJoCo: ``CompiledMachine`` holds the plant's constants
 (``Machine.compiled``), ``MachineData`` the scratch arrays of an evaluation, ``RunSettings``
@@ -50,6 +52,7 @@ __all__ = [
     "LENGTH_FROM_POSE",
     "RECORD_SIZE",
     "PlantLimits",
+    "LegSpring",
     "CompiledMachine",
     "MachineData",
     "RunSettings",
@@ -60,6 +63,7 @@ __all__ = [
     "state_check",
     "static_current",
     "machine_derivative",
+    "compliant_derivative",
     "derivative_at",
     "rk4_finish",
     "leg_loop_voltage",
@@ -131,6 +135,22 @@ CONDITION_EVERY = 64
 """Steps between checks of the Jacobian's conditioning (an eigenvalue sweep costs ~2 us)."""
 
 
+class LegSpring(NamedTuple):
+    """The compliance of every leg (derivation §16): a spring and damper between the
+    actuator's output q (the screw's travel, the encoder's reading) and the leg length l(X).
+
+    Parameters
+    ----------
+    stiffness : float
+        k, N/m; inf: the rigid leg of the paper (q = l(X), and the spring is not evaluated).
+    damping : float
+        c, N s/m.
+    """
+
+    stiffness: float  # N/m; inf: rigid
+    damping: float  # N s/m
+
+
 class CompiledMachine(NamedTuple):
     """The plant's constants as compiled code takes them (``Machine.compiled``).
 
@@ -147,6 +167,8 @@ class CompiledMachine(NamedTuple):
     kinematic : CompiledModel
         The model's constants with the exact Jacobian dl/dX, for forward kinematics
         (``Model.kinematic``).
+    spring : LegSpring
+        The legs' compliance (rigid when its stiffness is inf).
     """
 
     model: CompiledModel
@@ -156,6 +178,7 @@ class CompiledMachine(NamedTuple):
     kinematic: (
         CompiledModel  # the model's constants with the exact Jacobian dl/dX, for forward kinematics
     )
+    spring: LegSpring
 
 
 class MachineData(NamedTuple):
@@ -173,6 +196,8 @@ class MachineData(NamedTuple):
         N along each leg from its end stops, plus its friction (if any).
     work : numpy.ndarray, shape (6, 6)
         Scratch of the conditioning check.
+    spring_force : numpy.ndarray, shape (6,)
+        N, the compliant legs' spring and damper forces (not written for rigid legs).
     """
 
     terms: Data  # the model's terms at the evaluated state
@@ -180,6 +205,7 @@ class MachineData(NamedTuple):
     current: np.ndarray  # (6,) motor currents
     stop_force: np.ndarray  # (6,) N along each leg from its end stops, plus its friction (if any)
     work: np.ndarray  # (6, 6) scratch of the conditioning check
+    spring_force: np.ndarray  # (6,) N of the compliant legs' springs and dampers
 
 
 class RunSettings(NamedTuple):
@@ -214,7 +240,9 @@ def new_machine_data():
     -------
     MachineData
     """
-    return MachineData(new_data(), np.empty(6), np.empty(6), np.empty(6), np.empty((6, 6)))
+    return MachineData(
+        new_data(), np.empty(6), np.empty(6), np.empty(6), np.empty((6, 6)), np.empty(6)
+    )
 
 
 @njit()
@@ -424,9 +452,16 @@ def machine_derivative(machine, y, voltage, data, dy):
     -------
     bool
         False if the matrix is not SPD.
+
+    Notes
+    -----
+    With compliant legs (``machine.spring.stiffness`` finite) this is
+    ``compliant_derivative``.
     """
+    if machine.spring.stiffness < math.inf:
+        return compliant_derivative(machine, y, voltage, data, dy)
     electrical, act, limits = machine.electrical, machine.actuator, machine.limits
-    terms, ld, current, stop_force, _ = data
+    terms, ld, current, stop_force, _, _ = data
     _, _, J, jdot_xd, M, c, G, _ = terms
     machine_terms(machine.model, y[X], y[XD], terms)
     mass = act.M_a / act.K_a
@@ -474,6 +509,79 @@ def machine_derivative(machine, y, voltage, data, dy):
         for k in range(6):
             s += J[i, k] * xdd[k]
         rate_of_rate[i] = s
+    return ok
+
+
+@njit()
+def compliant_derivative(machine, y, voltage, data, dy):
+    """dy = f(y, V) with compliant legs (derivation §16): the leg lengths and rates slots hold
+    the actuators' output q and its rate (the screw's travel, what the encoders read)::
+
+        F = k (q - l(X)) + c (qdot - J Xd)
+        M Xdd = J^T F - V_m Xd - G
+        (M_a/K_a) qddot = K_t i/K_a - (N_a/K_a) qdot + F_stop(q, qdot) + F_f(qdot) - F
+
+    and the back emf of the motor's speed (2 pi n/p) qdot.
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants, its ``spring`` finite.
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state.
+    voltage : numpy.ndarray, shape (6,)
+        The motor voltages, V.
+    data : MachineData
+        Written: the terms (l from X), ldot = J Xd, the current, F_stop + F_f and the spring
+        forces F; M is overwritten.
+    dy : numpy.ndarray, shape (STATE_SIZE,)
+        Written: dy/dt (the current's rate 0 with the static option).
+
+    Returns
+    -------
+    bool
+        False if M is not SPD.
+    """
+    act, spring = machine.actuator, machine.spring
+    terms, ld, current, stop_force, _, force = data
+    _, lengths, J, _, M, c, G, _ = terms
+    machine_terms(machine.model, y[X], y[XD], terms)
+    xd, q, qd = y[XD], y[LENGTH_INTEGRATED], y[RATE_INTEGRATED]
+    mass = act.M_a / act.K_a
+    back_emf_per_rate = act.K_b * act.motor_speed_per_leg_speed
+    for i in range(6):
+        s = 0.0
+        for k in range(6):
+            s += J[i, k] * xd[k]
+        ld[i] = s
+        force[i] = spring.stiffness * (q[i] - lengths[i]) + spring.damping * (qd[i] - s)
+    current_rate = dy[CURRENT]
+    if machine.electrical == Electrical.DYNAMIC:
+        current_state = y[CURRENT]
+        for i in range(6):
+            current[i] = current_state[i]
+            current_rate[i] = (voltage[i] - act.R * current[i] - back_emf_per_rate * qd[i]) / act.L
+    else:
+        static_current(act, voltage, qd, current)
+        current_rate[:] = 0.0
+    end_stop_forces(machine.limits, q, qd, stop_force)
+    if act.F_c > 0.0 or act.F_s > 0.0:
+        for i in range(6):
+            stop_force[i] += friction_force(act, qd[i])
+    output_rate = dy[RATE_INTEGRATED]
+    for i in range(6):
+        output_rate[i] = (
+            act.K_t * current[i] / act.K_a - act.N_a / act.K_a * qd[i] + stop_force[i] - force[i]
+        ) / mass
+    xdd = dy[XD]
+    for k in range(6):
+        s = -c[k] - G[k]
+        for i in range(6):
+            s += J[i, k] * force[i]
+        xdd[k] = s
+    ok = cholesky_solve(M, xdd)
+    copy_into(dy[X], xd)
+    copy_into(dy[LENGTH_INTEGRATED], qd)
     return ok
 
 

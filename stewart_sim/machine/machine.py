@@ -11,6 +11,7 @@ follows a reference through a controller (``controllers``); both take where they
 from __future__ import annotations
 
 import errno
+import functools
 import math
 import os
 import shutil
@@ -242,9 +243,12 @@ class SimulationResult:
     leg_lengths : numpy.ndarray, shape (n, 6)
         The leg lengths from X by inverse kinematics, m.
     leg_lengths_integrated : numpy.ndarray, shape (n, 6)
-        The same integrated from ldd = J Xdd + Jdot Xd (what the encoders measure), m.
+        The same integrated from ldd = J Xdd + Jdot Xd (what the encoders measure), m; with
+        compliant legs the actuators' outputs q (the screws' travel, derivation §16).
     reference : numpy.ndarray, shape (n, 6), optional
         The reference leg lengths of a tracking run, m (None for open loop).
+    travel_rate : numpy.ndarray, shape (n, 6), optional
+        With compliant legs, the rates of the actuators' outputs, m/s (None for rigid legs).
     events : dict, optional
         What happened on the way: ``"end_stop"`` {leg: {"first_t_s", "steps"}},
         ``"voltage_saturated"`` {leg: fraction of the steps}, ``"joint_angle"`` {leg:
@@ -262,6 +266,7 @@ class SimulationResult:
     leg_lengths_integrated: np.ndarray
     reference: np.ndarray | None = field(default=None)
     events: dict[str, Any] = field(default_factory=dict)
+    travel_rate: np.ndarray | None = field(default=None)
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The record arrays by field name.
@@ -349,7 +354,12 @@ class Machine:
         )
         constants = self.model.compiled_with()  # the kernels: compiled_with
         self._constants = loop.CompiledMachine(
-            constants, int(code), self.actuator, limits, constants
+            constants,
+            int(code),
+            self.actuator,
+            limits,
+            constants,
+            loop.LegSpring(p.leg_stiffness, p.leg_damping),
         )
         callbacks.prefetch(  # the plant's kernels compile on the other core meanwhile, if new
             (
@@ -444,9 +454,51 @@ class Machine:
                     abs(r) for r in np.roots([m, p.end_stop_damping, p.end_stop_stiffness])
                 )
                 step = min(self.actuator.max_step(self.electrical), RK4_STABILITY_LIMIT / stop_pole)
+                if self.compliant:
+                    step = min(step, RK4_STABILITY_LIMIT / self.spring_pole)
             except (ZeroDivisionError, OverflowError, ValueError, np.linalg.LinAlgError):
                 return math.nan
         return float(step)
+
+    @property
+    def compliant(self) -> bool:
+        """Whether the legs are compliant (``Params.leg_stiffness`` finite, derivation §16)."""
+        return math.isfinite(self.model.params.leg_stiffness)
+
+    @functools.cached_property
+    def spring_pole(self) -> float:
+        """The fastest pole of the compliant legs at home, its modulus, 1/s (0 for rigid legs).
+
+        The eigenvalue of largest modulus of the platform on its six springs and dampers
+        (``Params.leg_stiffness``, ``leg_damping``) with each actuator's reflected mass and
+        damping (with the static electrical option its back-emf damping too, with friction its
+        slope at rest) behind its spring, linearized at rest at home, with the end stops free
+        and with all of them pressed; this bounds the RK4 step (``max_step``).
+        """
+        if not self.compliant:
+            return 0.0
+        p, act = self.model.params, self.actuator
+        x = p.home_pose
+        M, J = self.model.mass_matrix(x), self.model.jacobian(x)
+        eye, zero = np.eye(6), np.zeros((6, 6))
+        coupling = np.block([[J.T @ J, -J.T], [-J, eye]])  # of [X, q]: F = k (q - J X)
+        mass = np.block([[M, zero], [zero, act.reflected_mass * eye]])
+        damping = act.reflected_damping + act.friction_slope
+        if self.electrical == "static":
+            damping += act.back_emf_damping
+        fastest = 0.0
+        for stop_k, stop_c in ((0.0, 0.0), (p.end_stop_stiffness, p.end_stop_damping)):
+            actuator_side = np.block([[zero, zero], [zero, eye]])
+            K = p.leg_stiffness * coupling + stop_k * actuator_side
+            C = p.leg_damping * coupling + (damping + stop_c) * actuator_side
+            A = np.block(
+                [
+                    [np.zeros((12, 12)), np.eye(12)],
+                    [-np.linalg.solve(mass, K), -np.linalg.solve(mass, C)],
+                ]
+            )
+            fastest = max(fastest, float(np.abs(np.linalg.eigvals(A)).max()))
+        return fastest
 
     def initial_state(self, start: Start | None = None) -> np.ndarray:
         """The state a run starts from.
@@ -543,6 +595,13 @@ class Machine:
     def _step_hint(self) -> str:
         """What sets max_step, for check_step's message."""
         act = self.actuator
+        if self.compliant and RK4_STABILITY_LIMIT / self.spring_pole <= self.max_step * (1 + 1e-12):
+            return (
+                f" (the legs' springs, Params.leg_stiffness = "
+                f"{self.model.params.leg_stiffness:.3g} N/m, have a pole at "
+                f"{self.spring_pole:.4g} 1/s ({self.spring_pole / (2 * math.pi):.4g} Hz) at home: "
+                "use a smaller step)"
+            )
         if (
             act.friction_pole != 0
             and RK4_STABILITY_LIMIT / abs(act.friction_pole) <= 2 * self.max_step
@@ -830,6 +889,8 @@ class Machine:
             events=_events(run.events, steps, dt),
         )
         result.events["joint_angle"] = _joint_angle_events(self.model.params, result.x, result.t)
+        if self.compliant:
+            result.travel_rate = keep(record[:, loop.RATE_INTEGRATED])
         if tracking:
             result.reference = _rows_at(inputs, np.minimum(steps, n_steps - 1), dt)[
                 :, :6

@@ -115,6 +115,13 @@ class Params:
     friction_smoothing_velocity : float, optional
         v_eps of the friction's regularized sign tanh(v/v_eps), m/s (default 1e-4); its slope
         (F_c + F_s)/v_eps bounds the RK4 step.
+    leg_stiffness : float, optional
+        k, the axial spring of each leg between the actuator's output (the screw's travel,
+        which the encoder reads) and the leg's length l(X), N/m (ours, derivation §16); inf
+        (the default) is the paper's rigid leg.  Positive; finite values at most
+        ``LARGEST_MAGNITUDE``.
+    leg_damping : float, optional
+        c, the damper beside that spring, N s/m (ours; default 0, >= 0; a rigid leg has none).
 
     Raises
     ------
@@ -193,6 +200,16 @@ class Params:
         "v_eps of the friction's regularized sign "
         "tanh(v/v_eps); its slope (F_c + F_s)/v_eps bounds the RK4 step",
         default=1e-4,
+    )
+    leg_stiffness: float = _number(
+        "N/m",
+        "stiffness",
+        "k, the axial spring of each leg between the actuator's output (the encoder's travel) "
+        "and the leg length l(X) (ours, derivation §16); inf: rigid, the paper's",
+        default=math.inf,
+    )
+    leg_damping: float = _number(
+        "N s/m", "nonnegative", "c, the damper beside the leg's spring (ours)", default=0.0
     )
 
     @classmethod
@@ -410,15 +427,17 @@ def _checked_field(f: dataclasses.Field, value: Any) -> Any:
     arr = np.array(real_array(name, value))
     if arr.shape != shape:
         raise ArgumentError(name, f"{name} must have shape {shape}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ArgumentError(name, f"{name} must be finite, got {value!r}")
-    if np.any(np.abs(arr) > LARGEST_MAGNITUDE):
+    rigid = check == "stiffness" and bool(np.all(arr == math.inf))
+    if not rigid and not np.all(np.isfinite(arr)):
+        what = "finite, or inf for a rigid leg" if check == "stiffness" else "finite"
+        raise ArgumentError(name, f"{name} must be {what}, got {value!r}")
+    if not rigid and np.any(np.abs(arr) > LARGEST_MAGNITUDE):
         raise ArgumentError(
             name,
             f"{name} = {value!r} {unit} is beyond {LARGEST_MAGNITUDE:g} in SI units "
             "(a value in the wrong unit?)",
         )
-    if check in ("positive", "inertia") and np.any(arr < SMALLEST_POSITIVE):
+    if check in ("positive", "inertia", "stiffness") and np.any(arr < SMALLEST_POSITIVE):
         raise ArgumentError(
             name, f"{name} must be positive, at least {SMALLEST_POSITIVE:g} {unit}, got {value!r}"
         )
