@@ -23,12 +23,15 @@ from stewart_sim import (
     MinimumJerk,
     Model,
     RunOptions,
+    Start,
+    frequency_response,
     linearize_machine,
     static_hold,
 )
 from stewart_sim.io.params_toml import params_toml, read_params_toml
 from stewart_sim.io.readers import read_params
 from stewart_sim.io.series import params_metadata
+from stewart_sim.model.geometry import angular_velocity_map
 from stewart_sim.presets import paper
 
 QUIET = RunOptions(progress=False)
@@ -209,3 +212,105 @@ def test_compliance_round_trips(stiffness, tmp_path):
     assert read_params(tmp_path / "run.npz") == p
     (tmp_path / "p.toml").write_text(params_toml(p))
     assert read_params_toml(tmp_path / "p.toml") == p
+
+
+def test_compliance_response_matches_a_simulated_sinusoidal_wrench(model):
+    """The linearization's response from a vertical force to the platform's z at 150 Hz
+    (python-control) equals the one fitted to a simulated run under a 5 N sinusoidal force
+    from the equilibrium start, held over each step (the hold's half-step delay taken out):
+    to 2e-3 of its magnitude."""
+    pytest.importorskip("control")
+    machine = Machine(model, electrical="static")
+    frequency, amplitude, dt = 150.0, 5.0, 1e-5
+    system = linearize_machine(machine, wrench_input=True)
+    assert system.input_names[6:] == (
+        "force_x_N",
+        "force_y_N",
+        "force_z_N",
+        "moment_x_N_m",
+        "moment_y_N_m",
+        "moment_z_N_m",
+    )
+    assert system.output_names[12:] == ("x_m", "y_m", "z_m", "alpha_rad", "beta_rad", "gamma_rad")
+    expected = frequency_response(system, [frequency], "force_z_N", "z_m").response[0, 0, 0]
+    expected *= np.exp(-1j * math.pi * frequency * dt)  # the zero-order hold's delay
+
+    def wrench(t):
+        return np.outer(amplitude * np.sin(2 * math.pi * frequency * t), [0, 0, 1, 0, 0, 0])
+
+    voltage = np.tile(static_hold(machine).voltage, (20000, 1))
+    r = machine.simulate(voltage, dt, start=Start(equilibrium=True), wrench=wrench, options=QUIET)
+    late = r.t > 0.06  # the start's transients have died out
+    phase = 2 * math.pi * frequency * r.t[late]
+    basis = np.column_stack([np.sin(phase), np.cos(phase), np.ones(late.sum()), r.t[late]])
+    a, b, _, _ = np.linalg.lstsq(basis, r.x[late, 2], rcond=None)[0]
+    measured = complex(a, b) / amplitude  # z = amplitude Im(H exp(i w t))
+    assert abs(measured - expected) <= 2e-3 * abs(expected)
+
+
+@pytest.mark.parametrize("legs", ["rigid", "compliant"])
+def test_wrench_enters_as_its_generalized_force(model, legs):
+    """Machine.derivative under a wrench [f, m] equals the derivative without it plus
+    Mt^-1 [f, E^T m] in the pose rates (E the exact angular-velocity map, Mt = M + m_a J^T J
+    for rigid legs, M for compliant ones), to 1e-12 relative; nothing else changes."""
+    m = model if legs == "compliant" else Model("A", "exact", params=paper.params())
+    machine = Machine(m)
+    x = m.params.home_pose + [0.004, -0.003, 0.002, 0.05, -0.04, 0.1]
+    y = machine.initial_state(Start(x=x, xd=[0.01, 0, -0.02, 0.1, 0, 0.05]))
+    wrench = np.array([3.0, -2.0, 15.0, 0.4, -0.7, 1.1])
+    change = machine.derivative(y, np.ones(6), wrench) - machine.derivative(y, np.ones(6))
+    mass = m.mass_matrix(x)
+    if legs == "rigid":
+        J = m.jacobian(x)
+        mass = mass + machine.actuator.reflected_mass * J.T @ J
+    force = np.r_[wrench[:3], angular_velocity_map(x)[0].T @ wrench[3:]]
+    expected = np.linalg.solve(mass, force)
+    np.testing.assert_allclose(change[6:12], expected, rtol=1e-12, atol=1e-12 * abs(expected).max())
+    assert np.all(change[:6] == 0) and np.all(change[12:18] == 0)
+    if legs == "rigid":  # the integrated leg accelerations follow J Xdd
+        np.testing.assert_allclose(change[24:30], J @ expected, rtol=1e-10, atol=1e-12)
+    else:
+        assert np.all(change[18:30] == 0)
+
+
+def test_equilibrium_start_holds_still(model):
+    """Start(equilibrium=True) under the static hold's voltages: the platform stays within
+    1e-9 m of home over 0.05 s, rigid or compliant (its springs deflected by F/k); with a rate
+    or currents given it is refused."""
+    for params in (paper.params(), model.params):
+        machine = Machine(Model("A", "exact", params=params), electrical="static")
+        voltage = np.tile(static_hold(machine).voltage, (5000, 1))
+        r = machine.simulate(voltage, 1e-5, start=Start(equilibrium=True), options=QUIET)
+        assert np.abs(r.x - params.home_pose).max() < 1e-9
+    y = Machine(model).initial_state(Start(equilibrium=True))
+    forces = model.inverse_dynamics(model.params.home_pose, np.zeros(6), np.zeros(6))
+    np.testing.assert_allclose(
+        y[18:24] - model.leg_lengths(model.params.home_pose), forces / STIFFNESS, atol=1e-15
+    )  # m: the rounding of l + F/k
+    with pytest.raises(ArgumentError) as err:
+        Start(equilibrium=True, current=np.ones(6))
+    assert err.value.argument == "Start.equilibrium"
+
+
+def test_wrench_is_checked(model):
+    machine = Machine(model)
+    with pytest.raises(ArgumentError) as err:
+        machine.simulate(np.zeros((10, 6)), 1e-5, wrench=np.ones((9, 6)), options=QUIET)
+    assert err.value.argument == "n_steps"
+    with pytest.raises(ArgumentError) as err:
+        machine.simulate(np.zeros((10, 6)), 1e-5, wrench=[0, 0, math.nan, 0, 0, 0], options=QUIET)
+    assert err.value.argument == "wrench"
+    with pytest.raises(ArgumentError) as err:
+        linearize_machine(machine, wrench_input="yes")
+    assert err.value.argument == "wrench_input"
+
+
+def test_model_stiffness_and_modes_default_to_the_params(model):
+    """Model.modes and Model.stiffness without a stiffness take Params.leg_stiffness (the
+    same numbers as given explicitly); for rigid legs they ask for one, naming it."""
+    x = model.params.home_pose
+    np.testing.assert_array_equal(model.modes(x).frequencies, model.modes(x, STIFFNESS).frequencies)
+    np.testing.assert_array_equal(model.stiffness(x), model.stiffness(x, STIFFNESS))
+    with pytest.raises(ArgumentError) as err:
+        Model(params=paper.params()).modes(x)
+    assert err.value.argument == "leg_stiffness"

@@ -35,9 +35,11 @@ from ..machine.fields import (
     TRAVEL_NAMES,
     TRAVEL_RATE_NAMES,
     VOLTAGE_NAMES,
+    WRENCH_NAMES,
 )
 from ..machine.machine import Machine
 from ..model import kernels
+from ..model.geometry import angular_velocity_map
 from ..model.params import Params
 
 __all__ = [
@@ -542,6 +544,7 @@ def linearize_machine(
     voltage: ArrayLike | None = None,
     travel: ArrayLike | None = None,
     travel_rate: ArrayLike | None = None,
+    wrench_input: bool = False,
 ) -> LinearSystem:
     """The machine (platform, legs, ball screws, DC motors; derivation §8, §16 with compliant
     legs) linearized about a state, with the six motor voltages (V) as inputs.
@@ -560,6 +563,10 @@ def linearize_machine(
     travel, travel_rate : array_like, shape (6,), optional
         With compliant legs only: the actuators' outputs q (m) and their rates (m/s); default
         q = l(x) + F/k with F the static hold's leg forces, and qdot = J xd.
+    wrench_input : bool, optional
+        Add an external wrench on the platform as six more inputs ([f (N), m (N m)] in {B},
+        about P: ``Machine.simulate``'s ``wrench``, zero at the operating point) and the pose X
+        as six more outputs, for compliance responses (wrench to displacement).  Default False.
 
     Returns
     -------
@@ -629,6 +636,14 @@ def linearize_machine(
         raise NonFiniteError(
             "x", f"the task-space mass matrix is not positive definite at x = {pose_text(x)}"
         )
+    inputs, outputs = VOLTAGE_NAMES, LENGTH_NAMES + CURRENT_NAMES
+    if wrench_input is not False:
+        if wrench_input is not True:
+            raise ArgumentError(
+                "wrench_input", f"wrench_input must be True or False, got {wrench_input!r}"
+            )
+        B, C, D = _with_wrench(machine, x, J, B, C, D)
+        inputs, outputs = inputs + WRENCH_NAMES, outputs + POSE_NAMES
     finite_result("linearize_machine", x, A, B, C, D, xdd, forces)
     states = (
         POSE_NAMES
@@ -650,8 +665,8 @@ def linearize_machine(
         C,
         D,
         states,
-        VOLTAGE_NAMES,
-        LENGTH_NAMES + CURRENT_NAMES,
+        inputs,
+        outputs,
         point,
         description={
             "model": f"jacobian {model.jacobian_variant}, map {model.angular_velocity}, "
@@ -660,6 +675,31 @@ def linearize_machine(
         },
         params=model.params,
     )
+
+
+def _with_wrench(
+    machine: Machine, x: np.ndarray, J: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """B, C, D with the external wrench's six inputs and the pose's six outputs added.
+
+    The wrench w = [f, m] enters the pose equation as Q = [f, E^T m] (E the exact
+    angular-velocity map, ``machine.loop.add_wrench``): d Xdd/dw = Mt^-1 dQ/dw, Mt = M + m_a
+    J^T J for rigid legs and M for compliant ones."""
+    n = B.shape[0]
+    mass = machine.model.mass_matrix(x)
+    if not machine.compliant:
+        mass = mass + machine.actuator.reflected_mass * J.T @ J
+    generalized = np.zeros((6, 6))
+    generalized[:3, :3] = np.eye(3)
+    generalized[3:, 3:] = angular_velocity_map(x)[0].T
+    wrench_columns = np.zeros((n, 6))
+    wrench_columns[6:12] = np.linalg.solve(mass, generalized)
+    pose_rows = np.zeros((6, n))
+    pose_rows[:, :6] = np.eye(6)
+    B = np.hstack([B, wrench_columns])
+    C = np.vstack([C, pose_rows])
+    D = np.block([[D, np.zeros((D.shape[0], 6))], [np.zeros((6, 12))]])
+    return B, C, D
 
 
 def _check_system(system: Any) -> LinearSystem:

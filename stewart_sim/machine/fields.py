@@ -21,6 +21,7 @@ __all__ = [
     "FORCE_NAMES",
     "TRAVEL_NAMES",
     "TRAVEL_RATE_NAMES",
+    "WRENCH_NAMES",
 ]
 
 LEG_NUMBERS = range(1, 7)
@@ -98,3 +99,12 @@ TRAVEL_NAMES = per_leg("travel{i}_m")
 ... travel6_m."""
 TRAVEL_RATE_NAMES = per_leg("travel{i}_rate_m_s")
 """Their rates, travel1_rate_m_s ... travel6_rate_m_s."""
+WRENCH_NAMES = (
+    "force_x_N",
+    "force_y_N",
+    "force_z_N",
+    "moment_x_N_m",
+    "moment_y_N_m",
+    "moment_z_N_m",
+)
+"""An external wrench on the platform in {B}, the moment about its origin P."""

@@ -18,8 +18,9 @@ the constants of one run (its step, records, sampling and the controller's volta
 A step k, in every integrator (``run``, ``run_model_based``, ``run_custom``, and ``Machine``'s
 solve_ivp path):
 the controller sets the voltage from input row k at t = k dt, held over the step (zero-order
-hold); the state is evaluated and, if k is a multiple of record_every, recorded; then it is
-integrated over [k dt, (k + 1) dt], unless k is the last input row + 1.
+hold), as is the external wrench of the row's last six entries if the run has one
+(``set_wrench``); the state is evaluated and, if k is a multiple of record_every, recorded;
+then it is integrated over [k dt, (k + 1) dt], unless k is the last input row + 1.
 """
 
 from __future__ import annotations
@@ -58,6 +59,8 @@ __all__ = [
     "RunSettings",
     "CONDITION_EVERY",
     "new_machine_data",
+    "set_wrench",
+    "add_wrench",
     "end_stop_forces",
     "scaled_condition",
     "state_check",
@@ -198,6 +201,9 @@ class MachineData(NamedTuple):
         Scratch of the conditioning check.
     spring_force : numpy.ndarray, shape (6,)
         N, the compliant legs' spring and damper forces (not written for rigid legs).
+    wrench : numpy.ndarray, shape (6,)
+        The external wrench on the platform over the step, [f (N), m (N m)] in {B}, the moment
+        about the platform's origin P (zero unless the run has one: ``set_wrench``).
     """
 
     terms: Data  # the model's terms at the evaluated state
@@ -206,6 +212,7 @@ class MachineData(NamedTuple):
     stop_force: np.ndarray  # (6,) N along each leg from its end stops, plus its friction (if any)
     work: np.ndarray  # (6, 6) scratch of the conditioning check
     spring_force: np.ndarray  # (6,) N of the compliant legs' springs and dampers
+    wrench: np.ndarray  # (6,) [f N, m N m] in {B} on the platform, held over the step
 
 
 class RunSettings(NamedTuple):
@@ -223,6 +230,9 @@ class RunSettings(NamedTuple):
         Steps between the controller's samples.
     voltage_limit : float
         V: steps with a voltage at or beyond it are counted as saturated.
+    wrench_column : int
+        The column of the input rows at which the six entries of the external wrench start
+        (``set_wrench``); -1: the run has none.
     """
 
     dt: float  # s
@@ -230,6 +240,7 @@ class RunSettings(NamedTuple):
     record_every: int  # steps between records
     sample_every: int  # steps between the controller's samples
     voltage_limit: float  # V: steps with a voltage at or beyond it are counted as saturated
+    wrench_column: int  # column of the input rows where the external wrench starts; -1: none
 
 
 @njit()
@@ -241,8 +252,59 @@ def new_machine_data():
     MachineData
     """
     return MachineData(
-        new_data(), np.empty(6), np.empty(6), np.empty(6), np.empty((6, 6)), np.empty(6)
+        new_data(),
+        np.empty(6),
+        np.empty(6),
+        np.empty(6),
+        np.empty((6, 6)),
+        np.empty(6),
+        np.zeros(6),
     )
+
+
+@njit()
+def set_wrench(settings, row, data):
+    """The external wrench of a step from its input row, into ``data.wrench``: the six entries
+    from ``settings.wrench_column`` on (none, and the wrench stays zero, if it is -1).
+
+    Parameters
+    ----------
+    settings : RunSettings
+        The run's constants.
+    row : numpy.ndarray
+        The step's input row.
+    data : MachineData
+        Written: its ``wrench``.
+    """
+    start = settings.wrench_column
+    if start >= 0:
+        for k in range(6):
+            data.wrench[k] = row[start + k]
+
+
+@njit()
+def add_wrench(x, wrench, rhs):
+    """``rhs += Q``, the generalized force of the wrench [f, m] on the platform in the pose
+    coordinates: Q = [f, E^T m], E the exact angular-velocity map at x (derivation §16: the
+    virtual work f . dP + m . omega dt, with omega = E dTheta/dt, whichever map the model uses).
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (6,)
+        The pose.
+    wrench : numpy.ndarray, shape (6,)
+        [f (N), m (N m)] in {B}, the moment about P.
+    rhs : numpy.ndarray, shape (6,)
+        Added to.
+    """
+    for k in range(3):
+        rhs[k] += wrench[k]
+    mx, my, mz = wrench[3], wrench[4], wrench[5]
+    if mx != 0.0 or my != 0.0 or mz != 0.0:
+        cb, sb, cg, sg = math.cos(x[4]), math.sin(x[4]), math.cos(x[5]), math.sin(x[5])
+        rhs[3] += cb * cg * mx + cb * sg * my - sb * mz  # E = [[cb cg, -sg, 0],
+        rhs[4] += -sg * mx + cg * my  # [cb sg, cg, 0], [-sb, 0, 1]]
+        rhs[5] += mz
 
 
 @njit()
@@ -461,7 +523,7 @@ def machine_derivative(machine, y, voltage, data, dy):
     if machine.spring.stiffness < math.inf:
         return compliant_derivative(machine, y, voltage, data, dy)
     electrical, act, limits = machine.electrical, machine.actuator, machine.limits
-    terms, ld, current, stop_force, _, _ = data
+    terms, ld, current, stop_force, _, _, _ = data
     _, _, J, jdot_xd, M, c, G, _ = terms
     machine_terms(machine.model, y[X], y[XD], terms)
     mass = act.M_a / act.K_a
@@ -494,6 +556,8 @@ def machine_derivative(machine, y, voltage, data, dy):
                 act.K_t * current[i] / act.K_a - mass * jdot_xd[i] - damping * ld[i] + stop_force[i]
             )
         xdd[k] = s
+    add_wrench(y[X], data.wrench, xdd)
+    for k in range(6):
         for j in range(k, 6):
             s = 0.0
             for i in range(6):
@@ -543,7 +607,7 @@ def compliant_derivative(machine, y, voltage, data, dy):
         False if M is not SPD.
     """
     act, spring = machine.actuator, machine.spring
-    terms, ld, current, stop_force, _, force = data
+    terms, ld, current, stop_force, _, force, _ = data
     _, lengths, J, _, M, c, G, _ = terms
     machine_terms(machine.model, y[X], y[XD], terms)
     xd, q, qd = y[XD], y[LENGTH_INTEGRATED], y[RATE_INTEGRATED]
@@ -579,6 +643,7 @@ def compliant_derivative(machine, y, voltage, data, dy):
         for i in range(6):
             s += J[i, k] * force[i]
         xdd[k] = s
+    add_wrench(y[X], data.wrench, xdd)
     ok = cholesky_solve(M, xdd)
     copy_into(dy[X], xd)
     copy_into(dy[LENGTH_INTEGRATED], qd)
@@ -586,7 +651,7 @@ def compliant_derivative(machine, y, voltage, data, dy):
 
 
 @njit()
-def derivative_at(machine, y, voltage):
+def derivative_at(machine, y, voltage, wrench):
     """``machine_derivative``, for calls from Python.
 
     Parameters
@@ -597,6 +662,8 @@ def derivative_at(machine, y, voltage):
         The state.
     voltage : numpy.ndarray, shape (6,)
         The motor voltages, V.
+    wrench : numpy.ndarray, shape (6,)
+        The external wrench on the platform (``MachineData.wrench``).
 
     Returns
     -------
@@ -606,7 +673,9 @@ def derivative_at(machine, y, voltage):
         False if the task-space mass matrix is not SPD.
     """
     dy = np.empty(y.shape[0])
-    ok = machine_derivative(machine, y, voltage, new_machine_data(), dy)
+    data = new_machine_data()
+    copy_into(data.wrench, wrench)
+    ok = machine_derivative(machine, y, voltage, data, dy)
     return dy, ok
 
 
@@ -893,6 +962,7 @@ def run(
         step = step0 + j
         if step % settings.sample_every == 0:
             builtin_voltage(law, step * settings.dt, rows[j], y, gains, voltage)
+        set_wrench(settings, rows[j], data)
         reason = _step(
             machine, settings, y, voltage, step, data, stages, record, volt_record, events
         )
@@ -950,6 +1020,7 @@ def run_model_based(
             reason = model_based_voltage(machine, law, rows[j], y, gains, memory, cdata, voltage)
             if reason != Status.OK:
                 return step, reason
+        set_wrench(settings, rows[j], data)
         reason = _step(
             machine, settings, y, voltage, step, data, stages, record, volt_record, events
         )
@@ -1080,6 +1151,7 @@ def run_custom(
                 mine,
                 voltage,
             )
+        set_wrench(settings, rows[j], data)
         reason = _step(
             machine, settings, y, voltage, step, data, stages, record, volt_record, events
         )

@@ -124,12 +124,18 @@ class Start:
     xd : array_like, shape (6,), optional
         Its rate, m/s and rad/s (default rest).
     current : array_like, shape (6,), optional
-        The motor currents, A (default 0).
+        The motor currents, A (default 0, or the holding currents with ``equilibrium``).
+    equilibrium : bool, optional
+        Start at rest in equilibrium at the pose: each motor's current holds its leg's share
+        of gravity, F = J^-T G (i = F K_a/K_t), and compliant legs start deflected by F/k.
+        Default False: no current, and compliant legs undeflected (the platform settles onto
+        them).
 
     Raises
     ------
     ArgumentError
-        Naming the field (``"Start.x"``, ...), for a value that is not 6 finite numbers.
+        Naming the field (``"Start.x"``, ...), for a value that is not 6 finite numbers, an
+        ``equilibrium`` that is not a bool, or ``equilibrium`` with a rate or currents given.
         Given values are stored as read-only float arrays; the pose is checked against the
         model when the run starts.
     """
@@ -137,6 +143,7 @@ class Start:
     x: ArrayLike | None = None
     xd: ArrayLike | None = None
     current: ArrayLike | None = None
+    equilibrium: bool = False
 
     def __post_init__(self) -> None:
         for name in ("x", "xd", "current"):
@@ -145,6 +152,17 @@ class Start:
                 checked = vector(f"Start.{name}", value)
                 checked.setflags(write=False)
                 object.__setattr__(self, name, checked)
+        if not isinstance(self.equilibrium, (bool, np.bool_)):
+            raise ArgumentError(
+                "Start.equilibrium",
+                f"Start.equilibrium must be True or False, got {self.equilibrium!r}",
+            )
+        if self.equilibrium and (self.xd is not None or self.current is not None):
+            raise ArgumentError(
+                "Start.equilibrium",
+                "Start.equilibrium starts at rest with the holding currents: give neither "
+                "Start.xd nor Start.current with it",
+            )
 
 
 @dataclass(frozen=True)
@@ -512,7 +530,8 @@ class Machine:
         -------
         numpy.ndarray, shape (30,)
             X, Xd, the currents, and the integrated leg lengths (those of X) and rates (J Xd)
-            (``loop.STATE_SIZE``, in the slots of ``loop``).
+            (``loop.STATE_SIZE``, in the slots of ``loop``); with compliant legs the latter are
+            the actuators' outputs (l(X), deflected by F/k with ``Start.equilibrium``).
 
         Raises
         ------
@@ -532,9 +551,16 @@ class Machine:
         y[loop.X], y[loop.XD], y[loop.CURRENT] = x0, xd0, current0
         y[loop.LENGTH_INTEGRATED] = model.leg_lengths(x0)
         y[loop.RATE_INTEGRATED] = model.jacobian(x0) @ xd0
+        if start.equilibrium:
+            forces = model.inverse_dynamics(x0, np.zeros(6), np.zeros(6))
+            y[loop.CURRENT] = self.actuator.K_a / self.actuator.K_t * forces
+            if self.compliant:
+                y[loop.LENGTH_INTEGRATED] += forces / model.params.leg_stiffness
         return y
 
-    def derivative(self, y: ArrayLike, voltage: ArrayLike) -> np.ndarray:
+    def derivative(
+        self, y: ArrayLike, voltage: ArrayLike, wrench: ArrayLike | None = None
+    ) -> np.ndarray:
         """dy/dt of the state under the six voltages.
 
         Parameters
@@ -543,6 +569,8 @@ class Machine:
             The state (``loop.STATE_SIZE``).
         voltage : array_like, shape (6,)
             The motor voltages, V.
+        wrench : array_like, shape (6,), optional
+            An external wrench on the platform (see ``simulate``); default none.
 
         Returns
         -------
@@ -552,12 +580,13 @@ class Machine:
         Raises
         ------
         ArgumentError
-            Naming ``y`` or ``voltage``, for values of another shape or not finite.
+            Naming ``y``, ``voltage`` or ``wrench``, for values of another shape or not finite.
         NonFiniteError
             If the task-space mass matrix is not positive definite, or dy/dt is not finite.
         """
         y = vector("y", y, loop.STATE_SIZE)
-        dy, ok = loop.derivative_at(self.compiled_with(), y, vector("voltage", voltage))
+        wrench = np.zeros(6) if wrench is None else vector("wrench", wrench)
+        dy, ok = loop.derivative_at(self.compiled_with(), y, vector("voltage", voltage), wrench)
         if not ok:
             raise NonFiniteError(
                 "y", f"the task-space mass matrix is not positive definite at x = {y[loop.X]}"
@@ -654,6 +683,7 @@ class Machine:
         n_steps: int | None = None,
         start: Start | None = None,
         options: RunOptions | None = None,
+        wrench: ArrayLike | Callable[[np.ndarray], ArrayLike] | None = None,
     ) -> SimulationResult:
         """Run open loop under motor voltages, each held over one step of ``dt`` seconds.
 
@@ -671,6 +701,11 @@ class Machine:
             Where the run starts (default at rest at home, no current).
         options : RunOptions, optional
             How it integrates and records.
+        wrench : array_like or callable, optional
+            An external wrench on the platform, held over each step like the voltages:
+            [f_x, f_y, f_z (N), m_x, m_y, m_z (N m)] in {B}, the moment about the platform's
+            origin P (derivation §16).  One row (6,) for the whole run, rows (n_steps, 6), or a
+            function of the step times returning (m, 6).  Default none.
 
         Returns
         -------
@@ -685,7 +720,15 @@ class Machine:
         """
         inputs, n_steps = _inputs("voltages", voltages, n_steps, dt)
         control = _Control(CONTROLLERS["open-loop"].loop, ControlLaw.OPEN_LOOP, None, np.zeros(0))
-        return self._run(control, inputs, n_steps, dt, self.initial_state(start), _options(options))
+        return self._run(
+            control,
+            inputs,
+            n_steps,
+            dt,
+            self.initial_state(start),
+            _options(options),
+            wrench=_wrench_inputs(wrench, n_steps, dt),
+        )
 
     def track(
         self,
@@ -695,6 +738,7 @@ class Machine:
         n_steps: int | None = None,
         start: Start | None = None,
         options: RunOptions | None = None,
+        wrench: ArrayLike | Callable[[np.ndarray], ArrayLike] | None = None,
     ) -> SimulationResult:
         """Follow a reference through a controller, from ``start``.
 
@@ -712,7 +756,7 @@ class Machine:
             "passivity", "feedforward-pd", with its default gains) or its gains object (LegLoop,
             ComputedTorque, PassivityBased, FeedforwardPD); a ``UserController`` (a numba
             function with its gains); or a ``PythonController``.
-        n_steps, start, options
+        n_steps, start, options, wrench
             As in ``simulate``.
 
         Returns
@@ -761,7 +805,14 @@ class Machine:
                 "not leg lengths alone",
             )
         result = self._run(
-            control, inputs, n_steps, dt, self.initial_state(start), options, tracking=True
+            control,
+            inputs,
+            n_steps,
+            dt,
+            self.initial_state(start),
+            options,
+            tracking=True,
+            wrench=_wrench_inputs(wrench, n_steps, dt),
         )
         if trajectory is not None:
             result.events["reference_clipped"] = references.reference_clipping(
@@ -803,8 +854,10 @@ class Machine:
         y: np.ndarray,
         options: RunOptions,
         tracking: bool = False,
+        wrench: Any = None,
     ) -> SimulationResult:
-        """Integrate from y under ``control`` and record."""
+        """Integrate from y under ``control`` and record (``wrench``: checked by
+        ``_wrench_inputs``, or None)."""
         method = options.method
         dt = self.check_step(dt) if method == "RK4" else positive_step(dt)
         sample_every = sample_steps(control.sample_period, dt)
@@ -820,7 +873,10 @@ class Machine:
             )
         events = np.zeros((3, 6), dtype=np.int64)
         events[EventRow.FIRST_CONTACT] = -1
-        settings = loop.RunSettings(dt, n_steps, record_every, sample_every, control.voltage_limit)
+        wrench_column = -1 if wrench is None else _rows_at(inputs, np.array([0]), dt).shape[1]
+        settings = loop.RunSettings(
+            dt, n_steps, record_every, sample_every, control.voltage_limit, wrench_column
+        )
         memory = np.zeros(laws.USER_MEMORY + control.n_memory)
         memory[laws.SENSED_POSE] = memory[laws.REFERENCE_POSE] = y[loop.X]
         run = _RunState(
@@ -829,6 +885,7 @@ class Machine:
             np.zeros(6),
             *_record_arrays(len(steps), options.records_to, options.overwrite_records),
             events,
+            wrench,
         )  # the records (memory-mapped files with records_to) are held by ``run`` alone
         integrate = (
             self._solve_ivp
@@ -902,7 +959,7 @@ class Machine:
     ) -> None:
         """The compiled loop, chunk by chunk: input rows evaluated per chunk."""
         settings = run.settings
-        n_steps, dt = settings.n_steps, settings.dt
+        n_steps = settings.n_steps
 
         def loop_arguments(compiled: loop.CompiledMachine) -> tuple:
             """Arguments of the types that each chunk passes ``control.loop`` (its input rows
@@ -937,7 +994,7 @@ class Machine:
         try:
             for step0 in range(0, n_steps + 1, CHUNK_STEPS):
                 chunk = np.arange(step0, min(step0 + CHUNK_STEPS, n_steps + 1))
-                rows_ = _rows_at(inputs, np.minimum(chunk, n_steps - 1), dt)
+                rows_ = _loop_rows(run, inputs, np.minimum(chunk, n_steps - 1))
                 if control.function is None:
                     failed, reason = control.loop(
                         compiled,
@@ -998,12 +1055,18 @@ class Machine:
                 y,
                 cdata,
             )
+            voltages = np.tile(run.voltage, (len(steps), 1))
+            if run.wrench is not None:
+                wrench = _rows_at(run.wrench, np.minimum(steps, n_steps - 1), dt, (6,))
+                voltages = np.hstack([voltages, wrench])
             failed, reason = loop.run(
                 compiled,
                 ControlLaw.OPEN_LOOP,
-                settings._replace(sample_every=1),
+                settings._replace(
+                    sample_every=1, wrench_column=6 if run.wrench is not None else -1
+                ),
                 y,
-                np.tile(run.voltage, (len(steps), 1)),
+                voltages,
                 control.gains,
                 step0,
                 run.memory,
@@ -1076,9 +1139,13 @@ class Machine:
         k1 = np.empty(loop.STATE_SIZE)
         settings, voltage, compiled = run.settings, run.voltage, self._compiled_for(control)
         n_steps, dt = settings.n_steps, settings.dt
+        row = np.zeros(0)
         for step in range(n_steps + 1):
-            if step % settings.sample_every == 0:
-                row = _rows_at(inputs, np.array([min(step, n_steps - 1)]), dt)[0]
+            sample = step % settings.sample_every == 0
+            if sample or run.wrench is not None:
+                row = _loop_rows(run, inputs, np.array([min(step, n_steps - 1)]))[0]
+                loop.set_wrench(settings, row, data)
+            if sample:
                 if isinstance(control.function, PythonController):
                     self._python_voltage(control, run, step, dt, row, y, cdata)
                     reason = Status.OK
@@ -1118,7 +1185,7 @@ class Machine:
                 raise _Stopped(step, self._why(reason, y), Status(reason))
             if step == n_steps:
                 break
-            held = voltage.copy()
+            held, held_wrench = voltage.copy(), data.wrench.copy()
             evaluations = [0]
 
             def rate(
@@ -1126,6 +1193,7 @@ class Machine:
                 z: np.ndarray,
                 step: int = step,
                 held: np.ndarray = held,
+                held_wrench: np.ndarray = held_wrench,
                 evaluations: list[int] = evaluations,
             ) -> np.ndarray:
                 evaluations[0] += 1
@@ -1137,7 +1205,7 @@ class Machine:
                         "looser tolerances)",
                         Status.NOT_FINITE,
                     )
-                return self.derivative(z, held)
+                return self.derivative(z, held, held_wrench)
 
             sol = solve_ivp(
                 rate,
@@ -1315,6 +1383,7 @@ class _RunState:
     record: np.ndarray
     volt_record: np.ndarray
     events: np.ndarray
+    wrench: Any = None  # the external wrench (_wrench_inputs), or None
     done: int = -1
 
 
@@ -1546,6 +1615,26 @@ def _inputs(
     if n_steps is not None and count(n_steps, "n_steps", minimum=1) != len(value):
         raise ArgumentError("n_steps", f"n_steps = {n_steps} but {name} has {len(value)} rows")
     return value, len(value)
+
+
+def _wrench_inputs(wrench: Any, n_steps: int, dt: float) -> Any:
+    """The external wrench of a run as ``_rows_at`` takes it (rows, or a function of t), or
+    None; one row (6,) is held for every step."""
+    if wrench is None:
+        return None
+    if not callable(wrench) and np.ndim(wrench) == 1:
+        row = vector("wrench", wrench)
+        return lambda t: np.tile(row, (len(t), 1))
+    return _inputs("wrench", wrench, n_steps, dt)[0]
+
+
+def _loop_rows(run: _RunState, inputs: Any, steps: np.ndarray) -> np.ndarray:
+    """The input rows of the given steps as the compiled loops take them: the controller's,
+    then the external wrench's six entries if the run has one (``loop.set_wrench``)."""
+    rows_ = _rows_at(inputs, steps, run.settings.dt)
+    if run.wrench is None:
+        return rows_
+    return np.hstack([rows_, _rows_at(run.wrench, steps, run.settings.dt, (6,))])
 
 
 def _checked_rows(name: str, value: Any, widths: tuple[int, ...]) -> np.ndarray:

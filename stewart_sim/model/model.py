@@ -1031,7 +1031,7 @@ class Model:
         return finite_result("linearize", x, A, B)
 
     def stiffness(
-        self, x: ArrayLike, leg_stiffness: ArrayLike, forces: ArrayLike | None = None
+        self, x: ArrayLike, leg_stiffness: ArrayLike | None = None, forces: ArrayLike | None = None
     ) -> np.ndarray:
         """The 6x6 stiffness of the platform on legs of stiffness k (N/m), in the model's
         coordinates: J^T diag(k) J, plus the geometric stiffness of the leg forces F carried
@@ -1041,8 +1041,8 @@ class Model:
         ----------
         x : array_like, shape (6,)
             The pose, m and rad.
-        leg_stiffness : float or array_like, shape (6,)
-            Each leg's axial stiffness, N/m (finite, > 0).
+        leg_stiffness : float or array_like, shape (6,), optional
+            Each leg's axial stiffness, N/m (finite, > 0); default ``Params.leg_stiffness``.
         forces : array_like, shape (6,), optional
             The leg forces at x, N.
 
@@ -1056,9 +1056,21 @@ class Model:
         ArgumentError
             For a bad pose, stiffness or forces, naming it.
         """
-        return compliance.stiffness(self, x, leg_stiffness, forces)
+        return compliance.stiffness(self, x, self._leg_stiffness(leg_stiffness), forces)
 
-    def modes(self, x: ArrayLike, leg_stiffness: ArrayLike) -> compliance.Modes:
+    def _leg_stiffness(self, leg_stiffness: ArrayLike | None) -> ArrayLike:
+        """``leg_stiffness``, or the Params' where it is None (refused for rigid legs)."""
+        if leg_stiffness is not None:
+            return leg_stiffness
+        if not math.isfinite(self.params.leg_stiffness):
+            raise ArgumentError(
+                "leg_stiffness",
+                "leg_stiffness: the legs are rigid (Params.leg_stiffness = inf); give their "
+                "stiffness (N/m) here or in Params",
+            )
+        return self.params.leg_stiffness
+
+    def modes(self, x: ArrayLike, leg_stiffness: ArrayLike | None = None) -> compliance.Modes:
         """The natural frequencies (Hz, ascending) and mode shapes of the platform on legs of
         stiffness k (N/m), the actuators held still, about the pose x held against gravity
         (``compliance.modes``: the elastic, geometric and gravity stiffness, the exact
@@ -1068,8 +1080,8 @@ class Model:
         ----------
         x : array_like, shape (6,)
             The pose, m and rad.
-        leg_stiffness : float or array_like, shape (6,)
-            Each leg's axial stiffness, N/m (finite, > 0).
+        leg_stiffness : float or array_like, shape (6,), optional
+            Each leg's axial stiffness, N/m (finite, > 0); default ``Params.leg_stiffness``.
 
         Returns
         -------
@@ -1081,7 +1093,7 @@ class Model:
             For a bad pose or stiffness; for a stiffness that is not symmetric (the paper's
             map) or not positive definite, naming ``x``.
         """
-        return compliance.modes(self, x, leg_stiffness)
+        return compliance.modes(self, x, self._leg_stiffness(leg_stiffness))
 
     def energy(self, x: ArrayLike, xd: ArrayLike) -> tuple[float, float]:
         """The mechanical energy of platform and legs.
