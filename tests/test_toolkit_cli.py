@@ -9,6 +9,7 @@ were asked to draw, and the test checks that."""
 
 import csv
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -461,3 +462,34 @@ def test_export_and_encoder_poses_refuse_what_they_cannot_use():
     empty.t = empty.t[:0]
     with pytest.raises(ValueError, match="with records"):
         machine.encoder_poses(empty)
+
+
+@pytest.mark.parametrize(
+    "name, states, lowest_hz, highest_hz",
+    [("motion_simulator", 24, 60.0, 400.0), ("flexure_stage", 30, 400.0, 4000.0)],
+)
+def test_compliant_examples_show_their_structural_modes(
+    examples, tmp_path, pngs_requested, name, states, lowest_hz, highest_hz
+):
+    """The 300 kg motion simulator and the flexure stage (examples/, on compliant legs): the
+    linearize command writes the compliant machine's A (the travel states in it) and its
+    lightly damped modes, the structural ones, in the band expected of such machines (measured
+    83-250 Hz and 648-2764 Hz); the same modes as Model.modes' with the actuators held to
+    within the actuators' share (within 35 %)."""
+    path = examples / f"{name}.toml"
+    assert cli.main(["linearize", str(path), "--out", str(tmp_path)]) == 0
+    config = load_config(path)
+    p = config.machine.model.params
+    assert math.isfinite(p.leg_stiffness) and config.machine.compliant
+    system = linearize_machine(config.machine)
+    assert system.A.shape == (states, states) and "travel1_m" in system.state_names
+    modes = _rows(tmp_path / f"{name}_modes.csv")
+    structural = sorted(
+        float(m["frequency_hz"])
+        for m in modes
+        if m["kind"] == "oscillatory" and 0 < float(m["damping_ratio"]) < 0.3
+    )
+    assert len(structural) >= 3
+    assert lowest_hz < structural[0] and structural[-1] < highest_hz
+    held = config.machine.model.modes(p.home_pose).frequencies
+    assert 0.65 < structural[-1] / held[-1] < 1.35
