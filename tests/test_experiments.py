@@ -4,9 +4,10 @@ for speed (the dynamic model at 10 us is exercised by the benchmarks and the CLI
 import numpy as np
 import pytest
 
-from stewart_sim import ArgumentError, LegLoop
+from stewart_sim import ArgumentError
 from stewart_sim.analysis.metrics import cost, cost_table, format_cost_table
 from stewart_sim.app.runs import run_experiment
+from stewart_sim.machine.controllers import DEFAULT_VOLTAGE_LIMIT
 from stewart_sim.presets import paper
 from stewart_sim.presets.paper import COMPARED, EXPERIMENTS
 
@@ -73,7 +74,7 @@ def test_legs_track_their_references(paper_runs):
     for run in paper_runs.values():
         res = run.results["Sim-A"]
         assert cost(res.leg_lengths_integrated, run.reference) < 6.0
-        assert np.mean(np.abs(res.voltage) >= 0.999 * LegLoop().voltage_limit) < 0.1  # 60 V
+        assert np.mean(np.abs(res.voltage) >= 0.999 * DEFAULT_VOLTAGE_LIMIT) < 0.1  # 60 V
 
 
 def test_cost_function():

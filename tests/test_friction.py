@@ -510,7 +510,7 @@ def test_steps_past_max_step_give_wrong_creep_silently():
         n = 2000
         y = machine.initial_state()
         record, volt_record = np.empty((n + 1, core.RECORD_SIZE)), np.empty((n + 1, 6))
-        events = np.zeros((3, 6), dtype=np.int64)
+        events = np.zeros((len(EventRow), 6), dtype=np.int64)
         events[EventRow.FIRST_CONTACT] = -1
         settings = core.RunSettings(factor * machine.max_step, n, 1, 1, math.inf, -1)
         step, why = core.run(

@@ -607,6 +607,13 @@ def linearize_machine(
     voltage = hold.voltage if voltage is None else vector("voltage", voltage)
     J = model.terms(x, xd)[0]  # reach and finite terms, else an error naming x
     model.check_conditioning(x, J)
+    act = machine.actuator
+    if np.abs(voltage).max() > act.V_s:
+        raise ArgumentError(
+            "voltage",
+            f"voltage: {np.abs(voltage).max():.4g} V is beyond the drive's supply of "
+            f"{act.V_s:.4g} V (Params.supply_voltage): the linearization assumes no limit acts",
+        )
     compliant = machine.compliant
     for name, value in (("travel", travel), ("travel_rate", travel_rate)):
         if value is not None and not compliant:
@@ -618,12 +625,17 @@ def linearize_machine(
     q = model.leg_lengths(x) + hold.forces / model.params.leg_stiffness
     q = q if travel is None else vector("travel", travel)
     qd = J @ xd if travel_rate is None else vector("travel_rate", travel_rate)
-    act = machine.actuator
     i0: np.ndarray = (
         (voltage - act.K_b * act.motor_speed_per_leg_speed * qd) / act.R
         if current is None
         else vector("current", current)
     )
+    if np.abs(i0).max() > act.i_max:
+        raise ArgumentError(
+            "current",
+            f"current: {np.abs(i0).max():.4g} A is beyond the drive's limit of {act.i_max:.4g} A "
+            "(Params.current_limit, force_limit): the linearization assumes no limit acts",
+        )
     n = (18 if dynamic else 12) + (12 if compliant else 0)
     A, B, C, D = np.empty((n, n)), np.empty((n, 6)), np.empty((12, n)), np.empty((12, 6))
     xdd, forces = np.empty(6), np.empty(6)

@@ -211,9 +211,9 @@ def run_sizing(config: Config, out: str | os.PathLike[str] | None = None) -> Ana
     """The [sizing] of a run file: the actuators along [trajectory].
 
     dt (s between samples, default 1e-3), duration (s, default the trajectory's end, else 2 s),
-    voltage_limit (V, default the controller's): the inverse dynamics of [trajectory] through
-    the actuators (sizing.inverse_dynamics_of) and its sizing report, saved as <stem>.csv (the
-    series), <stem>_sizing.csv (the table), .json and .png.
+    voltage_limit (V, default the controller's, else the machine's): the inverse dynamics of
+    [trajectory] through the actuators (sizing.inverse_dynamics_of) and its sizing report, saved
+    as <stem>.csv (the series), <stem>_sizing.csv (the table), .json and .png.
 
     Parameters
     ----------
@@ -249,7 +249,7 @@ def run_sizing(config: Config, out: str | os.PathLike[str] | None = None) -> Ana
     limit = s.get(
         "voltage_limit",
         "number",
-        getattr(config.controller, "voltage_limit", None),
+        getattr(config.controller, "voltage_limit", None) or config.machine.voltage_limit,
         positive=True,
         unit="V",
     )

@@ -26,7 +26,14 @@ from ..io.files import RunFolder, parameters_record, write_json
 from ..io.series import RunSeries, params_metadata, write_cost_csv, write_series, write_tracking_csv
 from ..machine import references
 from ..machine.batch import track_many
-from ..machine.controllers import CONTROLLERS, Gains, LegLoop, controller_of
+from ..machine.controllers import (
+    CONTROLLERS,
+    DEFAULT_VOLTAGE_LIMIT,
+    Gains,
+    LegLoop,
+    controller_of,
+    with_voltage_limit,
+)
 from ..machine.machine import (
     MAX_STEPS,
     ControllerArgument,
@@ -131,8 +138,8 @@ def events_summary(label: str, events: dict[str, Any]) -> list[str]:
     Returns
     -------
     list of str
-        A line each for end stops, voltage saturation, passive joints past their limit and
-        reference clipping, where they happened.
+        A line each for end stops, voltage saturation, the drive's supply and current limits,
+        passive joints past their limit and reference clipping, where they happened.
     """
     lines = []
     if events.get("end_stop"):
@@ -141,11 +148,14 @@ def events_summary(label: str, events: dict[str, Any]) -> list[str]:
             for leg, e in events["end_stop"].items()
         )
         lines.append(f"{label}: at its end stop: {legs}")
-    if events.get("voltage_saturated"):
-        legs = ", ".join(
-            f"leg {leg} {100 * f:.1f} %" for leg, f in events["voltage_saturated"].items()
-        )
-        lines.append(f"{label}: voltage at the limit for {legs} of the steps")
+    for key, what in (
+        ("voltage_saturated", "voltage at the limit"),
+        ("supply_limited", "voltage clipped by the drive's supply_voltage"),
+        ("current_limited", "current held at the drive's current limit"),
+    ):
+        if events.get(key):
+            legs = ", ".join(f"leg {leg} {100 * f:.1f} %" for leg, f in events[key].items())
+            lines.append(f"{label}: {what} for {legs} of the steps")
     if events.get("joint_angle"):
         legs = ", ".join(
             f"leg {leg} from {e['first_t_s']:.3g} s in {100 * e['records']:.1f} % of the records "
@@ -511,10 +521,12 @@ def run_experiments(
         simulations={
             k: {"jacobian": j, "angular_velocity": w} for k, (j, w) in paper.SIMULATIONS.items()
         },
-        leg_loop=LegLoop().to_dict(),
+        leg_loop=with_voltage_limit(LegLoop(), DEFAULT_VOLTAGE_LIMIT).to_dict(),
         lengths=lengths,
         lengths_compared=field_name,
-        controllers={c: g.to_dict() for c, g in gains.items()},
+        controllers={
+            c: with_voltage_limit(g, DEFAULT_VOLTAGE_LIMIT).to_dict() for c, g in gains.items()
+        },
     )
 
     def series_of(run: ExperimentRun) -> RunSeries:
@@ -734,7 +746,10 @@ def run_config(
                         else {}
                     ),
                 },
-                controller={"kind": _controller_name(controller), **controller.to_dict()}
+                controller={
+                    "kind": _controller_name(controller),
+                    **with_voltage_limit(controller, config.machine.voltage_limit).to_dict(),
+                }
                 if tracking
                 else None,
                 dt_s=config.dt,

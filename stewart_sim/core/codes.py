@@ -75,9 +75,13 @@ class ControlLaw(IntEnum):
 
 
 class EventRow(IntEnum):
-    """Rows of a run's events array (3, 6): steps a leg's stop was pressed, the first such step
-    (-1: never), steps its voltage was at or beyond the voltage limit."""
+    """Rows of a run's events array (len(EventRow), 6): steps a leg's stop was pressed, the
+    first such step (-1: never), steps its voltage was at or beyond the controller's voltage
+    limit, steps the drive's supply voltage clipped it, steps the drive's current limit
+    lowered it."""
 
     IN_CONTACT = 0  #: the steps at which the leg's end stop was pressed
     FIRST_CONTACT = 1  #: the first such step (-1 if never)
     SATURATED = 2  #: the steps at which its voltage was at or beyond the voltage limit
+    SUPPLY_LIMITED = 3  #: the steps at which the drive's supply voltage clipped the voltage
+    CURRENT_LIMITED = 4  #: the steps at which the drive's current limit lowered the voltage

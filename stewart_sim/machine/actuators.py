@@ -17,6 +17,7 @@ __all__ = [
     "ELECTRICAL",
     "electrical_code",
     "Actuator",
+    "drive_voltage",
     "friction_force",
     "friction_slope_at",
 ]
@@ -88,6 +89,11 @@ class Actuator(NamedTuple):
         The Stribeck velocity, m/s.
     v_eps : float
         The smoothing velocity of the regularized sign tanh(v / v_eps), m/s.
+    V_s : float
+        The drive's supply voltage, V (inf: none).
+    i_max : float
+        The current limit, A: the smaller of the drive's and the force limit's
+        F_max K_a/K_t (inf: none).
     """
 
     M_a: float  # kg m  : 2 pi/(n p) (J_s + n^2 J_m)   [53]
@@ -102,6 +108,8 @@ class Actuator(NamedTuple):
     F_s: float  # N   : Stribeck breakaway force at rest, beyond F_c
     v_s: float  # m/s : Stribeck velocity
     v_eps: float  # m/s: smoothing velocity of the regularized sign tanh(v / v_eps)
+    V_s: float  # V   : the drive's supply voltage (inf: none)
+    i_max: float  # A : the current limit, the drive's or the force limit's (inf: none)
 
     @classmethod
     def from_params(cls, p: Params) -> Actuator:
@@ -137,12 +145,17 @@ class Actuator(NamedTuple):
                 F_s=p.stribeck_friction,
                 v_s=p.stribeck_velocity,
                 v_eps=p.friction_smoothing_velocity,
+                V_s=p.supply_voltage,
+                i_max=min(
+                    p.current_limit, p.force_limit * lead / (2 * math.pi * n) / p.torque_constant
+                ),
             )
         except (OverflowError, ZeroDivisionError):
             actuator = None
         if (
             actuator is None
-            or not all(math.isfinite(v) for v in actuator)
+            or not all(math.isfinite(v) for v in actuator[:-2])
+            or not actuator.i_max > 0
             or not actuator.K_a > 0
             or not actuator.motor_speed_per_leg_speed > 0
         ):
@@ -255,6 +268,34 @@ class Actuator(NamedTuple):
             Naming ``electrical``, for an unknown option.
         """
         return RK4_STABILITY_LIMIT / abs(self.fastest_pole(electrical))
+
+
+@njit()
+def drive_voltage(act, command, emf):
+    """The voltage the drive puts on a motor asked for ``command``: clipped so that the
+    current (V - emf)/R at rest of the inductance stays within +-i_max (the drive's current
+    limit lowers its voltage to R i_max + emf; with the inductance the current then settles on
+    the limit at the electrical pole R/L), then to +-V_s (the supply wins where the two
+    disagree: a motor back-driven beyond V_s + R i_max).
+
+    Parameters
+    ----------
+    act : Actuator
+        R, i_max and V_s are read.
+    command : float
+        The voltage asked for, V.
+    emf : float
+        The motor's back emf K_b w_m, V.
+
+    Returns
+    -------
+    float
+        V.
+    """
+    v = command
+    if act.i_max < math.inf:
+        v = min(max(v, emf - act.R * act.i_max), emf + act.R * act.i_max)
+    return min(max(v, -act.V_s), act.V_s)
 
 
 @njit()

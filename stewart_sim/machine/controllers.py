@@ -20,6 +20,7 @@ each sample.  Adding a built-in controller means its law in ``laws``, its branch
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -45,6 +46,8 @@ __all__ = [
     "Gains",
     "Feedback",
     "sample_steps",
+    "DEFAULT_VOLTAGE_LIMIT",
+    "with_voltage_limit",
     "controller_of",
     "controller_by_name",
 ]
@@ -53,17 +56,51 @@ Feedback = Literal["encoders", "true"]
 """What a model-based controller feeds back (``laws.FEEDBACK``)."""
 
 
+DEFAULT_VOLTAGE_LIMIT = 60.0
+"""V: the built-in controllers' voltage limit on a machine whose Params give no
+``supply_voltage`` (ours, the one the paper's experiments use)."""
+
+
 def _check_numbers(obj: Any, names: tuple[str, ...]) -> None:
-    """Each named field of a gains dataclass a finite non-negative number; errors name it."""
+    """Each named field of a gains dataclass a finite non-negative number (the voltage limit
+    may be None: the machine's); errors name it."""
     cls = type(obj).__name__
     for name in names:
         value = getattr(obj, name)
+        if name == "voltage_limit" and value is None:
+            continue
         if not (math.isfinite(real_number(f"{cls}.{name}", value)) and value >= 0):
             raise ArgumentError(
                 f"{cls}.{name}", f"{cls}.{name} must be a finite non-negative number, got {value!r}"
             )
     if obj.voltage_limit == 0:
         raise ArgumentError(f"{cls}.voltage_limit", f"{cls}.voltage_limit must be positive")
+
+
+def _voltage_limit(obj: Any) -> float:
+    """A gains dataclass's voltage limit, V: its own, or DEFAULT_VOLTAGE_LIMIT where it is None
+    (``Machine.track`` gives it the machine's before it reads the gains)."""
+    return DEFAULT_VOLTAGE_LIMIT if obj.voltage_limit is None else obj.voltage_limit
+
+
+def with_voltage_limit(controller: Any, voltage_limit: float) -> Any:
+    """``controller`` with ``voltage_limit`` where its own is None (a built-in's gains given
+    no limit take the machine's: ``Machine.voltage_limit``); anything else as it is.
+
+    Parameters
+    ----------
+    controller : object
+        A gains object, or any other controller argument.
+    voltage_limit : float
+        V.
+
+    Returns
+    -------
+    object
+    """
+    if dataclasses.is_dataclass(controller) and getattr(controller, "voltage_limit", 0) is None:
+        return dataclasses.replace(controller, voltage_limit=voltage_limit)
+    return controller
 
 
 def _check_sampling(obj: Any) -> None:
@@ -138,7 +175,8 @@ class LegLoop:
     kd : float, optional
         V s/m (default 0).
     voltage_limit : float, optional
-        V (default 60); finite and positive.
+        V, finite and positive; default None: the machine's (``Machine.voltage_limit``: its
+        ``Params.supply_voltage``, or ``DEFAULT_VOLTAGE_LIMIT``).
 
     Raises
     ------
@@ -154,7 +192,7 @@ class LegLoop:
 
     kp: float = 40000.0  # V/m
     kd: float = 0.0  # V s/m
-    voltage_limit: float = 60.0  # V
+    voltage_limit: float | None = None  # V; None: the machine's (Machine.voltage_limit)
 
     sample_period = None  # every step
     feedback = "encoders"
@@ -170,7 +208,7 @@ class LegLoop:
         numpy.ndarray, shape (3,)
             [kp, kd, voltage_limit].
         """
-        return np.array([self.kp, self.kd, self.voltage_limit], dtype=float)
+        return np.array([self.kp, self.kd, _voltage_limit(self)], dtype=float)
 
     def to_dict(self) -> dict[str, Any]:
         """The gains with their units, for params.json.
@@ -208,7 +246,8 @@ class ComputedTorque:
         "encoders" (the pose by forward kinematics of the encoder lengths) or "true" (the
         simulation's state).
     voltage_limit : float, optional
-        V (default 60); finite and positive.
+        V, finite and positive; default None: the machine's (``Machine.voltage_limit``: its
+        ``Params.supply_voltage``, or ``DEFAULT_VOLTAGE_LIMIT``).
 
     Raises
     ------
@@ -221,7 +260,7 @@ class ComputedTorque:
     kd: float = 400.0  # 1/s
     sample_period: float = 1e-3  # s
     feedback: Feedback = "encoders"
-    voltage_limit: float = 60.0  # V
+    voltage_limit: float | None = None  # V; None: the machine's (Machine.voltage_limit)
 
     def __post_init__(self) -> None:
         _check_numbers(self, ("kp", "kd", "voltage_limit"))
@@ -235,7 +274,7 @@ class ComputedTorque:
         numpy.ndarray, shape (4,)
             [kp, kd, voltage_limit, 1.0 for the true state else 0.0].
         """
-        return np.array([self.kp, self.kd, self.voltage_limit, float(self.feedback == "true")])
+        return np.array([self.kp, self.kd, _voltage_limit(self), float(self.feedback == "true")])
 
     def to_dict(self) -> dict[str, Any]:
         """The gains with their units, for params.json.
@@ -271,7 +310,8 @@ class PassivityBased:
     feedback : {"encoders", "true"}
         As in ``ComputedTorque``.
     voltage_limit : float, optional
-        V (default 60); finite and positive.
+        V, finite and positive; default None: the machine's (``Machine.voltage_limit``: its
+        ``Params.supply_voltage``, or ``DEFAULT_VOLTAGE_LIMIT``).
 
     Raises
     ------
@@ -283,7 +323,7 @@ class PassivityBased:
     kd: float = 200.0  # 1/s
     sample_period: float = 1e-3  # s
     feedback: Feedback = "encoders"
-    voltage_limit: float = 60.0  # V
+    voltage_limit: float | None = None  # V; None: the machine's (Machine.voltage_limit)
 
     def __post_init__(self) -> None:
         _check_numbers(self, ("lam", "kd", "voltage_limit"))
@@ -297,7 +337,7 @@ class PassivityBased:
         numpy.ndarray, shape (4,)
             [lam, kd, voltage_limit, 1.0 for the true state else 0.0].
         """
-        return np.array([self.lam, self.kd, self.voltage_limit, float(self.feedback == "true")])
+        return np.array([self.lam, self.kd, _voltage_limit(self), float(self.feedback == "true")])
 
     def to_dict(self) -> dict[str, Any]:
         """The gains with their units, for params.json.
@@ -330,7 +370,8 @@ class FeedforwardPD:
     sample_period : float, optional
         s (default 1e-3): a whole number of the run's steps.
     voltage_limit : float, optional
-        V (default 60); finite and positive.
+        V, finite and positive; default None: the machine's (``Machine.voltage_limit``: its
+        ``Params.supply_voltage``, or ``DEFAULT_VOLTAGE_LIMIT``).
 
     Raises
     ------
@@ -346,7 +387,7 @@ class FeedforwardPD:
     kd: float = 0.0  # V s/m
     sample_period: float = 1e-3  # s
     feedback = "encoders"
-    voltage_limit: float = 60.0  # V
+    voltage_limit: float | None = None  # V; None: the machine's (Machine.voltage_limit)
 
     def __post_init__(self) -> None:
         _check_numbers(self, ("kp", "kd", "voltage_limit"))
@@ -360,7 +401,7 @@ class FeedforwardPD:
         numpy.ndarray, shape (3,)
             [kp, kd, voltage_limit].
         """
-        return np.array([self.kp, self.kd, self.voltage_limit])
+        return np.array([self.kp, self.kd, _voltage_limit(self)])
 
     def to_dict(self) -> dict[str, Any]:
         """The gains with their units, for params.json.

@@ -41,7 +41,7 @@ from ..model.mechanics import (
     new_data,
 )
 from . import laws
-from .actuators import Actuator, friction_force
+from .actuators import Actuator, drive_voltage, friction_force
 
 __all__ = [
     "X",
@@ -64,7 +64,7 @@ __all__ = [
     "end_stop_forces",
     "scaled_condition",
     "state_check",
-    "static_current",
+    "motor_currents",
     "machine_derivative",
     "compliant_derivative",
     "derivative_at",
@@ -204,6 +204,8 @@ class MachineData(NamedTuple):
     wrench : numpy.ndarray, shape (6,)
         The external wrench on the platform over the step, [f (N), m (N m)] in {B}, the moment
         about the platform's origin P (zero unless the run has one: ``set_wrench``).
+    applied : numpy.ndarray, shape (6,)
+        V, the drive's voltages (the ones asked for within its supply and current limits).
     """
 
     terms: Data  # the model's terms at the evaluated state
@@ -213,6 +215,7 @@ class MachineData(NamedTuple):
     work: np.ndarray  # (6, 6) scratch of the conditioning check
     spring_force: np.ndarray  # (6,) N of the compliant legs' springs and dampers
     wrench: np.ndarray  # (6,) [f N, m N m] in {B} on the platform, held over the step
+    applied: np.ndarray  # (6,) V, the drive's voltages within its supply and current limits
 
 
 class RunSettings(NamedTuple):
@@ -259,6 +262,7 @@ def new_machine_data():
         np.empty((6, 6)),
         np.empty(6),
         np.zeros(6),
+        np.empty(6),
     )
 
 
@@ -425,7 +429,7 @@ def state_check(machine, settings, y, data, step, events, voltage):
         The evaluation at y (its J is read).
     step : int
         The step k.
-    events : numpy.ndarray of int64, shape (3, 6)
+    events : numpy.ndarray of int64, shape (len(EventRow), 6)
         Counted: the events (``core.codes.EventRow``).
     voltage : numpy.ndarray, shape (6,)
         The voltages of the step, V.
@@ -435,7 +439,7 @@ def state_check(machine, settings, y, data, step, events, voltage):
     Status
         ``Status.OK``, ``END_STOP``, ``GIMBAL`` or ``SINGULAR``.
     """
-    limits = machine.limits
+    limits, act = machine.limits, machine.actuator
     low, high, overrun, v_max = (
         limits.min_length,
         limits.max_length,
@@ -454,6 +458,11 @@ def state_check(machine, settings, y, data, step, events, voltage):
                 return Status.END_STOP
         if abs(voltage[i]) >= v_max:
             events[EventRow.SATURATED, i] += 1
+        supplied = min(max(voltage[i], -act.V_s), act.V_s)
+        if supplied != voltage[i]:
+            events[EventRow.SUPPLY_LIMITED, i] += 1
+        if data.applied[i] != supplied:
+            events[EventRow.CURRENT_LIMITED, i] += 1
     if abs(math.cos(y[4])) < limits.gimbal_cos or (
         limits.check_alpha and abs(math.cos(y[3])) < limits.gimbal_cos
     ):
@@ -468,23 +477,42 @@ def state_check(machine, settings, y, data, step, events, voltage):
 
 
 @njit()
-def static_current(act, voltage, ld, current):
-    """The currents with the inductance neglected: i = (V - K_b w_m) / R, w_m = (2 pi n / p)
-    ldot.
+def motor_currents(machine, y, voltage, rate, data, current_rate):
+    """The drive's voltages, the motor currents and their rates under the voltages asked for.
+
+    The drive puts ``actuators.drive_voltage`` on each motor (its supply and current limits);
+    the current is then the state's with the dynamic electrical option, L di/dt =
+    V - R i - K_b w_m, or i = (V - K_b w_m)/R with the static one, w_m = (2 pi n / p) ``rate``.
 
     Parameters
     ----------
-    act : Actuator
-        The actuator's constants.
+    machine : CompiledMachine
+        The plant's constants.
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state (its currents are read with the dynamic option).
     voltage : numpy.ndarray, shape (6,)
-        V.
-    ld : numpy.ndarray, shape (6,)
-        The leg rates, m/s.
-    current : numpy.ndarray, shape (6,)
-        Written: the currents, A.
+        The voltages asked for, V.
+    rate : numpy.ndarray, shape (6,)
+        The rates that turn the motors, m/s (J Xd, or the compliant actuators' outputs').
+    data : MachineData
+        Written: ``applied`` (the drive's voltages) and ``current``.
+    current_rate : numpy.ndarray, shape (6,)
+        Written: di/dt (0 with the static option).
     """
+    act = machine.actuator
+    emf_per_rate = act.K_b * act.motor_speed_per_leg_speed
+    applied, current, state = data.applied, data.current, y[CURRENT]
+    dynamic = machine.electrical == Electrical.DYNAMIC
     for i in range(6):
-        current[i] = (voltage[i] - act.K_b * act.motor_speed_per_leg_speed * ld[i]) / act.R
+        emf = emf_per_rate * rate[i]
+        v = drive_voltage(act, voltage[i], emf)
+        applied[i] = v
+        if dynamic:
+            current[i] = state[i]
+            current_rate[i] = (v - act.R * state[i] - emf) / act.L
+        else:
+            current[i] = (v - emf) / act.R
+            current_rate[i] = 0.0
 
 
 @njit()
@@ -522,28 +550,19 @@ def machine_derivative(machine, y, voltage, data, dy):
     """
     if machine.spring.stiffness < math.inf:
         return compliant_derivative(machine, y, voltage, data, dy)
-    electrical, act, limits = machine.electrical, machine.actuator, machine.limits
-    terms, ld, current, stop_force, _, _, _ = data
+    act, limits = machine.actuator, machine.limits
+    terms, ld, current, stop_force, _, _, _, _ = data
     _, _, J, jdot_xd, M, c, G, _ = terms
     machine_terms(machine.model, y[X], y[XD], terms)
     mass = act.M_a / act.K_a
     damping = act.N_a / act.K_a
-    back_emf_per_rate = act.K_b * act.motor_speed_per_leg_speed
-    xd, current_state, current_rate = y[XD], y[CURRENT], dy[CURRENT]
+    xd = y[XD]
     for i in range(6):
         s = 0.0
         for k in range(6):
             s += J[i, k] * xd[k]
         ld[i] = s
-    if electrical == Electrical.DYNAMIC:
-        for i in range(6):
-            current[i] = current_state[i]
-            current_rate[i] = (
-                voltage[i] - act.R * current_state[i] - back_emf_per_rate * ld[i]
-            ) / act.L
-    else:
-        static_current(act, voltage, ld, current)
-        current_rate[:] = 0.0
+    motor_currents(machine, y, voltage, ld, data, dy[CURRENT])
     end_stop_forces(limits, y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], stop_force)
     if act.F_c > 0.0 or act.F_s > 0.0:
         for i in range(6):
@@ -607,27 +626,18 @@ def compliant_derivative(machine, y, voltage, data, dy):
         False if M is not SPD.
     """
     act, spring = machine.actuator, machine.spring
-    terms, ld, current, stop_force, _, force, _ = data
+    terms, ld, current, stop_force, _, force, _, _ = data
     _, lengths, J, _, M, c, G, _ = terms
     machine_terms(machine.model, y[X], y[XD], terms)
     xd, q, qd = y[XD], y[LENGTH_INTEGRATED], y[RATE_INTEGRATED]
     mass = act.M_a / act.K_a
-    back_emf_per_rate = act.K_b * act.motor_speed_per_leg_speed
     for i in range(6):
         s = 0.0
         for k in range(6):
             s += J[i, k] * xd[k]
         ld[i] = s
         force[i] = spring.stiffness * (q[i] - lengths[i]) + spring.damping * (qd[i] - s)
-    current_rate = dy[CURRENT]
-    if machine.electrical == Electrical.DYNAMIC:
-        current_state = y[CURRENT]
-        for i in range(6):
-            current[i] = current_state[i]
-            current_rate[i] = (voltage[i] - act.R * current[i] - back_emf_per_rate * qd[i]) / act.L
-    else:
-        static_current(act, voltage, qd, current)
-        current_rate[:] = 0.0
+    motor_currents(machine, y, voltage, qd, data, dy[CURRENT])
     end_stop_forces(machine.limits, q, qd, stop_force)
     if act.F_c > 0.0 or act.F_s > 0.0:
         for i in range(6):
@@ -873,7 +883,7 @@ def evaluate_and_record(machine, settings, y, voltage, step, data, k1, record, v
         copy_into(record[r, :STATE_SIZE], y)
         copy_into(record[r, CURRENT], data.current)
         copy_into(record[r, LENGTH_FROM_POSE], data.terms.l)
-        copy_into(volt_record[r], voltage)
+        copy_into(volt_record[r], data.applied)
     return ok
 
 
@@ -946,7 +956,7 @@ def run(
         Written: the records (``evaluate_and_record``).
     volt_record : numpy.ndarray, shape (n_records, 6)
         Written: the recorded voltages.
-    events : numpy.ndarray of int64, shape (3, 6)
+    events : numpy.ndarray of int64, shape (len(EventRow), 6)
         Counted: the run's events (``core.codes.EventRow``).
 
     Returns
@@ -1001,7 +1011,7 @@ def run_model_based(
         Written: the records (``evaluate_and_record``).
     volt_record : numpy.ndarray, shape (n_records, 6)
         Written: the recorded voltages.
-    events : numpy.ndarray of int64, shape (3, 6)
+    events : numpy.ndarray of int64, shape (len(EventRow), 6)
         Counted: the run's events (``core.codes.EventRow``).
 
     Returns
@@ -1117,7 +1127,7 @@ def run_custom(
         Written: the records (``evaluate_and_record``).
     volt_record : numpy.ndarray, shape (n_records, 6)
         Written: the recorded voltages.
-    events : numpy.ndarray of int64, shape (3, 6)
+    events : numpy.ndarray of int64, shape (len(EventRow), 6)
         Counted: the run's events (``core.codes.EventRow``).
     true_state : bool
         Sense the true state instead of the encoders.

@@ -17,6 +17,7 @@ import os
 import shutil
 import struct
 import uuid
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,6 +47,7 @@ from . import laws, loop, references
 from .actuators import ELECTRICAL, RK4_STABILITY_LIMIT, Actuator, electrical_code
 from .controllers import (
     CONTROLLERS,
+    DEFAULT_VOLTAGE_LIMIT,
     Controller,
     Gains,
     LegLoop,
@@ -53,6 +55,7 @@ from .controllers import (
     UserController,
     controller_of,
     sample_steps,
+    with_voltage_limit,
 )
 from .progress import progress_bar
 
@@ -379,6 +382,7 @@ class Machine:
             constants,
             loop.LegSpring(p.leg_stiffness, p.leg_damping),
         )
+        self._warn_if_home_is_beyond_the_drive()
         callbacks.prefetch(  # the plant's kernels compile on the other core meanwhile, if new
             (
                 (self.model.form_index, kernels.MACHINE_TERMS),
@@ -477,6 +481,36 @@ class Machine:
             except (ZeroDivisionError, OverflowError, ValueError, np.linalg.LinAlgError):
                 return math.nan
         return float(step)
+
+    def _warn_if_home_is_beyond_the_drive(self) -> None:
+        """A UserWarning if holding the home pose at rest needs more current than the drive's
+        limit or more voltage than its supply (only where Params give a limit)."""
+        act, p = self.actuator, self.model.params
+        if not (math.isfinite(act.i_max) or math.isfinite(act.V_s)):
+            return
+        forces = self.model.inverse_dynamics(p.home_pose, np.zeros(6), np.zeros(6))
+        current = act.K_a / act.K_t * forces
+        for what, needed, limit, unit, fields in (
+            ("current", current, act.i_max, "A", "current_limit, force_limit"),
+            ("voltage", act.R * current, act.V_s, "V", "supply_voltage"),
+        ):
+            leg = int(np.argmax(np.abs(needed)))
+            if abs(needed[leg]) > limit:
+                warnings.warn(
+                    f"Params: holding the home pose at rest needs a {what} of "
+                    f"{abs(needed[leg]):.4g} {unit} on leg {leg + 1}, beyond the drive's "
+                    f"{limit:.4g} {unit} (Params.{fields}): the machine cannot hold its own "
+                    "load",
+                    UserWarning,
+                    stacklevel=3,
+                )
+
+    @property
+    def voltage_limit(self) -> float:
+        """V: the built-in controllers' voltage limit where their gains give none
+        (``Params.supply_voltage``, or ``controllers.DEFAULT_VOLTAGE_LIMIT`` without one)."""
+        supply = self.model.params.supply_voltage
+        return supply if math.isfinite(supply) else DEFAULT_VOLTAGE_LIMIT
 
     @property
     def compliant(self) -> bool:
@@ -771,7 +805,7 @@ class Machine:
         SimulationError
             If the run stops.
         """
-        control = _control(controller)
+        control = _control(controller, self.voltage_limit)
         options = _options(options)
         trajectory = reference if references.is_trajectory(reference) else None
         if trajectory is not None:
@@ -871,7 +905,7 @@ class Machine:
                 f"{MAX_RECORD_BYTES / 1024**3:g} GiB): record less often "
                 "(record_every), or stream them to disk (records_to)",
             )
-        events = np.zeros((3, 6), dtype=np.int64)
+        events = np.zeros((len(EventRow), 6), dtype=np.int64)
         events[EventRow.FIRST_CONTACT] = -1
         wrench_column = -1 if wrench is None else _rows_at(inputs, np.array([0]), dt).shape[1]
         settings = loop.RunSettings(
@@ -1242,8 +1276,9 @@ class _Control(NamedTuple):
         return self.feedback == "true"
 
 
-def _control(controller: ControllerArgument) -> _Control:
-    """The controller of ``track`` as a _Control."""
+def _control(controller: ControllerArgument, voltage_limit: float) -> _Control:
+    """The controller of ``track`` as a _Control; a built-in's gains without a voltage limit
+    take ``voltage_limit`` (the machine's)."""
     if controller is None:
         controller = LegLoop()
     elif isinstance(controller, str):
@@ -1257,6 +1292,7 @@ def _control(controller: ControllerArgument) -> _Control:
         gains_type = CONTROLLERS[controller].gains
         assert gains_type is not None
         controller = gains_type()
+    controller = with_voltage_limit(controller, voltage_limit)
     if isinstance(controller, UserController):
         return _Control(
             None,
@@ -1317,8 +1353,9 @@ def _options(options: RunOptions | None) -> RunOptions:
 
 
 def _events(events: np.ndarray, steps: np.ndarray, dt: float) -> dict[str, Any]:
-    """{"end_stop": {leg: {"first_t_s", "steps"}}, "voltage_saturated": {leg: fraction of the
-    steps}} for the legs where it happened (legs numbered 1-6)."""
+    """{"end_stop": {leg: {"first_t_s", "steps"}}, "voltage_saturated", "supply_limited",
+    "current_limited": {leg: fraction of the steps}} for the legs where it happened (legs
+    numbered 1-6)."""
     n = int(steps[-1]) + 1 if len(steps) else 1
     return {
         "end_stop": {
@@ -1329,10 +1366,13 @@ def _events(events: np.ndarray, steps: np.ndarray, dt: float) -> dict[str, Any]:
             for i in range(6)
             if events[EventRow.IN_CONTACT, i] > 0
         },
-        "voltage_saturated": {
-            i + 1: float(events[EventRow.SATURATED, i] / n)
-            for i in range(6)
-            if events[EventRow.SATURATED, i] > 0
+        **{
+            key: {i + 1: float(events[row, i] / n) for i in range(6) if events[row, i] > 0}
+            for key, row in (
+                ("voltage_saturated", EventRow.SATURATED),
+                ("supply_limited", EventRow.SUPPLY_LIMITED),
+                ("current_limited", EventRow.CURRENT_LIMITED),
+            )
         },
     }
 

@@ -122,6 +122,16 @@ class Params:
         ``LARGEST_MAGNITUDE``.
     leg_damping : float, optional
         c, the damper beside that spring, N s/m (ours; default 0, >= 0; a rigid leg has none).
+    supply_voltage : float, optional
+        The drive's largest output voltage, V: the motor's voltage is clipped to +-it; inf (the
+        default): none.  Also the default voltage limit of the controllers
+        (``Machine.voltage_limit``).
+    current_limit : float, optional
+        The drive's current limit, A: it lowers its voltage so that the motor current never
+        passes +-it; inf (the default): none.
+    force_limit : float, optional
+        The actuator's largest force, N (the screw's or the motor's rating): the current is
+        limited to +-force_limit K_a/K_t as well; inf (the default): none.
 
     Raises
     ------
@@ -210,6 +220,21 @@ class Params:
     )
     leg_damping: float = _number(
         "N s/m", "nonnegative", "c, the damper beside the leg's spring (ours)", default=0.0
+    )
+    supply_voltage: float = _number(
+        "V", "limit", "the drive's largest output voltage; inf: none", default=math.inf
+    )
+    current_limit: float = _number(
+        "A",
+        "limit",
+        "the drive's current limit (it lowers its voltage); inf: none",
+        default=math.inf,
+    )
+    force_limit: float = _number(
+        "N",
+        "limit",
+        "the actuator's largest force (limits the current too); inf: none",
+        default=math.inf,
     )
 
     @classmethod
@@ -417,6 +442,10 @@ class Params:
         return {f.name: f.metadata["unit"] for f in dataclasses.fields(self)}
 
 
+_INFINITE_MEANS = {"stiffness": "a rigid leg", "limit": "no limit"}
+"""The checks of positive fields that may also be inf, and what inf means there."""
+
+
 def _checked_field(f: dataclasses.Field, value: Any) -> Any:
     """One field's value, checked by its metadata's ``check`` and converted (float, or a
     read-only float array); ArgumentError("Params.<field>") otherwise."""
@@ -427,17 +456,19 @@ def _checked_field(f: dataclasses.Field, value: Any) -> Any:
     arr = np.array(real_array(name, value))
     if arr.shape != shape:
         raise ArgumentError(name, f"{name} must have shape {shape}, got {arr.shape}")
-    rigid = check == "stiffness" and bool(np.all(arr == math.inf))
-    if not rigid and not np.all(np.isfinite(arr)):
-        what = "finite, or inf for a rigid leg" if check == "stiffness" else "finite"
+    unbounded = check in _INFINITE_MEANS and bool(np.all(arr == math.inf))
+    if not unbounded and not np.all(np.isfinite(arr)):
+        what = (
+            f"finite, or inf ({_INFINITE_MEANS[check]})" if check in _INFINITE_MEANS else "finite"
+        )
         raise ArgumentError(name, f"{name} must be {what}, got {value!r}")
-    if not rigid and np.any(np.abs(arr) > LARGEST_MAGNITUDE):
+    if not unbounded and np.any(np.abs(arr) > LARGEST_MAGNITUDE):
         raise ArgumentError(
             name,
             f"{name} = {value!r} {unit} is beyond {LARGEST_MAGNITUDE:g} in SI units "
             "(a value in the wrong unit?)",
         )
-    if check in ("positive", "inertia", "stiffness") and np.any(arr < SMALLEST_POSITIVE):
+    if check in ("positive", "inertia", *_INFINITE_MEANS) and np.any(arr < SMALLEST_POSITIVE):
         raise ArgumentError(
             name, f"{name} must be positive, at least {SMALLEST_POSITIVE:g} {unit}, got {value!r}"
         )

@@ -1,0 +1,130 @@
+"""The drive's limits in Params (supply_voltage, current_limit, force_limit): enforced in the
+plant while simulating, reported in the events, a warning where the home pose cannot be held,
+and the controllers' default voltage limit taken from the machine.
+
+A current limit is never exceeded (beyond rounding, 1e-12 relative) under either electrical
+model, although the same move without it draws 14 times more; a supply voltage clips the motor
+voltage exactly (the run equals one commanded at the supply's voltage, to the bit); the force
+limit bounds the motor force K_t i / K_a; with no limit given every number is the one of
+before (the other tests)."""
+
+import dataclasses
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from stewart_sim import (
+    ArgumentError,
+    ComputedTorque,
+    LegLoop,
+    Machine,
+    MinimumJerk,
+    Model,
+    RunOptions,
+    linearize_machine,
+)
+from stewart_sim.machine.controllers import DEFAULT_VOLTAGE_LIMIT
+from stewart_sim.presets import paper
+
+QUIET = RunOptions(progress=False)
+
+
+def machine_with(electrical="static", **fields):
+    return Machine(
+        Model(params=dataclasses.replace(paper.params(), **fields)), electrical=electrical
+    )
+
+
+def lift(p):
+    """A 20 mm lift in 0.1 s: about 7 A per motor through the leg loop."""
+    return MinimumJerk(
+        start=p.home_pose, end=p.home_pose + [0, 0, 0.02, 0, 0, 0], duration=0.1, t0=0.0
+    )
+
+
+@pytest.mark.parametrize("electrical", ["static", "dynamic"])
+def test_current_limit_is_never_exceeded(electrical):
+    """The lift under the leg loop: 6.96 A peak without a limit; with current_limit = 0.5 A
+    the current stays within 0.5 A (1e-12 relative) at every record, the events say on which
+    legs and how often it was held there, and the move is slower (larger error)."""
+    free = machine_with(electrical)
+    p = free.model.params
+    unlimited = free.track(lift(p), 1e-5, n_steps=20000, options=QUIET)
+    limited_machine = machine_with(electrical, current_limit=0.5)
+    limited = limited_machine.track(lift(p), 1e-5, n_steps=20000, options=QUIET)
+    assert np.abs(unlimited.current).max() > 5.0
+    assert np.abs(limited.current).max() <= 0.5 * (1 + 1e-12)
+    assert set(limited.events["current_limited"]) == {1, 2, 3, 4, 5, 6}
+    assert not unlimited.events["current_limited"]
+    error = np.abs(limited.leg_lengths_integrated - limited.reference).max()
+    assert error > 1.5 * np.abs(unlimited.leg_lengths_integrated - unlimited.reference).max()
+
+
+def test_force_limit_bounds_the_motor_force():
+    """force_limit = 20 N: the motor force K_t i / K_a stays within 20 N (the current limit it
+    implies, 20 K_a/K_t = 0.122 A, below the drive's 0.5 A)."""
+    machine = machine_with(current_limit=0.5, force_limit=20.0)
+    act = machine.actuator
+    assert act.i_max == pytest.approx(20.0 * act.K_a / act.K_t, rel=1e-15)
+    r = machine.track(lift(machine.model.params), 1e-5, n_steps=5000, options=QUIET)
+    assert np.abs(act.K_t / act.K_a * r.current).max() <= 20.0 * (1 + 1e-12)
+    assert r.events["current_limited"]
+
+
+def test_supply_voltage_clips_exactly():
+    """Open loop at 100 V on leg 1 with a 24 V supply equals the run commanded at 24 V, to the
+    bit; the recorded voltage is the drive's (24 V) and the events count every step on leg 1."""
+    machine = machine_with(supply_voltage=24.0)
+    asked, supplied = np.zeros((200, 6)), np.zeros((200, 6))
+    asked[:, 0], supplied[:, 0] = 100.0, 24.0
+    over = machine.simulate(asked, 1e-4, options=QUIET)
+    at = machine.simulate(supplied, 1e-4, options=QUIET)
+    np.testing.assert_array_equal(over.x, at.x)
+    np.testing.assert_array_equal(over.voltage, at.voltage)
+    assert over.voltage[:, 0].max() == 24.0
+    assert over.events["supply_limited"] == {1: 1.0} and not at.events["supply_limited"]
+
+
+def test_controllers_take_the_machine_voltage_limit():
+    """Gains without a voltage limit take the machine's: its supply_voltage (24 V: the leg
+    loop's voltages stay within it and the saturation is counted against it), or 60 V
+    (DEFAULT_VOLTAGE_LIMIT) on a machine without one; a limit given is kept."""
+    assert LegLoop().voltage_limit is None and ComputedTorque().voltage_limit is None
+    machine = machine_with(supply_voltage=24.0)
+    assert machine.voltage_limit == 24.0 and machine_with().voltage_limit == DEFAULT_VOLTAGE_LIMIT
+    p = machine.model.params
+    r = machine.track(lift(p), 1e-5, LegLoop(), n_steps=3000, options=QUIET)
+    assert np.abs(r.voltage).max() == 24.0 and r.events["voltage_saturated"]
+    own = machine.track(lift(p), 1e-5, LegLoop(voltage_limit=12.0), n_steps=3000, options=QUIET)
+    assert np.abs(own.voltage).max() == 12.0
+
+
+def test_home_beyond_the_drive_warns():
+    """A current limit or a supply below what holding the home pose needs (21 mA, 0.15 V per
+    leg on the paper's machine) warns at construction, naming the field; none warns above."""
+    with pytest.warns(UserWarning, match="current_limit"):
+        machine_with(current_limit=0.01)
+    with pytest.warns(UserWarning, match="supply_voltage"):
+        machine_with(supply_voltage=0.1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        machine_with(current_limit=0.05, supply_voltage=1.0)
+
+
+def test_limits_are_checked():
+    """Params refuse a limit that is 0, negative or nan (inf is none); the linearization
+    refuses an operating point beyond the drive's limits."""
+    for field in ("supply_voltage", "current_limit", "force_limit"):
+        for bad in (0.0, -1.0, math.nan):
+            with pytest.raises(ArgumentError) as err:
+                dataclasses.replace(paper.params(), **{field: bad})
+            assert err.value.argument == f"Params.{field}"
+    machine = machine_with(supply_voltage=24.0, current_limit=0.5)
+    with pytest.raises(ArgumentError) as err:
+        linearize_machine(machine, voltage=np.full(6, 30.0))
+    assert err.value.argument == "voltage"
+    with pytest.raises(ArgumentError) as err:
+        linearize_machine(machine, voltage=np.full(6, 20.0))  # 2.8 A at rest
+    assert err.value.argument == "current"
