@@ -10,7 +10,15 @@ from __future__ import annotations
 
 from enum import IntEnum
 
-__all__ = ["Status", "EndStopMode", "Electrical", "ControlLaw", "EventRow", "MESSAGES"]
+__all__ = [
+    "Status",
+    "EndStopMode",
+    "JointLimitMode",
+    "Electrical",
+    "ControlLaw",
+    "EventRow",
+    "MESSAGES",
+]
 
 
 class Status(IntEnum):
@@ -26,6 +34,8 @@ class Status(IntEnum):
     CONTROL_SINGULAR = 7  #: the controller met a singular Jacobian
     OUT_OF_REACH = 8  #: a leg of zero or non-finite length
     FK_NOT_CONVERGED = 9  #: forward kinematics did not converge
+    JOINT_LIMIT = 10  #: a passive joint went past Params.joint_angle_limit (error mode)
+    CLEARANCE = 11  #: two legs came closer than twice Params.leg_radius (error mode)
 
     @property
     def message(self) -> str:
@@ -46,6 +56,8 @@ MESSAGES = {
     Status.CONTROL_SINGULAR: "the controller met a singular Jacobian",
     Status.OUT_OF_REACH: "the pose is out of reach (a leg of zero or non-finite length)",
     Status.FK_NOT_CONVERGED: "forward kinematics did not converge",
+    Status.JOINT_LIMIT: "a passive joint went past Params.joint_angle_limit (joint_limits='error')",
+    Status.CLEARANCE: "two legs came closer than twice Params.leg_radius (joint_limits='error')",
 }
 """The message of each Status."""
 
@@ -55,6 +67,13 @@ class EndStopMode(IntEnum):
 
     SPRING = 0  #: the stop pushes back, a stiff spring and damper (``Params.end_stop_*``)
     ERROR = 1  #: reaching the stop stops the run
+
+
+class JointLimitMode(IntEnum):
+    """What a passive joint past its limit, or legs closer than their clearance, does."""
+
+    REPORT = 0  #: counted in the run's events
+    ERROR = 1  #: the run stops
 
 
 class Electrical(IntEnum):
@@ -75,13 +94,20 @@ class ControlLaw(IntEnum):
 
 
 class EventRow(IntEnum):
-    """Rows of a run's events array (len(EventRow), 6): steps a leg's stop was pressed, the
-    first such step (-1: never), steps its voltage was at or beyond the controller's voltage
-    limit, steps the drive's supply voltage clipped it, steps the drive's current limit
-    lowered it."""
+    """Rows of a run's events array (len(EventRow), 6), per leg: steps its stop was pressed
+    and the first such step (-1: never), steps its voltage was at or beyond the controller's
+    voltage limit, steps the drive's supply voltage clipped it, steps the drive's current limit
+    lowered it; the passive joints' and the clearance's counts, first steps and extremes (in
+    integer nrad and nm, so that one int64 array holds them all)."""
 
     IN_CONTACT = 0  #: the steps at which the leg's end stop was pressed
     FIRST_CONTACT = 1  #: the first such step (-1 if never)
     SATURATED = 2  #: the steps at which its voltage was at or beyond the voltage limit
     SUPPLY_LIMITED = 3  #: the steps at which the drive's supply voltage clipped the voltage
     CURRENT_LIMITED = 4  #: the steps at which the drive's current limit lowered the voltage
+    JOINT_PAST = 5  #: the steps at which a passive joint of the leg was past its limit
+    JOINT_FIRST = 6  #: the first such step (-1 if never)
+    JOINT_MAX_NRAD = 7  #: the largest angle of the leg's two passive joints, nrad
+    CLEARANCE_BELOW = 8  #: the steps at which another leg was closer than twice the leg radius
+    CLEARANCE_FIRST = 9  #: the first such step (-1 if never)
+    CLEARANCE_MIN_NM = 10  #: the smallest distance to another leg's axis, nm

@@ -24,7 +24,7 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
 import numpy as np
 
@@ -52,6 +52,7 @@ __all__ = [
     "controller_by_name",
 ]
 
+_C = TypeVar("_C")
 Feedback = Literal["encoders", "true"]
 """What a model-based controller feeds back (``laws.FEEDBACK``)."""
 
@@ -83,7 +84,7 @@ def _voltage_limit(obj: Any) -> float:
     return DEFAULT_VOLTAGE_LIMIT if obj.voltage_limit is None else obj.voltage_limit
 
 
-def with_voltage_limit(controller: Any, voltage_limit: float) -> Any:
+def with_voltage_limit(controller: _C, voltage_limit: float) -> _C:
     """``controller`` with ``voltage_limit`` where its own is None (a built-in's gains given
     no limit take the machine's: ``Machine.voltage_limit``); anything else as it is.
 
@@ -98,7 +99,11 @@ def with_voltage_limit(controller: Any, voltage_limit: float) -> Any:
     -------
     object
     """
-    if dataclasses.is_dataclass(controller) and getattr(controller, "voltage_limit", 0) is None:
+    if (
+        dataclasses.is_dataclass(controller)
+        and not isinstance(controller, type)
+        and getattr(controller, "voltage_limit", 0) is None
+    ):
         return dataclasses.replace(controller, voltage_limit=voltage_limit)
     return controller
 

@@ -30,7 +30,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..core.codes import ControlLaw, Electrical, EndStopMode, EventRow, Status
+from ..core.codes import ControlLaw, Electrical, EndStopMode, EventRow, JointLimitMode, Status
 from ..core.compiled import njit
 from ..model.mechanics import (
     CompiledModel,
@@ -63,6 +63,7 @@ __all__ = [
     "add_wrench",
     "end_stop_forces",
     "scaled_condition",
+    "passive_check",
     "state_check",
     "motor_currents",
     "machine_derivative",
@@ -118,6 +119,16 @@ class PlantLimits(NamedTuple):
         m: the angular columns of J are divided by it (``Model.characteristic_length``).
     max_condition : float
         The run stops where the scaled J's condition number exceeds this.
+    joint_angle_limit : float
+        rad: the largest angle of a leg at its passive joints (pi: not checked).
+    leg_radius : float
+        m: two legs' axes closer than twice this are a clearance event (0: not checked).
+    base_joints : numpy.ndarray, shape (6, 3)
+        B_i in {B}, m.
+    platform_joints : numpy.ndarray, shape (6, 3)
+        GT_i in {T}, m.
+    joint_limits : int
+        ``int(JointLimitMode)``: REPORT counts the steps past the two limits; ERROR stops the run.
     """
 
     min_length: np.ndarray  # (6,) m, the legs' end stops
@@ -132,6 +143,11 @@ class PlantLimits(NamedTuple):
     gimbal_cos: float  # the run stops where |cos beta| (|cos alpha|) falls below this
     length_scale: float  # m, the angular columns of J are divided by it
     max_condition: float  # the run stops where the scaled J's condition number exceeds this
+    joint_angle_limit: float  # rad at the passive joints (pi: not checked)
+    leg_radius: float  # m: axes closer than twice it are a clearance event (0: not checked)
+    base_joints: np.ndarray  # (6, 3) B_i in {B}, m
+    platform_joints: np.ndarray  # (6, 3) GT_i in {T}, m
+    joint_limits: int  # int(JointLimitMode): REPORT or ERROR
 
 
 CONDITION_EVERY = 64
@@ -410,6 +426,104 @@ def scaled_condition(J, length_scale, work):
 
 
 @njit()
+def _segment_distance(a, u, b, v):
+    """The smallest distance between the segments a + s u and b + t v, s and t in [0, 1]
+    (the closest points of the two lines, clamped to the segments, then each re-clamped)."""
+    w0, w1, w2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
+    uu = u[0] * u[0] + u[1] * u[1] + u[2] * u[2]
+    vv = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    uv = u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+    uw = u[0] * w0 + u[1] * w1 + u[2] * w2
+    vw = v[0] * w0 + v[1] * w1 + v[2] * w2
+    det = uu * vv - uv * uv
+    s = min(max((uv * vw - vv * uw) / det, 0.0), 1.0) if det > 1e-14 * uu * vv else 0.0
+    t = min(max((uv * s + vw) / vv, 0.0), 1.0)
+    s = min(max((uv * t - uw) / uu, 0.0), 1.0)
+    d0 = w0 + s * u[0] - t * v[0]
+    d1 = w1 + s * u[1] - t * v[1]
+    d2 = w2 + s * u[2] - t * v[2]
+    return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+
+
+@njit()
+def passive_check(limits, x, step, events, top, leg):
+    """The passive joints' angles and the legs' clearance at the pose x, counted in the events
+    (``EventRow.JOINT_*``, ``CLEARANCE_*``); each only where its limit is set.
+
+    A leg's angles are those of B_i -> T_i from +z of the base and from the platform's normal
+    R e_z (``model.geometry.passive_joint_angles``); its clearance the smallest distance of its
+    axis B_i T_i to another leg's.
+
+    Parameters
+    ----------
+    limits : PlantLimits
+        The limits and the joints.
+    x : numpy.ndarray, shape (6,)
+        The pose.
+    step : int
+        The step k.
+    events : numpy.ndarray of int64, shape (len(EventRow), 6)
+        Counted.
+    top, leg : numpy.ndarray, shape (6, 3)
+        Scratch: T_i and T_i - B_i.
+
+    Returns
+    -------
+    Status
+        ``Status.OK``; ``JOINT_LIMIT`` or ``CLEARANCE`` past a limit in the error mode.
+    """
+    ca, sa = math.cos(x[3]), math.sin(x[3])
+    cb, sb = math.cos(x[4]), math.sin(x[4])
+    cg, sg = math.cos(x[5]), math.sin(x[5])
+    r00, r01, r02 = cg * cb, cg * sb * sa - sg * ca, cg * sb * ca + sg * sa
+    r10, r11, r12 = sg * cb, sg * sb * sa + cg * ca, sg * sb * ca - cg * sa
+    r20, r21, r22 = -sb, cb * sa, cb * ca
+    for i in range(6):
+        g = limits.platform_joints[i]
+        top[i, 0] = x[0] + r00 * g[0] + r01 * g[1] + r02 * g[2]
+        top[i, 1] = x[1] + r10 * g[0] + r11 * g[1] + r12 * g[2]
+        top[i, 2] = x[2] + r20 * g[0] + r21 * g[1] + r22 * g[2]
+        for k in range(3):
+            leg[i, k] = top[i, k] - limits.base_joints[i, k]
+    error = limits.joint_limits == JointLimitMode.ERROR
+    status = Status.OK
+    if limits.joint_angle_limit < math.pi:
+        for i in range(6):
+            length = math.sqrt(leg[i, 0] ** 2 + leg[i, 1] ** 2 + leg[i, 2] ** 2)
+            base = math.acos(min(max(leg[i, 2] / length, -1.0), 1.0))
+            normal = (r02 * leg[i, 0] + r12 * leg[i, 1] + r22 * leg[i, 2]) / length
+            angle = max(base, math.acos(min(max(normal, -1.0), 1.0)))
+            nrad = np.int64(angle * 1e9)
+            if nrad > events[EventRow.JOINT_MAX_NRAD, i]:
+                events[EventRow.JOINT_MAX_NRAD, i] = nrad
+            if angle > limits.joint_angle_limit:
+                events[EventRow.JOINT_PAST, i] += 1
+                if events[EventRow.JOINT_FIRST, i] < 0:
+                    events[EventRow.JOINT_FIRST, i] = step
+                if error:
+                    status = Status.JOINT_LIMIT
+    if limits.leg_radius > 0.0:
+        for i in range(6):
+            closest = math.inf
+            for j in range(6):
+                if j != i:
+                    d = _segment_distance(
+                        limits.base_joints[i], leg[i], limits.base_joints[j], leg[j]
+                    )
+                    closest = min(closest, d)
+            nm = np.int64(closest * 1e9)
+            if nm < events[EventRow.CLEARANCE_MIN_NM, i]:
+                events[EventRow.CLEARANCE_MIN_NM, i] = nm
+            if closest < 2.0 * limits.leg_radius:
+                events[EventRow.CLEARANCE_BELOW, i] += 1
+                if events[EventRow.CLEARANCE_FIRST, i] < 0:
+                    events[EventRow.CLEARANCE_FIRST, i] = step
+                if error and status == Status.OK:
+                    status = Status.CLEARANCE
+    return status
+
+
+@njit()
 def state_check(machine, settings, y, data, step, events, voltage):
     """After step k's evaluation: why the run must stop, and the events counted.
 
@@ -463,6 +577,10 @@ def state_check(machine, settings, y, data, step, events, voltage):
             events[EventRow.SUPPLY_LIMITED, i] += 1
         if data.applied[i] != supplied:
             events[EventRow.CURRENT_LIMITED, i] += 1
+    if limits.joint_angle_limit < math.pi or limits.leg_radius > 0.0:
+        reason = passive_check(limits, y[X], step, events, data.work[:, :3], data.work[:, 3:])
+        if reason != Status.OK:
+            return reason
     if abs(math.cos(y[4])) < limits.gimbal_cos or (
         limits.check_alpha and abs(math.cos(y[3])) < limits.gimbal_cos
     ):

@@ -38,10 +38,9 @@ from ..core.checks import (
     rows,
     vector,
 )
-from ..core.codes import ControlLaw, EndStopMode, EventRow, Status
+from ..core.codes import ControlLaw, EndStopMode, EventRow, JointLimitMode, Status
 from ..core.errors import ArgumentError, NonFiniteError, SimulationError
 from ..model import callbacks, kernels
-from ..model.geometry import passive_joint_angles
 from ..model.model import GIMBAL_COS_LIMIT, SINGULARITY_LIMIT, Model
 from . import laws, loop, references
 from .actuators import ELECTRICAL, RK4_STABILITY_LIMIT, Actuator, electrical_code
@@ -70,6 +69,7 @@ __all__ = [
     "ELECTRICAL",
     "INTEGRATORS",
     "END_STOPS",
+    "JOINT_LIMITS",
     "MAX_STEPS",
     "MAX_RECORD_BYTES",
     "CHUNK_STEPS",
@@ -93,6 +93,9 @@ chunks)."""
 END_STOPS = {"spring": EndStopMode.SPRING, "error": EndStopMode.ERROR}
 """What a leg's end stop does, push back (a stiff spring and damper, ``Params.end_stop_*``) or
 stop the run with an error naming the leg and the time."""
+JOINT_LIMITS = {"report": JointLimitMode.REPORT, "error": JointLimitMode.ERROR}
+"""What a passive joint past ``Params.joint_angle_limit``, or two legs closer than twice
+``Params.leg_radius``, does while simulating: counted in the events, or stops the run."""
 MAX_STEPS = 10**9
 """Runs of more steps are refused (a step takes about 10 us, so 10^9 steps are about 3 hours)."""
 MAX_RECORD_BYTES = 2 * 1024**3
@@ -272,9 +275,11 @@ class SimulationResult:
         With compliant legs, the rates of the actuators' outputs, m/s (None for rigid legs).
     events : dict, optional
         What happened on the way: ``"end_stop"`` {leg: {"first_t_s", "steps"}},
-        ``"voltage_saturated"`` {leg: fraction of the steps}, ``"joint_angle"`` {leg:
-        {"first_t_s", "records", "max_deg"}} for a passive joint past
-        ``Params.joint_angle_limit`` at a record, and for a tracked trajectory
+        ``"voltage_saturated"``, ``"supply_limited"``, ``"current_limited"`` {leg: fraction of
+        the steps}, ``"joint_angle"`` {leg: {"first_t_s", "steps", "max_deg"}} for a passive
+        joint past ``Params.joint_angle_limit`` at a step (the largest angle over the run),
+        ``"clearance"`` {leg: {"first_t_s", "steps", "min_mm"}} for a leg closer than twice
+        ``Params.leg_radius`` to another, and for a tracked trajectory
         ``"reference_clipped"`` {leg: fraction of the steps} (legs numbered 1-6).
     """
 
@@ -313,6 +318,10 @@ class Machine:
         i = (V - K_b w_m)/R, and allows steps of about a millisecond.
     end_stops : {"spring", "error"}
         What a leg's end stop does: push back, or stop the run naming the leg and the time.
+    joint_limits : {"report", "error"}
+        What a passive joint past ``Params.joint_angle_limit`` or two legs closer than twice
+        ``Params.leg_radius`` do, checked at every step where those are set: an event (the
+        legs, the first time, the fraction of the steps, the extreme value), or the run stops.
 
     Raises
     ------
@@ -328,13 +337,19 @@ class Machine:
     """
 
     def __init__(
-        self, model: Model, electrical: Electrical = "dynamic", end_stops: EndStops = "spring"
+        self,
+        model: Model,
+        electrical: Electrical = "dynamic",
+        end_stops: EndStops = "spring",
+        joint_limits: Literal["report", "error"] = "report",
     ) -> None:
         if not isinstance(model, Model):
             raise ArgumentError("model", f"model must be a Model, got {type(model).__name__}")
         self.model = model
         code = electrical_code(electrical)
         choice("end_stops", end_stops, END_STOPS)
+        choice("joint_limits", joint_limits, JOINT_LIMITS)
+        self.joint_limits = joint_limits
         self.electrical = electrical
         self.end_stops = end_stops
         p = self.model.params
@@ -372,6 +387,11 @@ class Machine:
             GIMBAL_COS_LIMIT,
             self.model.characteristic_length,
             SINGULARITY_LIMIT,
+            p.joint_angle_limit,
+            p.leg_radius,
+            p.base_joints,
+            p.platform_joints,
+            int(JOINT_LIMITS[joint_limits]),
         )
         constants = self.model.compiled_with()  # the kernels: compiled_with
         self._constants = loop.CompiledMachine(
@@ -906,7 +926,8 @@ class Machine:
                 "(record_every), or stream them to disk (records_to)",
             )
         events = np.zeros((len(EventRow), 6), dtype=np.int64)
-        events[EventRow.FIRST_CONTACT] = -1
+        events[[EventRow.FIRST_CONTACT, EventRow.JOINT_FIRST, EventRow.CLEARANCE_FIRST]] = -1
+        events[EventRow.CLEARANCE_MIN_NM] = np.iinfo(np.int64).max
         wrench_column = -1 if wrench is None else _rows_at(inputs, np.array([0]), dt).shape[1]
         settings = loop.RunSettings(
             dt, n_steps, record_every, sample_every, control.voltage_limit, wrench_column
@@ -979,7 +1000,6 @@ class Machine:
             leg_lengths_integrated=keep(record[:, loop.LENGTH_INTEGRATED]),
             events=_events(run.events, steps, dt),
         )
-        result.events["joint_angle"] = _joint_angle_events(self.model.params, result.x, result.t)
         if self.compliant:
             result.travel_rate = keep(record[:, loop.RATE_INTEGRATED])
         if tracking:
@@ -1291,8 +1311,9 @@ def _control(controller: ControllerArgument, voltage_limit: float) -> _Control:
             )
         gains_type = CONTROLLERS[controller].gains
         assert gains_type is not None
-        controller = gains_type()
-    controller = with_voltage_limit(controller, voltage_limit)
+        controller = with_voltage_limit(gains_type(), voltage_limit)
+    else:
+        controller = with_voltage_limit(controller, voltage_limit)
     if isinstance(controller, UserController):
         return _Control(
             None,
@@ -1337,7 +1358,7 @@ def _control(controller: ControllerArgument, voltage_limit: float) -> _Control:
         entry.name,
         controller.feedback,
         0,
-        controller.voltage_limit,
+        voltage_limit if controller.voltage_limit is None else controller.voltage_limit,
     )
 
 
@@ -1354,8 +1375,9 @@ def _options(options: RunOptions | None) -> RunOptions:
 
 def _events(events: np.ndarray, steps: np.ndarray, dt: float) -> dict[str, Any]:
     """{"end_stop": {leg: {"first_t_s", "steps"}}, "voltage_saturated", "supply_limited",
-    "current_limited": {leg: fraction of the steps}} for the legs where it happened (legs
-    numbered 1-6)."""
+    "current_limited": {leg: fraction of the steps}, "joint_angle": {leg: {"first_t_s", "steps"
+    (fraction), "max_deg"}}, "clearance": {leg: {"first_t_s", "steps" (fraction), "min_mm"}}}
+    for the legs where it happened (legs numbered 1-6)."""
     n = int(steps[-1]) + 1 if len(steps) else 1
     return {
         "end_stop": {
@@ -1374,40 +1396,24 @@ def _events(events: np.ndarray, steps: np.ndarray, dt: float) -> dict[str, Any]:
                 ("current_limited", EventRow.CURRENT_LIMITED),
             )
         },
-    }
-
-
-JOINT_ROWS = 65536
-"""Records per block whose passive-joint angles are computed at once (memory: a few MB)."""
-
-
-def _joint_angle_events(params: Any, x: np.ndarray, t: np.ndarray) -> dict[int, dict[str, float]]:
-    """{leg: {"first_t_s", "records", "max_deg"}} for the legs whose passive joint (at the base
-    or the platform) went past ``Params.joint_angle_limit`` at a recorded pose: the time of the
-    first such record, the fraction of the records past it, the largest angle (degrees) of the
-    two joints over the run.  Read from the records (every ``record_every`` steps): a shorter
-    excursion between two records is not seen.  Empty for no limit (pi)."""
-    limit = params.joint_angle_limit
-    if not limit < math.pi or len(t) == 0:
-        return {}
-    largest, over, first = np.zeros(6), np.zeros(6, dtype=np.int64), np.full(6, -1)
-    for start in range(0, len(t), JOINT_ROWS):
-        block = np.asarray(x[start : start + JOINT_ROWS])
-        base, platform = passive_joint_angles(params.base_joints, params.platform_joints, block)
-        angle = np.fmax(base, platform)  # (rows, 6)
-        largest = np.fmax(largest, np.nanmax(angle, axis=0, initial=0.0))
-        past = angle > limit
-        over += past.sum(axis=0)
-        for leg in np.flatnonzero((first < 0) & past.any(axis=0)):
-            first[leg] = start + int(np.argmax(past[:, leg]))
-    return {
-        leg + 1: {
-            "first_t_s": float(t[first[leg]]),
-            "records": float(over[leg] / len(t)),
-            "max_deg": math.degrees(float(largest[leg])),
-        }
-        for leg in range(6)
-        if over[leg] > 0
+        "joint_angle": {
+            i + 1: {
+                "first_t_s": float(events[EventRow.JOINT_FIRST, i] * dt),
+                "steps": float(events[EventRow.JOINT_PAST, i] / n),
+                "max_deg": math.degrees(events[EventRow.JOINT_MAX_NRAD, i] * 1e-9),
+            }
+            for i in range(6)
+            if events[EventRow.JOINT_PAST, i] > 0
+        },
+        "clearance": {
+            i + 1: {
+                "first_t_s": float(events[EventRow.CLEARANCE_FIRST, i] * dt),
+                "steps": float(events[EventRow.CLEARANCE_BELOW, i] / n),
+                "min_mm": events[EventRow.CLEARANCE_MIN_NM, i] * 1e-6,
+            }
+            for i in range(6)
+            if events[EventRow.CLEARANCE_BELOW, i] > 0
+        },
     }
 
 

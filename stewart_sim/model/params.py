@@ -122,6 +122,10 @@ class Params:
         ``LARGEST_MAGNITUDE``.
     leg_damping : float, optional
         c, the damper beside that spring, N s/m (ours; default 0, >= 0; a rigid leg has none).
+    leg_radius : float, optional
+        The legs' radius, m: two legs whose axes (B_i to T_i) come closer than twice it are a
+        clearance event while simulating (``Machine(joint_limits=...)``); 0 (the default): not
+        checked.
     supply_voltage : float, optional
         The drive's largest output voltage, V: the motor's voltage is clipped to +-it; inf (the
         default): none.  Also the default voltage limit of the controllers
@@ -220,6 +224,12 @@ class Params:
     )
     leg_damping: float = _number(
         "N s/m", "nonnegative", "c, the damper beside the leg's spring (ours)", default=0.0
+    )
+    leg_radius: float = _number(
+        "m",
+        "nonnegative",
+        "the legs' radius: axes closer than twice it are a clearance event; 0: not checked",
+        default=0.0,
     )
     supply_voltage: float = _number(
         "V", "limit", "the drive's largest output voltage; inf: none", default=math.inf
