@@ -227,15 +227,15 @@ def test_experiments_with_model_based_controllers(tmp_path, figures_requested):
         ({"params": "base_radius = 0.5"}, "params.platform_radius"),
         (
             {
-                "params": "base_radius = 0.5\nplatform_radius = 0.3\nbase_separation_deg = "
-                "20\nplatform_separation_deg = 200"
+                "params": 'preset = "paper"\nbase_radius = 0.5\nplatform_radius = 0.3\n'
+                "base_separation_deg = 20\nplatform_separation_deg = 200"
             },
             "params.platform_separation_deg",
         ),
         (
             {
-                "params": "base_radius = 0.5\nplatform_radius = 0.3\nbase_separation_deg = "
-                "20\nplatform_separation_deg = 30\n"
+                "params": 'preset = "paper"\nbase_radius = 0.5\nplatform_radius = 0.3\n'
+                "base_separation_deg = 20\nplatform_separation_deg = 30\n"
                 "base_joints = [[0.0, 0.0, 0.0]]"
             },
             "params.base_joints",

@@ -114,8 +114,11 @@ ANALYSIS_KEYS = {
 SECTIONS = ("model", "params", "trajectory", "input", "controller", "run", "output", *ANALYSIS_KEYS)
 """The tables of a run file."""
 LAYOUT_KEYS = ("base_radius", "platform_radius", "base_separation_deg", "platform_separation_deg")
-"""[params] keys of Params.circular, the usual circular layout (with home_height, platform_mass
-and platform_inertia, default the paper's, and any other field)."""
+"""[params] keys of Params.circular, the usual circular layout (with home_height or
+home_leg_length, platform_mass, platform_inertia and every other field, or ``preset``)."""
+PRESETS = {"paper": paper.params}
+"""[params] preset = "<name>": the machine a circular layout takes the fields it does not give
+from (the paper's: its legs, motors, screws and limits)."""
 _TOML_TYPES = {
     bool: "boolean",
     int: "integer",
@@ -322,13 +325,30 @@ def _is_number_array(value: Any) -> bool:
 
 def _params(path: Path, table: dict[str, Any]) -> Params:
     """The paper's Params (presets.paper) with the [params] overrides, all at once, checked by
-    Params' own validation; with the LAYOUT_KEYS, Params.circular's joints (the other fields the
-    paper's).  An error names the TOML key of the field Params refuses."""
-    params = paper.params()
+    Params' own validation; with the LAYOUT_KEYS, Params.circular's joints, every other field
+    given or taken from ``preset`` (never silently the paper's), and home_height or
+    home_leg_length.  An error names the TOML key of the field Params refuses."""
     names = [f.name for f in dataclasses.fields(Params)]
-    section = Section(path, "params", table, names + list(LAYOUT_KEYS))
+    section = Section(
+        path, "params", table, names + list(LAYOUT_KEYS) + ["home_leg_length", "preset"]
+    )
     layout = {key: table[key] for key in LAYOUT_KEYS if key in table}
-    fields = {k: v for k, v in table.items() if k not in LAYOUT_KEYS}
+    preset = table.get("preset")
+    if preset is not None and (not isinstance(preset, str) or preset not in PRESETS):
+        raise section.error("preset", f"must be one of {', '.join(map(repr, PRESETS))}")
+    if preset is not None and not layout:
+        raise section.error(
+            "preset", "is for the circular layout's keys (the default is the paper's)"
+        )
+    params = PRESETS.get(preset, paper.params)()  # a machine's own fields override these
+    leg_length = table.get("home_leg_length")
+    if leg_length is not None and not layout:
+        raise section.error("home_leg_length", "is for the circular layout's keys")
+    fields = {
+        k: v
+        for k, v in table.items()
+        if k not in LAYOUT_KEYS and k not in ("home_leg_length", "preset")
+    }
     for key, value in fields.items():
         array = np.ndim(getattr(params, key)) > 0
         if not (_is_number_array(value) if array else type(value) in (int, float)):
@@ -348,16 +368,43 @@ def _params(path: Path, table: dict[str, Any]) -> Params:
         for key, value in layout.items():
             if type(value) not in (int, float):
                 raise section.error(key, f"must be a number, got {_toml_type(value)} {value!r}")
+    taken = [
+        name
+        for name in Params.required_fields()
+        if name not in table
+        and name not in ("base_joints", "platform_joints")
+        and not (name == "home_height" and leg_length is not None)
+    ]
+    if layout and taken and preset is None:
+        raise section.error(
+            "preset",
+            f"is needed: your own layout gives no {', '.join(taken)}; give them, or "
+            'preset = "paper" to take them from the paper\'s machine',
+        )
+    if leg_length is not None and "home_height" in fields:
+        raise section.error("home_leg_length", "cannot be given with home_height")
     try:
         if layout:
             given = {
                 key: fields.pop(key, getattr(params, key))
-                for key in ("home_height", "platform_mass", "platform_inertia")
+                for key in ("platform_mass", "platform_inertia")
             }
-            return Params.circular(**layout, **given, like=params, **fields)
-        return dataclasses.replace(params, **fields) if fields else params
+            height = fields.pop(
+                "home_height", None if leg_length is not None else params.home_height
+            )
+            made = Params.circular(
+                **layout,
+                home_height=height,
+                **given,
+                like=params,
+                home_leg_length=leg_length,
+                **fields,
+            )
+        else:
+            return dataclasses.replace(params, **fields) if fields else params
     except ArgumentError as e:
         raise section.refused(e) from None
+    return made
 
 
 class ModelOptions(TypedDict):

@@ -265,10 +265,12 @@ class Params:
         platform_radius: float,
         base_separation_deg: float,
         platform_separation_deg: float,
-        home_height: float,
+        home_height: float | None,
         platform_mass: float,
         platform_inertia: Any,
         like: Params | None = None,
+        *,
+        home_leg_length: float | None = None,
         **fields: Any,
     ) -> Params:
         """A platform of the usual circular layout (``geometry.circular_layout``).
@@ -280,8 +282,8 @@ class Params:
         base_separation_deg, platform_separation_deg : float
             Angle between the two joints of a pair, degrees (under 120).  Leg i joins B_i to
             T_i, with B1-B2 about 0 deg and T6-T1 about 300 deg.
-        home_height : float
-            Pz of the home pose, m.
+        home_height : float or None
+            Pz of the home pose, m; None with ``home_leg_length``.
         platform_mass : float
             The payload's mass, kg.
         platform_inertia : array_like, shape (3,)
@@ -289,6 +291,10 @@ class Params:
         like : Params, optional
             Where every other field (legs, motors, stroke, ...) comes from, e.g.
             ``presets.paper.params()``; without it, ``fields`` must give all of them.
+        home_leg_length : float, optional
+            The legs' length at home, m, instead of ``home_height``: the level platform at the
+            height sqrt(L^2 - d^2), d the horizontal distance of a leg's joints (the same for
+            every leg of the layout).
         **fields
             Any other field, overriding ``like``.
 
@@ -303,8 +309,9 @@ class Params:
         ArgumentError
             Naming the argument (``"Params.circular.<name>"``) or field (``"Params.<field>"``):
             a radius that is not a positive finite number, a separation that is negative or not
-            under 120 deg, a ``like`` that is not a Params, a bad field value, or fields missing
-            without ``like``.
+            under 120 deg, a ``like`` that is not a Params, a bad field value, fields missing
+            without ``like``, or not exactly one of ``home_height`` and ``home_leg_length`` (one
+            no longer than the joints' horizontal distance).
         """
         values = {}
         for name, value in (
@@ -335,6 +342,21 @@ class Params:
             values["base_separation_deg"],
             values["platform_separation_deg"],
         )
+        if (home_height is None) == (home_leg_length is None):
+            raise ArgumentError(
+                "Params.circular.home_leg_length",
+                "Params.circular: give home_height or home_leg_length (one of them)",
+            )
+        if home_leg_length is not None:
+            length = real_number("Params.circular.home_leg_length", home_leg_length)
+            reach = float(np.linalg.norm((platform - base)[0, :2]))  # the same for every leg
+            if not (math.isfinite(length) and length > reach):
+                raise ArgumentError(
+                    "Params.circular.home_leg_length",
+                    f"Params.circular: home_leg_length = {home_leg_length!r} m must be longer "
+                    f"than the {reach:.6g} m between a leg's joints across the layout",
+                )
+            home_height = math.sqrt(length * length - reach * reach)
         given = dict(
             base_joints=base,
             platform_joints=platform,
