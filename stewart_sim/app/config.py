@@ -340,7 +340,7 @@ def _params(path: Path, table: dict[str, Any]) -> Params:
         raise section.error(
             "preset", "is for the circular layout's keys (the default is the paper's)"
         )
-    params = PRESETS.get(preset, paper.params)()  # a machine's own fields override these
+    params = (paper.params if preset is None else PRESETS[preset])()  # its fields override these
     leg_length = table.get("home_leg_length")
     if leg_length is not None and not layout:
         raise section.error("home_leg_length", "is for the circular layout's keys")
