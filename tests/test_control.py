@@ -138,7 +138,7 @@ def test_compiled_laws_equal_a_numpy_reimplementation(exact, law, gains_type, fe
     Tolerances 1e-12 m and 1e-9 V; halving kp's square root (w = 100 rad/s) moves the poses by
     far more (2.9e-5 m; asserted > 1e-7 m)."""
     model = exact.model
-    gains = gains_type(feedback=feedback, voltage_limit=exact.voltage_limit)
+    gains = gains_type(feedback=feedback, voltage_limit=exact.command_limit)
     n_steps = 1200
     trajectory = small_move(exact)
     compiled = exact.track(trajectory, DT, gains, n_steps, options=records_every(10))

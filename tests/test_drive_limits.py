@@ -93,7 +93,7 @@ def test_controllers_take_the_machine_voltage_limit():
     (DEFAULT_VOLTAGE_LIMIT) on a machine without one; a limit given is kept."""
     assert LegLoop().voltage_limit is None and ComputedTorque().voltage_limit is None
     machine = machine_with(supply_voltage=24.0)
-    assert machine.voltage_limit == 24.0 and machine_with().voltage_limit == DEFAULT_VOLTAGE_LIMIT
+    assert machine.command_limit == 24.0 and machine_with().command_limit == DEFAULT_VOLTAGE_LIMIT
     p = machine.model.params
     r = machine.track(lift(p), 1e-5, LegLoop(), n_steps=3000, options=QUIET)
     assert np.abs(r.voltage).max() == 24.0 and r.events["voltage_saturated"]

@@ -403,7 +403,7 @@ def test_save_writes_the_four_files(params, machine, tmp_path):
     <stem>_sizing.csv the table, <stem>.json the table, limits (the 60 V given) and checks;
     viz.figures.figure_of (sizing_figure) draws the figure, <stem>.png by viz.plots.save_png."""
     t = np.linspace(0.0, DURATION, 51)
-    limit = machine.voltage_limit  # 60 V: the paper machine has no supply_voltage
+    limit = machine.command_limit  # 60 V: the paper machine has no supply_voltage
     report = sizing.sizing_report(sizing.inverse_dynamics_of(machine, quintic(params), t), limit)
     figure = figure_of(report)  # the report's figure: sizing_figure's
     assert figure.get_suptitle().startswith("actuator sizing") and len(figure.axes) == 8

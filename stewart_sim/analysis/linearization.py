@@ -28,13 +28,13 @@ from ..core.checks import finite, finite_result, pose_text, real_array, vector
 from ..core.errors import ArgumentError, NonFiniteError
 from ..machine.derivatives import compliant_linearization, machine_linearization
 from ..machine.fields import (
+    COMMAND_NAMES,
     CURRENT_NAMES,
     LENGTH_NAMES,
     POSE_NAMES,
     RATE_NAMES,
     TRAVEL_NAMES,
     TRAVEL_RATE_NAMES,
-    VOLTAGE_NAMES,
     WRENCH_NAMES,
 )
 from ..machine.machine import Machine
@@ -559,7 +559,8 @@ def linearize_machine(
         The motor currents (A; "dynamic" only): default the ones at which di/dt = 0,
         i = (V - K_b w_m)/R.
     voltage : array_like, shape (6,), optional
-        The voltages (V): default the static hold at x (``static_hold``).
+        The commands in the drive's unit (V; A for ``drive="current"``, N for "force"):
+        default the static hold at x (``static_hold``).
     travel, travel_rate : array_like, shape (6,), optional
         With compliant legs only: the actuators' outputs q (m) and their rates (m/s); default
         q = l(x) + F/k with F the static hold's leg forces, and qdot = J xd.
@@ -596,19 +597,20 @@ def linearize_machine(
     x = model.params.home_pose if x is None else model.check_pose(x)
     xd = np.zeros(6) if xd is None else vector("xd", xd)
     _check_in_stops(machine, x)
-    dynamic = machine.electrical == "dynamic"
+    dynamic = machine.electrical == "dynamic" and machine.drive != "force"  # currents as states
     if current is not None and not dynamic:
         raise ArgumentError(
             "current",
-            "current: with electrical='static' the current is not a state "
-            "(i = (V - K_b w_m)/R); give the voltage only",
+            "current: with electrical='static' or drive='force' the current is not a state "
+            "(it follows the command); give the command only",
         )
     hold = static_hold(machine, x)
-    voltage = hold.voltage if voltage is None else vector("voltage", voltage)
+    held = {"voltage": hold.voltage, "current": hold.current, "force": hold.forces}
+    voltage = held[machine.drive] if voltage is None else vector("voltage", voltage)
     J = model.terms(x, xd)[0]  # reach and finite terms, else an error naming x
     model.check_conditioning(x, J)
     act = machine.actuator
-    if np.abs(voltage).max() > act.V_s:
+    if machine.drive == "voltage" and np.abs(voltage).max() > act.V_s:
         raise ArgumentError(
             "voltage",
             f"voltage: {np.abs(voltage).max():.4g} V is beyond the drive's supply of "
@@ -625,11 +627,14 @@ def linearize_machine(
     q = model.leg_lengths(x) + hold.forces / model.params.leg_stiffness
     q = q if travel is None else vector("travel", travel)
     qd = J @ xd if travel_rate is None else vector("travel_rate", travel_rate)
-    i0: np.ndarray = (
-        (voltage - act.K_b * act.motor_speed_per_leg_speed * qd) / act.R
-        if current is None
-        else vector("current", current)
-    )
+    if current is not None:
+        i0 = vector("current", current)
+    elif machine.drive == "voltage":  # the current at which di/dt = 0
+        i0 = (voltage - act.K_b * act.motor_speed_per_leg_speed * qd) / act.R
+    elif machine.drive == "current":
+        i0 = voltage.copy()
+    else:
+        i0 = act.K_a / act.K_t * voltage
     if np.abs(i0).max() > act.i_max:
         raise ArgumentError(
             "current",
@@ -648,7 +653,7 @@ def linearize_machine(
         raise NonFiniteError(
             "x", f"the task-space mass matrix is not positive definite at x = {pose_text(x)}"
         )
-    inputs, outputs = VOLTAGE_NAMES, LENGTH_NAMES + CURRENT_NAMES
+    inputs, outputs = COMMAND_NAMES[machine.drive], LENGTH_NAMES + CURRENT_NAMES
     if wrench_input is not False:
         if wrench_input is not True:
             raise ArgumentError(
@@ -684,6 +689,7 @@ def linearize_machine(
             "model": f"jacobian {model.jacobian_variant}, map {model.angular_velocity}, "
             f"legs {model.legs}",
             "electrical": machine.electrical,
+            "drive": machine.drive,
         },
         params=model.params,
     )

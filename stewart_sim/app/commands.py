@@ -249,7 +249,7 @@ def run_sizing(config: Config, out: str | os.PathLike[str] | None = None) -> Ana
     limit = s.get(
         "voltage_limit",
         "number",
-        getattr(config.controller, "voltage_limit", None) or config.machine.voltage_limit,
+        getattr(config.controller, "voltage_limit", None) or config.machine.command_limit,
         positive=True,
         unit="V",
     )

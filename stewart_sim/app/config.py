@@ -22,9 +22,9 @@ import numpy as np
 from ..core.errors import ArgumentError, ConfigError
 from ..io.readers import read_toml, read_voltage_csv
 from ..io.series import SERIES_WRITERS
-from ..machine.actuators import ELECTRICAL
+from ..machine.actuators import DRIVES, ELECTRICAL
 from ..machine.controllers import CONTROLLERS, sample_steps
-from ..machine.machine import MAX_STEPS, Electrical, Machine
+from ..machine.machine import JOINT_LIMITS, MAX_STEPS, Electrical, Machine
 from ..model.kernels import ANGULAR_VELOCITY_MAPS, JACOBIAN_VARIANTS, AngularVelocity, Jacobian
 from ..model.legs import LEG_MODELS, Legs
 from ..model.model import Model
@@ -414,6 +414,8 @@ class ModelOptions(TypedDict):
     angular_velocity: AngularVelocity
     legs: Legs
     electrical: Electrical
+    drive: Literal["voltage", "current", "force"]
+    joint_limits: Literal["report", "error"]
 
 
 @dataclasses.dataclass
@@ -425,7 +427,8 @@ class Config:
     path : pathlib.Path
         The TOML file.
     model : ModelOptions
-        ``jacobian``, ``angular_velocity``, ``legs``, ``electrical``.
+        ``jacobian``, ``angular_velocity``, ``legs``, ``electrical``, ``drive``,
+        ``joint_limits``.
     machine : Machine
         The model with these options and params.
     input : dict
@@ -534,7 +537,10 @@ def config_from_data(
     here = path.resolve().parent
 
     m = Section(
-        path, "model", data.get("model", {}), ("jacobian", "angular_velocity", "legs", "electrical")
+        path,
+        "model",
+        data.get("model", {}),
+        ("jacobian", "angular_velocity", "legs", "electrical", "drive", "joint_limits"),
     )
     model: ModelOptions = {
         "jacobian": m.get("jacobian", "string", "A", tuple(JACOBIAN_VARIANTS)),
@@ -543,6 +549,8 @@ def config_from_data(
         ),
         "legs": m.get("legs", "string", "lumped", tuple(LEG_MODELS)),
         "electrical": m.get("electrical", "string", "dynamic", tuple(ELECTRICAL)),
+        "drive": m.get("drive", "string", "voltage", tuple(DRIVES)),
+        "joint_limits": m.get("joint_limits", "string", "report", tuple(JOINT_LIMITS)),
     }
     params = _params(path, data.get("params", {}))
 
@@ -590,6 +598,8 @@ def config_from_data(
         machine = Machine(
             Model(model["jacobian"], model["angular_velocity"], model["legs"], params=params),
             model["electrical"],
+            joint_limits=model["joint_limits"],
+            drive=model["drive"],
         )
     except ArgumentError as e:
         raise Section(path, "params", {}, ()).refused(e) from None

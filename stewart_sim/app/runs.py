@@ -755,7 +755,7 @@ def run_config(
                 },
                 controller={
                     "kind": _controller_name(controller),
-                    **with_voltage_limit(controller, config.machine.voltage_limit).to_dict(),
+                    **with_voltage_limit(controller, config.machine.command_limit).to_dict(),
                 }
                 if tracking
                 else None,

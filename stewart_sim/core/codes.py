@@ -15,6 +15,7 @@ __all__ = [
     "EndStopMode",
     "JointLimitMode",
     "Electrical",
+    "Drive",
     "ControlLaw",
     "EventRow",
     "MESSAGES",
@@ -81,6 +82,14 @@ class Electrical(IntEnum):
 
     DYNAMIC = 0  #: the motor current is a state, L di/dt = V - R i - K_b w_m
     STATIC = 1  #: the inductance is neglected, i = (V - K_b w_m)/R
+
+
+class Drive(IntEnum):
+    """What the motors' drives take (actuators.DRIVES): voltages, currents or forces."""
+
+    VOLTAGE = 0  #: a voltage amplifier: the command is the motor voltage, V
+    CURRENT = 1  #: a current-controlled amplifier: the command is the motor current, A
+    FORCE = 2  #: an ideal force command: the command is the motor's force along the leg, N
 
 
 class ControlLaw(IntEnum):

@@ -7,7 +7,7 @@ import math
 from typing import Literal, NamedTuple
 
 from ..core.checks import choice
-from ..core.codes import Electrical
+from ..core.codes import Drive, Electrical
 from ..core.compiled import njit
 from ..core.errors import ArgumentError
 from ..model.params import Params
@@ -15,7 +15,9 @@ from ..model.params import Params
 __all__ = [
     "RK4_STABILITY_LIMIT",
     "ELECTRICAL",
+    "DRIVES",
     "electrical_code",
+    "drive_code",
     "Actuator",
     "drive_voltage",
     "friction_force",
@@ -27,6 +29,20 @@ _ElectricalName = Literal["dynamic", "static"]  # the keys of ELECTRICAL (machin
 RK4_STABILITY_LIMIT = 2.785
 """``|lambda dt|`` at which RK4's stability region ends on the negative real axis."""
 
+DRIVES = {
+    "voltage": (Drive.VOLTAGE, "a voltage amplifier: the controllers command volts [57]"),
+    "current": (
+        Drive.CURRENT,
+        "a current-controlled amplifier: amperes commanded, followed at "
+        "Params.current_loop_bandwidth within the supply",
+    ),
+    "force": (
+        Drive.FORCE,
+        "an ideal force command: newtons along the leg, the current K_a/K_t F at once",
+    ),
+}
+"""The drives by name, each (the code compiled code takes, what it means)."""
+
 ELECTRICAL = {
     "dynamic": (
         Electrical.DYNAMIC,
@@ -35,6 +51,26 @@ ELECTRICAL = {
     "static": (Electrical.STATIC, "the inductance is neglected: i = (V - K_b w_m) / R"),
 }
 """The electrical options by name, each (the code compiled code takes, what it means)."""
+
+
+def drive_code(name: str) -> Drive:
+    """The code of a drive, as compiled code takes it.
+
+    Parameters
+    ----------
+    name : {"voltage", "current", "force"}
+        The drive (``DRIVES``).
+
+    Returns
+    -------
+    core.codes.Drive
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``drive``, for an unknown drive.
+    """
+    return DRIVES[choice("drive", name, DRIVES)][0]
 
 
 def electrical_code(name: _ElectricalName) -> Electrical:
@@ -94,6 +130,10 @@ class Actuator(NamedTuple):
     i_max : float
         The current limit, A: the smaller of the drive's and the force limit's
         F_max K_a/K_t (inf: none).
+    drive : int
+        ``int(core.codes.Drive)``: what the commands are (``DRIVES``).
+    w_c : float
+        The current-controlled drive's loop bandwidth, rad/s.
     """
 
     M_a: float  # kg m  : 2 pi/(n p) (J_s + n^2 J_m)   [53]
@@ -110,15 +150,19 @@ class Actuator(NamedTuple):
     v_eps: float  # m/s: smoothing velocity of the regularized sign tanh(v / v_eps)
     V_s: float  # V   : the drive's supply voltage (inf: none)
     i_max: float  # A : the current limit, the drive's or the force limit's (inf: none)
+    drive: int  # core.codes.Drive: volts, amperes or newtons commanded
+    w_c: float  # rad/s: the current-controlled drive's loop bandwidth
 
     @classmethod
-    def from_params(cls, p: Params) -> Actuator:
+    def from_params(cls, p: Params, drive: str = "voltage") -> Actuator:
         """The actuator of the machine described by ``p``.
 
         Parameters
         ----------
         p : Params
-            Its motor, screw and friction fields are read.
+            Its motor, screw, friction and drive fields are read.
+        drive : {"voltage", "current", "force"}, optional
+            What its drive takes (``DRIVES``).
 
         Returns
         -------
@@ -131,6 +175,7 @@ class Actuator(NamedTuple):
             (or K_a or the motor speed per leg speed is not positive).
         """
         n, lead = p.gear_ratio, p.screw_lead
+        code = int(drive_code(drive))
         try:
             actuator = cls(
                 M_a=2 * math.pi / (n * lead) * (p.screw_inertia + n**2 * p.motor_inertia),
@@ -149,12 +194,14 @@ class Actuator(NamedTuple):
                 i_max=min(
                     p.current_limit, p.force_limit * lead / (2 * math.pi * n) / p.torque_constant
                 ),
+                drive=code,
+                w_c=2 * math.pi * p.current_loop_bandwidth,
             )
         except (OverflowError, ZeroDivisionError):
             actuator = None
         if (
             actuator is None
-            or not all(math.isfinite(v) for v in actuator[:-2])
+            or not all(math.isfinite(v) for v in actuator[:-4])
             or not actuator.i_max > 0
             or not actuator.K_a > 0
             or not actuator.motor_speed_per_leg_speed > 0
@@ -218,7 +265,10 @@ class Actuator(NamedTuple):
 
             m ldd = (K_t/K_a) i - (N_a/K_a + s) ld,   L di/dt = -R i - K_b (2 pi n/p) ld,
 
-        or -R/L if that is larger (complex eigenvalues count by their modulus).
+        or -R/L if that is larger (complex eigenvalues count by their modulus).  A current or
+        force drive holds the current, so there is no back-emf damping: the unloaded leg's pole
+        -(N_a/K_a + s)/(M_a/K_a), and for the current drive with the dynamic option its loop's
+        -w_c, or -R/L (where its supply clips), if larger.
 
         Parameters
         ----------
@@ -236,6 +286,11 @@ class Actuator(NamedTuple):
             Naming ``electrical``, for an unknown option.
         """
         dynamic = electrical_code(electrical) == Electrical.DYNAMIC
+        if self.drive != Drive.VOLTAGE:  # the drive holds the current: no back-emf damping
+            mechanical = -(self.reflected_damping + self.friction_slope) / self.reflected_mass
+            if self.drive == Drive.CURRENT and dynamic:  # its loop; R/L where the supply clips
+                return -max(self.w_c, self.R / self.L, -mechanical)
+            return mechanical
         if not self.has_friction:
             return self.electrical_pole if dynamic else self.mechanical_pole
         m, s = self.reflected_mass, self.friction_slope

@@ -68,8 +68,8 @@ def _check_numbers(obj: Any, names: tuple[str, ...]) -> None:
     cls = type(obj).__name__
     for name in names:
         value = getattr(obj, name)
-        if name == "voltage_limit" and value is None:
-            continue
+        if name == "voltage_limit" and (value is None or value == math.inf):
+            continue  # the machine's, or none (a current or force drive without limits)
         if not (math.isfinite(real_number(f"{cls}.{name}", value)) and value >= 0):
             raise ArgumentError(
                 f"{cls}.{name}", f"{cls}.{name} must be a finite non-negative number, got {value!r}"
@@ -80,13 +80,13 @@ def _check_numbers(obj: Any, names: tuple[str, ...]) -> None:
 
 def _voltage_limit(obj: Any) -> float:
     """A gains dataclass's voltage limit, V: its own, or DEFAULT_VOLTAGE_LIMIT where it is None
-    (``Machine.track`` gives it the machine's before it reads the gains)."""
+    (``Machine.track`` gives it the machine's command limit before it reads the gains)."""
     return DEFAULT_VOLTAGE_LIMIT if obj.voltage_limit is None else obj.voltage_limit
 
 
 def with_voltage_limit(controller: _C, voltage_limit: float) -> _C:
     """``controller`` with ``voltage_limit`` where its own is None (a built-in's gains given
-    no limit take the machine's: ``Machine.voltage_limit``); anything else as it is.
+    no limit take the machine's: ``Machine.command_limit``); anything else as it is.
 
     Parameters
     ----------
@@ -180,8 +180,9 @@ class LegLoop:
     kd : float, optional
         V s/m (default 0).
     voltage_limit : float, optional
-        V, finite and positive; default None: the machine's (``Machine.voltage_limit``: its
-        ``Params.supply_voltage``, or ``DEFAULT_VOLTAGE_LIMIT``).
+        V, positive (inf: none); default None: the machine's (``Machine.command_limit``: its
+        ``Params.supply_voltage``, or ``DEFAULT_VOLTAGE_LIMIT``; with a current or force drive
+        its current or force limit, in A or N, and a limit in V is refused).
 
     Raises
     ------
@@ -197,7 +198,7 @@ class LegLoop:
 
     kp: float = 40000.0  # V/m
     kd: float = 0.0  # V s/m
-    voltage_limit: float | None = None  # V; None: the machine's (Machine.voltage_limit)
+    voltage_limit: float | None = None  # V; None: the machine's (Machine.command_limit)
 
     sample_period = None  # every step
     feedback = "encoders"
@@ -251,8 +252,9 @@ class ComputedTorque:
         "encoders" (the pose by forward kinematics of the encoder lengths) or "true" (the
         simulation's state).
     voltage_limit : float, optional
-        V, finite and positive; default None: the machine's (``Machine.voltage_limit``: its
-        ``Params.supply_voltage``, or ``DEFAULT_VOLTAGE_LIMIT``).
+        V, positive (inf: none); default None: the machine's (``Machine.command_limit``: its
+        ``Params.supply_voltage``, or ``DEFAULT_VOLTAGE_LIMIT``; with a current or force drive
+        its current or force limit, in A or N, and a limit in V is refused).
 
     Raises
     ------
@@ -265,7 +267,7 @@ class ComputedTorque:
     kd: float = 400.0  # 1/s
     sample_period: float = 1e-3  # s
     feedback: Feedback = "encoders"
-    voltage_limit: float | None = None  # V; None: the machine's (Machine.voltage_limit)
+    voltage_limit: float | None = None  # V; None: the machine's (Machine.command_limit)
 
     def __post_init__(self) -> None:
         _check_numbers(self, ("kp", "kd", "voltage_limit"))
@@ -315,8 +317,9 @@ class PassivityBased:
     feedback : {"encoders", "true"}
         As in ``ComputedTorque``.
     voltage_limit : float, optional
-        V, finite and positive; default None: the machine's (``Machine.voltage_limit``: its
-        ``Params.supply_voltage``, or ``DEFAULT_VOLTAGE_LIMIT``).
+        V, positive (inf: none); default None: the machine's (``Machine.command_limit``: its
+        ``Params.supply_voltage``, or ``DEFAULT_VOLTAGE_LIMIT``; with a current or force drive
+        its current or force limit, in A or N, and a limit in V is refused).
 
     Raises
     ------
@@ -328,7 +331,7 @@ class PassivityBased:
     kd: float = 200.0  # 1/s
     sample_period: float = 1e-3  # s
     feedback: Feedback = "encoders"
-    voltage_limit: float | None = None  # V; None: the machine's (Machine.voltage_limit)
+    voltage_limit: float | None = None  # V; None: the machine's (Machine.command_limit)
 
     def __post_init__(self) -> None:
         _check_numbers(self, ("lam", "kd", "voltage_limit"))
@@ -375,8 +378,9 @@ class FeedforwardPD:
     sample_period : float, optional
         s (default 1e-3): a whole number of the run's steps.
     voltage_limit : float, optional
-        V, finite and positive; default None: the machine's (``Machine.voltage_limit``: its
-        ``Params.supply_voltage``, or ``DEFAULT_VOLTAGE_LIMIT``).
+        V, positive (inf: none); default None: the machine's (``Machine.command_limit``: its
+        ``Params.supply_voltage``, or ``DEFAULT_VOLTAGE_LIMIT``; with a current or force drive
+        its current or force limit, in A or N, and a limit in V is refused).
 
     Raises
     ------
@@ -392,7 +396,7 @@ class FeedforwardPD:
     kd: float = 0.0  # V s/m
     sample_period: float = 1e-3  # s
     feedback = "encoders"
-    voltage_limit: float | None = None  # V; None: the machine's (Machine.voltage_limit)
+    voltage_limit: float | None = None  # V; None: the machine's (Machine.command_limit)
 
     def __post_init__(self) -> None:
         _check_numbers(self, ("kp", "kd", "voltage_limit"))

@@ -6,13 +6,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.codes import Electrical
+from ..core.codes import Drive, Electrical
 from ..core.compiled import njit
 from ..model.derivatives import new_complex_data, solve_into, terms_derivative, unit_direction
 from ..model.mechanics import machine_terms, new_data
 from .actuators import friction_force, friction_slope_at
 
-__all__ = ["machine_linearization", "compliant_linearization"]
+__all__ = ["machine_linearization", "compliant_linearization", "drive_terms"]
 
 
 @njit()
@@ -78,9 +78,8 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
     )
     friction, friction_slope = act.F_c > 0.0 or act.F_s > 0.0, np.zeros(6)
     Mt, work = np.empty((6, 6)), np.empty((6, 6))
-    dynamic = electrical == Electrical.DYNAMIC
+    dynamic, per_input, emf_slope, loop_rate, loop_gain = drive_terms(act, electrical)
     mass, damping, force_per_current = act.M_a / act.K_a, act.N_a / act.K_a, act.K_t / act.K_a
-    back_emf_per_rate = act.K_b * act.motor_speed_per_leg_speed
     R, L = act.R, act.L
     A[:, :] = 0.0
     B[:, :] = 0.0
@@ -93,7 +92,7 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
             s += J[i, k] * xd[k]
         ld[i] = s
     for i in range(6):
-        cur[i] = current[i] if dynamic else (voltage[i] - back_emf_per_rate * ld[i]) / R
+        cur[i] = current[i] if dynamic else per_input * voltage[i] - emf_slope / R * ld[i]
         u[i] = force_per_current * cur[i] - mass * jdot_xd[i] - damping * ld[i]
         if friction:
             u[i] += friction_force(act, ld[i])
@@ -126,7 +125,7 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
             for k in range(6):
                 s += dJ[i, k] * xd[k] + J[i, k] * dxd[k]
             dld[i] = s
-            di[i] = 0.0 if dynamic else -back_emf_per_rate * dld[i] / R
+            di[i] = 0.0 if dynamic else -emf_slope * dld[i] / R
         for k in range(6):
             s = -dc[k] - dG[k]
             for i in range(6):
@@ -144,22 +143,42 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
         for i in range(6):
             C[i, n] = dl[i]
             if dynamic:
-                A[12 + i, n] = -back_emf_per_rate * dld[i] / L
+                A[12 + i, n] = -emf_slope * dld[i] / L
             else:
                 C[6 + i, n] = di[i]
     for m in range(6):
-        scale = force_per_current if dynamic else force_per_current / R
+        scale = force_per_current if dynamic else force_per_current * per_input
         for k in range(6):
             rhs[k] = J[m, k] * scale
-        if dynamic:  # d/d i_m, then d/d V_m
+        if dynamic:  # d/d i_m, then d/d u_m
             ok &= solve_into(Mt, work, rhs, A, 6, 12 + m)
-            A[12 + m, 12 + m] = -R / L
-            B[12 + m, m] = 1.0 / L
+            A[12 + m, 12 + m] = -loop_rate
+            B[12 + m, m] = loop_gain
             C[6 + m, 12 + m] = 1.0
-        else:  # d/d V_m through i = (V - K_b w_m)/R
+        else:  # d/d u_m through i = per_input u - (emf_slope/R) ldot
             ok &= solve_into(Mt, work, rhs, B, 6, m)
-            D[6 + m, m] = 1.0 / R
+            D[6 + m, m] = per_input
     return ok
+
+
+@njit()
+def drive_terms(act, electrical):
+    """How the currents follow the commands u in the linearizations, by the drive.
+
+    Returns (dynamic, per_input, emf_slope, loop_rate, loop_gain): whether the current is a
+    state (the dynamic option, not the force drive); where it is not, i = per_input u -
+    (emf_slope/R) w (1/R and K_b 2 pi n/p for the voltage drive, 1 and 0 for the current
+    drive, K_a/K_t and 0 for the force drive, w the rate that turns the motor); where it is,
+    di/dt = -loop_rate i + loop_gain u - (emf_slope/L) w (R/L and 1/L for the voltage drive;
+    w_c, w_c and no back emf for the current drive's loop).
+    """
+    emf = act.K_b * act.motor_speed_per_leg_speed
+    if act.drive == Drive.FORCE:
+        return False, act.K_a / act.K_t, 0.0, 0.0, 0.0
+    dynamic = electrical == Electrical.DYNAMIC
+    if act.drive == Drive.CURRENT:
+        return dynamic, 1.0, 0.0, act.w_c, act.w_c
+    return dynamic, 1.0 / act.R, emf, act.R / act.L, 1.0 / act.L
 
 
 @njit()
@@ -206,7 +225,7 @@ def compliant_linearization(machine, x, xd, q, qd, A, B, C, D, xdd, forces):
         False if M is not positive definite.
     """
     model, act, spring = machine.model, machine.actuator, machine.spring
-    dynamic = machine.electrical == Electrical.DYNAMIC
+    dynamic, per_input, emf_slope, loop_rate, loop_gain = drive_terms(act, machine.electrical)
     k, c_leg = spring.stiffness, spring.damping
     complex_data, value, slope = new_complex_data(), new_data(), new_data()
     _, lengths, J, _, M, c, G, _ = value
@@ -214,7 +233,6 @@ def compliant_linearization(machine, x, xd, q, qd, A, B, C, D, xdd, forces):
     dx, dxd, rhs, df = np.zeros(6), np.zeros(6), np.empty(6), np.empty(6)
     work = np.empty((6, 6))
     mass, force_per_current = act.M_a / act.K_a, act.K_t / act.K_a
-    back_emf_per_rate = act.K_b * act.motor_speed_per_leg_speed
     friction = act.F_c > 0.0 or act.F_s > 0.0
     A[:, :] = 0.0
     B[:, :] = 0.0
@@ -267,13 +285,13 @@ def compliant_linearization(machine, x, xd, q, qd, A, B, C, D, xdd, forces):
         if dynamic:
             A[18 + m, 18 + m] += rate_slope / mass
             A[18 + m, 24 + m] = force_per_current / mass
-            A[24 + m, 18 + m] = -back_emf_per_rate / act.L
-            A[24 + m, 24 + m] = -act.R / act.L
-            B[24 + m, m] = 1.0 / act.L
+            A[24 + m, 18 + m] = -emf_slope / act.L
+            A[24 + m, 24 + m] = -loop_rate
+            B[24 + m, m] = loop_gain
             C[6 + m, 24 + m] = 1.0
-        else:  # i = (V - K_b w_m)/R
-            A[18 + m, 18 + m] += (rate_slope - force_per_current * back_emf_per_rate / act.R) / mass
-            B[18 + m, m] = force_per_current / (act.R * mass)
-            C[6 + m, 18 + m] = -back_emf_per_rate / act.R
-            D[6 + m, m] = 1.0 / act.R
+        else:  # i = per_input u - (emf_slope/R) qdot
+            A[18 + m, 18 + m] += (rate_slope - force_per_current * emf_slope / act.R) / mass
+            B[18 + m, m] = force_per_current * per_input / mass
+            C[6 + m, 18 + m] = -emf_slope / act.R
+            D[6 + m, m] = per_input
     return ok

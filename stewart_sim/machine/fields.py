@@ -22,6 +22,7 @@ __all__ = [
     "TRAVEL_NAMES",
     "TRAVEL_RATE_NAMES",
     "WRENCH_NAMES",
+    "COMMAND_NAMES",
 ]
 
 LEG_NUMBERS = range(1, 7)
@@ -108,3 +109,9 @@ WRENCH_NAMES = (
     "moment_z_N_m",
 )
 """An external wrench on the platform in {B}, the moment about its origin P."""
+COMMAND_NAMES = {
+    "voltage": VOLTAGE_NAMES,
+    "current": per_leg("current_command{i}_A"),
+    "force": per_leg("force_command{i}_N"),
+}
+"""The commands of each drive (``machine.actuators.DRIVES``), the inputs of its linearization."""

@@ -25,7 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..core.codes import Status
+from ..core.codes import Drive, Status
 from ..core.compiled import njit
 from ..model.mechanics import (
     Data,
@@ -278,11 +278,12 @@ def task_reference(kinematic, row, memory, cdata):
 
 @njit()
 def motor_voltage(act, force, ldd, ld_force, ld_emf, v_max, voltage):
-    """The voltages that drive the leg forces, through the actuator model (derivation §7).
+    """The commands that drive the leg forces, through the actuator model (derivation §7).
 
-    V = R i + K_b w_m(ld_emf), clipped to +-v_max, for the current with
-    K_t i / K_a = F + (M_a/K_a) ldd + (N_a/K_a) ld_force - F_f(ld_force): the friction is fed
-    forward at the same rate as the viscous damping; the inductance is left out.
+    For the current with K_t i / K_a = F + (M_a/K_a) ldd + (N_a/K_a) ld_force - F_f(ld_force)
+    (the friction fed forward at the same rate as the viscous damping), by the drive: the
+    voltage V = R i + K_b w_m(ld_emf) (the inductance left out), the current i, or the motor's
+    force K_t i / K_a; clipped to +-v_max, the limit in the command's unit.
 
     Parameters
     ----------
@@ -308,8 +309,12 @@ def motor_voltage(act, force, ldd, ld_force, ld_emf, v_max, voltage):
         drive = force[i] + mass * ldd[i] + damping * ld_force[i]
         if friction:
             drive -= friction_force(act, ld_force[i])
-        current = act.K_a / act.K_t * drive
-        v = act.R * current + emf * ld_emf[i]
+        if act.drive == Drive.FORCE:
+            v = drive
+        elif act.drive == Drive.CURRENT:
+            v = act.K_a / act.K_t * drive
+        else:
+            v = act.R * (act.K_a / act.K_t * drive) + emf * ld_emf[i]
         voltage[i] = min(max(v, -v_max), v_max)
 
 

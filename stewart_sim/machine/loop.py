@@ -30,7 +30,15 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..core.codes import ControlLaw, Electrical, EndStopMode, EventRow, JointLimitMode, Status
+from ..core.codes import (
+    ControlLaw,
+    Drive,
+    Electrical,
+    EndStopMode,
+    EventRow,
+    JointLimitMode,
+    Status,
+)
 from ..core.compiled import njit
 from ..model.mechanics import (
     CompiledModel,
@@ -221,7 +229,9 @@ class MachineData(NamedTuple):
         The external wrench on the platform over the step, [f (N), m (N m)] in {B}, the moment
         about the platform's origin P (zero unless the run has one: ``set_wrench``).
     applied : numpy.ndarray, shape (6,)
-        V, the drive's voltages (the ones asked for within its supply and current limits).
+        V, the motors' voltages (the drive's, within its supply and current limits).
+    limited : numpy.ndarray of int64, shape (6,)
+        The flags SUPPLY_LIMITED and CURRENT_LIMITED of the limits that acted on each motor.
     """
 
     terms: Data  # the model's terms at the evaluated state
@@ -232,6 +242,7 @@ class MachineData(NamedTuple):
     spring_force: np.ndarray  # (6,) N of the compliant legs' springs and dampers
     wrench: np.ndarray  # (6,) [f N, m N m] in {B} on the platform, held over the step
     applied: np.ndarray  # (6,) V, the drive's voltages within its supply and current limits
+    limited: np.ndarray  # (6,) int64 flags: SUPPLY_LIMITED, CURRENT_LIMITED
 
 
 class RunSettings(NamedTuple):
@@ -279,6 +290,7 @@ def new_machine_data():
         np.empty(6),
         np.zeros(6),
         np.empty(6),
+        np.zeros(6, dtype=np.int64),
     )
 
 
@@ -553,7 +565,7 @@ def state_check(machine, settings, y, data, step, events, voltage):
     Status
         ``Status.OK``, ``END_STOP``, ``GIMBAL`` or ``SINGULAR``.
     """
-    limits, act = machine.limits, machine.actuator
+    limits = machine.limits
     low, high, overrun, v_max = (
         limits.min_length,
         limits.max_length,
@@ -572,10 +584,9 @@ def state_check(machine, settings, y, data, step, events, voltage):
                 return Status.END_STOP
         if abs(voltage[i]) >= v_max:
             events[EventRow.SATURATED, i] += 1
-        supplied = min(max(voltage[i], -act.V_s), act.V_s)
-        if supplied != voltage[i]:
+        if data.limited[i] & SUPPLY_LIMITED:
             events[EventRow.SUPPLY_LIMITED, i] += 1
-        if data.applied[i] != supplied:
+        if data.limited[i] & CURRENT_LIMITED:
             events[EventRow.CURRENT_LIMITED, i] += 1
     if limits.joint_angle_limit < math.pi or limits.leg_radius > 0.0:
         reason = passive_check(limits, y[X], step, events, data.work[:, :3], data.work[:, 3:])
@@ -594,13 +605,23 @@ def state_check(machine, settings, y, data, step, events, voltage):
     return Status.OK
 
 
-@njit()
-def motor_currents(machine, y, voltage, rate, data, current_rate):
-    """The drive's voltages, the motor currents and their rates under the voltages asked for.
+SUPPLY_LIMITED, CURRENT_LIMITED = 1, 2
+"""The flags of ``MachineData.limited``: the drive's supply, or its current limit, acted."""
 
-    The drive puts ``actuators.drive_voltage`` on each motor (its supply and current limits);
-    the current is then the state's with the dynamic electrical option, L di/dt =
-    V - R i - K_b w_m, or i = (V - K_b w_m)/R with the static one, w_m = (2 pi n / p) ``rate``.
+
+@njit()
+def motor_currents(machine, y, command, rate, data, current_rate):
+    """The drive's voltages, the motor currents and their rates under the commands.
+
+    By the drive (``actuators.DRIVES``), with w_m = (2 pi n / p) ``rate`` and e = K_b w_m:
+
+    - voltage: the drive puts ``actuators.drive_voltage`` on the motor (its supply and current
+      limits); the current is the state's with the dynamic electrical option,
+      L di/dt = V - R i - e, or i = (V - e)/R with the static one;
+    - current: the command clipped to +-i_max is the target; with the dynamic option the drive's
+      loop puts V = R i + L w_c (target - i) + e within +-V_s, so di/dt = w_c (target - i) where
+      the supply suffices; with the static one i = target within (+-V_s - e)/R;
+    - force: i = K_a/K_t command within +-i_max at once (the inductance is not read).
 
     Parameters
     ----------
@@ -608,29 +629,60 @@ def motor_currents(machine, y, voltage, rate, data, current_rate):
         The plant's constants.
     y : numpy.ndarray, shape (STATE_SIZE,)
         The state (its currents are read with the dynamic option).
-    voltage : numpy.ndarray, shape (6,)
-        The voltages asked for, V.
+    command : numpy.ndarray, shape (6,)
+        The commands: V, A or N by the drive.
     rate : numpy.ndarray, shape (6,)
         The rates that turn the motors, m/s (J Xd, or the compliant actuators' outputs').
     data : MachineData
-        Written: ``applied`` (the drive's voltages) and ``current``.
+        Written: ``applied`` (the motors' voltages), ``current`` and ``limited`` (the flags
+        SUPPLY_LIMITED and CURRENT_LIMITED where those limits acted).
     current_rate : numpy.ndarray, shape (6,)
-        Written: di/dt (0 with the static option).
+        Written: di/dt (0 where the current is not a state).
     """
     act = machine.actuator
     emf_per_rate = act.K_b * act.motor_speed_per_leg_speed
-    applied, current, state = data.applied, data.current, y[CURRENT]
+    applied, current, limited, state = data.applied, data.current, data.limited, y[CURRENT]
     dynamic = machine.electrical == Electrical.DYNAMIC
     for i in range(6):
         emf = emf_per_rate * rate[i]
-        v = drive_voltage(act, voltage[i], emf)
-        applied[i] = v
-        if dynamic:
-            current[i] = state[i]
-            current_rate[i] = (v - act.R * state[i] - emf) / act.L
+        asked = command[i]
+        flags = 0
+        if act.drive == Drive.VOLTAGE:
+            v = drive_voltage(act, asked, emf)
+            supplied = min(max(asked, -act.V_s), act.V_s)
+            if supplied != asked:
+                flags |= SUPPLY_LIMITED
+            if v != supplied:
+                flags |= CURRENT_LIMITED
+            if dynamic:
+                current[i] = state[i]
+                current_rate[i] = (v - act.R * state[i] - emf) / act.L
+            else:
+                current[i] = (v - emf) / act.R
+                current_rate[i] = 0.0
         else:
-            current[i] = (v - emf) / act.R
-            current_rate[i] = 0.0
+            scale = 1.0 if act.drive == Drive.CURRENT else act.K_a / act.K_t
+            target = min(max(asked * scale, -act.i_max), act.i_max)
+            if target != asked * scale:
+                flags |= CURRENT_LIMITED
+            if act.drive == Drive.CURRENT and dynamic:
+                want = act.R * state[i] + act.L * act.w_c * (target - state[i]) + emf
+                v = min(max(want, -act.V_s), act.V_s)
+                if v != want:
+                    flags |= SUPPLY_LIMITED
+                current[i] = state[i]
+                current_rate[i] = (v - act.R * state[i] - emf) / act.L
+            else:
+                c = target
+                if act.drive == Drive.CURRENT:  # within what the supply can drive
+                    c = min(max(c, (-act.V_s - emf) / act.R), (act.V_s - emf) / act.R)
+                    if c != target:
+                        flags |= SUPPLY_LIMITED
+                current[i] = c
+                current_rate[i] = 0.0
+                v = act.R * c + emf
+        applied[i] = v
+        limited[i] = flags
 
 
 @njit()
@@ -669,7 +721,7 @@ def machine_derivative(machine, y, voltage, data, dy):
     if machine.spring.stiffness < math.inf:
         return compliant_derivative(machine, y, voltage, data, dy)
     act, limits = machine.actuator, machine.limits
-    terms, ld, current, stop_force, _, _, _, _ = data
+    terms, ld, current, stop_force, _, _, _, _, _ = data
     _, _, J, jdot_xd, M, c, G, _ = terms
     machine_terms(machine.model, y[X], y[XD], terms)
     mass = act.M_a / act.K_a
@@ -744,7 +796,7 @@ def compliant_derivative(machine, y, voltage, data, dy):
         False if M is not SPD.
     """
     act, spring = machine.actuator, machine.spring
-    terms, ld, current, stop_force, _, force, _, _ = data
+    terms, ld, current, stop_force, _, force, _, _, _ = data
     _, lengths, J, _, M, c, G, _ = terms
     machine_terms(machine.model, y[X], y[XD], terms)
     xd, q, qd = y[XD], y[LENGTH_INTEGRATED], y[RATE_INTEGRATED]

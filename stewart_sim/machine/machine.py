@@ -318,6 +318,12 @@ class Machine:
         i = (V - K_b w_m)/R, and allows steps of about a millisecond.
     end_stops : {"spring", "error"}
         What a leg's end stop does: push back, or stop the run naming the leg and the time.
+    drive : {"voltage", "current", "force"}
+        What the motors' drives take (``actuators.DRIVES``): voltages (the paper's), currents
+        (a current-controlled amplifier: its loop bandwidth ``Params.current_loop_bandwidth``
+        within its supply), or forces along the legs (ideal).  The controllers' commands and
+        ``simulate``'s inputs are in its unit (V, A or N); the records hold the motors'
+        voltages and currents whatever the drive.
     joint_limits : {"report", "error"}
         What a passive joint past ``Params.joint_angle_limit`` or two legs closer than twice
         ``Params.leg_radius`` do, checked at every step where those are set: an event (the
@@ -342,6 +348,7 @@ class Machine:
         electrical: Electrical = "dynamic",
         end_stops: EndStops = "spring",
         joint_limits: Literal["report", "error"] = "report",
+        drive: Literal["voltage", "current", "force"] = "voltage",
     ) -> None:
         if not isinstance(model, Model):
             raise ArgumentError("model", f"model must be a Model, got {type(model).__name__}")
@@ -353,7 +360,8 @@ class Machine:
         self.electrical = electrical
         self.end_stops = end_stops
         p = self.model.params
-        self.actuator = Actuator.from_params(p)
+        self.actuator = Actuator.from_params(p, drive)
+        self.drive = drive
         if not self.actuator.reflected_mass > 0:
             raise ArgumentError(
                 "Params.motor_inertia",
@@ -481,7 +489,8 @@ class Machine:
         return self.compiled_with(needs, kinematic_needs)
 
     def __repr__(self) -> str:
-        return f"Machine({self.model!r}, electrical={self.electrical!r})"
+        drive = "" if self.drive == "voltage" else f", drive={self.drive!r}"
+        return f"Machine({self.model!r}, electrical={self.electrical!r}{drive})"
 
     @property
     def max_step(self) -> float:
@@ -526,11 +535,15 @@ class Machine:
                 )
 
     @property
-    def voltage_limit(self) -> float:
-        """V: the built-in controllers' voltage limit where their gains give none
-        (``Params.supply_voltage``, or ``controllers.DEFAULT_VOLTAGE_LIMIT`` without one)."""
-        supply = self.model.params.supply_voltage
-        return supply if math.isfinite(supply) else DEFAULT_VOLTAGE_LIMIT
+    def command_limit(self) -> float:
+        """The built-in controllers' limit on their commands where their gains give none, in
+        the drive's unit: with the voltage drive ``Params.supply_voltage`` (V), or
+        ``controllers.DEFAULT_VOLTAGE_LIMIT`` without one; with the current drive its current
+        limit (A), with the force drive the force it allows (N; inf without limits)."""
+        act = self.actuator
+        if self.drive == "voltage":
+            return act.V_s if math.isfinite(act.V_s) else DEFAULT_VOLTAGE_LIMIT
+        return act.i_max if self.drive == "current" else act.i_max * act.K_t / act.K_a
 
     @property
     def compliant(self) -> bool:
@@ -825,7 +838,7 @@ class Machine:
         SimulationError
             If the run stops.
         """
-        control = _control(controller, self.voltage_limit)
+        control = _control(controller, self.command_limit, self.drive)
         options = _options(options)
         trajectory = reference if references.is_trajectory(reference) else None
         if trajectory is not None:
@@ -1296,9 +1309,20 @@ class _Control(NamedTuple):
         return self.feedback == "true"
 
 
-def _control(controller: ControllerArgument, voltage_limit: float) -> _Control:
+def _control(
+    controller: ControllerArgument, voltage_limit: float, drive: str = "voltage"
+) -> _Control:
     """The controller of ``track`` as a _Control; a built-in's gains without a voltage limit
-    take ``voltage_limit`` (the machine's)."""
+    take ``voltage_limit`` (the machine's command limit); with another drive than "voltage"
+    a built-in's voltage limit given in V is refused (its commands are A or N)."""
+    if drive != "voltage" and isinstance(controller, Gains):
+        if controller.voltage_limit is not None:
+            name = type(controller).__name__
+            raise ArgumentError(
+                f"{name}.voltage_limit",
+                f"{name}.voltage_limit is in V, for drive='voltage': with drive={drive!r} the "
+                "commands are limited by Params.current_limit and force_limit",
+            )
     if controller is None:
         controller = LegLoop()
     elif isinstance(controller, str):

@@ -129,10 +129,14 @@ class Params:
     supply_voltage : float, optional
         The drive's largest output voltage, V: the motor's voltage is clipped to +-it; inf (the
         default): none.  Also the default voltage limit of the controllers
-        (``Machine.voltage_limit``).
+        (``Machine.command_limit``).
     current_limit : float, optional
         The drive's current limit, A: it lowers its voltage so that the motor current never
         passes +-it; inf (the default): none.
+    current_loop_bandwidth : float, optional
+        The current-controlled drive's loop bandwidth, Hz: its current follows the command as
+        di/dt = 2 pi f (i_command - i) within its supply (``Machine(drive="current")``; default
+        2000, a servo drive's; not read by the other drives).
     force_limit : float, optional
         The actuator's largest force, N (the screw's or the motor's rating): the current is
         limited to +-force_limit K_a/K_t as well; inf (the default): none.
@@ -239,6 +243,12 @@ class Params:
         "limit",
         "the drive's current limit (it lowers its voltage); inf: none",
         default=math.inf,
+    )
+    current_loop_bandwidth: float = _number(
+        "Hz",
+        "positive",
+        "the current-controlled drive's loop bandwidth: di/dt = 2 pi f (i_command - i)",
+        default=2000.0,
     )
     force_limit: float = _number(
         "N",
