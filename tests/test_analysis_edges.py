@@ -56,10 +56,12 @@ def test_sum_of_sines_whose_derivatives_overflow_is_refused():
     """1e308 mm at 10 pi rad/s: its jerk, 1e305 m (31.4 rad/s)^3, is beyond a float; two terms
     of 1e306 mm at about 100 pi rad/s: each acceleration is a float, their sum is not."""
     with pytest.raises(ArgumentError, match=r"terms\[0\].*overflows a float in the jerk of z"):
-        SumOfSines("a", (Term("z", 1e308, "sin", 10),))
+        SumOfSines("a", (Term.in_mm_deg("z", 1e308, "sin", 10),))
     with pytest.raises(ArgumentError, match=r"terms\[1\].*overflows a float in the acceler"):
-        SumOfSines("a", (Term("y", 1e306, "sin", 100), Term("y", 1e306, "cos", 101)))  # the sum
-    finite = SumOfSines("a", (Term("z", 1e300, "sin", 10),))  # finite: every derivative too
+        SumOfSines(
+            "a", (Term.in_mm_deg("y", 1e306, "sin", 100), Term.in_mm_deg("y", 1e306, "cos", 101))
+        )  # the sum
+    finite = SumOfSines("a", (Term.in_mm_deg("z", 1e300, "sin", 10),))  # every derivative too
     assert all(np.isfinite(d).all() for d in finite.evaluate(np.linspace(0, 1, 11), 3))
 
 
@@ -76,7 +78,7 @@ def test_steps_beyond_the_nyquist_rate_are_refused():
 def test_a_run_beyond_the_nyquist_rate_is_refused():
     """Machine.track checks its step against the reference: 5 ms steps of a 1000 rad/s term."""
     fast = SumOfSines(
-        "fast", (Term("z", 0.1, "sin", 1),), omega=1000.0, offset=paper.params().home_pose
+        "fast", (Term("z", 1e-4, "sin", 1),), omega=1000.0, offset=paper.params().home_pose
     )
     machine = Machine(Model(params=paper.params()), electrical="static")
     with pytest.raises(ArgumentError, match="dt = 0.005 s samples 'fast'.*Nyquist") as e:

@@ -416,6 +416,11 @@ def test_sample_period_must_be_whole_steps(exact):
 )
 @pytest.mark.parametrize("value", [-1.0, np.nan, np.inf, True, "1"])
 def test_bad_gains_are_refused_naming_the_field(gains_type, field, value):
+    """A bad gain is refused, naming it; a voltage limit may be inf (none: a current or force
+    drive without limits takes it so), never negative or nan."""
+    if field == "voltage_limit" and value == np.inf:
+        assert gains_type(voltage_limit=np.inf).vector()[2] == np.inf
+        return
     with pytest.raises(ArgumentError, match=rf"{gains_type.__name__}\.{field} must be"):
         gains_type(**{field: value})
 

@@ -661,10 +661,12 @@ GAIN = Arg(
 @bounded(50)
 @given(a=calls(kp=GAIN, kd=GAIN, voltage_limit=GAIN))
 def test_leg_loop_construction(a):
-    """LegLoop(kp, kd, voltage_limit) and its gain vector."""
+    """LegLoop(kp, kd, voltage_limit) and its gain vector (the voltage limit may be inf:
+    none)."""
     loop = assert_finite_or_clear_error(lambda: LegLoop(**a), "LegLoop")
     if loop is not None:
-        assert_finite_or_clear_error(loop.vector, "LegLoop.vector")
+        gains = assert_finite_or_clear_error(lambda: loop.vector()[:2], "LegLoop.vector")
+        assert gains is not None and loop.vector()[2] > 0
 
 
 @numba.njit

@@ -35,7 +35,11 @@ TRAJECTORIES = {
     "experiment-3": EXPERIMENTS[3],
     "sum-of-sines": SumOfSines(
         "mixed",
-        (Term("x", 4.0, "cos", 3), Term("beta", 7.0, "sin", 2), Term("beta", -2.0, "cos", 1)),
+        (
+            Term.in_mm_deg("x", 4.0, "cos", 3),
+            Term.in_mm_deg("beta", 7.0, "sin", 2),
+            Term.in_mm_deg("beta", -2.0, "cos", 1),
+        ),
         omega=2.5,
         offset=HOME,
     ),
@@ -359,8 +363,9 @@ def test_tables_of_every_kind(tmp_path):
         {
             "kind": "sum-of-sines",
             "terms": [
-                {"coordinate": "z", "amplitude": 10, "function": "sin", "harmonic": 1},
-                {"coordinate": "gamma", "amplitude": 3.0, "function": "cos", "harmonic": 2},
+                {"coordinate": "z", "amplitude_mm": 10, "function": "sin", "harmonic": 1},
+                {"coordinate": "gamma", "amplitude_deg": 3.0, "function": "cos", "harmonic": 2},
+                {"coordinate": "x", "amplitude": 0.002},  # m
             ],
         },
         tmp_path,
@@ -368,7 +373,7 @@ def test_tables_of_every_kind(tmp_path):
     )
     expected = home + np.column_stack(
         [
-            0 * t,
+            0.002 * np.sin(math.pi * t),
             0 * t,
             0.01 * np.sin(math.pi * t),
             0 * t,
@@ -450,7 +455,15 @@ SINES = {"kind": "sum-of-sines", "terms": [{"coordinate": "z", "amplitude": 1.0}
             {**SINES, "terms": [{"coordinate": "q", "amplitude": 1.0}]},
             r"trajectory.terms\[0\].coordinate",
         ),
-        ({**SINES, "terms": [{"coordinate": "z"}]}, r"trajectory.terms\[0\].amplitude is missing"),
+        ({**SINES, "terms": [{"coordinate": "z"}]}, r"trajectory.terms\[0\]: give one amplitude"),
+        (
+            {**SINES, "terms": [{"coordinate": "z", "amplitude": 1e-3, "amplitude_mm": 1.0}]},
+            r"trajectory.terms\[0\]: give one amplitude.*not amplitude and amplitude_mm",
+        ),
+        (
+            {**SINES, "terms": [{"coordinate": "z", "amplitude_deg": 1.0}]},
+            r"trajectory.terms\[0\].amplitude_deg is for alpha, beta, gamma",
+        ),
         (
             {**SINES, "terms": [{"coordinate": "z", "amplitude": 1.0, "phase": 0}]},
             r"trajectory.terms\[0\].phase",

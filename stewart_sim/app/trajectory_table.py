@@ -24,6 +24,7 @@ from ..motion.trajectories import (
     Waypoints,
     finite_seconds,
     increasing_times,
+    mm_or_deg_scale,
     nonempty_string,
 )
 from ..presets import paper
@@ -48,7 +49,9 @@ TABLE_REQUIRED = {
     "lengths": ("file",),
 }
 """The keys a [trajectory] table of each kind must have."""
-TERM_KEYS = ("coordinate", "amplitude", "function", "harmonic")
+TERM_KEYS = ("coordinate", "amplitude", "amplitude_mm", "amplitude_deg", "function", "harmonic")
+"""The keys of a term: one amplitude, in m or rad (``amplitude``), mm for x, y, z
+(``amplitude_mm``) or degrees for alpha, beta, gamma (``amplitude_deg``)."""
 """The keys of a term of a "sum-of-sines" table."""
 
 
@@ -61,10 +64,11 @@ def trajectory_from_table(
 
         kind = "experiment"      number = 1 | 2 | 3, omega = rad/s (default pi): the paper's
                                  [67]-[69] about home
-        kind = "sum-of-sines"    terms = [{coordinate = "z", amplitude = 10, function = "sin",
-                                 harmonic = 1}, ...] (amplitude mm or deg; function default
-                                 "sin", harmonic default 1), omega = rad/s (default pi),
-                                 offset = pose (default home)
+        kind = "sum-of-sines"    terms = [{coordinate = "z", amplitude_mm = 10, function =
+                                 "sin", harmonic = 1}, ...] (one amplitude: amplitude in m or
+                                 rad, amplitude_mm for x, y, z, amplitude_deg for the angles;
+                                 function default "sin", harmonic default 1), omega = rad/s
+                                 (default pi), offset = pose (default home)
         kind = "minimum-jerk"    to = pose, from = pose (default home), duration = s (> 0),
                                  t0 = s (default 0)
         kind = "waypoints"       times = [s, ...] (strictly increasing, >= 2),
@@ -249,25 +253,41 @@ def _term(name: str, table: Any) -> Term:
                 f"{name}.{key}",
                 f"{name}.{key} is not a key of a term (allowed: {', '.join(TERM_KEYS)})",
             )
-    for key in ("coordinate", "amplitude"):
-        if key not in table:
-            raise ArgumentError(f"{name}.{key}", f"{name}.{key} is missing")
+    if "coordinate" not in table:
+        raise ArgumentError(f"{name}.coordinate", f"{name}.coordinate is missing")
     coordinate = table["coordinate"]
     if coordinate not in COORDINATES:
         raise ArgumentError(
             f"{name}.coordinate",
             f"{name}.coordinate must be one of {', '.join(COORDINATES)}, got {coordinate!r}",
         )
+    angle = COORDINATES.index(coordinate) >= 3
+    keys = [k for k in ("amplitude", "amplitude_mm", "amplitude_deg") if k in table]
+    if len(keys) != 1:
+        raise ArgumentError(
+            name,
+            f"{name}: give one amplitude: amplitude ({'rad' if angle else 'm'}) or "
+            f"{'amplitude_deg' if angle else 'amplitude_mm'}"
+            + (f", not {' and '.join(keys)}" if keys else ""),
+        )
+    key = keys[0]
+    if key == ("amplitude_mm" if angle else "amplitude_deg"):
+        raise ArgumentError(
+            f"{name}.{key}",
+            f"{name}.{key} is for {'x, y, z' if angle else 'alpha, beta, gamma'}: {coordinate} "
+            f"takes amplitude ({'rad' if angle else 'm'}) or "
+            f"{'amplitude_deg' if angle else 'amplitude_mm'}",
+        )
     function = table.get("function", "sin")
     if function not in ("sin", "cos"):
         raise ArgumentError(
             f"{name}.function", f"{name}.function must be 'sin' or 'cos', got {function!r}"
         )
-    amplitude = real_number(f"{name}.amplitude", table["amplitude"])
+    amplitude = real_number(f"{name}.{key}", table[key])
     if not math.isfinite(amplitude):
-        raise ArgumentError(
-            f"{name}.amplitude", f"{name}.amplitude must be finite (mm or deg), got {amplitude!r}"
-        )
+        raise ArgumentError(f"{name}.{key}", f"{name}.{key} must be finite, got {amplitude!r}")
+    if key != "amplitude":
+        amplitude *= mm_or_deg_scale(coordinate)
     harmonic = count(table.get("harmonic", 1), f"{name}.harmonic", minimum=1)
     try:
         return Term(coordinate, amplitude, function, harmonic)

@@ -38,6 +38,7 @@ __all__ = [
     "MAX_ORDER",
     "Trajectory",
     "Term",
+    "mm_or_deg_scale",
     "SumOfSines",
     "MinimumJerk",
     "RestToRestSpline",
@@ -376,14 +377,16 @@ _SIN_DERIVATIVES = ((1, "sin"), (1, "cos"), (-1, "sin"), (-1, "cos"))
 
 @dataclasses.dataclass(frozen=True)
 class Term:
-    """amplitude f(harmonic w t) added to one pose coordinate, in the paper's units.
+    """amplitude f(harmonic w t) added to one pose coordinate, in SI units (m and rad).
+
+    The paper gives its amplitudes in mm and degrees: ``Term.in_mm_deg`` takes them so.
 
     Parameters
     ----------
     coordinate : {"x", "y", "z", "alpha", "beta", "gamma"}
         The pose coordinate (``COORDINATES``).
     amplitude : float
-        In mm for x, y, z and in degrees for alpha, beta, gamma (``scale`` converts to SI).
+        In m for x, y, z and in rad for alpha, beta, gamma.
     function : {"sin", "cos"}
         f, the sine or the cosine.
     harmonic : int
@@ -427,15 +430,48 @@ class Term:
                 "above 3.5e-7 rad/s",
             )
 
-    @property
-    def scale(self) -> float:
-        """SI units per unit of the amplitude, 1e-3 m/mm or pi/180 rad/deg."""
-        return 1e-3 if COORDINATES.index(self.coordinate) < 3 else math.pi / 180.0
+    @classmethod
+    def in_mm_deg(
+        cls,
+        coordinate: Literal["x", "y", "z", "alpha", "beta", "gamma"],
+        amplitude_mm_or_deg: float,
+        function: Literal["sin", "cos"] = "sin",
+        harmonic: int = 1,
+    ) -> Term:
+        """The term whose amplitude is given in mm (x, y, z) or degrees (alpha, beta, gamma),
+        the paper's units.
+
+        Parameters
+        ----------
+        coordinate, function, harmonic
+            As in ``Term``.
+        amplitude_mm_or_deg : float
+            mm for x, y, z; degrees for alpha, beta, gamma.
+
+        Returns
+        -------
+        Term
+            Its amplitude in m or rad (1e-3 m/mm, pi/180 rad/deg).
+
+        Raises
+        ------
+        ArgumentError
+            As ``Term``.
+        """
+        if coordinate not in COORDINATES:
+            return cls(coordinate, amplitude_mm_or_deg, function, harmonic)  # Term's error
+        value = real_number("Term.amplitude", amplitude_mm_or_deg)
+        return cls(coordinate, mm_or_deg_scale(coordinate) * value, function, harmonic)
+
+
+def mm_or_deg_scale(coordinate: str) -> float:
+    """SI units per mm (x, y, z) or per degree (alpha, beta, gamma): 1e-3 or pi/180."""
+    return 1e-3 if COORDINATES.index(coordinate) < 3 else math.pi / 180.0
 
 
 @dataclasses.dataclass(frozen=True)
 class SumOfSines(Trajectory):
-    """X(t) = offset + the sum over the terms of scale amplitude f(harmonic omega t): the
+    """X(t) = offset + the sum over the terms of amplitude f(harmonic omega t): the
     paper's [67]-[69].
 
     Periodic: never at rest (``duration`` None).
@@ -445,7 +481,7 @@ class SumOfSines(Trajectory):
     name : str
         Its name (non-empty).
     terms : tuple of Term
-        The terms, their amplitudes in mm and degrees (``Term``); stored as a tuple.
+        The terms, their amplitudes in m and rad (``Term``); stored as a tuple.
     omega : float, optional
         w, rad/s (> 0; default pi).
     offset : array_like, shape (6,), optional
@@ -501,7 +537,7 @@ class SumOfSines(Trajectory):
         for m in range(MAX_ORDER + 1):  # each derivative's largest size, per coordinate
             for c, name in enumerate(COORDINATES):
                 parts = [
-                    (abs(term.scale * term.amplitude) * (term.harmonic * omega) ** m, k)
+                    (abs(term.amplitude) * (term.harmonic * omega) ** m, k)
                     for k, term in enumerate(terms)
                     if term.coordinate == name
                 ]
@@ -581,7 +617,7 @@ class SumOfSines(Trajectory):
             shift = 0 if term.function == "sin" else 1
             derivatives = [_SIN_DERIVATIVES[(m + shift) % 4] for m in range(order + 1)]
             waves = {f: getattr(np, f)(rate * t) for f in {f for _, f in derivatives}}
-            amplitude = term.scale * term.amplitude  # m or rad
+            amplitude = term.amplitude  # m or rad
             for m, (sign, f) in enumerate(derivatives):
                 out[m][:, k] += (amplitude if m == 0 else sign * amplitude * rate**m) * waves[f]
         return tuple(out)

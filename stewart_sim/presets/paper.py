@@ -156,19 +156,19 @@ HOME_POSE = (0.0, 0.0, HOME_HEIGHT_M, 0.0, 0.0, 0.0)
 EXPERIMENTS = {
     1: SumOfSines(
         "1-EXP(z)",
-        (Term("z", 10.0, "sin", 1),),  # [67]
+        (Term.in_mm_deg("z", 10.0, "sin", 1),),  # [67]
         omega=DEFAULT_OMEGA,
         offset=HOME_POSE,
     ),
     2: SumOfSines(
         "2-EXP(x,y,z,a,b,g)",
         (  # [68]
-            Term("x", 5.0, "sin", 1),
-            Term("y", 5.0, "cos", 1),
-            Term("z", 1.0, "sin", 1),
-            Term("alpha", 10.0, "cos", 2),
-            Term("beta", 10.0, "sin", 2),
-            Term("gamma", 10.0, "cos", 2),
+            Term.in_mm_deg("x", 5.0, "sin", 1),
+            Term.in_mm_deg("y", 5.0, "cos", 1),
+            Term.in_mm_deg("z", 1.0, "sin", 1),
+            Term.in_mm_deg("alpha", 10.0, "cos", 2),
+            Term.in_mm_deg("beta", 10.0, "sin", 2),
+            Term.in_mm_deg("gamma", 10.0, "cos", 2),
         ),
         omega=DEFAULT_OMEGA,
         offset=HOME_POSE,
@@ -176,19 +176,20 @@ EXPERIMENTS = {
     3: SumOfSines(
         "3-EXP(x,y,z,a,b,g)",
         (  # [69]
-            Term("x", 10.0, "sin", 2),
-            Term("y", 10.0, "cos", 3),
-            Term("z", 3.0, "sin", 1),
-            Term("alpha", 5.0, "cos", 4),
-            Term("beta", 5.0, "sin", 5),
-            Term("gamma", 5.0, "cos", 3),
+            Term.in_mm_deg("x", 10.0, "sin", 2),
+            Term.in_mm_deg("y", 10.0, "cos", 3),
+            Term.in_mm_deg("z", 3.0, "sin", 1),
+            Term.in_mm_deg("alpha", 5.0, "cos", 4),
+            Term.in_mm_deg("beta", 5.0, "sin", 5),
+            Term.in_mm_deg("gamma", 5.0, "cos", 3),
         ),
         omega=DEFAULT_OMEGA,
         offset=HOME_POSE,
     ),
 }
-"""The trajectories of the experiments about the home pose, Term amplitudes in mm and degrees
-(derivation §9); ``dataclasses.replace(EXPERIMENTS[n], omega=w)`` for another w."""
+"""The trajectories of the experiments about the home pose, their amplitudes given in the
+paper's mm and degrees (``Term.in_mm_deg``; derivation §9);
+``dataclasses.replace(EXPERIMENTS[n], omega=w)`` for another w."""
 
 
 def experiment(
