@@ -45,10 +45,18 @@ TRAJECTORIES = {
     ),
     "minimum-jerk": MinimumJerk(HOME, HOME + [0.01, -0.02, 0.015, 0.1, -0.05, 0.2], 1.3, t0=0.4),
     "waypoints": Waypoints(WAYPOINT_TIMES, WAYPOINT_POSES),
+    "waypoints-stop": Waypoints(WAYPOINT_TIMES, WAYPOINT_POSES, stop=True),
+    "sum-of-sines-faded": SumOfSines(
+        "faded",
+        (Term.in_mm_deg("z", 3.0, "sin", 2), Term.in_mm_deg("alpha", 4.0, "cos", 1)),
+        omega=3.0,
+        offset=HOME,
+        fade_in=0.7,
+    ),
     "pose-samples": PoseSamples(SAMPLE_TIMES, SAMPLE_POSES),
     "leg-length-samples": LegLengthSamples(SAMPLE_TIMES, SAMPLE_LENGTHS),
 }
-SPLINES = ("waypoints", "pose-samples", "leg-length-samples")
+SPLINES = ("waypoints", "waypoints-stop", "pose-samples", "leg-length-samples")
 
 
 def evaluate(trajectory, t, order):
@@ -69,6 +77,8 @@ def span(trajectory):
 def knots(trajectory):
     if isinstance(trajectory, MinimumJerk):
         return np.array([trajectory.t0, trajectory.end_time])
+    if isinstance(trajectory, SumOfSines):
+        return np.array([0.0, trajectory.fade_in])
     return trajectory.times
 
 
@@ -109,6 +119,7 @@ def test_orders_are_prefixes(kind):
 @pytest.mark.parametrize("kind", SPLINES + ("minimum-jerk",))
 def test_continuous_at_the_joints_and_at_rest_at_the_ends(kind):
     """Across every interior knot, X .. Xddd change by less than 1e-6 of their largest value
+    (X .. Xdd where the segments stop at the waypoints)
     over +-1e-8 s; at the ends X is continuous to 1e-12, Xd and Xdd vanish (1e-9 of their
     largest value; 1e-8 s beside the end, within 1.5 times what the largest jerk gives), and
     outside the motion X is the end value exactly and Xd .. Xddd are exactly 0."""
@@ -116,9 +127,10 @@ def test_continuous_at_the_joints_and_at_rest_at_the_ends(kind):
     a, b = span(trajectory)
     scales = [np.abs(v).max(axis=0) for v in evaluate(trajectory, np.linspace(a, b, 2001), 3)]
     delta = 1e-8
+    smooth = 3 if kind == "waypoints-stop" else 4  # rest-to-rest segments: the jerk steps
     for tau in knots(trajectory)[1:-1]:
         left, right = evaluate(trajectory, [tau - delta], 3), evaluate(trajectory, [tau + delta], 3)
-        for m in range(4):
+        for m in range(smooth):
             assert np.all(np.abs(right[m] - left[m]) <= 1e-6 * scales[m]), (tau, m)
     for end, outside in ((a, a - 1.0), (b, b + 1.0)):
         near = evaluate(trajectory, [end - delta, end, end + delta], 3)
@@ -509,3 +521,61 @@ def test_bad_file_contents_named_as_the_key(tmp_path):
     )
     with pytest.raises(ArgumentError, match="trajectory.file: .*p.csv: row 1, column 2 'x'"):
         trajectory_from_table({"kind": "poses", "file": "p.csv"}, tmp_path, HOME)
+
+
+def test_waypoints_that_stop_do_not_overshoot():
+    """Waypoints(stop=True): at every waypoint exactly (1e-15 m) and at rest (its rate and
+    acceleration 0), and every coordinate stays between the two waypoints of its segment
+    (no overshoot: the spline through the same points, at rest only at the ends, passes them
+    by more than 1 %)."""
+    stops = TRAJECTORIES["waypoints-stop"]
+    x, xd, xdd = stops.evaluate(WAYPOINT_TIMES, 2)
+    np.testing.assert_allclose(x, WAYPOINT_POSES, rtol=0, atol=1e-15)
+    assert np.abs(xd).max() < 1e-12 and np.abs(xdd).max() < 1e-9
+    t = np.linspace(WAYPOINT_TIMES[0], WAYPOINT_TIMES[-1], 4001)
+    k = np.clip(np.searchsorted(WAYPOINT_TIMES, t, side="right") - 1, 0, len(WAYPOINT_TIMES) - 2)
+    low = np.minimum(WAYPOINT_POSES[k], WAYPOINT_POSES[k + 1])
+    high = np.maximum(WAYPOINT_POSES[k], WAYPOINT_POSES[k + 1])
+    poses = stops.poses(t)
+    assert np.all(poses >= low - 1e-15) and np.all(poses <= high + 1e-15)
+    through = TRAJECTORIES["waypoints"].poses(t)
+    assert np.max(np.maximum(through - high, low - through) / (high - low + 1e-300)) > 0.01
+
+
+def test_sines_fade_in_from_rest():
+    """SumOfSines(fade_in=T): at t = 0 the offset at rest (rate and acceleration 0, 1e-15),
+    after T the same motion as without the fade (1e-15)."""
+    faded = TRAJECTORIES["sum-of-sines-faded"]
+    plain = dataclasses.replace(faded, fade_in=0.0)
+    x, xd, xdd = faded.evaluate(np.array([0.0]), 2)
+    np.testing.assert_allclose(x[0], HOME, rtol=0, atol=1e-15)
+    assert np.abs(xd).max() < 1e-15 and np.abs(xdd).max() < 1e-15
+    assert np.abs(plain.evaluate(np.array([0.0]), 1)[1]).max() > 1e-3  # the plain one jumps
+    late = np.linspace(0.71, 3.0, 50)  # after T (at T the jerk still steps)
+    for a, b in zip(faded.evaluate(late, 3), plain.evaluate(late, 3), strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-15 * max(1.0, np.abs(b).max()))
+    with pytest.raises(ArgumentError) as err:
+        SumOfSines("a", (Term("z", 1e-3, "sin", 1),), fade_in=-1.0)
+    assert err.value.argument == "SumOfSines.fade_in"
+    with pytest.raises(ArgumentError) as err:
+        Waypoints(WAYPOINT_TIMES, WAYPOINT_POSES, stop="yes")
+    assert err.value.argument == "Waypoints.stop"
+
+
+def test_tables_stop_and_fade_in(tmp_path):
+    """[trajectory] stop = true and fade_in = s make the same trajectories as Python; a stop
+    that is not a boolean is refused naming trajectory.stop."""
+    table = {
+        "kind": "waypoints",
+        "times": WAYPOINT_TIMES.tolist(),
+        "poses": WAYPOINT_POSES.tolist(),
+    }
+    stops = trajectory_from_table({**table, "stop": True}, tmp_path, HOME)
+    t = np.linspace(-0.5, 2.5, 301)
+    np.testing.assert_array_equal(stops.poses(t), TRAJECTORIES["waypoints-stop"].poses(t))
+    with pytest.raises(ArgumentError) as err:
+        trajectory_from_table({**table, "stop": 1}, tmp_path, HOME)
+    assert err.value.argument == "trajectory.stop"
+    sines = {"kind": "sum-of-sines", "terms": [{"coordinate": "z", "amplitude": 1e-3}]}
+    faded = trajectory_from_table({**sines, "fade_in": 0.5}, tmp_path, HOME)
+    assert faded.fade_in == 0.5 and np.abs(faded.evaluate(np.array([0.0]), 2)[1]).max() == 0.0

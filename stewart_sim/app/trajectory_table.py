@@ -33,9 +33,9 @@ __all__ = ["TABLE_KEYS", "TABLE_REQUIRED", "TERM_KEYS", "trajectory_from_table",
 
 TABLE_KEYS = {
     "experiment": ("number", "omega"),
-    "sum-of-sines": ("terms", "omega", "offset", "name"),
+    "sum-of-sines": ("terms", "omega", "offset", "name", "fade_in"),
     "minimum-jerk": ("from", "to", "duration", "t0", "name"),
-    "waypoints": ("times", "poses", "name"),
+    "waypoints": ("times", "poses", "name", "stop"),
     "poses": ("file", "name"),
     "lengths": ("file", "name"),
 }
@@ -68,11 +68,13 @@ def trajectory_from_table(
                                  "sin", harmonic = 1}, ...] (one amplitude: amplitude in m or
                                  rad, amplitude_mm for x, y, z, amplitude_deg for the angles;
                                  function default "sin", harmonic default 1), omega = rad/s
-                                 (default pi), offset = pose (default home)
+                                 (default pi), offset = pose (default home), fade_in = s
+                                 (default 0: the terms fade in from rest over it)
         kind = "minimum-jerk"    to = pose, from = pose (default home), duration = s (> 0),
                                  t0 = s (default 0)
         kind = "waypoints"       times = [s, ...] (strictly increasing, >= 2),
-                                 poses = [[6 numbers], ...] (one per time)
+                                 poses = [[6 numbers], ...] (one per time), stop = true to
+                                 stop at each (rest-to-rest segments; default false)
         kind = "poses"           file = "poses.csv": a pose file (io.readers.read_pose_csv:
                                  t_s, then x, y, z in _m or _mm, angles in _rad or _deg)
         kind = "lengths"         file = "legs.csv": a measured file
@@ -199,6 +201,7 @@ def _from_table(table: dict[str, Any], base: Path, home: Any) -> Trajectory | Le
             tuple(_term(f"trajectory.terms[{k}]", term) for k, term in enumerate(terms)),
             omega=_omega(table.get("omega", paper.DEFAULT_OMEGA)),
             offset=tuple(vector("trajectory.offset", table.get("offset", home)).tolist()),
+            fade_in=table.get("fade_in", 0.0),
         )
     if kind == "minimum-jerk":
         return MinimumJerk(
@@ -216,7 +219,7 @@ def _from_table(table: dict[str, Any], base: Path, home: Any) -> Trajectory | Le
                 "trajectory.poses",
                 f"trajectory.poses has {len(poses)} poses, trajectory.times has {len(times)} times",
             )
-        return Waypoints(times, poses, name)
+        return Waypoints(times, poses, name, stop=table.get("stop", False))
     path = Path(base) / nonempty_string("trajectory.file", table["file"])
     read = read_pose_samples if kind == "poses" else read_leg_length_samples
     try:

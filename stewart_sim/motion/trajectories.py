@@ -471,10 +471,13 @@ def mm_or_deg_scale(coordinate: str) -> float:
 
 @dataclasses.dataclass(frozen=True)
 class SumOfSines(Trajectory):
-    """X(t) = offset + the sum over the terms of amplitude f(harmonic omega t): the
-    paper's [67]-[69].
+    """X(t) = offset + w(t) times the sum over the terms of amplitude f(harmonic omega t): the
+    paper's [67]-[69] (w = 1).
 
-    Periodic: never at rest (``duration`` None).
+    Periodic: never at rest (``duration`` None).  With ``fade_in`` T > 0 the terms fade in
+    from rest, w(t) = s(t/T) the minimum-jerk quintic 10 u^3 - 15 u^4 + 6 u^5 over [0, T]
+    (0 before, 1 after), so that the motion starts at the offset at rest with no jump of
+    rate or acceleration; the derivatives follow by Leibniz's rule.
 
     Parameters
     ----------
@@ -487,14 +490,17 @@ class SumOfSines(Trajectory):
     offset : array_like, shape (6,), optional
         The pose the terms are added to, SI (m, rad); default zeros.  Stored as a tuple of
         floats.
+    fade_in : float, optional
+        T, s: the terms fade in over [0, T] (default 0: from the start, as the paper's).
 
     Raises
     ------
     ArgumentError
         Naming the field (``"SumOfSines.omega"``, ...): an empty name, a term that is not a
         Term, an omega that is not a positive finite number, an offset that is not 6 finite
-        numbers, a term faster than ``MAX_RATE`` (harmonic * omega, rad/s), or amplitudes whose
-        value or derivatives up to the jerk (amplitude (harmonic omega)^m) overflow a float.
+        numbers, a fade_in that is negative, not finite or shorter than ``MIN_STEP_S``, a term
+        faster than ``MAX_RATE`` (harmonic * omega, rad/s), or amplitudes whose value or
+        derivatives up to the jerk (amplitude (harmonic omega)^m) overflow a float.
 
     Warns
     -----
@@ -507,9 +513,18 @@ class SumOfSines(Trajectory):
     terms: tuple[Term, ...]
     omega: float = math.pi
     offset: ArrayLike = (0.0,) * 6
+    fade_in: float = 0.0
 
     def __post_init__(self) -> None:
         nonempty_string("SumOfSines.name", self.name)
+        fade = real_number("SumOfSines.fade_in", self.fade_in)
+        if not (fade == 0.0 or (math.isfinite(fade) and fade >= MIN_STEP_S)):
+            raise ArgumentError(
+                "SumOfSines.fade_in",
+                f"SumOfSines.fade_in must be 0 or a finite time of at least {MIN_STEP_S:g} s, "
+                f"got {self.fade_in!r}",
+            )
+        object.__setattr__(self, "fade_in", float(fade))
         terms = tuple(self.terms)
         for k, term in enumerate(terms):
             if not isinstance(term, Term):
@@ -620,7 +635,30 @@ class SumOfSines(Trajectory):
             amplitude = term.amplitude  # m or rad
             for m, (sign, f) in enumerate(derivatives):
                 out[m][:, k] += (amplitude if m == 0 else sign * amplitude * rate**m) * waves[f]
+        if self.fade_in > 0.0:
+            out = self._faded(t, out)
         return tuple(out)
+
+    def _faded(self, t: np.ndarray, out: list[np.ndarray]) -> list[np.ndarray]:
+        """offset + w F and its derivatives, (w F)^(m) = sum_j C(m, j) w^(j) F^(m - j), from
+        ``out`` = [offset + F, F', F'', ...]."""
+        offset = np.asarray(self.offset, dtype=float)
+        terms = [out[0] - offset, *out[1:]]
+        u = t / self.fade_in
+        fading = (u >= 0.0) & (u <= 1.0)
+        powers = np.clip(u, 0.0, 1.0)[:, None] ** np.arange(6)
+        weight = [
+            powers @ _QUINTIC[j] / self.fade_in**j
+            if j == 0
+            else np.where(fading, powers @ _QUINTIC[j] / self.fade_in**j, 0.0)
+            for j in range(len(out))
+        ]
+        faded = [
+            sum(math.comb(m, j) * weight[j][:, None] * terms[m - j] for j in range(m + 1))
+            for m in range(len(out))
+        ]
+        faded[0] = faded[0] + offset
+        return faded
 
 
 # -- minimum jerk ------------------------------------------------------------------------
@@ -811,10 +849,13 @@ def _spline_of(
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Waypoints(_SplineTrajectory):
-    """Poses joined by a quintic spline that starts and ends at rest.
+    """Poses joined by a quintic spline that starts and ends at rest, or rest to rest.
 
     The spline (``RestToRestSpline``) passes through every waypoint; held at the first and last
-    waypoints outside [times[0], times[-1]].
+    waypoints outside [times[0], times[-1]].  With ``stop``, each segment is instead the
+    minimum-jerk motion from one waypoint to the next (``MinimumJerk``): at rest at every
+    waypoint, never beyond the segment's ends (no overshoot), its jerk stepping at the
+    waypoints.
 
     Parameters
     ----------
@@ -824,20 +865,48 @@ class Waypoints(_SplineTrajectory):
         The poses at those times, m and rad; stored as a read-only float array.
     name : str, optional
         Its name (non-empty).
+    stop : bool, optional
+        Stop at every waypoint (rest-to-rest segments); default False (one spline through
+        them).
 
     Raises
     ------
     ArgumentError
         Naming the field (``"Waypoints.times"``, ...): times not strictly increasing or fewer
-        than two, waypoints not finite rows of 6, or a number of rows other than of times.
+        than two, waypoints not finite rows of 6, a number of rows other than of times, or a
+        ``stop`` that is not a bool.
     """
 
     times: np.ndarray
     waypoints: np.ndarray
     name: str = "waypoints"
+    stop: bool = False
 
     def __post_init__(self) -> None:
         _spline_of(self, "waypoints", self.times, self.waypoints)
+        if not isinstance(self.stop, (bool, np.bool_)):
+            raise ArgumentError(
+                "Waypoints.stop", f"Waypoints.stop must be True or False, got {self.stop!r}"
+            )
+
+    def _evaluate(self, t: np.ndarray, order: int) -> tuple[np.ndarray, ...]:
+        """The spline's, or with ``stop`` each segment's minimum-jerk quintic (analytic)."""
+        if not self.stop:
+            return super()._evaluate(t, order)
+        times, points = self.times, self.waypoints
+        k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
+        span = times[k + 1] - times[k]
+        u = np.clip((t - times[k]) / span, 0.0, 1.0)
+        moving = (t >= times[0]) & (t <= times[-1])
+        powers = u[:, None] ** np.arange(6)
+        step = points[k + 1] - points[k]
+        out = []
+        for m in range(order + 1):
+            s = powers @ _QUINTIC[m] / span**m
+            if m:
+                s = np.where(moving, s, 0.0)
+            out.append((points[k] if m == 0 else 0.0) + s[:, None] * step)
+        return tuple(out)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
