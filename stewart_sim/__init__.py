@@ -61,6 +61,7 @@ _EXPORTS = {
     "frequency_response": "analysis.linearization",
     "margins": "analysis.linearization",
     "LinearSystem": "analysis.linearization",
+    "closed_loop": "analysis.closed_loop",
     "constant_orientation": "analysis.workspace",
     "orientation": "analysis.workspace",
     "conditioning_map": "analysis.workspace",

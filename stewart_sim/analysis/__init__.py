@@ -1,7 +1,9 @@
 """Analyses of a model or a machine, each a function that returns a result object (no files,
-no figures, no TOML): linearization, workspaces, sizing, identification, metrics, poses from
-leg lengths.  A result with ``tables()`` and ``summary()`` is written by ``io.results``."""
+no figures, no TOML): linearization, the loop closed, workspaces, sizing, identification,
+metrics, poses from leg lengths.  A result with ``tables()`` and ``summary()`` is written by
+``io.results``."""
 
+from .closed_loop import ClosedLoop, closed_loop
 from .identification import Identification, MeasuredRecord, identify
 from .linearization import (
     LinearSystem,
@@ -28,6 +30,8 @@ __all__ = [
     "frequency_response",
     "margins",
     "analyse",
+    "closed_loop",
+    "ClosedLoop",
     "cost",
     "run_metrics",
     "poses_from_lengths",

@@ -203,7 +203,8 @@ class LinearSystem:
         -------
         control.StateSpace
             Its states, inputs and outputs named as here, so that ``sys["l1_m", "voltage1_V"]``
-            selects a pair; named after the description (or "stewart machine").
+            selects a pair; named after the description (its "." as "_", which python-control
+            refuses; or "stewart machine").
 
         Raises
         ------
@@ -219,8 +220,8 @@ class LinearSystem:
             states=list(self.state_names),
             inputs=list(self.input_names),
             outputs=list(self.output_names),
-            name=", ".join(self.description.values()) or "stewart machine",
-        )
+            name=", ".join(self.description.values()).replace(".", "_") or "stewart machine",
+        )  # python-control refuses a "." in a name (1.5e+07 in a description)
 
 
 @dataclass(frozen=True)
