@@ -293,3 +293,50 @@ def test_leg_bodies_below_mujocos_range_are_refused_or_load(legs, fields):
         assert e.argument.startswith("Params.")
         return
     mujoco.MjModel.from_xml_string(xml)
+
+
+def test_compliant_legs_are_springs_between_the_screw_and_the_piston():
+    """Compliant legs (5e6 N/m, 300 N s/m): the export has each leg's spring slide with that
+    stiffness and damping, and at states with the springs deflected (q = l + 1e-5 m, their
+    rates apart by 1e-3 m/s) MuJoCo's platform accelerations and the actuated slides'
+    accelerations are the compliant machine's (Machine.derivative: derivation §16) to 1e-3
+    relative (the soft constraints; measured 6e-5)."""
+    from stewart_sim import Machine, Start
+
+    p = dataclasses.replace(P, leg_stiffness=5e6, leg_damping=300.0)
+    model = Model("A", "exact", "two_mass", params=p)
+    machine = Machine(model, electrical="static")
+    mj_model = mujoco.MjModel.from_xml_string(export.export_mjcf(model))
+    for i in range(1, 7):
+        dof = mj_model.jnt_dofadr[mj_model.joint(f"leg{i}_spring").id]
+        assert mj_model.jnt_stiffness[mj_model.joint(f"leg{i}_spring").id] == 5e6
+        assert mj_model.dof_damping[dof] == 300.0
+    assert mj_model.opt.timestep < 0.25 * 2 * np.pi / machine.spring_pole * (1 + 1e-12)
+    data = mujoco.MjData(mj_model)
+    act = machine.actuator
+    worst = 0.0
+    for n, (x, xd, forces) in enumerate(_states(model)):
+        q = model.leg_lengths(x) + 1e-5 * np.cos(np.arange(6) + n)
+        qd = model.jacobian(x) @ xd + 1e-3 * np.sin(np.arange(6) + n)
+        u = 50.0 * forces  # the motors' forces along the legs
+        mujoco.mj_resetData(mj_model, data)
+        export.set_state(mj_model, data, model, x, xd, q, qd)
+        data.ctrl[:] = u
+        mujoco.mj_forward(mj_model, data)
+        y = machine.initial_state(Start(x=x, xd=xd))
+        y[18:24], y[24:30] = q, qd
+        current = u * act.K_a / act.K_t  # the static option's voltage that gives u at qd
+        voltage = act.R * current + act.K_b * act.motor_speed_per_leg_speed * qd
+        ours = machine.derivative(y, voltage)
+        theirs = export.euler_accelerations(x, xd, data.qacc[:6])
+        slides = [
+            data.qacc[mj_model.jnt_dofadr[mj_model.joint(f"leg{i}_slide").id]] for i in range(1, 7)
+        ]
+        for a, b in (
+            (theirs[:3], ours[6:9]),
+            (theirs[3:], ours[9:12]),
+            (np.array(slides), ours[24:30]),
+        ):
+            worst = max(worst, np.linalg.norm(a - b) / np.linalg.norm(b))
+    print("compliant legs: relative acceleration error", worst)
+    assert worst < 1e-3

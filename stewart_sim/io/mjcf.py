@@ -65,6 +65,14 @@ K_t i / K_a in N along the leg, positive extending it, as in the machine's task-
 (derivation §8); the legs' friction (F_c, F_s) is left out. With ``actuators=False`` ctrl is the
 leg force F of the mechanical model, as in our J^T F (``Model.forward_dynamics``).
 
+**Compliant legs** (``Params.leg_stiffness`` finite, derivation §16), with ``actuators``: the
+actuated ``leg{i}_slide`` (qpos = q_i - l_i(home), the actuator's output, with its armature and
+damping) moves a body ``leg{i}_screw`` (of ``EMPTY_BODY_MASS_RATIO`` times the platform's mass:
+MuJoCo needs one; its inertia is the armature's), which carries the piston on a second slide
+``leg{i}_spring`` (qpos = l_i - q_i) of ``stiffness`` k and ``damping`` c: the spring and damper
+between the actuator's output and the leg.  The time step is then at most a quarter of the
+springs' fastest period at home (``Machine.spring_pole``).
+
 **Initial state**: qpos0 is the home pose (the model is written at home, every hinge and slide
 at 0, so the chains close there); keyframe ``home`` is that state with ctrl = the static
 holding forces ``model.inverse_dynamics(home, 0, 0)``.
@@ -104,6 +112,7 @@ from numpy.typing import ArrayLike
 
 from ..core.errors import ArgumentError
 from ..machine.actuators import Actuator
+from ..machine.machine import Machine
 from ..model.geometry import angular_velocity_map, rotation
 from ..model.model import Model
 from .files import atomic_open
@@ -356,13 +365,19 @@ def export_mjcf(
         raise ArgumentError("actuators", f"actuators must be True or False, got {actuators!r}")
     _check_exportable(model)
     slide: dict[str, str] = {}
+    p = model.params
+    compliant = actuators and math.isfinite(p.leg_stiffness)
+    timestep = TIMESTEP
     if actuators:
         drive = Actuator.from_params(model.params)
         slide = {
             "armature": _n(drive.reflected_mass),
             "damping": _n(drive.reflected_damping),
         }
-    p = model.params
+    if compliant:
+        spring = {"stiffness": _n(p.leg_stiffness), "damping": _n(p.leg_damping), "springref": "0"}
+        fastest = Machine(model, electrical="static").spring_pole
+        timestep = min(TIMESTEP, 0.25 * 2 * math.pi / fastest)
     home = p.home_pose
     try:
         hold = model.inverse_dynamics(home, np.zeros(6), np.zeros(6))
@@ -389,7 +404,7 @@ def export_mjcf(
     option = ET.SubElement(
         root,
         "option",
-        timestep=_n(TIMESTEP),
+        timestep=_n(timestep),
         gravity=_v([0, 0, -p.g]),
         integrator="implicitfast",
         solver="Newton",
@@ -455,10 +470,25 @@ def export_mjcf(
             rgba="0.7 0.7 0.7 1",
             **hidden,
         )
-        piston = ET.SubElement(cylinder, "body", name=f"leg{i}_piston", pos=_v([0, 0, l0]))
-        ET.SubElement(
-            piston, "joint", {"name": f"leg{i}_slide", "type": "slide", "axis": "0 0 1", **slide}
-        )
+        if compliant:  # the actuator's output, then the spring to the piston
+            screw = ET.SubElement(cylinder, "body", name=f"leg{i}_screw", pos=_v([0, 0, l0]))
+            ET.SubElement(
+                screw, "joint", {"name": f"leg{i}_slide", "type": "slide", "axis": "0 0 1", **slide}
+            )
+            _inertial(screw, [(EMPTY_BODY_MASS_RATIO * p.platform_mass, 0.0)])
+            piston = ET.SubElement(screw, "body", name=f"leg{i}_piston", pos="0 0 0")
+            ET.SubElement(
+                piston,
+                "joint",
+                {"name": f"leg{i}_spring", "type": "slide", "axis": "0 0 1", **spring},
+            )
+        else:
+            piston = ET.SubElement(cylinder, "body", name=f"leg{i}_piston", pos=_v([0, 0, l0]))
+            ET.SubElement(
+                piston,
+                "joint",
+                {"name": f"leg{i}_slide", "type": "slide", "axis": "0 0 1", **slide},
+            )
         _inertial(piston, bodies["piston"])
         ET.SubElement(
             piston,
@@ -515,7 +545,7 @@ def export_mjcf(
     actuator = ET.SubElement(root, "actuator")
     for i in range(1, 7):
         ET.SubElement(actuator, "motor", name=f"leg{i}_motor", joint=f"leg{i}_slide", gear="1")
-    qpos0 = np.r_[home[:3], 1.0, 0.0, 0.0, 0.0, np.zeros(_leg_dofs(model))]
+    qpos0 = np.r_[home[:3], 1.0, 0.0, 0.0, 0.0, np.zeros(_leg_dofs(model) + 6 * compliant)]
     keyframe = ET.SubElement(root, "keyframe")
     ET.SubElement(keyframe, "key", name="home", time="0", qpos=_v(qpos0), ctrl=_v(hold))
     ET.indent(root, space="  ")
@@ -534,7 +564,12 @@ def _leg_dofs(model: Model) -> int:
 
 # -- states -------------------------------------------------------------------------------
 def mujoco_state(
-    model: Model, x: ArrayLike, xd: ArrayLike
+    model: Model,
+    x: ArrayLike,
+    xd: ArrayLike,
+    travel: ArrayLike | None = None,
+    travel_rate: ArrayLike | None = None,
+    springs: bool = False,
 ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """The exported model's joint state at our pose and rates (see the module docstring).
 
@@ -546,6 +581,12 @@ def mujoco_state(
         Our pose, m and rad.
     xd : array_like, shape (6,)
         Its rates, m/s and rad/s.
+    travel, travel_rate : array_like, shape (6,), optional
+        Compliant legs exported with their actuators: the actuators' outputs q (m) and their
+        rates (m/s), which set ``leg{i}_slide`` and the springs ``leg{i}_spring``; default the
+        leg lengths and rates (the springs at rest).
+    springs : bool, optional
+        Whether the export has the compliant legs' springs (implied by ``travel``).
 
     Returns
     -------
@@ -584,14 +625,28 @@ def mujoco_state(
         q1d = (w[1] * wd[2] - w[2] * wd[1]) / (w[1] ** 2 + w[2] ** 2)
         state[f"leg{i}_u1"] = (np.array([q1]), np.array([q1d]))
         state[f"leg{i}_u2"] = (np.array([q2]), np.array([q2d]))
-        state[f"leg{i}_slide"] = (np.array([length - l0]), np.array([rate]))
+        if travel is None and not springs:
+            state[f"leg{i}_slide"] = (np.array([length - l0]), np.array([rate]))
+        else:
+            q = length if travel is None else float(np.asarray(travel)[i - 1])
+            qd = rate if travel_rate is None else float(np.asarray(travel_rate)[i - 1])
+            state[f"leg{i}_slide"] = (np.array([q - l0]), np.array([qd]))
+            state[f"leg{i}_spring"] = (np.array([length - q]), np.array([rate - qd]))
         for k, (_, _, c) in enumerate(_distribute(model, l0)["sliders"], 1):
             state[f"leg{i}_mass{k}_slide"] = (np.array([c * (length - l0)]), np.array([c * rate]))
     return state
 
 
-def set_state(mj_model: Any, mj_data: Any, model: Model, x: ArrayLike, xd: ArrayLike) -> None:
-    """Write ``mujoco_state(model, x, xd)`` into ``mj_data`` (qpos, qvel; by joint name).
+def set_state(
+    mj_model: Any,
+    mj_data: Any,
+    model: Model,
+    x: ArrayLike,
+    xd: ArrayLike,
+    travel: ArrayLike | None = None,
+    travel_rate: ArrayLike | None = None,
+) -> None:
+    """Write ``mujoco_state(model, x, xd, ...)`` into ``mj_data`` (qpos, qvel; by joint name).
 
     Parameters
     ----------
@@ -603,8 +658,13 @@ def set_state(mj_model: Any, mj_data: Any, model: Model, x: ArrayLike, xd: Array
         The model exported.
     x, xd : array_like, shape (6,)
         Our pose (m, rad) and its rates (m/s, rad/s).
+    travel, travel_rate : array_like, shape (6,), optional
+        With compliant legs (a ``leg1_spring`` joint in ``mj_model``): the actuators' outputs
+        and rates (default the leg lengths and rates).
     """
-    for name, (q, qd) in mujoco_state(model, x, xd).items():
+    springs = _has_joint(mj_model, "leg1_spring")
+    state = mujoco_state(model, x, xd, travel, travel_rate, springs)
+    for name, (q, qd) in state.items():
         joint = mj_model.joint(name)
         mj_data.qpos[joint.qposadr[0] : joint.qposadr[0] + len(q)] = q
         mj_data.qvel[joint.dofadr[0] : joint.dofadr[0] + len(qd)] = qd
@@ -634,3 +694,12 @@ def euler_accelerations(x: ArrayLike, xd: ArrayLike, free_qacc: ArrayLike) -> np
     Edot = dEb * xd[4] + dEg * xd[5]
     angular = rotation(x) @ free_qacc[3:]
     return np.r_[free_qacc[:3], np.linalg.solve(E, angular - Edot @ xd[3:])]
+
+
+def _has_joint(mj_model: Any, name: str) -> bool:
+    """Whether the MuJoCo model has a joint of that name."""
+    try:
+        mj_model.joint(name)
+    except KeyError:
+        return False
+    return True
