@@ -367,8 +367,10 @@ def command_export(args: argparse.Namespace) -> int:
     if args.config is not None and _same_file(out, args.config):
         raise UsageError(f"--out {out} is the --config file: it would be overwritten with MJCF")
     try:
+        actuator: Any = "ball-screw"
         if args.config is not None:
-            model = load_config(args.config).machine.model
+            machine = load_config(args.config).machine
+            model, actuator = machine.model, machine.actuator_kind
             for path in _named_files(args.config):
                 if _same_file(out, path):
                     raise UsageError(
@@ -383,7 +385,7 @@ def command_export(args: argparse.Namespace) -> int:
         raise UsageError(f"--out {out} is a folder: give the file to write, e.g. {out}/stewart.xml")
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        export_mjcf(model, out)
+        export_mjcf(model, out, actuator=actuator)
     except ArgumentError as e:
         if args.config is not None and e.argument.startswith("Params."):
             raise UsageError(f"{args.config}: {toml_key(e, 'params')}: {e}") from None

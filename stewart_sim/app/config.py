@@ -22,7 +22,7 @@ import numpy as np
 from ..core.errors import ArgumentError, ConfigError
 from ..io.readers import read_toml, read_voltage_csv
 from ..io.series import SERIES_WRITERS
-from ..machine.actuators import DRIVES, ELECTRICAL
+from ..machine.actuators import ACTUATORS, DRIVES, ELECTRICAL
 from ..machine.controllers import CONTROLLERS, sample_steps
 from ..machine.machine import JOINT_LIMITS, MAX_STEPS, Electrical, Machine
 from ..model.kernels import ANGULAR_VELOCITY_MAPS, JACOBIAN_VARIANTS, AngularVelocity, Jacobian
@@ -415,6 +415,7 @@ class ModelOptions(TypedDict):
     legs: Legs
     electrical: Electrical
     drive: Literal["voltage", "current", "force"]
+    actuator: Literal["ball-screw", "voice-coil"]
     joint_limits: Literal["report", "error"]
 
 
@@ -427,7 +428,7 @@ class Config:
     path : pathlib.Path
         The TOML file.
     model : ModelOptions
-        ``jacobian``, ``angular_velocity``, ``legs``, ``electrical``, ``drive``,
+        ``jacobian``, ``angular_velocity``, ``legs``, ``electrical``, ``drive``, ``actuator``,
         ``joint_limits``.
     machine : Machine
         The model with these options and params.
@@ -540,7 +541,15 @@ def config_from_data(
         path,
         "model",
         data.get("model", {}),
-        ("jacobian", "angular_velocity", "legs", "electrical", "drive", "joint_limits"),
+        (
+            "jacobian",
+            "angular_velocity",
+            "legs",
+            "electrical",
+            "drive",
+            "actuator",
+            "joint_limits",
+        ),
     )
     model: ModelOptions = {
         "jacobian": m.get("jacobian", "string", "A", tuple(JACOBIAN_VARIANTS)),
@@ -550,6 +559,7 @@ def config_from_data(
         "legs": m.get("legs", "string", "lumped", tuple(LEG_MODELS)),
         "electrical": m.get("electrical", "string", "dynamic", tuple(ELECTRICAL)),
         "drive": m.get("drive", "string", "voltage", tuple(DRIVES)),
+        "actuator": m.get("actuator", "string", "ball-screw", tuple(ACTUATORS)),
         "joint_limits": m.get("joint_limits", "string", "report", tuple(JOINT_LIMITS)),
     }
     params = _params(path, data.get("params", {}))
@@ -600,6 +610,7 @@ def config_from_data(
             model["electrical"],
             joint_limits=model["joint_limits"],
             drive=model["drive"],
+            actuator=model["actuator"],
         )
     except ArgumentError as e:
         raise Section(path, "params", {}, ()).refused(e) from None

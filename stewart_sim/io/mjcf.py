@@ -105,7 +105,7 @@ from __future__ import annotations
 import math
 import os
 import xml.etree.ElementTree as ET
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -333,7 +333,10 @@ def _check_exportable(model: Model) -> None:
 
 # -- MJCF ---------------------------------------------------------------------------------
 def export_mjcf(
-    model: Model, path: str | os.PathLike[str] | None = None, actuators: bool = True
+    model: Model,
+    path: str | os.PathLike[str] | None = None,
+    actuators: bool = True,
+    actuator: Literal["ball-screw", "voice-coil"] = "ball-screw",
 ) -> str:
     """The MuJoCo MJCF of ``model``'s machine (see the module docstring).
 
@@ -346,6 +349,9 @@ def export_mjcf(
     actuators : bool, optional
         Whether each leg's slide carries the reflected inertia and damping of its motor and
         screw (default True: ctrl is then the motor's force; else the leg force F).
+    actuator : {"ball-screw", "voice-coil"}, optional
+        What moves the legs (``machine.actuators.ACTUATORS``): its reflected inertia and
+        damping are the slides' (a voice coil's moving mass and damping).
 
     Returns
     -------
@@ -369,14 +375,14 @@ def export_mjcf(
     compliant = actuators and math.isfinite(p.leg_stiffness)
     timestep = TIMESTEP
     if actuators:
-        drive = Actuator.from_params(model.params)
+        drive = Actuator.from_params(model.params, "voltage", actuator)
         slide = {
             "armature": _n(drive.reflected_mass),
             "damping": _n(drive.reflected_damping),
         }
     if compliant:
         spring = {"stiffness": _n(p.leg_stiffness), "damping": _n(p.leg_damping), "springref": "0"}
-        fastest = Machine(model, electrical="static").spring_pole
+        fastest = Machine(model, electrical="static", actuator=actuator).spring_pole
         timestep = min(TIMESTEP, 0.25 * 2 * math.pi / fastest)
     home = p.home_pose
     try:
@@ -542,9 +548,9 @@ def export_mjcf(
         ET.SubElement(equality, "connect", **attributes)
     for attributes in couplings:
         ET.SubElement(equality, "tendon", **attributes)
-    actuator = ET.SubElement(root, "actuator")
+    motors = ET.SubElement(root, "actuator")
     for i in range(1, 7):
-        ET.SubElement(actuator, "motor", name=f"leg{i}_motor", joint=f"leg{i}_slide", gear="1")
+        ET.SubElement(motors, "motor", name=f"leg{i}_motor", joint=f"leg{i}_slide", gear="1")
     qpos0 = np.r_[home[:3], 1.0, 0.0, 0.0, 0.0, np.zeros(_leg_dofs(model) + 6 * compliant)]
     keyframe = ET.SubElement(root, "keyframe")
     ET.SubElement(keyframe, "key", name="home", time="0", qpos=_v(qpos0), ctrl=_v(hold))

@@ -16,6 +16,7 @@ __all__ = [
     "RK4_STABILITY_LIMIT",
     "ELECTRICAL",
     "DRIVES",
+    "ACTUATORS",
     "electrical_code",
     "drive_code",
     "Actuator",
@@ -42,6 +43,14 @@ DRIVES = {
     ),
 }
 """The drives by name, each (the code compiled code takes, what it means)."""
+
+ACTUATORS = {
+    "ball-screw": "a DC motor on a ball screw through a gear (the paper's, [52]-[58])",
+    "voice-coil": "a voice coil: a direct linear motor (Params.coil_force_constant, "
+    "coil_moving_mass, coil_damping; the coil's R and L are motor_resistance and "
+    "motor_inductance)",
+}
+"""The actuators that move the legs, by name (``Actuator.from_params``)."""
 
 ELECTRICAL = {
     "dynamic": (
@@ -154,15 +163,22 @@ class Actuator(NamedTuple):
     w_c: float  # rad/s: the current-controlled drive's loop bandwidth
 
     @classmethod
-    def from_params(cls, p: Params, drive: str = "voltage") -> Actuator:
+    def from_params(
+        cls, p: Params, drive: str = "voltage", actuator: str = "ball-screw"
+    ) -> Actuator:
         """The actuator of the machine described by ``p``.
 
         Parameters
         ----------
         p : Params
-            Its motor, screw, friction and drive fields are read.
+            Its motor and screw (or voice coil), friction and drive fields are read.
         drive : {"voltage", "current", "force"}, optional
             What its drive takes (``DRIVES``).
+        actuator : {"ball-screw", "voice-coil"}, optional
+            What moves each leg (``ACTUATORS``): a DC motor on a ball screw (the paper's), whose
+            constants are [53]-[58], or a voice coil, a direct linear motor: K_a = 1 m and
+            w_m = ldot, so that M_a/K_a is its moving mass, N_a/K_a its damping and K_t = K_b
+            its force constant (N/A = V s/m).
 
         Returns
         -------
@@ -171,47 +187,71 @@ class Actuator(NamedTuple):
         Raises
         ------
         ArgumentError
-            Naming ``"Params.gear_ratio"``, if the constants are out of the range of floats
-            (or K_a or the motor speed per leg speed is not positive).
+            Naming ``"Params.gear_ratio"`` (``"Params.coil_force_constant"`` for a voice coil),
+            if the constants are out of the range of floats (or K_a or the motor speed per leg
+            speed is not positive, or the voice coil has no force constant); naming ``drive``
+            or ``actuator`` for an unknown one.
         """
-        n, lead = p.gear_ratio, p.screw_lead
+        choice("actuator", actuator, ACTUATORS)
         code = int(drive_code(drive))
+        n, lead = p.gear_ratio, p.screw_lead
+        coil = actuator == "voice-coil"
+        field = "Params.coil_force_constant" if coil else "Params.gear_ratio"
         try:
-            actuator = cls(
-                M_a=2 * math.pi / (n * lead) * (p.screw_inertia + n**2 * p.motor_inertia),
-                N_a=2 * math.pi / (n * lead) * (p.screw_damping + n**2 * p.motor_damping),
-                K_a=lead / (2 * math.pi * n),
-                K_t=p.torque_constant,
+            if coil:
+                transmission = dict(
+                    M_a=p.coil_moving_mass,
+                    N_a=p.coil_damping,
+                    K_a=1.0,
+                    K_t=p.coil_force_constant,
+                    K_b=p.coil_force_constant,
+                    motor_speed_per_leg_speed=1.0,
+                )
+            else:
+                transmission = dict(
+                    M_a=2 * math.pi / (n * lead) * (p.screw_inertia + n**2 * p.motor_inertia),
+                    N_a=2 * math.pi / (n * lead) * (p.screw_damping + n**2 * p.motor_damping),
+                    K_a=lead / (2 * math.pi * n),
+                    K_t=p.torque_constant,
+                    K_b=p.back_emf_constant,
+                    motor_speed_per_leg_speed=2 * math.pi * n / lead,
+                )
+            built = cls(
+                **transmission,
                 R=p.motor_resistance,
                 L=p.motor_inductance,
-                K_b=p.back_emf_constant,
-                motor_speed_per_leg_speed=2 * math.pi * n / lead,
                 F_c=p.coulomb_friction,
                 F_s=p.stribeck_friction,
                 v_s=p.stribeck_velocity,
                 v_eps=p.friction_smoothing_velocity,
                 V_s=p.supply_voltage,
                 i_max=min(
-                    p.current_limit, p.force_limit * lead / (2 * math.pi * n) / p.torque_constant
+                    p.current_limit, p.force_limit * transmission["K_a"] / transmission["K_t"]
                 ),
                 drive=code,
                 w_c=2 * math.pi * p.current_loop_bandwidth,
             )
         except (OverflowError, ZeroDivisionError):
-            actuator = None
+            built = None
         if (
-            actuator is None
-            or not all(math.isfinite(v) for v in actuator[:-4])
-            or not actuator.i_max > 0
-            or not actuator.K_a > 0
-            or not actuator.motor_speed_per_leg_speed > 0
+            built is None
+            or not all(math.isfinite(v) for v in built[:-4])
+            or not built.i_max > 0
+            or not built.K_t > 0
+            or not built.K_a > 0
+            or not built.motor_speed_per_leg_speed > 0
         ):
-            raise ArgumentError(
-                "Params.gear_ratio",
-                f"Params.gear_ratio = {n:g} and screw_lead = {lead:g} m (with the "
-                "inertias and dampings) give actuator constants out of the range of floats",
+            what = (
+                f"Params.coil_force_constant = {p.coil_force_constant:g} N/A (with the moving "
+                "mass and damping) gives"
+                if coil
+                else f"Params.gear_ratio = {n:g} and screw_lead = {lead:g} m (with the "
+                "inertias and dampings) give"
             )
-        return actuator
+            raise ArgumentError(
+                field, f"{what} actuator constants out of the range of floats, or no force"
+            )
+        return built
 
     @property
     def reflected_mass(self) -> float:

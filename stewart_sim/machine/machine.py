@@ -324,6 +324,9 @@ class Machine:
         within its supply), or forces along the legs (ideal).  The controllers' commands and
         ``simulate``'s inputs are in its unit (V, A or N); the records hold the motors'
         voltages and currents whatever the drive.
+    actuator : {"ball-screw", "voice-coil"}
+        What moves each leg (``actuators.ACTUATORS``): the paper's DC motor on a ball screw, or
+        a voice coil (``Params.coil_force_constant``, ``coil_moving_mass``, ``coil_damping``).
     joint_limits : {"report", "error"}
         What a passive joint past ``Params.joint_angle_limit`` or two legs closer than twice
         ``Params.leg_radius`` do, checked at every step where those are set: an event (the
@@ -349,6 +352,7 @@ class Machine:
         end_stops: EndStops = "spring",
         joint_limits: Literal["report", "error"] = "report",
         drive: Literal["voltage", "current", "force"] = "voltage",
+        actuator: Literal["ball-screw", "voice-coil"] = "ball-screw",
     ) -> None:
         if not isinstance(model, Model):
             raise ArgumentError("model", f"model must be a Model, got {type(model).__name__}")
@@ -360,14 +364,20 @@ class Machine:
         self.electrical = electrical
         self.end_stops = end_stops
         p = self.model.params
-        self.actuator = Actuator.from_params(p, drive)
+        self.actuator = Actuator.from_params(p, drive, actuator)
         self.drive = drive
+        self.actuator_kind = actuator
         if not self.actuator.reflected_mass > 0:
+            coil = actuator == "voice-coil"
             raise ArgumentError(
-                "Params.motor_inertia",
-                "Params.motor_inertia and Params.screw_inertia are both 0: the "
-                "actuator needs inertia (the end stops and the static electrical model divide by "
-                "it)",
+                "Params.coil_moving_mass" if coil else "Params.motor_inertia",
+                (
+                    "Params.coil_moving_mass is 0"
+                    if coil
+                    else "Params.motor_inertia and Params.screw_inertia are both 0"
+                )
+                + ": the actuator needs inertia (the end stops and the static electrical model "
+                "divide by it)",
             )
         home = self.model.leg_lengths(p.home_pose)
         self.leg_limits = (home - p.leg_travel, home + p.leg_travel)
@@ -490,7 +500,8 @@ class Machine:
 
     def __repr__(self) -> str:
         drive = "" if self.drive == "voltage" else f", drive={self.drive!r}"
-        return f"Machine({self.model!r}, electrical={self.electrical!r}{drive})"
+        kind = "" if self.actuator_kind == "ball-screw" else f", actuator={self.actuator_kind!r}"
+        return f"Machine({self.model!r}, electrical={self.electrical!r}{drive}{kind})"
 
     @property
     def max_step(self) -> float:

@@ -122,6 +122,14 @@ class Params:
         ``LARGEST_MAGNITUDE``.
     leg_damping : float, optional
         c, the damper beside that spring, N s/m (ours; default 0, >= 0; a rigid leg has none).
+    coil_force_constant : float, optional
+        K_f of a voice coil (``Machine(actuator="voice-coil")``), N/A = V s/m: its force per
+        ampere and its back emf per m/s (default 0: not a voice coil; the coil's resistance
+        and inductance are ``motor_resistance`` and ``motor_inductance``).
+    coil_moving_mass : float, optional
+        The voice coil's moving mass along the leg, kg, beyond the leg model's (default 0).
+    coil_damping : float, optional
+        Its viscous damping along the leg, N s/m (default 0).
     leg_radius : float, optional
         The legs' radius, m: two legs whose axes (B_i to T_i) come closer than twice it are a
         clearance event while simulating (``Machine(joint_limits=...)``); 0 (the default): not
@@ -228,6 +236,15 @@ class Params:
     )
     leg_damping: float = _number(
         "N s/m", "nonnegative", "c, the damper beside the leg's spring (ours)", default=0.0
+    )
+    coil_force_constant: float = _number(
+        "N/A", "nonnegative", "K_f of a voice coil (force per A, back emf per m/s)", default=0.0
+    )
+    coil_moving_mass: float = _number(
+        "kg", "nonnegative", "the voice coil's moving mass along the leg", default=0.0
+    )
+    coil_damping: float = _number(
+        "N s/m", "nonnegative", "the voice coil's viscous damping along the leg", default=0.0
     )
     leg_radius: float = _number(
         "m",
