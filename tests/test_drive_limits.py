@@ -128,3 +128,22 @@ def test_limits_are_checked():
     with pytest.raises(ArgumentError) as err:
         linearize_machine(machine, voltage=np.full(6, 20.0))  # 2.8 A at rest
     assert err.value.argument == "current"
+
+
+def test_sizing_checks_the_current_limit():
+    """The sizing report of the lift checks the peak current against the drive's limit: it
+    fails under 0.5 A (the lift needs about 7 A), passes under 20 A, and is not checked
+    without a limit."""
+    from stewart_sim.analysis import sizing
+
+    t = np.linspace(0.0, 0.1, 201)
+    for limit, passes in ((0.5, False), (20.0, True)):
+        machine = machine_with(current_limit=limit)
+        report = sizing.sizing_report(
+            sizing.inverse_dynamics_of(machine, lift(machine.model.params), t)
+        )
+        assert report.current_limit == limit and bool(report.current_ok.all()) == passes
+        assert f"current <= {limit:.4g} A" in report.text()
+        assert report.summary()["passed"]["current"] == passes
+    free = sizing.sizing_report(sizing.inverse_dynamics_of(machine_with(), lift(paper.params()), t))
+    assert free.current_ok.all() and "not checked" in free.checks["current"]

@@ -488,6 +488,17 @@ class SizingReport:
         """Bool (6,): ``|V|`` never exceeds the voltage limit."""
         return self.peak["voltage"] <= self.voltage_limit
 
+    @property
+    def current_limit(self) -> float:
+        """A: the machine's current limit (``Params.current_limit`` and the force limit's
+        ``force_limit K_a/K_t``; inf: none), the one its drive enforces while simulating."""
+        return float(self.result.machine.actuator.i_max)
+
+    @property
+    def current_ok(self) -> np.ndarray:
+        """Bool (6,): ``|i|`` never exceeds the current limit."""
+        return self.peak["current"] <= self.current_limit
+
     def table(self) -> list[dict[str, Any]]:
         """The per-leg table.
 
@@ -509,6 +520,7 @@ class SizingReport:
                     "copper_loss_mean_W": float(self.copper_loss_mean[i]),
                     "voltage_duty": float(self.duty[i]),
                     "voltage_ok": bool(self.voltage_ok[i]),
+                    "current_ok": bool(self.current_ok[i]),
                     "stroke_margin_mm": float(1e3 * self.stroke_margin[i]),
                     "stroke_ok": bool(self.stroke_ok[i]),
                     "base_joint_angle_max_deg": float(np.degrees(self.base_angle_max[i])),
@@ -550,6 +562,8 @@ class SizingReport:
             return ["ok" if f else "FAILS" for f in flags]
 
         line("voltage", ok(self.voltage_ok), "{:>10}")
+        if math.isfinite(self.current_limit):
+            line(f"current <= {self.current_limit:.4g} A", ok(self.current_ok), "{:>10}")
         line(f"stroke +-{1e3 * self.leg_travel:g} mm", ok(self.stroke_ok), "{:>10}")
         line(
             f"joints <= {math.degrees(self.joint_angle_limit):g} deg", ok(self.joints_ok), "{:>10}"
@@ -590,6 +604,9 @@ class SizingReport:
                 "voltage_limit_V": self.voltage_limit
                 if math.isfinite(self.voltage_limit)
                 else None,
+                "current_limit_A": self.current_limit
+                if math.isfinite(self.current_limit)
+                else None,
                 "leg_travel_m": self.leg_travel,
                 "joint_angle_limit_rad": self.joint_angle_limit,
                 "leg_length_min_m": machine.leg_limits[0].tolist(),
@@ -598,6 +615,7 @@ class SizingReport:
             "checked": self.checks,
             "passed": {
                 "voltage": bool(self.voltage_ok.all()),
+                "current": bool(self.current_ok.all()),
                 "stroke": bool(self.stroke_ok.all()),
                 "joints": bool(self.joints_ok.all()),
             },
@@ -662,6 +680,12 @@ def sizing_report(result: InverseDynamics, voltage_limit: float | None = None) -
             f"|V| <= {voltage_limit:g} V at every sample (duty: fraction of the time above)"
             if math.isfinite(voltage_limit)
             else "not checked: no voltage limit was given"
+        ),
+        "current": (
+            f"|i| <= {machine.actuator.i_max:g} A (Params.current_limit, force_limit) at every "
+            "sample"
+            if math.isfinite(machine.actuator.i_max)
+            else "not checked: Params give no current or force limit"
         ),
         "stroke": f"leg length within home +- {params.leg_travel:g} m (Params.leg_travel) at every "
         "sample",
