@@ -36,6 +36,7 @@ _EXPORTS = {
     "Machine": "machine.machine",
     "SimulationResult": "machine.machine",
     "Start": "machine.machine",
+    "Sensing": "machine.sensing",
     "RunOptions": "machine.machine",
     "ELECTRICAL": "machine.actuators",
     "simulate_many": "machine.batch",

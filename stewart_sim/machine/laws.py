@@ -39,6 +39,7 @@ from ..model.mechanics import (
     solve_linear,
 )
 from .actuators import friction_force
+from .sensing import SENSOR_SLOTS
 
 __all__ = [
     "REFERENCE_WIDTH",
@@ -47,6 +48,7 @@ __all__ = [
     "ACCELERATIONS",
     "SENSED_POSE",
     "REFERENCE_POSE",
+    "SENSOR_MEMORY",
     "USER_MEMORY",
     "FEEDBACK",
     "ControlData",
@@ -66,7 +68,9 @@ LENGTHS, RATES, ACCELERATIONS = slice(0, 6), slice(6, 12), slice(12, 18)
 """The columns of a tracking row, l (m), ld (m/s) and ldd (m/s^2)."""
 SENSED_POSE, REFERENCE_POSE = slice(0, 6), slice(6, 12)
 """The slots of the controller memory, the last sensed pose and the last reference pose."""
-USER_MEMORY = 12
+SENSOR_MEMORY = slice(12, 12 + SENSOR_SLOTS)
+"""The slots of the encoders' readings (``sensing.read_encoders``)."""
+USER_MEMORY = 12 + SENSOR_SLOTS
 """``memory[USER_MEMORY:]`` is a user controller's own."""
 FEEDBACK = ("encoders", "true")
 """What a model-based controller feeds back, forward kinematics of the encoder lengths or the

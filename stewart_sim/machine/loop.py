@@ -50,6 +50,7 @@ from ..model.mechanics import (
 )
 from . import laws
 from .actuators import Actuator, drive_voltage, friction_force
+from .sensing import SensorModel, read_encoders
 
 __all__ = [
     "X",
@@ -79,6 +80,7 @@ __all__ = [
     "derivative_at",
     "rk4_finish",
     "leg_loop_voltage",
+    "sample_encoders",
     "builtin_voltage",
     "model_based_voltage",
     "evaluate_and_record",
@@ -196,6 +198,8 @@ class CompiledMachine(NamedTuple):
         (``Model.kinematic``).
     spring : LegSpring
         The legs' compliance (rigid when its stiffness is inf).
+    sensor : SensorModel
+        What the controllers read of the encoders (``sensing``).
     """
 
     model: CompiledModel
@@ -206,6 +210,7 @@ class CompiledMachine(NamedTuple):
         CompiledModel  # the model's constants with the exact Jacobian dl/dX, for forward kinematics
     )
     spring: LegSpring
+    sensor: SensorModel
 
 
 class MachineData(NamedTuple):
@@ -930,7 +935,37 @@ def leg_loop_voltage(t, reference, l, ld, y, gains, voltage):
 
 
 @njit()
-def builtin_voltage(law, t, row, y, gains, voltage):
+def sample_encoders(machine, settings, y, memory, lengths, rates):
+    """The encoders' readings at a controller sample (``sensing.read_encoders``): of the
+    state's integrated lengths and rates, through the machine's sensor model, its readings kept
+    in ``memory[laws.SENSOR_MEMORY]``.
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants (its ``sensor``).
+    settings : RunSettings
+        The run's constants (the sample period sample_every dt).
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state.
+    memory : numpy.ndarray
+        The controller memory; its sensor slots updated.
+    lengths, rates : numpy.ndarray, shape (6,)
+        Written: the readings, m and m/s.
+    """
+    read_encoders(
+        machine.sensor,
+        settings.sample_every * settings.dt,
+        y[LENGTH_INTEGRATED],
+        y[RATE_INTEGRATED],
+        memory[laws.SENSOR_MEMORY],
+        lengths,
+        rates,
+    )
+
+
+@njit()
+def builtin_voltage(law, t, row, lengths, rates, y, gains, voltage):
     """The voltage of the open loop or the leg loop (``ControlLaw.OPEN_LOOP``, ``LEG_LOOP``).
 
     Parameters
@@ -942,8 +977,10 @@ def builtin_voltage(law, t, row, y, gains, voltage):
         The time, s.
     row : numpy.ndarray, shape (6,)
         The input row.
+    lengths, rates : numpy.ndarray, shape (6,)
+        The encoders' readings (``sample_encoders``), m and m/s.
     y : numpy.ndarray, shape (STATE_SIZE,)
-        The state (its encoder lengths and rates are read).
+        The state.
     gains : numpy.ndarray
         The leg loop's gains.
     voltage : numpy.ndarray, shape (6,)
@@ -952,11 +989,11 @@ def builtin_voltage(law, t, row, y, gains, voltage):
     if law == ControlLaw.OPEN_LOOP:
         copy_into(voltage, row)
     elif law == ControlLaw.LEG_LOOP:
-        leg_loop_voltage(t, row, y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], y, gains, voltage)
+        leg_loop_voltage(t, row, lengths, rates, y, gains, voltage)
 
 
 @njit()
-def model_based_voltage(machine, law, row, y, gains, memory, cdata, voltage):
+def model_based_voltage(machine, law, row, y, lengths, rates, gains, memory, cdata, voltage):
     """Write the voltage of a model-based controller (``laws``) at a sample.
 
     Compiled apart from ``run``, so that runs without these laws do not compile them.
@@ -971,6 +1008,8 @@ def model_based_voltage(machine, law, row, y, gains, memory, cdata, voltage):
         The reference [l, ld, ldd].
     y : numpy.ndarray, shape (STATE_SIZE,)
         The state.
+    lengths, rates : numpy.ndarray, shape (6,)
+        The encoders' readings (``sample_encoders``), m and m/s.
     gains : numpy.ndarray
         The law's gains (its ``vector()``; ``gains[3]`` != 0: sense the true state).
     memory : numpy.ndarray
@@ -989,17 +1028,15 @@ def model_based_voltage(machine, law, row, y, gains, memory, cdata, voltage):
     status = laws.task_reference(kinematic, row, memory, cdata)
     if status == Status.OK:
         if law == ControlLaw.FEEDFORWARD_PD:
-            status = laws.feedforward_pd(
-                model, act, gains, row, y[LENGTH_INTEGRATED], y[RATE_INTEGRATED], cdata, voltage
-            )
+            status = laws.feedforward_pd(model, act, gains, row, lengths, rates, cdata, voltage)
         else:
             status = laws.sense(
                 model,
                 kinematic,
                 y[X],
                 y[XD],
-                y[LENGTH_INTEGRATED],
-                y[RATE_INTEGRATED],
+                lengths,
+                rates,
                 gains[3] != 0.0,
                 memory,
                 cdata,
@@ -1119,7 +1156,8 @@ def run(
     step0 : int
         The first step of this chunk.
     memory : numpy.ndarray
-        Unused (the signature is ``run_model_based``'s).
+        The controller memory (its encoder readings, ``laws.SENSOR_MEMORY``), persistent over
+        the run's chunks.
     voltage : numpy.ndarray, shape (6,)
         The held voltages, persistent over the run's chunks.
     record : numpy.ndarray, shape (n_records, RECORD_SIZE)
@@ -1138,10 +1176,13 @@ def run(
     """
     data = new_machine_data()
     stages = new_stages(y.shape[0])
+    lengths, rates = np.empty(6), np.empty(6)
     for j in range(rows.shape[0]):
         step = step0 + j
         if step % settings.sample_every == 0:
-            builtin_voltage(law, step * settings.dt, rows[j], y, gains, voltage)
+            if law == ControlLaw.LEG_LOOP:  # the open loop reads no encoder
+                sample_encoders(machine, settings, y, memory, lengths, rates)
+            builtin_voltage(law, step * settings.dt, rows[j], lengths, rates, y, gains, voltage)
         set_wrench(settings, rows[j], data)
         reason = _step(
             machine, settings, y, voltage, step, data, stages, record, volt_record, events
@@ -1194,10 +1235,14 @@ def run_model_based(
     data = new_machine_data()
     cdata = laws.new_control_data()
     stages = new_stages(y.shape[0])
+    lengths, rates = np.empty(6), np.empty(6)
     for j in range(rows.shape[0]):
         step = step0 + j
         if step % settings.sample_every == 0:
-            reason = model_based_voltage(machine, law, rows[j], y, gains, memory, cdata, voltage)
+            sample_encoders(machine, settings, y, memory, lengths, rates)
+            reason = model_based_voltage(
+                machine, law, rows[j], y, lengths, rates, gains, memory, cdata, voltage
+            )
             if reason != Status.OK:
                 return step, reason
         set_wrench(settings, rows[j], data)
@@ -1210,7 +1255,7 @@ def run_model_based(
 
 
 @njit()
-def user_sample(machine, y, true_state, memory, cdata):
+def user_sample(machine, y, lengths, rates, true_state, memory, cdata):
     """What a user's controller is given at a sample: the sensed state and the model's terms.
 
     Parameters
@@ -1219,6 +1264,8 @@ def user_sample(machine, y, true_state, memory, cdata):
         The plant's constants (``Machine.compiled``).
     y : numpy.ndarray, shape (STATE_SIZE,)
         The state.
+    lengths, rates : numpy.ndarray, shape (6,)
+        The encoders' readings (``sample_encoders``), m and m/s.
     true_state : bool
         Sense the true state instead of the encoders (``laws.sense``).
     memory : numpy.ndarray
@@ -1237,8 +1284,8 @@ def user_sample(machine, y, true_state, memory, cdata):
         machine.kinematic,
         y[X],
         y[XD],
-        y[LENGTH_INTEGRATED],
-        y[RATE_INTEGRATED],
+        lengths,
+        rates,
         true_state,
         memory,
         cdata,
@@ -1313,17 +1360,19 @@ def run_custom(
     cdata = laws.new_control_data()
     stages = new_stages(y.shape[0])
     mine = memory[laws.USER_MEMORY :]
+    lengths, rates = np.empty(6), np.empty(6)
     for j in range(rows.shape[0]):
         step = step0 + j
         if step % settings.sample_every == 0:
-            reason = user_sample(machine, y, true_state, memory, cdata)
+            sample_encoders(machine, settings, y, memory, lengths, rates)
+            reason = user_sample(machine, y, lengths, rates, true_state, memory, cdata)
             if reason != Status.OK:
                 return step, reason
             controller(
                 step * settings.dt,
                 rows[j],
-                y[LENGTH_INTEGRATED],
-                y[RATE_INTEGRATED],
+                lengths,
+                rates,
                 cdata.x,
                 cdata.xd,
                 cdata.terms,

@@ -57,6 +57,7 @@ from .controllers import (
     with_voltage_limit,
 )
 from .progress import progress_bar
+from .sensing import Sensing
 
 __all__ = [
     "Machine",
@@ -327,6 +328,9 @@ class Machine:
     actuator : {"ball-screw", "voice-coil"}
         What moves each leg (``actuators.ACTUATORS``): the paper's DC motor on a ball screw, or
         a voice coil (``Params.coil_force_constant``, ``coil_moving_mass``, ``coil_damping``).
+    sensing : Sensing, optional
+        The encoders' resolution, noise and delay as the controllers read them (default ideal:
+        exact readings, the paper's).
     joint_limits : {"report", "error"}
         What a passive joint past ``Params.joint_angle_limit`` or two legs closer than twice
         ``Params.leg_radius`` do, checked at every step where those are set: an event (the
@@ -353,6 +357,7 @@ class Machine:
         joint_limits: Literal["report", "error"] = "report",
         drive: Literal["voltage", "current", "force"] = "voltage",
         actuator: Literal["ball-screw", "voice-coil"] = "ball-screw",
+        sensing: Sensing | None = None,
     ) -> None:
         if not isinstance(model, Model):
             raise ArgumentError("model", f"model must be a Model, got {type(model).__name__}")
@@ -364,6 +369,11 @@ class Machine:
         self.electrical = electrical
         self.end_stops = end_stops
         p = self.model.params
+        if sensing is not None and not isinstance(sensing, Sensing):
+            raise ArgumentError(
+                "sensing", f"sensing must be a Sensing, got {type(sensing).__name__}"
+            )
+        self.sensing = Sensing() if sensing is None else sensing
         self.actuator = Actuator.from_params(p, drive, actuator)
         self.drive = drive
         self.actuator_kind = actuator
@@ -419,6 +429,7 @@ class Machine:
             limits,
             constants,
             loop.LegSpring(p.leg_stiffness, p.leg_damping),
+            self.sensing.compiled(),
         )
         self._warn_if_home_is_beyond_the_drive()
         callbacks.prefetch(  # the plant's kernels compile on the other core meanwhile, if new
@@ -1168,7 +1179,12 @@ class Machine:
         cdata: Any,
     ) -> None:
         """Call a PythonController at a sample: its voltages into run.voltage, checked."""
-        reason = loop.user_sample(self.compiled_with(), y, control.true_state, run.memory, cdata)
+        compiled = self.compiled_with()
+        lengths, rates = np.empty(6), np.empty(6)
+        loop.sample_encoders(compiled, run.settings, y, run.memory, lengths, rates)
+        reason = loop.user_sample(
+            compiled, y, lengths, rates, control.true_state, run.memory, cdata
+        )
         if reason != Status.OK:
             raise _Stopped(step, Status(reason).message, Status(reason), recorded=False)
         t = step * dt
@@ -1185,8 +1201,8 @@ class Machine:
         voltage = control.function.function(
             t,
             row.copy(),
-            y[loop.LENGTH_INTEGRATED].copy(),
-            y[loop.RATE_INTEGRATED].copy(),
+            lengths,
+            rates,
             cdata.x.copy(),
             cdata.xd.copy(),
             terms,
@@ -1217,40 +1233,62 @@ class Machine:
         k1 = np.empty(loop.STATE_SIZE)
         settings, voltage, compiled = run.settings, run.voltage, self._compiled_for(control)
         n_steps, dt = settings.n_steps, settings.dt
-        row = np.zeros(0)
+        row, lengths, rates = np.zeros(0), np.empty(6), np.empty(6)
         for step in range(n_steps + 1):
             sample = step % settings.sample_every == 0
             if sample or run.wrench is not None:
                 row = _loop_rows(run, inputs, np.array([min(step, n_steps - 1)]))[0]
                 loop.set_wrench(settings, row, data)
             if sample:
+                reason = Status.OK
                 if isinstance(control.function, PythonController):
                     self._python_voltage(control, run, step, dt, row, y, cdata)
-                    reason = Status.OK
-                elif control.law in (ControlLaw.OPEN_LOOP, ControlLaw.LEG_LOOP):
-                    loop.builtin_voltage(control.law, step * dt, row, y, control.gains, voltage)
-                    reason = Status.OK
-                elif control.function is None:
-                    reason = loop.model_based_voltage(
-                        compiled, control.law, row, y, control.gains, run.memory, cdata, voltage
+                elif control.law == ControlLaw.OPEN_LOOP:
+                    loop.builtin_voltage(
+                        control.law, step * dt, row, lengths, rates, y, control.gains, voltage
                     )
                 else:
-                    reason = loop.user_sample(
-                        self.compiled_with(), y, control.true_state, run.memory, cdata
-                    )
-                    if reason == Status.OK:
-                        control.function(
-                            step * dt,
+                    loop.sample_encoders(compiled, settings, y, run.memory, lengths, rates)
+                    if control.law == ControlLaw.LEG_LOOP:
+                        loop.builtin_voltage(
+                            control.law, step * dt, row, lengths, rates, y, control.gains, voltage
+                        )
+                    elif control.function is None:
+                        reason = loop.model_based_voltage(
+                            compiled,
+                            control.law,
                             row,
-                            y[loop.LENGTH_INTEGRATED],
-                            y[loop.RATE_INTEGRATED],
-                            cdata.x,
-                            cdata.xd,
-                            cdata.terms,
+                            y,
+                            lengths,
+                            rates,
                             control.gains,
-                            run.memory[laws.USER_MEMORY :],
+                            run.memory,
+                            cdata,
                             voltage,
                         )
+                    else:
+                        reason = loop.user_sample(
+                            self.compiled_with(),
+                            y,
+                            lengths,
+                            rates,
+                            control.true_state,
+                            run.memory,
+                            cdata,
+                        )
+                        if reason == Status.OK:
+                            control.function(
+                                step * dt,
+                                row,
+                                lengths,
+                                rates,
+                                cdata.x,
+                                cdata.xd,
+                                cdata.terms,
+                                control.gains,
+                                run.memory[laws.USER_MEMORY :],
+                                voltage,
+                            )
                 if reason != Status.OK:
                     raise _Stopped(step, Status(reason).message, Status(reason), recorded=False)
             if not loop.evaluate_and_record(
