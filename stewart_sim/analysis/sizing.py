@@ -490,8 +490,9 @@ class SizingReport:
 
     @property
     def current_limit(self) -> float:
-        """A: the machine's current limit (``Params.current_limit`` and the force limit's
-        ``force_limit K_a/K_t``; inf: none), the one its drive enforces while simulating."""
+        """The machine's current limit in amperes (``Params.current_limit`` and the force
+        limit's ``force_limit K_a/K_t``; inf: none), the one its drive enforces while
+        simulating."""
         return float(self.result.machine.actuator.i_max)
 
     @property
