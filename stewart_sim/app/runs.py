@@ -156,20 +156,17 @@ def events_summary(label: str, events: dict[str, Any]) -> list[str]:
         if events.get(key):
             legs = ", ".join(f"leg {leg} {100 * f:.1f} %" for leg, f in events[key].items())
             lines.append(f"{label}: {what} for {legs} of the steps")
-    if events.get("joint_angle"):
-        legs = ", ".join(
-            f"leg {leg} from {e['first_t_s']:.3g} s in {100 * e['steps']:.1f} % of the steps "
-            f"(at most {e['max_deg']:.1f} deg)"
-            for leg, e in events["joint_angle"].items()
-        )
-        lines.append(f"{label}: a passive joint past joint_angle_limit: {legs}")
-    if events.get("clearance"):
-        legs = ", ".join(
-            f"leg {leg} from {e['first_t_s']:.3g} s in {100 * e['steps']:.1f} % of the steps "
-            f"(down to {e['min_mm']:.2f} mm)"
-            for leg, e in events["clearance"].items()
-        )
-        lines.append(f"{label}: closer to another leg than twice leg_radius: {legs}")
+    for key, what, extreme in (
+        ("joint_angle", "a passive joint past joint_angle_limit", "at most {max_deg:.1f} deg"),
+        ("clearance", "closer to another leg than twice leg_radius", "down to {min_mm:.2f} mm"),
+    ):
+        if events.get(key):
+            legs = ", ".join(
+                f"leg {leg} from {e['first_t_s']:.3g} s in {100 * e['steps']:.1f} % of the "
+                f"steps ({extreme.format(**e)})"
+                for leg, e in events[key].items()
+            )
+            lines.append(f"{label}: {what}: {legs}")
     if events.get("reference_clipped"):
         legs = ", ".join(
             f"leg {leg} {100 * f:.1f} %" for leg, f in events["reference_clipped"].items()

@@ -81,16 +81,7 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
     dynamic, per_input, emf_slope, loop_rate, loop_gain = drive_terms(act, electrical)
     mass, damping, force_per_current = act.M_a / act.K_a, act.N_a / act.K_a, act.K_t / act.K_a
     R, L = act.R, act.L
-    A[:, :] = 0.0
-    B[:, :] = 0.0
-    C[:, :] = 0.0
-    D[:, :] = 0.0
-    machine_terms(model, x, xd, value)
-    for i in range(6):
-        s = 0.0
-        for k in range(6):
-            s += J[i, k] * xd[k]
-        ld[i] = s
+    _begin(model, x, xd, value, ld, A, B, C, D)
     for i in range(6):
         cur[i] = current[i] if dynamic else per_input * voltage[i] - emf_slope / R * ld[i]
         u[i] = force_per_current * cur[i] - mass * jdot_xd[i] - damping * ld[i]
@@ -162,6 +153,22 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
 
 
 @njit()
+def _begin(model, x, xd, value, ld, A, B, C, D):
+    """Zero A, B, C and D; the model's terms at (x, xd) into ``value``; J xd into ``ld``."""
+    A[:, :] = 0.0
+    B[:, :] = 0.0
+    C[:, :] = 0.0
+    D[:, :] = 0.0
+    machine_terms(model, x, xd, value)
+    J = value.J
+    for i in range(6):
+        s = 0.0
+        for k in range(6):
+            s += J[i, k] * xd[k]
+        ld[i] = s
+
+
+@njit()
 def drive_terms(act, electrical):
     """How the currents follow the commands u in the linearizations, by the drive.
 
@@ -230,20 +237,13 @@ def compliant_linearization(machine, x, xd, q, qd, A, B, C, D, xdd, forces):
     complex_data, value, slope = new_complex_data(), new_data(), new_data()
     _, lengths, J, _, M, c, G, _ = value
     _, dl, dJ, _, dM, dc, dG, _ = slope
-    dx, dxd, rhs, df = np.zeros(6), np.zeros(6), np.empty(6), np.empty(6)
+    dx, dxd, rhs, df, ld = np.zeros(6), np.zeros(6), np.empty(6), np.empty(6), np.empty(6)
     work = np.empty((6, 6))
     mass, force_per_current = act.M_a / act.K_a, act.K_t / act.K_a
     friction = act.F_c > 0.0 or act.F_s > 0.0
-    A[:, :] = 0.0
-    B[:, :] = 0.0
-    C[:, :] = 0.0
-    D[:, :] = 0.0
-    machine_terms(model, x, xd, value)
+    _begin(model, x, xd, value, ld, A, B, C, D)
     for i in range(6):
-        s = 0.0
-        for j in range(6):
-            s += J[i, j] * xd[j]
-        forces[i] = k * (q[i] - lengths[i]) + c_leg * (qd[i] - s)
+        forces[i] = k * (q[i] - lengths[i]) + c_leg * (qd[i] - ld[i])
     for j in range(6):
         s = -c[j] - G[j]
         for i in range(6):
