@@ -176,9 +176,8 @@ def run_workspace(config: Config, out: str | os.PathLike[str] | None = None) -> 
             ),
         )
         summary = [
-            f"constant-orientation workspace: {result.volume * 1e6:.4f} cm^3 +- "
-            f"{result.volume_error * 1e6:.2g}"
-            f" cm^3 ({result.method})"
+            f"constant-orientation workspace: {result.volume:.6g} m^3 +- "
+            f"{result.volume_error:.2g} m^3 ({result.method})"
         ]
     elif kind == "orientation":
         result = _checked(

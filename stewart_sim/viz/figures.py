@@ -230,7 +230,7 @@ def constant_orientation_figure(ws: ConstantOrientationWorkspace) -> Figure:
     title = (
         "constant-orientation workspace at (alpha, beta, gamma) = ("
         + ", ".join(f"{math.degrees(a):.3g}" for a in ws.orientation)
-        + f") deg: {ws.volume * 1e6:.5g} cm^3"
+        + f") deg: {ws.volume:.5g} m^3"
     )
     return _slices_figure(
         title, (ws.x * 1e3, ws.y * 1e3, ws.z * 1e3), ("x (mm)", "y (mm)", "z (mm)"), ws.reachable
