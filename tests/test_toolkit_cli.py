@@ -493,3 +493,25 @@ def test_compliant_examples_show_their_structural_modes(
     assert lowest_hz < structural[0] and structural[-1] < highest_hz
     held = config.machine.model.modes(p.home_pose).frequencies
     assert 0.65 < structural[-1] / held[-1] < 1.35
+
+
+def test_gains_named_with_their_units(tmp_path):
+    """[controller] takes each gain by its name with its unit (kp_per_s2 for computed torque,
+    kp_V_per_m for the leg loop, as params.json records them) or without; a unit of another
+    controller's gain, or a gain given twice, is refused naming the key."""
+    base = '[trajectory]\nkind = "minimum-jerk"\nto = [0.0, 0.0, 0.26, 0.0, 0.0, 0.0]\n'
+    base += "duration = 0.1\n[controller]\n"
+
+    def load(text):
+        path = tmp_path / "run.toml"
+        path.write_text(base + text)
+        return load_config(path).controller
+
+    named = load('kind = "computed-torque"\nkp_per_s2 = 2500.0\nkd_per_s = 100.0\n')
+    plain = load('kind = "computed-torque"\nkp = 2500.0\nkd = 100.0\n')
+    assert named == plain and named.kp == 2500.0 and named.kd == 100.0
+    assert load("kp_V_per_m = 30000.0\n").kp == 30000.0  # the leg loop
+    with pytest.raises(ConfigError, match="controller.kp_per_s2"):
+        load("kp_per_s2 = 30000.0\n")
+    with pytest.raises(ConfigError, match="controller.kp_V_per_m"):
+        load("kp = 1.0\nkp_V_per_m = 2.0\n")

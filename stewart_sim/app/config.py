@@ -720,12 +720,14 @@ INPUT_KINDS = ("experiment", "voltage", "trajectory")
 track [trajectory]."""
 _GAIN_KEYS = tuple(
     dict.fromkeys(
-        f.name
+        key
         for entry in CONTROLLERS.values()
         if entry.gains is not None
         for f in dataclasses.fields(entry.gains)
+        for key in (f.name, entry.gains.UNIT_NAMES.get(f.name, f.name))
     )
 )
+"""The [controller] keys: each gain's field, and its name with its unit (``UNIT_NAMES``)."""
 
 
 def _trajectory(
@@ -783,15 +785,24 @@ def _controller(section: Section) -> Any:
     cls = CONTROLLERS[kind].gains
     assert cls is not None
     fields = [f.name for f in dataclasses.fields(cls)]
-    values = {}
+    named = {cls.UNIT_NAMES.get(f, f): f for f in fields}  # kp_V_per_m -> kp, ...
+    values: dict[str, Any] = {}
     for key in section.table:
         if key == "kind":
             continue
-        if key not in fields:
+        field_name = named.get(key, key if key in fields else None)
+        if field_name is None:
             raise section.error(
-                key, f"is not a gain of kind = {kind!r} (allowed: {', '.join(fields)})"
+                key,
+                f"is not a gain of kind = {kind!r} (allowed: {', '.join(named)}; "
+                f"or without the unit: {', '.join(fields)})",
             )
-        values[key] = section.get(key, "string" if key == "feedback" else "number", None)
+        if field_name in values:
+            raise section.error(key, f"gives {field_name} a second time")
+        if field_name == "feedback":
+            values[field_name] = section.get(key, "string", None)
+        else:
+            values[field_name] = section.get(key, "number", None)
     try:
         return cls(**values)
     except ArgumentError as e:  # the gains' own checks, named as the TOML key

@@ -24,7 +24,7 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Literal, TypeVar
+from typing import Any, ClassVar, Literal, TypeVar
 
 import numpy as np
 
@@ -82,6 +82,14 @@ def _voltage_limit(obj: Any) -> float:
     """A gains dataclass's voltage limit, V: its own, or DEFAULT_VOLTAGE_LIMIT where it is None
     (``Machine.track`` gives it the machine's command limit before it reads the gains)."""
     return DEFAULT_VOLTAGE_LIMIT if obj.voltage_limit is None else obj.voltage_limit
+
+
+def _unit_record(gains: Any) -> dict[str, Any]:
+    """{field named with its unit (``UNIT_NAMES``): value} of a gains dataclass."""
+    return {
+        gains.UNIT_NAMES.get(f.name, f.name): getattr(gains, f.name)
+        for f in dataclasses.fields(gains)
+    }
 
 
 def with_voltage_limit(controller: _C, voltage_limit: float) -> _C:
@@ -196,6 +204,13 @@ class LegLoop:
     "encoders"): class attributes, not fields.
     """
 
+    UNIT_NAMES: ClassVar[dict[str, str]] = {
+        "kp": "kp_V_per_m",
+        "kd": "kd_V_s_per_m",
+        "voltage_limit": "voltage_limit_V",
+    }
+    """Each gain's name with its unit (params.json, and the run file's keys)."""
+
     kp: float = 40000.0  # V/m
     kd: float = 0.0  # V s/m
     voltage_limit: float | None = None  # V; None: the machine's (Machine.command_limit)
@@ -224,11 +239,7 @@ class LegLoop:
         dict of str to Any
             {name with its unit: value}.
         """
-        return {
-            "kp_V_per_m": self.kp,
-            "kd_V_s_per_m": self.kd,
-            "voltage_limit_V": self.voltage_limit,
-        }
+        return _unit_record(self)
 
 
 @dataclass(frozen=True)
@@ -263,6 +274,14 @@ class ComputedTorque:
         of 0, a sample period that is not a positive number, or an unknown feedback.
     """
 
+    UNIT_NAMES: ClassVar[dict[str, str]] = {
+        "kp": "kp_per_s2",
+        "kd": "kd_per_s",
+        "sample_period": "sample_period_s",
+        "voltage_limit": "voltage_limit_V",
+    }
+    """Each gain's name with its unit (params.json, and the run file's keys)."""
+
     kp: float = 4e4  # 1/s^2
     kd: float = 400.0  # 1/s
     sample_period: float = 1e-3  # s
@@ -291,13 +310,7 @@ class ComputedTorque:
         dict of str to Any
             {name with its unit: value}.
         """
-        return {
-            "kp_per_s2": self.kp,
-            "kd_per_s": self.kd,
-            "sample_period_s": self.sample_period,
-            "feedback": self.feedback,
-            "voltage_limit_V": self.voltage_limit,
-        }
+        return _unit_record(self)
 
 
 @dataclass(frozen=True)
@@ -327,6 +340,14 @@ class PassivityBased:
         Naming the field, as for ``ComputedTorque``.
     """
 
+    UNIT_NAMES: ClassVar[dict[str, str]] = {
+        "lam": "lambda_per_s",
+        "kd": "kd_per_s",
+        "sample_period": "sample_period_s",
+        "voltage_limit": "voltage_limit_V",
+    }
+    """Each gain's name with its unit (params.json, and the run file's keys)."""
+
     lam: float = 200.0  # 1/s
     kd: float = 200.0  # 1/s
     sample_period: float = 1e-3  # s
@@ -355,13 +376,7 @@ class PassivityBased:
         dict of str to Any
             {name with its unit: value}.
         """
-        return {
-            "lambda_per_s": self.lam,
-            "kd_per_s": self.kd,
-            "sample_period_s": self.sample_period,
-            "feedback": self.feedback,
-            "voltage_limit_V": self.voltage_limit,
-        }
+        return _unit_record(self)
 
 
 @dataclass(frozen=True)
@@ -392,6 +407,14 @@ class FeedforwardPD:
     ``feedback`` is "encoders", a class attribute: the PD acts on the encoder lengths.
     """
 
+    UNIT_NAMES: ClassVar[dict[str, str]] = {
+        "kp": "kp_V_per_m",
+        "kd": "kd_V_s_per_m",
+        "sample_period": "sample_period_s",
+        "voltage_limit": "voltage_limit_V",
+    }
+    """Each gain's name with its unit (params.json, and the run file's keys)."""
+
     kp: float = 40000.0  # V/m
     kd: float = 0.0  # V s/m
     sample_period: float = 1e-3  # s
@@ -420,12 +443,7 @@ class FeedforwardPD:
         dict of str to Any
             {name with its unit: value}.
         """
-        return {
-            "kp_V_per_m": self.kp,
-            "kd_V_s_per_m": self.kd,
-            "sample_period_s": self.sample_period,
-            "voltage_limit_V": self.voltage_limit,
-        }
+        return _unit_record(self)
 
 
 Gains = LegLoop | ComputedTorque | PassivityBased | FeedforwardPD
