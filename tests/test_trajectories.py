@@ -54,9 +54,16 @@ TRAJECTORIES = {
         fade_in=0.7,
     ),
     "pose-samples": PoseSamples(SAMPLE_TIMES, SAMPLE_POSES),
+    "pose-samples-smoothed": PoseSamples(SAMPLE_TIMES, SAMPLE_POSES, smoothing=1e-4),
     "leg-length-samples": LegLengthSamples(SAMPLE_TIMES, SAMPLE_LENGTHS),
 }
-SPLINES = ("waypoints", "waypoints-stop", "pose-samples", "leg-length-samples")
+SPLINES = (
+    "waypoints",
+    "waypoints-stop",
+    "pose-samples",
+    "pose-samples-smoothed",
+    "leg-length-samples",
+)
 
 
 def evaluate(trajectory, t, order):
@@ -579,3 +586,35 @@ def test_tables_stop_and_fade_in(tmp_path):
     sines = {"kind": "sum-of-sines", "terms": [{"coordinate": "z", "amplitude": 1e-3}]}
     faded = trajectory_from_table({**sines, "fade_in": 0.5}, tmp_path, HOME)
     assert faded.fade_in == 0.5 and np.abs(faded.evaluate(np.array([0.0]), 2)[1]).max() == 0.0
+
+
+def test_smoothing_sampled_poses_takes_the_kinks_out():
+    """A recorded triangle wave (10 mm, kinks every 0.5 s, 20 um of noise) sampled every 50 ms:
+    through the samples exactly its interior acceleration peaks at 1.18 m/s^2; smoothed with
+    lam = 1e-4 s^3 at less than a third of that, within 1 mm of the samples; "auto" (cross-
+    validation) lowers it too; smoothing 0 is the exact spline; bad values are refused."""
+    t = np.linspace(0.0, 2.0, 41)
+    poses = np.tile(HOME, (len(t), 1))
+    noise = 2e-5 * np.random.default_rng(3).standard_normal(len(t))
+    poses[:, 2] += 0.01 * np.abs((t / 0.5) % 2 - 1) + noise
+    inside = np.linspace(0.3, 1.7, 2001)
+
+    def peak(trajectory):
+        return np.abs(trajectory.evaluate(inside, 2)[2][:, 2]).max()
+
+    exact = PoseSamples(t, poses)
+    smoothed = PoseSamples(t, poses, smoothing=1e-4)
+    assert peak(smoothed) < peak(exact) / 3
+    assert np.abs(smoothed.poses(t) - poses).max() < 1e-3
+    assert peak(PoseSamples(t, poses, smoothing="auto")) < 0.8 * peak(exact)
+    np.testing.assert_array_equal(
+        PoseSamples(t, poses, smoothing=0.0).poses(inside), exact.poses(inside)
+    )
+    np.testing.assert_array_equal(smoothed.samples, poses)  # kept as given
+    for bad in (-1.0, np.nan, "yes"):
+        with pytest.raises(ArgumentError) as err:
+            PoseSamples(t, poses, smoothing=bad)
+        assert err.value.argument == "PoseSamples.smoothing"
+    with pytest.raises(ArgumentError) as err:
+        PoseSamples(t[:4], poses[:4], smoothing=1e-4)
+    assert err.value.argument == "PoseSamples.smoothing"

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.interpolate import make_interp_spline
+from scipy.interpolate import make_interp_spline, make_smoothing_spline
 
 from ..core.checks import MIN_STEP_S, count, positive_step, real_array, real_number, rows, vector
 from ..core.errors import ArgumentError
@@ -912,29 +912,63 @@ class Waypoints(_SplineTrajectory):
 @dataclasses.dataclass(frozen=True, eq=False)
 class PoseSamples(_SplineTrajectory):
     """Sampled poses (measured or planned), interpolated by the quintic spline of ``Waypoints``
-    (at rest at both ends).
+    (at rest at both ends), or first smoothed.
+
+    With ``smoothing``, each coordinate is first replaced at the sample times by scipy's cubic
+    smoothing spline (``make_smoothing_spline``: the least squares of the samples plus lam times
+    the integral of the squared second derivative), so that the kinks and the noise of a
+    recorded file do not become spikes of acceleration and force; the quintic spline then goes
+    through the smoothed values.
 
     Parameters
     ----------
     times : numpy.ndarray, shape (n,)
         Strictly increasing times, s, n >= 2; stored as a read-only float array.
     samples : numpy.ndarray, shape (n, 6)
-        The poses at those times, m and rad; stored as a read-only float array.
+        The poses at those times, m and rad; stored as a read-only float array (as given).
     name : str, optional
         Its name (non-empty).
+    smoothing : float or "auto", optional
+        lam, s^3 (the larger, the smoother); "auto" chooses it by generalized cross-validation
+        for each coordinate; 0 (the default): the samples exactly.  Needs five samples or more.
 
     Raises
     ------
     ArgumentError
-        Naming the field, as for ``Waypoints``.
+        Naming the field, as for ``Waypoints``; a smoothing that is not "auto" or a finite
+        number >= 0, or one with fewer than five samples.
     """
 
     times: np.ndarray
     samples: np.ndarray
     name: str = "pose samples"
+    smoothing: float | Literal["auto"] = 0.0
 
     def __post_init__(self) -> None:
         _spline_of(self, "samples", self.times, self.samples)
+        lam: float | None = None  # "auto": generalized cross-validation
+        if self.smoothing != "auto":
+            lam = real_number("PoseSamples.smoothing", self.smoothing)
+            if not (math.isfinite(lam) and lam >= 0):
+                raise ArgumentError(
+                    "PoseSamples.smoothing",
+                    f"PoseSamples.smoothing must be 'auto' or a finite number >= 0, got "
+                    f"{self.smoothing!r}",
+                )
+            if lam == 0:
+                return
+        if len(self.times) < 5:
+            raise ArgumentError(
+                "PoseSamples.smoothing",
+                f"PoseSamples.smoothing needs five samples or more, got {len(self.times)}",
+            )
+        smoothed = np.column_stack(
+            [
+                make_smoothing_spline(self.times, self.samples[:, k], lam=lam)(self.times)
+                for k in range(self.samples.shape[1])
+            ]
+        )
+        object.__setattr__(self, "_spline", RestToRestSpline(self.times, _frozen_array(smoothed)))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
