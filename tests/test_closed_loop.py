@@ -134,3 +134,7 @@ def test_closed_loop_refuses_what_it_cannot_close(rigid):
     with pytest.raises(ArgumentError) as err:
         closed_loop(linearize_machine(machine, wrench_input=True), machine)
     assert err.value.argument == "system"
+    for bad in ([-1.0, 10.0], [np.nan], [[1.0, 2.0]]):
+        with pytest.raises(ArgumentError) as err:
+            closed_loop(system, machine, frequencies_hz=bad)
+        assert err.value.argument == "frequencies_hz"

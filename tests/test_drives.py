@@ -154,3 +154,7 @@ def test_computed_torque_through_the_current_drive():
     with pytest.raises(ArgumentError) as err:
         Machine(machine.model, drive="torque")
     assert err.value.argument == "drive"
+    for option, value in (("joint_limits", "warn"), ("sensing", 1e-6)):
+        with pytest.raises(ArgumentError) as err:
+            Machine(machine.model, **{option: value})
+        assert err.value.argument == option

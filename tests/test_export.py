@@ -340,3 +340,12 @@ def test_compliant_legs_are_springs_between_the_screw_and_the_piston():
             worst = max(worst, np.linalg.norm(a - b) / np.linalg.norm(b))
     print("compliant legs: relative acceleration error", worst)
     assert worst < 1e-3
+
+
+def test_compliant_state_refuses_bad_travel():
+    """mujoco_state names a travel (or its rate) that is not six finite numbers."""
+    model = Model("A", "exact", "two_mass", params=P)
+    for name, value in (("travel", np.ones(5)), ("travel_rate", [np.nan] * 6)):
+        with pytest.raises(ArgumentError) as e:
+            export.mujoco_state(model, P.home_pose, np.zeros(6), **{name: value}, springs=True)
+        assert e.value.argument == name

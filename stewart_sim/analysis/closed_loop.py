@@ -30,11 +30,12 @@ from .linearization import (
     LinearSystem,
     Margins,
     Mode,
+    _check_frequencies,
     margins,
     modes,
 )
 
-__all__ = ["ClosedLoop", "feedback_matrix", "closed_loop", "LOOP_NAMES"]
+__all__ = ["ClosedLoop", "closed_loop", "LOOP_NAMES"]
 
 LOOP_NAMES = per_leg("loop{i}")
 """The outputs of the loop gain: each leg's command fed back, in the drive's unit."""
@@ -92,7 +93,7 @@ def _gains(controller: LegLoop | FeedforwardPD | None) -> tuple[float, float]:
     return float(controller.kp), float(controller.kd)
 
 
-def feedback_matrix(system: LinearSystem, machine: Machine, kp: float, kd: float) -> np.ndarray:
+def _feedback_matrix(system: LinearSystem, machine: Machine, kp: float, kd: float) -> np.ndarray:
     """K = kp C_l + kd C_ld, the per-leg feedback of the encoders as rows over the states.
 
     Parameters
@@ -164,7 +165,8 @@ def closed_loop(
     ------
     ArgumentError
         For a system that is not the machine's six-command linearization, another controller,
-        or a model whose encoders are not a function of the pose (``feedback_matrix``).
+        frequencies that are not positive finite numbers (naming ``frequencies_hz``), or a
+        model whose encoders are not a function of the pose (``_feedback_matrix``).
     """
     if not isinstance(machine, Machine):
         raise ArgumentError("machine", f"machine must be a Machine, got {type(machine).__name__}")
@@ -175,7 +177,7 @@ def closed_loop(
             "without wrench_input)",
         )
     kp, kd = _gains(controller)
-    K = feedback_matrix(system, machine, kp, kd)
+    K = _feedback_matrix(system, machine, kp, kd)
     A, B = system.A, system.B
     point = system.operating_point
     loop_gain = LinearSystem(
@@ -203,7 +205,7 @@ def closed_loop(
         description={**system.description, "closed by": f"kp {kp:g}, kd {kd:g}"},
         params=system.params,
     )
-    frequencies = np.asarray(frequencies_hz, dtype=float)
+    frequencies = _check_frequencies(frequencies_hz)
     peaks = []
     eye = np.eye(len(A))
     for f in frequencies:

@@ -110,6 +110,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..core.checks import vector
 from ..core.errors import ArgumentError
 from ..machine.actuators import Actuator
 from ..machine.machine import Machine
@@ -604,12 +605,15 @@ def mujoco_state(
     Raises
     ------
     ArgumentError
-        If ``x`` is not a valid pose in reach (``Model.leg_lengths`` checks it).
+        If ``x`` is not a valid pose in reach (``Model.leg_lengths`` checks it), or ``travel``
+        or ``travel_rate`` is not six finite numbers (naming it).
     """
     p = model.params
     x = np.asarray(x, dtype=float)
     xd = np.asarray(xd, dtype=float)
     model.leg_lengths(x)  # checks the pose
+    travel = None if travel is None else vector("travel", travel)
+    travel_rate = None if travel_rate is None else vector("travel_rate", travel_rate)
     R = rotation(x)
     E = angular_velocity_map(x)[0]
     omega = E @ xd[3:]
@@ -634,8 +638,8 @@ def mujoco_state(
         if travel is None and not springs:
             state[f"leg{i}_slide"] = (np.array([length - l0]), np.array([rate]))
         else:
-            q = length if travel is None else float(np.asarray(travel)[i - 1])
-            qd = rate if travel_rate is None else float(np.asarray(travel_rate)[i - 1])
+            q = length if travel is None else float(travel[i - 1])
+            qd = rate if travel_rate is None else float(travel_rate[i - 1])
             state[f"leg{i}_slide"] = (np.array([q - l0]), np.array([qd]))
             state[f"leg{i}_spring"] = (np.array([length - q]), np.array([rate - qd]))
         for k, (_, _, c) in enumerate(_distribute(model, l0)["sliders"], 1):

@@ -109,11 +109,6 @@ class Sensing:
             raise ArgumentError("Sensing.seed", f"Sensing.seed must be below 2^48, got {seed}")
         object.__setattr__(self, "seed", seed)
 
-    @property
-    def ideal(self) -> bool:
-        """True for exact readings without delay."""
-        return self.resolution == 0.0 and self.noise == 0.0 and self.delay == 0
-
     def compiled(self) -> SensorModel:
         """The constants as compiled code takes them."""
         return SensorModel(self.resolution, self.noise, self.delay, float(self.seed))
