@@ -68,8 +68,13 @@ def test_every_form_has_one_kernels_type():
     assert {numba.typeof(a) for a in arrays} == {callbacks.ADDRESSES_TYPE}
     assert all(a.shape == (len(kernels.KERNEL_FIELDS),) and not a.flags.writeable for a in arrays)
     assert callbacks.form_kernels(0, ()) is arrays[0]
+
+    @numba.njit
+    def form_of(addresses):
+        callbacks.kernels_of(addresses)
+
     with pytest.raises(ValueError, match="kernel addresses"):
-        callbacks.kernels_of(np.zeros(3, dtype=np.int64))
+        form_of(np.zeros(3, dtype=np.int64))
 
 
 def test_unknown_kernel_is_named():

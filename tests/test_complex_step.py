@@ -1,6 +1,7 @@
 """The complex-step derivatives of the model's terms (model.derivatives.terms_derivative,
 derivation §13) against central differences of the real kernels, for every model form."""
 
+import numba
 import numpy as np
 import pytest
 
@@ -8,9 +9,24 @@ from stewart_sim.model import derivatives, mechanics
 from support import ALL_MODELS, directional_derivative, model_id, random_states
 
 
-def terms(model, x, xd):
+@numba.njit
+def _machine_terms(model, x, xd):
     data = mechanics.new_data()
-    mechanics.machine_terms(model.compiled, x, xd, data)
+    mechanics.machine_terms(model, x, xd, data)
+    return data
+
+
+@numba.njit
+def _terms_derivative(model, x, xd, dx, dxd):
+    value, slope = mechanics.new_data(), mechanics.new_data()
+    derivatives.terms_derivative(
+        model, x, xd, dx, dxd, derivatives.new_complex_data(), value, slope
+    )
+    return value, slope
+
+
+def terms(model, x, xd):
+    data = _machine_terms(model.compiled, x, xd)
     return np.concatenate([data.l, data.J.ravel(), data.jdot_xd, data.M.ravel(), data.c, data.G])
 
 
@@ -20,10 +36,7 @@ def test_terms_derivative_matches_central_differences(models, key):
     rng = np.random.default_rng(3)
     for x, xd in random_states(11, model.params.home_pose, 3):
         dx, dxd = rng.normal(size=6) * [0.01, 0.01, 0.01, 0.1, 0.1, 0.1], rng.normal(size=6)
-        value, slope = mechanics.new_data(), mechanics.new_data()
-        derivatives.terms_derivative(
-            model.compiled, x, xd, dx, dxd, derivatives.new_complex_data(), value, slope
-        )
+        value, slope = _terms_derivative(model.compiled, x, xd, dx, dxd)
         exact = np.concatenate(
             [slope.l, slope.J.ravel(), slope.jdot_xd, slope.M.ravel(), slope.c, slope.G]
         )

@@ -6,6 +6,7 @@ inverse dynamics' open-loop replay and the exact linearization with friction on.
 import dataclasses
 import math
 
+import numba
 import numpy as np
 import pytest
 from scipy.optimize import brentq
@@ -19,11 +20,22 @@ from stewart_sim.machine import loop as core
 from stewart_sim.machine.actuators import (
     RK4_STABILITY_LIMIT,
     Actuator,
-    friction_force,
-    friction_slope_at,
 )
+from stewart_sim.machine.actuators import friction_force as compiled_friction_force
+from stewart_sim.machine.actuators import friction_slope_at as compiled_friction_slope
 from stewart_sim.presets import paper
 from support import central_difference, random_states, rel_err
+
+
+@numba.njit
+def friction_force(act, v):
+    return compiled_friction_force(act, v)
+
+
+@numba.njit
+def friction_slope_at(act, v):
+    return compiled_friction_slope(act, v)
+
 
 P = paper.params()
 FRICTION = dict(

@@ -87,7 +87,7 @@ def test_first_run_says_it_is_compiling(tmp_path):
     second = run()
     assert "compiling" not in second, second
     # a path not run before, in the same (no longer empty) cache folder: it says so again
-    code = "from stewart_sim.machine import loop; loop.new_stages(3)"
+    code = "from stewart_sim.machine import loop; loop.new_machine_data()"
     third = run()
     assert third.count("stewart-sim: compiling the kernels of") == 1, third
     assert "stewart_sim.machine.loop.new_stages" in third, third

@@ -76,7 +76,7 @@ class InverseDynamicsArrays(NamedTuple):
     platform_angle: np.ndarray  # rad, leg from the platform normal R e_z
 
 
-@njit()
+@njit(entry=True)
 def inverse_dynamics_along(machine, x, xd, xdd, xddd, out):
     """Fill ``out`` sample by sample (compiled; allocation-free in the loop).
 

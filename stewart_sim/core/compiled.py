@@ -31,6 +31,7 @@ from typing import Any
 
 import numba
 from numba.core import event
+from numba.core.registry import CPUDispatcher
 
 from .. import generated
 
@@ -295,11 +296,32 @@ def caching_here(module: str) -> Iterator[None]:
         numba.config.CACHE_DIR = previous
 
 
-def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
+class _CompiledOnly(CPUDispatcher):
+    """A dispatcher compiled without numba's Python wrapper (``njit``'s default): calling it from
+    Python raises, instead of jumping into code that has no entry for Python's arguments."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        function = self.py_func
+        raise TypeError(
+            f"{function.__module__}.{function.__qualname__} is compiled to be called from "
+            "compiled code only; decorate it with njit(entry=True) to call it from Python"
+        )
+
+
+def njit(*, entry: bool = False, **options: Any) -> Callable[[Callable[..., Any]], Any]:
     """``numba.njit(cache=True, error_model="numpy", **options)``, caching into ``cache_folder``.
+
+    numba gives each compiled function a C-callable wrapper and, unless told not to, a wrapper
+    that unboxes Python's arguments; for functions that take the compiled records, each costs a
+    good part of the function's own compile time, in every first run.  Here no function gets
+    the C wrapper (no caller takes this package's functions as C callbacks), and only entry
+    points (``entry=True``: the functions Python calls) get the Python wrapper; the others can
+    be called from compiled code only (from Python they raise TypeError).
 
     Parameters
     ----------
+    entry : bool
+        The function is called from Python.
     **options
         numba.njit's options; they override ``cache`` and ``error_model`` (e.g.
         ``cache=False`` for a function that takes another function, ``nogil=True``).
@@ -310,10 +332,19 @@ def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
         The decorator: it decorates its function inside ``caching_here(its module)`` and
         returns numba's dispatcher.
     """
-    options = {"cache": True, "error_model": "numpy", **options}
+    options = {
+        "cache": True,
+        "error_model": "numpy",
+        "no_cfunc_wrapper": True,
+        "no_cpython_wrapper": not entry,
+        **options,
+    }
 
     def decorate(function: Callable[..., Any]) -> Any:
         with caching_here(function.__module__):
-            return numba.njit(**options)(function)
+            dispatcher = numba.njit(**options)(function)
+        if options["no_cpython_wrapper"]:
+            dispatcher.__class__ = _CompiledOnly
+        return dispatcher
 
     return decorate

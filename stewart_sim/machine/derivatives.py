@@ -15,7 +15,7 @@ from .actuators import friction_force, friction_slope_at
 __all__ = ["machine_linearization", "compliant_linearization", "drive_terms"]
 
 
-@njit()
+@njit(entry=True)
 def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, forces):
     """The linearization A, B, C, D of the machine (derivation §8, end stops not pressed).
 
@@ -188,7 +188,7 @@ def drive_terms(act, electrical):
     return dynamic, 1.0 / act.R, emf, act.R / act.L, 1.0 / act.L
 
 
-@njit()
+@njit(entry=True)
 def compliant_linearization(machine, x, xd, q, qd, A, B, C, D, xdd, forces):
     """The linearization A, B, C, D of the machine with compliant legs (derivation §16, end
     stops not pressed).

@@ -128,7 +128,7 @@ class ControlData(NamedTuple):
     B: np.ndarray
 
 
-@njit()
+@njit(entry=True)
 def new_control_data():
     """A new ``ControlData`` of uninitialized arrays.
 

@@ -89,6 +89,9 @@ __all__ = [
     "run_model_based",
     "user_sample",
     "run_custom",
+    "sense_at",
+    "sample_at",
+    "record_and_check_at",
 ]
 
 X, XD, CURRENT = slice(0, 6), slice(6, 12), slice(12, 18)
@@ -278,7 +281,7 @@ class RunSettings(NamedTuple):
     wrench_column: int  # column of the input rows where the external wrench starts; -1: none
 
 
-@njit()
+@njit(entry=True)
 def new_machine_data():
     """A new ``MachineData`` of uninitialized arrays.
 
@@ -299,7 +302,7 @@ def new_machine_data():
     )
 
 
-@njit()
+@njit(entry=True)
 def set_wrench(settings, row, data):
     """The external wrench of a step from its input row, into ``data.wrench``: the six entries
     from ``settings.wrench_column`` on (none, and the wrench stays zero, if it is -1).
@@ -835,7 +838,7 @@ def compliant_derivative(machine, y, voltage, data, dy):
     return ok
 
 
-@njit()
+@njit(entry=True)
 def derivative_at(machine, y, voltage, wrench):
     """``machine_derivative``, for calls from Python.
 
@@ -1128,7 +1131,7 @@ def _step(machine, settings, y, voltage, step, data, stages, record, volt_record
     return reason
 
 
-@njit(nogil=True)
+@njit(entry=True, nogil=True)
 def run(
     machine, law, settings, y, rows, gains, step0, memory, voltage, record, volt_record, events
 ):
@@ -1192,7 +1195,7 @@ def run(
     return -1, Status.OK
 
 
-@njit(nogil=True)
+@njit(entry=True, nogil=True)
 def run_model_based(
     machine, law, settings, y, rows, gains, step0, memory, voltage, record, volt_record, events
 ):
@@ -1296,7 +1299,7 @@ def user_sample(machine, y, lengths, rates, true_state, memory, cdata):
     return Status.OK
 
 
-@njit(cache=False, nogil=True)
+@njit(entry=True, cache=False, nogil=True)
 def run_custom(
     machine,
     controller,
@@ -1387,3 +1390,99 @@ def run_custom(
         if reason != Status.OK:
             return step, reason
     return -1, Status.OK
+
+
+@njit(entry=True)
+def sense_at(machine, settings, y, true_state, memory, cdata, lengths, rates):
+    """``sample_encoders`` then ``user_sample``, for the step-by-step paths that Python drives
+    (a Python controller, ``Machine``'s solve_ivp path).
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants (``Machine.compiled``).
+    settings : RunSettings
+        The run's constants.
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state.
+    true_state : bool
+        Sense the true state instead of the encoders.
+    memory : numpy.ndarray
+        The controller memory; its sensor slots updated.
+    cdata : ControlData
+        Written: the sensed pose and rate and the model's terms there.
+    lengths, rates : numpy.ndarray, shape (6,)
+        Written: the encoders' readings, m and m/s.
+
+    Returns
+    -------
+    Status
+        ``Status.OK``, ``CONTROL_FK`` or ``CONTROL_SINGULAR``.
+    """
+    sample_encoders(machine, settings, y, memory, lengths, rates)
+    return user_sample(machine, y, lengths, rates, true_state, memory, cdata)
+
+
+@njit(entry=True)
+def sample_at(machine, law, settings, step, row, y, gains, memory, cdata, voltage):
+    """A built-in controller's sample at step k (the open loop, the leg loop or a model-based
+    law), for ``Machine``'s solve_ivp path: the voltages of ``run``'s and ``run_model_based``'s
+    sample.
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants (``Machine.compiled``).
+    law : ControlLaw
+        The law.
+    settings : RunSettings
+        The run's constants.
+    step : int
+        The step k.
+    row : numpy.ndarray
+        The input row of the step.
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state.
+    gains : numpy.ndarray
+        The controller's gains (its ``vector()``).
+    memory : numpy.ndarray
+        The controller memory.
+    cdata : ControlData
+        The model-based laws' arrays.
+    voltage : numpy.ndarray, shape (6,)
+        Written: the voltages, V (where the law could act).
+
+    Returns
+    -------
+    Status
+        ``Status.OK``, or why a model-based law cannot act.
+    """
+    lengths, rates = np.empty(6), np.empty(6)
+    if law != ControlLaw.OPEN_LOOP:
+        sample_encoders(machine, settings, y, memory, lengths, rates)
+    if law == ControlLaw.OPEN_LOOP or law == ControlLaw.LEG_LOOP:
+        builtin_voltage(law, step * settings.dt, row, lengths, rates, y, gains, voltage)
+        return Status.OK
+    return model_based_voltage(machine, law, row, y, lengths, rates, gains, memory, cdata, voltage)
+
+
+@njit(entry=True)
+def record_and_check_at(machine, settings, y, voltage, step, data, k1, record, volt_record, events):
+    """``evaluate_and_record`` then ``state_check``, for ``Machine``'s solve_ivp path.
+
+    Parameters
+    ----------
+    machine, settings, y, voltage, step, data, k1, record, volt_record
+        As ``evaluate_and_record``'s.
+    events : numpy.ndarray of int64, shape (len(EventRow), 6)
+        Counted: the run's events.
+
+    Returns
+    -------
+    Status
+        ``Status.NOT_SPD`` if the evaluation failed (nothing was checked), else
+        ``state_check``'s.
+    """
+    if not evaluate_and_record(machine, settings, y, voltage, step, data, k1, record, volt_record):
+        return Status.NOT_SPD
+    return state_check(machine, settings, y, data, step, events, voltage)

@@ -1181,9 +1181,8 @@ class Machine:
         """Call a PythonController at a sample: its voltages into run.voltage, checked."""
         compiled = self.compiled_with()
         lengths, rates = np.empty(6), np.empty(6)
-        loop.sample_encoders(compiled, run.settings, y, run.memory, lengths, rates)
-        reason = loop.user_sample(
-            compiled, y, lengths, rates, control.true_state, run.memory, cdata
+        reason = loop.sense_at(
+            compiled, run.settings, y, control.true_state, run.memory, cdata, lengths, rates
         )
         if reason != Status.OK:
             raise _Stopped(step, Status(reason).message, Status(reason), recorded=False)
@@ -1243,60 +1242,60 @@ class Machine:
                 reason = Status.OK
                 if isinstance(control.function, PythonController):
                     self._python_voltage(control, run, step, dt, row, y, cdata)
-                elif control.law == ControlLaw.OPEN_LOOP:
-                    loop.builtin_voltage(
-                        control.law, step * dt, row, lengths, rates, y, control.gains, voltage
+                elif control.function is None:
+                    reason = loop.sample_at(
+                        compiled,
+                        control.law,
+                        settings,
+                        step,
+                        row,
+                        y,
+                        control.gains,
+                        run.memory,
+                        cdata,
+                        voltage,
                     )
                 else:
-                    loop.sample_encoders(compiled, settings, y, run.memory, lengths, rates)
-                    if control.law == ControlLaw.LEG_LOOP:
-                        loop.builtin_voltage(
-                            control.law, step * dt, row, lengths, rates, y, control.gains, voltage
-                        )
-                    elif control.function is None:
-                        reason = loop.model_based_voltage(
-                            compiled,
-                            control.law,
+                    reason = loop.sense_at(
+                        self.compiled_with(),
+                        settings,
+                        y,
+                        control.true_state,
+                        run.memory,
+                        cdata,
+                        lengths,
+                        rates,
+                    )
+                    if reason == Status.OK:
+                        control.function(
+                            step * dt,
                             row,
-                            y,
                             lengths,
                             rates,
+                            cdata.x,
+                            cdata.xd,
+                            cdata.terms,
                             control.gains,
-                            run.memory,
-                            cdata,
+                            run.memory[laws.USER_MEMORY :],
                             voltage,
                         )
-                    else:
-                        reason = loop.user_sample(
-                            self.compiled_with(),
-                            y,
-                            lengths,
-                            rates,
-                            control.true_state,
-                            run.memory,
-                            cdata,
-                        )
-                        if reason == Status.OK:
-                            control.function(
-                                step * dt,
-                                row,
-                                lengths,
-                                rates,
-                                cdata.x,
-                                cdata.xd,
-                                cdata.terms,
-                                control.gains,
-                                run.memory[laws.USER_MEMORY :],
-                                voltage,
-                            )
                 if reason != Status.OK:
                     raise _Stopped(step, Status(reason).message, Status(reason), recorded=False)
-            if not loop.evaluate_and_record(
-                compiled, settings, y, voltage, step, data, k1, run.record, run.volt_record
-            ):
+            reason = loop.record_and_check_at(
+                compiled,
+                settings,
+                y,
+                voltage,
+                step,
+                data,
+                k1,
+                run.record,
+                run.volt_record,
+                run.events,
+            )
+            if reason == Status.NOT_SPD:
                 raise _Stopped(step, Status.NOT_SPD.message, Status.NOT_SPD)
             run.done = step  # its record written
-            reason = loop.state_check(compiled, settings, y, data, step, run.events, voltage)
             if reason != Status.OK:
                 raise _Stopped(step, self._why(reason, y), Status(reason))
             if step == n_steps:

@@ -26,7 +26,7 @@ from .laws import REFERENCE_WIDTH
 __all__ = ["leg_space_along", "saturate", "reference_rows", "is_trajectory", "reference_clipping"]
 
 
-@njit()
+@njit(entry=True)
 def leg_space_along(kinematic, x, xd, xdd, out):
     """The leg-space rows of poses, rates and accelerations.
 

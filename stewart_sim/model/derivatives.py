@@ -188,7 +188,7 @@ def solve_into(matrix, work, rhs, out, row, column):
     return ok
 
 
-@njit()
+@njit(entry=True)
 def model_linearization(model, x, xd, forces, A, B):
     """The linearization of the mechanical model d[X, Xd]/dt = f(X, Xd, F) at (x, xd, F).
 

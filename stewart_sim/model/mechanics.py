@@ -195,7 +195,7 @@ def machine_terms(model, x, xd, data):
     form.legs_machine_terms(q, xd, b, gt, platform, leg, l, J, jdot_xd, M, c, G, lanes)
 
 
-@njit()
+@njit(entry=True)
 def leg_lengths_along(model, xs, out):
     """``out[k]`` = the six leg lengths at pose ``xs[k]`` [6].
 
@@ -436,7 +436,7 @@ def in_reach(l):
     return True
 
 
-@njit()
+@njit(entry=True)
 def terms_at(model, x, xd):
     """The model's terms at (x, xd), for calls from Python.
 
@@ -472,7 +472,7 @@ def terms_at(model, x, xd):
     return data.l, data.J, data.M, data.c, data.G, in_reach(data.l), finite
 
 
-@njit()
+@njit(entry=True)
 def jacobian_at(model, x):
     """The leg lengths and the Jacobian at x, for calls from Python.
 
@@ -495,7 +495,7 @@ def jacobian_at(model, x):
     return data.l, data.J
 
 
-@njit()
+@njit(entry=True)
 def jacobian_dot_at(model, x, xd):
     """dJ/dt along xd at x, for calls from Python.
 
@@ -518,7 +518,7 @@ def jacobian_dot_at(model, x, xd):
     return Jd
 
 
-@njit()
+@njit(entry=True)
 def coriolis_matrix_at(model, x, xd):
     """V_m (Christoffel form) at (x, xd), for calls from Python.
 
@@ -541,7 +541,7 @@ def coriolis_matrix_at(model, x, xd):
     return V
 
 
-@njit()
+@njit(entry=True)
 def potential_energy_at(model, x):
     """The potential energy at x, for calls from Python.
 
@@ -560,7 +560,7 @@ def potential_energy_at(model, x):
     return potential_energy(model, x, np.empty(POSE_SIZE), np.zeros(1))
 
 
-@njit()
+@njit(entry=True)
 def forward_dynamics_at(model, x, xd, forces):
     """The acceleration solving M xdd + V_m xd + G = J^T F, for calls from Python.
 
@@ -595,7 +595,7 @@ def _mechanical_derivative(model, y, forces, data, dy):
     return ok
 
 
-@njit()
+@njit(entry=True)
 def rk4_mechanical(model, x0, xd0, forces, dt, n_steps, gimbal_cos, check_alpha, out):
     """Fixed-step RK4 of the platform and legs under constant leg forces.
 
@@ -779,7 +779,7 @@ def forward_kinematics_into(kinematic, lengths, x, data, dx):
     return Status.FK_NOT_CONVERGED
 
 
-@njit()
+@njit(entry=True)
 def forward_kinematics_along(kinematic, lengths, x0, out, status):
     """Forward kinematics of rows of leg lengths, each started from the previous solution.
 
