@@ -42,6 +42,7 @@ __all__ = [
     "cache_folder",
     "caching_here",
     "njit",
+    "INTERNAL_OPTIONS",
     "COMPILE_NOTICE",
 ]
 
@@ -296,6 +297,12 @@ def caching_here(module: str) -> Iterator[None]:
         numba.config.CACHE_DIR = previous
 
 
+INTERNAL_OPTIONS = {"error_model": "numpy", "no_cfunc_wrapper": True, "no_cpython_wrapper": True}
+"""numba's options of a function called from compiled code only (also those of an ``overload``'s
+implementation): numpy's error model (a division by zero is inf or nan, as in numpy), no C or
+Python wrapper (``njit``)."""
+
+
 class _CompiledOnly(CPUDispatcher):
     """A dispatcher compiled without numba's Python wrapper (``njit``'s default): calling it from
     Python raises, instead of jumping into code that has no entry for Python's arguments."""
@@ -332,13 +339,7 @@ def njit(*, entry: bool = False, **options: Any) -> Callable[[Callable[..., Any]
         The decorator: it decorates its function inside ``caching_here(its module)`` and
         returns numba's dispatcher.
     """
-    options = {
-        "cache": True,
-        "error_model": "numpy",
-        "no_cfunc_wrapper": True,
-        "no_cpython_wrapper": not entry,
-        **options,
-    }
+    options = {"cache": True, **INTERNAL_OPTIONS, "no_cpython_wrapper": not entry, **options}
 
     def decorate(function: Callable[..., Any]) -> Any:
         with caching_here(function.__module__):

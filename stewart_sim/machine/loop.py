@@ -29,6 +29,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from numba.core import types
+from numba.extending import overload
 
 from ..core.codes import (
     ControlLaw,
@@ -39,7 +41,7 @@ from ..core.codes import (
     JointLimitMode,
     Status,
 )
-from ..core.compiled import njit
+from ..core.compiled import INTERNAL_OPTIONS, njit
 from ..model.mechanics import (
     CompiledModel,
     Data,
@@ -75,8 +77,9 @@ __all__ = [
     "passive_check",
     "state_check",
     "motor_currents",
-    "machine_derivative",
+    "rigid_derivative",
     "compliant_derivative",
+    "machine_derivative",
     "derivative_at",
     "rk4_finish",
     "leg_loop_voltage",
@@ -199,8 +202,8 @@ class CompiledMachine(NamedTuple):
     kinematic : CompiledModel
         The model's constants with the exact Jacobian dl/dX, for forward kinematics
         (``Model.kinematic``).
-    spring : LegSpring
-        The legs' compliance (rigid when its stiffness is inf).
+    spring : LegSpring or None
+        The legs' compliance; None for rigid legs (``machine_derivative``).
     sensor : SensorModel
         What the controllers read of the encoders (``sensing``).
     """
@@ -212,7 +215,7 @@ class CompiledMachine(NamedTuple):
     kinematic: (
         CompiledModel  # the model's constants with the exact Jacobian dl/dX, for forward kinematics
     )
-    spring: LegSpring
+    spring: LegSpring | None  # None: rigid legs
     sensor: SensorModel
 
 
@@ -694,7 +697,7 @@ def motor_currents(machine, y, command, rate, data, current_rate):
 
 
 @njit()
-def machine_derivative(machine, y, voltage, data, dy):
+def rigid_derivative(machine, y, voltage, data, dy):
     """dy = f(y, V), the SPD task-space form of derivation §8::
 
         (M + J^T (M_a/K_a) J) Xdd
@@ -723,11 +726,8 @@ def machine_derivative(machine, y, voltage, data, dy):
 
     Notes
     -----
-    With compliant legs (``machine.spring.stiffness`` finite) this is
-    ``compliant_derivative``.
+    For rigid legs (``machine.spring`` None); ``machine_derivative`` chooses it.
     """
-    if machine.spring.stiffness < math.inf:
-        return compliant_derivative(machine, y, voltage, data, dy)
     act, limits = machine.actuator, machine.limits
     terms, ld, current, stop_force, _, _, _, _, _ = data
     _, _, J, jdot_xd, M, c, G, _ = terms
@@ -836,6 +836,42 @@ def compliant_derivative(machine, y, voltage, data, dy):
     copy_into(dy[X], xd)
     copy_into(dy[LENGTH_INTEGRATED], qd)
     return ok
+
+
+def machine_derivative(machine, y, voltage, data, dy):
+    """dy = f(y, V) for compiled code: ``rigid_derivative`` where ``machine.spring`` is None (rigid
+    legs), ``compliant_derivative`` where it is a LegSpring, chosen when the caller compiles (the
+    two kinds of machine are records of two numba types), so that a run of rigid legs does not
+    compile the compliant legs' code, nor the other way round.
+
+    Parameters
+    ----------
+    machine : CompiledMachine
+        The plant's constants (``Machine.compiled``).
+    y : numpy.ndarray, shape (STATE_SIZE,)
+        The state.
+    voltage : numpy.ndarray, shape (6,)
+        The motor voltages, V.
+    data : MachineData
+        Written (``rigid_derivative``, ``compliant_derivative``).
+    dy : numpy.ndarray, shape (STATE_SIZE,)
+        Written: dy/dt.
+
+    Returns
+    -------
+    bool
+        False if the mass matrix is not SPD.
+    """
+    raise TypeError("loop.machine_derivative is for compiled code; Python calls derivative_at")
+
+
+@overload(machine_derivative, jit_options=INTERNAL_OPTIONS)
+def _machine_derivative(machine, y, voltage, data, dy):
+    """The implementation of ``machine_derivative`` for the type of ``machine``: the chosen
+    function's own code (not a call of it, which would be one more compiled unit)."""
+    if isinstance(machine.types[machine.fields.index("spring")], types.NoneType):
+        return rigid_derivative.py_func
+    return compliant_derivative.py_func
 
 
 @njit(entry=True)

@@ -428,7 +428,7 @@ class Machine:
             self.actuator,
             limits,
             constants,
-            loop.LegSpring(p.leg_stiffness, p.leg_damping),
+            loop.LegSpring(p.leg_stiffness, p.leg_damping) if self.compliant else None,
             self.sensing.compiled(),
         )
         self._warn_if_home_is_beyond_the_drive()
