@@ -18,7 +18,7 @@ from stewart_sim.model.callbacks import kernels_of
 from stewart_sim.model.kernels import kinematics
 
 
-@njit(cache=True, error_model="python")
+@njit(entry=True, cache=True, error_model="python")
 def pose_rows(xs):
     """q = pose_coordinates(x) for each row of xs."""
     qs = np.empty((xs.shape[0], mechanics.POSE_SIZE))
@@ -27,7 +27,7 @@ def pose_rows(xs):
     return qs
 
 
-@njit(cache=True, error_model="python")
+@njit(entry=True, cache=True, error_model="python")
 def time_leg_terms(m, n, qs, xds):
     addresses, b, gt, platform, leg = m
     form = kernels_of(addresses)
@@ -39,7 +39,7 @@ def time_leg_terms(m, n, qs, xds):
     return M[0, 0] + c[0] + G[2]
 
 
-@njit(cache=True, error_model="python")
+@njit(entry=True, cache=True, error_model="python")
 def time_six_leg_calls(m, n, qs, xds):
     """The six legs' machine terms by six calls of the per-leg kernel."""
     addresses, b, gt, platform, leg = m
@@ -53,7 +53,7 @@ def time_six_leg_calls(m, n, qs, xds):
     return M[0, 0] + c[0] + G[2] + jd[5]
 
 
-@njit(cache=True, error_model="python")
+@njit(entry=True, cache=True, error_model="python")
 def time_legs_kernel(m, n, qs, xds):
     """The same by one call of the legs kernel (the six legs in vector lanes)."""
     addresses, b, gt, platform, leg = m
@@ -67,7 +67,7 @@ def time_legs_kernel(m, n, qs, xds):
     return M[0, 0] + c[0] + G[2] + jd[5]
 
 
-@njit(cache=True, error_model="python")
+@njit(entry=True, cache=True, error_model="python")
 def time_platform_terms(m, n, qs, xds):
     form, platform = kernels_of(m.form), m.platform
     M, c, G = np.empty((6, 6)), np.empty(6), np.empty(6)
@@ -79,7 +79,7 @@ def time_platform_terms(m, n, qs, xds):
     return s
 
 
-@njit(cache=True, error_model="python")
+@njit(entry=True, cache=True, error_model="python")
 def time_leg_fused_jdot(m, n, qs, xds):
     """One leg's J, M, c, G and Jdot Xd in one kernel (one CSE pass)."""
     addresses, b, gt, platform, leg = m
@@ -94,7 +94,7 @@ def time_leg_fused_jdot(m, n, qs, xds):
     return s + M[0, 0]
 
 
-@njit(cache=True, error_model="python")
+@njit(entry=True, cache=True, error_model="python")
 def time_leg_split_jdot(m, n, qs, xds):
     """The same from two kernels: leg_terms, then the Jdot row times Xd."""
     addresses, b, gt, platform, leg = m
@@ -111,7 +111,7 @@ def time_leg_split_jdot(m, n, qs, xds):
     return s + M[0, 0]
 
 
-@njit(cache=True, error_model="python")
+@njit(entry=True, cache=True, error_model="python")
 def time_coriolis_matrix(m, n, xs, xds):
     q, V = np.empty(mechanics.POSE_SIZE), np.empty((6, 6))
     s = 0.0
@@ -122,7 +122,7 @@ def time_coriolis_matrix(m, n, xs, xds):
     return s
 
 
-@njit(cache=True, error_model="python")
+@njit(entry=True, cache=True, error_model="python")
 def time_forward_dynamics(m, n, xs, xds, forces):
     data, xdd = mechanics.new_data(), np.empty(6)
     s = 0.0
@@ -133,7 +133,7 @@ def time_forward_dynamics(m, n, xs, xds, forces):
     return s
 
 
-@njit(cache=True, error_model="python")
+@njit(entry=True, cache=True, error_model="python")
 def time_mass_coriolis_gravity(m, n, xs, xds):
     """M, V_m (matrix) and G of platform and legs, n times."""
     data, V = mechanics.new_data(), np.empty((6, 6))
@@ -146,7 +146,7 @@ def time_mass_coriolis_gravity(m, n, xs, xds):
     return s
 
 
-@njit(cache=True, error_model="python")
+@njit(entry=True, cache=True, error_model="python")
 def time_machine_derivative(machine, n, ys, voltage):
     data = loop.new_machine_data()
     dy = np.empty(ys.shape[1])

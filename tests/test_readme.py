@@ -90,4 +90,4 @@ def test_first_run_says_it_is_compiling(tmp_path):
     code = "from stewart_sim.machine import loop; loop.new_machine_data()"
     third = run()
     assert third.count("stewart-sim: compiling the kernels of") == 1, third
-    assert "stewart_sim.machine.loop.new_stages" in third, third
+    assert "stewart_sim.machine.loop.new_machine_data" in third, third

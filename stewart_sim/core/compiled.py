@@ -17,7 +17,9 @@ process.
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
+import inspect
 import os
 import re
 import stat
@@ -30,8 +32,9 @@ from pathlib import Path
 from typing import Any
 
 import numba
-from numba.core import event
+from numba.core import event, types
 from numba.core.registry import CPUDispatcher
+from numba.extending import overload
 
 from .. import generated
 
@@ -43,6 +46,8 @@ __all__ = [
     "caching_here",
     "njit",
     "INTERNAL_OPTIONS",
+    "chosen_when_compiled",
+    "field_is_none",
     "COMPILE_NOTICE",
 ]
 
@@ -349,3 +354,47 @@ def njit(*, entry: bool = False, **options: Any) -> Callable[[Callable[..., Any]
         return dispatcher
 
     return decorate
+
+
+def chosen_when_compiled(choose: Callable[..., Any]) -> Callable[[Callable[..., Any]], Any]:
+    """A function for compiled code whose code is chosen by its arguments' numba types, when its
+    caller compiles: ``choose`` takes those types (one per argument, as the decorated function
+    names them) and returns the compiled function (a dispatcher of ``njit``) whose code the
+    call runs.  Options encoded in types (a record's field None or not) thus compile only the
+    code of the option a run takes; each choice's code is compiled into its callers, not as a
+    unit of its own.
+
+    Parameters
+    ----------
+    choose : callable
+        numba types -> the chosen compiled function, whose arguments are those of the decorated
+        function.
+
+    Returns
+    -------
+    Callable
+        The decorator.  The decorated function documents the call (its body is not run); called
+        from Python, it raises TypeError.
+    """
+
+    def decorate(function: Callable[..., Any]) -> Any:
+        @functools.wraps(function)
+        def for_compiled_code(*args: Any, **kwargs: Any) -> Any:
+            raise TypeError(
+                f"{function.__module__}.{function.__qualname__} is for compiled code only"
+            )
+
+        def implementation(*argument_types: Any) -> Any:
+            return choose(*argument_types).py_func
+
+        implementation.__signature__ = inspect.signature(function)  # type: ignore[attr-defined]
+        overload(for_compiled_code, jit_options=INTERNAL_OPTIONS)(implementation)
+        return for_compiled_code
+
+    return decorate
+
+
+def field_is_none(record: Any, field: str) -> bool:
+    """Whether the numba type of a NamedTuple ``record`` has None as its ``field``: for
+    ``chosen_when_compiled``'s choices."""
+    return isinstance(record.types[record.fields.index(field)], types.NoneType)

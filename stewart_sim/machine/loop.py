@@ -21,6 +21,14 @@ the controller sets the voltage from input row k at t = k dt, held over the step
 hold), as is the external wrench of the row's last six entries if the run has one
 (``set_wrench``); the state is evaluated and, if k is a multiple of record_every, recorded;
 then it is integrated over [k dt, (k + 1) dt], unless k is the last input row + 1.
+
+Compile units: numba compiles each function here on its own and, in each caller, again with the
+code of everything it calls (LLVM inlines it), so every level of calls between a loop and the
+model's terms compiles that code once more.  The step's parts (``_step``, ``evaluate_and_record``,
+``state_check``, ``rk4_finish``) are therefore inlined into the loops (``inline="always"``:
+numba's own inlining, before typing), and the model's terms are compiled callbacks
+(``model.callbacks``) that no caller compiles again; what stays a unit of its own
+(``machine_derivative``'s code, ``motor_currents``, the laws) is what several callers share.
 """
 
 from __future__ import annotations
@@ -30,7 +38,6 @@ from typing import NamedTuple
 
 import numpy as np
 from numba.core import types
-from numba.extending import overload
 
 from ..core.codes import (
     ControlLaw,
@@ -41,7 +48,7 @@ from ..core.codes import (
     JointLimitMode,
     Status,
 )
-from ..core.compiled import INTERNAL_OPTIONS, njit
+from ..core.compiled import chosen_when_compiled, field_is_none, njit
 from ..model.mechanics import (
     CompiledModel,
     Data,
@@ -63,6 +70,7 @@ __all__ = [
     "STATE_SIZE",
     "LENGTH_FROM_POSE",
     "RECORD_SIZE",
+    "PassiveLimits",
     "PlantLimits",
     "LegSpring",
     "CompiledMachine",
@@ -75,6 +83,7 @@ __all__ = [
     "end_stop_forces",
     "scaled_condition",
     "passive_check",
+    "check_passive",
     "state_check",
     "motor_currents",
     "rigid_derivative",
@@ -110,6 +119,30 @@ RECORD_SIZE = 36
 """The length of a record row."""
 
 
+class PassiveLimits(NamedTuple):
+    """The limits of the passive joints and of the legs' clearance (``passive_check``).
+
+    Parameters
+    ----------
+    joint_angle_limit : float
+        rad: the largest angle of a leg at its passive joints (pi: not checked).
+    leg_radius : float
+        m: two legs' axes closer than twice this are a clearance event (0: not checked).
+    base_joints : numpy.ndarray, shape (6, 3)
+        B_i in {B}, m.
+    platform_joints : numpy.ndarray, shape (6, 3)
+        GT_i in {T}, m.
+    joint_limits : int
+        ``int(JointLimitMode)``: REPORT counts the steps past the two limits; ERROR stops the run.
+    """
+
+    joint_angle_limit: float  # rad at the passive joints (pi: not checked)
+    leg_radius: float  # m: axes closer than twice it are a clearance event (0: not checked)
+    base_joints: np.ndarray  # (6, 3) B_i in {B}, m
+    platform_joints: np.ndarray  # (6, 3) GT_i in {T}, m
+    joint_limits: int  # int(JointLimitMode): REPORT or ERROR
+
+
 class PlantLimits(NamedTuple):
     """Where a run of the plant must stop, or push back (derivation §7, end stops).
 
@@ -135,16 +168,9 @@ class PlantLimits(NamedTuple):
         m: the angular columns of J are divided by it (``Model.characteristic_length``).
     max_condition : float
         The run stops where the scaled J's condition number exceeds this.
-    joint_angle_limit : float
-        rad: the largest angle of a leg at its passive joints (pi: not checked).
-    leg_radius : float
-        m: two legs' axes closer than twice this are a clearance event (0: not checked).
-    base_joints : numpy.ndarray, shape (6, 3)
-        B_i in {B}, m.
-    platform_joints : numpy.ndarray, shape (6, 3)
-        GT_i in {T}, m.
-    joint_limits : int
-        ``int(JointLimitMode)``: REPORT counts the steps past the two limits; ERROR stops the run.
+    passive : PassiveLimits or None
+        The passive joints' and the legs' clearance limits; None where neither is set (a run
+        then compiles no check of them: ``check_passive``).
     """
 
     min_length: np.ndarray  # (6,) m, the legs' end stops
@@ -159,11 +185,7 @@ class PlantLimits(NamedTuple):
     gimbal_cos: float  # the run stops where |cos beta| (|cos alpha|) falls below this
     length_scale: float  # m, the angular columns of J are divided by it
     max_condition: float  # the run stops where the scaled J's condition number exceeds this
-    joint_angle_limit: float  # rad at the passive joints (pi: not checked)
-    leg_radius: float  # m: axes closer than twice it are a clearance event (0: not checked)
-    base_joints: np.ndarray  # (6, 3) B_i in {B}, m
-    platform_joints: np.ndarray  # (6, 3) GT_i in {T}, m
-    joint_limits: int  # int(JointLimitMode): REPORT or ERROR
+    passive: PassiveLimits | None  # None: no passive-joint or clearance limit set
 
 
 CONDITION_EVERY = 64
@@ -204,8 +226,8 @@ class CompiledMachine(NamedTuple):
         (``Model.kinematic``).
     spring : LegSpring or None
         The legs' compliance; None for rigid legs (``machine_derivative``).
-    sensor : SensorModel
-        What the controllers read of the encoders (``sensing``).
+    sensor : SensorModel or None
+        What the controllers read of the encoders (``sensing``); None for the ideal sensor.
     """
 
     model: CompiledModel
@@ -216,7 +238,7 @@ class CompiledMachine(NamedTuple):
         CompiledModel  # the model's constants with the exact Jacobian dl/dX, for forward kinematics
     )
     spring: LegSpring | None  # None: rigid legs
-    sensor: SensorModel
+    sensor: SensorModel | None  # None: the ideal sensor
 
 
 class MachineData(NamedTuple):
@@ -469,7 +491,7 @@ def _segment_distance(a, u, b, v):
 
 
 @njit()
-def passive_check(limits, x, step, events, top, leg):
+def passive_check(limits, x, step, events, top, leg):  # limits: PassiveLimits
     """The passive joints' angles and the legs' clearance at the pose x, counted in the events
     (``EventRow.JOINT_*``, ``CLEARANCE_*``); each only where its limit is set.
 
@@ -479,7 +501,7 @@ def passive_check(limits, x, step, events, top, leg):
 
     Parameters
     ----------
-    limits : PlantLimits
+    limits : PassiveLimits
         The limits and the joints.
     x : numpy.ndarray, shape (6,)
         The pose.
@@ -547,6 +569,34 @@ def passive_check(limits, x, step, events, top, leg):
 
 
 @njit()
+def _no_passive_limits(limits, x, step, events, top, leg):
+    """``check_passive`` where no passive limit is set: nothing to check."""
+    return Status.OK
+
+
+@chosen_when_compiled(
+    lambda limits, *_: _no_passive_limits if isinstance(limits, types.NoneType) else passive_check
+)
+def check_passive(limits, x, step, events, top, leg):
+    """``passive_check`` for compiled code where ``limits`` (``PlantLimits.passive``) is a
+    PassiveLimits; where it is None, ``Status.OK`` and no code of the checks compiled (chosen
+    when the caller compiles).
+
+    Parameters
+    ----------
+    limits : PassiveLimits or None
+        The passive limits.
+    x, step, events, top, leg
+        As ``passive_check``'s.
+
+    Returns
+    -------
+    Status
+        ``passive_check``'s status, or ``Status.OK``.
+    """
+
+
+@njit(inline="always")
 def state_check(machine, settings, y, data, step, events, voltage):
     """After step k's evaluation: why the run must stop, and the events counted.
 
@@ -599,10 +649,9 @@ def state_check(machine, settings, y, data, step, events, voltage):
             events[EventRow.SUPPLY_LIMITED, i] += 1
         if data.limited[i] & CURRENT_LIMITED:
             events[EventRow.CURRENT_LIMITED, i] += 1
-    if limits.joint_angle_limit < math.pi or limits.leg_radius > 0.0:
-        reason = passive_check(limits, y[X], step, events, data.work[:, :3], data.work[:, 3:])
-        if reason != Status.OK:
-            return reason
+    reason = check_passive(limits.passive, y[X], step, events, data.work[:, :3], data.work[:, 3:])
+    if reason != Status.OK:
+        return reason
     if abs(math.cos(y[4])) < limits.gimbal_cos or (
         limits.check_alpha and abs(math.cos(y[3])) < limits.gimbal_cos
     ):
@@ -838,6 +887,11 @@ def compliant_derivative(machine, y, voltage, data, dy):
     return ok
 
 
+@chosen_when_compiled(
+    lambda machine, *_: (
+        rigid_derivative if field_is_none(machine, "spring") else compliant_derivative
+    )
+)
 def machine_derivative(machine, y, voltage, data, dy):
     """dy = f(y, V) for compiled code: ``rigid_derivative`` where ``machine.spring`` is None (rigid
     legs), ``compliant_derivative`` where it is a LegSpring, chosen when the caller compiles (the
@@ -862,16 +916,6 @@ def machine_derivative(machine, y, voltage, data, dy):
     bool
         False if the mass matrix is not SPD.
     """
-    raise TypeError("loop.machine_derivative is for compiled code; Python calls derivative_at")
-
-
-@overload(machine_derivative, jit_options=INTERNAL_OPTIONS)
-def _machine_derivative(machine, y, voltage, data, dy):
-    """The implementation of ``machine_derivative`` for the type of ``machine``: the chosen
-    function's own code (not a call of it, which would be one more compiled unit)."""
-    if isinstance(machine.types[machine.fields.index("spring")], types.NoneType):
-        return rigid_derivative.py_func
-    return compliant_derivative.py_func
 
 
 @njit(entry=True)
@@ -903,7 +947,7 @@ def derivative_at(machine, y, voltage, wrench):
     return dy, ok
 
 
-@njit()
+@njit(inline="always")
 def rk4_finish(machine, y, voltage, dt, data, stages):
     """Complete an RK4 step of y in place, given k1 = f(y) in ``stages[0]``.
 
@@ -1088,7 +1132,7 @@ def model_based_voltage(machine, law, row, y, lengths, rates, gains, memory, cda
     return status
 
 
-@njit()
+@njit(inline="always")
 def evaluate_and_record(machine, settings, y, voltage, step, data, k1, record, volt_record):
     """k1 = f(y) at step k, and the record of the state if k is a recorded step.
 
@@ -1150,7 +1194,7 @@ def new_stages(n):
     return np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
 
 
-@njit()
+@njit(inline="always")
 def _step(machine, settings, y, voltage, step, data, stages, record, volt_record, events):
     """Evaluate, record, check and (unless k = n_steps) integrate step k: the reason to stop."""
     if not evaluate_and_record(

@@ -415,11 +415,15 @@ class Machine:
             GIMBAL_COS_LIMIT,
             self.model.characteristic_length,
             SINGULARITY_LIMIT,
-            p.joint_angle_limit,
-            p.leg_radius,
-            p.base_joints,
-            p.platform_joints,
-            int(JOINT_LIMITS[joint_limits]),
+            loop.PassiveLimits(
+                p.joint_angle_limit,
+                p.leg_radius,
+                p.base_joints,
+                p.platform_joints,
+                int(JOINT_LIMITS[joint_limits]),
+            )
+            if p.joint_angle_limit < math.pi or p.leg_radius > 0.0
+            else None,
         )
         constants = self.model.compiled_with()  # the kernels: compiled_with
         self._constants = loop.CompiledMachine(

@@ -19,9 +19,10 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+from numba.core import types
 
 from ..core.checks import count, real_number
-from ..core.compiled import njit
+from ..core.compiled import chosen_when_compiled, njit
 from ..core.errors import ArgumentError
 
 __all__ = [
@@ -29,6 +30,8 @@ __all__ = [
     "Sensing",
     "SensorModel",
     "SENSOR_SLOTS",
+    "modelled_readings",
+    "exact_readings",
     "read_encoders",
 ]
 
@@ -109,8 +112,16 @@ class Sensing:
             raise ArgumentError("Sensing.seed", f"Sensing.seed must be below 2^48, got {seed}")
         object.__setattr__(self, "seed", seed)
 
-    def compiled(self) -> SensorModel:
-        """The constants as compiled code takes them."""
+    @property
+    def ideal(self) -> bool:
+        """Whether the readings are exact and current (no resolution, noise nor delay)."""
+        return self.resolution == 0.0 and self.noise == 0.0 and self.delay == 0
+
+    def compiled(self) -> SensorModel | None:
+        """The constants as compiled code takes them; None for the ideal sensor, whose runs
+        compile no sensor model (``read_encoders``)."""
+        if self.ideal:
+            return None
         return SensorModel(self.resolution, self.noise, self.delay, float(self.seed))
 
 
@@ -132,8 +143,9 @@ def _normal(memory):
 
 
 @njit()
-def read_encoders(sensor, period, lengths, rates, memory, out_lengths, out_rates):
-    """The encoders' readings at a controller sample, into ``out_lengths`` and ``out_rates``.
+def modelled_readings(sensor, period, lengths, rates, memory, out_lengths, out_rates):
+    """The readings of a sensor model at a controller sample, into ``out_lengths`` and
+    ``out_rates``.
 
     Parameters
     ----------
@@ -148,11 +160,6 @@ def read_encoders(sensor, period, lengths, rates, memory, out_lengths, out_rates
     out_lengths, out_rates : numpy.ndarray, shape (6,)
         Written: what the controller reads.
     """
-    if sensor.resolution == 0.0 and sensor.noise == 0.0 and sensor.delay == 0:
-        for i in range(6):
-            out_lengths[i] = lengths[i]
-            out_rates[i] = rates[i]
-        return
     n = int(memory[_COUNT])
     if n == 0:
         memory[_STATE] = sensor.seed
@@ -177,3 +184,35 @@ def read_encoders(sensor, period, lengths, rates, memory, out_lengths, out_rates
         out_lengths[i] = memory[past + i]
         out_rates[i] = memory[past + 6 + i]
     memory[_COUNT] = n + 1
+
+
+@njit()
+def exact_readings(sensor, period, lengths, rates, memory, out_lengths, out_rates):
+    """The ideal sensor's readings: the true lengths and rates (``sensor`` None; the period and
+    memory are not read)."""
+    for i in range(6):
+        out_lengths[i] = lengths[i]
+        out_rates[i] = rates[i]
+
+
+@chosen_when_compiled(
+    lambda sensor, *_: exact_readings if isinstance(sensor, types.NoneType) else modelled_readings
+)
+def read_encoders(sensor, period, lengths, rates, memory, out_lengths, out_rates):
+    """The encoders' readings at a controller sample, for compiled code: ``exact_readings``
+    where ``sensor`` is None (the ideal sensor), ``modelled_readings`` where it is a
+    SensorModel, chosen when the caller compiles.
+
+    Parameters
+    ----------
+    sensor : SensorModel or None
+        The sensor's constants (``Sensing.compiled``).
+    period : float
+        The controller's sample period, s.
+    lengths, rates : numpy.ndarray, shape (6,)
+        The true encoder lengths (m) and rates (m/s).
+    memory : numpy.ndarray
+        The sensor's slots (``SENSOR_SLOTS``, zero at the run's start); updated.
+    out_lengths, out_rates : numpy.ndarray, shape (6,)
+        Written: what the controller reads.
+    """
