@@ -643,7 +643,9 @@ class Machine:
         y = np.empty(loop.STATE_SIZE)
         y[loop.X], y[loop.XD], y[loop.CURRENT] = x0, xd0, current0
         y[loop.LENGTH_INTEGRATED] = model.leg_lengths(x0)
-        y[loop.RATE_INTEGRATED] = model.jacobian(x0) @ xd0
+        # at rest (most starts) without the Jacobian: its kernels may still be compiling in the
+        # helper process (callbacks.prefetch) while this one compiles the run's loop
+        y[loop.RATE_INTEGRATED] = model.jacobian(x0) @ xd0 if xd0.any() else 0.0
         if start.equilibrium:
             forces = model.inverse_dynamics(x0, np.zeros(6), np.zeros(6))
             y[loop.CURRENT] = self.actuator.K_a / self.actuator.K_t * forces
