@@ -47,6 +47,7 @@ __all__ = [
     "njit",
     "INTERNAL_OPTIONS",
     "chosen_when_compiled",
+    "is_none",
     "field_is_none",
     "COMPILE_NOTICE",
 ]
@@ -394,7 +395,12 @@ def chosen_when_compiled(choose: Callable[..., Any]) -> Callable[[Callable[..., 
     return decorate
 
 
+def is_none(numba_type: Any) -> bool:
+    """Whether a numba type is that of None: for ``chosen_when_compiled``'s choices."""
+    return isinstance(numba_type, types.NoneType)  # type: ignore[attr-defined]
+
+
 def field_is_none(record: Any, field: str) -> bool:
     """Whether the numba type of a NamedTuple ``record`` has None as its ``field``: for
     ``chosen_when_compiled``'s choices."""
-    return isinstance(record.types[record.fields.index(field)], types.NoneType)
+    return is_none(record.types[record.fields.index(field)])

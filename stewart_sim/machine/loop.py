@@ -37,7 +37,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba.core import types
 
 from ..core.codes import (
     ControlLaw,
@@ -48,7 +47,7 @@ from ..core.codes import (
     JointLimitMode,
     Status,
 )
-from ..core.compiled import chosen_when_compiled, field_is_none, njit
+from ..core.compiled import chosen_when_compiled, field_is_none, is_none, njit
 from ..model.mechanics import (
     CompiledModel,
     Data,
@@ -574,9 +573,7 @@ def _no_passive_limits(limits, x, step, events, top, leg):
     return Status.OK
 
 
-@chosen_when_compiled(
-    lambda limits, *_: _no_passive_limits if isinstance(limits, types.NoneType) else passive_check
-)
+@chosen_when_compiled(lambda limits, *_: _no_passive_limits if is_none(limits) else passive_check)
 def check_passive(limits, x, step, events, top, leg):
     """``passive_check`` for compiled code where ``limits`` (``PlantLimits.passive``) is a
     PassiveLimits; where it is None, ``Status.OK`` and no code of the checks compiled (chosen

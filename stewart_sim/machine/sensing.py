@@ -19,10 +19,9 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numba.core import types
 
 from ..core.checks import count, real_number
-from ..core.compiled import chosen_when_compiled, njit
+from ..core.compiled import chosen_when_compiled, is_none, njit
 from ..core.errors import ArgumentError
 
 __all__ = [
@@ -195,9 +194,7 @@ def exact_readings(sensor, period, lengths, rates, memory, out_lengths, out_rate
         out_rates[i] = rates[i]
 
 
-@chosen_when_compiled(
-    lambda sensor, *_: exact_readings if isinstance(sensor, types.NoneType) else modelled_readings
-)
+@chosen_when_compiled(lambda sensor, *_: exact_readings if is_none(sensor) else modelled_readings)
 def read_encoders(sensor, period, lengths, rates, memory, out_lengths, out_rates):
     """The encoders' readings at a controller sample, for compiled code: ``exact_readings``
     where ``sensor`` is None (the ideal sensor), ``modelled_readings`` where it is a
