@@ -897,16 +897,8 @@ def machine_derivative(machine, y, voltage, data, dy):
 
     Parameters
     ----------
-    machine : CompiledMachine
-        The plant's constants (``Machine.compiled``).
-    y : numpy.ndarray, shape (STATE_SIZE,)
-        The state.
-    voltage : numpy.ndarray, shape (6,)
-        The motor voltages, V.
-    data : MachineData
-        Written (``rigid_derivative``, ``compliant_derivative``).
-    dy : numpy.ndarray, shape (STATE_SIZE,)
-        Written: dy/dt.
+    machine, y, voltage, data, dy
+        As ``rigid_derivative``'s (``machine.spring`` a LegSpring or None).
 
     Returns
     -------

@@ -202,14 +202,6 @@ def read_encoders(sensor, period, lengths, rates, memory, out_lengths, out_rates
 
     Parameters
     ----------
-    sensor : SensorModel or None
-        The sensor's constants (``Sensing.compiled``).
-    period : float
-        The controller's sample period, s.
-    lengths, rates : numpy.ndarray, shape (6,)
-        The true encoder lengths (m) and rates (m/s).
-    memory : numpy.ndarray
-        The sensor's slots (``SENSOR_SLOTS``, zero at the run's start); updated.
-    out_lengths, out_rates : numpy.ndarray, shape (6,)
-        Written: what the controller reads.
+    sensor, period, lengths, rates, memory, out_lengths, out_rates
+        As ``modelled_readings``' (``sensor`` a SensorModel or None).
     """
