@@ -29,6 +29,11 @@ model's terms compiles that code once more.  The step's parts (``_step``, ``eval
 numba's own inlining, before typing), and the model's terms are compiled callbacks
 (``model.callbacks``) that no caller compiles again; what stays a unit of its own
 (``machine_derivative``'s code, ``motor_currents``, the laws) is what several callers share.
+The options that change what a step computes are None in the records where they are off
+(``CompiledMachine.spring``, ``CompiledMachine.sensor``, ``PlantLimits.passive``), and
+``core.compiled.chosen_when_compiled`` picks the code by the records' types: a run compiles
+the code of its own options only (a process that runs machines of several options compiles a
+loop for each).
 """
 
 from __future__ import annotations
