@@ -64,6 +64,24 @@ def test_the_choice_follows_the_records_type_and_compiles_only_the_chosen_code()
     assert _plain.signatures == [] and _with_extra.signatures == []
 
 
+def test_a_choice_that_is_not_a_function_is_refused():
+    """chosen_when_compiled refuses a choose that is not callable at once, and a choice that is
+    not a compiled function when its caller compiles (naming the chosen function)."""
+    with pytest.raises(TypeError, match="choose must be a function"):
+        chosen_when_compiled("plain")
+
+    @chosen_when_compiled(lambda record, x: "not a function")
+    def wrong(record, x):
+        """A wrong choice."""
+
+    @numba.njit(cache=False)
+    def call_wrong(record, x):
+        return wrong(record, x)
+
+    with pytest.raises(TypeError, match="the choice must be a compiled"):
+        call_wrong(_Record(1.0, None), 1.0)
+
+
 def test_the_machines_records_carry_none_for_the_options_that_are_off():
     """The paper's machine (rigid legs, ideal sensor, no passive limits) compiles none of those
     options' code: its records hold None there; each option set puts its record in, with the

@@ -376,7 +376,15 @@ def chosen_when_compiled(choose: Callable[..., Any]) -> Callable[[Callable[..., 
     Callable
         The decorator.  The decorated function documents the call (its body is not run); called
         from Python, it raises TypeError.
+
+    Raises
+    ------
+    TypeError
+        For a ``choose`` that is not callable; when a caller compiles, for a choice that is not
+        a compiled function (naming the decorated function).
     """
+    if not callable(choose):
+        raise TypeError(f"choose must be a function of numba types, got {choose!r:.80}")
 
     def decorate(function: Callable[..., Any]) -> Any:
         @functools.wraps(function)
@@ -386,7 +394,13 @@ def chosen_when_compiled(choose: Callable[..., Any]) -> Callable[[Callable[..., 
             )
 
         def implementation(*argument_types: Any) -> Any:
-            return choose(*argument_types).py_func
+            chosen = choose(*argument_types)
+            if not isinstance(chosen, CPUDispatcher):
+                raise TypeError(
+                    f"{function.__qualname__}: the choice must be a compiled function, "
+                    f"got {chosen!r:.80}"
+                )
+            return chosen.py_func
 
         implementation.__signature__ = inspect.signature(function)  # type: ignore[attr-defined]
         overload(for_compiled_code, jit_options=INTERNAL_OPTIONS)(implementation)

@@ -1473,20 +1473,10 @@ def sense_at(machine, settings, y, true_state, memory, cdata, lengths, rates):
 
     Parameters
     ----------
-    machine : CompiledMachine
-        The plant's constants (``Machine.compiled``).
-    settings : RunSettings
-        The run's constants.
-    y : numpy.ndarray, shape (STATE_SIZE,)
-        The state.
-    true_state : bool
-        Sense the true state instead of the encoders.
-    memory : numpy.ndarray
-        The controller memory; its sensor slots updated.
-    cdata : ControlData
-        Written: the sensed pose and rate and the model's terms there.
-    lengths, rates : numpy.ndarray, shape (6,)
-        Written: the encoders' readings, m and m/s.
+    machine, settings, y, memory, lengths, rates
+        As ``sample_encoders``' (``lengths``, ``rates`` written: the readings).
+    true_state, cdata
+        As ``user_sample``'s.
 
     Returns
     -------
