@@ -34,7 +34,7 @@ _EXPORTS = {
     "GIMBAL_COS_LIMIT": "model.model",
     # the machine
     "Machine": "machine.machine",
-    "SimulationResult": "machine.machine",
+    "SimulationResult": "machine.result",
     "Start": "machine.machine",
     "Sensing": "machine.sensing",
     "RunOptions": "machine.machine",

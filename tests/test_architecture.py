@@ -135,6 +135,20 @@ def test_the_top_level_surface_resolves():
         assert name in stewart_sim.__all__, name
 
 
+def test_the_machine_packages_names_are_imported_on_first_use():
+    """``stewart_sim.machine`` hands on its names lazily (core.lazy): each resolves to the object
+    of its module, ``dir`` lists them, and any other name is an AttributeError naming the
+    package."""
+    import stewart_sim.machine as machine
+    from stewart_sim.machine import batch, result
+
+    assert machine.SimulationResult is result.SimulationResult is stewart_sim.SimulationResult
+    assert machine.track_many is batch.track_many
+    assert dir(machine) == sorted(machine.__all__)
+    with pytest.raises(AttributeError, match="'stewart_sim.machine' has no attribute 'nothing'"):
+        machine.nothing  # noqa: B018
+
+
 def test_one_error_family():
     """Every error class the runtime defines derives from StewartError and keeps its standard
     base; ArgumentError carries the argument."""

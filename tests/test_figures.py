@@ -3,6 +3,10 @@ with its axes and mathematical labels, every simulation present and distinguisha
 panels' data, PNG at the requested dpi, PDF and SVG, the checks of formats and dpi, the TOML
 keys and the run's plumbing (app.runs.run_experiments, run_config)."""
 
+import pickle
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
@@ -366,6 +370,27 @@ def test_figures_of_several_runs_drawn_by_workers_are_the_ones_drawn_here(series
     assert len(here) == 8
     for path in here:
         assert (tmp_path / "workers" / path.name).read_bytes() == path.read_bytes(), path.name
+
+
+def test_a_figure_worker_imports_neither_numba_nor_the_compiled_loop(series):
+    """What a drawing worker of write_figures_of does first, importing the figures and unpickling
+    its runs' series (SimulationResult objects in them), loads neither numba nor the machine's
+    loop nor the model's kernels: a worker starts in the time matplotlib takes to import."""
+    heavy = ("numba", "scipy.integrate", "stewart_sim.machine.loop", "stewart_sim.model.kernels")
+    code = (
+        "import pickle, sys; from stewart_sim.viz import plots; "
+        "jobs = pickle.load(sys.stdin.buffer); "
+        "print(type(jobs[0][1].results['Sim-A']).__name__, "
+        f"*[m for m in {heavy!r} if m in sys.modules])"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code],
+        input=pickle.dumps([("first", series)]),
+        capture_output=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr.decode()[-2000:]
+    assert done.stdout.decode().split() == ["SimulationResult"], done.stdout.decode()
 
 
 def test_figures_of_failed_workers_are_drawn_here(series, tmp_path, monkeypatch):

@@ -1,2 +1,3 @@
-"""The ground floor: the error family, input checks, the integer codes of compiled code, and
-where numba caches what it compiles.  Imports nothing of the other layers."""
+"""The ground floor: the error family, input checks, the integer codes of compiled code, where
+numba caches what it compiles, and the lazy names of a package.  Imports nothing of the other
+layers."""

@@ -54,7 +54,7 @@ from PIL import Image
 
 from ..core.errors import ArgumentError
 from ..io.readers import read_params, read_series_npz
-from ..machine.machine import SimulationResult
+from ..machine.result import SimulationResult
 from ..model.geometry import rotation_matrices
 from ..model.model import Model
 from ..model.params import Params

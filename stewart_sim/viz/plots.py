@@ -809,6 +809,7 @@ def _draw_in_workers(shares: list[list[tuple]]) -> list[list[tuple]]:
                 undrawn.append(share)
                 continue
             started.append((worker, share))
+        for worker, share in started:  # every worker started first: their imports overlap
             assert worker.stdin is not None
             try:
                 with worker.stdin:
