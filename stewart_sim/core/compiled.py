@@ -46,6 +46,8 @@ __all__ = [
     "caching_here",
     "njit",
     "INTERNAL_OPTIONS",
+    "NO_REFERENCE_COUNTING",
+    "holds_arrays",
     "chosen_when_compiled",
     "is_none",
     "field_is_none",
@@ -321,7 +323,53 @@ class _CompiledOnly(CPUDispatcher):
         )
 
 
-def njit(*, entry: bool = False, **options: Any) -> Callable[[Callable[..., Any]], Any]:
+NO_REFERENCE_COUNTING = {"_nrt": False}
+"""numba's options of a function that allocates nothing (``njit(allocates=False)``): compiled
+without numba's reference counting of arrays (its runtime, NRT)."""
+
+
+def holds_arrays(numba_type: Any) -> bool:
+    """Whether values of a numba type hold arrays (or other reference-counted memory): an
+    array, or a tuple, record or optional that holds one.
+
+    Parameters
+    ----------
+    numba_type : numba.types.Type
+        The type.
+
+    Returns
+    -------
+    bool
+    """
+    if isinstance(numba_type, types.BaseTuple):  # type: ignore[attr-defined]
+        return any(holds_arrays(member) for member in numba_type.types)
+    if isinstance(numba_type, types.Optional):  # type: ignore[attr-defined]
+        return holds_arrays(numba_type.type)
+    return bool(getattr(numba_type, "reflected", False)) or isinstance(
+        numba_type,
+        (types.Buffer, types.MemInfoPointer, types.ListType, types.DictType),  # type: ignore[attr-defined]
+    )
+
+
+class _Borrowing(_CompiledOnly):
+    """A dispatcher of ``njit(allocates=False)``: it refuses to compile (or load) a version that
+    returns arrays, which its caller would count as references it does not hold."""
+
+    def add_overload(self, cres: Any) -> None:
+        returned = cres.signature.return_type
+        if holds_arrays(returned):
+            function = self.py_func
+            raise TypeError(
+                f"{function.__module__}.{function.__qualname__} is compiled with "
+                f"njit(allocates=False) but returns {returned}, which holds arrays; such a "
+                "function may only write into the arrays it is given"
+            )
+        super().add_overload(cres)
+
+
+def njit(
+    *, entry: bool = False, allocates: bool = True, **options: Any
+) -> Callable[[Callable[..., Any]], Any]:
     """``numba.njit(cache=True, error_model="numpy", **options)``, caching into ``cache_folder``.
 
     numba gives each compiled function a C-callable wrapper and, unless told not to, a wrapper
@@ -331,10 +379,20 @@ def njit(*, entry: bool = False, **options: Any) -> Callable[[Callable[..., Any]
     points (``entry=True``: the functions Python calls) get the Python wrapper; the others can
     be called from compiled code only (from Python they raise TypeError).
 
+    numba counts the references to every array it takes out of a record or passes on: an atomic
+    increment and decrement each time, which took about a third of a machine step.  The
+    functions of the steps allocate nothing: they read and write the arrays their caller holds.
+    ``allocates=False`` compiles such a function without the counting (numba's
+    ``_nrt=False``): numba then refuses to compile an allocation in it, and this dispatcher
+    refuses a version that returns arrays.  What it calls is compiled with its own options.
+
     Parameters
     ----------
     entry : bool
         The function is called from Python.
+    allocates : bool
+        False: the function allocates no array, returns none and keeps none beyond the call
+        (not for an entry).
     **options
         numba.njit's options; they override ``cache`` and ``error_model`` (e.g.
         ``cache=False`` for a function that takes another function, ``nogil=True``).
@@ -344,20 +402,37 @@ def njit(*, entry: bool = False, **options: Any) -> Callable[[Callable[..., Any]
     Callable
         The decorator: it decorates its function inside ``caching_here(its module)`` and
         returns numba's dispatcher.
+
+    Raises
+    ------
+    ValueError
+        For ``allocates=False`` with ``entry=True`` (Python's arguments are counted references).
     """
-    options = {"cache": True, **INTERNAL_OPTIONS, "no_cpython_wrapper": not entry, **options}
+    if entry and not allocates:
+        raise ValueError("an entry (njit(entry=True)) is compiled with reference counting")
+    options = {
+        "cache": True,
+        **INTERNAL_OPTIONS,
+        **({} if allocates else NO_REFERENCE_COUNTING),
+        "no_cpython_wrapper": not entry,
+        **options,
+    }
 
     def decorate(function: Callable[..., Any]) -> Any:
         with caching_here(function.__module__):
             dispatcher = numba.njit(**options)(function)
-        if options["no_cpython_wrapper"]:
+        if not allocates:
+            dispatcher.__class__ = _Borrowing
+        elif options["no_cpython_wrapper"]:
             dispatcher.__class__ = _CompiledOnly
         return dispatcher
 
     return decorate
 
 
-def chosen_when_compiled(choose: Callable[..., Any]) -> Callable[[Callable[..., Any]], Any]:
+def chosen_when_compiled(
+    choose: Callable[..., Any], allocates: bool = True
+) -> Callable[[Callable[..., Any]], Any]:
     """A function for compiled code whose code is chosen by its arguments' numba types, when its
     caller compiles: ``choose`` takes those types (one per argument, as the decorated function
     names them) and returns the compiled function (a dispatcher of ``njit``) whose code the
@@ -370,6 +445,9 @@ def chosen_when_compiled(choose: Callable[..., Any]) -> Callable[[Callable[..., 
     choose : callable
         numba types -> the chosen compiled function, whose arguments are those of the decorated
         function.
+    allocates : bool, optional
+        False: every choice is an ``njit(allocates=False)`` function, and its code is compiled
+        into the caller so, without reference counting.
 
     Returns
     -------
@@ -381,7 +459,8 @@ def chosen_when_compiled(choose: Callable[..., Any]) -> Callable[[Callable[..., 
     ------
     TypeError
         For a ``choose`` that is not callable; when a caller compiles, for a choice that is not
-        a compiled function (naming the decorated function).
+        a compiled function, or not one of ``njit(allocates=False)`` where ``allocates`` is
+        False (naming the decorated function).
     """
     if not callable(choose):
         raise TypeError(f"choose must be a function of numba types, got {choose!r:.80}")
@@ -400,10 +479,16 @@ def chosen_when_compiled(choose: Callable[..., Any]) -> Callable[[Callable[..., 
                     f"{function.__qualname__}: the choice must be a compiled function, "
                     f"got {chosen!r:.80}"
                 )
+            if not allocates and not isinstance(chosen, _Borrowing):
+                raise TypeError(
+                    f"{function.__qualname__}: the choice must be compiled with "
+                    f"njit(allocates=False), got {chosen.py_func.__qualname__}"
+                )
             return chosen.py_func
 
         implementation.__signature__ = inspect.signature(function)  # type: ignore[attr-defined]
-        overload(for_compiled_code, jit_options=INTERNAL_OPTIONS)(implementation)
+        jit_options = {**INTERNAL_OPTIONS, **({} if allocates else NO_REFERENCE_COUNTING)}
+        overload(for_compiled_code, jit_options=jit_options)(implementation)
         return for_compiled_code
 
     return decorate

@@ -365,7 +365,7 @@ class Actuator(NamedTuple):
         return RK4_STABILITY_LIMIT / abs(self.fastest_pole(electrical))
 
 
-@njit()
+@njit(allocates=False)
 def drive_voltage(act, command, emf):
     """The voltage the drive puts on a motor asked for ``command``: clipped so that the
     current (V - emf)/R at rest of the inductance stays within +-i_max (the drive's current
@@ -393,7 +393,7 @@ def drive_voltage(act, command, emf):
     return min(max(v, -act.V_s), act.V_s)
 
 
-@njit()
+@njit(allocates=False)
 def friction_force(act, v):
     """The friction force on a leg moving at v = ldot (derivation §7)::
 
@@ -420,7 +420,7 @@ def friction_force(act, v):
     return -(act.F_c + act.F_s * math.exp(-r * r)) * math.tanh(v / act.v_eps)
 
 
-@njit()
+@njit(allocates=False)
 def friction_slope_at(act, v):
     """dF_f/dv at v = ldot, of ``friction_force``::
 

@@ -153,23 +153,27 @@ def new_control_data():
     )
 
 
-@njit()
+@njit(allocates=False)
 def _solve(A, b, out, scratch):
     """out = A^-1 b (A and b kept); False if A is singular."""
-    scratch[:, :] = A
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            scratch[i, j] = A[i, j]
     copy_into(out, b)
     return solve_linear(scratch, out)
 
 
-@njit()
+@njit(allocates=False)
 def _solve_transposed(A, b, out, scratch):
     """out = A^-T b (A and b kept); False if A is singular."""
-    scratch[:, :] = A.T
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            scratch[i, j] = A[j, i]
     copy_into(out, b)
     return solve_linear(scratch, out)
 
 
-@njit()
+@njit(allocates=False)
 def _mat_vec(A, v, out, add):
     """out = A v (+ out if add)."""
     for i in range(6):
@@ -179,7 +183,7 @@ def _mat_vec(A, v, out, add):
         out[i] = s
 
 
-@njit()
+@njit(allocates=False)
 def sense(model, kinematic, y_x, y_xd, lengths, rates, true_state, memory, cdata):
     """The sensed pose and rate, into ``cdata.x`` and ``cdata.xd``.
 
@@ -231,7 +235,7 @@ def sense(model, kinematic, y_x, y_xd, lengths, rates, true_state, memory, cdata
     return Status.OK
 
 
-@njit()
+@njit(allocates=False)
 def task_reference(kinematic, row, memory, cdata):
     """The task-space reference, into ``cdata.x_ref``, ``xd_ref`` and ``xdd_ref``.
 
@@ -280,7 +284,7 @@ def task_reference(kinematic, row, memory, cdata):
     return Status.OK
 
 
-@njit()
+@njit(allocates=False)
 def motor_voltage(act, force, ldd, ld_force, ld_emf, v_max, voltage):
     """The commands that drive the leg forces, through the actuator model (derivation §7).
 
@@ -322,7 +326,7 @@ def motor_voltage(act, force, ldd, ld_force, ld_emf, v_max, voltage):
         voltage[i] = min(max(v, -v_max), v_max)
 
 
-@njit()
+@njit(allocates=False)
 def computed_torque(model, act, gains, cdata, voltage):
     """Computed torque: F = J^-T (M (Xdd_ref + kd e_d + kp e) + V_m Xd + G), e = X_ref - X.
 
@@ -368,7 +372,7 @@ def computed_torque(model, act, gains, cdata, voltage):
     return Status.OK
 
 
-@njit()
+@njit(allocates=False)
 def passivity_based(model, act, gains, cdata, voltage):
     """Slotine and Li: F = J^-T (M Xdd_r + V_m Xd_r + G + kd M s), Xd_r = Xd_ref + lam e,
     s = Xd_r - Xd.
@@ -421,7 +425,7 @@ def passivity_based(model, act, gains, cdata, voltage):
     return Status.OK
 
 
-@njit()
+@njit(allocates=False)
 def feedforward_pd(model, act, gains, row, lengths, rates, cdata, voltage):
     """V = V_ff + kp (l_ref - l) + kd (ld_ref - ld), clipped to the voltage limit.
 

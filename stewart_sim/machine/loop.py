@@ -351,7 +351,7 @@ def set_wrench(settings, row, data):
             data.wrench[k] = row[start + k]
 
 
-@njit()
+@njit(allocates=False)
 def add_wrench(x, wrench, rhs):
     """``rhs += Q``, the generalized force of the wrench [f, m] on the platform in the pose
     coordinates: Q = [f, E^T m], E the exact angular-velocity map at x (derivation §16: the
@@ -376,7 +376,7 @@ def add_wrench(x, wrench, rhs):
         rhs[5] += mz
 
 
-@njit()
+@njit(allocates=False)
 def end_stop_forces(limits, length, rate, force):
     """The force of each leg's end stop, along the leg.
 
@@ -413,7 +413,7 @@ def end_stop_forces(limits, length, rate, force):
         force[i] = f
 
 
-@njit()
+@njit(allocates=False)
 def scaled_condition(J, length_scale, work):
     """The condition number of J with its angular columns divided by ``length_scale``.
 
@@ -474,7 +474,7 @@ def scaled_condition(J, length_scale, work):
     return math.sqrt(largest / smallest)
 
 
-@njit()
+@njit(allocates=False)
 def _segment_distance(a, u, b, v):
     """The smallest distance between the segments a + s u and b + t v, s and t in [0, 1]
     (the closest points of the two lines, clamped to the segments, then each re-clamped)."""
@@ -494,7 +494,7 @@ def _segment_distance(a, u, b, v):
     return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
-@njit()
+@njit(allocates=False)
 def passive_check(limits, x, step, events, top, leg):  # limits: PassiveLimits
     """The passive joints' angles and the legs' clearance at the pose x, counted in the events
     (``EventRow.JOINT_*``, ``CLEARANCE_*``); each only where its limit is set.
@@ -572,13 +572,15 @@ def passive_check(limits, x, step, events, top, leg):  # limits: PassiveLimits
     return status
 
 
-@njit()
+@njit(allocates=False)
 def _no_passive_limits(limits, x, step, events, top, leg):
     """``check_passive`` where no passive limit is set: nothing to check."""
     return Status.OK
 
 
-@chosen_when_compiled(lambda limits, *_: _no_passive_limits if is_none(limits) else passive_check)
+@chosen_when_compiled(
+    lambda limits, *_: _no_passive_limits if is_none(limits) else passive_check, allocates=False
+)
 def check_passive(limits, x, step, events, top, leg):
     """``passive_check`` for compiled code where ``limits`` (``PlantLimits.passive``) is a
     PassiveLimits; where it is None, ``Status.OK`` and no code of the checks compiled (chosen
@@ -671,7 +673,7 @@ SUPPLY_LIMITED, CURRENT_LIMITED = 1, 2
 """The flags of ``MachineData.limited``: the drive's supply, or its current limit, acted."""
 
 
-@njit()
+@njit(allocates=False)
 def motor_currents(machine, y, command, rate, data, current_rate):
     """The drive's voltages, the motor currents and their rates under the commands.
 
@@ -747,7 +749,7 @@ def motor_currents(machine, y, command, rate, data, current_rate):
         limited[i] = flags
 
 
-@njit()
+@njit(allocates=False)
 def rigid_derivative(machine, y, voltage, data, dy):
     """dy = f(y, V), the SPD task-space form of derivation §8::
 
@@ -824,7 +826,7 @@ def rigid_derivative(machine, y, voltage, data, dy):
     return ok
 
 
-@njit()
+@njit(allocates=False)
 def compliant_derivative(machine, y, voltage, data, dy):
     """dy = f(y, V) with compliant legs (derivation §16): the leg lengths and rates slots hold
     the actuators' output q and its rate (the screw's travel, what the encoders read)::
@@ -892,7 +894,8 @@ def compliant_derivative(machine, y, voltage, data, dy):
 @chosen_when_compiled(
     lambda machine, *_: (
         rigid_derivative if field_is_none(machine, "spring") else compliant_derivative
-    )
+    ),
+    allocates=False,
 )
 def machine_derivative(machine, y, voltage, data, dy):
     """dy = f(y, V) for compiled code: ``rigid_derivative`` where ``machine.spring`` is None (rigid
@@ -983,7 +986,7 @@ def rk4_finish(machine, y, voltage, dt, data, stages):
     return ok and finite
 
 
-@njit()
+@njit(allocates=False)
 def leg_loop_voltage(t, reference, l, ld, y, gains, voltage):
     """The default per-leg position loop (derivation §9): V = clip(kp (l_ref - l) - kd ldot,
     +-V_max).
@@ -1011,7 +1014,7 @@ def leg_loop_voltage(t, reference, l, ld, y, gains, voltage):
         voltage[i] = min(max(v, -v_max), v_max)
 
 
-@njit()
+@njit(allocates=False)
 def sample_encoders(machine, settings, y, memory, lengths, rates):
     """The encoders' readings at a controller sample (``sensing.read_encoders``): of the
     state's integrated lengths and rates, through the machine's sensor model, its readings kept
@@ -1041,7 +1044,7 @@ def sample_encoders(machine, settings, y, memory, lengths, rates):
     )
 
 
-@njit()
+@njit(allocates=False)
 def builtin_voltage(law, t, row, lengths, rates, y, gains, voltage):
     """The voltage of the open loop or the leg loop (``ControlLaw.OPEN_LOOP``, ``LEG_LOOP``).
 
@@ -1069,7 +1072,7 @@ def builtin_voltage(law, t, row, lengths, rates, y, gains, voltage):
         leg_loop_voltage(t, row, lengths, rates, y, gains, voltage)
 
 
-@njit()
+@njit(allocates=False)
 def model_based_voltage(machine, law, row, y, lengths, rates, gains, memory, cdata, voltage):
     """Write the voltage of a model-based controller (``laws``) at a sample.
 
@@ -1251,9 +1254,43 @@ def run(
     reason : Status
         ``Status.OK``, or why it stopped.
     """
-    data = new_machine_data()
-    stages = new_stages(y.shape[0])
-    lengths, rates = np.empty(6), np.empty(6)
+    scratch = new_machine_data(), new_stages(y.shape[0]), np.empty(6), np.empty(6)
+    return _run_steps(
+        machine,
+        law,
+        settings,
+        y,
+        rows,
+        gains,
+        step0,
+        memory,
+        voltage,
+        record,
+        volt_record,
+        events,
+        scratch,
+    )
+
+
+@njit(allocates=False)
+def _run_steps(
+    machine,
+    law,
+    settings,
+    y,
+    rows,
+    gains,
+    step0,
+    memory,
+    voltage,
+    record,
+    volt_record,
+    events,
+    scratch,
+):
+    """``run``'s steps, in its scratch (MachineData, RK4's stages, the sensed lengths and
+    rates): all they read and write their caller holds, so they count no references."""
+    data, stages, lengths, rates = scratch
     for j in range(rows.shape[0]):
         step = step0 + j
         if step % settings.sample_every == 0:
@@ -1309,10 +1346,44 @@ def run_model_based(
     reason : Status
         ``Status.OK``, or why it stopped.
     """
-    data = new_machine_data()
-    cdata = laws.new_control_data()
-    stages = new_stages(y.shape[0])
-    lengths, rates = np.empty(6), np.empty(6)
+    scratch = new_machine_data(), new_stages(y.shape[0]), np.empty(6), np.empty(6)
+    return _run_model_based_steps(
+        machine,
+        law,
+        settings,
+        y,
+        rows,
+        gains,
+        step0,
+        memory,
+        voltage,
+        record,
+        volt_record,
+        events,
+        scratch,
+        laws.new_control_data(),
+    )
+
+
+@njit(allocates=False)
+def _run_model_based_steps(
+    machine,
+    law,
+    settings,
+    y,
+    rows,
+    gains,
+    step0,
+    memory,
+    voltage,
+    record,
+    volt_record,
+    events,
+    scratch,
+    cdata,
+):
+    """``run_model_based``'s steps, in its scratch (as ``_run_steps``) and the law's ControlData."""
+    data, stages, lengths, rates = scratch
     for j in range(rows.shape[0]):
         step = step0 + j
         if step % settings.sample_every == 0:
@@ -1331,7 +1402,7 @@ def run_model_based(
     return -1, Status.OK
 
 
-@njit()
+@njit(allocates=False)
 def user_sample(machine, y, lengths, rates, true_state, memory, cdata):
     """What a user's controller is given at a sample: the sensed state and the model's terms.
 

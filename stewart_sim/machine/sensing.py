@@ -124,7 +124,7 @@ class Sensing:
         return SensorModel(self.resolution, self.noise, self.delay, float(self.seed))
 
 
-@njit()
+@njit(allocates=False)
 def _uniform(memory):
     """The next of drand48's numbers in (0, 1): x <- (0x5DEECE66D x + 11) mod 2^48, its
     state in ``memory[_STATE]`` (exact in a float)."""
@@ -134,14 +134,14 @@ def _uniform(memory):
     return (float(x) + 0.5) / _MODULUS
 
 
-@njit()
+@njit(allocates=False)
 def _normal(memory):
     """A standard normal number (Box-Muller on two uniforms)."""
     u, v = _uniform(memory), _uniform(memory)
     return math.sqrt(-2.0 * math.log(u)) * math.cos(2.0 * math.pi * v)
 
 
-@njit()
+@njit(allocates=False)
 def modelled_readings(sensor, period, lengths, rates, memory, out_lengths, out_rates):
     """The readings of a sensor model at a controller sample, into ``out_lengths`` and
     ``out_rates``.
@@ -185,7 +185,7 @@ def modelled_readings(sensor, period, lengths, rates, memory, out_lengths, out_r
     memory[_COUNT] = n + 1
 
 
-@njit()
+@njit(allocates=False)
 def exact_readings(sensor, period, lengths, rates, memory, out_lengths, out_rates):
     """The ideal sensor's readings: the true lengths and rates (``sensor`` None; the period and
     memory are not read)."""
@@ -194,7 +194,9 @@ def exact_readings(sensor, period, lengths, rates, memory, out_lengths, out_rate
         out_rates[i] = rates[i]
 
 
-@chosen_when_compiled(lambda sensor, *_: exact_readings if is_none(sensor) else modelled_readings)
+@chosen_when_compiled(
+    lambda sensor, *_: exact_readings if is_none(sensor) else modelled_readings, allocates=False
+)
 def read_encoders(sensor, period, lengths, rates, memory, out_lengths, out_rates):
     """The encoders' readings at a controller sample, for compiled code: ``exact_readings``
     where ``sensor`` is None (the ideal sensor), ``modelled_readings`` where it is a

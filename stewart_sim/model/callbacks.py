@@ -91,7 +91,7 @@ def _record(typingctx: Any, addresses: Any) -> Any:
     return _KERNELS_TYPE(addresses), codegen
 
 
-@njit()
+@njit(allocates=False)
 def kernels_of(addresses):
     """The form's kernels, for compiled code: ``kernels_of(model.form).legs_terms(...)``.
 

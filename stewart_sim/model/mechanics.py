@@ -120,7 +120,7 @@ class Data(NamedTuple):
     lanes: np.ndarray  # (LANE_SCRATCH_SIZE,) the legs kernels' scratch
 
 
-@njit()
+@njit(allocates=False)
 def copy_into(out, values):
     """``out[k] = values[k]`` for each k of both: an array copy without the shape check of a
     slice assignment, whose error message compiles numba's string formatting (seconds of every
@@ -149,7 +149,7 @@ def new_data():
     )
 
 
-@njit()
+@njit(allocates=False)
 def mechanical_terms(model, x, xd, data):
     """M, V_m Xd (c), G, J and l at (x, xd), platform plus the six legs, into ``data``.
 
@@ -172,7 +172,7 @@ def mechanical_terms(model, x, xd, data):
     form.legs_terms(q, xd, b, gt, platform, leg, l, J, M, c, G, lanes)
 
 
-@njit()
+@njit(allocates=False)
 def machine_terms(model, x, xd, data):
     """``mechanical_terms`` and Jdot Xd, for the actuators, into ``data``.
 
@@ -216,7 +216,7 @@ def leg_lengths_along(model, xs, out):
             kinematics.leg_length(q, b, gt, i, out[k])
 
 
-@njit()
+@njit(allocates=False)
 def jacobian_into(model, x, data):
     """l and J at x, into ``data``.
 
@@ -242,7 +242,7 @@ def jacobian_into(model, x, data):
         form.leg_jacobian(q, b, gt, i, l, J)
 
 
-@njit()
+@njit(allocates=False)
 def jacobian_dot_into(model, x, xd, q, Jd):
     """dJ/dt along xd at x, into ``Jd``.
 
@@ -265,7 +265,7 @@ def jacobian_dot_into(model, x, xd, q, Jd):
         form.leg_jacobian_dot(q, xd, b, gt, i, Jd)
 
 
-@njit()
+@njit(allocates=False)
 def coriolis_matrix_into(model, x, xd, q, V):
     """V_m (Christoffel form) of the platform and the six legs, into ``V``.
 
@@ -290,7 +290,7 @@ def coriolis_matrix_into(model, x, xd, q, V):
         form.leg_coriolis_matrix(q, xd, b, gt, leg, i, V)
 
 
-@njit()
+@njit(allocates=False)
 def potential_energy(model, x, q, P):
     """Potential energy of the platform and the six legs, into ``P[0]``.
 
@@ -318,7 +318,7 @@ def potential_energy(model, x, q, P):
     return P[0]
 
 
-@njit()
+@njit(allocates=False)
 def cholesky_solve(A, y):
     """Solve A z = y for symmetric positive definite A, by Cholesky factorization.
 
@@ -363,7 +363,7 @@ def cholesky_solve(A, y):
     return True
 
 
-@njit()
+@njit(allocates=False)
 def forward_dynamics_into(model, x, xd, forces, data, xdd):
     """xdd solving M xdd + V_m xd + G = J^T F, into ``xdd``.
 
@@ -417,7 +417,7 @@ def all_finite(a):
     return True
 
 
-@njit()
+@njit(allocates=False)
 def in_reach(l):
     """Whether every leg length is positive and finite (the pose in reach).
 
@@ -587,7 +587,7 @@ def forward_dynamics_at(model, x, xd, forces):
     return xdd, ok
 
 
-@njit()
+@njit(allocates=False)
 def _mechanical_derivative(model, y, forces, data, dy):
     """dy = d[X, Xd]/dt under the leg forces; False if M is not positive definite."""
     ok = forward_dynamics_into(model, y[:6], y[6:], forces, data, dy[6:])
@@ -628,16 +628,19 @@ def rk4_mechanical(model, x0, xd0, forces, dt, n_steps, gimbal_cos, check_alpha,
         definite, or the pose came within ``gimbal_cos`` of the gimbal lock (its state is
         ``out[step + 1]``).
     """
-    data = new_data()
     y = np.empty(12)
-    tmp = np.empty(12)
-    k1 = np.empty(12)
-    k2 = np.empty(12)
-    k3 = np.empty(12)
-    k4 = np.empty(12)
     y[:6] = x0
     y[6:] = xd0
     out[0] = y
+    scratch = new_data(), np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
+    return _rk4_steps(model, y, forces, dt, n_steps, gimbal_cos, check_alpha, out, scratch)
+
+
+@njit(allocates=False)
+def _rk4_steps(model, y, forces, dt, n_steps, gimbal_cos, check_alpha, out, scratch):
+    """``rk4_mechanical``'s steps from y, in its scratch (Data, tmp and k1..k4): all they read
+    and write their caller holds, so they count no references."""
+    data, tmp, k1, k2, k3, k4 = scratch
     for step in range(n_steps):
         ok = _mechanical_derivative(model, y, forces, data, k1)
         for n in range(12):
@@ -662,7 +665,7 @@ def rk4_mechanical(model, x0, xd0, forces, dt, n_steps, gimbal_cos, check_alpha,
     return -1
 
 
-@njit()
+@njit(allocates=False)
 def solve_linear(A, y):
     """Solve A z = y (general A) by Gaussian elimination with partial pivoting.
 
@@ -725,7 +728,7 @@ translations scaled by the longest target length where it is longer than 1 m; th
 far from the solution a full step can jump into another assembly mode or through the base."""
 
 
-@njit()
+@njit(allocates=False)
 def forward_kinematics_into(kinematic, lengths, x, data, dx):
     """Solve l(x) = lengths for the pose x in place, by Newton's method with the exact
     Jacobian dl/dX.
