@@ -372,6 +372,23 @@ def test_figures_of_several_runs_drawn_by_workers_are_the_ones_drawn_here(series
         assert (tmp_path / "workers" / path.name).read_bytes() == path.read_bytes(), path.name
 
 
+def test_the_figures_are_shared_out_by_their_drawing_time():
+    """write_figures_of's shares: every job once, and for the paper's three experiments (12
+    figures, two workers) neither share takes more than 55 % of the drawing time (dealt in
+    turn, the one with the leg figures took 60 %)."""
+    jobs = [
+        ("folder", f"experiment_{n}", None, ("png",), 100, kind)
+        for n in (1, 2, 3)
+        for kind in plots.FIGURE_KINDS
+    ]
+    shares = plots._shares(jobs, 2)
+    dealt = [(job[1], job[-1]) for share in shares for job in share]
+    assert sorted(dealt) == sorted((job[1], job[-1]) for job in jobs)
+    costs = [sum(plots.DRAW_COST[job[-1]] for job in share) for share in shares]
+    assert max(costs) <= 0.55 * sum(costs), costs
+    assert set(plots.DRAW_COST) == set(plots.FIGURE_KINDS)
+
+
 def test_a_figure_worker_imports_neither_numba_nor_the_compiled_loop(series):
     """What a drawing worker of write_figures_of does first, importing the figures and unpickling
     its runs' series (SimulationResult objects in them), loads neither numba nor the machine's

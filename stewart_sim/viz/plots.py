@@ -55,6 +55,7 @@ __all__ = [
     "save_figure",
     "save_png",
     "FIGURE_KINDS",
+    "DRAW_COST",
     "check_kinds",
     "figure_names",
     "write_figures",
@@ -772,11 +773,28 @@ def write_figures_of(
         for stem, series in runs
         for kind in _ALL_KINDS
     ]
-    shares = [jobs[k :: min(workers, len(jobs))] for k in range(min(workers, len(jobs)))]
-    for share in _draw_in_workers(shares):  # what no worker drew: here
+    for share in _draw_in_workers(_shares(jobs, min(workers, len(jobs)))):  # undrawn: here
         for job in share:
             write_figures(*job)
     return [target / name for stem, _ in runs for name in figure_names(stem, checked_formats)]
+
+
+DRAW_COST = {"legs": 2.0, "pose": 1.1, "voltage": 1.0, "current": 0.9}
+"""The time each figure kind takes to draw, relative to the voltage figure's (measured: the leg
+figure of an experiment 1.6 s, its pose 0.9 s, voltage 0.8 s, current 0.75 s): what
+``write_figures_of`` shares out."""
+
+
+def _shares(jobs: list[tuple], n: int) -> list[list[tuple]]:
+    """``jobs`` (their last item the figure kind) in n shares of about equal drawing time: the
+    costliest first, each to the share with the least so far."""
+    shares: list[list[tuple]] = [[] for _ in range(n)]
+    loads = [0.0] * n
+    for job in sorted(jobs, key=lambda job: -DRAW_COST[job[-1]]):  # stable: ties keep order
+        k = loads.index(min(loads))
+        shares[k].append(job)
+        loads[k] += DRAW_COST[job[-1]]
+    return shares
 
 
 _DRAW_WORKER = "import sys; from stewart_sim.viz import plots; plots._draw_jobs(sys.stdin.buffer)"
