@@ -34,6 +34,12 @@ The options that change what a step computes are None in the records where they 
 ``core.compiled.chosen_when_compiled`` picks the code by the records' types: a run compiles
 the code of its own options only (a process that runs machines of several options compiles a
 loop for each).
+
+Reference counting: the entries ``run`` and ``run_model_based`` allocate a run's scratch and
+hand it to their steps (``_run_steps``, ``_run_model_based_steps``), which, with everything
+they call here, allocate nothing and are compiled without numba's reference counting
+(``core.compiled.njit(allocates=False)``): its atomic increments and decrements of every array
+taken out of a record took two thirds of a step.
 """
 
 from __future__ import annotations
