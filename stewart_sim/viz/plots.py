@@ -780,9 +780,9 @@ def write_figures_of(
 
 
 DRAW_COST = {"legs": 2.0, "pose": 1.1, "voltage": 1.0, "current": 0.9}
-"""The time each figure kind takes to draw, relative to the voltage figure's (measured: the leg
-figure of an experiment 1.6 s, its pose 0.9 s, voltage 0.8 s, current 0.75 s): what
-``write_figures_of`` shares out."""
+"""The time each figure kind takes to draw, relative to the voltage figure's, by which
+``write_figures_of`` shares the figures out.  As measured, an experiment's leg figure takes
+1.6 s, its pose 0.9 s, voltage 0.8 s and current 0.75 s."""
 
 
 def _shares(jobs: list[tuple], n: int) -> list[list[tuple]]:
