@@ -618,3 +618,38 @@ def test_smoothing_sampled_poses_takes_the_kinks_out():
     with pytest.raises(ArgumentError) as err:
         PoseSamples(t[:4], poses[:4], smoothing=1e-4)
     assert err.value.argument == "PoseSamples.smoothing"
+
+
+def test_a_run_file_smooths_sampled_poses(tmp_path):
+    """kind = "poses" takes smoothing = lam or "auto": the trajectory is PoseSamples with it (the
+    same poses as built in Python, to the bit), and a bad value is refused naming
+    trajectory.smoothing; a leg-length file takes no smoothing."""
+    t = np.linspace(0.0, 2.0, 41)
+    poses = np.tile(HOME, (len(t), 1))
+    poses[:, 2] += 0.01 * np.abs((t / 0.5) % 2 - 1)
+    write_csv(
+        tmp_path / "p.csv",
+        ["t_s", "x_m", "y_m", "z_m", "alpha_rad", "beta_rad", "gamma_rad"],
+        np.column_stack([t, poses]),
+    )
+    table = {"kind": "poses", "file": "p.csv"}
+    inside = np.linspace(0.3, 1.7, 101)
+    for smoothing in (1e-4, "auto"):
+        smoothed = trajectory_from_table({**table, "smoothing": smoothing}, tmp_path, HOME)
+        assert isinstance(smoothed, PoseSamples) and smoothed.smoothing == smoothing
+        t_read, poses_read = read_pose_csv(tmp_path / "p.csv")
+        np.testing.assert_array_equal(
+            smoothed.poses(inside),
+            PoseSamples(t_read, poses_read, smoothing=smoothing).poses(inside),
+        )
+    assert trajectory_from_table(table, tmp_path, HOME).smoothing == 0.0
+    for bad in (-1.0, "yes"):
+        with pytest.raises(ArgumentError, match="trajectory.smoothing must be") as err:
+            trajectory_from_table({**table, "smoothing": bad}, tmp_path, HOME)
+        assert err.value.argument == "trajectory.smoothing"
+    with pytest.raises(
+        ArgumentError, match="trajectory.smoothing is not a key of kind = 'lengths'"
+    ):
+        trajectory_from_table(
+            {"kind": "lengths", "file": "l.csv", "smoothing": 1e-4}, tmp_path, HOME
+        )

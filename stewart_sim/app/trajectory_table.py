@@ -36,7 +36,7 @@ TABLE_KEYS = {
     "sum-of-sines": ("terms", "omega", "offset", "name", "fade_in"),
     "minimum-jerk": ("from", "to", "duration", "t0", "name"),
     "waypoints": ("times", "poses", "name", "stop"),
-    "poses": ("file", "name"),
+    "poses": ("file", "name", "smoothing"),
     "lengths": ("file", "name"),
 }
 """The keys of a [trajectory] table besides ``kind``, by kind."""
@@ -76,7 +76,9 @@ def trajectory_from_table(
                                  poses = [[6 numbers], ...] (one per time), stop = true to
                                  stop at each (rest-to-rest segments; default false)
         kind = "poses"           file = "poses.csv": a pose file (io.readers.read_pose_csv:
-                                 t_s, then x, y, z in _m or _mm, angles in _rad or _deg)
+                                 t_s, then x, y, z in _m or _mm, angles in _rad or _deg),
+                                 smoothing = lam s^3 or "auto" (default 0: through the
+                                 samples exactly; PoseSamples.smoothing)
         kind = "lengths"         file = "legs.csv": a measured file
                                  (io.readers.read_measured_csv: t s, six absolute leg
                                  lengths mm); gives a LegLengthSamples
@@ -144,6 +146,7 @@ _TABLE_KEY_OF = {
     "SumOfSines": {},
     "MinimumJerk": {"start": "from", "end": "to"},
     "Waypoints": {"waypoints": "poses"},
+    "PoseSamples": {},
 }
 """The table's key of each field of the trajectories it builds, where they differ
 (``MinimumJerk.end`` is ``trajectory.to``; ``SumOfSines.omega`` is ``trajectory.omega``)."""
@@ -223,13 +226,16 @@ def _from_table(table: dict[str, Any], base: Path, home: Any) -> Trajectory | Le
     path = Path(base) / nonempty_string("trajectory.file", table["file"])
     read = read_pose_samples if kind == "poses" else read_leg_length_samples
     try:
-        return read(path, table.get("name"))
+        samples = read(path, table.get("name"))
     except OSError as e:
         raise ArgumentError(
             "trajectory.file", f"trajectory.file: cannot read {path}: {e.strerror or e}"
         ) from None
     except (ValueError, UnicodeDecodeError) as e:
         raise ArgumentError("trajectory.file", f"trajectory.file: {e}") from None
+    if "smoothing" in table:  # checked by PoseSamples, named as the table's key
+        return dataclasses.replace(samples, smoothing=table["smoothing"])
+    return samples
 
 
 def _omega(value: Any) -> float:
