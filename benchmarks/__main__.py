@@ -301,6 +301,7 @@ def main(argv=None):
         batch,
         batched_kernels,
         linearization,
+        llvm_kernels,
         paths,
         sizing,
         step,
@@ -310,6 +311,7 @@ def main(argv=None):
     )
 
     paths.run()
+    llvm_kernels.run()
     step.run()
 
     batch.run()

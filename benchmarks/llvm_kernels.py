@@ -1,0 +1,219 @@
+"""A generated kernel compiled by LLVM alone against numba's compile of it: a measurement.
+
+Question (issue 16, section 1): a first run waits for numba to compile the generated kernels,
+about 4 ms per operation, nearly all of it numba's front end (typing and lowering), not LLVM.
+What would the same kernel cost if its LLVM IR were written directly and compiled with
+llvmlite (which numba itself uses), and would its numbers be the same to the bit?
+
+The prototype below reads a per-leg kernel of generated/ (straight-line code: assignments of
+sums, products, quotients, negations, ``np.sqrt`` and ``** 3`` of scalars and of array elements
+at literal offsets or leg ``i``'s row) and writes one LLVM instruction per operation, in the
+order of the source, with no fast-math flags (so LLVM may not reassociate or fuse), then
+optimizes it at O3 and compiles it.  Its arguments are plain pointers (the product would take
+numba's array structs, as the C callbacks do).  ``run()`` prints, per kernel, the operations,
+the LLVM compile time, the cold compile time of the product's C callback (numba, an empty
+cache) and how many of 200 random evaluations differ from numba's compile of the same source
+in any bit.  Nothing here is used by the product.  Run with ``python -m benchmarks.llvm_kernels``.
+"""
+
+import ast
+import ctypes
+import inspect
+import os
+import re
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+
+import llvmlite.binding as llvm
+import numba
+import numpy as np
+
+SHAPES = {
+    "q": (9,),
+    "xd": (6,),
+    "b": (6, 3),
+    "gt": (6, 3),
+    "platform": (5,),
+    "leg": (5,),
+    "l": (6,),
+    "J": (6, 6),
+    "jdot_xd": (6,),
+    "Jd": (6, 6),
+    "M": (6, 6),
+    "c": (6,),
+    "G": (6,),
+    "V": (6, 6),
+}
+"""The shape of each array argument of the per-leg kernels, by its name."""
+KERNELS = ("leg_jacobian", "leg_jacobian_dot", "leg_terms", "leg_machine_terms")
+"""The per-leg kernels measured (of generated/legs_B_paper.py)."""
+OPERATIONS = {ast.Add: "fadd", ast.Sub: "fsub", ast.Mult: "fmul", ast.Div: "fdiv"}
+
+
+class _Emitter:
+    """LLVM IR of a straight-line kernel: one instruction per operation, in source order."""
+
+    def __init__(self):
+        self.lines, self.values, self.count = [], {}, 0
+
+    def new(self, instruction):
+        self.count += 1
+        name = f"%v{self.count}"
+        self.lines.append(f"{name} = {instruction}")
+        return name
+
+    def element(self, node):
+        """A pointer to the array element ``node`` (a Subscript) reads or writes."""
+        array = node.value.id
+        shape = SHAPES[array]
+        indices = node.slice.elts if isinstance(node.slice, ast.Tuple) else [node.slice]
+        offset, leg_stride = 0, 0
+        for k, index in enumerate(indices):
+            stride = int(np.prod(shape[k + 1 :]))
+            if isinstance(index, ast.Constant):
+                offset += index.value * stride
+            else:  # leg i's row
+                leg_stride += stride
+        at = str(offset)
+        if leg_stride:
+            at = self.new(f"add i64 {self.new(f'mul i64 %i, {leg_stride}')}, {offset}")
+        return self.new(f"getelementptr double, ptr %{array}, i64 {at}")
+
+    def value(self, node):
+        if isinstance(node, ast.Name):
+            return self.values[node.id]
+        if isinstance(node, ast.Constant):
+            bits = struct.unpack("<Q", struct.pack("<d", float(node.value)))[0]
+            return f"0x{bits:016X}"  # the double exactly
+        if isinstance(node, ast.Subscript):
+            return self.new(f"load double, ptr {self.element(node)}")
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+            return self.new(f"fneg double {self.value(node.operand)}")
+        if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
+            if node.right.value != 3:
+                raise NotImplementedError(ast.unparse(node))
+            a = self.value(node.left)  # numba's a ** 3: a * (a * a)
+            return self.new(f"fmul double {a}, {self.new(f'fmul double {a}, {a}')}")
+        if isinstance(node, ast.BinOp):
+            a, b = self.value(node.left), self.value(node.right)
+            return self.new(f"{OPERATIONS[type(node.op)]} double {a}, {b}")
+        if isinstance(node, ast.Call) and ast.unparse(node.func) == "np.sqrt":
+            return self.new(f"call double @llvm.sqrt.f64(double {self.value(node.args[0])})")
+        raise NotImplementedError(ast.unparse(node))
+
+    def statement(self, node):
+        if isinstance(node, ast.Expr):  # the docstring
+            return
+        if isinstance(node, ast.Assign) and isinstance(node.targets[0], ast.Name):
+            self.values[node.targets[0].id] = self.value(node.value)
+        elif isinstance(node, ast.Assign):
+            value = self.value(node.value)
+            self.lines.append(f"store double {value}, ptr {self.element(node.targets[0])}")
+        elif isinstance(node, ast.AugAssign) and isinstance(node.op, ast.Add):
+            at = self.element(node.target)
+            old = self.new(f"load double, ptr {at}")
+            total = self.new(f"fadd double {old}, {self.value(node.value)}")
+            self.lines.append(f"store double {total}, ptr {at}")
+        else:
+            raise NotImplementedError(ast.unparse(node))
+
+
+def kernel_ir(function):
+    """(LLVM IR of ``function``, its argument names, its count of arithmetic operations)."""
+    tree = ast.parse(inspect.getsource(function)).body[0]
+    names = [a.arg for a in tree.args.args]
+    emitter = _Emitter()
+    for node in tree.body:
+        emitter.statement(node)
+    arguments = ", ".join("i64 %i" if name == "i" else f"ptr %{name}" for name in names)
+    body = "\n  ".join(emitter.lines)
+    ir = (
+        "declare double @llvm.sqrt.f64(double)\n"
+        f"define void @kernel({arguments}) {{\nentry:\n  {body}\n  ret void\n}}\n"
+    )
+    operations = len(re.findall(r"= (fadd|fsub|fmul|fdiv|fneg|call)", ir))
+    return ir, names, operations
+
+
+def compile_ir(ir):
+    """(the compiled function's address, its engine, seconds): parsed, O3, compiled."""
+    llvm.initialize_native_target()
+    llvm.initialize_native_asmprinter()
+    t0 = time.perf_counter()
+    module = llvm.parse_assembly(ir)
+    module.verify()
+    machine = llvm.Target.from_default_triple().create_target_machine(
+        cpu=llvm.get_host_cpu_name(), features=llvm.get_host_cpu_features().flatten(), opt=3
+    )
+    builder = llvm.create_pass_builder(machine, llvm.create_pipeline_tuning_options(speed_level=3))
+    builder.getModulePassManager().run(module, builder)
+    engine = llvm.create_mcjit_compiler(module, machine)
+    engine.finalize_object()
+    return engine.get_function_address("kernel"), engine, time.perf_counter() - t0
+
+
+_CALLBACK_COMPILE = (
+    "import sys, time; from stewart_sim.model import callbacks; "
+    "c = callbacks._unloaded('legs_B_paper', sys.argv[1]); "
+    "t = time.perf_counter(); c.compile(); print(time.perf_counter() - t)"
+)
+
+
+def callback_compile_seconds(field):
+    """The product's cold compile of the kernel's C callback, in a fresh process and cache."""
+    with tempfile.TemporaryDirectory() as cache:
+        done = subprocess.run(
+            [sys.executable, "-c", _CALLBACK_COMPILE, field],
+            env={**os.environ, "STEWART_SIM_CACHE_DIR": cache},
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+    return float(done.stdout.split()[-1])
+
+
+def differing(function, names, address, trials=200):
+    """How many of ``trials`` random evaluations differ, in any bit of any output, between
+    numba's compile of ``function`` and the LLVM kernel at ``address``."""
+    compiled = numba.njit(error_model="numpy")(function)
+    kernel = ctypes.CFUNCTYPE(
+        None, *(ctypes.c_int64 if n == "i" else ctypes.c_void_p for n in names)
+    )(address)
+    rng = np.random.default_rng(1)
+    angles = rng.uniform(-0.3, 0.3, 3)
+    count = 0
+    for trial in range(trials):
+        arrays = {n: rng.uniform(-1.0, 1.0, SHAPES[n]) for n in names if n != "i"}
+        arrays["q"][2] = 0.3 + 0.1 * rng.random()
+        arrays["q"][3:] = np.ravel([(np.sin(a), np.cos(a)) for a in angles + 0.1 * trial])
+        ours = {n: a.copy() for n, a in arrays.items()}
+        leg = trial % 6
+        compiled(*(leg if n == "i" else arrays[n] for n in names))
+        kernel(*(leg if n == "i" else ours[n].ctypes.data for n in names))
+        count += any(not np.array_equal(arrays[n], ours[n], equal_nan=True) for n in arrays)
+    return count
+
+
+def run():
+    from stewart_sim.generated import legs_B_paper
+
+    print("\n== a generated kernel (legs_B_paper) compiled by LLVM alone against numba")
+    for field in KERNELS:
+        function = getattr(legs_B_paper, field)
+        ir, names, operations = kernel_ir(function)
+        address, engine, seconds = compile_ir(ir)
+        callback = callback_compile_seconds(field)
+        differ = differing(function, names, address)
+        print(
+            f"{field:>18}: {operations:5d} operations, LLVM IR -> O3 code {seconds:.3f} s, "
+            f"numba's C callback cold {callback:.2f} s ({callback / seconds:.0f}x); "
+            f"{differ} of 200 random evaluations differ in any bit"
+        )
+        del engine
+
+
+if __name__ == "__main__":
+    run()
