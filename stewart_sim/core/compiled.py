@@ -380,7 +380,8 @@ def njit(
     be called from compiled code only (from Python they raise TypeError).
 
     numba counts the references to every array it takes out of a record or passes on: an atomic
-    increment and decrement each time, which took about a third of a machine step.  The
+    increment and decrement each time, which took most of a machine step (24 us of which 9 us
+    were left without them).  The
     functions of the steps allocate nothing: they read and write the arrays their caller holds.
     ``allocates=False`` compiles such a function without the counting (numba's
     ``_nrt=False``): numba then refuses to compile an allocation in it, and this dispatcher
