@@ -13,7 +13,9 @@ optimizes it at O3 and compiles it.  Its arguments are plain pointers (the produ
 numba's array structs, as the C callbacks do).  ``run()`` prints, per kernel, the operations,
 the LLVM compile time, the cold compile time of the product's C callback (numba, an empty
 cache) and how many of 200 random evaluations differ from numba's compile of the same source
-in any bit.  Nothing here is used by the product.  Run with ``python -m benchmarks.llvm_kernels``.
+in any bit; then ``leg_jacobian`` in the C callbacks' calling convention takes the place of
+the product's in a form's kernels, and ``jacobian_at`` is compared.  Nothing here is used by
+the product.  Run with ``python -m benchmarks.llvm_kernels``.
 """
 
 import ast
@@ -138,6 +140,49 @@ def kernel_ir(function):
     return ir, names, operations
 
 
+def with_callback_abi(ir, names):
+    """The kernel's IR with the C callbacks' calling convention (numba's ``cfunc``): each array
+    an argument of numba's array struct by value, ``{meminfo, parent, nitems, itemsize, data,
+    shape, strides}``, whose data pointer it reads, and a pointer returned (null)."""
+    params, unpack = [], []
+    for name in names:
+        if name == "i":
+            params.append("i64 %i")
+            continue
+        rank = len(SHAPES[name])
+        array = f"{{ ptr, ptr, i64, i64, ptr, [{rank} x i64], [{rank} x i64] }}"
+        params.append(f"{array} %{name}.array")
+        unpack.append(f"%{name} = extractvalue {array} %{name}.array, 4")
+    head, body = ir.split("entry:\n", 1)
+    head = head.split("define void @kernel(")[0] + f"define ptr @kernel({', '.join(params)}) {{\n"
+    body = body.replace("  ret void\n}", "  ret ptr null\n}")
+    return head + "entry:\n  " + "\n  ".join(unpack) + "\n" + body
+
+
+def differing_in_the_product(address, poses=100):
+    """How many of ``poses`` random poses give other leg lengths or Jacobian, in any bit, when
+    the LLVM ``leg_jacobian`` at ``address`` (the C callbacks' convention) takes the place of the
+    product's in a form's kernels (``CompiledModel.form``) and ``jacobian_at`` calls it."""
+    from stewart_sim import Model
+    from stewart_sim.model import mechanics
+    from stewart_sim.model.kernels import KERNEL_FIELDS
+    from stewart_sim.presets import paper
+
+    model = Model("B", "paper", params=paper.params())
+    compiled = model.compiled_with("leg_jacobian")
+    form = compiled.form.copy()
+    form[KERNEL_FIELDS.index("leg_jacobian")] = address
+    form.setflags(write=False)
+    swapped = compiled._replace(form=form)
+    rng = np.random.default_rng(2)
+    count = 0
+    for _ in range(poses):
+        x = np.asarray(model.params.home_pose) + rng.uniform(-0.02, 0.02, 6)
+        theirs, ours = mechanics.jacobian_at(compiled, x), mechanics.jacobian_at(swapped, x)
+        count += not all(np.array_equal(a, b) for a, b in zip(theirs, ours, strict=True))
+    return count
+
+
 def compile_ir(ir):
     """(the compiled function's address, its engine, seconds): parsed, O3, compiled."""
     llvm.initialize_native_target()
@@ -213,6 +258,12 @@ def run():
             f"{differ} of 200 random evaluations differ in any bit"
         )
         del engine
+    ir, names, _ = kernel_ir(legs_B_paper.leg_jacobian)
+    address, engine, _ = compile_ir(with_callback_abi(ir, names))
+    print(
+        "leg_jacobian in the C callbacks' convention, in a form's kernels: jacobian_at differs "
+        f"in any bit at {differing_in_the_product(address)} of 100 random poses"
+    )
 
 
 if __name__ == "__main__":
