@@ -5,17 +5,18 @@ about 4 ms per operation, nearly all of it numba's front end (typing and lowerin
 What would the same kernel cost if its LLVM IR were written directly and compiled with
 llvmlite (which numba itself uses), and would its numbers be the same to the bit?
 
-The prototype below reads a per-leg kernel of generated/ (straight-line code: assignments of
-sums, products, quotients, negations, ``np.sqrt`` and ``** 3`` of scalars and of array elements
-at literal offsets or leg ``i``'s row) and writes one LLVM instruction per operation, in the
-order of the source, with no fast-math flags (so LLVM may not reassociate or fuse), then
-optimizes it at O3 and compiles it.  Its arguments are plain pointers (the product would take
+The prototype below reads a kernel of generated/ (assignments of sums, products, quotients,
+negations, ``np.sqrt`` and ``** 3`` of scalars and of array elements, and the lanes kernels'
+``for i in range(n)`` loops) and writes one LLVM instruction per operation, in the order of
+the source, with no fast-math flags (so LLVM may not reassociate or fuse), then optimizes it at
+O3 and compiles it.  Its arguments are plain pointers (the product would take
 numba's array structs, as the C callbacks do).  ``run()`` prints, per kernel, the operations,
 the LLVM compile time, the cold compile time of the product's C callback (numba, an empty
 cache) and how many of 200 random evaluations differ from numba's compile of the same source
 in any bit; then ``leg_jacobian`` in the C callbacks' calling convention takes the place of
-the product's in a form's kernels, and ``jacobian_at`` is compared.  Nothing here is used by
-the product.  Run with ``python -m benchmarks.llvm_kernels``.
+the product's in a form's kernels, and ``jacobian_at`` is compared; and ``legs_machine_terms``
+so is timed in the product's compiled loop against numba's.  Nothing here is used by the
+product.  Run with ``python -m benchmarks.llvm_kernels``.
 """
 
 import ast
@@ -48,41 +49,61 @@ SHAPES = {
     "c": (6,),
     "G": (6,),
     "V": (6, 6),
+    "lanes": (384,),
 }
 """The shape of each array argument of the per-leg kernels, by its name."""
-KERNELS = ("leg_jacobian", "leg_jacobian_dot", "leg_terms", "leg_machine_terms")
-"""The per-leg kernels measured (of generated/legs_B_paper.py)."""
+KERNELS = (
+    "leg_jacobian",
+    "leg_jacobian_dot",
+    "leg_terms",
+    "leg_machine_terms",
+    "legs_machine_terms",
+)
+"""The kernels measured (of generated/legs_B_paper.py): per leg, and the six legs in lanes."""
 OPERATIONS = {ast.Add: "fadd", ast.Sub: "fsub", ast.Mult: "fmul", ast.Div: "fdiv"}
+INTEGER_OPERATIONS = {ast.Add: "add", ast.Sub: "sub", ast.Mult: "mul"}
 
 
 class _Emitter:
-    """LLVM IR of a straight-line kernel: one instruction per operation, in source order."""
+    """LLVM IR of a kernel: one instruction per operation, in source order; ``for i in
+    range(n)`` loops (the lanes kernels) become counted loops."""
 
     def __init__(self):
-        self.lines, self.values, self.count = [], {}, 0
+        self.lines, self.values, self.integers, self.count, self.block = [], {}, {}, 0, "entry"
 
     def new(self, instruction):
         self.count += 1
         name = f"%v{self.count}"
-        self.lines.append(f"{name} = {instruction}")
+        self.lines.append(f"  {name} = {instruction}")
         return name
+
+    def integer(self, node):
+        """An index: a literal, a loop's variable (or leg ``i``), sums, products, ``min``."""
+        if isinstance(node, ast.Constant):
+            return str(node.value)
+        if isinstance(node, ast.Name):
+            return self.integers.get(node.id, f"%{node.id}")
+        if isinstance(node, ast.BinOp):
+            a, b = self.integer(node.left), self.integer(node.right)
+            return self.new(f"{INTEGER_OPERATIONS[type(node.op)]} i64 {a}, {b}")
+        if isinstance(node, ast.Call) and ast.unparse(node.func) == "min":
+            a, b = (self.integer(arg) for arg in node.args)
+            return self.new(f"select i1 {self.new(f'icmp slt i64 {a}, {b}')}, i64 {a}, i64 {b}")
+        raise NotImplementedError(ast.unparse(node))
 
     def element(self, node):
         """A pointer to the array element ``node`` (a Subscript) reads or writes."""
         array = node.value.id
         shape = SHAPES[array]
         indices = node.slice.elts if isinstance(node.slice, ast.Tuple) else [node.slice]
-        offset, leg_stride = 0, 0
+        offset = None
         for k, index in enumerate(indices):
             stride = int(np.prod(shape[k + 1 :]))
-            if isinstance(index, ast.Constant):
-                offset += index.value * stride
-            else:  # leg i's row
-                leg_stride += stride
-        at = str(offset)
-        if leg_stride:
-            at = self.new(f"add i64 {self.new(f'mul i64 %i, {leg_stride}')}, {offset}")
-        return self.new(f"getelementptr double, ptr %{array}, i64 {at}")
+            at = self.integer(index)
+            if stride != 1:
+                at = self.new(f"mul i64 {at}, {stride}")
+            offset = at if offset is None else self.new(f"add i64 {offset}, {at}")
+        return self.new(f"getelementptr double, ptr %{array}, i64 {offset}")
 
     def value(self, node):
         if isinstance(node, ast.Name):
@@ -106,19 +127,40 @@ class _Emitter:
             return self.new(f"call double @llvm.sqrt.f64(double {self.value(node.args[0])})")
         raise NotImplementedError(ast.unparse(node))
 
+    def loop(self, node):
+        """``for <name> in range(<n>)``: a counted loop, its temporaries its own."""
+        self.count += 1
+        label, index = f"loop{self.count}", f"%i{self.count}"
+        self.lines += [f"  br label %{label}", f"{label}:"]
+        self.lines.append(f"  {index} = phi i64 [0, %{self.block}], [{index}.next, %{label}]")
+        outer = dict(self.values)
+        self.integers[node.target.id] = index
+        for statement in node.body:
+            self.statement(statement)
+        self.values = outer
+        self.lines += [
+            f"  {index}.next = add i64 {index}, 1",
+            f"  %more{self.count} = icmp slt i64 {index}.next, {node.iter.args[0].value}",
+            f"  br i1 %more{self.count}, label %{label}, label %after.{label}",
+            f"after.{label}:",
+        ]
+        self.block = f"after.{label}"
+
     def statement(self, node):
         if isinstance(node, ast.Expr):  # the docstring
             return
-        if isinstance(node, ast.Assign) and isinstance(node.targets[0], ast.Name):
+        if isinstance(node, ast.For):
+            self.loop(node)
+        elif isinstance(node, ast.Assign) and isinstance(node.targets[0], ast.Name):
             self.values[node.targets[0].id] = self.value(node.value)
         elif isinstance(node, ast.Assign):
             value = self.value(node.value)
-            self.lines.append(f"store double {value}, ptr {self.element(node.targets[0])}")
+            self.lines.append(f"  store double {value}, ptr {self.element(node.targets[0])}")
         elif isinstance(node, ast.AugAssign) and isinstance(node.op, ast.Add):
             at = self.element(node.target)
             old = self.new(f"load double, ptr {at}")
             total = self.new(f"fadd double {old}, {self.value(node.value)}")
-            self.lines.append(f"store double {total}, ptr {at}")
+            self.lines.append(f"  store double {total}, ptr {at}")
         else:
             raise NotImplementedError(ast.unparse(node))
 
@@ -131,10 +173,10 @@ def kernel_ir(function):
     for node in tree.body:
         emitter.statement(node)
     arguments = ", ".join("i64 %i" if name == "i" else f"ptr %{name}" for name in names)
-    body = "\n  ".join(emitter.lines)
+    body = "\n".join(emitter.lines)
     ir = (
         "declare double @llvm.sqrt.f64(double)\n"
-        f"define void @kernel({arguments}) {{\nentry:\n  {body}\n  ret void\n}}\n"
+        f"define void @kernel({arguments}) {{\nentry:\n{body}\n  ret void\n}}\n"
     )
     operations = len(re.findall(r"= (fadd|fsub|fmul|fdiv|fneg|call)", ir))
     return ir, names, operations
@@ -181,6 +223,36 @@ def differing_in_the_product(address, poses=100):
         theirs, ours = mechanics.jacobian_at(compiled, x), mechanics.jacobian_at(swapped, x)
         count += not all(np.array_equal(a, b) for a, b in zip(theirs, ours, strict=True))
     return count
+
+
+def times_in_the_product(address, n=20000):
+    """(numba's, the LLVM kernel's) time per call of ``legs_machine_terms``, us, the LLVM one at
+    ``address`` (the C callbacks' convention) in a form's kernels, in the product's compiled
+    loop of ``benchmarks.loops`` over 64 states, best of alternating rounds."""
+    from benchmarks import loops
+    from benchmarks.timing import best
+    from stewart_sim import Model
+    from stewart_sim.model.kernels import KERNEL_FIELDS
+    from stewart_sim.presets import paper
+
+    model = Model("B", "paper", params=paper.params())
+    compiled = model.compiled_with("legs_machine_terms")
+    form = compiled.form.copy()
+    form[KERNEL_FIELDS.index("legs_machine_terms")] = address
+    form.setflags(write=False)
+    swapped = compiled._replace(form=form)
+    rng = np.random.default_rng(3)
+    xs = np.asarray(model.params.home_pose) + rng.uniform(-0.01, 0.01, (64, 6))
+    qs, xds = loops.pose_rows(xs), rng.uniform(-0.1, 0.1, (64, 6))
+    if loops.time_legs_kernel(compiled, 100, qs, xds) != loops.time_legs_kernel(
+        swapped, 100, qs, xds
+    ):
+        raise AssertionError("the LLVM legs_machine_terms gives other numbers in the product")
+    theirs, ours = [], []
+    for _ in range(3):
+        theirs.append(best(lambda: loops.time_legs_kernel(compiled, n, qs, xds)) / n * 1e6)
+        ours.append(best(lambda: loops.time_legs_kernel(swapped, n, qs, xds)) / n * 1e6)
+    return min(theirs), min(ours)
 
 
 def compile_ir(ir):
@@ -263,6 +335,13 @@ def run():
     print(
         "leg_jacobian in the C callbacks' convention, in a form's kernels: jacobian_at differs "
         f"in any bit at {differing_in_the_product(address)} of 100 random poses"
+    )
+    ir, names, _ = kernel_ir(legs_B_paper.legs_machine_terms)
+    address, engine, _ = compile_ir(with_callback_abi(ir, names))
+    theirs, ours = times_in_the_product(address)
+    print(
+        f"legs_machine_terms in a form's kernels, per call in a compiled loop: numba's {theirs:.2f}"
+        f" us, LLVM's {ours:.2f} us (the same sums)"
     )
 
 
