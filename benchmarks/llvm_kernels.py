@@ -201,21 +201,28 @@ def with_callback_abi(ir, names):
     return head + "entry:\n  " + "\n  ".join(unpack) + "\n" + body
 
 
-def differing_in_the_product(address, poses=100):
-    """How many of ``poses`` random poses give other leg lengths or Jacobian, in any bit, when
-    the LLVM ``leg_jacobian`` at ``address`` (the C callbacks' convention) takes the place of the
-    product's in a form's kernels (``CompiledModel.form``) and ``jacobian_at`` calls it."""
+def _swapped_in(field, address):
+    """(the B/paper model, its CompiledModel with ``field`` compiled, the same with the kernel at
+    ``address`` in the place of ``field``'s in its form's kernels)."""
     from stewart_sim import Model
-    from stewart_sim.model import mechanics
     from stewart_sim.model.kernels import KERNEL_FIELDS
     from stewart_sim.presets import paper
 
     model = Model("B", "paper", params=paper.params())
-    compiled = model.compiled_with("leg_jacobian")
+    compiled = model.compiled_with(field)
     form = compiled.form.copy()
-    form[KERNEL_FIELDS.index("leg_jacobian")] = address
+    form[KERNEL_FIELDS.index(field)] = address
     form.setflags(write=False)
-    swapped = compiled._replace(form=form)
+    return model, compiled, compiled._replace(form=form)
+
+
+def differing_in_the_product(address, poses=100):
+    """How many of ``poses`` random poses give other leg lengths or Jacobian, in any bit, when
+    the LLVM ``leg_jacobian`` at ``address`` (the C callbacks' convention) takes the place of the
+    product's in a form's kernels (``CompiledModel.form``) and ``jacobian_at`` calls it."""
+    from stewart_sim.model import mechanics
+
+    model, compiled, swapped = _swapped_in("leg_jacobian", address)
     rng = np.random.default_rng(2)
     count = 0
     for _ in range(poses):
@@ -231,16 +238,8 @@ def times_in_the_product(address, n=20000):
     loop of ``benchmarks.loops`` over 64 states, best of alternating rounds."""
     from benchmarks import loops
     from benchmarks.timing import best
-    from stewart_sim import Model
-    from stewart_sim.model.kernels import KERNEL_FIELDS
-    from stewart_sim.presets import paper
 
-    model = Model("B", "paper", params=paper.params())
-    compiled = model.compiled_with("legs_machine_terms")
-    form = compiled.form.copy()
-    form[KERNEL_FIELDS.index("legs_machine_terms")] = address
-    form.setflags(write=False)
-    swapped = compiled._replace(form=form)
+    model, compiled, swapped = _swapped_in("legs_machine_terms", address)
     rng = np.random.default_rng(3)
     xs = np.asarray(model.params.home_pose) + rng.uniform(-0.01, 0.01, (64, 6))
     qs, xds = loops.pose_rows(xs), rng.uniform(-0.1, 0.1, (64, 6))
