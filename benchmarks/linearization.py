@@ -55,7 +55,9 @@ def bench_machine(model, electrical):
     xdd, f = np.empty(6), np.empty(6)
 
     def kernel():
-        machine_linearization(machine.compiled, p.x, p.xd, p.current, p.voltage, A, B, C, D, xdd, f)
+        machine_linearization(
+            machine.compiled, p.x, p.xd, p.current, p.voltage, p.wrench, A, B, C, D, xdd, f
+        )
 
     t_call = best(lambda: lin.linearize_machine(machine), number=200)
     t_kernel = best(kernel, number=200)

@@ -79,14 +79,20 @@ def test_energy_balance(model, electrical):
     np.testing.assert_allclose(energy - energy[0], work, rtol=0, atol=1e-7 * exchanged)
 
 
+@pytest.mark.parametrize("loaded", [False, True], ids=["unloaded", "wrench"])
 @pytest.mark.parametrize("electrical", ["static", "dynamic"])
-def test_linearization_matches_central_differences(model, electrical):
+def test_linearization_matches_central_differences(model, electrical, loaded):
     """linearize_machine's A (24 or 30 states) equals central differences of
     Machine.derivative in the states kept, to 1e-7 of each row's largest entry, at a moving
-    state with the springs at their hold deflection."""
+    state with the springs at their hold deflection; also under a held external wrench (a
+    payload's 80 N off-centre, moments of a few N m) at a tilted pose, where the wrench's
+    moment moves with E(x)."""
     machine = Machine(model, electrical=electrical)
     xd = np.array([0.01, 0.02, -0.01, 0.1, -0.05, 0.2])
-    system = linearize_machine(machine, xd=xd)
+    x = model.params.home_pose + ([0.002, -0.003, 0.004, 0.05, -0.08, 0.1] if loaded else 0.0)
+    wrench = np.array([10.0, -20.0, -80.0, 3.0, -2.0, 4.0]) if loaded else np.zeros(6)
+    system = linearize_machine(machine, x=x, xd=xd, wrench=wrench)
+    np.testing.assert_array_equal(system.operating_point.wrench, wrench)
     point = system.operating_point
     y = machine.initial_state()
     y[0:6], y[6:12], y[12:18] = point.x, point.xd, point.current
@@ -101,8 +107,8 @@ def test_linearization_matches_central_differences(model, electrical):
         up, down = y.copy(), y.copy()
         up[slot] += h
         down[slot] -= h
-        rate_up = machine.derivative(up, point.voltage)
-        rate_down = machine.derivative(down, point.voltage)
+        rate_up = machine.derivative(up, point.voltage, wrench)
+        rate_down = machine.derivative(down, point.voltage, wrench)
         fd[:, column] = (rate_up[kept] - rate_down[kept]) / (2 * h)
     scale = np.abs(system.A).max(axis=1, keepdims=True)
     assert np.abs(fd - system.A).max() <= 1e-7 * scale.max()

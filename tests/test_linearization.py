@@ -17,6 +17,7 @@ from stewart_sim.analysis import linearization as lin
 from stewart_sim.io.files import RunFolder
 from stewart_sim.io.results import write_result
 from stewart_sim.machine import loop
+from stewart_sim.model.geometry import rotation
 from stewart_sim.presets import paper
 from stewart_sim.viz.figures import bode_figure, figure_of
 from stewart_sim.viz.plots import save_png
@@ -76,15 +77,17 @@ def machine_outputs(machine, x, xd, current, voltage):
 def test_machine_linearization_matches_central_differences(key, electrical):
     """A, B, C, D of the machine against central differences of Machine.derivative (the kept
     states only) and of the outputs (inverse kinematics, the recorded current), to 1e-6 of the
-    largest entry of each block; with "static" the current slots of the 30-entry state are not
-    states: the derivative does not depend on them."""
+    largest entry of each block, unloaded and (after the first state) under a held external
+    wrench (tens of N, a few N m: its moment moves with E(x)); with "static" the current slots
+    of the 30-entry state are not states: the derivative does not depend on them."""
     machine = Machine(Model(*key, params=WIDE), electrical=electrical)
     n = 18 if electrical == "dynamic" else 12
     rng = np.random.default_rng(11)
-    for x, xd in random_states(13, WIDE.home_pose, 2):
+    for k, (x, xd) in enumerate(random_states(13, WIDE.home_pose, 3)):
         voltage, current = rng.normal(size=6), 0.1 * rng.normal(size=6)
+        wrench = np.zeros(6) if k == 0 else rng.normal(size=6) * [20, 20, 50, 2, 2, 3]
         system = lin.linearize_machine(
-            machine, x, xd, current if electrical == "dynamic" else None, voltage
+            machine, x, xd, current if electrical == "dynamic" else None, voltage, wrench=wrench
         )
         assert system.A.shape == (n, n) and system.B.shape == (n, 6) and system.C.shape == (12, n)
         y0 = machine.initial_state(Start(x, xd, current))
@@ -94,10 +97,12 @@ def test_machine_linearization_matches_central_differences(key, electrical):
             y[:n] = s
             return y
 
-        f = lambda s: machine.derivative(state(s), voltage)[:n]
+        f = lambda s: machine.derivative(state(s), voltage, wrench)[:n]
         s0 = y0[:n]
         numeric_A = central_difference(f, s0, H)
-        numeric_B = central_difference(lambda v: machine.derivative(y0, v)[:n], voltage, 1e-3)
+        numeric_B = central_difference(
+            lambda v: machine.derivative(y0, v, wrench)[:n], voltage, 1e-3
+        )
         outputs = lambda s: machine_outputs(
             machine, s[:6], s[6:12], s[12:] if n == 18 else current, voltage
         )
@@ -146,6 +151,39 @@ def test_static_hold_is_at_rest(electrical):
         assert np.abs(point.xdd).max() < 1e-9
         np.testing.assert_allclose(point.forces, hold.forces, rtol=1e-9)
         np.testing.assert_allclose(point.current, hold.current, rtol=1e-12)
+
+
+@pytest.mark.parametrize("electrical", ["dynamic", "static"])
+def test_static_hold_under_a_wrench_is_at_rest(electrical):
+    """Under a held external wrench, the static hold's forces balance gravity and the wrench's
+    generalized force, computed here by virtual work (f . dP/dx_k + m . omega_k, omega_k from
+    central differences of the rotation matrix, geometry.rotation): J^T F + Q = G to 1e-8
+    relative; the machine's derivative there under that wrench is 0 to 1e-9, and the
+    linearization about it has zero acceleration, the same forces, and records the wrench."""
+    model = Model(params=WIDE)
+    machine = Machine(model, electrical=electrical)
+    rng = np.random.default_rng(23)
+    for x, _ in random_states(29, WIDE.home_pose, 3):
+        wrench = rng.normal(size=6) * [30, 30, 100, 3, 3, 3]
+        hold = lin.static_hold(machine, x, wrench)
+        Q = np.empty(6)
+        for k in range(6):
+            up, down = x.copy(), x.copy()
+            up[k] += 1e-6
+            down[k] -= 1e-6
+            dP = (up[:3] - down[:3]) / 2e-6
+            dR = (rotation(up) - rotation(down)) / 2e-6 @ rotation(x).T  # [omega_k]x
+            omega = np.array([dR[2, 1], dR[0, 2], dR[1, 0]])
+            Q[k] = wrench[:3] @ dP + wrench[3:] @ omega
+        assert rel_err(model.jacobian(x).T @ hold.forces + Q, model.gravity(x)) < 1e-8
+        np.testing.assert_array_equal(hold.wrench, wrench)
+        y = machine.initial_state(Start(x, np.zeros(6), hold.current))
+        assert np.abs(machine.derivative(y, hold.voltage, wrench)).max() < 1e-9
+        assert np.abs(machine.derivative(y, hold.voltage)).max() > 1e-3  # the wrench matters
+        point = lin.linearize_machine(machine, x, wrench=wrench).operating_point
+        assert np.abs(point.xdd).max() < 1e-9
+        np.testing.assert_allclose(point.forces, hold.forces, rtol=1e-9)
+        np.testing.assert_array_equal(point.wrench, wrench)
 
 
 def test_modes_of_the_paper_machine():
@@ -275,6 +313,8 @@ def test_bad_inputs_name_the_argument(tmp_path):
         (lambda: lin.linearize_machine(machine, voltage=[1.0] * 5), "voltage"),
         (lambda: lin.linearize_machine(machine, x + [0, 0, 0.05, 0, 0, 0]), "leg 1"),
         (lambda: lin.static_hold(machine, x - [0, 0, 0.05, 0, 0, 0]), "end stops"),
+        (lambda: lin.static_hold(machine, x, [0, 0, np.inf, 0, 0, 0]), "wrench"),
+        (lambda: lin.linearize_machine(machine, wrench=[1.0] * 5), "wrench must have shape"),
         (
             lambda: lin.frequency_response(lin.linearize_machine(machine), [1.0, -2.0]),
             "frequencies_hz",

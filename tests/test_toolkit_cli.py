@@ -145,6 +145,25 @@ def test_linearize_command_modes_and_matrices(examples, tmp_path, pngs_requested
     assert [name for _, name in pngs_requested] == ["my_platform.png"]
 
 
+def test_linearize_command_under_a_held_wrench(examples, tmp_path, pngs_requested):
+    """[linearize] wrench: the command's A is linearize_machine's under that wrench (to 1e-12),
+    not the unloaded one, and the written operating point records the wrench."""
+    wrench = [0.0, 0.0, -200.0, 5.0, 0.0, 0.0]
+    path = tmp_path / "loaded.toml"
+    path.write_text(
+        (examples / "my_platform.toml")
+        .read_text()
+        .replace("[linearize]\n", f"[linearize]\nwrench = {wrench}\n")
+    )
+    assert cli.main(["linearize", str(path), "--out", str(tmp_path)]) == 0
+    A = np.genfromtxt(tmp_path / "loaded_A.csv", delimiter=",", skip_header=1)[:, 1:]
+    machine = load_config(path).machine
+    assert np.allclose(A, linearize_machine(machine, wrench=wrench).A, rtol=1e-12, atol=0)
+    assert not np.allclose(A, linearize_machine(machine).A, rtol=1e-6, atol=0)
+    written = json.loads((tmp_path / "loaded.json").read_text())
+    assert written["operating_point"]["wrench"] == wrench
+
+
 def test_forward_kinematics_command_inverts_the_file(examples, tmp_path, pngs_requested):
     assert (
         cli.main(
@@ -250,6 +269,7 @@ def test_experiments_with_model_based_controllers(tmp_path, figures_requested):
         ({"workspace": 'kind = "volume"'}, "workspace.kind"),
         ({"workspace": 'kind = "orientation"\norientation = [0, 0, 0]'}, "workspace.orientation"),
         ({"linearize": "pose = [0.0, 0.25]"}, "linearize.pose"),
+        ({"linearize": "wrench = [0.0, 1.0]"}, "linearize.wrench"),
     ],
 )
 def test_toml_errors_name_the_file_and_the_key(tmp_path, edit, key):

@@ -102,6 +102,9 @@ class OperatingPoint:
         The leg forces F (N) the actuators exert there.
     xdd : numpy.ndarray, shape (6,)
         The acceleration of that state (m/s^2, rad/s^2; zero at a trim).
+    wrench : numpy.ndarray, shape (6,), optional
+        The external wrench held on the platform there ([f (N), m (N m)] in {B}, about P;
+        ``Machine.simulate``'s ``wrench``); default none.
     """
 
     x: np.ndarray
@@ -110,6 +113,7 @@ class OperatingPoint:
     voltage: np.ndarray
     forces: np.ndarray
     xdd: np.ndarray
+    wrench: np.ndarray = field(default_factory=lambda: np.zeros(6))
 
     def to_dict(self) -> dict[str, list[float]]:
         """The JSON-ready record.
@@ -117,11 +121,12 @@ class OperatingPoint:
         Returns
         -------
         dict of str to list of float
-            ``x``, ``xd``, ``current``, ``voltage``, ``forces`` and ``xdd`` as lists (SI units).
+            ``x``, ``xd``, ``current``, ``voltage``, ``forces``, ``xdd`` and ``wrench`` as
+            lists (SI units).
         """
         return {
             name: getattr(self, name).tolist()
-            for name in ("x", "xd", "current", "voltage", "forces", "xdd")
+            for name in ("x", "xd", "current", "voltage", "forces", "xdd", "wrench")
         }
 
 
@@ -497,7 +502,9 @@ def _check_in_stops(machine: Machine, x: np.ndarray) -> np.ndarray:
     return lengths
 
 
-def static_hold(machine: Machine, x: ArrayLike | None = None) -> OperatingPoint:
+def static_hold(
+    machine: Machine, x: ArrayLike | None = None, wrench: ArrayLike | None = None
+) -> OperatingPoint:
     """The trim at rest at a pose: the forces, currents and voltages that hold it.
 
     Parameters
@@ -506,26 +513,34 @@ def static_hold(machine: Machine, x: ArrayLike | None = None) -> OperatingPoint:
         The machine.
     x : array_like, shape (6,), optional
         The pose (m, rad); default home.
+    wrench : array_like, shape (6,), optional
+        An external wrench held on the platform, [f (N), m (N m)] in {B} with the moment about
+        P (``Machine.simulate``'s ``wrench``: a payload's weight, a process force); default
+        none.
 
     Returns
     -------
     OperatingPoint
-        Leg forces F = J^-T G (N), currents i = (K_a/K_t) F (A), voltages V = R i (V);
+        Leg forces F = J^-T (G - Q_w) (N; Q_w = [f, E^T m] the wrench's generalized force,
+        ``machine.loop.add_wrench``), currents i = (K_a/K_t) F (A), voltages V = R i (V);
         xd = xdd = 0.
 
     Raises
     ------
     ArgumentError
-        If ``machine`` is not a Machine, ``x`` is not a valid pose, a leg is not strictly
-        inside its end stops, or the pose is near a singularity (Model.inverse_dynamics refuses
-        it).
+        If ``machine`` is not a Machine, ``x`` is not a valid pose, ``wrench`` is not six
+        finite numbers, a leg is not strictly inside its end stops, or the pose is near a
+        singularity (Model.inverse_dynamics refuses it).
     """
     machine = _check_machine(machine)
     model = machine.model
     x = model.params.home_pose if x is None else model.check_pose(x)
+    wrench = np.zeros(6) if wrench is None else vector("wrench", wrench)
     _check_in_stops(machine, x)
     act = machine.actuator
     forces = model.inverse_dynamics(x, np.zeros(6), np.zeros(6))
+    if wrench.any():
+        forces = forces - np.linalg.solve(model.jacobian(x).T, _wrench_map(x) @ wrench)
     current = act.K_a / act.K_t * forces
     return OperatingPoint(
         x=x.copy(),
@@ -534,6 +549,7 @@ def static_hold(machine: Machine, x: ArrayLike | None = None) -> OperatingPoint:
         voltage=act.R * current,
         forces=forces,
         xdd=np.zeros(6),
+        wrench=wrench.copy(),
     )
 
 
@@ -546,6 +562,7 @@ def linearize_machine(
     travel: ArrayLike | None = None,
     travel_rate: ArrayLike | None = None,
     wrench_input: bool = False,
+    wrench: ArrayLike | None = None,
 ) -> LinearSystem:
     """The machine (platform, legs, ball screws, DC motors; derivation §8, §16 with compliant
     legs) linearized about a state, with the six motor voltages (V) as inputs.
@@ -561,7 +578,7 @@ def linearize_machine(
         i = (V - K_b w_m)/R.
     voltage : array_like, shape (6,), optional
         The commands in the drive's unit (V; A for ``drive="current"``, N for "force"):
-        default the static hold at x (``static_hold``).
+        default the static hold at x under ``wrench`` (``static_hold``).
     travel, travel_rate : array_like, shape (6,), optional
         With compliant legs only: the actuators' outputs q (m) and their rates (m/s); default
         q = l(x) + F/k with F the static hold's leg forces, and qdot = J xd.
@@ -569,6 +586,10 @@ def linearize_machine(
         Add an external wrench on the platform as six more inputs ([f (N), m (N m)] in {B},
         about P: ``Machine.simulate``'s ``wrench``, zero at the operating point) and the pose X
         as six more outputs, for compliance responses (wrench to displacement).  Default False.
+    wrench : array_like, shape (6,), optional
+        The external wrench held at the operating point ([f (N), m (N m)] in {B}, about P; a
+        payload, a process force): it enters the static hold, Xdd and A (its moment through
+        E(x)), and ``wrench_input``'s inputs are deviations from it.  Default none.
 
     Returns
     -------
@@ -605,7 +626,8 @@ def linearize_machine(
             "current: with electrical='static' or drive='force' the current is not a state "
             "(it follows the command); give the command only",
         )
-    hold = static_hold(machine, x)
+    wrench = np.zeros(6) if wrench is None else vector("wrench", wrench)
+    hold = static_hold(machine, x, wrench)
     held = {"voltage": hold.voltage, "current": hold.current, "force": hold.forces}
     voltage = held[machine.drive] if voltage is None else vector("voltage", voltage)
     J = model.terms(x, xd)[0]  # reach and finite terms, else an error naming x
@@ -647,9 +669,9 @@ def linearize_machine(
     xdd, forces = np.empty(6), np.empty(6)
     compiled = machine.compiled_with(kernels.COMPLEX_TERMS)
     if compliant:
-        ok = compliant_linearization(compiled, x, xd, q, qd, A, B, C, D, xdd, forces)
+        ok = compliant_linearization(compiled, x, xd, q, qd, wrench, A, B, C, D, xdd, forces)
     else:
-        ok = machine_linearization(compiled, x, xd, i0, voltage, A, B, C, D, xdd, forces)
+        ok = machine_linearization(compiled, x, xd, i0, voltage, wrench, A, B, C, D, xdd, forces)
     if not ok:
         raise NonFiniteError(
             "x", f"the task-space mass matrix is not positive definite at x = {pose_text(x)}"
@@ -676,6 +698,7 @@ def linearize_machine(
         voltage=voltage.copy(),
         forces=forces,
         xdd=xdd,
+        wrench=wrench.copy(),
     )
     return LinearSystem(
         A,
@@ -708,17 +731,22 @@ def _with_wrench(
     mass = machine.model.mass_matrix(x)
     if not machine.compliant:
         mass = mass + machine.actuator.reflected_mass * J.T @ J
-    generalized = np.zeros((6, 6))
-    generalized[:3, :3] = np.eye(3)
-    generalized[3:, 3:] = angular_velocity_map(x)[0].T
     wrench_columns = np.zeros((n, 6))
-    wrench_columns[6:12] = np.linalg.solve(mass, generalized)
+    wrench_columns[6:12] = np.linalg.solve(mass, _wrench_map(x))
     pose_rows = np.zeros((6, n))
     pose_rows[:, :6] = np.eye(6)
     B = np.hstack([B, wrench_columns])
     C = np.vstack([C, pose_rows])
     D = np.block([[D, np.zeros((D.shape[0], 6))], [np.zeros((6, 12))]])
     return B, C, D
+
+
+def _wrench_map(x: np.ndarray) -> np.ndarray:
+    """dQ/dw, the 6x6 map of a wrench w = [f, m] to its generalized force Q = [f, E^T m] at x
+    (``machine.loop.add_wrench``)."""
+    generalized = np.eye(6)
+    generalized[3:, 3:] = angular_velocity_map(x)[0].T
+    return generalized
 
 
 def _check_system(system: Any) -> LinearSystem:

@@ -261,9 +261,10 @@ def run_sizing(config: Config, out: str | os.PathLike[str] | None = None) -> Ana
 def run_linearize(config: Config, out: str | os.PathLike[str] | None = None) -> AnalysisOutcome:
     """The [linearize] of a run file: the machine linearized at a static hold.
 
-    pose (default home), f_min_hz, f_max_hz, n_frequencies (default 0.1 Hz to 10 kHz, 251): the
-    machine linearized at the static hold of that pose, its modes and (with python-control) its
-    frequency response from voltages to leg lengths, saved as <stem>_A.csv ...
+    pose (default home), wrench (a held external wrench [f N, m N m] in {B} about P, default
+    none), f_min_hz, f_max_hz, n_frequencies (default 0.1 Hz to 10 kHz, 251): the machine
+    linearized at the static hold of that pose under that wrench, its modes and (with
+    python-control) its frequency response from voltages to leg lengths, saved as <stem>_A.csv ...
     <stem>_modes.csv, <stem>_bode.csv, .json and .png.
 
     Parameters
@@ -286,12 +287,13 @@ def run_linearize(config: Config, out: str | os.PathLike[str] | None = None) -> 
     s = _section(config, "linearize")
     machine = config.machine
     pose = _vector(s, "pose", 6, machine.model.params.home_pose)
+    wrench = _vector(s, "wrench", 6, None)
     f_min = s.get("f_min_hz", "number", 0.1, positive=True, unit="Hz")
     f_max = s.get("f_max_hz", "number", 1e4, positive=True, unit="Hz")
     n = s.get("n_frequencies", "integer", 251, positive=True)
     if not f_max > f_min:
         raise s.error("f_max_hz", f"= {f_max:g} Hz must be above f_min_hz = {f_min:g} Hz")
-    system = _checked(s, lambda: linearization.linearize_machine(machine, x=pose))
+    system = _checked(s, lambda: linearization.linearize_machine(machine, x=pose, wrench=wrench))
     results = linearization.analyse(system, np.geomspace(f_min, f_max, n))
     what = ", ".join(
         f"{k} {v}" if k == "electrical" else str(v) for k, v in system.description.items()

@@ -107,7 +107,7 @@ def toml_key(error: ArgumentError, section: str) -> str:
 ANALYSIS_KEYS = {
     "workspace": ("kind", "orientation", "position", "resolution", "plane", "center", "extent"),
     "sizing": ("dt", "duration", "voltage_limit"),
-    "linearize": ("pose", "f_min_hz", "f_max_hz", "n_frequencies"),
+    "linearize": ("pose", "wrench", "f_min_hz", "f_max_hz", "n_frequencies"),
     "forward_kinematics": ("file", "x0"),
 }
 """The keys of each analysis section; their values are checked by the analysis (runs)."""

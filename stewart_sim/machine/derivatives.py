@@ -11,27 +11,32 @@ from ..core.compiled import njit
 from ..model.derivatives import new_complex_data, solve_into, terms_derivative, unit_direction
 from ..model.mechanics import machine_terms, new_data
 from .actuators import friction_force, friction_slope_at
+from .loop import add_wrench, add_wrench_slope
 
 __all__ = ["machine_linearization", "compliant_linearization", "drive_terms"]
 
 
 @njit(entry=True)
-def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, forces):
+def machine_linearization(machine, x, xd, current, voltage, wrench, A, B, C, D, xdd, forces):
     """The linearization A, B, C, D of the machine (derivation §8, end stops not pressed).
 
-    At (x, xd, current) under ``voltage``, into the given arrays (zeroed here); also Xdd and
-    the leg forces F there.  States [X, Xd] and, with the dynamic electrical option, the six
-    currents (A is 18x18, else 12x12); inputs the six voltages; outputs the six leg lengths
-    l(X) and the six currents.  With the static option ``current`` is not read:
-    i = (V - K_b w_m)/R.  The derivative of::
+    At (x, xd, current) under ``voltage`` and the external ``wrench``, into the given arrays
+    (zeroed here); also Xdd and the leg forces F there.  States [X, Xd] and, with the dynamic
+    electrical option, the six currents (A is 18x18, else 12x12); inputs the six voltages;
+    outputs the six leg lengths l(X) and the six currents.  With the static option
+    ``current`` is not read: i = (V - K_b w_m)/R.  The derivative of::
 
-        (M + m_a J^T J) Xdd = J^T u - V_m Xd - G,  u = k_f i - m_a Jdot Xd - n_a J Xd + F_f(J Xd)
+        (M + m_a J^T J) Xdd = J^T u - V_m Xd - G + Q_w,
+        u = k_f i - m_a Jdot Xd - n_a J Xd + F_f(J Xd)
 
     (m_a = M_a/K_a, n_a = N_a/K_a, k_f = K_t/K_a, F_f the legs' friction,
     ``actuators.friction_force``) along a direction d is::
 
-        dXdd = Mt^-1 (dJ^T u + J^T du - d(V_m Xd) - dG - (dM + m_a (dJ^T J + J^T dJ)) Xdd),
-        du = k_f di - m_a d(Jdot Xd) - n_a d(J Xd) + F_f'(J Xd) d(J Xd).
+        dXdd = Mt^-1 (dJ^T u + J^T du - d(V_m Xd) - dG + dQ_w
+                      - (dM + m_a (dJ^T J + J^T dJ)) Xdd),
+        du = k_f di - m_a d(Jdot Xd) - n_a d(J Xd) + F_f'(J Xd) d(J Xd)
+
+    (Q_w the wrench's generalized force, ``loop.add_wrench``; dQ_w ``loop.add_wrench_slope``).
 
     Parameters
     ----------
@@ -45,6 +50,8 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
         The motor currents, A (not read with the static option).
     voltage : numpy.ndarray, shape (6,)
         The motor voltages, V.
+    wrench : numpy.ndarray, shape (6,)
+        The external wrench on the platform, held: [f (N), m (N m)] in {B}, about P.
     A : numpy.ndarray, shape (n, n)
         Written: the state matrix; n = 18 (dynamic) or 12 (static).
     B : numpy.ndarray, shape (n, 6)
@@ -98,6 +105,7 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
         for i in range(6):
             s += J[i, k] * u[i]
         rhs[k] = s
+    add_wrench(x, wrench, rhs)
     ok = solve_into(Mt, work, rhs, A, 6, 0)  # Xdd, parked in A's first column for now
     for k in range(6):
         xdd[k] = A[6 + k, 0]
@@ -130,6 +138,8 @@ def machine_linearization(machine, x, xd, current, voltage, A, B, C, D, xdd, for
                     dmt += mass * (dJ[i, k] * J[i, j] + J[i, k] * dJ[i, j])
                 s -= dmt * xdd[j]
             rhs[k] = s
+        if n < 6:
+            add_wrench_slope(x, wrench, n, rhs)
         ok &= solve_into(Mt, work, rhs, A, 6, n)
         for i in range(6):
             C[i, n] = dl[i]
@@ -189,21 +199,21 @@ def drive_terms(act, electrical):
 
 
 @njit(entry=True)
-def compliant_linearization(machine, x, xd, q, qd, A, B, C, D, xdd, forces):
+def compliant_linearization(machine, x, xd, q, qd, wrench, A, B, C, D, xdd, forces):
     """The linearization A, B, C, D of the machine with compliant legs (derivation §16, end
     stops not pressed).
 
-    At (x, xd, q, qd), into the given arrays (zeroed here); also Xdd and the spring forces F
-    there.  The currents and voltages do not enter: the system is linear in them.  States
-    [X, Xd, q, qdot] and, with the dynamic electrical option, the six currents (A is 30x30,
-    else 24x24); inputs the six voltages; outputs the six leg lengths l(X) and the six
-    currents.  The derivative of::
+    At (x, xd, q, qd) under the external ``wrench``, into the given arrays (zeroed here); also
+    Xdd and the spring forces F there.  The currents and voltages do not enter: the system is
+    linear in them.  States [X, Xd, q, qdot] and, with the dynamic electrical option, the six
+    currents (A is 30x30, else 24x24); inputs the six voltages; outputs the six leg lengths
+    l(X) and the six currents.  The derivative of::
 
-        F = k (q - l) + c (qdot - J Xd),   M Xdd = J^T F - V_m Xd - G,
+        F = k (q - l) + c (qdot - J Xd),   M Xdd = J^T F - V_m Xd - G + Q_w,
         m_a qddot = k_f i - n_a qdot + F_f(qdot) - F
 
-    along a direction d of (X, Xd) is dXdd = M^-1 (dJ^T F + J^T dF - d(V_m Xd) - dG - dM Xdd)
-    with dF = -k dl - c (dJ Xd + J dXd), and m_a dqddot = -dF.
+    along a direction d of (X, Xd) is dXdd = M^-1 (dJ^T F + J^T dF - d(V_m Xd) - dG + dQ_w -
+    dM Xdd) with dF = -k dl - c (dJ Xd + J dXd), and m_a dqddot = -dF.
 
     Parameters
     ----------
@@ -213,6 +223,8 @@ def compliant_linearization(machine, x, xd, q, qd, A, B, C, D, xdd, forces):
         The pose (m, rad) and its rate.
     q, qd : numpy.ndarray, shape (6,)
         The actuators' outputs (m) and their rates (m/s).
+    wrench : numpy.ndarray, shape (6,)
+        The external wrench on the platform, held (as ``machine_linearization``'s).
     A : numpy.ndarray, shape (n, n)
         Written: the state matrix; n = 30 (dynamic) or 24 (static).
     B : numpy.ndarray, shape (n, 6)
@@ -249,6 +261,7 @@ def compliant_linearization(machine, x, xd, q, qd, A, B, C, D, xdd, forces):
         for i in range(6):
             s += J[i, j] * forces[i]
         rhs[j] = s
+    add_wrench(x, wrench, rhs)
     ok = solve_into(M, work, rhs, A, 6, 0)  # Xdd, parked in A's first column for now
     for j in range(6):
         xdd[j] = A[6 + j, 0]
@@ -272,6 +285,8 @@ def compliant_linearization(machine, x, xd, q, qd, A, B, C, D, xdd, forces):
             for m in range(6):
                 s -= dM[j, m] * xdd[m]
             rhs[j] = s
+        if n < 6:
+            add_wrench_slope(x, wrench, n, rhs)
         ok &= solve_into(M, work, rhs, A, 6, n)
     for m in range(6):  # along q_m and qdot_m: dF = k e_m, c e_m
         for stiffness_or_damping, column in ((k, 12 + m), (c_leg, 18 + m)):

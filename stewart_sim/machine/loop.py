@@ -90,6 +90,7 @@ __all__ = [
     "new_machine_data",
     "set_wrench",
     "add_wrench",
+    "add_wrench_slope",
     "end_stop_forces",
     "scaled_condition",
     "passive_check",
@@ -380,6 +381,31 @@ def add_wrench(x, wrench, rhs):
         rhs[3] += cb * cg * mx + cb * sg * my - sb * mz  # E = [[cb cg, -sg, 0],
         rhs[4] += -sg * mx + cg * my  # [cb sg, cg, 0], [-sb, 0, 1]]
         rhs[5] += mz
+
+
+@njit(allocates=False)
+def add_wrench_slope(x, wrench, n, rhs):
+    """``rhs += dQ/dx_n``, the derivative of ``add_wrench``'s Q along pose coordinate n
+    (0..5) at x, the wrench held: only the moment's part through E(beta, gamma) moves.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (6,)
+        The pose.
+    wrench : numpy.ndarray, shape (6,)
+        [f (N), m (N m)] in {B}, the moment about P.
+    n : int
+        The coordinate (4 beta, 5 gamma; the others leave Q unchanged).
+    rhs : numpy.ndarray, shape (6,)
+        Added to.
+    """
+    mx, my, mz = wrench[3], wrench[4], wrench[5]
+    cb, sb, cg, sg = math.cos(x[4]), math.sin(x[4]), math.cos(x[5]), math.sin(x[5])
+    if n == 4:
+        rhs[3] += -sb * cg * mx - sb * sg * my - cb * mz
+    elif n == 5:
+        rhs[3] += -cb * sg * mx + cb * cg * my
+        rhs[4] += -cg * mx - sg * my
 
 
 @njit(allocates=False)
