@@ -2,8 +2,28 @@
 
 import sympy as sp
 
-from .kinematics import rotation, top_joint
-from .symbols import GT, Q0, Q1, S0, S1, S2, I_x, I_y, I_z, Xd, g, m_up, pz
+from .kinematics import least_rotation, leg_unit_vector, rotation, top_joint
+from .symbols import (
+    AT,
+    GT,
+    N0,
+    Q0,
+    Q1,
+    R0,
+    RT,
+    S0,
+    S1,
+    S2,
+    I_x,
+    I_y,
+    I_z,
+    Xd,
+    g,
+    k_bend,
+    k_twist,
+    m_up,
+    pz,
+)
 
 THETA_D = Xd[3:, :]
 P_D = Xd[:3, :]
@@ -58,3 +78,21 @@ def leg_potential_energy_of_top_joint(b, t):
     L = t - b
     l = sp.sqrt(L.dot(L))
     return g * (Q0 / l + Q1) * L[2]
+
+
+def flexure_energy(b, gt):
+    """V_Fi, the elastic energy of leg i's two flexures (derivation §17):
+
+    k_bend (1 - N0 . n) + k_bend (1 - (R AT) . n) + k_twist/2 (1 - r_B . r_T),
+    with n the leg's direction, r_B = R0 and r_T = R RT each carried onto n by the least
+    rotation from its flexure's axis (N0, R AT): the cosines of the two bending angles and of
+    the leg's twist tau, the two flexures' torsion springs in series (k_twist/2).  Each
+    spring's moment is k sin(angle): k per radian at small angles.
+    """
+    n = leg_unit_vector(b, gt)
+    R = rotation()
+    axis_on_platform = R * AT
+    bending = k_bend * (2 - N0.dot(n) - axis_on_platform.dot(n))
+    r_base = least_rotation(N0, n, R0)
+    r_platform = least_rotation(axis_on_platform, n, R * RT)
+    return bending + k_twist / 2 * (1 - r_base.dot(r_platform))

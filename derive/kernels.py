@@ -16,7 +16,18 @@ from functools import cache
 import sympy as sp
 
 from . import energy, kinematics, lagrange
-from .symbols import GT, LEG_PARAMETERS, PLATFORM_PARAMETERS, SIN_COS, B, P, X, Xd
+from .symbols import (
+    FLEXURE_FRAME,
+    FLEXURE_PARAMETERS,
+    GT,
+    LEG_PARAMETERS,
+    PLATFORM_PARAMETERS,
+    SIN_COS,
+    B,
+    P,
+    X,
+    Xd,
+)
 
 JACOBIANS = tuple(kinematics.JACOBIAN_VARIANTS)
 ANGULAR_VELOCITY_MAPS = tuple(kinematics.ANGULAR_VELOCITY_MAPS)
@@ -122,6 +133,23 @@ LEG_MOMENTS = Argument(
     f"({len(LEG_PARAMETERS)},)",
     "[" + ", ".join(map(str, LEG_PARAMETERS)) + "] leg point-mass moments (LEG_PARAMETERS)",
     LEG_PARAMETERS,
+    parameter=True,
+)
+FLEXURE_FRAMES = Argument(
+    "frames",
+    f"(6, {len(FLEXURE_FRAME)})",
+    "the flexures' axes and reference directions, row i: "
+    + ", ".join(map(str, FLEXURE_FRAME))
+    + " (FLEXURE_FRAME)",
+    FLEXURE_FRAME,
+    row=LEG,
+    parameter=True,
+)
+FLEXURE = Argument(
+    "flexure",
+    f"({len(FLEXURE_PARAMETERS)},)",
+    "[" + ", ".join(map(str, FLEXURE_PARAMETERS)) + "] each flexure's stiffness (N m/rad)",
+    FLEXURE_PARAMETERS,
     parameter=True,
 )
 POSE_OUT = Argument("q", "(9,)", "pose coordinates (layout POSE_COORDINATES)")
@@ -388,4 +416,17 @@ def kinematics_kernels():
     leg_potential.set(
         POTENTIAL[0], energy.leg_potential_energy_of_top_joint(B, kinematics.top_joint(GT)), "+="
     )
-    return [pose, length, platform_potential, leg_potential]
+    flexure = energy.flexure_energy(B, GT)
+    flexure_gravity = Kernel(
+        "flexure_gravity",
+        "Leg i's flexures: adds their dV/dX to G (derivation §17).",
+        (POSE_VECTOR, BASE_JOINTS, PLATFORM_JOINTS, FLEXURE_FRAMES, FLEXURE, LEG, GRAVITY),
+    )
+    flexure_gravity.set_vector(GRAVITY, lagrange.gravity(flexure), "+=")
+    flexure_potential = Kernel(
+        "flexure_potential_energy",
+        "Elastic energy of leg i's flexures: adds it to P[0] (derivation §17).",
+        (POSE_VECTOR, BASE_JOINTS, PLATFORM_JOINTS, FLEXURE_FRAMES, FLEXURE, LEG, POTENTIAL),
+    )
+    flexure_potential.set(POTENTIAL[0], flexure, "+=")
+    return [pose, length, platform_potential, leg_potential, flexure_gravity, flexure_potential]

@@ -74,6 +74,13 @@ def leg_unit_vector(b, gt):
     return leg_vector(b, gt) / leg_length(b, gt)
 
 
+def least_rotation(e, n, v):
+    """v turned by the least rotation that takes unit e to unit n (about e x n, by their angle;
+    Rodrigues' formula): c v + u x v + u (u . v) / (1 + c), c = e . n, u = e x n (§17)."""
+    c, u = e.dot(n), e.cross(n)
+    return c * v + u.cross(v) + u * u.dot(v) / (1 + c)
+
+
 def velocity_map_exact_derivative(angular_velocity_map, gt):
     """Variant A [9], [13]: D = dT_i/dX = [I3, dR/dalpha GT_i, dR/dbeta GT_i, dR/dgamma GT_i]
     (the angular-velocity map does not enter)."""

@@ -27,6 +27,18 @@ PLATFORM_PARAMETERS = (m_up, I_x, I_y, I_z, g)
 S0, S1, S2, Q0, Q1 = sp.symbols("S0 S1 S2 Q0 Q1", real=True)
 LEG_PARAMETERS = (S0, S1, S2, Q0, Q1)
 
+# The passive joints as flexures (derivation §17).  Leg i's base flexure: its axis N0_i (the
+# leg's direction at home) and a reference direction R0_i perpendicular to it, in {B}; its
+# platform flexure: the same two directions carried into {T} by the home rotation, AT_i and
+# RT_i.  Each flexure's bending and torsion stiffness, N m/rad (zero: an ideal joint).
+N0 = sp.Matrix(sp.symbols("n0x n0y n0z", real=True))
+R0 = sp.Matrix(sp.symbols("r0x r0y r0z", real=True))
+AT = sp.Matrix(sp.symbols("atx aty atz", real=True))
+RT = sp.Matrix(sp.symbols("rtx rty rtz", real=True))
+FLEXURE_FRAME = tuple(N0) + tuple(R0) + tuple(AT) + tuple(RT)
+k_bend, k_twist = sp.symbols("k_bend k_twist", real=True)
+FLEXURE_PARAMETERS = (k_bend, k_twist)
+
 # The generated code evaluates sin and cos of the angles once per pose, not per leg.
 SIN_COS = {
     sp.sin(alpha): sp.Symbol("sa", real=True),

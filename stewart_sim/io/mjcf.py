@@ -73,6 +73,12 @@ MuJoCo needs one; its inertia is the armature's), which carries the piston on a 
 between the actuator's output and the leg.  The time step is then at most a quarter of the
 springs' fastest period at home (``Machine.spring_pole``).
 
+**Flexures** (``Params.joint_bending_stiffness``, derivation §17): the base hinges
+``leg{i}_u1`` and ``_u2`` get that ``stiffness`` (about their angle 0, the leg's home
+direction: the same energy to second order); the platform flexures' bending and the legs'
+torsion have no joint to go to (the connect constraint at T_i is a free ball joint), and a
+UserWarning says so.
+
 **Initial state**: qpos0 is the home pose (the model is written at home, every hinge and slide
 at 0, so the chains close there); keyframe ``home`` is that state with ctrl = the static
 holding forces ``model.inverse_dynamics(home, 0, 0)``.
@@ -104,6 +110,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 import xml.etree.ElementTree as ET
 from typing import Any, Literal
 
@@ -394,6 +401,18 @@ def export_mjcf(
             f"Params.home_height = {p.home_height:g} m: the home pose (with these joints) cannot "
             f"be exported, its holding forces are not defined: {e}",
         ) from None
+    flexure: dict[str, str] = {}
+    if p.has_flexures:
+        if p.joint_bending_stiffness > 0:
+            flexure = {"stiffness": _n(p.joint_bending_stiffness), "springref": "0"}
+        warnings.warn(
+            "export_mjcf: of the passive joints' flexures (derivation §17) only the base "
+            "flexures' bending is written (the stiffness of the hinges leg<i>_u1 and _u2); the "
+            "platform flexures' bending and the legs' torsion (Params.joint_torsion_stiffness) "
+            "are not: the connect constraint at T_i is a free ball joint",
+            UserWarning,
+            stacklevel=2,
+        )
     frames = _home_frames(model)
     hidden: dict[str, Any] = {"contype": "0", "conaffinity": "0"}
     platform_radius = float(np.max(np.linalg.norm(p.platform_joints[:, :2], axis=1)))
@@ -464,8 +483,10 @@ def export_mjcf(
         cylinder = ET.SubElement(
             world, "body", name=f"leg{i}_cylinder", pos=_v(b), xyaxes=_v(np.r_[R0[:, 0], R0[:, 1]])
         )
-        ET.SubElement(cylinder, "joint", name=f"leg{i}_u1", type="hinge", axis="1 0 0")
-        ET.SubElement(cylinder, "joint", name=f"leg{i}_u2", type="hinge", axis="0 1 0")
+        for name, axis in (("u1", "1 0 0"), ("u2", "0 1 0")):
+            ET.SubElement(
+                cylinder, "joint", name=f"leg{i}_{name}", type="hinge", axis=axis, **flexure
+            )
         _inertial(cylinder, bodies["cylinder"])
         ET.SubElement(
             cylinder,

@@ -526,8 +526,9 @@ class Machine:
         The eigenvalue of largest modulus of the platform on its six springs and dampers
         (``Params.leg_stiffness``, ``leg_damping``) with each actuator's reflected mass and
         damping (with the static electrical option its back-emf damping too, with friction its
-        slope at rest) behind its spring, linearized at rest at home, with the end stops free
-        and with all of them pressed; this bounds the RK4 step (``max_step``).
+        slope at rest) behind its spring, and the passive joints' flexures
+        (``Model.flexure_stiffness``), linearized at rest at home, with the end stops free and
+        with all of them pressed; this bounds the RK4 step (``max_step``).
         """
         if not self.compliant:
             return 0.0
@@ -538,12 +539,14 @@ class Machine:
         coupling = np.block([[J.T @ J, -J.T], [-J, eye]])  # of [X, q]: F = k (q - J X)
         mass = np.block([[M, zero], [zero, act.reflected_mass * eye]])
         damping = act.reflected_damping + act.friction_slope
+        flexures = self.model.flexure_stiffness(x)
         if self.electrical == "static":
             damping += act.back_emf_damping
         fastest = 0.0
         for stop_k, stop_c in ((0.0, 0.0), (p.end_stop_stiffness, p.end_stop_damping)):
             actuator_side = np.block([[zero, zero], [zero, eye]])
             K = p.leg_stiffness * coupling + stop_k * actuator_side
+            K[:6, :6] += flexures
             C = p.leg_damping * coupling + (damping + stop_c) * actuator_side
             A = np.block(
                 [

@@ -64,7 +64,8 @@ def leg_stiffness_vector(leg_stiffness: ArrayLike) -> np.ndarray:
 
 
 def stiffness(model: Any, x: ArrayLike, leg_stiffness: ArrayLike, forces: Any = None) -> np.ndarray:
-    """The 6x6 stiffness K = J^T diag(k) J + K_F in the model's coordinates (see the module).
+    """The 6x6 stiffness K = J^T diag(k) J + K_flex + K_F in the model's coordinates (see the
+    module; K_flex the flexures', ``Model.flexure_stiffness``, zero for ideal joints).
 
     Parameters
     ----------
@@ -90,7 +91,7 @@ def stiffness(model: Any, x: ArrayLike, leg_stiffness: ArrayLike, forces: Any = 
     x = model.check_pose(x)
     k = leg_stiffness_vector(leg_stiffness)
     J = model.jacobian(x)
-    K = J.T @ (k[:, None] * J)
+    K = J.T @ (k[:, None] * J) + model.flexure_stiffness(x)
     if forces is not None:
         F = vector("forces", forces)
         for j in range(6):

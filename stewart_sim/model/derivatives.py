@@ -16,13 +16,23 @@ import numpy as np
 
 from ..core.compiled import njit
 from .callbacks import kernels_of
-from .mechanics import POSE_SIZE, Data, cholesky_solve, machine_terms, new_data
+from .kernels import kinematics
+from .mechanics import (
+    POSE_SIZE,
+    Data,
+    add_flexure_gravity,
+    cholesky_solve,
+    machine_terms,
+    new_data,
+)
 
 __all__ = [
     "COMPLEX_STEP",
     "ComplexData",
     "new_complex_data",
     "terms_derivative",
+    "complex_pose",
+    "flexure_stiffness_at",
     "unit_direction",
     "solve_into",
     "model_linearization",
@@ -100,23 +110,17 @@ def terms_derivative(model, x, xd, dx, dxd, complex_data, value, slope):
     slope : Data
         Written: their derivatives along (dx, dxd); ``slope.q`` holds dq.
     """
-    addresses, b, gt, platform, leg = model
+    addresses, b, gt, platform, leg, flexures = model
     form = kernels_of(addresses)
     (q, l, J, jdot_xd, M, c, G, _), xdc = complex_data
     machine_terms(model, x, xd, value)
-    qr, dq = value.q, slope.q
-    for k in range(3):
-        dq[k] = dx[k]
-        s, co, da = qr[3 + 2 * k], qr[4 + 2 * k], dx[3 + k]
-        dq[3 + 2 * k] = co * da
-        dq[4 + 2 * k] = -s * da
-    for k in range(POSE_SIZE):
-        q[k] = complex(qr[k], COMPLEX_STEP * dq[k])
+    complex_pose(value.q, dx, slope.q, q)
     for k in range(6):
         xdc[k] = complex(xd[k], COMPLEX_STEP * dxd[k])
     form.platform_terms_complex(q, xdc, platform, M, c, G)
     for i in range(6):
         form.leg_machine_terms_complex(q, xdc, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
+    add_flexure_gravity(flexures, q, b, gt, G)
     _slope(l, slope.l)
     _slope(jdot_xd, slope.jdot_xd)
     _slope(c, slope.c)
@@ -124,6 +128,63 @@ def terms_derivative(model, x, xd, dx, dxd, complex_data, value, slope):
     for i in range(6):
         _slope(J[i], slope.J[i])
         _slope(M[i], slope.M[i])
+
+
+@njit()
+def complex_pose(qr, dx, dq, q):
+    """q = qr + i h dq, the pose coordinates at x + i h dx (h = ``COMPLEX_STEP``), with dq the
+    derivative of the coordinates qr along dx (written).
+
+    Parameters
+    ----------
+    qr : numpy.ndarray, shape (POSE_SIZE,)
+        The real coordinates at x (``kinematics.pose_coordinates``).
+    dx : numpy.ndarray, shape (6,)
+        The direction.
+    dq : numpy.ndarray, shape (POSE_SIZE,)
+        Written: dq/dx along dx.
+    q : numpy.ndarray of complex128, shape (POSE_SIZE,)
+        Written: the complex coordinates.
+    """
+    for k in range(3):
+        dq[k] = dx[k]
+        s, co, da = qr[3 + 2 * k], qr[4 + 2 * k], dx[3 + k]
+        dq[3 + 2 * k] = co * da
+        dq[4 + 2 * k] = -s * da
+    for k in range(POSE_SIZE):
+        q[k] = complex(qr[k], COMPLEX_STEP * dq[k])
+
+
+@njit(entry=True)
+def flexure_stiffness_at(model, x):
+    """dG_F/dX at x, the flexures' stiffness (derivation §17), by complex step: column k is
+    the derivative of their elastic forces along x_k; zero for ideal joints.
+
+    Parameters
+    ----------
+    model : CompiledModel
+        The model's constants (``Model.compiled``).
+    x : numpy.ndarray, shape (6,)
+        The pose, m and rad.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6, 6)
+        N/m, N/rad and N m/rad by block (symmetric: the gradient of V_F).
+    """
+    K = np.zeros((6, 6))
+    qr, dq, dx = np.empty(POSE_SIZE), np.empty(POSE_SIZE), np.zeros(6)
+    q, G = np.empty(POSE_SIZE, np.complex128), np.empty(6, np.complex128)
+    kinematics.pose_coordinates(x, qr)
+    for k in range(6):
+        dx[:] = 0.0
+        dx[k] = 1.0
+        complex_pose(qr, dx, dq, q)
+        G[:] = 0.0
+        add_flexure_gravity(model.flexures, q, model.base_joints, model.platform_joints, G)
+        for j in range(6):
+            K[j, k] = G[j].imag / COMPLEX_STEP
+    return K
 
 
 @njit()

@@ -33,6 +33,8 @@ __all__ = [
     "POSE_COORDINATES",
     "PLATFORM_PARAMETERS",
     "LEG_PARAMETERS",
+    "FLEXURE_FRAME",
+    "FLEXURE_PARAMETERS",
     "form_index",
     "KERNEL_FIELDS",
     "TERMS",
@@ -130,6 +132,10 @@ PLATFORM_PARAMETERS: tuple[str, ...] = kinematics.PLATFORM_PARAMETERS
 """The names of the platform parameters the generated kernels take (``Params.platform_vector``)."""
 LEG_PARAMETERS: tuple[str, ...] = kinematics.LEG_PARAMETERS
 """The names of the leg moments the generated kernels take (``Params.leg_vector``)."""
+FLEXURE_FRAME: tuple[str, ...] = kinematics.FLEXURE_FRAME
+"""What a row of ``Params.flexure_frames`` holds: leg i's flexures' axes and references."""
+FLEXURE_PARAMETERS: tuple[str, ...] = kinematics.FLEXURE_PARAMETERS
+"""What the flexures' stiffness vector holds: k_bend, k_twist (N m/rad)."""
 
 
 def form_index(jacobian: Jacobian, angular_velocity: AngularVelocity) -> int:

@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..core.codes import Status
-from ..core.compiled import njit
+from ..core.compiled import chosen_when_compiled, is_none, njit
 from .callbacks import kernels_of
 from .kernels import POSE_COORDINATES, dispatch, kinematics
 
@@ -25,6 +25,9 @@ __all__ = [
     "POSE_SIZE",
     "copy_into",
     "CompiledModel",
+    "Flexures",
+    "add_flexure_gravity",
+    "add_flexure_energy",
     "Data",
     "new_data",
     "mechanical_terms",
@@ -77,6 +80,9 @@ class CompiledModel(NamedTuple):
         The generated ``PLATFORM_PARAMETERS`` (``Params.platform_vector``).
     leg : numpy.ndarray
         The generated ``LEG_PARAMETERS``: the leg model's moments (``Params.leg_vector``).
+    flexures : Flexures or None
+        The passive joints' flexures (derivation §17); None for ideal joints (the paper's), and
+        then no code of them is compiled (``add_flexure_gravity``).
     """
 
     form: np.ndarray  # the form's kernel addresses (callbacks.form_kernels)
@@ -84,6 +90,24 @@ class CompiledModel(NamedTuple):
     platform_joints: np.ndarray  # (6, 3) GT_i in {T}, m
     platform: np.ndarray  # generated PLATFORM_PARAMETERS
     leg: np.ndarray  # generated LEG_PARAMETERS (the leg model's moments)
+    flexures: Flexures | None = None  # the passive joints' flexures; None: ideal joints
+
+
+class Flexures(NamedTuple):
+    """The passive joints as flexures, as compiled code takes them (derivation §17).
+
+    Parameters
+    ----------
+    frames : numpy.ndarray, shape (6, 12)
+        Row i: leg i's flexures' axes and reference directions in the order of the generated
+        ``FLEXURE_FRAME`` (``Params.flexure_frames``).
+    stiffness : numpy.ndarray, shape (2,)
+        The generated ``FLEXURE_PARAMETERS``: each flexure's bending and torsion stiffness,
+        N m/rad.
+    """
+
+    frames: np.ndarray  # (6, 12) generated FLEXURE_FRAME, row i = leg i
+    stiffness: np.ndarray  # (2,) [k_bend, k_twist], N m/rad
 
 
 class Data(NamedTuple):
@@ -150,6 +174,46 @@ def new_data():
 
 
 @njit(allocates=False)
+def _flexure_gravity(flexures, q, b, gt, out):
+    """``add_flexure_gravity`` with flexures: the six legs' dV_F/dX added to out (G)."""
+    frames, stiffness = flexures
+    for i in range(6):
+        kinematics.flexure_gravity(q, b, gt, frames, stiffness, i, out)
+
+
+@njit(allocates=False)
+def _flexure_energy(flexures, q, b, gt, out):
+    """``add_flexure_energy`` with flexures: the six legs' V_F added to out[0] (P)."""
+    frames, stiffness = flexures
+    for i in range(6):
+        kinematics.flexure_potential_energy(q, b, gt, frames, stiffness, i, out)
+
+
+@njit(allocates=False)
+def _no_flexures(flexures, q, b, gt, out):
+    """Ideal joints: nothing to add."""
+
+
+@chosen_when_compiled(
+    lambda flexures, *_: _no_flexures if is_none(flexures) else _flexure_gravity,
+    allocates=False,
+)
+def add_flexure_gravity(flexures, q, b, gt, out):
+    """out (G) += dV_F/dX, the flexures' elastic forces (derivation §17), where ``flexures`` is a
+    Flexures; where it is None, nothing and no code of them compiled (chosen when the caller
+    compiles).  q, G real or complex (the complex-step derivatives)."""
+
+
+@chosen_when_compiled(
+    lambda flexures, *_: _no_flexures if is_none(flexures) else _flexure_energy,
+    allocates=False,
+)
+def add_flexure_energy(flexures, q, b, gt, out):
+    """out[0] (P) += V_F, the flexures' elastic energy (derivation §17), where ``flexures`` is a
+    Flexures; where it is None, nothing."""
+
+
+@njit(allocates=False)
 def mechanical_terms(model, x, xd, data):
     """M, V_m Xd (c), G, J and l at (x, xd), platform plus the six legs, into ``data``.
 
@@ -164,12 +228,13 @@ def mechanical_terms(model, x, xd, data):
     data : Data
         Written: q, l, J, M, c and G (not jdot_xd).
     """
-    addresses, b, gt, platform, leg = model
+    addresses, b, gt, platform, leg, flexures = model
     form = kernels_of(addresses)
     q, l, J, _, M, c, G, lanes = data
     kinematics.pose_coordinates(x, q)
     form.platform_terms(q, xd, platform, M, c, G)
     form.legs_terms(q, xd, b, gt, platform, leg, l, J, M, c, G, lanes)
+    add_flexure_gravity(flexures, q, b, gt, G)
 
 
 @njit(allocates=False)
@@ -187,12 +252,13 @@ def machine_terms(model, x, xd, data):
     data : Data
         Written: every array (q, l, J, jdot_xd, M, c, G).
     """
-    addresses, b, gt, platform, leg = model
+    addresses, b, gt, platform, leg, flexures = model
     form = kernels_of(addresses)
     q, l, J, jdot_xd, M, c, G, lanes = data
     kinematics.pose_coordinates(x, q)
     form.platform_terms(q, xd, platform, M, c, G)
     form.legs_machine_terms(q, xd, b, gt, platform, leg, l, J, jdot_xd, M, c, G, lanes)
+    add_flexure_gravity(flexures, q, b, gt, G)
 
 
 @njit(entry=True)
@@ -282,7 +348,7 @@ def coriolis_matrix_into(model, x, xd, q, V):
     V : numpy.ndarray, shape (6, 6)
         Written: V_m.
     """
-    addresses, b, gt, platform, leg = model
+    addresses, b, gt, platform, leg, _ = model
     form = kernels_of(addresses)
     kinematics.pose_coordinates(x, q)
     form.platform_coriolis_matrix(q, xd, platform, V)
@@ -292,7 +358,8 @@ def coriolis_matrix_into(model, x, xd, q, V):
 
 @njit(allocates=False)
 def potential_energy(model, x, q, P):
-    """Potential energy of the platform and the six legs, into ``P[0]``.
+    """Potential energy of the platform and the six legs (and the flexures' elastic energy,
+    derivation §17), into ``P[0]``.
 
     Parameters
     ----------
@@ -310,11 +377,12 @@ def potential_energy(model, x, q, P):
     float
         The energy, J, referred to Pz = 0 and the base joints.
     """
-    _, b, gt, platform, leg = model
+    _, b, gt, platform, leg, flexures = model
     kinematics.pose_coordinates(x, q)
     kinematics.platform_potential_energy(q, platform, P)
     for i in range(6):
         kinematics.leg_potential_energy(q, b, gt, platform, leg, i, P)
+    add_flexure_energy(flexures, q, b, gt, P)
     return P[0]
 
 

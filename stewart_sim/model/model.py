@@ -160,6 +160,9 @@ class Model:
                     params.leg_vector(legs),
                 )
             ),
+            mechanics.Flexures(params.flexure_frames(), params.flexure_vector())
+            if params.has_flexures
+            else None,
         )
         self.kinematic_form_index = form_index("A", "exact")
         """The form of ``kinematic`` (variant A, exact map) in ``kernels.FORMS``."""
@@ -1034,7 +1037,8 @@ class Model:
         self, x: ArrayLike, leg_stiffness: ArrayLike | None = None, forces: ArrayLike | None = None
     ) -> np.ndarray:
         """The 6x6 stiffness of the platform on legs of stiffness k (N/m), in the model's
-        coordinates: J^T diag(k) J, plus the geometric stiffness of the leg forces F carried
+        coordinates: J^T diag(k) J, plus the flexures' (``flexure_stiffness``) where the
+        passive joints are flexures, plus the geometric stiffness of the leg forces F carried
         at x when given (``compliance.stiffness``; dQ = -K dX for Q = J^T F).
 
         Parameters
@@ -1057,6 +1061,34 @@ class Model:
             For a bad pose, stiffness or forces, naming it.
         """
         return compliance.stiffness(self, x, self._leg_stiffness(leg_stiffness), forces)
+
+    def flexure_stiffness(self, x: ArrayLike) -> np.ndarray:
+        """The stiffness of the passive joints' flexures at x, dG_F/dX (derivation §17): the
+        Hessian of their elastic energy in the model's coordinates, exact (complex step).
+
+        Parameters
+        ----------
+        x : array_like, shape (6,)
+            The pose, m and rad.
+
+        Returns
+        -------
+        numpy.ndarray, shape (6, 6)
+            N/m, N/rad and N m/rad by block; zero for ideal joints
+            (``Params.joint_bending_stiffness`` and ``joint_torsion_stiffness`` both 0).
+
+        Raises
+        ------
+        ArgumentError
+            For a bad pose.
+        NonFiniteError
+            If the stiffness is not finite (a leg of zero length).
+        """
+        x = self.check_pose(x)
+        if not self.params.has_flexures:
+            return np.zeros((6, 6))
+        K = derivatives.flexure_stiffness_at(self.compiled_with(), x)
+        return finite_result("flexure_stiffness", x, K)
 
     def _leg_stiffness(self, leg_stiffness: ArrayLike | None) -> ArrayLike:
         """``leg_stiffness``, or the Params' where it is None (refused for rigid legs)."""
@@ -1110,7 +1142,8 @@ class Model:
         kinetic : float
             xd M xd / 2, J.
         potential : float
-            J, referred to Pz = 0 and the base joints.
+            J, referred to Pz = 0 and the base joints, with the flexures' elastic energy (zero
+            at home; derivation §17).
 
         Raises
         ------

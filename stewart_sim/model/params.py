@@ -17,7 +17,7 @@ import numpy as np
 from ..core.checks import choice, real_array, real_number
 from ..core.errors import ArgumentError
 from .geometry import circular_layout
-from .kernels import LEG_PARAMETERS, PLATFORM_PARAMETERS
+from .kernels import FLEXURE_FRAME, FLEXURE_PARAMETERS, LEG_PARAMETERS, PLATFORM_PARAMETERS
 from .legs import LEG_MODELS, MOMENTS, Legs, PointMass
 
 __all__ = ["Params", "LARGEST_MAGNITUDE", "SMALLEST_POSITIVE"]
@@ -122,6 +122,13 @@ class Params:
         ``LARGEST_MAGNITUDE``.
     leg_damping : float, optional
         c, the damper beside that spring, N s/m (ours; default 0, >= 0; a rigid leg has none).
+    joint_bending_stiffness : float, optional
+        Each passive joint as a flexure: its bending stiffness, N m/rad, the moment per radian
+        of the leg's angle from the flexure's axis (the leg's direction at home), at the base
+        and at the platform (ours, derivation §17; default 0: ideal joints, the paper's).
+    joint_torsion_stiffness : float, optional
+        Each flexure's torsion stiffness about the leg, N m/rad; a leg's two flexures twist in
+        series (k/2 per leg; ours, derivation §17; default 0).
     coil_force_constant : float, optional
         K_f of a voice coil (``Machine(actuator="voice-coil")``), N/A = V s/m: its force per
         ampere and its back emf per m/s (default 0: not a voice coil; the coil's resistance
@@ -236,6 +243,20 @@ class Params:
     )
     leg_damping: float = _number(
         "N s/m", "nonnegative", "c, the damper beside the leg's spring (ours)", default=0.0
+    )
+    joint_bending_stiffness: float = _number(
+        "N m/rad",
+        "nonnegative",
+        "each passive joint's bending stiffness as a flexure, about its axis, the leg's home "
+        "direction (ours, derivation §17); 0: ideal joints",
+        default=0.0,
+    )
+    joint_torsion_stiffness: float = _number(
+        "N m/rad",
+        "nonnegative",
+        "each flexure's torsion stiffness about the leg, the two of a leg in series (ours, "
+        "derivation §17); 0: none",
+        default=0.0,
     )
     coil_force_constant: float = _number(
         "N/A", "nonnegative", "K_f of a voice coil (force per A, back emf per m/s)", default=0.0
@@ -436,6 +457,47 @@ class Params:
             The six lengths, m.
         """
         return np.linalg.norm(self.home_pose[:3] + self.platform_joints - self.base_joints, axis=1)
+
+    @property
+    def has_flexures(self) -> bool:
+        """Whether the passive joints are flexures (a bending or torsion stiffness above 0)."""
+        return self.joint_bending_stiffness > 0.0 or self.joint_torsion_stiffness > 0.0
+
+    def flexure_frames(self) -> np.ndarray:
+        """Each leg's flexures' axes and reference directions, in the order of the generated
+        ``FLEXURE_FRAME`` (derivation §17).
+
+        The base flexure's axis N0_i is leg i's direction at the home pose, its reference R0_i
+        the unit vector perpendicular to it nearest the base axis along which N0_i is shortest;
+        the platform flexure's are the same two directions in {T} (the home pose does not
+        rotate the platform).
+
+        Returns
+        -------
+        numpy.ndarray, shape (6, 12)
+            Row i: N0_i, R0_i (in {B}), AT_i, RT_i (in {T}), unit vectors.
+        """
+        legs = self.home_pose[:3] + self.platform_joints - self.base_joints
+        axes = legs / np.linalg.norm(legs, axis=1, keepdims=True)
+        frames = np.empty((6, len(FLEXURE_FRAME)))
+        for i, n in enumerate(axes):
+            e = np.eye(3)[int(np.argmin(np.abs(n)))]
+            r = e - (e @ n) * n
+            r /= np.linalg.norm(r)
+            vectors = {"n0": n, "r0": r, "at": n, "rt": r}
+            frames[i] = [vectors[name[:-1]]["xyz".index(name[-1])] for name in FLEXURE_FRAME]
+        return frames
+
+    def flexure_vector(self) -> np.ndarray:
+        """The flexures' stiffness in the order of the generated ``FLEXURE_PARAMETERS``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (2,)
+            [joint_bending_stiffness, joint_torsion_stiffness], N m/rad.
+        """
+        values = {"k_bend": self.joint_bending_stiffness, "k_twist": self.joint_torsion_stiffness}
+        return np.array([values[name] for name in FLEXURE_PARAMETERS])
 
     def platform_vector(self) -> np.ndarray:
         """The platform parameters in the order of the generated ``PLATFORM_PARAMETERS``.
