@@ -81,7 +81,7 @@ def leg_potential_energy_of_top_joint(b, t):
 
 
 def flexure_energy(b, gt):
-    """V_Fi, the elastic energy of leg i's two flexures (derivation §17):
+    """V_Fi, the elastic energy of leg i's two flexures (derivation §18):
 
     k_bend (1 - N0 . n) + k_bend (1 - (R AT) . n) + k_twist/2 (1 - r_B . r_T),
     with n the leg's direction, r_B = R0 and r_T = R RT each carried onto n by the least

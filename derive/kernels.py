@@ -419,13 +419,13 @@ def kinematics_kernels():
     flexure = energy.flexure_energy(B, GT)
     flexure_gravity = Kernel(
         "flexure_gravity",
-        "Leg i's flexures: adds their dV/dX to G (derivation §17).",
+        "Leg i's flexures: adds their dV/dX to G (derivation §18).",
         (POSE_VECTOR, BASE_JOINTS, PLATFORM_JOINTS, FLEXURE_FRAMES, FLEXURE, LEG, GRAVITY),
     )
     flexure_gravity.set_vector(GRAVITY, lagrange.gravity(flexure), "+=")
     flexure_potential = Kernel(
         "flexure_potential_energy",
-        "Elastic energy of leg i's flexures: adds it to P[0] (derivation §17).",
+        "Elastic energy of leg i's flexures: adds it to P[0] (derivation §18).",
         (POSE_VECTOR, BASE_JOINTS, PLATFORM_JOINTS, FLEXURE_FRAMES, FLEXURE, LEG, POTENTIAL),
     )
     flexure_potential.set(POTENTIAL[0], flexure, "+=")

@@ -76,7 +76,7 @@ def leg_unit_vector(b, gt):
 
 def least_rotation(e, n, v):
     """v turned by the least rotation that takes unit e to unit n (about e x n, by their angle;
-    Rodrigues' formula): c v + u x v + u (u . v) / (1 + c), c = e . n, u = e x n (§17)."""
+    Rodrigues' formula): c v + u x v + u (u . v) / (1 + c), c = e . n, u = e x n (§18)."""
     c, u = e.dot(n), e.cross(n)
     return c * v + u.cross(v) + u * u.dot(v) / (1 + c)
 

@@ -27,7 +27,7 @@ PLATFORM_PARAMETERS = (m_up, I_x, I_y, I_z, g)
 S0, S1, S2, Q0, Q1 = sp.symbols("S0 S1 S2 Q0 Q1", real=True)
 LEG_PARAMETERS = (S0, S1, S2, Q0, Q1)
 
-# The passive joints as flexures (derivation §17).  Leg i's base flexure: its axis N0_i (the
+# The passive joints as flexures (derivation §18).  Leg i's base flexure: its axis N0_i (the
 # leg's direction at home) and a reference direction R0_i perpendicular to it, in {B}; its
 # platform flexure: the same two directions carried into {T} by the home rotation, AT_i and
 # RT_i.  Each flexure's bending and torsion stiffness, N m/rad (zero: an ideal joint).

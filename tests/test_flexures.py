@@ -1,4 +1,4 @@
-"""The passive joints as flexures (derivation §17): their elastic energy against a computation
+"""The passive joints as flexures (derivation §18): their elastic energy against a computation
 written apart from the derivation (angles by arccos, the twist from the quaternion of the leg's
 relative rotation), their forces against its gradient, their stiffness at home against closed
 forms, conservation of energy in the model and the energy balance of the compliant machine,
@@ -229,5 +229,5 @@ def test_bad_flexure_stiffness_is_named(field, value):
 def test_ideal_joints_compile_no_flexure_code():
     """The paper's Params carry no flexures (CompiledModel.flexures is None), so its runs keep
     their code and numbers."""
-    assert not P.has_flexures and Model(params=P).compiled.flexures is None
-    assert FLEX.has_flexures and Model(params=FLEX).compiled.flexures is not None
+    assert not P.has_flexures and Model(params=P).compiled_with().flexures is None
+    assert FLEX.has_flexures and Model(params=FLEX).compiled_with().flexures is not None

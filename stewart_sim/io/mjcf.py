@@ -73,7 +73,7 @@ MuJoCo needs one; its inertia is the armature's), which carries the piston on a 
 between the actuator's output and the leg.  The time step is then at most a quarter of the
 springs' fastest period at home (``Machine.spring_pole``).
 
-**Flexures** (``Params.joint_bending_stiffness``, derivation §17): the base hinges
+**Flexures** (``Params.joint_bending_stiffness``, derivation §18): the base hinges
 ``leg{i}_u1`` and ``_u2`` get that ``stiffness`` (about their angle 0, the leg's home
 direction: the same energy to second order); the platform flexures' bending and the legs'
 torsion have no joint to go to (the connect constraint at T_i is a free ball joint), and a
@@ -406,7 +406,7 @@ def export_mjcf(
         if p.joint_bending_stiffness > 0:
             flexure = {"stiffness": _n(p.joint_bending_stiffness), "springref": "0"}
         warnings.warn(
-            "export_mjcf: of the passive joints' flexures (derivation §17) only the base "
+            "export_mjcf: of the passive joints' flexures (derivation §18) only the base "
             "flexures' bending is written (the stiffness of the hinges leg<i>_u1 and _u2); the "
             "platform flexures' bending and the legs' torsion (Params.joint_torsion_stiffness) "
             "are not: the connect constraint at T_i is a free ball joint",
@@ -484,9 +484,8 @@ def export_mjcf(
             world, "body", name=f"leg{i}_cylinder", pos=_v(b), xyaxes=_v(np.r_[R0[:, 0], R0[:, 1]])
         )
         for name, axis in (("u1", "1 0 0"), ("u2", "0 1 0")):
-            ET.SubElement(
-                cylinder, "joint", name=f"leg{i}_{name}", type="hinge", axis=axis, **flexure
-            )
+            hinge = {"name": f"leg{i}_{name}", "type": "hinge", "axis": axis, **flexure}
+            ET.SubElement(cylinder, "joint", hinge)
         _inertial(cylinder, bodies["cylinder"])
         ET.SubElement(
             cylinder,

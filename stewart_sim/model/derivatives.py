@@ -157,7 +157,7 @@ def complex_pose(qr, dx, dq, q):
 
 @njit(entry=True)
 def flexure_stiffness_at(model, x):
-    """dG_F/dX at x, the flexures' stiffness (derivation §17), by complex step: column k is
+    """dG_F/dX at x, the flexures' stiffness (derivation §18), by complex step: column k is
     the derivative of their elastic forces along x_k; zero for ideal joints.
 
     Parameters

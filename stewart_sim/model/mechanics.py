@@ -81,7 +81,7 @@ class CompiledModel(NamedTuple):
     leg : numpy.ndarray
         The generated ``LEG_PARAMETERS``: the leg model's moments (``Params.leg_vector``).
     flexures : Flexures or None
-        The passive joints' flexures (derivation §17); None for ideal joints (the paper's), and
+        The passive joints' flexures (derivation §18); None for ideal joints (the paper's), and
         then no code of them is compiled (``add_flexure_gravity``).
     """
 
@@ -94,7 +94,7 @@ class CompiledModel(NamedTuple):
 
 
 class Flexures(NamedTuple):
-    """The passive joints as flexures, as compiled code takes them (derivation §17).
+    """The passive joints as flexures, as compiled code takes them (derivation §18).
 
     Parameters
     ----------
@@ -199,7 +199,7 @@ def _no_flexures(flexures, q, b, gt, out):
     allocates=False,
 )
 def add_flexure_gravity(flexures, q, b, gt, out):
-    """out (G) += dV_F/dX, the flexures' elastic forces (derivation §17), where ``flexures`` is a
+    """out (G) += dV_F/dX, the flexures' elastic forces (derivation §18), where ``flexures`` is a
     Flexures; where it is None, nothing and no code of them compiled (chosen when the caller
     compiles).  q, G real or complex (the complex-step derivatives)."""
 
@@ -209,7 +209,7 @@ def add_flexure_gravity(flexures, q, b, gt, out):
     allocates=False,
 )
 def add_flexure_energy(flexures, q, b, gt, out):
-    """out[0] (P) += V_F, the flexures' elastic energy (derivation §17), where ``flexures`` is a
+    """out[0] (P) += V_F, the flexures' elastic energy (derivation §18), where ``flexures`` is a
     Flexures; where it is None, nothing."""
 
 
@@ -359,7 +359,7 @@ def coriolis_matrix_into(model, x, xd, q, V):
 @njit(allocates=False)
 def potential_energy(model, x, q, P):
     """Potential energy of the platform and the six legs (and the flexures' elastic energy,
-    derivation §17), into ``P[0]``.
+    derivation §18), into ``P[0]``.
 
     Parameters
     ----------

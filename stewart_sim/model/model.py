@@ -149,20 +149,27 @@ class Model:
         self.angular_velocity = angular_velocity
         self.legs = legs
         self.params = params
-        self._constants = mechanics.CompiledModel(
-            np.zeros(0, dtype=np.int64),  # the form's kernels: compiled_with
-            *(  # own writable copies: the kernels' signatures take writable C arrays
-                np.array(a, dtype=float, order="C")
-                for a in (
-                    params.base_joints,
-                    params.platform_joints,
-                    params.platform_vector(),
-                    params.leg_vector(legs),
-                )
-            ),
+        b, gt, platform, leg = (  # own writable copies: the kernels take writable C arrays
+            np.array(a, dtype=float, order="C")
+            for a in (
+                params.base_joints,
+                params.platform_joints,
+                params.platform_vector(),
+                params.leg_vector(legs),
+            )
+        )
+        flexures = (
             mechanics.Flexures(params.flexure_frames(), params.flexure_vector())
             if params.has_flexures
-            else None,
+            else None
+        )
+        self._constants = mechanics.CompiledModel(
+            np.zeros(0, dtype=np.int64),  # the form's kernels: compiled_with
+            b,
+            gt,
+            platform,
+            leg,
+            flexures,
         )
         self.kinematic_form_index = form_index("A", "exact")
         """The form of ``kinematic`` (variant A, exact map) in ``kernels.FORMS``."""
@@ -1063,7 +1070,7 @@ class Model:
         return compliance.stiffness(self, x, self._leg_stiffness(leg_stiffness), forces)
 
     def flexure_stiffness(self, x: ArrayLike) -> np.ndarray:
-        """The stiffness of the passive joints' flexures at x, dG_F/dX (derivation §17): the
+        """The stiffness of the passive joints' flexures at x, dG_F/dX (derivation §18): the
         Hessian of their elastic energy in the model's coordinates, exact (complex step).
 
         Parameters
@@ -1143,7 +1150,7 @@ class Model:
             xd M xd / 2, J.
         potential : float
             J, referred to Pz = 0 and the base joints, with the flexures' elastic energy (zero
-            at home; derivation §17).
+            at home; derivation §18).
 
         Raises
         ------

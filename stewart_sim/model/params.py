@@ -125,10 +125,10 @@ class Params:
     joint_bending_stiffness : float, optional
         Each passive joint as a flexure: its bending stiffness, N m/rad, the moment per radian
         of the leg's angle from the flexure's axis (the leg's direction at home), at the base
-        and at the platform (ours, derivation §17; default 0: ideal joints, the paper's).
+        and at the platform (ours, derivation §18; default 0: ideal joints, the paper's).
     joint_torsion_stiffness : float, optional
         Each flexure's torsion stiffness about the leg, N m/rad; a leg's two flexures twist in
-        series (k/2 per leg; ours, derivation §17; default 0).
+        series (k/2 per leg; ours, derivation §18; default 0).
     coil_force_constant : float, optional
         K_f of a voice coil (``Machine(actuator="voice-coil")``), N/A = V s/m: its force per
         ampere and its back emf per m/s (default 0: not a voice coil; the coil's resistance
@@ -248,14 +248,14 @@ class Params:
         "N m/rad",
         "nonnegative",
         "each passive joint's bending stiffness as a flexure, about its axis, the leg's home "
-        "direction (ours, derivation §17); 0: ideal joints",
+        "direction (ours, derivation §18); 0: ideal joints",
         default=0.0,
     )
     joint_torsion_stiffness: float = _number(
         "N m/rad",
         "nonnegative",
         "each flexure's torsion stiffness about the leg, the two of a leg in series (ours, "
-        "derivation §17); 0: none",
+        "derivation §18); 0: none",
         default=0.0,
     )
     coil_force_constant: float = _number(
@@ -465,7 +465,7 @@ class Params:
 
     def flexure_frames(self) -> np.ndarray:
         """Each leg's flexures' axes and reference directions, in the order of the generated
-        ``FLEXURE_FRAME`` (derivation §17).
+        ``FLEXURE_FRAME`` (derivation §18).
 
         The base flexure's axis N0_i is leg i's direction at the home pose, its reference R0_i
         the unit vector perpendicular to it nearest the base axis along which N0_i is shortest;
