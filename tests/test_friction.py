@@ -521,7 +521,10 @@ def test_steps_past_max_step_give_wrong_creep_silently():
     for factor in (0.9, 1.05):
         n = 2000
         y = machine.initial_state()
-        record, volt_record = np.empty((n + 1, core.RECORD_SIZE)), np.empty((n + 1, 6))
+        record, volt_record = (
+            np.empty((n + 1, core.RECORD_SIZE)),
+            np.empty((n + 1, core.VOLT_RECORD_SIZE)),
+        )
         events = np.zeros((len(EventRow), 6), dtype=np.int64)
         events[EventRow.FIRST_CONTACT] = -1
         settings = core.RunSettings(factor * machine.max_step, n, 1, 1, math.inf, -1)

@@ -90,7 +90,9 @@ def test_each_run_of_a_batch_has_its_own_records(machine, tmp_path):
         assert _same_records(result, alone), k
         on_disk = np.load(tmp_path / f"batch-{k}.records.npy")
         np.testing.assert_array_equal(on_disk[:, :6], alone.x)
-        np.testing.assert_array_equal(np.load(tmp_path / f"batch-{k}.voltages.npy"), alone.voltage)
+        voltages = np.load(tmp_path / f"batch-{k}.voltages.npy")  # applied, then commands
+        np.testing.assert_array_equal(voltages[:, :6], alone.voltage)
+        np.testing.assert_array_equal(voltages[:, 6:], alone.command)
     assert not np.array_equal(many[0].x, many[1].x)
     tracked = batch.track_many(
         machine,
@@ -131,10 +133,11 @@ def test_a_stopped_run_leaves_files_of_the_rows_it_recorded(machine, tmp_path):
     assert 0 < rows < 430 and f"hold the {rows} rows" in str(streamed.value)
     records = np.load(tmp_path / "stop.records.npy")
     voltages = np.load(tmp_path / "stop.voltages.npy")
-    assert records.shape == (rows, 36) and voltages.shape == (rows, 6)
+    assert records.shape == (rows, 36) and voltages.shape == (rows, 12)
     assert os.path.getsize(tmp_path / "stop.records.npy") == 128 + rows * 36 * 8
     np.testing.assert_array_equal(records[:, :6], in_memory.value.result.x)
-    np.testing.assert_array_equal(voltages, in_memory.value.result.voltage)
+    np.testing.assert_array_equal(voltages[:, :6], in_memory.value.result.voltage)
+    np.testing.assert_array_equal(voltages[:, 6:], in_memory.value.result.command)
     assert _same_records(streamed.value.result, in_memory.value.result)
     assert isinstance(streamed.value.result.x.base, np.memmap)
 

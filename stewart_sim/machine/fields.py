@@ -23,6 +23,7 @@ __all__ = [
     "TRAVEL_RATE_NAMES",
     "WRENCH_NAMES",
     "COMMAND_NAMES",
+    "COMMAND_FIELDS",
 ]
 
 LEG_NUMBERS = range(1, 7)
@@ -74,9 +75,19 @@ SERIES_FIELDS = {
 """The fields of each simulation (SimulationResult), in the order of a run's CSV columns."""
 OPTIONAL_SERIES_FIELDS = {
     "travel_rate": SeriesField(per_leg("travel{i}_rate_mm_s"), 1e3),
+    "voltage_command": SeriesField(per_leg("voltage_command{i}_V")),
+    "current_command": SeriesField(per_leg("current_command{i}_A")),
+    "force_command": SeriesField(per_leg("force_command{i}_N")),
 }
 """The fields a simulation has only for some machines (compliant legs: the actuators' output
-rates), after those of SERIES_FIELDS where they are not None."""
+rates; the controller's commands under the machine's drive, ``COMMAND_FIELDS``), after those
+of SERIES_FIELDS where they are not None."""
+COMMAND_FIELDS = {
+    "voltage": "voltage_command",
+    "current": "current_command",
+    "force": "force_command",
+}
+"""The SimulationResult field that holds the commands of each drive (``actuators.DRIVES``)."""
 REFERENCE = SeriesField(per_leg("reference_l{i}_mm"), 1e3)
 """The reference leg lengths of a tracking run (SimulationResult.reference), in mm."""
 TIME_COLUMN = "t_s"
@@ -111,7 +122,7 @@ WRENCH_NAMES = (
 """An external wrench on the platform in {B}, the moment about its origin P."""
 COMMAND_NAMES = {
     "voltage": VOLTAGE_NAMES,
-    "current": per_leg("current_command{i}_A"),
-    "force": per_leg("force_command{i}_N"),
+    "current": OPTIONAL_SERIES_FIELDS["current_command"].columns,
+    "force": OPTIONAL_SERIES_FIELDS["force_command"].columns,
 }
 """The commands of each drive (``machine.actuators.DRIVES``), the inputs of its linearization."""

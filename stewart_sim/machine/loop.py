@@ -80,6 +80,9 @@ __all__ = [
     "STATE_SIZE",
     "LENGTH_FROM_POSE",
     "RECORD_SIZE",
+    "APPLIED",
+    "COMMAND",
+    "VOLT_RECORD_SIZE",
     "PassiveLimits",
     "PlantLimits",
     "LegSpring",
@@ -128,6 +131,14 @@ LENGTH_FROM_POSE = slice(30, 36)
 """A record row is the state (its current slots holding the current), then l from X."""
 RECORD_SIZE = 36
 """The length of a record row."""
+APPLIED = slice(0, 6)
+"""A voltage record row (``VOLT_RECORD_SIZE``) is the voltages the drive applied, V, then the
+controller's commands in the drive's unit (``COMMAND``: V, A or N)."""
+COMMAND = slice(6, 12)
+"""The commands' slots of a voltage record row: what the controller asked for (before the
+drive's supply clip and current limit)."""
+VOLT_RECORD_SIZE = 12
+"""The length of a voltage record row."""
 
 
 class PassiveLimits(NamedTuple):
@@ -1167,7 +1178,7 @@ def evaluate_and_record(machine, settings, y, voltage, step, data, k1, record, v
 
     A step k is recorded if it is a multiple of ``record_every`` or the last step, into row
     k // record_every (the last row for the last step), with its current, its leg lengths from
-    X and its voltage.
+    X, the voltage the drive applied and the command (``voltage``).
 
     Parameters
     ----------
@@ -1187,8 +1198,8 @@ def evaluate_and_record(machine, settings, y, voltage, step, data, k1, record, v
         Written: f(y).
     record : numpy.ndarray, shape (n_records, RECORD_SIZE)
         Written: the state rows.
-    volt_record : numpy.ndarray, shape (n_records, 6)
-        Written: the voltages.
+    volt_record : numpy.ndarray, shape (n_records, VOLT_RECORD_SIZE)
+        Written: the applied voltages and the commands (``APPLIED``, ``COMMAND``).
 
     Returns
     -------
@@ -1202,7 +1213,8 @@ def evaluate_and_record(machine, settings, y, voltage, step, data, k1, record, v
         copy_into(record[r, :STATE_SIZE], y)
         copy_into(record[r, CURRENT], data.current)
         copy_into(record[r, LENGTH_FROM_POSE], data.terms.l)
-        copy_into(volt_record[r], data.applied)
+        copy_into(volt_record[r, APPLIED], data.applied)
+        copy_into(volt_record[r, COMMAND], voltage)
     return ok
 
 
@@ -1274,8 +1286,8 @@ def run(
         The held voltages, persistent over the run's chunks.
     record : numpy.ndarray, shape (n_records, RECORD_SIZE)
         Written: the records (``evaluate_and_record``).
-    volt_record : numpy.ndarray, shape (n_records, 6)
-        Written: the recorded voltages.
+    volt_record : numpy.ndarray, shape (n_records, VOLT_RECORD_SIZE)
+        Written: the recorded voltages and commands.
     events : numpy.ndarray of int64, shape (len(EventRow), 6)
         Counted: the run's events (``core.codes.EventRow``).
 
@@ -1366,8 +1378,8 @@ def run_model_based(
         The held voltages, persistent over the run's chunks.
     record : numpy.ndarray, shape (n_records, RECORD_SIZE)
         Written: the records (``evaluate_and_record``).
-    volt_record : numpy.ndarray, shape (n_records, 6)
-        Written: the recorded voltages.
+    volt_record : numpy.ndarray, shape (n_records, VOLT_RECORD_SIZE)
+        Written: the recorded voltages and commands.
     events : numpy.ndarray of int64, shape (len(EventRow), 6)
         Counted: the run's events (``core.codes.EventRow``).
 
@@ -1522,8 +1534,8 @@ def run_custom(
         The held voltages, persistent over the run's chunks.
     record : numpy.ndarray, shape (n_records, RECORD_SIZE)
         Written: the records (``evaluate_and_record``).
-    volt_record : numpy.ndarray, shape (n_records, 6)
-        Written: the recorded voltages.
+    volt_record : numpy.ndarray, shape (n_records, VOLT_RECORD_SIZE)
+        Written: the recorded voltages and commands.
     events : numpy.ndarray of int64, shape (len(EventRow), 6)
         Counted: the run's events (``core.codes.EventRow``).
     true_state : bool

@@ -56,6 +56,7 @@ from .controllers import (
     sample_steps,
     with_voltage_limit,
 )
+from .fields import COMMAND_FIELDS
 from .progress import progress_bar
 from .result import SimulationResult
 from .sensing import Sensing
@@ -115,7 +116,9 @@ MIN_ATOL = 1e-15
 """Smaller absolute tolerances than this ask for more than double precision of a state near 0."""
 RECORD_FILES = (".records.npy", ".voltages.npy")
 """The suffixes of the files of ``RunOptions.records_to``: ``<prefix>.records.npy`` holds the
-state rows, ``<prefix>.voltages.npy`` the voltages."""
+state rows (``loop.RECORD_SIZE`` columns), ``<prefix>.voltages.npy`` the voltages the drive
+applied then the controller's commands (``loop.VOLT_RECORD_SIZE``: ``loop.APPLIED``,
+``loop.COMMAND``)."""
 MAX_EVALUATIONS_PER_STEP = 100000
 """solve_ivp is stopped when one step of dt takes more evaluations than this (a stiff or
 diverging run that would grind for hours)."""
@@ -982,11 +985,15 @@ class Machine:
             x=keep(record[:, loop.X]),
             xd=keep(record[:, loop.XD]),
             current=keep(record[:, loop.CURRENT]),
-            voltage=volt_record,
+            voltage=keep(volt_record[:, loop.APPLIED]),
             leg_lengths=keep(record[:, loop.LENGTH_FROM_POSE]),
             leg_lengths_integrated=keep(record[:, loop.LENGTH_INTEGRATED]),
             events=_events(run.events, steps, dt),
         )
+        act = self.actuator
+        if self.drive != "voltage" or math.isfinite(act.V_s) or math.isfinite(act.i_max):
+            # a voltage drive without limits applies its commands as they are: ``voltage``
+            setattr(result, COMMAND_FIELDS[self.drive], keep(volt_record[:, loop.COMMAND]))
         if self.compliant:
             result.travel_rate = keep(record[:, loop.RATE_INTEGRATED])
         if tracking:
@@ -1557,9 +1564,9 @@ def _record_arrays(
     """(state records, voltage records): in memory, or memory-mapped .npy files at records_to
     (``record_files``), their space reserved before the run starts."""
     if records_to is None:
-        return np.empty((n_records, loop.RECORD_SIZE)), np.empty((n_records, 6))
+        return np.empty((n_records, loop.RECORD_SIZE)), np.empty((n_records, loop.VOLT_RECORD_SIZE))
     paths = record_files(records_to)
-    widths = (loop.RECORD_SIZE, 6)
+    widths = (loop.RECORD_SIZE, loop.VOLT_RECORD_SIZE)
     if not overwrite:
         for path in paths:
             if os.path.lexists(path):

@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from .fields import COMMAND_FIELDS
+
 __all__ = ["SimulationResult"]
 
 
@@ -38,6 +40,14 @@ class SimulationResult:
         The reference leg lengths of a tracking run, m (None for open loop).
     travel_rate : numpy.ndarray, shape (n, 6), optional
         With compliant legs, the rates of the actuators' outputs, m/s (None for rigid legs).
+    voltage_command, current_command, force_command : numpy.ndarray, shape (n, 6), optional
+        What the controller (or the open-loop input) asked the drive for, in its unit: volts
+        for the voltage drive (before its supply clip and current limit, where ``voltage`` is
+        what it applied), amperes for the current drive, newtons for the force drive.  A run
+        of a Machine sets the one of its drive (``fields.COMMAND_FIELDS``; ``command`` is it),
+        except for a voltage drive without limits (``Params.supply_voltage``,
+        ``current_limit`` and ``force_limit`` all inf, the paper's), which applies its
+        commands as they are: there ``voltage`` holds them.
     events : dict, optional
         What happened on the way: ``"end_stop"`` {leg: {"first_t_s", "steps"}},
         ``"voltage_saturated"``, ``"supply_limited"``, ``"current_limited"`` {leg: fraction of
@@ -58,6 +68,20 @@ class SimulationResult:
     reference: np.ndarray | None = field(default=None)
     events: dict[str, Any] = field(default_factory=dict)
     travel_rate: np.ndarray | None = field(default=None)
+    voltage_command: np.ndarray | None = field(default=None)
+    current_command: np.ndarray | None = field(default=None)
+    force_command: np.ndarray | None = field(default=None)
+
+    @property
+    def command(self) -> np.ndarray:
+        """The commands under the run's drive: the one of ``voltage_command``,
+        ``current_command``, ``force_command`` that is set, else ``voltage`` (a voltage drive
+        without limits applies its commands as they are)."""
+        for name in COMMAND_FIELDS.values():
+            value = getattr(self, name)
+            if value is not None:
+                return value
+        return self.voltage
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The record arrays by field name.
