@@ -5,6 +5,7 @@ import sympy as sp
 from .kinematics import least_rotation, leg_unit_vector, rotation, top_joint
 from .symbols import (
     AT,
+    COM,
     GT,
     N0,
     Q0,
@@ -44,6 +45,20 @@ def platform_kinetic_energy(angular_velocity_map):
 def platform_potential_energy():
     """P_up = m_up g Pz [31]."""
     return m_up * g * pz
+
+
+def platform_com_kinetic_energy(angular_velocity_map):
+    """K_C, what a centre of mass at C in {T} adds to K_up (derivation §19): with its velocity
+    v_C = Pdot + R (w_T x C), 1/2 m_up |v_C|^2 = 1/2 m_up |Pdot|^2 + K_C,
+    K_C = m_up Pdot . R (w_T x C) + 1/2 m_up |w_T x C|^2 (I_mf stays about the centre of mass)."""
+    w = platform_angular_velocity(angular_velocity_map)
+    arm = w.cross(COM)
+    return m_up * P_D.dot(rotation() * arm) + m_up * arm.dot(arm) / 2
+
+
+def platform_com_potential_energy():
+    """P_C = m_up g (R C)_z, what the centre of mass at C adds to P_up (derivation §19)."""
+    return m_up * g * (rotation() * COM)[2]
 
 
 def leg_kinetic_energy_of_top_joint(b, t, v):

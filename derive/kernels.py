@@ -17,6 +17,7 @@ import sympy as sp
 
 from . import energy, kinematics, lagrange
 from .symbols import (
+    COM_PARAMETERS,
     FLEXURE_FRAME,
     FLEXURE_PARAMETERS,
     GT,
@@ -150,6 +151,13 @@ FLEXURE = Argument(
     f"({len(FLEXURE_PARAMETERS)},)",
     "[" + ", ".join(map(str, FLEXURE_PARAMETERS)) + "] each flexure's stiffness (N m/rad)",
     FLEXURE_PARAMETERS,
+    parameter=True,
+)
+COM_OFFSET = Argument(
+    "com",
+    f"({len(COM_PARAMETERS)},)",
+    "[" + ", ".join(map(str, COM_PARAMETERS)) + "] the platform's centre of mass C in {T} (m)",
+    COM_PARAMETERS,
     parameter=True,
 )
 POSE_OUT = Argument("q", "(9,)", "pose coordinates (layout POSE_COORDINATES)")
@@ -429,4 +437,45 @@ def kinematics_kernels():
         (POSE_VECTOR, BASE_JOINTS, PLATFORM_JOINTS, FLEXURE_FRAMES, FLEXURE, LEG, POTENTIAL),
     )
     flexure_potential.set(POTENTIAL[0], flexure, "+=")
-    return [pose, length, platform_potential, leg_potential, flexure_gravity, flexure_potential]
+    return [
+        pose,
+        length,
+        platform_potential,
+        leg_potential,
+        flexure_gravity,
+        flexure_potential,
+        *platform_com_kernels(),
+    ]
+
+
+def platform_com_kernels():
+    """What a centre of mass at C in {T} adds to the platform's terms, per angular-velocity map,
+    and to its potential energy (derivation §19): the Lagrange terms of K_C and P_C alone, which
+    add to the paper's (Lagrange's equations are linear in the energies)."""
+    G = lagrange.gravity(energy.platform_com_potential_energy())
+    out = []
+    for w in ANGULAR_VELOCITY_MAPS:
+        K = energy.platform_com_kinetic_energy(kinematics.ANGULAR_VELOCITY_MAPS[w]())
+        M = lagrange.mass_matrix(K)
+        terms = Kernel(
+            f"platform_com_terms_{w}",
+            f"The centre of mass at C ({w!r} map): adds its M, V_m Xd and G to M, c, G.",
+            (POSE_VECTOR, RATE, PLATFORM, COM_OFFSET, MASS, CORIOLIS, GRAVITY),
+        )
+        terms.set_symmetric(MASS, M, "+=")
+        terms.set_vector(CORIOLIS, lagrange.coriolis_vector(K), "+=")
+        terms.set_vector(GRAVITY, G, "+=")
+        coriolis = Kernel(
+            f"platform_com_coriolis_matrix_{w}",
+            f"The centre of mass at C ({w!r} map): adds its V_m (Christoffel form) to V.",
+            (POSE_VECTOR, RATE, PLATFORM, COM_OFFSET, CORIOLIS_MATRIX),
+        )
+        coriolis.set_matrix(CORIOLIS_MATRIX, lagrange.coriolis_matrix(M), "+=")
+        out += [terms, coriolis]
+    potential = Kernel(
+        "platform_com_potential_energy",
+        "Potential energy of the centre of mass's offset C: adds m_up g (R C)_z to P[0].",
+        (POSE_VECTOR, PLATFORM, COM_OFFSET, POTENTIAL),
+    )
+    potential.set(POTENTIAL[0], energy.platform_com_potential_energy(), "+=")
+    return out + [potential]

@@ -5,7 +5,13 @@ from . import kernels
 from .emit import constant, module_header, render_dispatch, render_module
 from .fingerprint import SYMPY_VERSION, content_hash
 from .kinematics import ANGULAR_VELOCITY_MAPS, JACOBIAN_VARIANTS, leg_form
-from .symbols import FLEXURE_FRAME, FLEXURE_PARAMETERS, LEG_PARAMETERS, PLATFORM_PARAMETERS
+from .symbols import (
+    COM_PARAMETERS,
+    FLEXURE_FRAME,
+    FLEXURE_PARAMETERS,
+    LEG_PARAMETERS,
+    PLATFORM_PARAMETERS,
+)
 
 MANIFEST = "manifest.py"
 
@@ -17,6 +23,7 @@ def _layout():
         "LEG_PARAMETERS": tuple(map(str, LEG_PARAMETERS)),
         "FLEXURE_FRAME": tuple(map(str, FLEXURE_FRAME)),
         "FLEXURE_PARAMETERS": tuple(map(str, FLEXURE_PARAMETERS)),
+        "COM_PARAMETERS": tuple(map(str, COM_PARAMETERS)),
     }
 
 

@@ -22,6 +22,12 @@ GT = sp.Matrix(sp.symbols("gtx gty gtz", real=True))
 m_up, I_x, I_y, I_z, g = sp.symbols("m_up I_x I_y I_z g", positive=True)
 PLATFORM_PARAMETERS = (m_up, I_x, I_y, I_z, g)
 
+# The platform's centre of mass at C = [c_x, c_y, c_z] in {T} (ours, derivation §19; the paper's
+# is at P, C = 0): its terms are kernels of their own, which the runtime adds where C is not 0.
+c_x, c_y, c_z = sp.symbols("c_x c_y c_z", real=True)
+COM = sp.Matrix([c_x, c_y, c_z])
+COM_PARAMETERS = (c_x, c_y, c_z)
+
 # One leg as point masses m_k at distances a_k + c_k l from B_i (derivation §5) enters the energies
 # only through these moments (see energy.leg_mass_moments); g is the platform's.
 S0, S1, S2, Q0, Q1 = sp.symbols("S0 S1 S2 Q0 Q1", real=True)

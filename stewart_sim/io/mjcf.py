@@ -9,8 +9,9 @@ World frame = our base frame {B} (z up), gravity ``-Params.g`` along z.
 **Bodies and joints** (names in brackets; i = 1..6 is our leg i):
 
 - ``platform``: a ``freejoint`` (``platform_free``, first in qpos: position, then quaternion),
-  its mass ``platform_mass`` and principal inertia ``platform_inertia`` about its centre, the
-  body frame being our {T} (origin at the centre of mass); sites ``platform_T{i}`` at GT_i.
+  its mass ``platform_mass`` and principal inertia ``platform_inertia`` about its centre of
+  mass, at ``platform_com`` (derivation §19; 0 0 0, the paper's, by default), the body frame
+  being our {T}; sites ``platform_T{i}`` at GT_i.
   (A moment above the sum of the other two by the round-off that Params allows, 1e-12
   relative, is written as that sum: MuJoCo refuses any excess.)
 - ``base``: the fixed base (a visual geom only), child of the world.
@@ -444,7 +445,7 @@ def export_mjcf(
     ET.SubElement(
         platform,
         "inertial",
-        pos="0 0 0",
+        pos=_v(p.platform_com) if p.has_com_offset else "0 0 0",
         mass=_n(p.platform_mass),
         diaginertia=_v(_rigid_inertia(p.platform_inertia)),
     )

@@ -20,6 +20,7 @@ from .kernels import kinematics
 from .mechanics import (
     POSE_SIZE,
     Data,
+    add_com_terms,
     add_flexure_gravity,
     cholesky_solve,
     machine_terms,
@@ -110,7 +111,7 @@ def terms_derivative(model, x, xd, dx, dxd, complex_data, value, slope):
     slope : Data
         Written: their derivatives along (dx, dxd); ``slope.q`` holds dq.
     """
-    addresses, b, gt, platform, leg, flexures = model
+    addresses, b, gt, platform, leg, flexures, com = model
     form = kernels_of(addresses)
     (q, l, J, jdot_xd, M, c, G, _), xdc = complex_data
     machine_terms(model, x, xd, value)
@@ -118,6 +119,7 @@ def terms_derivative(model, x, xd, dx, dxd, complex_data, value, slope):
     for k in range(6):
         xdc[k] = complex(xd[k], COMPLEX_STEP * dxd[k])
     form.platform_terms_complex(q, xdc, platform, M, c, G)
+    add_com_terms(com, q, xdc, platform, M, c, G)
     for i in range(6):
         form.leg_machine_terms_complex(q, xdc, b, gt, platform, leg, i, l, J, jdot_xd, M, c, G)
     add_flexure_gravity(flexures, q, b, gt, G)

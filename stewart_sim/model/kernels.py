@@ -35,6 +35,7 @@ __all__ = [
     "LEG_PARAMETERS",
     "FLEXURE_FRAME",
     "FLEXURE_PARAMETERS",
+    "COM_PARAMETERS",
     "form_index",
     "KERNEL_FIELDS",
     "TERMS",
@@ -136,6 +137,8 @@ FLEXURE_FRAME: tuple[str, ...] = kinematics.FLEXURE_FRAME
 """What a row of ``Params.flexure_frames`` holds: leg i's flexures' axes and references."""
 FLEXURE_PARAMETERS: tuple[str, ...] = kinematics.FLEXURE_PARAMETERS
 """What the flexures' stiffness vector holds: k_bend, k_twist (N m/rad)."""
+COM_PARAMETERS: tuple[str, ...] = kinematics.COM_PARAMETERS
+"""What the platform's centre-of-mass offset holds: c_x, c_y, c_z (m, in {T})."""
 
 
 def form_index(jacobian: Jacobian, angular_velocity: AngularVelocity) -> int:

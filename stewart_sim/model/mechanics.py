@@ -12,7 +12,7 @@ count, which, repeated in the inner loops, cost 30 % of a step.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -26,6 +26,11 @@ __all__ = [
     "copy_into",
     "CompiledModel",
     "Flexures",
+    "ComExact",
+    "ComPaper",
+    "add_com_terms",
+    "add_com_coriolis_matrix",
+    "add_com_energy",
     "add_flexure_gravity",
     "add_flexure_energy",
     "Data",
@@ -83,6 +88,10 @@ class CompiledModel(NamedTuple):
     flexures : Flexures or None
         The passive joints' flexures (derivation §18); None for ideal joints (the paper's), and
         then no code of them is compiled (``add_flexure_gravity``).
+    com : ComExact or ComPaper or None
+        The platform's centre of mass at C in {T} (derivation §19), by the model's
+        angular-velocity map; None where it is at P (the paper's), and then no code of it is
+        compiled (``add_com_terms``).
     """
 
     form: np.ndarray  # the form's kernel addresses (callbacks.form_kernels)
@@ -91,6 +100,7 @@ class CompiledModel(NamedTuple):
     platform: np.ndarray  # generated PLATFORM_PARAMETERS
     leg: np.ndarray  # generated LEG_PARAMETERS (the leg model's moments)
     flexures: Flexures | None = None  # the passive joints' flexures; None: ideal joints
+    com: ComExact | ComPaper | None = None  # the centre of mass's offset; None: at P
 
 
 class Flexures(NamedTuple):
@@ -173,6 +183,93 @@ def new_data():
     )
 
 
+class ComExact(NamedTuple):
+    """The platform's centre of mass at C in {T}, for a model with the exact map (§19)."""
+
+    offset: np.ndarray  # (3,) generated COM_PARAMETERS, m in {T}
+
+
+class ComPaper(NamedTuple):
+    """The platform's centre of mass at C in {T}, for a model with the paper's map (§19)."""
+
+    offset: np.ndarray  # (3,) generated COM_PARAMETERS, m in {T}
+
+
+def _com_choice(com: Any, exact: Any, paper: Any, none: Any) -> Any:
+    """The choice of ``add_com_*`` by the numba type of ``com``: None, ComExact or ComPaper."""
+    if is_none(com):
+        return none
+    return exact if com.instance_class is ComExact else paper
+
+
+@njit(allocates=False)
+def _com_terms_exact(com, q, xd, platform, M, c, G):
+    kinematics.platform_com_terms_exact(q, xd, platform, com.offset, M, c, G)
+
+
+@njit(allocates=False)
+def _com_terms_paper(com, q, xd, platform, M, c, G):
+    kinematics.platform_com_terms_paper(q, xd, platform, com.offset, M, c, G)
+
+
+@njit(allocates=False)
+def _no_com_terms(com, q, xd, platform, M, c, G):
+    """The centre of mass at P: nothing to add."""
+
+
+@chosen_when_compiled(
+    lambda com, *_: _com_choice(com, _com_terms_exact, _com_terms_paper, _no_com_terms),
+    allocates=False,
+)
+def add_com_terms(com, q, xd, platform, M, c, G):
+    """M, c (V_m Xd), G += the terms of the centre of mass's offset C (derivation §19) where
+    ``com`` is a ComExact or ComPaper; where it is None, nothing and no code of it compiled.
+    q, xd, M, c, G real or complex (the complex-step derivatives)."""
+
+
+@njit(allocates=False)
+def _com_coriolis_exact(com, q, xd, platform, V):
+    kinematics.platform_com_coriolis_matrix_exact(q, xd, platform, com.offset, V)
+
+
+@njit(allocates=False)
+def _com_coriolis_paper(com, q, xd, platform, V):
+    kinematics.platform_com_coriolis_matrix_paper(q, xd, platform, com.offset, V)
+
+
+@njit(allocates=False)
+def _no_com_coriolis(com, q, xd, platform, V):
+    """The centre of mass at P: nothing to add."""
+
+
+@chosen_when_compiled(
+    lambda com, *_: _com_choice(com, _com_coriolis_exact, _com_coriolis_paper, _no_com_coriolis),
+    allocates=False,
+)
+def add_com_coriolis_matrix(com, q, xd, platform, V):
+    """V_m += the Christoffel matrix of the centre of mass's offset (derivation §19), where
+    ``com`` is not None."""
+
+
+@njit(allocates=False)
+def _com_energy(com, q, platform, P):
+    kinematics.platform_com_potential_energy(q, platform, com.offset, P)
+
+
+@njit(allocates=False)
+def _no_com_energy(com, q, platform, P):
+    """The centre of mass at P: nothing to add."""
+
+
+@chosen_when_compiled(
+    lambda com, *_: _com_choice(com, _com_energy, _com_energy, _no_com_energy),
+    allocates=False,
+)
+def add_com_energy(com, q, platform, P):
+    """P[0] += m_up g (R C)_z, the potential energy of the centre of mass's offset (§19),
+    where ``com`` is not None."""
+
+
 @njit(allocates=False)
 def _flexure_gravity(flexures, q, b, gt, out):
     """``add_flexure_gravity`` with flexures: the six legs' dV_F/dX added to out (G)."""
@@ -228,11 +325,12 @@ def mechanical_terms(model, x, xd, data):
     data : Data
         Written: q, l, J, M, c and G (not jdot_xd).
     """
-    addresses, b, gt, platform, leg, flexures = model
+    addresses, b, gt, platform, leg, flexures, com = model
     form = kernels_of(addresses)
     q, l, J, _, M, c, G, lanes = data
     kinematics.pose_coordinates(x, q)
     form.platform_terms(q, xd, platform, M, c, G)
+    add_com_terms(com, q, xd, platform, M, c, G)
     form.legs_terms(q, xd, b, gt, platform, leg, l, J, M, c, G, lanes)
     add_flexure_gravity(flexures, q, b, gt, G)
 
@@ -252,11 +350,12 @@ def machine_terms(model, x, xd, data):
     data : Data
         Written: every array (q, l, J, jdot_xd, M, c, G).
     """
-    addresses, b, gt, platform, leg, flexures = model
+    addresses, b, gt, platform, leg, flexures, com = model
     form = kernels_of(addresses)
     q, l, J, jdot_xd, M, c, G, lanes = data
     kinematics.pose_coordinates(x, q)
     form.platform_terms(q, xd, platform, M, c, G)
+    add_com_terms(com, q, xd, platform, M, c, G)
     form.legs_machine_terms(q, xd, b, gt, platform, leg, l, J, jdot_xd, M, c, G, lanes)
     add_flexure_gravity(flexures, q, b, gt, G)
 
@@ -348,10 +447,11 @@ def coriolis_matrix_into(model, x, xd, q, V):
     V : numpy.ndarray, shape (6, 6)
         Written: V_m.
     """
-    addresses, b, gt, platform, leg, _ = model
+    addresses, b, gt, platform, leg, _, com = model
     form = kernels_of(addresses)
     kinematics.pose_coordinates(x, q)
     form.platform_coriolis_matrix(q, xd, platform, V)
+    add_com_coriolis_matrix(com, q, xd, platform, V)
     for i in range(6):
         form.leg_coriolis_matrix(q, xd, b, gt, leg, i, V)
 
@@ -377,9 +477,10 @@ def potential_energy(model, x, q, P):
     float
         The energy, J, referred to Pz = 0 and the base joints.
     """
-    _, b, gt, platform, leg, flexures = model
+    _, b, gt, platform, leg, flexures, com = model
     kinematics.pose_coordinates(x, q)
     kinematics.platform_potential_energy(q, platform, P)
+    add_com_energy(com, q, platform, P)
     for i in range(6):
         kinematics.leg_potential_energy(q, b, gt, platform, leg, i, P)
     add_flexure_energy(flexures, q, b, gt, P)

@@ -163,6 +163,12 @@ class Model:
             if params.has_flexures
             else None
         )
+        com_record = mechanics.ComExact if angular_velocity == "exact" else mechanics.ComPaper
+        com = (
+            com_record(np.array(params.platform_com, dtype=float))
+            if params.has_com_offset
+            else None
+        )
         self._constants = mechanics.CompiledModel(
             np.zeros(0, dtype=np.int64),  # the form's kernels: compiled_with
             b,
@@ -170,6 +176,7 @@ class Model:
             platform,
             leg,
             flexures,
+            com,
         )
         self.kinematic_form_index = form_index("A", "exact")
         """The form of ``kinematic`` (variant A, exact map) in ``kernels.FORMS``."""

@@ -129,6 +129,10 @@ class Params:
     joint_torsion_stiffness : float, optional
         Each flexure's torsion stiffness about the leg, N m/rad; a leg's two flexures twist in
         series (k/2 per leg; ours, derivation §18; default 0).
+    platform_com : array_like, shape (3,), optional
+        The platform's centre of mass C in {T}, m: where its mass sits relative to P, the
+        origin of the platform joints' frame (a payload above the plate; ours, derivation §19;
+        default 0, the paper's, at P).  ``platform_inertia`` stays about C.
     coil_force_constant : float, optional
         K_f of a voice coil (``Machine(actuator="voice-coil")``), N/A = V s/m: its force per
         ampere and its back emf per m/s (default 0: not a voice coil; the coil's resistance
@@ -257,6 +261,12 @@ class Params:
         "each flexure's torsion stiffness about the leg, the two of a leg in series (ours, "
         "derivation §18); 0: none",
         default=0.0,
+    )
+    platform_com: np.ndarray = _number(
+        "m",
+        "offset",
+        "(3,) the platform's centre of mass C in {T}, from P (ours, derivation §19); 0: at P",
+        default_factory=lambda: np.zeros(3),
     )
     coil_force_constant: float = _number(
         "N/A", "nonnegative", "K_f of a voice coil (force per A, back emf per m/s)", default=0.0
@@ -463,6 +473,11 @@ class Params:
         """Whether the passive joints are flexures (a bending or torsion stiffness above 0)."""
         return self.joint_bending_stiffness > 0.0 or self.joint_torsion_stiffness > 0.0
 
+    @property
+    def has_com_offset(self) -> bool:
+        """Whether the platform's centre of mass is off P (``platform_com`` not 0)."""
+        return bool(np.any(self.platform_com != 0.0))
+
     def flexure_frames(self) -> np.ndarray:
         """Each leg's flexures' axes and reference directions, in the order of the generated
         ``FLEXURE_FRAME`` (derivation §18).
@@ -571,7 +586,7 @@ def _checked_field(f: dataclasses.Field, value: Any) -> Any:
     """One field's value, checked by its metadata's ``check`` and converted (float, or a
     read-only float array); ArgumentError("Params.<field>") otherwise."""
     name, check, unit = f"Params.{f.name}", f.metadata["check"], f.metadata["unit"]
-    shape = (6, 3) if check == "joints" else (3,) if check == "inertia" else ()
+    shape = (6, 3) if check == "joints" else (3,) if check in ("inertia", "offset") else ()
     if isinstance(value, (bool, np.bool_, str)):
         raise ArgumentError(name, f"{name} must be a number or array of numbers, got {value!r}")
     arr = np.array(real_array(name, value))
