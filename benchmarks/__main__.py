@@ -100,7 +100,7 @@ def bench_kernels(model, n=20000):
 
     section(f"per-call times, {model!r}")
     data = model.compiled_with(*KERNEL_FIELDS)
-    form, b, gt, platform, leg, _ = data
+    form, b, gt, platform, leg, *_ = data
     xs, xds = random_states(model)
     qs = loops.pose_rows(xs)
     x, xd = xs[0], xds[0]

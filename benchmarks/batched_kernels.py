@@ -273,7 +273,7 @@ def unpack(layout, W, args):
 
 
 def call(kernel, layout, per_simulation, model, i):
-    _, b, gt, platform, leg, _ = model
+    _, b, gt, platform, leg, *_ = model
     if layout == "lanes":
         s, lengths, J, t = per_simulation
         return kernel(s, b, gt, platform, leg, i, lengths, J, t)
@@ -294,7 +294,7 @@ def check(model, kernel, layout, W=8, B=40, rtol=1e-13):
     """Largest relative difference (per output, to its largest element) between the batched
     kernel and the scalar one: every leg, random states, random accumulators in M, c, G."""
     scalar_batch = _loops()[0]
-    form, b, gt, platform, leg, _ = model.compiled_with(*KERNEL_FIELDS)
+    form, b, gt, platform, leg, *_ = model.compiled_with(*KERNEL_FIELDS)
     q, xd = states(model, B, seed=1)
     rng = np.random.default_rng(2)
     worst = 0.0
@@ -340,7 +340,7 @@ def vector_arithmetic(dispatcher):
 def per_simulation_ns(model, kernel, layout, B, W=None, evaluations=200_000, R=8):
     """Best time of one leg for one simulation, ns: n batches of B over R batches of states."""
     _, time_scalar, time_scalar_direct, time_inner, time_lanes = _loops()
-    form, b, gt, platform, leg, _ = model.compiled_with(*KERNEL_FIELDS)
+    form, b, gt, platform, leg, *_ = model.compiled_with(*KERNEL_FIELDS)
     n = max(1, evaluations // B)
     batches = [states(model, B, seed=10 + r) for r in range(R)]
     zeros = (

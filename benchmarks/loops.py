@@ -29,7 +29,7 @@ def pose_rows(xs):
 
 @njit(entry=True, cache=True, error_model="python")
 def time_leg_terms(m, n, qs, xds):
-    addresses, b, gt, platform, leg, _ = m
+    addresses, b, gt, platform, leg, _, _ = m
     form = kernels_of(addresses)
     lengths, J = np.empty(6), np.empty((6, 6))
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
@@ -42,7 +42,7 @@ def time_leg_terms(m, n, qs, xds):
 @njit(entry=True, cache=True, error_model="python")
 def time_six_leg_calls(m, n, qs, xds):
     """The six legs' machine terms by six calls of the per-leg kernel."""
-    addresses, b, gt, platform, leg, _ = m
+    addresses, b, gt, platform, leg, _, _ = m
     form = kernels_of(addresses)
     lengths, J, jd = np.empty(6), np.empty((6, 6)), np.empty(6)
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
@@ -56,7 +56,7 @@ def time_six_leg_calls(m, n, qs, xds):
 @njit(entry=True, cache=True, error_model="python")
 def time_legs_kernel(m, n, qs, xds):
     """The same by one call of the legs kernel (the six legs in vector lanes)."""
-    addresses, b, gt, platform, leg, _ = m
+    addresses, b, gt, platform, leg, _, _ = m
     form = kernels_of(addresses)
     lengths, J, jd = np.empty(6), np.empty((6, 6)), np.empty(6)
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
@@ -82,7 +82,7 @@ def time_platform_terms(m, n, qs, xds):
 @njit(entry=True, cache=True, error_model="python")
 def time_leg_fused_jdot(m, n, qs, xds):
     """One leg's J, M, c, G and Jdot Xd in one kernel (one CSE pass)."""
-    addresses, b, gt, platform, leg, _ = m
+    addresses, b, gt, platform, leg, _, _ = m
     form = kernels_of(addresses)
     lengths, J, jd = np.empty(6), np.empty((6, 6)), np.empty(6)
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
@@ -97,7 +97,7 @@ def time_leg_fused_jdot(m, n, qs, xds):
 @njit(entry=True, cache=True, error_model="python")
 def time_leg_split_jdot(m, n, qs, xds):
     """The same from two kernels: leg_terms, then the Jdot row times Xd."""
-    addresses, b, gt, platform, leg, _ = m
+    addresses, b, gt, platform, leg, _, _ = m
     form = kernels_of(addresses)
     lengths, J, Jd = np.empty(6), np.empty((6, 6)), np.empty((6, 6))
     M, c, G = np.zeros((6, 6)), np.zeros(6), np.zeros(6)

@@ -178,3 +178,15 @@ def test_mujoco_agrees_with_the_offset():
             error = np.linalg.norm(theirs[part] - ours[part]) / np.linalg.norm(ours[part])
             assert error < 2e-3
             assert np.linalg.norm(moved[part]) > 20 * error * np.linalg.norm(ours[part])
+
+
+def test_the_offset_is_optional_in_a_layout_of_ones_own(tmp_path):
+    """platform_com has a default: a run file's own layout need not give it (it was taken for
+    a required field: its default is a factory), and a given one is read."""
+    from stewart_sim import Params
+    from stewart_sim.io.params_toml import params_toml, read_params_toml
+
+    assert "platform_com" not in Params.required_fields()
+    path = tmp_path / "p.toml"
+    path.write_text(params_toml(OFF))
+    np.testing.assert_array_equal(read_params_toml(path).platform_com, C)

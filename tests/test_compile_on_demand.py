@@ -201,13 +201,14 @@ def test_bad_requests_are_named():
 
 def test_python_calls_pass_addresses_not_function_values():
     """A call from Python passes the form's kernels as an array of addresses: numba types the
-    model's constants as arrays only, and None for ideal joints' flexures (it typed a record of
-    function values in about 0.3 ms a call); compiled code builds the record (``kernels_of``)."""
+    model's constants as arrays only, and None for ideal joints and a centre of mass at P (it
+    typed a record of function values in about 0.3 ms a call); compiled code builds the record
+    (``kernels_of``)."""
     import numba
 
     model = Model("A", "exact", params=paper.params())
     constants = numba.typeof(model.compiled_with())
     assert constants.types[0] == callbacks.ADDRESSES_TYPE
-    *arrays, flexures = constants.types
+    *arrays, flexures, com = constants.types
     assert all(isinstance(t, numba.types.Array) for t in arrays)
-    assert isinstance(flexures, numba.types.NoneType)
+    assert all(isinstance(t, numba.types.NoneType) for t in (flexures, com))

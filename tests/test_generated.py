@@ -345,7 +345,7 @@ def test_legs_kernels_equal_six_calls_of_the_leg_kernel(jacobian, angular_veloci
     params = paper.params()
     model = Model(jacobian, angular_velocity, "two_mass", params=params)
     needs = ("leg_machine_terms", "legs_machine_terms", "legs_terms")
-    _, b, gt, platform, leg, _ = model.compiled_with(*needs)
+    _, b, gt, platform, leg, *_ = model.compiled_with(*needs)
     form = kernel_record(model, *needs)
     rng = np.random.default_rng(7)
     b = b + rng.normal(scale=0.01, size=b.shape)  # no symmetry between the legs

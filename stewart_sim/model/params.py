@@ -314,7 +314,11 @@ class Params:
         tuple of str
             Their names, in the order of the fields.
         """
-        return tuple(f.name for f in dataclasses.fields(cls) if f.default is dataclasses.MISSING)
+        return tuple(
+            f.name
+            for f in dataclasses.fields(cls)
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        )
 
     @classmethod
     def circular(
