@@ -122,20 +122,16 @@ BASE_JOINTS = Argument(
 PLATFORM_JOINTS = Argument(
     "gt", "(6, 3)", "platform joints GT_i in {T} (m), row i", tuple(GT), row=LEG, parameter=True
 )
-PLATFORM = Argument(
-    "platform",
-    f"({len(PLATFORM_PARAMETERS)},)",
-    "[" + ", ".join(map(str, PLATFORM_PARAMETERS)) + "] (PLATFORM_PARAMETERS)",
-    PLATFORM_PARAMETERS,
-    parameter=True,
-)
-LEG_MOMENTS = Argument(
-    "leg",
-    f"({len(LEG_PARAMETERS)},)",
-    "[" + ", ".join(map(str, LEG_PARAMETERS)) + "] leg point-mass moments (LEG_PARAMETERS)",
-    LEG_PARAMETERS,
-    parameter=True,
-)
+
+
+def parameter_vector(name, symbols, meaning):
+    """An argument holding runtime parameters of the model, one per symbol, in their order."""
+    layout = "[" + ", ".join(map(str, symbols)) + "] " + meaning
+    return Argument(name, f"({len(symbols)},)", layout, symbols, parameter=True)
+
+
+PLATFORM = parameter_vector("platform", PLATFORM_PARAMETERS, "(PLATFORM_PARAMETERS)")
+LEG_MOMENTS = parameter_vector("leg", LEG_PARAMETERS, "leg point-mass moments (LEG_PARAMETERS)")
 FLEXURE_FRAMES = Argument(
     "frames",
     f"(6, {len(FLEXURE_FRAME)})",
@@ -146,20 +142,8 @@ FLEXURE_FRAMES = Argument(
     row=LEG,
     parameter=True,
 )
-FLEXURE = Argument(
-    "flexure",
-    f"({len(FLEXURE_PARAMETERS)},)",
-    "[" + ", ".join(map(str, FLEXURE_PARAMETERS)) + "] each flexure's stiffness (N m/rad)",
-    FLEXURE_PARAMETERS,
-    parameter=True,
-)
-COM_OFFSET = Argument(
-    "com",
-    f"({len(COM_PARAMETERS)},)",
-    "[" + ", ".join(map(str, COM_PARAMETERS)) + "] the platform's centre of mass C in {T} (m)",
-    COM_PARAMETERS,
-    parameter=True,
-)
+FLEXURE = parameter_vector("flexure", FLEXURE_PARAMETERS, "each flexure's stiffness (N m/rad)")
+COM_OFFSET = parameter_vector("com", COM_PARAMETERS, "the platform's centre of mass C in {T} (m)")
 POSE_OUT = Argument("q", "(9,)", "pose coordinates (layout POSE_COORDINATES)")
 LENGTHS = Argument("l", "(6,)", "leg lengths (m)")
 JACOBIAN = Argument("J", "(6, 6)", "J, row i = leg i, ldot = J Xd")
