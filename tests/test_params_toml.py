@@ -95,3 +95,21 @@ def test_reading_names_what_is_wrong(tmp_path):
     with pytest.raises(ArgumentError) as e:
         read_params_toml(refused)
     assert e.value.argument == "Params.platform_mass"
+
+
+@pytest.mark.parametrize("bad", [123, None, b"p.toml", 1.5, ""], ids=repr)
+def test_a_path_that_is_not_one_is_named(bad):
+    """The file readers and writers refuse a value that is no file path as an ArgumentError
+    naming ``path`` (a TypeError from deep inside open() before)."""
+    from stewart_sim.io.params_toml import write_params_toml
+    from stewart_sim.io.readers import read_pose_csv, read_series_csv, read_toml
+
+    for call in (
+        lambda: read_params_toml(bad),
+        lambda: write_params_toml(paper.params(), bad),
+        lambda: read_series_csv(bad),
+        lambda: read_pose_csv(bad),
+        lambda: read_toml(bad),
+    ):
+        with pytest.raises(ArgumentError, match="path"):
+            call()

@@ -4,6 +4,8 @@
 from __future__ import annotations
 
 import math
+import os
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -22,6 +24,7 @@ __all__ = [
     "positive_step",
     "count",
     "choice",
+    "file_path",
     "positive_number",
     "nonnegative_number",
 ]
@@ -378,3 +381,31 @@ def choice(name: str, value: Any, allowed: Any) -> str:
     if not isinstance(value, str) or value not in allowed:
         raise ArgumentError(name, f"unknown {name} {value!r}; allowed: {', '.join(allowed)}")
     return value
+
+
+def file_path(value: Any, name: str = "path") -> Path:
+    """``value`` as a Path, if it is a str or os.PathLike naming something (not empty).
+
+    Parameters
+    ----------
+    value : str or os.PathLike
+        The path given.
+    name : str, optional
+        The argument's name, for the error (default "path").
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    ArgumentError
+        Naming ``name``, for another type (a number, None, bytes) or an empty string.
+    """
+    if not isinstance(value, (str, os.PathLike)):
+        raise ArgumentError(
+            name, f"{name} must be a file path (str or os.PathLike), got {type(value).__name__}"
+        )
+    if os.fspath(value) == "":
+        raise ArgumentError(name, f"{name} must name a file, got an empty string")
+    return Path(value)

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from ..core.checks import file_path
 from ..core.errors import ArgumentError, ConfigError
 from ..model.params import Params
 from .files import atomic_open
@@ -90,15 +91,17 @@ def write_params_toml(params: Params, path: str | os.PathLike[str]) -> Path:
     Raises
     ------
     ArgumentError
-        If ``params`` is not a Params, or the file cannot be written (naming ``path``).
+        If ``params`` is not a Params, or ``path`` is not a file path or cannot be written
+        (naming ``path``).
     """
     text = params_toml(params)
+    path = file_path(path)
     try:
         with atomic_open(path) as f:
             f.write(text)
     except OSError as e:
         raise ArgumentError("path", f"cannot write {path}: {e.strerror or e}") from None
-    return Path(path)
+    return path
 
 
 def read_params_toml(path: str | os.PathLike[str]) -> Params:
@@ -117,9 +120,11 @@ def read_params_toml(path: str | os.PathLike[str]) -> Params:
     Raises
     ------
     ArgumentError
-        Naming ``path`` for a file that cannot be read, is not TOML or has no [params] table,
+        Naming ``path`` for a value that is not a file path, a file that cannot be read, is not
+        TOML or has no [params] table,
         or a field missing or unknown; naming ``Params.<field>`` for a value Params refuses.
     """
+    path = file_path(path)
     try:
         data = read_toml(path)
     except ConfigError as e:  # unreadable, or not TOML

@@ -23,6 +23,7 @@ else:  # Python 3.10
     import tomli as tomllib
 
 from ..analysis.identification import MeasuredRecord
+from ..core.checks import file_path
 from ..core.errors import ArgumentError, ConfigError
 from ..machine.fields import OPTIONAL_SERIES_FIELDS, REFERENCE, SERIES_FIELDS, TIME_COLUMN
 from ..model.params import Params
@@ -161,7 +162,7 @@ def _read_numeric_csv(path: Path_, n_columns: int, what: str) -> np.ndarray:
 
     Rows are counted as non-blank rows (the header is row 1); read in one pass, time and memory
     linear in the rows."""
-    path = Path(path)
+    path = file_path(path)
 
     def problem(kind: str, index: int, line: int, row: list[str], column: int) -> ArgumentError:
         if kind == "width":
@@ -296,7 +297,7 @@ def read_pose_csv(path: Path_) -> tuple[np.ndarray, np.ndarray]:
         Naming the file (and the row or column) for a bad header or unit, a bad cell, or time
         that is not strictly increasing.
     """
-    path = Path(path)
+    path = file_path(path)
     data = _read_numeric_csv(path, 7, "a pose file (time in s, then x, y, z, alpha, beta, gamma)")
     scale = np.empty(7)
     for k, (cell, units) in enumerate(zip(_header(path), POSE_COLUMN_UNITS, strict=True)):
@@ -468,7 +469,7 @@ def read_series_csv(path: Path_) -> dict[str, np.ndarray]:
         Naming the file (and the line and column) for a missing or repeated column, columns
         that are not series fields, or a cell that is not a finite number.
     """
-    path = Path(path)
+    path = file_path(path)
     with open(path, newline="", encoding="utf-8") as f:
         reader = csv.reader(f)
         first = _first_row(reader)
@@ -595,7 +596,7 @@ def read_record_csv(path: Path_) -> MeasuredRecord:
     UserWarning
         If the lengths are outside ``PLAUSIBLE_LEG_MM`` (most likely in another unit).
     """
-    path = Path(path)
+    path = file_path(path)
     needs = f"{path}: a record needs a header row and at least two data rows"
     with open(path, newline="", encoding="utf-8") as f:
         reader = csv.reader(f)
@@ -823,8 +824,10 @@ def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
     ------
     ConfigError
         Naming the file if it cannot be read or parsed.
+    ArgumentError
+        Naming ``path`` if it is not a file path (``core.checks.file_path``).
     """
-    path = Path(path)
+    path = file_path(path)
     try:
         with open(path, "rb") as f:
             return tomllib.load(f)
