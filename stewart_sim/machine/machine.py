@@ -195,13 +195,13 @@ class RunOptions:
         at least ``MIN_ATOL``.
     records_to : str or os.PathLike, optional
         A path prefix of file names (not a folder): the records stream into
-        ``<prefix>.records.npy`` (the state rows) and ``<prefix>.voltages.npy``
-        (``RECORD_FILES``) as the run goes, and the result's arrays are views of them.  Their
-        space is reserved before the run starts (a full disk is an ArgumentError then, naming
-        the size needed, never a crash in the middle).  A run that stops (or is interrupted)
-        leaves files cut to the rows it recorded, and its SimulationError names them and the
-        row count.  ``simulate_many`` and ``track_many`` give run k the prefix
-        ``<prefix>-<k>``.
+        ``<prefix>.records.npy`` (the state rows) and ``<prefix>.voltages.npy`` (the voltages
+        applied, then the commands; ``RECORD_FILES``) as the run goes, and the result's arrays
+        are views of them.  Their space is reserved before the run starts (a full disk is an
+        ArgumentError then, naming the size needed, never a crash in the middle).  A run that
+        stops (or is interrupted) leaves files cut to the rows it recorded, and its
+        SimulationError names them and the row count.  ``simulate_many`` and ``track_many``
+        give run k the prefix ``<prefix>-<k>``.
     overwrite_records : bool
         Whether existing ``records_to`` files may be replaced (default False: they are refused).
 
