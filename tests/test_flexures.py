@@ -231,3 +231,9 @@ def test_ideal_joints_compile_no_flexure_code():
     their code and numbers."""
     assert not P.has_flexures and Model(params=P).compiled_with().flexures is None
     assert FLEX.has_flexures and Model(params=FLEX).compiled_with().flexures is not None
+
+
+@pytest.mark.parametrize("x", [[0.0] * 5, [0.0, 0.0, np.nan, 0.0, 0.0, 0.0]], ids=["short", "nan"])
+def test_flexure_stiffness_names_a_bad_pose(x):
+    with pytest.raises(ArgumentError, match="x"):
+        Model(params=FLEX).flexure_stiffness(x)

@@ -254,6 +254,11 @@ class Actuator(NamedTuple):
         return built
 
     @property
+    def has_limits(self) -> bool:
+        """Whether the drive has a supply voltage or a current limit (Params give one)."""
+        return math.isfinite(self.V_s) or math.isfinite(self.i_max)
+
+    @property
     def reflected_mass(self) -> float:
         """The motor and screw inertia seen at the leg, M_a / K_a, kg."""
         return self.M_a / self.K_a

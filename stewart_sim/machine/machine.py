@@ -487,7 +487,7 @@ class Machine:
         """A UserWarning if holding the home pose at rest needs more current than the drive's
         limit or more voltage than its supply (only where Params give a limit)."""
         act, p = self.actuator, self.model.params
-        if not (math.isfinite(act.i_max) or math.isfinite(act.V_s)):
+        if not act.has_limits:
             return
         forces = self.model.inverse_dynamics(p.home_pose, np.zeros(6), np.zeros(6))
         current = act.K_a / act.K_t * forces
@@ -990,8 +990,7 @@ class Machine:
             leg_lengths_integrated=keep(record[:, loop.LENGTH_INTEGRATED]),
             events=_events(run.events, steps, dt),
         )
-        act = self.actuator
-        if self.drive != "voltage" or math.isfinite(act.V_s) or math.isfinite(act.i_max):
+        if self.drive != "voltage" or self.actuator.has_limits:
             # a voltage drive without limits applies its commands as they are: ``voltage``
             setattr(result, COMMAND_FIELDS[self.drive], keep(volt_record[:, loop.COMMAND]))
         if self.compliant:
